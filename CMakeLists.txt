@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.18)
+project(lostplot VERSION 0.1.0 LANGUAGES CXX)
+
+# Build options.
+option(LOSTPLOT_WERROR "Treat compiler warnings as errors" OFF)
+option(LOSTPLOT_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(LOSTPLOT_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(LOSTPLOT_BUILD_BENCH "Build the Google Benchmark executable" ON)
+option(LOSTPLOT_BUILD_SIM "Build the MuJoCo simulation" ON)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Warnings and sanitizers are attached to every lostplot target through this
+# interface library, not set globally.
+add_library(lostplot_warnings INTERFACE)
+target_compile_options(lostplot_warnings INTERFACE -Wall -Wextra -Wpedantic
+  -Wno-sign-compare)
+if(LOSTPLOT_WERROR)
+  target_compile_options(lostplot_warnings INTERFACE -Werror)
+endif()
+if(LOSTPLOT_SANITIZE)
+  target_compile_options(lostplot_warnings INTERFACE
+    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  target_link_options(lostplot_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+# Dependencies, all from Debian packages.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED CONFIG)
+find_package(Threads REQUIRED)
+
+set(LOSTPLOT_VERSION "${PROJECT_VERSION}")
+
+add_subdirectory(detector)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/calib/CMakeLists.txt)
+  add_subdirectory(calib)
+endif()
+if(LOSTPLOT_BUILD_SIM AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim/CMakeLists.txt)
+  add_subdirectory(sim)
+endif()
+add_subdirectory(apps)
+
+if(LOSTPLOT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(LOSTPLOT_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,11 @@
+# The lostplot executable: one thin front end with git-style subcommands.
+# Each subcommand lives in its own <name>_command.cc and only parses
+# arguments and calls the libraries.
+add_executable(lostplot
+  main.cc
+  cli_common.cc
+  psd_command.cc
+)
+target_compile_definitions(lostplot PRIVATE LOSTPLOT_VERSION="${LOSTPLOT_VERSION}")
+target_link_libraries(lostplot PRIVATE lostplot::detector CLI11::CLI11
+  lostplot_warnings)

@@ -1,0 +1,78 @@
+#include "cli_common.h"
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+
+#include "lostplot/detector/file_io.h"
+
+namespace lostplot::cli {
+
+int ExitCodeFor(const Status& status) {
+  switch (status.code()) {
+    case StatusCode::kOk: return kExitOk;
+    case StatusCode::kInvalidArgument: return kExitUsage;
+    case StatusCode::kInputError: return kExitInput;
+    case StatusCode::kConfigError: return kExitConfig;
+    case StatusCode::kOutputError: return kExitOutput;
+    case StatusCode::kUnavailable: return kExitUnavailable;
+  }
+  return kExitInternal;
+}
+
+Verbosity& GlobalVerbosity() {
+  static Verbosity verbosity;
+  return verbosity;
+}
+
+void Info(const std::string& message) {
+  if (!GlobalVerbosity().quiet) std::cerr << message << '\n';
+}
+
+void Detail(const std::string& message) {
+  if (GlobalVerbosity().verbose) std::cerr << message << '\n';
+}
+
+void Warning(const std::string& message) {
+  std::cerr << "lostplot: warning: " << message << '\n';
+}
+
+void AddInputOptions(CLI::App* command, InputOptions* options) {
+  command->add_option("--topic", options->topic,
+                      "Topic or message to read velocity from (see `lostplot "
+                      "inspect`)");
+  command->add_option("--instance", options->instance,
+                      "Instance of a multi-instance topic (see `lostplot "
+                      "inspect`)");
+  command->add_flag("--from-poses", options->from_poses,
+                    "Differentiate poses when the log holds no velocity");
+  command->add_option("--frame", options->frame,
+                      "Accept world-frame velocity without attitude: 'world'")
+      ->check(CLI::IsMember({"body", "world"}));
+}
+
+Status LoadStream(const std::string& path, const InputOptions& /*options*/,
+                  VelocityStream* stream) {
+  return ReadStreamCsv(path, stream);
+}
+
+double ResolveRate(const VelocityStream& stream, double requested_hz) {
+  if (requested_hz > 0.0) return requested_hz;
+  const double median = MedianSampleRateHz(stream.t_s);
+  const double nearest = std::round(median);
+  if (nearest > 0.0 && std::fabs(median - nearest) <= 1e-6 * nearest) {
+    return nearest;
+  }
+  return median;
+}
+
+Status WriteOutput(const std::string& path, const std::string& text) {
+  if (path.empty() || path == "-") {
+    std::fwrite(text.data(), 1, text.size(), stdout);
+    std::fflush(stdout);
+    return Status::Ok();
+  }
+  return WriteFileAtomically(path, text);
+}
+
+}  // namespace lostplot::cli

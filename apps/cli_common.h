@@ -1,0 +1,65 @@
+// What every subcommand of the lostplot executable shares: exit codes,
+// messages, input loading and output writing.
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "lostplot/detector/status.h"
+#include "lostplot/detector/stream.h"
+
+namespace lostplot::cli {
+
+// Documented exit codes (README, `lostplot --help`).
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitInternal = 1,     // An unexpected internal error.
+  kExitUsage = 2,        // Bad command line.
+  kExitInput = 3,        // An input file is unreadable or malformed.
+  kExitConfig = 4,       // A configuration is malformed or does not fit.
+  kExitOutput = 5,       // An output could not be written.
+  kExitUnavailable = 6,  // A feature was built without its dependency.
+};
+
+int ExitCodeFor(const Status& status);
+
+// Global verbosity, set by --quiet / --verbose on any subcommand.
+struct Verbosity {
+  bool quiet = false;
+  bool verbose = false;
+};
+Verbosity& GlobalVerbosity();
+
+// Messages to stderr: Info unless --quiet, Detail only with --verbose,
+// Warning always.
+void Info(const std::string& message);
+void Detail(const std::string& message);
+void Warning(const std::string& message);
+
+// A subcommand's work, chosen during parsing and run after it.
+using Runner = std::function<Status()>;
+
+// Options that select what to read from an input log.
+struct InputOptions {
+  std::string topic;       // --topic: a topic or message name.
+  int instance = -1;       // --instance: a multi-instance topic's instance.
+  bool from_poses = false; // --from-poses: differentiate poses.
+  std::string frame;       // --frame: "" (body) or "world".
+};
+void AddInputOptions(CLI::App* command, InputOptions* options);
+
+// Reads a velocity stream from `path` (the stream CSV; other formats where
+// the readers support them).
+Status LoadStream(const std::string& path, const InputOptions& options,
+                  VelocityStream* stream);
+
+// The sample rate to use: `requested_hz` if positive, else the stream's
+// median rate (rounded to an integer when within 1e-6 of one).
+double ResolveRate(const VelocityStream& stream, double requested_hz);
+
+// Writes `text` to `path` atomically, or to stdout when `path` is "" or "-".
+Status WriteOutput(const std::string& path, const std::string& text);
+
+}  // namespace lostplot::cli

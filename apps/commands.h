@@ -1,0 +1,12 @@
+// The subcommands of the lostplot executable. Each Add*Command adds its
+// subcommand to `app` and, when that subcommand is chosen, sets `*runner` to
+// the work to do after parsing.
+#pragma once
+
+#include "cli_common.h"
+
+namespace lostplot::cli {
+
+void AddPsdCommand(CLI::App* app, Runner* runner);
+
+}  // namespace lostplot::cli

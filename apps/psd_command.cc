@@ -1,0 +1,198 @@
+// lostplot psd: the Welch PSD of a whole log, or one row per sliding window.
+#include <cmath>
+#include <memory>
+#include <sstream>
+
+#include "commands.h"
+#include "lostplot/detector/band_metrics.h"
+#include "lostplot/detector/log_psd.h"
+#include "lostplot/detector/number_format.h"
+#include "lostplot/detector/window_analyzer.h"
+
+namespace lostplot::cli {
+namespace {
+
+struct PsdArgs {
+  std::string input;
+  InputOptions input_options;
+  double rate_hz = 0.0;
+  int nperseg = 0;
+  double window_s = 1.0;
+  double hop_s = 0.1;
+  bool sliding = false;
+  std::vector<double> tail_hz{4.0, 10.0, 25.0};
+  std::vector<std::string> bands;
+  std::string output;
+};
+
+struct Band {
+  double low_hz, high_hz;
+  std::string name;
+};
+
+Status ParseBands(const std::vector<std::string>& specs, std::vector<Band>* bands) {
+  for (const std::string& spec : specs) {
+    const auto colon = spec.find(':');
+    double low, high;
+    if (colon == std::string::npos || !ParseNumber(spec.substr(0, colon), &low) ||
+        !ParseNumber(spec.substr(colon + 1), &high) || !(low >= 0.0) ||
+        !(high >= low)) {
+      return Status::Invalid("--band '" + spec +
+                             "': expected F1:F2 in Hz with 0 <= F1 <= F2");
+    }
+    bands->push_back({low, high, "band_" + FormatNumber(low) + "_" +
+                                     FormatNumber(high) + "hz"});
+  }
+  return Status::Ok();
+}
+
+Status RunWholeLog(const PsdArgs& args, const VelocityStream& stream,
+                   double rate_hz) {
+  AnalyzerOptions defaults;
+  defaults.sample_rate_hz = rate_hz;
+  defaults.window_s = args.window_s;
+  defaults.segment_length = args.nperseg;
+  Status status = defaults.Validate();
+  if (!status.ok()) return status;
+  const int length = defaults.SegmentLength();
+  LogPsd psd;
+  status = ComputeLogPsd(stream, rate_hz, length, &psd);
+  if (!status.ok()) return status;
+  std::string out = "f_hz,psd_x,psd_y,psd_z,psd_sum\n";
+  for (std::size_t k = 0; k < psd.frequency_hz.size(); ++k) {
+    AppendNumber(psd.frequency_hz[k], &out);
+    for (double v : {psd.psd_x[k], psd.psd_y[k], psd.psd_z[k], psd.psd_sum[k]}) {
+      out += ',';
+      AppendNumber(v, &out);
+    }
+    out += '\n';
+  }
+  Info("psd: " + stream.source + ": " + std::to_string(stream.size()) +
+       " samples at " + FormatNumber(rate_hz) + " Hz, " +
+       std::to_string(psd.segments) + " segments of " + std::to_string(length) +
+       ", " + std::to_string(psd.dropouts.size()) + " dropouts");
+  return WriteOutput(args.output, out);
+}
+
+Status RunSliding(const PsdArgs& args, const VelocityStream& stream,
+                  double rate_hz) {
+  AnalyzerOptions options;
+  options.sample_rate_hz = rate_hz;
+  options.window_s = args.window_s;
+  options.hop_s = args.hop_s;
+  options.segment_length = args.nperseg;
+  std::vector<Band> bands;
+  Status status = ParseBands(args.bands, &bands);
+  if (!status.ok()) return status;
+  std::unique_ptr<WindowAnalyzer> analyzer;
+  status = WindowAnalyzer::Create(options, &analyzer);
+  if (!status.ok()) return status;
+  const double nyquist_hz = rate_hz / 2.0;
+  std::vector<double> tails;
+  for (double f : args.tail_hz) {
+    if (f >= 0.0 && f <= nyquist_hz) tails.push_back(f);
+  }
+  // Header.
+  std::string out =
+      "t_end,speed_mps,total_power,centroid_hz,bandwidth_hz,entropy_bits";
+  for (double f : tails) out += ",tail_" + FormatNumber(f) + "hz";
+  for (const Band& band : bands) {
+    for (const char* metric : {"_power", "_centroid_hz", "_bandwidth_hz",
+                               "_entropy_bits"}) {
+      out += "," + band.name + metric;
+    }
+  }
+  out += '\n';
+  out.reserve(stream.size() / analyzer->hop_samples() * 160 + out.size());
+  std::size_t windows = 0, dropouts = 0;
+  for (std::size_t i = 0; i < stream.size(); ++i) {
+    const PushEvent event = analyzer->Push(stream.t_s[i], stream.vx_mps[i],
+                                           stream.vy_mps[i], stream.vz_mps[i]);
+    if (event == PushEvent::kDropout) ++dropouts;
+    if (event != PushEvent::kWindow) continue;
+    ++windows;
+    const WindowResult& r = analyzer->result();
+    AppendNumber(r.t_end_s, &out);
+    for (double v : {r.speed_mps, r.total_power, r.band.centroid_hz,
+                     r.band.bandwidth_hz, r.band.entropy_bits}) {
+      out += ',';
+      AppendNumber(v, &out);
+    }
+    for (double f : tails) {
+      out += ',';
+      AppendNumber(BandPower(r.psd, r.bins, r.bin_width_hz, f, nyquist_hz),
+                   &out);
+    }
+    for (const Band& band : bands) {
+      const BandMetrics m = ComputeBandMetrics(r.psd, r.bins, r.bin_width_hz,
+                                               band.low_hz, band.high_hz);
+      for (double v : {m.power, m.centroid_hz, m.bandwidth_hz, m.entropy_bits}) {
+        out += ',';
+        AppendNumber(v, &out);
+      }
+    }
+    out += '\n';
+  }
+  Info("psd --sliding: " + stream.source + ": " + std::to_string(windows) +
+       " windows of " + std::to_string(analyzer->window_samples()) +
+       " samples every " + std::to_string(analyzer->hop_samples()) + " at " +
+       FormatNumber(rate_hz) + " Hz, " + std::to_string(dropouts) +
+       " dropouts");
+  return WriteOutput(args.output, out);
+}
+
+}  // namespace
+
+void AddPsdCommand(CLI::App* app, Runner* runner) {
+  auto args = std::make_shared<PsdArgs>();
+  CLI::App* command = app->add_subcommand(
+      "psd",
+      "Welch PSD of a velocity log ((m/s)^2/Hz), or band metrics per sliding "
+      "window");
+  command->footer(
+      "Whole log: one row per frequency, columns f_hz,psd_x,psd_y,psd_z,psd_sum.\n"
+      "--sliding: one row per window, columns t_end (s), speed_mps (mean |v|),\n"
+      "total_power ((m/s)^2 over [0, fs/2]), centroid_hz, bandwidth_hz,\n"
+      "entropy_bits (over [0, fs/2]), tail_<F>hz (power over [F, fs/2] for each\n"
+      "--tail-hz), then <band>_power/_centroid_hz/_bandwidth_hz/_entropy_bits\n"
+      "for each --band. Gaps over 2.5 sample periods reset the window.");
+  command->add_option("input", args->input, "Velocity log (stream CSV)")
+      ->required();
+  AddInputOptions(command, &args->input_options);
+  command->add_option("--rate", args->rate_hz,
+                      "Sample rate, Hz (default: the input's median rate)")
+      ->check(CLI::PositiveNumber);
+  command->add_option("--nperseg", args->nperseg,
+                      "Welch segment length L, samples (default N/2 of the 1 s "
+                      "window; allowed N/2..N)");
+  command->add_option("--window-s", args->window_s, "Window length, s")
+      ->capture_default_str();
+  command->add_option("--hop-s", args->hop_s, "Hop between windows, s")
+      ->capture_default_str();
+  command->add_flag("--sliding", args->sliding, "One row per sliding window");
+  command->add_option("--tail-hz", args->tail_hz,
+                      "With --sliding: tail-power columns over [F, fs/2]")
+      ->delimiter(',')
+      ->capture_default_str();
+  command->add_option("--band", args->bands,
+                      "With --sliding: band metrics over F1:F2 Hz (repeatable)");
+  command->add_option("-o,--output", args->output,
+                      "Output CSV (default: standard output)");
+  command->callback([args, runner] {
+    *runner = [args]() -> Status {
+      VelocityStream stream;
+      Status status = LoadStream(args->input, args->input_options, &stream);
+      if (!status.ok()) return status;
+      const double rate_hz = ResolveRate(stream, args->rate_hz);
+      if (!(rate_hz > 0.0)) {
+        return Status::Input(args->input +
+                             ": cannot tell the sample rate (fewer than two "
+                             "samples); pass --rate");
+      }
+      return args->sliding ? RunSliding(*args, stream, rate_hz)
+                           : RunWholeLog(*args, stream, rate_hz);
+    };
+  });
+}
+
+}  // namespace lostplot::cli

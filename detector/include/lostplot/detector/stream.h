@@ -1,0 +1,149 @@
+// Velocity streams and the velocity-stream CSV interchange format.
+//
+// The format (DESIGN.md): '#' comment lines may precede a header row; columns
+// are found by name in any order: `t` (s, strictly increasing), `vx,vy,vz`
+// (m/s, body frame); optional `label` (0 healthy, 1 faulty, empty or -1
+// unknown), `vx_true,vy_true,vz_true` (m/s) and `fault` (name of the active
+// injected fault, empty if none). Further columns are kept as numbers (NaN
+// where a field is empty or not numeric) and otherwise ignored. Fields are
+// separated by commas and are not quoted.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "lostplot/detector/status.h"
+
+namespace lostplot {
+
+// Per-sample label values.
+inline constexpr int8_t kLabelHealthy = 0;
+inline constexpr int8_t kLabelFaulty = 1;
+inline constexpr int8_t kLabelUnknown = -1;
+
+// A whole velocity log held in memory, one vector per column.
+struct VelocityStream {
+  // Where the stream came from (a file name), for messages and provenance.
+  std::string source;
+  // Sample times on the log's own clock, seconds, strictly increasing.
+  std::vector<double> t_s;
+  // Estimated velocity in the body frame, m/s.
+  std::vector<double> vx_mps, vy_mps, vz_mps;
+  // Per-sample labels; empty when the input has no label column.
+  std::vector<int8_t> label;
+  // True velocity in the body frame, m/s; empty when absent.
+  std::vector<double> vx_true_mps, vy_true_mps, vz_true_mps;
+  // Name of the active injected fault per sample ("" if none); empty when the
+  // input has no fault column.
+  std::vector<std::string> fault;
+  // Further numeric columns, by name (for example covariance or NIS).
+  std::vector<std::string> extra_names;
+  std::vector<std::vector<double>> extra_columns;
+  // The '#' comment lines before the header, without the '#'.
+  std::vector<std::string> comments;
+
+  std::size_t size() const { return t_s.size(); }
+  bool has_label() const { return !label.empty(); }
+  bool has_truth() const { return !vx_true_mps.empty(); }
+  bool has_fault() const { return !fault.empty(); }
+  // Returns the extra column called `name`, or nullptr.
+  const std::vector<double>* FindExtra(std::string_view name) const;
+  // Appends one sample with no label, truth, fault or extras. Only valid on a
+  // stream without those columns.
+  void Append(double t_s_value, double vx, double vy, double vz);
+};
+
+// One parsed data row of a stream CSV. Views point into the parsed line and
+// into the parser and are valid until the next call to ParseLine.
+struct StreamRow {
+  double t_s = 0.0;
+  double v_mps[3] = {0.0, 0.0, 0.0};
+  int8_t label = kLabelUnknown;
+  double v_true_mps[3] = {0.0, 0.0, 0.0};
+  std::string_view fault;
+  // Values of the extra columns, in header order (NaN where empty).
+  const std::vector<double>* extras = nullptr;
+};
+
+// Parses a stream CSV one line at a time, for whole files and for live
+// streams alike. Allocates only when the header is parsed.
+class StreamCsvParser {
+ public:
+  enum class LineKind { kSkip, kHeader, kRow };
+
+  // `source_name` prefixes every error message (a file name or "<stdin>").
+  explicit StreamCsvParser(std::string source_name);
+
+  // Parses one line (without its newline; a trailing '\r' is ignored).
+  // `line_number` is 1-based and only used in messages. On success sets
+  // `kind`; for kRow fills `row`. On error returns a message naming the
+  // source, the line, the column and the value, and changes no state, so a
+  // live reader can report the line and go on with the next.
+  Status ParseLine(std::string_view line, std::size_t line_number,
+                   LineKind* kind, StreamRow* row);
+
+  bool has_header() const { return has_header_; }
+  bool has_label() const { return col_label_ >= 0; }
+  bool has_truth() const { return col_true_[0] >= 0; }
+  bool has_fault() const { return col_fault_ >= 0; }
+  const std::vector<std::string>& extra_names() const { return extra_names_; }
+  const std::vector<std::string>& comments() const { return comments_; }
+  const std::string& source_name() const { return source_name_; }
+  // Time of the last accepted row (for the strictly-increasing check).
+  double last_t_s() const { return last_t_s_; }
+
+ private:
+  Status ParseHeader(std::string_view line, std::size_t line_number);
+
+  std::string source_name_;
+  bool has_header_ = false;
+  int field_count_ = 0;
+  int col_t_ = -1;
+  int col_v_[3] = {-1, -1, -1};
+  int col_label_ = -1;
+  int col_true_[3] = {-1, -1, -1};
+  int col_fault_ = -1;
+  std::vector<std::string> names_;
+  // Column index -> index into extras (or -1).
+  std::vector<int> extra_of_column_;
+  std::vector<std::string> extra_names_;
+  std::vector<double> extras_;
+  std::vector<std::string_view> fields_;
+  std::vector<std::string> comments_;
+  bool has_last_t_ = false;
+  double last_t_s_ = 0.0;
+};
+
+// Parses a whole stream CSV held in memory.
+Status ParseStreamCsv(std::string_view text, const std::string& source_name,
+                      VelocityStream* stream);
+
+// Reads a stream CSV file. Errors name the file, line, column and value.
+Status ReadStreamCsv(const std::string& path, VelocityStream* stream);
+
+// Formats `stream` as CSV text with all its columns.
+std::string FormatStreamCsv(const VelocityStream& stream);
+
+// Writes `stream` to `path` atomically (a temporary file, then rename).
+Status WriteStreamCsv(const std::string& path, const VelocityStream& stream);
+
+// The median sample rate of `t_s` (1 / median interval), Hz; 0 if fewer than
+// two samples.
+double MedianSampleRateHz(const std::vector<double>& t_s);
+
+// A gap in the samples longer than 2.5 nominal sample periods (METHOD.md):
+// it resets the analysis window and is reported, never scored.
+struct Dropout {
+  std::size_t index;   // Index of the first sample after the gap.
+  double start_t_s;    // Time of the last sample before the gap.
+  double end_t_s;      // Time of the first sample after the gap.
+};
+
+// Returns the gaps of `t_s` longer than 2.5 / sample_rate_hz.
+std::vector<Dropout> FindDropouts(const std::vector<double>& t_s,
+                                  double sample_rate_hz);
+
+}  // namespace lostplot

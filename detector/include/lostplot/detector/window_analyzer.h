@@ -1,0 +1,187 @@
+// The streaming window analyzer: one sample at a time in, every hop a window
+// result out (METHOD.md, "Signal" and "PSD").
+//
+// Windows hold the last N = max(round(window_s fs), min_window_samples)
+// samples; after the first full window a result comes every
+// H = max(1, round(hop_s fs)) samples. Each result has the window's Welch PSD
+// of the velocity vector (the sum of the three axes' PSDs), its total power,
+// band metrics over a configurable band and the mean speed |v|.
+//
+// Samples are taken as uniformly spaced at fs. A gap longer than
+// max_gap_periods / fs resets the window (a dropout, never a failure); a
+// sample with a non-finite value or a time not after the previous one is
+// rejected and leaves the analyzer unchanged.
+//
+// Real-time contract: every buffer, the FFTW plan and the segment cache are
+// allocated in Create. Push allocates nothing, takes no lock, throws nothing
+// and does no I/O. An analyzer is not thread-safe; use one per stream.
+//
+// Segment reuse: consecutive windows share most of their Welch segments
+// (segments start at multiples of gcd(H, L - L/2) samples), so each
+// segment's periodogram is computed once and kept in a small cache. Two real
+// segments are transformed with one complex FFT (x + i y), which halves the
+// FFT work; the result equals the per-axis definition to rounding.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "lostplot/detector/band_metrics.h"
+#include "lostplot/detector/status.h"
+#include "lostplot/detector/stream.h"
+#include "lostplot/detector/welch.h"
+
+namespace lostplot {
+
+struct AnalyzerOptions {
+  // Nominal sample rate fs, Hz. Valid range (0, 1e5].
+  double sample_rate_hz = 0.0;
+  // Window length W, s (METHOD.md: 1 s). Valid range (0, 3600].
+  double window_s = 1.0;
+  // Hop H between results, s (METHOD.md: 0.1 s). Valid range (0, window].
+  double hop_s = 0.1;
+  // Welch segment length L, samples; 0 means floor(N / 2). Valid range
+  // [max(2, floor(N / 2)), N].
+  int segment_length = 0;
+  // The window grows to hold at least this many samples (METHOD.md: 20, so
+  // 10 Hz logs get a 2 s window). Valid range [4, 1e7].
+  int min_window_samples = 20;
+  // Band for the metrics in each result, Hz; a negative upper edge means
+  // fs / 2. Valid: 0 <= low <= high.
+  double band_low_hz = 0.0;
+  double band_high_hz = -1.0;
+  // A gap longer than this many nominal periods resets the window
+  // (METHOD.md: 2.5). Valid range [1.01, 1e6].
+  double max_gap_periods = 2.5;
+
+  // Returns an error naming the first invalid field.
+  Status Validate() const;
+  // Derived sizes (valid only after Validate succeeded).
+  int WindowSamples() const;      // N
+  int HopSamples() const;         // H
+  int SegmentLength() const;      // L
+  double WindowSeconds() const { return WindowSamples() / sample_rate_hz; }
+};
+
+// What one Push did.
+enum class PushEvent : uint8_t {
+  kNone = 0,   // Sample taken; no window completed.
+  kWindow,     // Sample taken and a window completed: see result().
+  kDropout,    // A gap preceded this sample: the window was reset and this
+               // sample starts a new one.
+  kRejected,   // Non-finite value or non-increasing time: sample dropped.
+};
+
+// One window's analysis. `psd` points into the analyzer and is valid until
+// the next Push.
+struct WindowResult {
+  double t_start_s = 0.0;   // Time of the window's first sample.
+  double t_end_s = 0.0;     // Time of the window's last sample.
+  double speed_mps = 0.0;   // Mean |v| over the window.
+  double total_power = 0.0; // Power over [0, fs/2], (m/s)^2.
+  BandMetrics band;         // Metrics over the configured band.
+  const double* psd = nullptr;  // bins values, (m/s)^2/Hz, sum of 3 axes.
+  int bins = 0;
+  double bin_width_hz = 0.0;
+  int segments = 0;         // M
+  // Index (0-based, counting every accepted sample) of the window's last
+  // sample.
+  std::int64_t end_index = 0;
+};
+
+class WindowAnalyzer {
+ public:
+  // Validates `options` and allocates everything the analyzer will use.
+  static Status Create(const AnalyzerOptions& options,
+                       std::unique_ptr<WindowAnalyzer>* analyzer);
+  ~WindowAnalyzer();
+  WindowAnalyzer(const WindowAnalyzer&) = delete;
+  WindowAnalyzer& operator=(const WindowAnalyzer&) = delete;
+
+  // Takes one sample: time (s) and body-frame velocity (m/s).
+  PushEvent Push(double t_s, double vx_mps, double vy_mps,
+                 double vz_mps) noexcept;
+
+  // The last completed window (after Push returned kWindow).
+  const WindowResult& result() const { return result_; }
+
+  // Forgets all samples (as after a dropout). Allocates nothing.
+  void Reset() noexcept;
+
+  const AnalyzerOptions& options() const { return options_; }
+  const WelchGeometry& geometry() const { return geometry_; }
+  int window_samples() const { return window_samples_; }
+  int hop_samples() const { return hop_samples_; }
+  // Samples since the last reset (saturates at N).
+  int fill() const;
+
+ private:
+  explicit WindowAnalyzer(const AnalyzerOptions& options);
+  void ComputeWindow() noexcept;
+  double* SlotPsd(int slot) { return slot_psd_.data() + slot * geometry_.bins; }
+
+  AnalyzerOptions options_;
+  WelchGeometry geometry_;
+  int window_samples_ = 0;  // N
+  int hop_samples_ = 0;     // H
+  int segments_ = 0;        // M
+  int position_step_ = 0;   // gcd(H, step): segment starts are multiples
+  int slots_ = 0;
+  double band_high_hz_ = 0.0;
+
+  // Mirrored rings (2 N values each): sample c sits at c % N and c % N + N.
+  std::vector<double> ring_t_, ring_x_, ring_y_, ring_z_, ring_speed_;
+  std::int64_t count_ = 0;        // Samples since reset.
+  std::int64_t accepted_ = 0;     // Samples accepted in all.
+  bool has_last_ = false;
+  double last_t_s_ = 0.0;
+  double max_gap_s_ = 0.0;
+
+  // Segment cache: tag = start position since reset (or -1), periodogram
+  // already scaled to a density.
+  std::vector<std::int64_t> slot_tag_;
+  std::vector<double> slot_psd_;
+  std::vector<int> missing_;
+
+  std::vector<double> window_;  // periodic Hann
+  std::vector<double> scale_;   // c_k / (fs U) per bin
+  void* fft_in_ = nullptr;      // fftw_complex[L]
+  void* fft_out_ = nullptr;     // fftw_complex[L]
+  void* plan_ = nullptr;        // fftw_plan, complex forward
+
+  std::vector<double> psd_;
+  WindowResult result_;
+};
+
+// A window of a whole-stream analysis.
+struct WindowRecord {
+  double t_start_s = 0.0;
+  double t_end_s = 0.0;
+  double speed_mps = 0.0;
+  double total_power = 0.0;
+  BandMetrics band;
+  std::int64_t end_index = 0;  // Index into the stream of the last sample.
+};
+
+// The windows of a whole stream, with their PSDs when asked for.
+struct StreamAnalysis {
+  std::vector<WindowRecord> windows;
+  // windows.size() x bins values, row-major, when keep_psd was set.
+  std::vector<double> psd;
+  int bins = 0;
+  double bin_width_hz = 0.0;
+  std::vector<Dropout> dropouts;
+  std::size_t rejected = 0;
+  const double* Psd(std::size_t window) const {
+    return psd.data() + window * bins;
+  }
+};
+
+// Runs a WindowAnalyzer over every sample of `stream`.
+Status AnalyzeStream(const VelocityStream& stream,
+                     const AnalyzerOptions& options, bool keep_psd,
+                     StreamAnalysis* analysis);
+
+}  // namespace lostplot

@@ -1,0 +1,338 @@
+#include "lostplot/detector/window_analyzer.h"
+
+#include <fftw3.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+#include <string>
+
+#include "lostplot/detector/fftw_lock.h"
+#include "lostplot/detector/number_format.h"
+
+namespace lostplot {
+
+Status AnalyzerOptions::Validate() const {
+  if (!(sample_rate_hz > 0.0 && sample_rate_hz <= 1e5)) {
+    return Status::Invalid("sample_rate_hz must be in (0, 100000], got " +
+                           FormatNumber(sample_rate_hz));
+  }
+  if (!(window_s > 0.0 && window_s <= 3600.0)) {
+    return Status::Invalid("window_s must be in (0, 3600], got " +
+                           FormatNumber(window_s));
+  }
+  if (!(hop_s > 0.0 && hop_s <= window_s)) {
+    return Status::Invalid("hop_s must be in (0, window_s], got " +
+                           FormatNumber(hop_s));
+  }
+  if (min_window_samples < 4 || min_window_samples > 10000000) {
+    return Status::Invalid("min_window_samples must be in [4, 1e7], got " +
+                           std::to_string(min_window_samples));
+  }
+  const double n = std::max(std::round(window_s * sample_rate_hz),
+                            static_cast<double>(min_window_samples));
+  if (n > 1e7) {
+    return Status::Invalid("the window holds " + FormatNumber(n) +
+                           " samples; at most 1e7 are allowed");
+  }
+  const int window = static_cast<int>(n);
+  if (segment_length != 0 &&
+      (segment_length < std::max(2, window / 2) || segment_length > window)) {
+    return Status::Invalid("segment_length must be 0 (N/2) or in [" +
+                           std::to_string(std::max(2, window / 2)) + ", " +
+                           std::to_string(window) + "] for a window of " +
+                           std::to_string(window) + " samples, got " +
+                           std::to_string(segment_length));
+  }
+  if (!(band_low_hz >= 0.0) ||
+      (band_high_hz >= 0.0 && band_high_hz < band_low_hz)) {
+    return Status::Invalid("band must satisfy 0 <= band_low_hz <= band_high_hz");
+  }
+  if (!(max_gap_periods >= 1.01 && max_gap_periods <= 1e6)) {
+    return Status::Invalid("max_gap_periods must be in [1.01, 1e6], got " +
+                           FormatNumber(max_gap_periods));
+  }
+  return Status::Ok();
+}
+
+int AnalyzerOptions::WindowSamples() const {
+  return static_cast<int>(std::max(std::round(window_s * sample_rate_hz),
+                                   static_cast<double>(min_window_samples)));
+}
+
+int AnalyzerOptions::HopSamples() const {
+  return std::max(1, static_cast<int>(std::round(hop_s * sample_rate_hz)));
+}
+
+int AnalyzerOptions::SegmentLength() const {
+  return segment_length != 0 ? segment_length
+                             : std::max(2, WindowSamples() / 2);
+}
+
+Status WindowAnalyzer::Create(const AnalyzerOptions& options,
+                              std::unique_ptr<WindowAnalyzer>* analyzer) {
+  Status status = options.Validate();
+  if (!status.ok()) return status;
+  analyzer->reset(new WindowAnalyzer(options));
+  return Status::Ok();
+}
+
+WindowAnalyzer::WindowAnalyzer(const AnalyzerOptions& options)
+    : options_(options),
+      geometry_(WelchOptions{options.sample_rate_hz, options.SegmentLength()}),
+      window_samples_(options.WindowSamples()),
+      hop_samples_(options.HopSamples()) {
+  const int length = geometry_.segment_length;
+  segments_ = geometry_.SegmentCount(window_samples_);
+  position_step_ = std::gcd(hop_samples_, geometry_.step);
+  // Live segment starts lie within N samples of each other, so N/g + 1
+  // slots never collide.
+  slots_ = window_samples_ / position_step_ + 1;
+  band_high_hz_ = options.band_high_hz < 0.0 ? options.sample_rate_hz / 2.0
+                                             : options.band_high_hz;
+  max_gap_s_ = options.max_gap_periods / options.sample_rate_hz;
+
+  const std::size_t ring = 2 * static_cast<std::size_t>(window_samples_);
+  for (auto* r : {&ring_t_, &ring_x_, &ring_y_, &ring_z_, &ring_speed_}) {
+    r->assign(ring, 0.0);
+  }
+  slot_tag_.assign(slots_, -1);
+  slot_psd_.assign(static_cast<std::size_t>(slots_) * geometry_.bins, 0.0);
+  missing_.assign(segments_, 0);
+  psd_.assign(geometry_.bins, 0.0);
+
+  // Window and density scaling (METHOD.md: c_k / (fs U)).
+  window_ = PeriodicHann(length);
+  double window_power = 0.0;
+  for (double w : window_) window_power += w * w;
+  scale_.resize(geometry_.bins);
+  for (int k = 0; k < geometry_.bins; ++k) {
+    const bool single = k == 0 || (length % 2 == 0 && k == length / 2);
+    scale_[k] = (single ? 1.0 : 2.0) /
+                (options.sample_rate_hz * window_power);
+  }
+
+  fft_in_ = fftw_alloc_complex(length);
+  fft_out_ = fftw_alloc_complex(length);
+  std::lock_guard<std::mutex> lock(FftwPlannerMutex());
+  plan_ = fftw_plan_dft_1d(length, static_cast<fftw_complex*>(fft_in_),
+                           static_cast<fftw_complex*>(fft_out_), FFTW_FORWARD,
+                           FFTW_ESTIMATE);
+}
+
+WindowAnalyzer::~WindowAnalyzer() {
+  {
+    std::lock_guard<std::mutex> lock(FftwPlannerMutex());
+    fftw_destroy_plan(static_cast<fftw_plan>(plan_));
+  }
+  fftw_free(fft_in_);
+  fftw_free(fft_out_);
+}
+
+int WindowAnalyzer::fill() const {
+  return static_cast<int>(std::min<std::int64_t>(count_, window_samples_));
+}
+
+void WindowAnalyzer::Reset() noexcept {
+  count_ = 0;
+  has_last_ = false;
+  std::fill(slot_tag_.begin(), slot_tag_.end(), -1);
+}
+
+PushEvent WindowAnalyzer::Push(double t_s, double vx_mps, double vy_mps,
+                               double vz_mps) noexcept {
+  if (!std::isfinite(t_s) || !std::isfinite(vx_mps) ||
+      !std::isfinite(vy_mps) || !std::isfinite(vz_mps) ||
+      (has_last_ && !(t_s > last_t_s_))) {
+    return PushEvent::kRejected;
+  }
+  PushEvent event = PushEvent::kNone;
+  // A gap resets the window (METHOD.md: a dropout, not a failure).
+  if (has_last_ && t_s - last_t_s_ > max_gap_s_) {
+    count_ = 0;
+    std::fill(slot_tag_.begin(), slot_tag_.end(), -1);
+    event = PushEvent::kDropout;
+  }
+  has_last_ = true;
+  last_t_s_ = t_s;
+  // Store the sample twice so that any N consecutive samples are contiguous.
+  const std::size_t n = static_cast<std::size_t>(window_samples_);
+  const std::size_t at = static_cast<std::size_t>(count_ % window_samples_);
+  const double speed = std::sqrt(vx_mps * vx_mps + vy_mps * vy_mps +
+                                 vz_mps * vz_mps);
+  ring_t_[at] = ring_t_[at + n] = t_s;
+  ring_x_[at] = ring_x_[at + n] = vx_mps;
+  ring_y_[at] = ring_y_[at + n] = vy_mps;
+  ring_z_[at] = ring_z_[at + n] = vz_mps;
+  ring_speed_[at] = ring_speed_[at + n] = speed;
+  ++count_;
+  ++accepted_;
+  // A window completes at N samples and every H samples after that.
+  if (count_ >= window_samples_ &&
+      (count_ - window_samples_) % hop_samples_ == 0) {
+    ComputeWindow();
+    return PushEvent::kWindow;
+  }
+  return event;
+}
+
+void WindowAnalyzer::ComputeWindow() noexcept {
+  const int length = geometry_.segment_length;
+  const int bins = geometry_.bins;
+  const std::int64_t start = count_ - window_samples_;
+  const std::size_t base = static_cast<std::size_t>(start % window_samples_);
+  auto* in = static_cast<fftw_complex*>(fft_in_);
+  auto* out = static_cast<fftw_complex*>(fft_out_);
+  const fftw_plan plan = static_cast<fftw_plan>(plan_);
+
+  // Find the segments whose periodograms are not cached yet.
+  int missing = 0;
+  for (int j = 0; j < segments_; ++j) {
+    const std::int64_t position = start + static_cast<std::int64_t>(j) *
+                                              geometry_.step;
+    const int slot = static_cast<int>((position / position_step_) % slots_);
+    if (slot_tag_[slot] != position) missing_[missing++] = j;
+  }
+  auto segment_mean = [&](const double* x) {
+    double sum = 0.0;
+    for (int i = 0; i < length; ++i) sum += x[i];
+    return sum / length;
+  };
+  auto slot_of = [&](int j) {
+    const std::int64_t position = start + static_cast<std::int64_t>(j) *
+                                              geometry_.step;
+    return static_cast<int>((position / position_step_) % slots_);
+  };
+  // x and y of each missing segment in one complex FFT:
+  // |X_k|^2 + |Y_k|^2 = (|Z_k|^2 + |Z_{L-k}|^2) / 2 for Z = FFT(x + i y).
+  for (int m = 0; m < missing; ++m) {
+    const std::size_t offset = base + static_cast<std::size_t>(missing_[m]) *
+                                          geometry_.step;
+    const double* x = ring_x_.data() + offset;
+    const double* y = ring_y_.data() + offset;
+    const double mean_x = segment_mean(x), mean_y = segment_mean(y);
+    for (int i = 0; i < length; ++i) {
+      in[i][0] = (x[i] - mean_x) * window_[i];
+      in[i][1] = (y[i] - mean_y) * window_[i];
+    }
+    fftw_execute_dft(plan, in, out);
+    double* slot = SlotPsd(slot_of(missing_[m]));
+    for (int k = 0; k < bins; ++k) {
+      const int r = k == 0 ? 0 : length - k;
+      slot[k] = 0.5 * (out[k][0] * out[k][0] + out[k][1] * out[k][1] +
+                       out[r][0] * out[r][0] + out[r][1] * out[r][1]);
+    }
+  }
+  // z of two missing segments a and b in one complex FFT:
+  // A_k = (Z_k + conj Z_{L-k}) / 2, B_k = (Z_k - conj Z_{L-k}) / 2i.
+  for (int m = 0; m < missing; m += 2) {
+    const bool pair = m + 1 < missing;
+    const double* a = ring_z_.data() + base +
+                      static_cast<std::size_t>(missing_[m]) * geometry_.step;
+    const double mean_a = segment_mean(a);
+    if (pair) {
+      const double* b = ring_z_.data() + base +
+                        static_cast<std::size_t>(missing_[m + 1]) *
+                            geometry_.step;
+      const double mean_b = segment_mean(b);
+      for (int i = 0; i < length; ++i) {
+        in[i][0] = (a[i] - mean_a) * window_[i];
+        in[i][1] = (b[i] - mean_b) * window_[i];
+      }
+    } else {
+      for (int i = 0; i < length; ++i) {
+        in[i][0] = (a[i] - mean_a) * window_[i];
+        in[i][1] = 0.0;
+      }
+    }
+    fftw_execute_dft(plan, in, out);
+    double* slot_a = SlotPsd(slot_of(missing_[m]));
+    double* slot_b = pair ? SlotPsd(slot_of(missing_[m + 1])) : nullptr;
+    for (int k = 0; k < bins; ++k) {
+      const int r = k == 0 ? 0 : length - k;
+      const double sr = out[k][0] + out[r][0], di = out[k][1] - out[r][1];
+      slot_a[k] = scale_[k] * (slot_a[k] + 0.25 * (sr * sr + di * di));
+      if (pair) {
+        const double si = out[k][1] + out[r][1], dr = out[k][0] - out[r][0];
+        slot_b[k] = scale_[k] * (slot_b[k] + 0.25 * (si * si + dr * dr));
+      }
+    }
+  }
+  for (int m = 0; m < missing; ++m) {
+    const std::int64_t position =
+        start + static_cast<std::int64_t>(missing_[m]) * geometry_.step;
+    slot_tag_[slot_of(missing_[m])] = position;
+  }
+  // Welch average over the window's segments.
+  std::memcpy(psd_.data(), SlotPsd(slot_of(0)), sizeof(double) * bins);
+  for (int j = 1; j < segments_; ++j) {
+    const double* slot = SlotPsd(slot_of(j));
+    for (int k = 0; k < bins; ++k) psd_[k] += slot[k];
+  }
+  const double inverse_segments = 1.0 / segments_;
+  double total = 0.0;
+  for (int k = 0; k < bins; ++k) {
+    psd_[k] *= inverse_segments;
+    total += psd_[k];
+  }
+  // Mean speed, summed afresh so that no rounding accumulates over a flight.
+  const double* speed = ring_speed_.data() + base;
+  double speed_sum = 0.0;
+  for (int i = 0; i < window_samples_; ++i) speed_sum += speed[i];
+
+  result_.t_start_s = ring_t_[base];
+  result_.t_end_s = last_t_s_;
+  result_.speed_mps = speed_sum / window_samples_;
+  result_.total_power = total * geometry_.bin_width_hz;
+  result_.band = ComputeBandMetrics(psd_.data(), bins, geometry_.bin_width_hz,
+                                    options_.band_low_hz, band_high_hz_);
+  result_.psd = psd_.data();
+  result_.bins = bins;
+  result_.bin_width_hz = geometry_.bin_width_hz;
+  result_.segments = segments_;
+  result_.end_index = accepted_ - 1;
+}
+
+Status AnalyzeStream(const VelocityStream& stream,
+                     const AnalyzerOptions& options, bool keep_psd,
+                     StreamAnalysis* analysis) {
+  std::unique_ptr<WindowAnalyzer> analyzer;
+  Status status = WindowAnalyzer::Create(options, &analyzer);
+  if (!status.ok()) return status;
+  StreamAnalysis out;
+  out.bins = analyzer->geometry().bins;
+  out.bin_width_hz = analyzer->geometry().bin_width_hz;
+  const std::size_t expected =
+      stream.size() / analyzer->hop_samples() + 1;
+  out.windows.reserve(expected);
+  if (keep_psd) out.psd.reserve(expected * out.bins);
+  std::int64_t index_offset = 0;  // stream index = accepted index + rejected
+  for (std::size_t i = 0; i < stream.size(); ++i) {
+    const PushEvent event = analyzer->Push(stream.t_s[i], stream.vx_mps[i],
+                                           stream.vy_mps[i], stream.vz_mps[i]);
+    if (event == PushEvent::kRejected) {
+      ++out.rejected;
+      ++index_offset;
+      continue;
+    }
+    if (event == PushEvent::kDropout) {
+      out.dropouts.push_back({i, stream.t_s[i - 1], stream.t_s[i]});
+    }
+    if (event != PushEvent::kWindow) continue;
+    const WindowResult& r = analyzer->result();
+    WindowRecord record;
+    record.t_start_s = r.t_start_s;
+    record.t_end_s = r.t_end_s;
+    record.speed_mps = r.speed_mps;
+    record.total_power = r.total_power;
+    record.band = r.band;
+    record.end_index = r.end_index + index_offset;
+    out.windows.push_back(record);
+    if (keep_psd) out.psd.insert(out.psd.end(), r.psd, r.psd + r.bins);
+  }
+  *analysis = std::move(out);
+  return Status::Ok();
+}
+
+}  // namespace lostplot

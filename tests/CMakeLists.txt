@@ -1,0 +1,35 @@
+# GoogleTest suites, mirroring the parts. Each part's folder has its own
+# CMakeLists.txt that calls lostplot_add_test().
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Where tests find their data: the repository's small test data, the
+# lostplot executable, and the real third-party logs in ../shared/data
+# (tests skip with a visible message when that folder is absent).
+set(LOSTPLOT_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
+get_filename_component(LOSTPLOT_SHARED_DATA_DIR
+  ${PROJECT_SOURCE_DIR}/../shared/data ABSOLUTE)
+
+# lostplot_add_test(NAME SOURCES a.cc b.cc LIBS lib... [LABELS l...])
+function(lostplot_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest
+    GTest::gtest_main lostplot_warnings)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+    ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE
+    LOSTPLOT_TEST_DATA_DIR="${LOSTPLOT_TEST_DATA_DIR}"
+    LOSTPLOT_SHARED_DATA_DIR="${LOSTPLOT_SHARED_DATA_DIR}"
+    LOSTPLOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    LOSTPLOT_EXE="$<TARGET_FILE:lostplot>")
+  add_dependencies(${name} lostplot)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS "${T_LABELS}")
+endfunction()
+
+foreach(part detector calib sim apps readers service)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
+    add_subdirectory(${part})
+  endif()
+endforeach()
