@@ -10,11 +10,26 @@ set(LOSTPLOT_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 get_filename_component(LOSTPLOT_SHARED_DATA_DIR
   ${PROJECT_SOURCE_DIR}/../shared/data ABSOLUTE)
 
+# Helpers shared by every suite (tests/test_util.h).
+add_library(lostplot_test_util STATIC test_util.cc)
+target_link_libraries(lostplot_test_util PUBLIC GTest::gtest)
+target_include_directories(lostplot_test_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(lostplot_test_util PRIVATE
+  LOSTPLOT_TEST_DATA_DIR="${LOSTPLOT_TEST_DATA_DIR}"
+  LOSTPLOT_SHARED_DATA_DIR="${LOSTPLOT_SHARED_DATA_DIR}"
+  LOSTPLOT_EXE="$<TARGET_FILE:lostplot>")
+
+# Counting operator new, for the no-allocation tests (tests/alloc_counter.h).
+# Not with the sanitizers, which replace operator new themselves.
+add_library(lostplot_alloc_counter STATIC alloc_counter.cc)
+target_compile_options(lostplot_alloc_counter PRIVATE -Wno-mismatched-new-delete)
+target_include_directories(lostplot_alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
 # lostplot_add_test(NAME SOURCES a.cc b.cc LIBS lib... [LABELS l...])
 function(lostplot_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest
+  target_link_libraries(${name} PRIVATE ${T_LIBS} lostplot_test_util GTest::gtest
     GTest::gtest_main lostplot_warnings)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
     ${PROJECT_SOURCE_DIR}/tests)

@@ -109,6 +109,8 @@ Status StreamCsvParser::ParseHeader(std::string_view line,
                          "truth columns must come as all of "
                          "vx_true,vy_true,vz_true or none");
   }
+  const int col_label = find("label");
+  const int col_fault = find("fault");
   // Commit the header.
   names_ = std::move(names);
   field_count_ = static_cast<int>(names_.size());
@@ -117,8 +119,8 @@ Status StreamCsvParser::ParseHeader(std::string_view line,
     col_v_[a] = col_v[a];
     col_true_[a] = col_true[a];
   }
-  col_label_ = find("label");
-  col_fault_ = find("fault");
+  col_label_ = col_label;
+  col_fault_ = col_fault;
   extra_of_column_.assign(names_.size(), -1);
   extra_names_.clear();
   for (int i = 0; i < field_count_; ++i) {

@@ -11,7 +11,37 @@
 #include "lostplot/detector/fftw_lock.h"
 #include "lostplot/detector/number_format.h"
 
+// The hot kernels are built twice, for the x86-64 baseline and for AVX2,
+// and the loader picks the one the processor runs (GCC function
+// multiversioning). Floating-point contraction stays off (ISO C++ mode), so
+// both clones give the same numbers.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && \
+    !defined(LOSTPLOT_NO_CLONES)
+#define LOSTPLOT_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define LOSTPLOT_VECTOR_CLONES
+#endif
+
 namespace lostplot {
+namespace {
+
+// Sum with four independent accumulators: not bound by the latency of one
+// chain of additions (the order of additions is fixed, so results are
+// reproducible).
+double Sum(const double* x, int n) {
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    s0 += x[i];
+    s1 += x[i + 1];
+    s2 += x[i + 2];
+    s3 += x[i + 3];
+  }
+  for (; i < n; ++i) s0 += x[i];
+  return (s0 + s1) + (s2 + s3);
+}
+
+}  // namespace
 
 Status AnalyzerOptions::Validate() const {
   if (!(sample_rate_hz > 0.0 && sample_rate_hz <= 1e5)) {
@@ -92,12 +122,16 @@ WindowAnalyzer::WindowAnalyzer(const AnalyzerOptions& options)
   band_high_hz_ = options.band_high_hz < 0.0 ? options.sample_rate_hz / 2.0
                                              : options.band_high_hz;
   max_gap_s_ = options.max_gap_periods / options.sample_rate_hz;
+  until_window_ = window_samples_;
 
   const std::size_t ring = 2 * static_cast<std::size_t>(window_samples_);
   for (auto* r : {&ring_t_, &ring_x_, &ring_y_, &ring_z_, &ring_speed_}) {
     r->assign(ring, 0.0);
   }
   slot_tag_.assign(slots_, -1);
+  segment_slot_.assign(segments_, 0);
+  hop_slots_ = hop_samples_ / position_step_;
+  step_slots_ = geometry_.step / position_step_;
   slot_psd_.assign(static_cast<std::size_t>(slots_) * geometry_.bins, 0.0);
   missing_.assign(segments_, 0);
   psd_.assign(geometry_.bins, 0.0);
@@ -136,6 +170,8 @@ int WindowAnalyzer::fill() const {
 
 void WindowAnalyzer::Reset() noexcept {
   count_ = 0;
+  ring_at_ = 0;
+  until_window_ = window_samples_;
   has_last_ = false;
   std::fill(slot_tag_.begin(), slot_tag_.end(), -1);
 }
@@ -151,6 +187,9 @@ PushEvent WindowAnalyzer::Push(double t_s, double vx_mps, double vy_mps,
   // A gap resets the window (METHOD.md: a dropout, not a failure).
   if (has_last_ && t_s - last_t_s_ > max_gap_s_) {
     count_ = 0;
+    ring_at_ = 0;
+    until_window_ = window_samples_;
+    window_slot_ = 0;
     std::fill(slot_tag_.begin(), slot_tag_.end(), -1);
     event = PushEvent::kDropout;
   }
@@ -158,7 +197,7 @@ PushEvent WindowAnalyzer::Push(double t_s, double vx_mps, double vy_mps,
   last_t_s_ = t_s;
   // Store the sample twice so that any N consecutive samples are contiguous.
   const std::size_t n = static_cast<std::size_t>(window_samples_);
-  const std::size_t at = static_cast<std::size_t>(count_ % window_samples_);
+  const std::size_t at = static_cast<std::size_t>(ring_at_);
   const double speed = std::sqrt(vx_mps * vx_mps + vy_mps * vy_mps +
                                  vz_mps * vz_mps);
   ring_t_[at] = ring_t_[at + n] = t_s;
@@ -168,42 +207,41 @@ PushEvent WindowAnalyzer::Push(double t_s, double vx_mps, double vy_mps,
   ring_speed_[at] = ring_speed_[at + n] = speed;
   ++count_;
   ++accepted_;
+  if (++ring_at_ == window_samples_) ring_at_ = 0;
   // A window completes at N samples and every H samples after that.
-  if (count_ >= window_samples_ &&
-      (count_ - window_samples_) % hop_samples_ == 0) {
+  if (--until_window_ == 0) {
+    until_window_ = hop_samples_;
     ComputeWindow();
     return PushEvent::kWindow;
   }
   return event;
 }
 
-void WindowAnalyzer::ComputeWindow() noexcept {
+LOSTPLOT_VECTOR_CLONES void WindowAnalyzer::ComputeWindow() noexcept {
   const int length = geometry_.segment_length;
   const int bins = geometry_.bins;
   const std::int64_t start = count_ - window_samples_;
-  const std::size_t base = static_cast<std::size_t>(start % window_samples_);
+  // The window starts where the ring will write next (count_ % N).
+  const std::size_t base = static_cast<std::size_t>(ring_at_);
   auto* in = static_cast<fftw_complex*>(fft_in_);
   auto* out = static_cast<fftw_complex*>(fft_out_);
   const fftw_plan plan = static_cast<fftw_plan>(plan_);
 
-  // Find the segments whose periodograms are not cached yet.
+  // Slots of this window's segments (slot = (position / g) % slots, kept
+  // incrementally), and the segments whose periodograms are not cached.
   int missing = 0;
   for (int j = 0; j < segments_; ++j) {
+    int slot = window_slot_ + j * step_slots_;
+    if (slot >= slots_) slot -= slots_;
+    segment_slot_[j] = slot;
     const std::int64_t position = start + static_cast<std::int64_t>(j) *
                                               geometry_.step;
-    const int slot = static_cast<int>((position / position_step_) % slots_);
     if (slot_tag_[slot] != position) missing_[missing++] = j;
   }
-  auto segment_mean = [&](const double* x) {
-    double sum = 0.0;
-    for (int i = 0; i < length; ++i) sum += x[i];
-    return sum / length;
-  };
-  auto slot_of = [&](int j) {
-    const std::int64_t position = start + static_cast<std::int64_t>(j) *
-                                              geometry_.step;
-    return static_cast<int>((position / position_step_) % slots_);
-  };
+  window_slot_ += hop_slots_;
+  if (window_slot_ >= slots_) window_slot_ -= slots_;
+  auto slot_of = [&](int j) { return segment_slot_[j]; };
+  auto segment_mean = [&](const double* x) { return Sum(x, length) / length; };
   // x and y of each missing segment in one complex FFT:
   // |X_k|^2 + |Y_k|^2 = (|Z_k|^2 + |Z_{L-k}|^2) / 2 for Z = FFT(x + i y).
   for (int m = 0; m < missing; ++m) {
@@ -277,16 +315,17 @@ void WindowAnalyzer::ComputeWindow() noexcept {
     total += psd_[k];
   }
   // Mean speed, summed afresh so that no rounding accumulates over a flight.
-  const double* speed = ring_speed_.data() + base;
-  double speed_sum = 0.0;
-  for (int i = 0; i < window_samples_; ++i) speed_sum += speed[i];
+  const double speed_sum = Sum(ring_speed_.data() + base, window_samples_);
 
   result_.t_start_s = ring_t_[base];
   result_.t_end_s = last_t_s_;
   result_.speed_mps = speed_sum / window_samples_;
   result_.total_power = total * geometry_.bin_width_hz;
-  result_.band = ComputeBandMetrics(psd_.data(), bins, geometry_.bin_width_hz,
-                                    options_.band_low_hz, band_high_hz_);
+  if (options_.compute_band_metrics) {
+    result_.band = ComputeBandMetrics(psd_.data(), bins,
+                                      geometry_.bin_width_hz,
+                                      options_.band_low_hz, band_high_hz_);
+  }
   result_.psd = psd_.data();
   result_.bins = bins;
   result_.bin_width_hz = geometry_.bin_width_hz;

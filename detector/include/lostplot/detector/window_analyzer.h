@@ -52,6 +52,10 @@ struct AnalyzerOptions {
   // fs / 2. Valid: 0 <= low <= high.
   double band_low_hz = 0.0;
   double band_high_hz = -1.0;
+  // Whether each result carries band metrics over [band_low_hz,
+  // band_high_hz] (centroid, bandwidth and entropy cost about as much as
+  // the PSD itself; the detector and calibration need only the PSD).
+  bool compute_band_metrics = true;
   // A gap longer than this many nominal periods resets the window
   // (METHOD.md: 2.5). Valid range [1.01, 1e6].
   double max_gap_periods = 2.5;
@@ -81,7 +85,8 @@ struct WindowResult {
   double t_end_s = 0.0;     // Time of the window's last sample.
   double speed_mps = 0.0;   // Mean |v| over the window.
   double total_power = 0.0; // Power over [0, fs/2], (m/s)^2.
-  BandMetrics band;         // Metrics over the configured band.
+  BandMetrics band;         // Metrics over the configured band (zeros
+                            // unless compute_band_metrics).
   const double* psd = nullptr;  // bins values, (m/s)^2/Hz, sum of 3 axes.
   int bins = 0;
   double bin_width_hz = 0.0;
@@ -134,6 +139,8 @@ class WindowAnalyzer {
   // Mirrored rings (2 N values each): sample c sits at c % N and c % N + N.
   std::vector<double> ring_t_, ring_x_, ring_y_, ring_z_, ring_speed_;
   std::int64_t count_ = 0;        // Samples since reset.
+  int ring_at_ = 0;               // count_ % N, kept without division.
+  int until_window_ = 0;          // Samples still needed for the next window.
   std::int64_t accepted_ = 0;     // Samples accepted in all.
   bool has_last_ = false;
   double last_t_s_ = 0.0;
@@ -144,6 +151,10 @@ class WindowAnalyzer {
   std::vector<std::int64_t> slot_tag_;
   std::vector<double> slot_psd_;
   std::vector<int> missing_;
+  std::vector<int> segment_slot_;  // slot of each segment of this window
+  int window_slot_ = 0;   // Slot of the next window's first segment.
+  int hop_slots_ = 0;     // H / g
+  int step_slots_ = 0;    // (L - L/2) / g
 
   std::vector<double> window_;  // periodic Hann
   std::vector<double> scale_;   // c_k / (fs U) per bin

@@ -1,0 +1,223 @@
+// The detector config: the contract between calibration and detection.
+//
+// A config says how windows are made (sample rate, window, hop, Welch
+// segment length), how window speeds are binned, which cut-off rule and
+// threshold rule calibration used, and the learned per-bin table (cut-off
+// frequency, optional per-bin threshold, how many healthy windows the bin
+// had, whether its values were extrapolated). It also records where it came
+// from (input files with SHA-256, window counts, tool version, date).
+//
+// The YAML form (schema version kDetectorConfigSchemaVersion) is read and
+// written by LoadDetectorConfig / FormatDetectorConfig; configs/detector/
+// example.yaml documents every key. Loading rejects unknown keys, wrong
+// types, out-of-range values and unknown schema versions with a message that
+// names the key.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "lostplot/detector/status.h"
+#include "lostplot/detector/window_analyzer.h"
+
+namespace lostplot {
+
+// The schema version this library reads and writes.
+inline constexpr int kDetectorConfigSchemaVersion = 1;
+
+// How a bin's cut-off frequency f_co was chosen (METHOD.md, "Calibration").
+enum class CutoffRule : uint8_t {
+  kRelative,  // Lowest f_k whose median tail power <= fraction * median total.
+  kAbsolute,  // Lowest f_k whose median tail power <= power_m2_s2.
+  kFixed,     // One f_co for every bin.
+};
+
+// How the threshold was chosen.
+enum class ThresholdRule : uint8_t {
+  kPooled,  // One threshold: the (1 - fp_rate) quantile of all healthy scores.
+  kPerBin,  // Per-bin quantiles where a bin has enough windows, else pooled.
+};
+
+// What a bin with too few healthy windows takes (METHOD.md fallback).
+enum class FallbackMethod : uint8_t {
+  kNearestBelow,  // The nearest populated bin below (else the lowest one).
+  kSpeedModel,    // The fitted monotone speed model (calib --speed-model).
+};
+
+// Where a bin's values came from.
+enum class BinSource : uint8_t {
+  kMeasured,      // From the bin's own healthy windows.
+  kNearestBelow,  // Copied from the nearest populated bin below.
+  kNearestAbove,  // No populated bin below: copied from the lowest one.
+  kSpeedModel,    // Evaluated from the fitted speed model.
+};
+
+const char* CutoffRuleName(CutoffRule rule);
+const char* ThresholdRuleName(ThresholdRule rule);
+const char* FallbackMethodName(FallbackMethod method);
+const char* BinSourceName(BinSource source);
+
+// The cut-off rule and its parameters.
+struct CutoffSpec {
+  CutoffRule rule = CutoffRule::kRelative;
+  // Relative rule: tail fraction of the median total power. Range (0, 1).
+  double fraction = 0.005;
+  // Absolute rule: median tail power limit, (m/s)^2. Range (0, 1e6].
+  double power_m2_s2 = 1e-5;
+  // Fixed rule: the cut-off, Hz. Range [0, fs / 2].
+  double fixed_hz = 0.0;
+};
+
+// One speed bin b, covering window speeds [speed_min_mps, speed_max_mps).
+struct SpeedBin {
+  double speed_min_mps = 0.0;
+  double speed_max_mps = 0.0;
+  // Healthy calibration windows whose speed fell in the bin. >= 0.
+  std::int64_t healthy_windows = 0;
+  // Cut-off frequency f_co, Hz. Range [0, fs / 2].
+  double cutoff_hz = 0.0;
+  // Per-bin threshold, (m/s)^2; NaN when the bin uses the global threshold.
+  double threshold_m2_s2 = 0.0;
+  // True when the bin's cut-off or threshold did not come from enough of its
+  // own healthy windows (fallback or speed model).
+  bool extrapolated = false;
+  BinSource cutoff_source = BinSource::kMeasured;
+};
+
+// A smooth monotone non-decreasing curve of speed:
+//   y(s) = offset + sum_j increments[j] * sigmoid((s - knots_mps[j]) / width_mps)
+// with increments >= 0. Used for the cut-off (Hz) and for log10 of the
+// threshold.
+struct MonotoneCurve {
+  double offset = 0.0;
+  double width_mps = 0.0;
+  std::vector<double> knots_mps;
+  std::vector<double> increments;
+
+  // Evaluates the curve at `speed_mps`. Allocates nothing.
+  double Evaluate(double speed_mps) const;
+};
+
+// The fitted speed model (present only when calibration used --speed-model).
+struct SpeedModel {
+  bool present = false;
+  MonotoneCurve cutoff_hz;
+  MonotoneCurve log10_threshold;
+  // Bins the fit used (populated bins), and its weighted RMS residuals.
+  int fitted_bins = 0;
+  double cutoff_rms_hz = 0.0;
+  double log10_threshold_rms = 0.0;
+};
+
+// Optional k-of-n debouncing: a decision is flagged when at least k of the
+// last n scored windows exceeded their threshold. k = n = 1 (the default) is
+// off and reproduces the paper.
+struct DebounceSpec {
+  int k = 1;  // Range [1, n].
+  int n = 1;  // Range [1, 1000].
+};
+
+// Where one calibration input came from.
+struct InputProvenance {
+  std::string path;
+  std::string sha256;  // 64 lower-case hex digits, or "" when unknown.
+  std::int64_t samples = 0;
+  std::int64_t windows = 0;
+  std::int64_t healthy_windows = 0;
+  std::int64_t excluded_faulty_windows = 0;
+};
+
+struct Provenance {
+  std::string tool_version;
+  std::string created_utc;  // ISO 8601, for example 2026-01-31T12:00:00Z.
+  std::vector<InputProvenance> inputs;
+  std::int64_t windows = 0;
+  std::int64_t healthy_windows = 0;
+  std::int64_t excluded_faulty_windows = 0;
+  // Fraction of the healthy calibration windows the config flags. [0, 1].
+  double calibration_flagged_fraction = 0.0;
+};
+
+struct DetectorConfig {
+  int schema_version = kDetectorConfigSchemaVersion;
+  // The estimator the config was learned for (free text, may be empty).
+  std::string estimator;
+
+  // Signal (METHOD.md, "Signal"). Sample rate fs, Hz, range (0, 1e5].
+  double sample_rate_hz = 0.0;
+  // Window W actually used, s, range (0, 3600]; the analyzer's N is
+  // max(round(W fs), min_window_samples).
+  double window_s = 1.0;
+  // Hop H, s, range (0, window_s].
+  double hop_s = 0.1;
+  // Welch segment length L, samples, range [floor(N / 2), N].
+  int segment_length = 0;
+  // Smallest window, samples, range [4, 1e7].
+  int min_window_samples = 20;
+  // A gap longer than this many periods resets the window, range [1.01, 1e6].
+  double max_gap_periods = 2.5;
+
+  // Speed bins of this width, m/s, range (0, 100].
+  double bin_width_mps = 0.1;
+  CutoffSpec cutoff;
+  ThresholdRule threshold_rule = ThresholdRule::kPooled;
+  // Nominal healthy false-positive fraction, range (0, 0.5].
+  double fp_rate = 0.015;
+  // The global threshold on the score, (m/s)^2, range [0, 1e12].
+  double threshold_m2_s2 = 0.0;
+  // A per-bin threshold is used only where a bin has at least this many
+  // healthy windows, range [1, 1e9].
+  std::int64_t min_threshold_windows = 200;
+  // Bins with fewer healthy windows than this take the fallback, range
+  // [1, 1e9].
+  std::int64_t min_bin_windows = 20;
+  FallbackMethod fallback = FallbackMethod::kNearestBelow;
+  // The table: bin b covers [b w, (b + 1) w); window speeds beyond the last
+  // bin use the last bin and are reported as extrapolated. At least one bin.
+  std::vector<SpeedBin> bins;
+  SpeedModel speed_model;
+  DebounceSpec debounce;
+  Provenance provenance;
+
+  // Checks every field and the table (contiguous bins from 0 of width
+  // bin_width_mps, cut-offs within [0, fs / 2]); the message names the key.
+  Status Validate() const;
+  // The window analyzer options this config describes.
+  AnalyzerOptions ToAnalyzerOptions() const;
+  // Index of the bin for a window speed, clamped to [0, bins.size() - 1].
+  int BinIndex(double speed_mps) const;
+  // True when `speed_mps` lies beyond the table or in an extrapolated bin.
+  bool IsExtrapolated(double speed_mps) const;
+  // The threshold of bin `bin`: its own where per-bin and finite, else the
+  // global one, (m/s)^2.
+  double BinThreshold(int bin) const;
+};
+
+// Relative tolerance of the sample-rate check: 1 %.
+inline constexpr double kSampleRateTolerance = 0.01;
+
+// Refuses an input whose sample rate differs from the config's by more than
+// kSampleRateTolerance; the message gives both rates.
+Status CheckSampleRate(const DetectorConfig& config, double input_rate_hz,
+                       const std::string& input_name);
+
+// Parses a config from YAML text; `source_name` (a file name) prefixes every
+// message, which also names the offending key and its line.
+Status ParseDetectorConfig(std::string_view yaml_text,
+                           const std::string& source_name,
+                           DetectorConfig* config);
+
+// Reads and parses a config file.
+Status LoadDetectorConfig(const std::string& path, DetectorConfig* config);
+
+// Formats `config` as commented YAML that ParseDetectorConfig reads back to
+// the same values (numbers in shortest round-trip form).
+std::string FormatDetectorConfig(const DetectorConfig& config);
+
+// Validates `config` and writes it to `path` atomically.
+Status SaveDetectorConfig(const std::string& path,
+                          const DetectorConfig& config);
+
+}  // namespace lostplot

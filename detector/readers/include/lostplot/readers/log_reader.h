@@ -1,0 +1,200 @@
+// Reading velocity from flight and robot logs: PX4 ULog, ArduPilot DataFlash,
+// ROS 1 bags, ROS 2 bags (MCAP, sqlite3 and the bag folder), EuRoC and
+// OpenVINS ground truth, VINS-Mono output, TUM trajectories and the
+// velocity-stream CSV.
+//
+// Every reader first turns a file into a LogContents: the list of its
+// topics (or message types), each a Series with its count, time span and,
+// for the types lostplot understands, the decoded velocity, pose or attitude
+// samples. SelectVelocity() then picks one Series (the default of DESIGN.md
+// and issue 5, or --topic / --instance) and brings its velocity into the body
+// frame:
+//   - body-frame velocity (ROS Odometry twist, PX4 odometry in BODY_FRD) is
+//     taken as it is;
+//   - world-frame velocity (NED or ENU) is rotated with the attitude logged
+//     beside it, v_body = R(world_q_body)^T v_world, with the attitude sample
+//     nearest in time when it comes from another topic;
+//   - world-frame velocity without attitude is refused unless the caller
+//     accepts the world frame (--frame world), which adds a warning note;
+//   - poses are differentiated only when asked (--from-poses).
+// Times are the log's own clock in seconds (ULog and DataFlash: time since
+// boot; ROS: the header stamp, else the record time; CSV: its time column).
+//
+// Library code here never prints and never exits: errors come back as a
+// Status naming the file, the offset or record and what was expected, and
+// anything the user should know (rotations made, records skipped) comes
+// back as notes. Nothing here is thread-unsafe beyond the objects passed in.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "lostplot/detector/status.h"
+#include "lostplot/detector/stream.h"
+
+namespace lostplot::readers {
+
+// The formats that DetectFormat() recognises.
+enum class LogFormat {
+  kUnknown,
+  kStreamCsv,    // lostplot's velocity-stream CSV (t, vx, vy, vz).
+  kULog,         // PX4 ULog (.ulg).
+  kDataFlash,    // ArduPilot DataFlash (.bin).
+  kRos1Bag,      // ROS 1 bag, format 2.0 (.bag).
+  kMcap,         // MCAP (.mcap), as ROS 2 writes it.
+  kRos2Db3,      // ROS 2 sqlite3 bag file (.db3).
+  kRos2BagDir,   // ROS 2 bag folder with metadata.yaml.
+  kEurocCsv,     // EuRoC state_groundtruth_estimate0 CSV.
+  kOpenVinsCsv,  // OpenVINS ground-truth CSV (#time(ns),px,...,vz,...).
+  kVinsMonoCsv,  // VINS-Mono output CSV without header (t_ns,p,q,v,).
+  kTumTrajectory,  // TUM trajectory text (t x y z qx qy qz qw), poses only.
+};
+
+// A short lower-case name of `format` ("ulog", "mcap", ...).
+const char* FormatName(LogFormat format);
+
+// What a Series holds, as far as lostplot is concerned.
+enum class SeriesKind {
+  kOther,          // Not usable by lostplot (counted and listed only).
+  kVelocityBody,   // Velocity already in the body frame.
+  kVelocityWorld,  // Velocity in a world frame (NED or ENU).
+  kPose,           // Position and orientation only (needs --from-poses).
+  kAttitude,       // Orientation only; used to rotate world velocity.
+};
+
+// Unit quaternion w, x, y, z that rotates body-frame vectors into the world
+// frame (world_q_body): v_world = R(q) v_body.
+using Quaternion = std::array<double, 4>;
+using Vector3 = std::array<double, 3>;
+
+// One topic, message type or instance of a log, with its decoded samples.
+struct Series {
+  // The name to pass as --topic (ROS topic, ULog message name, DataFlash
+  // message name).
+  std::string topic;
+  // The message type (ROS type name, ULog format name, DataFlash format).
+  std::string type;
+  // The instance (ULog multi_id, DataFlash core C); -1 when the topic has
+  // no instances.
+  int instance = -1;
+  // Number of messages of the topic in the log, decoded or not.
+  std::uint64_t count = 0;
+  // Time of the first and last message, s on the log's clock (NaN if none).
+  double first_t_s = 0.0;
+  double last_t_s = 0.0;
+  SeriesKind kind = SeriesKind::kOther;
+  // The world frame's name for kVelocityWorld, kPose and kAttitude ("NED",
+  // "ENU", "world"); for kVelocityBody the frame the velocity is in.
+  std::string frame;
+  // How the velocity was brought to the body frame, said by the reader (for
+  // example "velocity_frame BODY_FRD"); empty if nothing to say.
+  std::string note;
+  // Decoded samples (only for usable kinds): times in s, velocity in m/s,
+  // position in m and orientation world_q_body. `q` is empty when the
+  // series carries no orientation of its own; `p` is empty except for poses.
+  std::vector<double> t_s;
+  std::vector<Vector3> v_mps;
+  std::vector<Quaternion> q;
+  std::vector<Vector3> p_m;
+  // For kVelocityWorld without `q`: the topic whose attitude rotates it (for
+  // example "vehicle_attitude"); empty if none.
+  std::string attitude_topic;
+};
+
+// A line of text the log itself holds (ULog logged strings, DataFlash MSG).
+struct LogText {
+  double t_s = 0.0;
+  std::string text;
+};
+
+// Everything a reader found in one file.
+struct LogContents {
+  std::string path;
+  LogFormat format = LogFormat::kUnknown;
+  std::vector<Series> series;
+  std::vector<LogText> texts;
+  // Things the reader skipped or repaired (truncated tail, resynchronised
+  // bytes, dropouts), each naming the file and offset.
+  std::vector<std::string> notes;
+  // Returns the series called `topic` with `instance` (any instance when
+  // `instance` is -1 and the topic has just one), or nullptr.
+  const Series* Find(std::string_view topic, int instance) const;
+};
+
+// Which velocity to read and how.
+struct ReadOptions {
+  // --topic: the topic or message name; empty for the default choice.
+  std::string topic;
+  // --instance: the instance of a multi-instance topic; -1 for the default
+  // (the primary instance, 0).
+  int instance = -1;
+  // --from-poses: differentiate poses when the source holds no velocity.
+  bool from_poses = false;
+  // --frame world: accept world-frame velocity when no attitude exists (the
+  // result is then NOT body frame, and a note says so).
+  bool accept_world_frame = false;
+  // Which message kinds to decode (false: only count, for a quick inspect).
+  bool decode = true;
+};
+
+// Recognises the format of `path` by its content (magic bytes, CSV header,
+// folder with metadata.yaml), with the extension as a hint only. Fails when
+// the file cannot be opened or nothing matches.
+Status DetectFormat(const std::string& path, LogFormat* format);
+
+// Recognises the format of the bytes `head` (the start of a file whose name
+// is `name`). Returns kUnknown when nothing matches.
+LogFormat DetectFormatFromBytes(std::string_view head, std::string_view name);
+
+// Reads `path` (of any supported format but the stream CSV) into
+// `contents`. With `options.decode` false only counts and times are kept.
+Status ReadLog(const std::string& path, const ReadOptions& options,
+               LogContents* contents);
+
+// Parses a log held in memory (every binary format except sqlite3 and the
+// bag folder), for tests and fuzzing. `name` is used in messages.
+Status ParseLogBuffer(std::string_view data, LogFormat format,
+                      const std::string& name, const ReadOptions& options,
+                      LogContents* contents);
+
+// Picks the series `options` asks for (or the default one) and fills
+// `stream` with body-frame velocity on the log's clock, sorted by time.
+// Adds to `notes` what was done (rotations, duplicated stamps dropped,
+// world frame accepted). Fails, listing the candidates and the exact
+// --topic / --instance flags, when the choice is ambiguous, the topic is
+// unknown, empty or of a type without velocity, or attitude is missing.
+Status SelectVelocity(const LogContents& contents, const ReadOptions& options,
+                      VelocityStream* stream, std::vector<std::string>* notes);
+
+// ReadLog() then SelectVelocity(); the stream CSV is read as it is.
+Status ReadVelocity(const std::string& path, const ReadOptions& options,
+                    VelocityStream* stream, std::vector<std::string>* notes);
+
+// The flags that select `series` on the command line ("--topic X
+// --instance N").
+std::string SelectionFlags(const Series& series);
+
+// A human-readable report of `contents` for `lostplot inspect`: format,
+// time span, one line per series (type, instance, count, rate, span, what
+// lostplot can use it for and the flags to select it), the default choice
+// and the log's own text messages when `with_texts` is set.
+std::string FormatInspectReport(const LogContents& contents,
+                                const ReadOptions& options, bool with_texts);
+
+// Rotates `v_world` into the body frame: R(world_q_body)^T v_world.
+Vector3 RotateWorldToBody(const Quaternion& world_q_body,
+                          const Vector3& v_world);
+
+// The quaternion world_q_body of ZYX Euler angles (yaw about z, then pitch
+// about y, then roll about x), radians, as ArduPilot and PX4 use them.
+Quaternion QuaternionFromEuler(double roll_rad, double pitch_rad,
+                               double yaw_rad);
+
+// Which optional decoders this build has ("lz4", "zstd", "bz2", "sqlite3")
+// and, for each, whether it is available.
+std::vector<std::pair<std::string, bool>> OptionalFeatures();
+
+}  // namespace lostplot::readers

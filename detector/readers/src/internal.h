@@ -1,0 +1,145 @@
+// Internal helpers shared by the log readers: a bounds-checked byte cursor,
+// decompression, per-format parsers and a builder of Series.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "lostplot/readers/log_reader.h"
+
+namespace lostplot::readers::internal {
+
+// Reads little-endian values from a byte range, never past its end. Every
+// Read* returns false (and leaves the cursor where it was) when the bytes
+// are not there.
+class ByteCursor {
+ public:
+  ByteCursor(std::string_view data, std::uint64_t base_offset = 0)
+      : data_(data), base_(base_offset) {}
+  std::size_t pos() const { return pos_; }
+  // The offset in the file of the cursor (base offset plus position).
+  std::uint64_t offset() const { return base_ + pos_; }
+  std::size_t remaining() const { return data_.size() - pos_; }
+  bool at_end() const { return pos_ >= data_.size(); }
+  void Seek(std::size_t pos) { pos_ = pos <= data_.size() ? pos : data_.size(); }
+  bool Skip(std::uint64_t n) {
+    if (n > remaining()) return false;
+    pos_ += static_cast<std::size_t>(n);
+    return true;
+  }
+  template <typename T>
+  bool Read(T* value) {
+    if (sizeof(T) > remaining()) return false;
+    std::memcpy(value, data_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return true;
+  }
+  bool ReadBytes(std::uint64_t n, std::string_view* bytes) {
+    if (n > remaining()) return false;
+    *bytes = data_.substr(pos_, static_cast<std::size_t>(n));
+    pos_ += static_cast<std::size_t>(n);
+    return true;
+  }
+  std::string_view data() const { return data_; }
+
+ private:
+  std::string_view data_;
+  std::uint64_t base_;
+  std::size_t pos_ = 0;
+};
+
+// Decompresses `in` into `out` (whose expected size is `size`, 0 if not
+// known). `what` names the file and offset for messages.
+Status DecompressLz4Frame(std::string_view in, std::uint64_t size,
+                          const std::string& what, std::string* out);
+Status DecompressZstd(std::string_view in, std::uint64_t size,
+                      const std::string& what, std::string* out);
+Status DecompressBz2(std::string_view in, std::uint64_t size,
+                     const std::string& what, std::string* out);
+
+// The largest decompressed chunk accepted (a corrupt size field must not
+// make the reader allocate gigabytes).
+inline constexpr std::uint64_t kMaxChunkBytes = 1ull << 31;
+
+// Collects the messages of one topic while a file is read.
+struct SeriesBuilder {
+  Series series;
+  bool has_time = false;
+  void Count(double t_s) {
+    ++series.count;
+    if (!has_time) {
+      series.first_t_s = t_s;
+      series.last_t_s = t_s;
+      has_time = true;
+    } else {
+      if (t_s < series.first_t_s) series.first_t_s = t_s;
+      if (t_s > series.last_t_s) series.last_t_s = t_s;
+    }
+  }
+};
+
+// Finishes `builders` into `contents->series` (NaN times where none).
+void MoveSeries(std::vector<SeriesBuilder>* builders, LogContents* contents);
+
+// Per-format parsers of a whole file in memory.
+Status ParseULog(std::string_view data, const std::string& name,
+                 const ReadOptions& options, LogContents* contents);
+Status ParseDataFlash(std::string_view data, const std::string& name,
+                      const ReadOptions& options, LogContents* contents);
+Status ParseRos1Bag(std::string_view data, const std::string& name,
+                    const ReadOptions& options, LogContents* contents);
+Status ParseMcap(std::string_view data, const std::string& name,
+                 const ReadOptions& options, LogContents* contents);
+Status ParseTextLog(std::string_view data, LogFormat format,
+                    const std::string& name, const ReadOptions& options,
+                    LogContents* contents);
+Status ReadRos2Db3(const std::string& path, const ReadOptions& options,
+                   LogContents* contents);
+Status ParseDb3Buffer(std::string_view data, const std::string& name,
+                      const ReadOptions& options, LogContents* contents);
+Status ReadRos2BagDir(const std::string& path, const ReadOptions& options,
+                      LogContents* contents);
+
+// ROS message decoding, shared by ROS 1 (little-endian, no alignment) and
+// ROS 2 CDR (4-byte encapsulation header, aligned). What a decoded message
+// gives.
+struct RosSample {
+  double stamp_s = 0.0;
+  bool has_stamp = false;
+  Vector3 v{0, 0, 0};
+  Vector3 p{0, 0, 0};
+  Quaternion q{1, 0, 0, 0};
+  std::string frame_id, child_frame_id;
+};
+
+// The kind of a ROS message type name, ROS 1 ("nav_msgs/Odometry") or ROS 2
+// ("nav_msgs/msg/Odometry").
+enum class RosType {
+  kOther, kOdometry, kTwistStamped, kTwistWithCovarianceStamped,
+  kPoseStamped, kPoseWithCovarianceStamped,
+};
+RosType RosTypeOf(std::string_view type_name);
+SeriesKind SeriesKindOf(RosType type);
+
+// Decodes `data` as `type`; ROS 1 serialisation when `cdr` is false, else
+// CDR with its encapsulation header. Returns false with `why` on bad bytes.
+bool DecodeRosMessage(std::string_view data, RosType type, bool cdr,
+                      RosSample* sample, std::string* why);
+
+// Adds one decoded ROS sample to `builder` (time: header stamp if nonzero,
+// else `record_time_s`).
+void AddRosSample(const RosSample& sample, RosType type, double record_time_s,
+                  SeriesBuilder* builder);
+
+// Text of an offset for messages ("offset 1234").
+inline std::string At(std::uint64_t offset) {
+  return "offset " + std::to_string(offset);
+}
+
+}  // namespace lostplot::readers::internal

@@ -1,0 +1,8 @@
+lostplot_add_test(stream_csv_test SOURCES stream_csv_test.cc
+  LIBS lostplot::detector LABELS detector)
+lostplot_add_test(welch_test SOURCES welch_test.cc
+  LIBS lostplot::detector LABELS detector)
+lostplot_add_test(band_metrics_test SOURCES band_metrics_test.cc
+  LIBS lostplot::detector LABELS detector)
+lostplot_add_test(window_analyzer_test SOURCES window_analyzer_test.cc
+  LIBS lostplot::detector lostplot_alloc_counter LABELS detector)

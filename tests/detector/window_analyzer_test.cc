@@ -1,0 +1,243 @@
+#include "lostplot/detector/window_analyzer.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <random>
+
+#include "alloc_counter.h"
+#include "test_util.h"
+
+namespace lostplot {
+namespace {
+
+std::unique_ptr<WindowAnalyzer> MakeAnalyzer(const AnalyzerOptions& options) {
+  std::unique_ptr<WindowAnalyzer> analyzer;
+  const Status status = WindowAnalyzer::Create(options, &analyzer);
+  EXPECT_TRUE(status.ok()) << status.message();
+  return analyzer;
+}
+
+VelocityStream NoisyFlight(double fs, int n, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  VelocityStream s;
+  for (int i = 0; i < n; ++i) {
+    const double t = i / fs;
+    s.Append(100.0 + t, std::sin(0.7 * t) + noise(rng),
+             0.5 * std::cos(0.3 * t) + noise(rng), 0.1 + noise(rng));
+  }
+  return s;
+}
+
+class AnalyzerGoldenTest : public ::testing::TestWithParam<const char*> {};
+
+// Every window's PSD equals scipy.signal.welch of that window (1e-9 relative
+// on every bin), and so do its speed and total power.
+TEST_P(AnalyzerGoldenTest, WindowsEqualScipyWelch) {
+  const std::string name = GetParam();
+  VelocityStream stream;
+  ASSERT_TRUE(ReadStreamCsv(
+      testing::TestDataPath("golden/psd_" + name + "_input.csv"), &stream).ok());
+  const testing::CsvTable golden = testing::ReadCsvTable(
+      testing::TestDataPath("golden/psd_" + name + "_windows.csv"));
+  const double fs = std::stod(name.substr(name.find('_') + 1));
+  const int length = std::stoi(name.substr(name.find("_L") + 2));
+  AnalyzerOptions options;
+  options.sample_rate_hz = fs;
+  options.segment_length = length;
+  StreamAnalysis analysis;
+  ASSERT_TRUE(AnalyzeStream(stream, options, true, &analysis).ok());
+  ASSERT_EQ(analysis.windows.size(), golden.rows.size());
+  for (std::size_t w = 0; w < golden.rows.size(); ++w) {
+    const auto& row = golden.rows[w];
+    EXPECT_EQ(analysis.windows[w].end_index, static_cast<long>(row[0]));
+    EXPECT_NEAR(analysis.windows[w].speed_mps, row[1], 1e-12 * row[1]);
+    EXPECT_NEAR(analysis.windows[w].total_power, row[2], 1e-9 * row[2]);
+    ASSERT_EQ(static_cast<int>(row.size()) - 3, analysis.bins);
+    const double* psd = analysis.Psd(w);
+    for (int k = 0; k < analysis.bins; ++k) {
+      EXPECT_LE(std::fabs(psd[k] - row[3 + k]), 1e-9 * row[3 + k])
+          << name << " window " << w << " bin " << k;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, AnalyzerGoldenTest,
+                         ::testing::Values("white_200_L100", "tones_200_L151",
+                                           "walk_100_L50", "white_30_L15",
+                                           "tones_250_L125"));
+
+struct Geometry {
+  double fs;
+  double window_s;
+  double hop_s;
+  int segment_length;
+};
+
+class AnalyzerBatchTest : public ::testing::TestWithParam<Geometry> {};
+
+// The streaming analyzer (segment cache, packed FFTs) gives the windows that
+// a from-scratch Welch of each window gives.
+TEST_P(AnalyzerBatchTest, StreamingEqualsFromScratchWelch) {
+  const Geometry g = GetParam();
+  AnalyzerOptions options;
+  options.sample_rate_hz = g.fs;
+  options.window_s = g.window_s;
+  options.hop_s = g.hop_s;
+  options.segment_length = g.segment_length;
+  auto analyzer = MakeAnalyzer(options);
+  const int n = analyzer->window_samples();
+  std::unique_ptr<WelchPsd> welch;
+  ASSERT_TRUE(WelchPsd::Create(
+      WelchOptions{g.fs, analyzer->geometry().segment_length}, &welch).ok());
+  const VelocityStream s = NoisyFlight(g.fs, 8 * n + 17, 5);
+  std::vector<double> px(welch->geometry().bins), py(px), pz(px);
+  int windows = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (analyzer->Push(s.t_s[i], s.vx_mps[i], s.vy_mps[i], s.vz_mps[i]) !=
+        PushEvent::kWindow) {
+      continue;
+    }
+    ++windows;
+    const std::size_t first = i + 1 - n;
+    welch->Compute(s.vx_mps.data() + first, n, px.data());
+    welch->Compute(s.vy_mps.data() + first, n, py.data());
+    welch->Compute(s.vz_mps.data() + first, n, pz.data());
+    const WindowResult& r = analyzer->result();
+    EXPECT_EQ(r.t_end_s, s.t_s[i]);
+    EXPECT_EQ(r.t_start_s, s.t_s[first]);
+    for (int k = 0; k < r.bins; ++k) {
+      const double want = px[k] + py[k] + pz[k];
+      EXPECT_LE(std::fabs(r.psd[k] - want), 1e-10 * want) << "bin " << k;
+    }
+  }
+  EXPECT_EQ(windows, (static_cast<int>(s.size()) - n) /
+                             analyzer->hop_samples() + 1);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Geometries, AnalyzerBatchTest,
+    ::testing::Values(Geometry{200, 1.0, 0.1, 0}, Geometry{200, 1.0, 0.1, 137},
+                      Geometry{200, 1.0, 0.1, 200}, Geometry{100, 1.0, 0.1, 0},
+                      Geometry{30, 1.0, 0.1, 0}, Geometry{250, 1.0, 0.1, 125},
+                      Geometry{1000, 1.0, 0.1, 0}, Geometry{10, 1.0, 0.1, 0},
+                      Geometry{200, 2.0, 0.05, 301}, Geometry{60, 1.0, 0.2, 31}));
+
+TEST(WindowAnalyzerTest, BatchAnalysisEqualsPushingOneSampleAtATime) {
+  AnalyzerOptions options;
+  options.sample_rate_hz = 200;
+  const VelocityStream s = NoisyFlight(200, 3000, 9);
+  StreamAnalysis batch;
+  ASSERT_TRUE(AnalyzeStream(s, options, true, &batch).ok());
+  auto analyzer = MakeAnalyzer(options);
+  std::size_t w = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (analyzer->Push(s.t_s[i], s.vx_mps[i], s.vy_mps[i], s.vz_mps[i]) !=
+        PushEvent::kWindow) {
+      continue;
+    }
+    ASSERT_LT(w, batch.windows.size());
+    const WindowResult& r = analyzer->result();
+    EXPECT_EQ(r.t_end_s, batch.windows[w].t_end_s);
+    EXPECT_EQ(r.speed_mps, batch.windows[w].speed_mps);
+    EXPECT_EQ(r.total_power, batch.windows[w].total_power);
+    for (int k = 0; k < r.bins; ++k) EXPECT_EQ(r.psd[k], batch.Psd(w)[k]);
+    ++w;
+  }
+  EXPECT_EQ(w, batch.windows.size());
+}
+
+TEST(WindowAnalyzerTest, LowRatesGrowTheWindowToTwentySamples) {
+  AnalyzerOptions options;
+  options.sample_rate_hz = 10.0;
+  ASSERT_TRUE(options.Validate().ok());
+  EXPECT_EQ(options.WindowSamples(), 20);
+  EXPECT_DOUBLE_EQ(options.WindowSeconds(), 2.0);
+  EXPECT_EQ(options.HopSamples(), 1);
+  EXPECT_EQ(options.SegmentLength(), 10);
+}
+
+TEST(WindowAnalyzerTest, AGapResetsTheWindowAndIsReportedAsADropout) {
+  AnalyzerOptions options;
+  options.sample_rate_hz = 100.0;
+  auto analyzer = MakeAnalyzer(options);
+  int windows = 0;
+  for (int i = 0; i < 150; ++i) {
+    windows += analyzer->Push(i * 0.01, 1, 0, 0) == PushEvent::kWindow;
+  }
+  EXPECT_EQ(windows, 6);  // at 100, 110, ..., 150 samples
+  // 2 periods of gap is not a dropout, 3 periods is.
+  EXPECT_EQ(analyzer->Push(1.51, 1, 0, 0), PushEvent::kNone);
+  EXPECT_EQ(analyzer->Push(1.54, 1, 0, 0), PushEvent::kDropout);
+  EXPECT_EQ(analyzer->fill(), 1);
+  // The next window needs a whole new window of samples.
+  int first_window_at = -1;
+  for (int i = 1; i <= 100; ++i) {
+    if (analyzer->Push(1.54 + i * 0.01, 1, 0, 0) == PushEvent::kWindow) {
+      first_window_at = i;
+      break;
+    }
+  }
+  EXPECT_EQ(first_window_at, 99);
+  EXPECT_NEAR(analyzer->result().t_start_s, 1.54, 1e-12);
+}
+
+TEST(WindowAnalyzerTest, RejectsBadSamplesWithoutChangingState) {
+  AnalyzerOptions options;
+  options.sample_rate_hz = 50.0;
+  auto analyzer = MakeAnalyzer(options);
+  for (int i = 0; i < 10; ++i) analyzer->Push(i * 0.02, 0, 1, 0);
+  EXPECT_EQ(analyzer->Push(0.18, 0, 1, 0), PushEvent::kRejected);
+  EXPECT_EQ(analyzer->Push(0.2, std::nan(""), 1, 0), PushEvent::kRejected);
+  EXPECT_EQ(analyzer->Push(INFINITY, 0, 1, 0), PushEvent::kRejected);
+  EXPECT_EQ(analyzer->fill(), 10);
+  EXPECT_EQ(analyzer->Push(0.2, 0, 1, 0), PushEvent::kNone);
+  EXPECT_EQ(analyzer->fill(), 11);
+}
+
+TEST(WindowAnalyzerTest, OptionsValidationNamesTheField) {
+  std::unique_ptr<WindowAnalyzer> analyzer;
+  AnalyzerOptions options;
+  options.sample_rate_hz = 200;
+  options.segment_length = 99;  // below N/2 = 100
+  Status status = WindowAnalyzer::Create(options, &analyzer);
+  ASSERT_FALSE(status.ok());
+  EXPECT_NE(status.message().find("segment_length"), std::string::npos);
+  options.segment_length = 0;
+  options.hop_s = 2.0;
+  status = WindowAnalyzer::Create(options, &analyzer);
+  EXPECT_NE(status.message().find("hop_s"), std::string::npos);
+  options.hop_s = 0.1;
+  options.sample_rate_hz = -1;
+  status = WindowAnalyzer::Create(options, &analyzer);
+  EXPECT_NE(status.message().find("sample_rate_hz"), std::string::npos);
+}
+
+// The real-time rule: after Create, Push allocates nothing, whatever happens
+// (windows, dropouts, rejected samples).
+TEST(WindowAnalyzerTest, PushAllocatesNothingOverALongRun) {
+  AnalyzerOptions options;
+  options.sample_rate_hz = 200.0;
+  auto analyzer = MakeAnalyzer(options);
+  std::mt19937_64 rng(1);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  std::vector<double> v(3 * 4096);
+  for (double& x : v) x = noise(rng);
+  const long before = testing::AllocationCount();
+  long windows = 0;
+  double t = 0.0;
+  for (int i = 0; i < 200000; ++i) {
+    t += (i % 50000 == 49999) ? 0.5 : 0.005;  // a few dropouts
+    const double* s = v.data() + 3 * (i % 4096);
+    windows += analyzer->Push(t, s[0], s[1], s[2]) == PushEvent::kWindow;
+    if (i % 70001 == 0) analyzer->Push(t, NAN, 0, 0);  // rejected
+  }
+  const long after = testing::AllocationCount();
+  EXPECT_GT(windows, 9000);
+  EXPECT_EQ(after - before, 0) << "Push allocated";
+}
+
+}  // namespace
+}  // namespace lostplot
