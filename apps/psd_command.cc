@@ -1,4 +1,5 @@
 // lostplot psd: the Welch PSD of a whole log, or one row per sliding window.
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <sstream>
@@ -20,7 +21,7 @@ struct PsdArgs {
   double window_s = 1.0;
   double hop_s = 0.1;
   bool sliding = false;
-  std::vector<double> tail_hz{4.0, 10.0, 25.0};
+  std::string tail_hz = "4,10,25";
   std::vector<std::string> bands;
   std::string output;
 };
@@ -89,8 +90,18 @@ Status RunSliding(const PsdArgs& args, const VelocityStream& stream,
   if (!status.ok()) return status;
   const double nyquist_hz = rate_hz / 2.0;
   std::vector<double> tails;
-  for (double f : args.tail_hz) {
-    if (f >= 0.0 && f <= nyquist_hz) tails.push_back(f);
+  std::size_t from = 0;
+  while (!args.tail_hz.empty() && from <= args.tail_hz.size()) {
+    const std::size_t comma = std::min(args.tail_hz.find(',', from),
+                                       args.tail_hz.size());
+    double f;
+    if (!ParseNumber(args.tail_hz.substr(from, comma - from), &f) ||
+        !(f >= 0.0)) {
+      return Status::Invalid("--tail-hz '" + args.tail_hz +
+                             "': expected comma-separated frequencies in Hz");
+    }
+    if (f <= nyquist_hz) tails.push_back(f);
+    from = comma + 1;
   }
   // Header.
   std::string out =
@@ -172,10 +183,11 @@ void AddPsdCommand(CLI::App* app, Runner* runner) {
   command->add_flag("--sliding", args->sliding, "One row per sliding window");
   command->add_option("--tail-hz", args->tail_hz,
                       "With --sliding: tail-power columns over [F, fs/2]")
-      ->delimiter(',')
       ->capture_default_str();
   command->add_option("--band", args->bands,
-                      "With --sliding: band metrics over F1:F2 Hz (repeatable)");
+                      "With --sliding: band metrics over F1:F2 Hz (repeatable)")
+      ->expected(1)
+      ->take_all();
   command->add_option("-o,--output", args->output,
                       "Output CSV (default: standard output)");
   command->callback([args, runner] {
