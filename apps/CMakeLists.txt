@@ -4,8 +4,9 @@
 add_executable(lostplot
   main.cc
   cli_common.cc
+  inspect_command.cc
   psd_command.cc
 )
 target_compile_definitions(lostplot PRIVATE LOSTPLOT_VERSION="${LOSTPLOT_VERSION}")
-target_link_libraries(lostplot PRIVATE lostplot::detector CLI11::CLI11
+target_link_libraries(lostplot PRIVATE lostplot::detector lostplot::readers CLI11::CLI11
   lostplot_warnings)

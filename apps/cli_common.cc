@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "lostplot/detector/file_io.h"
+#include "lostplot/readers/log_reader.h"
 
 namespace lostplot::cli {
 
@@ -51,9 +52,33 @@ void AddInputOptions(CLI::App* command, InputOptions* options) {
       ->check(CLI::IsMember({"body", "world"}));
 }
 
-Status LoadStream(const std::string& path, const InputOptions& /*options*/,
+Status LoadStream(const std::string& path, const InputOptions& options,
                   VelocityStream* stream) {
-  return ReadStreamCsv(path, stream);
+  // Every format by content (the stream CSV as it is); the readers say what
+  // they did (rotations, skipped records) and the first note is a summary.
+  readers::ReadOptions read_options;
+  read_options.topic = options.topic;
+  read_options.instance = options.instance;
+  read_options.from_poses = options.from_poses;
+  read_options.accept_world_frame = options.frame == "world";
+  std::vector<std::string> notes;
+  const Status status = readers::ReadVelocity(path, read_options, stream, &notes);
+  if (!status.ok()) return status;
+  for (std::size_t i = 0; i < notes.size(); ++i) {
+    const std::string& note = notes[i];
+    if (note.find("WORLD-FRAME") != std::string::npos ||
+        note.find("ignored") != std::string::npos ||
+        note.find("truncated") != std::string::npos ||
+        note.find("corrupt") != std::string::npos ||
+        note.find("skipped") != std::string::npos) {
+      Warning(note);
+    } else if (i == 0) {
+      Info("read: " + note);
+    } else {
+      Detail("read: " + note);
+    }
+  }
+  return Status::Ok();
 }
 
 double ResolveRate(const VelocityStream& stream, double requested_hz) {

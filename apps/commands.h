@@ -8,5 +8,6 @@
 namespace lostplot::cli {
 
 void AddPsdCommand(CLI::App* app, Runner* runner);
+void AddInspectCommand(CLI::App* app, Runner* runner);
 
 }  // namespace lostplot::cli

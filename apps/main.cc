@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
 
   Runner runner;
   AddPsdCommand(&app, &runner);
+  AddInspectCommand(&app, &runner);
 
   try {
     app.parse(argc, argv);

@@ -15,3 +15,4 @@ target_include_directories(lostplot_detector PUBLIC
 target_link_libraries(lostplot_detector
   PUBLIC Eigen3::Eigen
   PRIVATE PkgConfig::FFTW3 lostplot_warnings)
+add_subdirectory(readers)

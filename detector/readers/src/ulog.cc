@@ -286,7 +286,8 @@ void ULogParser::Prepare(Subscription* sub) {
     s.frame = "FRD body";
     s.note = "velocity_frame per message; world (NED/FRD) velocity rotated "
              "with the message's q";
-  } else if (has_vxyz && f.name.find("local_position") != std::string::npos) {
+  } else if (has_vxyz && f.name.find("local_position") != std::string::npos &&
+             f.name.find("setpoint") == std::string::npos) {
     // vehicle_local_position and kin: NED velocity, attitude from elsewhere.
     sub->decode = Subscription::Decode::kLocalPosition;
     for (auto o : sub->v_off) need(o + 4);
@@ -410,8 +411,8 @@ Status ULogParser::Parse() {
     if (next_appended < appended.size() && offset >= appended[next_appended]) {
       ++next_appended;
     }
-    std::uint16_t size;
-    std::uint8_t type;
+    std::uint16_t size = 0;
+    std::uint8_t type = 0;
     if (c.remaining() < 3) {
       contents_->notes.push_back(name_ + ": ULog " + At(offset) + ": " +
                                  std::to_string(c.remaining()) +

@@ -1,0 +1,88 @@
+// lostplot inspect: what a log holds (topics or message types, their types,
+// counts, rates, time span, instances), which of them lostplot can use as
+// velocity, and the exact --topic / --instance flags to choose one.
+#include <memory>
+
+#include "commands.h"
+#include "lostplot/readers/log_reader.h"
+
+namespace lostplot::cli {
+namespace {
+
+struct InspectArgs {
+  std::string input;
+  InputOptions input_options;
+  bool messages = false;
+  bool features = false;
+  std::string output;
+};
+
+Status RunInspect(const InspectArgs& args) {
+  if (args.features) {
+    std::string out;
+    for (const auto& [name, built] : readers::OptionalFeatures()) {
+      out += name + ": " + (built ? "built" : "not built") + "\n";
+    }
+    return WriteOutput(args.output, out);
+  }
+  if (args.input.empty()) return Status::Invalid("inspect: give a FILE");
+  readers::LogFormat format;
+  Status status = readers::DetectFormat(args.input, &format);
+  if (!status.ok()) return status;
+  if (format == readers::LogFormat::kStreamCsv) {
+    VelocityStream stream;
+    status = ReadStreamCsv(args.input, &stream);
+    if (!status.ok()) return status;
+    std::string out = "file: " + args.input + "\nformat: stream-csv\nsamples: " +
+                      std::to_string(stream.size()) + "\n";
+    if (stream.size() > 0) {
+      out += "time: " + std::to_string(stream.t_s.front()) + " .. " +
+             std::to_string(stream.t_s.back()) + " s\nmedian rate: " +
+             std::to_string(MedianSampleRateHz(stream.t_s)) + " Hz\n";
+    }
+    out += std::string("columns: t,vx,vy,vz") + (stream.has_label() ? ",label" : "") +
+           (stream.has_truth() ? ",vx_true,vy_true,vz_true" : "") +
+           (stream.has_fault() ? ",fault" : "") + "\nvelocity source: the file itself\n";
+    return WriteOutput(args.output, out);
+  }
+  readers::ReadOptions options;
+  options.topic = args.input_options.topic;
+  options.instance = args.input_options.instance;
+  options.from_poses = args.input_options.from_poses;
+  options.accept_world_frame = args.input_options.frame == "world";
+  readers::LogContents contents;
+  status = readers::ReadLog(args.input, options, &contents);
+  if (!status.ok()) return status;
+  return WriteOutput(args.output,
+                     readers::FormatInspectReport(contents, options, args.messages));
+}
+
+}  // namespace
+
+void AddInspectCommand(CLI::App* app, Runner* runner) {
+  auto args = std::make_shared<InspectArgs>();
+  CLI::App* command = app->add_subcommand(
+      "inspect",
+      "What a log holds and which of it lostplot can read as velocity");
+  command->footer(
+      "Reads PX4 ULog, ArduPilot DataFlash .bin, ROS 1 bags, MCAP, ROS 2 .db3\n"
+      "and bag folders, EuRoC/OpenVINS/VINS-Mono CSV, TUM trajectories and the\n"
+      "velocity-stream CSV. Lists every topic with its type, instance, count,\n"
+      "rate and time span, marks those with velocity or poses with the flags\n"
+      "that select them, and names the default velocity source.");
+  command->add_option("input", args->input, "Log file or ROS 2 bag folder");
+  AddInputOptions(command, &args->input_options);
+  command->add_flag("--messages", args->messages,
+                    "Also list the log's own text messages (ULog logged "
+                    "strings, DataFlash MSG)");
+  command->add_flag("--features", args->features,
+                    "List the optional readers this build has (lz4, zstd, "
+                    "bz2, sqlite3)");
+  command->add_option("-o,--output", args->output,
+                      "Output file (default: standard output)");
+  command->callback([args, runner] {
+    *runner = [args]() -> Status { return RunInspect(*args); };
+  });
+}
+
+}  // namespace lostplot::cli
