@@ -2,6 +2,9 @@
 # analyzer and the online detector. Eigen and FFTW3 only.
 add_library(lostplot_detector
   src/band_metrics.cc
+  src/config_yaml.cc
+  src/detector.cc
+  src/detector_config.cc
   src/file_io.cc
   src/log_psd.cc
   src/number_format.cc
@@ -14,5 +17,5 @@ target_include_directories(lostplot_detector PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(lostplot_detector
   PUBLIC Eigen3::Eigen
-  PRIVATE PkgConfig::FFTW3 lostplot_warnings)
+  PRIVATE PkgConfig::FFTW3 yaml-cpp lostplot_warnings)
 add_subdirectory(readers)

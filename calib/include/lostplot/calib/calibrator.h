@@ -1,0 +1,155 @@
+// The calibrator: healthy windows in, a detector config out (METHOD.md,
+// "Calibration from healthy data only").
+//
+// Every input stream is cut into windows by the same WindowAnalyzer the
+// detector uses. Windows whose label (the input's label column, else the
+// 0.2 m/s truth rule, over the 0.1 s label window ending at t_end) says
+// faulty are left out and counted; unknown and unlabelled windows count as
+// healthy, since the inputs are meant to be healthy logs.
+//
+// Per speed bin of bin_width_mps with at least min_bin_windows healthy
+// windows, the cut-off follows the rule (relative, absolute or fixed). Bins
+// with fewer windows take the fallback: the cut-off of the nearest populated
+// bin below (the lowest populated bin for bins below it), or with
+// speed_model the fitted curve; either way a fallback cut-off is never below
+// any cut-off of a slower bin, and the bin is marked extrapolated. The table
+// reaches past the fastest healthy window up to table_max_speed_mps.
+//
+// The threshold is the value that fp_rate of the healthy windows exceed,
+// each scored with its own bin's cut-off: the order statistic that exactly
+// round(fp_rate n) of the n scores exceed (ties aside), so calibration
+// flags fp_rate of its own data within one window. With per_bin_threshold a
+// bin with at least min_threshold_windows windows takes its own quantile
+// (other bins the pooled value, or the speed model's); the per-bin values
+// are then scaled by one common factor so that the pooled promise holds
+// exactly as well.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "lostplot/calib/labels.h"
+#include "lostplot/detector/detector_config.h"
+#include "lostplot/detector/status.h"
+#include "lostplot/detector/stream.h"
+#include "lostplot/detector/window_analyzer.h"
+
+namespace lostplot::calib {
+
+// The windows of one or more streams with their PSDs, labels and sources.
+struct WindowTable {
+  double sample_rate_hz = 0.0;
+  int bins = 0;               // PSD bins per window.
+  double bin_width_hz = 0.0;  // df = fs / L.
+  std::vector<double> t_end_s, speed_mps, total_power_m2_s2;
+  std::vector<int8_t> label;  // Of the label window ending at t_end.
+  std::vector<int> input;     // Index of the stream the window came from.
+  std::vector<double> psd;    // size() x bins, (m/s)^2/Hz.
+
+  std::size_t size() const { return t_end_s.size(); }
+  const double* Psd(std::size_t window) const {
+    return psd.data() + window * static_cast<std::size_t>(bins);
+  }
+};
+
+// Analyzes `stream` and appends its windows to `table`, labelled with
+// `label_options` (see WindowLabeler). The first call sets the table's
+// geometry; later calls must use the same analyzer options.
+Status AppendWindows(const VelocityStream& stream,
+                     const AnalyzerOptions& analyzer_options,
+                     const LabelOptions& label_options, int input_index,
+                     WindowTable* table);
+
+// The cut-off of one bin from the windows `rows` of `table` by `spec`
+// (relative or absolute; fixed returns spec.fixed_hz): the lowest f_k whose
+// median tail power T(f_k) = P over [f_k, fs/2] satisfies the rule, or fs/2
+// when none does. `rows` must not be empty.
+double BinCutoffHz(const WindowTable& table,
+                   const std::vector<std::size_t>& rows,
+                   const CutoffSpec& spec);
+
+// The threshold that exactly round(fp_rate n) of `scores` exceed (strictly),
+// ties aside: the (n - m)-th smallest score. 0 for no score.
+double ExceedanceThreshold(std::vector<double> scores, double fp_rate);
+
+struct CalibratorOptions {
+  // The estimator's name, recorded in the config.
+  std::string estimator;
+  // Sample rate, Hz; 0 takes the first input's median rate (rounded to an
+  // integer when within 1e-6 of one). Every input must be within 1 %.
+  double sample_rate_hz = 0.0;
+  // Window W and hop H, s; Welch segment length L (0 = N/2).
+  double window_s = 1.0;
+  double hop_s = 0.1;
+  int segment_length = 0;
+  // Speed bin width, m/s. Range (0, 100].
+  double bin_width_mps = 0.1;
+  CutoffSpec cutoff;
+  // Healthy fraction meant to be flagged. Range (0, 0.5].
+  double fp_rate = 0.015;
+  bool per_bin_threshold = false;
+  // Fewest healthy windows for a bin to set its own cut-off. Range [1, 1e9].
+  std::int64_t min_bin_windows = 20;
+  // Fewest healthy windows for a bin's own threshold (per-bin). [1, 1e9].
+  std::int64_t min_threshold_windows = 200;
+  // Fit the monotone speed model (Ceres) and use it for sparse bins.
+  bool speed_model = false;
+  // The table covers at least [0, this) m/s. Range [0, 1000].
+  double table_max_speed_mps = 5.0;
+  LabelOptions labels;
+  // Tool version and creation time for the provenance.
+  std::string tool_version;
+  std::string created_utc;
+
+  Status Validate() const;
+};
+
+// One calibration input: the stream (not owned; must outlive the call), the
+// path it was read from and its SHA-256 for the provenance.
+struct CalibrationInput {
+  const VelocityStream* stream = nullptr;
+  std::string path;
+  std::string sha256;
+};
+
+// What calibration did, for the summary table.
+struct CalibrationSummary {
+  std::int64_t windows = 0;
+  std::int64_t healthy_windows = 0;
+  std::int64_t excluded_faulty_windows = 0;
+  std::int64_t flagged_healthy_windows = 0;
+  double calibration_flagged_fraction = 0.0;
+  // Populated bins, and the highest bin with a healthy window.
+  int populated_bins = 0;
+  int highest_healthy_bin = -1;
+  // The common factor applied to per-bin thresholds (1 when pooled).
+  double per_bin_scale = 1.0;
+};
+
+// Learns a config from `inputs`. Fails when an input's rate differs from the
+// others', or when no bin has min_bin_windows healthy windows.
+Status Calibrate(const std::vector<CalibrationInput>& inputs,
+                 const CalibratorOptions& options, DetectorConfig* config,
+                 CalibrationSummary* summary);
+
+// The per-bin cut-off table of `config` (bins, and the cut-off speed model
+// when options.speed_model) from the `healthy` rows of `table`, with the
+// fallback for sparse bins. Used by Calibrate, and by evaluation to apply a
+// label-free rule to the healthy windows of labelled data.
+Status LearnCutoffs(const WindowTable& table,
+                    const std::vector<std::size_t>& healthy,
+                    const CalibratorOptions& options, DetectorConfig* config,
+                    CalibrationSummary* summary);
+
+// Scores every window of `table` with `config` (its bin's cut-off) and writes
+// score and per-bin threshold; used by calibration and evaluation alike.
+void ScoreWindows(const WindowTable& table, const DetectorConfig& config,
+                  std::vector<double>* scores_m2_s2,
+                  std::vector<double>* thresholds_m2_s2);
+
+// The sample rate of a stream: its median rate, rounded to an integer when
+// within 1e-6 of one; 0 with fewer than two samples.
+double StreamRateHz(const VelocityStream& stream);
+
+}  // namespace lostplot::calib

@@ -1,0 +1,454 @@
+#include "lostplot/calib/calibrator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "lostplot/calib/speed_model.h"
+#include "lostplot/detector/band_metrics.h"
+#include "lostplot/detector/number_format.h"
+
+namespace lostplot::calib {
+namespace {
+
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+
+// numpy.median: the mean of the two middle values for an even count.
+double Median(std::vector<double>* values) {
+  std::vector<double>& v = *values;
+  const std::size_t n = v.size();
+  const std::size_t mid = n / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  const double upper = v[mid];
+  if (n % 2 == 1) return upper;
+  const double lower = *std::max_element(v.begin(), v.begin() + mid);
+  return 0.5 * (lower + upper);
+}
+
+// The first frequency of the PSD grid at or above `hz`, within [0, fs/2].
+double SnapUp(double hz, double df_hz, int bins) {
+  const double k = std::ceil(hz / df_hz - 1e-9);
+  return std::clamp(k, 0.0, static_cast<double>(bins - 1)) * df_hz;
+}
+
+}  // namespace
+
+double StreamRateHz(const VelocityStream& stream) {
+  const double median = MedianSampleRateHz(stream.t_s);
+  const double nearest = std::round(median);
+  if (nearest > 0.0 && std::fabs(median - nearest) <= 1e-6 * nearest) {
+    return nearest;
+  }
+  return median;
+}
+
+Status CalibratorOptions::Validate() const {
+  if (!(sample_rate_hz >= 0.0 && sample_rate_hz <= 1e5)) {
+    return Status::Invalid("--rate must be in (0, 100000] Hz, got " +
+                           FormatNumber(sample_rate_hz));
+  }
+  if (!(bin_width_mps > 0.0 && bin_width_mps <= 100.0)) {
+    return Status::Invalid("--bin-width must be in (0, 100] m/s, got " +
+                           FormatNumber(bin_width_mps));
+  }
+  if (!(fp_rate > 0.0 && fp_rate <= 0.5)) {
+    return Status::Invalid("--fp-rate must be in (0, 0.5], got " +
+                           FormatNumber(fp_rate));
+  }
+  if (cutoff.rule == CutoffRule::kRelative &&
+      !(cutoff.fraction > 0.0 && cutoff.fraction < 1.0)) {
+    return Status::Invalid("--cutoff relative:FRACTION needs 0 < FRACTION < 1, "
+                           "got " + FormatNumber(cutoff.fraction));
+  }
+  if (cutoff.rule == CutoffRule::kAbsolute &&
+      !(cutoff.power_m2_s2 > 0.0 && cutoff.power_m2_s2 <= 1e6)) {
+    return Status::Invalid("--cutoff absolute:POWER needs 0 < POWER <= 1e6 "
+                           "(m/s)^2, got " + FormatNumber(cutoff.power_m2_s2));
+  }
+  if (cutoff.rule == CutoffRule::kFixed && !(cutoff.fixed_hz >= 0.0)) {
+    return Status::Invalid("--cutoff fixed:HZ needs HZ >= 0, got " +
+                           FormatNumber(cutoff.fixed_hz));
+  }
+  if (min_bin_windows < 1 || min_bin_windows > 1000000000 ||
+      min_threshold_windows < 1 || min_threshold_windows > 1000000000) {
+    return Status::Invalid("minimum window counts must be in [1, 1e9]");
+  }
+  if (!(table_max_speed_mps >= 0.0 && table_max_speed_mps <= 1000.0)) {
+    return Status::Invalid("table_max_speed_mps must be in [0, 1000], got " +
+                           FormatNumber(table_max_speed_mps));
+  }
+  return labels.Validate();
+}
+
+Status AppendWindows(const VelocityStream& stream,
+                     const AnalyzerOptions& analyzer_options,
+                     const LabelOptions& label_options, int input_index,
+                     WindowTable* table) {
+  StreamAnalysis analysis;
+  Status status = AnalyzeStream(stream, analyzer_options, true, &analysis);
+  if (!status.ok()) return Status::Input(stream.source + ": " + status.message());
+  if (table->bins == 0) {
+    table->sample_rate_hz = analyzer_options.sample_rate_hz;
+    table->bins = analysis.bins;
+    table->bin_width_hz = analysis.bin_width_hz;
+  } else if (table->bins != analysis.bins ||
+             table->bin_width_hz != analysis.bin_width_hz) {
+    return Status::Invalid(stream.source +
+                           ": analysed with a different PSD geometry");
+  }
+  const WindowLabeler labeler(stream, label_options);
+  for (std::size_t w = 0; w < analysis.windows.size(); ++w) {
+    const WindowRecord& record = analysis.windows[w];
+    table->t_end_s.push_back(record.t_end_s);
+    table->speed_mps.push_back(record.speed_mps);
+    table->total_power_m2_s2.push_back(record.total_power);
+    table->label.push_back(labeler.LabelEnding(record.t_end_s));
+    table->input.push_back(input_index);
+  }
+  table->psd.insert(table->psd.end(), analysis.psd.begin(), analysis.psd.end());
+  return Status::Ok();
+}
+
+double BinCutoffHz(const WindowTable& table,
+                   const std::vector<std::size_t>& rows,
+                   const CutoffSpec& spec) {
+  if (spec.rule == CutoffRule::kFixed) return spec.fixed_hz;
+  const int bins = table.bins;
+  const double df = table.bin_width_hz;
+  const std::size_t n = rows.size();
+  // Tail powers T(f_k) = sum_{j >= k} S[j] df of every row, by k.
+  std::vector<double> tails(static_cast<std::size_t>(bins) * n);
+  for (std::size_t r = 0; r < n; ++r) {
+    const double* psd = table.Psd(rows[r]);
+    double tail = 0.0;
+    for (int k = bins - 1; k >= 0; --k) {
+      tail += psd[k] * df;
+      tails[static_cast<std::size_t>(k) * n + r] = tail;
+    }
+  }
+  std::vector<double> column(n);
+  auto median_tail = [&](int k) {
+    std::copy(tails.begin() + static_cast<std::ptrdiff_t>(k * n),
+              tails.begin() + static_cast<std::ptrdiff_t>((k + 1) * n),
+              column.begin());
+    return Median(&column);
+  };
+  const double limit = spec.rule == CutoffRule::kRelative
+                           ? spec.fraction * median_tail(0)
+                           : spec.power_m2_s2;
+  // The median tail is non-increasing in k: the first k that satisfies the
+  // rule is the lowest.
+  for (int k = 0; k < bins; ++k) {
+    if (median_tail(k) <= limit) return k * df;
+  }
+  return (bins - 1) * df;
+}
+
+double ExceedanceThreshold(std::vector<double> scores, double fp_rate) {
+  const std::size_t n = scores.size();
+  if (n == 0) return 0.0;
+  std::size_t m = static_cast<std::size_t>(std::llround(fp_rate * n));
+  if (m >= n) m = n - 1;
+  const std::size_t index = n - m - 1;
+  std::nth_element(scores.begin(), scores.begin() + index, scores.end());
+  return scores[index];
+}
+
+void ScoreWindows(const WindowTable& table, const DetectorConfig& config,
+                  std::vector<double>* scores_m2_s2,
+                  std::vector<double>* thresholds_m2_s2) {
+  const double nyquist_hz = config.sample_rate_hz / 2.0;
+  scores_m2_s2->resize(table.size());
+  if (thresholds_m2_s2) thresholds_m2_s2->resize(table.size());
+  for (std::size_t i = 0; i < table.size(); ++i) {
+    const int bin = config.BinIndex(table.speed_mps[i]);
+    (*scores_m2_s2)[i] = BandPower(table.Psd(i), table.bins, table.bin_width_hz,
+                                   config.bins[bin].cutoff_hz, nyquist_hz);
+    if (thresholds_m2_s2) (*thresholds_m2_s2)[i] = config.BinThreshold(bin);
+  }
+}
+
+Status LearnCutoffs(const WindowTable& table,
+                    const std::vector<std::size_t>& healthy,
+                    const CalibratorOptions& options, DetectorConfig* config,
+                    CalibrationSummary* summary) {
+  const double bw = options.bin_width_mps;
+  const double df = table.bin_width_hz;
+  const double nyquist_hz = table.sample_rate_hz / 2.0;
+  // Healthy windows per speed bin.
+  int highest = -1;
+  for (std::size_t i : healthy) {
+    highest = std::max(highest, static_cast<int>(std::floor(
+                                    std::max(0.0, table.speed_mps[i]) / bw)));
+  }
+  const int table_bins = std::min(
+      100000, std::max(highest + 1, static_cast<int>(std::ceil(
+                                        options.table_max_speed_mps / bw - 1e-9))));
+  std::vector<std::vector<std::size_t>> rows(table_bins);
+  for (std::size_t i : healthy) {
+    const int b = std::min(table_bins - 1,
+                           static_cast<int>(std::floor(
+                               std::max(0.0, table.speed_mps[i]) / bw)));
+    rows[b].push_back(i);
+  }
+  std::vector<SpeedBin>& bins = config->bins;
+  bins.assign(table_bins, SpeedBin{});
+  int populated = 0, lowest_populated = -1;
+  for (int b = 0; b < table_bins; ++b) {
+    SpeedBin& bin = bins[b];
+    bin.speed_min_mps = b * bw;
+    bin.speed_max_mps = (b + 1) * bw;
+    bin.healthy_windows = static_cast<std::int64_t>(rows[b].size());
+    bin.threshold_m2_s2 = kNan;
+    if (bin.healthy_windows >= options.min_bin_windows) {
+      bin.cutoff_hz = std::min(BinCutoffHz(table, rows[b], options.cutoff),
+                               nyquist_hz);
+      bin.cutoff_source = BinSource::kMeasured;
+      ++populated;
+      if (lowest_populated < 0) lowest_populated = b;
+    }
+  }
+  if (populated == 0) {
+    return Status::Input(
+        "no speed bin holds " + std::to_string(options.min_bin_windows) +
+        " healthy windows (" + std::to_string(healthy.size()) +
+        " healthy windows in all); give longer healthy logs or a wider "
+        "--bin-width");
+  }
+  // The speed model of the cut-off, fitted to the populated bins.
+  config->speed_model = SpeedModel{};
+  if (options.speed_model) {
+    std::vector<CurvePoint> points;
+    for (int b = 0; b < table_bins; ++b) {
+      if (bins[b].healthy_windows >= options.min_bin_windows) {
+        points.push_back({(b + 0.5) * bw, bins[b].cutoff_hz,
+                          static_cast<double>(bins[b].healthy_windows)});
+      }
+    }
+    CurveFitOptions fit;
+    fit.huber_scale = 2.0 * df;
+    Status status = FitMonotoneCurve(points, fit, &config->speed_model.cutoff_hz,
+                                     &config->speed_model.cutoff_rms_hz);
+    if (!status.ok()) return status;
+    config->speed_model.present = true;
+    config->speed_model.fitted_bins = static_cast<int>(points.size());
+  }
+  // Fallback for sparse bins; never below any slower bin's cut-off.
+  double max_below = -1.0;
+  for (int b = 0; b < table_bins; ++b) {
+    SpeedBin& bin = bins[b];
+    const bool sparse = bin.healthy_windows < options.min_bin_windows;
+    if (sparse) {
+      bin.extrapolated = true;
+      if (options.cutoff.rule == CutoffRule::kFixed) {
+        bin.cutoff_hz = std::min(options.cutoff.fixed_hz, nyquist_hz);
+        bin.cutoff_source = b < lowest_populated ? BinSource::kNearestAbove
+                                                 : BinSource::kNearestBelow;
+      } else if (options.speed_model) {
+        const double model = config->speed_model.cutoff_hz.Evaluate((b + 0.5) * bw);
+        bin.cutoff_hz = std::max(SnapUp(model, df, table.bins), max_below);
+        bin.cutoff_source = BinSource::kSpeedModel;
+      } else if (b < lowest_populated) {
+        bin.cutoff_hz = bins[lowest_populated].cutoff_hz;
+        bin.cutoff_source = BinSource::kNearestAbove;
+      } else {
+        bin.cutoff_hz = max_below;
+        bin.cutoff_source = BinSource::kNearestBelow;
+      }
+    }
+    max_below = std::max(max_below, bin.cutoff_hz);
+  }
+  summary->populated_bins = populated;
+  summary->highest_healthy_bin = highest;
+  return Status::Ok();
+}
+
+Status Calibrate(const std::vector<CalibrationInput>& inputs,
+                 const CalibratorOptions& options, DetectorConfig* config,
+                 CalibrationSummary* summary) {
+  Status status = options.Validate();
+  if (!status.ok()) return status;
+  if (inputs.empty()) return Status::Invalid("no calibration input");
+  for (const CalibrationInput& in : inputs) {
+    if (in.stream == nullptr) return Status::Invalid("a calibration input is null");
+  }
+  // One sample rate for all inputs.
+  const double rate_hz = options.sample_rate_hz > 0.0
+                             ? options.sample_rate_hz
+                             : StreamRateHz(*inputs.front().stream);
+  if (!(rate_hz > 0.0)) {
+    return Status::Input(inputs.front().path +
+                         ": cannot tell the sample rate (fewer than two "
+                         "samples); pass --rate");
+  }
+  for (const CalibrationInput& in : inputs) {
+    const double r = StreamRateHz(*in.stream);
+    if (!(std::fabs(r - rate_hz) <= kSampleRateTolerance * rate_hz)) {
+      return Status::Input(in.path + ": sample rate " + FormatNumber(r) +
+                           " Hz differs from the calibration rate " +
+                           FormatNumber(rate_hz) +
+                           " Hz by more than 1 %; calibrate each rate apart");
+    }
+  }
+  AnalyzerOptions analyzer;
+  analyzer.sample_rate_hz = rate_hz;
+  analyzer.window_s = options.window_s;
+  analyzer.hop_s = options.hop_s;
+  analyzer.segment_length = options.segment_length;
+  status = analyzer.Validate();
+  if (!status.ok()) return Status::Invalid(status.message());
+  if (options.cutoff.rule == CutoffRule::kFixed &&
+      options.cutoff.fixed_hz > rate_hz / 2.0) {
+    return Status::Invalid("--cutoff fixed:" +
+                           FormatNumber(options.cutoff.fixed_hz) +
+                           " is above fs/2 = " + FormatNumber(rate_hz / 2.0) +
+                           " Hz");
+  }
+
+  // All windows of all inputs, labelled.
+  WindowTable table;
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    status = AppendWindows(*inputs[i].stream, analyzer, options.labels,
+                           static_cast<int>(i), &table);
+    if (!status.ok()) return status;
+  }
+  DetectorConfig c;
+  c.estimator = options.estimator;
+  c.sample_rate_hz = rate_hz;
+  c.window_s = analyzer.WindowSeconds();
+  c.hop_s = options.hop_s;
+  c.segment_length = analyzer.SegmentLength();
+  c.bin_width_mps = options.bin_width_mps;
+  c.cutoff = options.cutoff;
+  c.fp_rate = options.fp_rate;
+  c.min_bin_windows = options.min_bin_windows;
+  c.min_threshold_windows = options.min_threshold_windows;
+  c.fallback = options.speed_model ? FallbackMethod::kSpeedModel
+                                   : FallbackMethod::kNearestBelow;
+  c.threshold_rule = options.per_bin_threshold ? ThresholdRule::kPerBin
+                                               : ThresholdRule::kPooled;
+  CalibrationSummary s;
+  Provenance& p = c.provenance;
+  p.tool_version = options.tool_version;
+  p.created_utc = options.created_utc;
+  p.inputs.resize(inputs.size());
+  std::vector<std::size_t> healthy;
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    p.inputs[i].path = inputs[i].path;
+    p.inputs[i].sha256 = inputs[i].sha256;
+    p.inputs[i].samples = static_cast<std::int64_t>(inputs[i].stream->size());
+  }
+  for (std::size_t w = 0; w < table.size(); ++w) {
+    InputProvenance& in = p.inputs[table.input[w]];
+    ++in.windows;
+    if (table.label[w] == kLabelFaulty) {
+      ++in.excluded_faulty_windows;
+    } else {
+      ++in.healthy_windows;
+      healthy.push_back(w);
+    }
+  }
+  s.windows = static_cast<std::int64_t>(table.size());
+  s.healthy_windows = static_cast<std::int64_t>(healthy.size());
+  s.excluded_faulty_windows = s.windows - s.healthy_windows;
+  if (healthy.empty()) {
+    return Status::Input("the inputs hold no healthy window (" +
+                         std::to_string(s.windows) +
+                         " windows, all labelled faulty or too short a log)");
+  }
+
+  // Cut-offs per bin, with the fallback.
+  status = LearnCutoffs(table, healthy, options, &c, &s);
+  if (!status.ok()) return status;
+
+  // Scores of the healthy windows, each with its own bin's cut-off.
+  std::vector<double> all_scores;
+  ScoreWindows(table, c, &all_scores, nullptr);
+  std::vector<double> scores(healthy.size());
+  std::vector<int> bin_of(healthy.size());
+  for (std::size_t h = 0; h < healthy.size(); ++h) {
+    scores[h] = all_scores[healthy[h]];
+    bin_of[h] = c.BinIndex(table.speed_mps[healthy[h]]);
+  }
+  c.threshold_m2_s2 = ExceedanceThreshold(scores, options.fp_rate);
+
+  // Per-bin quantiles (for per-bin thresholds and the threshold model).
+  const int table_bins = static_cast<int>(c.bins.size());
+  std::vector<std::vector<double>> bin_scores(table_bins);
+  for (std::size_t h = 0; h < healthy.size(); ++h) {
+    bin_scores[bin_of[h]].push_back(scores[h]);
+  }
+  std::vector<double> quantile(table_bins, kNan);
+  for (int b = 0; b < table_bins; ++b) {
+    if (!bin_scores[b].empty()) {
+      quantile[b] = ExceedanceThreshold(bin_scores[b], options.fp_rate);
+    }
+  }
+  if (options.speed_model) {
+    std::vector<CurvePoint> points;
+    for (int b = 0; b < table_bins; ++b) {
+      if (c.bins[b].healthy_windows >= options.min_bin_windows &&
+          quantile[b] > 0.0) {
+        points.push_back({(b + 0.5) * options.bin_width_mps,
+                          std::log10(quantile[b]),
+                          static_cast<double>(c.bins[b].healthy_windows)});
+      }
+    }
+    if (!points.empty()) {
+      CurveFitOptions fit;
+      fit.huber_scale = 0.3;  // decades
+      status = FitMonotoneCurve(points, fit, &c.speed_model.log10_threshold,
+                                &c.speed_model.log10_threshold_rms);
+      if (!status.ok()) return status;
+    } else {
+      c.speed_model.log10_threshold.offset =
+          c.threshold_m2_s2 > 0.0 ? std::log10(c.threshold_m2_s2) : -12.0;
+      c.speed_model.log10_threshold.width_mps = options.bin_width_mps;
+    }
+  }
+  if (options.per_bin_threshold) {
+    std::vector<double> t(table_bins);
+    for (int b = 0; b < table_bins; ++b) {
+      if (c.bins[b].healthy_windows >= options.min_threshold_windows &&
+          quantile[b] > 0.0) {
+        t[b] = quantile[b];
+      } else if (options.speed_model) {
+        t[b] = std::pow(10.0, c.speed_model.log10_threshold.Evaluate(
+                                  (b + 0.5) * options.bin_width_mps));
+      } else {
+        t[b] = c.threshold_m2_s2;
+      }
+      if (!(t[b] > 0.0)) t[b] = c.threshold_m2_s2;
+    }
+    // One common factor so that exactly round(fp n) healthy windows exceed.
+    std::vector<double> ratio(healthy.size());
+    for (std::size_t h = 0; h < healthy.size(); ++h) {
+      const double tb = t[bin_of[h]];
+      ratio[h] = tb > 0.0 ? scores[h] / tb
+                          : (scores[h] > 0.0 ? INFINITY : 0.0);
+    }
+    double scale = ExceedanceThreshold(ratio, options.fp_rate);
+    if (!(scale > 0.0) || !std::isfinite(scale)) scale = 1.0;
+    s.per_bin_scale = scale;
+    for (int b = 0; b < table_bins; ++b) {
+      c.bins[b].threshold_m2_s2 = std::min(t[b] * scale, 1e12);
+    }
+  }
+  // What the config flags on its own healthy data.
+  for (std::size_t h = 0; h < healthy.size(); ++h) {
+    if (scores[h] > c.BinThreshold(bin_of[h])) ++s.flagged_healthy_windows;
+  }
+  s.calibration_flagged_fraction =
+      static_cast<double>(s.flagged_healthy_windows) / healthy.size();
+  p.windows = s.windows;
+  p.healthy_windows = s.healthy_windows;
+  p.excluded_faulty_windows = s.excluded_faulty_windows;
+  p.calibration_flagged_fraction = s.calibration_flagged_fraction;
+  status = c.Validate();
+  if (!status.ok()) return status;
+  *config = std::move(c);
+  *summary = s;
+  return Status::Ok();
+}
+
+}  // namespace lostplot::calib
