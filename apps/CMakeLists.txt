@@ -6,7 +6,12 @@ add_executable(lostplot
   cli_common.cc
   inspect_command.cc
   psd_command.cc
+  simulate_command.cc
+  campaign_command.cc
 )
 target_compile_definitions(lostplot PRIVATE LOSTPLOT_VERSION="${LOSTPLOT_VERSION}")
 target_link_libraries(lostplot PRIVATE lostplot::detector lostplot::readers CLI11::CLI11
   lostplot_warnings)
+if(TARGET lostplot_sim)
+  target_link_libraries(lostplot PRIVATE lostplot::sim)
+endif()

@@ -8,6 +8,8 @@
 namespace lostplot::cli {
 
 void AddPsdCommand(CLI::App* app, Runner* runner);
+void AddSimulateCommand(CLI::App* app, Runner* runner);
+void AddCampaignCommand(CLI::App* app, Runner* runner);
 void AddInspectCommand(CLI::App* app, Runner* runner);
 
 }  // namespace lostplot::cli

@@ -33,6 +33,8 @@ int main(int argc, char** argv) {
 
   Runner runner;
   AddPsdCommand(&app, &runner);
+  AddSimulateCommand(&app, &runner);
+  AddCampaignCommand(&app, &runner);
   AddInspectCommand(&app, &runner);
 
   try {

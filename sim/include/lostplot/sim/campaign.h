@@ -1,0 +1,73 @@
+// Campaigns: scenarios x faults x seeds (x output rates), run in parallel on
+// std::threads, deterministic whatever the number of jobs.
+//
+// A campaign file (configs/campaigns/*.yaml) has `schema_version: 1`, a
+// `name` and `groups`; each group lists `scenarios` and `faults` (paths
+// relative to the campaign file; the fault `none` is a healthy run),
+// `seeds`, and optionally `rates_hz` and `duration_s`. Runs are numbered in
+// group, scenario, fault, rate, seed order.
+//
+// Output in DIR: one stream per run under streams/, `index.csv` with
+// columns run,scenario,fault,seed,file,healthy (file relative to DIR,
+// healthy 1 for runs without faults) followed by rate_hz,duration_s,outcome,
+// end_time_s,rmse_mps,faulty_fraction,velocity_nees,digest; and
+// `summary.json` with totals. Neither holds wall times, so two campaigns with
+// the same configuration are byte-identical.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "lostplot/detector/status.h"
+#include "lostplot/sim/config.h"
+#include "lostplot/sim/simulation.h"
+
+namespace lostplot::sim {
+
+// One run of a campaign, fully resolved.
+struct CampaignRun {
+  int run = 0;
+  std::string scenario_path;
+  ScenarioConfig scenario;
+  std::string fault_path;   // "" for a healthy run
+  std::string fault_name;   // "none" or the fault file's stem
+  std::vector<FaultSpec> faults;
+  std::uint64_t seed = 1;
+  double rate_hz = 0.0;     // output rate
+  double duration_s = 0.0;
+  std::string file;         // relative to the output folder
+};
+
+struct CampaignConfig {
+  std::string source;
+  std::string name;
+  std::vector<CampaignRun> runs;
+  // Total simulated flight time, s.
+  double TotalDuration() const;
+};
+
+// Reads a campaign and every scenario and fault file it names; errors name
+// the file, the key and the value.
+Status LoadCampaign(const std::string& path, CampaignConfig* campaign);
+
+struct CampaignOptions {
+  // Worker threads. Valid [1, 256].
+  int jobs = 1;
+  // Output folder; created if missing.
+  std::string output_dir;
+};
+
+struct CampaignResult {
+  std::vector<RunSummary> summaries;  // by run
+  std::vector<std::string> digests;   // stream digests, by run
+  double flight_s = 0.0;
+  int crashed = 0, flyaway = 0;
+  std::string campaign_digest;
+};
+
+// Runs every run of `campaign` and writes the folder described above.
+Status RunCampaign(const CampaignConfig& campaign,
+                   const CampaignOptions& options, CampaignResult* result);
+
+}  // namespace lostplot::sim

@@ -1,0 +1,255 @@
+#include "lostplot/sim/campaign.h"
+
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <thread>
+
+#include "lostplot/detector/file_io.h"
+#include "lostplot/detector/number_format.h"
+#include "lostplot/sim/digest.h"
+#include "yaml_util.h"
+
+namespace lostplot::sim {
+namespace {
+
+using yaml::Where;
+
+// The file name's stem ("configs/faults/spikes.yaml" -> "spikes").
+std::string Stem(const std::string& path) {
+  std::string name = path.substr(path.find_last_of('/') + 1);
+  const auto dot = name.find_last_of('.');
+  return dot == std::string::npos ? name : name.substr(0, dot);
+}
+
+std::string Padded(int value, int width) {
+  std::string text = std::to_string(value);
+  while (static_cast<int>(text.size()) < width) text = "0" + text;
+  return text;
+}
+
+}  // namespace
+
+double CampaignConfig::TotalDuration() const {
+  double total = 0.0;
+  for (const CampaignRun& run : runs) total += run.duration_s;
+  return total;
+}
+
+Status LoadCampaign(const std::string& path, CampaignConfig* campaign) {
+  std::string text;
+  Status status = ReadFile(path, &text);
+  if (!status.ok()) return Status::Config(status.message());
+  YAML::Node root;
+  status = yaml::Parse(text, path, &root);
+  if (!status.ok()) return status;
+  const Where where{path, ""};
+  status = yaml::CheckMap(root, where, {"schema_version", "name", "groups"});
+  if (!status.ok()) return status;
+  status = yaml::CheckSchema(root, where);
+  if (!status.ok()) return status;
+  *campaign = CampaignConfig();
+  campaign->source = path;
+  campaign->name = Stem(path);
+  status = yaml::GetString(root, "name", where, &campaign->name);
+  if (!status.ok()) return status;
+  const YAML::Node groups = root["groups"];
+  if (!groups || !groups.IsSequence() || groups.size() == 0) {
+    return yaml::Error(where.Child("groups"), root, "expected a non-empty list of groups");
+  }
+  const std::string base = yaml::DirName(path);
+  int run_number = 0;
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const YAML::Node group = groups[g];
+    const Where gw = where.Child("groups").Index(g);
+    status = yaml::CheckMap(group, gw,
+                            {"scenarios", "faults", "seeds", "rates_hz", "duration_s"});
+    if (!status.ok()) return status;
+    std::vector<std::string> scenario_paths, fault_paths{"none"};
+    status = yaml::GetStringList(group, "scenarios", gw, &scenario_paths);
+    if (!status.ok()) return status;
+    if (scenario_paths.empty()) {
+      return yaml::Error(gw.Child("scenarios"), group, "expected at least one scenario");
+    }
+    status = yaml::GetStringList(group, "faults", gw, &fault_paths);
+    if (!status.ok()) return status;
+    // Seeds and rates: lists of numbers.
+    std::vector<double> seeds, rates;
+    for (const char* key : {"seeds", "rates_hz"}) {
+      const YAML::Node list = group[key];
+      std::vector<double>* out = std::string(key) == "seeds" ? &seeds : &rates;
+      if (!list) continue;
+      if (!list.IsSequence() || list.size() == 0) {
+        return yaml::Error(gw.Child(key), list, "expected a non-empty list of numbers");
+      }
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        double value = 0.0;
+        if (!list[i].IsScalar() || !ParseNumber(list[i].Scalar(), &value)) {
+          return yaml::Error(gw.Child(key).Index(i), list[i], "expected a number");
+        }
+        if (out == &seeds && (value < 0 || value != std::floor(value) || value > 4e18)) {
+          return yaml::Error(gw.Child(key).Index(i), list[i],
+                             "a seed is a non-negative integer, got '" + list[i].Scalar() + "'");
+        }
+        if (out == &rates && !(value >= 1.0 && value <= 1000.0)) {
+          return yaml::Error(gw.Child(key).Index(i), list[i],
+                             "rate out of range [1, 1000] Hz: '" + list[i].Scalar() + "'");
+        }
+        out->push_back(value);
+      }
+    }
+    if (seeds.empty()) seeds.push_back(1.0);
+    double duration = 0.0;
+    status = yaml::GetDouble(group, "duration_s", gw, &duration);
+    if (!status.ok()) return status;
+    for (const std::string& scenario_rel : scenario_paths) {
+      ScenarioConfig scenario;
+      const std::string scenario_path = yaml::Resolve(base, scenario_rel);
+      status = LoadScenario(scenario_path, &scenario);
+      if (!status.ok()) return status;
+      if (duration > 0.0) scenario.duration_s = duration;
+      for (const std::string& fault_rel : fault_paths) {
+        std::vector<FaultSpec> faults;
+        std::string fault_path;
+        if (fault_rel != "none") {
+          fault_path = yaml::Resolve(base, fault_rel);
+          status = LoadFaults(fault_path, &faults);
+          if (!status.ok()) return status;
+          status = CheckFaultsFit(scenario, faults);
+          if (!status.ok()) {
+            return Status::Config(path + ": group " + std::to_string(g) + ": " +
+                                  status.message());
+          }
+        }
+        std::vector<double> group_rates = rates;
+        if (group_rates.empty()) group_rates.push_back(scenario.output_rate_hz);
+        for (double rate : group_rates) {
+          for (double seed : seeds) {
+            CampaignRun run;
+            run.run = ++run_number;
+            run.scenario_path = scenario_path;
+            run.scenario = scenario;
+            run.scenario.output_rate_hz = rate;
+            run.fault_path = fault_path;
+            run.fault_name = fault_rel == "none" ? "none" : Stem(fault_path);
+            run.faults = faults;
+            run.seed = static_cast<std::uint64_t>(seed);
+            run.rate_hz = rate;
+            run.duration_s = scenario.duration_s;
+            status = run.scenario.Validate();
+            if (!status.ok()) return status;
+            run.file = "streams/run" + Padded(run.run, 4) + "_" + scenario.name + "_" +
+                       run.fault_name + "_" + FormatNumber(rate) + "hz_s" +
+                       std::to_string(run.seed) + ".csv";
+            campaign->runs.push_back(std::move(run));
+          }
+        }
+      }
+    }
+  }
+  return Status::Ok();
+}
+
+Status RunCampaign(const CampaignConfig& campaign, const CampaignOptions& options,
+                   CampaignResult* result) {
+  if (options.jobs < 1 || options.jobs > 256) {
+    return Status::Invalid("--jobs " + std::to_string(options.jobs) +
+                           " out of range [1, 256]");
+  }
+  std::error_code error;
+  std::filesystem::create_directories(options.output_dir + "/streams", error);
+  if (error) {
+    return Status::Output(options.output_dir + ": cannot create the folder: " +
+                          error.message());
+  }
+  const std::size_t n = campaign.runs.size();
+  *result = CampaignResult();
+  result->summaries.resize(n);
+  result->digests.resize(n);
+  std::vector<Status> statuses(n);
+  // Workers take runs in order; each run depends only on its own inputs, so
+  // the output does not depend on the number of jobs or their timing.
+  std::atomic<std::size_t> next{0};
+  auto worker = [&] {
+    while (true) {
+      const std::size_t i = next.fetch_add(1);
+      if (i >= n) return;
+      const CampaignRun& run = campaign.runs[i];
+      SimulationOptions sim_options;
+      sim_options.seed = run.seed;
+      SimulationResult sim;
+      Status status = RunSimulation(run.scenario, run.faults, sim_options, &sim);
+      if (status.ok()) {
+        sim.stream.comments.insert(sim.stream.comments.begin(),
+                                   "campaign " + campaign.name + ", run " +
+                                       std::to_string(run.run) + ", fault file " +
+                                       run.fault_name);
+        const std::string text = FormatStreamCsv(sim.stream);
+        result->digests[i] = HexDigest(Fnv1a64(text));
+        status = WriteFileAtomically(options.output_dir + "/" + run.file, text);
+      }
+      result->summaries[i] = sim.summary;
+      statuses[i] = status;
+    }
+  };
+  const int jobs = static_cast<int>(std::min<std::size_t>(options.jobs, std::max<std::size_t>(n, 1)));
+  std::vector<std::thread> threads;
+  for (int j = 1; j < jobs; ++j) threads.emplace_back(worker);
+  worker();
+  for (std::thread& thread : threads) thread.join();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!statuses[i].ok()) return statuses[i];
+  }
+
+  // index.csv and summary.json.
+  std::string index =
+      "run,scenario,fault,seed,file,healthy,rate_hz,duration_s,outcome,end_time_s,"
+      "rmse_mps,faulty_fraction,velocity_nees,digest\n";
+  int healthy_runs = 0;
+  double healthy_windows = 0, healthy_faulty = 0, faulty_windows = 0, faulty_faulty = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const CampaignRun& run = campaign.runs[i];
+    const RunSummary& s = result->summaries[i];
+    const bool healthy = run.faults.empty();
+    healthy_runs += healthy;
+    (healthy ? healthy_windows : faulty_windows) += s.label_windows;
+    (healthy ? healthy_faulty : faulty_faulty) += s.faulty_windows;
+    result->flight_s += s.end_time_s;
+    result->crashed += s.outcome == RunOutcome::kCrashed;
+    result->flyaway += s.outcome == RunOutcome::kFlyaway;
+    index += std::to_string(run.run) + "," + run.scenario.name + "," + run.fault_name +
+             "," + std::to_string(run.seed) + "," + run.file + "," +
+             (healthy ? "1" : "0") + ",";
+    AppendNumber(run.rate_hz, &index);
+    index += ',';
+    AppendNumber(run.duration_s, &index);
+    index += std::string(",") + RunOutcomeName(s.outcome) + ",";
+    AppendNumber(s.end_time_s, &index);
+    index += ',';
+    AppendNumber(s.velocity_rmse_mps, &index);
+    index += ',';
+    AppendNumber(s.faulty_fraction(), &index);
+    index += ',';
+    AppendNumber(s.velocity_nees_mean, &index);
+    index += "," + result->digests[i] + "\n";
+  }
+  Status status = WriteFileAtomically(options.output_dir + "/index.csv", index);
+  if (!status.ok()) return status;
+  status = CampaignDigest(options.output_dir, &result->campaign_digest);
+  if (!status.ok()) return status;
+  std::string json = "{\n  \"campaign\": \"" + campaign.name + "\",\n";
+  json += "  \"runs\": " + std::to_string(n) + ",\n";
+  json += "  \"healthy_runs\": " + std::to_string(healthy_runs) + ",\n";
+  json += "  \"faulty_runs\": " + std::to_string(n - healthy_runs) + ",\n";
+  json += "  \"flight_s\": " + FormatNumber(result->flight_s) + ",\n";
+  json += "  \"crashed\": " + std::to_string(result->crashed) + ",\n";
+  json += "  \"flyaway\": " + std::to_string(result->flyaway) + ",\n";
+  json += "  \"faulty_window_fraction_healthy_runs\": " +
+          FormatNumber(healthy_windows ? healthy_faulty / healthy_windows : 0.0) + ",\n";
+  json += "  \"faulty_window_fraction_faulty_runs\": " +
+          FormatNumber(faulty_windows ? faulty_faulty / faulty_windows : 0.0) + ",\n";
+  json += "  \"digest\": \"" + result->campaign_digest + "\"\n}\n";
+  return WriteFileAtomically(options.output_dir + "/summary.json", json);
+}
+
+}  // namespace lostplot::sim

@@ -1,0 +1,179 @@
+#include "yaml_util.h"
+
+#include <cmath>
+
+#include "lostplot/detector/number_format.h"
+
+namespace lostplot::sim::yaml {
+
+Status Error(const Where& where, const YAML::Node& node,
+             const std::string& message) {
+  std::string text = where.source + ": ";
+  if (node.IsDefined() && node.Mark().line >= 0) {
+    text += "line " + std::to_string(node.Mark().line + 1) + ": ";
+  }
+  if (!where.path.empty()) text += "key '" + where.path + "': ";
+  return Status::Config(text + message);
+}
+
+Status Parse(const std::string& text, const std::string& source,
+             YAML::Node* root) {
+  try {
+    *root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    return Status::Config(source + ": line " + std::to_string(e.mark.line + 1) +
+                          ": YAML syntax error: " + e.msg);
+  }
+  if (!root->IsMap()) {
+    return Status::Config(source + ": expected a YAML map at the top level");
+  }
+  return Status::Ok();
+}
+
+Status CheckMap(const YAML::Node& node, const Where& where,
+                const std::vector<std::string>& allowed) {
+  if (!node.IsMap()) return Error(where, node, "expected a map");
+  for (const auto& item : node) {
+    const std::string key = item.first.as<std::string>();
+    bool known = false;
+    for (const std::string& a : allowed) known = known || a == key;
+    if (!known) {
+      std::string list;
+      for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      return Error(where.Child(key), item.first,
+                   "unknown key (allowed here: " + list + ")");
+    }
+  }
+  return Status::Ok();
+}
+
+Status CheckSchema(const YAML::Node& root, const Where& where) {
+  const YAML::Node node = root["schema_version"];
+  if (!node) return Error(where.Child("schema_version"), root, "missing; must be 1");
+  int version = 0;
+  Status status = GetInt(root, "schema_version", where, &version);
+  if (!status.ok()) return status;
+  if (version != 1) {
+    return Error(where.Child("schema_version"), node,
+                 "unsupported value " + std::to_string(version) + "; must be 1");
+  }
+  return Status::Ok();
+}
+
+Status GetDouble(const YAML::Node& map, const std::string& key,
+                 const Where& where, double* out) {
+  const YAML::Node node = map[key];
+  if (!node) return Status::Ok();
+  double value = 0.0;
+  if (!node.IsScalar() || !ParseNumber(node.Scalar(), &value) ||
+      !std::isfinite(value)) {
+    return Error(where.Child(key), node,
+                 "expected a finite number, got '" +
+                     (node.IsScalar() ? node.Scalar() : std::string("<not a scalar>")) +
+                     "'");
+  }
+  *out = value;
+  return Status::Ok();
+}
+
+Status GetInt(const YAML::Node& map, const std::string& key,
+              const Where& where, int* out) {
+  const YAML::Node node = map[key];
+  if (!node) return Status::Ok();
+  double value = 0.0;
+  if (!node.IsScalar() || !ParseNumber(node.Scalar(), &value) ||
+      !std::isfinite(value) || value != std::floor(value) ||
+      std::fabs(value) > 2e9) {
+    return Error(where.Child(key), node,
+                 "expected an integer, got '" +
+                     (node.IsScalar() ? node.Scalar() : std::string("<not a scalar>")) +
+                     "'");
+  }
+  *out = static_cast<int>(value);
+  return Status::Ok();
+}
+
+Status GetBool(const YAML::Node& map, const std::string& key,
+               const Where& where, bool* out) {
+  const YAML::Node node = map[key];
+  if (!node) return Status::Ok();
+  const std::string text = node.IsScalar() ? node.Scalar() : "";
+  if (text == "true") {
+    *out = true;
+  } else if (text == "false") {
+    *out = false;
+  } else {
+    return Error(where.Child(key), node,
+                 "expected true or false, got '" + text + "'");
+  }
+  return Status::Ok();
+}
+
+Status GetString(const YAML::Node& map, const std::string& key,
+                 const Where& where, std::string* out) {
+  const YAML::Node node = map[key];
+  if (!node) return Status::Ok();
+  if (!node.IsScalar() || node.Scalar().empty()) {
+    return Error(where.Child(key), node, "expected a non-empty text");
+  }
+  *out = node.Scalar();
+  return Status::Ok();
+}
+
+Status GetVector3(const YAML::Node& map, const std::string& key,
+                  const Where& where, Eigen::Vector3d* out) {
+  const YAML::Node node = map[key];
+  if (!node) return Status::Ok();
+  if (!node.IsSequence() || node.size() != 3) {
+    return Error(where.Child(key), node, "expected a list of 3 numbers [x, y, z]");
+  }
+  Eigen::Vector3d value;
+  for (std::size_t i = 0; i < 3; ++i) {
+    double v = 0.0;
+    if (!node[i].IsScalar() || !ParseNumber(node[i].Scalar(), &v) ||
+        !std::isfinite(v)) {
+      return Error(where.Child(key), node[i],
+                   "element " + std::to_string(i) + ": expected a finite number, got '" +
+                       (node[i].IsScalar() ? node[i].Scalar() : std::string("?")) + "'");
+    }
+    value[i] = v;
+  }
+  *out = value;
+  return Status::Ok();
+}
+
+Status GetStringList(const YAML::Node& map, const std::string& key,
+                     const Where& where, std::vector<std::string>* out) {
+  const YAML::Node node = map[key];
+  if (!node) return Status::Ok();
+  out->clear();
+  if (node.IsScalar()) {
+    out->push_back(node.Scalar());
+    return Status::Ok();
+  }
+  if (!node.IsSequence()) {
+    return Error(where.Child(key), node, "expected a list of texts");
+  }
+  for (std::size_t i = 0; i < node.size(); ++i) {
+    if (!node[i].IsScalar() || node[i].Scalar().empty()) {
+      return Error(where.Child(key).Index(i), node[i], "expected a non-empty text");
+    }
+    out->push_back(node[i].Scalar());
+  }
+  return Status::Ok();
+}
+
+std::string DirName(const std::string& path) {
+  const auto slash = path.find_last_of('/');
+  if (slash == std::string::npos) return ".";
+  if (slash == 0) return "/";
+  return path.substr(0, slash);
+}
+
+std::string Resolve(const std::string& base_dir, const std::string& path) {
+  if (!path.empty() && path[0] == '/') return path;
+  if (base_dir.empty() || base_dir == ".") return path;
+  return base_dir + "/" + path;
+}
+
+}  // namespace lostplot::sim::yaml
