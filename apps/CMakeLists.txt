@@ -3,8 +3,12 @@
 # arguments and calls the libraries.
 add_executable(lostplot
   main.cc
+  calibrate_command.cc
   cli_common.cc
+  detect_command.cc
+  evaluate_command.cc
   inspect_command.cc
+  label_command.cc
   psd_command.cc
   simulate_command.cc
   campaign_command.cc
@@ -15,3 +19,4 @@ target_link_libraries(lostplot PRIVATE lostplot::detector lostplot::readers CLI1
 if(TARGET lostplot_sim)
   target_link_libraries(lostplot PRIVATE lostplot::sim)
 endif()
+target_link_libraries(lostplot PRIVATE lostplot::calib)

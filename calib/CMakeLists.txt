@@ -6,8 +6,10 @@ pkg_check_modules(LIBCRYPTO REQUIRED IMPORTED_TARGET libcrypto)
 find_package(Ceres QUIET)
 
 add_library(lostplot_calib
+  src/calibration_stats.cc
   src/calibrator.cc
   src/evaluator.cc
+  src/json_writer.cc
   src/labels.cc
   src/sha256.cc
   src/speed_model.cc
@@ -24,3 +26,4 @@ if(Ceres_FOUND)
 else()
   message(STATUS "lostplot: Ceres not found; calibrate --speed-model is unavailable")
 endif()
+add_subdirectory(service)

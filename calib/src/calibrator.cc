@@ -36,7 +36,7 @@ double SnapUp(double hz, double df_hz, int bins) {
 double StreamRateHz(const VelocityStream& stream) {
   const double median = MedianSampleRateHz(stream.t_s);
   const double nearest = std::round(median);
-  if (nearest > 0.0 && std::fabs(median - nearest) <= 1e-6 * nearest) {
+  if (nearest > 0.0 && std::fabs(median - nearest) <= 1e-4 * nearest) {
     return nearest;
   }
   return median;
@@ -233,8 +233,9 @@ Status LearnCutoffs(const WindowTable& table,
     config->speed_model.present = true;
     config->speed_model.fitted_bins = static_cast<int>(points.size());
   }
-  // Fallback for sparse bins; never below any slower bin's cut-off.
-  double max_below = -1.0;
+  // Fallback for sparse bins: the nearest populated bin below, so that the
+  // cut-off never decreases into the extrapolated range.
+  double nearest_below = -1.0;
   for (int b = 0; b < table_bins; ++b) {
     SpeedBin& bin = bins[b];
     const bool sparse = bin.healthy_windows < options.min_bin_windows;
@@ -246,17 +247,18 @@ Status LearnCutoffs(const WindowTable& table,
                                                  : BinSource::kNearestBelow;
       } else if (options.speed_model) {
         const double model = config->speed_model.cutoff_hz.Evaluate((b + 0.5) * bw);
-        bin.cutoff_hz = std::max(SnapUp(model, df, table.bins), max_below);
+        bin.cutoff_hz = std::max(SnapUp(model, df, table.bins), nearest_below);
         bin.cutoff_source = BinSource::kSpeedModel;
       } else if (b < lowest_populated) {
         bin.cutoff_hz = bins[lowest_populated].cutoff_hz;
         bin.cutoff_source = BinSource::kNearestAbove;
       } else {
-        bin.cutoff_hz = max_below;
+        bin.cutoff_hz = nearest_below;
         bin.cutoff_source = BinSource::kNearestBelow;
       }
+    } else {
+      nearest_below = bin.cutoff_hz;
     }
-    max_below = std::max(max_below, bin.cutoff_hz);
   }
   summary->populated_bins = populated;
   summary->highest_healthy_bin = highest;
@@ -412,7 +414,10 @@ Status Calibrate(const std::vector<CalibrationInput>& inputs,
       if (c.bins[b].healthy_windows >= options.min_threshold_windows &&
           quantile[b] > 0.0) {
         t[b] = quantile[b];
-      } else if (options.speed_model) {
+      } else if (options.speed_model && c.bins[b].extrapolated) {
+        // The threshold model only where the cut-off is extrapolated too: a
+        // measured cut-off that is not monotone in speed makes the bins'
+        // thresholds non-monotone, which the monotone model cannot follow.
         t[b] = std::pow(10.0, c.speed_model.log10_threshold.Evaluate(
                                   (b + 0.5) * options.bin_width_mps));
       } else {

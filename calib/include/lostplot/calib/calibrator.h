@@ -11,16 +11,18 @@
 // windows, the cut-off follows the rule (relative, absolute or fixed). Bins
 // with fewer windows take the fallback: the cut-off of the nearest populated
 // bin below (the lowest populated bin for bins below it), or with
-// speed_model the fitted curve; either way a fallback cut-off is never below
-// any cut-off of a slower bin, and the bin is marked extrapolated. The table
+// speed_model the fitted curve but never below the nearest populated bin
+// below; so the cut-off never decreases into the extrapolated range. Such
+// bins are marked extrapolated. The table
 // reaches past the fastest healthy window up to table_max_speed_mps.
 //
 // The threshold is the value that fp_rate of the healthy windows exceed,
 // each scored with its own bin's cut-off: the order statistic that exactly
 // round(fp_rate n) of the n scores exceed (ties aside), so calibration
 // flags fp_rate of its own data within one window. With per_bin_threshold a
-// bin with at least min_threshold_windows windows takes its own quantile
-// (other bins the pooled value, or the speed model's); the per-bin values
+// bin with at least min_threshold_windows windows takes its own quantile,
+// an extrapolated bin the speed model's value (with speed_model), any other
+// bin the pooled value; the per-bin values
 // are then scaled by one common factor so that the pooled promise holds
 // exactly as well.
 #pragma once
@@ -77,7 +79,7 @@ struct CalibratorOptions {
   // The estimator's name, recorded in the config.
   std::string estimator;
   // Sample rate, Hz; 0 takes the first input's median rate (rounded to an
-  // integer when within 1e-6 of one). Every input must be within 1 %.
+  // integer when within 0.01 % of one). Every input must be within 1 %.
   double sample_rate_hz = 0.0;
   // Window W and hop H, s; Welch segment length L (0 = N/2).
   double window_s = 1.0;
@@ -149,7 +151,8 @@ void ScoreWindows(const WindowTable& table, const DetectorConfig& config,
                   std::vector<double>* thresholds_m2_s2);
 
 // The sample rate of a stream: its median rate, rounded to an integer when
-// within 1e-6 of one; 0 with fewer than two samples.
+// within 0.01 % of one (logs with nanosecond stamps of a jittery clock);
+// 0 with fewer than two samples.
 double StreamRateHz(const VelocityStream& stream);
 
 }  // namespace lostplot::calib

@@ -1,0 +1,260 @@
+// lostplot calibrate: learn a detector config from healthy logs.
+#include <cstdio>
+#include <ctime>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "lostplot/calib/calibrator.h"
+#include "lostplot/calib/sha256.h"
+#include "lostplot/calib/speed_model.h"
+#include "lostplot/detector/detector_config.h"
+#include "lostplot/detector/number_format.h"
+
+namespace lostplot::cli {
+namespace {
+
+struct CalibrateArgs {
+  std::vector<std::string> inputs;
+  InputOptions input_options;
+  std::string output = "-";
+  std::string name;
+  std::string cutoff = "relative:0.005";
+  double fp_rate = 0.015;
+  double bin_width_mps = 0.1;
+  bool per_bin_threshold = false;
+  bool speed_model = false;
+  double rate_hz = 0.0;
+  double window_s = 1.0;
+  double hop_s = 0.1;
+  int nperseg = 0;
+};
+
+// relative[:FRACTION] | absolute[:POWER] | fixed:HZ
+Status ParseCutoff(const std::string& text, CutoffSpec* spec) {
+  const auto colon = text.find(':');
+  const std::string rule = text.substr(0, colon);
+  const bool has_value = colon != std::string::npos;
+  double value = 0.0;
+  if (has_value && !ParseNumber(text.substr(colon + 1), &value)) {
+    return Status::Invalid("--cutoff '" + text + "': '" +
+                           text.substr(colon + 1) + "' is not a number");
+  }
+  if (rule == "relative") {
+    spec->rule = CutoffRule::kRelative;
+    if (has_value) spec->fraction = value;
+    if (!(spec->fraction > 0.0 && spec->fraction < 1.0)) {
+      return Status::Invalid("--cutoff relative:FRACTION needs 0 < FRACTION < 1, got " +
+                             text.substr(colon + 1));
+    }
+  } else if (rule == "absolute") {
+    spec->rule = CutoffRule::kAbsolute;
+    if (has_value) spec->power_m2_s2 = value;
+    if (!(spec->power_m2_s2 > 0.0 && spec->power_m2_s2 <= 1e6)) {
+      return Status::Invalid("--cutoff absolute:POWER needs 0 < POWER <= 1e6 (m/s)^2, got " +
+                             text.substr(colon + 1));
+    }
+  } else if (rule == "fixed") {
+    spec->rule = CutoffRule::kFixed;
+    if (!has_value) {
+      return Status::Invalid("--cutoff fixed:HZ needs a frequency, e.g. fixed:25");
+    }
+    spec->fixed_hz = value;
+    if (!(value >= 0.0)) {
+      return Status::Invalid("--cutoff fixed:HZ needs HZ >= 0, got " +
+                             text.substr(colon + 1));
+    }
+  } else {
+    return Status::Invalid("--cutoff '" + text +
+                           "': expected relative[:FRACTION], absolute[:POWER] "
+                           "or fixed:HZ");
+  }
+  return Status::Ok();
+}
+
+std::string UtcNow() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buffer[32];
+  std::strftime(buffer, sizeof(buffer), "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buffer;
+}
+
+std::string Pad(std::string text, std::size_t width) {
+  if (text.size() < width) text.insert(0, width - text.size(), ' ');
+  return text;
+}
+
+std::string Fixed(double value, int digits) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, value);
+  return buffer;
+}
+
+std::string Sci(double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.3e", value);
+  return buffer;
+}
+
+// The short table: per populated or in-range bin, then the threshold.
+std::string SummaryTable(const DetectorConfig& c,
+                         const calib::CalibrationSummary& s) {
+  std::string out;
+  out += "calibrate: " + std::to_string(c.provenance.inputs.size()) +
+         " inputs, " + std::to_string(s.windows) + " windows, " +
+         std::to_string(s.healthy_windows) + " healthy, " +
+         std::to_string(s.excluded_faulty_windows) +
+         " labelled faulty and left out\n";
+  out += "cut-off rule " + std::string(CutoffRuleName(c.cutoff.rule));
+  if (c.cutoff.rule == CutoffRule::kRelative) out += " " + FormatNumber(c.cutoff.fraction);
+  if (c.cutoff.rule == CutoffRule::kAbsolute) out += " " + FormatNumber(c.cutoff.power_m2_s2) + " (m/s)^2";
+  if (c.cutoff.rule == CutoffRule::kFixed) out += " " + FormatNumber(c.cutoff.fixed_hz) + " Hz";
+  out += ", fallback " + std::string(FallbackMethodName(c.fallback)) + "\n";
+  const bool per_bin = c.threshold_rule == ThresholdRule::kPerBin;
+  out += "  bin     speed_mps  healthy  cutoff_hz" +
+         std::string(per_bin ? "  threshold_m2_s2" : "") + "  extrapolated\n";
+  const int last = std::max(s.highest_healthy_bin, 0);
+  for (int b = 0; b <= last && b < static_cast<int>(c.bins.size()); ++b) {
+    const SpeedBin& bin = c.bins[b];
+    out += Pad(std::to_string(b), 5) + "  " +
+           Pad(Fixed(bin.speed_min_mps, 2) + "-" + Fixed(bin.speed_max_mps, 2), 12) +
+           Pad(std::to_string(bin.healthy_windows), 9) +
+           Pad(Fixed(bin.cutoff_hz, 2), 11);
+    if (per_bin) out += Pad(Sci(bin.threshold_m2_s2), 17);
+    out += std::string("  ") +
+           (bin.extrapolated
+                ? std::string("yes (") + BinSourceName(bin.cutoff_source) + ")"
+                : "no") +
+           "\n";
+  }
+  if (last + 1 < static_cast<int>(c.bins.size())) {
+    const SpeedBin& first = c.bins[last + 1];
+    const SpeedBin& end = c.bins.back();
+    out += "  bins " + std::to_string(last + 1) + "-" +
+           std::to_string(c.bins.size() - 1) + " (" +
+           Fixed(first.speed_min_mps, 2) + "-" + Fixed(end.speed_max_mps, 2) +
+           " m/s): no healthy window, extrapolated (" +
+           BinSourceName(first.cutoff_source) + "), cut-off " +
+           Fixed(first.cutoff_hz, 2) + " to " + Fixed(end.cutoff_hz, 2) +
+           " Hz; faster windows use the last bin\n";
+  }
+  out += "threshold " + Sci(c.threshold_m2_s2) + " (m/s)^2 (" +
+         (per_bin ? "per-bin where a bin has " +
+                        std::to_string(c.min_threshold_windows) +
+                        " windows, scaled by " + FormatNumber(s.per_bin_scale)
+                  : std::string("pooled")) +
+         ", fp-rate " + FormatNumber(c.fp_rate) + "): flags " +
+         std::to_string(s.flagged_healthy_windows) + " of " +
+         std::to_string(s.healthy_windows) + " healthy calibration windows (" +
+         Fixed(100.0 * s.calibration_flagged_fraction, 3) + " %)\n";
+  if (c.speed_model.present) {
+    out += "speed model: " + std::to_string(c.speed_model.fitted_bins) +
+           " bins fitted, cut-off RMS " + Fixed(c.speed_model.cutoff_rms_hz, 2) +
+           " Hz, log10 threshold RMS " +
+           Fixed(c.speed_model.log10_threshold_rms, 3) + "\n";
+  }
+  return out;
+}
+
+Status Run(const CalibrateArgs& args) {
+  calib::CalibratorOptions options;
+  options.estimator = args.name;
+  options.sample_rate_hz = args.rate_hz;
+  options.window_s = args.window_s;
+  options.hop_s = args.hop_s;
+  options.segment_length = args.nperseg;
+  options.bin_width_mps = args.bin_width_mps;
+  options.fp_rate = args.fp_rate;
+  options.per_bin_threshold = args.per_bin_threshold;
+  options.speed_model = args.speed_model;
+  options.tool_version = LOSTPLOT_VERSION;
+  options.created_utc = UtcNow();
+  Status status = ParseCutoff(args.cutoff, &options.cutoff);
+  if (!status.ok()) return status;
+  status = options.Validate();
+  if (!status.ok()) return status;
+  if (args.speed_model && !calib::SpeedModelAvailable()) {
+    return Status::Unavailable(
+        "--speed-model needs Ceres, which this build does not have");
+  }
+  // Read every input and hash it for the provenance.
+  std::vector<VelocityStream> streams(args.inputs.size());
+  std::vector<calib::CalibrationInput> inputs(args.inputs.size());
+  for (std::size_t i = 0; i < args.inputs.size(); ++i) {
+    status = LoadStream(args.inputs[i], args.input_options, &streams[i]);
+    if (!status.ok()) return status;
+    inputs[i].stream = &streams[i];
+    inputs[i].path = args.inputs[i];
+    status = calib::Sha256File(args.inputs[i], &inputs[i].sha256);
+    if (!status.ok()) inputs[i].sha256.clear();  // A folder (ROS 2): no hash.
+  }
+  DetectorConfig config;
+  calib::CalibrationSummary summary;
+  status = calib::Calibrate(inputs, options, &config, &summary);
+  if (!status.ok()) return status;
+  status = config.Validate();
+  if (!status.ok()) return status;
+  const bool to_stdout = args.output.empty() || args.output == "-";
+  status = WriteOutput(args.output, FormatDetectorConfig(config));
+  if (!status.ok()) return status;
+  if (!GlobalVerbosity().quiet) {
+    const std::string table = SummaryTable(config, summary);
+    if (to_stdout) {
+      std::fputs(table.c_str(), stderr);
+    } else {
+      std::fputs(table.c_str(), stdout);
+      std::fflush(stdout);
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+void AddCalibrateCommand(CLI::App* app, Runner* runner) {
+  auto args = std::make_shared<CalibrateArgs>();
+  CLI::App* command = app->add_subcommand(
+      "calibrate", "Learn a detector config from healthy velocity logs");
+  command->footer(
+      "Windows whose input label (or truth columns, 0.2 m/s rule) says faulty\n"
+      "are left out. Per 0.1 m/s speed bin: the cut-off by rule; bins with\n"
+      "fewer than 20 healthy windows take the nearest populated bin below (or\n"
+      "the speed model) and are marked extrapolated. The threshold is exceeded\n"
+      "by --fp-rate of the healthy windows. Prints a per-bin table.");
+  command->add_option("inputs", args->inputs, "Healthy velocity logs")
+      ->required();
+  AddInputOptions(command, &args->input_options);
+  command->add_option("-o,--output", args->output,
+                      "Config YAML to write (default: standard output)");
+  command->add_option("--name", args->name, "Estimator name to record");
+  command->add_option("--cutoff", args->cutoff,
+                      "relative[:FRACTION] | absolute[:POWER] | fixed:HZ")
+      ->capture_default_str();
+  command->add_option("--fp-rate", args->fp_rate,
+                      "Healthy fraction the threshold lets through, (0, 0.5]")
+      ->capture_default_str();
+  command->add_option("--bin-width", args->bin_width_mps,
+                      "Speed bin width, m/s")
+      ->capture_default_str();
+  command->add_flag("--per-bin-threshold", args->per_bin_threshold,
+                    "A threshold per speed bin where it has >= 200 windows");
+  command->add_flag("--speed-model", args->speed_model,
+                    "Fit a monotone speed model (Ceres) for sparse bins");
+  command->add_option("--rate", args->rate_hz,
+                      "Sample rate, Hz (default: the first input's median)")
+      ->check(CLI::PositiveNumber);
+  command->add_option("--window-s", args->window_s, "Window length, s")
+      ->capture_default_str();
+  command->add_option("--hop-s", args->hop_s, "Hop between windows, s")
+      ->capture_default_str();
+  command->add_option("--nperseg", args->nperseg,
+                      "Welch segment length L, samples (default N/2)");
+  command->callback([args, runner] {
+    *runner = [args]() -> Status { return Run(*args); };
+  });
+}
+
+}  // namespace lostplot::cli

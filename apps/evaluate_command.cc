@@ -1,0 +1,351 @@
+// lostplot evaluate: precision, recall, PR-AUC, events and the cut-off sweep
+// of a config on labelled logs (the paper's Table I).
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "lostplot/calib/calibrator.h"
+#include "lostplot/calib/evaluator.h"
+#include "lostplot/calib/json_writer.h"
+#include "lostplot/calib/labels.h"
+#include "lostplot/detector/band_metrics.h"
+#include "lostplot/detector/detector.h"
+#include "lostplot/detector/detector_config.h"
+#include "lostplot/detector/number_format.h"
+
+namespace lostplot::cli {
+namespace {
+
+struct EvaluateArgs {
+  std::vector<std::string> inputs;
+  InputOptions input_options;
+  std::string config_path;
+  std::vector<double> sweep_hz{4.0, 10.0, 12.0, 25.0, 30.0, 45.0};
+  std::string pr_curve;
+  std::string json;
+};
+
+// One row of the sweep table.
+struct SweepRow {
+  std::string rule;        // "fixed", "relative", "absolute"
+  double cutoff_hz = NAN;  // Fixed rows only.
+  double parameter = NAN;  // Fraction or power of the label-free rules.
+  bool ok = true;
+  std::string note;
+  double pr_auc = NAN;
+  calib::BestF1 best;
+  // At the label-free threshold that fp_rate of healthy windows exceed.
+  double th_fp = NAN, precision_fp = NAN, recall_fp = NAN;
+};
+
+std::string Sci(double v) {
+  if (!std::isfinite(v)) return "-";
+  char b[32];
+  std::snprintf(b, sizeof(b), "%.3e", v);
+  return b;
+}
+
+std::string Fix(double v, int digits = 3) {
+  if (!std::isfinite(v)) return "-";
+  char b[32];
+  std::snprintf(b, sizeof(b), "%.*f", digits, v);
+  return b;
+}
+
+std::string Pad(std::string s, std::size_t w) {
+  if (s.size() < w) s.insert(0, w - s.size(), ' ');
+  return s;
+}
+
+// Fills a row from per-window scores.
+void ScoreRow(const std::vector<double>& scores,
+              const std::vector<int8_t>& labels, double fp_rate,
+              SweepRow* row) {
+  const calib::PrCurve curve = calib::PrecisionRecallCurve(scores, labels);
+  row->pr_auc = calib::AveragePrecision(curve);
+  row->best = calib::BestF1Point(curve);
+  std::vector<double> healthy;
+  for (std::size_t i = 0; i < scores.size(); ++i) {
+    if (labels[i] == kLabelHealthy) healthy.push_back(scores[i]);
+  }
+  if (healthy.empty()) return;
+  row->th_fp = calib::ExceedanceThreshold(healthy, fp_rate);
+  std::vector<uint8_t> flagged(scores.size());
+  for (std::size_t i = 0; i < scores.size(); ++i) {
+    flagged[i] = scores[i] > row->th_fp ? 1 : 0;
+  }
+  const calib::BinaryMetrics m = calib::ComputeBinaryMetrics(labels, flagged);
+  row->precision_fp = m.precision;
+  row->recall_fp = m.recall;
+}
+
+Status Run(const EvaluateArgs& args) {
+  DetectorConfig config;
+  Status status = LoadDetectorConfig(args.config_path, &config);
+  if (!status.ok()) return status;
+  const calib::LabelOptions label_options;
+  calib::WindowTable table;
+  std::vector<double> scores, t_end;
+  std::vector<uint8_t> flagged;
+  calib::EventMetrics events;
+  std::vector<double> latencies;
+  for (std::size_t i = 0; i < args.inputs.size(); ++i) {
+    const std::string& path = args.inputs[i];
+    VelocityStream stream;
+    status = LoadStream(path, args.input_options, &stream);
+    if (!status.ok()) return status;
+    if (!stream.has_label() && !stream.has_truth()) {
+      return Status::Input(path + ": no labels: evaluate needs a 'label' column "
+                           "or truth columns vx_true,vy_true,vz_true (see "
+                           "lostplot label)");
+    }
+    status = CheckSampleRate(config, ResolveRate(stream, 0.0), path);
+    if (!status.ok()) return status;
+    // The detector's own decisions (scores, flags with any debouncing).
+    std::unique_ptr<Detector> detector;
+    status = Detector::Create(config, &detector);
+    if (!status.ok()) return status;
+    std::vector<double> input_t_end;
+    std::vector<uint8_t> input_flagged;
+    for (std::size_t n = 0; n < stream.size(); ++n) {
+      if (detector->Push(stream.t_s[n], stream.vx_mps[n], stream.vy_mps[n],
+                         stream.vz_mps[n]) != Detector::PushResult::kDecision) {
+        continue;
+      }
+      const Decision& d = detector->decision();
+      if (!d.scored()) continue;
+      scores.push_back(d.score_m2_s2);
+      input_t_end.push_back(d.t_end_s);
+      input_flagged.push_back(d.flagged ? 1 : 0);
+    }
+    // The same windows with their PSDs and labels, for the sweep.
+    const std::size_t before = table.size();
+    status = calib::AppendWindows(stream, config.ToAnalyzerOptions(),
+                                  label_options, static_cast<int>(i), &table);
+    if (!status.ok()) return status;
+    if (table.size() - before != input_t_end.size()) {
+      return Status::Invalid("internal: detector and analyzer disagree on the "
+                             "windows of " + path);
+    }
+    const std::vector<int8_t> input_labels(table.label.begin() + before,
+                                           table.label.end());
+    const calib::EventMetrics e = calib::ComputeEventMetrics(
+        input_t_end, input_labels, input_flagged, calib::EventOptions{});
+    events.count += e.count;
+    events.detected += e.detected;
+    for (const calib::Event& event : e.events) {
+      events.events.push_back(event);
+      if (event.detected) latencies.push_back(event.latency_s);
+    }
+    t_end.insert(t_end.end(), input_t_end.begin(), input_t_end.end());
+    flagged.insert(flagged.end(), input_flagged.begin(), input_flagged.end());
+  }
+  events.median_latency_s = calib::Percentile(latencies, 50.0);
+  events.p90_latency_s = calib::Percentile(latencies, 90.0);
+  const std::vector<int8_t>& labels = table.label;
+  const calib::BinaryMetrics metrics = calib::ComputeBinaryMetrics(labels, flagged);
+  const calib::PrCurve curve = calib::PrecisionRecallCurve(scores, labels);
+  const double pr_auc = calib::AveragePrecision(curve);
+  const calib::BestF1 best = calib::BestF1Point(curve);
+  long long unknown = 0;
+  for (int8_t l : labels) unknown += l == kLabelUnknown;
+  if (metrics.windows == 0) {
+    return Status::Input("no labelled window in the inputs (" +
+                         std::to_string(labels.size()) +
+                         " windows, all unknown)");
+  }
+
+  // The sweep: fixed cut-offs, then the two label-free rules.
+  std::vector<SweepRow> sweep;
+  const double nyquist_hz = config.sample_rate_hz / 2.0;
+  for (double f : args.sweep_hz) {
+    SweepRow row;
+    row.rule = "fixed";
+    row.cutoff_hz = f;
+    if (!(f >= 0.0 && f <= nyquist_hz)) {
+      row.ok = false;
+      row.note = "above fs/2";
+      sweep.push_back(row);
+      continue;
+    }
+    std::vector<double> s(table.size());
+    for (std::size_t w = 0; w < table.size(); ++w) {
+      s[w] = BandPower(table.Psd(w), table.bins, table.bin_width_hz, f, nyquist_hz);
+    }
+    ScoreRow(s, labels, config.fp_rate, &row);
+    sweep.push_back(row);
+  }
+  std::vector<std::size_t> healthy;
+  for (std::size_t w = 0; w < table.size(); ++w) {
+    if (labels[w] == kLabelHealthy) healthy.push_back(w);
+  }
+  for (CutoffRule rule : {CutoffRule::kRelative, CutoffRule::kAbsolute}) {
+    SweepRow row;
+    row.rule = CutoffRuleName(rule);
+    calib::CalibratorOptions options;
+    options.bin_width_mps = config.bin_width_mps;
+    options.min_bin_windows = config.min_bin_windows;
+    options.cutoff.rule = rule;
+    if (config.cutoff.rule == rule) options.cutoff = config.cutoff;
+    row.parameter = rule == CutoffRule::kRelative ? options.cutoff.fraction
+                                                  : options.cutoff.power_m2_s2;
+    DetectorConfig learned = config;
+    calib::CalibrationSummary unused;
+    status = calib::LearnCutoffs(table, healthy, options, &learned, &unused);
+    if (!status.ok()) {
+      row.ok = false;
+      row.note = status.message();
+      sweep.push_back(row);
+      continue;
+    }
+    std::vector<double> s;
+    calib::ScoreWindows(table, learned, &s, nullptr);
+    ScoreRow(s, labels, config.fp_rate, &row);
+    sweep.push_back(row);
+  }
+
+  // The table (the paper's Table I) and the headline numbers.
+  std::string text;
+  text += "evaluate: " + std::to_string(args.inputs.size()) + " inputs, " +
+          std::to_string(metrics.windows) + " labelled windows (" +
+          std::to_string(metrics.positives) + " faulty), " +
+          std::to_string(unknown) + " unknown left out\n";
+  text += "config: precision " + Fix(metrics.precision) + ", recall " +
+          Fix(metrics.recall) + ", F1 " + Fix(metrics.f1) + ", FPR " +
+          Fix(metrics.false_positive_rate, 4) + ", PR-AUC " + Fix(pr_auc) + "\n";
+  text += "best F1: threshold " + Sci(best.threshold) + " (m/s)^2, precision " +
+          Fix(best.precision) + ", recall " + Fix(best.recall) + ", F1 " +
+          Fix(best.f1) + "\n";
+  text += "events: " + std::to_string(events.count) + ", detected " +
+          std::to_string(events.detected) + ", median latency " +
+          Fix(events.median_latency_s, 2) + " s, p90 " +
+          Fix(events.p90_latency_s, 2) + " s\n";
+  text += "rule      f_co [Hz]   th_f1 (m/s)^2  PR-AUC  precision  recall   "
+          "th_fp (m/s)^2  precision  recall (at fp-rate " +
+          FormatNumber(config.fp_rate) + ")\n";
+  for (const SweepRow& row : sweep) {
+    std::string f_co = row.rule == "fixed" ? FormatNumber(row.cutoff_hz)
+                       : row.rule == "relative"
+                           ? FormatNumber(100.0 * row.parameter) + "%"
+                           : Sci(row.parameter);
+    text += row.rule + std::string(10 - row.rule.size(), ' ') + Pad(f_co, 9);
+    if (!row.ok) {
+      text += "   (" + row.note + ")\n";
+      continue;
+    }
+    text += Pad(Sci(row.best.threshold), 16) + Pad(Fix(row.pr_auc), 8) +
+            Pad(Fix(row.best.precision), 11) + Pad(Fix(row.best.recall), 8) +
+            Pad(Sci(row.th_fp), 15) + Pad(Fix(row.precision_fp), 11) +
+            Pad(Fix(row.recall_fp), 8) + "\n";
+  }
+
+  // JSON.
+  calib::JsonWriter j;
+  j.BeginObject();
+  j.Key("config").String(args.config_path);
+  j.Key("inputs").BeginArray();
+  for (const std::string& in : args.inputs) j.String(in);
+  j.EndArray();
+  j.Key("windows").Int(metrics.windows);
+  j.Key("positives").Int(metrics.positives);
+  j.Key("unknown_windows").Int(unknown);
+  j.Key("true_positives").Int(metrics.true_positives);
+  j.Key("false_positives").Int(metrics.false_positives);
+  j.Key("precision").Number(metrics.precision);
+  j.Key("recall").Number(metrics.recall);
+  j.Key("f1").Number(metrics.f1);
+  j.Key("false_positive_rate").Number(metrics.false_positive_rate);
+  j.Key("pr_auc").Number(pr_auc);
+  j.Key("best_f1").BeginObject();
+  j.Key("threshold").Number(best.threshold);
+  j.Key("precision").Number(best.precision);
+  j.Key("recall").Number(best.recall);
+  j.Key("f1").Number(best.f1);
+  j.EndObject();
+  j.Key("events").BeginObject();
+  j.Key("count").Int(events.count);
+  j.Key("detected").Int(events.detected);
+  j.Key("median_latency_s").Number(events.median_latency_s);
+  j.Key("p90_latency_s").Number(events.p90_latency_s);
+  j.EndObject();
+  j.Key("sweep").BeginArray();
+  for (const SweepRow& row : sweep) {
+    j.BeginObject();
+    j.Key("rule").String(row.rule);
+    j.Key("cutoff_hz").Number(row.cutoff_hz);
+    if (row.rule == "relative") j.Key("fraction").Number(row.parameter);
+    if (row.rule == "absolute") j.Key("power_m2_s2").Number(row.parameter);
+    j.Key("th_f1").Number(row.best.threshold);
+    j.Key("pr_auc").Number(row.pr_auc);
+    j.Key("precision").Number(row.best.precision);
+    j.Key("recall").Number(row.best.recall);
+    j.Key("f1").Number(row.best.f1);
+    j.Key("th_fp_rate").Number(row.th_fp);
+    j.Key("precision_at_fp_rate").Number(row.precision_fp);
+    j.Key("recall_at_fp_rate").Number(row.recall_fp);
+    if (!row.ok) j.Key("note").String(row.note);
+    j.EndObject();
+  }
+  j.EndArray();
+  j.EndObject();
+
+  // Outputs, each whole or not at all.
+  if (!args.pr_curve.empty()) {
+    std::string csv = "threshold,precision,recall\n";
+    for (std::size_t k = 0; k < curve.precision.size(); ++k) {
+      if (k < curve.threshold.size()) AppendNumber(curve.threshold[k], &csv);
+      csv += ',';
+      AppendNumber(curve.precision[k], &csv);
+      csv += ',';
+      AppendNumber(curve.recall[k], &csv);
+      csv += '\n';
+    }
+    status = WriteOutput(args.pr_curve, csv);
+    if (!status.ok()) return status;
+  }
+  const bool json_to_stdout = args.json == "-";
+  if (!args.json.empty()) {
+    status = WriteOutput(args.json, j.str());
+    if (!status.ok()) return status;
+  }
+  if (!GlobalVerbosity().quiet) {
+    std::fputs(text.c_str(), json_to_stdout ? stderr : stdout);
+    std::fflush(json_to_stdout ? stderr : stdout);
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+void AddEvaluateCommand(CLI::App* app, Runner* runner) {
+  auto args = std::make_shared<EvaluateArgs>();
+  CLI::App* command = app->add_subcommand(
+      "evaluate", "Precision, recall, PR-AUC and cut-off sweep on labelled logs");
+  command->footer(
+      "Inputs need a 'label' column or truth columns (0.2 m/s rule over 0.1 s).\n"
+      "Each window takes the label of the 0.1 s label window ending at t_end;\n"
+      "unknown windows are left out. pr_auc equals sklearn's\n"
+      "average_precision_score. The sweep has one row per fixed cut-off and one\n"
+      "each for the label-free relative and absolute rules (learned from the\n"
+      "windows labelled healthy), with the best-F1 threshold th_f1.");
+  command->add_option("inputs", args->inputs, "Labelled velocity logs")
+      ->required();
+  AddInputOptions(command, &args->input_options);
+  command->add_option("--config", args->config_path, "Detector config YAML")
+      ->required();
+  command->add_option("--sweep-cutoff", args->sweep_hz,
+                      "Fixed cut-offs to sweep, Hz (comma separated)")
+      ->delimiter(',')
+      ->capture_default_str();
+  command->add_option("--pr-curve", args->pr_curve,
+                      "PR curve CSV: threshold,precision,recall");
+  command->add_option("--json", args->json, "Metrics JSON");
+  command->callback([args, runner] {
+    *runner = [args]() -> Status { return Run(*args); };
+  });
+}
+
+}  // namespace lostplot::cli
