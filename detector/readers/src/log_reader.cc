@@ -420,6 +420,10 @@ static Status ChooseSeries(const LogContents& c, const ReadOptions& o,
 
 namespace {
 
+// World velocity is rotated only with an attitude sample at most this far
+// away in time, s; samples further from any attitude are dropped.
+constexpr double kMaxAttitudeOffsetS = 0.2;
+
 // Indices of `t` sorted by time (stable).
 std::vector<std::size_t> TimeOrder(const std::vector<double>& t) {
   std::vector<std::size_t> order(t.size());
@@ -485,7 +489,9 @@ Status SelectVelocity(const LogContents& c, const ReadOptions& o,
     const Series* attitude = nullptr;
     if (s.kind == SeriesKind::kVelocityWorld && s.q.size() != n &&
         !s.attitude_topic.empty()) {
-      attitude = c.Find(s.attitude_topic, s.instance >= 0 ? 0 : -1);
+      // The attitude of the same instance, else of the primary one.
+      attitude = c.Find(s.attitude_topic, s.instance >= 0 ? s.instance : -1);
+      if (attitude == nullptr || attitude->q.empty()) attitude = c.Find(s.attitude_topic, 0);
       if (attitude == nullptr) attitude = c.Find(s.attitude_topic, -1);
       if (attitude != nullptr && (attitude->q.empty() || attitude->q.size() != attitude->t_s.size()))
         attitude = nullptr;
@@ -493,6 +499,7 @@ Status SelectVelocity(const LogContents& c, const ReadOptions& o,
     std::vector<std::size_t> att_order;
     if (attitude != nullptr) att_order = TimeOrder(attitude->t_s);
     double max_offset_s = 0.0;
+    std::size_t no_attitude = 0;
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t i = order[k];
       Vector3 vi = s.v_mps[i];
@@ -513,7 +520,12 @@ Status SelectVelocity(const LogContents& c, const ReadOptions& o,
             const std::size_t hi = *it, lo = *(it - 1);
             j = (ta[hi] - s.t_s[i]) < (s.t_s[i] - ta[lo]) ? hi : lo;
           }
-          max_offset_s = std::max(max_offset_s, std::fabs(ta[j] - s.t_s[i]));
+          const double offset_s = std::fabs(ta[j] - s.t_s[i]);
+          if (offset_s > kMaxAttitudeOffsetS) {
+            ++no_attitude;
+            continue;
+          }
+          max_offset_s = std::max(max_offset_s, offset_s);
           vi = RotateWorldToBody(attitude->q[j], vi);
         } else if (!o.accept_world_frame) {
           return Status::Input(
@@ -525,6 +537,11 @@ Status SelectVelocity(const LogContents& c, const ReadOptions& o,
       }
       t.push_back(s.t_s[i]);
       v.push_back(vi);
+    }
+    if (no_attitude > 0) {
+      notes->push_back(what + ": " + std::to_string(no_attitude) +
+                       " samples dropped: no attitude within " +
+                       FormatNumber(kMaxAttitudeOffsetS) + " s of them");
     }
     if (s.kind == SeriesKind::kVelocityBody) {
       how = "body-frame velocity" + (s.frame.empty() ? std::string() : " (frame " + s.frame + ")") +

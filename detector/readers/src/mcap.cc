@@ -6,6 +6,10 @@
 // (0x02); the summary section is not needed.
 #include <map>
 
+#ifdef LOSTPLOT_HAVE_ZLIB
+#include <zlib.h>
+#endif
+
 #include "internal.h"
 
 namespace lostplot::readers::internal {
@@ -193,6 +197,22 @@ Status McapParser::OnRecord(std::uint8_t op, std::string_view body,
                      "'; expected '', 'lz4' or 'zstd'");
       }
       if (!status.ok()) return status;
+#ifdef LOSTPLOT_HAVE_ZLIB
+      // CRC-32 of the uncompressed records; 0 means the writer left it out.
+      if (crc != 0) {
+        uLong actual = crc32(0L, Z_NULL, 0);
+        for (std::size_t done = 0; done < plain.size();) {
+          const std::size_t n = std::min<std::size_t>(plain.size() - done, 1u << 30);
+          actual = crc32(actual, reinterpret_cast<const Bytef*>(plain.data() + done),
+                         static_cast<uInt>(n));
+          done += n;
+        }
+        if (actual != crc) {
+          return Error(offset, "chunk records have CRC-32 " + std::to_string(actual) +
+                       "; the chunk says " + std::to_string(crc) + " (corrupt chunk)");
+        }
+      }
+#endif
       ByteCursor inner(plain, 0);
       return Records(&inner, true, offset, done);
     }
