@@ -1,0 +1,194 @@
+// Mergeable calibration statistics: what calibration needs from healthy
+// windows, in memory fixed at creation and independent of flight length.
+//
+// For every speed bin b (width bin_width_mps, speed_bins of them) and every
+// PSD frequency f_k (k = 0 .. psd_bins - 1) the statistics hold a histogram
+// of the tail power T(f_k) = P over [f_k, fs/2] (METHOD.md, "Calibration")
+// of the bin's healthy windows; T(f_0) is the total power. The histogram is
+// log-spaced and the same for every cell: bins_per_decade buckets per decade
+// over [histogram_min_m2_s2, histogram_max_m2_s2), plus one underflow bucket
+// (values below the range, including 0) and one overflow bucket. Counts are
+// 32-bit integers (4e9 windows per cell, over ten years at 10 windows/s).
+//
+// Exactly mergeable: two statistics with the same geometry merge by adding
+// counts, so the statistics of two flights merged equal those of one pass
+// over both, bit for bit (Merge, and Format/Parse round-trip exactly).
+//
+// Error bound: a quantile read from a histogram is the geometric middle of
+// the bucket holding the order statistic, so it lies within a factor
+// sqrt(rho), rho = 10^(1 / bins_per_decade), of the exact order statistic:
+// relative error at most RelativeErrorBound() = sqrt(rho) - 1 (1.16 % at
+// 100 buckets per decade, half the bucket width), as long as the value lies
+// inside the histogram range (values outside are counted and reported).
+// Medians (numpy's: the mean of the two middle values for an even count)
+// and the pooled threshold (the order statistic of calibrator.h's
+// ExceedanceThreshold) are read this way, so a config made from statistics
+// has every threshold within that bound of `lostplot calibrate`'s on the
+// same windows, and the same cut-offs except where the exact median tail
+// power lies within the bound of the cut-off limit (such "marginal" bins are
+// counted in the summary).
+//
+// Real-time contract: Create allocates everything; AddWindow allocates
+// nothing, takes no lock, throws nothing. Not thread-safe.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "lostplot/calib/calibrator.h"
+#include "lostplot/detector/detector_config.h"
+#include "lostplot/detector/status.h"
+#include "lostplot/detector/window_analyzer.h"
+
+namespace lostplot::calib {
+
+// The schema version of the statistics text format.
+inline constexpr int kCalibrationStatsSchemaVersion = 1;
+
+// The shape of the statistics. Two statistics merge only when their
+// geometries are equal.
+struct StatsGeometry {
+  // The window analysis the windows came from (fs Hz, W s, H s, L samples,
+  // minimum window samples, gap periods): see AnalyzerOptions.
+  double sample_rate_hz = 0.0;
+  double window_s = 1.0;
+  double hop_s = 0.1;
+  int segment_length = 0;
+  int min_window_samples = 20;
+  double max_gap_periods = 2.5;
+  // PSD bins per window (floor(L / 2) + 1) and their width fs / L, Hz.
+  int psd_bins = 0;
+  double psd_bin_width_hz = 0.0;
+  // Speed bins: width (m/s, (0, 100]) and count ([1, 100000]); windows at
+  // or above speed_bins * bin_width_mps are counted as out of range.
+  double bin_width_mps = 0.1;
+  int speed_bins = 50;
+  // The tail-power histogram, (m/s)^2: 0 < min < max <= 1e12, buckets per
+  // decade in [1, 10000].
+  double histogram_min_m2_s2 = 1e-12;
+  double histogram_max_m2_s2 = 1e3;
+  int bins_per_decade = 100;
+
+  // Checks every field.
+  Status Validate() const;
+  // The geometry of statistics for windows made with `analyzer` (valid
+  // options), `speed_bins` bins of `bin_width_mps`.
+  static StatsGeometry For(const AnalyzerOptions& analyzer,
+                           double bin_width_mps, int speed_bins);
+  // Buckets per cell, under- and overflow included.
+  int Buckets() const;
+  // The relative error bound of a quantile, sqrt(10^(1/bins_per_decade)) - 1.
+  double RelativeErrorBound() const;
+  // Bytes the counts take.
+  std::size_t CountBytes() const;
+  bool operator==(const StatsGeometry& other) const;
+};
+
+// What a config made from statistics rests on.
+struct StatsConfigSummary {
+  std::int64_t windows = 0;
+  int populated_bins = 0;
+  int highest_healthy_bin = -1;
+  // Bins whose cut-off decision lies within the error bound of its limit
+  // (the exact calibration could choose a neighbouring f_k there).
+  int marginal_cutoff_bins = 0;
+  // Order statistics read from the under- or overflow bucket (their value is
+  // only known to lie outside the histogram range; the bound does not hold).
+  int out_of_range_quantiles = 0;
+  // The relative error bound of every threshold and median.
+  double relative_error_bound = 0.0;
+};
+
+class CalibrationStats {
+ public:
+  // Validates `geometry` and allocates every count.
+  static Status Create(const StatsGeometry& geometry,
+                       std::unique_ptr<CalibrationStats>* stats);
+
+  // Adds one healthy window: its mean speed (m/s) and its PSD (psd_bins
+  // values, (m/s)^2/Hz, the sum of the three axes). `bins` must equal
+  // geometry().psd_bins (else the window is counted as rejected). Allocates
+  // nothing.
+  void AddWindow(double speed_mps, const double* psd, int bins) noexcept;
+  // Counts a window left out because its label said faulty.
+  void AddExcludedFaulty() noexcept { ++excluded_faulty_windows_; }
+  // Adds learned flight time, s (the time the samples learned from span).
+  void AddFlightTime(double seconds) noexcept { flight_time_s_ += seconds; }
+  // Records one input for the provenance (allocates; not for the hot path).
+  void AddInput(const InputProvenance& input) { inputs_.push_back(input); }
+
+  // Adds `other`'s counts, times and inputs; fails (and changes nothing)
+  // when the geometries differ.
+  Status Merge(const CalibrationStats& other);
+  // Forgets every window, time and input. Allocates nothing.
+  void Clear() noexcept;
+
+  // Makes a config by the calibrator's rules (calibrator.h) with `options`'
+  // cut-off rule, fp_rate, min_bin_windows and table_max_speed_mps; the
+  // analysis geometry comes from the statistics. Supports the pooled
+  // threshold and the nearest-below fallback (per-bin thresholds and the
+  // speed model need the windows themselves: kUnavailable).
+  Status ToConfig(const CalibratorOptions& options, DetectorConfig* config,
+                  StatsConfigSummary* summary) const;
+
+  // The statistics as text (schema kCalibrationStatsSchemaVersion; sparse:
+  // only non-zero counts), which Parse reads back exactly.
+  std::string Format() const;
+  // Parses text written by Format; `source_name` prefixes messages.
+  static Status Parse(std::string_view text, const std::string& source_name,
+                      std::unique_ptr<CalibrationStats>* stats);
+
+  const StatsGeometry& geometry() const { return geometry_; }
+  // Healthy windows added in all, and per speed bin.
+  std::int64_t windows() const { return windows_; }
+  std::int64_t bin_windows(int bin) const { return bin_windows_[bin]; }
+  std::int64_t excluded_faulty_windows() const { return excluded_faulty_windows_; }
+  // Windows at or above the covered speed range, and windows refused
+  // because their PSD had the wrong size or a non-finite value.
+  std::int64_t out_of_range_windows() const { return out_of_range_windows_; }
+  std::int64_t rejected_windows() const { return rejected_windows_; }
+  double flight_time_s() const { return flight_time_s_; }
+  const std::vector<InputProvenance>& inputs() const { return inputs_; }
+  // The inputs, for updating an entry in place (a live service updates the
+  // entry of its own learning at every commit).
+  std::vector<InputProvenance>* mutable_inputs() { return &inputs_; }
+
+  // The estimate of the order statistic of 0-based rank `rank` (ascending)
+  // of T(f_k) over the windows of speed bin `bin`; sets *out_of_range when
+  // it lies in the under- or overflow bucket.
+  double OrderStatistic(int bin, int k, std::int64_t rank,
+                        bool* out_of_range) const;
+  // The bucket of a value: 0 = underflow, Buckets() - 1 = overflow.
+  int BucketOf(double value_m2_s2) const noexcept;
+  // The geometric middle of a bucket (the lower range end for the underflow
+  // and the upper end for the overflow bucket).
+  double BucketValue(int bucket) const;
+
+ private:
+  explicit CalibrationStats(const StatsGeometry& geometry);
+  std::uint32_t* Cell(int bin, int k) {
+    return counts_.data() + (static_cast<std::size_t>(bin) * geometry_.psd_bins + k) * buckets_;
+  }
+  const std::uint32_t* Cell(int bin, int k) const {
+    return counts_.data() + (static_cast<std::size_t>(bin) * geometry_.psd_bins + k) * buckets_;
+  }
+  // Median (numpy's) of T(f_k) over bin `bin`'s windows.
+  double Median(int bin, int k, bool* out_of_range) const;
+
+  StatsGeometry geometry_;
+  int buckets_ = 0;
+  double log10_min_ = 0.0;
+  std::vector<std::uint32_t> counts_;
+  std::vector<std::int64_t> bin_windows_;
+  std::int64_t windows_ = 0;
+  std::int64_t excluded_faulty_windows_ = 0;
+  std::int64_t out_of_range_windows_ = 0;
+  std::int64_t rejected_windows_ = 0;
+  double flight_time_s_ = 0.0;
+  std::vector<InputProvenance> inputs_;
+};
+
+}  // namespace lostplot::calib

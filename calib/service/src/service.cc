@@ -1,0 +1,609 @@
+#include "lostplot/service/service.h"
+
+#include <algorithm>
+#include <cmath>
+#include <ctime>
+#include <limits>
+
+#include "lostplot/detector/file_io.h"
+#include "lostplot/detector/number_format.h"
+
+namespace lostplot::service {
+namespace {
+
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+
+std::string NowUtc() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buffer[32];
+  std::strftime(buffer, sizeof(buffer), "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buffer;
+}
+
+bool FileExists(const std::string& path) {
+  std::string contents;
+  return ReadFile(path, &contents).ok();
+}
+
+}  // namespace
+
+const char* HealthName(Health health) {
+  switch (health) {
+    case Health::kHealthy: return "healthy";
+    case Health::kDegraded: return "degraded";
+    case Health::kStale: return "stale";
+  }
+  return "?";
+}
+
+const char* ErrorKindName(ErrorKind kind) {
+  switch (kind) {
+    case ErrorKind::kMalformed: return "malformed";
+    case ErrorKind::kUnknownEstimator: return "unknown_estimator";
+    case ErrorKind::kOutOfOrder: return "out_of_order";
+    case ErrorKind::kCommand: return "command";
+    case ErrorKind::kReload: return "reload";
+    case ErrorKind::kCommit: return "commit";
+    case ErrorKind::kInput: return "input";
+  }
+  return "?";
+}
+
+bool HealthTracker::OnDecision(bool scored, bool flagged) noexcept {
+  if (!scored) return false;
+  const Health before = health();
+  if (flagged) {
+    clear_run_ = 0;
+    ++flagged_run_;
+    if (base_ == Health::kHealthy && flagged_run_ >= spec_.degrade_after) {
+      base_ = Health::kDegraded;
+    }
+  } else {
+    flagged_run_ = 0;
+    ++clear_run_;
+    if (base_ == Health::kDegraded && clear_run_ >= spec_.recover_after) {
+      base_ = Health::kHealthy;
+    }
+  }
+  if (health() != before) {
+    previous_ = before;
+    return true;
+  }
+  return false;
+}
+
+bool HealthTracker::SetStale(bool stale) noexcept {
+  if (stale == stale_) return false;
+  previous_ = health();
+  stale_ = stale;
+  flagged_run_ = clear_run_ = 0;
+  return true;
+}
+
+// One watched estimator.
+struct Service::Monitor {
+  explicit Monitor(const EstimatorSpec& s) : spec(s), tracker(s.hysteresis) {}
+
+  EstimatorSpec spec;
+  DetectorConfig config;
+  std::string config_path;
+  std::unique_ptr<Detector> detector;
+  HealthTracker tracker;
+  // The last samples since the window's last reset (ring of capacity).
+  std::vector<double> ring_t, ring_v;
+  int ring_capacity = 0;
+  std::int64_t ring_count = 0;   // Samples written in all.
+  std::int64_t since_reset = 0;  // Accepted samples since the last reset.
+  // Counters.
+  bool has_last = false;
+  double last_t_s = kNan;
+  double last_wall_s = 0.0;
+  std::int64_t samples = 0, rejected = 0, decisions = 0, scored = 0, flagged = 0;
+  std::int64_t switches = 0;
+  Decision last_decision;
+  // Self-calibration.
+  std::unique_ptr<calib::CalibrationStats> stats;
+  bool learning = false;
+  std::int64_t learned_samples = 0;
+  double learn_first_t_s = kNan, learn_last_t_s = kNan;
+  int live_input = -1;  // Index of this run's entry in the stats inputs.
+
+  void AllocateRing() {
+    const WindowAnalyzer& a = detector->analyzer();
+    ring_capacity = a.window_samples() + a.hop_samples();
+    ring_t.assign(ring_capacity, 0.0);
+    ring_v.assign(3 * static_cast<std::size_t>(ring_capacity), 0.0);
+  }
+  void Remember(double t_s, const double v[3]) noexcept {
+    const int at = static_cast<int>(ring_count % ring_capacity);
+    ring_t[at] = t_s;
+    ring_v[3 * at] = v[0];
+    ring_v[3 * at + 1] = v[1];
+    ring_v[3 * at + 2] = v[2];
+    ++ring_count;
+  }
+};
+
+Service::Service(const ServiceConfig& config, const ServiceOptions& options,
+                 ServiceListener* listener, double now_s)
+    : config_(config), options_(options), listener_(listener),
+      start_s_(now_s), last_status_s_(now_s) {}
+
+Service::~Service() = default;
+
+Status Service::CreateStats(Monitor* m) {
+  const LearnSpec& l = m->spec.learn;
+  const DetectorConfig& c = m->config;
+  calib::StatsGeometry g = calib::StatsGeometry::For(
+      m->detector->analyzer().options(), c.bin_width_mps,
+      std::max(1, static_cast<int>(std::ceil(l.max_speed_mps / c.bin_width_mps - 1e-9))));
+  g.histogram_min_m2_s2 = l.histogram_min_m2_s2;
+  g.histogram_max_m2_s2 = l.histogram_max_m2_s2;
+  g.bins_per_decade = l.bins_per_decade;
+  return calib::CalibrationStats::Create(g, &m->stats);
+}
+
+Status Service::Create(const ServiceConfig& config, const ServiceOptions& options,
+                       ServiceListener* listener, double now_s,
+                       std::unique_ptr<Service>* service) {
+  Status status = config.Validate();
+  if (!status.ok()) return status;
+  if (listener == nullptr) return Status::Invalid("service: no listener");
+  std::unique_ptr<Service> s(new Service(config, options, listener, now_s));
+  for (const EstimatorSpec& spec : config.estimators) {
+    auto m = std::make_unique<Monitor>(spec);
+    m->last_wall_s = now_s;
+    // The learned config, when one was written and is valid, else the given one.
+    bool loaded = false;
+    if (!spec.learned_config_path.empty() && FileExists(spec.learned_config_path)) {
+      DetectorConfig learned;
+      if (LoadDetectorConfig(spec.learned_config_path, &learned).ok()) {
+        m->config = std::move(learned);
+        m->config_path = spec.learned_config_path;
+        loaded = true;
+      }
+    }
+    if (!loaded) {
+      status = LoadDetectorConfig(spec.config_path, &m->config);
+      if (!status.ok()) {
+        return Status::Config("estimator '" + spec.name + "': " + status.message());
+      }
+      m->config_path = spec.config_path;
+    }
+    status = Detector::Create(m->config, &m->detector);
+    if (!status.ok()) {
+      return Status::Config("estimator '" + spec.name + "': " + status.message());
+    }
+    m->AllocateRing();
+    if (spec.learn.enabled || options.learn_all) {
+      status = s->CreateStats(m.get());
+      if (!status.ok()) {
+        return Status::Config("estimator '" + spec.name + "': learn: " + status.message());
+      }
+      m->learning = options.learn_all;
+    }
+    s->monitors_.push_back(std::move(m));
+  }
+  *service = std::move(s);
+  return Status::Ok();
+}
+
+void Service::Start() {
+  for (std::size_t i = 0; i < monitors_.size(); ++i) {
+    listener_->OnConfig(static_cast<int>(i), monitors_[i]->config_path, "start", kNan);
+    if (monitors_[i]->learning) listener_->OnLearning(static_cast<int>(i), true, 0);
+  }
+}
+
+const DetectorConfig& Service::detector_config(int estimator) const {
+  return monitors_[estimator]->config;
+}
+
+bool Service::learning(int estimator) const { return monitors_[estimator]->learning; }
+
+Health Service::health(int estimator) const {
+  return monitors_[estimator]->tracker.health();
+}
+
+void Service::Report(ErrorKind kind, int estimator, std::int64_t line_number,
+                     std::string message) {
+  if (kind == ErrorKind::kMalformed || kind == ErrorKind::kUnknownEstimator) ++malformed_;
+  // At most max_errors_per_s reports per second of wall time.
+  if (errors_this_second_ >= config_.max_errors_per_s) {
+    ++suppressed_;
+    return;
+  }
+  ++errors_this_second_;
+  ServiceError error;
+  error.kind = kind;
+  error.estimator = estimator;
+  error.line_number = line_number;
+  error.message = std::move(message);
+  listener_->OnError(error);
+}
+
+bool Service::PushSample(int estimator, double t_s, const double v[3], double now_s) {
+  Monitor& m = *monitors_[estimator];
+  if (m.has_last && !(t_s > m.last_t_s)) {
+    ++m.rejected;
+    Report(ErrorKind::kOutOfOrder, estimator, 0,
+           "sample at t = " + FormatNumber(t_s) + " s is not after the previous one (" +
+               FormatNumber(m.last_t_s) + " s); dropped");
+    return false;
+  }
+  const Detector::PushResult result = m.detector->Push(t_s, v);
+  if (result == Detector::PushResult::kRejected) {
+    ++m.rejected;
+    Report(ErrorKind::kMalformed, estimator, 0, "sample rejected by the detector");
+    return false;
+  }
+  m.has_last = true;
+  m.last_t_s = t_s;
+  m.last_wall_s = now_s;
+  ++m.samples;
+  if (m.tracker.health() == Health::kStale) {
+    const Health from = m.tracker.health();
+    m.tracker.SetStale(false);
+    listener_->OnHealthChange(estimator, t_s, from, m.tracker.health());
+  }
+  if (m.learning) {
+    ++m.learned_samples;
+    if (std::isnan(m.learn_first_t_s)) m.learn_first_t_s = t_s;
+    m.learn_last_t_s = t_s;
+    m.stats->AddFlightTime(1.0 / m.config.sample_rate_hz);
+  }
+  if (result == Detector::PushResult::kNone) {
+    ++m.since_reset;
+    m.Remember(t_s, v);
+    return true;
+  }
+  const Decision& d = m.detector->decision();
+  if (d.status == DecisionStatus::kDropout) m.since_reset = 0;
+  ++m.since_reset;
+  m.Remember(t_s, v);
+  ++m.decisions;
+  m.last_decision = d;
+  if (d.scored()) {
+    ++m.scored;
+    if (d.flagged) ++m.flagged;
+    if (m.learning) {
+      const WindowResult& w = m.detector->analyzer().result();
+      m.stats->AddWindow(w.speed_mps, w.psd, w.bins);
+    }
+  }
+  const Health before = m.tracker.health();
+  const bool changed = m.tracker.OnDecision(d.scored(), d.flagged);
+  if (config_.emit_decisions) listener_->OnDecision(estimator, d, m.tracker.health());
+  if (changed) listener_->OnHealthChange(estimator, t_s, before, m.tracker.health());
+  return true;
+}
+
+void Service::HandleOverlongLine(std::int64_t line_number) {
+  ++lines_;
+  Report(ErrorKind::kMalformed, -1, line_number,
+         "line longer than " + std::to_string(config_.input.max_line_bytes) +
+             " bytes; dropped");
+}
+
+void Service::HandleLine(std::string_view text, std::int64_t line_number, double now_s) {
+  ++lines_;
+  InputLine line;
+  const char* error = nullptr;
+  if (!ParseInputLine(text, config_.input.format, &line, &error)) {
+    Report(ErrorKind::kMalformed, -1, line_number, std::string(error) + "; dropped");
+    return;
+  }
+  if (line.kind == InputLine::Kind::kSkip) return;
+  if (line.kind == InputLine::Kind::kCommand) {
+    HandleCommand(line, line_number, now_s);
+    return;
+  }
+  const int index = config_.EstimatorIndex(line.estimator);
+  if (index < 0) {
+    Report(ErrorKind::kUnknownEstimator, -1, line_number,
+           "unknown estimator '" + std::string(line.estimator) + "'; dropped");
+    return;
+  }
+  Monitor& m = *monitors_[index];
+  if (m.has_last && !(line.t_s > m.last_t_s)) {
+    ++m.rejected;
+    Report(ErrorKind::kOutOfOrder, index, line_number,
+           "sample at t = " + FormatNumber(line.t_s) + " s is not after the previous one (" +
+               FormatNumber(m.last_t_s) + " s); dropped");
+    return;
+  }
+  PushSample(index, line.t_s, line.v_body_mps, now_s);
+}
+
+void Service::HandleCommand(const InputLine& line, std::int64_t line_number, double now_s) {
+  int index = -1;
+  if (line.verb != CommandVerb::kStatus) {
+    if (line.estimator == "*" && line.verb != CommandVerb::kReload) {
+      index = -1;
+    } else {
+      index = config_.EstimatorIndex(line.estimator);
+      if (index < 0) {
+        Report(ErrorKind::kCommand, -1, line_number,
+               std::string(CommandVerbName(line.verb)) + ": unknown estimator '" +
+                   std::string(line.estimator) + "'");
+        return;
+      }
+    }
+  }
+  switch (line.verb) {
+    case CommandVerb::kStatus:
+      ReportStatus(now_s);
+      return;
+    case CommandVerb::kHealthy:
+      SetHealthy(index, line.value);
+      return;
+    case CommandVerb::kCommit:
+      Commit(index);
+      return;
+    case CommandVerb::kReload:
+      Reload(index, std::string(line.path));
+      return;
+    case CommandVerb::kResetStats:
+      ResetStats(index);
+      return;
+  }
+}
+
+Status Service::SetHealthy(int estimator, bool healthy) {
+  if (estimator >= static_cast<int>(monitors_.size())) {
+    return Status::Invalid("healthy: no estimator " + std::to_string(estimator));
+  }
+  const int first = estimator < 0 ? 0 : estimator;
+  const int last = estimator < 0 ? static_cast<int>(monitors_.size()) - 1 : estimator;
+  for (int i = first; i <= last; ++i) {
+    Monitor& m = *monitors_[i];
+    if (!m.stats) {
+      const std::string message = "healthy: estimator '" + m.spec.name +
+                                  "' cannot learn (learn.enabled is false in the service config)";
+      Report(ErrorKind::kCommand, i, 0, message);
+      if (estimator >= 0) return Status::Invalid(message);
+      continue;
+    }
+    if (m.learning == healthy) continue;
+    m.learning = healthy;
+    listener_->OnLearning(i, healthy, m.stats->windows());
+  }
+  return Status::Ok();
+}
+
+Status Service::ResetStats(int estimator) {
+  const int first = estimator < 0 ? 0 : estimator;
+  const int last = estimator < 0 ? static_cast<int>(monitors_.size()) - 1 : estimator;
+  for (int i = first; i <= last; ++i) {
+    Monitor& m = *monitors_[i];
+    if (!m.stats) continue;
+    m.stats->Clear();
+    m.learned_samples = 0;
+    m.learn_first_t_s = m.learn_last_t_s = kNan;
+    m.live_input = -1;
+    listener_->OnLearning(i, m.learning, 0);
+  }
+  return Status::Ok();
+}
+
+Status Service::Switch(int estimator, DetectorConfig config, const std::string& path,
+                       const std::string& reason) {
+  Monitor& m = *monitors_[estimator];
+  Status status = CheckSampleRate(config, m.config.sample_rate_hz, m.spec.name);
+  if (!status.ok()) return status;
+  std::unique_ptr<Detector> detector;
+  status = Detector::Create(config, &detector);
+  if (!status.ok()) return status;
+  // Feed the new detector the samples of the current window so that its
+  // windows continue at the same hop phase (see the file comment).
+  const int n_new = detector->analyzer().window_samples();
+  const int h_new = detector->analyzer().hop_samples();
+  const std::int64_t available = std::min<std::int64_t>(
+      {m.since_reset, m.ring_count, static_cast<std::int64_t>(m.ring_capacity)});
+  std::int64_t replay = available;
+  if (m.since_reset >= n_new) {
+    replay = n_new + (m.since_reset - n_new) % h_new;
+  }
+  replay = std::min(replay, available);
+  for (std::int64_t j = m.ring_count - replay; j < m.ring_count; ++j) {
+    const int at = static_cast<int>(j % m.ring_capacity);
+    detector->Push(m.ring_t[at], &m.ring_v[3 * static_cast<std::size_t>(at)]);
+  }
+  // Keep the samples for a later switch in a ring sized for the new detector.
+  std::vector<double> old_t = std::move(m.ring_t), old_v = std::move(m.ring_v);
+  const int old_capacity = m.ring_capacity;
+  const std::int64_t old_count = m.ring_count;
+  m.detector = std::move(detector);
+  m.config = std::move(config);
+  m.config_path = path;
+  m.AllocateRing();
+  m.ring_count = 0;
+  const std::int64_t keep = std::min<std::int64_t>(
+      {old_count, static_cast<std::int64_t>(old_capacity), static_cast<std::int64_t>(m.ring_capacity)});
+  for (std::int64_t j = old_count - keep; j < old_count; ++j) {
+    const int at = static_cast<int>(j % old_capacity);
+    m.Remember(old_t[at], &old_v[3 * static_cast<std::size_t>(at)]);
+  }
+  m.since_reset = replay;
+  ++m.switches;
+  listener_->OnConfig(estimator, path, reason, m.last_t_s);
+  return Status::Ok();
+}
+
+Status Service::CommitOne(int estimator) {
+  Monitor& m = *monitors_[estimator];
+  auto fail = [&](const std::string& message) {
+    Report(ErrorKind::kCommit, estimator, 0, message);
+    return Status::Config(message);
+  };
+  if (!m.stats) {
+    return fail("commit: estimator '" + m.spec.name +
+                "' cannot learn (learn.enabled is false in the service config)");
+  }
+  if (m.spec.learned_config_path.empty()) {
+    return fail("commit: estimator '" + m.spec.name +
+                "' has no learned_config path in the service config");
+  }
+  // The calibrator's options: the running config's rules.
+  calib::CalibratorOptions options;
+  options.estimator = m.config.estimator.empty() ? m.spec.name : m.config.estimator;
+  options.sample_rate_hz = m.config.sample_rate_hz;
+  options.window_s = m.config.window_s;
+  options.hop_s = m.config.hop_s;
+  options.segment_length = m.config.segment_length;
+  options.bin_width_mps = m.config.bin_width_mps;
+  options.cutoff = m.config.cutoff;
+  options.fp_rate = m.config.fp_rate;
+  options.min_bin_windows = m.config.min_bin_windows;
+  options.min_threshold_windows = m.config.min_threshold_windows;
+  options.table_max_speed_mps = m.spec.learn.max_speed_mps;
+  options.tool_version = options_.tool_version;
+  options.created_utc = options_.created_utc.empty() ? NowUtc() : options_.created_utc;
+  // The provenance entry of this run's learning.
+  InputProvenance live;
+  live.path = "live:" + m.spec.name + " (learned " +
+              FormatNumber(std::round(m.stats->flight_time_s() * 1000.0) / 1000.0) +
+              " s of flight, stream t " + FormatNumber(m.learn_first_t_s) + " .. " +
+              FormatNumber(m.learn_last_t_s) + " s)";
+  live.samples = m.learned_samples;
+  live.windows = m.stats->windows();
+  live.healthy_windows = m.stats->windows();
+  std::vector<InputProvenance>* inputs = m.stats->mutable_inputs();
+  if (m.live_input < 0) {
+    m.live_input = static_cast<int>(inputs->size());
+    inputs->push_back(live);
+  } else {
+    (*inputs)[m.live_input] = live;
+  }
+  DetectorConfig learned;
+  calib::StatsConfigSummary summary;
+  Status status = m.stats->ToConfig(options, &learned, &summary);
+  if (!status.ok()) return fail("commit: estimator '" + m.spec.name + "': " + status.message());
+  learned.debounce = m.config.debounce;
+  if (!m.spec.learn.stats_path.empty()) {
+    status = WriteFileAtomically(m.spec.learn.stats_path, m.stats->Format());
+    if (!status.ok()) return fail("commit: " + status.message());
+  }
+  status = SaveDetectorConfig(m.spec.learned_config_path, learned);
+  if (!status.ok()) return fail("commit: " + status.message());
+  listener_->OnCommit(estimator, m.spec.learned_config_path, m.spec.learn.stats_path,
+                      summary, learned);
+  status = Switch(estimator, std::move(learned), m.spec.learned_config_path, "commit");
+  if (!status.ok()) return fail("commit: switching: " + status.message());
+  return Status::Ok();
+}
+
+Status Service::Commit(int estimator) {
+  if (estimator >= 0) return CommitOne(estimator);
+  Status first;
+  for (int i = 0; i < static_cast<int>(monitors_.size()); ++i) {
+    if (!monitors_[i]->stats) continue;
+    const Status status = CommitOne(i);
+    if (!status.ok() && first.ok()) first = status;
+  }
+  return first;
+}
+
+Status Service::Reload(int estimator, const std::string& path) {
+  if (estimator < 0 || estimator >= static_cast<int>(monitors_.size())) {
+    return Status::Invalid("reload: needs one estimator");
+  }
+  Monitor& m = *monitors_[estimator];
+  DetectorConfig config;
+  Status status = LoadDetectorConfig(path, &config);
+  if (status.ok()) status = Switch(estimator, std::move(config), path, "reload");
+  if (!status.ok()) {
+    Report(ErrorKind::kReload, estimator, 0,
+           "reload of '" + m.spec.name + "' from " + path + " failed, keeping " +
+               m.config_path + ": " + status.message());
+    return status;
+  }
+  if (m.stats) {
+    // Statistics of another geometry cannot continue.
+    const calib::StatsGeometry& g = m.stats->geometry();
+    const AnalyzerOptions& a = m.detector->analyzer().options();
+    if (g.sample_rate_hz != a.sample_rate_hz || g.window_s != a.window_s ||
+        g.hop_s != a.hop_s || g.segment_length != a.SegmentLength() ||
+        g.bin_width_mps != m.config.bin_width_mps) {
+      status = CreateStats(&m);
+      m.learned_samples = 0;
+      m.live_input = -1;
+      m.learn_first_t_s = m.learn_last_t_s = kNan;
+      if (!status.ok()) {
+        m.learning = false;
+        Report(ErrorKind::kReload, estimator, 0, "learning stopped: " + status.message());
+      }
+    }
+  }
+  return Status::Ok();
+}
+
+ServiceStatus Service::GetStatus(double now_s) const {
+  ServiceStatus s;
+  s.uptime_s = now_s - start_s_;
+  s.lines = lines_;
+  s.malformed = malformed_;
+  s.suppressed_errors = suppressed_;
+  if (counters_) {
+    s.received = counters_->received();
+    s.dropped = counters_->dropped();
+  }
+  for (const auto& mp : monitors_) {
+    const Monitor& m = *mp;
+    EstimatorStatus e;
+    e.name = m.spec.name;
+    e.health = m.tracker.health();
+    e.config_path = m.config_path;
+    e.samples = m.samples;
+    e.rejected = m.rejected;
+    e.decisions = m.decisions;
+    e.scored = m.scored;
+    e.flagged = m.flagged;
+    e.last_t_s = m.last_t_s;
+    e.silent_s = now_s - m.last_wall_s;
+    e.learning = m.learning;
+    e.learned_windows = m.stats ? m.stats->windows() : 0;
+    e.learned_s = m.stats ? m.stats->flight_time_s() : 0.0;
+    e.switches = m.switches;
+    e.last_decision = m.last_decision;
+    s.estimators.push_back(std::move(e));
+  }
+  return s;
+}
+
+void Service::ReportStatus(double now_s) {
+  last_status_s_ = now_s;
+  listener_->OnStatus(GetStatus(now_s));
+}
+
+void Service::Tick(double now_s) {
+  // The error rate limit counts per second of wall time.
+  const double second = std::floor(now_s);
+  if (second != error_second_) {
+    error_second_ = second;
+    errors_this_second_ = 0;
+  }
+  for (std::size_t i = 0; i < monitors_.size(); ++i) {
+    Monitor& m = *monitors_[i];
+    if (m.tracker.health() != Health::kStale &&
+        now_s - m.last_wall_s > m.spec.stale_timeout_s) {
+      const Health from = m.tracker.health();
+      m.tracker.SetStale(true);
+      listener_->OnHealthChange(static_cast<int>(i), m.last_t_s, from, Health::kStale);
+    }
+  }
+  if (config_.status_interval_s > 0.0 && now_s - last_status_s_ >= config_.status_interval_s) {
+    ReportStatus(now_s);
+  }
+}
+
+Status Service::Finish(double now_s) {
+  Status status;
+  if (options_.learn_all) status = Commit(-1);
+  ReportStatus(now_s);
+  return status;
+}
+
+}  // namespace lostplot::service

@@ -1,0 +1,594 @@
+#include "lostplot/calib/calibration_stats.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "lostplot/detector/number_format.h"
+
+namespace lostplot::calib {
+namespace {
+
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+
+int RegularBuckets(const StatsGeometry& g) {
+  return static_cast<int>(std::ceil(
+      std::log10(g.histogram_max_m2_s2 / g.histogram_min_m2_s2) * g.bins_per_decade - 1e-9));
+}
+
+// The (n - m - 1)-th smallest of n scores with m = round(fp_rate n), as
+// ExceedanceThreshold in calibrator.cc picks it.
+std::int64_t ExceedanceRank(std::int64_t n, double fp_rate) {
+  std::int64_t m = std::llround(fp_rate * static_cast<double>(n));
+  if (m >= n) m = n - 1;
+  return n - m - 1;
+}
+
+// The index k of the first PSD bin at or above `cutoff_hz`, as BandPower
+// includes bins f_k >= f1 (up to 1e-9 bin widths).
+int FirstBinAtOrAbove(double cutoff_hz, double df_hz, int bins) {
+  const double k = std::ceil(cutoff_hz / df_hz - 1e-9);
+  return static_cast<int>(std::clamp(k, 0.0, static_cast<double>(bins - 1)));
+}
+
+}  // namespace
+
+Status StatsGeometry::Validate() const {
+  if (!(sample_rate_hz > 0.0 && sample_rate_hz <= 1e5)) {
+    return Status::Invalid("stats: sample_rate_hz must be in (0, 1e5]");
+  }
+  if (!(window_s > 0.0) || !(hop_s > 0.0) || segment_length < 2 ||
+      min_window_samples < 4 || !(max_gap_periods >= 1.01)) {
+    return Status::Invalid("stats: invalid window geometry");
+  }
+  if (psd_bins < 1 || psd_bins > 10000000 || !(psd_bin_width_hz > 0.0)) {
+    return Status::Invalid("stats: psd_bins must be in [1, 1e7] and the bin width positive");
+  }
+  if (!(bin_width_mps > 0.0 && bin_width_mps <= 100.0)) {
+    return Status::Invalid("stats: bin_width_mps must be in (0, 100]");
+  }
+  if (speed_bins < 1 || speed_bins > 100000) {
+    return Status::Invalid("stats: speed_bins must be in [1, 100000]");
+  }
+  if (!(histogram_min_m2_s2 > 0.0 && histogram_max_m2_s2 > histogram_min_m2_s2 &&
+        histogram_max_m2_s2 <= 1e12)) {
+    return Status::Invalid("stats: the histogram needs 0 < min < max <= 1e12 (m/s)^2");
+  }
+  if (bins_per_decade < 1 || bins_per_decade > 10000) {
+    return Status::Invalid("stats: bins_per_decade must be in [1, 10000]");
+  }
+  const double bytes = static_cast<double>(speed_bins) * psd_bins * Buckets() * 4.0;
+  if (bytes > 4e9) {
+    return Status::Invalid("stats: the histograms would take " + FormatNumber(bytes / 1e6) +
+                           " MB; use fewer speed bins or buckets per decade");
+  }
+  return Status::Ok();
+}
+
+StatsGeometry StatsGeometry::For(const AnalyzerOptions& analyzer,
+                                 double bin_width_mps, int speed_bins) {
+  StatsGeometry g;
+  g.sample_rate_hz = analyzer.sample_rate_hz;
+  g.window_s = analyzer.window_s;
+  g.hop_s = analyzer.hop_s;
+  g.segment_length = analyzer.SegmentLength();
+  g.min_window_samples = analyzer.min_window_samples;
+  g.max_gap_periods = analyzer.max_gap_periods;
+  g.psd_bins = g.segment_length / 2 + 1;
+  g.psd_bin_width_hz = analyzer.sample_rate_hz / g.segment_length;
+  g.bin_width_mps = bin_width_mps;
+  g.speed_bins = speed_bins;
+  return g;
+}
+
+int StatsGeometry::Buckets() const { return RegularBuckets(*this) + 2; }
+
+double StatsGeometry::RelativeErrorBound() const {
+  return std::pow(10.0, 0.5 / bins_per_decade) - 1.0;
+}
+
+std::size_t StatsGeometry::CountBytes() const {
+  return static_cast<std::size_t>(speed_bins) * psd_bins * Buckets() * sizeof(std::uint32_t);
+}
+
+bool StatsGeometry::operator==(const StatsGeometry& o) const {
+  return sample_rate_hz == o.sample_rate_hz && window_s == o.window_s &&
+         hop_s == o.hop_s && segment_length == o.segment_length &&
+         min_window_samples == o.min_window_samples &&
+         max_gap_periods == o.max_gap_periods && psd_bins == o.psd_bins &&
+         psd_bin_width_hz == o.psd_bin_width_hz && bin_width_mps == o.bin_width_mps &&
+         speed_bins == o.speed_bins && histogram_min_m2_s2 == o.histogram_min_m2_s2 &&
+         histogram_max_m2_s2 == o.histogram_max_m2_s2 &&
+         bins_per_decade == o.bins_per_decade;
+}
+
+CalibrationStats::CalibrationStats(const StatsGeometry& geometry)
+    : geometry_(geometry),
+      buckets_(geometry.Buckets()),
+      log10_min_(std::log10(geometry.histogram_min_m2_s2)),
+      counts_(geometry.CountBytes() / sizeof(std::uint32_t), 0u),
+      bin_windows_(geometry.speed_bins, 0) {}
+
+Status CalibrationStats::Create(const StatsGeometry& geometry,
+                                std::unique_ptr<CalibrationStats>* stats) {
+  const Status status = geometry.Validate();
+  if (!status.ok()) return status;
+  stats->reset(new CalibrationStats(geometry));
+  return Status::Ok();
+}
+
+int CalibrationStats::BucketOf(double value) const noexcept {
+  if (!(value >= geometry_.histogram_min_m2_s2)) return 0;
+  const double position = (std::log10(value) - log10_min_) * geometry_.bins_per_decade;
+  if (!(position < buckets_ - 2)) return buckets_ - 1;
+  return 1 + static_cast<int>(position);
+}
+
+double CalibrationStats::BucketValue(int bucket) const {
+  const double bpd = geometry_.bins_per_decade;
+  if (bucket <= 0) return geometry_.histogram_min_m2_s2;
+  if (bucket >= buckets_ - 1) {
+    return std::pow(10.0, log10_min_ + (buckets_ - 2) / bpd);
+  }
+  return std::pow(10.0, log10_min_ + (bucket - 0.5) / bpd);
+}
+
+void CalibrationStats::AddWindow(double speed_mps, const double* psd,
+                                 int bins) noexcept {
+  if (bins != geometry_.psd_bins || psd == nullptr || !std::isfinite(speed_mps)) {
+    ++rejected_windows_;
+    return;
+  }
+  for (int k = 0; k < bins; ++k) {
+    if (!std::isfinite(psd[k])) {
+      ++rejected_windows_;
+      return;
+    }
+  }
+  const double b = std::floor(std::max(0.0, speed_mps) / geometry_.bin_width_mps);
+  if (!(b < geometry_.speed_bins)) {
+    ++out_of_range_windows_;
+    return;
+  }
+  const int bin = static_cast<int>(b);
+  // T(f_k) = sum_{j >= k} S[j] df, summed from the top as the calibrator does.
+  const double df = geometry_.psd_bin_width_hz;
+  double tail = 0.0;
+  for (int k = bins - 1; k >= 0; --k) {
+    tail += psd[k] * df;
+    ++Cell(bin, k)[BucketOf(tail)];
+  }
+  ++bin_windows_[bin];
+  ++windows_;
+}
+
+Status CalibrationStats::Merge(const CalibrationStats& other) {
+  if (!(geometry_ == other.geometry_)) {
+    return Status::Invalid(
+        "stats: cannot merge statistics of different geometry (sample rate, "
+        "window, hop, segment length, speed bins or histogram differ)");
+  }
+  for (std::size_t i = 0; i < counts_.size(); ++i) counts_[i] += other.counts_[i];
+  for (std::size_t b = 0; b < bin_windows_.size(); ++b) bin_windows_[b] += other.bin_windows_[b];
+  windows_ += other.windows_;
+  excluded_faulty_windows_ += other.excluded_faulty_windows_;
+  out_of_range_windows_ += other.out_of_range_windows_;
+  rejected_windows_ += other.rejected_windows_;
+  flight_time_s_ += other.flight_time_s_;
+  inputs_.insert(inputs_.end(), other.inputs_.begin(), other.inputs_.end());
+  return Status::Ok();
+}
+
+void CalibrationStats::Clear() noexcept {
+  std::fill(counts_.begin(), counts_.end(), 0u);
+  std::fill(bin_windows_.begin(), bin_windows_.end(), 0);
+  windows_ = excluded_faulty_windows_ = out_of_range_windows_ = rejected_windows_ = 0;
+  flight_time_s_ = 0.0;
+  inputs_.clear();
+}
+
+double CalibrationStats::OrderStatistic(int bin, int k, std::int64_t rank,
+                                        bool* out_of_range) const {
+  const std::uint32_t* cell = Cell(bin, k);
+  std::int64_t below = 0;
+  for (int q = 0; q < buckets_; ++q) {
+    below += cell[q];
+    if (below > rank) {
+      if (q == 0 || q == buckets_ - 1) *out_of_range = true;
+      return q == 0 ? 0.0 : BucketValue(q);
+    }
+  }
+  *out_of_range = true;
+  return kNan;
+}
+
+double CalibrationStats::Median(int bin, int k, bool* out_of_range) const {
+  const std::int64_t n = bin_windows_[bin];
+  const double upper = OrderStatistic(bin, k, n / 2, out_of_range);
+  if (n % 2 == 1) return upper;
+  return 0.5 * (OrderStatistic(bin, k, n / 2 - 1, out_of_range) + upper);
+}
+
+Status CalibrationStats::ToConfig(const CalibratorOptions& options,
+                                  DetectorConfig* config,
+                                  StatsConfigSummary* summary) const {
+  Status status = options.Validate();
+  if (!status.ok()) return status;
+  if (options.per_bin_threshold || options.speed_model) {
+    return Status::Unavailable(
+        "self-calibration from statistics supports the pooled threshold and "
+        "the nearest-below fallback only (per-bin thresholds and the speed "
+        "model need the windows themselves)");
+  }
+  if (options.bin_width_mps != geometry_.bin_width_mps) {
+    return Status::Invalid("stats: speed bin width " + FormatNumber(geometry_.bin_width_mps) +
+                           " m/s differs from the requested " +
+                           FormatNumber(options.bin_width_mps));
+  }
+  const StatsGeometry& g = geometry_;
+  const double nyquist_hz = g.sample_rate_hz / 2.0;
+  const double df = g.psd_bin_width_hz;
+  if (options.cutoff.rule == CutoffRule::kFixed && options.cutoff.fixed_hz > nyquist_hz) {
+    return Status::Invalid("--cutoff fixed:" + FormatNumber(options.cutoff.fixed_hz) +
+                           " is above fs/2 = " + FormatNumber(nyquist_hz) + " Hz");
+  }
+  if (windows_ == 0) {
+    return Status::Input("the statistics hold no healthy window");
+  }
+  StatsConfigSummary s;
+  s.windows = windows_;
+  s.relative_error_bound = g.RelativeErrorBound();
+
+  DetectorConfig c;
+  c.estimator = options.estimator;
+  c.sample_rate_hz = g.sample_rate_hz;
+  c.window_s = g.window_s;
+  c.hop_s = g.hop_s;
+  c.segment_length = g.segment_length;
+  c.min_window_samples = g.min_window_samples;
+  c.max_gap_periods = g.max_gap_periods;
+  c.bin_width_mps = g.bin_width_mps;
+  c.cutoff = options.cutoff;
+  c.fp_rate = options.fp_rate;
+  c.min_bin_windows = options.min_bin_windows;
+  c.min_threshold_windows = options.min_threshold_windows;
+  c.fallback = FallbackMethod::kNearestBelow;
+  c.threshold_rule = ThresholdRule::kPooled;
+
+  // The table: as LearnCutoffs in calibrator.cc, it reaches past the fastest
+  // healthy window up to table_max_speed_mps.
+  int highest = -1;
+  for (int b = 0; b < g.speed_bins; ++b) {
+    if (bin_windows_[b] > 0) highest = b;
+  }
+  const int table_bins = std::min(
+      100000, std::max(highest + 1, static_cast<int>(std::ceil(
+                                        options.table_max_speed_mps / g.bin_width_mps - 1e-9))));
+  c.bins.assign(table_bins, SpeedBin{});
+
+  // Measured cut-offs: the calibrator's own rule (BinCutoffHz) applied to
+  // one representative window whose tail powers are the bins' estimated
+  // median tail powers (the median of one window is that window), so that
+  // the rule is shared rather than copied.
+  WindowTable median_window;
+  median_window.sample_rate_hz = g.sample_rate_hz;
+  median_window.bins = g.psd_bins;
+  median_window.bin_width_hz = df;
+  median_window.t_end_s = {0.0};
+  median_window.speed_mps = {0.0};
+  median_window.total_power_m2_s2 = {0.0};
+  median_window.label = {0};
+  median_window.input = {0};
+  median_window.psd.assign(g.psd_bins, 0.0);
+  const std::vector<std::size_t> one_row = {0};
+  std::vector<double> median_tail(g.psd_bins + 1, 0.0);
+  int populated = 0, lowest_populated = -1;
+  for (int b = 0; b < table_bins; ++b) {
+    SpeedBin& bin = c.bins[b];
+    bin.speed_min_mps = b * g.bin_width_mps;
+    bin.speed_max_mps = (b + 1) * g.bin_width_mps;
+    bin.healthy_windows = b < g.speed_bins ? bin_windows_[b] : 0;
+    bin.threshold_m2_s2 = kNan;
+    if (bin.healthy_windows < options.min_bin_windows) continue;
+    bool outside = false;
+    for (int k = 0; k < g.psd_bins; ++k) median_tail[k] = Median(b, k, &outside);
+    median_tail[g.psd_bins] = 0.0;
+    // The median tail is non-increasing in k (each window's is); keep it so
+    // against rounding, then write it as a PSD whose tails reproduce it.
+    for (int k = g.psd_bins - 1; k >= 0; --k) {
+      median_tail[k] = std::max(median_tail[k], median_tail[k + 1]);
+      median_window.psd[k] = (median_tail[k] - median_tail[k + 1]) / df;
+    }
+    if (outside) ++s.out_of_range_quantiles;
+    bin.cutoff_hz = std::min(BinCutoffHz(median_window, one_row, options.cutoff), nyquist_hz);
+    bin.cutoff_source = BinSource::kMeasured;
+    // A decision is marginal when the limit lies within the bound of the
+    // median tail at the chosen f_k or at the one below it.
+    if (options.cutoff.rule != CutoffRule::kFixed) {
+      const double limit = options.cutoff.rule == CutoffRule::kRelative
+                               ? options.cutoff.fraction * median_tail[0]
+                               : options.cutoff.power_m2_s2;
+      const double rho = std::pow(1.0 + s.relative_error_bound, 2.0) *
+                         (options.cutoff.rule == CutoffRule::kRelative
+                              ? std::pow(1.0 + s.relative_error_bound, 2.0)
+                              : 1.0);
+      const int k = FirstBinAtOrAbove(bin.cutoff_hz, df, g.psd_bins);
+      bool marginal = median_tail[k] * rho >= limit && median_tail[k] <= limit * rho;
+      if (k > 0) {
+        marginal = marginal || (median_tail[k - 1] <= limit * rho &&
+                                median_tail[k - 1] * rho >= limit);
+      }
+      if (marginal) ++s.marginal_cutoff_bins;
+    }
+    ++populated;
+    if (lowest_populated < 0) lowest_populated = b;
+  }
+  if (populated == 0) {
+    return Status::Input("no speed bin holds " + std::to_string(options.min_bin_windows) +
+                         " healthy windows (" + std::to_string(windows_) +
+                         " healthy windows in all); learn for longer");
+  }
+  // Fallback for sparse bins, never below a slower bin's cut-off: the same
+  // rule as LearnCutoffs in calibrator.cc (nearest populated bin below, the
+  // lowest populated one for bins below it; the fixed cut-off for kFixed).
+  double max_below = -1.0;
+  for (int b = 0; b < table_bins; ++b) {
+    SpeedBin& bin = c.bins[b];
+    if (bin.healthy_windows < options.min_bin_windows) {
+      bin.extrapolated = true;
+      if (options.cutoff.rule == CutoffRule::kFixed) {
+        bin.cutoff_hz = std::min(options.cutoff.fixed_hz, nyquist_hz);
+        bin.cutoff_source = b < lowest_populated ? BinSource::kNearestAbove
+                                                 : BinSource::kNearestBelow;
+      } else if (b < lowest_populated) {
+        bin.cutoff_hz = c.bins[lowest_populated].cutoff_hz;
+        bin.cutoff_source = BinSource::kNearestAbove;
+      } else {
+        bin.cutoff_hz = max_below;
+        bin.cutoff_source = BinSource::kNearestBelow;
+      }
+    }
+    max_below = std::max(max_below, bin.cutoff_hz);
+  }
+
+  // The pooled threshold: the exceedance order statistic of every healthy
+  // window's score T(f_co(bin)), read from the union of the bins' cells.
+  std::vector<std::int64_t> pooled(buckets_, 0);
+  for (int b = 0; b < std::min(table_bins, g.speed_bins); ++b) {
+    if (bin_windows_[b] == 0) continue;
+    const int k = FirstBinAtOrAbove(c.bins[b].cutoff_hz, df, g.psd_bins);
+    const std::uint32_t* cell = Cell(b, k);
+    for (int q = 0; q < buckets_; ++q) pooled[q] += cell[q];
+  }
+  const std::int64_t rank = ExceedanceRank(windows_, options.fp_rate);
+  std::int64_t below = 0;
+  int threshold_bucket = buckets_ - 1;
+  for (int q = 0; q < buckets_; ++q) {
+    below += pooled[q];
+    if (below > rank) {
+      threshold_bucket = q;
+      break;
+    }
+  }
+  if (threshold_bucket == 0 || threshold_bucket == buckets_ - 1) ++s.out_of_range_quantiles;
+  c.threshold_m2_s2 = threshold_bucket == 0 ? 0.0 : BucketValue(threshold_bucket);
+  // Healthy windows the config flags: those in buckets above the
+  // threshold's (the threshold's own bucket straddles it).
+  std::int64_t above = 0;
+  for (int q = threshold_bucket + 1; q < buckets_; ++q) above += pooled[q];
+
+  Provenance& p = c.provenance;
+  p.tool_version = options.tool_version;
+  p.created_utc = options.created_utc;
+  p.inputs = inputs_;
+  p.windows = windows_ + excluded_faulty_windows_;
+  p.healthy_windows = windows_;
+  p.excluded_faulty_windows = excluded_faulty_windows_;
+  p.calibration_flagged_fraction = static_cast<double>(above) / windows_;
+  s.populated_bins = populated;
+  s.highest_healthy_bin = highest;
+  status = c.Validate();
+  if (!status.ok()) return status;
+  *config = std::move(c);
+  if (summary) *summary = s;
+  return Status::Ok();
+}
+
+std::string CalibrationStats::Format() const {
+  const StatsGeometry& g = geometry_;
+  std::string out =
+      "# lostplot calibration statistics: per speed bin and PSD frequency f_k,\n"
+      "# a log-spaced histogram of the tail power T(f_k) of healthy windows.\n"
+      "# Merge by adding counts (lostplot merge). Rows: cell BIN K BUCKET:COUNT...\n";
+  auto line = [&out](const char* key, double value) {
+    out += key;
+    out += ' ';
+    AppendNumber(value, &out);
+    out += '\n';
+  };
+  line("lostplot_calibration_stats", kCalibrationStatsSchemaVersion);
+  line("sample_rate_hz", g.sample_rate_hz);
+  line("window_s", g.window_s);
+  line("hop_s", g.hop_s);
+  line("segment_length", g.segment_length);
+  line("min_window_samples", g.min_window_samples);
+  line("max_gap_periods", g.max_gap_periods);
+  line("psd_bins", g.psd_bins);
+  line("psd_bin_width_hz", g.psd_bin_width_hz);
+  line("bin_width_mps", g.bin_width_mps);
+  line("speed_bins", g.speed_bins);
+  line("histogram_min_m2_s2", g.histogram_min_m2_s2);
+  line("histogram_max_m2_s2", g.histogram_max_m2_s2);
+  line("bins_per_decade", g.bins_per_decade);
+  line("windows", static_cast<double>(windows_));
+  line("excluded_faulty_windows", static_cast<double>(excluded_faulty_windows_));
+  line("out_of_range_windows", static_cast<double>(out_of_range_windows_));
+  line("rejected_windows", static_cast<double>(rejected_windows_));
+  line("flight_time_s", flight_time_s_);
+  for (const InputProvenance& in : inputs_) {
+    // input SHA256|- SAMPLES WINDOWS HEALTHY EXCLUDED PATH (path last: may hold blanks)
+    out += "input ";
+    out += in.sha256.empty() ? "-" : in.sha256;
+    for (std::int64_t v : {in.samples, in.windows, in.healthy_windows, in.excluded_faulty_windows}) {
+      out += ' ';
+      AppendInt(v, &out);
+    }
+    out += ' ';
+    out += in.path;
+    out += '\n';
+  }
+  for (int b = 0; b < g.speed_bins; ++b) {
+    if (bin_windows_[b] == 0) continue;
+    out += "bin ";
+    AppendInt(b, &out);
+    out += ' ';
+    AppendInt(bin_windows_[b], &out);
+    out += '\n';
+    for (int k = 0; k < g.psd_bins; ++k) {
+      const std::uint32_t* cell = Cell(b, k);
+      out += "cell ";
+      AppendInt(b, &out);
+      out += ' ';
+      AppendInt(k, &out);
+      for (int q = 0; q < buckets_; ++q) {
+        if (cell[q] == 0) continue;
+        out += ' ';
+        AppendInt(q, &out);
+        out += ':';
+        AppendInt(cell[q], &out);
+      }
+      out += '\n';
+    }
+  }
+  out += "end\n";
+  return out;
+}
+
+Status CalibrationStats::Parse(std::string_view text, const std::string& source_name,
+                               std::unique_ptr<CalibrationStats>* stats) {
+  std::istringstream in{std::string(text)};
+  std::string raw;
+  int line_number = 0;
+  auto error = [&](const std::string& what) {
+    return Status::Input(source_name + ": line " + std::to_string(line_number) + ": " + what);
+  };
+  StatsGeometry g;
+  std::unique_ptr<CalibrationStats> s;
+  bool have_version = false, ended = false;
+  double windows = 0, excluded = 0, out_of_range = 0, rejected = 0, flight = 0;
+  std::vector<InputProvenance> inputs;
+  std::int64_t cell_windows_total = 0;
+  while (std::getline(in, raw)) {
+    ++line_number;
+    if (raw.empty() || raw[0] == '#') continue;
+    if (ended) return error("text after 'end'");
+    std::istringstream fields(raw);
+    std::string key;
+    fields >> key;
+    if (key == "end") {
+      ended = true;
+      continue;
+    }
+    if (key == "input") {
+      InputProvenance p;
+      if (!(fields >> p.sha256 >> p.samples >> p.windows >> p.healthy_windows >>
+            p.excluded_faulty_windows)) {
+        return error("bad input row");
+      }
+      if (p.sha256 == "-") p.sha256.clear();
+      std::getline(fields, p.path);
+      if (!p.path.empty() && p.path[0] == ' ') p.path.erase(0, 1);
+      inputs.push_back(p);
+      continue;
+    }
+    if (key == "bin" || key == "cell") {
+      if (!s) {
+        Status status = g.Validate();
+        if (!status.ok()) return error(status.message());
+        s.reset(new CalibrationStats(g));
+      }
+      long long b = -1, k = 0;
+      if (!(fields >> b) || b < 0 || b >= g.speed_bins) return error("bad speed bin");
+      if (key == "bin") {
+        long long n = -1;
+        if (!(fields >> n) || n < 0) return error("bad window count");
+        s->bin_windows_[b] = n;
+        cell_windows_total += n;
+        continue;
+      }
+      if (!(fields >> k) || k < 0 || k >= g.psd_bins) return error("bad frequency index");
+      std::string pair;
+      std::int64_t sum = 0;
+      std::uint32_t* cell = s->Cell(static_cast<int>(b), static_cast<int>(k));
+      while (fields >> pair) {
+        const auto colon = pair.find(':');
+        double q = -1, count = -1;
+        if (colon == std::string::npos || !ParseNumber(pair.substr(0, colon), &q) ||
+            !ParseNumber(pair.substr(colon + 1), &count) || q != std::floor(q) || q < 0 ||
+            q >= s->buckets_ || count != std::floor(count) || count < 0 || count > 4294967295.0) {
+          return error("bad bucket:count '" + pair + "'");
+        }
+        cell[static_cast<int>(q)] = static_cast<std::uint32_t>(count);
+        sum += static_cast<std::int64_t>(count);
+      }
+      if (sum != s->bin_windows_[b]) {
+        return error("cell counts (" + std::to_string(sum) + ") differ from the bin's windows (" +
+                     std::to_string(s->bin_windows_[b]) + ")");
+      }
+      continue;
+    }
+    std::string value_text;
+    double value = 0.0;
+    if (!(fields >> value_text) || !ParseNumber(value_text, &value)) {
+      return error("key '" + key + "': expected a number");
+    }
+    if (s) return error("key '" + key + "' after the bins");
+    if (key == "lostplot_calibration_stats") {
+      if (value != kCalibrationStatsSchemaVersion) {
+        return error("unsupported statistics version " + value_text);
+      }
+      have_version = true;
+    } else if (!have_version) {
+      return error("not a lostplot statistics file (no 'lostplot_calibration_stats' line first)");
+    } else if (key == "sample_rate_hz") g.sample_rate_hz = value;
+    else if (key == "window_s") g.window_s = value;
+    else if (key == "hop_s") g.hop_s = value;
+    else if (key == "segment_length") g.segment_length = static_cast<int>(value);
+    else if (key == "min_window_samples") g.min_window_samples = static_cast<int>(value);
+    else if (key == "max_gap_periods") g.max_gap_periods = value;
+    else if (key == "psd_bins") g.psd_bins = static_cast<int>(value);
+    else if (key == "psd_bin_width_hz") g.psd_bin_width_hz = value;
+    else if (key == "bin_width_mps") g.bin_width_mps = value;
+    else if (key == "speed_bins") g.speed_bins = static_cast<int>(value);
+    else if (key == "histogram_min_m2_s2") g.histogram_min_m2_s2 = value;
+    else if (key == "histogram_max_m2_s2") g.histogram_max_m2_s2 = value;
+    else if (key == "bins_per_decade") g.bins_per_decade = static_cast<int>(value);
+    else if (key == "windows") windows = value;
+    else if (key == "excluded_faulty_windows") excluded = value;
+    else if (key == "out_of_range_windows") out_of_range = value;
+    else if (key == "rejected_windows") rejected = value;
+    else if (key == "flight_time_s") flight = value;
+    else return error("unknown key '" + key + "'");
+  }
+  if (!have_version) return Status::Input(source_name + ": not a lostplot statistics file");
+  if (!ended) return Status::Input(source_name + ": truncated (no 'end' line)");
+  if (!s) {
+    Status status = g.Validate();
+    if (!status.ok()) return Status::Input(source_name + ": " + status.message());
+    s.reset(new CalibrationStats(g));
+  }
+  if (cell_windows_total != static_cast<std::int64_t>(windows)) {
+    return Status::Input(source_name + ": the bins' windows do not add up to 'windows'");
+  }
+  s->windows_ = static_cast<std::int64_t>(windows);
+  s->excluded_faulty_windows_ = static_cast<std::int64_t>(excluded);
+  s->out_of_range_windows_ = static_cast<std::int64_t>(out_of_range);
+  s->rejected_windows_ = static_cast<std::int64_t>(rejected);
+  s->flight_time_s_ = flight;
+  s->inputs_ = std::move(inputs);
+  *stats = std::move(s);
+  return Status::Ok();
+}
+
+}  // namespace lostplot::calib

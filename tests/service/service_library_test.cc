@@ -1,0 +1,355 @@
+// The service library: input lines, the service config, hysteresis, the
+// mergeable calibration statistics against the calibrator, the
+// no-allocation sample path and the lossless config switch.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "alloc_counter.h"
+#include "lostplot/calib/calibration_stats.h"
+#include "lostplot/calib/calibrator.h"
+#include "lostplot/detector/detector.h"
+#include "lostplot/detector/number_format.h"
+#include "lostplot/service/input_line.h"
+#include "lostplot/service/json_lines.h"
+#include "lostplot/service/service.h"
+#include "lostplot/service/service_config.h"
+#include "synthetic_streams.h"
+#include "test_util.h"
+
+namespace lostplot::service {
+namespace {
+
+using lostplot::testing::MakeSyntheticStream;
+using lostplot::testing::SyntheticSpec;
+using lostplot::testing::TempDir;
+
+TEST(InputLineTest, ParsesCsvAndJsonSamples) {
+  InputLine line;
+  const char* error = nullptr;
+  ASSERT_TRUE(ParseInputLine("dlio, 1.5,0.1,-0.2,3e-1", InputFormat::kAuto, &line, &error));
+  EXPECT_EQ(line.kind, InputLine::Kind::kSample);
+  EXPECT_EQ(line.estimator, "dlio");
+  EXPECT_DOUBLE_EQ(line.t_s, 1.5);
+  EXPECT_DOUBLE_EQ(line.v_body_mps[2], 0.3);
+  ASSERT_TRUE(ParseInputLine(R"({"estimator":"rio","t":2,"vx":1,"vy":2,"vz":-3,"seq":7})",
+                             InputFormat::kAuto, &line, &error));
+  EXPECT_EQ(line.kind, InputLine::Kind::kSample);
+  EXPECT_EQ(line.estimator, "rio");
+  EXPECT_DOUBLE_EQ(line.v_body_mps[1], 2.0);
+  ASSERT_TRUE(ParseInputLine("# comment", InputFormat::kAuto, &line, &error));
+  EXPECT_EQ(line.kind, InputLine::Kind::kSkip);
+}
+
+TEST(InputLineTest, ParsesCommands) {
+  InputLine line;
+  const char* error = nullptr;
+  ASSERT_TRUE(ParseInputLine("!healthy,dlio,on", InputFormat::kAuto, &line, &error));
+  EXPECT_EQ(line.kind, InputLine::Kind::kCommand);
+  EXPECT_EQ(line.verb, CommandVerb::kHealthy);
+  EXPECT_TRUE(line.value);
+  ASSERT_TRUE(ParseInputLine(R"({"cmd":"reload","estimator":"a","path":"x.yaml"})",
+                             InputFormat::kAuto, &line, &error));
+  EXPECT_EQ(line.verb, CommandVerb::kReload);
+  EXPECT_EQ(line.path, "x.yaml");
+  ASSERT_TRUE(ParseInputLine("!status", InputFormat::kCsv, &line, &error));
+  EXPECT_EQ(line.verb, CommandVerb::kStatus);
+}
+
+TEST(InputLineTest, RejectsMalformedLinesWithAMessage) {
+  const char* bad[] = {
+      "dlio,1,2,3",                      // too few fields
+      "dlio,1,nan,0,0",                  // non-finite
+      "dlio,x,0,0,0",                    // not a number
+      "!healthy,dlio,maybe",             // bad value
+      "!fly,dlio",                       // unknown verb
+      "!status,extra",                   // arguments to status
+      "{\"estimator\":\"a\",\"t\":1}",   // missing velocity
+      "{\"estimator\":{\"x\":1}}",       // nested
+      "{\"cmd\":\"healthy\",\"estimator\":\"a\"}",  // missing value
+      "{\"estimator\":\"a\"",            // unterminated
+  };
+  for (const char* text : bad) {
+    InputLine line;
+    const char* error = nullptr;
+    EXPECT_FALSE(ParseInputLine(text, InputFormat::kAuto, &line, &error)) << text;
+    ASSERT_NE(error, nullptr) << text;
+    EXPECT_GT(std::string(error).size(), 5u);
+  }
+  InputLine line;
+  const char* error = nullptr;
+  EXPECT_FALSE(ParseInputLine("{\"cmd\":\"status\"}", InputFormat::kCsv, &line, &error));
+  EXPECT_FALSE(ParseInputLine("a,1,0,0,0", InputFormat::kJson, &line, &error));
+}
+
+TEST(ServiceConfigTest, ExampleLoadsAndUnknownKeysAreErrors) {
+  ServiceConfig config;
+  const Status ok = LoadServiceConfig(
+      std::string(LOSTPLOT_SOURCE_DIR) + "/configs/service/example.yaml", &config);
+  ASSERT_TRUE(ok.ok()) << ok.message();
+  EXPECT_EQ(config.estimators.size(), 3u);
+  EXPECT_EQ(config.input.source, InputSource::kUdp);
+
+  const std::string base =
+      "schema_version: 1\nestimators:\n  - name: a\n    config: a.yaml\n";
+  ASSERT_TRUE(ParseServiceConfig(base, "s.yaml", "", &config).ok());
+  Status s = ParseServiceConfig(base + "    colour: red\n", "s.yaml", "", &config);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("estimators[0].colour"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("line 5"), std::string::npos) << s.message();
+  s = ParseServiceConfig("schema_version: 2\n" + base.substr(18), "s.yaml", "", &config);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("schema_version"), std::string::npos);
+  s = ParseServiceConfig(base + "  - name: a\n    config: b.yaml\n", "s.yaml", "", &config);
+  EXPECT_NE(s.message().find("duplicate"), std::string::npos) << s.message();
+  s = ParseServiceConfig(base + "input:\n  udp_port: 70000\n", "s.yaml", "", &config);
+  EXPECT_NE(s.message().find("input.udp_port"), std::string::npos) << s.message();
+  ASSERT_TRUE(ParseServiceConfig(base, "s.yaml", "/base", &config).ok());
+  EXPECT_EQ(config.estimators[0].config_path, "/base/a.yaml");
+}
+
+TEST(HealthTrackerTest, HysteresisAndStale) {
+  HysteresisSpec spec;
+  spec.degrade_after = 3;
+  spec.recover_after = 2;
+  HealthTracker h(spec);
+  EXPECT_FALSE(h.OnDecision(true, true));
+  EXPECT_FALSE(h.OnDecision(false, false));  // unscored: neither counts nor resets
+  EXPECT_FALSE(h.OnDecision(true, true));
+  EXPECT_TRUE(h.OnDecision(true, true));
+  EXPECT_EQ(h.health(), Health::kDegraded);
+  EXPECT_FALSE(h.OnDecision(true, false));
+  EXPECT_FALSE(h.OnDecision(true, true));   // a flag breaks the clear run
+  EXPECT_FALSE(h.OnDecision(true, false));
+  EXPECT_TRUE(h.OnDecision(true, false));
+  EXPECT_EQ(h.health(), Health::kHealthy);
+  EXPECT_TRUE(h.SetStale(true));
+  EXPECT_EQ(h.health(), Health::kStale);
+  EXPECT_TRUE(h.SetStale(false));
+  EXPECT_EQ(h.health(), Health::kHealthy);
+}
+
+// Healthy streams at `rate_hz` and the calibrator's config for them.
+struct Calibrated {
+  std::vector<VelocityStream> streams;
+  DetectorConfig config;
+};
+
+Calibrated CalibrateStreams(double rate_hz, int count, double duration_s) {
+  Calibrated c;
+  for (int i = 0; i < count; ++i) {
+    SyntheticSpec spec;
+    spec.rate_hz = rate_hz;
+    spec.duration_s = duration_s;
+    spec.seed = 10 + i;
+    c.streams.push_back(MakeSyntheticStream(spec));
+  }
+  std::vector<calib::CalibrationInput> inputs;
+  for (const VelocityStream& s : c.streams) inputs.push_back({&s, "s", ""});
+  calib::CalibratorOptions options;
+  calib::CalibrationSummary summary;
+  const Status status = calib::Calibrate(inputs, options, &c.config, &summary);
+  EXPECT_TRUE(status.ok()) << status.message();
+  return c;
+}
+
+std::unique_ptr<calib::CalibrationStats> StatsOf(const std::vector<const VelocityStream*>& streams,
+                                                 const DetectorConfig& config) {
+  const AnalyzerOptions analyzer = config.ToAnalyzerOptions();
+  std::unique_ptr<calib::CalibrationStats> stats;
+  EXPECT_TRUE(calib::CalibrationStats::Create(
+                  calib::StatsGeometry::For(analyzer, config.bin_width_mps, 50), &stats)
+                  .ok());
+  for (const VelocityStream* s : streams) {
+    StreamAnalysis analysis;
+    EXPECT_TRUE(AnalyzeStream(*s, analyzer, true, &analysis).ok());
+    for (std::size_t w = 0; w < analysis.windows.size(); ++w) {
+      stats->AddWindow(analysis.windows[w].speed_mps, analysis.Psd(w), analysis.bins);
+    }
+  }
+  return stats;
+}
+
+TEST(CalibrationStatsTest, MatchesTheCalibratorWithinTheBound) {
+  for (double rate_hz : {30.0, 100.0, 200.0}) {
+    SCOPED_TRACE("rate " + FormatNumber(rate_hz));
+    const Calibrated c = CalibrateStreams(rate_hz, 2, 90.0);
+    auto stats = StatsOf({&c.streams[0], &c.streams[1]}, c.config);
+    calib::CalibratorOptions options;
+    DetectorConfig learned;
+    calib::StatsConfigSummary summary;
+    const Status status = stats->ToConfig(options, &learned, &summary);
+    ASSERT_TRUE(status.ok()) << status.message();
+    EXPECT_EQ(summary.out_of_range_quantiles, 0);
+    ASSERT_EQ(learned.bins.size(), c.config.bins.size());
+    for (std::size_t b = 0; b < learned.bins.size(); ++b) {
+      EXPECT_EQ(learned.bins[b].healthy_windows, c.config.bins[b].healthy_windows) << b;
+      EXPECT_EQ(learned.bins[b].cutoff_hz, c.config.bins[b].cutoff_hz) << "bin " << b;
+      EXPECT_EQ(learned.bins[b].extrapolated, c.config.bins[b].extrapolated) << b;
+    }
+    const double bound = summary.relative_error_bound;
+    EXPECT_NEAR(bound, std::pow(10.0, 0.005) - 1.0, 1e-12);
+    EXPECT_LE(std::fabs(learned.threshold_m2_s2 / c.config.threshold_m2_s2 - 1.0), bound)
+        << learned.threshold_m2_s2 << " vs " << c.config.threshold_m2_s2;
+    std::printf("[ stats ] %g Hz: threshold %.6g vs calibrate %.6g (rel diff %.3g, bound %.3g), "
+                "%d marginal bins, %.1f MB of counts\n",
+                rate_hz, learned.threshold_m2_s2, c.config.threshold_m2_s2,
+                learned.threshold_m2_s2 / c.config.threshold_m2_s2 - 1.0, bound,
+                summary.marginal_cutoff_bins, stats->geometry().CountBytes() / 1e6);
+  }
+}
+
+TEST(CalibrationStatsTest, MergeIsExactAndTextRoundTrips) {
+  const Calibrated c = CalibrateStreams(100.0, 2, 40.0);
+  auto a = StatsOf({&c.streams[0]}, c.config);
+  auto b = StatsOf({&c.streams[1]}, c.config);
+  auto both = StatsOf({&c.streams[0], &c.streams[1]}, c.config);
+  ASSERT_TRUE(a->Merge(*b).ok());
+  EXPECT_EQ(a->Format(), both->Format());
+  EXPECT_EQ(a->windows(), both->windows());
+  std::unique_ptr<calib::CalibrationStats> parsed;
+  const Status status = calib::CalibrationStats::Parse(a->Format(), "a.stats", &parsed);
+  ASSERT_TRUE(status.ok()) << status.message();
+  EXPECT_EQ(parsed->Format(), a->Format());
+  // Another geometry does not merge.
+  calib::StatsGeometry g = a->geometry();
+  g.bins_per_decade = 50;
+  std::unique_ptr<calib::CalibrationStats> other;
+  ASSERT_TRUE(calib::CalibrationStats::Create(g, &other).ok());
+  EXPECT_FALSE(a->Merge(*other).ok());
+  // A truncated file is refused.
+  std::string text = a->Format();
+  text.resize(text.size() / 2);
+  EXPECT_FALSE(calib::CalibrationStats::Parse(text, "cut.stats", &parsed).ok());
+}
+
+// Records decisions and config switches.
+class Recorder : public ServiceListener {
+ public:
+  void OnDecision(int, const Decision& d, Health) override { decisions.push_back(d); }
+  void OnHealthChange(int, double, Health, Health) override { ++changes; }
+  void OnError(const ServiceError& e) override { errors.push_back(e.message); }
+  void OnConfig(int, const std::string&, const std::string& reason, double t) override {
+    if (reason != "start") switch_t.push_back(t);
+  }
+  void OnLearning(int, bool, std::int64_t) override {}
+  void OnCommit(int, const std::string&, const std::string&, const calib::StatsConfigSummary&,
+                const DetectorConfig& c) override {
+    committed = c;
+  }
+  void OnStatus(const ServiceStatus&) override {}
+  std::vector<Decision> decisions;
+  std::vector<std::string> errors;
+  std::vector<double> switch_t;
+  DetectorConfig committed;
+  int changes = 0;
+};
+
+ServiceConfig OneEstimator(const TempDir& dir, const DetectorConfig& config) {
+  EXPECT_TRUE(SaveDetectorConfig(dir.File("a.yaml"), config).ok());
+  ServiceConfig sc;
+  EstimatorSpec e;
+  e.name = "a";
+  e.config_path = dir.File("a.yaml");
+  e.learned_config_path = dir.File("a.learned.yaml");
+  e.stale_timeout_s = 1000.0;
+  e.learn.enabled = true;
+  e.learn.stats_path = dir.File("a.stats");
+  sc.estimators.push_back(e);
+  return sc;
+}
+
+TEST(ServiceTest, CommitSwitchesWithoutLosingASample) {
+  const Calibrated c = CalibrateStreams(100.0, 1, 60.0);
+  SyntheticSpec spec;
+  spec.rate_hz = 100.0;
+  spec.duration_s = 90.0;
+  spec.seed = 77;
+  const VelocityStream s = MakeSyntheticStream(spec);
+  TempDir dir;
+  Recorder recorder;
+  std::unique_ptr<Service> service;
+  ASSERT_TRUE(Service::Create(OneEstimator(dir, c.config), {}, &recorder, 0.0, &service).ok());
+  ASSERT_TRUE(service->SetHealthy(0, true).ok());
+  const std::size_t commit_at = 6003;  // not on a hop boundary
+  std::size_t decisions_before = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const double v[3] = {s.vx_mps[i], s.vy_mps[i], s.vz_mps[i]};
+    ASSERT_TRUE(service->PushSample(0, s.t_s[i], v, 0.0));
+    if (i == commit_at) {
+      decisions_before = recorder.decisions.size();
+      const Status status = service->Commit(0);
+      ASSERT_TRUE(status.ok()) << status.message();
+    }
+  }
+  ASSERT_EQ(recorder.switch_t.size(), 1u);
+  EXPECT_EQ(recorder.switch_t[0], s.t_s[commit_at]);
+  // A detector with the committed config from the start gives the same
+  // decisions after the switch, window for window.
+  DetectorConfig written;
+  ASSERT_TRUE(LoadDetectorConfig(dir.File("a.learned.yaml"), &written).ok());
+  EXPECT_EQ(written.threshold_m2_s2, recorder.committed.threshold_m2_s2);
+  std::unique_ptr<Detector> reference;
+  ASSERT_TRUE(Detector::Create(written, &reference).ok());
+  std::vector<Decision> expected;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (reference->Push(s.t_s[i], s.vx_mps[i], s.vy_mps[i], s.vz_mps[i]) ==
+            Detector::PushResult::kDecision &&
+        s.t_s[i] > s.t_s[commit_at]) {
+      expected.push_back(reference->decision());
+    }
+  }
+  const std::vector<Decision> after(recorder.decisions.begin() + decisions_before,
+                                    recorder.decisions.end());
+  ASSERT_EQ(after.size(), expected.size());
+  ASSERT_FALSE(after.empty());
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    EXPECT_EQ(after[i].t_end_s, expected[i].t_end_s) << i;
+    // The replayed window's segments are transformed in other pairs (two
+    // real segments per complex FFT), so the first scores may differ in the
+    // last bits.
+    EXPECT_NEAR(after[i].score_m2_s2, expected[i].score_m2_s2,
+                1e-12 * expected[i].score_m2_s2) << i;
+    EXPECT_EQ(after[i].flagged, expected[i].flagged) << i;
+    EXPECT_EQ(after[i].status, expected[i].status) << i;
+  }
+  // Hop spacing across the switch: no window lost.
+  const double hop = recorder.decisions[decisions_before].t_end_s -
+                     recorder.decisions[decisions_before - 1].t_end_s;
+  EXPECT_NEAR(hop, 0.1, 1e-9);
+  EXPECT_TRUE(recorder.errors.empty());
+}
+
+TEST(ServiceTest, SamplePathAllocatesNothing) {
+  const Calibrated c = CalibrateStreams(200.0, 1, 40.0);
+  TempDir dir;
+  std::size_t bytes = 0;
+  JsonLinesListener listener([&bytes](std::string_view line) { bytes += line.size(); });
+  std::unique_ptr<Service> service;
+  ASSERT_TRUE(Service::Create(OneEstimator(dir, c.config), {}, &listener, 0.0, &service).ok());
+  listener.set_service(service.get());
+  ASSERT_TRUE(service->SetHealthy(0, true).ok());
+  const VelocityStream& s = c.streams[0];
+  std::vector<std::string> lines;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    lines.push_back(lostplot::testing::ServiceLine("a", s, i));
+    lines.back().pop_back();
+  }
+  // Warm up (the first decisions grow nothing, but be safe), then count.
+  for (std::size_t i = 0; i < 1000; ++i) service->HandleLine(lines[i], i, 0.0);
+  const long before = lostplot::testing::AllocationCount();
+  for (std::size_t i = 1000; i < lines.size(); ++i) {
+    service->HandleLine(lines[i], static_cast<std::int64_t>(i), 0.0);
+    service->Tick(0.0);
+  }
+  const long allocations = lostplot::testing::AllocationCount() - before;
+  EXPECT_EQ(allocations, 0);
+  EXPECT_GT(bytes, 0u);
+  EXPECT_GT(service->GetStatus(0.0).estimators[0].learned_windows, 50);
+}
+
+}  // namespace
+}  // namespace lostplot::service
