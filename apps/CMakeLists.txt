@@ -10,6 +10,7 @@ add_executable(lostplot
   inspect_command.cc
   label_command.cc
   psd_command.cc
+  serve_command.cc
   simulate_command.cc
   campaign_command.cc
 )
@@ -20,3 +21,7 @@ if(TARGET lostplot_sim)
   target_link_libraries(lostplot PRIVATE lostplot::sim)
 endif()
 target_link_libraries(lostplot PRIVATE lostplot::calib)
+target_link_libraries(lostplot PRIVATE lostplot::service)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ros/CMakeLists.txt)
+  add_subdirectory(ros)
+endif()

@@ -15,5 +15,6 @@ void AddLabelCommand(CLI::App* app, Runner* runner);
 void AddSimulateCommand(CLI::App* app, Runner* runner);
 void AddCampaignCommand(CLI::App* app, Runner* runner);
 void AddInspectCommand(CLI::App* app, Runner* runner);
+void AddServeCommand(CLI::App* app, Runner* runner);
 
 }  // namespace lostplot::cli

@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
   AddSimulateCommand(&app, &runner);
   AddCampaignCommand(&app, &runner);
   AddInspectCommand(&app, &runner);
+  AddServeCommand(&app, &runner);
 
   try {
     app.parse(argc, argv);

@@ -6,6 +6,7 @@ pkg_check_modules(LIBCRYPTO REQUIRED IMPORTED_TARGET libcrypto)
 find_package(Ceres QUIET)
 
 add_library(lostplot_calib
+  src/calibration_stats.cc
   src/calibrator.cc
   src/evaluator.cc
   src/json_writer.cc
@@ -25,3 +26,4 @@ if(Ceres_FOUND)
 else()
   message(STATUS "lostplot: Ceres not found; calibrate --speed-model is unavailable")
 endif()
+add_subdirectory(service)
