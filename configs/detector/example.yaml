@@ -19,7 +19,7 @@ signal:                  # (required) how windows are made (METHOD.md, "Signal")
   max_gap_periods: 2.5   # a gap over this many periods resets the window
                          #   (a dropout, not a failure), [1.01, 1e6]
 
-speed_bins:
+speed_bins:              # speed binning of windows
   bin_width_mps: 0.1     # bin b covers window speeds [b w, (b+1) w), m/s, (0, 100]
 
 cutoff:                  # the rule calibration used for each bin's cut-off f_co
@@ -57,7 +57,7 @@ debounce:                # flag when k of the last n scored windows exceed;
 #   source                        measured | nearest_below | nearest_above |
 #                                 speed_model
 # Window speeds beyond the last bin use the last bin (status extrapolated).
-bins:
+bins:                    # (required) the per-bin table described above
   - {speed_min_mps: 0, speed_max_mps: 0.1, healthy_windows: 812, cutoff_hz: 12, threshold_m2_s2: null, extrapolated: false, source: measured}
   - {speed_min_mps: 0.1, speed_max_mps: 0.2, healthy_windows: 430, cutoff_hz: 14, threshold_m2_s2: null, extrapolated: false, source: measured}
   - {speed_min_mps: 0.2, speed_max_mps: 0.3, healthy_windows: 95, cutoff_hz: 16, threshold_m2_s2: null, extrapolated: false, source: measured}
@@ -67,7 +67,7 @@ bins:
 #   y(s) = offset + sum_j increments[j] / (1 + exp(-(s - knots_mps[j]) / width_mps))
 # with increments >= 0, fitted with Ceres to the populated bins (Huber loss,
 # weights = window counts).
-speed_model:
+speed_model:             # optional, see above
   fitted_bins: 3            # populated bins the fit used, >= 0
   cutoff_rms_hz: 0.4        # weighted RMS residual of the cut-off fit, Hz, >= 0
   log10_threshold_rms: 0.1  # weighted RMS residual of log10 threshold, >= 0
@@ -77,10 +77,10 @@ speed_model:
     knots_mps: [0.05, 0.15, 0.25]  # sigmoid centres, m/s
     increments: [0.5, 2, 2]        # step heights, >= 0 (monotone)
   log10_threshold:          # log10 of the threshold(s), log10 (m/s)^2
-    offset: -3.1
-    width_mps: 0.1
-    knots_mps: [0.05, 0.15, 0.25]
-    increments: [0, 0.05, 0.1]
+    offset: -3.1            # value far below the first knot
+    width_mps: 0.1          # sigmoid width, m/s, > 0
+    knots_mps: [0.05, 0.15, 0.25]  # sigmoid centres, m/s
+    increments: [0, 0.05, 0.1]     # step heights, >= 0 (monotone)
 
 provenance:                 # where the config came from (informational)
   tool_version: "0.1.0"     # lostplot version that wrote it

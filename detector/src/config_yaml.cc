@@ -219,11 +219,7 @@ Status ParseCurve(const Reader& r, const YAML::Node& node,
 Status ParseDocument(const Reader& r, const YAML::Node& root,
                      DetectorConfig* out) {
   DetectorConfig c;
-  LOSTPLOT_RETURN_IF_ERROR(r.Map(root, "", {"schema_version", "estimator",
-                                            "signal", "speed_bins", "cutoff",
-                                            "threshold", "fallback", "debounce",
-                                            "bins", "speed_model",
-                                            "provenance"}));
+  if (!root.IsMap()) return r.Error(root, "", "expected a map of keys");
   // The schema version first, so that a newer file fails on it and not on a
   // key this version does not know.
   {
@@ -245,6 +241,11 @@ Status ParseDocument(const Reader& r, const YAML::Node& root,
     }
     c.schema_version = kDetectorConfigSchemaVersion;
   }
+  LOSTPLOT_RETURN_IF_ERROR(r.Map(root, "", {"schema_version", "estimator",
+                                            "signal", "speed_bins", "cutoff",
+                                            "threshold", "fallback", "debounce",
+                                            "bins", "speed_model",
+                                            "provenance"}));
   LOSTPLOT_RETURN_IF_ERROR(r.String(root, "", "estimator", &c.estimator));
 
   // signal
