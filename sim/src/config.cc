@@ -429,9 +429,9 @@ Status ScenarioConfig::Validate() const {
   for (std::size_t i = 0; i < sensors.size(); ++i) {
     const SensorConfig& s = sensors[i];
     const std::string p = "sensors[" + std::to_string(i) + "].";
-    if (s.name == "imu" || !names.insert(s.name).second) {
+    if (s.name == "imu" || s.name == "primary" || !names.insert(s.name).second) {
       return Status::Config(source + ": key '" + p + "name': '" + s.name +
-                            "' is taken (names are unique and not 'imu')");
+                            "' is taken (names are unique and not imu or primary)");
     }
     r.Check(p + "rate_hz", s.rate_hz, 0.5, 500.0);
     r.Check(p + "latency_s", s.latency_s, 0.0, 0.5);
@@ -543,9 +543,19 @@ Status LoadFaults(const std::string& path, std::vector<FaultSpec>* faults) {
   return ParseFaults(text, path, faults);
 }
 
+std::string ResolveSensorName(const ScenarioConfig& scenario,
+                              const std::string& fault_sensor) {
+  if (fault_sensor == "primary" && !scenario.sensors.empty()) {
+    return scenario.sensors[0].name;
+  }
+  return fault_sensor;
+}
+
 Status CheckFaultsFit(const ScenarioConfig& scenario,
                       const std::vector<FaultSpec>& faults) {
-  for (const FaultSpec& f : faults) {
+  for (const FaultSpec& fault : faults) {
+    FaultSpec f = fault;
+    f.sensor = ResolveSensorName(scenario, f.sensor);
     const bool imu_only =
         f.type == FaultType::kImuVibration || f.type == FaultType::kImuBiasStep;
     const bool imu_ok = imu_only || f.type == FaultType::kNoiseInflation ||

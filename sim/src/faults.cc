@@ -18,7 +18,7 @@ FaultInjector::FaultInjector(const std::vector<FaultSpec>& faults,
     Runtime r;
     r.rng = Rng(DeriveSeed(seed, "fault" + std::to_string(i)));
     for (std::size_t s = 0; s < scenario.sensors.size(); ++s) {
-      if (scenario.sensors[s].name == faults[i].sensor) {
+      if (scenario.sensors[s].name == ResolveSensorName(scenario, faults[i].sensor)) {
         r.sensor = static_cast<int>(s);
         r.position_kind = scenario.sensors[s].kind != SensorKind::kBodyVelocity;
       }
@@ -131,7 +131,8 @@ double FaultInjector::NoiseFactor(int sensor, double t_s) const {
 
 void FaultInjector::Apply(int sensor, double t_s, const Eigen::Vector3d& truth,
                           const Eigen::Quaterniond& world_q_body,
-                          Eigen::Vector3d* value, Eigen::Quaterniond* attitude) {
+                          const Eigen::Vector3d& guess, Eigen::Vector3d* value,
+                          Eigen::Quaterniond* attitude) {
   bool stuck = false;
   for (std::size_t i = 0; i < faults_.size(); ++i) {
     const FaultSpec& f = faults_[i];
@@ -147,6 +148,7 @@ void FaultInjector::Apply(int sensor, double t_s, const Eigen::Vector3d& truth,
     if (!r.started) {
       r.started = true;
       r.start_value = *value;
+      r.start_t_s = t_s;
       r.walk_t_s = t_s;
     }
     switch (f.type) {
@@ -177,10 +179,12 @@ void FaultInjector::Apply(int sensor, double t_s, const Eigen::Vector3d& truth,
         break;
       case FaultType::kStuck: stuck = true; break;
       case FaultType::kDegeneracy: {
-        // The component along the axis carries no information: frozen at its
-        // value at onset, or wandering (a wrong solution along the axis).
+        // The component along the axis carries no information: the sensor
+        // returns the estimator's prediction there (a scan matcher that
+        // stays at its initial guess), or that guess wandering (a wrong
+        // solution along the axis).
         const Eigen::Vector3d& axis = f.vector;
-        double along = axis.dot(r.start_value);
+        double along = axis.dot(guess);
         if (!f.frozen) {
           const double dt = std::max(0.0, t_s - r.walk_t_s);
           r.walk_t_s = t_s;

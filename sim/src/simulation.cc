@@ -281,8 +281,14 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
           meas.world_q_body = (at.world_q_body * Eigen::Quaterniond(ExpSo3(tilt))).normalized();
         }
       }
-      injector.Apply(sensor, t_new, true_value, at.world_q_body, &meas.value,
-                     &meas.world_q_body);
+      // The estimator's prediction, for faults that fall back on it.
+      Eigen::Vector3d guess = true_value;
+      if (ekf_ready) {
+        guess = config.kind == SensorKind::kBodyVelocity ? ekf.VelocityBody()
+                                                         : ekf.state().position_m;
+      }
+      injector.Apply(sensor, t_new, true_value, at.world_q_body, guess,
+                     &meas.value, &meas.world_q_body);
       pending.push_back(meas);
     }
     clock.Charge(&summary.sensors_wall_s);

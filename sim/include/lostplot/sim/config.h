@@ -187,8 +187,10 @@ enum class FaultType {
   kImuVibration,      // Blade-pass vibration of `accel_amplitude`,
                       // `gyro_amplitude`, aliased by decimation.
   kImuBiasStep,       // IMU bias step `accel_offset`, `gyro_offset`.
-  kDegeneracy,        // Along `axis`: `frozen` (no information) or `wrong`
-                      // (a random walk of `sigma` per sqrt(s)).
+  kDegeneracy,        // Along `axis` the sensor has no information: it
+                      // returns the estimator's own prediction (`frozen`),
+                      // or that plus a random walk of `sigma` per sqrt(s)
+                      // (`wrong`), and still claims its usual accuracy.
   kMovingReference,   // The sensor tracks a frame moving at `velocity`.
 };
 
@@ -201,7 +203,9 @@ struct FaultSpec {
   // (default: the type name).
   std::string name;
   FaultType type = FaultType::kNoiseInflation;
-  // The sensor it acts on: a scenario sensor name, or `imu`.
+  // The sensor it acts on: a scenario sensor name, `primary` (the scenario's
+  // first exteroceptive sensor, so that one fault file fits every scenario),
+  // or `imu`.
   std::string sensor;
   // Onset and length, s from the start of the run. Valid start [0, 1e5],
   // duration (0, 1e5].
@@ -249,6 +253,11 @@ Status ParseFaults(const std::string& text, const std::string& source,
 // can act on.
 Status CheckFaultsFit(const ScenarioConfig& scenario,
                       const std::vector<FaultSpec>& faults);
+
+// The scenario sensor name a fault's `sensor` refers to (`primary` is the
+// first sensor's name; other names are returned as they are).
+std::string ResolveSensorName(const ScenarioConfig& scenario,
+                              const std::string& fault_sensor);
 
 // The folder holding the bundled MJCF models: $LOSTPLOT_MODELS_DIR if set,
 // else the source tree's models/ (compiled in).

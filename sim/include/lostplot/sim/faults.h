@@ -52,9 +52,13 @@ class FaultInjector {
 
   // Applies the value faults to a measurement taken at t_s: `truth` is the
   // true value (position or body velocity), `world_q_body` the true
-  // attitude, `value` and `attitude` the noisy measurement to change.
+  // attitude, `guess` the estimator's own prediction of the value (a scan
+  // matcher's initial guess: what a degenerate sensor falls back on along
+  // its degenerate axis), `value` and `attitude` the noisy measurement to
+  // change.
   void Apply(int sensor, double t_s, const Eigen::Vector3d& truth,
-             const Eigen::Quaterniond& world_q_body, Eigen::Vector3d* value,
+             const Eigen::Quaterniond& world_q_body,
+             const Eigen::Vector3d& guess, Eigen::Vector3d* value,
              Eigen::Quaterniond* attitude);
 
   const std::vector<FaultSpec>& faults() const { return faults_; }
@@ -66,6 +70,7 @@ class FaultInjector {
     Rng rng;
     bool started = false;
     Eigen::Vector3d start_value = Eigen::Vector3d::Zero();
+    double start_t_s = 0.0;
     Eigen::Vector3d walk = Eigen::Vector3d::Zero();
     double walk_t_s = 0.0;
     bool lost_state = false;
