@@ -1,0 +1,8 @@
+lostplot_add_test(calibrator_test SOURCES calibrator_test.cc
+  LIBS lostplot::calib LABELS calib)
+lostplot_add_test(evaluator_test SOURCES evaluator_test.cc
+  LIBS lostplot::calib LABELS calib)
+lostplot_add_test(labels_test SOURCES labels_test.cc
+  LIBS lostplot::calib LABELS calib)
+lostplot_add_test(speed_model_test SOURCES speed_model_test.cc
+  LIBS lostplot::calib LABELS calib)
