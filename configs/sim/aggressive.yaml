@@ -31,6 +31,7 @@ sensors:
     latency_s: 0.03          # measurement latency, s, [0, 0.5]
     position_noise_m: 0.03   # 1 sigma per axis, m, (0, 10]
     attitude_noise_rad: 0.01 # 1 sigma per axis, rad, (0, 10]
+    noise_speed_gain: 0.3    # noise growth with speed, sigma (1 + gain |v|), 1/(m/s), [0, 10]
 ekf:
   chi2_gating: true          # reject updates whose NIS exceeds the chi-square gate
   gate_probability: 0.9999   # gate quantile, [0.9, 0.99999]

@@ -22,3 +22,4 @@ sensors:
     latency_s: 0.01          # measurement latency, s, [0, 0.5]
     position_noise_m: 0.005  # 1 sigma per axis, m, (0, 10]
     attitude_noise_rad: 0.005 # 1 sigma per axis, rad, (0, 10]
+    noise_speed_gain: 0.3    # noise growth with speed, sigma (1 + gain |v|), 1/(m/s), [0, 10]

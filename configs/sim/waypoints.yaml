@@ -21,6 +21,7 @@ sensors:
     rate_hz: 17              # measurement rate, Hz, [0.5, 500]
     latency_s: 0.02          # measurement latency, s, [0, 0.5]
     velocity_noise_mps: 0.05 # 1 sigma per axis, m/s, (0, 10]
+    noise_speed_gain: 0.1    # noise growth with speed, sigma (1 + gain |v|), 1/(m/s), [0, 10]
   - name: gnss               # unique name that fault files refer to
     type: position           # pose | body_velocity | position
     rate_hz: 5               # measurement rate, Hz, [0.5, 500]

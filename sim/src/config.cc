@@ -150,7 +150,7 @@ Status ReadSensor(const YAML::Node& node, const Where& where,
   LP_TRY(yaml::CheckMap(node, where,
                         {"name", "type", "rate_hz", "latency_s",
                          "position_noise_m", "attitude_noise_rad",
-                         "velocity_noise_mps"}));
+                         "velocity_noise_mps", "noise_speed_gain"}));
   if (!node["name"]) return yaml::Error(where.Child("name"), node, "missing");
   if (!node["type"]) return yaml::Error(where.Child("type"), node, "missing");
   LP_TRY(yaml::GetString(node, "name", where, &s->name));
@@ -174,6 +174,7 @@ Status ReadSensor(const YAML::Node& node, const Where& where,
                          &s->attitude_noise_rad));
   LP_TRY(yaml::GetDouble(node, "velocity_noise_mps", where,
                          &s->velocity_noise_mps));
+  LP_TRY(yaml::GetDouble(node, "noise_speed_gain", where, &s->noise_speed_gain));
   return Status::Ok();
 }
 
@@ -438,6 +439,7 @@ Status ScenarioConfig::Validate() const {
     r.Check(p + "position_noise_m", s.position_noise_m, 0.0, 10.0, true);
     r.Check(p + "attitude_noise_rad", s.attitude_noise_rad, 0.0, 10.0, true);
     r.Check(p + "velocity_noise_mps", s.velocity_noise_mps, 0.0, 10.0, true);
+    r.Check(p + "noise_speed_gain", s.noise_speed_gain, 0.0, 10.0);
   }
   if (sensors.size() > 8) {
     return Status::Config(source + ": key 'sensors': at most 8 sensors");

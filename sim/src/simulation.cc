@@ -259,7 +259,8 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
       const int sensor = static_cast<int>(s);
       if (injector.Lost(sensor, t_new)) continue;
       const TruthSample& at = history.At(t_new - injector.ContentAge(sensor, t_new));
-      const double factor = injector.NoiseFactor(sensor, t_new);
+      const double factor = injector.NoiseFactor(sensor, t_new) *
+                            (1.0 + config.noise_speed_gain * at.velocity_mps.norm());
       Measurement meas;
       meas.sensor = sensor;
       meas.arrival_s = t_new + config.latency_s + injector.ExtraLatency(sensor, t_new);
@@ -336,19 +337,22 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
         // Age as the EKF sees it: the nominal latency plus the time since
         // arrival, measured at the filter's time.
         const double age = meas.assumed_age_s + (ekf_time_s - meas.arrival_s);
+        const double noise_scale =
+            1.0 + config.noise_speed_gain * ekf.state().velocity_mps.norm();
         switch (config.kind) {
           case SensorKind::kPose:
             ekf.UpdatePose(meas.sensor, meas.value, meas.world_q_body,
-                           config.position_noise_m, config.attitude_noise_rad,
-                           age, ekf_time_s);
+                           noise_scale * config.position_noise_m,
+                           noise_scale * config.attitude_noise_rad, age, ekf_time_s);
             break;
           case SensorKind::kPosition:
-            ekf.UpdatePosition(meas.sensor, meas.value, config.position_noise_m,
-                               age, ekf_time_s);
+            ekf.UpdatePosition(meas.sensor, meas.value,
+                               noise_scale * config.position_noise_m, age, ekf_time_s);
             break;
           case SensorKind::kBodyVelocity:
             ekf.UpdateBodyVelocity(meas.sensor, meas.value,
-                                   config.velocity_noise_mps, age, ekf_time_s);
+                                   noise_scale * config.velocity_noise_mps, age,
+                                   ekf_time_s);
             break;
         }
       }

@@ -50,6 +50,15 @@ std::vector<Trajectory::Piece> Trajectory::LawnmowerPieces(double length_m, doub
   }
   v.emplace_back(-spacing_m, (n - 1) * spacing_m);
   v.emplace_back(-spacing_m, 0.0);
+  // Drop corners that are not corners (collinear neighbours).
+  std::vector<Eigen::Vector2d> corners;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const Eigen::Vector2d& prev = v[(i + v.size() - 1) % v.size()];
+    const Eigen::Vector2d& next = v[(i + 1) % v.size()];
+    const Eigen::Vector2d a = (v[i] - prev).normalized(), b = (next - v[i]).normalized();
+    if (std::fabs(a.x() * b.y() - a.y() * b.x()) > 1e-9) corners.push_back(v[i]);
+  }
+  v = corners;
   const double r = spacing_m / 2.0;
   const std::size_t m = v.size();
   // Tangent points: each corner is cut by r along both edges (90 degree

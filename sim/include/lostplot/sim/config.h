@@ -66,6 +66,11 @@ struct SensorConfig {
   double position_noise_m = 0.02;
   double attitude_noise_rad = 0.01;
   double velocity_noise_mps = 0.05;
+  // Growth of the noise with the vehicle's speed |v|, 1/(m/s): sigma(v) =
+  // sigma (1 + gain |v|), for motion blur, rolling shutter and scan
+  // distortion. The EKF uses the same model with its own speed estimate.
+  // Valid [0, 10].
+  double noise_speed_gain = 0.0;
 };
 
 // The error-state EKF's tuning.
