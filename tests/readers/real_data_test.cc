@@ -177,3 +177,76 @@ TEST(InspectCommand, FeaturesAndUnknownFiles) {
 
 }  // namespace
 }  // namespace lostplot::test
+
+namespace lostplot::test {
+namespace {
+
+// ArduPilot's EKF3 velocity (XKF1, rotated with its own Roll/Pitch/Yaw)
+// against the simulator's truth (SIM2 VN/VE/VD rotated with SIM's attitude,
+// the nearest in time) in the body frame, on a healthy flight: SOURCES.md
+// gives a median NED error of 0.03 m/s, and a rotation also preserves it.
+TEST(RealDataContents, ArduPilotBodyVelocityMatchesSimulatorTruth) {
+  if (!std::filesystem::exists(LOSTPLOT_SHARED_DATA_DIR)) {
+    GTEST_SKIP() << "shared data folder absent: skipped";
+  }
+  const std::string path = Shared("ardupilot_sitl_gps_spoof/00000001.BIN");
+  VelocityStream ekf, truth;
+  std::vector<std::string> notes;
+  ASSERT_TRUE(readers::ReadVelocity(path, {}, &ekf, &notes).ok());
+  readers::ReadOptions o;
+  o.topic = "SIM2";
+  ASSERT_TRUE(readers::ReadVelocity(path, o, &truth, &notes).ok());
+  ASSERT_TRUE(AnyContains(notes, "with SIM at the nearest time")) << ::testing::PrintToString(notes);
+  std::vector<double> error;
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < ekf.size(); ++i) {
+    while (j + 1 < truth.size() && truth.t_s[j + 1] <= ekf.t_s[i]) ++j;
+    if (std::fabs(truth.t_s[j] - ekf.t_s[i]) > 0.005) continue;
+    error.push_back(std::hypot(ekf.vx_mps[i] - truth.vx_mps[j], ekf.vy_mps[i] - truth.vy_mps[j],
+                               ekf.vz_mps[i] - truth.vz_mps[j]));
+  }
+  ASSERT_GT(error.size(), 500u);
+  std::nth_element(error.begin(), error.begin() + error.size() / 2, error.end());
+  EXPECT_LT(error[error.size() / 2], 0.1);
+}
+
+// The user story of SOURCES.md: calibrate on the two healthy ArduPilot
+// flights straight from the .BIN files, then detect on a spoofed one.
+TEST(RealDataContents, CalibrateAndDetectReadDataFlashDirectly) {
+  if (!std::filesystem::exists(LOSTPLOT_SHARED_DATA_DIR)) {
+    GTEST_SKIP() << "shared data folder absent: skipped";
+  }
+  TempDir dir;
+  const std::string config = dir.path() + "/ap.yaml";
+  const CommandRun calibrate = RunLostplot(
+      "calibrate -q '" + Shared("ardupilot_sitl_gps_spoof/00000001.BIN") + "' '" +
+      Shared("ardupilot_sitl_gps_spoof/00000002.BIN") + "' -o " + config);
+  ASSERT_EQ(calibrate.exit_code, 0) << calibrate.output;
+  const CommandRun detect = RunLostplot(
+      "detect -q --config " + config + " '" + Shared("ardupilot_sitl_gps_spoof/00000235.BIN") +
+      "' -o " + dir.path() + "/d.csv");
+  ASSERT_EQ(detect.exit_code, 0) << detect.output;
+  std::string windows;
+  ASSERT_TRUE(ReadFile(dir.path() + "/d.csv", &windows).ok());
+  std::size_t flagged = 0, rows = 0;
+  std::size_t pos = windows.find('\n');
+  while (pos != std::string::npos && pos + 1 < windows.size()) {
+    const std::size_t end = windows.find('\n', pos + 1);
+    const std::string row = windows.substr(pos + 1, end - pos - 1);
+    ++rows;
+    // Column 7 is `flagged` (t_end,speed_mps,bin,cutoff_hz,score,threshold,flagged,...).
+    std::size_t field = 0, start = 0;
+    while (field < 6 && start != std::string::npos) {
+      start = row.find(',', start);
+      if (start != std::string::npos) ++start;
+      ++field;
+    }
+    if (start != std::string::npos && row.compare(start, 2, "1,") == 0) ++flagged;
+    pos = end;
+  }
+  EXPECT_GT(rows, 500u);
+  EXPECT_GT(flagged, rows / 10) << "a GPS-spoofed flight should flag many windows";
+}
+
+}  // namespace
+}  // namespace lostplot::test
