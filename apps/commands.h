@@ -15,6 +15,7 @@ void AddLabelCommand(CLI::App* app, Runner* runner);
 void AddSimulateCommand(CLI::App* app, Runner* runner);
 void AddCampaignCommand(CLI::App* app, Runner* runner);
 void AddInspectCommand(CLI::App* app, Runner* runner);
+void AddReportCommand(CLI::App* app, Runner* runner);
 void AddServeCommand(CLI::App* app, Runner* runner);
 
 }  // namespace lostplot::cli

@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
   AddCampaignCommand(&app, &runner);
   AddInspectCommand(&app, &runner);
   AddServeCommand(&app, &runner);
+  AddReportCommand(&app, &runner);
 
   try {
     app.parse(argc, argv);

@@ -24,6 +24,7 @@
   // ECharts has no hexagon symbol; this path is one (the paper's marker for
   // the 1.5 % false-positive operating point).
   var HEXAGON = 'path://M50 0 L93.3 25 L93.3 75 L50 100 L6.7 75 L6.7 25 Z';
+  var STAR = 'path://M50 0 L61 35 L98 35 L68 57 L79 91 L50 70 L21 91 L32 57 L2 35 L39 35 Z';
   var FONT = { fontFamily: '"DejaVu Sans", "Liberation Sans", Arial, sans-serif' };
   var SPECTRAL = ['#0d0887', '#5302a3', '#8b0aa5', '#b83289', '#db5c68', '#f48849', '#febd2a', '#f0f921'];
 
@@ -159,7 +160,8 @@
         },
         grid: { left: 70, right: 90, top: 40, bottom: 58 },
         xAxis: merge({ type: 'category', data: freq, nameGap: 30, splitArea: { show: false } }, axisName('frequency (Hz)')),
-        yAxis: merge({ type: 'category', data: speeds, nameGap: 48 }, axisName('window speed (m/s), bin start')),
+        yAxis: merge({ type: 'category', data: speeds, nameGap: 48, axisLabel: { interval: Math.max(0, Math.ceil(speeds.length / 20) - 1) } },
+          axisName('window speed (m/s), bin start')),
         visualMap: [{
           type: 'continuous', seriesIndex: 0, min: lo, max: hi, calculable: false, orient: 'vertical',
           right: 8, top: 'middle', itemHeight: 300, precision: 1, text: ['log10 PSD', ''],
@@ -209,7 +211,8 @@
       grid: [{ left: 80, right: 100, top: 40, height: '52%' }, { left: 80, right: 100, top: '72%', bottom: 50 }],
       xAxis: [
         { type: 'category', data: labels, gridIndex: 0, axisLabel: { show: false }, boundaryGap: true },
-        merge({ type: 'category', data: labels, gridIndex: 1, nameGap: 28, boundaryGap: true }, axisName('window speed (m/s), bin start'))
+        merge({ type: 'category', data: labels, gridIndex: 1, nameGap: 28, boundaryGap: true,
+          axisLabel: { interval: Math.max(0, Math.ceil(labels.length / 25) - 1) } }, axisName('window speed (m/s), bin start'))
       ],
       yAxis: [
         merge({ type: 'value', gridIndex: 0, min: 0, nameGap: 45 }, axisName('cut-off f_co (Hz)')),
@@ -234,9 +237,13 @@
 
   // ------------------------------------------------------------- timeline
   function intervalsToAreas(list, name) {
-    return list.map(function (iv) {
+    return list.map(function (iv, k) {
       var a = { xAxis: iv[0] };
-      if (name) a.name = iv[2];
+      if (name) {
+        // Neighbouring fault names alternate between the top and the bottom.
+        a.name = iv[2];
+        a.label = { position: k % 2 ? 'insideBottomLeft' : 'insideTopLeft' };
+      }
       return [a, { xAxis: iv[1] }];
     });
   }
@@ -251,10 +258,11 @@
     var labelAreas = intervalsToAreas(input.faulty_labels, false);
     var flagAreas = intervalsToAreas(input.flagged, false);
     var dropAreas = intervalsToAreas(input.dropouts, false);
-    var legend = ['speed |v|', 'score', 'threshold', 'flagged'];
-    if (labelAreas.length) legend.push('labelled faulty');
-    if (faultAreas.length) legend.push('injected fault');
-    if (dropAreas.length) legend.push('dropout');
+    function area(name, color) { return { name: name, icon: 'rect', itemStyle: { color: color } }; }
+    var legend = ['speed |v|', 'score', 'threshold', area('flagged', 'rgba(200, 16, 46, 0.45)')];
+    if (labelAreas.length) legend.push(area('labelled faulty', 'rgba(224, 123, 0, 0.45)'));
+    if (faultAreas.length) legend.push(area('injected fault', 'rgba(123, 63, 160, 0.35)'));
+    if (dropAreas.length) legend.push(area('dropout', 'rgba(120, 120, 120, 0.5)'));
     var series = [
       { name: 'speed |v|', type: 'line', xAxisIndex: 0, yAxisIndex: 0, data: speed, showSymbol: false, color: C.speed, lineStyle: { width: 1 } },
       { name: 'score', type: 'line', xAxisIndex: 1, yAxisIndex: 1, data: score, showSymbol: false, color: C.healthy, lineStyle: { width: 1 } },
@@ -332,7 +340,7 @@
         { type: 'inside', xAxisIndex: 0 },
         { type: 'slider', xAxisIndex: 0, bottom: 10, height: 22, labelFormatter: function (v) { return times[v] + ' s'; } }
       ],
-      xAxis: merge({ type: 'category', data: times, nameGap: 28, axisLabel: { hideOverlap: true } }, axisName('time (s), column start')),
+      xAxis: merge({ type: 'category', data: times, nameGap: 28 }, axisName('time (s), column start')),
       yAxis: merge({ type: 'category', data: freq, nameGap: 45, axisLabel: { interval: Math.max(0, Math.ceil(nf / 12) - 1) } }, axisName('frequency (Hz)')),
       visualMap: {
         type: 'continuous', seriesIndex: 0, min: sp.log10_min, max: sp.log10_max, calculable: false,
@@ -384,7 +392,8 @@
           value: 'F1 ' + fmt(c.best_f1.f1, 3) + ' at ' + fmtSci(c.best_f1.threshold) });
         if (c.fp_point) marks.push({ name: 'FPR ≤ ' + pct(pr.fp_rate), coord: [c.fp_point.recall, c.fp_point.precision], symbol: HEXAGON, symbolSize: 13,
           value: 'FPR ' + pct(c.fp_point.false_positive_rate) + ' at ' + fmtSci(c.fp_point.threshold) });
-        if (c.operating_point) marks.push({ name: 'config threshold', coord: [c.operating_point.recall, c.operating_point.precision], symbol: 'path://M50 0 L61 35 L98 35 L68 57 L79 91 L50 70 L21 91 L32 57 L2 35 L39 35 Z', symbolSize: 16,
+        if (c.operating_point) marks.push({ name: 'config threshold', coord: [c.operating_point.recall, c.operating_point.precision], symbol: STAR, symbolSize: 20,
+          itemStyle: { color: col, borderColor: '#111', borderWidth: 1.5 },
           value: 'threshold ' + fmtSci(c.operating_point.threshold) });
         series.push({
           name: name, type: 'line', data: pts, showSymbol: false, color: col, lineStyle: { width: c.primary ? 3 : 1.6 },
@@ -394,7 +403,8 @@
       });
       series.push({ name: 'F1-optimal', type: 'scatter', data: [], symbol: 'circle', color: '#444' });
       series.push({ name: 'FPR ≤ ' + pct(pr.fp_rate), type: 'scatter', data: [], symbol: HEXAGON, color: '#444' });
-      legend.push('F1-optimal', 'FPR ≤ ' + pct(pr.fp_rate));
+      series.push({ name: 'config threshold', type: 'scatter', data: [], symbol: STAR, color: '#444' });
+      legend.push('F1-optimal', 'FPR ≤ ' + pct(pr.fp_rate), 'config threshold');
       draw(div, {
         tooltip: { trigger: 'item' },
         legend: { type: 'scroll', orient: 'vertical', right: 10, top: 30, data: legend },
@@ -471,6 +481,13 @@
   status.setAttribute('data-render-ms', ms.toFixed(0));
   status.setAttribute('data-errors', st.errors.join(' | '));
   status.setAttribute('data-blocked', st.blocked.join(' | '));
+  // Resources fetched other than inline data (there should be none).
+  var fetched = performance.getEntriesByType('resource').filter(function (r) {
+    return !/^(data|blob):/.test(r.name);
+  });
+  status.setAttribute('data-requests', String(fetched.length));
+  if (fetched.length) st.errors.push('fetched: ' + fetched.map(function (r) { return r.name; }).join(' '));
+  status.setAttribute('data-errors', st.errors.join(' | '));
   status.setAttribute('data-state', st.errors.length || st.blocked.length ? 'error' : 'ok');
   // Late errors and blocked requests still mark the page.
   window.addEventListener('error', function () { status.setAttribute('data-state', 'error'); status.setAttribute('data-errors', st.errors.join(' | ')); });

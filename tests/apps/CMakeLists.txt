@@ -1,3 +1,6 @@
 # End-to-end tests of the lostplot executable, one file per subcommand group.
 lostplot_add_test(psd_cli_test SOURCES psd_cli_test.cc
   LIBS lostplot::detector LABELS apps)
+lostplot_add_test(report_test SOURCES report_test.cc LIBS png LABELS apps)
+lostplot_add_test(calib_cli_test SOURCES calib_cli_test.cc
+  LIBS lostplot::calib LABELS apps)
