@@ -1,6 +1,8 @@
 // Decompression of log chunks: lz4 (frame format), zstd and bz2, each an
 // optional build feature. Without its library a decoder returns
 // Status::Unavailable naming the Debian package to install.
+#include <algorithm>
+
 #include "internal.h"
 
 #ifdef LOSTPLOT_HAVE_LZ4
@@ -16,11 +18,22 @@
 namespace lostplot::readers::internal {
 namespace {
 
-// The output size to reserve: the stated size if given, else a bounded guess.
+// The output buffer to start with: the stated size when the input could
+// plausibly expand to it, else a guess from the input that grows on demand,
+// so that a corrupt size field cannot make the reader allocate gigabytes.
 std::size_t Reserve(std::string_view in, std::uint64_t size) {
-  if (size > 0 && size <= kMaxChunkBytes) return static_cast<std::size_t>(size);
-  const std::uint64_t guess = 4ull * in.size() + 1024;
-  return static_cast<std::size_t>(guess < kMaxChunkBytes ? guess : kMaxChunkBytes);
+  const std::uint64_t guess = 16ull * in.size() + (64u << 10);
+  std::uint64_t n = size > 0 ? std::min(size, guess) : guess;
+  return static_cast<std::size_t>(std::min(n, kMaxChunkBytes));
+}
+
+// Grows `out` for more output; false when it may not grow (past the stated
+// size, or past kMaxChunkBytes).
+bool Grow(std::string* out, std::uint64_t size) {
+  const std::uint64_t limit = size > 0 ? std::min(size, kMaxChunkBytes) : kMaxChunkBytes;
+  if (out->size() >= limit) return false;
+  out->resize(static_cast<std::size_t>(std::min<std::uint64_t>(2ull * out->size() + 1024, limit)));
+  return true;
 }
 
 }  // namespace
@@ -36,13 +49,11 @@ Status DecompressLz4Frame(std::string_view in, std::uint64_t size,
   std::size_t produced = 0, consumed = 0;
   Status status;
   while (true) {
-    if (produced == out->size()) {
-      if (out->size() >= kMaxChunkBytes) {
-        status = Status::Input(what + ": lz4 data expands past " +
-                               std::to_string(kMaxChunkBytes) + " bytes");
-        break;
-      }
-      out->resize(std::min<std::size_t>(out->size() * 2 + 1024, kMaxChunkBytes));
+    if (produced == out->size() && !Grow(out, size)) {
+      status = Status::Input(what + ": lz4 data expands past " +
+                             std::to_string(out->size()) + " bytes" +
+                             (size > 0 ? ", the size the chunk states" : ""));
+      break;
     }
     std::size_t dst = out->size() - produced;
     std::size_t src = in.size() - consumed;
@@ -89,13 +100,11 @@ Status DecompressZstd(std::string_view in, std::uint64_t size,
   Status status;
   std::size_t r = 1;
   while (true) {
-    if (produced == out->size()) {
-      if (out->size() >= kMaxChunkBytes) {
-        status = Status::Input(what + ": zstd data expands past " +
-                               std::to_string(kMaxChunkBytes) + " bytes");
-        break;
-      }
-      out->resize(std::min<std::size_t>(out->size() * 2 + 1024, kMaxChunkBytes));
+    if (produced == out->size() && !Grow(out, size)) {
+      status = Status::Input(what + ": zstd data expands past " +
+                             std::to_string(out->size()) + " bytes" +
+                             (size > 0 ? ", the size the chunk states" : ""));
+      break;
     }
     ZSTD_outBuffer output{out->data(), out->size(), produced};
     r = ZSTD_decompressStream(ctx, &output, &input);
@@ -134,17 +143,39 @@ Status DecompressBz2(std::string_view in, std::uint64_t size,
     return Status::Input(what + ": bz2 chunk size " + std::to_string(size) +
                          " out of range 1.." + std::to_string(kMaxChunkBytes));
   }
-  out->assign(static_cast<std::size_t>(size), '\0');
-  unsigned int length = static_cast<unsigned int>(size);
-  const int r = BZ2_bzBuffToBuffDecompress(
-      out->data(), &length, const_cast<char*>(in.data()),
-      static_cast<unsigned int>(in.size()), 0, 0);
-  if (r != BZ_OK) {
-    return Status::Input(what + ": corrupt bz2 data (bzlib error " +
-                         std::to_string(r) + ")");
+  bz_stream stream{};
+  if (BZ2_bzDecompressInit(&stream, 0, 0) != BZ_OK) {
+    return Status::Input(what + ": cannot create a bz2 context");
   }
-  out->resize(length);
-  return Status::Ok();
+  out->assign(Reserve(in, size), '\0');
+  stream.next_in = const_cast<char*>(in.data());
+  stream.avail_in = static_cast<unsigned int>(std::min<std::size_t>(in.size(), 0xffffffffu));
+  std::size_t produced = 0;
+  Status status;
+  while (true) {
+    if (produced == out->size() && !Grow(out, size)) {
+      status = Status::Input(what + ": bz2 data expands past the " +
+                             std::to_string(size) + " bytes the chunk states");
+      break;
+    }
+    stream.next_out = out->data() + produced;
+    stream.avail_out = static_cast<unsigned int>(out->size() - produced);
+    const int r = BZ2_bzDecompress(&stream);
+    produced = out->size() - stream.avail_out;
+    if (r == BZ_STREAM_END) break;
+    if (r != BZ_OK) {
+      status = Status::Input(what + ": corrupt bz2 data (bzlib error " +
+                             std::to_string(r) + ")");
+      break;
+    }
+    if (stream.avail_in == 0 && stream.avail_out > 0) {
+      status = Status::Input(what + ": bz2 data ends inside the stream");
+      break;
+    }
+  }
+  BZ2_bzDecompressEnd(&stream);
+  out->resize(produced);
+  return status;
 #else
   (void)in; (void)size; (void)out;
   return Status::Unavailable(what + ": bz2 chunks need libbz2; this lostplot "

@@ -65,7 +65,7 @@ Status DecompressBz2(std::string_view in, std::uint64_t size,
 
 // The largest decompressed chunk accepted (a corrupt size field must not
 // make the reader allocate gigabytes).
-inline constexpr std::uint64_t kMaxChunkBytes = 1ull << 31;
+inline constexpr std::uint64_t kMaxChunkBytes = 1ull << 29;
 
 // Collects the messages of one topic while a file is read.
 struct SeriesBuilder {
