@@ -4,4 +4,3 @@ lostplot_add_test(psd_cli_test SOURCES psd_cli_test.cc
 lostplot_add_test(report_test SOURCES report_test.cc LIBS png LABELS apps)
 lostplot_add_test(calib_cli_test SOURCES calib_cli_test.cc
   LIBS lostplot::calib LABELS apps)
-lostplot_add_test(report_test SOURCES report_test.cc LIBS png LABELS apps)
