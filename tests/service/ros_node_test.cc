@@ -1,0 +1,213 @@
+// The ROS 1 node end to end: the test starts its own roscore on a free
+// loopback port, writes a bag (a healthy part, then an injected fault: from
+// `lostplot simulate` when it runs, else a synthetic stream), launches the
+// node with its launch file, plays the bag, and checks that /diagnostics
+// goes OK -> ERROR within the latency `lostplot evaluate` reports for the
+// same stream, and back to OK. Skips with a message when the node was not
+// built (no ROS 1 packages).
+#include <gtest/gtest.h>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "lostplot/detector/number_format.h"
+#include "serve_test_util.h"
+#include "synthetic_streams.h"
+#include "test_util.h"
+
+namespace lostplot::testing {
+namespace {
+
+#ifndef LOSTPLOT_ROS_NODE
+#define LOSTPLOT_ROS_NODE ""
+#define LOSTPLOT_ROS_DIR ""
+#endif
+
+int FreeLoopbackPort() {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  address.sin_port = 0;
+  bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address));
+  socklen_t length = sizeof(address);
+  getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length);
+  close(fd);
+  return ntohs(address.sin_port);
+}
+
+// True when something listens on 127.0.0.1:port.
+bool PortOpen(int port) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  address.sin_port = htons(static_cast<uint16_t>(port));
+  const bool open = connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)) == 0;
+  close(fd);
+  return open;
+}
+
+// Shifts a stream CSV's times by `offset_s` (ROS stamps must not be zero),
+// keeping t,vx,vy,vz,label. Returns the time of the first faulty sample.
+double ShiftedStream(const std::string& in, const std::string& out, double offset_s) {
+  std::vector<std::string> header;
+  std::string text = "t,vx,vy,vz,label\n";
+  double first_fault = NAN;
+  int ct = -1, cx = -1, cy = -1, cz = -1, cl = -1;
+  for (const std::string& line : Lines(ReadText(in))) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> f;
+    std::size_t start = 0;
+    while (true) {
+      const auto comma = line.find(',', start);
+      f.push_back(line.substr(start, comma - start));
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+    if (ct < 0) {
+      for (std::size_t i = 0; i < f.size(); ++i) {
+        if (f[i] == "t") ct = i;
+        if (f[i] == "vx") cx = i;
+        if (f[i] == "vy") cy = i;
+        if (f[i] == "vz") cz = i;
+        if (f[i] == "label") cl = i;
+      }
+      continue;
+    }
+    const double t = std::stod(f[ct]) + offset_s;
+    AppendNumber(t, &text);
+    text += "," + f[cx] + "," + f[cy] + "," + f[cz] + "," + f[cl] + "\n";
+    if (std::isnan(first_fault) && f[cl] == "1") first_fault = t;
+  }
+  WriteText(out, text);
+  return first_fault;
+}
+
+TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
+  if (std::string(LOSTPLOT_ROS_NODE).empty()) {
+    GTEST_SKIP() << "the ROS node was not built (ROS 1 packages not found): skipping";
+  }
+  TempDir dir;
+  const std::string exe = std::string("'") + LOSTPLOT_EXE + "'";
+  const std::string source = LOSTPLOT_SOURCE_DIR;
+  // Streams: the simulator when it runs, else synthetic ones.
+  CommandResult sim_healthy = RunLostplot(
+      "simulate -q --scenario '" + source + "/configs/sim/hover.yaml' --seed 3 --duration 40 -o '" +
+      dir.File("healthy_raw.csv") + "'");
+  CommandResult sim_fault = RunLostplot(
+      "simulate -q --scenario '" + source + "/configs/sim/hover.yaml' --fault '" + source +
+      "/configs/faults/noise_inflation.yaml' --seed 4 --duration 40 -o '" +
+      dir.File("fault_raw.csv") + "'");
+  bool simulated = sim_healthy.exit_code == 0 && sim_fault.exit_code == 0;
+  if (!simulated) {
+    std::printf("[ ros ] lostplot simulate failed (%s); using synthetic streams\n",
+                sim_fault.err.substr(0, 200).c_str());
+    SyntheticSpec spec;
+    spec.rate_hz = 100.0;
+    spec.duration_s = 40.0;
+    spec.seed = 3;
+    VelocityStream healthy = MakeSyntheticStream(spec);
+    healthy.label.assign(healthy.size(), 0);
+    WriteText(dir.File("healthy_raw.csv"), StreamCsv(healthy));
+    spec.seed = 4;
+    spec.fault_start_s = 20.0;
+    spec.fault_end_s = 28.0;
+    WriteText(dir.File("fault_raw.csv"), StreamCsv(MakeSyntheticStream(spec)));
+  }
+  ShiftedStream(dir.File("healthy_raw.csv"), dir.File("healthy.csv"), 1000.0);
+  const double fault_t = ShiftedStream(dir.File("fault_raw.csv"), dir.File("fault.csv"), 1000.0);
+  ASSERT_FALSE(std::isnan(fault_t)) << "the faulted stream has no faulty sample";
+  CommandResult r = RunLostplot("calibrate -q '" + dir.File("healthy.csv") + "' --name est -o '" +
+                                dir.File("est.yaml") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunLostplot("evaluate -q '" + dir.File("fault.csv") + "' --config '" + dir.File("est.yaml") +
+                  "' --json '" + dir.File("eval.json") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string eval = ReadText(dir.File("eval.json"));
+  const std::string latency_text = JsonField(eval, "median_latency_s");
+  ASSERT_FALSE(latency_text.empty() || latency_text == "null") << eval;
+  const double latency_s = std::stod(latency_text);
+
+  WriteText(dir.File("service.yaml"),
+            "schema_version: 1\nestimators:\n  - name: est\n    config: est.yaml\n"
+            "    stale_timeout_s: 60\n    hysteresis: {degrade_after: 1, recover_after: 5}\n");
+  // The bag.
+  r = RunCommand("/usr/bin/python3 '" + source + "/tests/service/ros_helper.py' write-bag '" +
+                 dir.File("fault.csv") + "' '" + dir.File("fault.bag") + "' /est/odometry");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+
+  // roscore on a free port, loopback only.
+  const int port = FreeLoopbackPort();
+  const std::string env = "env ROS_MASTER_URI=http://127.0.0.1:" + std::to_string(port) +
+                          " ROS_IP=127.0.0.1 ROS_HOME='" + dir.path() + "' ROS_LOG_DIR='" +
+                          dir.File("log") + "' ROS_PACKAGE_PATH='" +
+                          std::string(LOSTPLOT_ROS_NODE).substr(
+                              0, std::string(LOSTPLOT_ROS_NODE).rfind("/lostplot/")) +
+                          "' ";
+  Background roscore(env + "roscore -p " + std::to_string(port) + " > '" +
+                     dir.File("roscore.txt") + "' 2>&1");
+  bool master_up = false;
+  for (int i = 0; i < 150 && !master_up; ++i) {
+    master_up = PortOpen(port);
+    if (!master_up) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(master_up) << ReadText(dir.File("roscore.txt"));
+  Background node(env + "roslaunch lostplot lostplot.launch service_config:='" +
+                  dir.File("service.yaml") + "' inputs:='[est:/est/odometry:odometry]' > '" +
+                  dir.File("node.txt") + "' 2>&1");
+  Background listener(env + "/usr/bin/python3 '" + source +
+                      "/tests/service/ros_helper.py' listen '" + dir.File("diag.csv") +
+                      "' 30 > '" + dir.File("listener.txt") + "' 2>&1");
+  for (int i = 0; i < 150 && !FileExists(dir.File("diag.csv.ready")); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(FileExists(dir.File("diag.csv.ready"))) << ReadText(dir.File("listener.txt"));
+  // Play at 20x once the node subscribes.
+  r = RunCommand(env + "timeout 30 rosbag play -q -r 20 --wait-for-subscribers '" +
+                 dir.File("fault.bag") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err << ReadText(dir.File("node.txt"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  listener.Signal(SIGINT);
+  listener.Wait(5.0);
+  node.Signal(SIGINT);
+  node.Wait(10.0);
+  roscore.Signal(SIGINT);
+  roscore.Wait(10.0);
+
+  // OK, then ERROR within evaluate's latency of the fault, then OK again.
+  double first_ok = NAN, first_error = NAN, ok_after_error = NAN;
+  int statuses = 0;
+  for (const std::string& line : Lines(ReadText(dir.File("diag.csv")))) {
+    if (line.find("lostplot: est") == std::string::npos) continue;
+    ++statuses;
+    const double stamp = std::stod(line.substr(0, line.find(',')));
+    const int level = std::stoi(JsonField("{\"l\":" + line.substr(line.find(",lostplot: est,") + 15) , "l"));
+    if (level == 0 && std::isnan(first_ok)) first_ok = stamp;
+    if (level == 2 && std::isnan(first_error) && stamp >= fault_t - 1.0) first_error = stamp;
+    if (level == 0 && !std::isnan(first_error) && std::isnan(ok_after_error)) ok_after_error = stamp;
+  }
+  ASSERT_GT(statuses, 100) << ReadText(dir.File("node.txt"));
+  ASSERT_FALSE(std::isnan(first_ok));
+  ASSERT_FALSE(std::isnan(first_error)) << ReadText(dir.File("diag.csv")).substr(0, 3000);
+  EXPECT_LT(first_ok, first_error);
+  // The evaluate onset is the start of the first faulty 0.1 s label window,
+  // at most one label window before the first faulty sample.
+  const double latency_ros_s = first_error - fault_t;
+  std::printf("[ ros ] %s stream: first ERROR %.3f s after the first faulty sample; evaluate "
+              "latency %.3f s\n",
+              simulated ? "simulated" : "synthetic", latency_ros_s, latency_s);
+  EXPECT_LE(latency_ros_s, latency_s + 1e-6);
+  EXPECT_GE(latency_ros_s, -0.1 - 1e-6);
+  EXPECT_FALSE(std::isnan(ok_after_error)) << "no OK after the fault";
+}
+
+}  // namespace
+}  // namespace lostplot::testing
