@@ -88,6 +88,10 @@
   }
   function axisName(name) { return { name: name, nameLocation: 'middle', nameTextStyle: { color: '#333', fontSize: 13 } }; }
   function merge(a, b) { for (var k in b) a[k] = b[k]; return a; }
+  // The ends of a log10 PSD colour bar, with its unit on top.
+  function colourBarText(lo, hi) {
+    return ['log10 PSD\n((m/s)²/Hz)\n\n' + Number(hi).toFixed(1), Number(lo).toFixed(1)];
+  }
 
   // ---------------------------------------------------------------- header
   function header() {
@@ -164,7 +168,7 @@
           axisName('window speed (m/s), bin start')),
         visualMap: [{
           type: 'continuous', seriesIndex: 0, min: lo, max: hi, calculable: false, orient: 'vertical',
-          right: 8, top: 'middle', itemHeight: 300, precision: 1, text: ['log10 PSD', ''],
+          right: 8, top: 'middle', itemHeight: 300, precision: 1, text: colourBarText(lo, hi), textStyle: { lineHeight: 15, fontSize: 11 },
           inRange: { color: SPECTRAL }
         }],
         legend: { data: [{ name: 'no data', icon: 'rect' }], bottom: 0, right: 10, itemStyle: { color: '#d0d4da' } },
@@ -344,7 +348,7 @@
       yAxis: merge({ type: 'category', data: freq, nameGap: 45, axisLabel: { interval: Math.max(0, Math.ceil(nf / 12) - 1) } }, axisName('frequency (Hz)')),
       visualMap: {
         type: 'continuous', seriesIndex: 0, min: sp.log10_min, max: sp.log10_max, calculable: false,
-        right: 8, top: 'middle', itemHeight: 220, precision: 1, text: ['log10 PSD', ''], inRange: { color: SPECTRAL }
+        right: 8, top: 'middle', itemHeight: 220, precision: 1, text: colourBarText(sp.log10_min, sp.log10_max), textStyle: { lineHeight: 15, fontSize: 11 }, inRange: { color: SPECTRAL }
       },
       series: [
         { name: 'log10 PSD', type: 'heatmap', data: cells, progressive: 0 },

@@ -241,7 +241,72 @@ class ReportTest : public ::testing::Test {
   std::string healthy_, faulty_, config_;
 };
 
-TEST_F(ReportTest, PageOpensOfflineWithEveryViewDrawn) {
+// The commands of the README's "Report" section (its first sh block), with
+// `lostplot` made the executable under test and out/smoke a fresh folder.
+std::vector<std::string> ReadmeReportCommands(const std::string& out_dir) {
+  const std::string readme = ReadText(std::string(LOSTPLOT_SOURCE_DIR) + "/README.md");
+  std::vector<std::string> commands;
+  const std::size_t section = readme.find("\n## Report");
+  if (section == std::string::npos) return commands;
+  const std::size_t begin = readme.find("```sh\n", section);
+  const std::size_t end = readme.find("```", begin + 6);
+  if (begin == std::string::npos || end == std::string::npos) return commands;
+  std::istringstream lines(readme.substr(begin + 6, end - begin - 6));
+  std::string line;
+  while (std::getline(lines, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    EXPECT_EQ(line.rfind("lostplot ", 0), 0u) << line;
+    line = Quote(LOSTPLOT_EXE) + line.substr(8);
+    for (std::size_t at; (at = line.find("out/smoke")) != std::string::npos;) {
+      line.replace(at, 9, out_dir);
+    }
+    commands.push_back(line);
+  }
+  return commands;
+}
+
+TEST_F(ReportTest, SmokeCampaignReportOpensOfflineWithEveryViewDrawn) {
+  // GIVEN the smoke campaign, calibrated on its healthy runs, evaluated and
+  // reported as the README shows.
+  const std::string out = dir_.File("smoke");
+  const std::vector<std::string> commands = ReadmeReportCommands(out);
+  ASSERT_EQ(commands.size(), 4u) << "README: Report section not found";
+  for (const std::string& command : commands) {
+    const CommandResult r =
+        RunCommand("cd " + Quote(LOSTPLOT_SOURCE_DIR) + " && " + command);
+    ASSERT_EQ(r.exit_code, 0) << command << "\n" << r.err;
+  }
+  const std::string page = out + "/report.html";
+  const std::string html = ReadText(page);
+  ASSERT_FALSE(html.empty());
+  const int runs = std::atoi(
+      RunCommand("ls " + Quote(out + "/streams") + " | wc -l").out.c_str());
+  ASSERT_GT(runs, 1);
+  // The page forbids every request and inlines its library.
+  EXPECT_NE(html.find("Content-Security-Policy"), std::string::npos);
+  EXPECT_EQ(html.find("<script src"), std::string::npos);
+  Keep(page, "smoke.html");
+
+  // WHEN Chromium opens it THEN it runs cleanly and draws every view.
+  const auto status = OpenPage(page, dir_.File("profile1"), true);
+  ExpectHealthyPage(status, runs);
+
+  // AND a screenshot of the whole page is far from blank.
+  const std::string shot = dir_.File("smoke.png");
+  const CommandResult r = RunCommand(
+      Chromium(dir_.File("profile2")) +
+      "--hide-scrollbars --window-size=1400,9000 --virtual-time-budget=5000 "
+      "--screenshot=" + Quote(shot) + " " + Quote("file://" + page) +
+      " 2>/dev/null");
+  ASSERT_EQ(r.exit_code, 0);
+  Keep(shot, "smoke.png");
+  const Picture picture = ReadPicture(shot);
+  EXPECT_EQ(picture.width, 1400);
+  EXPECT_GT(picture.ink, 0.15) << "screenshot mostly white";
+  EXPECT_GT(picture.colours, 200) << "screenshot has too few colours";
+}
+
+TEST_F(ReportTest, SyntheticReportWithEvaluationShowsFaultsAndTable) {
   // GIVEN a config, an evaluation JSON and a report of two inputs.
   const std::string metrics = dir_.File("metrics.json");
   CommandResult r = RunLostplot("evaluate -q " + Quote(faulty_) + " --config " +
@@ -254,29 +319,15 @@ TEST_F(ReportTest, PageOpensOfflineWithEveryViewDrawn) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("written to"), std::string::npos) << r.err;
   const std::string html = ReadText(page);
-  ASSERT_FALSE(html.empty());
-  // The page forbids every request and inlines its library.
-  EXPECT_NE(html.find("Content-Security-Policy"), std::string::npos);
-  EXPECT_EQ(html.find("<script src"), std::string::npos);
+  // THEN the fault names, the evaluation's table and its source are there.
   EXPECT_NE(html.find("lidar_degeneracy"), std::string::npos);
-  Keep(page, "report.html");
-
-  // WHEN Chromium opens it THEN it runs cleanly and draws every view.
-  const auto status = OpenPage(page, dir_.File("profile1"), true);
+  EXPECT_NE(html.find("\"rule\":\"relative 0.5 % + 1.5 % FP threshold\""),
+            std::string::npos);
+  EXPECT_NE(html.find("metrics.json (lostplot evaluate)"), std::string::npos);
+  Keep(page, "synthetic.html");
+  // AND the page opens cleanly with both inputs' views.
+  const auto status = OpenPage(page, dir_.File("profile"), true);
   ExpectHealthyPage(status, 2);
-
-  // AND a screenshot of the whole page is far from blank.
-  const std::string shot = dir_.File("report.png");
-  r = RunCommand(Chromium(dir_.File("profile2")) +
-                 "--hide-scrollbars --window-size=1400,5600 "
-                 "--virtual-time-budget=5000 --screenshot=" + Quote(shot) +
-                 " " + Quote("file://" + page) + " 2>/dev/null");
-  ASSERT_EQ(r.exit_code, 0);
-  Keep(shot, "report.png");
-  const Picture picture = ReadPicture(shot);
-  EXPECT_EQ(picture.width, 1400);
-  EXPECT_GT(picture.ink, 0.15) << "screenshot mostly white";
-  EXPECT_GT(picture.colours, 200) << "screenshot has too few colours";
 }
 
 TEST_F(ReportTest, RequestFromThePageIsCaught) {
