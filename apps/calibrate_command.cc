@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "progress.h"
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/sha256.h"
 #include "lostplot/calib/speed_model.h"
@@ -183,7 +184,9 @@ Status Run(const CalibrateArgs& args) {
   // Read every input and hash it for the provenance.
   std::vector<VelocityStream> streams(args.inputs.size());
   std::vector<calib::CalibrationInput> inputs(args.inputs.size());
+  Progress progress("calibrate", static_cast<double>(args.inputs.size()), "files");
   for (std::size_t i = 0; i < args.inputs.size(); ++i) {
+    progress.Update(static_cast<double>(i), args.inputs[i]);
     status = LoadStream(args.inputs[i], args.input_options, &streams[i]);
     if (!status.ok()) return status;
     inputs[i].stream = &streams[i];
@@ -191,6 +194,7 @@ Status Run(const CalibrateArgs& args) {
     status = calib::Sha256File(args.inputs[i], &inputs[i].sha256);
     if (!status.ok()) inputs[i].sha256.clear();  // A folder (ROS 2): no hash.
   }
+  progress.Finish();
   DetectorConfig config;
   calib::CalibrationSummary summary;
   status = calib::Calibrate(inputs, options, &config, &summary);

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "progress.h"
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/evaluator.h"
 #include "lostplot/calib/json_writer.h"
@@ -92,8 +93,10 @@ Status Run(const EvaluateArgs& args) {
   std::vector<uint8_t> flagged;
   calib::EventMetrics events;
   std::vector<double> latencies;
+  Progress progress("evaluate", static_cast<double>(args.inputs.size()), "files");
   for (std::size_t i = 0; i < args.inputs.size(); ++i) {
     const std::string& path = args.inputs[i];
+    progress.Update(static_cast<double>(i), path);
     VelocityStream stream;
     status = LoadStream(path, args.input_options, &stream);
     if (!status.ok()) return status;
@@ -143,6 +146,7 @@ Status Run(const EvaluateArgs& args) {
     t_end.insert(t_end.end(), input_t_end.begin(), input_t_end.end());
     flagged.insert(flagged.end(), input_flagged.begin(), input_flagged.end());
   }
+  progress.Finish();
   events.median_latency_s = calib::Percentile(latencies, 50.0);
   events.p90_latency_s = calib::Percentile(latencies, 90.0);
   const std::vector<int8_t>& labels = table.label;
