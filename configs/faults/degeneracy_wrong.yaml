@@ -1,7 +1,7 @@
 # Degeneracy, wrong axis: along world y the solution wanders.
 #
 # A degenerate scan match that slides along the corridor: a random walk of
-# 0.5 m/sqrt(s) along y.
+# 0.3 m/sqrt(s) along y.
 # `sensor: primary` is the scenario's first exteroceptive sensor; parameters
 # are in metres (world frame) on pose and position sensors, in m/s (body
 # frame) on velocity sensors, in m/s^2 and rad/s on the imu.
@@ -15,4 +15,4 @@ faults:
     parameters:
       axis: [0.0, 1.0, 0.0]   # degenerate axis, normalised, world (pose) or body (velocity) frame
       mode: wrong             # frozen (no information) or wrong (a random walk)
-      sigma: 0.5              # random walk, m/sqrt(s) or m/s/sqrt(s), [0, 100]
+      sigma: 0.3              # random walk, m/sqrt(s) or m/s/sqrt(s), [0, 100]

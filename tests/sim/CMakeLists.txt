@@ -2,7 +2,7 @@
 if(NOT TARGET lostplot_sim)
   return()
 endif()
-foreach(unit random config trajectory dynamics ekf labels digest simulation)
+foreach(unit random config trajectory dynamics ekf labels digest simulation faults)
   lostplot_add_test(sim_${unit}_test SOURCES ${unit}_test.cc
     LIBS lostplot::sim lostplot::detector LABELS sim)
 endforeach()
