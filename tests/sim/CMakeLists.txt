@@ -2,7 +2,8 @@
 if(NOT TARGET lostplot_sim)
   return()
 endif()
-foreach(unit random config trajectory dynamics ekf labels digest simulation faults)
+foreach(unit random config trajectory dynamics ekf labels digest simulation faults
+        findings)
   lostplot_add_test(sim_${unit}_test SOURCES ${unit}_test.cc
     LIBS lostplot::sim lostplot::detector LABELS sim)
 endforeach()
