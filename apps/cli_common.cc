@@ -70,7 +70,8 @@ Status LoadStream(const std::string& path, const InputOptions& options,
         note.find("ignored") != std::string::npos ||
         note.find("truncated") != std::string::npos ||
         note.find("corrupt") != std::string::npos ||
-        note.find("skipped") != std::string::npos) {
+        note.find("skipped") != std::string::npos ||
+        note.find("dropped") != std::string::npos) {
       Warning(note);
     } else if (i == 0) {
       Info("read: " + note);

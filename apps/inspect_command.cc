@@ -14,6 +14,7 @@ struct InspectArgs {
   InputOptions input_options;
   bool messages = false;
   bool features = false;
+  bool json = false;
   std::string output;
 };
 
@@ -54,7 +55,8 @@ Status RunInspect(const InspectArgs& args) {
   status = readers::ReadLog(args.input, options, &contents);
   if (!status.ok()) return status;
   return WriteOutput(args.output,
-                     readers::FormatInspectReport(contents, options, args.messages));
+                     args.json ? readers::FormatInspectJson(contents, options, args.messages)
+                               : readers::FormatInspectReport(contents, options, args.messages));
 }
 
 }  // namespace
@@ -78,6 +80,7 @@ void AddInspectCommand(CLI::App* app, Runner* runner) {
   command->add_flag("--features", args->features,
                     "List the optional readers this build has (lz4, zstd, "
                     "bz2, sqlite3)");
+  command->add_flag("--json", args->json, "Write the report as one JSON object");
   command->add_option("-o,--output", args->output,
                       "Output file (default: standard output)");
   command->callback([args, runner] {

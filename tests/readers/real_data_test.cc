@@ -169,6 +169,15 @@ TEST(InspectCommand, FeaturesAndUnknownFiles) {
   const CommandRun unknown = RunLostplot("inspect " + junk);
   EXPECT_EQ(unknown.exit_code, 3) << unknown.output;
   EXPECT_NE(unknown.output.find("unknown log format"), std::string::npos);
+  if (std::filesystem::exists(LOSTPLOT_SHARED_DATA_DIR)) {
+    const CommandRun json =
+        RunLostplot("inspect --json '" + Shared("evo_testdata/nav2_turtlebot.mcap") + "'");
+    ASSERT_EQ(json.exit_code, 0) << json.output;
+    EXPECT_EQ(json.output.front(), '{');
+    EXPECT_NE(json.output.find("\"topic\": \"/odom\", \"type\": \"nav_msgs/msg/Odometry\""),
+              std::string::npos) << json.output;
+    EXPECT_NE(json.output.find("\"default\": {\"flags\": \"--topic /odom\""), std::string::npos);
+  }
   const std::string csv = dir.File("s.csv", "t,vx,vy,vz\n0,1,0,0\n0.01,1,0,0\n");
   const CommandRun stream = RunLostplot("inspect " + csv);
   ASSERT_EQ(stream.exit_code, 0) << stream.output;

@@ -546,6 +546,11 @@ Status SelectVelocity(const LogContents& c, const ReadOptions& o,
     if (s.kind == SeriesKind::kVelocityBody) {
       how = "body-frame velocity" + (s.frame.empty() ? std::string() : " (frame " + s.frame + ")") +
             (s.note.empty() ? "" : "; " + s.note);
+      if (s.type.find("TwistStamped") != std::string::npos ||
+          s.type.find("TwistWithCovarianceStamped") != std::string::npos) {
+        how += "; the twist is taken as expressed in its header.frame_id, "
+               "assumed to be the body";
+      }
     } else if (s.q.size() == n) {
       how = s.frame + " velocity rotated into the body frame with the attitude of "
             "the same message";
@@ -716,6 +721,86 @@ std::string FormatInspectReport(const LogContents& c, const ReadOptions& o,
     }
   }
   return out;
+}
+
+namespace {
+
+std::string JsonString(std::string_view text) {
+  std::string out = "\"";
+  for (char c : text) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (u < 0x20) {
+      char buffer[8];
+      std::snprintf(buffer, sizeof(buffer), "\\u%04x", u);
+      out += buffer;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+std::string JsonNumber(double v) {
+  return std::isfinite(v) ? FormatNumber(v) : std::string("null");
+}
+
+const char* KindName(SeriesKind k) {
+  switch (k) {
+    case SeriesKind::kVelocityBody: return "velocity_body";
+    case SeriesKind::kVelocityWorld: return "velocity_world";
+    case SeriesKind::kPose: return "pose";
+    case SeriesKind::kAttitude: return "attitude";
+    case SeriesKind::kOther: return "other";
+  }
+  return "other";
+}
+
+}  // namespace
+
+std::string FormatInspectJson(const LogContents& c, const ReadOptions& o,
+                              bool with_texts) {
+  std::string out = "{\"file\": " + JsonString(c.path) + ", \"format\": " +
+                    JsonString(FormatName(c.format)) + ", \"series\": [";
+  for (std::size_t i = 0; i < c.series.size(); ++i) {
+    const Series& s = c.series[i];
+    const double span = s.last_t_s - s.first_t_s;
+    const double rate = s.count > 1 && span > 0 ? (s.count - 1) / span : NAN;
+    out += std::string(i ? ", " : "") + "{\"topic\": " + JsonString(s.topic) +
+           ", \"type\": " + JsonString(s.type) + ", \"instance\": " +
+           (s.instance >= 0 ? std::to_string(s.instance) : "null") +
+           ", \"count\": " + std::to_string(s.count) + ", \"rate_hz\": " +
+           JsonNumber(rate) + ", \"first_t_s\": " + JsonNumber(s.first_t_s) +
+           ", \"last_t_s\": " + JsonNumber(s.last_t_s) + ", \"use\": " +
+           JsonString(KindName(s.kind)) + ", \"flags\": " +
+           JsonString(SelectionFlags(s)) + "}";
+  }
+  out += "], \"default\": ";
+  const Series* chosen = nullptr;
+  std::string why;
+  const Status status = ChooseSeries(c, o, &chosen, &why);
+  if (status.ok()) {
+    out += "{\"flags\": " + JsonString(SelectionFlags(*chosen)) + ", \"reason\": " +
+           JsonString(why) + "}";
+  } else {
+    out += "{\"flags\": null, \"reason\": " + JsonString(status.message()) + "}";
+  }
+  out += ", \"notes\": [";
+  for (std::size_t i = 0; i < c.notes.size(); ++i) {
+    out += std::string(i ? ", " : "") + JsonString(c.notes[i]);
+  }
+  out += "]";
+  if (with_texts) {
+    out += ", \"texts\": [";
+    for (std::size_t i = 0; i < c.texts.size(); ++i) {
+      out += std::string(i ? ", " : "") + "{\"t_s\": " + JsonNumber(c.texts[i].t_s) +
+             ", \"text\": " + JsonString(c.texts[i].text) + "}";
+    }
+    out += "]";
+  }
+  return out + "}\n";
 }
 
 std::vector<std::pair<std::string, bool>> OptionalFeatures() {

@@ -184,6 +184,11 @@ std::string SelectionFlags(const Series& series);
 std::string FormatInspectReport(const LogContents& contents,
                                 const ReadOptions& options, bool with_texts);
 
+// The same report as JSON (one object: file, format, series[], default,
+// notes[], and texts[] when `with_texts` is set), for scripts.
+std::string FormatInspectJson(const LogContents& contents,
+                              const ReadOptions& options, bool with_texts);
+
 // Rotates `v_world` into the body frame: R(world_q_body)^T v_world.
 Vector3 RotateWorldToBody(const Quaternion& world_q_body,
                           const Vector3& v_world);
