@@ -88,6 +88,8 @@
   }
   function axisName(name) { return { name: name, nameLocation: 'middle', nameTextStyle: { color: '#333', fontSize: 13 } }; }
   function merge(a, b) { for (var k in b) a[k] = b[k]; return a; }
+  // Axis times: whole seconds from 100 s on, else three significant digits.
+  function timeLabel(v) { return Math.abs(v) >= 100 ? String(Math.round(v)) : String(Number(v.toPrecision(3))); }
   // The ends of a log10 PSD colour bar, with its unit on top.
   function colourBarText(lo, hi) {
     return ['log10 PSD\n((m/s)²/Hz)\n\n' + Number(hi).toFixed(1), Number(lo).toFixed(1)];
@@ -303,7 +305,7 @@
       ],
       xAxis: [
         { type: 'value', gridIndex: 0, min: input.t_start_s, max: input.t_end_s, axisLabel: { show: false } },
-        merge({ type: 'value', gridIndex: 1, min: input.t_start_s, max: input.t_end_s, nameGap: 26 }, axisName('time (s)'))
+        merge({ type: 'value', gridIndex: 1, min: input.t_start_s, max: input.t_end_s, nameGap: 26, axisLabel: { formatter: timeLabel } }, axisName('time (s)'))
       ],
       yAxis: [
         merge({ type: 'value', gridIndex: 0, min: 0, nameGap: 40 }, axisName('speed (m/s)')),
@@ -472,9 +474,13 @@
   }
   var status = document.getElementById('lostplot-status');
   var steps = [header, psdMaps, calibration, inputs, prCurves];
+  var stepMs = [];
   steps.forEach(function (step) {
+    var s0 = performance.now();
     try { step(); } catch (e) { window.lostplotStatus.errors.push(step.name + ': ' + (e && e.stack ? e.stack : e)); }
+    stepMs.push(step.name + '=' + (performance.now() - s0).toFixed(0));
   });
+  status.setAttribute('data-step-ms', stepMs.join(' '));
   window.addEventListener('resize', function () { charts.forEach(function (c) { c.chart.resize(); }); });
   var ms = performance.now();  // since navigation start
   status.setAttribute('data-script-ms', (ms - t0).toFixed(0));
