@@ -3,9 +3,9 @@ if(NOT TARGET lostplot_sim)
   return()
 endif()
 foreach(unit random config trajectory dynamics ekf labels digest simulation faults
-        findings)
+        findings campaign)
   lostplot_add_test(sim_${unit}_test SOURCES ${unit}_test.cc
     LIBS lostplot::sim lostplot::detector LABELS sim)
 endforeach()
-# lostplot_add_test(sim_cli_test SOURCES cli_test.cc
-#  LIBS lostplot::sim lostplot::detector LABELS sim cli)
+lostplot_add_test(sim_cli_test SOURCES cli_test.cc
+  LIBS lostplot::sim lostplot::detector LABELS sim cli)
