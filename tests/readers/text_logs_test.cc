@@ -39,7 +39,8 @@ TEST(Detection, ByContentNotName) {
   EXPECT_EQ(readers::DetectFormatFromBytes("1 2 3 4 5 6 7 1\n", "x"), LogFormat::kTumTrajectory);
   EXPECT_EQ(readers::DetectFormatFromBytes("1,2,3,4,1,0,0,0,1,2,3,\n", "x"),
             LogFormat::kVinsMonoCsv);
-  EXPECT_EQ(readers::DetectFormatFromBytes("hello\n", "x.csv"), LogFormat::kUnknown);
+  EXPECT_EQ(readers::DetectFormatFromBytes("hello\n", "x.dat"), LogFormat::kUnknown);
+  EXPECT_EQ(readers::DetectFormatFromBytes("hello\n", "x.csv"), LogFormat::kStreamCsv);
   EXPECT_EQ(readers::DetectFormatFromBytes("hello\n", "x.ulg"), LogFormat::kULog);
 }
 

@@ -136,6 +136,9 @@ LogFormat DetectFormatFromBytes(std::string_view head, std::string_view name) {
   if (EndsWith(name, ".bag")) return LogFormat::kRos1Bag;
   if (EndsWith(name, ".mcap")) return LogFormat::kMcap;
   if (EndsWith(name, ".db3")) return LogFormat::kRos2Db3;
+  // Any other .csv goes to the stream CSV parser, whose errors name the
+  // line and column (a header after a long comment block, a missing column).
+  if (EndsWith(name, ".csv")) return LogFormat::kStreamCsv;
   return LogFormat::kUnknown;
 }
 
