@@ -107,8 +107,7 @@ void Progress::Draw(bool force) {
     return;
   }
   last_draw_ = now;
-  const double elapsed_s =
-      std::chrono::duration<double>(now - start_).count();
+  const double elapsed_s = std::chrono::duration<double>(now - start_).count();
   const std::string line =
       FormatLine(label_, done_, total_, unit_, item_, elapsed_s);
   // Carriage return, the line, then clear to the end of the line.

@@ -99,12 +99,14 @@ Status Run(ReportArgs args) {
 void AddReportCommand(CLI::App* app, Runner* runner) {
   auto args = std::make_shared<ReportArgs>();
   CLI::App* command = app->add_subcommand(
-      "report", "Write a self-contained HTML report of calibration, detection "
-                "and evaluation");
+      "report",
+      "Write a self-contained HTML report of calibration, detection "
+      "and evaluation");
   command->footer(
       "Views: velocity PSD by speed bin (healthy vs faulty windows), the\n"
       "config's cut-off and threshold against speed, per input a zoomable\n"
-      "timeline (speed, score vs threshold, flagged intervals, labels, faults)\n"
+      "timeline (speed, score vs threshold, flagged intervals, labels, "
+      "faults)\n"
       "and a spectrogram with the learned cut-off, PR curves with F1-optimal\n"
       "and fp-rate points, and the Table I summary (from --eval when given).\n"
       "The page needs no network: the charting library is inlined. Long\n"
@@ -118,16 +120,16 @@ void AddReportCommand(CLI::App* app, Runner* runner) {
   command->add_option("-o,--output", args->output, "Report HTML ('-': stdout)")
       ->required();
   command->add_option("--title", args->options.title, "Title of the page");
-  command->add_option("--columns", args->options.timeline_columns,
-                      "Display columns of the timelines (min/max per column)")
+  command
+      ->add_option("--columns", args->options.timeline_columns,
+                   "Display columns of the timelines (min/max per column)")
       ->check(CLI::Range(10, 1000000));
-  command->add_option("--spectrogram-columns",
-                      args->options.spectrogram_columns,
-                      "Time columns of each spectrogram")
+  command
+      ->add_option("--spectrogram-columns", args->options.spectrogram_columns,
+                   "Time columns of each spectrogram")
       ->check(CLI::Range(10, 100000));
-  command->callback([args, runner] {
-    *runner = [args]() -> Status { return Run(*args); };
-  });
+  command->callback(
+      [args, runner] { *runner = [args]() -> Status { return Run(*args); }; });
 }
 
 }  // namespace lostplot::cli

@@ -101,8 +101,8 @@ FpPoint FpRatePoint(const std::vector<double>& scores,
 // One PR curve of the page, with its marked points.
 struct Curve {
   std::string name;
-  std::string rule;        // "config", "fixed", "relative", "absolute".
-  double cutoff_hz = kNaN; // Fixed curves only.
+  std::string rule;         // "config", "fixed", "relative", "absolute".
+  double cutoff_hz = kNaN;  // Fixed curves only.
   bool primary = false;
   calib::PrCurve curve;
   double pr_auc = kNaN;
@@ -414,7 +414,8 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
   Status status = options.Validate();
   if (!status.ok()) return status;
   status = config.Validate();
-  if (!status.ok()) return Status::Config(config_path + ": " + status.message());
+  if (!status.ok())
+    return Status::Config(config_path + ": " + status.message());
   if (inputs.empty()) return Status::Invalid("report needs at least one input");
 
   // The evaluation JSON, if any (YAML reads JSON).
@@ -423,8 +424,8 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     try {
       evaluation = YAML::Load(evaluation_json);
     } catch (const YAML::Exception& e) {
-      return Status::Input(evaluation_path + ": not a JSON document: " +
-                           e.what());
+      return Status::Input(evaluation_path +
+                           ": not a JSON document: " + e.what());
     }
     if (!evaluation.IsMap() || !evaluation["pr_auc"]) {
       return Status::Input(evaluation_path +
@@ -439,8 +440,8 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
   calib::WindowTable table;
   std::vector<InputData> data(inputs.size());
   std::vector<std::size_t> table_begin(inputs.size() + 1, 0);
-  std::vector<double> all_scores;     // Detector scores, per table row.
-  std::vector<uint8_t> all_flagged;   // Detector flags (window alone).
+  std::vector<double> all_scores;    // Detector scores, per table row.
+  std::vector<uint8_t> all_flagged;  // Detector flags (window alone).
   bool any_label_source = false;
   for (std::size_t i = 0; i < inputs.size(); ++i) {
     const VelocityStream& stream = *inputs[i].stream;
@@ -475,7 +476,8 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     // The online detector, sample by sample.
     std::unique_ptr<Detector> detector;
     status = Detector::Create(config, &detector);
-    if (!status.ok()) return Status::Config(config_path + ": " + status.message());
+    if (!status.ok())
+      return Status::Config(config_path + ": " + status.message());
     std::vector<double> t_end, score, threshold, cutoff;
     std::vector<uint8_t> flagged, window_flagged;
     const std::size_t n_samples = stream.size();
@@ -509,8 +511,10 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     if (!status.ok()) return status;
     table_begin[i + 1] = table.size();
     if (table.size() - table_begin[i] != t_end.size()) {
-      return Status::Invalid("internal: detector and analyzer disagree on the "
-                             "windows of " + in.path);
+      return Status::Invalid(
+          "internal: detector and analyzer disagree on the "
+          "windows of " +
+          in.path);
     }
     all_scores.insert(all_scores.end(), score.begin(), score.end());
     all_flagged.insert(all_flagged.end(), window_flagged.begin(),
@@ -523,8 +527,8 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     }
     MinMaxDecimate(t_end, positive, options.timeline_columns, &in.score_t,
                    &in.score_v);
-    MinMaxDecimate(t_end, threshold, options.timeline_columns,
-                   &in.threshold_t, &in.threshold_v);
+    MinMaxDecimate(t_end, threshold, options.timeline_columns, &in.threshold_t,
+                   &in.threshold_v);
     const double low = FinitePercentile(positive, 0.5);
     if (std::isfinite(low)) {
       double axis_min = std::pow(10.0, std::floor(std::log10(low)));
@@ -540,7 +544,8 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     for (const auto& iv : in.flagged) {
       double peak = 0.0;
       // Windows of the interval have t_end in (first, second].
-      const auto lo = std::upper_bound(t_end.begin(), t_end.end(), iv.first + 1e-9);
+      const auto lo =
+          std::upper_bound(t_end.begin(), t_end.end(), iv.first + 1e-9);
       for (auto it = lo; it != t_end.end() && *it <= iv.second + 1e-9; ++it) {
         peak = std::max(peak, score[it - t_end.begin()]);
       }
@@ -554,7 +559,8 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     Spectrogram(table, table_begin[i], table_begin[i + 1], cutoff, options,
                 &in);
   }
-  if (progress) progress->Update(static_cast<double>(inputs.size()) - 0.05, "summary");
+  if (progress)
+    progress->Update(static_cast<double>(inputs.size()) - 0.05, "summary");
 
   // PSD maps: mean PSD per speed bin, healthy and faulty windows.
   const double bw = config.bin_width_mps;
@@ -567,9 +573,11 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
   }
   const int map_bins = std::min(highest_bin + 1, 400);
   const int fbins = table.bins;
-  std::vector<double> sum_healthy(static_cast<std::size_t>(map_bins) * fbins, 0.0);
+  std::vector<double> sum_healthy(static_cast<std::size_t>(map_bins) * fbins,
+                                  0.0);
   std::vector<double> sum_faulty(sum_healthy.size(), 0.0);
-  std::vector<std::int64_t> count_healthy(map_bins, 0), count_faulty(map_bins, 0);
+  std::vector<std::int64_t> count_healthy(map_bins, 0),
+      count_faulty(map_bins, 0);
   std::int64_t labelled = 0;
   for (std::size_t w = 0; w < table.size(); ++w) {
     const int8_t label = table.label[w];
@@ -577,7 +585,9 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     const bool is_faulty = label == kLabelFaulty;
     // Without any label source, every window counts as healthy.
     if (label == kLabelUnknown && any_label_source) continue;
-    const int b = std::min(map_bins - 1, std::max(0, static_cast<int>(std::floor(table.speed_mps[w] / bw))));
+    const int b = std::min(
+        map_bins - 1,
+        std::max(0, static_cast<int>(std::floor(table.speed_mps[w] / bw))));
     double* sum = (is_faulty ? sum_faulty : sum_healthy).data() +
                   static_cast<std::size_t>(b) * fbins;
     const double* psd = table.Psd(w);
@@ -588,8 +598,10 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
   for (int b = 0; b < map_bins; ++b) {
     for (int k = 0; k < fbins; ++k) {
       const std::size_t at = static_cast<std::size_t>(b) * fbins + k;
-      if (count_healthy[b]) all_cells.push_back(Log10Floor(sum_healthy[at] / count_healthy[b]));
-      if (count_faulty[b]) all_cells.push_back(Log10Floor(sum_faulty[at] / count_faulty[b]));
+      if (count_healthy[b])
+        all_cells.push_back(Log10Floor(sum_healthy[at] / count_healthy[b]));
+      if (count_faulty[b])
+        all_cells.push_back(Log10Floor(sum_faulty[at] / count_faulty[b]));
     }
   }
 
@@ -600,10 +612,13 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
   std::string table_source;
   if (labelled > 0) {
     const std::vector<int8_t>& labels = table.label;
-    Curve primary = MakeCurve(std::string("config: ") + CutoffRuleName(config.cutoff.rule) + " per-bin f_co",
-                              "config", kNaN, all_scores, labels, config.fp_rate);
+    Curve primary =
+        MakeCurve(std::string("config: ") + CutoffRuleName(config.cutoff.rule) +
+                      " per-bin f_co",
+                  "config", kNaN, all_scores, labels, config.fp_rate);
     primary.primary = true;
-    const calib::BinaryMetrics op = calib::ComputeBinaryMetrics(labels, all_flagged);
+    const calib::BinaryMetrics op =
+        calib::ComputeBinaryMetrics(labels, all_flagged);
     primary.has_operating_point = true;
     primary.op_precision = op.precision;
     primary.op_recall = op.recall;
@@ -614,7 +629,8 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     if (evaluation && evaluation["sweep"] && evaluation["sweep"].IsSequence()) {
       sweep.clear();
       for (const YAML::Node& r : evaluation["sweep"]) {
-        if (r["rule"] && r["rule"].IsScalar() && r["rule"].as<std::string>() == "fixed") {
+        if (r["rule"] && r["rule"].IsScalar() &&
+            r["rule"].as<std::string>() == "fixed") {
           const double f = NodeNumber(r, "cutoff_hz");
           if (std::isfinite(f)) sweep.push_back(f);
         }
@@ -624,7 +640,8 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
       if (!(f <= nyquist_hz)) continue;
       std::vector<double> s(table.size());
       for (std::size_t w = 0; w < table.size(); ++w) {
-        s[w] = BandPower(table.Psd(w), table.bins, table.bin_width_hz, f, nyquist_hz);
+        s[w] = BandPower(table.Psd(w), table.bins, table.bin_width_hz, f,
+                         nyquist_hz);
       }
       char name[48];
       std::snprintf(name, sizeof(name), "fixed %g Hz", f);
@@ -648,18 +665,23 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
       }
       std::vector<double> s;
       calib::ScoreWindows(table, learned, &s, nullptr);
-      const double parameter = rule == CutoffRule::kRelative ? copt.cutoff.fraction
-                                                             : copt.cutoff.power_m2_s2;
-      curves.push_back(MakeCurve(RuleLabel(CutoffRuleName(rule), parameter) + " (label-free)",
-                                 CutoffRuleName(rule), kNaN, s, labels, config.fp_rate));
+      const double parameter = rule == CutoffRule::kRelative
+                                   ? copt.cutoff.fraction
+                                   : copt.cutoff.power_m2_s2;
+      curves.push_back(MakeCurve(
+          RuleLabel(CutoffRuleName(rule), parameter) + " (label-free)",
+          CutoffRuleName(rule), kNaN, s, labels, config.fp_rate));
     }
     if (!evaluation) {
-      table_source = "Computed by the report from the labelled windows of its inputs.";
+      table_source =
+          "Computed by the report from the labelled windows of its inputs.";
       std::vector<TableRow> free_rows;
       for (const Curve& c : curves) {
         if (c.rule == "config") continue;
         TableRow row;
-        row.rule = c.rule == "fixed" ? "fixed" : c.name.substr(0, c.name.find(" (label-free)"));
+        row.rule = c.rule == "fixed"
+                       ? "fixed"
+                       : c.name.substr(0, c.name.find(" (label-free)"));
         row.cutoff_hz = c.cutoff_hz;
         row.threshold = c.best.threshold;
         row.pr_auc = c.pr_auc;
@@ -669,7 +691,8 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
         if (c.rule != "fixed") {
           TableRow f = row;
           char b[48];
-          std::snprintf(b, sizeof(b), " + %.3g %% FP threshold", 100.0 * config.fp_rate);
+          std::snprintf(b, sizeof(b), " + %.3g %% FP threshold",
+                        100.0 * config.fp_rate);
           f.rule += b;
           f.threshold = c.fp.threshold;
           f.precision = c.fp.precision;
@@ -692,8 +715,9 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
   j.Key("schema").Int(1);
   std::string title = options.title;
   if (title.empty()) {
-    title = "lostplot report: " +
-            (config.estimator.empty() ? BaseName(config_path) : config.estimator);
+    title =
+        "lostplot report: " +
+        (config.estimator.empty() ? BaseName(config_path) : config.estimator);
   }
   j.Key("title").String(title);
   j.Key("tool_version").String(options.tool_version);
@@ -717,8 +741,9 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
   j.Key("fp_rate").Number(config.fp_rate);
   j.Key("threshold_m2_s2").Number(config.threshold_m2_s2);
   if (config.debounce.n > 1) {
-    j.Key("debounce").String(std::to_string(config.debounce.k) + " of " +
-                             std::to_string(config.debounce.n));
+    j.Key("debounce")
+        .String(std::to_string(config.debounce.k) + " of " +
+                std::to_string(config.debounce.n));
   } else {
     j.Key("debounce").Null();
   }
@@ -769,7 +794,8 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
   for (const SpeedBin& bin : config.bins) j.Int(bin.extrapolated ? 1 : 0);
   j.EndArray();
   j.Key("source").BeginArray();
-  for (const SpeedBin& bin : config.bins) j.String(BinSourceName(bin.cutoff_source));
+  for (const SpeedBin& bin : config.bins)
+    j.String(BinSourceName(bin.cutoff_source));
   j.EndArray();
   j.EndObject();
 
@@ -788,7 +814,8 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
   NumberArray(&j, speeds, 6);
   for (int cls = 0; cls < 2; ++cls) {
     const std::vector<double>& sum = cls == 0 ? sum_healthy : sum_faulty;
-    const std::vector<std::int64_t>& count = cls == 0 ? count_healthy : count_faulty;
+    const std::vector<std::int64_t>& count =
+        cls == 0 ? count_healthy : count_faulty;
     j.Key(cls == 0 ? "healthy" : "faulty").BeginObject();
     std::int64_t total = 0;
     for (std::int64_t c : count) total += c;
@@ -804,7 +831,9 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
       }
       j.BeginArray();
       for (int k = 0; k < fbins; ++k) {
-        j.Number(Round(Log10Floor(sum[static_cast<std::size_t>(b) * fbins + k] / count[b]), 3));
+        j.Number(Round(
+            Log10Floor(sum[static_cast<std::size_t>(b) * fbins + k] / count[b]),
+            3));
       }
       j.EndArray();
     }
@@ -845,8 +874,10 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     j.EndObject();
     j.Key("flagged").BeginArray();
     for (std::size_t k = 0; k < in.flagged.size(); ++k) {
-      j.BeginArray().Number(RoundTime(in.flagged[k].first))
-          .Number(RoundTime(in.flagged[k].second)).Number(Round(in.flagged_peak[k]));
+      j.BeginArray()
+          .Number(RoundTime(in.flagged[k].first))
+          .Number(RoundTime(in.flagged[k].second))
+          .Number(Round(in.flagged_peak[k]));
       j.EndArray();
     }
     j.EndArray();
@@ -856,7 +887,9 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     IntervalArray(&j, in.dropouts);
     j.Key("faults").BeginArray();
     for (const auto& f : in.faults) {
-      j.BeginArray().Number(RoundTime(f.first.first)).Number(RoundTime(f.first.second))
+      j.BeginArray()
+          .Number(RoundTime(f.first.first))
+          .Number(RoundTime(f.first.second))
           .String(f.second);
       j.EndArray();
     }
@@ -956,7 +989,8 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     }
     if (evaluation["events"] && evaluation["events"].IsMap()) {
       j.Key("events").BeginObject();
-      for (const char* key : {"count", "detected", "median_latency_s", "p90_latency_s"}) {
+      for (const char* key :
+           {"count", "detected", "median_latency_s", "p90_latency_s"}) {
         j.Key(key).Number(NodeNumber(evaluation["events"], key));
       }
       j.EndObject();
@@ -980,12 +1014,15 @@ Status RenderReportHtml(const std::string& json, std::string* html) {
         "install it with `scripts/setup` (or `npm ci` in apps/report), then "
         "rebuild lostplot");
   }
-  const std::string_view page(reinterpret_cast<const char*>(report_assets::kReportTemplate),
-                              report_assets::kReportTemplateSize);
-  const std::string_view library(reinterpret_cast<const char*>(report_assets::kReportLibrary),
-                                 report_assets::kReportLibrarySize);
-  const std::string_view script(reinterpret_cast<const char*>(report_assets::kReportScript),
-                                report_assets::kReportScriptSize);
+  const std::string_view page(
+      reinterpret_cast<const char*>(report_assets::kReportTemplate),
+      report_assets::kReportTemplateSize);
+  const std::string_view library(
+      reinterpret_cast<const char*>(report_assets::kReportLibrary),
+      report_assets::kReportLibrarySize);
+  const std::string_view script(
+      reinterpret_cast<const char*>(report_assets::kReportScript),
+      report_assets::kReportScriptSize);
   // Each marker once, in the template only (never inside inserted text).
   const std::pair<std::string_view, std::string_view> parts[] = {
       {"@@LOSTPLOT_DATA@@", json},
@@ -997,7 +1034,8 @@ Status RenderReportHtml(const std::string& json, std::string* html) {
   for (const auto& [marker, text] : parts) {
     const std::size_t found = page.find(marker, at);
     if (found == std::string_view::npos) {
-      return Status::Invalid("internal: report template lacks " + std::string(marker));
+      return Status::Invalid("internal: report template lacks " +
+                             std::string(marker));
     }
     out.append(page.substr(at, found - at));
     out.append(text);

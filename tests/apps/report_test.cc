@@ -134,13 +134,14 @@ std::map<std::string, std::string> OpenPage(const std::string& page,
                                             bool virtual_time,
                                             double* wall_s = nullptr) {
   const auto start = std::chrono::steady_clock::now();
-  const CommandResult r = RunCommand(
-      Chromium(profile) + "--window-size=1400,1000 " +
-      (virtual_time ? "--virtual-time-budget=5000 " : "") + "--dump-dom " +
-      Quote("file://" + page) + " 2>/dev/null");
+  const CommandResult r =
+      RunCommand(Chromium(profile) + "--window-size=1400,1000 " +
+                 (virtual_time ? "--virtual-time-budget=5000 " : "") +
+                 "--dump-dom " + Quote("file://" + page) + " 2>/dev/null");
   if (wall_s) {
-    *wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() -
-                                            start).count();
+    *wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+            .count();
   }
   EXPECT_EQ(r.exit_code, 0) << "chromium failed on " << page;
   return PageStatus(r.out);
@@ -210,8 +211,8 @@ void ExpectHealthyPage(const std::map<std::string, std::string>& status,
   EXPECT_EQ(status.at("data-requests"), "0");
   const std::map<std::string, double> ink = InkByChart(status.at("data-ink"));
   for (const std::string& id : ExpectedCharts(inputs)) {
-    ASSERT_EQ(ink.count(id), 1u) << id << " missing; charts: "
-                                 << status.at("data-charts");
+    ASSERT_EQ(ink.count(id), 1u)
+        << id << " missing; charts: " << status.at("data-charts");
     EXPECT_GT(ink.at(id), 0.02) << id << " looks blank";
   }
 }
@@ -228,7 +229,8 @@ class ReportTest : public ::testing::Test {
     config_ = dir_.File("config.yaml");
     WriteFlight(healthy_, 240.0, 200.0, {}, 1);
     WriteFlight(faulty_, 90.0, 200.0,
-                {{20, 28, "lidar_degeneracy"}, {50, 53, "imu_spikes"},
+                {{20, 28, "lidar_degeneracy"},
+                 {50, 53, "imu_spikes"},
                  {70, 78, "camera_blur"}},
                 2);
     const CommandResult c =
@@ -244,7 +246,8 @@ class ReportTest : public ::testing::Test {
 // The commands of the README's "Report" section (its first sh block), with
 // `lostplot` made the executable under test and out/smoke a fresh folder.
 std::vector<std::string> ReadmeReportCommands(const std::string& out_dir) {
-  const std::string readme = ReadText(std::string(LOSTPLOT_SOURCE_DIR) + "/README.md");
+  const std::string readme =
+      ReadText(std::string(LOSTPLOT_SOURCE_DIR) + "/README.md");
   std::vector<std::string> commands;
   const std::size_t section = readme.find("\n## Report");
   if (section == std::string::npos) return commands;
@@ -296,8 +299,8 @@ TEST_F(ReportTest, SmokeCampaignReportOpensOfflineWithEveryViewDrawn) {
   const CommandResult r = RunCommand(
       Chromium(dir_.File("profile2")) +
       "--hide-scrollbars --window-size=1400,9000 --virtual-time-budget=5000 "
-      "--screenshot=" + Quote(shot) + " " + Quote("file://" + page) +
-      " 2>/dev/null");
+      "--screenshot=" +
+      Quote(shot) + " " + Quote("file://" + page) + " 2>/dev/null");
   ASSERT_EQ(r.exit_code, 0);
   Keep(shot, "smoke.png");
   const Picture picture = ReadPicture(shot);
@@ -356,17 +359,18 @@ TEST_F(ReportTest, HourLongFlightStaysSmallFastAndKeepsPeaks) {
   const std::string flight = dir_.File("hour.csv");
   std::vector<Fault> faults;
   for (int k = 0; k < 30; ++k) {
-    faults.push_back({60.0 + 115.0 * k, 68.0 + 115.0 * k,
-                      "fault_" + std::to_string(k)});
+    faults.push_back(
+        {60.0 + 115.0 * k, 68.0 + 115.0 * k, "fault_" + std::to_string(k)});
   }
   WriteFlight(flight, 3600.0, 200.0, faults, 3, 360001);
   const std::string page = dir_.File("hour.html");
   const auto start = std::chrono::steady_clock::now();
-  const CommandResult r = RunLostplot("report -q " + Quote(flight) +
-                                      " --config " + Quote(config_) + " -o " +
-                                      Quote(page));
-  const double write_s = std::chrono::duration<double>(
-                             std::chrono::steady_clock::now() - start).count();
+  const CommandResult r =
+      RunLostplot("report -q " + Quote(flight) + " --config " + Quote(config_) +
+                  " -o " + Quote(page));
+  const double write_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string html = ReadText(page);
   // THEN the page stays under 10 MB.
@@ -398,9 +402,9 @@ TEST_F(ReportTest, HourLongFlightStaysSmallFastAndKeepsPeaks) {
 TEST_F(ReportTest, ErrorsHaveTheirExitCodes) {
   const std::string page = dir_.File("r.html");
   // A missing config: exit 3 or 4, and no page.
-  CommandResult r = RunLostplot("report " + Quote(faulty_) + " --config " +
-                                Quote(dir_.File("none.yaml")) + " -o " +
-                                Quote(page));
+  CommandResult r =
+      RunLostplot("report " + Quote(faulty_) + " --config " +
+                  Quote(dir_.File("none.yaml")) + " -o " + Quote(page));
   EXPECT_TRUE(r.exit_code == 3 || r.exit_code == 4) << r.exit_code << r.err;
   EXPECT_FALSE(testing::FileExists(page));
   // An evaluation file that is not evaluate's JSON: exit 3.
