@@ -290,8 +290,11 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
     // The first whole window tells the input's rate.
     if (d.scored() && !rate_checked) {
       const WindowResult& w = detector->analyzer().result();
-      const double rate_hz =
+      double rate_hz =
           (detector->analyzer().window_samples() - 1) / (w.t_end_s - w.t_start_s);
+      if (std::fabs(rate_hz - std::round(rate_hz)) <= 1e-4 * rate_hz) {
+        rate_hz = std::round(rate_hz);
+      }
       status = CheckSampleRate(config, rate_hz, "<stdin>");
       if (!status.ok()) return status;
       rate_checked = true;

@@ -151,11 +151,14 @@ EventMetrics ComputeEventMetrics(const std::vector<double>& t_end_s,
     out.events.push_back(event);
     i = j + 1;
   }
-  // The first flag in [onset, end + grace]; windows are in time order.
+  // The first flag in (onset, end + grace]; windows are in time order. The
+  // window ending exactly at the onset judged the healthy label window
+  // before it, so it does not count.
   std::vector<double> latencies;
   std::size_t cursor = 0;
+  const double epsilon = 1e-6 * options.label_window_s;
   for (Event& event : out.events) {
-    while (cursor < n && t_end_s[cursor] < event.onset_s) ++cursor;
+    while (cursor < n && t_end_s[cursor] <= event.onset_s + epsilon) ++cursor;
     for (std::size_t k = cursor;
          k < n && t_end_s[k] <= event.end_s + options.grace_s; ++k) {
       if (flagged[k]) {

@@ -62,7 +62,7 @@ BestF1 BestF1Point(const PrCurve& curve);
 struct Event {
   double onset_s = 0.0;   // Start of the first faulty label window, s.
   double end_s = 0.0;     // End (t_end) of the last faulty label window, s.
-  bool detected = false;  // A window was flagged in [onset, end + grace].
+  bool detected = false;  // A window was flagged in (onset, end + grace].
   double latency_s = 0.0; // First flag time - onset (detected events only).
 };
 
@@ -86,8 +86,10 @@ struct EventOptions {
 
 // Events of the window sequence (t_end_s increasing): runs of consecutive
 // faulty windows, broken by healthy or unknown windows and by time gaps.
-// An event is detected when a window with t_end in [onset, end + grace] is
-// flagged; latency = t_end of the first such window - onset.
+// An event is detected when a window with t_end in (onset, end + grace] is
+// flagged (the window ending at the onset judged the label window before
+// it); latency = t_end of the first such window - onset, so at least one
+// label window (0.1 s) when the first faulty window is flagged.
 EventMetrics ComputeEventMetrics(const std::vector<double>& t_end_s,
                                  const std::vector<int8_t>& labels,
                                  const std::vector<uint8_t>& flagged,
