@@ -327,3 +327,57 @@ TEST(Ros2Db3BadInput, EmptyTopicAndMissingFile) {
 
 }  // namespace
 }  // namespace lostplot::test
+
+namespace lostplot::test {
+namespace {
+
+bool Built(const std::string& feature) {
+  for (const auto& [name, built] : readers::OptionalFeatures()) {
+    if (name == feature) return built;
+  }
+  return false;
+}
+
+// An optional decoder either works or says, as Status::Unavailable (exit code
+// 6 in the executable), which package the build lacked.
+TEST(OptionalFeatures, ZstdChunksReadOrSayUnavailable) {
+  VelocityStream s;
+  std::vector<std::string> notes;
+  const Status st = ReadBuffer(OdomMcap("zstd"), readers::LogFormat::kMcap, {}, &s, &notes);
+  if (Built("zstd")) {
+    EXPECT_TRUE(st.ok()) << st.message();
+  } else {
+    EXPECT_EQ(st.code(), StatusCode::kUnavailable);
+    EXPECT_NE(st.message().find("libzstd-dev"), std::string::npos) << st.message();
+  }
+}
+
+TEST(OptionalFeatures, Bz2AndLz4BagChunksReadOrSayUnavailable) {
+  for (const char* method : {"bz2", "lz4"}) {
+    VelocityStream s;
+    std::vector<std::string> notes;
+    const Status st = ReadBuffer(OdomBag(method), readers::LogFormat::kRos1Bag, {}, &s, &notes);
+    if (Built(method)) {
+      EXPECT_TRUE(st.ok()) << st.message();
+    } else {
+      EXPECT_EQ(st.code(), StatusCode::kUnavailable) << method;
+    }
+  }
+}
+
+// A bag folder whose file is compressed whole (rosbag2 compression_mode FILE).
+TEST(Ros2Db3, FolderWithZstdCompressedMcapFile) {
+  TempDir dir;
+  dir.File("run_0.mcap.zstd", Compress(OdomMcap(""), "zstd"));
+  dir.File("metadata.yaml",
+           "rosbag2_bagfile_information:\n  compression_mode: FILE\n"
+           "  compression_format: zstd\n  relative_file_paths: [run_0.mcap.zstd]\n");
+  VelocityStream s;
+  std::vector<std::string> notes;
+  const Status st = readers::ReadVelocity(dir.path(), {}, &s, &notes);
+  ASSERT_TRUE(st.ok()) << st.message();
+  EXPECT_EQ(s.size(), 50u);
+}
+
+}  // namespace
+}  // namespace lostplot::test
