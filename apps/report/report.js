@@ -68,6 +68,33 @@
     charts.push({ id: div.id, chart: chart });
     return chart;
   }
+  // Per-input charts of reports with many inputs are drawn when they come
+  // near the viewport, so that the page opens fast; '#all' in the URL (or at
+  // most kEagerInputs inputs) draws everything at once.
+  var kEagerInputs = 4;
+  var eager = data.inputs.length <= kEagerInputs || /(^|[#&])all\b/.test(location.hash.slice(1));
+  var pending = [];
+  var observer = null;
+  function drawLazy(div, option) {
+    if (eager || typeof IntersectionObserver === 'undefined') { draw(div, option); return; }
+    if (!observer) {
+      observer = new IntersectionObserver(function (entries) {
+        entries.forEach(function (entry) {
+          if (!entry.isIntersecting) return;
+          observer.unobserve(entry.target);
+          var k = pending.indexOf(entry.target);
+          if (k < 0) return;
+          pending.splice(k, 1);
+          try { draw(entry.target, entry.target.lostplotOption); } catch (e) { window.lostplotStatus.errors.push('lazy ' + entry.target.id + ': ' + e); }
+          entry.target.lostplotOption = null;
+          if (window.lostplotUpdateStatus) window.lostplotUpdateStatus();
+        });
+      }, { rootMargin: '400px 0px' });
+    }
+    div.lostplotOption = option;
+    pending.push(div);
+    observer.observe(div);
+  }
   function table(parent, header, rows, rowClass) {
     var t = el('table');
     var tr = el('tr');
@@ -293,7 +320,7 @@
       series.push({ name: 'dropout', type: 'line', xAxisIndex: 1, yAxisIndex: 1, data: [], color: '#777',
         markArea: { silent: true, itemStyle: { color: C.dropArea }, data: dropAreas } });
     }
-    draw(div, {
+    drawLazy(div, {
       title: { text: input.name, left: 80, top: 2, textStyle: { fontSize: 13, fontWeight: 'normal' } },
       tooltip: { trigger: 'axis', axisPointer: { type: 'line' }, valueFormatter: function (v) { return fmt(v, 4); } },
       axisPointer: { link: [{ xAxisIndex: 'all' }] },
@@ -332,7 +359,7 @@
       }
     var df = sp.freq_hz.length > 1 ? sp.freq_hz[1] - sp.freq_hz[0] : 1;
     var cut = sp.cutoff_hz.map(function (hz, c) { return hz === null ? [c, null, null] : [c, hz / df, hz]; });
-    draw(div, {
+    drawLazy(div, {
       title: { text: input.name, left: 80, top: 2, textStyle: { fontSize: 13, fontWeight: 'normal' } },
       tooltip: {
         formatter: function (p) {
@@ -484,12 +511,19 @@
   window.addEventListener('resize', function () { charts.forEach(function (c) { c.chart.resize(); }); });
   var ms = performance.now();  // since navigation start
   status.setAttribute('data-script-ms', (ms - t0).toFixed(0));
-  var inks = charts.map(function (c) { return c.id + '=' + inkFraction(c.chart).toFixed(3); });
+  var inks = {};
+  function updateStatus() {
+    charts.forEach(function (c) { if (!(c.id in inks)) inks[c.id] = inkFraction(c.chart).toFixed(3); });
+    status.setAttribute('data-charts', charts.map(function (c) { return c.id; }).join(' '));
+    status.setAttribute('data-ink', charts.map(function (c) { return c.id + '=' + inks[c.id]; }).join(' '));
+    status.setAttribute('data-pending', pending.map(function (d) { return d.id; }).join(' '));
+    status.setAttribute('data-errors', st.errors.join(' | '));
+    if (st.errors.length) status.setAttribute('data-state', 'error');
+  }
+  window.lostplotUpdateStatus = updateStatus;
   var st = window.lostplotStatus;
-  status.setAttribute('data-charts', charts.map(function (c) { return c.id; }).join(' '));
-  status.setAttribute('data-ink', inks.join(' '));
+  updateStatus();
   status.setAttribute('data-render-ms', ms.toFixed(0));
-  status.setAttribute('data-errors', st.errors.join(' | '));
   status.setAttribute('data-blocked', st.blocked.join(' | '));
   // Resources fetched other than inline data (there should be none).
   var fetched = performance.getEntriesByType('resource').filter(function (r) {

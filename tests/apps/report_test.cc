@@ -128,16 +128,19 @@ std::map<std::string, double> InkByChart(const std::string& text) {
   return ink;
 }
 
-// Opens `page` and returns its status after the page settled.
+// Opens `page` (with the URL fragment `fragment`, e.g. "all") and returns
+// its status after the page settled.
 std::map<std::string, std::string> OpenPage(const std::string& page,
                                             const std::string& profile,
                                             bool virtual_time,
-                                            double* wall_s = nullptr) {
+                                            double* wall_s = nullptr,
+                                            const std::string& fragment = "") {
   const auto start = std::chrono::steady_clock::now();
-  const CommandResult r =
-      RunCommand(Chromium(profile) + "--window-size=1400,1000 " +
-                 (virtual_time ? "--virtual-time-budget=5000 " : "") +
-                 "--dump-dom " + Quote("file://" + page) + " 2>/dev/null");
+  const CommandResult r = RunCommand(
+      Chromium(profile) + "--window-size=1400,1000 " +
+      (virtual_time ? "--virtual-time-budget=5000 " : "") + "--dump-dom " +
+      Quote("file://" + page + (fragment.empty() ? "" : "#" + fragment)) +
+      " 2>/dev/null");
   if (wall_s) {
     *wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
@@ -290,9 +293,22 @@ TEST_F(ReportTest, SmokeCampaignReportOpensOfflineWithEveryViewDrawn) {
   EXPECT_EQ(html.find("<script src"), std::string::npos);
   Keep(page, "smoke.html");
 
-  // WHEN Chromium opens it THEN it runs cleanly and draws every view.
-  const auto status = OpenPage(page, dir_.File("profile1"), true);
+  // WHEN Chromium opens it with #all THEN it runs cleanly and draws every
+  // view.
+  const auto status =
+      OpenPage(page, dir_.File("profile1"), true, nullptr, "all");
   ExpectHealthyPage(status, runs);
+  EXPECT_EQ(status.at("data-pending"), "");
+
+  // AND opened plainly, it draws what is in view and defers the per-input
+  // charts further down (this many inputs), still without error.
+  const auto lazy = OpenPage(page, dir_.File("profile3"), true);
+  ASSERT_FALSE(lazy.empty());
+  EXPECT_EQ(lazy.at("data-state"), "ok") << lazy.at("data-errors");
+  EXPECT_NE(lazy.at("data-pending").find("chart-spectrogram-"),
+            std::string::npos);
+  EXPECT_NE(lazy.at("data-charts").find("chart-psd-healthy"),
+            std::string::npos);
 
   // AND a screenshot of the whole page is far from blank.
   const std::string shot = dir_.File("smoke.png");
@@ -300,7 +316,7 @@ TEST_F(ReportTest, SmokeCampaignReportOpensOfflineWithEveryViewDrawn) {
       Chromium(dir_.File("profile2")) +
       "--hide-scrollbars --window-size=1400,9000 --virtual-time-budget=5000 "
       "--screenshot=" +
-      Quote(shot) + " " + Quote("file://" + page) + " 2>/dev/null");
+      Quote(shot) + " " + Quote("file://" + page + "#all") + " 2>/dev/null");
   ASSERT_EQ(r.exit_code, 0);
   Keep(shot, "smoke.png");
   const Picture picture = ReadPicture(shot);
