@@ -707,7 +707,11 @@ std::string FormatInspectReport(const LogContents& c, const ReadOptions& o,
     std::vector<std::string> notes;
     const Status selected = SelectVelocity(c, choice, &stream, &notes);
     if (selected.ok() && !notes.empty()) {
-      out += "  " + notes.front().substr(notes.front().find(": ") + 2) + "\n";
+      // The summary note without the path (said above) or the reason (ditto).
+      std::string summary = notes.front().substr(notes.front().find(": ") + 2);
+      const auto reason = summary.rfind(" [");
+      if (reason != std::string::npos) summary.resize(reason);
+      out += "  " + summary + "\n";
       const double rate = MedianSampleRateHz(stream.t_s);
       out += "  median rate " + Fixed(rate, 2) + " Hz\n";
     } else if (!selected.ok()) {
