@@ -39,8 +39,8 @@ Status RunSimulate(const SimulateArgs& args) {
   status = WriteStreamCsv(args.output, result.stream);
   if (!status.ok()) return status;
   const sim::RunSummary& s = result.summary;
-  Info("simulate: " + scenario.name + " seed " + std::to_string(args.seed) + ": " +
-       sim::RunOutcomeName(s.outcome) +
+  Info("simulate: " + scenario.name + " seed " + std::to_string(args.seed) +
+       ": " + sim::RunOutcomeName(s.outcome) +
        (s.detail.empty() ? "" : " (" + s.detail + ")") + ", " +
        FormatNumber(s.end_time_s) + " s, " + std::to_string(s.samples) +
        " samples, velocity RMSE " + FormatNumber(s.velocity_rmse_mps) +
@@ -50,7 +50,8 @@ Status RunSimulate(const SimulateArgs& args) {
        FormatNumber(s.state_nees_mean) + " (15 dof), " +
        FormatNumber(s.total_wall_s) + " s wall -> " + args.output);
   if (s.mujoco_warnings > 0) {
-    Warning("simulate: MuJoCo raised " + std::to_string(s.mujoco_warnings) + " warnings");
+    Warning("simulate: MuJoCo raised " + std::to_string(s.mujoco_warnings) +
+            " warnings");
   }
   return Status::Ok();
 }
@@ -59,28 +60,37 @@ Status RunSimulate(const SimulateArgs& args) {
 
 void AddSimulateCommand(CLI::App* app, Runner* runner) {
   auto args = std::make_shared<SimulateArgs>();
-  CLI::App* command = app->add_subcommand(
-      "simulate",
-      "Simulate one quadrotor flight (MuJoCo, IMU and sensors, EKF, faults) and "
-      "write its labelled velocity stream");
+  CLI::App* command =
+      app->add_subcommand("simulate",
+                          "Simulate one quadrotor flight (MuJoCo, IMU and "
+                          "sensors, EKF, faults) and "
+                          "write its labelled velocity stream");
   command->footer(
       "Output: the stream CSV with t,vx,vy,vz (EKF body-frame velocity, m/s),\n"
-      "vx_true,vy_true,vz_true, label (0/1 per 0.1 s window: mean |v - v_true|\n"
+      "vx_true,vy_true,vz_true, label (0/1 per 0.1 s window: mean |v - "
+      "v_true|\n"
       "> 0.2 m/s), fault (active fault names), var_vx,var_vy,var_vz (EKF\n"
       "velocity variance, (m/s)^2) and nis,nis_dof (latest EKF update).\n"
-      "A crash or flyaway ends the stream early and is recorded in its comments.");
-  command->add_option("--scenario", args->scenario, "Scenario YAML (configs/sim/NAME.yaml)")
+      "A crash or flyaway ends the stream early and is recorded in its "
+      "comments.");
+  command
+      ->add_option("--scenario", args->scenario,
+                   "Scenario YAML (configs/sim/NAME.yaml)")
       ->required();
   command->add_option("--fault", args->faults,
                       "Fault YAML (configs/faults/F.yaml); repeatable");
-  command->add_option("--seed", args->seed, "Random seed")->capture_default_str();
-  command->add_option("--duration", args->duration_s,
-                      "Flight length, s (default: the scenario's)")
+  command->add_option("--seed", args->seed, "Random seed")
+      ->capture_default_str();
+  command
+      ->add_option("--duration", args->duration_s,
+                   "Flight length, s (default: the scenario's)")
       ->check(CLI::PositiveNumber);
-  command->add_option("--rate", args->rate_hz,
-                      "EKF output rate, Hz (default: the scenario's)")
+  command
+      ->add_option("--rate", args->rate_hz,
+                   "EKF output rate, Hz (default: the scenario's)")
       ->check(CLI::PositiveNumber);
-  command->add_option("-o,--output", args->output, "Output stream CSV")->required();
+  command->add_option("-o,--output", args->output, "Output stream CSV")
+      ->required();
   command->callback([args, runner] {
     *runner = [args]() -> Status { return RunSimulate(*args); };
   });

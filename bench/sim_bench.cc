@@ -5,7 +5,6 @@
 #ifdef LOSTPLOT_HAVE_SIM
 
 #include <benchmark/benchmark.h>
-
 #include <mujoco/mujoco.h>
 
 #include <string>
@@ -19,7 +18,8 @@ namespace {
 lostplot::sim::ScenarioConfig LoadOrDie(const std::string& name) {
   lostplot::sim::ScenarioConfig scenario;
   const lostplot::Status status = lostplot::sim::LoadScenario(
-      std::string(LOSTPLOT_SOURCE_DIR) + "/configs/sim/" + name + ".yaml", &scenario);
+      std::string(LOSTPLOT_SOURCE_DIR) + "/configs/sim/" + name + ".yaml",
+      &scenario);
   if (!status.ok()) std::abort();
   return scenario;
 }
@@ -29,7 +29,8 @@ lostplot::sim::ScenarioConfig LoadOrDie(const std::string& name) {
 void BM_BareMujocoStep(benchmark::State& state) {
   const lostplot::sim::ScenarioConfig scenario = LoadOrDie("figure8");
   char error[1000] = "";
-  mjModel* m = mj_loadXML(scenario.airframe_path.c_str(), nullptr, error, sizeof(error));
+  mjModel* m =
+      mj_loadXML(scenario.airframe_path.c_str(), nullptr, error, sizeof(error));
   if (m == nullptr) {
     state.SkipWithError(error);
     return;
@@ -44,8 +45,8 @@ void BM_BareMujocoStep(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(d->qpos[2]);
   }
-  state.counters["x_real_time"] =
-      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["x_real_time"] = benchmark::Counter(
+      static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   mj_deleteData(d);
   mj_deleteModel(m);
 }
@@ -58,7 +59,8 @@ void BM_FullLoop(benchmark::State& state, const char* name, bool profile) {
   lostplot::sim::SimulationOptions options;
   options.duration_s = 20.0;
   options.profile = profile;
-  double physics = 0, sensors = 0, ekf = 0, controller = 0, output = 0, total = 0;
+  double physics = 0, sensors = 0, ekf = 0, controller = 0, output = 0,
+         total = 0;
   for (auto _ : state) {
     lostplot::sim::SimulationResult result;
     if (!lostplot::sim::RunSimulation(scenario, {}, options, &result).ok()) {
@@ -74,8 +76,9 @@ void BM_FullLoop(benchmark::State& state, const char* name, bool profile) {
     output += s.output_wall_s;
     total += s.total_wall_s;
   }
-  state.counters["x_real_time"] = benchmark::Counter(
-      20.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["x_real_time"] =
+      benchmark::Counter(20.0 * static_cast<double>(state.iterations()),
+                         benchmark::Counter::kIsRate);
   if (profile && total > 0) {
     state.counters["physics_share"] = physics / total;
     state.counters["sensors_share"] = sensors / total;
@@ -86,30 +89,35 @@ void BM_FullLoop(benchmark::State& state, const char* name, bool profile) {
         (total - physics - sensors - ekf - controller - output) / total;
   }
 }
-BENCHMARK_CAPTURE(BM_FullLoop, figure8_100hz, "figure8", false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_FullLoop, figure8_100hz, "figure8", false)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_FullLoop, aggressive_200hz, "aggressive", false)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_FullLoop, figure8_profiled, "figure8", true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_FullLoop, figure8_profiled, "figure8", true)
+    ->Unit(benchmark::kMillisecond);
 
 // The EKF's two hot operations.
 void BM_EkfPropagate(benchmark::State& state) {
-  lostplot::sim::ErrorStateEkf ekf(lostplot::sim::EkfConfig(), lostplot::sim::ImuConfig(), 9.81);
+  lostplot::sim::ErrorStateEkf ekf(lostplot::sim::EkfConfig(),
+                                   lostplot::sim::ImuConfig(), 9.81);
   ekf.Initialize(lostplot::sim::EkfState());
   for (auto _ : state) {
-    ekf.Propagate(Eigen::Vector3d(0.1, 0.0, 9.81), Eigen::Vector3d(0.0, 0.01, 0.0), 0.005);
+    ekf.Propagate(Eigen::Vector3d(0.1, 0.0, 9.81),
+                  Eigen::Vector3d(0.0, 0.01, 0.0), 0.005);
     benchmark::DoNotOptimize(ekf.state().velocity_mps.x());
   }
 }
 BENCHMARK(BM_EkfPropagate);
 
 void BM_EkfPoseUpdate(benchmark::State& state) {
-  lostplot::sim::ErrorStateEkf ekf(lostplot::sim::EkfConfig(), lostplot::sim::ImuConfig(), 9.81);
+  lostplot::sim::ErrorStateEkf ekf(lostplot::sim::EkfConfig(),
+                                   lostplot::sim::ImuConfig(), 9.81);
   ekf.Initialize(lostplot::sim::EkfState());
   double t = 0.0;
   for (auto _ : state) {
     t += 0.04;
-    ekf.UpdatePose(0, Eigen::Vector3d(0.01, 0.0, 0.0), Eigen::Quaterniond::Identity(), 0.02,
-                   0.01, 0.03, t);
+    ekf.UpdatePose(0, Eigen::Vector3d(0.01, 0.0, 0.0),
+                   Eigen::Quaterniond::Identity(), 0.02, 0.01, 0.03, t);
     benchmark::DoNotOptimize(ekf.state().position_m.x());
   }
 }

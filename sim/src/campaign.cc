@@ -55,21 +55,23 @@ Status LoadCampaign(const std::string& path, CampaignConfig* campaign) {
   if (!status.ok()) return status;
   const YAML::Node groups = root["groups"];
   if (!groups || !groups.IsSequence() || groups.size() == 0) {
-    return yaml::Error(where.Child("groups"), root, "expected a non-empty list of groups");
+    return yaml::Error(where.Child("groups"), root,
+                       "expected a non-empty list of groups");
   }
   const std::string base = yaml::DirName(path);
   int run_number = 0;
   for (std::size_t g = 0; g < groups.size(); ++g) {
     const YAML::Node group = groups[g];
     const Where gw = where.Child("groups").Index(g);
-    status = yaml::CheckMap(group, gw,
-                            {"scenarios", "faults", "seeds", "rates_hz", "duration_s"});
+    status = yaml::CheckMap(
+        group, gw, {"scenarios", "faults", "seeds", "rates_hz", "duration_s"});
     if (!status.ok()) return status;
     std::vector<std::string> scenario_paths, fault_paths{"none"};
     status = yaml::GetStringList(group, "scenarios", gw, &scenario_paths);
     if (!status.ok()) return status;
     if (scenario_paths.empty()) {
-      return yaml::Error(gw.Child("scenarios"), group, "expected at least one scenario");
+      return yaml::Error(gw.Child("scenarios"), group,
+                         "expected at least one scenario");
     }
     status = yaml::GetStringList(group, "faults", gw, &fault_paths);
     if (!status.ok()) return status;
@@ -80,20 +82,25 @@ Status LoadCampaign(const std::string& path, CampaignConfig* campaign) {
       std::vector<double>* out = std::string(key) == "seeds" ? &seeds : &rates;
       if (!list) continue;
       if (!list.IsSequence() || list.size() == 0) {
-        return yaml::Error(gw.Child(key), list, "expected a non-empty list of numbers");
+        return yaml::Error(gw.Child(key), list,
+                           "expected a non-empty list of numbers");
       }
       for (std::size_t i = 0; i < list.size(); ++i) {
         double value = 0.0;
         if (!list[i].IsScalar() || !ParseNumber(list[i].Scalar(), &value)) {
-          return yaml::Error(gw.Child(key).Index(i), list[i], "expected a number");
-        }
-        if (out == &seeds && (value < 0 || value != std::floor(value) || value > 4e18)) {
           return yaml::Error(gw.Child(key).Index(i), list[i],
-                             "a seed is a non-negative integer, got '" + list[i].Scalar() + "'");
+                             "expected a number");
+        }
+        if (out == &seeds &&
+            (value < 0 || value != std::floor(value) || value > 4e18)) {
+          return yaml::Error(gw.Child(key).Index(i), list[i],
+                             "a seed is a non-negative integer, got '" +
+                                 list[i].Scalar() + "'");
         }
         if (out == &rates && !(value >= 1.0 && value <= 1000.0)) {
-          return yaml::Error(gw.Child(key).Index(i), list[i],
-                             "rate out of range [1, 1000] Hz: '" + list[i].Scalar() + "'");
+          return yaml::Error(
+              gw.Child(key).Index(i), list[i],
+              "rate out of range [1, 1000] Hz: '" + list[i].Scalar() + "'");
         }
         out->push_back(value);
       }
@@ -138,9 +145,10 @@ Status LoadCampaign(const std::string& path, CampaignConfig* campaign) {
             run.duration_s = scenario.duration_s;
             status = run.scenario.Validate();
             if (!status.ok()) return status;
-            run.file = "streams/run" + Padded(run.run, 4) + "_" + scenario.name + "_" +
-                       run.fault_name + "_" + FormatNumber(rate) + "hz_s" +
-                       std::to_string(run.seed) + ".csv";
+            run.file = "streams/run" + Padded(run.run, 4) + "_" +
+                       scenario.name + "_" + run.fault_name + "_" +
+                       FormatNumber(rate) + "hz_s" + std::to_string(run.seed) +
+                       ".csv";
             campaign->runs.push_back(std::move(run));
           }
         }
@@ -150,8 +158,8 @@ Status LoadCampaign(const std::string& path, CampaignConfig* campaign) {
   return Status::Ok();
 }
 
-Status RunCampaign(const CampaignConfig& campaign, const CampaignOptions& options,
-                   CampaignResult* result) {
+Status RunCampaign(const CampaignConfig& campaign,
+                   const CampaignOptions& options, CampaignResult* result) {
   if (options.jobs < 1 || options.jobs > 256) {
     return Status::Invalid("--jobs " + std::to_string(options.jobs) +
                            " out of range [1, 256]");
@@ -159,8 +167,8 @@ Status RunCampaign(const CampaignConfig& campaign, const CampaignOptions& option
   std::error_code error;
   std::filesystem::create_directories(options.output_dir + "/streams", error);
   if (error) {
-    return Status::Output(options.output_dir + ": cannot create the folder: " +
-                          error.message());
+    return Status::Output(options.output_dir +
+                          ": cannot create the folder: " + error.message());
   }
   const std::size_t n = campaign.runs.size();
   *result = CampaignResult();
@@ -178,12 +186,13 @@ Status RunCampaign(const CampaignConfig& campaign, const CampaignOptions& option
       SimulationOptions sim_options;
       sim_options.seed = run.seed;
       SimulationResult sim;
-      Status status = RunSimulation(run.scenario, run.faults, sim_options, &sim);
+      Status status =
+          RunSimulation(run.scenario, run.faults, sim_options, &sim);
       if (status.ok()) {
         sim.stream.comments.insert(sim.stream.comments.begin(),
                                    "campaign " + campaign.name + ", run " +
-                                       std::to_string(run.run) + ", fault file " +
-                                       run.fault_name);
+                                       std::to_string(run.run) +
+                                       ", fault file " + run.fault_name);
         const std::string text = FormatStreamCsv(sim.stream);
         result->digests[i] = HexDigest(Fnv1a64(text));
         status = WriteFileAtomically(options.output_dir + "/" + run.file, text);
@@ -192,7 +201,8 @@ Status RunCampaign(const CampaignConfig& campaign, const CampaignOptions& option
       statuses[i] = status;
     }
   };
-  const int jobs = static_cast<int>(std::min<std::size_t>(options.jobs, std::max<std::size_t>(n, 1)));
+  const int jobs = static_cast<int>(
+      std::min<std::size_t>(options.jobs, std::max<std::size_t>(n, 1)));
   std::vector<std::thread> threads;
   for (int j = 1; j < jobs; ++j) threads.emplace_back(worker);
   worker();
@@ -203,10 +213,12 @@ Status RunCampaign(const CampaignConfig& campaign, const CampaignOptions& option
 
   // index.csv and summary.json.
   std::string index =
-      "run,scenario,fault,seed,file,healthy,rate_hz,duration_s,outcome,end_time_s,"
+      "run,scenario,fault,seed,file,healthy,rate_hz,duration_s,outcome,end_"
+      "time_s,"
       "rmse_mps,faulty_fraction,velocity_nees,digest\n";
   int healthy_runs = 0;
-  double healthy_windows = 0, healthy_faulty = 0, faulty_windows = 0, faulty_faulty = 0;
+  double healthy_windows = 0, healthy_faulty = 0, faulty_windows = 0,
+         faulty_faulty = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const CampaignRun& run = campaign.runs[i];
     const RunSummary& s = result->summaries[i];
@@ -217,9 +229,9 @@ Status RunCampaign(const CampaignConfig& campaign, const CampaignOptions& option
     result->flight_s += s.end_time_s;
     result->crashed += s.outcome == RunOutcome::kCrashed;
     result->flyaway += s.outcome == RunOutcome::kFlyaway;
-    index += std::to_string(run.run) + "," + run.scenario.name + "," + run.fault_name +
-             "," + std::to_string(run.seed) + "," + run.file + "," +
-             (healthy ? "1" : "0") + ",";
+    index += std::to_string(run.run) + "," + run.scenario.name + "," +
+             run.fault_name + "," + std::to_string(run.seed) + "," + run.file +
+             "," + (healthy ? "1" : "0") + ",";
     AppendNumber(run.rate_hz, &index);
     index += ',';
     AppendNumber(run.duration_s, &index);
@@ -244,10 +256,13 @@ Status RunCampaign(const CampaignConfig& campaign, const CampaignOptions& option
   json += "  \"flight_s\": " + FormatNumber(result->flight_s) + ",\n";
   json += "  \"crashed\": " + std::to_string(result->crashed) + ",\n";
   json += "  \"flyaway\": " + std::to_string(result->flyaway) + ",\n";
-  json += "  \"faulty_window_fraction_healthy_runs\": " +
-          FormatNumber(healthy_windows ? healthy_faulty / healthy_windows : 0.0) + ",\n";
+  json +=
+      "  \"faulty_window_fraction_healthy_runs\": " +
+      FormatNumber(healthy_windows ? healthy_faulty / healthy_windows : 0.0) +
+      ",\n";
   json += "  \"faulty_window_fraction_faulty_runs\": " +
-          FormatNumber(faulty_windows ? faulty_faulty / faulty_windows : 0.0) + ",\n";
+          FormatNumber(faulty_windows ? faulty_faulty / faulty_windows : 0.0) +
+          ",\n";
   json += "  \"digest\": \"" + result->campaign_digest + "\"\n}\n";
   return WriteFileAtomically(options.output_dir + "/summary.json", json);
 }

@@ -18,9 +18,9 @@ namespace {
 using yaml::Where;
 
 // Returns the first error of a sequence of reads.
-#define LP_TRY(expr)                      \
-  do {                                    \
-    const Status lp_status_ = (expr);     \
+#define LP_TRY(expr)                         \
+  do {                                       \
+    const Status lp_status_ = (expr);        \
     if (!lp_status_.ok()) return lp_status_; \
   } while (false)
 
@@ -36,27 +36,30 @@ struct RangeChecker {
     if (!ok) {
       status = Status::Config(source + ": key '" + key + "': value " +
                               FormatNumber(value) + " out of range " +
-                              (low_open ? "(" : "[") + FormatNumber(low) + ", " +
-                              FormatNumber(high) + "]");
+                              (low_open ? "(" : "[") + FormatNumber(low) +
+                              ", " + FormatNumber(high) + "]");
     }
   }
 };
 
 const char* kTrajectoryNames[] = {"hover", "circle", "figure8", "lawnmower",
                                   "waypoints"};
-const char* kFaultNames[] = {
-    "noise_inflation", "heavy_tailed_noise", "uniform_garbage", "spikes",
-    "bias_step",       "drift",              "scale",           "stuck",
-    "dropout",         "delay",              "time_offset",     "intermittent",
-    "imu_vibration",   "imu_bias_step",      "degeneracy",      "moving_reference"};
+const char* kFaultNames[] = {"noise_inflation", "heavy_tailed_noise",
+                             "uniform_garbage", "spikes",
+                             "bias_step",       "drift",
+                             "scale",           "stuck",
+                             "dropout",         "delay",
+                             "time_offset",     "intermittent",
+                             "imu_vibration",   "imu_bias_step",
+                             "degeneracy",      "moving_reference"};
 constexpr int kFaultTypeCount = 16;
 
 Status ReadTrajectory(const YAML::Node& node, const Where& where,
                       TrajectoryConfig* t) {
-  LP_TRY(yaml::CheckMap(node, where,
-                        {"type", "altitude_m", "speed_mps", "size_m",
-                         "spacing_m", "lines", "waypoints", "takeoff_s",
-                         "ramp_s", "landing_s"}));
+  LP_TRY(yaml::CheckMap(
+      node, where,
+      {"type", "altitude_m", "speed_mps", "size_m", "spacing_m", "lines",
+       "waypoints", "takeoff_s", "ramp_s", "landing_s"}));
   std::string type;
   LP_TRY(yaml::GetString(node, "type", where, &type));
   if (!type.empty()) {
@@ -68,9 +71,10 @@ Status ReadTrajectory(const YAML::Node& node, const Where& where,
       }
     }
     if (!found) {
-      return yaml::Error(where.Child("type"), node["type"],
-                         "unknown trajectory '" + type +
-                             "' (hover, circle, figure8, lawnmower, waypoints)");
+      return yaml::Error(
+          where.Child("type"), node["type"],
+          "unknown trajectory '" + type +
+              "' (hover, circle, figure8, lawnmower, waypoints)");
     }
   }
   LP_TRY(yaml::GetDouble(node, "altitude_m", where, &t->altitude_m));
@@ -87,10 +91,10 @@ Status ReadTrajectory(const YAML::Node& node, const Where& where,
 
 Status ReadController(const YAML::Node& node, const Where& where,
                       ControllerConfig* c) {
-  LP_TRY(yaml::CheckMap(node, where,
-                        {"fly_on_truth", "position_gain", "velocity_gain",
-                         "integral_gain", "attitude_gain", "rate_gain",
-                         "max_tilt_rad"}));
+  LP_TRY(yaml::CheckMap(
+      node, where,
+      {"fly_on_truth", "position_gain", "velocity_gain", "integral_gain",
+       "attitude_gain", "rate_gain", "max_tilt_rad"}));
   LP_TRY(yaml::GetBool(node, "fly_on_truth", where, &c->fly_on_truth));
   LP_TRY(yaml::GetDouble(node, "position_gain", where, &c->position_gain));
   LP_TRY(yaml::GetDouble(node, "velocity_gain", where, &c->velocity_gain));
@@ -102,8 +106,8 @@ Status ReadController(const YAML::Node& node, const Where& where,
 }
 
 Status ReadWind(const YAML::Node& node, const Where& where, WindConfig* w) {
-  LP_TRY(yaml::CheckMap(node, where,
-                        {"mean_mps", "turbulence_sigma_mps", "length_scale_m"}));
+  LP_TRY(yaml::CheckMap(
+      node, where, {"mean_mps", "turbulence_sigma_mps", "length_scale_m"}));
   LP_TRY(yaml::GetVector3(node, "mean_mps", where, &w->mean_mps));
   LP_TRY(yaml::GetDouble(node, "turbulence_sigma_mps", where,
                          &w->turbulence_sigma_mps));
@@ -145,12 +149,11 @@ Status ReadImu(const YAML::Node& node, const Where& where, ImuConfig* imu) {
   return Status::Ok();
 }
 
-Status ReadSensor(const YAML::Node& node, const Where& where,
-                  SensorConfig* s) {
-  LP_TRY(yaml::CheckMap(node, where,
-                        {"name", "type", "rate_hz", "latency_s",
-                         "position_noise_m", "attitude_noise_rad",
-                         "velocity_noise_mps", "noise_speed_gain"}));
+Status ReadSensor(const YAML::Node& node, const Where& where, SensorConfig* s) {
+  LP_TRY(yaml::CheckMap(
+      node, where,
+      {"name", "type", "rate_hz", "latency_s", "position_noise_m",
+       "attitude_noise_rad", "velocity_noise_mps", "noise_speed_gain"}));
   if (!node["name"]) return yaml::Error(where.Child("name"), node, "missing");
   if (!node["type"]) return yaml::Error(where.Child("type"), node, "missing");
   LP_TRY(yaml::GetString(node, "name", where, &s->name));
@@ -163,18 +166,20 @@ Status ReadSensor(const YAML::Node& node, const Where& where,
   } else if (type == "position") {
     s->kind = SensorKind::kPosition;
   } else {
-    return yaml::Error(where.Child("type"), node["type"],
-                       "unknown sensor type '" + type +
-                           "' (pose, body_velocity, position)");
+    return yaml::Error(
+        where.Child("type"), node["type"],
+        "unknown sensor type '" + type + "' (pose, body_velocity, position)");
   }
   LP_TRY(yaml::GetDouble(node, "rate_hz", where, &s->rate_hz));
   LP_TRY(yaml::GetDouble(node, "latency_s", where, &s->latency_s));
-  LP_TRY(yaml::GetDouble(node, "position_noise_m", where, &s->position_noise_m));
+  LP_TRY(
+      yaml::GetDouble(node, "position_noise_m", where, &s->position_noise_m));
   LP_TRY(yaml::GetDouble(node, "attitude_noise_rad", where,
                          &s->attitude_noise_rad));
   LP_TRY(yaml::GetDouble(node, "velocity_noise_mps", where,
                          &s->velocity_noise_mps));
-  LP_TRY(yaml::GetDouble(node, "noise_speed_gain", where, &s->noise_speed_gain));
+  LP_TRY(
+      yaml::GetDouble(node, "noise_speed_gain", where, &s->noise_speed_gain));
   return Status::Ok();
 }
 
@@ -187,7 +192,8 @@ Status ReadEkf(const YAML::Node& node, const Where& where, EkfConfig* e) {
        "initial_gyro_bias_sigma_rps", "imu_noise_scale",
        "measurement_noise_scale"}));
   LP_TRY(yaml::GetBool(node, "chi2_gating", where, &e->chi2_gating));
-  LP_TRY(yaml::GetDouble(node, "gate_probability", where, &e->gate_probability));
+  LP_TRY(
+      yaml::GetDouble(node, "gate_probability", where, &e->gate_probability));
   LP_TRY(yaml::GetDouble(node, "gate_timeout_s", where, &e->gate_timeout_s));
   LP_TRY(yaml::GetDouble(node, "initial_position_sigma_m", where,
                          &e->initial_position_sigma_m));
@@ -222,18 +228,28 @@ struct ParamSpec {
 
 std::vector<ParamSpec> ParamsOf(FaultType type) {
   switch (type) {
-    case FaultType::kNoiseInflation: return {{"factor", false}};
-    case FaultType::kHeavyTailedNoise: return {{"scale", false}, {"dof", false}};
+    case FaultType::kNoiseInflation:
+      return {{"factor", false}};
+    case FaultType::kHeavyTailedNoise:
+      return {{"scale", false}, {"dof", false}};
     case FaultType::kUniformGarbage:
       return {{"probability", false}, {"half_range", false}};
-    case FaultType::kSpikes: return {{"probability", false}, {"magnitude", false}};
-    case FaultType::kBiasStep: return {{"offset", true}};
-    case FaultType::kDrift: return {{"rate", true}};
-    case FaultType::kScale: return {{"factor", false}};
-    case FaultType::kStuck: return {};
-    case FaultType::kDropout: return {};
-    case FaultType::kDelay: return {{"extra_latency_s", false}};
-    case FaultType::kTimeOffset: return {{"offset_s", false}};
+    case FaultType::kSpikes:
+      return {{"probability", false}, {"magnitude", false}};
+    case FaultType::kBiasStep:
+      return {{"offset", true}};
+    case FaultType::kDrift:
+      return {{"rate", true}};
+    case FaultType::kScale:
+      return {{"factor", false}};
+    case FaultType::kStuck:
+      return {};
+    case FaultType::kDropout:
+      return {};
+    case FaultType::kDelay:
+      return {{"extra_latency_s", false}};
+    case FaultType::kTimeOffset:
+      return {{"offset_s", false}};
     case FaultType::kIntermittent:
       return {{"loss_fraction", false}, {"burst_s", false}};
     case FaultType::kImuVibration:
@@ -242,15 +258,16 @@ std::vector<ParamSpec> ParamsOf(FaultType type) {
       return {{"accel_offset", true}, {"gyro_offset", true}};
     case FaultType::kDegeneracy:
       return {{"axis", true}, {"mode", false}, {"sigma", false}};
-    case FaultType::kMovingReference: return {{"velocity", true}};
+    case FaultType::kMovingReference:
+      return {{"velocity", true}};
   }
   return {};
 }
 
 Status ReadFault(const YAML::Node& node, const Where& where, FaultSpec* f) {
-  LP_TRY(yaml::CheckMap(node, where,
-                        {"name", "type", "sensor", "start_s", "duration_s",
-                         "parameters"}));
+  LP_TRY(yaml::CheckMap(
+      node, where,
+      {"name", "type", "sensor", "start_s", "duration_s", "parameters"}));
   for (const char* key : {"type", "sensor", "start_s", "duration_s"}) {
     if (!node[key]) return yaml::Error(where.Child(key), node, "missing");
   }
@@ -265,7 +282,8 @@ Status ReadFault(const YAML::Node& node, const Where& where, FaultSpec* f) {
   }
   if (!found) {
     std::string list;
-    for (const char* n : kFaultNames) list += (list.empty() ? "" : ", ") + std::string(n);
+    for (const char* n : kFaultNames)
+      list += (list.empty() ? "" : ", ") + std::string(n);
     return yaml::Error(where.Child("type"), node["type"],
                        "unknown fault type '" + type + "' (" + list + ")");
   }
@@ -297,7 +315,8 @@ Status ReadFault(const YAML::Node& node, const Where& where, FaultSpec* f) {
       LP_TRY(yaml::GetDouble(p, "accel_amplitude", pw, &f->accel_amplitude));
       LP_TRY(yaml::GetDouble(p, "gyro_amplitude", pw, &f->gyro_amplitude));
       LP_TRY(yaml::GetDouble(p, "sigma", pw, &f->sigma));
-      for (const char* key : {"offset", "rate", "axis", "velocity", "accel_offset"}) {
+      for (const char* key :
+           {"offset", "rate", "axis", "velocity", "accel_offset"}) {
         LP_TRY(yaml::GetVector3(p, key, pw, &f->vector));
       }
       LP_TRY(yaml::GetVector3(p, "gyro_offset", pw, &f->gyro));
@@ -319,7 +338,9 @@ Status ReadFault(const YAML::Node& node, const Where& where, FaultSpec* f) {
   r.Check(prefix + "duration_s", f->duration_s, 0.0, 1e5, true);
   const std::string pp = prefix + "parameters.";
   switch (f->type) {
-    case FaultType::kNoiseInflation: r.Check(pp + "factor", f->factor, 1.0, 1000.0); break;
+    case FaultType::kNoiseInflation:
+      r.Check(pp + "factor", f->factor, 1.0, 1000.0);
+      break;
     case FaultType::kHeavyTailedNoise:
       r.Check(pp + "scale", f->scale, 0.0, 100.0, true);
       r.Check(pp + "dof", f->dof, 0.5, 100.0);
@@ -332,11 +353,15 @@ Status ReadFault(const YAML::Node& node, const Where& where, FaultSpec* f) {
       r.Check(pp + "probability", f->probability, 0.0, 1.0);
       r.Check(pp + "magnitude", f->magnitude, 0.0, 1000.0, true);
       break;
-    case FaultType::kScale: r.Check(pp + "factor", f->factor, 0.1, 10.0); break;
+    case FaultType::kScale:
+      r.Check(pp + "factor", f->factor, 0.1, 10.0);
+      break;
     case FaultType::kDelay:
       r.Check(pp + "extra_latency_s", f->extra_latency_s, 0.0, 2.0);
       break;
-    case FaultType::kTimeOffset: r.Check(pp + "offset_s", f->offset_s, -0.5, 2.0); break;
+    case FaultType::kTimeOffset:
+      r.Check(pp + "offset_s", f->offset_s, -0.5, 2.0);
+      break;
     case FaultType::kIntermittent:
       r.Check(pp + "loss_fraction", f->loss_fraction, 0.0, 1.0);
       r.Check(pp + "burst_s", f->burst_s, 0.0, 60.0, true);
@@ -354,8 +379,10 @@ Status ReadFault(const YAML::Node& node, const Where& where, FaultSpec* f) {
       break;
     default:
       for (int i = 0; i < 3; ++i) {
-        r.Check(pp + "vector[" + std::to_string(i) + "]", f->vector[i], -1e3, 1e3);
-        r.Check(pp + "gyro_offset[" + std::to_string(i) + "]", f->gyro[i], -10, 10);
+        r.Check(pp + "vector[" + std::to_string(i) + "]", f->vector[i], -1e3,
+                1e3);
+        r.Check(pp + "gyro_offset[" + std::to_string(i) + "]", f->gyro[i], -10,
+                10);
       }
       break;
   }
@@ -398,22 +425,27 @@ Status ScenarioConfig::Validate() const {
   r.Check("controller.rate_gain", c.rate_gain, 0.0, 10000.0, true);
   r.Check("controller.max_tilt_rad", c.max_tilt_rad, 0.0, 1.4, true);
   for (int i = 0; i < 3; ++i) {
-    r.Check("wind.mean_mps[" + std::to_string(i) + "]", wind.mean_mps[i], -30, 30);
+    r.Check("wind.mean_mps[" + std::to_string(i) + "]", wind.mean_mps[i], -30,
+            30);
   }
   r.Check("wind.turbulence_sigma_mps", wind.turbulence_sigma_mps, 0.0, 10.0);
   r.Check("wind.length_scale_m", wind.length_scale_m, 1.0, 2000.0);
   r.Check("imu.rate_hz", imu.rate_hz, 10.0, 1000.0);
   r.Check("imu.latency_s", imu.latency_s, 0.0, 0.1);
-  r.Check("imu.accelerometer_noise_density", imu.accelerometer_noise_density, 0, 1);
+  r.Check("imu.accelerometer_noise_density", imu.accelerometer_noise_density, 0,
+          1);
   r.Check("imu.gyroscope_noise_density", imu.gyroscope_noise_density, 0, 1);
   r.Check("imu.accelerometer_random_walk", imu.accelerometer_random_walk, 0, 1);
   r.Check("imu.gyroscope_random_walk", imu.gyroscope_random_walk, 0, 1);
   r.Check("imu.accelerometer_turn_on_bias_sigma",
           imu.accelerometer_turn_on_bias_sigma, 0, 2);
-  r.Check("imu.gyroscope_turn_on_bias_sigma", imu.gyroscope_turn_on_bias_sigma, 0, 0.5);
-  r.Check("imu.accelerometer_saturation", imu.accelerometer_saturation, 0, 1e4, true);
+  r.Check("imu.gyroscope_turn_on_bias_sigma", imu.gyroscope_turn_on_bias_sigma,
+          0, 0.5);
+  r.Check("imu.accelerometer_saturation", imu.accelerometer_saturation, 0, 1e4,
+          true);
   r.Check("imu.gyroscope_saturation", imu.gyroscope_saturation, 0, 1e4, true);
-  r.Check("imu.vibration_accel_amplitude", imu.vibration_accel_amplitude, 0, 100);
+  r.Check("imu.vibration_accel_amplitude", imu.vibration_accel_amplitude, 0,
+          100);
   r.Check("imu.vibration_gyro_amplitude", imu.vibration_gyro_amplitude, 0, 10);
   if (!r.status.ok()) return r.status;
   const double decimation = 1000.0 / imu.rate_hz;
@@ -423,16 +455,19 @@ Status ScenarioConfig::Validate() const {
                           " must divide the 1000 Hz physics rate");
   }
   if (sensors.empty()) {
-    return Status::Config(source + ": key 'sensors': at least one "
+    return Status::Config(source +
+                          ": key 'sensors': at least one "
                           "exteroceptive sensor is needed");
   }
   std::set<std::string> names;
   for (std::size_t i = 0; i < sensors.size(); ++i) {
     const SensorConfig& s = sensors[i];
     const std::string p = "sensors[" + std::to_string(i) + "].";
-    if (s.name == "imu" || s.name == "primary" || !names.insert(s.name).second) {
-      return Status::Config(source + ": key '" + p + "name': '" + s.name +
-                            "' is taken (names are unique and not imu or primary)");
+    if (s.name == "imu" || s.name == "primary" ||
+        !names.insert(s.name).second) {
+      return Status::Config(
+          source + ": key '" + p + "name': '" + s.name +
+          "' is taken (names are unique and not imu or primary)");
     }
     r.Check(p + "rate_hz", s.rate_hz, 0.5, 500.0);
     r.Check(p + "latency_s", s.latency_s, 0.0, 0.5);
@@ -446,15 +481,19 @@ Status ScenarioConfig::Validate() const {
   }
   r.Check("ekf.gate_probability", ekf.gate_probability, 0.9, 0.99999);
   r.Check("ekf.gate_timeout_s", ekf.gate_timeout_s, 0.1, 60.0);
-  r.Check("ekf.initial_position_sigma_m", ekf.initial_position_sigma_m, 0, 10, true);
-  r.Check("ekf.initial_velocity_sigma_mps", ekf.initial_velocity_sigma_mps, 0, 10, true);
-  r.Check("ekf.initial_attitude_sigma_rad", ekf.initial_attitude_sigma_rad, 0, 10, true);
-  r.Check("ekf.initial_accel_bias_sigma_mps2", ekf.initial_accel_bias_sigma_mps2, 0,
-          10, true);
-  r.Check("ekf.initial_gyro_bias_sigma_rps", ekf.initial_gyro_bias_sigma_rps, 0, 10,
+  r.Check("ekf.initial_position_sigma_m", ekf.initial_position_sigma_m, 0, 10,
           true);
+  r.Check("ekf.initial_velocity_sigma_mps", ekf.initial_velocity_sigma_mps, 0,
+          10, true);
+  r.Check("ekf.initial_attitude_sigma_rad", ekf.initial_attitude_sigma_rad, 0,
+          10, true);
+  r.Check("ekf.initial_accel_bias_sigma_mps2",
+          ekf.initial_accel_bias_sigma_mps2, 0, 10, true);
+  r.Check("ekf.initial_gyro_bias_sigma_rps", ekf.initial_gyro_bias_sigma_rps, 0,
+          10, true);
   r.Check("ekf.imu_noise_scale", ekf.imu_noise_scale, 0.1, 100.0);
-  r.Check("ekf.measurement_noise_scale", ekf.measurement_noise_scale, 0.1, 100.0);
+  r.Check("ekf.measurement_noise_scale", ekf.measurement_noise_scale, 0.1,
+          100.0);
   if (!r.status.ok()) return r.status;
   if (trajectory.takeoff_s + trajectory.landing_s + 1.0 > duration_s) {
     return Status::Config(source + ": key 'duration_s': value " +
@@ -482,7 +521,8 @@ Status ParseScenario(const std::string& text, const std::string& source,
   }
   LP_TRY(yaml::GetString(root, "airframe", where, &scenario->airframe));
   LP_TRY(yaml::GetDouble(root, "duration_s", where, &scenario->duration_s));
-  LP_TRY(yaml::GetDouble(root, "output_rate_hz", where, &scenario->output_rate_hz));
+  LP_TRY(yaml::GetDouble(root, "output_rate_hz", where,
+                         &scenario->output_rate_hz));
   LP_TRY(yaml::GetDouble(root, "flyaway_distance_m", where,
                          &scenario->flyaway_distance_m));
   if (root["trajectory"]) {
@@ -493,9 +533,12 @@ Status ParseScenario(const std::string& text, const std::string& source,
     LP_TRY(ReadController(root["controller"], where.Child("controller"),
                           &scenario->controller));
   }
-  if (root["wind"]) LP_TRY(ReadWind(root["wind"], where.Child("wind"), &scenario->wind));
-  if (root["imu"]) LP_TRY(ReadImu(root["imu"], where.Child("imu"), &scenario->imu));
-  if (root["ekf"]) LP_TRY(ReadEkf(root["ekf"], where.Child("ekf"), &scenario->ekf));
+  if (root["wind"])
+    LP_TRY(ReadWind(root["wind"], where.Child("wind"), &scenario->wind));
+  if (root["imu"])
+    LP_TRY(ReadImu(root["imu"], where.Child("imu"), &scenario->imu));
+  if (root["ekf"])
+    LP_TRY(ReadEkf(root["ekf"], where.Child("ekf"), &scenario->ekf));
   const YAML::Node sensors = root["sensors"];
   if (sensors) {
     if (!sensors.IsSequence()) {
@@ -560,12 +603,12 @@ Status CheckFaultsFit(const ScenarioConfig& scenario,
     f.sensor = ResolveSensorName(scenario, f.sensor);
     const bool imu_only =
         f.type == FaultType::kImuVibration || f.type == FaultType::kImuBiasStep;
-    const bool imu_ok = imu_only || f.type == FaultType::kNoiseInflation ||
-                        f.type == FaultType::kHeavyTailedNoise ||
-                        f.type == FaultType::kSpikes ||
-                        f.type == FaultType::kBiasStep ||
-                        f.type == FaultType::kDrift ||
-                        f.type == FaultType::kScale || f.type == FaultType::kStuck;
+    const bool imu_ok =
+        imu_only || f.type == FaultType::kNoiseInflation ||
+        f.type == FaultType::kHeavyTailedNoise ||
+        f.type == FaultType::kSpikes || f.type == FaultType::kBiasStep ||
+        f.type == FaultType::kDrift || f.type == FaultType::kScale ||
+        f.type == FaultType::kStuck;
     if (f.sensor == "imu") {
       if (!imu_ok) {
         return Status::Config("fault '" + f.name + "': type " +
@@ -574,7 +617,8 @@ Status CheckFaultsFit(const ScenarioConfig& scenario,
       continue;
     }
     bool found = false;
-    for (const SensorConfig& s : scenario.sensors) found = found || s.name == f.sensor;
+    for (const SensorConfig& s : scenario.sensors)
+      found = found || s.name == f.sensor;
     if (!found) {
       std::string list = "imu";
       for (const SensorConfig& s : scenario.sensors) list += ", " + s.name;

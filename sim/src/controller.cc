@@ -30,12 +30,12 @@ ControlOutput PositionController::Compute(const ReferenceState& reference,
   const Eigen::Vector3d e_p = state.position_m - reference.position_m;
   const Eigen::Vector3d e_v = state.velocity_mps - reference.velocity_mps;
   integral_ += e_p * dt_s;
-  for (int i = 0; i < 3; ++i) integral_[i] = std::clamp(integral_[i], -2.0, 2.0);
-  Eigen::Vector3d accel = -config_.position_gain * e_p -
-                          config_.velocity_gain * e_v -
-                          config_.integral_gain * integral_ +
-                          reference.acceleration_mps2 +
-                          Eigen::Vector3d(0.0, 0.0, gravity_mps2_);
+  for (int i = 0; i < 3; ++i)
+    integral_[i] = std::clamp(integral_[i], -2.0, 2.0);
+  Eigen::Vector3d accel =
+      -config_.position_gain * e_p - config_.velocity_gain * e_v -
+      config_.integral_gain * integral_ + reference.acceleration_mps2 +
+      Eigen::Vector3d(0.0, 0.0, gravity_mps2_);
   // Tilt limit: keep the horizontal part within tan(max_tilt) of the
   // vertical part, and the vertical part at least 0.3 g.
   accel.z() = std::max(accel.z(), 0.3 * gravity_mps2_);
@@ -51,7 +51,8 @@ ControlOutput PositionController::Compute(const ReferenceState& reference,
   // Desired attitude (eq. 16-17): b3 along the commanded acceleration, b1
   // towards the reference yaw.
   const Eigen::Vector3d b3d = accel.normalized();
-  const Eigen::Vector3d b1c(std::cos(reference.yaw_rad), std::sin(reference.yaw_rad), 0.0);
+  const Eigen::Vector3d b1c(std::cos(reference.yaw_rad),
+                            std::sin(reference.yaw_rad), 0.0);
   const Eigen::Vector3d b2d = b3d.cross(b1c).normalized();
   const Eigen::Vector3d b1d = b2d.cross(b3d);
   Eigen::Matrix3d rd;
@@ -60,7 +61,8 @@ ControlOutput PositionController::Compute(const ReferenceState& reference,
   rd.col(2) = b3d;
   // Attitude loop (eq. 18-19) with zero desired rate.
   const Eigen::Matrix3d& r = state.world_R_body;
-  const Eigen::Vector3d e_r = 0.5 * Vee(rd.transpose() * r - r.transpose() * rd);
+  const Eigen::Vector3d e_r =
+      0.5 * Vee(rd.transpose() * r - r.transpose() * rd);
   const Eigen::Vector3d& w = state.rate_body_rps;
   const Eigen::Vector3d j = airframe_.inertia_kgm2;
   const Eigen::Vector3d angular =

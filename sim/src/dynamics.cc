@@ -1,11 +1,10 @@
 #include "lostplot/sim/dynamics.h"
 
-#include <algorithm>
-#include <cmath>
-
 #include <mujoco/mujoco.h>
 
 #include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
 
 namespace lostplot::sim {
 namespace {
@@ -75,17 +74,18 @@ Status ReadAirframe(const mjModel* model, const std::string& name,
   if (!(a.mass_kg > 0.0) || !(a.thrust_coefficient > 0.0) ||
       !(a.max_rotor_speed_rps > 0.0) || !(a.time_constant_up_s > 0.0) ||
       !(a.time_constant_down_s > 0.0)) {
-    return Status::Config(name + ": mass, thrust_coefficient, "
-                          "max_rotor_speed_rps and motor time constants must be "
-                          "positive");
+    return Status::Config(
+        name +
+        ": mass, thrust_coefficient, "
+        "max_rotor_speed_rps and motor time constants must be "
+        "positive");
   }
   a.drag_area_m2 = Eigen::Vector3d(drag_area[0], drag_area[1], drag_area[2]);
   // X configuration, PX4 numbering: front-right and back-left spin
   // counter-clockwise (seen from above), front-left and back-right clockwise.
-  a.rotor_position_m = {Eigen::Vector3d(arm_x, -arm_y, 0.0),
-                        Eigen::Vector3d(-arm_x, arm_y, 0.0),
-                        Eigen::Vector3d(arm_x, arm_y, 0.0),
-                        Eigen::Vector3d(-arm_x, -arm_y, 0.0)};
+  a.rotor_position_m = {
+      Eigen::Vector3d(arm_x, -arm_y, 0.0), Eigen::Vector3d(-arm_x, arm_y, 0.0),
+      Eigen::Vector3d(arm_x, arm_y, 0.0), Eigen::Vector3d(-arm_x, -arm_y, 0.0)};
   a.rotor_direction = {1.0, 1.0, -1.0, -1.0};
   // Standing height: the body's initial height in the model (feet on the
   // ground).
@@ -140,7 +140,8 @@ RotorDynamics::RotorDynamics(const Airframe& airframe) : airframe_(airframe) {
 
 void RotorDynamics::SetSpeeds(double speed_rps) { speed_rps_.fill(speed_rps); }
 
-void RotorDynamics::Step(const std::array<double, 4>& command_rps, double dt_s) {
+void RotorDynamics::Step(const std::array<double, 4>& command_rps,
+                         double dt_s) {
   for (int i = 0; i < 4; ++i) {
     const double command =
         std::clamp(command_rps[i], 0.0, airframe_.max_rotor_speed_rps);
@@ -164,10 +165,12 @@ void RotorDynamics::ForceTorque(const Eigen::Vector3d& air_velocity_body_mps,
     const double w = speed_rps_[i];
     const double thrust = airframe_.thrust_coefficient * w * w;
     const Eigen::Vector3d rotor_force =
-        Eigen::Vector3d(0.0, 0.0, thrust) - airframe_.rotor_drag_coefficient * w * v_perp;
+        Eigen::Vector3d(0.0, 0.0, thrust) -
+        airframe_.rotor_drag_coefficient * w * v_perp;
     force += rotor_force;
     torque += airframe_.rotor_position_m[i].cross(rotor_force);
-    torque.z() -= airframe_.rotor_direction[i] * airframe_.moment_constant_m * thrust;
+    torque.z() -=
+        airframe_.rotor_direction[i] * airframe_.moment_constant_m * thrust;
   }
   // Parasitic drag, 0.5 rho Cd A |v| v per axis.
   for (int k = 0; k < 3; ++k) {
@@ -179,8 +182,8 @@ void RotorDynamics::ForceTorque(const Eigen::Vector3d& air_velocity_body_mps,
   *torque_body_nm = torque;
 }
 
-std::array<double, 4> RotorDynamics::Mix(double thrust_n,
-                                         const Eigen::Vector3d& torque_nm) const {
+std::array<double, 4> RotorDynamics::Mix(
+    double thrust_n, const Eigen::Vector3d& torque_nm) const {
   const double max_thrust = airframe_.thrust_coefficient *
                             airframe_.max_rotor_speed_rps *
                             airframe_.max_rotor_speed_rps;
@@ -189,12 +192,14 @@ std::array<double, 4> RotorDynamics::Mix(double thrust_n,
   // Saturation: keep the collective thrust and roll/pitch first by scaling
   // the torque part down until every rotor fits.
   if (thrusts.minCoeff() < 0.0 || thrusts.maxCoeff() > max_thrust) {
-    const Eigen::Vector4d base = allocation_inverse_ * Eigen::Vector4d(thrust_n, 0, 0, 0);
+    const Eigen::Vector4d base =
+        allocation_inverse_ * Eigen::Vector4d(thrust_n, 0, 0, 0);
     const Eigen::Vector4d delta = thrusts - base;
     double scale = 1.0;
     for (int i = 0; i < 4; ++i) {
       if (delta[i] > 1e-12) {
-        scale = std::min(scale, std::max(0.0, (max_thrust - base[i]) / delta[i]));
+        scale =
+            std::min(scale, std::max(0.0, (max_thrust - base[i]) / delta[i]));
       } else if (delta[i] < -1e-12) {
         scale = std::min(scale, std::max(0.0, -base[i] / delta[i]));
       }

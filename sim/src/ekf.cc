@@ -1,9 +1,8 @@
 #include "lostplot/sim/ekf.h"
 
-#include <cmath>
-
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <cmath>
 
 namespace lostplot::sim {
 namespace {
@@ -73,7 +72,8 @@ void ErrorStateEkf::Initialize(const EkfState& state) {
   state_ = state;
   covariance_.setZero();
   auto set = [&](int at, double sigma) {
-    covariance_.block<3, 3>(at, at) = sigma * sigma * Eigen::Matrix3d::Identity();
+    covariance_.block<3, 3>(at, at) =
+        sigma * sigma * Eigen::Matrix3d::Identity();
   };
   set(kPosition, config_.initial_position_sigma_m);
   set(kVelocity, config_.initial_velocity_sigma_mps);
@@ -92,7 +92,8 @@ void ErrorStateEkf::Propagate(const Eigen::Vector3d& accel_mps2,
   accel_world_ = rotation * accel_body + gravity;
   rate_body_ = rate_body;
   const Eigen::Matrix3d step_rotation = ExpSo3(rate_body * dt_s);
-  state_.position_m += state_.velocity_mps * dt_s + 0.5 * accel_world_ * dt_s * dt_s;
+  state_.position_m +=
+      state_.velocity_mps * dt_s + 0.5 * accel_world_ * dt_s * dt_s;
   state_.velocity_mps += accel_world_ * dt_s;
   state_.world_q_body =
       (state_.world_q_body * Eigen::Quaterniond(step_rotation)).normalized();
@@ -125,11 +126,10 @@ void ErrorStateEkf::Propagate(const Eigen::Vector3d& accel_mps2,
 }
 
 template <int Rows>
-UpdateResult ErrorStateEkf::Update(int sensor,
-                                   const Eigen::Matrix<double, Rows, 1>& r,
-                                   const Eigen::Matrix<double, Rows, 15>& h,
-                                   const Eigen::Matrix<double, Rows, Rows>& noise,
-                                   double time_s) {
+UpdateResult ErrorStateEkf::Update(
+    int sensor, const Eigen::Matrix<double, Rows, 1>& r,
+    const Eigen::Matrix<double, Rows, 15>& h,
+    const Eigen::Matrix<double, Rows, Rows>& noise, double time_s) {
   UpdateResult result;
   const Eigen::Matrix<double, 15, Rows> ph = covariance_ * h.transpose();
   const Eigen::Matrix<double, Rows, Rows> s = h * ph + noise;
@@ -148,8 +148,10 @@ UpdateResult ErrorStateEkf::Update(int sensor,
       llt.solve(ph.transpose()).transpose();
   const Eigen::Matrix<double, 15, 1> dx = k * r;
   // Joseph form keeps P symmetric positive definite.
-  Eigen::Matrix<double, 15, 15> ikh = Eigen::Matrix<double, 15, 15>::Identity() - k * h;
-  covariance_ = (ikh * covariance_ * ikh.transpose() + k * noise * k.transpose()).eval();
+  Eigen::Matrix<double, 15, 15> ikh =
+      Eigen::Matrix<double, 15, 15>::Identity() - k * h;
+  covariance_ =
+      (ikh * covariance_ * ikh.transpose() + k * noise * k.transpose()).eval();
   Inject(dx);
   last_accept_s_[sensor] = time_s;
   ++accepted_;
@@ -177,7 +179,8 @@ UpdateResult ErrorStateEkf::UpdatePosition(int sensor,
                                            double sigma_m, double age_s,
                                            double time_s) {
   // z = p(t - age) ~ p - v age.
-  const Eigen::Vector3d predicted = state_.position_m - state_.velocity_mps * age_s;
+  const Eigen::Vector3d predicted =
+      state_.position_m - state_.velocity_mps * age_s;
   Eigen::Matrix<double, 3, 15> h = Eigen::Matrix<double, 3, 15>::Zero();
   h.block<3, 3>(0, kPosition).setIdentity();
   h.block<3, 3>(0, kVelocity) = -age_s * Eigen::Matrix3d::Identity();
@@ -196,8 +199,8 @@ UpdateResult ErrorStateEkf::UpdatePose(int sensor,
   const Eigen::Matrix3d predicted_rotation = rotation * back;
   Eigen::Matrix<double, 6, 1> r;
   r.head<3>() = position_m - (state_.position_m - state_.velocity_mps * age_s);
-  r.tail<3>() = LogSo3(predicted_rotation.transpose() *
-                       world_q_body.toRotationMatrix());
+  r.tail<3>() =
+      LogSo3(predicted_rotation.transpose() * world_q_body.toRotationMatrix());
   Eigen::Matrix<double, 6, 15> h = Eigen::Matrix<double, 6, 15>::Zero();
   h.block<3, 3>(0, kPosition).setIdentity();
   h.block<3, 3>(0, kVelocity) = -age_s * Eigen::Matrix3d::Identity();
@@ -218,7 +221,8 @@ UpdateResult ErrorStateEkf::UpdateBodyVelocity(
   // v(t - age) = v - a age.
   const Eigen::Matrix3d rotation = state_.world_q_body.toRotationMatrix();
   const Eigen::Matrix3d forward = ExpSo3(rate_body_ * age_s);
-  const Eigen::Vector3d past_velocity = state_.velocity_mps - accel_world_ * age_s;
+  const Eigen::Vector3d past_velocity =
+      state_.velocity_mps - accel_world_ * age_s;
   const Eigen::Vector3d body = rotation.transpose() * past_velocity;
   const Eigen::Vector3d predicted = forward * body;
   Eigen::Matrix<double, 3, 15> h = Eigen::Matrix<double, 3, 15>::Zero();

@@ -10,15 +10,18 @@ namespace lostplot::sim {
 FaultInjector::FaultInjector(const std::vector<FaultSpec>& faults,
                              const ScenarioConfig& scenario, std::uint64_t seed)
     : faults_(faults) {
-  for (const SensorConfig& s : scenario.sensors) sensor_dt_s_.push_back(1.0 / s.rate_hz);
+  for (const SensorConfig& s : scenario.sensors)
+    sensor_dt_s_.push_back(1.0 / s.rate_hz);
   last_value_.assign(scenario.sensors.size(), Eigen::Vector3d::Zero());
-  last_attitude_.assign(scenario.sensors.size(), Eigen::Quaterniond::Identity());
+  last_attitude_.assign(scenario.sensors.size(),
+                        Eigen::Quaterniond::Identity());
   has_last_.assign(scenario.sensors.size(), false);
   for (std::size_t i = 0; i < faults.size(); ++i) {
     Runtime r;
     r.rng = Rng(DeriveSeed(seed, "fault" + std::to_string(i)));
     for (std::size_t s = 0; s < scenario.sensors.size(); ++s) {
-      if (scenario.sensors[s].name == ResolveSensorName(scenario, faults[i].sensor)) {
+      if (scenario.sensors[s].name ==
+          ResolveSensorName(scenario, faults[i].sensor)) {
         r.sensor = static_cast<int>(s);
         r.position_kind = scenario.sensors[s].kind != SensorKind::kBodyVelocity;
       }
@@ -43,7 +46,9 @@ ImuFaultEffect FaultInjector::ImuEffect(double t_s) const {
     const FaultSpec& f = faults_[i];
     if (runtime_[i].sensor != -1 || !f.Active(t_s)) continue;
     switch (f.type) {
-      case FaultType::kNoiseInflation: e.noise_factor *= f.factor; break;
+      case FaultType::kNoiseInflation:
+        e.noise_factor *= f.factor;
+        break;
       case FaultType::kHeavyTailedNoise:
         e.heavy_tail_scale = f.scale;
         e.heavy_tail_dof = f.dof;
@@ -52,10 +57,18 @@ ImuFaultEffect FaultInjector::ImuEffect(double t_s) const {
         e.spike_probability = f.probability;
         e.spike_magnitude = f.magnitude;
         break;
-      case FaultType::kBiasStep: e.accel_offset_mps2 += f.vector; break;
-      case FaultType::kDrift: e.accel_offset_mps2 += f.vector * (t_s - f.start_s); break;
-      case FaultType::kScale: e.scale *= f.factor; break;
-      case FaultType::kStuck: e.stuck = true; break;
+      case FaultType::kBiasStep:
+        e.accel_offset_mps2 += f.vector;
+        break;
+      case FaultType::kDrift:
+        e.accel_offset_mps2 += f.vector * (t_s - f.start_s);
+        break;
+      case FaultType::kScale:
+        e.scale *= f.factor;
+        break;
+      case FaultType::kStuck:
+        e.stuck = true;
+        break;
       case FaultType::kImuVibration:
         e.vibration_accel_mps2 += f.accel_amplitude;
         e.vibration_gyro_rps += f.gyro_amplitude;
@@ -64,7 +77,8 @@ ImuFaultEffect FaultInjector::ImuEffect(double t_s) const {
         e.accel_offset_mps2 += f.vector;
         e.gyro_offset_rps += f.gyro;
         break;
-      default: break;
+      default:
+        break;
     }
   }
   return e;
@@ -83,9 +97,9 @@ bool FaultInjector::Lost(int sensor, double t_s) {
       const double dt = sensor_dt_s_[sensor];
       const double leave_loss = std::min(1.0, dt / f.burst_s);
       const double enter_loss =
-          f.loss_fraction >= 1.0
-              ? 1.0
-              : std::min(1.0, leave_loss * f.loss_fraction / (1.0 - f.loss_fraction));
+          f.loss_fraction >= 1.0 ? 1.0
+                                 : std::min(1.0, leave_loss * f.loss_fraction /
+                                                     (1.0 - f.loss_fraction));
       const double u = r.rng.Uniform();
       r.lost_state = r.lost_state ? u >= leave_loss : u < enter_loss;
       lost = lost || r.lost_state;
@@ -110,7 +124,8 @@ double FaultInjector::ExtraLatency(int sensor, double t_s) const {
   double extra = 0.0;
   for (std::size_t i = 0; i < faults_.size(); ++i) {
     const FaultSpec& f = faults_[i];
-    if (runtime_[i].sensor == sensor && f.Active(t_s) && f.type == FaultType::kDelay) {
+    if (runtime_[i].sensor == sensor && f.Active(t_s) &&
+        f.type == FaultType::kDelay) {
       extra += f.extra_latency_s;
     }
   }
@@ -140,9 +155,9 @@ void FaultInjector::Apply(int sensor, double t_s, const Eigen::Vector3d& truth,
     if (r.sensor != sensor) continue;
     const bool active = f.Active(t_s);
     // Faults that leave a lasting position offset.
-    const bool lasting = r.position_kind && t_s >= f.end_s() &&
-                         (f.type == FaultType::kDrift ||
-                          f.type == FaultType::kMovingReference);
+    const bool lasting =
+        r.position_kind && t_s >= f.end_s() &&
+        (f.type == FaultType::kDrift || f.type == FaultType::kMovingReference);
     if (!active && !lasting) continue;
     const double elapsed = std::min(t_s, f.end_s()) - f.start_s;
     if (!r.started) {
@@ -153,7 +168,8 @@ void FaultInjector::Apply(int sensor, double t_s, const Eigen::Vector3d& truth,
     }
     switch (f.type) {
       case FaultType::kHeavyTailedNoise:
-        for (int k = 0; k < 3; ++k) (*value)[k] += r.rng.StudentT(f.dof, f.scale);
+        for (int k = 0; k < 3; ++k)
+          (*value)[k] += r.rng.StudentT(f.dof, f.scale);
         break;
       case FaultType::kUniformGarbage:
         if (r.rng.Uniform() < f.probability) {
@@ -168,8 +184,12 @@ void FaultInjector::Apply(int sensor, double t_s, const Eigen::Vector3d& truth,
           *value += f.magnitude * dir.normalized();
         }
         break;
-      case FaultType::kBiasStep: *value += f.vector; break;
-      case FaultType::kDrift: *value += f.vector * elapsed; break;
+      case FaultType::kBiasStep:
+        *value += f.vector;
+        break;
+      case FaultType::kDrift:
+        *value += f.vector * elapsed;
+        break;
       case FaultType::kScale:
         if (r.position_kind) {
           *value = r.start_value + f.factor * (*value - r.start_value);
@@ -177,7 +197,9 @@ void FaultInjector::Apply(int sensor, double t_s, const Eigen::Vector3d& truth,
           *value *= f.factor;
         }
         break;
-      case FaultType::kStuck: stuck = true; break;
+      case FaultType::kStuck:
+        stuck = true;
+        break;
       case FaultType::kDegeneracy: {
         // The component along the axis carries no information: the sensor
         // returns the estimator's prediction there (a scan matcher that
@@ -202,7 +224,8 @@ void FaultInjector::Apply(int sensor, double t_s, const Eigen::Vector3d& truth,
           *value -= world_q_body.conjugate() * f.vector;
         }
         break;
-      default: break;
+      default:
+        break;
     }
   }
   if (stuck && has_last_[sensor]) {

@@ -21,8 +21,8 @@ LabelCounts LabelStream(VelocityStream* stream, const LabelOptions& options) {
   std::size_t begin = 0;
   while (begin < n) {
     // The samples of one window: same floor(t / window_s).
-    const long long window =
-        static_cast<long long>(std::floor(stream->t_s[begin] / options.window_s));
+    const long long window = static_cast<long long>(
+        std::floor(stream->t_s[begin] / options.window_s));
     std::size_t end = begin;
     double sum = 0.0;
     while (end < n && static_cast<long long>(std::floor(

@@ -20,13 +20,15 @@ const TruthSample& TruthHistory::At(double t_s) const {
   const double back = (ring_[newest].t_s - t_s) / dt_s_;
   long steps = std::lround(back);
   steps = std::clamp(steps, 0L, static_cast<long>(size_) - 1);
-  return ring_[(newest + ring_.size() - static_cast<std::size_t>(steps)) % ring_.size()];
+  return ring_[(newest + ring_.size() - static_cast<std::size_t>(steps)) %
+               ring_.size()];
 }
 
 ImuModel::ImuModel(const ImuConfig& config, double physics_dt_s,
                    std::uint64_t seed)
     : config_(config),
-      decimation_(static_cast<int>(std::lround(1.0 / (config.rate_hz * physics_dt_s)))),
+      decimation_(
+          static_cast<int>(std::lround(1.0 / (config.rate_hz * physics_dt_s)))),
       output_dt_s_(decimation_ * physics_dt_s),
       rng_(seed) {
   // Turn-on biases.
@@ -45,8 +47,10 @@ bool ImuModel::Step(double t_s, const Eigen::Vector3d& specific_force_body,
   if (!due) return false;
   // The internal sample at this instant: blade-pass vibration from the four
   // rotors (each on its own axis mix), not filtered before decimation.
-  const double vib_a = config_.vibration_accel_amplitude + effect.vibration_accel_mps2;
-  const double vib_g = config_.vibration_gyro_amplitude + effect.vibration_gyro_rps;
+  const double vib_a =
+      config_.vibration_accel_amplitude + effect.vibration_accel_mps2;
+  const double vib_g =
+      config_.vibration_gyro_amplitude + effect.vibration_gyro_rps;
   Eigen::Vector3d vibration_a = Eigen::Vector3d::Zero();
   Eigen::Vector3d vibration_g = Eigen::Vector3d::Zero();
   if (vib_a > 0.0 || vib_g > 0.0) {
@@ -63,8 +67,10 @@ bool ImuModel::Step(double t_s, const Eigen::Vector3d& specific_force_body,
   // Bias random walk and white noise at the output rate (Kalibr: discrete
   // sigma = density / sqrt(dt), walk sigma = density * sqrt(dt)).
   const double dt = output_dt_s_;
-  const double na = config_.accelerometer_noise_density / std::sqrt(dt) * effect.noise_factor;
-  const double ng = config_.gyroscope_noise_density / std::sqrt(dt) * effect.noise_factor;
+  const double na =
+      config_.accelerometer_noise_density / std::sqrt(dt) * effect.noise_factor;
+  const double ng =
+      config_.gyroscope_noise_density / std::sqrt(dt) * effect.noise_factor;
   const double wa = config_.accelerometer_random_walk * std::sqrt(dt);
   const double wg = config_.gyroscope_random_walk * std::sqrt(dt);
   Eigen::Vector3d accel, gyro;
@@ -79,7 +85,8 @@ bool ImuModel::Step(double t_s, const Eigen::Vector3d& specific_force_body,
       accel[i] += rng_.StudentT(effect.heavy_tail_dof, effect.heavy_tail_scale);
     }
   }
-  if (effect.spike_probability > 0.0 && rng_.Uniform() < effect.spike_probability) {
+  if (effect.spike_probability > 0.0 &&
+      rng_.Uniform() < effect.spike_probability) {
     Eigen::Vector3d dir(rng_.Normal(), rng_.Normal(), rng_.Normal());
     accel += effect.spike_magnitude * dir.normalized();
   }

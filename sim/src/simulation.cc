@@ -1,13 +1,12 @@
 #include "lostplot/sim/simulation.h"
 
+#include <mujoco/mujoco.h>
+
+#include <Eigen/Cholesky>
 #include <chrono>
 #include <cmath>
 #include <memory>
 #include <mutex>
-
-#include <mujoco/mujoco.h>
-
-#include <Eigen/Cholesky>
 
 #include "lostplot/detector/number_format.h"
 #include "lostplot/sim/controller.h"
@@ -63,9 +62,12 @@ class StageClock {
 
 const char* RunOutcomeName(RunOutcome outcome) {
   switch (outcome) {
-    case RunOutcome::kCompleted: return "completed";
-    case RunOutcome::kCrashed: return "crashed";
-    case RunOutcome::kFlyaway: return "flyaway";
+    case RunOutcome::kCompleted:
+      return "completed";
+    case RunOutcome::kCrashed:
+      return "crashed";
+    case RunOutcome::kFlyaway:
+      return "flyaway";
   }
   return "?";
 }
@@ -76,7 +78,8 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
                      SimulationResult* result) {
   ScenarioConfig scenario = scenario_in;
   if (options.duration_s > 0.0) scenario.duration_s = options.duration_s;
-  if (options.output_rate_hz > 0.0) scenario.output_rate_hz = options.output_rate_hz;
+  if (options.output_rate_hz > 0.0)
+    scenario.output_rate_hz = options.output_rate_hz;
   Status status = scenario.Validate();
   if (!status.ok()) return status;
   status = CheckFaultsFit(scenario, faults);
@@ -93,16 +96,17 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
     model.reset(mj_loadXML(scenario.airframe_path.c_str(), nullptr, error,
                            sizeof(error)));
     if (!model) {
-      return Status::Config(scenario.source + ": airframe '" + scenario.airframe +
-                            "': cannot load " + scenario.airframe_path + ": " +
-                            error);
+      return Status::Config(scenario.source + ": airframe '" +
+                            scenario.airframe + "': cannot load " +
+                            scenario.airframe_path + ": " + error);
     }
   }
   const mjModel* m = model.get();
   const double dt = m->opt.timestep;
   if (std::fabs(dt - 0.001) > 1e-12) {
-    return Status::Config(scenario.airframe_path +
-                          ": option timestep must be 0.001 s (physics at 1 kHz)");
+    return Status::Config(
+        scenario.airframe_path +
+        ": option timestep must be 0.001 s (physics at 1 kHz)");
   }
   if (m->nq != 7 || m->nv != 6) {
     return Status::Config(scenario.airframe_path +
@@ -138,8 +142,8 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
   std::vector<Measurement> pending;
   pending.reserve(4096);
   // IMU latency as a ring of whole periods.
-  const int imu_delay = static_cast<int>(
-      std::lround(scenario.imu.latency_s / imu.output_dt_s()));
+  const int imu_delay =
+      static_cast<int>(std::lround(scenario.imu.latency_s / imu.output_dt_s()));
   std::vector<ImuSample> imu_queue(imu_delay + 1);
   long imu_count = 0;
   bool ekf_ready = false;
@@ -155,11 +159,12 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
                         kNisDofColumn};
   stream.extra_columns.assign(5, {});
   const double output_dt = 1.0 / scenario.output_rate_hz;
-  const std::size_t expected = static_cast<std::size_t>(
-      scenario.duration_s * scenario.output_rate_hz) + 2;
-  for (auto* column : {&stream.t_s, &stream.vx_mps, &stream.vy_mps, &stream.vz_mps,
-                       &stream.vx_true_mps, &stream.vy_true_mps,
-                       &stream.vz_true_mps}) {
+  const std::size_t expected =
+      static_cast<std::size_t>(scenario.duration_s * scenario.output_rate_hz) +
+      2;
+  for (auto* column :
+       {&stream.t_s, &stream.vx_mps, &stream.vy_mps, &stream.vz_mps,
+        &stream.vx_true_mps, &stream.vy_true_mps, &stream.vz_true_mps}) {
     column->reserve(expected);
   }
   for (auto& column : stream.extra_columns) column.reserve(expected);
@@ -182,8 +187,10 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
 
     // Motors, wind and forces -> MuJoCo step.
     rotors.Step(rotor_command, dt);
-    const Eigen::Vector3d wind_world = wind.Step(dt, (velocity - scenario.wind.mean_mps).norm());
-    const Eigen::Vector3d air_body = rotation.transpose() * (velocity - wind_world);
+    const Eigen::Vector3d wind_world =
+        wind.Step(dt, (velocity - scenario.wind.mean_mps).norm());
+    const Eigen::Vector3d air_body =
+        rotation.transpose() * (velocity - wind_world);
     Eigen::Vector3d force_body, torque_body;
     rotors.ForceTorque(air_body, &force_body, &torque_body);
     const Eigen::Vector3d force_world = rotation * force_body;
@@ -196,7 +203,8 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
     const double t_new = (step + 1) * dt;
     const Eigen::Vector3d new_position(d->qpos[0], d->qpos[1], d->qpos[2]);
     const Eigen::Quaterniond new_q =
-        Eigen::Quaterniond(d->qpos[3], d->qpos[4], d->qpos[5], d->qpos[6]).normalized();
+        Eigen::Quaterniond(d->qpos[3], d->qpos[4], d->qpos[5], d->qpos[6])
+            .normalized();
     const Eigen::Vector3d new_velocity(d->qvel[0], d->qvel[1], d->qvel[2]);
     const Eigen::Vector3d rate_body(d->qvel[3], d->qvel[4], d->qvel[5]);
     TruthSample truth;
@@ -220,32 +228,39 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
     } else if (new_rotation(2, 2) < 0.0) {
       summary.outcome = RunOutcome::kCrashed;
       summary.detail = "flipped over";
-    } else if (reference.phase == 2 && t_new > trajectory.pattern_start_s() + 0.5 &&
+    } else if (reference.phase == 2 &&
+               t_new > trajectory.pattern_start_s() + 0.5 &&
                new_position.z() < 0.5 * airframe.standing_height_m) {
       summary.outcome = RunOutcome::kCrashed;
       summary.detail = "hit the ground in flight";
     } else if ((new_position - reference_position).norm() >
                scenario.flyaway_distance_m) {
       summary.outcome = RunOutcome::kFlyaway;
-      summary.detail = "more than " + FormatNumber(scenario.flyaway_distance_m) +
+      summary.detail = "more than " +
+                       FormatNumber(scenario.flyaway_distance_m) +
                        " m from the reference";
     }
     if (summary.outcome != RunOutcome::kCompleted) {
-      summary.detail += " at t = " + FormatNumber(std::round(t_new * 1000.0) / 1000.0) + " s";
+      summary.detail +=
+          " at t = " + FormatNumber(std::round(t_new * 1000.0) / 1000.0) + " s";
       ++step;
       break;
     }
     if (reference.phase == 2) {
-      tracking_sum += (new_position - reference_position).head<2>().squaredNorm();
+      tracking_sum +=
+          (new_position - reference_position).head<2>().squaredNorm();
       ++tracking_count;
     }
 
     // IMU: the specific force over the step (Euler: exact), body frame.
     const Eigen::Vector3d accel_world = (new_velocity - velocity) / dt;
-    const Eigen::Vector3d specific_force = new_rotation.transpose() * (accel_world - gravity_world);
+    const Eigen::Vector3d specific_force =
+        new_rotation.transpose() * (accel_world - gravity_world);
     for (int k = 0; k < 4; ++k) {
-      blade_phase[k] = std::fmod(
-          blade_phase[k] + airframe.blades_per_rotor * rotors.speeds_rps()[k] * dt, kTwoPi);
+      blade_phase[k] =
+          std::fmod(blade_phase[k] +
+                        airframe.blades_per_rotor * rotors.speeds_rps()[k] * dt,
+                    kTwoPi);
     }
     ImuSample imu_sample;
     const bool imu_due = imu.Step(t_new, specific_force, rate_body, blade_phase,
@@ -258,35 +273,43 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
       next_sample_s[s] += 1.0 / config.rate_hz;
       const int sensor = static_cast<int>(s);
       if (injector.Lost(sensor, t_new)) continue;
-      const TruthSample& at = history.At(t_new - injector.ContentAge(sensor, t_new));
-      const double factor = injector.NoiseFactor(sensor, t_new) *
-                            (1.0 + config.noise_speed_gain * at.velocity_mps.norm());
+      const TruthSample& at =
+          history.At(t_new - injector.ContentAge(sensor, t_new));
+      const double factor =
+          injector.NoiseFactor(sensor, t_new) *
+          (1.0 + config.noise_speed_gain * at.velocity_mps.norm());
       Measurement meas;
       meas.sensor = sensor;
-      meas.arrival_s = t_new + config.latency_s + injector.ExtraLatency(sensor, t_new);
+      meas.arrival_s =
+          t_new + config.latency_s + injector.ExtraLatency(sensor, t_new);
       meas.assumed_age_s = config.latency_s;
       Eigen::Vector3d true_value;
       if (config.kind == SensorKind::kBodyVelocity) {
         true_value = at.world_q_body.conjugate() * at.velocity_mps;
         for (int k = 0; k < 3; ++k) {
-          meas.value[k] = true_value[k] + sensor_rng.Normal(factor * config.velocity_noise_mps);
+          meas.value[k] = true_value[k] +
+                          sensor_rng.Normal(factor * config.velocity_noise_mps);
         }
       } else {
         true_value = at.position_m;
         for (int k = 0; k < 3; ++k) {
-          meas.value[k] = true_value[k] + sensor_rng.Normal(factor * config.position_noise_m);
+          meas.value[k] = true_value[k] +
+                          sensor_rng.Normal(factor * config.position_noise_m);
         }
         if (config.kind == SensorKind::kPose) {
           Eigen::Vector3d tilt;
-          for (int k = 0; k < 3; ++k) tilt[k] = sensor_rng.Normal(factor * config.attitude_noise_rad);
-          meas.world_q_body = (at.world_q_body * Eigen::Quaterniond(ExpSo3(tilt))).normalized();
+          for (int k = 0; k < 3; ++k)
+            tilt[k] = sensor_rng.Normal(factor * config.attitude_noise_rad);
+          meas.world_q_body =
+              (at.world_q_body * Eigen::Quaterniond(ExpSo3(tilt))).normalized();
         }
       }
       // The estimator's prediction, for faults that fall back on it.
       Eigen::Vector3d guess = true_value;
       if (ekf_ready) {
-        guess = config.kind == SensorKind::kBodyVelocity ? ekf.VelocityBody()
-                                                         : ekf.state().position_m;
+        guess = config.kind == SensorKind::kBodyVelocity
+                    ? ekf.VelocityBody()
+                    : ekf.state().position_m;
       }
       injector.Apply(sensor, t_new, true_value, at.world_q_body, guess,
                      &meas.value, &meas.world_q_body);
@@ -300,24 +323,30 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
       ++imu_count;
     }
     if (imu_due && imu_count > imu_delay) {
-      const ImuSample& sample = imu_queue[(imu_count - 1 - imu_delay) % imu_queue.size()];
+      const ImuSample& sample =
+          imu_queue[(imu_count - 1 - imu_delay) % imu_queue.size()];
       if (!ekf_ready) {
         // Start from the truth with errors drawn from the initial covariance.
         const TruthSample& at = history.At(sample.t_s);
         EkfState init;
         const EkfConfig& e = scenario.ekf;
         for (int k = 0; k < 3; ++k) {
-          init.position_m[k] = at.position_m[k] + init_rng.Normal(e.initial_position_sigma_m);
-          init.velocity_mps[k] = at.velocity_mps[k] + init_rng.Normal(e.initial_velocity_sigma_mps);
+          init.position_m[k] =
+              at.position_m[k] + init_rng.Normal(e.initial_position_sigma_m);
+          init.velocity_mps[k] = at.velocity_mps[k] +
+                                 init_rng.Normal(e.initial_velocity_sigma_mps);
         }
         Eigen::Vector3d tilt;
-        for (int k = 0; k < 3; ++k) tilt[k] = init_rng.Normal(e.initial_attitude_sigma_rad);
-        init.world_q_body = (at.world_q_body * Eigen::Quaterniond(ExpSo3(tilt))).normalized();
+        for (int k = 0; k < 3; ++k)
+          tilt[k] = init_rng.Normal(e.initial_attitude_sigma_rad);
+        init.world_q_body =
+            (at.world_q_body * Eigen::Quaterniond(ExpSo3(tilt))).normalized();
         ekf.Initialize(init);
         ekf_ready = true;
         ekf_time_s = sample.t_s;
       } else {
-        ekf.Propagate(sample.accel_mps2, sample.gyro_rps, sample.t_s - ekf_time_s);
+        ekf.Propagate(sample.accel_mps2, sample.gyro_rps,
+                      sample.t_s - ekf_time_s);
         ekf_time_s = sample.t_s;
       }
       // Measurements in order of arrival.
@@ -326,7 +355,8 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
         std::size_t best = pending.size();
         for (std::size_t i = 0; i < pending.size(); ++i) {
           if (pending[i].arrival_s <= now + 1e-9 &&
-              (best == pending.size() || pending[i].arrival_s < pending[best].arrival_s)) {
+              (best == pending.size() ||
+               pending[i].arrival_s < pending[best].arrival_s)) {
             best = i;
           }
         }
@@ -343,11 +373,13 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
           case SensorKind::kPose:
             ekf.UpdatePose(meas.sensor, meas.value, meas.world_q_body,
                            noise_scale * config.position_noise_m,
-                           noise_scale * config.attitude_noise_rad, age, ekf_time_s);
+                           noise_scale * config.attitude_noise_rad, age,
+                           ekf_time_s);
             break;
           case SensorKind::kPosition:
             ekf.UpdatePosition(meas.sensor, meas.value,
-                               noise_scale * config.position_noise_m, age, ekf_time_s);
+                               noise_scale * config.position_noise_m, age,
+                               ekf_time_s);
             break;
           case SensorKind::kBodyVelocity:
             ekf.UpdateBodyVelocity(meas.sensor, meas.value,
@@ -374,8 +406,8 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
       }
       ReferenceState control_reference = reference;
       control_reference.position_m = reference_position;
-      const ControlOutput command =
-          controller.Compute(control_reference, control_state, imu.output_dt_s());
+      const ControlOutput command = controller.Compute(
+          control_reference, control_state, imu.output_dt_s());
       rotor_command = rotors.Mix(command.thrust_n, command.torque_nm);
       clock.Charge(&summary.controller_wall_s);
     }
@@ -387,7 +419,8 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
       ++output_index;
       const EkfState& est = ekf.state();
       const Eigen::Vector3d v_world =
-          est.velocity_mps + ekf.acceleration_world_mps2() * (stamp - ekf_time_s);
+          est.velocity_mps +
+          ekf.acceleration_world_mps2() * (stamp - ekf_time_s);
       const Eigen::Vector3d v_body = est.world_q_body.conjugate() * v_world;
       const Eigen::Vector3d v_true_body = new_q.conjugate() * new_velocity;
       const Eigen::Matrix3d cov = ekf.VelocityBodyCovariance();
@@ -410,11 +443,14 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
         Eigen::Matrix<double, 15, 1> e;
         e.segment<3>(0) = est.position_m - at.position_m;
         e.segment<3>(3) = est.velocity_mps - at.velocity_mps;
-        e.segment<3>(6) = LogSo3(est.world_q_body.toRotationMatrix().transpose() *
-                                 at.world_q_body.toRotationMatrix());
-        e.segment<3>(9) = imu.accel_bias_mps2() + injector.ImuEffect(ekf_time_s).accel_offset_mps2 -
+        e.segment<3>(6) =
+            LogSo3(est.world_q_body.toRotationMatrix().transpose() *
+                   at.world_q_body.toRotationMatrix());
+        e.segment<3>(9) = imu.accel_bias_mps2() +
+                          injector.ImuEffect(ekf_time_s).accel_offset_mps2 -
                           est.accel_bias_mps2;
-        e.segment<3>(12) = imu.gyro_bias_rps() + injector.ImuEffect(ekf_time_s).gyro_offset_rps -
+        e.segment<3>(12) = imu.gyro_bias_rps() +
+                           injector.ImuEffect(ekf_time_s).gyro_offset_rps -
                            est.gyro_bias_rps;
         // dtheta is the true attitude relative to the estimate, and the
         // others are estimate - truth; NEES is sign-blind per block but not
@@ -440,19 +476,23 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
   summary.faulty_windows = counts.faulty;
   summary.velocity_nees_mean = nees_count ? nees_v_sum / nees_count : 0.0;
   summary.state_nees_mean = nees_count ? nees_x_sum / nees_count : 0.0;
-  summary.tracking_rms_m = tracking_count ? std::sqrt(tracking_sum / tracking_count) : 0.0;
+  summary.tracking_rms_m =
+      tracking_count ? std::sqrt(tracking_sum / tracking_count) : 0.0;
   summary.updates_accepted = ekf.updates_accepted();
   summary.updates_rejected = ekf.updates_rejected();
-  for (int w = 0; w < mjNWARNING; ++w) summary.mujoco_warnings += d->warning[w].number;
-  summary.total_wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  for (int w = 0; w < mjNWARNING; ++w)
+    summary.mujoco_warnings += d->warning[w].number;
+  summary.total_wall_s = std::chrono::duration<double>(
+                             std::chrono::steady_clock::now() - wall_start)
+                             .count();
 
   // Provenance comments.
   std::string fault_list;
   for (const FaultSpec& f : faults) {
     if (!fault_list.empty()) fault_list += ", ";
-    fault_list += f.name + " (" + FaultTypeName(f.type) + " on " + f.sensor + ", " +
-                  FormatNumber(f.start_s) + " s for " + FormatNumber(f.duration_s) + " s)";
+    fault_list += f.name + " (" + FaultTypeName(f.type) + " on " + f.sensor +
+                  ", " + FormatNumber(f.start_s) + " s for " +
+                  FormatNumber(f.duration_s) + " s)";
   }
   stream.comments = {
       "lostplot simulate: scenario " + scenario.name + ", airframe " +

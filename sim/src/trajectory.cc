@@ -34,7 +34,9 @@ double SmoothIntegral(double x) {
 
 // Lawnmower geometry: `lines` (even) lines of length L along x, spaced s in
 // y, joined by semicircles of radius s/2, with a return leg at x = -s.
-std::vector<Trajectory::Piece> Trajectory::LawnmowerPieces(double length_m, double spacing_m, int lines) {
+std::vector<Trajectory::Piece> Trajectory::LawnmowerPieces(double length_m,
+                                                           double spacing_m,
+                                                           int lines) {
   // Corners of the closed polygon, then each corner rounded with radius r.
   std::vector<Eigen::Vector2d> v;
   const int n = lines % 2 == 0 ? lines : lines + 1;
@@ -55,8 +57,10 @@ std::vector<Trajectory::Piece> Trajectory::LawnmowerPieces(double length_m, doub
   for (std::size_t i = 0; i < v.size(); ++i) {
     const Eigen::Vector2d& prev = v[(i + v.size() - 1) % v.size()];
     const Eigen::Vector2d& next = v[(i + 1) % v.size()];
-    const Eigen::Vector2d a = (v[i] - prev).normalized(), b = (next - v[i]).normalized();
-    if (std::fabs(a.x() * b.y() - a.y() * b.x()) > 1e-9) corners.push_back(v[i]);
+    const Eigen::Vector2d a = (v[i] - prev).normalized(),
+                          b = (next - v[i]).normalized();
+    if (std::fabs(a.x() * b.y() - a.y() * b.x()) > 1e-9)
+      corners.push_back(v[i]);
   }
   v = corners;
   const double r = spacing_m / 2.0;
@@ -94,7 +98,6 @@ std::vector<Trajectory::Piece> Trajectory::LawnmowerPieces(double length_m, doub
   }
   return pieces;
 }
-
 
 Trajectory::Trajectory(const TrajectoryConfig& config, double duration_s,
                        const Eigen::Vector2d& start_xy_m, std::uint64_t seed)
@@ -153,7 +156,8 @@ Trajectory::Trajectory(const TrajectoryConfig& config, double duration_s,
   // Place the path so that its start is above the vehicle.
   Eigen::Vector3d p0, dp, ddp;
   Path(0.0, &p0, &dp, &ddp);
-  offset_m_ = Eigen::Vector3d(start_xy_m.x(), start_xy_m.y(), config.altitude_m) - p0;
+  offset_m_ =
+      Eigen::Vector3d(start_xy_m.x(), start_xy_m.y(), config.altitude_m) - p0;
   double phi_dot, phi_ddot;
   Phase(pattern_length_s_, &phi_end_, &phi_dot, &phi_ddot);
 }
@@ -175,9 +179,11 @@ void Trajectory::Path(double phi, Eigen::Vector3d* p, Eigen::Vector3d* dp,
     case TrajectoryType::kFigure8: {
       // Gerono lemniscate: x = A sin(phi), y = (B/2) sin(2 phi), B = A / 2.
       const double a = size, b = size / 2.0;
-      *p = Eigen::Vector3d(a * std::sin(phi), 0.5 * b * std::sin(2.0 * phi), 0.0);
+      *p = Eigen::Vector3d(a * std::sin(phi), 0.5 * b * std::sin(2.0 * phi),
+                           0.0);
       *dp = Eigen::Vector3d(a * std::cos(phi), b * std::cos(2.0 * phi), 0.0);
-      *ddp = Eigen::Vector3d(-a * std::sin(phi), -2.0 * b * std::sin(2.0 * phi), 0.0);
+      *ddp = Eigen::Vector3d(-a * std::sin(phi), -2.0 * b * std::sin(2.0 * phi),
+                             0.0);
       return;
     }
     case TrajectoryType::kLawnmower: {
@@ -254,7 +260,8 @@ void Trajectory::Phase(double tau, double* phi, double* phi_dot,
     *phi_ddot = 0.0;
   } else {
     const double x = (length - tau) / ramp;
-    *phi = rate_ * (ramp * 0.5 + (length - 2.0 * ramp) + ramp * (0.5 - SmoothIntegral(x)));
+    *phi = rate_ * (ramp * 0.5 + (length - 2.0 * ramp) +
+                    ramp * (0.5 - SmoothIntegral(x)));
     *phi_dot = rate_ * Smooth(x);
     *phi_ddot = -rate_ * SmoothD(x) / ramp;
   }
@@ -271,7 +278,8 @@ ReferenceState Trajectory::At(double t_s) const {
     const double x = std::max(0.0, t_s) / config_.takeoff_s;
     const double h = top.z() - ground;
     ref.position_m = Eigen::Vector3d(top.x(), top.y(), ground + h * Smooth(x));
-    ref.velocity_mps = Eigen::Vector3d(0, 0, h * SmoothD(x) / config_.takeoff_s);
+    ref.velocity_mps =
+        Eigen::Vector3d(0, 0, h * SmoothD(x) / config_.takeoff_s);
     ref.acceleration_mps2 = Eigen::Vector3d(
         0, 0, h * SmoothDD(x) / (config_.takeoff_s * config_.takeoff_s));
     ref.phase = t_s <= 0.0 ? 0 : 1;

@@ -39,7 +39,8 @@ Status CheckMap(const YAML::Node& node, const Where& where,
     for (const std::string& a : allowed) known = known || a == key;
     if (!known) {
       std::string list;
-      for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      for (const std::string& a : allowed)
+        list += (list.empty() ? "" : ", ") + a;
       return Error(where.Child(key), item.first,
                    "unknown key (allowed here: " + list + ")");
     }
@@ -49,13 +50,15 @@ Status CheckMap(const YAML::Node& node, const Where& where,
 
 Status CheckSchema(const YAML::Node& root, const Where& where) {
   const YAML::Node node = root["schema_version"];
-  if (!node) return Error(where.Child("schema_version"), root, "missing; must be 1");
+  if (!node)
+    return Error(where.Child("schema_version"), root, "missing; must be 1");
   int version = 0;
   Status status = GetInt(root, "schema_version", where, &version);
   if (!status.ok()) return status;
   if (version != 1) {
-    return Error(where.Child("schema_version"), node,
-                 "unsupported value " + std::to_string(version) + "; must be 1");
+    return Error(
+        where.Child("schema_version"), node,
+        "unsupported value " + std::to_string(version) + "; must be 1");
   }
   return Status::Ok();
 }
@@ -67,27 +70,29 @@ Status GetDouble(const YAML::Node& map, const std::string& key,
   double value = 0.0;
   if (!node.IsScalar() || !ParseNumber(node.Scalar(), &value) ||
       !std::isfinite(value)) {
-    return Error(where.Child(key), node,
-                 "expected a finite number, got '" +
-                     (node.IsScalar() ? node.Scalar() : std::string("<not a scalar>")) +
-                     "'");
+    return Error(
+        where.Child(key), node,
+        "expected a finite number, got '" +
+            (node.IsScalar() ? node.Scalar() : std::string("<not a scalar>")) +
+            "'");
   }
   *out = value;
   return Status::Ok();
 }
 
-Status GetInt(const YAML::Node& map, const std::string& key,
-              const Where& where, int* out) {
+Status GetInt(const YAML::Node& map, const std::string& key, const Where& where,
+              int* out) {
   const YAML::Node node = map[key];
   if (!node) return Status::Ok();
   double value = 0.0;
   if (!node.IsScalar() || !ParseNumber(node.Scalar(), &value) ||
       !std::isfinite(value) || value != std::floor(value) ||
       std::fabs(value) > 2e9) {
-    return Error(where.Child(key), node,
-                 "expected an integer, got '" +
-                     (node.IsScalar() ? node.Scalar() : std::string("<not a scalar>")) +
-                     "'");
+    return Error(
+        where.Child(key), node,
+        "expected an integer, got '" +
+            (node.IsScalar() ? node.Scalar() : std::string("<not a scalar>")) +
+            "'");
   }
   *out = static_cast<int>(value);
   return Status::Ok();
@@ -125,16 +130,18 @@ Status GetVector3(const YAML::Node& map, const std::string& key,
   const YAML::Node node = map[key];
   if (!node) return Status::Ok();
   if (!node.IsSequence() || node.size() != 3) {
-    return Error(where.Child(key), node, "expected a list of 3 numbers [x, y, z]");
+    return Error(where.Child(key), node,
+                 "expected a list of 3 numbers [x, y, z]");
   }
   Eigen::Vector3d value;
   for (std::size_t i = 0; i < 3; ++i) {
     double v = 0.0;
     if (!node[i].IsScalar() || !ParseNumber(node[i].Scalar(), &v) ||
         !std::isfinite(v)) {
-      return Error(where.Child(key), node[i],
-                   "element " + std::to_string(i) + ": expected a finite number, got '" +
-                       (node[i].IsScalar() ? node[i].Scalar() : std::string("?")) + "'");
+      return Error(
+          where.Child(key), node[i],
+          "element " + std::to_string(i) + ": expected a finite number, got '" +
+              (node[i].IsScalar() ? node[i].Scalar() : std::string("?")) + "'");
     }
     value[i] = v;
   }
@@ -156,7 +163,8 @@ Status GetStringList(const YAML::Node& map, const std::string& key,
   }
   for (std::size_t i = 0; i < node.size(); ++i) {
     if (!node[i].IsScalar() || node[i].Scalar().empty()) {
-      return Error(where.Child(key).Index(i), node[i], "expected a non-empty text");
+      return Error(where.Child(key).Index(i), node[i],
+                   "expected a non-empty text");
     }
     out->push_back(node[i].Scalar());
   }

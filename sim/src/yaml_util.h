@@ -3,11 +3,11 @@
 // the key path, the line and the value.
 #pragma once
 
-#include <string>
-#include <vector>
+#include <yaml-cpp/yaml.h>
 
 #include <Eigen/Core>
-#include <yaml-cpp/yaml.h>
+#include <string>
+#include <vector>
 
 #include "lostplot/detector/status.h"
 
@@ -44,8 +44,8 @@ Status CheckSchema(const YAML::Node& root, const Where& where);
 // fails with a message naming the key and the value when it does not parse.
 Status GetDouble(const YAML::Node& map, const std::string& key,
                  const Where& where, double* out);
-Status GetInt(const YAML::Node& map, const std::string& key,
-              const Where& where, int* out);
+Status GetInt(const YAML::Node& map, const std::string& key, const Where& where,
+              int* out);
 Status GetBool(const YAML::Node& map, const std::string& key,
                const Where& where, bool* out);
 Status GetString(const YAML::Node& map, const std::string& key,

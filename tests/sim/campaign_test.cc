@@ -2,11 +2,11 @@
 // issue specifies.
 #include "lostplot/sim/campaign.h"
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <map>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 #include "lostplot/detector/file_io.h"
 #include "lostplot/sim/digest.h"
@@ -24,8 +24,8 @@ std::string TempDir(const std::string& name) {
 TEST(CampaignTest, SmokeCampaignIsIdenticalWithOneAndTwoJobs) {
   // GIVEN the bundled smoke campaign
   CampaignConfig campaign;
-  const Status status =
-      LoadCampaign(testing::SourcePath("configs/campaigns/smoke.yaml"), &campaign);
+  const Status status = LoadCampaign(
+      testing::SourcePath("configs/campaigns/smoke.yaml"), &campaign);
   ASSERT_TRUE(status.ok()) << status.message();
   ASSERT_EQ(campaign.runs.size(), 8u);
   // WHEN run with 1 and with 2 jobs
@@ -45,7 +45,8 @@ TEST(CampaignTest, SmokeCampaignIsIdenticalWithOneAndTwoJobs) {
   ASSERT_TRUE(ReadFile(dir_one + "/index.csv", &index_one).ok());
   ASSERT_TRUE(ReadFile(options.output_dir + "/index.csv", &index_two).ok());
   ASSERT_TRUE(ReadFile(dir_one + "/summary.json", &summary_one).ok());
-  ASSERT_TRUE(ReadFile(options.output_dir + "/summary.json", &summary_two).ok());
+  ASSERT_TRUE(
+      ReadFile(options.output_dir + "/summary.json", &summary_two).ok());
   EXPECT_EQ(index_one, index_two);
   EXPECT_EQ(summary_one, summary_two);
   std::string recomputed;
@@ -80,8 +81,8 @@ TEST(CampaignTest, SmokeCampaignIsIdenticalWithOneAndTwoJobs) {
 
 TEST(CampaignTest, PaperCampaignHasTwentyMinutesOverThreeRates) {
   CampaignConfig campaign;
-  const Status status =
-      LoadCampaign(testing::SourcePath("configs/campaigns/paper.yaml"), &campaign);
+  const Status status = LoadCampaign(
+      testing::SourcePath("configs/campaigns/paper.yaml"), &campaign);
   ASSERT_TRUE(status.ok()) << status.message();
   EXPECT_GE(campaign.TotalDuration(), 20 * 60.0);
   std::map<double, int> rates;
@@ -102,21 +103,26 @@ TEST(CampaignTest, BadCampaignFilesNameFileAndKey) {
   const std::string dir = TempDir("bad");
   std::filesystem::create_directories(dir);
   const std::string path = dir + "/bad.yaml";
-  ASSERT_TRUE(WriteFileAtomically(path,
-                                  "schema_version: 1\ngroups:\n  - scenarios: [x.yaml]\n"
-                                  "    seed: [1]\n")
+  ASSERT_TRUE(WriteFileAtomically(
+                  path,
+                  "schema_version: 1\ngroups:\n  - scenarios: [x.yaml]\n"
+                  "    seed: [1]\n")
                   .ok());
   CampaignConfig campaign;
   Status status = LoadCampaign(path, &campaign);
   ASSERT_FALSE(status.ok());
-  EXPECT_NE(status.message().find("bad.yaml"), std::string::npos) << status.message();
-  EXPECT_NE(status.message().find("groups[0].seed"), std::string::npos) << status.message();
-  ASSERT_TRUE(WriteFileAtomically(path,
-                                  "schema_version: 1\ngroups:\n  - scenarios: [missing.yaml]\n")
-                  .ok());
+  EXPECT_NE(status.message().find("bad.yaml"), std::string::npos)
+      << status.message();
+  EXPECT_NE(status.message().find("groups[0].seed"), std::string::npos)
+      << status.message();
+  ASSERT_TRUE(
+      WriteFileAtomically(
+          path, "schema_version: 1\ngroups:\n  - scenarios: [missing.yaml]\n")
+          .ok());
   status = LoadCampaign(path, &campaign);
   ASSERT_FALSE(status.ok());
-  EXPECT_NE(status.message().find("missing.yaml"), std::string::npos) << status.message();
+  EXPECT_NE(status.message().find("missing.yaml"), std::string::npos)
+      << status.message();
 }
 
 }  // namespace

@@ -1,11 +1,11 @@
 // The simulate and campaign subcommands, run as a user would: the README's
 // examples, exit codes and error messages.
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "lostplot/detector/file_io.h"
 #include "lostplot/detector/stream.h"
@@ -18,13 +18,15 @@ struct Result {
 };
 
 Result RunLostplot(const std::string& arguments) {
-  const std::string command = std::string("cd '") + LOSTPLOT_SOURCE_DIR + "' && '" +
-                              LOSTPLOT_EXE + "' " + arguments + " 2>&1";
+  const std::string command = std::string("cd '") + LOSTPLOT_SOURCE_DIR +
+                              "' && '" + LOSTPLOT_EXE + "' " + arguments +
+                              " 2>&1";
   Result result{-1, ""};
   FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) return result;
   char buffer[4096];
-  while (std::fgets(buffer, sizeof(buffer), pipe) != nullptr) result.output += buffer;
+  while (std::fgets(buffer, sizeof(buffer), pipe) != nullptr)
+    result.output += buffer;
   const int status = pclose(pipe);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
@@ -37,9 +39,10 @@ std::string Temp(const std::string& name) {
 TEST(SimulateCliTest, ReadmeExampleWritesALabelledStream) {
   // GIVEN the README's example
   const std::string out = Temp("figure8.csv");
-  const Result r = RunLostplot("simulate --scenario configs/sim/figure8.yaml --fault "
-                       "configs/faults/spikes.yaml --seed 3 --duration 30 --rate 200 -o " +
-                       out);
+  const Result r = RunLostplot(
+      "simulate --scenario configs/sim/figure8.yaml --fault "
+      "configs/faults/spikes.yaml --seed 3 --duration 30 --rate 200 -o " +
+      out);
   // THEN it succeeds and writes a stream every reader takes
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("completed"), std::string::npos) << r.output;
@@ -53,25 +56,33 @@ TEST(SimulateCliTest, ReadmeExampleWritesALabelledStream) {
   // AND the same command again gives the same bytes
   std::string first, second;
   ASSERT_TRUE(lostplot::ReadFile(out, &first).ok());
-  ASSERT_EQ(RunLostplot("-q simulate --scenario configs/sim/figure8.yaml --fault "
-                "configs/faults/spikes.yaml --seed 3 --duration 30 --rate 200 -o " + out)
-                .exit_code,
-            0);
+  ASSERT_EQ(
+      RunLostplot(
+          "-q simulate --scenario configs/sim/figure8.yaml --fault "
+          "configs/faults/spikes.yaml --seed 3 --duration 30 --rate 200 -o " +
+          out)
+          .exit_code,
+      0);
   ASSERT_TRUE(lostplot::ReadFile(out, &second).ok());
   EXPECT_EQ(first, second);
 }
 
 TEST(SimulateCliTest, BadInputGivesAClearErrorAndExitCode) {
   const std::string bad = Temp("bad.yaml");
-  ASSERT_TRUE(lostplot::WriteFileAtomically(
-                  bad, "schema_version: 1\nname: x\ntrajectory: {type: hover, speeed_mps: 1}\n")
-                  .ok());
+  ASSERT_TRUE(
+      lostplot::WriteFileAtomically(bad,
+                                    "schema_version: 1\nname: x\ntrajectory: "
+                                    "{type: hover, speeed_mps: 1}\n")
+          .ok());
   Result r = RunLostplot("simulate --scenario " + bad + " -o " + Temp("x.csv"));
   EXPECT_EQ(r.exit_code, 4) << r.output;
-  EXPECT_NE(r.output.find("trajectory.speeed_mps"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("trajectory.speeed_mps"), std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find(bad), std::string::npos) << r.output;
-  r = RunLostplot("simulate --scenario configs/sim/hover.yaml --fault configs/faults/nope.yaml -o " +
-          Temp("x.csv"));
+  r = RunLostplot(
+      "simulate --scenario configs/sim/hover.yaml --fault "
+      "configs/faults/nope.yaml -o " +
+      Temp("x.csv"));
   EXPECT_EQ(r.exit_code, 4) << r.output;
   EXPECT_NE(r.output.find("nope.yaml"), std::string::npos) << r.output;
   r = RunLostplot("simulate -o " + Temp("x.csv"));
@@ -84,13 +95,17 @@ TEST(SimulateCliTest, BadInputGivesAClearErrorAndExitCode) {
 TEST(CampaignCliTest, ReadmeExampleRunsTheSmokeCampaign) {
   const std::string dir = Temp("smoke");
   std::filesystem::remove_all(dir);
-  const Result r = RunLostplot("campaign --config configs/campaigns/smoke.yaml --jobs 2 -o " + dir);
+  const Result r = RunLostplot(
+      "campaign --config configs/campaigns/smoke.yaml --jobs 2 -o " + dir);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(std::filesystem::exists(dir + "/index.csv"));
   EXPECT_TRUE(std::filesystem::exists(dir + "/summary.json"));
   EXPECT_NE(r.output.find("digest"), std::string::npos) << r.output;
-  EXPECT_EQ(RunLostplot("campaign --config configs/campaigns/smoke.yaml --jobs 0 -o " + dir).exit_code,
-            2);
+  EXPECT_EQ(
+      RunLostplot(
+          "campaign --config configs/campaigns/smoke.yaml --jobs 0 -o " + dir)
+          .exit_code,
+      2);
 }
 
 }  // namespace

@@ -27,7 +27,8 @@ TEST(DigestTest, CampaignDigestNamesAMissingIndex) {
   std::string digest;
   const Status status = CampaignDigest("/nonexistent-lostplot-dir", &digest);
   EXPECT_FALSE(status.ok());
-  EXPECT_NE(status.message().find("index.csv"), std::string::npos) << status.message();
+  EXPECT_NE(status.message().find("index.csv"), std::string::npos)
+      << status.message();
 }
 
 }  // namespace

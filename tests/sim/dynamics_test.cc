@@ -1,8 +1,8 @@
 #include "lostplot/sim/dynamics.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 namespace lostplot::sim {
 namespace {
@@ -13,8 +13,9 @@ Airframe X500() {
   a.mass_kg = 2.064;
   a.inertia_kgm2 = Eigen::Vector3d(0.0217, 0.0217, 0.040);
   const double arm = 0.174;
-  a.rotor_position_m = {Eigen::Vector3d(arm, -arm, 0), Eigen::Vector3d(-arm, arm, 0),
-                        Eigen::Vector3d(arm, arm, 0), Eigen::Vector3d(-arm, -arm, 0)};
+  a.rotor_position_m = {
+      Eigen::Vector3d(arm, -arm, 0), Eigen::Vector3d(-arm, arm, 0),
+      Eigen::Vector3d(arm, arm, 0), Eigen::Vector3d(-arm, -arm, 0)};
   a.rotor_direction = {1.0, 1.0, -1.0, -1.0};
   a.thrust_coefficient = 8.54858e-6;
   a.moment_constant_m = 0.016;
@@ -71,8 +72,9 @@ TEST(DynamicsTest, DragOpposesAirspeed) {
   Eigen::Vector3d force, torque;
   rotors.ForceTorque(Eigen::Vector3d(5.0, 0.0, 0.0), &force, &torque);
   // Rotor drag 4 w c v plus parasitic 0.5 rho CdA v^2.
-  const double expected = 4 * a.HoverRotorSpeed(9.81) * a.rotor_drag_coefficient * 5.0 +
-                          0.5 * 1.225 * 0.02 * 25.0;
+  const double expected =
+      4 * a.HoverRotorSpeed(9.81) * a.rotor_drag_coefficient * 5.0 +
+      0.5 * 1.225 * 0.02 * 25.0;
   EXPECT_NEAR(force.x(), -expected, 1e-9);
 }
 

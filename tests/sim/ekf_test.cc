@@ -1,8 +1,8 @@
 #include "lostplot/sim/ekf.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "lostplot/sim/random.h"
 
@@ -79,8 +79,8 @@ TEST(EkfTest, PoseUpdatesConvergeAndNisIsConsistent) {
         p[i] = rng.Normal(0.02);
         tilt[i] = rng.Normal(0.01);
       }
-      const UpdateResult r = ekf.UpdatePose(0, p, Eigen::Quaterniond(ExpSo3(tilt)), 0.02,
-                                            0.01, 0.0, k * dt);
+      const UpdateResult r = ekf.UpdatePose(
+          0, p, Eigen::Quaterniond(ExpSo3(tilt)), 0.02, 0.01, 0.0, k * dt);
       EXPECT_TRUE(r.accepted);
       EXPECT_EQ(r.dof, 6);
       if (k > 800) {
@@ -118,7 +118,8 @@ TEST(EkfTest, GatingRejectsOutliersAndRecoversAfterTheTimeout) {
   ekf.Initialize(EkfState());
   const Eigen::Vector3d outlier(10.0, 0.0, 0.0);
   ekf.Propagate(Eigen::Vector3d(0, 0, kG), Eigen::Vector3d::Zero(), 0.005);
-  UpdateResult r = ekf.UpdatePosition(0, Eigen::Vector3d::Zero(), 0.02, 0.0, 0.1);
+  UpdateResult r =
+      ekf.UpdatePosition(0, Eigen::Vector3d::Zero(), 0.02, 0.0, 0.1);
   EXPECT_TRUE(r.accepted);
   r = ekf.UpdatePosition(0, outlier, 0.02, 0.0, 0.5);
   EXPECT_FALSE(r.accepted);

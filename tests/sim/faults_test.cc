@@ -3,10 +3,10 @@
 // and the stream's fault column names it exactly then.
 #include "lostplot/sim/faults.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <map>
-
-#include <gtest/gtest.h>
 
 #include "lostplot/sim/simulation.h"
 #include "sim_test_util.h"
@@ -16,9 +16,9 @@ namespace {
 
 // Means over the samples with t in [start, end).
 struct Window {
-  double error_mps = 0.0;     // mean |v_est - v_true|
-  double nis_per_dof = 0.0;   // mean NIS / dof
-  double var_v = 0.0;         // mean trace of the velocity variance
+  double error_mps = 0.0;    // mean |v_est - v_true|
+  double nis_per_dof = 0.0;  // mean NIS / dof
+  double var_v = 0.0;        // mean trace of the velocity variance
 };
 
 Window Measure(const VelocityStream& s, double start_s, double end_s) {
@@ -114,8 +114,10 @@ TEST_F(FaultsTest, EachFaultChangesWhatItShould) {
     // THEN the fault column names it exactly while a fault is active
     for (std::size_t i = 0; i < r.stream.size(); ++i) {
       bool active = false;
-      for (const FaultSpec& f : faults) active = active || f.Active(r.stream.t_s[i]);
-      ASSERT_EQ(r.stream.fault[i], active ? faults[0].name : "") << "t " << r.stream.t_s[i];
+      for (const FaultSpec& f : faults)
+        active = active || f.Active(r.stream.t_s[i]);
+      ASSERT_EQ(r.stream.fault[i], active ? faults[0].name : "")
+          << "t " << r.stream.t_s[i];
     }
     // AND its signature shows over the fault window
     const Window h = Measure(healthy_->stream, start, end);
@@ -131,7 +133,8 @@ TEST_F(FaultsTest, EachFaultChangesWhatItShould) {
       EXPECT_GT(f.var_v, 3.0 * h.var_v);
     }
     if (effect & kFewerUpdates) {
-      EXPECT_LT(r.summary.updates_accepted, healthy_->summary.updates_accepted - 50);
+      EXPECT_LT(r.summary.updates_accepted,
+                healthy_->summary.updates_accepted - 50);
     }
     // AND before the fault the run is the healthy one, sample for sample
     const Window before_h = Measure(healthy_->stream, 2.0, start - 0.1);
@@ -170,10 +173,12 @@ TEST(FaultInjectorTest, DriftKeepsItsOffsetAfterItEnds) {
   const Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
   Eigen::Vector3d value = Eigen::Vector3d::Zero();
   Eigen::Quaterniond attitude = q;
-  injector.Apply(0, 2.0, Eigen::Vector3d::Zero(), q, Eigen::Vector3d::Zero(), &value, &attitude);
+  injector.Apply(0, 2.0, Eigen::Vector3d::Zero(), q, Eigen::Vector3d::Zero(),
+                 &value, &attitude);
   EXPECT_NEAR(value.x(), 0.5, 1e-12);
   value.setZero();
-  injector.Apply(0, 10.0, Eigen::Vector3d::Zero(), q, Eigen::Vector3d::Zero(), &value, &attitude);
+  injector.Apply(0, 10.0, Eigen::Vector3d::Zero(), q, Eigen::Vector3d::Zero(),
+                 &value, &attitude);
   EXPECT_NEAR(value.x(), 1.0, 1e-12);  // 0.5 m/s for 2 s, kept
 }
 

@@ -5,12 +5,12 @@
 // High-frequency power: the detector's score, power over [10 Hz, fs/2] of
 // the 1 s Welch window every 0.1 s (METHOD.md), at 100 Hz output. The table
 // printed here is the one reported in the README.
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <map>
 #include <memory>
-
-#include <gtest/gtest.h>
 
 #include "lostplot/detector/band_metrics.h"
 #include "lostplot/detector/window_analyzer.h"
@@ -38,8 +38,9 @@ std::vector<ScoredWindow> Score(const VelocityStream& stream, double rate_hz) {
       continue;
     }
     const WindowResult& r = analyzer->result();
-    windows.push_back({r.t_end_s, r.speed_mps,
-                       BandPower(r.psd, r.bins, r.bin_width_hz, kCutOffHz, rate_hz / 2)});
+    windows.push_back(
+        {r.t_end_s, r.speed_mps,
+         BandPower(r.psd, r.bins, r.bin_width_hz, kCutOffHz, rate_hz / 2)});
   }
   return windows;
 }
@@ -51,7 +52,8 @@ double Median(std::vector<double> v) {
 }
 
 // Median HF power over windows ending in [start_s, end_s).
-double MedianHf(const std::vector<ScoredWindow>& windows, double start_s, double end_s) {
+double MedianHf(const std::vector<ScoredWindow>& windows, double start_s,
+                double end_s) {
   std::vector<double> v;
   for (const ScoredWindow& w : windows) {
     if (w.t_end_s >= start_s && w.t_end_s < end_s) v.push_back(w.hf_power);
@@ -59,14 +61,16 @@ double MedianHf(const std::vector<ScoredWindow>& windows, double start_s, double
   return Median(v);
 }
 
-SimulationResult Fly(const std::string& scenario, const std::vector<FaultSpec>& faults,
-                     double duration_s, std::uint64_t seed = 1) {
+SimulationResult Fly(const std::string& scenario,
+                     const std::vector<FaultSpec>& faults, double duration_s,
+                     std::uint64_t seed = 1) {
   SimulationOptions options;
   options.seed = seed;
   options.duration_s = duration_s;
   options.output_rate_hz = 100.0;
   SimulationResult r;
-  EXPECT_TRUE(RunSimulation(testing::Scenario(scenario), faults, options, &r).ok());
+  EXPECT_TRUE(
+      RunSimulation(testing::Scenario(scenario), faults, options, &r).ok());
   return r;
 }
 
@@ -86,8 +90,8 @@ TEST(FindingsTest, HealthyHighFrequencyPowerIsLowAndGrowsWithSpeed) {
   // fastest bins
   std::printf("healthy HF power (>= %g Hz) by speed:\n", kCutOffHz);
   for (const auto& [bin, values] : by_speed) {
-    std::printf("  %d-%d m/s: median %.3g (m/s)^2 over %zu windows\n", bin, bin + 1,
-                Median(values), values.size());
+    std::printf("  %d-%d m/s: median %.3g (m/s)^2 over %zu windows\n", bin,
+                bin + 1, Median(values), values.size());
     EXPECT_LT(Median(values), 1e-4) << bin;
   }
   const double slow = Median(by_speed[0]);
@@ -102,20 +106,24 @@ TEST(FindingsTest, HealthyHighFrequencyPowerIsLowAndGrowsWithSpeed) {
 TEST(FindingsTest, MostFaultsRaiseHighFrequencyPowerDriftAndDropoutsBarely) {
   // GIVEN the healthy figure-8 and the same flight with each fault
   const double duration_s = 40.0;
-  const std::vector<ScoredWindow> healthy = Score(Fly("figure8", {}, duration_s).stream, 100.0);
+  const std::vector<ScoredWindow> healthy =
+      Score(Fly("figure8", {}, duration_s).stream, 100.0);
   int raised = 0, total = 0;
   std::map<std::string, double> ratio;
   for (const std::string& name : testing::AllFaultFiles()) {
     const std::vector<FaultSpec> faults = testing::Faults(name);
     const SimulationResult r = Fly("figure8", faults, duration_s);
     // WHEN scored over the fault (from 1 s after onset to its end)
-    const double start = faults.front().start_s + 1.0, end = faults.back().end_s();
-    ratio[name] = MedianHf(Score(r.stream, 100.0), start, end) / MedianHf(healthy, start, end);
+    const double start = faults.front().start_s + 1.0,
+                 end = faults.back().end_s();
+    ratio[name] = MedianHf(Score(r.stream, 100.0), start, end) /
+                  MedianHf(healthy, start, end);
     raised += ratio[name] > 2.0;
     ++total;
   }
   std::printf("HF power during the fault / healthy, figure-8 at 100 Hz:\n");
-  for (const auto& [name, value] : ratio) std::printf("  %-20s %8.2f\n", name.c_str(), value);
+  for (const auto& [name, value] : ratio)
+    std::printf("  %-20s %8.2f\n", name.c_str(), value);
   // THEN most faults raise it at least twofold
   EXPECT_GE(raised, total / 2 + 1) << raised << " of " << total;
   // AND drift and dropouts (and the frozen degeneracy, and intermittent
@@ -124,7 +132,8 @@ TEST(FindingsTest, MostFaultsRaiseHighFrequencyPowerDriftAndDropoutsBarely) {
     EXPECT_LT(ratio[hard], 1.5) << hard;
   }
   // AND the noisy ones clearly do
-  for (const char* loud : {"noise_inflation", "uniform_garbage", "stuck", "imu_vibration"}) {
+  for (const char* loud :
+       {"noise_inflation", "uniform_garbage", "stuck", "imu_vibration"}) {
     EXPECT_GT(ratio[loud], 10.0) << loud;
   }
 }

@@ -1,8 +1,8 @@
 #include "lostplot/sim/labels.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 namespace lostplot::sim {
 namespace {
@@ -25,15 +25,16 @@ VelocityStream StreamWithError(double (*error)(double)) {
 
 TEST(LabelsTest, WindowIsFaultyWhenMeanErrorExceedsThreshold) {
   // GIVEN an error of 0.3 m/s in [0.3, 0.5) s and 0.1 m/s elsewhere
-  VelocityStream s = StreamWithError(
-      [](double t) { return t >= 0.3 && t < 0.5 ? 0.3 : 0.1; });
+  VelocityStream s =
+      StreamWithError([](double t) { return t >= 0.3 && t < 0.5 ? 0.3 : 0.1; });
   // WHEN labelled
   const LabelCounts counts = LabelStream(&s);
   // THEN exactly windows 3 and 4 of 10 are faulty, every sample labelled
   EXPECT_EQ(counts.windows, 10u);
   EXPECT_EQ(counts.faulty, 2u);
   for (std::size_t i = 0; i < s.size(); ++i) {
-    EXPECT_EQ(s.label[i], s.t_s[i] >= 0.3 && s.t_s[i] < 0.5 ? kLabelFaulty : kLabelHealthy)
+    EXPECT_EQ(s.label[i],
+              s.t_s[i] >= 0.3 && s.t_s[i] < 0.5 ? kLabelFaulty : kLabelHealthy)
         << "t = " << s.t_s[i];
   }
 }

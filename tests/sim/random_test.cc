@@ -1,8 +1,8 @@
 #include "lostplot/sim/random.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 namespace lostplot::sim {
 namespace {

@@ -1,10 +1,10 @@
 // Whole flights, GIVEN / WHEN / THEN.
 #include "lostplot/sim/simulation.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "lostplot/sim/digest.h"
 #include "sim_test_util.h"
@@ -12,7 +12,8 @@
 namespace lostplot::sim {
 namespace {
 
-SimulationResult Fly(const ScenarioConfig& scenario, const std::vector<FaultSpec>& faults,
+SimulationResult Fly(const ScenarioConfig& scenario,
+                     const std::vector<FaultSpec>& faults,
                      std::uint64_t seed = 1, double duration_s = 0.0) {
   SimulationOptions options;
   options.seed = seed;
@@ -38,7 +39,8 @@ TEST(SimulationTest, HoverHoldsPosition) {
   // AND the vehicle stands still in hover: true speed under 0.3 m/s there
   for (std::size_t i = 0; i < r.stream.size(); ++i) {
     if (r.stream.t_s[i] < 8.0 || r.stream.t_s[i] > 22.0) continue;
-    const double speed = std::hypot(r.stream.vx_true_mps[i], r.stream.vy_true_mps[i]);
+    const double speed =
+        std::hypot(r.stream.vx_true_mps[i], r.stream.vy_true_mps[i]);
     ASSERT_LT(speed, 0.3) << "t = " << r.stream.t_s[i];
   }
 }
@@ -65,7 +67,8 @@ TEST(SimulationTest, HealthyFigure8MeetsTheAccuracyTargets) {
   EXPECT_EQ(s.size(), 6000u);
   EXPECT_NEAR(s.t_s[1] - s.t_s[0], 0.01, 1e-12);
   ASSERT_TRUE(s.has_truth() && s.has_label() && s.has_fault());
-  for (const char* name : {kVarVxColumn, kVarVyColumn, kVarVzColumn, kNisColumn, kNisDofColumn}) {
+  for (const char* name :
+       {kVarVxColumn, kVarVyColumn, kVarVzColumn, kNisColumn, kNisDofColumn}) {
     ASSERT_NE(s.FindExtra(name), nullptr) << name;
   }
   const std::vector<double>& var_vx = *s.FindExtra(kVarVxColumn);
@@ -85,7 +88,9 @@ TEST(SimulationTest, SameSeedIsByteIdenticalOtherSeedDiffers) {
   // WHEN flown twice with seed 5 (once on another thread) and once with 6
   const std::string a = StreamDigest(Fly(scenario, faults, 5, 30.0).stream);
   std::string b;
-  std::thread([&] { b = StreamDigest(Fly(scenario, faults, 5, 30.0).stream); }).join();
+  std::thread([&] {
+    b = StreamDigest(Fly(scenario, faults, 5, 30.0).stream);
+  }).join();
   const std::string c = StreamDigest(Fly(scenario, faults, 6, 30.0).stream);
   // THEN the first two are byte-identical and the third differs
   EXPECT_EQ(a, b);
@@ -127,7 +132,8 @@ TEST(SimulationTest, FlyingOnTruthIgnoresTheEstimatorsFaults) {
   const SimulationResult on_truth = Fly(scenario, drift, 1, 30.0);
   // THEN the drift moves the vehicle only when it flies on the estimate,
   // while the estimate is as wrong in both
-  EXPECT_GT(on_estimate.summary.tracking_rms_m, 2.0 * on_truth.summary.tracking_rms_m);
+  EXPECT_GT(on_estimate.summary.tracking_rms_m,
+            2.0 * on_truth.summary.tracking_rms_m);
   EXPECT_GT(on_truth.summary.faulty_windows, 20u);
 }
 
@@ -140,7 +146,8 @@ TEST(SimulationTest, OutputRateAndSmallAirframe) {
   ASSERT_TRUE(RunSimulation(scenario, {}, options, &r).ok());
   // THEN it flies its circle healthily at 30 samples per second
   EXPECT_EQ(r.summary.outcome, RunOutcome::kCompleted);
-  EXPECT_NEAR(static_cast<double>(r.stream.size()), 30.0 * scenario.duration_s, 2.0);
+  EXPECT_NEAR(static_cast<double>(r.stream.size()), 30.0 * scenario.duration_s,
+              2.0);
   EXPECT_LT(r.summary.velocity_rmse_mps, 0.1);
   EXPECT_LT(r.summary.tracking_rms_m, 0.2);
   EXPECT_EQ(r.summary.mujoco_warnings, 0);
@@ -151,7 +158,8 @@ TEST(SimulationTest, EveryScenarioCompletesHealthy) {
     // GIVEN a bundled scenario WHEN flown for 30 s healthy
     const SimulationResult r = Fly(testing::Scenario(name), {}, 3, 30.0);
     // THEN it completes with a small error and no MuJoCo warning
-    EXPECT_EQ(r.summary.outcome, RunOutcome::kCompleted) << name << ": " << r.summary.detail;
+    EXPECT_EQ(r.summary.outcome, RunOutcome::kCompleted)
+        << name << ": " << r.summary.detail;
     EXPECT_LT(r.summary.velocity_rmse_mps, 0.1) << name;
     EXPECT_LT(r.summary.faulty_fraction(), 0.01) << name;
     EXPECT_EQ(r.summary.mujoco_warnings, 0) << name;
@@ -164,7 +172,8 @@ TEST(SimulationTest, BadAirframeIsAnError) {
   SimulationResult r;
   const Status status = RunSimulation(scenario, {}, SimulationOptions(), &r);
   EXPECT_FALSE(status.ok());
-  EXPECT_NE(status.message().find("/nonexistent/airframe.xml"), std::string::npos);
+  EXPECT_NE(status.message().find("/nonexistent/airframe.xml"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -30,13 +30,13 @@ struct CampaignRun {
   int run = 0;
   std::string scenario_path;
   ScenarioConfig scenario;
-  std::string fault_path;   // "" for a healthy run
-  std::string fault_name;   // "none" or the fault file's stem
+  std::string fault_path;  // "" for a healthy run
+  std::string fault_name;  // "none" or the fault file's stem
   std::vector<FaultSpec> faults;
   std::uint64_t seed = 1;
-  double rate_hz = 0.0;     // output rate
+  double rate_hz = 0.0;  // output rate
   double duration_s = 0.0;
-  std::string file;         // relative to the output folder
+  std::string file;  // relative to the output folder
 };
 
 struct CampaignConfig {

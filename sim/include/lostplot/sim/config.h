@@ -6,10 +6,9 @@
 // key and the file, as are values out of range.
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "lostplot/detector/status.h"
 
@@ -227,8 +226,8 @@ struct FaultSpec {
   double offset_s = 0.0;         // time_offset [-0.5, 2]; >= -sensor latency
   double loss_fraction = 0.5;    // intermittent [0, 1]
   double burst_s = 0.3;          // intermittent (0, 60]
-  double sigma = 0.0;            // degeneracy wrong, meas units/sqrt(s) [0, 100]
-  bool frozen = true;            // degeneracy: mode frozen (true) or wrong
+  double sigma = 0.0;  // degeneracy wrong, meas units/sqrt(s) [0, 100]
+  bool frozen = true;  // degeneracy: mode frozen (true) or wrong
   Eigen::Vector3d vector = Eigen::Vector3d::Zero();  // offset, rate, axis,
                                                      // velocity, accel_offset
   Eigen::Vector3d gyro = Eigen::Vector3d::Zero();    // gyro_offset (rad/s)

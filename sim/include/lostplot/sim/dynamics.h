@@ -4,11 +4,10 @@
 // body-frame force and torque applied to it every physics step.
 #pragma once
 
-#include <array>
-#include <string>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
+#include <string>
 
 #include "lostplot/detector/status.h"
 #include "lostplot/sim/config.h"
@@ -28,12 +27,12 @@ struct Airframe {
   // seen from above, reaction torque -k_m T about z).
   std::array<Eigen::Vector3d, 4> rotor_position_m;
   std::array<double, 4> rotor_direction{};
-  double thrust_coefficient = 0.0;       // k_f, N/(rad/s)^2
-  double moment_constant_m = 0.0;        // k_m, m
-  double max_rotor_speed_rps = 0.0;      // rad/s
+  double thrust_coefficient = 0.0;   // k_f, N/(rad/s)^2
+  double moment_constant_m = 0.0;    // k_m, m
+  double max_rotor_speed_rps = 0.0;  // rad/s
   double time_constant_up_s = 0.0;
   double time_constant_down_s = 0.0;
-  double rotor_drag_coefficient = 0.0;   // N/((rad/s)(m/s))
+  double rotor_drag_coefficient = 0.0;  // N/((rad/s)(m/s))
   double blades_per_rotor = 2.0;
   Eigen::Vector3d drag_area_m2 = Eigen::Vector3d::Zero();  // Cd A per axis
   double air_density_kgpm3 = 1.225;
@@ -63,9 +62,9 @@ class DrydenWind {
  private:
   WindConfig config_;
   Rng rng_;
-  double u_ = 0.0;                 // first-order state
-  Eigen::Vector2d v_{0.0, 0.0};    // second-order states (lateral)
-  Eigen::Vector2d w_{0.0, 0.0};    // second-order states (vertical)
+  double u_ = 0.0;               // first-order state
+  Eigen::Vector2d v_{0.0, 0.0};  // second-order states (lateral)
+  Eigen::Vector2d w_{0.0, 0.0};  // second-order states (vertical)
 };
 
 // Motors and aerodynamics. Not thread-safe; one per run.

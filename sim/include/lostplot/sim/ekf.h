@@ -86,7 +86,9 @@ class ErrorStateEkf {
   const EkfState& state() const { return state_; }
   const Covariance& covariance() const { return covariance_; }
   // The world acceleration and body rate of the last propagation.
-  const Eigen::Vector3d& acceleration_world_mps2() const { return accel_world_; }
+  const Eigen::Vector3d& acceleration_world_mps2() const {
+    return accel_world_;
+  }
   const Eigen::Vector3d& angular_rate_body_rps() const { return rate_body_; }
 
   // Body-frame velocity R^T v, m/s, and its covariance J P J^T with

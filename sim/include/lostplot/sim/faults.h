@@ -14,11 +14,10 @@
 // - Several faults on one sensor apply in file order.
 #pragma once
 
-#include <string>
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <string>
+#include <vector>
 
 #include "lostplot/sim/config.h"
 #include "lostplot/sim/random.h"

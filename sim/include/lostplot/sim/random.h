@@ -31,7 +31,9 @@ class Rng {
   // Uniform in [0, 1), 53 bits.
   double Uniform();
   // Uniform in [low, high).
-  double Uniform(double low, double high) { return low + (high - low) * Uniform(); }
+  double Uniform(double low, double high) {
+    return low + (high - low) * Uniform();
+  }
   // Standard normal (Box-Muller; the second value is kept for the next call).
   double Normal();
   // Normal with standard deviation `sigma`.

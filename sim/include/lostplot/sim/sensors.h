@@ -5,11 +5,10 @@
 // latency and time offsets are exact.
 #pragma once
 
-#include <cstdint>
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
+#include <vector>
 
 #include "lostplot/sim/config.h"
 #include "lostplot/sim/random.h"

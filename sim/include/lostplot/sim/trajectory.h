@@ -8,10 +8,9 @@
 // quintic (minimum-jerk) profile; landing descends the same way.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "lostplot/sim/config.h"
 
