@@ -4,11 +4,20 @@
 if(NOT TARGET lostplot::readers)
   return()
 endif()
-pkg_check_modules(LOSTPLOT_TEST_LZ4 REQUIRED IMPORTED_TARGET liblz4)
-pkg_check_modules(LOSTPLOT_TEST_ZSTD REQUIRED IMPORTED_TARGET libzstd)
-find_package(BZip2 REQUIRED)
-find_package(SQLite3 REQUIRED)
-find_package(ZLIB REQUIRED)
+# The test writers compress with the same libraries the optional readers
+# use; without all of them the reader tests are left out (and say so), the
+# product itself still builds.
+pkg_check_modules(LOSTPLOT_TEST_LZ4 IMPORTED_TARGET liblz4)
+pkg_check_modules(LOSTPLOT_TEST_ZSTD IMPORTED_TARGET libzstd)
+find_package(BZip2)
+find_package(SQLite3)
+find_package(ZLIB)
+if(NOT (LOSTPLOT_TEST_LZ4_FOUND AND LOSTPLOT_TEST_ZSTD_FOUND AND BZIP2_FOUND AND
+        SQLite3_FOUND AND ZLIB_FOUND))
+  message(WARNING "readers tests left out: they need liblz4-dev, libzstd-dev, "
+                  "libbz2-dev, libsqlite3-dev and zlib1g-dev (scripts/setup installs them)")
+  return()
+endif()
 lostplot_add_test(readers_test
   SOURCES dataflash_test.cc ros_bags_test.cc text_logs_test.cc ulog_test.cc
           real_data_test.cc fuzz_corpus_test.cc
