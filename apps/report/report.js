@@ -130,7 +130,7 @@
     h.appendChild(el('div', { 'class': 'sub' },
       'lostplot ' + data.tool_version + ' · report written ' + data.created_utc +
       ' · ' + data.inputs.length + ' input' + (data.inputs.length === 1 ? '' : 's') +
-      ' · config ' + cfg.path));
+      ' · config ' + cfg.path + (data.library_version ? ' · charts by Apache ECharts ' + data.library_version : '')));
     var prov = cfg.provenance;
     kv(h, [
       ['estimator', cfg.estimator || '(unnamed)'],
