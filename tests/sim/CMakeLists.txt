@@ -9,3 +9,9 @@ foreach(unit random config trajectory dynamics ekf labels digest simulation faul
 endforeach()
 lostplot_add_test(sim_cli_test SOURCES cli_test.cc
   LIBS lostplot::sim lostplot::detector LABELS sim cli)
+# Change indication across sim, calibrate and evaluate (needs those
+# subcommands in the executable).
+if(TARGET lostplot_calib)
+  lostplot_add_test(sim_regression_test SOURCES regression_test.cc
+    LIBS lostplot::detector LABELS sim regression)
+endif()

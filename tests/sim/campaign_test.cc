@@ -27,7 +27,7 @@ TEST(CampaignTest, SmokeCampaignIsIdenticalWithOneAndTwoJobs) {
   const Status status = LoadCampaign(
       testing::SourcePath("configs/campaigns/smoke.yaml"), &campaign);
   ASSERT_TRUE(status.ok()) << status.message();
-  ASSERT_EQ(campaign.runs.size(), 8u);
+  ASSERT_EQ(campaign.runs.size(), 10u);
   // WHEN run with 1 and with 2 jobs
   CampaignResult one, two;
   CampaignOptions options;
@@ -74,7 +74,7 @@ TEST(CampaignTest, SmokeCampaignIsIdenticalWithOneAndTwoJobs) {
     ASSERT_TRUE(read.ok()) << read.message();
     EXPECT_TRUE(stream.has_label());
   }
-  EXPECT_EQ(rows, 8);
+  EXPECT_EQ(rows, 10);
   EXPECT_EQ(healthy, 2);
   EXPECT_EQ(one.crashed + one.flyaway, 0);
 }

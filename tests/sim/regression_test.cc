@@ -1,0 +1,154 @@
+// Change indication (the PX4 habit): the smoke campaign at fixed seeds, then
+// `lostplot calibrate` on its healthy runs and `lostplot evaluate` on its
+// faulty ones. The stream digests and the metrics are compared with
+// tests/sim/expected/smoke_change_indication.txt, so any change to
+// simulation, calibration or detection shows up as a reviewed diff of that
+// file, never silently.
+//
+// To accept a change: LOSTPLOT_UPDATE_EXPECTED=1 ./sim_regression_test, then
+// review and commit the diff of the expected file.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "lostplot/detector/file_io.h"
+
+namespace {
+
+struct Result {
+  int exit_code;
+  std::string output;
+};
+
+Result RunIn(const std::string& dir, const std::string& arguments) {
+  const std::string command =
+      "cd '" + dir + "' && '" + LOSTPLOT_EXE + "' -q " + arguments + " 2>&1";
+  Result result{-1, ""};
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return result;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof(buffer), pipe) != nullptr)
+    result.output += buffer;
+  const int status = pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+std::vector<std::string> Split(const std::string& line) {
+  std::vector<std::string> fields;
+  std::stringstream in(line);
+  std::string field;
+  while (std::getline(in, field, ',')) fields.push_back(field);
+  return fields;
+}
+
+// The number after "key": in `json`, searched from `from` on; NaN if absent.
+double JsonNumber(const std::string& json, const std::string& key,
+                  std::size_t from = 0) {
+  const std::size_t at = json.find("\"" + key + "\":", from);
+  if (at == std::string::npos) return std::nan("");
+  return std::strtod(json.c_str() + at + key.size() + 3, nullptr);
+}
+
+// Metrics to 6 significant digits: they go through FFTW, whose last bits
+// may depend on the plan; the streams' digests are exact.
+std::string Rounded(double value) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "%.6g", value);
+  return text;
+}
+
+TEST(RegressionTest, SmokeCampaignCalibrateEvaluateMatchExpected) {
+  const std::string dir = ::testing::TempDir() + "lostplot_change_indication";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string source = LOSTPLOT_SOURCE_DIR;
+  // GIVEN the smoke campaign at its fixed seeds
+  Result r =
+      RunIn(dir, "campaign --config '" + source +
+                     "/configs/campaigns/smoke.yaml' --jobs 2 -o campaign");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::string index;
+  ASSERT_TRUE(lostplot::ReadFile(dir + "/campaign/index.csv", &index).ok());
+  std::istringstream lines(index);
+  std::string line, healthy, faulty;
+  std::getline(lines, line);
+  const std::vector<std::string> header = Split(line);
+  ASSERT_GE(header.size(), 14u);
+  ASSERT_EQ(header[13], "digest");
+  std::string actual =
+      "# lostplot change indication: smoke campaign -> calibrate -> evaluate.\n"
+      "# Regenerate with LOSTPLOT_UPDATE_EXPECTED=1 "
+      "(tests/sim/regression_test.cc)\n"
+      "# and review the diff.\n";
+  while (std::getline(lines, line)) {
+    const std::vector<std::string> f = Split(line);
+    ASSERT_GE(f.size(), 14u);
+    (f[5] == "1" ? healthy : faulty) += " campaign/" + f[4];
+    actual += "stream " + f[4] + " " + f[13] + "\n";
+  }
+  // WHEN calibrated on the healthy runs and evaluated on the faulty ones
+  r = RunIn(dir, "calibrate" + healthy + " -o config.yaml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = RunIn(dir,
+            "evaluate --config config.yaml" + faulty + " --json metrics.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::string json;
+  ASSERT_TRUE(lostplot::ReadFile(dir + "/metrics.json", &json).ok());
+  for (const char* key :
+       {"windows", "positives", "true_positives", "false_positives",
+        "precision", "recall", "f1", "false_positive_rate", "pr_auc"}) {
+    actual += std::string("evaluate ") + key + " " +
+              Rounded(JsonNumber(json, key)) + "\n";
+  }
+  const std::size_t best = json.find("\"best_f1\"");
+  for (const char* key : {"threshold", "precision", "recall", "f1"}) {
+    actual += std::string("evaluate best_f1.") + key + " " +
+              Rounded(JsonNumber(json, key, best)) + "\n";
+  }
+  const std::size_t events = json.find("\"events\"");
+  for (const char* key : {"count", "detected", "median_latency_s"}) {
+    actual += std::string("evaluate events.") + key + " " +
+              Rounded(JsonNumber(json, key, events)) + "\n";
+  }
+  // THEN everything matches the checked-in expectation
+  const std::string expected_path =
+      source + "/tests/sim/expected/smoke_change_indication.txt";
+  const char* update = std::getenv("LOSTPLOT_UPDATE_EXPECTED");
+  if (update != nullptr && std::string(update) == "1") {
+    ASSERT_TRUE(lostplot::WriteFileAtomically(expected_path, actual).ok());
+    GTEST_SKIP() << "rewrote " << expected_path
+                 << "; review and commit its diff";
+  }
+  std::string expected;
+  ASSERT_TRUE(lostplot::ReadFile(expected_path, &expected).ok())
+      << "missing " << expected_path
+      << "; create it with LOSTPLOT_UPDATE_EXPECTED=1";
+  if (expected != actual) {
+    // Name the lines that changed.
+    std::istringstream e(expected), a(actual);
+    std::string el, al, diff;
+    while (true) {
+      const bool more_e = static_cast<bool>(std::getline(e, el));
+      const bool more_a = static_cast<bool>(std::getline(a, al));
+      if (!more_e && !more_a) break;
+      if (!more_e) el = "<none>";
+      if (!more_a) al = "<none>";
+      if (el != al) diff += "  expected: " + el + "\n  actual:   " + al + "\n";
+    }
+    ADD_FAILURE()
+        << "the smoke campaign, calibration or evaluation changed:\n"
+        << diff
+        << "If the change is intended, run with LOSTPLOT_UPDATE_EXPECTED=1 and "
+           "commit the reviewed diff of "
+        << expected_path;
+  }
+}
+
+}  // namespace
