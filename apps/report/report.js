@@ -367,7 +367,7 @@
           return 't ' + times[p.value[0]] + ' s, ' + freq[p.value[1]] + ' Hz<br>log10 PSD ' + fmt(p.value[2], 3);
         }
       },
-      legend: { top: 2, right: 100, data: [{ name: 'learned cut-off f_co', icon: 'path://M0 4 L30 4 L30 6 L0 6 Z' }] },
+      legend: { top: 2, right: 100, data: [{ name: 'learned cut-off f_co', icon: 'path://M0 4 L30 4 L30 6 L0 6 Z', itemStyle: { color: '#222' } }] },
       grid: { left: 80, right: 100, top: 36, bottom: 90 },
       dataZoom: [
         { type: 'inside', xAxisIndex: 0 },
