@@ -49,6 +49,14 @@ Status RunSimulate(const SimulateArgs& args) {
        FormatNumber(s.velocity_nees_mean) + " (3 dof) state " +
        FormatNumber(s.state_nees_mean) + " (15 dof), " +
        FormatNumber(s.total_wall_s) + " s wall -> " + args.output);
+  Detail("simulate: NEES per block (3 dof each): position " +
+         FormatNumber(s.block_nees_mean[0]) + ", velocity " +
+         FormatNumber(s.block_nees_mean[1]) + ", attitude " +
+         FormatNumber(s.block_nees_mean[2]) + ", accelerometer bias " +
+         FormatNumber(s.block_nees_mean[3]) + ", gyroscope bias " +
+         FormatNumber(s.block_nees_mean[4]) + "; updates accepted " +
+         std::to_string(s.updates_accepted) + ", rejected " +
+         std::to_string(s.updates_rejected));
   if (s.mujoco_warnings > 0) {
     Warning("simulate: MuJoCo raised " + std::to_string(s.mujoco_warnings) +
             " warnings");

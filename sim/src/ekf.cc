@@ -178,9 +178,10 @@ UpdateResult ErrorStateEkf::UpdatePosition(int sensor,
                                            const Eigen::Vector3d& position_m,
                                            double sigma_m, double age_s,
                                            double time_s) {
-  // z = p(t - age) ~ p - v age.
-  const Eigen::Vector3d predicted =
-      state_.position_m - state_.velocity_mps * age_s;
+  // z = p(t - age) ~ p - v age + a age^2 / 2.
+  const Eigen::Vector3d predicted = state_.position_m -
+                                    state_.velocity_mps * age_s +
+                                    0.5 * accel_world_ * age_s * age_s;
   Eigen::Matrix<double, 3, 15> h = Eigen::Matrix<double, 3, 15>::Zero();
   h.block<3, 3>(0, kPosition).setIdentity();
   h.block<3, 3>(0, kVelocity) = -age_s * Eigen::Matrix3d::Identity();
@@ -198,7 +199,8 @@ UpdateResult ErrorStateEkf::UpdatePose(int sensor,
   const Eigen::Matrix3d back = ExpSo3(-rate_body_ * age_s);
   const Eigen::Matrix3d predicted_rotation = rotation * back;
   Eigen::Matrix<double, 6, 1> r;
-  r.head<3>() = position_m - (state_.position_m - state_.velocity_mps * age_s);
+  r.head<3>() = position_m - (state_.position_m - state_.velocity_mps * age_s +
+                              0.5 * accel_world_ * age_s * age_s);
   r.tail<3>() =
       LogSo3(predicted_rotation.transpose() * world_q_body.toRotationMatrix());
   Eigen::Matrix<double, 6, 15> h = Eigen::Matrix<double, 6, 15>::Zero();

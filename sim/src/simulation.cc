@@ -174,6 +174,7 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
   RunSummary& summary = result->summary;
   summary = RunSummary();
   double nees_v_sum = 0.0, nees_x_sum = 0.0, tracking_sum = 0.0;
+  double nees_block_sum[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
   long nees_count = 0, tracking_count = 0;
   StageClock clock(options.profile);
   const long steps = std::lround(scenario.duration_s / dt);
@@ -460,6 +461,11 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
         const Eigen::Vector3d ev = e.segment<3>(3);
         nees_v_sum += ev.dot(p.block<3, 3>(3, 3).ldlt().solve(ev));
         nees_x_sum += e.dot(p.ldlt().solve(e));
+        for (int b = 0; b < 5; ++b) {
+          const Eigen::Vector3d eb = e.segment<3>(3 * b);
+          nees_block_sum[b] +=
+              eb.dot(p.block<3, 3>(3 * b, 3 * b).ldlt().solve(eb));
+        }
         ++nees_count;
       }
     }
@@ -476,6 +482,10 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
   summary.faulty_windows = counts.faulty;
   summary.velocity_nees_mean = nees_count ? nees_v_sum / nees_count : 0.0;
   summary.state_nees_mean = nees_count ? nees_x_sum / nees_count : 0.0;
+  for (int b = 0; b < 5; ++b) {
+    summary.block_nees_mean[b] =
+        nees_count ? nees_block_sum[b] / nees_count : 0.0;
+  }
   summary.tracking_rms_m =
       tracking_count ? std::sqrt(tracking_sum / tracking_count) : 0.0;
   summary.updates_accepted = ekf.updates_accepted();

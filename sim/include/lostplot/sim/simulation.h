@@ -77,6 +77,10 @@ struct RunSummary {
   // gives about 3 and 15.
   double velocity_nees_mean = 0.0;
   double state_nees_mean = 0.0;
+  // The same per 3-dof block (position, velocity, attitude, accelerometer
+  // bias, gyroscope bias), each against its marginal covariance; about 3
+  // each when consistent.
+  double block_nees_mean[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
   // RMS horizontal distance between the true position and the reference in
   // the pattern phase, m.
   double tracking_rms_m = 0.0;
