@@ -349,9 +349,10 @@ TEST_F(ReportTest, SyntheticReportWithEvaluationShowsFaultsAndTable) {
   ExpectHealthyPage(status, 2);
 }
 
-TEST_F(ReportTest, RequestFromThePageIsCaught) {
+TEST_F(ReportTest, RequestAndScriptErrorFromThePageAreCaught) {
   // GIVEN a report page with one external image added (a request the page
-  // must never make; to loopback, so nothing could leave even if allowed).
+  // must never make; to loopback, so nothing could leave even if allowed)
+  // and a script that throws.
   const std::string page = dir_.File("report.html");
   CommandResult r = RunLostplot("report -q " + Quote(faulty_) + " --config " +
                                 Quote(config_) + " -o " + Quote(page));
@@ -359,7 +360,9 @@ TEST_F(ReportTest, RequestFromThePageIsCaught) {
   std::string html = ReadText(page);
   const std::size_t body = html.find("<main id=\"views\">");
   ASSERT_NE(body, std::string::npos);
-  html.insert(body, "<img src=\"http://127.0.0.1:9/x.png\">");
+  html.insert(body,
+              "<img src=\"http://127.0.0.1:9/x.png\">"
+              "<script>throw new Error('planted failure');</script>");
   const std::string tampered = dir_.File("tampered.html");
   testing::WriteText(tampered, html);
   // WHEN Chromium opens it THEN the check that guards the real page fails.
@@ -368,6 +371,9 @@ TEST_F(ReportTest, RequestFromThePageIsCaught) {
   EXPECT_EQ(status.at("data-state"), "error");
   EXPECT_NE(status.at("data-blocked").find("127.0.0.1"), std::string::npos)
       << status.at("data-blocked");
+  // AND so does the check for uncaught script errors.
+  EXPECT_NE(status.at("data-errors").find("planted failure"), std::string::npos)
+      << status.at("data-errors");
 }
 
 TEST_F(ReportTest, HourLongFlightStaysSmallFastAndKeepsPeaks) {
