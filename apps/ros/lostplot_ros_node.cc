@@ -100,8 +100,15 @@ class RosListener : public lostplot::service::ServiceListener {
     ROS_INFO("lostplot: %s committed %s: %lld windows, threshold %g (bound %.3g)",
              Name(e).c_str(), config_path.c_str(), static_cast<long long>(summary.windows),
              config.threshold_m2_s2, summary.relative_error_bound);
+    OnStatus(service_->GetStatus(lostplot::service::MonotonicSeconds()));
   }
-  void OnStatus(const lostplot::service::ServiceStatus&) override {}
+  void OnStatus(const lostplot::service::ServiceStatus& status) override {
+    for (const lostplot::service::EstimatorStatus& e : status.estimators) {
+      ROS_INFO("lostplot: %s: %s, %lld samples, %lld decisions, %lld flagged", e.name.c_str(),
+               lostplot::service::HealthName(e.health), static_cast<long long>(e.samples),
+               static_cast<long long>(e.decisions), static_cast<long long>(e.flagged));
+    }
+  }
 
  private:
   static std::uint8_t Level(Health health, bool flagged) {

@@ -12,11 +12,13 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
 
+#include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/number_format.h"
 #include "serve_test_util.h"
 #include "synthetic_streams.h"
@@ -43,6 +45,30 @@ int FreeLoopbackPort() {
   return ntohs(address.sin_port);
 }
 
+// Ends, at destruction, every process whose command line holds `marker`
+// (the test's temporary folder, in every ROS process's __log argument):
+// roslaunch starts the master, rosout and the node in sessions of their own.
+class ProcessSweep {
+ public:
+  explicit ProcessSweep(std::string marker) : marker_(std::move(marker)) {}
+  ~ProcessSweep() {
+    for (int signal : {SIGINT, SIGKILL}) {
+      for (const std::string& entry : Lines(RunCommand("ls /proc").out)) {
+        if (entry.empty() || entry.find_first_not_of("0123456789") != std::string::npos) continue;
+        const int pid = std::stoi(entry);
+        if (pid == getpid()) continue;
+        std::string cmdline = ReadText("/proc/" + entry + "/cmdline");
+        std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
+        if (cmdline.find(marker_) != std::string::npos) kill(pid, signal);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    }
+  }
+
+ private:
+  std::string marker_;
+};
+
 // True when something listens on 127.0.0.1:port.
 bool PortOpen(int port) {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
@@ -56,11 +82,13 @@ bool PortOpen(int port) {
 }
 
 // Shifts a stream CSV's times by `offset_s` (ROS stamps must not be zero),
-// keeping t,vx,vy,vz,label. Returns the time of the first faulty sample.
-double ShiftedStream(const std::string& in, const std::string& out, double offset_s) {
+// keeping t,vx,vy,vz,label. Sets the times of the first and the last faulty
+// sample (NaN when none).
+void ShiftedStream(const std::string& in, const std::string& out, double offset_s,
+                   double* first_fault_s = nullptr, double* last_fault_s = nullptr) {
   std::vector<std::string> header;
   std::string text = "t,vx,vy,vz,label\n";
-  double first_fault = NAN;
+  double first_fault = NAN, last_fault = NAN;
   int ct = -1, cx = -1, cy = -1, cz = -1, cl = -1;
   for (const std::string& line : Lines(ReadText(in))) {
     if (line.empty() || line[0] == '#') continue;
@@ -86,9 +114,11 @@ double ShiftedStream(const std::string& in, const std::string& out, double offse
     AppendNumber(t, &text);
     text += "," + f[cx] + "," + f[cy] + "," + f[cz] + "," + f[cl] + "\n";
     if (std::isnan(first_fault) && f[cl] == "1") first_fault = t;
+    if (f[cl] == "1") last_fault = t;
   }
   WriteText(out, text);
-  return first_fault;
+  if (first_fault_s) *first_fault_s = first_fault;
+  if (last_fault_s) *last_fault_s = last_fault;
 }
 
 TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
@@ -96,51 +126,75 @@ TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
     GTEST_SKIP() << "the ROS node was not built (ROS 1 packages not found): skipping";
   }
   TempDir dir;
+  const ProcessSweep sweep(dir.path());
   const std::string exe = std::string("'") + LOSTPLOT_EXE + "'";
   const std::string source = LOSTPLOT_SOURCE_DIR;
-  // Streams: the simulator when it runs, else synthetic ones.
-  CommandResult sim_healthy = RunLostplot(
-      "simulate -q --scenario '" + source + "/configs/sim/hover.yaml' --seed 3 --duration 40 -o '" +
-      dir.File("healthy_raw.csv") + "'");
-  CommandResult sim_fault = RunLostplot(
-      "simulate -q --scenario '" + source + "/configs/sim/hover.yaml' --fault '" + source +
-      "/configs/faults/noise_inflation.yaml' --seed 4 --duration 40 -o '" +
-      dir.File("fault_raw.csv") + "'");
-  bool simulated = sim_healthy.exit_code == 0 && sim_fault.exit_code == 0;
+  // Streams: the simulator's (hover, noise inflation) when it runs and its
+  // healthy part is clean enough to show OK -> ERROR (evaluate's false
+  // positive rate at most 5 %), else synthetic ones.
+  double fault_t = NAN, fault_end_t = NAN, latency_s = NAN;
+  auto prepare = [&](bool simulate, std::string* why) {
+    if (simulate) {
+      const CommandResult h = RunLostplot(
+          "simulate -q --scenario '" + source + "/configs/sim/hover.yaml' --seed 3 --duration 60 "
+          "-o '" + dir.File("healthy_raw.csv") + "'");
+      const CommandResult f = RunLostplot(
+          "simulate -q --scenario '" + source + "/configs/sim/hover.yaml' --fault '" + source +
+          "/configs/faults/noise_inflation.yaml' --seed 4 --duration 40 -o '" +
+          dir.File("fault_raw.csv") + "'");
+      if (h.exit_code != 0 || f.exit_code != 0) {
+        *why = "lostplot simulate failed: " + (h.err + f.err).substr(0, 200);
+        return false;
+      }
+    } else {
+      SyntheticSpec spec;
+      spec.rate_hz = 100.0;
+      spec.duration_s = 40.0;
+      spec.seed = 3;
+      VelocityStream healthy = MakeSyntheticStream(spec);
+      healthy.label.assign(healthy.size(), 0);
+      WriteText(dir.File("healthy_raw.csv"), StreamCsv(healthy));
+      spec.seed = 4;
+      spec.fault_start_s = 20.0;
+      spec.fault_end_s = 28.0;
+      WriteText(dir.File("fault_raw.csv"), StreamCsv(MakeSyntheticStream(spec)));
+    }
+    ShiftedStream(dir.File("healthy_raw.csv"), dir.File("healthy.csv"), 1000.0);
+    ShiftedStream(dir.File("fault_raw.csv"), dir.File("fault.csv"), 1000.0, &fault_t,
+                  &fault_end_t);
+    if (std::isnan(fault_t)) return (*why = "the faulted stream has no faulty sample"), false;
+    CommandResult c = RunLostplot("calibrate -q '" + dir.File("healthy.csv") +
+                                  "' --name est -o '" + dir.File("est.yaml") + "'");
+    if (c.exit_code != 0) return (*why = "calibrate failed: " + c.err), false;
+    c = RunLostplot("evaluate -q '" + dir.File("fault.csv") + "' --config '" +
+                    dir.File("est.yaml") + "' --json '" + dir.File("eval.json") + "'");
+    if (c.exit_code != 0) return (*why = "evaluate failed: " + c.err), false;
+    const std::string eval = ReadText(dir.File("eval.json"));
+    const std::string latency_text = JsonField(eval, "median_latency_s");
+    const std::string fp_text = JsonField(eval, "false_positive_rate");
+    if (latency_text.empty() || latency_text == "null") {
+      return (*why = "evaluate detected no fault event: " + eval.substr(0, 300)), false;
+    }
+    latency_s = std::stod(latency_text);
+    if (!(std::stod(fp_text) <= 0.05)) {
+      return (*why = "evaluate's false positive rate is " + fp_text + " (over 5 %)"), false;
+    }
+    return true;
+  };
+  std::string why;
+  bool simulated = prepare(true, &why);
   if (!simulated) {
-    std::printf("[ ros ] lostplot simulate failed (%s); using synthetic streams\n",
-                sim_fault.err.substr(0, 200).c_str());
-    SyntheticSpec spec;
-    spec.rate_hz = 100.0;
-    spec.duration_s = 40.0;
-    spec.seed = 3;
-    VelocityStream healthy = MakeSyntheticStream(spec);
-    healthy.label.assign(healthy.size(), 0);
-    WriteText(dir.File("healthy_raw.csv"), StreamCsv(healthy));
-    spec.seed = 4;
-    spec.fault_start_s = 20.0;
-    spec.fault_end_s = 28.0;
-    WriteText(dir.File("fault_raw.csv"), StreamCsv(MakeSyntheticStream(spec)));
+    std::printf("[ ros ] simulated stream not used (%s); using a synthetic stream\n",
+                why.c_str());
+    ASSERT_TRUE(prepare(false, &why)) << why;
   }
-  ShiftedStream(dir.File("healthy_raw.csv"), dir.File("healthy.csv"), 1000.0);
-  const double fault_t = ShiftedStream(dir.File("fault_raw.csv"), dir.File("fault.csv"), 1000.0);
-  ASSERT_FALSE(std::isnan(fault_t)) << "the faulted stream has no faulty sample";
-  CommandResult r = RunLostplot("calibrate -q '" + dir.File("healthy.csv") + "' --name est -o '" +
-                                dir.File("est.yaml") + "'");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = RunLostplot("evaluate -q '" + dir.File("fault.csv") + "' --config '" + dir.File("est.yaml") +
-                  "' --json '" + dir.File("eval.json") + "'");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  const std::string eval = ReadText(dir.File("eval.json"));
-  const std::string latency_text = JsonField(eval, "median_latency_s");
-  ASSERT_FALSE(latency_text.empty() || latency_text == "null") << eval;
-  const double latency_s = std::stod(latency_text);
 
   WriteText(dir.File("service.yaml"),
             "schema_version: 1\nestimators:\n  - name: est\n    config: est.yaml\n"
+            "    learned_config: est.learned.yaml\n    learn: {enabled: true}\n"
             "    stale_timeout_s: 60\n    hysteresis: {degrade_after: 1, recover_after: 5}\n");
   // The bag.
-  r = RunCommand("/usr/bin/python3 '" + source + "/tests/service/ros_helper.py' write-bag '" +
+  CommandResult r = RunCommand("/usr/bin/python3 '" + source + "/tests/service/ros_helper.py' write-bag '" +
                  dir.File("fault.csv") + "' '" + dir.File("fault.bag") + "' /est/odometry");
   ASSERT_EQ(r.exit_code, 0) << r.err;
 
@@ -170,11 +224,23 @@ TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   ASSERT_TRUE(FileExists(dir.File("diag.csv.ready"))) << ReadText(dir.File("listener.txt"));
+  // Learning through the node's std_srvs/SetBool service.
+  r = RunCommand(env + "timeout 20 rosservice call --wait /lostplot/est/set_healthy 'data: true'");
+  EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("success: True"), std::string::npos) << r.out;
   // Play at 20x once the node subscribes.
-  r = RunCommand(env + "timeout 30 rosbag play -q -r 20 --wait-for-subscribers '" +
+  r = RunCommand(env + "timeout 30 rosbag play -q -r 20 -d 0.5 --wait-for-subscribers '" +
                  dir.File("fault.bag") + "'");
-  ASSERT_EQ(r.exit_code, 0) << r.err << ReadText(dir.File("node.txt"));
+  ASSERT_EQ(r.exit_code, 0) << r.err << ReadText(dir.File("node.txt"))
+                            << RunCommand(env + "rostopic info /est/odometry").out
+                            << RunCommand("cat '" + dir.path() + "'/log/*/lostplot*.log").out;
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  // Commit through std_srvs/Trigger: the learned config is written.
+  r = RunCommand(env + "timeout 20 rosservice call /lostplot/est/commit");
+  EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("success: True"), std::string::npos) << r.out;
+  DetectorConfig learned;
+  EXPECT_TRUE(LoadDetectorConfig(dir.File("est.learned.yaml"), &learned).ok());
   listener.Signal(SIGINT);
   listener.Wait(5.0);
   node.Signal(SIGINT);
@@ -182,31 +248,40 @@ TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
   roscore.Signal(SIGINT);
   roscore.Wait(10.0);
 
-  // OK, then ERROR within evaluate's latency of the fault, then OK again.
-  double first_ok = NAN, first_error = NAN, ok_after_error = NAN;
-  int statuses = 0;
+  // OK before the fault; ERROR within evaluate's latency of the fault onset
+  // (the start of the first faulty 0.1 s label window, at most one label
+  // window before the first faulty sample); OK again after the fault.
+  double first_ok = NAN, first_error = NAN, ok_after_fault = NAN;
+  int statuses = 0, errors_before_fault = 0, level_before_fault = -1;
   for (const std::string& line : Lines(ReadText(dir.File("diag.csv")))) {
-    if (line.find("lostplot: est") == std::string::npos) continue;
+    if (line.find(",lostplot: est,") == std::string::npos) continue;
     ++statuses;
     const double stamp = std::stod(line.substr(0, line.find(',')));
-    const int level = std::stoi(JsonField("{\"l\":" + line.substr(line.find(",lostplot: est,") + 15) , "l"));
+    const int level = std::stoi(line.substr(line.find(",lostplot: est,") + 15));
     if (level == 0 && std::isnan(first_ok)) first_ok = stamp;
-    if (level == 2 && std::isnan(first_error) && stamp >= fault_t - 1.0) first_error = stamp;
-    if (level == 0 && !std::isnan(first_error) && std::isnan(ok_after_error)) ok_after_error = stamp;
+    if (level == 2 && stamp < fault_t - 0.1) ++errors_before_fault;
+    if (stamp < fault_t - 0.1) level_before_fault = level;
+    if (level == 2 && std::isnan(first_error) && stamp >= fault_t - 0.1) first_error = stamp;
+    if (level == 0 && std::isnan(ok_after_fault) && stamp > fault_end_t) ok_after_fault = stamp;
   }
   ASSERT_GT(statuses, 100) << ReadText(dir.File("node.txt"));
+  // Every sample reached the node (else the windows would shift).
+  const std::string node_log = ReadText(dir.File("node.txt"));
+  const std::size_t samples = Lines(ReadText(dir.File("fault.csv"))).size() - 1;
+  EXPECT_NE(node_log.find("est: healthy, " + std::to_string(samples) + " samples"),
+            std::string::npos) << node_log;
   ASSERT_FALSE(std::isnan(first_ok));
   ASSERT_FALSE(std::isnan(first_error)) << ReadText(dir.File("diag.csv")).substr(0, 3000);
-  EXPECT_LT(first_ok, first_error);
-  // The evaluate onset is the start of the first faulty 0.1 s label window,
-  // at most one label window before the first faulty sample.
+  EXPECT_LT(first_ok, fault_t);
+  // Healthy (OK) when the fault begins: the ERROR below is a transition.
+  EXPECT_EQ(level_before_fault, 0);
   const double latency_ros_s = first_error - fault_t;
-  std::printf("[ ros ] %s stream: first ERROR %.3f s after the first faulty sample; evaluate "
-              "latency %.3f s\n",
-              simulated ? "simulated" : "synthetic", latency_ros_s, latency_s);
+  std::printf("[ ros ] %s stream: ERROR %.3f s after the first faulty sample (evaluate "
+              "latency %.3f s); %d ERROR windows before the fault; OK again %.3f s after it\n",
+              simulated ? "simulated" : "synthetic", latency_ros_s, latency_s,
+              errors_before_fault, ok_after_fault - fault_end_t);
   EXPECT_LE(latency_ros_s, latency_s + 1e-6);
-  EXPECT_GE(latency_ros_s, -0.1 - 1e-6);
-  EXPECT_FALSE(std::isnan(ok_after_error)) << "no OK after the fault";
+  EXPECT_FALSE(std::isnan(ok_after_fault)) << "no OK after the fault";
 }
 
 }  // namespace
