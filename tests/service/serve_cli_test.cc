@@ -515,6 +515,45 @@ TEST(ServeCliTest, KilledAndRestartedServiceKeepsTheLastWrittenConfig) {
   EXPECT_EQ(JsonField(configs[0], "path"), dir.File("a.learned.yaml"));
 }
 
+TEST(ServeCliTest, MemoryIsFixedAfterStart) {
+  // GIVEN three learning estimators at 200 Hz, WHEN the service takes 1 s
+  // and then 5 min of their input, THEN its peak memory is the same.
+  TempDir dir;
+  const std::string config = CalibrateHealthy(dir, "c", 200.0, 11);
+  std::string yaml = "schema_version: 1\ninput: {on_full: block}\nestimators:\n";
+  for (const char* name : {"a", "b", "c"}) {
+    yaml += std::string("  - name: ") + name + "\n    config: " + config +
+            "\n    stale_timeout_s: 600\n    learn: {enabled: true}\n";
+  }
+  WriteText(dir.File("service.yaml"), yaml);
+  SyntheticSpec spec;
+  spec.rate_hz = 200.0;
+  spec.duration_s = 300.0;
+  spec.seed = 81;
+  const VelocityStream s = MakeSyntheticStream(spec);
+  std::string input = "!healthy,*,on\n", short_input;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    for (const char* name : {"a", "b", "c"}) input += ServiceLine(name, s, i);
+    if (i == 200) short_input = input;
+  }
+  WriteText(dir.File("short.txt"), short_input + "!status\n");
+  WriteText(dir.File("long.txt"), input + "!status\n");
+  long rss_kb[2] = {0, 0};
+  for (int run = 0; run < 2; ++run) {
+    Background serve(Exe() + " serve --config '" + dir.File("service.yaml") + "' < '" +
+                     dir.File(run == 0 ? "short.txt" : "long.txt") + "' > '" +
+                     dir.File("out.jsonl") + "'");
+    ASSERT_EQ(serve.Wait(60.0, &rss_kb[run]), 0);
+  }
+  const std::vector<std::string> status = LinesOf(ReadText(dir.File("out.jsonl")), "status");
+  ASSERT_FALSE(status.empty());
+  EXPECT_EQ(JsonField(status.back(), "lines"), std::to_string(3 * s.size() + 2));
+  std::printf("[ memory ] peak RSS after 1 s of input %ld kB, after 5 min %ld kB\n", rss_kb[0],
+              rss_kb[1]);
+  EXPECT_GT(rss_kb[0], 3 * 15000);  // the three estimators' statistics
+  EXPECT_LE(rss_kb[1], rss_kb[0] + 1024);
+}
+
 TEST(ServeCliTest, ReadmeServiceExampleRuns) {
   const std::string readme = ReadText(std::string(LOSTPLOT_SOURCE_DIR) + "/README.md");
   const auto section = readme.find("## Service");

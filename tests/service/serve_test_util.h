@@ -6,6 +6,7 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -77,11 +78,14 @@ class Background {
   pid_t pid() const { return pid_; }
   void Signal(int signal) { kill(pid_, signal); }
   // Waits up to timeout_s for the exit; returns the exit status or -1.
-  int Wait(double timeout_s) {
+  // `max_rss_kb`, when given, receives the process's peak resident memory.
+  int Wait(double timeout_s, long* max_rss_kb = nullptr) {
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     while (std::chrono::steady_clock::now() < end) {
       int status = 0;
-      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+      rusage usage{};
+      if (wait4(pid_, &status, WNOHANG, &usage) == pid_) {
+        if (max_rss_kb) *max_rss_kb = usage.ru_maxrss;
         exited_ = true;
         return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
       }
