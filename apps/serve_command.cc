@@ -70,7 +70,9 @@ void AddServeCommand(CLI::App* app, Runner* runner) {
       "one JSON line per decision and per health change on stdout. Control "
       "lines: !status, !healthy,NAME|*,on|off, !commit,NAME|*, "
       "!reload,NAME,PATH, !reset_stats,NAME|*. Ends at the end of stdin or on "
-      "SIGINT/SIGTERM.");
+      "SIGINT/SIGTERM. Exit codes: 4 when the service config or a detector "
+      "config does not load (or, with --learn, a commit fails), 3 when the UDP "
+      "port cannot be bound.");
   command->add_option("--config", args->config_path, "Service config YAML (SERVICE.yaml)")
       ->required();
   command->add_flag("--learn", args->learn,
