@@ -78,9 +78,12 @@ class BinResidual : public ceres::CostFunction {
 }  // namespace
 #endif
 
-Status FitMonotoneCurve(const std::vector<CurvePoint>& points,
+namespace {
+
+// Fits a non-decreasing curve to `points` and reports the robust cost.
+Status FitNonDecreasing(const std::vector<CurvePoint>& points,
                         const CurveFitOptions& options, MonotoneCurve* curve,
-                        double* weighted_rms) {
+                        double* robust_cost) {
   Status status = options.Validate();
   if (!status.ok()) return status;
   if (points.empty()) {
@@ -95,7 +98,7 @@ Status FitMonotoneCurve(const std::vector<CurvePoint>& points,
   }
 #ifndef LOSTPLOT_HAVE_CERES
   (void)curve;
-  (void)weighted_rms;
+  (void)robust_cost;
   return Status::Unavailable(
       "--speed-model needs Ceres, which this build does not have");
 #else
@@ -156,16 +159,40 @@ Status FitMonotoneCurve(const std::vector<CurvePoint>& points,
   for (std::size_t j = 0; j < k; ++j) {
     fit.increments[j] = std::max(0.0, parameters[j + 1]);
   }
+  *robust_cost = summary.final_cost;
+  *curve = std::move(fit);
+  return Status::Ok();
+#endif
+}
+
+}  // namespace
+
+Status FitMonotoneCurve(const std::vector<CurvePoint>& points,
+                        const CurveFitOptions& options, MonotoneCurve* curve,
+                        double* weighted_rms) {
+  // Non-decreasing first; non-increasing as the fit of the negated values.
+  MonotoneCurve up, down;
+  double cost_up = 0.0, cost_down = INFINITY;
+  Status status = FitNonDecreasing(points, options, &up, &cost_up);
+  if (!status.ok()) return status;
+  if (options.either_direction) {
+    std::vector<CurvePoint> negated = points;
+    for (CurvePoint& p : negated) p.value = -p.value;
+    status = FitNonDecreasing(negated, options, &down, &cost_down);
+    if (!status.ok()) return status;
+    down.offset = -down.offset;
+    down.direction = -1;
+  }
+  MonotoneCurve& best = cost_down < cost_up ? down : up;
   double sum = 0.0, weights = 0.0;
   for (const CurvePoint& p : points) {
-    const double r = fit.Evaluate(p.speed_mps) - p.value;
+    const double r = best.Evaluate(p.speed_mps) - p.value;
     sum += p.weight * r * r;
     weights += p.weight;
   }
   *weighted_rms = std::sqrt(sum / weights);
-  *curve = std::move(fit);
+  *curve = std::move(best);
   return Status::Ok();
-#endif
 }
 
 }  // namespace lostplot::calib

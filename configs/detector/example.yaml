@@ -64,20 +64,22 @@ bins:                    # (required) the per-bin table described above
   - {speed_min_mps: 0.3, speed_max_mps: 0.4, healthy_windows: 3, cutoff_hz: 16, threshold_m2_s2: null, extrapolated: true, source: nearest_below}
 
 # speed_model (optional; written by calibrate --speed-model): monotone curves
-#   y(s) = offset + sum_j increments[j] / (1 + exp(-(s - knots_mps[j]) / width_mps))
+#   y(s) = offset + direction sum_j increments[j] / (1 + exp(-(s - knots_mps[j]) / width_mps))
 # with increments >= 0, fitted with Ceres to the populated bins (Huber loss,
-# weights = window counts).
+# weights = window counts) in the direction that fits them better.
 speed_model:             # optional, see above
   fitted_bins: 3            # populated bins the fit used, >= 0
   cutoff_rms_hz: 0.4        # weighted RMS residual of the cut-off fit, Hz, >= 0
   log10_threshold_rms: 0.1  # weighted RMS residual of log10 threshold, >= 0
   cutoff_hz:                # f_co(s), Hz
     offset: 11.5            # value far below the first knot
+    direction: 1            # 1 non-decreasing, -1 non-increasing; default 1
     width_mps: 0.1          # sigmoid width, m/s, > 0
     knots_mps: [0.05, 0.15, 0.25]  # sigmoid centres, m/s
     increments: [0.5, 2, 2]        # step heights, >= 0 (monotone)
   log10_threshold:          # log10 of the threshold(s), log10 (m/s)^2
     offset: -3.1            # value far below the first knot
+    direction: 1            # 1 non-decreasing, -1 non-increasing; default 1
     width_mps: 0.1          # sigmoid width, m/s, > 0
     knots_mps: [0.05, 0.15, 0.25]  # sigmoid centres, m/s
     increments: [0, 0.05, 0.1]     # step heights, >= 0 (monotone)

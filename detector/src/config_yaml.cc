@@ -193,9 +193,15 @@ constexpr double kBig = 1e12;
 Status ParseCurve(const Reader& r, const YAML::Node& node,
                   const std::string& key, MonotoneCurve* curve) {
   LOSTPLOT_RETURN_IF_ERROR(
-      r.Map(node, key, {"offset", "width_mps", "knots_mps", "increments"}));
+      r.Map(node, key, {"offset", "direction", "width_mps", "knots_mps",
+                        "increments"}));
   LOSTPLOT_RETURN_IF_ERROR(
       r.Number(node, key, "offset", true, -kBig, kBig, &curve->offset));
+  LOSTPLOT_RETURN_IF_ERROR(
+      r.Integer(node, key, "direction", false, -1, 1, &curve->direction));
+  if (curve->direction == 0) {
+    return r.Error(node["direction"], key + ".direction", "must be 1 or -1, got 0");
+  }
   LOSTPLOT_RETURN_IF_ERROR(
       r.Number(node, key, "width_mps", true, 1e-9, 1e3, &curve->width_mps));
   LOSTPLOT_RETURN_IF_ERROR(r.NumberList(node, key, "knots_mps", &curve->knots_mps));
@@ -534,6 +540,8 @@ void WriteCurve(std::string* out, const char* key, const MonotoneCurve& curve,
                 const char* comment) {
   *out += std::string("  ") + key + ":  # " + comment + '\n';
   Line(out, 4, "offset", Num(curve.offset), "y at -infinity speed");
+  Line(out, 4, "direction", Int(curve.direction),
+       "1 non-decreasing, -1 non-increasing");
   Line(out, 4, "width_mps", Num(curve.width_mps), "sigmoid width, m/s, > 0");
   Line(out, 4, "knots_mps", NumberList(curve.knots_mps), "sigmoid centres, m/s");
   Line(out, 4, "increments", NumberList(curve.increments),

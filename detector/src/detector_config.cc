@@ -40,7 +40,7 @@ double MonotoneCurve::Evaluate(double speed_mps) const {
   const std::size_t n = std::min(knots_mps.size(), increments.size());
   for (std::size_t j = 0; j < n; ++j) {
     const double z = (speed_mps - knots_mps[j]) / width_mps;
-    y += increments[j] / (1.0 + std::exp(-z));
+    y += direction * increments[j] / (1.0 + std::exp(-z));
   }
   return y;
 }
@@ -168,6 +168,10 @@ Status DetectorConfig::Validate() const {
                           "must be finite and >= 0 (a monotone curve), got " +
                               FormatNumber(inc));
         }
+      }
+      if (curve->direction != 1 && curve->direction != -1) {
+        return KeyError(key + ".direction", "must be 1 or -1, got " +
+                                                std::to_string(curve->direction));
       }
       if (!std::isfinite(curve->offset)) {
         return KeyError(key + ".offset", "must be finite");

@@ -23,6 +23,7 @@ TEST(SpeedModelTest, FitsMonotoneDataAndStaysMonotone) {
   double rms = 0.0;
   CurveFitOptions options;
   ASSERT_TRUE(FitMonotoneCurve(points, options, &curve, &rms).ok());
+  EXPECT_EQ(curve.direction, 1);
   EXPECT_LT(rms, 0.5);
   double previous = -INFINITY;
   for (double s = -1.0; s < 5.0; s += 0.01) {
@@ -33,6 +34,32 @@ TEST(SpeedModelTest, FitsMonotoneDataAndStaysMonotone) {
   for (double inc : curve.increments) EXPECT_GE(inc, 0.0);
   // Beyond the data it flattens: no runaway extrapolation.
   EXPECT_LT(curve.Evaluate(10.0), 30.0 + 2.0);
+}
+
+TEST(SpeedModelTest, FallingDataGetsANonIncreasingCurve) {
+  if (!SpeedModelAvailable()) GTEST_SKIP() << "built without Ceres";
+  // The relative cut-off of real flights: high at hover, falling with speed.
+  std::vector<CurvePoint> points;
+  for (int b = 0; b < 15; ++b) {
+    const double s = 0.05 + 0.1 * b;
+    points.push_back({s, 8.0 + 30.0 * std::exp(-2.0 * s), 100.0});
+  }
+  MonotoneCurve curve;
+  double rms = 0.0;
+  ASSERT_TRUE(FitMonotoneCurve(points, CurveFitOptions{}, &curve, &rms).ok());
+  EXPECT_EQ(curve.direction, -1);
+  EXPECT_LT(rms, 2.0);
+  for (double s = 0.0; s < 3.0; s += 0.01) {
+    EXPECT_LE(curve.Evaluate(s + 0.01), curve.Evaluate(s) + 1e-12) << s;
+  }
+  // Rising only: the best non-decreasing curve is flat and fits far worse.
+  CurveFitOptions up_only;
+  up_only.either_direction = false;
+  MonotoneCurve up;
+  double up_rms = 0.0;
+  ASSERT_TRUE(FitMonotoneCurve(points, up_only, &up, &up_rms).ok());
+  EXPECT_EQ(up.direction, 1);
+  EXPECT_GT(up_rms, 3.0 * rms);
 }
 
 TEST(SpeedModelTest, HuberLossResistsAnOutlyingBin) {

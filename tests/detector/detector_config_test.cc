@@ -40,8 +40,8 @@ DetectorConfig MakeConfig() {
   }
   c.speed_model.present = true;
   c.speed_model.fitted_bins = 2;
-  c.speed_model.cutoff_hz = {10.0, 0.1, {0.05, 0.15}, {0.5, 1.0 / 7.0}};
-  c.speed_model.log10_threshold = {-3.1, 0.1, {0.05, 0.15}, {0.0, 0.2}};
+  c.speed_model.cutoff_hz = {10.0, 1, 0.1, {0.05, 0.15}, {0.5, 1.0 / 7.0}};
+  c.speed_model.log10_threshold = {-3.1, -1, 0.1, {0.05, 0.15}, {0.0, 0.2}};
   c.provenance.tool_version = "0.1.0";
   c.provenance.created_utc = "2026-01-31T12:00:00Z";
   c.provenance.inputs.push_back({"a b/c.csv", std::string(64, 'a'), 1000, 91, 90, 1});
@@ -95,6 +95,9 @@ TEST(DetectorConfigTest, RoundTripKeepsEveryValueExactly) {
   EXPECT_EQ(out.speed_model.cutoff_hz.increments[1], 1.0 / 7.0);
   EXPECT_EQ(out.speed_model.cutoff_hz.Evaluate(0.3),
             in.speed_model.cutoff_hz.Evaluate(0.3));
+  EXPECT_EQ(out.speed_model.log10_threshold.direction, -1);
+  EXPECT_EQ(out.speed_model.log10_threshold.Evaluate(0.3),
+            in.speed_model.log10_threshold.Evaluate(0.3));
   ASSERT_EQ(out.provenance.inputs.size(), 1u);
   EXPECT_EQ(out.provenance.inputs[0].path, "a b/c.csv");
   EXPECT_EQ(out.provenance.inputs[0].sha256, std::string(64, 'a'));
@@ -184,6 +187,9 @@ TEST(DetectorConfigTest, OutOfRangeValuesAreErrorsNamingTheKey) {
       << s.message();
   s = Parse(Replace(text, "speed_min_mps: 0.1,", "speed_min_mps: 0.15,"));
   EXPECT_NE(s.message().find("contiguous"), std::string::npos) << s.message();
+  s = Parse(Replace(text, "direction: 1 ", "direction: 0 "));
+  EXPECT_NE(s.message().find("speed_model.cutoff_hz.direction"), std::string::npos)
+      << s.message();
   s = Parse(Replace(text, "increments: [0.5, ", "increments: [-0.5, "));
   EXPECT_NE(s.message().find("speed_model.cutoff_hz.increments[0]"),
             std::string::npos) << s.message();

@@ -86,12 +86,13 @@ struct SpeedBin {
   BinSource cutoff_source = BinSource::kMeasured;
 };
 
-// A smooth monotone non-decreasing curve of speed:
-//   y(s) = offset + sum_j increments[j] * sigmoid((s - knots_mps[j]) / width_mps)
-// with increments >= 0. Used for the cut-off (Hz) and for log10 of the
-// threshold.
+// A smooth monotone curve of speed:
+//   y(s) = offset + direction sum_j increments[j] sigmoid((s - knots_mps[j]) / width_mps)
+// with increments >= 0: non-decreasing for direction +1, non-increasing for
+// direction -1. Used for the cut-off (Hz) and for log10 of the threshold.
 struct MonotoneCurve {
   double offset = 0.0;
+  int direction = 1;  // +1 or -1.
   double width_mps = 0.0;
   std::vector<double> knots_mps;
   std::vector<double> increments;
