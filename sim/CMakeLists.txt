@@ -35,3 +35,5 @@ target_link_libraries(lostplot_sim
 # run time).
 target_compile_definitions(lostplot_sim PRIVATE
   LOSTPLOT_SIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+include(${CMAKE_CURRENT_SOURCE_DIR}/multi_estimator.cmake)
+target_sources(lostplot_sim PRIVATE src/campaign_shard.cc)

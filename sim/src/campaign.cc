@@ -158,8 +158,33 @@ Status LoadCampaign(const std::string& path, CampaignConfig* campaign) {
   return Status::Ok();
 }
 
-Status RunCampaign(const CampaignConfig& campaign,
-                   const CampaignOptions& options, CampaignResult* result) {
+Status SimulateCampaignRun(const CampaignConfig& campaign, std::size_t index,
+                           CampaignRunOutput* output) {
+  *output = CampaignRunOutput();
+  if (index >= campaign.runs.size()) {
+    return Status::Invalid("run index " + std::to_string(index) +
+                           " out of range");
+  }
+  const CampaignRun& run = campaign.runs[index];
+  SimulationOptions sim_options;
+  sim_options.seed = run.seed;
+  SimulationResult sim;
+  Status status = RunSimulation(run.scenario, run.faults, sim_options, &sim);
+  output->summary = sim.summary;
+  if (!status.ok()) return status;
+  sim.stream.comments.insert(sim.stream.comments.begin(),
+                             "campaign " + campaign.name + ", run " +
+                                 std::to_string(run.run) + ", fault file " +
+                                 run.fault_name);
+  output->csv = FormatStreamCsv(sim.stream);
+  output->digest = HexDigest(Fnv1a64(output->csv));
+  return Status::Ok();
+}
+
+Status RunCampaignSelection(const CampaignConfig& campaign,
+                            const CampaignOptions& options,
+                            const std::vector<std::size_t>& selection,
+                            CampaignResult* result) {
   if (options.jobs < 1 || options.jobs > 256) {
     return Status::Invalid("--jobs " + std::to_string(options.jobs) +
                            " out of range [1, 256]");
@@ -174,97 +199,140 @@ Status RunCampaign(const CampaignConfig& campaign,
   *result = CampaignResult();
   result->summaries.resize(n);
   result->digests.resize(n);
-  std::vector<Status> statuses(n);
+  for (std::size_t i : selection) {
+    if (i >= n) {
+      return Status::Invalid("run index " + std::to_string(i) +
+                             " out of range");
+    }
+  }
+  std::vector<Status> statuses(selection.size());
   // Workers take runs in order; each run depends only on its own inputs, so
   // the output does not depend on the number of jobs or their timing.
   std::atomic<std::size_t> next{0};
   auto worker = [&] {
     while (true) {
-      const std::size_t i = next.fetch_add(1);
-      if (i >= n) return;
-      const CampaignRun& run = campaign.runs[i];
-      SimulationOptions sim_options;
-      sim_options.seed = run.seed;
-      SimulationResult sim;
-      Status status =
-          RunSimulation(run.scenario, run.faults, sim_options, &sim);
+      const std::size_t s = next.fetch_add(1);
+      if (s >= selection.size()) return;
+      const std::size_t i = selection[s];
+      CampaignRunOutput output;
+      Status status = SimulateCampaignRun(campaign, i, &output);
       if (status.ok()) {
-        sim.stream.comments.insert(sim.stream.comments.begin(),
-                                   "campaign " + campaign.name + ", run " +
-                                       std::to_string(run.run) +
-                                       ", fault file " + run.fault_name);
-        const std::string text = FormatStreamCsv(sim.stream);
-        result->digests[i] = HexDigest(Fnv1a64(text));
-        status = WriteFileAtomically(options.output_dir + "/" + run.file, text);
+        result->digests[i] = output.digest;
+        status = WriteFileAtomically(
+            options.output_dir + "/" + campaign.runs[i].file, output.csv);
       }
-      result->summaries[i] = sim.summary;
-      statuses[i] = status;
+      result->summaries[i] = output.summary;
+      statuses[s] = status;
     }
   };
-  const int jobs = static_cast<int>(
-      std::min<std::size_t>(options.jobs, std::max<std::size_t>(n, 1)));
+  const int jobs = static_cast<int>(std::min<std::size_t>(
+      options.jobs, std::max<std::size_t>(selection.size(), 1)));
   std::vector<std::thread> threads;
   for (int j = 1; j < jobs; ++j) threads.emplace_back(worker);
   worker();
   for (std::thread& thread : threads) thread.join();
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!statuses[i].ok()) return statuses[i];
+  for (const Status& status : statuses) {
+    if (!status.ok()) return status;
   }
+  return Status::Ok();
+}
 
-  // index.csv and summary.json.
-  std::string index =
-      "run,scenario,fault,seed,file,healthy,rate_hz,duration_s,outcome,end_"
-      "time_s,"
-      "rmse_mps,faulty_fraction,velocity_nees,digest\n";
-  int healthy_runs = 0;
-  double healthy_windows = 0, healthy_faulty = 0, faulty_windows = 0,
-         faulty_faulty = 0;
-  for (std::size_t i = 0; i < n; ++i) {
+const char* CampaignIndexHeader() {
+  return "run,scenario,fault,seed,file,healthy,rate_hz,duration_s,outcome,end_"
+         "time_s,"
+         "rmse_mps,faulty_fraction,velocity_nees,digest";
+}
+
+void AppendCampaignIndexRow(const CampaignRun& run, const RunSummary& s,
+                            const std::string& digest, std::string* index) {
+  const bool healthy = run.faults.empty();
+  *index += std::to_string(run.run) + "," + run.scenario.name + "," +
+            run.fault_name + "," + std::to_string(run.seed) + "," + run.file +
+            "," + (healthy ? "1" : "0") + ",";
+  AppendNumber(run.rate_hz, index);
+  *index += ',';
+  AppendNumber(run.duration_s, index);
+  *index += std::string(",") + RunOutcomeName(s.outcome) + ",";
+  AppendNumber(s.end_time_s, index);
+  *index += ',';
+  AppendNumber(s.velocity_rmse_mps, index);
+  *index += ',';
+  AppendNumber(s.faulty_fraction(), index);
+  *index += ',';
+  AppendNumber(s.velocity_nees_mean, index);
+  *index += "," + digest;
+}
+
+void CampaignTotals::Add(bool healthy, const RunSummary& s) {
+  ++runs;
+  healthy_runs += healthy;
+  (healthy ? healthy_label_windows : faulty_label_windows) +=
+      static_cast<double>(s.label_windows);
+  (healthy ? healthy_faulty_windows : faulty_faulty_windows) +=
+      static_cast<double>(s.faulty_windows);
+  flight_s += s.end_time_s;
+  crashed += s.outcome == RunOutcome::kCrashed;
+  flyaway += s.outcome == RunOutcome::kFlyaway;
+}
+
+Status WriteCampaignFiles(const std::string& campaign_name,
+                          const std::string& index,
+                          const CampaignTotals& totals,
+                          const std::string& output_dir,
+                          std::string* campaign_digest) {
+  Status status = WriteFileAtomically(output_dir + "/index.csv", index);
+  if (!status.ok()) return status;
+  status = CampaignDigest(output_dir, campaign_digest);
+  if (!status.ok()) return status;
+  const CampaignTotals& t = totals;
+  std::string json = "{\n  \"campaign\": \"" + campaign_name + "\",\n";
+  json += "  \"runs\": " + std::to_string(t.runs) + ",\n";
+  json += "  \"healthy_runs\": " + std::to_string(t.healthy_runs) + ",\n";
+  json += "  \"faulty_runs\": " + std::to_string(t.runs - t.healthy_runs) +
+          ",\n";
+  json += "  \"flight_s\": " + FormatNumber(t.flight_s) + ",\n";
+  json += "  \"crashed\": " + std::to_string(t.crashed) + ",\n";
+  json += "  \"flyaway\": " + std::to_string(t.flyaway) + ",\n";
+  json += "  \"faulty_window_fraction_healthy_runs\": " +
+          FormatNumber(t.healthy_label_windows
+                           ? t.healthy_faulty_windows / t.healthy_label_windows
+                           : 0.0) +
+          ",\n";
+  json += "  \"faulty_window_fraction_faulty_runs\": " +
+          FormatNumber(t.faulty_label_windows
+                           ? t.faulty_faulty_windows / t.faulty_label_windows
+                           : 0.0) +
+          ",\n";
+  json += "  \"digest\": \"" + *campaign_digest + "\"\n}\n";
+  return WriteFileAtomically(output_dir + "/summary.json", json);
+}
+
+Status WriteCampaignIndex(const CampaignConfig& campaign,
+                          const std::string& output_dir,
+                          CampaignResult* result) {
+  std::string index = std::string(CampaignIndexHeader()) + "\n";
+  CampaignTotals totals;
+  for (std::size_t i = 0; i < campaign.runs.size(); ++i) {
     const CampaignRun& run = campaign.runs[i];
     const RunSummary& s = result->summaries[i];
-    const bool healthy = run.faults.empty();
-    healthy_runs += healthy;
-    (healthy ? healthy_windows : faulty_windows) += s.label_windows;
-    (healthy ? healthy_faulty : faulty_faulty) += s.faulty_windows;
-    result->flight_s += s.end_time_s;
-    result->crashed += s.outcome == RunOutcome::kCrashed;
-    result->flyaway += s.outcome == RunOutcome::kFlyaway;
-    index += std::to_string(run.run) + "," + run.scenario.name + "," +
-             run.fault_name + "," + std::to_string(run.seed) + "," + run.file +
-             "," + (healthy ? "1" : "0") + ",";
-    AppendNumber(run.rate_hz, &index);
-    index += ',';
-    AppendNumber(run.duration_s, &index);
-    index += std::string(",") + RunOutcomeName(s.outcome) + ",";
-    AppendNumber(s.end_time_s, &index);
-    index += ',';
-    AppendNumber(s.velocity_rmse_mps, &index);
-    index += ',';
-    AppendNumber(s.faulty_fraction(), &index);
-    index += ',';
-    AppendNumber(s.velocity_nees_mean, &index);
-    index += "," + result->digests[i] + "\n";
+    totals.Add(run.faults.empty(), s);
+    AppendCampaignIndexRow(run, s, result->digests[i], &index);
+    index += '\n';
   }
-  Status status = WriteFileAtomically(options.output_dir + "/index.csv", index);
+  result->flight_s = totals.flight_s;
+  result->crashed = totals.crashed;
+  result->flyaway = totals.flyaway;
+  return WriteCampaignFiles(campaign.name, index, totals, output_dir,
+                            &result->campaign_digest);
+}
+
+Status RunCampaign(const CampaignConfig& campaign,
+                   const CampaignOptions& options, CampaignResult* result) {
+  std::vector<std::size_t> all(campaign.runs.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  Status status = RunCampaignSelection(campaign, options, all, result);
   if (!status.ok()) return status;
-  status = CampaignDigest(options.output_dir, &result->campaign_digest);
-  if (!status.ok()) return status;
-  std::string json = "{\n  \"campaign\": \"" + campaign.name + "\",\n";
-  json += "  \"runs\": " + std::to_string(n) + ",\n";
-  json += "  \"healthy_runs\": " + std::to_string(healthy_runs) + ",\n";
-  json += "  \"faulty_runs\": " + std::to_string(n - healthy_runs) + ",\n";
-  json += "  \"flight_s\": " + FormatNumber(result->flight_s) + ",\n";
-  json += "  \"crashed\": " + std::to_string(result->crashed) + ",\n";
-  json += "  \"flyaway\": " + std::to_string(result->flyaway) + ",\n";
-  json +=
-      "  \"faulty_window_fraction_healthy_runs\": " +
-      FormatNumber(healthy_windows ? healthy_faulty / healthy_windows : 0.0) +
-      ",\n";
-  json += "  \"faulty_window_fraction_faulty_runs\": " +
-          FormatNumber(faulty_windows ? faulty_faulty / faulty_windows : 0.0) +
-          ",\n";
-  json += "  \"digest\": \"" + result->campaign_digest + "\"\n}\n";
-  return WriteFileAtomically(options.output_dir + "/summary.json", json);
+  return WriteCampaignIndex(campaign, options.output_dir, result);
 }
 
 }  // namespace lostplot::sim

@@ -41,6 +41,7 @@ ImuModel::ImuModel(const ImuConfig& config, double physics_dt_s,
 bool ImuModel::Step(double t_s, const Eigen::Vector3d& specific_force_body,
                     const Eigen::Vector3d& rate_body,
                     const double blade_phase_rad[4],
+                    const double rotor_speed_ratio[4],
                     const ImuFaultEffect& effect, ImuSample* out) {
   const bool due = step_ % decimation_ == 0;
   ++step_;
@@ -60,8 +61,9 @@ bool ImuModel::Step(double t_s, const Eigen::Vector3d& specific_force_body,
       // Mostly vertical (z) for the accelerometer, in-plane for the gyro.
       const Eigen::Vector3d dir_a(0.35 * c, 0.35 * s, 1.0);
       const Eigen::Vector3d dir_g(s, c, 0.3 * s);
-      vibration_a += 0.25 * vib_a * s * dir_a;
-      vibration_g += 0.25 * vib_g * c * dir_g;
+      const double strength = rotor_speed_ratio[k] * rotor_speed_ratio[k];
+      vibration_a += 0.25 * vib_a * strength * s * dir_a;
+      vibration_g += 0.25 * vib_g * strength * c * dir_g;
     }
   }
   // Bias random walk and white noise at the output rate (Kalibr: discrete

@@ -120,6 +120,7 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
   const int body = mj_name2id(m, mjOBJ_BODY, "body");
   const double gravity = -m->opt.gravity[2];
   const Eigen::Vector3d gravity_world(0.0, 0.0, -gravity);
+  const double hover_speed = airframe.HoverRotorSpeed(gravity);
 
   // The parts of the loop, each with its own random stream.
   const std::uint64_t seed = options.seed;
@@ -264,8 +265,12 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
                     kTwoPi);
     }
     ImuSample imu_sample;
-    const bool imu_due = imu.Step(t_new, specific_force, rate_body, blade_phase,
-                                  injector.ImuEffect(t_new), &imu_sample);
+    double speed_ratio[4];
+    for (int k = 0; k < 4; ++k)
+      speed_ratio[k] = rotors.speeds_rps()[k] / hover_speed;
+    const bool imu_due =
+        imu.Step(t_new, specific_force, rate_body, blade_phase, speed_ratio,
+                 injector.ImuEffect(t_new), &imu_sample);
 
     // Exteroceptive sensors: a measurement from the truth history.
     for (std::size_t s = 0; s < sensor_count; ++s) {

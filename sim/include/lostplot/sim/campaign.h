@@ -70,4 +70,63 @@ struct CampaignResult {
 Status RunCampaign(const CampaignConfig& campaign,
                    const CampaignOptions& options, CampaignResult* result);
 
+// The building blocks of RunCampaign, for runners that place runs
+// themselves (campaign shards, MPI ranks). RunCampaign is
+// RunCampaignSelection over every run, then WriteCampaignIndex.
+
+// One simulated run: its stream CSV exactly as RunCampaign writes it, the
+// stream digest, and the run summary.
+struct CampaignRunOutput {
+  RunSummary summary;
+  std::string csv;
+  std::string digest;
+};
+
+// Simulates run `index` (0-based, < campaign.runs.size()) into `output`.
+// Thread-safe for distinct outputs.
+Status SimulateCampaignRun(const CampaignConfig& campaign, std::size_t index,
+                           CampaignRunOutput* output);
+
+// Runs the runs `selection` (0-based indexes) on options.jobs threads and
+// writes their streams under options.output_dir; fills result->summaries and
+// result->digests (sized to every run; entries not selected stay empty).
+// Writes no index.
+Status RunCampaignSelection(const CampaignConfig& campaign,
+                            const CampaignOptions& options,
+                            const std::vector<std::size_t>& selection,
+                            CampaignResult* result);
+
+// The header of index.csv (without the newline).
+const char* CampaignIndexHeader();
+
+// Appends the index.csv row of `run` (without the newline).
+void AppendCampaignIndexRow(const CampaignRun& run, const RunSummary& summary,
+                            const std::string& digest, std::string* index);
+
+// The totals summary.json reports, added run by run in run order.
+struct CampaignTotals {
+  int runs = 0, healthy_runs = 0, crashed = 0, flyaway = 0;
+  double flight_s = 0.0;  // Sum of the runs' end times, s.
+  double healthy_label_windows = 0.0, healthy_faulty_windows = 0.0;
+  double faulty_label_windows = 0.0, faulty_faulty_windows = 0.0;
+  // Adds one run (healthy: a run without faults).
+  void Add(bool healthy, const RunSummary& summary);
+};
+
+// Writes `index` (the whole index.csv text) as DIR/index.csv, then
+// DIR/summary.json from `totals` and the campaign digest of DIR (which
+// needs every stream the index lists to be in DIR).
+Status WriteCampaignFiles(const std::string& campaign_name,
+                          const std::string& index,
+                          const CampaignTotals& totals,
+                          const std::string& output_dir,
+                          std::string* campaign_digest);
+
+// Writes index.csv and summary.json of `output_dir` for every run of
+// `campaign` from result->summaries and result->digests; sets the result's
+// totals and campaign digest.
+Status WriteCampaignIndex(const CampaignConfig& campaign,
+                          const std::string& output_dir,
+                          CampaignResult* result);
+
 }  // namespace lostplot::sim

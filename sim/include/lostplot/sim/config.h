@@ -36,9 +36,10 @@ struct ImuConfig {
   // Saturation: m/s^2 (16 g) and rad/s (2000 deg/s). Valid (0, 1e4].
   double accelerometer_saturation = 16.0 * 9.80665;
   double gyroscope_saturation = 2000.0 * 3.14159265358979323846 / 180.0;
-  // Motor vibration at the blade-pass frequency, amplitude per axis: m/s^2 and
-  // rad/s. It is sampled at the physics rate and decimated to rate_hz without
-  // an anti-alias filter, so it aliases. Valid [0, 100] and [0, 10].
+  // Motor vibration at the blade-pass frequency, amplitude per axis in hover:
+  // m/s^2 and rad/s; each rotor's share scales with its speed squared. It is
+  // sampled at the physics rate and decimated to rate_hz without an
+  // anti-alias filter, so it aliases. Valid [0, 100] and [0, 10].
   double vibration_accel_amplitude = 0.0;
   double vibration_gyro_amplitude = 0.0;
 };

@@ -71,11 +71,15 @@ class ImuModel {
   ImuModel(const ImuConfig& config, double physics_dt_s, std::uint64_t seed);
 
   // `specific_force_body` (m/s^2) and `rate_body` (rad/s) are the truth;
-  // `blade_phase_rad` the four rotors' blade-pass phases. Returns true and
-  // fills `out` when an output sample is due.
+  // `blade_phase_rad` the four rotors' blade-pass phases and
+  // `rotor_speed_ratio` their speeds over the hover speed: each rotor's
+  // vibration (an imbalance force) scales with the square of its speed, so
+  // it is zero with the motors off. Returns true and fills `out` when an
+  // output sample is due.
   bool Step(double t_s, const Eigen::Vector3d& specific_force_body,
             const Eigen::Vector3d& rate_body, const double blade_phase_rad[4],
-            const ImuFaultEffect& effect, ImuSample* out);
+            const double rotor_speed_ratio[4], const ImuFaultEffect& effect,
+            ImuSample* out);
 
   // The true biases now (turn-on plus random walk, without fault offsets).
   const Eigen::Vector3d& accel_bias_mps2() const { return accel_bias_; }
