@@ -314,7 +314,7 @@ TEST_F(ReportTest, SmokeCampaignReportOpensOfflineWithEveryViewDrawn) {
   const std::string shot = dir_.File("smoke.png");
   const CommandResult r = RunCommand(
       Chromium(dir_.File("profile2")) +
-      "--hide-scrollbars --window-size=1400,9000 --virtual-time-budget=5000 "
+      "--hide-scrollbars --window-size=1400,5000 --virtual-time-budget=5000 "
       "--screenshot=" +
       Quote(shot) + " " + Quote("file://" + page + "#all") + " 2>/dev/null");
   ASSERT_EQ(r.exit_code, 0);
