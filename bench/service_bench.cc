@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <random>
 #include <string>
@@ -35,7 +36,19 @@ namespace {
 constexpr double kRateHz = 200.0;
 constexpr int kSamples = 200 * 600;  // ten minutes
 
+// Removes the benchmark's temporary config folder at exit.
+struct TempFolder {
+  std::string path;
+  ~TempFolder() {
+    if (!path.empty()) {
+      std::remove((path + "/a.yaml").c_str());
+      rmdir(path.c_str());
+    }
+  }
+};
+
 struct Flight {
+  TempFolder folder;
   VelocityStream stream;
   std::vector<std::string> lines;  // "a,t,vx,vy,vz"
   DetectorConfig config;
@@ -65,6 +78,7 @@ const Flight& TenMinutes() {
     if (!calib::Calibrate(inputs, options, &f.config, &summary).ok()) std::abort();
     char folder[] = "/tmp/lostplot_bench_XXXXXX";
     if (mkdtemp(folder) == nullptr) std::abort();
+    f.folder.path = folder;
     f.config_path = std::string(folder) + "/a.yaml";
     if (!SaveDetectorConfig(f.config_path, f.config).ok()) std::abort();
     return f;
