@@ -6,7 +6,7 @@ add_executable(lostplot_bench ${LOSTPLOT_BENCH_SOURCES})
 target_link_libraries(lostplot_bench PRIVATE lostplot::detector
   benchmark::benchmark benchmark::benchmark_main PkgConfig::FFTW3
   lostplot_warnings)
-foreach(lib lostplot::calib lostplot::sim lostplot::readers lostplot::service)
+foreach(lib lostplot::calib lostplot::sim lostplot::sim_multi lostplot::readers lostplot::service)
   if(TARGET ${lib})
     target_link_libraries(lostplot_bench PRIVATE ${lib})
     string(REPLACE "lostplot::" "" part ${lib})

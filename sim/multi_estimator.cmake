@@ -8,7 +8,11 @@ if(NOT Ceres_FOUND)
 endif()
 add_library(lostplot_sim_multi
   ${CMAKE_CURRENT_LIST_DIR}/src/smoother.cc
+  ${CMAKE_CURRENT_LIST_DIR}/src/multi_estimator.cc
+  ${CMAKE_CURRENT_LIST_DIR}/src/multi_estimator_config.cc
+  ${CMAKE_CURRENT_LIST_DIR}/src/multi_campaign.cc
 )
+target_include_directories(lostplot_sim_multi PRIVATE ${CMAKE_CURRENT_LIST_DIR}/src)
 add_library(lostplot::sim_multi ALIAS lostplot_sim_multi)
 target_link_libraries(lostplot_sim_multi
   PUBLIC lostplot::sim lostplot::detector Eigen3::Eigen

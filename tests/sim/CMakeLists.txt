@@ -15,3 +15,8 @@ if(TARGET lostplot_calib)
   lostplot_add_test(sim_regression_test SOURCES regression_test.cc
     LIBS lostplot::detector LABELS sim regression)
 endif()
+# Issue 9: the smoother and multi-estimator flights (need Ceres).
+if(TARGET lostplot_sim_multi)
+  lostplot_add_test(sim_smoother_test SOURCES smoother_test.cc LIBS lostplot::sim_multi lostplot::sim LABELS sim)
+  lostplot_add_test(sim_multi_estimator_test SOURCES multi_estimator_test.cc LIBS lostplot::sim_multi lostplot::sim LABELS sim)
+endif()

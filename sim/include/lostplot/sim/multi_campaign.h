@@ -1,0 +1,61 @@
+// A campaign of multi-estimator flights (issue 9): configs/campaigns/
+// replication.yaml. The file has `schema_version: 1`, a `name`, a
+// `scenario` (a multi-estimator scenario file, multi_estimator.h, relative to
+// the campaign file) and `flights`, each with a `seed`, optional
+// `duration_s` and `speed_mps` (overriding the scenario's), and `faults` (a
+// list in the fault-file syntax of config.h, each naming the scenario sensor
+// it hits). Flights run in parallel on std::threads; the output is
+// deterministic whatever the number of jobs.
+//
+// Output in DIR: streams/F_E.csv per flight F (three digits) and estimator
+// E, and index.csv with columns flight,seed,estimator,file,duration_s,
+// outcome,rmse_mps,faulty_windows,label_windows,smoother_solves,
+// smoother_ms_per_update (no wall times apart from the last column, which is
+// 0 for EKF estimators).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "lostplot/detector/status.h"
+#include "lostplot/sim/multi_estimator.h"
+
+namespace lostplot::sim {
+
+struct MultiFlight {
+  int flight = 0;
+  std::uint64_t seed = 1;
+  MultiScenarioConfig config;
+  std::vector<FaultSpec> faults;
+};
+
+struct MultiCampaign {
+  std::string source;
+  std::string name;
+  std::vector<MultiFlight> flights;
+  // Estimator names, in scenario order.
+  std::vector<std::string> estimators;
+  // Total flight time, s.
+  double TotalDuration() const;
+};
+
+// Reads a multi-estimator campaign; errors name the file and the key.
+Status LoadMultiCampaign(const std::string& path, MultiCampaign* campaign);
+
+struct MultiCampaignSummary {
+  double flight_s = 0.0;
+  double wall_s = 0.0;
+  int crashed = 0, flyaway = 0;
+  // Per estimator (campaign order): solves and solve wall time summed.
+  std::vector<long> smoother_solves;
+  std::vector<double> smoother_solve_wall_s;
+};
+
+// Runs every flight with `jobs` threads (valid [1, 256]) and writes the
+// folder described above.
+Status RunMultiCampaign(const MultiCampaign& campaign, int jobs,
+                        const std::string& output_dir,
+                        MultiCampaignSummary* summary);
+
+}  // namespace lostplot::sim
