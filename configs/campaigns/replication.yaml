@@ -2,7 +2,8 @@
 # with three estimators side by side on every flight (configs/sim/
 # three_estimators.yaml: camera-like EKF at 30 Hz, LiDAR-like smoother at
 # 100 Hz, radar-like smoother at 200 Hz), faults on one sensor at a time so
-# that the other two estimators stay healthy and consensus labelling works,
+# that the other two estimators stay healthy and consensus labelling works;
+# each flight flies on an estimator whose sensor stays healthy,
 # as in the paper's data (about 1.5 min degraded, 17 min healthy). Most of it
 # at low speed (waypoints at 0.15 m/s mean), three faster flights (1 to
 # 1.4 m/s mean, peaks above 2 m/s). Run end to end with scripts/replicate.
@@ -14,6 +15,7 @@ scenario: ../sim/three_estimators.yaml  # multi-estimator scenario, relative to 
 flights:                         # one entry per flight
   - seed: 101                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
+    fly_on: dlio                # estimator the controller flies on (a healthy one)
     faults:                      # faults of this flight (fault-file syntax)
       - name: noise_inflation_vo
         type: noise_inflation
@@ -23,6 +25,7 @@ flights:                         # one entry per flight
         parameters: {factor: 30}
   - seed: 102                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
+    fly_on: rovio                # estimator the controller flies on (a healthy one)
     faults:                      # faults of this flight (fault-file syntax)
       - name: uniform_garbage_lidar
         type: uniform_garbage
@@ -32,6 +35,7 @@ flights:                         # one entry per flight
         parameters: {probability: 0.3, half_range: 0.5}
   - seed: 103                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
+    fly_on: dlio                # estimator the controller flies on (a healthy one)
     faults:                      # faults of this flight (fault-file syntax)
       - name: noise_inflation_radar
         type: noise_inflation
@@ -41,6 +45,7 @@ flights:                         # one entry per flight
         parameters: {factor: 20}
   - seed: 104                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
+    fly_on: dlio                # estimator the controller flies on (a healthy one)
     speed_mps: 1.2               # mean waypoint speed, m/s, [0, 20]
     faults:                      # faults of this flight (fault-file syntax)
       - name: spikes_vo
@@ -48,9 +53,10 @@ flights:                         # one entry per flight
         sensor: vo
         start_s: 41              # onset, s, [0, 1e5]
         duration_s: 6             # length, s, (0, 1e5]
-        parameters: {probability: 0.3, magnitude: 0.5}
+        parameters: {probability: 0.3, magnitude: 1.5}
   - seed: 105                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
+    fly_on: rovio                # estimator the controller flies on (a healthy one)
     faults:                      # faults of this flight (fault-file syntax)
       - name: degeneracy_lidar
         type: degeneracy
@@ -60,6 +66,7 @@ flights:                         # one entry per flight
         parameters: {axis: [1.0, 0.0, 0.0], mode: wrong, sigma: 0.5}
   - seed: 106                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
+    fly_on: dlio                # estimator the controller flies on (a healthy one)
     faults:                      # faults of this flight (fault-file syntax)
       - name: spikes_radar
         type: spikes
@@ -69,15 +76,17 @@ flights:                         # one entry per flight
         parameters: {probability: 0.3, magnitude: 1.0}
   - seed: 107                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
+    fly_on: dlio                # estimator the controller flies on (a healthy one)
     faults:                      # faults of this flight (fault-file syntax)
       - name: heavy_tailed_noise_vo
         type: heavy_tailed_noise
         sensor: vo
         start_s: 22              # onset, s, [0, 1e5]
         duration_s: 6             # length, s, (0, 1e5]
-        parameters: {scale: 0.1, dof: 2}
+        parameters: {scale: 0.3, dof: 2}
   - seed: 108                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
+    fly_on: rovio                # estimator the controller flies on (a healthy one)
     faults:                      # faults of this flight (fault-file syntax)
       - name: noise_inflation_lidar
         type: noise_inflation
@@ -87,6 +96,7 @@ flights:                         # one entry per flight
         parameters: {factor: 30}
   - seed: 109                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
+    fly_on: dlio                # estimator the controller flies on (a healthy one)
     speed_mps: 1.0               # mean waypoint speed, m/s, [0, 20]
     faults:                      # faults of this flight (fault-file syntax)
       - name: heavy_tailed_noise_radar
@@ -97,6 +107,7 @@ flights:                         # one entry per flight
         parameters: {scale: 0.2, dof: 2}
   - seed: 110                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
+    fly_on: dlio                # estimator the controller flies on (a healthy one)
     faults:                      # faults of this flight (fault-file syntax)
       - name: drift_vo
         type: drift
@@ -106,15 +117,17 @@ flights:                         # one entry per flight
         parameters: {rate: [0.3, 0.0, 0.0]}
   - seed: 111                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
+    fly_on: rovio                # estimator the controller flies on (a healthy one)
     faults:                      # faults of this flight (fault-file syntax)
       - name: spikes_lidar
         type: spikes
         sensor: lidar
         start_s: 50              # onset, s, [0, 1e5]
         duration_s: 6             # length, s, (0, 1e5]
-        parameters: {probability: 0.3, magnitude: 0.5}
+        parameters: {probability: 0.3, magnitude: 1.5}
   - seed: 112                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
+    fly_on: dlio                # estimator the controller flies on (a healthy one)
     faults:                      # faults of this flight (fault-file syntax)
       - name: scale_radar
         type: scale
@@ -124,6 +137,7 @@ flights:                         # one entry per flight
         parameters: {factor: 2.5}
   - seed: 113                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
+    fly_on: dlio                # estimator the controller flies on (a healthy one)
     faults:                      # faults of this flight (fault-file syntax)
       - name: uniform_garbage_vo
         type: uniform_garbage
@@ -133,6 +147,7 @@ flights:                         # one entry per flight
         parameters: {probability: 0.3, half_range: 0.5}
   - seed: 114                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
+    fly_on: rovio                # estimator the controller flies on (a healthy one)
     speed_mps: 1.4               # mean waypoint speed, m/s, [0, 20]
     faults:                      # faults of this flight (fault-file syntax)
       - name: heavy_tailed_noise_lidar
@@ -140,9 +155,10 @@ flights:                         # one entry per flight
         sensor: lidar
         start_s: 31              # onset, s, [0, 1e5]
         duration_s: 6             # length, s, (0, 1e5]
-        parameters: {scale: 0.1, dof: 2}
+        parameters: {scale: 0.3, dof: 2}
   - seed: 115                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
+    fly_on: dlio                # estimator the controller flies on (a healthy one)
     faults:                      # faults of this flight (fault-file syntax)
       - name: uniform_garbage_radar
         type: uniform_garbage
@@ -152,6 +168,7 @@ flights:                         # one entry per flight
         parameters: {probability: 0.3, half_range: 1.0}
   - seed: 116                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
+    fly_on: dlio                # estimator the controller flies on (a healthy one)
     faults:                      # faults of this flight (fault-file syntax)
       - name: noise_inflation_vo
         type: noise_inflation

@@ -52,12 +52,12 @@ estimators:                  # the estimators of the flight, each its own stream
     output_rate_hz: 100
     smoother:
       window_keyframes: 10   # keyframes in the window (1 s at 10 Hz), [2, 100]
-      max_iterations: 4      # Levenberg-Marquardt iterations per keyframe, [1, 100]
+      max_iterations: 3      # Levenberg-Marquardt iterations per keyframe, [1, 100]
   - name: rio
     backend: smoother
     sensors: [radar]
     output_rate_hz: 200
     smoother:
       window_keyframes: 10   # keyframes in the window (0.5 s at 20 Hz), [2, 100]
-      max_iterations: 4      # Levenberg-Marquardt iterations per keyframe, [1, 100]
+      max_iterations: 3      # Levenberg-Marquardt iterations per keyframe, [1, 100]
 fly_on: dlio                 # the estimator the controller flies on (a name above)

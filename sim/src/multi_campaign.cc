@@ -64,7 +64,7 @@ Status LoadMultiCampaign(const std::string& path, MultiCampaign* campaign) {
     const YAML::Node node = flights[i];
     const yaml::Where at = where.Child("flights").Index(i);
     LP_MC_TRY(yaml::CheckMap(node, at,
-                             {"seed", "duration_s", "speed_mps", "faults"}));
+                             {"seed", "duration_s", "speed_mps", "fly_on", "faults"}));
     MultiFlight flight;
     flight.flight = static_cast<int>(i);
     flight.config = base;
@@ -76,6 +76,19 @@ Status LoadMultiCampaign(const std::string& path, MultiCampaign* campaign) {
                               &flight.config.scenario.duration_s));
     LP_MC_TRY(yaml::GetDouble(node, "speed_mps", at,
                               &flight.config.scenario.trajectory.speed_mps));
+    std::string fly_on;
+    LP_MC_TRY(yaml::GetString(node, "fly_on", at, &fly_on));
+    if (!fly_on.empty()) {
+      flight.config.fly_on = -1;
+      for (std::size_t e = 0; e < base.estimators.size(); ++e) {
+        if (base.estimators[e].name == fly_on)
+          flight.config.fly_on = static_cast<int>(e);
+      }
+      if (flight.config.fly_on < 0) {
+        return yaml::Error(at.Child("fly_on"), node["fly_on"],
+                           "not an estimator of the scenario");
+      }
+    }
     if (node["faults"]) {
       YAML::Node fault_root;
       fault_root["schema_version"] = 1;

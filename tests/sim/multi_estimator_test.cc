@@ -63,7 +63,7 @@ TEST(MultiEstimatorConfigTest, RejectsUnknownSensorsKeysAndPilots) {
                          "x.yaml", SourcePath("configs/sim"), &config)
           .ok());
   const Status status =
-      ParseMultiScenario(replaced("max_iterations: 4", "max_iters: 4"),
+      ParseMultiScenario(replaced("max_iterations: 3", "max_iters: 3"),
                          "x.yaml", SourcePath("configs/sim"), &config);
   EXPECT_FALSE(status.ok());
   EXPECT_NE(status.message().find("max_iters"), std::string::npos);

@@ -2,7 +2,9 @@
 // replication.yaml. The file has `schema_version: 1`, a `name`, a
 // `scenario` (a multi-estimator scenario file, multi_estimator.h, relative to
 // the campaign file) and `flights`, each with a `seed`, optional
-// `duration_s` and `speed_mps` (overriding the scenario's), and `faults` (a
+// `duration_s`, `speed_mps` and `fly_on` (overriding the scenario's: the
+// estimator the controller flies on, so that a flight can fly on a healthy
+// one while another's sensor fails), and `faults` (a
 // list in the fault-file syntax of config.h, each naming the scenario sensor
 // it hits). Flights run in parallel on std::threads; the output is
 // deterministic whatever the number of jobs.
