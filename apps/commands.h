@@ -17,5 +17,6 @@ void AddCampaignCommand(CLI::App* app, Runner* runner);
 void AddInspectCommand(CLI::App* app, Runner* runner);
 void AddReportCommand(CLI::App* app, Runner* runner);
 void AddServeCommand(CLI::App* app, Runner* runner);
+void AddReplicateCommand(CLI::App* app, Runner* runner);
 
 }  // namespace lostplot::cli
