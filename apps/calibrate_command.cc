@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "distributed.h"
 #include "progress.h"
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/sha256.h"
@@ -30,6 +31,7 @@ struct CalibrateArgs {
   double window_s = 1.0;
   double hop_s = 0.1;
   int nperseg = 0;
+  std::string stats_out;
 };
 
 // relative[:FRACTION] | absolute[:POWER] | fixed:HZ
@@ -181,11 +183,21 @@ Status Run(const CalibrateArgs& args) {
     return Status::Unavailable(
         "--speed-model needs Ceres, which this build does not have");
   }
+  // Statistics instead of a config: apps/distributed.h.
+  if (!args.stats_out.empty()) {
+    return RunCalibrationDistributed(args.inputs, args.input_options, options,
+                                     args.stats_out);
+  }
   // Read every input and hash it for the provenance.
   std::vector<VelocityStream> streams(args.inputs.size());
   std::vector<calib::CalibrationInput> inputs(args.inputs.size());
   Progress progress("calibrate", static_cast<double>(args.inputs.size()), "files");
-  for (std::size_t i = 0; i < args.inputs.size(); ++i) {
+  // Under mpirun/srun the ranks read the inputs (apps/distributed.h).
+  MpiRead mpi_read;
+  status = ReadInputsOverMpi(args.inputs, args.input_options, &streams,
+                             &inputs, &mpi_read);
+  if (!status.ok() || mpi_read.done) return status;
+  for (std::size_t i = 0; !mpi_read.used && i < args.inputs.size(); ++i) {
     progress.Update(static_cast<double>(i), args.inputs[i]);
     status = LoadStream(args.inputs[i], args.input_options, &streams[i]);
     if (!status.ok()) return status;
@@ -217,6 +229,10 @@ Status Run(const CalibrateArgs& args) {
 }
 
 }  // namespace
+
+Status ParseCutoffSpec(const std::string& text, CutoffSpec* spec) {
+  return ParseCutoff(text, spec);
+}
 
 void AddCalibrateCommand(CLI::App* app, Runner* runner) {
   auto args = std::make_shared<CalibrateArgs>();
@@ -256,6 +272,9 @@ void AddCalibrateCommand(CLI::App* app, Runner* runner) {
       ->capture_default_str();
   command->add_option("--nperseg", args->nperseg,
                       "Welch segment length L, samples (default N/2)");
+  command->add_option("--stats-out", args->stats_out,
+                      "Write the mergeable statistics (lostplot merge) instead "
+                      "of a config");
   command->callback([args, runner] {
     *runner = [args]() -> Status { return Run(*args); };
   });

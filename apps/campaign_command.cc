@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "commands.h"
+#include "distributed.h"
 #include "lostplot/detector/number_format.h"
 #include "lostplot/sim/campaign.h"
 
@@ -15,12 +16,18 @@ struct CampaignArgs {
   std::string config;
   int jobs = 1;
   std::string output_dir;
+  std::string shard;
 };
 
 Status RunCampaignCommand(const CampaignArgs& args) {
   sim::CampaignConfig campaign;
   Status status = sim::LoadCampaign(args.config, &campaign);
   if (!status.ok()) return status;
+  // A shard, or MPI ranks: apps/distributed.h.
+  if (UseDistributedPath(args.shard)) {
+    return RunCampaignDistributed(campaign, args.jobs, args.output_dir,
+                                  args.shard);
+  }
   Info("campaign " + campaign.name + ": " +
        std::to_string(campaign.runs.size()) + " runs, " +
        FormatNumber(campaign.TotalDuration()) + " s of flight, " +
@@ -83,6 +90,9 @@ void AddCampaignCommand(CLI::App* app, Runner* runner) {
       ->capture_default_str();
   command->add_option("-o,--output", args->output_dir, "Output folder")
       ->required();
+  command->add_option("--shard", args->shard,
+                      "Run only shard I/N (0 <= I < N): runs I, I+N, ...; "
+                      "merge the shards' indexes with lostplot merge");
   command->callback([args, runner] {
     *runner = [args]() -> Status { return RunCampaignCommand(*args); };
   });

@@ -17,6 +17,7 @@ void AddCampaignCommand(CLI::App* app, Runner* runner);
 void AddInspectCommand(CLI::App* app, Runner* runner);
 void AddReportCommand(CLI::App* app, Runner* runner);
 void AddServeCommand(CLI::App* app, Runner* runner);
+void AddMergeCommand(CLI::App* app, Runner* runner);
 void AddReplicateCommand(CLI::App* app, Runner* runner);
 
 }  // namespace lostplot::cli

@@ -42,6 +42,7 @@ int main(int argc, char** argv) {
   AddInspectCommand(&app, &runner);
   AddServeCommand(&app, &runner);
   AddReportCommand(&app, &runner);
+  AddMergeCommand(&app, &runner);
   AddReplicateCommand(&app, &runner);
 
   try {

@@ -4,3 +4,5 @@ lostplot_add_test(psd_cli_test SOURCES psd_cli_test.cc
 lostplot_add_test(report_test SOURCES report_test.cc LIBS png LABELS apps)
 lostplot_add_test(calib_cli_test SOURCES calib_cli_test.cc
   LIBS lostplot::calib LABELS apps)
+lostplot_add_test(mpi_test SOURCES mpi_test.cc LIBS lostplot::detector LABELS apps mpi)
+target_compile_definitions(mpi_test PRIVATE LOSTPLOT_TEST_HAVE_MPI=$<BOOL:${LOSTPLOT_HAVE_MPI}> LOSTPLOT_MPIEXEC="${LOSTPLOT_MPIEXEC}")

@@ -1,0 +1,152 @@
+// lostplot merge: calibration statistics (calibrate --stats-out) into one
+// config or one statistics file, or campaign shard indexes (campaign
+// --shard) into the campaign's index.csv and summary.json.
+#include <ctime>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "distributed.h"
+#include "lostplot/calib/calibration_stats.h"
+#include "lostplot/calib/stats_inputs.h"
+#include "lostplot/detector/detector_config.h"
+#include "lostplot/detector/file_io.h"
+#include "lostplot/detector/number_format.h"
+#include "lostplot/sim/campaign_shard.h"
+
+namespace lostplot::cli {
+namespace {
+
+struct MergeArgs {
+  std::vector<std::string> parts;
+  std::string output;
+  std::string stats_out;
+  std::string name;
+  std::string cutoff = "relative:0.005";
+  double fp_rate = 0.015;
+};
+
+std::string UtcNowText() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buffer[32];
+  std::strftime(buffer, sizeof(buffer), "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buffer;
+}
+
+Status MergeCampaign(const MergeArgs& args) {
+  const std::string::size_type slash = args.output.find_last_of('/');
+  const std::string dir =
+      slash == std::string::npos ? "." : args.output.substr(0, slash);
+  const std::string base =
+      slash == std::string::npos ? args.output : args.output.substr(slash + 1);
+  if (base != "index.csv") {
+    return Status::Invalid("merge of campaign shards: -o must name DIR/index.csv "
+                           "(summary.json is written beside it), got '" +
+                           args.output + "'");
+  }
+  sim::ShardMergeSummary summary;
+  const Status status = sim::MergeCampaignShards(args.parts, dir, &summary);
+  if (!status.ok()) return status;
+  Info("merge: campaign " + summary.campaign_name + ", " +
+       std::to_string(summary.shards) + " shards, " +
+       std::to_string(summary.runs) + " runs, digest " +
+       summary.campaign_digest + " -> " + args.output);
+  return Status::Ok();
+}
+
+Status MergeStats(const MergeArgs& args) {
+  if (args.output.empty() && args.stats_out.empty()) {
+    return Status::Invalid("merge: give -o CONFIG.yaml and/or --stats-out FILE");
+  }
+  std::unique_ptr<calib::CalibrationStats> merged;
+  Status status = calib::MergeStatsFiles(args.parts, &merged);
+  if (!status.ok()) return status;
+  if (!args.stats_out.empty()) {
+    status = WriteOutput(args.stats_out, merged->Format());
+    if (!status.ok()) return status;
+  }
+  if (args.output.empty()) return Status::Ok();
+  calib::CalibratorOptions options;
+  options.estimator = args.name;
+  options.bin_width_mps = merged->geometry().bin_width_mps;
+  options.fp_rate = args.fp_rate;
+  options.tool_version = LOSTPLOT_VERSION;
+  options.created_utc = UtcNowText();
+  status = ParseCutoffSpec(args.cutoff, &options.cutoff);
+  if (!status.ok()) return status;
+  status = options.Validate();
+  if (!status.ok()) return status;
+  DetectorConfig config;
+  calib::StatsConfigSummary summary;
+  status = merged->ToConfig(options, &config, &summary);
+  if (!status.ok()) return status;
+  status = config.Validate();
+  if (!status.ok()) return status;
+  status = WriteOutput(args.output, FormatDetectorConfig(config));
+  if (!status.ok()) return status;
+  Info("merge: " + std::to_string(args.parts.size()) + " statistics, " +
+       std::to_string(merged->inputs().size()) + " inputs, " +
+       std::to_string(summary.windows) + " healthy windows, " +
+       FormatNumber(merged->flight_time_s()) + " s of flight; threshold " +
+       FormatNumber(config.threshold_m2_s2) + " (m/s)^2 within " +
+       FormatNumber(summary.relative_error_bound * 100.0) +
+       " % of an exact calibration, " +
+       std::to_string(summary.marginal_cutoff_bins) +
+       " marginal cut-off bins, " +
+       std::to_string(summary.out_of_range_quantiles) +
+       " quantiles outside the histogram");
+  return Status::Ok();
+}
+
+Status RunMerge(const MergeArgs& args) {
+  std::string first;
+  Status status = ReadFile(args.parts.front(), &first);
+  if (!status.ok()) return Status::Input(status.message());
+  if (sim::LooksLikeShardIndex(first)) return MergeCampaign(args);
+  if (calib::LooksLikeStats(first)) return MergeStats(args);
+  return Status::Input(args.parts.front() +
+                       ": neither calibration statistics (calibrate "
+                       "--stats-out) nor a campaign shard index (campaign "
+                       "--shard)");
+}
+
+}  // namespace
+
+void AddMergeCommand(CLI::App* app, Runner* runner) {
+  auto args = std::make_shared<MergeArgs>();
+  CLI::App* command = app->add_subcommand(
+      "merge",
+      "Merge calibration statistics or campaign shard indexes");
+  command->footer(
+      "Calibration statistics (calibrate --stats-out PART):\n"
+      "  lostplot merge PART... -o CONFIG.yaml [--stats-out ALL]\n"
+      "  counts add exactly: the result equals one process over every input;\n"
+      "  the config's thresholds lie within 10^(0.5/100) - 1 (1.16 %) of an\n"
+      "  exact `calibrate`, its cut-offs equal except in marginal bins.\n"
+      "Campaign shards (campaign --shard I/N -o DIR):\n"
+      "  lostplot merge DIR/index.shard-*-of-N.csv -o DIR/index.csv\n"
+      "  writes index.csv and summary.json byte-identical to one process; the\n"
+      "  streams must be in DIR.");
+  command->add_option("parts", args->parts,
+                      "Statistics files or shard indexes (all of one kind)")
+      ->required();
+  command->add_option("-o,--output", args->output,
+                      "Config YAML, or DIR/index.csv for campaign shards");
+  command->add_option("--stats-out", args->stats_out,
+                      "Also write the merged statistics");
+  command->add_option("--name", args->name, "Estimator name to record");
+  command->add_option("--cutoff", args->cutoff,
+                      "relative[:FRACTION] | absolute[:POWER] | fixed:HZ")
+      ->capture_default_str();
+  command->add_option("--fp-rate", args->fp_rate,
+                      "Healthy fraction the threshold lets through, (0, 0.5]")
+      ->capture_default_str();
+  command->callback([args, runner] {
+    *runner = [args]() -> Status { return RunMerge(*args); };
+  });
+}
+
+}  // namespace lostplot::cli

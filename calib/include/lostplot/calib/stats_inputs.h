@@ -1,0 +1,70 @@
+// Calibration statistics from logs, and their merge: the engine-independent
+// layer under `calibrate --stats-out` and `lostplot merge`
+// (calibration_stats.h holds the statistics themselves).
+//
+// Each input is analysed exactly as the calibrator does (calibrator.h: the
+// same WindowAnalyzer, labels and faulty-window exclusion) and its healthy
+// windows are added to a CalibrationStats. Counts add exactly, and every
+// input's flight time is counted in units of 2^-20 s (about 1 us), which sums
+// exactly in any order; so statistics built over any split of the inputs and
+// merged in input order are byte-identical to those of one pass.
+//
+// Memory: one input at a time, its stream and its windows' PSDs (about
+// 8 * (L / 2 + 1) bytes per window), plus the statistics' fixed counts.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "lostplot/calib/calibration_stats.h"
+#include "lostplot/calib/labels.h"
+#include "lostplot/detector/status.h"
+#include "lostplot/detector/stream.h"
+
+namespace lostplot::calib {
+
+// How statistics are built from logs.
+struct StatsBuildOptions {
+  // Sample rate, Hz; 0 takes the first input's (StreamRateHz). Every input
+  // must lie within kSampleRateTolerance (1 %) of it.
+  double sample_rate_hz = 0.0;
+  // Window W and hop H, s; Welch segment length L (0 = N/2).
+  double window_s = 1.0;
+  double hop_s = 0.1;
+  int segment_length = 0;
+  // Speed bins: width, m/s, (0, 100], and count, [1, 100000]. Faster
+  // windows are counted as out of range.
+  double bin_width_mps = 0.1;
+  int speed_bins = 50;
+  LabelOptions labels;
+};
+
+// The geometry of statistics built with `options` from logs of `rate_hz`.
+Status StatsGeometryForRate(const StatsBuildOptions& options, double rate_hz,
+                            StatsGeometry* geometry);
+
+// A flight time rounded to a multiple of 2^-20 s, so that sums are exact.
+double QuantizedFlightTimeS(double seconds);
+
+// Adds the windows of `stream` (read from `path`) to `stats`, labelled by
+// `labels` as the calibrator does: healthy and
+// unknown windows as counts, label-faulty ones as excluded. Adds neither
+// flight time nor the input record: those come back in `provenance` (path,
+// samples, windows, healthy and excluded windows; the caller sets sha256)
+// and `flight_time_s` (quantized), for the caller to add in input order.
+// Fails, naming `path`, when the stream's rate differs from the statistics'
+// by more than 1 % or the stream cannot be analysed.
+Status AddStreamToStats(const VelocityStream& stream, const std::string& path,
+                        const LabelOptions& labels, CalibrationStats* stats,
+                        InputProvenance* provenance, double* flight_time_s);
+
+// Reads and merges the statistics files `paths` in the given order.
+// Errors name the file (and line where Parse gives one).
+Status MergeStatsFiles(const std::vector<std::string>& paths,
+                       std::unique_ptr<CalibrationStats>* merged);
+
+// Whether `text` starts like a statistics file written by Format.
+bool LooksLikeStats(const std::string& text);
+
+}  // namespace lostplot::calib

@@ -1,0 +1,113 @@
+#include "lostplot/calib/stats_inputs.h"
+
+#include <cmath>
+
+#include "lostplot/calib/calibrator.h"
+#include "lostplot/detector/file_io.h"
+#include "lostplot/detector/number_format.h"
+#include "lostplot/detector/window_analyzer.h"
+
+namespace lostplot::calib {
+namespace {
+
+AnalyzerOptions AnalyzerOf(const StatsGeometry& g) {
+  AnalyzerOptions a;
+  a.sample_rate_hz = g.sample_rate_hz;
+  a.window_s = g.window_s;
+  a.hop_s = g.hop_s;
+  a.segment_length = g.segment_length;
+  a.min_window_samples = g.min_window_samples;
+  a.max_gap_periods = g.max_gap_periods;
+  a.compute_band_metrics = false;
+  return a;
+}
+
+}  // namespace
+
+Status StatsGeometryForRate(const StatsBuildOptions& options, double rate_hz,
+                            StatsGeometry* geometry) {
+  AnalyzerOptions analyzer;
+  analyzer.sample_rate_hz = rate_hz;
+  analyzer.window_s = options.window_s;
+  analyzer.hop_s = options.hop_s;
+  analyzer.segment_length = options.segment_length;
+  Status status = analyzer.Validate();
+  if (!status.ok()) return Status::Invalid(status.message());
+  *geometry =
+      StatsGeometry::For(analyzer, options.bin_width_mps, options.speed_bins);
+  return geometry->Validate();
+}
+
+double QuantizedFlightTimeS(double seconds) {
+  constexpr double kUnitsPerSecond = 1048576.0;  // 2^20
+  return std::round(seconds * kUnitsPerSecond) / kUnitsPerSecond;
+}
+
+Status AddStreamToStats(const VelocityStream& stream, const std::string& path,
+                        const LabelOptions& labels, CalibrationStats* stats,
+                        InputProvenance* provenance, double* flight_time_s) {
+  const StatsGeometry& g = stats->geometry();
+  const double rate_hz = StreamRateHz(stream);
+  if (!(std::fabs(rate_hz - g.sample_rate_hz) <=
+        kSampleRateTolerance * g.sample_rate_hz)) {
+    return Status::Input(path + ": sample rate " + FormatNumber(rate_hz) +
+                         " Hz differs from the calibration rate " +
+                         FormatNumber(g.sample_rate_hz) +
+                         " Hz by more than 1 %; calibrate each rate apart");
+  }
+  StreamAnalysis analysis;
+  Status status = AnalyzeStream(stream, AnalyzerOf(g), true, &analysis);
+  if (!status.ok()) return Status::Input(path + ": " + status.message());
+  // The calibrator's labels: faulty windows are left out and counted.
+  const WindowLabeler labeler(stream, labels);
+  *provenance = InputProvenance();
+  provenance->path = path;
+  provenance->samples = static_cast<std::int64_t>(stream.size());
+  for (std::size_t w = 0; w < analysis.windows.size(); ++w) {
+    ++provenance->windows;
+    if (labeler.LabelEnding(analysis.windows[w].t_end_s) == kLabelFaulty) {
+      ++provenance->excluded_faulty_windows;
+      stats->AddExcludedFaulty();
+      continue;
+    }
+    ++provenance->healthy_windows;
+    stats->AddWindow(analysis.windows[w].speed_mps, analysis.Psd(w),
+                     analysis.bins);
+  }
+  *flight_time_s =
+      stream.size() >= 2
+          ? QuantizedFlightTimeS(stream.t_s.back() - stream.t_s.front())
+          : 0.0;
+  return Status::Ok();
+}
+
+bool LooksLikeStats(const std::string& text) {
+  return text.find("\nlostplot_calibration_stats ") != std::string::npos ||
+         text.rfind("lostplot_calibration_stats ", 0) == 0;
+}
+
+Status MergeStatsFiles(const std::vector<std::string>& paths,
+                       std::unique_ptr<CalibrationStats>* merged) {
+  if (paths.empty()) return Status::Invalid("merge: no statistics file given");
+  merged->reset();
+  for (const std::string& path : paths) {
+    std::string text;
+    Status status = ReadFile(path, &text);
+    if (!status.ok()) return Status::Input(status.message());
+    std::unique_ptr<CalibrationStats> part;
+    status = CalibrationStats::Parse(text, path, &part);
+    if (!status.ok()) return Status::Input(status.message());
+    if (!*merged) {
+      *merged = std::move(part);
+      continue;
+    }
+    status = (*merged)->Merge(*part);
+    if (!status.ok()) {
+      return Status::Input(path + ": " + status.message() + " (vs " +
+                           paths.front() + ")");
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace lostplot::calib
