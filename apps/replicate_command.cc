@@ -40,11 +40,14 @@ Status RunReplicate(const ReplicateArgs& args) {
   for (std::size_t e = 0; e < campaign.estimators.size(); ++e) {
     if (summary.smoother_solves[e] == 0) continue;
     smoothers += "; " + campaign.estimators[e] + " smoother " +
+                 FormatNumber(1e3 * summary.smoother_solve_cpu_s[e] /
+                              summary.smoother_solves[e]) +
+                 " ms CPU per update (" +
                  FormatNumber(1e3 * summary.smoother_solve_wall_s[e] /
                               summary.smoother_solves[e]) +
-                 " ms per update, " +
+                 " ms wall), " +
                  FormatNumber(summary.flight_s /
-                              summary.smoother_solve_wall_s[e]) +
+                              summary.smoother_solve_cpu_s[e]) +
                  "x real time";
   }
   Info("replicate: " + FormatNumber(summary.flight_s) + " s flown in " +

@@ -2,8 +2,10 @@
 // run (issue 9): one MuJoCo flight of the three-estimator scenario with an
 // EKF and a smoother side by side on the same sensor (LiDAR-like pose, then
 // radar-like Doppler velocity). Counters: smoother_ms_per_update = Ceres
-// solve wall time per keyframe; smoother_x_real_time = flight seconds per
-// second of smoother solving (one core); rmse_ekf_mps and
+// solve thread-CPU time per keyframe (wall time on a shared machine is
+// inflated by other load; smoother_wall_ms_per_update gives it too);
+// smoother_x_real_time = flight seconds per CPU second of smoother solving
+// (one core); rmse_ekf_mps and
 // rmse_smoother_mps = RMS body-velocity error of each against the truth;
 // flight_x_real_time = the whole loop with both estimators.
 #if defined(LOSTPLOT_HAVE_SIM) && defined(LOSTPLOT_HAVE_SIM_MULTI)
@@ -58,11 +60,13 @@ void BM_SmootherVsEkf(benchmark::State& state, const std::string& sensor) {
   }
   const lostplot::sim::SmootherStats& stats = result.estimators[1].smoother;
   state.counters["smoother_ms_per_update"] =
+      stats.solves ? 1e3 * stats.solve_cpu_s / stats.solves : 0.0;
+  state.counters["smoother_wall_ms_per_update"] =
       stats.solves ? 1e3 * stats.solve_wall_s / stats.solves : 0.0;
   state.counters["smoother_max_ms"] = 1e3 * stats.max_solve_wall_s;
   state.counters["smoother_x_real_time"] =
-      stats.solve_wall_s > 0 ? result.summary.end_time_s / stats.solve_wall_s
-                             : 0.0;
+      stats.solve_cpu_s > 0 ? result.summary.end_time_s / stats.solve_cpu_s
+                            : 0.0;
   state.counters["iterations_per_update"] =
       stats.solves ? static_cast<double>(stats.iterations) / stats.solves : 0;
   state.counters["rmse_ekf_mps"] = result.estimators[0].velocity_rmse_mps;

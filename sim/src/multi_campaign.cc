@@ -150,6 +150,7 @@ Status RunMultiCampaign(const MultiCampaign& campaign, int jobs,
   *summary = MultiCampaignSummary();
   summary->smoother_solves.assign(campaign.estimators.size(), 0);
   summary->smoother_solve_wall_s.assign(campaign.estimators.size(), 0.0);
+  summary->smoother_solve_cpu_s.assign(campaign.estimators.size(), 0.0);
   std::string index =
       "flight,seed,estimator,file,duration_s,outcome,rmse_mps,faulty_windows,"
       "label_windows,smoother_solves,smoother_ms_per_update\n";
@@ -163,8 +164,9 @@ Status RunMultiCampaign(const MultiCampaign& campaign, int jobs,
       const EstimatorSummary& es = r.estimators[e];
       summary->smoother_solves[e] += es.smoother.solves;
       summary->smoother_solve_wall_s[e] += es.smoother.solve_wall_s;
+      summary->smoother_solve_cpu_s[e] += es.smoother.solve_cpu_s;
       const double ms = es.smoother.solves
-                            ? 1e3 * es.smoother.solve_wall_s / es.smoother.solves
+                            ? 1e3 * es.smoother.solve_cpu_s / es.smoother.solves
                             : 0.0;
       index += FlightName(f.flight) + "," + std::to_string(f.seed) + "," +
                es.name + ",streams/" + FlightName(f.flight) + "_" + es.name +

@@ -5,6 +5,8 @@
 #include <ceres/product_manifold.h>
 
 #include <Eigen/Cholesky>
+#include <time.h>
+
 #include <chrono>
 #include <cmath>
 #include <string>
@@ -46,6 +48,13 @@ Eigen::Matrix<double, N, N> SqrtInformation(
   return Eigen::LLT<Eigen::Matrix<double, N, N>>(symmetric)
       .matrixL()
       .transpose();
+}
+
+// The calling thread's CPU time, s.
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 }  // namespace
@@ -576,7 +585,9 @@ void SlidingWindowSmoother::Solve() {
   options.minimizer_progress_to_stdout = false;
   ceres::Solver::Summary summary;
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = ThreadCpuSeconds();
   ceres::Solve(options, &problem, &summary);
+  stats_.solve_cpu_s += ThreadCpuSeconds() - cpu_start;
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
           .count();

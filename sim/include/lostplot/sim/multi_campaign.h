@@ -12,8 +12,8 @@
 // Output in DIR: streams/F_E.csv per flight F (three digits) and estimator
 // E, and index.csv with columns flight,seed,estimator,file,duration_s,
 // outcome,rmse_mps,faulty_windows,label_windows,smoother_solves,
-// smoother_ms_per_update (no wall times apart from the last column, which is
-// 0 for EKF estimators).
+// smoother_ms_per_update (thread CPU time per solve; the only column that
+// varies between runs; 0 for EKF estimators).
 #pragma once
 
 #include <cstdint>
@@ -52,6 +52,7 @@ struct MultiCampaignSummary {
   // Per estimator (campaign order): solves and solve wall time summed.
   std::vector<long> smoother_solves;
   std::vector<double> smoother_solve_wall_s;
+  std::vector<double> smoother_solve_cpu_s;
 };
 
 // Runs every flight with `jobs` threads (valid [1, 256]) and writes the

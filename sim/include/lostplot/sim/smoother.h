@@ -68,7 +68,9 @@ struct SmootherConfig {
   Status Validate() const;
 };
 
-// What the smoother did so far (wall times measured around Ceres::Solve).
+// What the smoother did so far. Times are measured around Ceres::Solve: wall
+// time, and the calling thread's CPU time (which a loaded machine does not
+// inflate).
 struct SmootherStats {
   long keyframes = 0;
   long solves = 0;
@@ -76,6 +78,7 @@ struct SmootherStats {
   long dropped_measurements = 0;
   double solve_wall_s = 0.0;      // Sum over solves, s.
   double max_solve_wall_s = 0.0;  // Longest single solve, s.
+  double solve_cpu_s = 0.0;       // Thread CPU time over solves, s.
   double final_cost_sum = 0.0;    // Sum of the final Ceres costs.
 };
 
