@@ -3,6 +3,7 @@
 # arguments and calls the libraries.
 add_executable(lostplot
   main.cc
+  baselines_eval.cc
   calibrate_command.cc
   cli_common.cc
   detect_command.cc
@@ -17,14 +18,14 @@ add_executable(lostplot
 target_compile_definitions(lostplot PRIVATE LOSTPLOT_VERSION="${LOSTPLOT_VERSION}")
 target_link_libraries(lostplot PRIVATE lostplot::detector lostplot::readers CLI11::CLI11
   lostplot_warnings)
+target_link_libraries(lostplot PRIVATE lostplot::calib)
 if(TARGET lostplot_sim)
   target_link_libraries(lostplot PRIVATE lostplot::sim)
 endif()
-target_link_libraries(lostplot PRIVATE lostplot::calib)
 include(${CMAKE_CURRENT_SOURCE_DIR}/report/report.cmake)
 target_link_libraries(lostplot PRIVATE lostplot::service)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ros/CMakeLists.txt)
   add_subdirectory(ros)
 endif()
-include(${CMAKE_CURRENT_SOURCE_DIR}/replicate.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/mpi.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/replicate.cmake)

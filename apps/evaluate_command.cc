@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "baselines_eval.h"
 #include "commands.h"
 #include "progress.h"
 #include "lostplot/calib/calibrator.h"
@@ -27,6 +28,8 @@ struct EvaluateArgs {
   std::vector<double> sweep_hz{4.0, 10.0, 12.0, 25.0, 30.0, 45.0};
   std::string pr_curve;
   std::string json;
+  bool baselines = false;
+  std::vector<std::string> healthy;
 };
 
 // One row of the sweep table.
@@ -294,6 +297,11 @@ Status Run(const EvaluateArgs& args) {
     j.EndObject();
   }
   j.EndArray();
+  if (args.baselines) {
+    status = EvaluateBaselines(args.inputs, args.healthy, args.input_options,
+                               config, &j, &text);
+    if (!status.ok()) return status;
+  }
   j.EndObject();
 
   // Outputs, each whole or not at all.
@@ -347,6 +355,14 @@ void AddEvaluateCommand(CLI::App* app, Runner* runner) {
   command->add_option("--pr-curve", args->pr_curve,
                       "PR curve CSV: threshold,precision,recall");
   command->add_option("--json", args->json, "Metrics JSON");
+  command->add_flag("--baselines", args->baselines,
+                    "Also score the covariance, NIS and velocity-jump "
+                    "baselines (and spectral OR NIS) on the same windows, "
+                    "with a by-fault table");
+  command->add_option("--healthy", args->healthy,
+                      "With --baselines: healthy runs to calibrate the "
+                      "baselines on (default: the config's calibration "
+                      "inputs); give them after the inputs");
   command->callback([args, runner] {
     *runner = [args]() -> Status { return Run(*args); };
   });

@@ -4,8 +4,11 @@
 # without it --speed-model reports that it is unavailable.
 pkg_check_modules(LIBCRYPTO REQUIRED IMPORTED_TARGET libcrypto)
 find_package(Ceres QUIET)
+find_package(Boost 1.71 REQUIRED)  # Boost.Math (chi-square quantiles), headers only
 
 add_library(lostplot_calib
+  src/baselines.cc
+  src/comparison.cc
   src/calibration_stats.cc
   src/calibrator.cc
   src/evaluator.cc
@@ -19,7 +22,7 @@ target_include_directories(lostplot_calib PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(lostplot_calib
   PUBLIC lostplot::detector
-  PRIVATE PkgConfig::LIBCRYPTO lostplot_warnings)
+  PRIVATE PkgConfig::LIBCRYPTO Boost::headers lostplot_warnings)
 if(Ceres_FOUND)
   target_link_libraries(lostplot_calib PRIVATE Ceres::ceres)
   target_compile_definitions(lostplot_calib PRIVATE LOSTPLOT_HAVE_CERES=1)

@@ -6,3 +6,5 @@ lostplot_add_test(calib_cli_test SOURCES calib_cli_test.cc
   LIBS lostplot::calib LABELS apps)
 lostplot_add_test(mpi_test SOURCES mpi_test.cc LIBS lostplot::detector LABELS apps mpi)
 target_compile_definitions(mpi_test PRIVATE LOSTPLOT_TEST_HAVE_MPI=$<BOOL:${LOSTPLOT_HAVE_MPI}> LOSTPLOT_MPIEXEC="${LOSTPLOT_MPIEXEC}")
+lostplot_add_test(baselines_cli_test SOURCES baselines_cli_test.cc
+  LIBS lostplot::detector LABELS apps)

@@ -1,0 +1,24 @@
+// `lostplot evaluate --baselines`: the spectral detector beside the
+// covariance, NIS and velocity-jump baselines on the same windows.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "cli_common.h"
+#include "lostplot/calib/json_writer.h"
+#include "lostplot/detector/detector_config.h"
+
+namespace lostplot::cli {
+
+// Calibrates each baseline label-free on `healthy_inputs` (the config's
+// provenance inputs when empty), scores `inputs`, and adds the keys
+// `baselines`, `baselines_skipped` and `by_fault` to the open JSON object
+// `json`, and the comparison tables to `text`.
+Status EvaluateBaselines(const std::vector<std::string>& inputs,
+                         const std::vector<std::string>& healthy_inputs,
+                         const InputOptions& input_options,
+                         const DetectorConfig& config,
+                         calib::JsonWriter* json, std::string* text);
+
+}  // namespace lostplot::cli
