@@ -94,8 +94,8 @@ bool DecodeSummary(std::istringstream* in, sim::RunSummary* s) {
 // An input's provenance and flight time as text.
 std::string EncodeProvenance(const InputProvenance& p, double flight_time_s) {
   std::string out = (p.sha256.empty() ? "-" : p.sha256) + " ";
-  for (std::int64_t v : {p.samples, p.windows, p.healthy_windows,
-                         p.excluded_faulty_windows}) {
+  for (std::int64_t v :
+       {p.samples, p.windows, p.healthy_windows, p.excluded_faulty_windows}) {
     AppendInt(v, &out);
     out += ' ';
   }
@@ -128,7 +128,8 @@ void AppendColumn(const std::vector<T>& column, std::string* out) {
 }
 
 template <typename T>
-bool ReadColumn(const std::string& in, std::size_t* at, std::vector<T>* column) {
+bool ReadColumn(const std::string& in, std::size_t* at,
+                std::vector<T>* column) {
   std::uint64_t n = 0;
   if (in.size() - *at < sizeof(n)) return false;
   std::memcpy(&n, in.data() + *at, sizeof(n));
@@ -146,8 +147,8 @@ std::string EncodeCalibrationStream(const VelocityStream& s,
   AppendColumn(std::vector<char>(s.source.begin(), s.source.end()), &out);
   AppendColumn(std::vector<char>(sha256.begin(), sha256.end()), &out);
   for (const std::vector<double>* c :
-       {&s.t_s, &s.vx_mps, &s.vy_mps, &s.vz_mps, &s.vx_true_mps,
-        &s.vy_true_mps, &s.vz_true_mps}) {
+       {&s.t_s, &s.vx_mps, &s.vy_mps, &s.vz_mps, &s.vx_true_mps, &s.vy_true_mps,
+        &s.vz_true_mps}) {
     AppendColumn(*c, &out);
   }
   AppendColumn(s.label, &out);
@@ -213,8 +214,8 @@ Status RunCampaignDistributed(const sim::CampaignConfig& campaign, int jobs,
       std::error_code error;
       std::filesystem::create_directories(output_dir + "/streams", error);
       if (error) {
-        ready = Status::Output(output_dir + ": cannot create the folder: " +
-                               error.message());
+        ready = Status::Output(
+            output_dir + ": cannot create the folder: " + error.message());
       }
     }
     status = ShareFromRoot(ready, &unused);
@@ -227,9 +228,10 @@ Status RunCampaignDistributed(const sim::CampaignConfig& campaign, int jobs,
         runs.size(),
         [&](std::size_t task, std::string* payload) -> Status {
           sim::CampaignRunOutput output;
-          const Status s = sim::SimulateCampaignRun(campaign, runs[task], &output);
-          *payload = EncodeSummary(output.summary) + output.digest + "\n" +
-                     output.csv;
+          const Status s =
+              sim::SimulateCampaignRun(campaign, runs[task], &output);
+          *payload =
+              EncodeSummary(output.summary) + output.digest + "\n" + output.csv;
           return s;
         },
         [&](std::size_t task, const Status& s, std::string* payload) {
@@ -240,7 +242,8 @@ Status RunCampaignDistributed(const sim::CampaignConfig& campaign, int jobs,
           std::string digest;
           if (!DecodeSummary(&in, &result.summaries[runs[task]]) ||
               !std::getline(in, digest)) {
-            failures.push_back(name + (s.ok() ? "malformed result" : s.message()));
+            failures.push_back(name +
+                               (s.ok() ? "malformed result" : s.message()));
             return;
           }
           if (!s.ok()) {
@@ -349,7 +352,8 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
       [&](std::size_t i, const Status& s, std::string* payload) {
         if (!s.ok()) {
           const bool named = s.message().find(inputs[i]) != std::string::npos;
-          failures.push_back(named ? s.message() : inputs[i] + ": " + s.message());
+          failures.push_back(named ? s.message()
+                                   : inputs[i] + ": " + s.message());
         } else if (!DecodeProvenance(*payload, &provenance[i], &flight_s[i])) {
           failures.push_back(inputs[i] + ": malformed result");
         }
@@ -405,8 +409,8 @@ Status ReadInputsOverMpi(const std::vector<std::string>& paths,
   if (world.size == 1) return Status::Ok();
   read->used = true;
   if (!world.root()) GlobalVerbosity().quiet = true;
-  Info("calibrate: reading " + std::to_string(paths.size()) +
-       " inputs over " + std::to_string(world.size) + " MPI ranks");
+  Info("calibrate: reading " + std::to_string(paths.size()) + " inputs over " +
+       std::to_string(world.size) + " MPI ranks");
   streams->assign(paths.size(), VelocityStream());
   inputs->assign(paths.size(), calib::CalibrationInput());
   std::vector<std::string> failures;
@@ -425,8 +429,10 @@ Status ReadInputsOverMpi(const std::vector<std::string>& paths,
         std::string sha256;
         if (!s.ok()) {
           const bool named = s.message().find(paths[i]) != std::string::npos;
-          failures.push_back(named ? s.message() : paths[i] + ": " + s.message());
-        } else if (!DecodeCalibrationStream(*payload, &(*streams)[i], &sha256)) {
+          failures.push_back(named ? s.message()
+                                   : paths[i] + ": " + s.message());
+        } else if (!DecodeCalibrationStream(*payload, &(*streams)[i],
+                                            &sha256)) {
           failures.push_back(paths[i] + ": malformed result");
         } else {
           (*inputs)[i].stream = &(*streams)[i];

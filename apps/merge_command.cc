@@ -43,9 +43,10 @@ Status MergeCampaign(const MergeArgs& args) {
   const std::string base =
       slash == std::string::npos ? args.output : args.output.substr(slash + 1);
   if (base != "index.csv") {
-    return Status::Invalid("merge of campaign shards: -o must name DIR/index.csv "
-                           "(summary.json is written beside it), got '" +
-                           args.output + "'");
+    return Status::Invalid(
+        "merge of campaign shards: -o must name DIR/index.csv "
+        "(summary.json is written beside it), got '" +
+        args.output + "'");
   }
   sim::ShardMergeSummary summary;
   const Status status = sim::MergeCampaignShards(args.parts, dir, &summary);
@@ -59,7 +60,8 @@ Status MergeCampaign(const MergeArgs& args) {
 
 Status MergeStats(const MergeArgs& args) {
   if (args.output.empty() && args.stats_out.empty()) {
-    return Status::Invalid("merge: give -o CONFIG.yaml and/or --stats-out FILE");
+    return Status::Invalid(
+        "merge: give -o CONFIG.yaml and/or --stats-out FILE");
   }
   std::unique_ptr<calib::CalibrationStats> merged;
   Status status = calib::MergeStatsFiles(args.parts, &merged);
@@ -118,8 +120,7 @@ Status RunMerge(const MergeArgs& args) {
 void AddMergeCommand(CLI::App* app, Runner* runner) {
   auto args = std::make_shared<MergeArgs>();
   CLI::App* command = app->add_subcommand(
-      "merge",
-      "Merge calibration statistics or campaign shard indexes");
+      "merge", "Merge calibration statistics or campaign shard indexes");
   command->footer(
       "Calibration statistics (calibrate --stats-out PART):\n"
       "  lostplot merge PART... -o CONFIG.yaml [--stats-out ALL]\n"
@@ -130,19 +131,22 @@ void AddMergeCommand(CLI::App* app, Runner* runner) {
       "  lostplot merge DIR/index.shard-*-of-N.csv -o DIR/index.csv\n"
       "  writes index.csv and summary.json byte-identical to one process; the\n"
       "  streams must be in DIR.");
-  command->add_option("parts", args->parts,
-                      "Statistics files or shard indexes (all of one kind)")
+  command
+      ->add_option("parts", args->parts,
+                   "Statistics files or shard indexes (all of one kind)")
       ->required();
   command->add_option("-o,--output", args->output,
                       "Config YAML, or DIR/index.csv for campaign shards");
   command->add_option("--stats-out", args->stats_out,
                       "Also write the merged statistics");
   command->add_option("--name", args->name, "Estimator name to record");
-  command->add_option("--cutoff", args->cutoff,
-                      "relative[:FRACTION] | absolute[:POWER] | fixed:HZ")
+  command
+      ->add_option("--cutoff", args->cutoff,
+                   "relative[:FRACTION] | absolute[:POWER] | fixed:HZ")
       ->capture_default_str();
-  command->add_option("--fp-rate", args->fp_rate,
-                      "Healthy fraction the threshold lets through, (0, 0.5]")
+  command
+      ->add_option("--fp-rate", args->fp_rate,
+                   "Healthy fraction the threshold lets through, (0, 0.5]")
       ->capture_default_str();
   command->callback([args, runner] {
     *runner = [args]() -> Status { return RunMerge(*args); };

@@ -5,6 +5,8 @@
 // holding the next task index, or -1 when none is left. Waits are MPI_Test
 // loops with short sleeps, so that a waiting rank does not spin on a core a
 // computing rank needs (OpenMPI's blocking calls busy-poll).
+#include "mpi_runner.h"
+
 #include <mpi.h>
 
 #include <chrono>
@@ -15,8 +17,6 @@
 #include <deque>
 #include <mutex>
 #include <thread>
-
-#include "mpi_runner.h"
 
 namespace lostplot::cli {
 namespace {
@@ -73,8 +73,8 @@ void Wait(MPI_Request* request) {
 
 void SendBytes(const std::string& bytes, int destination, int tag) {
   MPI_Request request;
-  MPI_Isend(bytes.data(), static_cast<int>(bytes.size()), MPI_BYTE,
-            destination, tag, MPI_COMM_WORLD, &request);
+  MPI_Isend(bytes.data(), static_cast<int>(bytes.size()), MPI_BYTE, destination,
+            tag, MPI_COMM_WORLD, &request);
   Wait(&request);
 }
 
@@ -101,7 +101,8 @@ int ReceiveBytes(int source, int tag, std::string* bytes) {
 std::string EncodeResult(std::int64_t index, const Status& status,
                          const std::string& payload) {
   const std::int32_t code = static_cast<std::int32_t>(status.code());
-  const std::uint32_t length = static_cast<std::uint32_t>(status.message().size());
+  const std::uint32_t length =
+      static_cast<std::uint32_t>(status.message().size());
   std::string bytes(sizeof(index) + sizeof(code) + sizeof(length), '\0');
   std::memcpy(bytes.data(), &index, sizeof(index));
   std::memcpy(bytes.data() + sizeof(index), &code, sizeof(code));
@@ -112,8 +113,8 @@ std::string EncodeResult(std::int64_t index, const Status& status,
   return bytes;
 }
 
-bool DecodeResult(const std::string& bytes, std::int64_t* index,
-                  Status* status, std::string* payload) {
+bool DecodeResult(const std::string& bytes, std::int64_t* index, Status* status,
+                  std::string* payload) {
   std::int32_t code = 0;
   std::uint32_t length = 0;
   const std::size_t head = sizeof(*index) + sizeof(code) + sizeof(length);
@@ -125,13 +126,26 @@ bool DecodeResult(const std::string& bytes, std::int64_t* index,
   if (bytes.size() < head + length) return false;
   const std::string message = bytes.substr(head, length);
   switch (static_cast<StatusCode>(code)) {
-    case StatusCode::kOk: *status = Status::Ok(); break;
-    case StatusCode::kInvalidArgument: *status = Status::Invalid(message); break;
-    case StatusCode::kInputError: *status = Status::Input(message); break;
-    case StatusCode::kConfigError: *status = Status::Config(message); break;
-    case StatusCode::kOutputError: *status = Status::Output(message); break;
-    case StatusCode::kUnavailable: *status = Status::Unavailable(message); break;
-    default: return false;
+    case StatusCode::kOk:
+      *status = Status::Ok();
+      break;
+    case StatusCode::kInvalidArgument:
+      *status = Status::Invalid(message);
+      break;
+    case StatusCode::kInputError:
+      *status = Status::Input(message);
+      break;
+    case StatusCode::kConfigError:
+      *status = Status::Config(message);
+      break;
+    case StatusCode::kOutputError:
+      *status = Status::Output(message);
+      break;
+    case StatusCode::kUnavailable:
+      *status = Status::Unavailable(message);
+      break;
+    default:
+      return false;
   }
   *payload = bytes.substr(head + length);
   return true;
@@ -156,10 +170,12 @@ void Worker(std::size_t tasks, const MpiTask& work) {
     std::string task;
     ReceiveBytes(0, kTagTask, &task);
     std::int64_t index = -1;
-    if (task.size() == sizeof(index)) std::memcpy(&index, task.data(), sizeof(index));
+    if (task.size() == sizeof(index))
+      std::memcpy(&index, task.data(), sizeof(index));
     if (index < 0 || static_cast<std::size_t>(index) >= tasks) return;
     std::string payload;
-    const Status status = RunTask(work, static_cast<std::size_t>(index), &payload);
+    const Status status =
+        RunTask(work, static_cast<std::size_t>(index), &payload);
     bytes = EncodeResult(index, status, payload);
   }
 }
@@ -167,8 +183,8 @@ void Worker(std::size_t tasks, const MpiTask& work) {
 }  // namespace
 
 bool LaunchedByMpiLauncher() {
-  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK",
-                           "PMI_RANK"}) {
+  for (const char* name :
+       {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "PMI_RANK"}) {
     if (std::getenv(name) != nullptr) return true;
   }
   return false;

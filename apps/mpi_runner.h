@@ -53,9 +53,9 @@ Status RunMpiWorkQueue(std::size_t tasks, const MpiTask& work,
 
 // Sends `mine` from every rank to rank 0, where `on_root` takes each rank's
 // text in rank order (rank 0's own first), one at a time. Collective.
-Status GatherToRoot(const std::string& mine,
-                    const std::function<Status(int rank, std::string* text)>&
-                        on_root);
+Status GatherToRoot(
+    const std::string& mine,
+    const std::function<Status(int rank, std::string* text)>& on_root);
 
 // Passes rank 0's `status` and `payload` to every rank: on rank 0 returns
 // `status`; elsewhere sets *payload and returns rank 0's status. Collective;

@@ -14,7 +14,8 @@ constexpr int kMaxShards = 100000;
 
 bool ParseInt(const std::string& text, long long* value) {
   double v = 0.0;
-  if (!ParseNumber(text, &v) || v != static_cast<double>(static_cast<long long>(v))) {
+  if (!ParseNumber(text, &v) ||
+      v != static_cast<double>(static_cast<long long>(v))) {
     return false;
   }
   *value = static_cast<long long>(v);
@@ -34,8 +35,8 @@ std::vector<std::string> SplitCommas(const std::string& line) {
 
 RunOutcome OutcomeOf(const std::string& name, bool* ok) {
   *ok = true;
-  for (RunOutcome o : {RunOutcome::kCompleted, RunOutcome::kCrashed,
-                       RunOutcome::kFlyaway}) {
+  for (RunOutcome o :
+       {RunOutcome::kCompleted, RunOutcome::kCrashed, RunOutcome::kFlyaway}) {
     if (name == RunOutcomeName(o)) return o;
   }
   *ok = false;
@@ -95,8 +96,8 @@ Status RunCampaignShard(const CampaignConfig& campaign,
     return Status::Invalid("shard " + std::to_string(shard.index) + "/" +
                            std::to_string(shard.count) + " out of range");
   }
-  Status status =
-      RunCampaignSelection(campaign, options, ShardRuns(campaign, shard), result);
+  Status status = RunCampaignSelection(campaign, options,
+                                       ShardRuns(campaign, shard), result);
   if (!status.ok()) return status;
   return WriteShardIndex(campaign, options.output_dir, shard, result);
 }
@@ -111,7 +112,8 @@ Status WriteShardIndex(const CampaignConfig& campaign,
                      std::to_string(shard.count) + " " +
                      std::to_string(campaign.runs.size()) + " " +
                      campaign.name + "\n";
-  text += std::string(CampaignIndexHeader()) + ",label_windows,faulty_windows\n";
+  text +=
+      std::string(CampaignIndexHeader()) + ",label_windows,faulty_windows\n";
   CampaignTotals totals;
   for (std::size_t i : runs) {
     const RunSummary& s = result->summaries[i];
@@ -149,8 +151,10 @@ Status MergeCampaignShards(const std::vector<std::string>& paths,
     // Line 1: the tag with shard, shard count, runs and campaign name.
     std::getline(lines, line);
     if (!LooksLikeShardIndex(line)) {
-      return Status::Input(path + ": line 1: not a campaign shard index "
-                           "(expected '" + std::string(kShardTag) + "I N RUNS NAME')");
+      return Status::Input(path +
+                           ": line 1: not a campaign shard index "
+                           "(expected '" +
+                           std::string(kShardTag) + "I N RUNS NAME')");
     }
     std::istringstream tag(line.substr(std::string(kShardTag).size()));
     std::string index_text, count_text, runs_text, shard_name;
@@ -169,8 +173,8 @@ Status MergeCampaignShards(const std::vector<std::string>& paths,
       name = shard_name;
       shard_file.assign(static_cast<std::size_t>(count), "");
     } else if (count != shards || runs != total_runs || shard_name != name) {
-      return Status::Input(path + ": shard of campaign '" + shard_name +
-                           "' (" + std::to_string(count) + " shards, " +
+      return Status::Input(path + ": shard of campaign '" + shard_name + "' (" +
+                           std::to_string(count) + " shards, " +
                            std::to_string(runs) + " runs) does not match '" +
                            name + "' (" + std::to_string(shards) + " shards, " +
                            std::to_string(total_runs) + " runs) of " +
@@ -230,11 +234,11 @@ Status MergeCampaignShards(const std::vector<std::string>& paths,
   }
   for (long long s = 0; s < shards; ++s) {
     if (shard_file[s].empty()) {
-      return Status::Input("merge: shard " + std::to_string(s) + "/" +
-                           std::to_string(shards) + " of campaign '" + name +
-                           "' is missing (" + ShardIndexName({static_cast<int>(s),
-                                                               static_cast<int>(shards)}) +
-                           ")");
+      return Status::Input(
+          "merge: shard " + std::to_string(s) + "/" + std::to_string(shards) +
+          " of campaign '" + name + "' is missing (" +
+          ShardIndexName({static_cast<int>(s), static_cast<int>(shards)}) +
+          ")");
     }
   }
   std::sort(rows.begin(), rows.end(),

@@ -79,7 +79,8 @@ VelocityStream Flight(double seconds, unsigned seed) {
 // under a 60 s timeout.
 std::string Mpirun(const std::string& arguments) {
   return std::string(
-             "OMPI_MCA_plm=isolated OMPI_MCA_btl_vader_single_copy_mechanism=none "
+             "OMPI_MCA_plm=isolated "
+             "OMPI_MCA_btl_vader_single_copy_mechanism=none "
              "OMPI_MCA_rmaps_base_oversubscribe=1 timeout 60 ") +
          LOSTPLOT_MPIEXEC + (geteuid() == 0 ? " --allow-run-as-root" : "") +
          " --oversubscribe -np 2 " + LOSTPLOT_EXE + " " + arguments;
@@ -87,8 +88,9 @@ std::string Mpirun(const std::string& arguments) {
 
 bool MpiBuilt() {
   if (LOSTPLOT_TEST_HAVE_MPI) return true;
-  std::printf("[ SKIPPED ] lostplot was built without MPI (libopenmpi-dev "
-              "missing or LOSTPLOT_MPI=OFF): MPI test skipped\n");
+  std::printf(
+      "[ SKIPPED ] lostplot was built without MPI (libopenmpi-dev "
+      "missing or LOSTPLOT_MPI=OFF): MPI test skipped\n");
   return false;
 }
 
@@ -112,7 +114,8 @@ class DistributedTest : public ::testing::Test {
   }
   static std::string File(const std::string& name) { return dir_->File(name); }
   static std::string Flights() {
-    return Q(File("f0.csv")) + " " + Q(File("f1.csv")) + " " + Q(File("f2.csv"));
+    return Q(File("f0.csv")) + " " + Q(File("f1.csv")) + " " +
+           Q(File("f2.csv"));
   }
   static testing::TempDir* dir_;
 };
@@ -122,8 +125,9 @@ TEST_F(DistributedTest, CampaignShardsMergeIntoTheWholeCampaign) {
   // GIVEN the smoke campaign run as three shards into one folder
   const std::string out = File("shards");
   for (int i = 0; i < 3; ++i) {
-    const auto r = RunLostplot("campaign -q --config " + Q(SmokeCampaign()) +
-                               " --shard " + std::to_string(i) + "/3 -o " + Q(out));
+    const auto r =
+        RunLostplot("campaign -q --config " + Q(SmokeCampaign()) + " --shard " +
+                    std::to_string(i) + "/3 -o " + Q(out));
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   // THEN each shard wrote only its runs (run ids 1+i, 4+i, ...)
@@ -138,14 +142,16 @@ TEST_F(DistributedTest, CampaignShardsMergeIntoTheWholeCampaign) {
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_NE(r.err.find("shard 1/3"), std::string::npos) << r.err;
   r = RunLostplot("merge -q " + Q(out + "/index.shard-0-of-3.csv") + " " +
-                  Q(out + "/index.shard-0-of-3.csv") + " -o " + Q(out + "/index.csv"));
+                  Q(out + "/index.shard-0-of-3.csv") + " -o " +
+                  Q(out + "/index.csv"));
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_NE(r.err.find("given twice"), std::string::npos) << r.err;
   EXPECT_FALSE(testing::FileExists(out + "/index.csv"));
   // WHEN all shards are merged
   r = RunLostplot("merge -q " + Q(out + "/index.shard-2-of-3.csv") + " " +
                   Q(out + "/index.shard-0-of-3.csv") + " " +
-                  Q(out + "/index.shard-1-of-3.csv") + " -o " + Q(out + "/index.csv"));
+                  Q(out + "/index.shard-1-of-3.csv") + " -o " +
+                  Q(out + "/index.csv"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // THEN the folder equals the whole campaign's, byte for byte
   EXPECT_EQ(Files(out, "index.shard-"), Files(File("whole")));
@@ -162,16 +168,17 @@ TEST_F(DistributedTest, CalibrationStatisticsMergeIntoOnePass) {
   auto r = RunLostplot("calibrate -q " + Flights() + " --stats-out " +
                        Q(File("all.stats")));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = RunLostplot("calibrate -q " + Q(File("f0.csv")) + " " + Q(File("f1.csv")) +
-                  " --stats-out " + Q(File("p1.stats")));
+  r = RunLostplot("calibrate -q " + Q(File("f0.csv")) + " " +
+                  Q(File("f1.csv")) + " --stats-out " + Q(File("p1.stats")));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = RunLostplot("calibrate -q " + Q(File("f2.csv")) + " --stats-out " +
                   Q(File("p2.stats")));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // WHEN the parts are merged
-  r = RunLostplot("merge -q " + Q(File("p1.stats")) + " " + Q(File("p2.stats")) +
-                  " --stats-out " + Q(File("merged.stats")) + " -o " +
-                  Q(File("merged.yaml")) + " --name fleet");
+  r = RunLostplot("merge -q " + Q(File("p1.stats")) + " " +
+                  Q(File("p2.stats")) + " --stats-out " +
+                  Q(File("merged.stats")) + " -o " + Q(File("merged.yaml")) +
+                  " --name fleet");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = RunLostplot("merge -q " + Q(File("all.stats")) + " -o " +
                   Q(File("all.yaml")) + " --name fleet");
@@ -188,17 +195,20 @@ TEST_F(DistributedTest, CalibrationStatisticsMergeIntoOnePass) {
                   Q(File("exact.yaml")));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   DetectorConfig exact, merged;
-  ASSERT_TRUE(ParseDetectorConfig(ReadText(File("exact.yaml")), "exact", &exact).ok());
-  ASSERT_TRUE(ParseDetectorConfig(ReadText(File("merged.yaml")), "merged", &merged).ok());
+  ASSERT_TRUE(
+      ParseDetectorConfig(ReadText(File("exact.yaml")), "exact", &exact).ok());
+  ASSERT_TRUE(
+      ParseDetectorConfig(ReadText(File("merged.yaml")), "merged", &merged)
+          .ok());
   EXPECT_LE(std::fabs(merged.threshold_m2_s2 / exact.threshold_m2_s2 - 1.0),
             std::pow(10.0, 0.005) - 1.0);
   EXPECT_EQ(merged.provenance.inputs.size(), 3u);
   // AND statistics of another geometry do not merge
-  r = RunLostplot("calibrate -q " + Q(File("f2.csv")) + " --window-s 2 --stats-out " +
-                  Q(File("w2.stats")));
+  r = RunLostplot("calibrate -q " + Q(File("f2.csv")) +
+                  " --window-s 2 --stats-out " + Q(File("w2.stats")));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = RunLostplot("merge -q " + Q(File("p1.stats")) + " " + Q(File("w2.stats")) +
-                  " -o " + Q(File("w2.yaml")));
+  r = RunLostplot("merge -q " + Q(File("p1.stats")) + " " +
+                  Q(File("w2.stats")) + " -o " + Q(File("w2.yaml")));
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_NE(r.err.find("w2.stats"), std::string::npos) << r.err;
 }
@@ -206,14 +216,15 @@ TEST_F(DistributedTest, CalibrationStatisticsMergeIntoOnePass) {
 TEST_F(DistributedTest, MpiCampaignEqualsOneProcess) {
   if (!MpiBuilt()) GTEST_SKIP() << "MPI not built";
   // WHEN the smoke campaign runs on two MPI ranks
-  const auto r = RunCommand(Mpirun("campaign -q --config " + Q(SmokeCampaign()) +
-                                   " -o " + Q(File("mpi"))));
+  const auto r = RunCommand(Mpirun(
+      "campaign -q --config " + Q(SmokeCampaign()) + " -o " + Q(File("mpi"))));
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   // THEN it wrote the same files as one process
   EXPECT_EQ(Files(File("mpi")), Files(File("whole")));
   // AND a shard under MPI equals the shard in one process
-  const auto s = RunCommand(Mpirun("campaign -q --config " + Q(SmokeCampaign()) +
-                                   " --shard 0/3 -o " + Q(File("mpi-shard"))));
+  const auto s =
+      RunCommand(Mpirun("campaign -q --config " + Q(SmokeCampaign()) +
+                        " --shard 0/3 -o " + Q(File("mpi-shard"))));
   ASSERT_EQ(s.exit_code, 0) << s.out << s.err;
   const auto one = RunLostplot("campaign -q --config " + Q(SmokeCampaign()) +
                                " --shard 0/3 -o " + Q(File("one-shard")));
@@ -227,7 +238,8 @@ TEST_F(DistributedTest, MpiCalibrationEqualsOneProcess) {
   auto r = RunLostplot("calibrate -q " + Flights() + " --name fleet -o " +
                        Q(File("one.yaml")));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = RunLostplot("calibrate -q " + Flights() + " --stats-out " + Q(File("one.stats")));
+  r = RunLostplot("calibrate -q " + Flights() + " --stats-out " +
+                  Q(File("one.stats")));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // WHEN both run on two MPI ranks
   r = RunCommand(Mpirun("calibrate -q " + Flights() + " --name fleet -o " +
@@ -239,7 +251,8 @@ TEST_F(DistributedTest, MpiCalibrationEqualsOneProcess) {
   // THEN the outputs are byte-identical (the config's creation time aside)
   const std::string one = ReadText(File("one.yaml"));
   ASSERT_FALSE(one.empty());
-  EXPECT_EQ(WithoutCreationTime(ReadText(File("mpi.yaml"))), WithoutCreationTime(one));
+  EXPECT_EQ(WithoutCreationTime(ReadText(File("mpi.yaml"))),
+            WithoutCreationTime(one));
   EXPECT_EQ(ReadText(File("mpi.stats")), ReadText(File("one.stats")));
 }
 
@@ -253,8 +266,9 @@ TEST_F(DistributedTest, MpiCorruptInputIsNamedAndDoesNotHang) {
         std::string("--stats-out ") + Q(File("never.stats"))}) {
     SCOPED_TRACE(mode);
     // WHEN two ranks calibrate from them
-    const auto r = RunCommand(Mpirun("calibrate -q " + Q(File("f0.csv")) + " " +
-                                     Q(bad) + " " + Q(File("f1.csv")) + " " + mode));
+    const auto r =
+        RunCommand(Mpirun("calibrate -q " + Q(File("f0.csv")) + " " + Q(bad) +
+                          " " + Q(File("f1.csv")) + " " + mode));
     // THEN the job ends (no timeout: 124) with the input error, naming it
     EXPECT_NE(r.exit_code, 0);
     EXPECT_NE(r.exit_code, 124) << "mpirun timed out";
