@@ -116,7 +116,7 @@ TEST(MultiEstimatorTest, SameSeedSameStreams) {
   const MultiScenarioConfig config = ThreeEstimators();
   SimulationOptions options;
   options.seed = 9;
-  options.duration_s = 5.0;
+  options.duration_s = 10.0;
   MultiSimulationResult a, b;
   // WHEN both fly
   ASSERT_TRUE(RunMultiEstimatorSimulation(config, {}, options, &a).ok());
