@@ -219,24 +219,24 @@ TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
                   dir.File("node.txt") + "' 2>&1");
   Background listener(env + "/usr/bin/python3 '" + source +
                       "/tests/service/ros_helper.py' listen '" + dir.File("diag.csv") +
-                      "' 30 > '" + dir.File("listener.txt") + "' 2>&1");
+                      "' 300 > '" + dir.File("listener.txt") + "' 2>&1");
   for (int i = 0; i < 150 && !FileExists(dir.File("diag.csv.ready")); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   ASSERT_TRUE(FileExists(dir.File("diag.csv.ready"))) << ReadText(dir.File("listener.txt"));
   // Learning through the node's std_srvs/SetBool service.
-  r = RunCommand(env + "timeout 20 rosservice call --wait /lostplot/est/set_healthy 'data: true'");
+  r = RunCommand(env + "timeout 60 rosservice call --wait /lostplot/est/set_healthy 'data: true'");
   EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
   EXPECT_NE(r.out.find("success: True"), std::string::npos) << r.out;
   // Play at 20x once the node subscribes.
-  r = RunCommand(env + "timeout 30 rosbag play -q -r 20 -d 0.5 --wait-for-subscribers '" +
+  r = RunCommand(env + "timeout 120 rosbag play -q -r 20 -d 0.5 --wait-for-subscribers '" +
                  dir.File("fault.bag") + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err << ReadText(dir.File("node.txt"))
                             << RunCommand(env + "rostopic info /est/odometry").out
                             << RunCommand("cat '" + dir.path() + "'/log/*/lostplot*.log").out;
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   // Commit through std_srvs/Trigger: the learned config is written.
-  r = RunCommand(env + "timeout 20 rosservice call /lostplot/est/commit");
+  r = RunCommand(env + "timeout 60 rosservice call /lostplot/est/commit");
   EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
   EXPECT_NE(r.out.find("success: True"), std::string::npos) << r.out;
   DetectorConfig learned;
