@@ -5,8 +5,8 @@
 # that the other two estimators stay healthy and consensus labelling works;
 # each flight flies on an estimator whose sensor stays healthy,
 # as in the paper's data (about 1.5 min degraded, 17 min healthy). Most of it
-# at low speed (waypoints at 0.15 m/s mean), three faster flights (1 to
-# 1.4 m/s mean, peaks above 2 m/s). Run end to end with scripts/replicate.
+# at low speed (waypoints at 0.05 m/s mean), three faster flights (0.5 to
+# 0.7 m/s mean, peaks about 2 m/s). Run end to end with scripts/replicate.
 # Fault entries use the fault-file syntax (sim/include/lostplot/sim/config.h);
 # `sensor` names a scenario sensor.
 schema_version: 1                # schema of this file; must be 1
@@ -46,7 +46,7 @@ flights:                         # one entry per flight
   - seed: 104                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
     fly_on: dlio                # estimator the controller flies on (a healthy one)
-    speed_mps: 1.2               # mean waypoint speed, m/s, [0, 20]
+    speed_mps: 0.6               # mean waypoint speed, m/s, [0, 20]
     faults:                      # faults of this flight (fault-file syntax)
       - name: spikes_vo
         type: spikes
@@ -97,7 +97,7 @@ flights:                         # one entry per flight
   - seed: 109                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
     fly_on: dlio                # estimator the controller flies on (a healthy one)
-    speed_mps: 1.0               # mean waypoint speed, m/s, [0, 20]
+    speed_mps: 0.5               # mean waypoint speed, m/s, [0, 20]
     faults:                      # faults of this flight (fault-file syntax)
       - name: heavy_tailed_noise_radar
         type: heavy_tailed_noise
@@ -148,7 +148,7 @@ flights:                         # one entry per flight
   - seed: 114                  # run seed, non-negative integer
     duration_s: 86               # flight incl. take-off and landing, s, [5, 7200]
     fly_on: rovio                # estimator the controller flies on (a healthy one)
-    speed_mps: 1.4               # mean waypoint speed, m/s, [0, 20]
+    speed_mps: 0.7               # mean waypoint speed, m/s, [0, 20]
     faults:                      # faults of this flight (fault-file syntax)
       - name: heavy_tailed_noise_lidar
         type: heavy_tailed_noise

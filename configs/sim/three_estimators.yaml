@@ -12,7 +12,7 @@ output_rate_hz: 100          # unused by multi-estimator flights (each estimator
 trajectory:
   type: waypoints            # hover | circle | figure8 | lawnmower | waypoints
   altitude_m: 1.5            # altitude above the standing height, m, [0.5, 100]
-  speed_mps: 0.15            # mean speed, m/s, [0, 20]
+  speed_mps: 0.05            # mean speed, m/s, [0, 20]
   size_m: 1.0                # half-width of the waypoint box, m, [0.1, 500]
   waypoints: 6               # number of waypoints drawn from the seed, [2, 1000]
 wind:
