@@ -1,6 +1,7 @@
 #include "lostplot/calib/stats_inputs.h"
 
 #include <cmath>
+#include <memory>
 
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/detector/file_io.h"
@@ -55,24 +56,30 @@ Status AddStreamToStats(const VelocityStream& stream, const std::string& path,
                          FormatNumber(g.sample_rate_hz) +
                          " Hz by more than 1 %; calibrate each rate apart");
   }
-  StreamAnalysis analysis;
-  Status status = AnalyzeStream(stream, AnalyzerOf(g), true, &analysis);
+  // The detector's analyzer, one sample at a time (as AnalyzeStream does),
+  // so that no window PSD is kept: memory is the stream's alone.
+  std::unique_ptr<WindowAnalyzer> analyzer;
+  Status status = WindowAnalyzer::Create(AnalyzerOf(g), &analyzer);
   if (!status.ok()) return Status::Input(path + ": " + status.message());
   // The calibrator's labels: faulty windows are left out and counted.
   const WindowLabeler labeler(stream, labels);
   *provenance = InputProvenance();
   provenance->path = path;
   provenance->samples = static_cast<std::int64_t>(stream.size());
-  for (std::size_t w = 0; w < analysis.windows.size(); ++w) {
+  for (std::size_t i = 0; i < stream.size(); ++i) {
+    if (analyzer->Push(stream.t_s[i], stream.vx_mps[i], stream.vy_mps[i],
+                       stream.vz_mps[i]) != PushEvent::kWindow) {
+      continue;
+    }
+    const WindowResult& window = analyzer->result();
     ++provenance->windows;
-    if (labeler.LabelEnding(analysis.windows[w].t_end_s) == kLabelFaulty) {
+    if (labeler.LabelEnding(window.t_end_s) == kLabelFaulty) {
       ++provenance->excluded_faulty_windows;
       stats->AddExcludedFaulty();
       continue;
     }
     ++provenance->healthy_windows;
-    stats->AddWindow(analysis.windows[w].speed_mps, analysis.Psd(w),
-                     analysis.bins);
+    stats->AddWindow(window.speed_mps, window.psd, window.bins);
   }
   *flight_time_s =
       stream.size() >= 2

@@ -9,8 +9,9 @@
 // exactly in any order; so statistics built over any split of the inputs and
 // merged in input order are byte-identical to those of one pass.
 //
-// Memory: one input at a time, its stream and its windows' PSDs (about
-// 8 * (L / 2 + 1) bytes per window), plus the statistics' fixed counts.
+// Memory: one input at a time, its stream only (windows are analysed one at
+// a time by the detector's WindowAnalyzer and not kept), plus the
+// statistics' fixed counts.
 #pragma once
 
 #include <memory>
