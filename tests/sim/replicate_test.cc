@@ -1,0 +1,87 @@
+// A short version of the replication (issue 9): `lostplot replicate` on a
+// two-flight campaign, then scripts/replicate end to end on its flights.
+// The full 23-minute replication is not part of the test suite.
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "lostplot/detector/file_io.h"
+#include "test_util.h"
+
+namespace {
+
+std::string Campaign(const std::string& scenario) {
+  return "schema_version: 1\nname: short\nscenario: " + scenario +
+         "\nflights:\n"
+         "  - seed: 1\n    duration_s: 20\n    fly_on: rovio\n    faults:\n"
+         "      - {name: garbage_lidar, type: uniform_garbage, sensor: lidar,"
+         " start_s: 9, duration_s: 4, parameters: {probability: 0.5,"
+         " half_range: 1.0}}\n"
+         "  - seed: 2\n    duration_s: 20\n    faults:\n"
+         "      - {name: noise_radar, type: noise_inflation, sensor: radar,"
+         " start_s: 9, duration_s: 4, parameters: {factor: 40}}\n";
+}
+
+TEST(ReplicateTest, ShortCampaignEndToEnd) {
+  // GIVEN a two-flight campaign, each with a fault on one sensor
+  const lostplot::testing::TempDir dir;
+  const std::string source = LOSTPLOT_SOURCE_DIR;
+  ASSERT_TRUE(lostplot::WriteFileAtomically(
+                  dir.File("short.yaml"),
+                  Campaign(source + "/configs/sim/three_estimators.yaml"))
+                  .ok());
+  // WHEN the replication script runs it end to end
+  const lostplot::testing::CommandResult result = lostplot::testing::RunCommand(
+      "'" + source + "/scripts/replicate' --lostplot '" + LOSTPLOT_EXE +
+      "' --campaign '" + dir.File("short.yaml") + "' --out '" +
+      dir.File("out") + "'");
+  ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
+  // THEN every estimator of every flight has a stream and an index row
+  std::string index;
+  ASSERT_TRUE(lostplot::ReadFile(dir.File("out/flights/index.csv"), &index).ok());
+  for (const char* name : {"000_rovio", "000_dlio", "000_rio", "001_rovio",
+                           "001_dlio", "001_rio"}) {
+    EXPECT_NE(index.find(std::string("streams/") + name + ".csv"),
+              std::string::npos)
+        << name;
+  }
+  // AND the table holds our rows beside the paper's and the consensus score
+  std::string table;
+  ASSERT_TRUE(lostplot::ReadFile(dir.File("out/table1.md"), &table).ok());
+  EXPECT_NE(table.find("| dlio, best fixed |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| all, 0.5 % cut-off + 1.5 % FP, no labels |"),
+            std::string::npos);
+  EXPECT_NE(table.find("| DLIO (LiDAR, 100 Hz), best fixed | 25 Hz |"),
+            std::string::npos);
+  // AND consensus labels agree with the truth on most windows of all
+  // (row "| all | windows | unknown | agreement | ...")
+  const std::size_t row = table.find("| all | ");
+  ASSERT_NE(row, std::string::npos) << table;
+  const std::string line = table.substr(row, table.find('\n', row) - row);
+  std::vector<std::string> cells;
+  for (std::size_t at = 1, next; (next = line.find('|', at)) != std::string::npos;
+       at = next + 1) {
+    cells.push_back(line.substr(at, next - at));
+  }
+  ASSERT_GE(cells.size(), 4u) << line;
+  EXPECT_GT(std::stod(cells[3]), 0.9) << line;
+}
+
+TEST(ReplicateTest, BadCampaignIsAConfigError) {
+  // GIVEN a campaign naming an unknown estimator to fly on
+  const lostplot::testing::TempDir dir;
+  const std::string source = LOSTPLOT_SOURCE_DIR;
+  std::string text = Campaign(source + "/configs/sim/three_estimators.yaml");
+  text.replace(text.find("fly_on: rovio"), 13, "fly_on: nobody");
+  ASSERT_TRUE(lostplot::WriteFileAtomically(dir.File("bad.yaml"), text).ok());
+  // WHEN lostplot replicate reads it
+  const lostplot::testing::CommandResult result = lostplot::testing::RunCommand(
+      "'" + std::string(LOSTPLOT_EXE) + "' replicate '" + dir.File("bad.yaml") +
+      "' -o '" + dir.File("out") + "'");
+  // THEN it fails with the configuration exit code and names the key
+  EXPECT_EQ(result.exit_code, 4);
+  EXPECT_NE(result.err.find("fly_on"), std::string::npos) << result.err;
+}
+
+}  // namespace
