@@ -39,16 +39,16 @@ Status RunReplicate(const ReplicateArgs& args) {
   std::string smoothers;
   for (std::size_t e = 0; e < campaign.estimators.size(); ++e) {
     if (summary.smoother_solves[e] == 0) continue;
-    smoothers += "; " + campaign.estimators[e] + " smoother " +
-                 FormatNumber(1e3 * summary.smoother_solve_cpu_s[e] /
-                              summary.smoother_solves[e]) +
-                 " ms CPU per update (" +
-                 FormatNumber(1e3 * summary.smoother_solve_wall_s[e] /
-                              summary.smoother_solves[e]) +
-                 " ms wall), " +
-                 FormatNumber(summary.flight_s /
-                              summary.smoother_solve_cpu_s[e]) +
-                 "x real time";
+    smoothers +=
+        "; " + campaign.estimators[e] + " smoother " +
+        FormatNumber(1e3 * summary.smoother_solve_cpu_s[e] /
+                     summary.smoother_solves[e]) +
+        " ms CPU per update (" +
+        FormatNumber(1e3 * summary.smoother_solve_wall_s[e] /
+                     summary.smoother_solves[e]) +
+        " ms wall), " +
+        FormatNumber(summary.flight_s / summary.smoother_solve_cpu_s[e]) +
+        "x real time";
   }
   Info("replicate: " + FormatNumber(summary.flight_s) + " s flown in " +
        FormatNumber(summary.wall_s) + " s wall, " +
@@ -74,8 +74,7 @@ void AddReplicateCommand(CLI::App* app, Runner* runner) {
       "the whole replication: these flights,\nconsensus labels, calibration, "
       "evaluation and Table I.");
   command->add_option("campaign", args->campaign, "Campaign YAML")->required();
-  command->add_option("-o,--output", args->output, "Output folder")
-      ->required();
+  command->add_option("-o,--output", args->output, "Output folder")->required();
   command->add_option("-j,--jobs", args->jobs, "Worker threads")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();

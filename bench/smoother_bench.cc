@@ -31,8 +31,7 @@ void BM_SmootherVsEkf(benchmark::State& state, const std::string& sensor) {
   // EKF and smoother on the same sensor; the controller flies on the EKF.
   lostplot::sim::EstimatorSpec ekf, smoother;
   for (const auto& e : config.estimators) {
-    if (e.backend == lostplot::sim::EstimatorBackend::kSmoother)
-      smoother = e;
+    if (e.backend == lostplot::sim::EstimatorBackend::kSmoother) smoother = e;
   }
   ekf.name = "ekf";
   ekf.backend = lostplot::sim::EstimatorBackend::kEkf;

@@ -53,8 +53,8 @@ Status LoadMultiCampaign(const std::string& path, MultiCampaign* campaign) {
   if (scenario_path.empty())
     return yaml::Error(where.Child("scenario"), root, "missing");
   MultiScenarioConfig base;
-  LP_MC_TRY(LoadMultiScenario(
-      yaml::Resolve(yaml::DirName(path), scenario_path), &base));
+  LP_MC_TRY(LoadMultiScenario(yaml::Resolve(yaml::DirName(path), scenario_path),
+                              &base));
   for (const EstimatorSpec& e : base.estimators)
     campaign->estimators.push_back(e.name);
   const YAML::Node flights = root["flights"];
@@ -63,8 +63,8 @@ Status LoadMultiCampaign(const std::string& path, MultiCampaign* campaign) {
   for (std::size_t i = 0; i < flights.size(); ++i) {
     const YAML::Node node = flights[i];
     const yaml::Where at = where.Child("flights").Index(i);
-    LP_MC_TRY(yaml::CheckMap(node, at,
-                             {"seed", "duration_s", "speed_mps", "fly_on", "faults"}));
+    LP_MC_TRY(yaml::CheckMap(
+        node, at, {"seed", "duration_s", "speed_mps", "fly_on", "faults"}));
     MultiFlight flight;
     flight.flight = static_cast<int>(i);
     flight.config = base;
@@ -113,8 +113,8 @@ Status RunMultiCampaign(const MultiCampaign& campaign, int jobs,
   std::error_code ec;
   std::filesystem::create_directories(output_dir + "/streams", ec);
   if (ec) {
-    return Status::Output(output_dir + "/streams: cannot create: " +
-                          ec.message());
+    return Status::Output(output_dir +
+                          "/streams: cannot create: " + ec.message());
   }
   const auto start = std::chrono::steady_clock::now();
   const std::size_t n = campaign.flights.size();
@@ -180,9 +180,9 @@ Status RunMultiCampaign(const MultiCampaign& campaign, int jobs,
     }
   }
   LP_MC_TRY(WriteFileAtomically(output_dir + "/index.csv", index));
-  summary->wall_s = std::chrono::duration<double>(
-                        std::chrono::steady_clock::now() - start)
-                        .count();
+  summary->wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
   return Status::Ok();
 }
 

@@ -41,8 +41,8 @@ struct DataDeleter {
 // faults that concern it and its output stream.
 struct Estimator {
   EstimatorSpec spec;
-  std::vector<bool> fuses;         // by scenario sensor index
-  std::vector<int> own_faults;     // indices into the fault list
+  std::vector<bool> fuses;      // by scenario sensor index
+  std::vector<int> own_faults;  // indices into the fault list
   std::unique_ptr<ErrorStateEkf> ekf;
   std::unique_ptr<SlidingWindowSmoother> smoother;
   Rng init_rng{1};
@@ -157,8 +157,8 @@ Status RunMultiEstimatorSimulation(const MultiScenarioConfig& config_in,
       if (own) est.own_faults.push_back(static_cast<int>(f));
     }
     if (est.spec.backend == EstimatorBackend::kEkf) {
-      est.ekf = std::make_unique<ErrorStateEkf>(scenario.ekf, scenario.imu,
-                                                gravity);
+      est.ekf =
+          std::make_unique<ErrorStateEkf>(scenario.ekf, scenario.imu, gravity);
     } else {
       est.smoother = std::make_unique<SlidingWindowSmoother>(
           est.spec.smoother, scenario.imu, gravity);
@@ -166,8 +166,10 @@ Status RunMultiEstimatorSimulation(const MultiScenarioConfig& config_in,
     est.init_rng = Rng(DeriveSeed(seed, ("init_" + est.spec.name).c_str()));
     est.stream = &result->streams[e];
     est.stream->source = scenario.name + "/" + est.spec.name;
-    const std::size_t expected = static_cast<std::size_t>(
-        scenario.duration_s * est.spec.output_rate_hz) + 2;
+    const std::size_t expected =
+        static_cast<std::size_t>(scenario.duration_s *
+                                 est.spec.output_rate_hz) +
+        2;
     for (auto* column :
          {&est.stream->t_s, &est.stream->vx_mps, &est.stream->vy_mps,
           &est.stream->vz_mps, &est.stream->vx_true_mps,
@@ -342,8 +344,9 @@ Status RunMultiEstimatorSimulation(const MultiScenarioConfig& config_in,
           EkfState init;
           const EkfConfig& e = scenario.ekf;
           for (int k = 0; k < 3; ++k) {
-            init.position_m[k] = at.position_m[k] +
-                                 est.init_rng.Normal(e.initial_position_sigma_m);
+            init.position_m[k] =
+                at.position_m[k] +
+                est.init_rng.Normal(e.initial_position_sigma_m);
             init.velocity_mps[k] =
                 at.velocity_mps[k] +
                 est.init_rng.Normal(e.initial_velocity_sigma_mps);
@@ -384,9 +387,8 @@ Status RunMultiEstimatorSimulation(const MultiScenarioConfig& config_in,
         for (Estimator& est : estimators) {
           if (!est.fuses[meas.sensor]) continue;
           const double age = meas.assumed_age_s + (est.time_s - meas.arrival_s);
-          const double noise_scale =
-              1.0 + sensor_config.noise_speed_gain *
-                        est.State().velocity_mps.norm();
+          const double noise_scale = 1.0 + sensor_config.noise_speed_gain *
+                                               est.State().velocity_mps.norm();
           const double sigma_p = noise_scale * sensor_config.position_noise_m;
           const double sigma_r = noise_scale * sensor_config.attitude_noise_rad;
           const double sigma_v = noise_scale * sensor_config.velocity_noise_mps;

@@ -28,8 +28,8 @@ Status ReadSmoother(const YAML::Node& node, const yaml::Where& where,
        "prior_attitude_sigma_rad", "prior_accel_bias_sigma_mps2",
        "prior_gyro_bias_sigma_rps", "imu_noise_scale",
        "measurement_noise_scale"}));
-  LP_MULTI_TRY(yaml::GetInt(node, "window_keyframes", where,
-                            &out->window_keyframes));
+  LP_MULTI_TRY(
+      yaml::GetInt(node, "window_keyframes", where, &out->window_keyframes));
   LP_MULTI_TRY(yaml::GetDouble(node, "keyframe_min_interval_s", where,
                                &out->keyframe_min_interval_s));
   LP_MULTI_TRY(
@@ -44,8 +44,8 @@ Status ReadSmoother(const YAML::Node& node, const yaml::Where& where,
                                &out->prior_accel_bias_sigma_mps2));
   LP_MULTI_TRY(yaml::GetDouble(node, "prior_gyro_bias_sigma_rps", where,
                                &out->prior_gyro_bias_sigma_rps));
-  LP_MULTI_TRY(yaml::GetDouble(node, "imu_noise_scale", where,
-                               &out->imu_noise_scale));
+  LP_MULTI_TRY(
+      yaml::GetDouble(node, "imu_noise_scale", where, &out->imu_noise_scale));
   LP_MULTI_TRY(yaml::GetDouble(node, "measurement_noise_scale", where,
                                &out->measurement_noise_scale));
   const Status valid = out->Validate();
@@ -107,7 +107,8 @@ Status ParseMultiScenario(const std::string& text, const std::string& source,
     const YAML::Node node = list[i];
     const yaml::Where at = where.Child("estimators").Index(i);
     LP_MULTI_TRY(yaml::CheckMap(
-        node, at, {"name", "backend", "sensors", "output_rate_hz", "smoother"}));
+        node, at,
+        {"name", "backend", "sensors", "output_rate_hz", "smoother"}));
     EstimatorSpec spec;
     LP_MULTI_TRY(yaml::GetString(node, "name", at, &spec.name));
     std::string backend = "ekf";
@@ -135,7 +136,8 @@ Status ParseMultiScenario(const std::string& text, const std::string& source,
   LP_MULTI_TRY(yaml::GetString(root, "fly_on", where, &fly_on));
   config->fly_on = -1;
   for (std::size_t i = 0; i < config->estimators.size(); ++i) {
-    if (config->estimators[i].name == fly_on) config->fly_on = static_cast<int>(i);
+    if (config->estimators[i].name == fly_on)
+      config->fly_on = static_cast<int>(i);
   }
   root.remove("estimators");
   root.remove("fly_on");

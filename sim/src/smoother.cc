@@ -3,10 +3,9 @@
 #include <ceres/ceres.h>
 #include <ceres/manifold.h>
 #include <ceres/product_manifold.h>
-
-#include <Eigen/Cholesky>
 #include <time.h>
 
+#include <Eigen/Cholesky>
 #include <chrono>
 #include <cmath>
 #include <string>
@@ -16,9 +15,8 @@ namespace {
 
 using Matrix15d = Eigen::Matrix<double, 15, 15>;
 using Matrix9d = Eigen::Matrix<double, 9, 9>;
-using PoseManifold =
-    ceres::ProductManifold<ceres::EuclideanManifold<3>,
-                           ceres::EigenQuaternionManifold>;
+using PoseManifold = ceres::ProductManifold<ceres::EuclideanManifold<3>,
+                                            ceres::EigenQuaternionManifold>;
 
 // Twice the vector part of q (sign chosen for w >= 0): the rotation vector
 // of q to first order.
@@ -41,8 +39,7 @@ Eigen::Quaternion<T> FromSmallAngle(const Eigen::Matrix<T, 3, 1>& phi) {
 template <int N>
 Eigen::Matrix<double, N, N> SqrtInformation(
     const Eigen::Matrix<double, N, N>& covariance) {
-  const Eigen::Matrix<double, N, N> information =
-      covariance.inverse().eval();
+  const Eigen::Matrix<double, N, N> information = covariance.inverse().eval();
   const Eigen::Matrix<double, N, N> symmetric =
       0.5 * (information + information.transpose());
   return Eigen::LLT<Eigen::Matrix<double, N, N>>(symmetric)
@@ -54,7 +51,8 @@ Eigen::Matrix<double, N, N> SqrtInformation(
 double ThreadCpuSeconds() {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+  return static_cast<double>(ts.tv_sec) +
+         1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 }  // namespace
@@ -108,8 +106,8 @@ struct SlidingWindowSmoother::Preintegration {
     j_p_bg += j_v_bg * dt - 0.5 * delta_r * a_skew * j_r_bg * dt * dt;
     j_v_ba += -delta_r * dt;
     j_v_bg += -delta_r * a_skew * j_r_bg * dt;
-    j_r_bg = (step_r.transpose() * j_r_bg - Eigen::Matrix3d::Identity() * dt)
-                 .eval();
+    j_r_bg =
+        (step_r.transpose() * j_r_bg - Eigen::Matrix3d::Identity() * dt).eval();
     // The preintegrated measurements (eq. 35).
     delta_p += delta_v * dt + 0.5 * delta_r * a * dt * dt;
     delta_v += delta_r * a * dt;
@@ -124,13 +122,12 @@ namespace smoother_detail {
 // [r_theta, r_v, r_p]) with the first-order bias correction of eq. 44, plus
 // the bias random walk b_j - b_i; whitened by the square-root information.
 struct ImuFactor {
-  ImuFactor(const Eigen::Quaterniond& delta_q,
-                     const Eigen::Vector3d& delta_v,
-                     const Eigen::Vector3d& delta_p, const Eigen::Matrix3d& jrg,
-                     const Eigen::Matrix3d& jva, const Eigen::Matrix3d& jvg,
-                     const Eigen::Matrix3d& jpa, const Eigen::Matrix3d& jpg,
-                     const Eigen::Vector3d& ba, const Eigen::Vector3d& bg,
-                     double dt_s, double gravity_mps2, const Matrix15d& sqrt_info)
+  ImuFactor(const Eigen::Quaterniond& delta_q, const Eigen::Vector3d& delta_v,
+            const Eigen::Vector3d& delta_p, const Eigen::Matrix3d& jrg,
+            const Eigen::Matrix3d& jva, const Eigen::Matrix3d& jvg,
+            const Eigen::Matrix3d& jpa, const Eigen::Matrix3d& jpg,
+            const Eigen::Vector3d& ba, const Eigen::Vector3d& bg, double dt_s,
+            double gravity_mps2, const Matrix15d& sqrt_info)
       : delta_q_(delta_q),
         delta_v_(delta_v),
         delta_p_(delta_p),
@@ -289,8 +286,8 @@ struct SlidingWindowSmoother::Keyframe {
     EkfState s;
     s.position_m = Eigen::Vector3d(pose[0], pose[1], pose[2]);
     s.world_q_body = Eigen::Quaterniond(pose[6], pose[3], pose[4], pose[5]);
-    s.velocity_mps = Eigen::Vector3d(speed_bias[0], speed_bias[1],
-                                     speed_bias[2]);
+    s.velocity_mps =
+        Eigen::Vector3d(speed_bias[0], speed_bias[1], speed_bias[2]);
     s.accel_bias_mps2 =
         Eigen::Vector3d(speed_bias[3], speed_bias[4], speed_bias[5]);
     s.gyro_bias_rps =
@@ -321,10 +318,9 @@ Status SmootherConfig::Validate() const {
   if (!(keyframe_min_interval_s >= 0.0 && keyframe_min_interval_s <= 10.0))
     return bad("keyframe_min_interval_s");
   if (max_iterations < 1 || max_iterations > 100) return bad("max_iterations");
-  for (double sigma :
-       {prior_position_sigma_m, prior_velocity_sigma_mps,
-        prior_attitude_sigma_rad, prior_accel_bias_sigma_mps2,
-        prior_gyro_bias_sigma_rps}) {
+  for (double sigma : {prior_position_sigma_m, prior_velocity_sigma_mps,
+                       prior_attitude_sigma_rad, prior_accel_bias_sigma_mps2,
+                       prior_gyro_bias_sigma_rps}) {
     if (!(sigma > 0.0 && sigma <= 10.0)) return bad("prior sigma");
   }
   if (!(imu_noise_scale >= 0.1 && imu_noise_scale <= 100.0))
@@ -372,8 +368,7 @@ void SlidingWindowSmoother::Initialize(double t_s, const EkfState& state) {
   stats_.keyframes = 1;
 }
 
-void SlidingWindowSmoother::PropagateOne(const ImuRecord& sample,
-                                         double dt_s) {
+void SlidingWindowSmoother::PropagateOne(const ImuRecord& sample, double dt_s) {
   // The same strapdown step as the EKF's nominal state (Sola eq. 260).
   const Eigen::Matrix3d rotation = propagated_.world_q_body.toRotationMatrix();
   const Eigen::Vector3d accel_body =
@@ -456,9 +451,8 @@ void SlidingWindowSmoother::AddKeyframe(double stamp_s,
          imu_since_keyframe_[split].t_s <= stamp_s + 1e-9) {
     ++split;
   }
-  if (split == 0 ||
-      imu_since_keyframe_[split - 1].t_s - latest.t_s <
-          config_.keyframe_min_interval_s - 1e-9) {
+  if (split == 0 || imu_since_keyframe_[split - 1].t_s - latest.t_s <
+                        config_.keyframe_min_interval_s - 1e-9) {
     ++stats_.dropped_measurements;
     return;
   }
@@ -545,20 +539,18 @@ void SlidingWindowSmoother::Solve() {
       const Preintegration& p = *k.preintegration;
       problem.AddResidualBlock(
           new ceres::AutoDiffCostFunction<ImuFactor, 15, 7, 9, 7, 9>(
-              new ImuFactor(p.delta_q, p.delta_v, p.delta_p, p.j_r_bg,
-                            p.j_v_ba, p.j_v_bg, p.j_p_ba, p.j_p_bg,
-                            p.accel_bias_mps2, p.gyro_bias_rps, p.dt_s,
-                            gravity_mps2_, p.sqrt_information)),
-          nullptr, previous->pose, previous->speed_bias, k.pose,
-          k.speed_bias);
+              new ImuFactor(p.delta_q, p.delta_v, p.delta_p, p.j_r_bg, p.j_v_ba,
+                            p.j_v_bg, p.j_p_ba, p.j_p_bg, p.accel_bias_mps2,
+                            p.gyro_bias_rps, p.dt_s, gravity_mps2_,
+                            p.sqrt_information)),
+          nullptr, previous->pose, previous->speed_bias, k.pose, k.speed_bias);
     }
     for (const MeasurementFactor& m : k.measurements) {
       switch (m.kind) {
         case SensorKind::kPose:
           problem.AddResidualBlock(
-              new ceres::AutoDiffCostFunction<PoseFactor, 6, 7>(
-                  new PoseFactor{m.value, m.world_q_body, m.sigma,
-                                 m.sigma_rad}),
+              new ceres::AutoDiffCostFunction<PoseFactor, 6, 7>(new PoseFactor{
+                  m.value, m.world_q_body, m.sigma, m.sigma_rad}),
               nullptr, k.pose);
           break;
         case SensorKind::kPosition:

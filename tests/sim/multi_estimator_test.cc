@@ -58,10 +58,9 @@ TEST(MultiEstimatorConfigTest, RejectsUnknownSensorsKeysAndPilots) {
   EXPECT_FALSE(ParseMultiScenario(replaced("fly_on: dlio", "fly_on: nobody"),
                                   "x.yaml", SourcePath("configs/sim"), &config)
                    .ok());
-  EXPECT_FALSE(
-      ParseMultiScenario(replaced("backend: ekf", "backend: particle"),
-                         "x.yaml", SourcePath("configs/sim"), &config)
-          .ok());
+  EXPECT_FALSE(ParseMultiScenario(replaced("backend: ekf", "backend: particle"),
+                                  "x.yaml", SourcePath("configs/sim"), &config)
+                   .ok());
   const Status status =
       ParseMultiScenario(replaced("max_iterations: 3", "max_iters: 3"),
                          "x.yaml", SourcePath("configs/sim"), &config);

@@ -39,7 +39,8 @@ TEST(ReplicateTest, ShortCampaignEndToEnd) {
   ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
   // THEN every estimator of every flight has a stream and an index row
   std::string index;
-  ASSERT_TRUE(lostplot::ReadFile(dir.File("out/flights/index.csv"), &index).ok());
+  ASSERT_TRUE(
+      lostplot::ReadFile(dir.File("out/flights/index.csv"), &index).ok());
   for (const char* name : {"000_rovio", "000_dlio", "000_rio", "001_rovio",
                            "001_dlio", "001_rio"}) {
     EXPECT_NE(index.find(std::string("streams/") + name + ".csv"),
@@ -60,8 +61,8 @@ TEST(ReplicateTest, ShortCampaignEndToEnd) {
   ASSERT_NE(row, std::string::npos) << table;
   const std::string line = table.substr(row, table.find('\n', row) - row);
   std::vector<std::string> cells;
-  for (std::size_t at = 1, next; (next = line.find('|', at)) != std::string::npos;
-       at = next + 1) {
+  for (std::size_t at = 1, next;
+       (next = line.find('|', at)) != std::string::npos; at = next + 1) {
     cells.push_back(line.substr(at, next - at));
   }
   ASSERT_GE(cells.size(), 4u) << line;

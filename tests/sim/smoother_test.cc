@@ -27,7 +27,8 @@ Truth At(double t) {
   x.p = Eigen::Vector3d(std::cos(t), std::sin(t), 0.3 * std::sin(2 * t));
   x.v = Eigen::Vector3d(-std::sin(t), std::cos(t), 0.6 * std::cos(2 * t));
   x.a = Eigen::Vector3d(-std::cos(t), -std::sin(t), -1.2 * std::sin(2 * t));
-  x.q = Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * t, Eigen::Vector3d::UnitZ()));
+  x.q =
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * t, Eigen::Vector3d::UnitZ()));
   x.rate_body = Eigen::Vector3d(0, 0, 0.5);
   return x;
 }
@@ -51,7 +52,7 @@ struct RunResult {
   SmootherStats stats;
 };
 RunResult RunHelix(SensorKind kind, const Eigen::Vector3d& accel_bias,
-              double seconds, std::uint64_t seed) {
+                   double seconds, std::uint64_t seed) {
   SmootherConfig config;
   ImuConfig imu;
   SlidingWindowSmoother smoother(config, imu, kG);
@@ -138,7 +139,8 @@ TEST(SmootherTest, PoseFactorsKeepVelocityAccurateDespiteAnAccelBias) {
 TEST(SmootherTest, PositionFactorsAlsoWork) {
   // GIVEN position-only (GNSS-like) measurements
   // WHEN the smoother runs 6 s
-  const RunResult r = RunHelix(SensorKind::kPosition, Eigen::Vector3d::Zero(), 6.0, 3);
+  const RunResult r =
+      RunHelix(SensorKind::kPosition, Eigen::Vector3d::Zero(), 6.0, 3);
   // THEN the velocity error is small
   EXPECT_LT(r.rmse_mps, 0.05);
 }

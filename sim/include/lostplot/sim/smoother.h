@@ -98,8 +98,8 @@ class SlidingWindowSmoother {
 
   // Takes one IMU sample stamped t_s (s, after the previous one), used over
   // the interval since the previous sample as the EKF does.
-  void AddImu(const Eigen::Vector3d& accel_mps2, const Eigen::Vector3d& gyro_rps,
-              double t_s);
+  void AddImu(const Eigen::Vector3d& accel_mps2,
+              const Eigen::Vector3d& gyro_rps, double t_s);
 
   // Measurements taken at stamp_s (<= the latest IMU time); each makes a
   // keyframe at the IMU sample nearest before stamp_s and re-optimises the
