@@ -20,16 +20,28 @@
 namespace lostplot::cli {
 namespace {
 
-// Joins the failures (at most 10 quoted) into one message.
+// Joins the failures (at most 10 quoted) into one message, with the code of
+// the first (so that the exit code is the one a single process gives).
 Status Failures(const std::vector<std::string>& failures, std::size_t total,
-                const char* what) {
+                const char* what, StatusCode code) {
   std::string message = std::to_string(failures.size()) + " of " +
                         std::to_string(total) + " " + what + " failed:";
   for (std::size_t i = 0; i < failures.size() && i < 10; ++i) {
     message += "\n  " + failures[i];
   }
   if (failures.size() > 10) message += "\n  ...";
-  return Status::Input(message);
+  switch (code) {
+    case StatusCode::kInvalidArgument:
+      return Status::Invalid(message);
+    case StatusCode::kConfigError:
+      return Status::Config(message);
+    case StatusCode::kOutputError:
+      return Status::Output(message);
+    case StatusCode::kUnavailable:
+      return Status::Unavailable(message);
+    default:
+      return Status::Input(message);
+  }
 }
 
 // A run summary as one line of numbers (exact round trip), then its detail.
@@ -196,6 +208,7 @@ Status RunCampaignDistributed(const sim::CampaignConfig& campaign, int jobs,
   options.output_dir = output_dir;
   sim::CampaignResult result;
   std::vector<std::string> failures;
+  StatusCode failure_code = StatusCode::kOk;  // Of the first failure.
   if (world.size == 1) {
     // One process: the campaign's own thread pool.
     Info(what + ": " + std::to_string(runs.size()) + " of " +
@@ -244,21 +257,27 @@ Status RunCampaignDistributed(const sim::CampaignConfig& campaign, int jobs,
               !std::getline(in, digest)) {
             failures.push_back(name +
                                (s.ok() ? "malformed result" : s.message()));
+            if (failure_code == StatusCode::kOk) failure_code = s.code();
             return;
           }
           if (!s.ok()) {
             failures.push_back(name + s.message());
+            if (failure_code == StatusCode::kOk) failure_code = s.code();
             return;
           }
           result.digests[runs[task]] = digest;
           const std::size_t csv_at = static_cast<std::size_t>(in.tellg());
           const Status w = WriteFileAtomically(output_dir + "/" + run.file,
                                                payload->substr(csv_at));
-          if (!w.ok()) failures.push_back(name + w.message());
+          if (!w.ok()) {
+            failures.push_back(name + w.message());
+            if (failure_code == StatusCode::kOk) failure_code = w.code();
+          }
         });
     if (!status.ok()) return status;
     if (!world.root()) return Status::Ok();
-    if (!failures.empty()) return Failures(failures, runs.size(), "runs");
+    if (!failures.empty())
+      return Failures(failures, runs.size(), "runs", failure_code);
     if (shard_text.empty()) {
       status = sim::WriteCampaignIndex(campaign, output_dir, &result);
     } else {
@@ -334,6 +353,7 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
   std::vector<InputProvenance> provenance(inputs.size());
   std::vector<double> flight_s(inputs.size(), 0.0);
   std::vector<std::string> failures;
+  StatusCode failure_code = StatusCode::kOk;  // Of the first failure.
   status = RunMpiWorkQueue(
       inputs.size(),
       [&](std::size_t i, std::string* payload) -> Status {
@@ -354,6 +374,7 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
           const bool named = s.message().find(inputs[i]) != std::string::npos;
           failures.push_back(named ? s.message()
                                    : inputs[i] + ": " + s.message());
+          if (failure_code == StatusCode::kOk) failure_code = s.code();
         } else if (!DecodeProvenance(*payload, &provenance[i], &flight_s[i])) {
           failures.push_back(inputs[i] + ": malformed result");
         }
@@ -380,7 +401,8 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
       });
   if (!world.root()) return Status::Ok();
   if (!status.ok()) return status;
-  if (!failures.empty()) return Failures(failures, inputs.size(), "inputs");
+  if (!failures.empty())
+    return Failures(failures, inputs.size(), "inputs", failure_code);
   // Flight times and inputs in input order.
   for (std::size_t i = 0; i < inputs.size(); ++i) {
     total->AddFlightTime(flight_s[i]);
@@ -414,6 +436,7 @@ Status ReadInputsOverMpi(const std::vector<std::string>& paths,
   streams->assign(paths.size(), VelocityStream());
   inputs->assign(paths.size(), calib::CalibrationInput());
   std::vector<std::string> failures;
+  StatusCode failure_code = StatusCode::kOk;  // Of the first failure.
   status = RunMpiWorkQueue(
       paths.size(),
       [&](std::size_t i, std::string* payload) -> Status {
@@ -431,6 +454,7 @@ Status ReadInputsOverMpi(const std::vector<std::string>& paths,
           const bool named = s.message().find(paths[i]) != std::string::npos;
           failures.push_back(named ? s.message()
                                    : paths[i] + ": " + s.message());
+          if (failure_code == StatusCode::kOk) failure_code = s.code();
         } else if (!DecodeCalibrationStream(*payload, &(*streams)[i],
                                             &sha256)) {
           failures.push_back(paths[i] + ": malformed result");
@@ -446,7 +470,8 @@ Status ReadInputsOverMpi(const std::vector<std::string>& paths,
     read->done = true;
     return Status::Ok();
   }
-  if (!failures.empty()) return Failures(failures, paths.size(), "inputs");
+  if (!failures.empty())
+    return Failures(failures, paths.size(), "inputs", failure_code);
   return Status::Ok();
 }
 
