@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "commands.h"
+#include "progress.h"
 #include "distributed.h"
 #include "lostplot/detector/number_format.h"
 #include "lostplot/sim/campaign.h"
@@ -35,9 +36,16 @@ Status RunCampaignCommand(const CampaignArgs& args) {
   sim::CampaignOptions options;
   options.jobs = args.jobs;
   options.output_dir = args.output_dir;
+  // Runs done, on a terminal (apps/progress.h).
+  Progress progress("campaign", static_cast<double>(campaign.runs.size()),
+                    "runs");
+  options.on_run_done = [&progress](std::size_t done, const std::string& file) {
+    progress.Update(static_cast<double>(done), file);
+  };
   sim::CampaignResult result;
   const auto start = std::chrono::steady_clock::now();
   status = sim::RunCampaign(campaign, options, &result);
+  progress.Finish();
   if (!status.ok()) return status;
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
+#include <mutex>
 #include <thread>
 
 #include "lostplot/detector/file_io.h"
@@ -209,6 +210,8 @@ Status RunCampaignSelection(const CampaignConfig& campaign,
   // Workers take runs in order; each run depends only on its own inputs, so
   // the output does not depend on the number of jobs or their timing.
   std::atomic<std::size_t> next{0};
+  std::mutex done_mutex;
+  std::size_t done = 0;
   auto worker = [&] {
     while (true) {
       const std::size_t s = next.fetch_add(1);
@@ -223,6 +226,10 @@ Status RunCampaignSelection(const CampaignConfig& campaign,
       }
       result->summaries[i] = output.summary;
       statuses[s] = status;
+      if (options.on_run_done) {
+        std::lock_guard<std::mutex> lock(done_mutex);
+        options.on_run_done(++done, campaign.runs[i].file);
+      }
     }
   };
   const int jobs = static_cast<int>(std::min<std::size_t>(

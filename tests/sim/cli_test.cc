@@ -17,9 +17,10 @@ struct Result {
   std::string output;  // stdout and stderr
 };
 
-Result RunLostplot(const std::string& arguments) {
+Result RunLostplot(const std::string& arguments, const std::string& env = "") {
   const std::string command = std::string("cd '") + LOSTPLOT_SOURCE_DIR +
-                              "' && '" + LOSTPLOT_EXE + "' " + arguments +
+                              "' && " + env + " '" + LOSTPLOT_EXE + "' " +
+                              arguments +
                               " 2>&1";
   Result result{-1, ""};
   FILE* pipe = popen(command.c_str(), "r");
@@ -106,6 +107,20 @@ TEST(CampaignCliTest, ReadmeExampleRunsTheSmokeCampaign) {
           "campaign --config configs/campaigns/smoke.yaml --jobs 0 -o " + dir)
           .exit_code,
       2);
+}
+
+TEST(CampaignCliTest, ShowsRunsDoneOnlyWhenProgressIsOn) {
+  const std::string dir = Temp("smoke_progress");
+  std::filesystem::remove_all(dir);
+  // Through a pipe (as here) nothing is drawn unless forced.
+  Result r = RunLostplot("campaign --config configs/campaigns/smoke.yaml -o " + dir);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find("/10 runs"), std::string::npos) << r.output;
+  r = RunLostplot("campaign --config configs/campaigns/smoke.yaml -o " + dir,
+                  "LOSTPLOT_PROGRESS=always");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("campaign: 1/10 runs (10 %)"), std::string::npos)
+      << r.output;
 }
 
 }  // namespace

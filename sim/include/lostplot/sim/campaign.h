@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -56,6 +57,11 @@ struct CampaignOptions {
   int jobs = 1;
   // Output folder; created if missing.
   std::string output_dir;
+  // Called after each run with the number of runs finished so far and the
+  // run's stream file; calls come one at a time (under a lock), from the
+  // worker threads. May be empty. For progress lines only: it does not
+  // change what is written.
+  std::function<void(std::size_t done, const std::string& file)> on_run_done;
 };
 
 struct CampaignResult {
