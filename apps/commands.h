@@ -8,12 +8,12 @@
 namespace lostplot::cli {
 
 void AddPsdCommand(CLI::App* app, Runner* runner);
+void AddSimulateCommand(CLI::App* app, Runner* runner);
+void AddCampaignCommand(CLI::App* app, Runner* runner);
 void AddCalibrateCommand(CLI::App* app, Runner* runner);
 void AddDetectCommand(CLI::App* app, Runner* runner);
 void AddEvaluateCommand(CLI::App* app, Runner* runner);
 void AddLabelCommand(CLI::App* app, Runner* runner);
-void AddSimulateCommand(CLI::App* app, Runner* runner);
-void AddCampaignCommand(CLI::App* app, Runner* runner);
 void AddInspectCommand(CLI::App* app, Runner* runner);
 void AddReportCommand(CLI::App* app, Runner* runner);
 void AddServeCommand(CLI::App* app, Runner* runner);

@@ -33,12 +33,12 @@ int main(int argc, char** argv) {
 
   Runner runner;
   AddPsdCommand(&app, &runner);
+  AddSimulateCommand(&app, &runner);
+  AddCampaignCommand(&app, &runner);
   AddCalibrateCommand(&app, &runner);
   AddDetectCommand(&app, &runner);
   AddEvaluateCommand(&app, &runner);
   AddLabelCommand(&app, &runner);
-  AddSimulateCommand(&app, &runner);
-  AddCampaignCommand(&app, &runner);
   AddInspectCommand(&app, &runner);
   AddServeCommand(&app, &runner);
   AddReportCommand(&app, &runner);
