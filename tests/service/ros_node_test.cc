@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <arpa/inet.h>
+#include <netdb.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -125,6 +126,14 @@ TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
   if (std::string(LOSTPLOT_ROS_NODE).empty()) {
     GTEST_SKIP() << "the ROS node was not built (ROS 1 packages not found): skipping";
   }
+  // roslaunch resolves the name 'localhost' for its own machine; a bare
+  // system without /etc/hosts cannot.
+  addrinfo* found = nullptr;
+  if (getaddrinfo("localhost", nullptr, nullptr, &found) != 0) {
+    GTEST_SKIP() << "'localhost' does not resolve here (no /etc/hosts?); "
+                    "roslaunch needs it: skipping";
+  }
+  freeaddrinfo(found);
   TempDir dir;
   const ProcessSweep sweep(dir.path());
   const std::string exe = std::string("'") + LOSTPLOT_EXE + "'";
