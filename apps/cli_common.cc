@@ -1,10 +1,12 @@
 #include "cli_common.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
 
 #include "lostplot/detector/file_io.h"
+#include "lostplot/detector/number_format.h"
 #include "lostplot/readers/log_reader.h"
 
 namespace lostplot::cli {
@@ -90,6 +92,21 @@ double ResolveRate(const VelocityStream& stream, double requested_hz) {
     return nearest;
   }
   return median;
+}
+
+bool ParseNumberList(const std::string& text, std::vector<double>* values) {
+  values->clear();
+  std::size_t from = 0;
+  while (true) {
+    const std::size_t comma = std::min(text.find(',', from), text.size());
+    double value;
+    if (!ParseNumber(std::string_view(text).substr(from, comma - from), &value)) {
+      return false;
+    }
+    values->push_back(value);
+    if (comma == text.size()) return true;
+    from = comma + 1;
+  }
 }
 
 Status WriteOutput(const std::string& path, const std::string& text) {

@@ -4,6 +4,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -58,6 +59,12 @@ Status LoadStream(const std::string& path, const InputOptions& options,
 // The sample rate to use: `requested_hz` if positive, else the stream's
 // median rate (rounded to an integer when within 1e-6 of one).
 double ResolveRate(const VelocityStream& stream, double requested_hz);
+
+// Parses a comma-separated list of numbers ("4,10,25"). Returns false when
+// a field is empty or not a number. (A plain string option, parsed here, so
+// that CLI11 does not take the positional arguments after it as more
+// values.)
+bool ParseNumberList(const std::string& text, std::vector<double>* values);
 
 // Writes `text` to `path` atomically, or to stdout when `path` is "" or "-".
 Status WriteOutput(const std::string& path, const std::string& text);

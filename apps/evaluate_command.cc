@@ -25,7 +25,7 @@ struct EvaluateArgs {
   std::vector<std::string> inputs;
   InputOptions input_options;
   std::string config_path;
-  std::vector<double> sweep_hz{4.0, 10.0, 12.0, 25.0, 30.0, 45.0};
+  std::string sweep = "4,10,12,25,30,45";
   std::string pr_curve;
   std::string json;
   bool baselines = false;
@@ -168,7 +168,12 @@ Status Run(const EvaluateArgs& args) {
   // The sweep: fixed cut-offs, then the two label-free rules.
   std::vector<SweepRow> sweep;
   const double nyquist_hz = config.sample_rate_hz / 2.0;
-  for (double f : args.sweep_hz) {
+  std::vector<double> sweep_hz;
+  if (!ParseNumberList(args.sweep, &sweep_hz)) {
+    return Status::Invalid("--sweep-cutoff '" + args.sweep +
+                           "': expected comma-separated cut-offs in Hz");
+  }
+  for (double f : sweep_hz) {
     SweepRow row;
     row.rule = "fixed";
     row.cutoff_hz = f;
@@ -348,9 +353,8 @@ void AddEvaluateCommand(CLI::App* app, Runner* runner) {
   AddInputOptions(command, &args->input_options);
   command->add_option("--config", args->config_path, "Detector config YAML")
       ->required();
-  command->add_option("--sweep-cutoff", args->sweep_hz,
+  command->add_option("--sweep-cutoff", args->sweep,
                       "Fixed cut-offs to sweep, Hz (comma separated)")
-      ->delimiter(',')
       ->capture_default_str();
   command->add_option("--pr-curve", args->pr_curve,
                       "PR curve CSV: threshold,precision,recall");

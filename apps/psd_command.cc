@@ -89,19 +89,17 @@ Status RunSliding(const PsdArgs& args, const VelocityStream& stream,
   status = WindowAnalyzer::Create(options, &analyzer);
   if (!status.ok()) return status;
   const double nyquist_hz = rate_hz / 2.0;
-  std::vector<double> tails;
-  std::size_t from = 0;
-  while (!args.tail_hz.empty() && from <= args.tail_hz.size()) {
-    const std::size_t comma = std::min(args.tail_hz.find(',', from),
-                                       args.tail_hz.size());
-    double f;
-    if (!ParseNumber(args.tail_hz.substr(from, comma - from), &f) ||
-        !(f >= 0.0)) {
+  std::vector<double> requested, tails;
+  if (!args.tail_hz.empty() && !ParseNumberList(args.tail_hz, &requested)) {
+    return Status::Invalid("--tail-hz '" + args.tail_hz +
+                           "': expected comma-separated frequencies in Hz");
+  }
+  for (double f : requested) {
+    if (!(f >= 0.0)) {
       return Status::Invalid("--tail-hz '" + args.tail_hz +
-                             "': expected comma-separated frequencies in Hz");
+                             "': frequencies must be >= 0 Hz");
     }
     if (f <= nyquist_hz) tails.push_back(f);
-    from = comma + 1;
   }
   // Header.
   std::string out =

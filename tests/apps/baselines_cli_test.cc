@@ -96,6 +96,17 @@ TEST_F(BaselinesCliTest, InputsWithoutCovarianceOrNisSkipThoseBaselines) {
       << result.err;
 }
 
+TEST_F(BaselinesCliTest, ListOptionsBeforeTheInputsLeaveTheInputsAlone) {
+  const auto result = RunLostplot("evaluate --sweep-cutoff 10,25" + faulty_ +
+                                  " --config '" + dir_->File("config.yaml") +
+                                  "' --json -");
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NE(result.out.find("\"rule\":\"fixed\",\"cutoff_hz\":25"),
+            std::string::npos)
+      << result.out;
+  EXPECT_EQ(result.out.find("\"cutoff_hz\":4,"), std::string::npos);
+}
+
 TEST_F(BaselinesCliTest, NeedsHealthyRunsWhenTheConfigsAreGone) {
   testing::TempDir elsewhere;
   const std::string config = elsewhere.File("c.yaml");
