@@ -1,4 +1,5 @@
 // lostplot calibrate: learn a detector config from healthy logs.
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <memory>
@@ -27,6 +28,8 @@ struct CalibrateArgs {
   double bin_width_mps = 0.1;
   bool per_bin_threshold = false;
   bool speed_model = false;
+  std::string threshold_pooling = "windows";
+  bool no_held_out_check = false;
   double rate_hz = 0.0;
   double window_s = 1.0;
   double hop_s = 0.1;
@@ -153,6 +156,34 @@ std::string SummaryTable(const DetectorConfig& c,
          std::to_string(s.flagged_healthy_windows) + " of " +
          std::to_string(s.healthy_windows) + " healthy calibration windows (" +
          Fixed(100.0 * s.calibration_flagged_fraction, 3) + " %)\n";
+  if (c.threshold_pooling == ThresholdPooling::kFlights) {
+    out += "pooled over flights: " + std::to_string(c.pooling_flights) +
+           " flights, flight-effect spread " + Fixed(c.flight_spread_log, 3) +
+           " (ln), threshold x " + Fixed(c.flight_factor, 3) +
+           " the windows-pooled one\n";
+  } else if (!s.flights_note.empty()) {
+    out += "--threshold-pooling flights: " + s.flights_note + "\n";
+  }
+  if (s.held_out_inputs > 0) {
+    out += "held-out check (each input flagged by a calibration on the others "
+           "alone):\n";
+    for (const InputProvenance& in : c.provenance.inputs) {
+      out += "  " +
+             (std::isnan(in.held_out_flagged_fraction)
+                  ? std::string("     -  ")
+                  : Pad(Fixed(100.0 * in.held_out_flagged_fraction, 2), 6) +
+                        " %") +
+             "  " + in.path + "\n";
+    }
+    out += "  mean " + Fixed(100.0 * s.held_out_mean_fraction, 2) +
+           " % against the nominal " + Fixed(100.0 * c.fp_rate, 2) + " %";
+    if (s.held_out_mean_fraction > 2.0 * c.fp_rate) {
+      out += ": the flights differ more than their windows; expect more on a "
+             "new flight (--threshold-pooling flights, or more varied healthy "
+             "flights)";
+    }
+    out += "\n";
+  }
   if (c.speed_model.present) {
     out += "speed model: " + std::to_string(c.speed_model.fitted_bins) +
            " bins fitted, cut-off RMS " + Fixed(c.speed_model.cutoff_rms_hz, 2) +
@@ -173,6 +204,13 @@ Status Run(const CalibrateArgs& args) {
   options.fp_rate = args.fp_rate;
   options.per_bin_threshold = args.per_bin_threshold;
   options.speed_model = args.speed_model;
+  options.held_out_check = !args.no_held_out_check;
+  if (args.threshold_pooling == "flights") {
+    options.threshold_pooling = ThresholdPooling::kFlights;
+  } else if (args.threshold_pooling != "windows") {
+    return Status::Invalid("--threshold-pooling must be windows or flights, "
+                           "got '" + args.threshold_pooling + "'");
+  }
   options.tool_version = LOSTPLOT_VERSION;
   options.created_utc = UtcNow();
   Status status = ParseCutoff(args.cutoff, &options.cutoff);
@@ -185,6 +223,11 @@ Status Run(const CalibrateArgs& args) {
   }
   // Statistics instead of a config: apps/distributed.h.
   if (!args.stats_out.empty()) {
+    if (options.threshold_pooling == ThresholdPooling::kFlights) {
+      return Status::Invalid(
+          "--threshold-pooling flights needs every flight's own quantile, "
+          "which the mergeable statistics do not keep; calibrate with -o");
+    }
     return RunCalibrationDistributed(args.inputs, args.input_options, options,
                                      args.stats_out);
   }
@@ -243,7 +286,11 @@ void AddCalibrateCommand(CLI::App* app, Runner* runner) {
       "are left out. Per 0.1 m/s speed bin: the cut-off by rule; bins with\n"
       "fewer than 20 healthy windows take the nearest populated bin below (or\n"
       "the speed model) and are marked extrapolated. The threshold is exceeded\n"
-      "by --fp-rate of the healthy windows. Prints a per-bin table.");
+      "by --fp-rate of the healthy windows (--threshold-pooling flights: the\n"
+      "rate expected on a new flight, from the spread between the inputs'\n"
+      "own quantiles). Prints a per-bin table and, with two or more inputs,\n"
+      "the held-out check: what a calibration on the other inputs flags of\n"
+      "each one.");
   command->add_option("inputs", args->inputs, "Healthy velocity logs")
       ->required();
   AddInputOptions(command, &args->input_options);
@@ -263,6 +310,12 @@ void AddCalibrateCommand(CLI::App* app, Runner* runner) {
                     "A threshold per speed bin where it has >= 200 windows");
   command->add_flag("--speed-model", args->speed_model,
                     "Fit a monotone speed model (Ceres) for sparse bins");
+  command->add_option("--threshold-pooling", args->threshold_pooling,
+                      "windows (the paper: fp-rate of all calibration windows) "
+                      "| flights (expected fp-rate on a new flight)")
+      ->capture_default_str();
+  command->add_flag("--no-held-out-check", args->no_held_out_check,
+                    "Skip the leave-one-input-out check");
   command->add_option("--rate", args->rate_hz,
                       "Sample rate, Hz (default: the first input's median)")
       ->check(CLI::PositiveNumber);

@@ -70,7 +70,8 @@ Status CalibratorOptions::Validate() const {
                            FormatNumber(cutoff.fixed_hz));
   }
   if (min_bin_windows < 1 || min_bin_windows > 1000000000 ||
-      min_threshold_windows < 1 || min_threshold_windows > 1000000000) {
+      min_threshold_windows < 1 || min_threshold_windows > 1000000000 ||
+      min_flight_windows < 1 || min_flight_windows > 1000000000) {
     return Status::Invalid("minimum window counts must be in [1, 1e9]");
   }
   if (!(table_max_speed_mps >= 0.0 && table_max_speed_mps <= 1000.0)) {
@@ -265,6 +266,265 @@ Status LearnCutoffs(const WindowTable& table,
   return Status::Ok();
 }
 
+Status LearnThresholds(const WindowTable& table,
+                       const std::vector<std::size_t>& healthy,
+                       const CalibratorOptions& options, DetectorConfig* config,
+                       CalibrationSummary* summary) {
+  DetectorConfig& c = *config;
+  CalibrationSummary& s = *summary;
+  Status status;
+  // Scores of the healthy windows, each with its own bin's cut-off.
+  std::vector<double> all_scores;
+  ScoreWindows(table, c, &all_scores, nullptr);
+  std::vector<double> scores(healthy.size());
+  std::vector<int> bin_of(healthy.size());
+  for (std::size_t h = 0; h < healthy.size(); ++h) {
+    scores[h] = all_scores[healthy[h]];
+    bin_of[h] = c.BinIndex(table.speed_mps[healthy[h]]);
+  }
+  c.threshold_m2_s2 = ExceedanceThreshold(scores, options.fp_rate);
+
+  // Per-bin quantiles (for per-bin thresholds and the threshold model).
+  const int table_bins = static_cast<int>(c.bins.size());
+  std::vector<std::vector<double>> bin_scores(table_bins);
+  for (std::size_t h = 0; h < healthy.size(); ++h) {
+    bin_scores[bin_of[h]].push_back(scores[h]);
+  }
+  std::vector<double> quantile(table_bins, kNan);
+  for (int b = 0; b < table_bins; ++b) {
+    if (!bin_scores[b].empty()) {
+      quantile[b] = ExceedanceThreshold(bin_scores[b], options.fp_rate);
+    }
+  }
+  if (options.speed_model) {
+    std::vector<CurvePoint> points;
+    for (int b = 0; b < table_bins; ++b) {
+      if (c.bins[b].healthy_windows >= options.min_bin_windows &&
+          quantile[b] > 0.0) {
+        points.push_back({(b + 0.5) * options.bin_width_mps,
+                          std::log10(quantile[b]),
+                          static_cast<double>(c.bins[b].healthy_windows)});
+      }
+    }
+    if (!points.empty()) {
+      CurveFitOptions fit;
+      fit.huber_scale = 0.3;  // decades
+      status = FitMonotoneCurve(points, fit, &c.speed_model.log10_threshold,
+                                &c.speed_model.log10_threshold_rms);
+      if (!status.ok()) return status;
+    } else {
+      c.speed_model.log10_threshold.offset =
+          c.threshold_m2_s2 > 0.0 ? std::log10(c.threshold_m2_s2) : -12.0;
+      c.speed_model.log10_threshold.width_mps = options.bin_width_mps;
+    }
+  }
+  if (options.per_bin_threshold) {
+    std::vector<double> t(table_bins);
+    for (int b = 0; b < table_bins; ++b) {
+      if (c.bins[b].healthy_windows >= options.min_threshold_windows &&
+          quantile[b] > 0.0) {
+        t[b] = quantile[b];
+      } else if (options.speed_model && c.bins[b].extrapolated) {
+        // The threshold model only where the cut-off is extrapolated too: a
+        // measured cut-off that is not monotone in speed makes the bins'
+        // thresholds non-monotone, which the monotone model cannot follow.
+        t[b] = std::pow(10.0, c.speed_model.log10_threshold.Evaluate(
+                                  (b + 0.5) * options.bin_width_mps));
+      } else {
+        t[b] = c.threshold_m2_s2;
+      }
+      if (!(t[b] > 0.0)) t[b] = c.threshold_m2_s2;
+    }
+    // One common factor so that exactly round(fp n) healthy windows exceed.
+    std::vector<double> ratio(healthy.size());
+    for (std::size_t h = 0; h < healthy.size(); ++h) {
+      const double tb = t[bin_of[h]];
+      ratio[h] = tb > 0.0 ? scores[h] / tb
+                          : (scores[h] > 0.0 ? INFINITY : 0.0);
+    }
+    double scale = ExceedanceThreshold(ratio, options.fp_rate);
+    if (!(scale > 0.0) || !std::isfinite(scale)) scale = 1.0;
+    s.per_bin_scale = scale;
+    for (int b = 0; b < table_bins; ++b) {
+      c.bins[b].threshold_m2_s2 = std::min(t[b] * scale, 1e12);
+    }
+  }
+  // Flights pooling: one common factor from the flights' own quantiles.
+  c.threshold_pooling = ThresholdPooling::kWindows;
+  c.pooling_flights = 0;
+  c.flight_spread_log = 0.0;
+  c.flight_factor = 1.0;
+  s.flights_pooled = false;
+  s.flights_note.clear();
+  if (options.threshold_pooling == ThresholdPooling::kFlights) {
+    std::vector<double> ratio(healthy.size());
+    std::vector<int> flight(healthy.size());
+    for (std::size_t h = 0; h < healthy.size(); ++h) {
+      const double t = c.BinThreshold(bin_of[h]);
+      ratio[h] = t > 0.0 ? scores[h] / t : (scores[h] > 0.0 ? INFINITY : 0.0);
+      flight[h] = table.input[healthy[h]];
+    }
+    double factor = 1.0, spread = 0.0;
+    std::int64_t flights = 0;
+    if (FlightPoolingFactor(ratio, flight, options.fp_rate,
+                            options.min_flight_windows, &factor, &flights,
+                            &spread)) {
+      c.threshold_pooling = ThresholdPooling::kFlights;
+      c.pooling_flights = flights;
+      c.flight_spread_log = spread;
+      c.flight_factor = factor;
+      c.threshold_m2_s2 = std::min(c.threshold_m2_s2 * factor, 1e12);
+      if (options.per_bin_threshold) {
+        for (SpeedBin& bin : c.bins) {
+          bin.threshold_m2_s2 = std::min(bin.threshold_m2_s2 * factor, 1e12);
+        }
+      }
+      s.flights_pooled = true;
+    } else {
+      s.flights_note = "fewer than two inputs with " +
+                       std::to_string(options.min_flight_windows) +
+                       " healthy windows: pooled over windows instead";
+    }
+  }
+  // What the config flags on its own healthy data.
+  s.flagged_healthy_windows = 0;
+  for (std::size_t h = 0; h < healthy.size(); ++h) {
+    if (scores[h] > c.BinThreshold(bin_of[h])) ++s.flagged_healthy_windows;
+  }
+  s.calibration_flagged_fraction =
+      static_cast<double>(s.flagged_healthy_windows) / healthy.size();
+  return Status::Ok();
+}
+
+namespace {
+
+// The leave-one-input-out check (see calibrator.h): fills every input's
+// held_out_flagged_fraction in `provenance` and the summary's mean.
+Status HeldOutCheck(const WindowTable& table,
+                    const std::vector<std::size_t>& healthy,
+                    const CalibratorOptions& options,
+                    const DetectorConfig& config, Provenance* provenance,
+                    CalibrationSummary* summary) {
+  double sum = 0.0;
+  int measured = 0;
+  std::vector<double> scores;
+  for (std::size_t j = 0; j < provenance->inputs.size(); ++j) {
+    std::vector<std::size_t> rest, own;
+    for (std::size_t i : healthy) {
+      (table.input[i] == static_cast<int>(j) ? own : rest).push_back(i);
+    }
+    if (own.empty() || rest.empty()) continue;
+    DetectorConfig held = config;
+    held.provenance = Provenance{};
+    CalibrationSummary unused;
+    Status status = LearnCutoffs(table, rest, options, &held, &unused);
+    if (!status.ok()) continue;  // The rest cannot be calibrated alone.
+    status = LearnThresholds(table, rest, options, &held, &unused);
+    if (!status.ok()) return status;
+    std::int64_t flagged = 0;
+    for (std::size_t i : own) {
+      const int bin = held.BinIndex(table.speed_mps[i]);
+      const double score =
+          BandPower(table.Psd(i), table.bins, table.bin_width_hz,
+                    held.bins[bin].cutoff_hz, held.sample_rate_hz / 2.0);
+      if (score > held.BinThreshold(bin)) ++flagged;
+    }
+    const double fraction = static_cast<double>(flagged) / own.size();
+    provenance->inputs[j].held_out_flagged_fraction = fraction;
+    sum += fraction;
+    ++measured;
+  }
+  summary->held_out_inputs = measured;
+  if (measured > 0) summary->held_out_mean_fraction = sum / measured;
+  return Status::Ok();
+}
+
+}  // namespace
+
+bool FlightPoolingFactor(const std::vector<double>& ratios,
+                         const std::vector<int>& flight, double fp_rate,
+                         std::int64_t min_flight_windows, double* factor,
+                         std::int64_t* flights, double* spread_log) {
+  // Log ratios by flight (a ratio of 0 is floored far below any quantile).
+  std::vector<int> ids(flight);
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  std::vector<std::vector<double>> logs(ids.size());
+  for (std::size_t i = 0; i < ratios.size(); ++i) {
+    const std::size_t g = static_cast<std::size_t>(
+        std::lower_bound(ids.begin(), ids.end(), flight[i]) - ids.begin());
+    logs[g].push_back(std::log(std::max(ratios[i], 1e-300)));
+  }
+  const double p = fp_rate;
+  const double h = std::min(0.005, p / 2.0);
+  std::vector<double> effect, noise;
+  std::vector<double> z, weight;
+  for (const std::vector<double>& x : logs) {
+    if (static_cast<std::int64_t>(x.size()) < min_flight_windows) continue;
+    const double l = ExceedanceThreshold(x, p);
+    if (!std::isfinite(l)) continue;
+    const double slope =
+        (ExceedanceThreshold(x, p - h) - ExceedanceThreshold(x, p + h)) /
+        (2.0 * h);
+    effect.push_back(l);
+    noise.push_back(p * (1.0 - p) / x.size() * slope * slope);
+    for (double v : x) {
+      z.push_back(v - l);
+      weight.push_back(1.0 / x.size());
+    }
+  }
+  const std::size_t J = effect.size();
+  if (J < 2) return false;
+  double mu = 0.0, v = 0.0;
+  for (std::size_t j = 0; j < J; ++j) {
+    mu += effect[j] / J;
+    v += noise[j] / J;
+  }
+  double s2 = 0.0;
+  for (double l : effect) s2 += (l - mu) * (l - mu) / (J - 1);
+  const double tau = std::sqrt(std::max(0.0, s2 - v) * (1.0 + 1.0 / J));
+  // z sorted, with the weight of every z at or above each index.
+  std::vector<std::size_t> order(z.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return z[a] < z[b]; });
+  std::vector<double> zs(z.size()), above(z.size() + 1, 0.0);
+  for (std::size_t i = 0; i < order.size(); ++i) zs[i] = z[order[i]];
+  for (std::size_t i = order.size(); i-- > 0;) {
+    above[i] = above[i + 1] + weight[order[i]] / J;
+  }
+  // The new flight's effect on a grid of normal points, weights summing to 1.
+  constexpr int kGrid = 241;
+  std::vector<double> node(kGrid), mass(kGrid);
+  double total = 0.0;
+  for (int g = 0; g < kGrid; ++g) {
+    node[g] = -6.0 + 12.0 * g / (kGrid - 1);
+    mass[g] = std::exp(-0.5 * node[g] * node[g]);
+    total += mass[g];
+  }
+  // Expected exceedance of a new flight at log-threshold lx: non-increasing.
+  auto exceedance = [&](double lx) {
+    double e = 0.0;
+    for (int g = 0; g < kGrid; ++g) {
+      const double cut = lx - mu - tau * node[g];
+      const std::size_t k = static_cast<std::size_t>(
+          std::upper_bound(zs.begin(), zs.end(), cut) - zs.begin());
+      e += mass[g] / total * above[k];
+    }
+    return e;
+  };
+  double lo = mu + zs.front() - 6.0 * tau - 1.0;
+  double hi = mu + zs.back() + 6.0 * tau + 1.0;
+  for (int it = 0; it < 200 && hi - lo > 1e-12; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (exceedance(mid) > p ? lo : hi) = mid;
+  }
+  *factor = std::exp(hi);
+  *flights = static_cast<std::int64_t>(J);
+  *spread_log = tau;
+  return true;
+}
+
 Status Calibrate(const std::vector<CalibrationInput>& inputs,
                  const CalibratorOptions& options, DetectorConfig* config,
                  CalibrationSummary* summary) {
@@ -363,88 +623,12 @@ Status Calibrate(const std::vector<CalibrationInput>& inputs,
   status = LearnCutoffs(table, healthy, options, &c, &s);
   if (!status.ok()) return status;
 
-  // Scores of the healthy windows, each with its own bin's cut-off.
-  std::vector<double> all_scores;
-  ScoreWindows(table, c, &all_scores, nullptr);
-  std::vector<double> scores(healthy.size());
-  std::vector<int> bin_of(healthy.size());
-  for (std::size_t h = 0; h < healthy.size(); ++h) {
-    scores[h] = all_scores[healthy[h]];
-    bin_of[h] = c.BinIndex(table.speed_mps[healthy[h]]);
+  status = LearnThresholds(table, healthy, options, &c, &s);
+  if (!status.ok()) return status;
+  if (options.held_out_check && inputs.size() >= 2) {
+    status = HeldOutCheck(table, healthy, options, c, &p, &s);
+    if (!status.ok()) return status;
   }
-  c.threshold_m2_s2 = ExceedanceThreshold(scores, options.fp_rate);
-
-  // Per-bin quantiles (for per-bin thresholds and the threshold model).
-  const int table_bins = static_cast<int>(c.bins.size());
-  std::vector<std::vector<double>> bin_scores(table_bins);
-  for (std::size_t h = 0; h < healthy.size(); ++h) {
-    bin_scores[bin_of[h]].push_back(scores[h]);
-  }
-  std::vector<double> quantile(table_bins, kNan);
-  for (int b = 0; b < table_bins; ++b) {
-    if (!bin_scores[b].empty()) {
-      quantile[b] = ExceedanceThreshold(bin_scores[b], options.fp_rate);
-    }
-  }
-  if (options.speed_model) {
-    std::vector<CurvePoint> points;
-    for (int b = 0; b < table_bins; ++b) {
-      if (c.bins[b].healthy_windows >= options.min_bin_windows &&
-          quantile[b] > 0.0) {
-        points.push_back({(b + 0.5) * options.bin_width_mps,
-                          std::log10(quantile[b]),
-                          static_cast<double>(c.bins[b].healthy_windows)});
-      }
-    }
-    if (!points.empty()) {
-      CurveFitOptions fit;
-      fit.huber_scale = 0.3;  // decades
-      status = FitMonotoneCurve(points, fit, &c.speed_model.log10_threshold,
-                                &c.speed_model.log10_threshold_rms);
-      if (!status.ok()) return status;
-    } else {
-      c.speed_model.log10_threshold.offset =
-          c.threshold_m2_s2 > 0.0 ? std::log10(c.threshold_m2_s2) : -12.0;
-      c.speed_model.log10_threshold.width_mps = options.bin_width_mps;
-    }
-  }
-  if (options.per_bin_threshold) {
-    std::vector<double> t(table_bins);
-    for (int b = 0; b < table_bins; ++b) {
-      if (c.bins[b].healthy_windows >= options.min_threshold_windows &&
-          quantile[b] > 0.0) {
-        t[b] = quantile[b];
-      } else if (options.speed_model && c.bins[b].extrapolated) {
-        // The threshold model only where the cut-off is extrapolated too: a
-        // measured cut-off that is not monotone in speed makes the bins'
-        // thresholds non-monotone, which the monotone model cannot follow.
-        t[b] = std::pow(10.0, c.speed_model.log10_threshold.Evaluate(
-                                  (b + 0.5) * options.bin_width_mps));
-      } else {
-        t[b] = c.threshold_m2_s2;
-      }
-      if (!(t[b] > 0.0)) t[b] = c.threshold_m2_s2;
-    }
-    // One common factor so that exactly round(fp n) healthy windows exceed.
-    std::vector<double> ratio(healthy.size());
-    for (std::size_t h = 0; h < healthy.size(); ++h) {
-      const double tb = t[bin_of[h]];
-      ratio[h] = tb > 0.0 ? scores[h] / tb
-                          : (scores[h] > 0.0 ? INFINITY : 0.0);
-    }
-    double scale = ExceedanceThreshold(ratio, options.fp_rate);
-    if (!(scale > 0.0) || !std::isfinite(scale)) scale = 1.0;
-    s.per_bin_scale = scale;
-    for (int b = 0; b < table_bins; ++b) {
-      c.bins[b].threshold_m2_s2 = std::min(t[b] * scale, 1e12);
-    }
-  }
-  // What the config flags on its own healthy data.
-  for (std::size_t h = 0; h < healthy.size(); ++h) {
-    if (scores[h] > c.BinThreshold(bin_of[h])) ++s.flagged_healthy_windows;
-  }
-  s.calibration_flagged_fraction =
-      static_cast<double>(s.flagged_healthy_windows) / healthy.size();
   p.windows = s.windows;
   p.healthy_windows = s.healthy_windows;
   p.excluded_faulty_windows = s.excluded_faulty_windows;

@@ -37,6 +37,13 @@ threshold:               # (required) a window is flagged when score > threshold
   value_m2_s2: 9.59e-04  # (required) global threshold on the score, (m/s)^2, >= 0
   min_bin_windows: 200   # per_bin: fewest healthy windows for a bin's own
                          #   threshold, [1, 1e9]
+  pooling: windows       # windows (the paper: fp_rate of all calibration
+                         #   windows exceed it) | flights (the rate expected
+                         #   on a new flight; calibrate --threshold-pooling)
+  # With pooling flights calibration also writes (informational):
+  #   flights: 3               flights whose own quantile entered, [0, 1e9]
+  #   flight_spread_log: 0.3   predictive sd of the flight effect, ln, [0, 100]
+  #   flight_factor: 1.17      factor on the windows-pooled threshold, > 0
 
 fallback:                # bins with too few healthy windows
   method: nearest_below  # nearest_below | speed_model
@@ -93,3 +100,6 @@ provenance:                 # where the config came from (informational)
   calibration_flagged_fraction: 0.0149  # healthy windows the config flags, [0, 1]
   inputs:                   # per input: path as given, SHA-256, counts
     - {path: "flights/dlio_healthy_01.csv", sha256: "", samples: 13500, windows: 1340, healthy_windows: 1340, excluded_faulty_windows: 0}
+  # With two or more inputs each entry also has held_out_flagged_fraction:
+  # the fraction of its healthy windows that a calibration on the other
+  # inputs alone flags, [0, 1] (the held-out check).

@@ -323,9 +323,10 @@ Status ParseDocument(const Reader& r, const YAML::Node& root,
     if (!node.IsDefined()) {
       return r.Error(root, "threshold", "missing (required)");
     }
-    LOSTPLOT_RETURN_IF_ERROR(r.Map(node, "threshold", {"rule", "fp_rate",
-                                                       "value_m2_s2",
-                                                       "min_bin_windows"}));
+    LOSTPLOT_RETURN_IF_ERROR(r.Map(
+        node, "threshold",
+        {"rule", "fp_rate", "value_m2_s2", "min_bin_windows", "pooling",
+         "flights", "flight_spread_log", "flight_factor"}));
     int rule = 0;
     LOSTPLOT_RETURN_IF_ERROR(
         r.Choice(node, "threshold", "rule", {"pooled", "per_bin"}, &rule));
@@ -336,6 +337,16 @@ Status ParseDocument(const Reader& r, const YAML::Node& root,
                                       kBig, &c.threshold_m2_s2));
     LOSTPLOT_RETURN_IF_ERROR(r.Integer(node, "threshold", "min_bin_windows",
                                        false, 1, 1e9, &c.min_threshold_windows));
+    int pooling = 0;
+    LOSTPLOT_RETURN_IF_ERROR(r.Choice(node, "threshold", "pooling",
+                                      {"windows", "flights"}, &pooling));
+    c.threshold_pooling = static_cast<ThresholdPooling>(pooling);
+    LOSTPLOT_RETURN_IF_ERROR(r.Integer(node, "threshold", "flights", false, 0,
+                                       1e9, &c.pooling_flights));
+    LOSTPLOT_RETURN_IF_ERROR(r.Number(node, "threshold", "flight_spread_log",
+                                      false, 0, 100, &c.flight_spread_log));
+    LOSTPLOT_RETURN_IF_ERROR(r.Number(node, "threshold", "flight_factor", false,
+                                      1e-300, 1e12, &c.flight_factor));
   }
   // fallback
   if (root["fallback"].IsDefined()) {
@@ -464,7 +475,8 @@ Status ParseDocument(const Reader& r, const YAML::Node& root,
         const YAML::Node in = inputs[i];
         LOSTPLOT_RETURN_IF_ERROR(
             r.Map(in, key, {"path", "sha256", "samples", "windows",
-                            "healthy_windows", "excluded_faulty_windows"}));
+                            "healthy_windows", "excluded_faulty_windows",
+                            "held_out_flagged_fraction"}));
         InputProvenance ip;
         LOSTPLOT_RETURN_IF_ERROR(r.String(in, key, "path", &ip.path));
         LOSTPLOT_RETURN_IF_ERROR(r.String(in, key, "sha256", &ip.sha256));
@@ -477,6 +489,9 @@ Status ParseDocument(const Reader& r, const YAML::Node& root,
         LOSTPLOT_RETURN_IF_ERROR(r.Integer(in, key, "excluded_faulty_windows",
                                            false, 0, 1e15,
                                            &ip.excluded_faulty_windows));
+        LOSTPLOT_RETURN_IF_ERROR(r.NumberOrNull(in, key,
+                                                "held_out_flagged_fraction", 0,
+                                                1, &ip.held_out_flagged_fraction));
         p.inputs.push_back(ip);
       }
     }
@@ -624,6 +639,16 @@ std::string FormatDetectorConfig(const DetectorConfig& c) {
        "global threshold on the score, (m/s)^2, >= 0");
   Line(&out, 2, "min_bin_windows", Int(c.min_threshold_windows),
        "per_bin: fewest windows for a bin's own threshold");
+  Line(&out, 2, "pooling", ThresholdPoolingName(c.threshold_pooling),
+       "windows (paper) | flights (expected rate on a new flight)");
+  if (c.threshold_pooling == ThresholdPooling::kFlights) {
+    Line(&out, 2, "flights", Int(c.pooling_flights),
+         "flights whose own quantile entered the flight effect");
+    Line(&out, 2, "flight_spread_log", Num(c.flight_spread_log),
+         "predictive sd of the flight effect, ln units");
+    Line(&out, 2, "flight_factor", Num(c.flight_factor),
+         "factor applied to the windows-pooled threshold(s)");
+  }
   out += "fallback:  # bins with too few healthy windows\n";
   Line(&out, 2, "method", FallbackMethodName(c.fallback),
        "nearest_below | speed_model");
@@ -674,12 +699,17 @@ std::string FormatDetectorConfig(const DetectorConfig& c) {
   if (p.inputs.empty()) {
     out += "  inputs: []\n";
   } else {
-    out += "  inputs:  # path as given, SHA-256 of the file, counts\n";
+    out += "  inputs:  # path as given, SHA-256 of the file, counts; held_out_\n";
+    out += "           # flagged_fraction: flagged by a calibration without it\n";
     for (const InputProvenance& in : p.inputs) {
       out += "    - {path: " + Quoted(in.path) + ", sha256: " + Quoted(in.sha256) +
              ", samples: " + Int(in.samples) + ", windows: " + Int(in.windows) +
              ", healthy_windows: " + Int(in.healthy_windows) +
              ", excluded_faulty_windows: " + Int(in.excluded_faulty_windows) +
+             (std::isnan(in.held_out_flagged_fraction)
+                  ? std::string()
+                  : ", held_out_flagged_fraction: " +
+                        Num(in.held_out_flagged_fraction)) +
              "}\n";
     }
   }

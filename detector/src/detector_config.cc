@@ -20,6 +20,10 @@ const char* ThresholdRuleName(ThresholdRule rule) {
   return rule == ThresholdRule::kPerBin ? "per_bin" : "pooled";
 }
 
+const char* ThresholdPoolingName(ThresholdPooling pooling) {
+  return pooling == ThresholdPooling::kFlights ? "flights" : "windows";
+}
+
 const char* FallbackMethodName(FallbackMethod method) {
   return method == FallbackMethod::kSpeedModel ? "speed_model"
                                                : "nearest_below";
@@ -93,6 +97,18 @@ Status DetectorConfig::Validate() const {
   if (!InRange(threshold_m2_s2, 0.0, 1e12)) {
     return KeyError("threshold.value_m2_s2", "must be in [0, 1e12], got " +
                                                  FormatNumber(threshold_m2_s2));
+  }
+  if (pooling_flights < 0 || pooling_flights > 1000000000) {
+    return KeyError("threshold.flights", "must be in [0, 1e9], got " +
+                                             std::to_string(pooling_flights));
+  }
+  if (!InRange(flight_spread_log, 0.0, 100.0)) {
+    return KeyError("threshold.flight_spread_log",
+                    "must be in [0, 100], got " + FormatNumber(flight_spread_log));
+  }
+  if (!(flight_factor > 0.0 && flight_factor <= 1e12)) {
+    return KeyError("threshold.flight_factor",
+                    "must be in (0, 1e12], got " + FormatNumber(flight_factor));
   }
   if (min_threshold_windows < 1 || min_threshold_windows > 1000000000) {
     return KeyError("threshold.min_bin_windows",
@@ -182,6 +198,14 @@ Status DetectorConfig::Validate() const {
     return KeyError("provenance.calibration_flagged_fraction",
                     "must be in [0, 1], got " +
                         FormatNumber(provenance.calibration_flagged_fraction));
+  }
+  for (std::size_t i = 0; i < provenance.inputs.size(); ++i) {
+    const double f = provenance.inputs[i].held_out_flagged_fraction;
+    if (!std::isnan(f) && !InRange(f, 0.0, 1.0)) {
+      return KeyError("provenance.inputs[" + std::to_string(i) +
+                          "].held_out_flagged_fraction",
+                      "must be in [0, 1] or null, got " + FormatNumber(f));
+    }
   }
   return Status::Ok();
 }

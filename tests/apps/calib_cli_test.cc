@@ -113,6 +113,94 @@ TEST_F(CalibCliTest, CalibrateOptionsReachTheConfig) {
   EXPECT_EQ(c.fallback, FallbackMethod::kSpeedModel);
 }
 
+TEST_F(CalibCliTest, CalibrateHeldOutCheckAndFlightsPooling) {
+  // The set-up calibrated on a.csv and b.csv: the held-out check is printed
+  // and recorded per input.
+  EXPECT_NE(calibrate_out_.find("held-out check"), std::string::npos)
+      << calibrate_out_;
+  DetectorConfig c;
+  ASSERT_TRUE(LoadDetectorConfig(File("c.yaml"), &c).ok());
+  ASSERT_EQ(c.provenance.inputs.size(), 2u);
+  for (const InputProvenance& in : c.provenance.inputs) {
+    EXPECT_GE(in.held_out_flagged_fraction, 0.0) << in.path;
+    EXPECT_LE(in.held_out_flagged_fraction, 0.2) << in.path;
+  }
+  EXPECT_EQ(c.threshold_pooling, ThresholdPooling::kWindows);
+  // GIVEN a third healthy flight, noisier (an unlike flight)
+  VelocityStream loud = Flight(80, 4, false);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  for (std::size_t i = 0; i < loud.size(); ++i) loud.vz_mps[i] += 0.006 * n01(rng);
+  ASSERT_TRUE(WriteStreamCsv(File("loud.csv"), loud).ok());
+  const std::string inputs =
+      Q(File("a.csv")) + " " + Q(File("b.csv")) + " " + Q(File("loud.csv"));
+  // WHEN calibrating with flights pooling
+  auto r = RunLostplot("calibrate " + inputs +
+                       " --threshold-pooling flights -o " + Q(File("fl.yaml")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // THEN the config and the table say so, and the threshold is above the
+  // windows-pooled one by the recorded factor
+  EXPECT_NE(r.out.find("pooled over flights: 3 flights"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("the flights differ more than their windows"),
+            std::string::npos) << r.out;
+  DetectorConfig f, w;
+  ASSERT_TRUE(LoadDetectorConfig(File("fl.yaml"), &f).ok());
+  EXPECT_EQ(f.threshold_pooling, ThresholdPooling::kFlights);
+  EXPECT_EQ(f.pooling_flights, 3);
+  EXPECT_GT(f.flight_factor, 1.0);
+  r = RunLostplot("calibrate -q " + inputs + " --no-held-out-check -o " +
+                  Q(File("w.yaml")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_TRUE(LoadDetectorConfig(File("w.yaml"), &w).ok());
+  EXPECT_TRUE(std::isnan(w.provenance.inputs[0].held_out_flagged_fraction));
+  EXPECT_DOUBLE_EQ(f.threshold_m2_s2, w.threshold_m2_s2 * f.flight_factor);
+  // AND bad values are refused, naming the option
+  r = RunLostplot("calibrate " + inputs + " --threshold-pooling rooms -o " +
+                  Q(File("bad.yaml")));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--threshold-pooling must be windows or flights, got "
+                       "'rooms'"),
+            std::string::npos) << r.err;
+  r = RunLostplot("calibrate " + inputs + " --threshold-pooling flights "
+                  "--stats-out " + Q(File("s.bin")));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("mergeable statistics"), std::string::npos) << r.err;
+  EXPECT_FALSE(testing::FileExists(File("bad.yaml")));
+  EXPECT_FALSE(testing::FileExists(File("s.bin")));
+}
+
+TEST_F(CalibCliTest, HeldOutScriptLeavesEachFlightOutAndSummarises) {
+  // scripts/heldout (README, "Held-out check") over three flights, one left
+  // out at a time, with the faulty flight for recall.
+  const std::string script =
+      std::string(LOSTPLOT_SOURCE_DIR) + "/scripts/heldout";
+  const std::string env = std::string("LOSTPLOT='") + LOSTPLOT_EXE + "' ";
+  ASSERT_TRUE(WriteStreamCsv(File("c.csv"), Flight(70, 6, false)).ok());
+  auto r = testing::RunCommand(
+      env + Q(script) + " -l 1 -c '--per-bin-threshold' -f " + Q(File("f.csv")) +
+      " " + Q(File("a.csv")) + " " + Q(File("b.csv")) + " " + Q(File("c.csv")));
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("3 units, 3 splits leaving 1 out; calibrate "
+                       "--per-bin-threshold"),
+            std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("flagged on held-out flights: mean "), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("(3 held-out runs)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("faulty flights (3 splits): recall "), std::string::npos)
+      << r.out;
+  // Units joined by commas count as one; bad arguments are refused.
+  r = testing::RunCommand(env + Q(script) + " " + Q(File("a.csv")) + "," +
+                          Q(File("b.csv")) + " " + Q(File("c.csv")));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("need more than 2 units, got 2"), std::string::npos)
+      << r.err;
+  r = testing::RunCommand(env + Q(script) + " -l 1 " + Q(File("a.csv")) + " " +
+                          Q(File("nope.csv")));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("nope.csv: no such file"), std::string::npos) << r.err;
+}
+
 TEST_F(CalibCliTest, CalibrateLeavesOutFaultyWindowsAndReportsErrors) {
   auto r = RunLostplot("calibrate " + Q(File("f.csv")) + " -o " + Q(File("f.yaml")));
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -269,6 +269,138 @@ TEST(CalibratorTest, FaultyWindowsAreLeftOutAndCounted) {
   EXPECT_LT(with_faults.threshold_m2_s2, 20.0 * reference.threshold_m2_s2);
 }
 
+// Log-normal ratios: flight j's log r ~ N(offsets[j], 1), n per flight.
+void FlightsOfRatios(const std::vector<double>& offsets, int n, unsigned seed,
+                     std::vector<double>* ratios, std::vector<int>* flight,
+                     int first_id = 3) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  for (std::size_t j = 0; j < offsets.size(); ++j) {
+    for (int i = 0; i < n; ++i) {
+      ratios->push_back(std::exp(offsets[j] + n01(rng)));
+      flight->push_back(static_cast<int>(10 * j) + first_id);  // Any ids.
+    }
+  }
+}
+
+TEST(FlightPoolingTest, AlikeFlightsGiveNoSpreadAndTheNominalRate) {
+  // GIVEN six flights from one distribution
+  std::vector<double> r;
+  std::vector<int> flight;
+  FlightsOfRatios({0, 0, 0, 0, 0, 0}, 5000, 11, &r, &flight);
+  // WHEN the flights-pooling factor is found
+  double factor = 0.0, spread = -1.0;
+  std::int64_t flights = 0;
+  ASSERT_TRUE(FlightPoolingFactor(r, flight, 0.015, 200, &factor, &flights,
+                                  &spread));
+  // THEN the between-flight spread is (nearly) nothing but sampling noise
+  EXPECT_EQ(flights, 6);
+  EXPECT_LT(spread, 0.08);
+  // AND the factor is the 98.5 % quantile of N(0, 1): exp(2.1701)
+  EXPECT_NEAR(std::log(factor), 2.1701, 0.08);
+  int over = 0;
+  for (double x : r) over += x > factor;
+  EXPECT_NEAR(over / static_cast<double>(r.size()), 0.015, 0.002);
+}
+
+TEST(FlightPoolingTest, UnlikeFlightsRaiseTheThresholdToTheNewFlightsQuantile) {
+  // GIVEN eight flights whose effects have sd 0.5 (a known answer: a new
+  // flight's log r ~ N(0, 1 + 0.5^2 (1 + 1/8)), so its 98.5 % quantile is
+  // 2.1701 sqrt(1.28125) = 2.456)
+  std::vector<double> offsets = {-1.5, -1, -0.5, 0, 0, 0.5, 1, 1.5};
+  double sd = 0.0;
+  for (double o : offsets) sd += o * o / 7.0;
+  for (double& o : offsets) o *= 0.5 / std::sqrt(sd);
+  std::vector<double> r;
+  std::vector<int> flight;
+  FlightsOfRatios(offsets, 20000, 12, &r, &flight);
+  double factor = 0.0, spread = 0.0;
+  std::int64_t flights = 0;
+  ASSERT_TRUE(FlightPoolingFactor(r, flight, 0.015, 200, &factor, &flights,
+                                  &spread));
+  EXPECT_EQ(flights, 8);
+  EXPECT_NEAR(spread, 0.5 * std::sqrt(1.125), 0.05);
+  EXPECT_NEAR(std::log(factor), 2.456, 0.06);
+  // AND it is above the windows-pooled quantile of the same ratios
+  EXPECT_GT(factor, ExceedanceThreshold(r, 0.015));
+}
+
+TEST(FlightPoolingTest, NeedsTwoFlightsWithEnoughWindows) {
+  std::vector<double> r;
+  std::vector<int> flight;
+  FlightsOfRatios({0, 1}, 150, 13, &r, &flight);
+  FlightsOfRatios({0}, 500, 14, &r, &flight, 100);
+  double factor = 7.0, spread = 7.0;
+  std::int64_t flights = 7;
+  // Only one flight (the 500-window one) reaches 200 windows.
+  EXPECT_FALSE(FlightPoolingFactor(r, flight, 0.015, 200, &factor, &flights,
+                                   &spread));
+  EXPECT_EQ(factor, 7.0);
+  EXPECT_TRUE(FlightPoolingFactor(r, flight, 0.015, 100, &factor, &flights,
+                                  &spread));
+  EXPECT_EQ(flights, 3);
+}
+
+TEST(CalibratorTest, FlightsPoolingAndTheHeldOutCheckOnAlikeAndUnlikeFlights) {
+  // GIVEN three alike flights and one whose noise floor is 3 times higher
+  const VelocityStream a = SyntheticFlight(120, 0.8, 21);
+  const VelocityStream b = SyntheticFlight(120, 0.8, 22);
+  const VelocityStream c = SyntheticFlight(120, 0.8, 23);
+  const VelocityStream loud = SyntheticFlight(120, 0.8, 24, 0.006);
+  CalibratorOptions o = Options();
+  DetectorConfig windows, flights;
+  CalibrationSummary sw, sf;
+  ASSERT_TRUE(Calibrate({{&a, "a", ""}, {&b, "b", ""}, {&c, "c", ""}}, o,
+                        &windows, &sw).ok());
+  // THEN the held-out check of alike flights is near the nominal rate
+  ASSERT_EQ(sw.held_out_inputs, 3);
+  for (const InputProvenance& in : windows.provenance.inputs) {
+    EXPECT_NEAR(in.held_out_flagged_fraction, 0.015, 0.015) << in.path;
+  }
+  EXPECT_EQ(windows.threshold_pooling, ThresholdPooling::kWindows);
+  // AND flights pooling of alike flights stays close to the nominal rate on
+  // its own data
+  o.threshold_pooling = ThresholdPooling::kFlights;
+  o.min_flight_windows = 100;
+  ASSERT_TRUE(Calibrate({{&a, "a", ""}, {&b, "b", ""}, {&c, "c", ""}}, o,
+                        &flights, &sf).ok());
+  EXPECT_TRUE(sf.flights_pooled);
+  EXPECT_EQ(flights.threshold_pooling, ThresholdPooling::kFlights);
+  EXPECT_EQ(flights.pooling_flights, 3);
+  EXPECT_NEAR(sf.calibration_flagged_fraction, 0.015, 0.006);
+  // WHEN the loud flight joins
+  DetectorConfig mixed_w, mixed_f;
+  CalibrationSummary smw, smf;
+  o.threshold_pooling = ThresholdPooling::kWindows;
+  ASSERT_TRUE(Calibrate({{&a, "a", ""}, {&b, "b", ""}, {&loud, "loud", ""}}, o,
+                        &mixed_w, &smw).ok());
+  o.threshold_pooling = ThresholdPooling::kFlights;
+  ASSERT_TRUE(Calibrate({{&a, "a", ""}, {&b, "b", ""}, {&loud, "loud", ""}}, o,
+                        &mixed_f, &smf).ok());
+  // THEN the held-out check shows the loud flight far above the nominal rate
+  EXPECT_GT(mixed_w.provenance.inputs[2].held_out_flagged_fraction, 0.2);
+  EXPECT_GT(smw.held_out_mean_fraction, 2 * 0.015);
+  // AND flights pooling raises the threshold by its factor, above the
+  // windows-pooled one, flagging less than the nominal rate of its own data
+  EXPECT_GT(mixed_f.flight_spread_log, 0.3);
+  EXPECT_GT(mixed_f.flight_factor, 1.0);
+  EXPECT_DOUBLE_EQ(mixed_f.threshold_m2_s2,
+                   mixed_w.threshold_m2_s2 * mixed_f.flight_factor);
+  EXPECT_LT(smf.calibration_flagged_fraction, 0.015);
+  // AND the held-out check can be switched off; one input has none
+  o.held_out_check = false;
+  DetectorConfig off;
+  CalibrationSummary soff;
+  ASSERT_TRUE(Calibrate({{&a, "a", ""}, {&b, "b", ""}}, o, &off, &soff).ok());
+  EXPECT_EQ(soff.held_out_inputs, 0);
+  EXPECT_TRUE(std::isnan(off.provenance.inputs[0].held_out_flagged_fraction));
+  // AND flights pooling of a single input falls back to windows, saying so
+  ASSERT_TRUE(Calibrate({{&a, "a", ""}}, o, &off, &soff).ok());
+  EXPECT_FALSE(soff.flights_pooled);
+  EXPECT_EQ(off.threshold_pooling, ThresholdPooling::kWindows);
+  EXPECT_NE(soff.flights_note.find("pooled over windows"), std::string::npos);
+}
+
 TEST(CalibratorTest, InputErrorsAreReported) {
   const VelocityStream a = SyntheticFlight(30, 0.5, 6);
   VelocityStream fast;

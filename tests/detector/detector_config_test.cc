@@ -44,7 +44,13 @@ DetectorConfig MakeConfig() {
   c.speed_model.log10_threshold = {-3.1, -1, 0.1, {0.05, 0.15}, {0.0, 0.2}};
   c.provenance.tool_version = "0.1.0";
   c.provenance.created_utc = "2026-01-31T12:00:00Z";
+  c.threshold_pooling = ThresholdPooling::kFlights;
+  c.pooling_flights = 3;
+  c.flight_spread_log = 0.1 / 3.0;
+  c.flight_factor = 1.0 + 1.0 / 3.0;
   c.provenance.inputs.push_back({"a b/c.csv", std::string(64, 'a'), 1000, 91, 90, 1});
+  c.provenance.inputs.back().held_out_flagged_fraction = 2.0 / 90.0;
+  c.provenance.inputs.push_back({"d.csv", "", 10, 0, 0, 0});  // Not measured.
   c.provenance.windows = 91;
   c.provenance.healthy_windows = 90;
   c.provenance.excluded_faulty_windows = 1;
@@ -98,7 +104,13 @@ TEST(DetectorConfigTest, RoundTripKeepsEveryValueExactly) {
   EXPECT_EQ(out.speed_model.log10_threshold.direction, -1);
   EXPECT_EQ(out.speed_model.log10_threshold.Evaluate(0.3),
             in.speed_model.log10_threshold.Evaluate(0.3));
-  ASSERT_EQ(out.provenance.inputs.size(), 1u);
+  EXPECT_EQ(out.threshold_pooling, ThresholdPooling::kFlights);
+  EXPECT_EQ(out.pooling_flights, 3);
+  EXPECT_EQ(out.flight_spread_log, in.flight_spread_log);
+  EXPECT_EQ(out.flight_factor, in.flight_factor);
+  ASSERT_EQ(out.provenance.inputs.size(), 2u);
+  EXPECT_EQ(out.provenance.inputs[0].held_out_flagged_fraction, 2.0 / 90.0);
+  EXPECT_TRUE(std::isnan(out.provenance.inputs[1].held_out_flagged_fraction));
   EXPECT_EQ(out.provenance.inputs[0].path, "a b/c.csv");
   EXPECT_EQ(out.provenance.inputs[0].sha256, std::string(64, 'a'));
   EXPECT_EQ(out.provenance.calibration_flagged_fraction, 1.0 / 90.0);
@@ -180,6 +192,17 @@ TEST(DetectorConfigTest, OutOfRangeValuesAreErrorsNamingTheKey) {
   s = Parse(Replace(text, "fp_rate: 0.015", "fp_rate: 0.9"));
   EXPECT_NE(s.message().find("key 'threshold.fp_rate'"), std::string::npos)
       << s.message();
+  s = Parse(Replace(text, "pooling: flights", "pooling: rooms"));
+  EXPECT_NE(s.message().find("key 'threshold.pooling': expected one of windows, "
+                             "flights"),
+            std::string::npos) << s.message();
+  s = Parse(Replace(text, "flight_factor: ", "flight_factor: -"));
+  EXPECT_NE(s.message().find("key 'threshold.flight_factor'"), std::string::npos)
+      << s.message();
+  s = Parse(Replace(text, "held_out_flagged_fraction: ",
+                    "held_out_flagged_fraction: 1"));
+  EXPECT_NE(s.message().find("provenance.inputs[0].held_out_flagged_fraction"),
+            std::string::npos) << s.message();
   s = Parse(Replace(text, "k: 2", "k: 4"));
   EXPECT_NE(s.message().find("key 'debounce.k'"), std::string::npos) << s.message();
   s = Parse(Replace(text, "window_samples: 100", "window_samples: 99"));

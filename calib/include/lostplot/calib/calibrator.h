@@ -25,9 +25,37 @@
 // bin the pooled value; the per-bin values
 // are then scaled by one common factor so that the pooled promise holds
 // exactly as well.
+//
+// Flights pooling (threshold_pooling kFlights). Healthy flights differ in
+// their high-frequency floor (on EuRoC the V2 room's floor is 2-3 times the
+// V1 room's at equal speed), so a quantile of all windows holds on the
+// calibration data but not on a new flight. With flights pooling each input
+// is one sample of a population of flights: with r = score / threshold (the
+// windows-pooled threshold, or the per-bin ones), l_j = log of input j's own
+// (1 - fp_rate) quantile of r, over the J inputs with at least
+// min_flight_windows healthy windows. The flight effect l_j has mean mu and
+// variance s^2 = var(l_j) (J - 1 dof), of which v = mean of the quantiles'
+// own sampling variances (p (1 - p) / n_j (d log Q / dp)^2, with the slope of
+// the log-quantile from the quantiles at p +- h) is noise; so the between-
+// flight variance is tau^2 = max(0, s^2 - v) (DerSimonian-Laird), and a new
+// flight's effect is N(mu, tau^2 (1 + 1 / J)). Each window's z = log r -
+// l_j gives the within-flight shape (flights weighted equally). The threshold
+// factor x solves E_delta[ sum w_i [z_i > log x - mu - delta] ] = fp_rate,
+// the expected exceedance on a new flight, by bisection (delta on a fixed
+// grid of 241 normal points over +-6 sd). With alike flights tau = 0 and x is
+// the flight-weighted quantile (close to the windows-pooled one); with unlike
+// flights the threshold rises, and the calibration data is flagged less than
+// fp_rate: the promise moves from the calibration data to the next flight.
+// Fewer than two such inputs: windows pooling, said in the summary.
+//
+// The held-out check (held_out_check, two or more inputs): for each input j,
+// the calibration (cut-offs and threshold, same options) on the other inputs
+// alone, and the fraction of j's healthy windows it flags; recorded in the
+// provenance. It is what a new flight like j would see, measured.
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -91,6 +119,12 @@ struct CalibratorOptions {
   // Healthy fraction meant to be flagged. Range (0, 0.5].
   double fp_rate = 0.015;
   bool per_bin_threshold = false;
+  ThresholdPooling threshold_pooling = ThresholdPooling::kWindows;
+  // Fewest healthy windows for an input to count as a flight in flights
+  // pooling. Range [1, 1e9].
+  std::int64_t min_flight_windows = 200;
+  // Leave each input out once and measure what the rest flags of it.
+  bool held_out_check = true;
   // Fewest healthy windows for a bin to set its own cut-off. Range [1, 1e9].
   std::int64_t min_bin_windows = 20;
   // Fewest healthy windows for a bin's own threshold (per-bin). [1, 1e9].
@@ -127,6 +161,14 @@ struct CalibrationSummary {
   int highest_healthy_bin = -1;
   // The common factor applied to per-bin thresholds (1 when pooled).
   double per_bin_scale = 1.0;
+  // Flights pooling: whether it was applied (else the reason it was not),
+  // the flights used, and the spread and factor (as in the config).
+  bool flights_pooled = false;
+  std::string flights_note;
+  // The held-out check: inputs measured and the mean of their fractions
+  // (NaN when none was measured).
+  int held_out_inputs = 0;
+  double held_out_mean_fraction = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Learns a config from `inputs`. Fails when an input's rate differs from the
@@ -143,6 +185,24 @@ Status LearnCutoffs(const WindowTable& table,
                     const std::vector<std::size_t>& healthy,
                     const CalibratorOptions& options, DetectorConfig* config,
                     CalibrationSummary* summary);
+
+// The thresholds of `config` (global, per-bin, the threshold speed model,
+// flights pooling) from the `healthy` rows of `table`, once LearnCutoffs has
+// set the bins; sets the summary's flagged counts. Used by Calibrate and by
+// its held-out check.
+Status LearnThresholds(const WindowTable& table,
+                       const std::vector<std::size_t>& healthy,
+                       const CalibratorOptions& options, DetectorConfig* config,
+                       CalibrationSummary* summary);
+
+// The flights-pooling factor (see the file comment) for `ratios` (score /
+// threshold of healthy windows) grouped by `flight` (any integer ids):
+// sets *factor, *flights (used) and *spread_log; returns false (and leaves
+// them) when fewer than two flights have min_flight_windows ratios.
+bool FlightPoolingFactor(const std::vector<double>& ratios,
+                         const std::vector<int>& flight, double fp_rate,
+                         std::int64_t min_flight_windows, double* factor,
+                         std::int64_t* flights, double* spread_log);
 
 // Scores every window of `table` with `config` (its bin's cut-off) and writes
 // score and per-bin threshold; used by calibration and evaluation alike.

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -40,6 +41,18 @@ enum class ThresholdRule : uint8_t {
   kPerBin,  // Per-bin quantiles where a bin has enough windows, else pooled.
 };
 
+// What the threshold's quantile is taken over.
+enum class ThresholdPooling : uint8_t {
+  // Windows: the paper's rule. fp_rate of all healthy calibration windows
+  // exceed it, so it holds exactly on the calibration data.
+  kWindows,
+  // Flights: the inputs are taken as samples of a population of flights, and
+  // the threshold is the one that a new flight from that population is
+  // expected to exceed in fp_rate of its windows (calibrate
+  // --threshold-pooling flights; see calibrator.h).
+  kFlights,
+};
+
 // What a bin with too few healthy windows takes (METHOD.md fallback).
 enum class FallbackMethod : uint8_t {
   kNearestBelow,  // The nearest populated bin below (else the lowest one).
@@ -56,6 +69,7 @@ enum class BinSource : uint8_t {
 
 const char* CutoffRuleName(CutoffRule rule);
 const char* ThresholdRuleName(ThresholdRule rule);
+const char* ThresholdPoolingName(ThresholdPooling pooling);
 const char* FallbackMethodName(FallbackMethod method);
 const char* BinSourceName(BinSource source);
 
@@ -128,6 +142,10 @@ struct InputProvenance {
   std::int64_t windows = 0;
   std::int64_t healthy_windows = 0;
   std::int64_t excluded_faulty_windows = 0;
+  // Fraction of this input's healthy windows that a calibration on the other
+  // inputs alone flags (the leave-one-input-out check); NaN when not
+  // measured (one input, or the others could not be calibrated). [0, 1].
+  double held_out_flagged_fraction = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct Provenance {
@@ -168,6 +186,15 @@ struct DetectorConfig {
   double fp_rate = 0.015;
   // The global threshold on the score, (m/s)^2, range [0, 1e12].
   double threshold_m2_s2 = 0.0;
+  // What the quantile was taken over. With kFlights: the flights (inputs)
+  // whose own quantile entered the flight effect, range [0, 1e9]; the
+  // predictive spread of the flight effect, natural-log units, range
+  // [0, 100]; and the factor the windows-pooled threshold(s) were scaled
+  // by, range (0, 1e12].
+  ThresholdPooling threshold_pooling = ThresholdPooling::kWindows;
+  std::int64_t pooling_flights = 0;
+  double flight_spread_log = 0.0;
+  double flight_factor = 1.0;
   // A per-bin threshold is used only where a bin has at least this many
   // healthy windows, range [1, 1e9].
   std::int64_t min_threshold_windows = 200;
