@@ -165,8 +165,13 @@ std::string SummaryTable(const DetectorConfig& c,
     out += "--threshold-pooling flights: " + s.flights_note + "\n";
   }
   if (s.held_out_inputs > 0) {
-    out += "held-out check (each input flagged by a calibration on the others "
-           "alone):\n";
+    out += s.held_out_folds == static_cast<int>(c.provenance.inputs.size())
+               ? "held-out check (each input flagged by a calibration on the "
+                 "others alone):\n"
+               : "held-out check (" + std::to_string(s.held_out_folds) +
+                     " folds, input i in fold i mod " +
+                     std::to_string(s.held_out_folds) +
+                     ", each flagged by a calibration without its fold):\n";
     for (const InputProvenance& in : c.provenance.inputs) {
       out += "  " +
              (std::isnan(in.held_out_flagged_fraction)

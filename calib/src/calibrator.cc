@@ -398,22 +398,23 @@ Status LearnThresholds(const WindowTable& table,
 
 namespace {
 
-// The leave-one-input-out check (see calibrator.h): fills every input's
+// The held-out check (see calibrator.h): fills every input's
 // held_out_flagged_fraction in `provenance` and the summary's mean.
 Status HeldOutCheck(const WindowTable& table,
                     const std::vector<std::size_t>& healthy,
                     const CalibratorOptions& options,
                     const DetectorConfig& config, Provenance* provenance,
                     CalibrationSummary* summary) {
-  double sum = 0.0;
-  int measured = 0;
-  std::vector<double> scores;
-  for (std::size_t j = 0; j < provenance->inputs.size(); ++j) {
-    std::vector<std::size_t> rest, own;
+  const int inputs = static_cast<int>(provenance->inputs.size());
+  const int folds = std::min(inputs, kHeldOutFolds);
+  std::vector<std::int64_t> flagged(inputs, 0), own(inputs, 0);
+  std::vector<bool> measured(inputs, false);
+  for (int fold = 0; fold < folds; ++fold) {
+    std::vector<std::size_t> rest;
     for (std::size_t i : healthy) {
-      (table.input[i] == static_cast<int>(j) ? own : rest).push_back(i);
+      if (table.input[i] % folds != fold) rest.push_back(i);
     }
-    if (own.empty() || rest.empty()) continue;
+    if (rest.empty()) continue;
     DetectorConfig held = config;
     held.provenance = Provenance{};
     CalibrationSummary unused;
@@ -421,21 +422,30 @@ Status HeldOutCheck(const WindowTable& table,
     if (!status.ok()) continue;  // The rest cannot be calibrated alone.
     status = LearnThresholds(table, rest, options, &held, &unused);
     if (!status.ok()) return status;
-    std::int64_t flagged = 0;
-    for (std::size_t i : own) {
+    for (std::size_t i : healthy) {
+      const int j = table.input[i];
+      if (j % folds != fold) continue;
       const int bin = held.BinIndex(table.speed_mps[i]);
       const double score =
           BandPower(table.Psd(i), table.bins, table.bin_width_hz,
                     held.bins[bin].cutoff_hz, held.sample_rate_hz / 2.0);
-      if (score > held.BinThreshold(bin)) ++flagged;
+      flagged[j] += score > held.BinThreshold(bin);
+      ++own[j];
+      measured[j] = true;
     }
-    const double fraction = static_cast<double>(flagged) / own.size();
+  }
+  double sum = 0.0;
+  int count = 0;
+  for (int j = 0; j < inputs; ++j) {
+    if (!measured[j]) continue;
+    const double fraction = static_cast<double>(flagged[j]) / own[j];
     provenance->inputs[j].held_out_flagged_fraction = fraction;
     sum += fraction;
-    ++measured;
+    ++count;
   }
-  summary->held_out_inputs = measured;
-  if (measured > 0) summary->held_out_mean_fraction = sum / measured;
+  summary->held_out_inputs = count;
+  summary->held_out_folds = folds;
+  if (count > 0) summary->held_out_mean_fraction = sum / count;
   return Status::Ok();
 }
 

@@ -401,6 +401,24 @@ TEST(CalibratorTest, FlightsPoolingAndTheHeldOutCheckOnAlikeAndUnlikeFlights) {
   EXPECT_NE(soff.flights_note.find("pooled over windows"), std::string::npos);
 }
 
+TEST(CalibratorTest, HeldOutCheckOfManyInputsLeavesOutFolds) {
+  // GIVEN twelve alike inputs (more than kHeldOutFolds)
+  std::vector<VelocityStream> streams;
+  for (unsigned i = 0; i < 12; ++i) streams.push_back(SyntheticFlight(40, 0.8, 40 + i));
+  std::vector<CalibrationInput> inputs;
+  for (const VelocityStream& s : streams) inputs.push_back({&s, s.source, ""});
+  DetectorConfig config;
+  CalibrationSummary summary;
+  ASSERT_TRUE(Calibrate(inputs, Options(), &config, &summary).ok());
+  // THEN ten calibrations measured every input, near the nominal rate
+  EXPECT_EQ(summary.held_out_folds, kHeldOutFolds);
+  EXPECT_EQ(summary.held_out_inputs, 12);
+  EXPECT_NEAR(summary.held_out_mean_fraction, 0.015, 0.01);
+  for (const InputProvenance& in : config.provenance.inputs) {
+    EXPECT_FALSE(std::isnan(in.held_out_flagged_fraction)) << in.path;
+  }
+}
+
 TEST(CalibratorTest, InputErrorsAreReported) {
   const VelocityStream a = SyntheticFlight(30, 0.5, 6);
   VelocityStream fast;

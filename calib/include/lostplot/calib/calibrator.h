@@ -51,7 +51,10 @@
 // The held-out check (held_out_check, two or more inputs): for each input j,
 // the calibration (cut-offs and threshold, same options) on the other inputs
 // alone, and the fraction of j's healthy windows it flags; recorded in the
-// provenance. It is what a new flight like j would see, measured.
+// provenance. It is what a new flight like j would see, measured. Up to
+// kHeldOutFolds inputs each is left out alone; with more, input j is left
+// out with the others of its fold (j mod kHeldOutFolds), so the check costs
+// at most kHeldOutFolds calibrations of the table.
 #pragma once
 
 #include <cstdint>
@@ -102,6 +105,8 @@ double BinCutoffHz(const WindowTable& table,
 // The threshold that exactly round(fp_rate n) of `scores` exceed (strictly),
 // ties aside: the (n - m)-th smallest score. 0 for no score.
 double ExceedanceThreshold(std::vector<double> scores, double fp_rate);
+
+inline constexpr int kHeldOutFolds = 10;
 
 struct CalibratorOptions {
   // The estimator's name, recorded in the config.
@@ -168,6 +173,8 @@ struct CalibrationSummary {
   // The held-out check: inputs measured and the mean of their fractions
   // (NaN when none was measured).
   int held_out_inputs = 0;
+  int held_out_folds = 0;  // Calibrations made (inputs left out one by one
+                           // when equal to the inputs).
   double held_out_mean_fraction = std::numeric_limits<double>::quiet_NaN();
 };
 
