@@ -17,21 +17,6 @@ int RegularBuckets(const StatsGeometry& g) {
       std::log10(g.histogram_max_m2_s2 / g.histogram_min_m2_s2) * g.bins_per_decade - 1e-9));
 }
 
-// The (n - m - 1)-th smallest of n scores with m = round(fp_rate n), as
-// ExceedanceThreshold in calibrator.cc picks it.
-std::int64_t ExceedanceRank(std::int64_t n, double fp_rate) {
-  std::int64_t m = std::llround(fp_rate * static_cast<double>(n));
-  if (m >= n) m = n - 1;
-  return n - m - 1;
-}
-
-// The index k of the first PSD bin at or above `cutoff_hz`, as BandPower
-// includes bins f_k >= f1 (up to 1e-9 bin widths).
-int FirstBinAtOrAbove(double cutoff_hz, double df_hz, int bins) {
-  const double k = std::ceil(cutoff_hz / df_hz - 1e-9);
-  return static_cast<int>(std::clamp(k, 0.0, static_cast<double>(bins - 1)));
-}
-
 }  // namespace
 
 Status StatsGeometry::Validate() const {
@@ -283,7 +268,7 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
   median_window.psd.assign(g.psd_bins, 0.0);
   const std::vector<std::size_t> one_row = {0};
   std::vector<double> median_tail(g.psd_bins + 1, 0.0);
-  int populated = 0, lowest_populated = -1;
+  int populated = 0;
   for (int b = 0; b < table_bins; ++b) {
     SpeedBin& bin = c.bins[b];
     bin.speed_min_mps = b * g.bin_width_mps;
@@ -322,35 +307,15 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
       if (marginal) ++s.marginal_cutoff_bins;
     }
     ++populated;
-    if (lowest_populated < 0) lowest_populated = b;
   }
   if (populated == 0) {
     return Status::Input("no speed bin holds " + std::to_string(options.min_bin_windows) +
                          " healthy windows (" + std::to_string(windows_) +
                          " healthy windows in all); learn for longer");
   }
-  // Fallback for sparse bins, never below a slower bin's cut-off: the same
-  // rule as LearnCutoffs in calibrator.cc (nearest populated bin below, the
-  // lowest populated one for bins below it; the fixed cut-off for kFixed).
-  double max_below = -1.0;
-  for (int b = 0; b < table_bins; ++b) {
-    SpeedBin& bin = c.bins[b];
-    if (bin.healthy_windows < options.min_bin_windows) {
-      bin.extrapolated = true;
-      if (options.cutoff.rule == CutoffRule::kFixed) {
-        bin.cutoff_hz = std::min(options.cutoff.fixed_hz, nyquist_hz);
-        bin.cutoff_source = b < lowest_populated ? BinSource::kNearestAbove
-                                                 : BinSource::kNearestBelow;
-      } else if (b < lowest_populated) {
-        bin.cutoff_hz = c.bins[lowest_populated].cutoff_hz;
-        bin.cutoff_source = BinSource::kNearestAbove;
-      } else {
-        bin.cutoff_hz = max_below;
-        bin.cutoff_source = BinSource::kNearestBelow;
-      }
-    }
-    max_below = std::max(max_below, bin.cutoff_hz);
-  }
+  // Fallback for sparse bins: the same rule as LearnCutoffs.
+  FillSparseBins(options.cutoff, options.min_bin_windows, nyquist_hz, df,
+                 g.psd_bins, nullptr, options.bin_width_mps, &c.bins);
 
   // The pooled threshold: the exceedance order statistic of every healthy
   // window's score T(f_co(bin)), read from the union of the bins' cells.
@@ -361,7 +326,7 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
     const std::uint32_t* cell = Cell(b, k);
     for (int q = 0; q < buckets_; ++q) pooled[q] += cell[q];
   }
-  const std::int64_t rank = ExceedanceRank(windows_, options.fp_rate);
+  const std::int64_t rank = ExceedanceIndex(windows_, options.fp_rate);
   std::int64_t below = 0;
   int threshold_bucket = buckets_ - 1;
   for (int q = 0; q < buckets_; ++q) {

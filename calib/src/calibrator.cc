@@ -25,13 +25,54 @@ double Median(std::vector<double>* values) {
   return 0.5 * (lower + upper);
 }
 
-// The first frequency of the PSD grid at or above `hz`, within [0, fs/2].
-double SnapUp(double hz, double df_hz, int bins) {
+}  // namespace
+
+int FirstBinAtOrAbove(double hz, double df_hz, int bins) {
   const double k = std::ceil(hz / df_hz - 1e-9);
-  return std::clamp(k, 0.0, static_cast<double>(bins - 1)) * df_hz;
+  return static_cast<int>(std::clamp(k, 0.0, static_cast<double>(bins - 1)));
 }
 
-}  // namespace
+std::int64_t ExceedanceIndex(std::int64_t n, double fp_rate) {
+  std::int64_t m = std::llround(fp_rate * static_cast<double>(n));
+  if (m >= n) m = n - 1;
+  return n - m - 1;
+}
+
+void FillSparseBins(const CutoffSpec& cutoff, std::int64_t min_bin_windows,
+                    double nyquist_hz, double df_hz, int psd_bins,
+                    const MonotoneCurve* speed_model, double bin_width_mps,
+                    std::vector<SpeedBin>* bins) {
+  const int n = static_cast<int>(bins->size());
+  int lowest_populated = -1;
+  for (int b = 0; b < n && lowest_populated < 0; ++b) {
+    if ((*bins)[b].healthy_windows >= min_bin_windows) lowest_populated = b;
+  }
+  double nearest_below = -1.0;
+  for (int b = 0; b < n; ++b) {
+    SpeedBin& bin = (*bins)[b];
+    if (bin.healthy_windows >= min_bin_windows) {
+      nearest_below = bin.cutoff_hz;
+      continue;
+    }
+    bin.extrapolated = true;
+    if (cutoff.rule == CutoffRule::kFixed) {
+      bin.cutoff_hz = std::min(cutoff.fixed_hz, nyquist_hz);
+      bin.cutoff_source = b < lowest_populated ? BinSource::kNearestAbove
+                                               : BinSource::kNearestBelow;
+    } else if (speed_model != nullptr) {
+      const double model = speed_model->Evaluate((b + 0.5) * bin_width_mps);
+      bin.cutoff_hz = std::max(
+          FirstBinAtOrAbove(model, df_hz, psd_bins) * df_hz, nearest_below);
+      bin.cutoff_source = BinSource::kSpeedModel;
+    } else if (b < lowest_populated) {
+      bin.cutoff_hz = (*bins)[lowest_populated].cutoff_hz;
+      bin.cutoff_source = BinSource::kNearestAbove;
+    } else {
+      bin.cutoff_hz = nearest_below;
+      bin.cutoff_source = BinSource::kNearestBelow;
+    }
+  }
+}
 
 double StreamRateHz(const VelocityStream& stream) {
   const double median = MedianSampleRateHz(stream.t_s);
@@ -148,9 +189,8 @@ double BinCutoffHz(const WindowTable& table,
 double ExceedanceThreshold(std::vector<double> scores, double fp_rate) {
   const std::size_t n = scores.size();
   if (n == 0) return 0.0;
-  std::size_t m = static_cast<std::size_t>(std::llround(fp_rate * n));
-  if (m >= n) m = n - 1;
-  const std::size_t index = n - m - 1;
+  const std::size_t index = static_cast<std::size_t>(
+      ExceedanceIndex(static_cast<std::int64_t>(n), fp_rate));
   std::nth_element(scores.begin(), scores.begin() + index, scores.end());
   return scores[index];
 }
@@ -194,7 +234,7 @@ Status LearnCutoffs(const WindowTable& table,
   }
   std::vector<SpeedBin>& bins = config->bins;
   bins.assign(table_bins, SpeedBin{});
-  int populated = 0, lowest_populated = -1;
+  int populated = 0;
   for (int b = 0; b < table_bins; ++b) {
     SpeedBin& bin = bins[b];
     bin.speed_min_mps = b * bw;
@@ -206,7 +246,6 @@ Status LearnCutoffs(const WindowTable& table,
                                nyquist_hz);
       bin.cutoff_source = BinSource::kMeasured;
       ++populated;
-      if (lowest_populated < 0) lowest_populated = b;
     }
   }
   if (populated == 0) {
@@ -236,31 +275,10 @@ Status LearnCutoffs(const WindowTable& table,
   }
   // Fallback for sparse bins: the nearest populated bin below, so that the
   // cut-off never decreases into the extrapolated range.
-  double nearest_below = -1.0;
-  for (int b = 0; b < table_bins; ++b) {
-    SpeedBin& bin = bins[b];
-    const bool sparse = bin.healthy_windows < options.min_bin_windows;
-    if (sparse) {
-      bin.extrapolated = true;
-      if (options.cutoff.rule == CutoffRule::kFixed) {
-        bin.cutoff_hz = std::min(options.cutoff.fixed_hz, nyquist_hz);
-        bin.cutoff_source = b < lowest_populated ? BinSource::kNearestAbove
-                                                 : BinSource::kNearestBelow;
-      } else if (options.speed_model) {
-        const double model = config->speed_model.cutoff_hz.Evaluate((b + 0.5) * bw);
-        bin.cutoff_hz = std::max(SnapUp(model, df, table.bins), nearest_below);
-        bin.cutoff_source = BinSource::kSpeedModel;
-      } else if (b < lowest_populated) {
-        bin.cutoff_hz = bins[lowest_populated].cutoff_hz;
-        bin.cutoff_source = BinSource::kNearestAbove;
-      } else {
-        bin.cutoff_hz = nearest_below;
-        bin.cutoff_source = BinSource::kNearestBelow;
-      }
-    } else {
-      nearest_below = bin.cutoff_hz;
-    }
-  }
+  FillSparseBins(options.cutoff, options.min_bin_windows, nyquist_hz, df,
+                 table.bins,
+                 options.speed_model ? &config->speed_model.cutoff_hz : nullptr,
+                 bw, &bins);
   summary->populated_bins = populated;
   summary->highest_healthy_bin = highest;
   return Status::Ok();

@@ -106,6 +106,27 @@ double BinCutoffHz(const WindowTable& table,
 // ties aside: the (n - m)-th smallest score. 0 for no score.
 double ExceedanceThreshold(std::vector<double> scores, double fp_rate);
 
+// The 0-based index, among n >= 1 sorted scores, that ExceedanceThreshold
+// takes: n - m - 1 with m = min(round(fp_rate n), n - 1).
+std::int64_t ExceedanceIndex(std::int64_t n, double fp_rate);
+
+// The index k of the first PSD bin at or above `hz` (as BandPower includes
+// bins f_k >= f1, up to 1e-9 bin widths), clamped to [0, bins - 1].
+int FirstBinAtOrAbove(double hz, double df_hz, int bins);
+
+// METHOD.md's fallback for the bins of `bins` with fewer than
+// min_bin_windows healthy windows (the others hold measured cut-offs; at
+// least one must): the nearest populated bin below, the lowest populated bin
+// for bins below it, the fixed cut-off for the fixed rule, or with
+// `speed_model` (not for the fixed rule) its curve snapped up to the PSD grid
+// of `psd_bins` bins of `df_hz` but never below the nearest populated bin
+// below. Marks them extrapolated with their source. Used by LearnCutoffs and
+// by the mergeable statistics alike.
+void FillSparseBins(const CutoffSpec& cutoff, std::int64_t min_bin_windows,
+                    double nyquist_hz, double df_hz, int psd_bins,
+                    const MonotoneCurve* speed_model, double bin_width_mps,
+                    std::vector<SpeedBin>* bins);
+
 inline constexpr int kHeldOutFolds = 10;
 
 struct CalibratorOptions {
