@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <ostream>
 
 #include "reader_test_util.h"
 
@@ -43,6 +44,9 @@ struct RealFile {
   bool pose_only;
   const char* expect_in_inspect;
 };
+
+// Prints the file, not the struct's bytes, in test listings.
+void PrintTo(const RealFile& file, std::ostream* out) { *out << file.path; }
 
 const RealFile kFiles[] = {
     {"px4_ulog_pyulog/sample_log_small.ulg", "", false, "vehicle_local_position"},
