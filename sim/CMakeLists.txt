@@ -18,6 +18,7 @@ add_library(lostplot_sim
   src/dynamics.cc
   src/ekf.cc
   src/faults.cc
+  src/flight.cc
   src/labels.cc
   src/random.cc
   src/sensors.cc

@@ -1,64 +1,11 @@
 #include "lostplot/sim/simulation.h"
 
-#include <mujoco/mujoco.h>
+#include <string>
+#include <vector>
 
-#include <Eigen/Cholesky>
-#include <chrono>
-#include <cmath>
-#include <memory>
-#include <mutex>
-
-#include "lostplot/detector/number_format.h"
-#include "lostplot/sim/controller.h"
-#include "lostplot/sim/dynamics.h"
-#include "lostplot/sim/ekf.h"
-#include "lostplot/sim/faults.h"
-#include "lostplot/sim/labels.h"
-#include "lostplot/sim/random.h"
-#include "lostplot/sim/sensors.h"
-#include "lostplot/sim/trajectory.h"
+#include "flight.h"
 
 namespace lostplot::sim {
-namespace {
-
-constexpr double kTwoPi = 6.283185307179586476925286766559;
-
-// MuJoCo's default warning handler prints and writes MUJOCO_LOG.TXT; the
-// library must do neither. Warnings are still counted in mjData::warning and
-// reported in RunSummary::mujoco_warnings.
-void SilentWarning(const char*) {}
-
-std::mutex& LoadMutex() {
-  static std::mutex mutex;
-  return mutex;
-}
-
-struct ModelDeleter {
-  void operator()(mjModel* m) const { mj_deleteModel(m); }
-};
-struct DataDeleter {
-  void operator()(mjData* d) const { mj_deleteData(d); }
-};
-
-// A monotonic stopwatch that only reads the clock when enabled.
-class StageClock {
- public:
-  explicit StageClock(bool enabled) : enabled_(enabled) {
-    if (enabled_) last_ = std::chrono::steady_clock::now();
-  }
-  void Charge(double* seconds) {
-    if (!enabled_) return;
-    const auto now = std::chrono::steady_clock::now();
-    *seconds += std::chrono::duration<double>(now - last_).count();
-    last_ = now;
-  }
-
- private:
-  bool enabled_;
-  std::chrono::steady_clock::time_point last_;
-};
-
-}  // namespace
 
 const char* RunOutcomeName(RunOutcome outcome) {
   switch (outcome) {
@@ -82,445 +29,55 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
     scenario.output_rate_hz = options.output_rate_hz;
   Status status = scenario.Validate();
   if (!status.ok()) return status;
-  status = CheckFaultsFit(scenario, faults);
+
+  // The faults and the airframe (MuJoCo model and our parameters).
+  internal::Flight flight;
+  status = flight.Load(scenario, faults);
   if (!status.ok()) return status;
-  const auto wall_start = std::chrono::steady_clock::now();
 
-  // The airframe: MuJoCo model and our parameters.
-  static std::once_flag handlers_once;
-  std::call_once(handlers_once, [] { mju_user_warning = SilentWarning; });
-  std::unique_ptr<mjModel, ModelDeleter> model;
-  {
-    std::lock_guard<std::mutex> lock(LoadMutex());
-    char error[1024] = "";
-    model.reset(mj_loadXML(scenario.airframe_path.c_str(), nullptr, error,
-                           sizeof(error)));
-    if (!model) {
-      return Status::Config(scenario.source + ": airframe '" +
-                            scenario.airframe + "': cannot load " +
-                            scenario.airframe_path + ": " + error);
-    }
-  }
-  const mjModel* m = model.get();
-  const double dt = m->opt.timestep;
-  if (std::fabs(dt - 0.001) > 1e-12) {
-    return Status::Config(
-        scenario.airframe_path +
-        ": option timestep must be 0.001 s (physics at 1 kHz)");
-  }
-  if (m->nq != 7 || m->nv != 6) {
-    return Status::Config(scenario.airframe_path +
-                          ": expected one free body (nq 7, nv 6)");
-  }
-  Airframe airframe;
-  status = ReadAirframe(m, scenario.airframe_path, &airframe);
-  if (!status.ok()) return status;
-  std::unique_ptr<mjData, DataDeleter> data(mj_makeData(m));
-  mjData* d = data.get();
-  const int body = mj_name2id(m, mjOBJ_BODY, "body");
-  const double gravity = -m->opt.gravity[2];
-  const Eigen::Vector3d gravity_world(0.0, 0.0, -gravity);
-  const double hover_speed = airframe.HoverRotorSpeed(gravity);
-
-  // The parts of the loop, each with its own random stream.
-  const std::uint64_t seed = options.seed;
-  Trajectory trajectory(scenario.trajectory, scenario.duration_s,
-                        Eigen::Vector2d(d->qpos[0], d->qpos[1]), seed);
-  RotorDynamics rotors(airframe);
-  DrydenWind wind(scenario.wind, DeriveSeed(seed, "wind"));
-  ImuModel imu(scenario.imu, dt, DeriveSeed(seed, "imu"));
-  ErrorStateEkf ekf(scenario.ekf, scenario.imu, gravity);
-  PositionController controller(scenario.controller, airframe, gravity);
-  FaultInjector injector(faults, scenario, DeriveSeed(seed, "faults"));
-  Rng sensor_rng(DeriveSeed(seed, "sensors"));
-  Rng init_rng(DeriveSeed(seed, "ekf_init"));
-  TruthHistory history(4096, dt);
-  const std::size_t sensor_count = scenario.sensors.size();
-  std::vector<double> next_sample_s(sensor_count);
-  for (std::size_t s = 0; s < sensor_count; ++s) {
-    next_sample_s[s] = 1.0 / scenario.sensors[s].rate_hz;
-  }
-  std::vector<Measurement> pending;
-  pending.reserve(4096);
-  // IMU latency as a ring of whole periods.
-  const int imu_delay =
-      static_cast<int>(std::lround(scenario.imu.latency_s / imu.output_dt_s()));
-  std::vector<ImuSample> imu_queue(imu_delay + 1);
-  long imu_count = 0;
-  bool ekf_ready = false;
-  double ekf_time_s = 0.0;
-  std::array<double, 4> rotor_command{};
-  double blade_phase[4] = {0.0, 0.7, 1.9, 2.6};
-
-  // The output stream.
+  // The flight loop with one estimator: an EKF fusing every sensor, with
+  // the diagnostics (variance and NIS columns, NEES, tracking error).
+  internal::EkfFlightEstimator estimator(scenario.ekf, scenario.imu,
+                                         flight.gravity_mps2());
   VelocityStream& stream = result->stream;
   stream = VelocityStream();
   stream.source = scenario.name;
-  stream.extra_names = {kVarVxColumn, kVarVyColumn, kVarVzColumn, kNisColumn,
-                        kNisDofColumn};
-  stream.extra_columns.assign(5, {});
-  const double output_dt = 1.0 / scenario.output_rate_hz;
-  const std::size_t expected =
-      static_cast<std::size_t>(scenario.duration_s * scenario.output_rate_hz) +
-      2;
-  for (auto* column :
-       {&stream.t_s, &stream.vx_mps, &stream.vy_mps, &stream.vz_mps,
-        &stream.vx_true_mps, &stream.vy_true_mps, &stream.vz_true_mps}) {
-    column->reserve(expected);
-  }
-  for (auto& column : stream.extra_columns) column.reserve(expected);
-  stream.fault.reserve(expected);
-  long output_index = 1;
-
+  std::vector<internal::FlightEstimatorSlot> slots(1);
+  internal::FlightEstimatorSlot& slot = slots[0];
+  slot.estimator = &estimator;
+  for (const SensorConfig& sensor : scenario.sensors)
+    slot.sensors.push_back(sensor.name);
+  slot.init_stream = "ekf_init";
+  slot.output_rate_hz = scenario.output_rate_hz;
+  slot.stream = &stream;
+  internal::FlightOptions flight_options;
+  flight_options.seed = options.seed;
+  flight_options.diagnostics = true;
+  flight_options.profile = options.profile;
   RunSummary& summary = result->summary;
-  summary = RunSummary();
-  double nees_v_sum = 0.0, nees_x_sum = 0.0, tracking_sum = 0.0;
-  double nees_block_sum[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
-  long nees_count = 0, tracking_count = 0;
-  StageClock clock(options.profile);
-  const long steps = std::lround(scenario.duration_s / dt);
-  long step = 0;
-  for (; step < steps; ++step) {
-    // Truth before the step.
-    const Eigen::Vector3d position(d->qpos[0], d->qpos[1], d->qpos[2]);
-    const Eigen::Quaterniond q(d->qpos[3], d->qpos[4], d->qpos[5], d->qpos[6]);
-    const Eigen::Matrix3d rotation = q.toRotationMatrix();
-    const Eigen::Vector3d velocity(d->qvel[0], d->qvel[1], d->qvel[2]);
+  flight.Fly(flight_options, &slots, &summary);
 
-    // Motors, wind and forces -> MuJoCo step.
-    rotors.Step(rotor_command, dt);
-    const Eigen::Vector3d wind_world =
-        wind.Step(dt, (velocity - scenario.wind.mean_mps).norm());
-    const Eigen::Vector3d air_body =
-        rotation.transpose() * (velocity - wind_world);
-    Eigen::Vector3d force_body, torque_body;
-    rotors.ForceTorque(air_body, &force_body, &torque_body);
-    const Eigen::Vector3d force_world = rotation * force_body;
-    const Eigen::Vector3d torque_world = rotation * torque_body;
-    for (int k = 0; k < 3; ++k) {
-      d->xfrc_applied[6 * body + k] = force_world[k];
-      d->xfrc_applied[6 * body + 3 + k] = torque_world[k];
-    }
-    mj_step(m, d);
-    const double t_new = (step + 1) * dt;
-    const Eigen::Vector3d new_position(d->qpos[0], d->qpos[1], d->qpos[2]);
-    const Eigen::Quaterniond new_q =
-        Eigen::Quaterniond(d->qpos[3], d->qpos[4], d->qpos[5], d->qpos[6])
-            .normalized();
-    const Eigen::Vector3d new_velocity(d->qvel[0], d->qvel[1], d->qvel[2]);
-    const Eigen::Vector3d rate_body(d->qvel[3], d->qvel[4], d->qvel[5]);
-    TruthSample truth;
-    truth.t_s = t_new;
-    truth.position_m = new_position;
-    truth.velocity_mps = new_velocity;
-    truth.world_q_body = new_q;
-    history.Push(truth);
-    clock.Charge(&summary.physics_wall_s);
-
-    // End the run cleanly on a crash or a flyaway.
-    const ReferenceState reference = trajectory.At(t_new);
-    Eigen::Vector3d reference_position = reference.position_m;
-    reference_position.z() += airframe.standing_height_m;
-    bool finite = true;
-    for (int k = 0; k < 7; ++k) finite = finite && std::isfinite(d->qpos[k]);
-    const Eigen::Matrix3d new_rotation = new_q.toRotationMatrix();
-    if (!finite) {
-      summary.outcome = RunOutcome::kCrashed;
-      summary.detail = "non-finite state";
-    } else if (new_rotation(2, 2) < 0.0) {
-      summary.outcome = RunOutcome::kCrashed;
-      summary.detail = "flipped over";
-    } else if (reference.phase == 2 &&
-               t_new > trajectory.pattern_start_s() + 0.5 &&
-               new_position.z() < 0.5 * airframe.standing_height_m) {
-      summary.outcome = RunOutcome::kCrashed;
-      summary.detail = "hit the ground in flight";
-    } else if ((new_position - reference_position).norm() >
-               scenario.flyaway_distance_m) {
-      summary.outcome = RunOutcome::kFlyaway;
-      summary.detail = "more than " +
-                       FormatNumber(scenario.flyaway_distance_m) +
-                       " m from the reference";
-    }
-    if (summary.outcome != RunOutcome::kCompleted) {
-      summary.detail +=
-          " at t = " + FormatNumber(std::round(t_new * 1000.0) / 1000.0) + " s";
-      ++step;
-      break;
-    }
-    if (reference.phase == 2) {
-      tracking_sum +=
-          (new_position - reference_position).head<2>().squaredNorm();
-      ++tracking_count;
-    }
-
-    // IMU: the specific force over the step (Euler: exact), body frame.
-    const Eigen::Vector3d accel_world = (new_velocity - velocity) / dt;
-    const Eigen::Vector3d specific_force =
-        new_rotation.transpose() * (accel_world - gravity_world);
-    for (int k = 0; k < 4; ++k) {
-      blade_phase[k] =
-          std::fmod(blade_phase[k] +
-                        airframe.blades_per_rotor * rotors.speeds_rps()[k] * dt,
-                    kTwoPi);
-    }
-    ImuSample imu_sample;
-    double speed_ratio[4];
-    for (int k = 0; k < 4; ++k)
-      speed_ratio[k] = rotors.speeds_rps()[k] / hover_speed;
-    const bool imu_due =
-        imu.Step(t_new, specific_force, rate_body, blade_phase, speed_ratio,
-                 injector.ImuEffect(t_new), &imu_sample);
-
-    // Exteroceptive sensors: a measurement from the truth history.
-    for (std::size_t s = 0; s < sensor_count; ++s) {
-      if (t_new + 1e-9 < next_sample_s[s]) continue;
-      const SensorConfig& config = scenario.sensors[s];
-      next_sample_s[s] += 1.0 / config.rate_hz;
-      const int sensor = static_cast<int>(s);
-      if (injector.Lost(sensor, t_new)) continue;
-      const TruthSample& at =
-          history.At(t_new - injector.ContentAge(sensor, t_new));
-      const double factor =
-          injector.NoiseFactor(sensor, t_new) *
-          (1.0 + config.noise_speed_gain * at.velocity_mps.norm());
-      Measurement meas;
-      meas.sensor = sensor;
-      meas.arrival_s =
-          t_new + config.latency_s + injector.ExtraLatency(sensor, t_new);
-      meas.assumed_age_s = config.latency_s;
-      Eigen::Vector3d true_value;
-      if (config.kind == SensorKind::kBodyVelocity) {
-        true_value = at.world_q_body.conjugate() * at.velocity_mps;
-        for (int k = 0; k < 3; ++k) {
-          meas.value[k] = true_value[k] +
-                          sensor_rng.Normal(factor * config.velocity_noise_mps);
-        }
-      } else {
-        true_value = at.position_m;
-        for (int k = 0; k < 3; ++k) {
-          meas.value[k] = true_value[k] +
-                          sensor_rng.Normal(factor * config.position_noise_m);
-        }
-        if (config.kind == SensorKind::kPose) {
-          Eigen::Vector3d tilt;
-          for (int k = 0; k < 3; ++k)
-            tilt[k] = sensor_rng.Normal(factor * config.attitude_noise_rad);
-          meas.world_q_body =
-              (at.world_q_body * Eigen::Quaterniond(ExpSo3(tilt))).normalized();
-        }
-      }
-      // The estimator's prediction, for faults that fall back on it.
-      Eigen::Vector3d guess = true_value;
-      if (ekf_ready) {
-        guess = config.kind == SensorKind::kBodyVelocity
-                    ? ekf.VelocityBody()
-                    : ekf.state().position_m;
-      }
-      injector.Apply(sensor, t_new, true_value, at.world_q_body, guess,
-                     &meas.value, &meas.world_q_body);
-      pending.push_back(meas);
-    }
-    clock.Charge(&summary.sensors_wall_s);
-
-    // EKF: propagate with the (delayed) IMU sample, then take what arrived.
-    if (imu_due) {
-      imu_queue[imu_count % imu_queue.size()] = imu_sample;
-      ++imu_count;
-    }
-    if (imu_due && imu_count > imu_delay) {
-      const ImuSample& sample =
-          imu_queue[(imu_count - 1 - imu_delay) % imu_queue.size()];
-      if (!ekf_ready) {
-        // Start from the truth with errors drawn from the initial covariance.
-        const TruthSample& at = history.At(sample.t_s);
-        EkfState init;
-        const EkfConfig& e = scenario.ekf;
-        for (int k = 0; k < 3; ++k) {
-          init.position_m[k] =
-              at.position_m[k] + init_rng.Normal(e.initial_position_sigma_m);
-          init.velocity_mps[k] = at.velocity_mps[k] +
-                                 init_rng.Normal(e.initial_velocity_sigma_mps);
-        }
-        Eigen::Vector3d tilt;
-        for (int k = 0; k < 3; ++k)
-          tilt[k] = init_rng.Normal(e.initial_attitude_sigma_rad);
-        init.world_q_body =
-            (at.world_q_body * Eigen::Quaterniond(ExpSo3(tilt))).normalized();
-        ekf.Initialize(init);
-        ekf_ready = true;
-        ekf_time_s = sample.t_s;
-      } else {
-        ekf.Propagate(sample.accel_mps2, sample.gyro_rps,
-                      sample.t_s - ekf_time_s);
-        ekf_time_s = sample.t_s;
-      }
-      // Measurements in order of arrival.
-      const double now = t_new;
-      while (true) {
-        std::size_t best = pending.size();
-        for (std::size_t i = 0; i < pending.size(); ++i) {
-          if (pending[i].arrival_s <= now + 1e-9 &&
-              (best == pending.size() ||
-               pending[i].arrival_s < pending[best].arrival_s)) {
-            best = i;
-          }
-        }
-        if (best == pending.size()) break;
-        const Measurement meas = pending[best];
-        pending.erase(pending.begin() + best);
-        const SensorConfig& config = scenario.sensors[meas.sensor];
-        // Age as the EKF sees it: the nominal latency plus the time since
-        // arrival, measured at the filter's time.
-        const double age = meas.assumed_age_s + (ekf_time_s - meas.arrival_s);
-        const double noise_scale =
-            1.0 + config.noise_speed_gain * ekf.state().velocity_mps.norm();
-        switch (config.kind) {
-          case SensorKind::kPose:
-            ekf.UpdatePose(meas.sensor, meas.value, meas.world_q_body,
-                           noise_scale * config.position_noise_m,
-                           noise_scale * config.attitude_noise_rad, age,
-                           ekf_time_s);
-            break;
-          case SensorKind::kPosition:
-            ekf.UpdatePosition(meas.sensor, meas.value,
-                               noise_scale * config.position_noise_m, age,
-                               ekf_time_s);
-            break;
-          case SensorKind::kBodyVelocity:
-            ekf.UpdateBodyVelocity(meas.sensor, meas.value,
-                                   noise_scale * config.velocity_noise_mps, age,
-                                   ekf_time_s);
-            break;
-        }
-      }
-      clock.Charge(&summary.ekf_wall_s);
-
-      // Controller at the IMU rate, on the estimate (or the truth).
-      ControlState control_state;
-      if (scenario.controller.fly_on_truth) {
-        control_state.position_m = new_position;
-        control_state.velocity_mps = new_velocity;
-        control_state.world_R_body = new_rotation;
-        control_state.rate_body_rps = rate_body;
-      } else {
-        const EkfState& est = ekf.state();
-        control_state.position_m = est.position_m;
-        control_state.velocity_mps = est.velocity_mps;
-        control_state.world_R_body = est.world_q_body.toRotationMatrix();
-        control_state.rate_body_rps = ekf.angular_rate_body_rps();
-      }
-      ReferenceState control_reference = reference;
-      control_reference.position_m = reference_position;
-      const ControlOutput command = controller.Compute(
-          control_reference, control_state, imu.output_dt_s());
-      rotor_command = rotors.Mix(command.thrust_n, command.torque_nm);
-      clock.Charge(&summary.controller_wall_s);
-    }
-
-    // Output samples, stamped at multiples of the output period; the
-    // estimate is extrapolated from the filter's time with its acceleration.
-    while (ekf_ready && t_new + 1e-9 >= output_index * output_dt) {
-      const double stamp = output_index * output_dt;
-      ++output_index;
-      const EkfState& est = ekf.state();
-      const Eigen::Vector3d v_world =
-          est.velocity_mps +
-          ekf.acceleration_world_mps2() * (stamp - ekf_time_s);
-      const Eigen::Vector3d v_body = est.world_q_body.conjugate() * v_world;
-      const Eigen::Vector3d v_true_body = new_q.conjugate() * new_velocity;
-      const Eigen::Matrix3d cov = ekf.VelocityBodyCovariance();
-      stream.t_s.push_back(stamp);
-      stream.vx_mps.push_back(v_body.x());
-      stream.vy_mps.push_back(v_body.y());
-      stream.vz_mps.push_back(v_body.z());
-      stream.vx_true_mps.push_back(v_true_body.x());
-      stream.vy_true_mps.push_back(v_true_body.y());
-      stream.vz_true_mps.push_back(v_true_body.z());
-      stream.extra_columns[0].push_back(cov(0, 0));
-      stream.extra_columns[1].push_back(cov(1, 1));
-      stream.extra_columns[2].push_back(cov(2, 2));
-      stream.extra_columns[3].push_back(ekf.last_nis());
-      stream.extra_columns[4].push_back(ekf.last_dof());
-      stream.fault.push_back(injector.ActiveNames(stamp));
-      // NEES against the truth at the filter's time, in flight.
-      if (reference.phase >= 1 && reference.phase <= 3) {
-        const TruthSample& at = history.At(ekf_time_s);
-        Eigen::Matrix<double, 15, 1> e;
-        e.segment<3>(0) = est.position_m - at.position_m;
-        e.segment<3>(3) = est.velocity_mps - at.velocity_mps;
-        e.segment<3>(6) =
-            LogSo3(est.world_q_body.toRotationMatrix().transpose() *
-                   at.world_q_body.toRotationMatrix());
-        e.segment<3>(9) = imu.accel_bias_mps2() +
-                          injector.ImuEffect(ekf_time_s).accel_offset_mps2 -
-                          est.accel_bias_mps2;
-        e.segment<3>(12) = imu.gyro_bias_rps() +
-                           injector.ImuEffect(ekf_time_s).gyro_offset_rps -
-                           est.gyro_bias_rps;
-        // dtheta is the true attitude relative to the estimate, and the
-        // others are estimate - truth; NEES is sign-blind per block but not
-        // across blocks, so use truth - estimate throughout.
-        e.segment<6>(0) = -e.segment<6>(0);
-        const ErrorStateEkf::Covariance& p = ekf.covariance();
-        const Eigen::Vector3d ev = e.segment<3>(3);
-        nees_v_sum += ev.dot(p.block<3, 3>(3, 3).ldlt().solve(ev));
-        nees_x_sum += e.dot(p.ldlt().solve(e));
-        for (int b = 0; b < 5; ++b) {
-          const Eigen::Vector3d eb = e.segment<3>(3 * b);
-          nees_block_sum[b] +=
-              eb.dot(p.block<3, 3>(3 * b, 3 * b).ldlt().solve(eb));
-        }
-        ++nees_count;
-      }
-    }
-    clock.Charge(&summary.output_wall_s);
-  }
-
-  // Labels and the summary.
-  const LabelCounts counts = LabelStream(&stream);
-  summary.end_time_s = step * dt;
-  summary.physics_steps = step;
+  // The estimator's part of the summary.
   summary.samples = stream.size();
-  summary.velocity_rmse_mps = VelocityRmse(stream);
-  summary.label_windows = counts.windows;
-  summary.faulty_windows = counts.faulty;
-  summary.velocity_nees_mean = nees_count ? nees_v_sum / nees_count : 0.0;
-  summary.state_nees_mean = nees_count ? nees_x_sum / nees_count : 0.0;
-  for (int b = 0; b < 5; ++b) {
-    summary.block_nees_mean[b] =
-        nees_count ? nees_block_sum[b] / nees_count : 0.0;
-  }
-  summary.tracking_rms_m =
-      tracking_count ? std::sqrt(tracking_sum / tracking_count) : 0.0;
-  summary.updates_accepted = ekf.updates_accepted();
-  summary.updates_rejected = ekf.updates_rejected();
-  for (int w = 0; w < mjNWARNING; ++w)
-    summary.mujoco_warnings += d->warning[w].number;
-  summary.total_wall_s = std::chrono::duration<double>(
-                             std::chrono::steady_clock::now() - wall_start)
-                             .count();
+  summary.velocity_rmse_mps = slot.velocity_rmse_mps;
+  summary.label_windows = slot.labels.windows;
+  summary.faulty_windows = slot.labels.faulty;
+  summary.velocity_nees_mean = slot.velocity_nees_mean;
+  summary.state_nees_mean = slot.state_nees_mean;
+  for (int b = 0; b < 5; ++b)
+    summary.block_nees_mean[b] = slot.block_nees_mean[b];
+  summary.updates_accepted = estimator.ekf()->updates_accepted();
+  summary.updates_rejected = estimator.ekf()->updates_rejected();
 
   // Provenance comments.
-  std::string fault_list;
-  for (const FaultSpec& f : faults) {
-    if (!fault_list.empty()) fault_list += ", ";
-    fault_list += f.name + " (" + FaultTypeName(f.type) + " on " + f.sensor +
-                  ", " + FormatNumber(f.start_s) + " s for " +
-                  FormatNumber(f.duration_s) + " s)";
-  }
-  stream.comments = {
+  stream.comments = internal::FlightComments(
       "lostplot simulate: scenario " + scenario.name + ", airframe " +
-          scenario.airframe + ", seed " + std::to_string(seed),
-      "duration_s " + FormatNumber(scenario.duration_s) + ", output_rate_hz " +
-          FormatNumber(scenario.output_rate_hz) + ", physics 1000 Hz",
-      "faults: " + (fault_list.empty() ? std::string("none") : fault_list),
-      std::string("outcome: ") + RunOutcomeName(summary.outcome) +
-          (summary.detail.empty() ? "" : " (" + summary.detail + ")"),
+          scenario.airframe + ", seed " + std::to_string(options.seed),
+      scenario, scenario.output_rate_hz, faults, summary,
       "columns: t s; vx,vy,vz EKF body-frame velocity m/s; *_true true "
       "body-frame velocity m/s; label 0/1 per 0.1 s window (mean |error| > 0.2 "
       "m/s); fault active fault names; var_vx,var_vy,var_vz EKF velocity "
-      "variance (m/s)^2; nis,nis_dof latest EKF update"};
+      "variance (m/s)^2; nis,nis_dof latest EKF update");
   return Status::Ok();
 }
 

@@ -7,6 +7,10 @@ foreach(unit random config trajectory dynamics ekf labels digest simulation faul
   lostplot_add_test(sim_${unit}_test SOURCES ${unit}_test.cc
     LIBS lostplot::sim lostplot::detector LABELS sim)
 endforeach()
+# The flight loop of simulation and multi_estimator (an internal header).
+lostplot_add_test(sim_flight_test SOURCES flight_test.cc
+  LIBS lostplot::sim lostplot::detector LABELS sim)
+target_include_directories(sim_flight_test PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
 lostplot_add_test(sim_cli_test SOURCES cli_test.cc
   LIBS lostplot::sim lostplot::detector LABELS sim cli)
 # Change indication across sim, calibrate and evaluate (needs those

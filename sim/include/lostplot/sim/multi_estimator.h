@@ -8,8 +8,9 @@
 // output rate; its `fault` column names only the faults acting on its own
 // sensors or on the IMU, and its label is its own error against the truth.
 //
-// The loop is that of RunSimulation (simulation.h) with the estimator stage
-// repeated per estimator; the physics, sensors and faults are shared.
+// The loop is the one RunSimulation (simulation.h) runs, with the estimator
+// stage repeated per estimator (sim/src/flight.h; RunSimulation is its
+// one-estimator case); the physics, sensors and faults are shared.
 //
 // A multi-estimator scenario file is an ordinary scenario file (config.h)
 // with two more top-level keys:

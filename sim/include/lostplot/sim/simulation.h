@@ -2,7 +2,8 @@
 // exteroceptive sensors, injected faults, the error-state EKF and the
 // position controller flying on it, written as a labelled velocity stream.
 //
-// The loop (physics at 1 kHz, the MJCF's timestep):
+// The loop (physics at 1 kHz, the MJCF's timestep; sim/src/flight.h, which
+// runs it for the several estimators of multi_estimator.h too):
 //   every physics step: motor lag, forces (rotors, drag, wind) -> mj_step,
 //     truth history, IMU internal sample;
 //   every IMU sample (imu.rate_hz): EKF propagation, then the updates whose
