@@ -11,6 +11,7 @@ add_library(lostplot_detector
   src/stream.cc
   src/welch.cc
   src/window_analyzer.cc
+  src/yaml_reader.cc
 )
 add_library(lostplot::detector ALIAS lostplot_detector)
 target_include_directories(lostplot_detector PUBLIC

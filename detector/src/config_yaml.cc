@@ -1,186 +1,24 @@
-// YAML reading and writing of the detector config. This is the only unit of
-// the detector library that uses yaml-cpp.
+// YAML reading and writing of the detector config. With yaml_reader.cc, the
+// only unit of the detector library that uses yaml-cpp.
 //
-// Reading walks the document with a list of allowed keys at every level, so
-// that unknown keys, wrong types and out-of-range values are errors naming
-// the key and its line. Writing is done by hand (not with YAML::Emitter) to
-// put a comment with unit and range beside every key and to write numbers in
-// shortest round-trip form.
+// Reading walks the document with a list of allowed keys at every level
+// (YamlReader, in the detector config's wording), so that unknown keys, wrong
+// types and out-of-range values are errors naming the key and its line.
+// Writing is done by hand (not with YAML::Emitter) to put a comment with unit
+// and range beside every key and to write numbers in shortest round-trip form.
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
-#include <initializer_list>
 #include <limits>
 #include <string>
 
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/file_io.h"
 #include "lostplot/detector/number_format.h"
+#include "lostplot/detector/yaml_reader.h"
 
 namespace lostplot {
 namespace {
-
-// Walks a YAML document and reports errors as "<source>: line L: key 'K': ...".
-class Reader {
- public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
-
-  Status Error(const YAML::Node& node, const std::string& key,
-               const std::string& what) const {
-    std::string where = source_ + ": ";
-    if (node.IsDefined() && node.Mark().line >= 0) {
-      where += "line " + std::to_string(node.Mark().line + 1) + ": ";
-    }
-    return Status::Config(where + "key '" + key + "': " + what);
-  }
-
-  // Checks that `node` (called `key`) is a map whose keys are all allowed.
-  Status Map(const YAML::Node& node, const std::string& key,
-             std::initializer_list<const char*> allowed) const {
-    if (!node.IsMap()) return Error(node, key, "expected a map");
-    for (auto it = node.begin(); it != node.end(); ++it) {
-      if (!it->first.IsScalar()) {
-        return Error(it->first, key, "map keys must be plain names");
-      }
-      const std::string name = it->first.Scalar();
-      bool known = false;
-      for (const char* a : allowed) known = known || name == a;
-      if (!known) {
-        std::string list;
-        for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
-        return Error(it->first, Join(key, name),
-                     "unknown key (allowed here: " + list + ")");
-      }
-    }
-    return Status::Ok();
-  }
-
-  static std::string Join(const std::string& parent, const std::string& name) {
-    return parent.empty() ? name : parent + "." + name;
-  }
-
-  static std::string Quote(const YAML::Node& node) {
-    if (node.IsScalar()) return "'" + node.Scalar() + "'";
-    if (node.IsMap()) return "a map";
-    if (node.IsSequence()) return "a list";
-    return "null";
-  }
-
-  // A number in [lo, hi]. Absent keys leave *out unchanged unless required.
-  Status Number(const YAML::Node& map, const std::string& parent,
-                const char* name, bool required, double lo, double hi,
-                double* out) const {
-    const YAML::Node node = map[name];
-    const std::string key = Join(parent, name);
-    if (!node.IsDefined()) {
-      return required ? Error(map, key, "missing (required)") : Status::Ok();
-    }
-    double value = 0.0;
-    if (!node.IsScalar() || !ParseNumber(node.Scalar(), &value)) {
-      return Error(node, key, "expected a number, got " + Quote(node));
-    }
-    if (!(value >= lo && value <= hi)) {
-      return Error(node, key, "must be in [" + FormatNumber(lo) + ", " +
-                                  FormatNumber(hi) + "], got " +
-                                  node.Scalar());
-    }
-    *out = value;
-    return Status::Ok();
-  }
-
-  // A number in [lo, hi] or null (stored as NaN).
-  Status NumberOrNull(const YAML::Node& map, const std::string& parent,
-                      const char* name, double lo, double hi,
-                      double* out) const {
-    const YAML::Node node = map[name];
-    if (node.IsDefined() && node.IsNull()) {
-      *out = std::numeric_limits<double>::quiet_NaN();
-      return Status::Ok();
-    }
-    return Number(map, parent, name, false, lo, hi, out);
-  }
-
-  template <typename Int>
-  Status Integer(const YAML::Node& map, const std::string& parent,
-                 const char* name, bool required, double lo, double hi,
-                 Int* out) const {
-    double value = static_cast<double>(*out);
-    Status status = Number(map, parent, name, required, lo, hi, &value);
-    if (!status.ok()) return status;
-    if (value != std::floor(value)) {
-      return Error(map[name], Join(parent, name),
-                   "expected an integer, got " + Quote(map[name]));
-    }
-    *out = static_cast<Int>(value);
-    return Status::Ok();
-  }
-
-  Status Bool(const YAML::Node& map, const std::string& parent,
-              const char* name, bool* out) const {
-    const YAML::Node node = map[name];
-    if (!node.IsDefined()) return Status::Ok();
-    if (node.IsScalar() && (node.Scalar() == "true" || node.Scalar() == "false")) {
-      *out = node.Scalar() == "true";
-      return Status::Ok();
-    }
-    return Error(node, Join(parent, name),
-                 "expected true or false, got " + Quote(node));
-  }
-
-  Status String(const YAML::Node& map, const std::string& parent,
-                const char* name, std::string* out) const {
-    const YAML::Node node = map[name];
-    if (!node.IsDefined()) return Status::Ok();
-    if (!node.IsScalar()) {
-      return Error(node, Join(parent, name),
-                   "expected a string, got " + Quote(node));
-    }
-    *out = node.Scalar();
-    return Status::Ok();
-  }
-
-  // One of `names`; sets *index to its position.
-  Status Choice(const YAML::Node& map, const std::string& parent,
-                const char* name, std::initializer_list<const char*> names,
-                int* index) const {
-    const YAML::Node node = map[name];
-    if (!node.IsDefined()) return Status::Ok();
-    int i = 0;
-    std::string list;
-    for (const char* n : names) {
-      if (node.IsScalar() && node.Scalar() == n) {
-        *index = i;
-        return Status::Ok();
-      }
-      list += std::string(list.empty() ? "" : ", ") + n;
-      ++i;
-    }
-    return Error(node, Join(parent, name),
-                 "expected one of " + list + ", got " + Quote(node));
-  }
-
-  Status NumberList(const YAML::Node& map, const std::string& parent,
-                    const char* name, std::vector<double>* out) const {
-    const YAML::Node node = map[name];
-    const std::string key = Join(parent, name);
-    if (!node.IsDefined()) return Error(map, key, "missing (required)");
-    if (!node.IsSequence()) return Error(node, key, "expected a list of numbers");
-    out->clear();
-    for (std::size_t i = 0; i < node.size(); ++i) {
-      double value = 0.0;
-      if (!node[i].IsScalar() || !ParseNumber(node[i].Scalar(), &value) ||
-          !std::isfinite(value)) {
-        return Error(node[i], key + "[" + std::to_string(i) + "]",
-                     "expected a finite number, got " + Quote(node[i]));
-      }
-      out->push_back(value);
-    }
-    return Status::Ok();
-  }
-
- private:
-  std::string source_;
-};
 
 #define LOSTPLOT_RETURN_IF_ERROR(expr) \
   do {                                 \
@@ -190,7 +28,7 @@ class Reader {
 
 constexpr double kBig = 1e12;
 
-Status ParseCurve(const Reader& r, const YAML::Node& node,
+Status ParseCurve(const YamlReader& r, const YAML::Node& node,
                   const std::string& key, MonotoneCurve* curve) {
   LOSTPLOT_RETURN_IF_ERROR(
       r.Map(node, key, {"offset", "direction", "width_mps", "knots_mps",
@@ -222,7 +60,7 @@ Status ParseCurve(const Reader& r, const YAML::Node& node,
   return Status::Ok();
 }
 
-Status ParseDocument(const Reader& r, const YAML::Node& root,
+Status ParseDocument(const YamlReader& r, const YAML::Node& root,
                      DetectorConfig* out) {
   DetectorConfig c;
   if (!root.IsMap()) return r.Error(root, "", "expected a map of keys");
@@ -237,7 +75,7 @@ Status ParseDocument(const Reader& r, const YAML::Node& root,
     if (!node.IsScalar() || !ParseNumber(node.Scalar(), &version) ||
         version != std::floor(version)) {
       return r.Error(node, "schema_version",
-                     "expected an integer, got " + Reader::Quote(node));
+                     "expected an integer, got " + DescribeYamlValue(node));
     }
     if (version != kDetectorConfigSchemaVersion) {
       return r.Error(node, "schema_version",
@@ -568,15 +406,10 @@ void WriteCurve(std::string* out, const char* key, const MonotoneCurve& curve,
 Status ParseDetectorConfig(std::string_view yaml_text,
                            const std::string& source_name,
                            DetectorConfig* config) {
-  Reader reader(source_name);
+  const YamlReader reader(source_name);
   YAML::Node root;
-  try {
-    root = YAML::Load(std::string(yaml_text));
-  } catch (const YAML::Exception& e) {
-    return Status::Config(source_name + ": line " +
-                          std::to_string(e.mark.line + 1) +
-                          ": not valid YAML: " + e.msg);
-  }
+  Status loaded = reader.Load(std::string(yaml_text), &root);
+  if (!loaded.ok()) return loaded;
   if (!root.IsDefined() || root.IsNull()) {
     return Status::Config(source_name + ": the config is empty");
   }

@@ -3,27 +3,47 @@
 #include <cmath>
 
 #include "lostplot/detector/number_format.h"
+#include "lostplot/detector/yaml_reader.h"
 
 namespace lostplot::sim::yaml {
+namespace {
+
+// A value as the simulation's messages show it: "'text'", or
+// "'<not a scalar>'" for a list, a map or null.
+std::string QuotedScalar(const YAML::Node& node) {
+  return "'" + (node.IsScalar() ? node.Scalar() : std::string("<not a scalar>")) +
+         "'";
+}
+
+// The simulation's wording of the shared reader's errors: no key at the top
+// level, values quoted by QuotedScalar, and map keys converted by yaml-cpp.
+const YamlWording& SimWording() {
+  static const YamlWording wording = [] {
+    YamlWording w;
+    w.syntax_error = "YAML syntax error: ";
+    w.name_empty_key = false;
+    w.non_scalar_key = "";
+    w.describe = &QuotedScalar;
+    return w;
+  }();
+  return wording;
+}
+
+YamlReader ReaderFor(const std::string& source) {
+  return YamlReader(source, SimWording());
+}
+
+}  // namespace
 
 Status Error(const Where& where, const YAML::Node& node,
              const std::string& message) {
-  std::string text = where.source + ": ";
-  if (node.IsDefined() && node.Mark().line >= 0) {
-    text += "line " + std::to_string(node.Mark().line + 1) + ": ";
-  }
-  if (!where.path.empty()) text += "key '" + where.path + "': ";
-  return Status::Config(text + message);
+  return ReaderFor(where.source).Error(node, where.path, message);
 }
 
 Status Parse(const std::string& text, const std::string& source,
              YAML::Node* root) {
-  try {
-    *root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    return Status::Config(source + ": line " + std::to_string(e.mark.line + 1) +
-                          ": YAML syntax error: " + e.msg);
-  }
+  Status status = ReaderFor(source).Load(text, root);
+  if (!status.ok()) return status;
   if (!root->IsMap()) {
     return Status::Config(source + ": expected a YAML map at the top level");
   }
@@ -32,20 +52,7 @@ Status Parse(const std::string& text, const std::string& source,
 
 Status CheckMap(const YAML::Node& node, const Where& where,
                 const std::vector<std::string>& allowed) {
-  if (!node.IsMap()) return Error(where, node, "expected a map");
-  for (const auto& item : node) {
-    const std::string key = item.first.as<std::string>();
-    bool known = false;
-    for (const std::string& a : allowed) known = known || a == key;
-    if (!known) {
-      std::string list;
-      for (const std::string& a : allowed)
-        list += (list.empty() ? "" : ", ") + a;
-      return Error(where.Child(key), item.first,
-                   "unknown key (allowed here: " + list + ")");
-    }
-  }
-  return Status::Ok();
+  return ReaderFor(where.source).Map(node, where.path, allowed);
 }
 
 Status CheckSchema(const YAML::Node& root, const Where& where) {
@@ -65,19 +72,7 @@ Status CheckSchema(const YAML::Node& root, const Where& where) {
 
 Status GetDouble(const YAML::Node& map, const std::string& key,
                  const Where& where, double* out) {
-  const YAML::Node node = map[key];
-  if (!node) return Status::Ok();
-  double value = 0.0;
-  if (!node.IsScalar() || !ParseNumber(node.Scalar(), &value) ||
-      !std::isfinite(value)) {
-    return Error(
-        where.Child(key), node,
-        "expected a finite number, got '" +
-            (node.IsScalar() ? node.Scalar() : std::string("<not a scalar>")) +
-            "'");
-  }
-  *out = value;
-  return Status::Ok();
+  return ReaderFor(where.source).FiniteNumber(map, where.path, key.c_str(), out);
 }
 
 Status GetInt(const YAML::Node& map, const std::string& key, const Where& where,
@@ -88,11 +83,8 @@ Status GetInt(const YAML::Node& map, const std::string& key, const Where& where,
   if (!node.IsScalar() || !ParseNumber(node.Scalar(), &value) ||
       !std::isfinite(value) || value != std::floor(value) ||
       std::fabs(value) > 2e9) {
-    return Error(
-        where.Child(key), node,
-        "expected an integer, got '" +
-            (node.IsScalar() ? node.Scalar() : std::string("<not a scalar>")) +
-            "'");
+    return Error(where.Child(key), node,
+                 "expected an integer, got " + QuotedScalar(node));
   }
   *out = static_cast<int>(value);
   return Status::Ok();

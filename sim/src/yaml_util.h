@@ -1,6 +1,8 @@
 // Strict YAML reading for the simulation's configs (private to sim/): every
 // map's keys are checked against the allowed ones, and errors name the file,
-// the key path, the line and the value.
+// the key path, the line and the value. The key, map and number checks are
+// lostplot's shared YamlReader (lostplot/detector/yaml_reader.h) in the
+// simulation's wording; this adds the key path type and the sim-only reads.
 #pragma once
 
 #include <yaml-cpp/yaml.h>

@@ -1,108 +1,35 @@
 // YAML reading of the service config. Every level has a list of allowed
-// keys, so that unknown keys, wrong types and out-of-range values are errors
-// naming the key and its line.
+// keys (YamlReader, in the service config's wording), so that unknown keys,
+// wrong types and out-of-range values are errors naming the key and its line.
 #include "lostplot/service/service_config.h"
 
 #include <yaml-cpp/yaml.h>
 
-#include <cmath>
-#include <initializer_list>
-
 #include "lostplot/detector/file_io.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/detector/yaml_reader.h"
 
 namespace lostplot::service {
 namespace {
 
-std::string Join(const std::string& parent, const std::string& name) {
-  return parent.empty() ? name : parent + "." + name;
+// The service config's wording of the shared reader's errors: the top level
+// is called '(top)', no value is quoted back, and a null string is "".
+YamlWording ServiceWording() {
+  YamlWording w;
+  w.top_level_key = "(top)";
+  w.non_scalar_key = "keys must be names";
+  w.describe = nullptr;
+  w.null_string_is_empty = true;
+  return w;
 }
 
-class Reader {
+// The shared strict reader, plus paths resolved against the config's folder.
+class Reader : public YamlReader {
  public:
   Reader(std::string source, std::string base_dir)
-      : source_(std::move(source)), base_dir_(std::move(base_dir)) {}
+      : YamlReader(std::move(source), ServiceWording()),
+        base_dir_(std::move(base_dir)) {}
 
-  Status Error(const YAML::Node& node, const std::string& key,
-               const std::string& what) const {
-    std::string where = source_ + ": ";
-    if (node.IsDefined() && node.Mark().line >= 0) {
-      where += "line " + std::to_string(node.Mark().line + 1) + ": ";
-    }
-    return Status::Config(where + "key '" + key + "': " + what);
-  }
-
-  Status Map(const YAML::Node& node, const std::string& key,
-             std::initializer_list<const char*> allowed) const {
-    if (!node.IsMap()) return Error(node, key.empty() ? "(top)" : key, "expected a map");
-    for (auto it = node.begin(); it != node.end(); ++it) {
-      if (!it->first.IsScalar()) return Error(it->first, key, "keys must be names");
-      const std::string name = it->first.Scalar();
-      bool known = false;
-      for (const char* a : allowed) known = known || name == a;
-      if (!known) {
-        std::string list;
-        for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
-        return Error(it->first, Join(key, name),
-                     "unknown key (allowed here: " + list + ")");
-      }
-    }
-    return Status::Ok();
-  }
-
-  Status Number(const YAML::Node& map, const std::string& parent,
-                const char* name, double lo, double hi, double* out) const {
-    const YAML::Node node = map[name];
-    if (!node.IsDefined()) return Status::Ok();
-    double value = 0.0;
-    if (!node.IsScalar() || !ParseNumber(node.Scalar(), &value)) {
-      return Error(node, Join(parent, name), "expected a number");
-    }
-    if (!(value >= lo && value <= hi)) {
-      return Error(node, Join(parent, name),
-                   "must be in [" + FormatNumber(lo) + ", " + FormatNumber(hi) +
-                       "], got " + node.Scalar());
-    }
-    *out = value;
-    return Status::Ok();
-  }
-
-  Status Integer(const YAML::Node& map, const std::string& parent,
-                 const char* name, double lo, double hi, int* out) const {
-    double value = *out;
-    Status status = Number(map, parent, name, lo, hi, &value);
-    if (!status.ok()) return status;
-    if (value != std::floor(value)) {
-      return Error(map[name], Join(parent, name), "expected an integer");
-    }
-    *out = static_cast<int>(value);
-    return Status::Ok();
-  }
-
-  Status Bool(const YAML::Node& map, const std::string& parent,
-              const char* name, bool* out) const {
-    const YAML::Node node = map[name];
-    if (!node.IsDefined()) return Status::Ok();
-    if (node.IsScalar() && (node.Scalar() == "true" || node.Scalar() == "false")) {
-      *out = node.Scalar() == "true";
-      return Status::Ok();
-    }
-    return Error(node, Join(parent, name), "expected true or false");
-  }
-
-  Status String(const YAML::Node& map, const std::string& parent,
-                const char* name, std::string* out) const {
-    const YAML::Node node = map[name];
-    if (!node.IsDefined()) return Status::Ok();
-    if (node.IsNull()) {
-      out->clear();
-      return Status::Ok();
-    }
-    if (!node.IsScalar()) return Error(node, Join(parent, name), "expected a string");
-    *out = node.Scalar();
-    return Status::Ok();
-  }
-
+  // A string; a relative path is made relative to the config's folder.
   Status Path(const YAML::Node& map, const std::string& parent,
               const char* name, std::string* out) const {
     Status status = String(map, parent, name, out);
@@ -112,29 +39,7 @@ class Reader {
     return status;
   }
 
-  // One of `choices`; writes its index.
-  Status Choice(const YAML::Node& map, const std::string& parent,
-                const char* name, std::initializer_list<const char*> choices,
-                int* index) const {
-    const YAML::Node node = map[name];
-    if (!node.IsDefined()) return Status::Ok();
-    std::string list;
-    int i = 0;
-    for (const char* c : choices) {
-      if (node.IsScalar() && node.Scalar() == c) {
-        *index = i;
-        return Status::Ok();
-      }
-      list += std::string(list.empty() ? "" : ", ") + c;
-      ++i;
-    }
-    return Error(node, Join(parent, name), "expected one of " + list);
-  }
-
-  const std::string& source() const { return source_; }
-
  private:
-  std::string source_;
   std::string base_dir_;
 };
 
@@ -149,30 +54,30 @@ Status ParseEstimator(const Reader& r, const YAML::Node& node,
   LOSTPLOT_RETURN_IF_ERROR(r.Map(node, key,
                                  {"name", "config", "learned_config",
                                   "stale_timeout_s", "hysteresis", "learn"}));
-  if (!node["name"].IsDefined()) return r.Error(node, Join(key, "name"), "missing (required)");
-  if (!node["config"].IsDefined()) return r.Error(node, Join(key, "config"), "missing (required)");
+  if (!node["name"].IsDefined()) return r.Error(node, Reader::Join(key, "name"), "missing (required)");
+  if (!node["config"].IsDefined()) return r.Error(node, Reader::Join(key, "config"), "missing (required)");
   LOSTPLOT_RETURN_IF_ERROR(r.String(node, key, "name", &e->name));
   LOSTPLOT_RETURN_IF_ERROR(r.Path(node, key, "config", &e->config_path));
   LOSTPLOT_RETURN_IF_ERROR(r.Path(node, key, "learned_config", &e->learned_config_path));
-  LOSTPLOT_RETURN_IF_ERROR(r.Number(node, key, "stale_timeout_s", 1e-3, 3600, &e->stale_timeout_s));
+  LOSTPLOT_RETURN_IF_ERROR(r.Number(node, key, "stale_timeout_s", false, 1e-3, 3600, &e->stale_timeout_s));
   if (node["hysteresis"].IsDefined()) {
     const YAML::Node h = node["hysteresis"];
-    const std::string hk = Join(key, "hysteresis");
+    const std::string hk = Reader::Join(key, "hysteresis");
     LOSTPLOT_RETURN_IF_ERROR(r.Map(h, hk, {"degrade_after", "recover_after"}));
-    LOSTPLOT_RETURN_IF_ERROR(r.Integer(h, hk, "degrade_after", 1, 10000, &e->hysteresis.degrade_after));
-    LOSTPLOT_RETURN_IF_ERROR(r.Integer(h, hk, "recover_after", 1, 10000, &e->hysteresis.recover_after));
+    LOSTPLOT_RETURN_IF_ERROR(r.Integer(h, hk, "degrade_after", false, 1, 10000, &e->hysteresis.degrade_after));
+    LOSTPLOT_RETURN_IF_ERROR(r.Integer(h, hk, "recover_after", false, 1, 10000, &e->hysteresis.recover_after));
   }
   if (node["learn"].IsDefined()) {
     const YAML::Node l = node["learn"];
-    const std::string lk = Join(key, "learn");
+    const std::string lk = Reader::Join(key, "learn");
     LOSTPLOT_RETURN_IF_ERROR(r.Map(l, lk, {"enabled", "max_speed_mps", "histogram_min_m2_s2",
                                            "histogram_max_m2_s2", "bins_per_decade", "stats"}));
     LearnSpec& s = e->learn;
     LOSTPLOT_RETURN_IF_ERROR(r.Bool(l, lk, "enabled", &s.enabled));
-    LOSTPLOT_RETURN_IF_ERROR(r.Number(l, lk, "max_speed_mps", 1e-3, 1000, &s.max_speed_mps));
-    LOSTPLOT_RETURN_IF_ERROR(r.Number(l, lk, "histogram_min_m2_s2", 1e-300, 1, &s.histogram_min_m2_s2));
-    LOSTPLOT_RETURN_IF_ERROR(r.Number(l, lk, "histogram_max_m2_s2", 1e-300, 1e12, &s.histogram_max_m2_s2));
-    LOSTPLOT_RETURN_IF_ERROR(r.Integer(l, lk, "bins_per_decade", 1, 10000, &s.bins_per_decade));
+    LOSTPLOT_RETURN_IF_ERROR(r.Number(l, lk, "max_speed_mps", false, 1e-3, 1000, &s.max_speed_mps));
+    LOSTPLOT_RETURN_IF_ERROR(r.Number(l, lk, "histogram_min_m2_s2", false, 1e-300, 1, &s.histogram_min_m2_s2));
+    LOSTPLOT_RETURN_IF_ERROR(r.Number(l, lk, "histogram_max_m2_s2", false, 1e-300, 1e12, &s.histogram_max_m2_s2));
+    LOSTPLOT_RETURN_IF_ERROR(r.Integer(l, lk, "bins_per_decade", false, 1, 10000, &s.bins_per_decade));
     LOSTPLOT_RETURN_IF_ERROR(r.Path(l, lk, "stats", &s.stats_path));
   }
   return Status::Ok();
@@ -279,21 +184,16 @@ Status ParseServiceConfig(std::string_view yaml_text,
                           const std::string& source_name,
                           const std::string& base_dir, ServiceConfig* config) {
   *config = ServiceConfig();
-  YAML::Node root;
-  try {
-    root = YAML::Load(std::string(yaml_text));
-  } catch (const YAML::Exception& e) {
-    return Status::Config(source_name + ": line " + std::to_string(e.mark.line + 1) +
-                          ": not valid YAML: " + e.msg);
-  }
   const Reader r(source_name, base_dir);
+  YAML::Node root;
+  LOSTPLOT_RETURN_IF_ERROR(r.Load(std::string(yaml_text), &root));
   LOSTPLOT_RETURN_IF_ERROR(r.Map(root, "", {"schema_version", "input", "emit_decisions",
                                             "status_interval_s", "max_errors_per_s",
                                             "estimators"}));
   if (!root["schema_version"].IsDefined()) {
     return r.Error(root, "schema_version", "missing (required)");
   }
-  LOSTPLOT_RETURN_IF_ERROR(r.Integer(root, "", "schema_version", 0, 1e6, &config->schema_version));
+  LOSTPLOT_RETURN_IF_ERROR(r.Integer(root, "", "schema_version", false, 0, 1e6, &config->schema_version));
   if (config->schema_version != kServiceConfigSchemaVersion) {
     return r.Error(root["schema_version"], "schema_version",
                    "unsupported version " + std::to_string(config->schema_version) +
@@ -306,22 +206,22 @@ Status ParseServiceConfig(std::string_view yaml_text,
     int source = static_cast<int>(config->input.source);
     LOSTPLOT_RETURN_IF_ERROR(r.Choice(in, "input", "source", {"stdin", "udp"}, &source));
     config->input.source = static_cast<InputSource>(source);
-    LOSTPLOT_RETURN_IF_ERROR(r.Integer(in, "input", "udp_port", 0, 65535, &config->input.udp_port));
+    LOSTPLOT_RETURN_IF_ERROR(r.Integer(in, "input", "udp_port", false, 0, 65535, &config->input.udp_port));
     int format = static_cast<int>(config->input.format);
     LOSTPLOT_RETURN_IF_ERROR(r.Choice(in, "input", "format", {"auto", "csv", "json"}, &format));
     config->input.format = static_cast<InputFormat>(format);
-    LOSTPLOT_RETURN_IF_ERROR(r.Integer(in, "input", "queue_capacity", 1, 1e6,
+    LOSTPLOT_RETURN_IF_ERROR(r.Integer(in, "input", "queue_capacity", false, 1, 1e6,
                                        &config->input.queue_capacity));
-    LOSTPLOT_RETURN_IF_ERROR(r.Integer(in, "input", "max_line_bytes", 64, 65536,
+    LOSTPLOT_RETURN_IF_ERROR(r.Integer(in, "input", "max_line_bytes", false, 64, 65536,
                                        &config->input.max_line_bytes));
     int on_full = static_cast<int>(config->input.on_full);
     LOSTPLOT_RETURN_IF_ERROR(r.Choice(in, "input", "on_full", {"drop", "block"}, &on_full));
     config->input.on_full = static_cast<OverflowPolicy>(on_full);
   }
   LOSTPLOT_RETURN_IF_ERROR(r.Bool(root, "", "emit_decisions", &config->emit_decisions));
-  LOSTPLOT_RETURN_IF_ERROR(r.Number(root, "", "status_interval_s", 0, 86400,
+  LOSTPLOT_RETURN_IF_ERROR(r.Number(root, "", "status_interval_s", false, 0, 86400,
                                     &config->status_interval_s));
-  LOSTPLOT_RETURN_IF_ERROR(r.Integer(root, "", "max_errors_per_s", 1, 1e6,
+  LOSTPLOT_RETURN_IF_ERROR(r.Integer(root, "", "max_errors_per_s", false, 1, 1e6,
                                      &config->max_errors_per_s));
   const YAML::Node list = root["estimators"];
   if (!list.IsDefined() || !list.IsSequence() || list.size() == 0) {
