@@ -10,11 +10,10 @@
 #include "commands.h"
 #include "progress.h"
 #include "lostplot/calib/calibrator.h"
+#include "lostplot/calib/comparison.h"
 #include "lostplot/calib/evaluator.h"
 #include "lostplot/calib/json_writer.h"
 #include "lostplot/calib/labels.h"
-#include "lostplot/detector/band_metrics.h"
-#include "lostplot/detector/detector.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/number_format.h"
 
@@ -68,22 +67,13 @@ std::string Pad(std::string s, std::size_t w) {
 void ScoreRow(const std::vector<double>& scores,
               const std::vector<int8_t>& labels, double fp_rate,
               SweepRow* row) {
-  const calib::PrCurve curve = calib::PrecisionRecallCurve(scores, labels);
-  row->pr_auc = calib::AveragePrecision(curve);
-  row->best = calib::BestF1Point(curve);
-  std::vector<double> healthy;
-  for (std::size_t i = 0; i < scores.size(); ++i) {
-    if (labels[i] == kLabelHealthy) healthy.push_back(scores[i]);
-  }
-  if (healthy.empty()) return;
-  row->th_fp = calib::ExceedanceThreshold(healthy, fp_rate);
-  std::vector<uint8_t> flagged(scores.size());
-  for (std::size_t i = 0; i < scores.size(); ++i) {
-    flagged[i] = scores[i] > row->th_fp ? 1 : 0;
-  }
-  const calib::BinaryMetrics m = calib::ComputeBinaryMetrics(labels, flagged);
-  row->precision_fp = m.precision;
-  row->recall_fp = m.recall;
+  const calib::ScoreEvaluation e =
+      calib::EvaluateScores(scores, labels, fp_rate);
+  row->pr_auc = e.pr_auc;
+  row->best = e.best;
+  row->th_fp = e.fp_threshold;
+  row->precision_fp = e.fp_precision;
+  row->recall_fp = e.fp_recall;
 }
 
 Status Run(const EvaluateArgs& args) {
@@ -91,11 +81,8 @@ Status Run(const EvaluateArgs& args) {
   Status status = LoadDetectorConfig(args.config_path, &config);
   if (!status.ok()) return status;
   const calib::LabelOptions label_options;
-  calib::WindowTable table;
-  std::vector<double> scores, t_end;
-  std::vector<uint8_t> flagged;
-  calib::EventMetrics events;
-  std::vector<double> latencies;
+  calib::ComparisonWindows windows;  // The detector's own decisions.
+  calib::WindowTable table;          // The same windows, PSDs and labels.
   Progress progress("evaluate", static_cast<double>(args.inputs.size()), "files");
   for (std::size_t i = 0; i < args.inputs.size(); ++i) {
     const std::string& path = args.inputs[i];
@@ -111,48 +98,27 @@ Status Run(const EvaluateArgs& args) {
     status = CheckSampleRate(config, ResolveRate(stream, 0.0), path);
     if (!status.ok()) return status;
     // The detector's own decisions (scores, flags with any debouncing).
-    std::unique_ptr<Detector> detector;
-    status = Detector::Create(config, &detector);
+    const std::size_t first = windows.size();
+    status = calib::AppendComparisonWindows(stream, config, label_options,
+                                            static_cast<int>(i), &windows);
     if (!status.ok()) return status;
-    std::vector<double> input_t_end;
-    std::vector<uint8_t> input_flagged;
-    for (std::size_t n = 0; n < stream.size(); ++n) {
-      if (detector->Push(stream.t_s[n], stream.vx_mps[n], stream.vy_mps[n],
-                         stream.vz_mps[n]) != Detector::PushResult::kDecision) {
-        continue;
-      }
-      const Decision& d = detector->decision();
-      if (!d.scored()) continue;
-      scores.push_back(d.score_m2_s2);
-      input_t_end.push_back(d.t_end_s);
-      input_flagged.push_back(d.flagged ? 1 : 0);
-    }
     // The same windows with their PSDs and labels, for the sweep.
     const std::size_t before = table.size();
     status = calib::AppendWindows(stream, config.ToAnalyzerOptions(),
                                   label_options, static_cast<int>(i), &table);
     if (!status.ok()) return status;
-    if (table.size() - before != input_t_end.size()) {
+    if (table.size() - before != windows.size() - first) {
       return Status::Invalid("internal: detector and analyzer disagree on the "
                              "windows of " + path);
     }
-    const std::vector<int8_t> input_labels(table.label.begin() + before,
-                                           table.label.end());
-    const calib::EventMetrics e = calib::ComputeEventMetrics(
-        input_t_end, input_labels, input_flagged, calib::EventOptions{});
-    events.count += e.count;
-    events.detected += e.detected;
-    for (const calib::Event& event : e.events) {
-      events.events.push_back(event);
-      if (event.detected) latencies.push_back(event.latency_s);
-    }
-    t_end.insert(t_end.end(), input_t_end.begin(), input_t_end.end());
-    flagged.insert(flagged.end(), input_flagged.begin(), input_flagged.end());
   }
   progress.Finish();
-  events.median_latency_s = calib::Percentile(latencies, 50.0);
-  events.p90_latency_s = calib::Percentile(latencies, 90.0);
+  // The config's decisions against the table's labels, events per input.
   const std::vector<int8_t>& labels = table.label;
+  const std::vector<double>& scores = windows.spectral_score;
+  const std::vector<uint8_t>& flagged = windows.spectral_flagged;
+  const calib::EventMetrics events = calib::PooledEventMetrics(
+      windows.input, windows.t_end_s, labels, flagged, calib::EventOptions{});
   const calib::BinaryMetrics metrics = calib::ComputeBinaryMetrics(labels, flagged);
   const calib::PrCurve curve = calib::PrecisionRecallCurve(scores, labels);
   const double pr_auc = calib::AveragePrecision(curve);
@@ -183,38 +149,23 @@ Status Run(const EvaluateArgs& args) {
       sweep.push_back(row);
       continue;
     }
-    std::vector<double> s(table.size());
-    for (std::size_t w = 0; w < table.size(); ++w) {
-      s[w] = BandPower(table.Psd(w), table.bins, table.bin_width_hz, f, nyquist_hz);
-    }
-    ScoreRow(s, labels, config.fp_rate, &row);
+    ScoreRow(calib::FixedCutoffScores(table, f, nyquist_hz), labels,
+             config.fp_rate, &row);
     sweep.push_back(row);
   }
-  std::vector<std::size_t> healthy;
-  for (std::size_t w = 0; w < table.size(); ++w) {
-    if (labels[w] == kLabelHealthy) healthy.push_back(w);
-  }
+  const std::vector<std::size_t> healthy = calib::HealthyRows(labels);
   for (CutoffRule rule : {CutoffRule::kRelative, CutoffRule::kAbsolute}) {
     SweepRow row;
     row.rule = CutoffRuleName(rule);
-    calib::CalibratorOptions options;
-    options.bin_width_mps = config.bin_width_mps;
-    options.min_bin_windows = config.min_bin_windows;
-    options.cutoff.rule = rule;
-    if (config.cutoff.rule == rule) options.cutoff = config.cutoff;
-    row.parameter = rule == CutoffRule::kRelative ? options.cutoff.fraction
-                                                  : options.cutoff.power_m2_s2;
-    DetectorConfig learned = config;
-    calib::CalibrationSummary unused;
-    status = calib::LearnCutoffs(table, healthy, options, &learned, &unused);
+    std::vector<double> s;
+    status = calib::LearnedCutoffScores(table, healthy, config, rule,
+                                        &row.parameter, &s);
     if (!status.ok()) {
       row.ok = false;
       row.note = status.message();
       sweep.push_back(row);
       continue;
     }
-    std::vector<double> s;
-    calib::ScoreWindows(table, learned, &s, nullptr);
     ScoreRow(s, labels, config.fp_rate, &row);
     sweep.push_back(row);
   }

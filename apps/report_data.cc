@@ -5,17 +5,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
-#include <memory>
 #include <string_view>
 #include <utility>
 
 #include "lostplot/calib/calibrator.h"
+#include "lostplot/calib/comparison.h"
 #include "lostplot/calib/evaluator.h"
 #include "lostplot/calib/json_writer.h"
 #include "lostplot/calib/labels.h"
-#include "lostplot/detector/band_metrics.h"
-#include "lostplot/detector/detector.h"
 #include "report_assets.h"
 
 namespace lostplot::cli {
@@ -72,42 +71,14 @@ double FinitePercentile(const std::vector<double>& values, double p) {
 
 double Log10Floor(double x) { return std::log10(std::max(x, 1e-30)); }
 
-// The healthy-window exceedance threshold and the metrics at it (as
-// `lostplot evaluate` computes its fp-rate columns).
-struct FpPoint {
-  double threshold = kNaN, precision = kNaN, recall = kNaN, fpr = kNaN;
-};
-
-FpPoint FpRatePoint(const std::vector<double>& scores,
-                    const std::vector<int8_t>& labels, double fp_rate) {
-  FpPoint point;
-  std::vector<double> healthy;
-  for (std::size_t i = 0; i < scores.size(); ++i) {
-    if (labels[i] == kLabelHealthy) healthy.push_back(scores[i]);
-  }
-  if (healthy.empty()) return point;
-  point.threshold = calib::ExceedanceThreshold(healthy, fp_rate);
-  std::vector<uint8_t> flagged(scores.size());
-  for (std::size_t i = 0; i < scores.size(); ++i) {
-    flagged[i] = scores[i] > point.threshold ? 1 : 0;
-  }
-  const calib::BinaryMetrics m = calib::ComputeBinaryMetrics(labels, flagged);
-  point.precision = m.precision;
-  point.recall = m.recall;
-  point.fpr = m.false_positive_rate;
-  return point;
-}
-
-// One PR curve of the page, with its marked points.
+// One PR curve of the page, with its marked points (the F1-optimal one
+// and the one at the fp-rate threshold, as `lostplot evaluate` has them).
 struct Curve {
   std::string name;
   std::string rule;         // "config", "fixed", "relative", "absolute".
   double cutoff_hz = kNaN;  // Fixed curves only.
   bool primary = false;
-  calib::PrCurve curve;
-  double pr_auc = kNaN;
-  calib::BestF1 best;
-  FpPoint fp;
+  calib::ScoreEvaluation eval;
   // The config's own flags (primary curve only).
   bool has_operating_point = false;
   double op_precision = kNaN, op_recall = kNaN, op_threshold = kNaN;
@@ -120,10 +91,7 @@ Curve MakeCurve(std::string name, std::string rule, double cutoff_hz,
   c.name = std::move(name);
   c.rule = std::move(rule);
   c.cutoff_hz = cutoff_hz;
-  c.curve = calib::PrecisionRecallCurve(scores, labels);
-  c.pr_auc = calib::AveragePrecision(c.curve);
-  c.best = calib::BestF1Point(c.curve);
-  c.fp = FpRatePoint(scores, labels, fp_rate);
+  c.eval = calib::EvaluateScores(scores, labels, fp_rate);
   return c;
 }
 
@@ -236,6 +204,19 @@ struct TableRow {
   bool label_free = false;
 };
 
+// The label-free twin of `row`: the same rule at its fp-rate threshold.
+TableRow FpRateRow(TableRow row, double fp_rate, double threshold,
+                   double precision, double recall) {
+  char b[48];
+  std::snprintf(b, sizeof(b), " + %.3g %% FP threshold", 100.0 * fp_rate);
+  row.rule += b;
+  row.threshold = threshold;
+  row.precision = precision;
+  row.recall = recall;
+  row.label_free = true;
+  return row;
+}
+
 std::string RuleLabel(const std::string& rule, double parameter) {
   char b[64];
   if (rule == "relative") {
@@ -281,15 +262,9 @@ std::vector<TableRow> RowsFromEvaluation(const YAML::Node& root,
     row.recall = NodeNumber(r, "recall");
     rows.push_back(row);
     if (rule != "fixed") {
-      TableRow free = row;
-      char b[48];
-      std::snprintf(b, sizeof(b), " + %.3g %% FP threshold", 100.0 * fp_rate);
-      free.rule += b;
-      free.threshold = NodeNumber(r, "th_fp_rate");
-      free.precision = NodeNumber(r, "precision_at_fp_rate");
-      free.recall = NodeNumber(r, "recall_at_fp_rate");
-      free.label_free = true;
-      label_free.push_back(free);
+      label_free.push_back(FpRateRow(row, fp_rate, NodeNumber(r, "th_fp_rate"),
+                                     NodeNumber(r, "precision_at_fp_rate"),
+                                     NodeNumber(r, "recall_at_fp_rate")));
     }
   }
   rows.insert(rows.end(), label_free.begin(), label_free.end());
@@ -473,34 +448,26 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
                    &in.speed_v);
     in.faults = FaultRuns(stream);
 
-    // The online detector, sample by sample.
-    std::unique_ptr<Detector> detector;
-    status = Detector::Create(config, &detector);
+    // The online detector, sample by sample, and the dropouts it reports.
+    calib::ComparisonWindows detected;
+    std::function<void(double)> advance;
+    if (progress) {
+      advance = [progress, i](double fraction) {
+        progress->Update(i + 0.9 * fraction);
+      };
+    }
+    status = calib::AppendComparisonWindows(stream, config, label_options,
+                                            static_cast<int>(i), &detected,
+                                            &in.dropouts, advance);
     if (!status.ok())
       return Status::Config(config_path + ": " + status.message());
-    std::vector<double> t_end, score, threshold, cutoff;
-    std::vector<uint8_t> flagged, window_flagged;
-    const std::size_t n_samples = stream.size();
-    for (std::size_t n = 0; n < n_samples; ++n) {
-      if (progress && (n & 0xffff) == 0) {
-        progress->Update(i + 0.9 * n / n_samples);
-      }
-      if (detector->Push(stream.t_s[n], stream.vx_mps[n], stream.vy_mps[n],
-                         stream.vz_mps[n]) != Detector::PushResult::kDecision) {
-        continue;
-      }
-      const Decision& d = detector->decision();
-      if (d.status == DecisionStatus::kDropout && n > 0) {
-        in.dropouts.push_back({stream.t_s[n - 1], stream.t_s[n]});
-      }
-      if (!d.scored()) continue;
-      t_end.push_back(d.t_end_s);
-      score.push_back(d.score_m2_s2);
-      threshold.push_back(d.threshold_m2_s2);
-      cutoff.push_back(d.cutoff_hz);
-      flagged.push_back(d.flagged ? 1 : 0);
-      window_flagged.push_back(d.window_flagged ? 1 : 0);
-    }
+    const std::vector<double>& t_end = detected.t_end_s;
+    const std::vector<double>& score = detected.spectral_score;
+    const std::vector<double>& threshold = detected.spectral_threshold;
+    const std::vector<double>& cutoff = detected.spectral_cutoff_hz;
+    const std::vector<uint8_t>& flagged = detected.spectral_flagged;
+    const std::vector<uint8_t>& window_flagged =
+        detected.spectral_window_flagged;
     in.windows = static_cast<std::int64_t>(t_end.size());
     for (uint8_t f : flagged) in.flagged_windows += f;
 
@@ -638,36 +605,20 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     }
     for (double f : sweep) {
       if (!(f <= nyquist_hz)) continue;
-      std::vector<double> s(table.size());
-      for (std::size_t w = 0; w < table.size(); ++w) {
-        s[w] = BandPower(table.Psd(w), table.bins, table.bin_width_hz, f,
-                         nyquist_hz);
-      }
       char name[48];
       std::snprintf(name, sizeof(name), "fixed %g Hz", f);
-      curves.push_back(MakeCurve(name, "fixed", f, s, labels, config.fp_rate));
+      curves.push_back(MakeCurve(name, "fixed", f,
+                                 calib::FixedCutoffScores(table, f, nyquist_hz),
+                                 labels, config.fp_rate));
     }
-    std::vector<std::size_t> healthy;
-    for (std::size_t w = 0; w < table.size(); ++w) {
-      if (labels[w] == kLabelHealthy) healthy.push_back(w);
-    }
+    const std::vector<std::size_t> healthy = calib::HealthyRows(labels);
     for (CutoffRule rule : {CutoffRule::kRelative, CutoffRule::kAbsolute}) {
       if (healthy.empty()) break;
-      calib::CalibratorOptions copt;
-      copt.bin_width_mps = config.bin_width_mps;
-      copt.min_bin_windows = config.min_bin_windows;
-      copt.cutoff.rule = rule;
-      if (config.cutoff.rule == rule) copt.cutoff = config.cutoff;
-      DetectorConfig learned = config;
-      calib::CalibrationSummary unused;
-      if (!calib::LearnCutoffs(table, healthy, copt, &learned, &unused).ok()) {
-        continue;
-      }
+      double parameter = kNaN;
       std::vector<double> s;
-      calib::ScoreWindows(table, learned, &s, nullptr);
-      const double parameter = rule == CutoffRule::kRelative
-                                   ? copt.cutoff.fraction
-                                   : copt.cutoff.power_m2_s2;
+      const Status learned = calib::LearnedCutoffScores(
+          table, healthy, config, rule, &parameter, &s);
+      if (!learned.ok()) continue;
       curves.push_back(MakeCurve(
           RuleLabel(CutoffRuleName(rule), parameter) + " (label-free)",
           CutoffRuleName(rule), kNaN, s, labels, config.fp_rate));
@@ -683,22 +634,16 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
                        ? "fixed"
                        : c.name.substr(0, c.name.find(" (label-free)"));
         row.cutoff_hz = c.cutoff_hz;
-        row.threshold = c.best.threshold;
-        row.pr_auc = c.pr_auc;
-        row.precision = c.best.precision;
-        row.recall = c.best.recall;
+        row.threshold = c.eval.best.threshold;
+        row.pr_auc = c.eval.pr_auc;
+        row.precision = c.eval.best.precision;
+        row.recall = c.eval.best.recall;
         rows.push_back(row);
         if (c.rule != "fixed") {
-          TableRow f = row;
-          char b[48];
-          std::snprintf(b, sizeof(b), " + %.3g %% FP threshold",
-                        100.0 * config.fp_rate);
-          f.rule += b;
-          f.threshold = c.fp.threshold;
-          f.precision = c.fp.precision;
-          f.recall = c.fp.recall;
-          f.label_free = true;
-          free_rows.push_back(f);
+          free_rows.push_back(FpRateRow(row, config.fp_rate,
+                                        c.eval.fp_threshold,
+                                        c.eval.fp_precision,
+                                        c.eval.fp_recall));
         }
       }
       rows.insert(rows.end(), free_rows.begin(), free_rows.end());
@@ -922,24 +867,25 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     j.Key("rule").String(c.rule);
     j.Key("cutoff_hz").Number(c.cutoff_hz);
     j.Key("primary").Bool(c.primary);
-    j.Key("pr_auc").Number(c.pr_auc);
-    WriteCurvePoints(&j, c.curve);
-    if (c.best.f1 > 0.0) {
+    j.Key("pr_auc").Number(c.eval.pr_auc);
+    WriteCurvePoints(&j, c.eval.curve);
+    if (c.eval.best.f1 > 0.0) {
       j.Key("best_f1").BeginObject();
-      j.Key("threshold").Number(c.best.threshold);
-      j.Key("precision").Number(c.best.precision);
-      j.Key("recall").Number(c.best.recall);
-      j.Key("f1").Number(c.best.f1);
+      j.Key("threshold").Number(c.eval.best.threshold);
+      j.Key("precision").Number(c.eval.best.precision);
+      j.Key("recall").Number(c.eval.best.recall);
+      j.Key("f1").Number(c.eval.best.f1);
       j.EndObject();
     } else {
       j.Key("best_f1").Null();
     }
-    if (std::isfinite(c.fp.threshold) && std::isfinite(c.fp.precision)) {
+    if (std::isfinite(c.eval.fp_threshold) &&
+        std::isfinite(c.eval.fp_precision)) {
       j.Key("fp_point").BeginObject();
-      j.Key("threshold").Number(c.fp.threshold);
-      j.Key("precision").Number(c.fp.precision);
-      j.Key("recall").Number(c.fp.recall);
-      j.Key("false_positive_rate").Number(c.fp.fpr);
+      j.Key("threshold").Number(c.eval.fp_threshold);
+      j.Key("precision").Number(c.eval.fp_precision);
+      j.Key("recall").Number(c.eval.fp_recall);
+      j.Key("false_positive_rate").Number(c.eval.fp_false_positive_rate);
       j.EndObject();
     } else {
       j.Key("fp_point").Null();

@@ -3,6 +3,7 @@
 
 #include <fstream>
 #include <sstream>
+#include <string>
 
 #include "lostplot/detector/stream.h"
 #include "test_util.h"
@@ -67,6 +68,43 @@ TEST_F(BaselinesCliTest, ScoresEveryBaselineAndBreaksDownByFault) {
             std::string::npos)
       << result.out;
   EXPECT_NE(result.out.find("spectral_or_nis"), std::string::npos);
+}
+
+// The raw text of the value of the first `"key":` at or after `from` in
+// `json`: a number up to the next ',' or '}', or a flat object; "" when
+// there is none.
+std::string ValueAfter(const std::string& json, const std::string& key,
+                       std::size_t from) {
+  const std::string quoted = "\"" + key + "\":";
+  const std::size_t at = json.find(quoted, from);
+  if (at == std::string::npos) return "";
+  const std::size_t begin = at + quoted.size();
+  const std::size_t end = json[begin] == '{' ? json.find('}', begin) + 1
+                                             : json.find_first_of(",}", begin);
+  return json.substr(begin, end - begin);
+}
+
+TEST_F(BaselinesCliTest, TheSpectralRowIsTheConfigsOwnEvaluation) {
+  // GIVEN the faulty smoke runs and a config calibrated on the healthy ones;
+  // WHEN they are evaluated with the baselines beside,
+  const auto result = RunLostplot("evaluate -q" + faulty_ + " --config '" +
+                                  dir_->File("config.yaml") +
+                                  "' --baselines --json -");
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const std::string& json = result.out;
+  const std::size_t spectral = json.find("\"name\":\"spectral\"");
+  ASSERT_NE(spectral, std::string::npos) << json;
+  // THEN the spectral detector's row (windows labelled by the comparison)
+  // has the metrics and events of the config's own evaluation (windows
+  // labelled by the analysis table): the same windows, labels and flags.
+  for (const char* key : {"precision", "recall", "f1", "false_positive_rate",
+                          "pr_auc", "events"}) {
+    const std::string own = ValueAfter(json, key, 0);
+    EXPECT_FALSE(own.empty()) << key << " missing from " << json;
+    EXPECT_EQ(ValueAfter(json, key, spectral), own) << key;
+  }
+  EXPECT_NE(ValueAfter(json, "events", 0).find("\"count\":"),
+            std::string::npos);
 }
 
 TEST_F(BaselinesCliTest, InputsWithoutCovarianceOrNisSkipThoseBaselines) {
