@@ -199,7 +199,10 @@ TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
   }
 
   WriteText(dir.File("service.yaml"),
-            "schema_version: 1\nestimators:\n  - name: est\n    config: est.yaml\n"
+            // block: a replay at 20x must not lose samples when the
+            // machine is loaded (the default drop is for live robots).
+            "schema_version: 1\ninput: {on_full: block}\nestimators:\n"
+            "  - name: est\n    config: est.yaml\n"
             "    learned_config: est.learned.yaml\n    learn: {enabled: true}\n"
             "    stale_timeout_s: 60\n    hysteresis: {degrade_after: 1, recover_after: 5}\n");
   // The bag.
@@ -237,8 +240,9 @@ TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
   r = RunCommand(env + "timeout 60 rosservice call --wait /lostplot/est/set_healthy 'data: true'");
   EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
   EXPECT_NE(r.out.find("success: True"), std::string::npos) << r.out;
-  // Play at 20x once the node subscribes.
-  r = RunCommand(env + "timeout 120 rosbag play -q -r 20 -d 0.5 --wait-for-subscribers '" +
+  // Play at 20x once the node subscribes; rosbag's outgoing queue (100 by
+  // default) would drop messages while a loaded machine delays the node.
+  r = RunCommand(env + "timeout 120 rosbag play -q -r 20 -d 0.5 --queue=100000 --wait-for-subscribers '" +
                  dir.File("fault.bag") + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err << ReadText(dir.File("node.txt"))
                             << RunCommand(env + "rostopic info /est/odometry").out
