@@ -394,8 +394,11 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
   if (inputs.empty()) return Status::Invalid("report needs at least one input");
 
   // The evaluation JSON, if any (YAML reads JSON).
+  // (A default YAML::Node is a defined null, so it converts to true: test
+  // have_evaluation, not the node.)
   YAML::Node evaluation;
-  if (!evaluation_json.empty()) {
+  const bool have_evaluation = !evaluation_json.empty();
+  if (have_evaluation) {
     try {
       evaluation = YAML::Load(evaluation_json);
     } catch (const YAML::Exception& e) {
@@ -593,7 +596,7 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     curves.push_back(std::move(primary));
 
     std::vector<double> sweep = options.sweep_hz;
-    if (evaluation && evaluation["sweep"] && evaluation["sweep"].IsSequence()) {
+    if (have_evaluation && evaluation["sweep"] && evaluation["sweep"].IsSequence()) {
       sweep.clear();
       for (const YAML::Node& r : evaluation["sweep"]) {
         if (r["rule"] && r["rule"].IsScalar() &&
@@ -623,7 +626,7 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
           RuleLabel(CutoffRuleName(rule), parameter) + " (label-free)",
           CutoffRuleName(rule), kNaN, s, labels, config.fp_rate));
     }
-    if (!evaluation) {
+    if (!have_evaluation) {
       table_source =
           "Computed by the report from the labelled windows of its inputs.";
       std::vector<TableRow> free_rows;
@@ -649,7 +652,7 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
       rows.insert(rows.end(), free_rows.begin(), free_rows.end());
     }
   }
-  if (evaluation) {
+  if (have_evaluation) {
     rows = RowsFromEvaluation(evaluation, config.fp_rate);
     table_source = "From " + evaluation_path + " (lostplot evaluate).";
   }
@@ -920,7 +923,7 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
   j.EndArray();
   j.EndObject();
   j.Key("evaluation_path").String(evaluation_path);
-  if (evaluation) {
+  if (have_evaluation) {
     j.Key("evaluation").BeginObject();
     for (const char* key : {"windows", "positives", "precision", "recall", "f1",
                             "false_positive_rate", "pr_auc"}) {

@@ -349,6 +349,24 @@ TEST_F(ReportTest, SyntheticReportWithEvaluationShowsFaultsAndTable) {
   ExpectHealthyPage(status, 2);
 }
 
+TEST_F(ReportTest, WithoutEvaluationTheReportComputesItsOwnTable) {
+  // GIVEN a report of labelled inputs without --eval
+  const std::string page = dir_.File("own.html");
+  const CommandResult r = RunLostplot(
+      "report -q " + Quote(faulty_) + " --config " + Quote(config_) + " -o " +
+      Quote(page));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string html = ReadText(page);
+  // THEN its Table I comes from the labelled windows (fixed cut-offs and the
+  // label-free rules), and no evaluation is claimed
+  EXPECT_NE(html.find("Computed by the report from the labelled windows"),
+            std::string::npos);
+  EXPECT_EQ(html.find("(lostplot evaluate)"), std::string::npos);
+  EXPECT_NE(html.find("\"evaluation\":null"), std::string::npos);
+  EXPECT_NE(html.find("\"rule\":\"fixed\""), std::string::npos);
+  EXPECT_NE(html.find("+ 1.5 % FP threshold\""), std::string::npos);
+}
+
 TEST_F(ReportTest, RequestAndScriptErrorFromThePageAreCaught) {
   // GIVEN a report page with one external image added (a request the page
   // must never make; to loopback, so nothing could leave even if allowed)
