@@ -20,12 +20,6 @@
 namespace lostplot {
 namespace {
 
-#define LOSTPLOT_RETURN_IF_ERROR(expr) \
-  do {                                 \
-    Status _status = (expr);           \
-    if (!_status.ok()) return _status; \
-  } while (false)
-
 constexpr double kBig = 1e12;
 
 Status ParseCurve(const YamlReader& r, const YAML::Node& node,

@@ -17,13 +17,6 @@ namespace {
 
 using yaml::Where;
 
-// Returns the first error of a sequence of reads.
-#define LP_TRY(expr)                         \
-  do {                                       \
-    const Status lp_status_ = (expr);        \
-    if (!lp_status_.ok()) return lp_status_; \
-  } while (false)
-
 // Range checks that name the file, the key and the value.
 struct RangeChecker {
   const std::string& source;
@@ -56,12 +49,12 @@ constexpr int kFaultTypeCount = 16;
 
 Status ReadTrajectory(const YAML::Node& node, const Where& where,
                       TrajectoryConfig* t) {
-  LP_TRY(yaml::CheckMap(
+  LOSTPLOT_RETURN_IF_ERROR(yaml::CheckMap(
       node, where,
       {"type", "altitude_m", "speed_mps", "size_m", "spacing_m", "lines",
        "waypoints", "takeoff_s", "ramp_s", "landing_s"}));
   std::string type;
-  LP_TRY(yaml::GetString(node, "type", where, &type));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(node, "type", where, &type));
   if (!type.empty()) {
     bool found = false;
     for (int i = 0; i < 5; ++i) {
@@ -77,46 +70,46 @@ Status ReadTrajectory(const YAML::Node& node, const Where& where,
               "' (hover, circle, figure8, lawnmower, waypoints)");
     }
   }
-  LP_TRY(yaml::GetDouble(node, "altitude_m", where, &t->altitude_m));
-  LP_TRY(yaml::GetDouble(node, "speed_mps", where, &t->speed_mps));
-  LP_TRY(yaml::GetDouble(node, "size_m", where, &t->size_m));
-  LP_TRY(yaml::GetDouble(node, "spacing_m", where, &t->spacing_m));
-  LP_TRY(yaml::GetInt(node, "lines", where, &t->lines));
-  LP_TRY(yaml::GetInt(node, "waypoints", where, &t->waypoints));
-  LP_TRY(yaml::GetDouble(node, "takeoff_s", where, &t->takeoff_s));
-  LP_TRY(yaml::GetDouble(node, "ramp_s", where, &t->ramp_s));
-  LP_TRY(yaml::GetDouble(node, "landing_s", where, &t->landing_s));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "altitude_m", where, &t->altitude_m));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "speed_mps", where, &t->speed_mps));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "size_m", where, &t->size_m));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "spacing_m", where, &t->spacing_m));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetInt(node, "lines", where, &t->lines));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetInt(node, "waypoints", where, &t->waypoints));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "takeoff_s", where, &t->takeoff_s));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "ramp_s", where, &t->ramp_s));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "landing_s", where, &t->landing_s));
   return Status::Ok();
 }
 
 Status ReadController(const YAML::Node& node, const Where& where,
                       ControllerConfig* c) {
-  LP_TRY(yaml::CheckMap(
+  LOSTPLOT_RETURN_IF_ERROR(yaml::CheckMap(
       node, where,
       {"fly_on_truth", "position_gain", "velocity_gain", "integral_gain",
        "attitude_gain", "rate_gain", "max_tilt_rad"}));
-  LP_TRY(yaml::GetBool(node, "fly_on_truth", where, &c->fly_on_truth));
-  LP_TRY(yaml::GetDouble(node, "position_gain", where, &c->position_gain));
-  LP_TRY(yaml::GetDouble(node, "velocity_gain", where, &c->velocity_gain));
-  LP_TRY(yaml::GetDouble(node, "integral_gain", where, &c->integral_gain));
-  LP_TRY(yaml::GetDouble(node, "attitude_gain", where, &c->attitude_gain));
-  LP_TRY(yaml::GetDouble(node, "rate_gain", where, &c->rate_gain));
-  LP_TRY(yaml::GetDouble(node, "max_tilt_rad", where, &c->max_tilt_rad));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetBool(node, "fly_on_truth", where, &c->fly_on_truth));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "position_gain", where, &c->position_gain));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "velocity_gain", where, &c->velocity_gain));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "integral_gain", where, &c->integral_gain));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "attitude_gain", where, &c->attitude_gain));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "rate_gain", where, &c->rate_gain));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "max_tilt_rad", where, &c->max_tilt_rad));
   return Status::Ok();
 }
 
 Status ReadWind(const YAML::Node& node, const Where& where, WindConfig* w) {
-  LP_TRY(yaml::CheckMap(
+  LOSTPLOT_RETURN_IF_ERROR(yaml::CheckMap(
       node, where, {"mean_mps", "turbulence_sigma_mps", "length_scale_m"}));
-  LP_TRY(yaml::GetVector3(node, "mean_mps", where, &w->mean_mps));
-  LP_TRY(yaml::GetDouble(node, "turbulence_sigma_mps", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetVector3(node, "mean_mps", where, &w->mean_mps));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "turbulence_sigma_mps", where,
                          &w->turbulence_sigma_mps));
-  LP_TRY(yaml::GetDouble(node, "length_scale_m", where, &w->length_scale_m));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "length_scale_m", where, &w->length_scale_m));
   return Status::Ok();
 }
 
 Status ReadImu(const YAML::Node& node, const Where& where, ImuConfig* imu) {
-  LP_TRY(yaml::CheckMap(
+  LOSTPLOT_RETURN_IF_ERROR(yaml::CheckMap(
       node, where,
       {"rate_hz", "latency_s", "accelerometer_noise_density",
        "gyroscope_noise_density", "accelerometer_random_walk",
@@ -124,41 +117,41 @@ Status ReadImu(const YAML::Node& node, const Where& where, ImuConfig* imu) {
        "gyroscope_turn_on_bias_sigma", "accelerometer_saturation",
        "gyroscope_saturation", "vibration_accel_amplitude",
        "vibration_gyro_amplitude"}));
-  LP_TRY(yaml::GetDouble(node, "rate_hz", where, &imu->rate_hz));
-  LP_TRY(yaml::GetDouble(node, "latency_s", where, &imu->latency_s));
-  LP_TRY(yaml::GetDouble(node, "accelerometer_noise_density", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "rate_hz", where, &imu->rate_hz));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "latency_s", where, &imu->latency_s));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "accelerometer_noise_density", where,
                          &imu->accelerometer_noise_density));
-  LP_TRY(yaml::GetDouble(node, "gyroscope_noise_density", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "gyroscope_noise_density", where,
                          &imu->gyroscope_noise_density));
-  LP_TRY(yaml::GetDouble(node, "accelerometer_random_walk", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "accelerometer_random_walk", where,
                          &imu->accelerometer_random_walk));
-  LP_TRY(yaml::GetDouble(node, "gyroscope_random_walk", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "gyroscope_random_walk", where,
                          &imu->gyroscope_random_walk));
-  LP_TRY(yaml::GetDouble(node, "accelerometer_turn_on_bias_sigma", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "accelerometer_turn_on_bias_sigma", where,
                          &imu->accelerometer_turn_on_bias_sigma));
-  LP_TRY(yaml::GetDouble(node, "gyroscope_turn_on_bias_sigma", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "gyroscope_turn_on_bias_sigma", where,
                          &imu->gyroscope_turn_on_bias_sigma));
-  LP_TRY(yaml::GetDouble(node, "accelerometer_saturation", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "accelerometer_saturation", where,
                          &imu->accelerometer_saturation));
-  LP_TRY(yaml::GetDouble(node, "gyroscope_saturation", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "gyroscope_saturation", where,
                          &imu->gyroscope_saturation));
-  LP_TRY(yaml::GetDouble(node, "vibration_accel_amplitude", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "vibration_accel_amplitude", where,
                          &imu->vibration_accel_amplitude));
-  LP_TRY(yaml::GetDouble(node, "vibration_gyro_amplitude", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "vibration_gyro_amplitude", where,
                          &imu->vibration_gyro_amplitude));
   return Status::Ok();
 }
 
 Status ReadSensor(const YAML::Node& node, const Where& where, SensorConfig* s) {
-  LP_TRY(yaml::CheckMap(
+  LOSTPLOT_RETURN_IF_ERROR(yaml::CheckMap(
       node, where,
       {"name", "type", "rate_hz", "latency_s", "position_noise_m",
        "attitude_noise_rad", "velocity_noise_mps", "noise_speed_gain"}));
   if (!node["name"]) return yaml::Error(where.Child("name"), node, "missing");
   if (!node["type"]) return yaml::Error(where.Child("type"), node, "missing");
-  LP_TRY(yaml::GetString(node, "name", where, &s->name));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(node, "name", where, &s->name));
   std::string type;
-  LP_TRY(yaml::GetString(node, "type", where, &type));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(node, "type", where, &type));
   if (type == "pose") {
     s->kind = SensorKind::kPose;
   } else if (type == "body_velocity") {
@@ -170,43 +163,43 @@ Status ReadSensor(const YAML::Node& node, const Where& where, SensorConfig* s) {
         where.Child("type"), node["type"],
         "unknown sensor type '" + type + "' (pose, body_velocity, position)");
   }
-  LP_TRY(yaml::GetDouble(node, "rate_hz", where, &s->rate_hz));
-  LP_TRY(yaml::GetDouble(node, "latency_s", where, &s->latency_s));
-  LP_TRY(
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "rate_hz", where, &s->rate_hz));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "latency_s", where, &s->latency_s));
+  LOSTPLOT_RETURN_IF_ERROR(
       yaml::GetDouble(node, "position_noise_m", where, &s->position_noise_m));
-  LP_TRY(yaml::GetDouble(node, "attitude_noise_rad", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "attitude_noise_rad", where,
                          &s->attitude_noise_rad));
-  LP_TRY(yaml::GetDouble(node, "velocity_noise_mps", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "velocity_noise_mps", where,
                          &s->velocity_noise_mps));
-  LP_TRY(
+  LOSTPLOT_RETURN_IF_ERROR(
       yaml::GetDouble(node, "noise_speed_gain", where, &s->noise_speed_gain));
   return Status::Ok();
 }
 
 Status ReadEkf(const YAML::Node& node, const Where& where, EkfConfig* e) {
-  LP_TRY(yaml::CheckMap(
+  LOSTPLOT_RETURN_IF_ERROR(yaml::CheckMap(
       node, where,
       {"chi2_gating", "gate_probability", "gate_timeout_s",
        "initial_position_sigma_m", "initial_velocity_sigma_mps",
        "initial_attitude_sigma_rad", "initial_accel_bias_sigma_mps2",
        "initial_gyro_bias_sigma_rps", "imu_noise_scale",
        "measurement_noise_scale"}));
-  LP_TRY(yaml::GetBool(node, "chi2_gating", where, &e->chi2_gating));
-  LP_TRY(
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetBool(node, "chi2_gating", where, &e->chi2_gating));
+  LOSTPLOT_RETURN_IF_ERROR(
       yaml::GetDouble(node, "gate_probability", where, &e->gate_probability));
-  LP_TRY(yaml::GetDouble(node, "gate_timeout_s", where, &e->gate_timeout_s));
-  LP_TRY(yaml::GetDouble(node, "initial_position_sigma_m", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "gate_timeout_s", where, &e->gate_timeout_s));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "initial_position_sigma_m", where,
                          &e->initial_position_sigma_m));
-  LP_TRY(yaml::GetDouble(node, "initial_velocity_sigma_mps", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "initial_velocity_sigma_mps", where,
                          &e->initial_velocity_sigma_mps));
-  LP_TRY(yaml::GetDouble(node, "initial_attitude_sigma_rad", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "initial_attitude_sigma_rad", where,
                          &e->initial_attitude_sigma_rad));
-  LP_TRY(yaml::GetDouble(node, "initial_accel_bias_sigma_mps2", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "initial_accel_bias_sigma_mps2", where,
                          &e->initial_accel_bias_sigma_mps2));
-  LP_TRY(yaml::GetDouble(node, "initial_gyro_bias_sigma_rps", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "initial_gyro_bias_sigma_rps", where,
                          &e->initial_gyro_bias_sigma_rps));
-  LP_TRY(yaml::GetDouble(node, "imu_noise_scale", where, &e->imu_noise_scale));
-  LP_TRY(yaml::GetDouble(node, "measurement_noise_scale", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "imu_noise_scale", where, &e->imu_noise_scale));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "measurement_noise_scale", where,
                          &e->measurement_noise_scale));
   return Status::Ok();
 }
@@ -265,14 +258,14 @@ std::vector<ParamSpec> ParamsOf(FaultType type) {
 }
 
 Status ReadFault(const YAML::Node& node, const Where& where, FaultSpec* f) {
-  LP_TRY(yaml::CheckMap(
+  LOSTPLOT_RETURN_IF_ERROR(yaml::CheckMap(
       node, where,
       {"name", "type", "sensor", "start_s", "duration_s", "parameters"}));
   for (const char* key : {"type", "sensor", "start_s", "duration_s"}) {
     if (!node[key]) return yaml::Error(where.Child(key), node, "missing");
   }
   std::string type;
-  LP_TRY(yaml::GetString(node, "type", where, &type));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(node, "type", where, &type));
   bool found = false;
   for (int i = 0; i < kFaultTypeCount; ++i) {
     if (type == kFaultNames[i]) {
@@ -288,10 +281,10 @@ Status ReadFault(const YAML::Node& node, const Where& where, FaultSpec* f) {
                        "unknown fault type '" + type + "' (" + list + ")");
   }
   f->name = type;
-  LP_TRY(yaml::GetString(node, "name", where, &f->name));
-  LP_TRY(yaml::GetString(node, "sensor", where, &f->sensor));
-  LP_TRY(yaml::GetDouble(node, "start_s", where, &f->start_s));
-  LP_TRY(yaml::GetDouble(node, "duration_s", where, &f->duration_s));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(node, "name", where, &f->name));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(node, "sensor", where, &f->sensor));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "start_s", where, &f->start_s));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "duration_s", where, &f->duration_s));
   const std::vector<ParamSpec> params = ParamsOf(f->type);
   const YAML::Node p = node["parameters"];
   const Where pw = where.Child("parameters");
@@ -301,27 +294,27 @@ Status ReadFault(const YAML::Node& node, const Where& where, FaultSpec* f) {
     } else {
       std::vector<std::string> allowed;
       for (const ParamSpec& s : params) allowed.push_back(s.key);
-      LP_TRY(yaml::CheckMap(p, pw, allowed));
-      LP_TRY(yaml::GetDouble(p, "factor", pw, &f->factor));
-      LP_TRY(yaml::GetDouble(p, "scale", pw, &f->scale));
-      LP_TRY(yaml::GetDouble(p, "dof", pw, &f->dof));
-      LP_TRY(yaml::GetDouble(p, "probability", pw, &f->probability));
-      LP_TRY(yaml::GetDouble(p, "half_range", pw, &f->half_range));
-      LP_TRY(yaml::GetDouble(p, "magnitude", pw, &f->magnitude));
-      LP_TRY(yaml::GetDouble(p, "extra_latency_s", pw, &f->extra_latency_s));
-      LP_TRY(yaml::GetDouble(p, "offset_s", pw, &f->offset_s));
-      LP_TRY(yaml::GetDouble(p, "loss_fraction", pw, &f->loss_fraction));
-      LP_TRY(yaml::GetDouble(p, "burst_s", pw, &f->burst_s));
-      LP_TRY(yaml::GetDouble(p, "accel_amplitude", pw, &f->accel_amplitude));
-      LP_TRY(yaml::GetDouble(p, "gyro_amplitude", pw, &f->gyro_amplitude));
-      LP_TRY(yaml::GetDouble(p, "sigma", pw, &f->sigma));
+      LOSTPLOT_RETURN_IF_ERROR(yaml::CheckMap(p, pw, allowed));
+      LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(p, "factor", pw, &f->factor));
+      LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(p, "scale", pw, &f->scale));
+      LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(p, "dof", pw, &f->dof));
+      LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(p, "probability", pw, &f->probability));
+      LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(p, "half_range", pw, &f->half_range));
+      LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(p, "magnitude", pw, &f->magnitude));
+      LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(p, "extra_latency_s", pw, &f->extra_latency_s));
+      LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(p, "offset_s", pw, &f->offset_s));
+      LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(p, "loss_fraction", pw, &f->loss_fraction));
+      LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(p, "burst_s", pw, &f->burst_s));
+      LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(p, "accel_amplitude", pw, &f->accel_amplitude));
+      LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(p, "gyro_amplitude", pw, &f->gyro_amplitude));
+      LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(p, "sigma", pw, &f->sigma));
       for (const char* key :
            {"offset", "rate", "axis", "velocity", "accel_offset"}) {
-        LP_TRY(yaml::GetVector3(p, key, pw, &f->vector));
+        LOSTPLOT_RETURN_IF_ERROR(yaml::GetVector3(p, key, pw, &f->vector));
       }
-      LP_TRY(yaml::GetVector3(p, "gyro_offset", pw, &f->gyro));
+      LOSTPLOT_RETURN_IF_ERROR(yaml::GetVector3(p, "gyro_offset", pw, &f->gyro));
       std::string mode;
-      LP_TRY(yaml::GetString(p, "mode", pw, &mode));
+      LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(p, "mode", pw, &mode));
       if (!mode.empty()) {
         if (mode != "frozen" && mode != "wrong") {
           return yaml::Error(pw.Child("mode"), p["mode"],
@@ -508,37 +501,37 @@ Status ParseScenario(const std::string& text, const std::string& source,
   *scenario = ScenarioConfig();
   scenario->source = source;
   YAML::Node root;
-  LP_TRY(yaml::Parse(text, source, &root));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::Parse(text, source, &root));
   const Where where{source, ""};
-  LP_TRY(yaml::CheckMap(root, where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::CheckMap(root, where,
                         {"schema_version", "name", "airframe", "duration_s",
                          "output_rate_hz", "flyaway_distance_m", "trajectory",
                          "controller", "wind", "imu", "sensors", "ekf"}));
-  LP_TRY(yaml::CheckSchema(root, where));
-  LP_TRY(yaml::GetString(root, "name", where, &scenario->name));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::CheckSchema(root, where));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(root, "name", where, &scenario->name));
   if (scenario->name.empty()) {
     return yaml::Error(where.Child("name"), root, "missing");
   }
-  LP_TRY(yaml::GetString(root, "airframe", where, &scenario->airframe));
-  LP_TRY(yaml::GetDouble(root, "duration_s", where, &scenario->duration_s));
-  LP_TRY(yaml::GetDouble(root, "output_rate_hz", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(root, "airframe", where, &scenario->airframe));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(root, "duration_s", where, &scenario->duration_s));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(root, "output_rate_hz", where,
                          &scenario->output_rate_hz));
-  LP_TRY(yaml::GetDouble(root, "flyaway_distance_m", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(root, "flyaway_distance_m", where,
                          &scenario->flyaway_distance_m));
   if (root["trajectory"]) {
-    LP_TRY(ReadTrajectory(root["trajectory"], where.Child("trajectory"),
+    LOSTPLOT_RETURN_IF_ERROR(ReadTrajectory(root["trajectory"], where.Child("trajectory"),
                           &scenario->trajectory));
   }
   if (root["controller"]) {
-    LP_TRY(ReadController(root["controller"], where.Child("controller"),
+    LOSTPLOT_RETURN_IF_ERROR(ReadController(root["controller"], where.Child("controller"),
                           &scenario->controller));
   }
   if (root["wind"])
-    LP_TRY(ReadWind(root["wind"], where.Child("wind"), &scenario->wind));
+    LOSTPLOT_RETURN_IF_ERROR(ReadWind(root["wind"], where.Child("wind"), &scenario->wind));
   if (root["imu"])
-    LP_TRY(ReadImu(root["imu"], where.Child("imu"), &scenario->imu));
+    LOSTPLOT_RETURN_IF_ERROR(ReadImu(root["imu"], where.Child("imu"), &scenario->imu));
   if (root["ekf"])
-    LP_TRY(ReadEkf(root["ekf"], where.Child("ekf"), &scenario->ekf));
+    LOSTPLOT_RETURN_IF_ERROR(ReadEkf(root["ekf"], where.Child("ekf"), &scenario->ekf));
   const YAML::Node sensors = root["sensors"];
   if (sensors) {
     if (!sensors.IsSequence()) {
@@ -546,7 +539,7 @@ Status ParseScenario(const std::string& text, const std::string& source,
     }
     for (std::size_t i = 0; i < sensors.size(); ++i) {
       SensorConfig s;
-      LP_TRY(ReadSensor(sensors[i], where.Child("sensors").Index(i), &s));
+      LOSTPLOT_RETURN_IF_ERROR(ReadSensor(sensors[i], where.Child("sensors").Index(i), &s));
       scenario->sensors.push_back(s);
     }
   }
@@ -564,10 +557,10 @@ Status LoadScenario(const std::string& path, ScenarioConfig* scenario) {
 Status ParseFaults(const std::string& text, const std::string& source,
                    std::vector<FaultSpec>* faults) {
   YAML::Node root;
-  LP_TRY(yaml::Parse(text, source, &root));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::Parse(text, source, &root));
   const Where where{source, ""};
-  LP_TRY(yaml::CheckMap(root, where, {"schema_version", "faults"}));
-  LP_TRY(yaml::CheckSchema(root, where));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::CheckMap(root, where, {"schema_version", "faults"}));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::CheckSchema(root, where));
   const YAML::Node list = root["faults"];
   if (!list || !list.IsSequence() || list.size() == 0) {
     return yaml::Error(where.Child("faults"), root,
@@ -575,7 +568,7 @@ Status ParseFaults(const std::string& text, const std::string& source,
   }
   for (std::size_t i = 0; i < list.size(); ++i) {
     FaultSpec f;
-    LP_TRY(ReadFault(list[i], where.Child("faults").Index(i), &f));
+    LOSTPLOT_RETURN_IF_ERROR(ReadFault(list[i], where.Child("faults").Index(i), &f));
     faults->push_back(f);
   }
   return Status::Ok();

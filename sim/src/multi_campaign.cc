@@ -16,12 +16,6 @@
 namespace lostplot::sim {
 namespace {
 
-#define LP_MC_TRY(expr)                      \
-  do {                                       \
-    const Status lp_status_ = (expr);        \
-    if (!lp_status_.ok()) return lp_status_; \
-  } while (false)
-
 std::string FlightName(int flight) {
   char buffer[16];
   std::snprintf(buffer, sizeof(buffer), "%03d", flight);
@@ -40,20 +34,20 @@ Status LoadMultiCampaign(const std::string& path, MultiCampaign* campaign) {
   *campaign = MultiCampaign();
   campaign->source = path;
   std::string text;
-  LP_MC_TRY(ReadFile(path, &text));
+  LOSTPLOT_RETURN_IF_ERROR(ReadFile(path, &text));
   YAML::Node root;
-  LP_MC_TRY(yaml::Parse(text, path, &root));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::Parse(text, path, &root));
   const yaml::Where where{path, ""};
-  LP_MC_TRY(yaml::CheckMap(root, where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::CheckMap(root, where,
                            {"schema_version", "name", "scenario", "flights"}));
-  LP_MC_TRY(yaml::CheckSchema(root, where));
-  LP_MC_TRY(yaml::GetString(root, "name", where, &campaign->name));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::CheckSchema(root, where));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(root, "name", where, &campaign->name));
   std::string scenario_path;
-  LP_MC_TRY(yaml::GetString(root, "scenario", where, &scenario_path));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(root, "scenario", where, &scenario_path));
   if (scenario_path.empty())
     return yaml::Error(where.Child("scenario"), root, "missing");
   MultiScenarioConfig base;
-  LP_MC_TRY(LoadMultiScenario(yaml::Resolve(yaml::DirName(path), scenario_path),
+  LOSTPLOT_RETURN_IF_ERROR(LoadMultiScenario(yaml::Resolve(yaml::DirName(path), scenario_path),
                               &base));
   for (const EstimatorSpec& e : base.estimators)
     campaign->estimators.push_back(e.name);
@@ -63,21 +57,21 @@ Status LoadMultiCampaign(const std::string& path, MultiCampaign* campaign) {
   for (std::size_t i = 0; i < flights.size(); ++i) {
     const YAML::Node node = flights[i];
     const yaml::Where at = where.Child("flights").Index(i);
-    LP_MC_TRY(yaml::CheckMap(
+    LOSTPLOT_RETURN_IF_ERROR(yaml::CheckMap(
         node, at, {"seed", "duration_s", "speed_mps", "fly_on", "faults"}));
     MultiFlight flight;
     flight.flight = static_cast<int>(i);
     flight.config = base;
     int seed = 1;
-    LP_MC_TRY(yaml::GetInt(node, "seed", at, &seed));
+    LOSTPLOT_RETURN_IF_ERROR(yaml::GetInt(node, "seed", at, &seed));
     if (seed < 0) return yaml::Error(at.Child("seed"), node, "negative");
     flight.seed = static_cast<std::uint64_t>(seed);
-    LP_MC_TRY(yaml::GetDouble(node, "duration_s", at,
+    LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "duration_s", at,
                               &flight.config.scenario.duration_s));
-    LP_MC_TRY(yaml::GetDouble(node, "speed_mps", at,
+    LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "speed_mps", at,
                               &flight.config.scenario.trajectory.speed_mps));
     std::string fly_on;
-    LP_MC_TRY(yaml::GetString(node, "fly_on", at, &fly_on));
+    LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(node, "fly_on", at, &fly_on));
     if (!fly_on.empty()) {
       flight.config.fly_on = -1;
       for (std::size_t e = 0; e < base.estimators.size(); ++e) {
@@ -95,12 +89,12 @@ Status LoadMultiCampaign(const std::string& path, MultiCampaign* campaign) {
       fault_root["faults"] = node["faults"];
       YAML::Emitter emitter;
       emitter << fault_root;
-      LP_MC_TRY(ParseFaults(emitter.c_str(),
+      LOSTPLOT_RETURN_IF_ERROR(ParseFaults(emitter.c_str(),
                             path + " flights[" + std::to_string(i) + "]",
                             &flight.faults));
     }
-    LP_MC_TRY(flight.config.Validate());
-    LP_MC_TRY(CheckFaultsFit(flight.config.scenario, flight.faults));
+    LOSTPLOT_RETURN_IF_ERROR(flight.config.Validate());
+    LOSTPLOT_RETURN_IF_ERROR(CheckFaultsFit(flight.config.scenario, flight.faults));
     campaign->flights.push_back(std::move(flight));
   }
   return Status::Ok();
@@ -145,7 +139,7 @@ Status RunMultiCampaign(const MultiCampaign& campaign, int jobs,
   std::vector<std::thread> threads;
   for (int j = 0; j < jobs; ++j) threads.emplace_back(worker);
   for (std::thread& t : threads) t.join();
-  for (const Status& s : statuses) LP_MC_TRY(s);
+  for (const Status& s : statuses) LOSTPLOT_RETURN_IF_ERROR(s);
 
   *summary = MultiCampaignSummary();
   summary->smoother_solves.assign(campaign.estimators.size(), 0);
@@ -179,7 +173,7 @@ Status RunMultiCampaign(const MultiCampaign& campaign, int jobs,
                "\n";
     }
   }
-  LP_MC_TRY(WriteFileAtomically(output_dir + "/index.csv", index));
+  LOSTPLOT_RETURN_IF_ERROR(WriteFileAtomically(output_dir + "/index.csv", index));
   summary->wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
           .count();

@@ -13,40 +13,34 @@
 namespace lostplot::sim {
 namespace {
 
-#define LP_MULTI_TRY(expr)                   \
-  do {                                       \
-    const Status lp_status_ = (expr);        \
-    if (!lp_status_.ok()) return lp_status_; \
-  } while (false)
-
 Status ReadSmoother(const YAML::Node& node, const yaml::Where& where,
                     SmootherConfig* out) {
-  LP_MULTI_TRY(yaml::CheckMap(
+  LOSTPLOT_RETURN_IF_ERROR(yaml::CheckMap(
       node, where,
       {"window_keyframes", "keyframe_min_interval_s", "max_iterations",
        "prior_position_sigma_m", "prior_velocity_sigma_mps",
        "prior_attitude_sigma_rad", "prior_accel_bias_sigma_mps2",
        "prior_gyro_bias_sigma_rps", "imu_noise_scale",
        "measurement_noise_scale"}));
-  LP_MULTI_TRY(
+  LOSTPLOT_RETURN_IF_ERROR(
       yaml::GetInt(node, "window_keyframes", where, &out->window_keyframes));
-  LP_MULTI_TRY(yaml::GetDouble(node, "keyframe_min_interval_s", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "keyframe_min_interval_s", where,
                                &out->keyframe_min_interval_s));
-  LP_MULTI_TRY(
+  LOSTPLOT_RETURN_IF_ERROR(
       yaml::GetInt(node, "max_iterations", where, &out->max_iterations));
-  LP_MULTI_TRY(yaml::GetDouble(node, "prior_position_sigma_m", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "prior_position_sigma_m", where,
                                &out->prior_position_sigma_m));
-  LP_MULTI_TRY(yaml::GetDouble(node, "prior_velocity_sigma_mps", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "prior_velocity_sigma_mps", where,
                                &out->prior_velocity_sigma_mps));
-  LP_MULTI_TRY(yaml::GetDouble(node, "prior_attitude_sigma_rad", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "prior_attitude_sigma_rad", where,
                                &out->prior_attitude_sigma_rad));
-  LP_MULTI_TRY(yaml::GetDouble(node, "prior_accel_bias_sigma_mps2", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "prior_accel_bias_sigma_mps2", where,
                                &out->prior_accel_bias_sigma_mps2));
-  LP_MULTI_TRY(yaml::GetDouble(node, "prior_gyro_bias_sigma_rps", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "prior_gyro_bias_sigma_rps", where,
                                &out->prior_gyro_bias_sigma_rps));
-  LP_MULTI_TRY(
+  LOSTPLOT_RETURN_IF_ERROR(
       yaml::GetDouble(node, "imu_noise_scale", where, &out->imu_noise_scale));
-  LP_MULTI_TRY(yaml::GetDouble(node, "measurement_noise_scale", where,
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "measurement_noise_scale", where,
                                &out->measurement_noise_scale));
   const Status valid = out->Validate();
   if (!valid.ok()) return yaml::Error(where, node, valid.message());
@@ -56,7 +50,7 @@ Status ReadSmoother(const YAML::Node& node, const yaml::Where& where,
 }  // namespace
 
 Status MultiScenarioConfig::Validate() const {
-  LP_MULTI_TRY(scenario.Validate());
+  LOSTPLOT_RETURN_IF_ERROR(scenario.Validate());
   const std::string& source = scenario.source;
   if (estimators.empty())
     return Status::Config(source + ": estimators: at least one is needed");
@@ -83,7 +77,7 @@ Status MultiScenarioConfig::Validate() const {
                               ": sensor '" + s + "' is not in sensors");
       }
     }
-    LP_MULTI_TRY(e.smoother.Validate());
+    LOSTPLOT_RETURN_IF_ERROR(e.smoother.Validate());
   }
   if (fly_on < 0 || fly_on >= static_cast<int>(estimators.size()))
     return Status::Config(source + ": fly_on: not an estimator name");
@@ -95,7 +89,7 @@ Status ParseMultiScenario(const std::string& text, const std::string& source,
                           MultiScenarioConfig* config) {
   *config = MultiScenarioConfig();
   YAML::Node root;
-  LP_MULTI_TRY(yaml::Parse(text, source, &root));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::Parse(text, source, &root));
   const yaml::Where where{source, ""};
   if (!root.IsMap() || !root["estimators"] ||
       !root["estimators"].IsSequence()) {
@@ -106,13 +100,13 @@ Status ParseMultiScenario(const std::string& text, const std::string& source,
   for (std::size_t i = 0; i < list.size(); ++i) {
     const YAML::Node node = list[i];
     const yaml::Where at = where.Child("estimators").Index(i);
-    LP_MULTI_TRY(yaml::CheckMap(
+    LOSTPLOT_RETURN_IF_ERROR(yaml::CheckMap(
         node, at,
         {"name", "backend", "sensors", "output_rate_hz", "smoother"}));
     EstimatorSpec spec;
-    LP_MULTI_TRY(yaml::GetString(node, "name", at, &spec.name));
+    LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(node, "name", at, &spec.name));
     std::string backend = "ekf";
-    LP_MULTI_TRY(yaml::GetString(node, "backend", at, &backend));
+    LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(node, "backend", at, &backend));
     if (backend == "ekf") {
       spec.backend = EstimatorBackend::kEkf;
     } else if (backend == "smoother") {
@@ -121,11 +115,11 @@ Status ParseMultiScenario(const std::string& text, const std::string& source,
       return yaml::Error(at.Child("backend"), node["backend"],
                          "must be ekf or smoother");
     }
-    LP_MULTI_TRY(yaml::GetStringList(node, "sensors", at, &spec.sensors));
-    LP_MULTI_TRY(
+    LOSTPLOT_RETURN_IF_ERROR(yaml::GetStringList(node, "sensors", at, &spec.sensors));
+    LOSTPLOT_RETURN_IF_ERROR(
         yaml::GetDouble(node, "output_rate_hz", at, &spec.output_rate_hz));
     if (node["smoother"]) {
-      LP_MULTI_TRY(
+      LOSTPLOT_RETURN_IF_ERROR(
           ReadSmoother(node["smoother"], at.Child("smoother"), &spec.smoother));
     }
     config->estimators.push_back(spec);
@@ -133,7 +127,7 @@ Status ParseMultiScenario(const std::string& text, const std::string& source,
   std::string fly_on = config->estimators.empty()
                            ? std::string()
                            : config->estimators.front().name;
-  LP_MULTI_TRY(yaml::GetString(root, "fly_on", where, &fly_on));
+  LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(root, "fly_on", where, &fly_on));
   config->fly_on = -1;
   for (std::size_t i = 0; i < config->estimators.size(); ++i) {
     if (config->estimators[i].name == fly_on)
@@ -143,14 +137,14 @@ Status ParseMultiScenario(const std::string& text, const std::string& source,
   root.remove("fly_on");
   YAML::Emitter emitter;
   emitter << root;
-  LP_MULTI_TRY(
+  LOSTPLOT_RETURN_IF_ERROR(
       ParseScenario(emitter.c_str(), source, base_dir, &config->scenario));
   return config->Validate();
 }
 
 Status LoadMultiScenario(const std::string& path, MultiScenarioConfig* config) {
   std::string text;
-  LP_MULTI_TRY(ReadFile(path, &text));
+  LOSTPLOT_RETURN_IF_ERROR(ReadFile(path, &text));
   return ParseMultiScenario(text, path, yaml::DirName(path), config);
 }
 

@@ -43,12 +43,6 @@ class Reader : public YamlReader {
   std::string base_dir_;
 };
 
-#define LOSTPLOT_RETURN_IF_ERROR(expr)   \
-  do {                                   \
-    const Status status_ = (expr);       \
-    if (!status_.ok()) return status_;   \
-  } while (false)
-
 Status ParseEstimator(const Reader& r, const YAML::Node& node,
                       const std::string& key, EstimatorSpec* e) {
   LOSTPLOT_RETURN_IF_ERROR(r.Map(node, key,

@@ -55,3 +55,11 @@ class Status {
 };
 
 }  // namespace lostplot
+
+// Evaluates `expr` (a Status) and returns it from the enclosing function when
+// it is not ok.
+#define LOSTPLOT_RETURN_IF_ERROR(expr)                  \
+  do {                                                  \
+    const ::lostplot::Status lostplot_status_ = (expr); \
+    if (!lostplot_status_.ok()) return lostplot_status_; \
+  } while (false)
