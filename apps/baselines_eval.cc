@@ -12,25 +12,6 @@
 namespace lostplot::cli {
 namespace {
 
-std::string Fixed(double v, int digits = 3) {
-  if (!std::isfinite(v)) return "-";
-  char b[32];
-  std::snprintf(b, sizeof(b), "%.*f", digits, v);
-  return b;
-}
-
-std::string Sci(double v) {
-  if (!std::isfinite(v)) return "-";
-  char b[32];
-  std::snprintf(b, sizeof(b), "%.3e", v);
-  return b;
-}
-
-std::string Cell(std::string s, std::size_t width) {
-  if (s.size() < width) s.insert(0, width - s.size(), ' ');
-  return s;
-}
-
 bool Exists(const std::string& path) {
   struct stat info;
   return ::stat(path.c_str(), &info) == 0;
@@ -214,12 +195,12 @@ Status EvaluateBaselines(const std::vector<std::string>& inputs,
        "events  detected  median latency [s]\n";
   for (const auto& s : summaries) {
     t += s.name + std::string(s.name.size() < 16 ? 16 - s.name.size() : 1, ' ') +
-         Cell(Sci(s.threshold), 11) + Cell(Fixed(s.pr_auc), 8) +
-         Cell(Fixed(s.metrics.precision), 11) + Cell(Fixed(s.metrics.recall), 8) +
-         Cell(Fixed(s.metrics.false_positive_rate, 4), 8) +
-         Cell(std::to_string(s.events.count), 8) +
-         Cell(std::to_string(s.events.detected), 10) +
-         Cell(Fixed(s.events.median_latency_s, 2), 20) + "\n";
+         PadLeft(Sci(s.threshold), 11) + PadLeft(Fixed(s.pr_auc), 8) +
+         PadLeft(Fixed(s.metrics.precision), 11) + PadLeft(Fixed(s.metrics.recall), 8) +
+         PadLeft(Fixed(s.metrics.false_positive_rate, 4), 8) +
+         PadLeft(std::to_string(s.events.count), 8) +
+         PadLeft(std::to_string(s.events.detected), 10) +
+         PadLeft(Fixed(s.events.median_latency_s, 2), 20) + "\n";
   }
   for (std::size_t k = 0; k < kinds; ++k) {
     if (!skipped[k].empty()) {
@@ -229,14 +210,14 @@ Status EvaluateBaselines(const std::vector<std::string>& inputs,
   }
   if (!by_fault.empty()) {
     t += "\nby fault: window recall / median event latency [s]\nfault                   windows";
-    for (const auto& d : detectors) t += Cell(d.name, 19);
+    for (const auto& d : detectors) t += PadLeft(d.name, 19);
     t += "\n";
     for (const auto& row : by_fault) {
       std::string name = row.fault.size() > 22 ? row.fault.substr(0, 22) : row.fault;
       t += name + std::string(24 - name.size(), ' ') +
-           Cell(std::to_string(row.faulty_windows), 7);
+           PadLeft(std::to_string(row.faulty_windows), 7);
       for (std::size_t d = 0; d < detectors.size(); ++d) {
-        t += Cell(Fixed(row.recall[d], 2) + " / " +
+        t += PadLeft(Fixed(row.recall[d], 2) + " / " +
                       Fixed(row.median_latency_s[d], 2), 19);
       }
       t += "\n";

@@ -88,23 +88,6 @@ std::string UtcNow() {
   return buffer;
 }
 
-std::string Pad(std::string text, std::size_t width) {
-  if (text.size() < width) text.insert(0, width - text.size(), ' ');
-  return text;
-}
-
-std::string Fixed(double value, int digits) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, value);
-  return buffer;
-}
-
-std::string Sci(double value) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.3e", value);
-  return buffer;
-}
-
 // The short table: per populated or in-range bin, then the threshold.
 std::string SummaryTable(const DetectorConfig& c,
                          const calib::CalibrationSummary& s) {
@@ -125,11 +108,11 @@ std::string SummaryTable(const DetectorConfig& c,
   const int last = std::max(s.highest_healthy_bin, 0);
   for (int b = 0; b <= last && b < static_cast<int>(c.bins.size()); ++b) {
     const SpeedBin& bin = c.bins[b];
-    out += Pad(std::to_string(b), 5) + "  " +
-           Pad(Fixed(bin.speed_min_mps, 2) + "-" + Fixed(bin.speed_max_mps, 2), 12) +
-           Pad(std::to_string(bin.healthy_windows), 9) +
-           Pad(Fixed(bin.cutoff_hz, 2), 11);
-    if (per_bin) out += Pad(Sci(bin.threshold_m2_s2), 17);
+    out += PadLeft(std::to_string(b), 5) + "  " +
+           PadLeft(Fixed(bin.speed_min_mps, 2) + "-" + Fixed(bin.speed_max_mps, 2), 12) +
+           PadLeft(std::to_string(bin.healthy_windows), 9) +
+           PadLeft(Fixed(bin.cutoff_hz, 2), 11);
+    if (per_bin) out += PadLeft(Sci(bin.threshold_m2_s2), 17);
     out += std::string("  ") +
            (bin.extrapolated
                 ? std::string("yes (") + BinSourceName(bin.cutoff_source) + ")"
@@ -176,7 +159,7 @@ std::string SummaryTable(const DetectorConfig& c,
       out += "  " +
              (std::isnan(in.held_out_flagged_fraction)
                   ? std::string("     -  ")
-                  : Pad(Fixed(100.0 * in.held_out_flagged_fraction, 2), 6) +
+                  : PadLeft(Fixed(100.0 * in.held_out_flagged_fraction, 2), 6) +
                         " %") +
              "  " + in.path + "\n";
     }

@@ -69,4 +69,10 @@ bool ParseNumberList(const std::string& text, std::vector<double>* values);
 // Writes `text` to `path` atomically, or to stdout when `path` is "" or "-".
 Status WriteOutput(const std::string& path, const std::string& text);
 
+// Table cells of the printed summaries: fixed-point and scientific (%.3e)
+// numbers ("-" for a non-finite one), and a cell right-aligned to `width`.
+std::string Fixed(double value, int digits = 3);
+std::string Sci(double value);
+std::string PadLeft(std::string text, std::size_t width);
+
 }  // namespace lostplot::cli

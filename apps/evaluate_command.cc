@@ -44,25 +44,6 @@ struct SweepRow {
   double th_fp = NAN, precision_fp = NAN, recall_fp = NAN;
 };
 
-std::string Sci(double v) {
-  if (!std::isfinite(v)) return "-";
-  char b[32];
-  std::snprintf(b, sizeof(b), "%.3e", v);
-  return b;
-}
-
-std::string Fix(double v, int digits = 3) {
-  if (!std::isfinite(v)) return "-";
-  char b[32];
-  std::snprintf(b, sizeof(b), "%.*f", digits, v);
-  return b;
-}
-
-std::string Pad(std::string s, std::size_t w) {
-  if (s.size() < w) s.insert(0, w - s.size(), ' ');
-  return s;
-}
-
 // Fills a row from per-window scores.
 void ScoreRow(const std::vector<double>& scores,
               const std::vector<int8_t>& labels, double fp_rate,
@@ -176,16 +157,16 @@ Status Run(const EvaluateArgs& args) {
           std::to_string(metrics.windows) + " labelled windows (" +
           std::to_string(metrics.positives) + " faulty), " +
           std::to_string(unknown) + " unknown left out\n";
-  text += "config: precision " + Fix(metrics.precision) + ", recall " +
-          Fix(metrics.recall) + ", F1 " + Fix(metrics.f1) + ", FPR " +
-          Fix(metrics.false_positive_rate, 4) + ", PR-AUC " + Fix(pr_auc) + "\n";
+  text += "config: precision " + Fixed(metrics.precision) + ", recall " +
+          Fixed(metrics.recall) + ", F1 " + Fixed(metrics.f1) + ", FPR " +
+          Fixed(metrics.false_positive_rate, 4) + ", PR-AUC " + Fixed(pr_auc) + "\n";
   text += "best F1: threshold " + Sci(best.threshold) + " (m/s)^2, precision " +
-          Fix(best.precision) + ", recall " + Fix(best.recall) + ", F1 " +
-          Fix(best.f1) + "\n";
+          Fixed(best.precision) + ", recall " + Fixed(best.recall) + ", F1 " +
+          Fixed(best.f1) + "\n";
   text += "events: " + std::to_string(events.count) + ", detected " +
           std::to_string(events.detected) + ", median latency " +
-          Fix(events.median_latency_s, 2) + " s, p90 " +
-          Fix(events.p90_latency_s, 2) + " s\n";
+          Fixed(events.median_latency_s, 2) + " s, p90 " +
+          Fixed(events.p90_latency_s, 2) + " s\n";
   text += "rule      f_co [Hz]   th_f1 (m/s)^2  PR-AUC  precision  recall   "
           "th_fp (m/s)^2  precision  recall (at fp-rate " +
           FormatNumber(config.fp_rate) + ")\n";
@@ -194,15 +175,15 @@ Status Run(const EvaluateArgs& args) {
                        : row.rule == "relative"
                            ? FormatNumber(100.0 * row.parameter) + "%"
                            : Sci(row.parameter);
-    text += row.rule + std::string(10 - row.rule.size(), ' ') + Pad(f_co, 9);
+    text += row.rule + std::string(10 - row.rule.size(), ' ') + PadLeft(f_co, 9);
     if (!row.ok) {
       text += "   (" + row.note + ")\n";
       continue;
     }
-    text += Pad(Sci(row.best.threshold), 16) + Pad(Fix(row.pr_auc), 8) +
-            Pad(Fix(row.best.precision), 11) + Pad(Fix(row.best.recall), 8) +
-            Pad(Sci(row.th_fp), 15) + Pad(Fix(row.precision_fp), 11) +
-            Pad(Fix(row.recall_fp), 8) + "\n";
+    text += PadLeft(Sci(row.best.threshold), 16) + PadLeft(Fixed(row.pr_auc), 8) +
+            PadLeft(Fixed(row.best.precision), 11) + PadLeft(Fixed(row.best.recall), 8) +
+            PadLeft(Sci(row.th_fp), 15) + PadLeft(Fixed(row.precision_fp), 11) +
+            PadLeft(Fixed(row.recall_fp), 8) + "\n";
   }
 
   // JSON.
