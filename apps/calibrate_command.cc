@@ -1,7 +1,6 @@
 // lostplot calibrate: learn a detector config from healthy logs.
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <memory>
 #include <string>
 #include <vector>
@@ -77,15 +76,6 @@ Status ParseCutoff(const std::string& text, CutoffSpec* spec) {
                            "or fixed:HZ");
   }
   return Status::Ok();
-}
-
-std::string UtcNow() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buffer[32];
-  std::strftime(buffer, sizeof(buffer), "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buffer;
 }
 
 // The short table: per populated or in-range bin, then the threshold.
@@ -200,7 +190,7 @@ Status Run(const CalibrateArgs& args) {
                            "got '" + args.threshold_pooling + "'");
   }
   options.tool_version = LOSTPLOT_VERSION;
-  options.created_utc = UtcNow();
+  options.created_utc = UtcNowText();
   Status status = ParseCutoff(args.cutoff, &options.cutoff);
   if (!status.ok()) return status;
   status = options.Validate();

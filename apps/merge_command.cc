@@ -1,7 +1,6 @@
 // lostplot merge: calibration statistics (calibrate --stats-out) into one
 // config or one statistics file, or campaign shard indexes (campaign
 // --shard) into the campaign's index.csv and summary.json.
-#include <ctime>
 #include <memory>
 #include <string>
 #include <vector>
@@ -26,15 +25,6 @@ struct MergeArgs {
   std::string cutoff = "relative:0.005";
   double fp_rate = 0.015;
 };
-
-std::string UtcNowText() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buffer[32];
-  std::strftime(buffer, sizeof(buffer), "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buffer;
-}
 
 Status MergeCampaign(const MergeArgs& args) {
   const std::string::size_type slash = args.output.find_last_of('/');

@@ -1,7 +1,6 @@
 // lostplot report: one self-contained HTML file of calibration, detection
 // and evaluation (PSD maps, calibration table, timelines, spectrograms, PR
 // curves, Table I), drawn in the browser by the embedded charting library.
-#include <ctime>
 #include <memory>
 #include <string>
 #include <vector>
@@ -23,15 +22,6 @@ struct ReportArgs {
   std::string output;
   ReportOptions options;
 };
-
-std::string UtcNow() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char b[32];
-  std::strftime(b, sizeof(b), "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return b;
-}
 
 std::string CommandLine(const ReportArgs& args) {
   std::string line = "lostplot report";
@@ -57,7 +47,7 @@ Status Run(ReportArgs args) {
     if (!status.ok()) return Status::Input(status.message());
   }
   args.options.tool_version = LOSTPLOT_VERSION;
-  args.options.created_utc = UtcNow();
+  args.options.created_utc = UtcNowText();
   args.options.command = CommandLine(args);
 
   // Inputs, read one after another (progress per file).

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 
 #include "lostplot/detector/number_format.h"
 
@@ -18,6 +19,15 @@ const char* CutoffRuleName(CutoffRule rule) {
 
 const char* ThresholdRuleName(ThresholdRule rule) {
   return rule == ThresholdRule::kPerBin ? "per_bin" : "pooled";
+}
+
+std::string UtcNowText() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buffer[32];
+  std::strftime(buffer, sizeof(buffer), "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buffer;
 }
 
 const char* ThresholdPoolingName(ThresholdPooling pooling) {

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <ctime>
 #include <limits>
 
 #include "lostplot/detector/file_io.h"
@@ -12,15 +11,6 @@ namespace lostplot::service {
 namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
-
-std::string NowUtc() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buffer[32];
-  std::strftime(buffer, sizeof(buffer), "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buffer;
-}
 
 bool FileExists(const std::string& path) {
   std::string contents;
@@ -460,7 +450,7 @@ Status Service::CommitOne(int estimator) {
   options.min_threshold_windows = m.config.min_threshold_windows;
   options.table_max_speed_mps = m.spec.learn.max_speed_mps;
   options.tool_version = options_.tool_version;
-  options.created_utc = options_.created_utc.empty() ? NowUtc() : options_.created_utc;
+  options.created_utc = options_.created_utc.empty() ? UtcNowText() : options_.created_utc;
   // The provenance entry of this run's learning.
   InputProvenance live;
   live.path = "live:" + m.spec.name + " (learned " +

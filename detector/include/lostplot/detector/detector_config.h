@@ -148,6 +148,10 @@ struct InputProvenance {
   double held_out_flagged_fraction = std::numeric_limits<double>::quiet_NaN();
 };
 
+// The current time in UTC as Provenance::created_utc and the other outputs'
+// creation stamps take it: ISO 8601 to the second, 2026-01-31T12:00:00Z.
+std::string UtcNowText();
+
 struct Provenance {
   std::string tool_version;
   std::string created_utc;  // ISO 8601, for example 2026-01-31T12:00:00Z.
