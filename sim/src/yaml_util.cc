@@ -16,13 +16,14 @@ std::string QuotedScalar(const YAML::Node& node) {
 }
 
 // The simulation's wording of the shared reader's errors: no key at the top
-// level, values quoted by QuotedScalar, and map keys converted by yaml-cpp.
+// level, values quoted by QuotedScalar; a null, list or map key is an error
+// (it used to throw yaml-cpp's BadConversion, reported as an internal error).
 const YamlWording& SimWording() {
   static const YamlWording wording = [] {
     YamlWording w;
     w.syntax_error = "YAML syntax error: ";
     w.name_empty_key = false;
-    w.non_scalar_key = "";
+    w.non_scalar_key = "map keys must be plain names";
     w.describe = &QuotedScalar;
     return w;
   }();

@@ -55,6 +55,20 @@ TEST(ConfigTest, UnknownKeyIsAnErrorNamingKeyAndFile) {
       << status.message();
 }
 
+TEST(ConfigTest, AListOrNullKeyIsAConfigErrorNotAnInternalOne) {
+  for (const char* text : {"schema_version: 1\n? [x]\n: 1\nname: x\n",
+                           "schema_version: 1\nname: x\nimu:\n  ~: 200\n"}) {
+    ScenarioConfig scenario;
+    const Status status = ParseScenario(text, "test.yaml", ".", &scenario);
+    ASSERT_FALSE(status.ok()) << text;
+    EXPECT_EQ(status.code(), StatusCode::kConfigError);
+    EXPECT_NE(status.message().find("test.yaml: line "), std::string::npos)
+        << status.message();
+    EXPECT_NE(status.message().find("map keys must be plain names"),
+              std::string::npos) << status.message();
+  }
+}
+
 TEST(ConfigTest, OutOfRangeValueIsAnErrorNamingKeyAndValue) {
   ScenarioConfig scenario;
   const Status status = ParseScenario(
