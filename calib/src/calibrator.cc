@@ -474,6 +474,7 @@ bool FlightPoolingFactor(const std::vector<double>& ratios,
                          std::int64_t min_flight_windows, double* factor,
                          std::int64_t* flights, double* spread_log) {
   // Log ratios by flight (a ratio of 0 is floored far below any quantile).
+  constexpr double kLogFloor = -690.0;  // About log(1e-300).
   std::vector<int> ids(flight);
   std::sort(ids.begin(), ids.end());
   ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
@@ -481,7 +482,7 @@ bool FlightPoolingFactor(const std::vector<double>& ratios,
   for (std::size_t i = 0; i < ratios.size(); ++i) {
     const std::size_t g = static_cast<std::size_t>(
         std::lower_bound(ids.begin(), ids.end(), flight[i]) - ids.begin());
-    logs[g].push_back(std::log(std::max(ratios[i], 1e-300)));
+    logs[g].push_back(std::max(std::log(ratios[i]), kLogFloor));
   }
   const double p = fp_rate;
   const double h = std::min(0.005, p / 2.0);
@@ -490,7 +491,9 @@ bool FlightPoolingFactor(const std::vector<double>& ratios,
   for (const std::vector<double>& x : logs) {
     if (static_cast<std::int64_t>(x.size()) < min_flight_windows) continue;
     const double l = ExceedanceThreshold(x, p);
-    if (!std::isfinite(l)) continue;
+    // A flight whose quantile is 0 (a constant log) shows no floor at all:
+    // it would make the spread, and the threshold, unbounded.
+    if (!std::isfinite(l) || l <= kLogFloor + 1.0) continue;
     const double slope =
         (ExceedanceThreshold(x, p - h) - ExceedanceThreshold(x, p + h)) /
         (2.0 * h);

@@ -325,6 +325,26 @@ TEST(FlightPoolingTest, UnlikeFlightsRaiseTheThresholdToTheNewFlightsQuantile) {
   EXPECT_GT(factor, ExceedanceThreshold(r, 0.015));
 }
 
+TEST(FlightPoolingTest, AFlightWithoutFloorIsLeftOut) {
+  // GIVEN two ordinary flights and one whose ratios are all 0 (a constant
+  // log: no high-frequency power at all)
+  std::vector<double> r;
+  std::vector<int> flight;
+  FlightsOfRatios({0, 0}, 3000, 15, &r, &flight);
+  for (int i = 0; i < 3000; ++i) {
+    r.push_back(0.0);
+    flight.push_back(99);
+  }
+  double factor = 0.0, spread = 0.0;
+  std::int64_t flights = 0;
+  ASSERT_TRUE(FlightPoolingFactor(r, flight, 0.015, 200, &factor, &flights,
+                                  &spread));
+  // THEN it neither counts nor makes the threshold unbounded
+  EXPECT_EQ(flights, 2);
+  EXPECT_LT(spread, 0.1);
+  EXPECT_NEAR(std::log(factor), 2.1701, 0.1);
+}
+
 TEST(FlightPoolingTest, NeedsTwoFlightsWithEnoughWindows) {
   std::vector<double> r;
   std::vector<int> flight;
