@@ -24,8 +24,12 @@ if(LOSTPLOT_WERROR)
   target_compile_options(lostplot_warnings INTERFACE -Werror)
 endif()
 if(LOSTPLOT_SANITIZE)
+  # GCC 12 warns falsely of uninitialised members inside <regex> and
+  # std::function when instrumented (the GCC manual: -fsanitize may cause
+  # false -Wmaybe-uninitialized); that one warning is off here only.
   target_compile_options(lostplot_warnings INTERFACE
-    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+    -Wno-maybe-uninitialized)
   target_link_options(lostplot_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
