@@ -148,7 +148,9 @@ bool ReadColumn(const std::string& in, std::size_t* at,
   *at += sizeof(n);
   if ((in.size() - *at) / sizeof(T) < n) return false;
   column->resize(n);
-  std::memcpy(column->data(), in.data() + *at, n * sizeof(T));
+  // memcpy of zero bytes still needs valid pointers: an empty vector's
+  // data() may be null.
+  if (n > 0) std::memcpy(column->data(), in.data() + *at, n * sizeof(T));
   *at += n * sizeof(T);
   return true;
 }

@@ -25,9 +25,10 @@ add_library(lostplot_alloc_counter STATIC alloc_counter.cc)
 target_compile_options(lostplot_alloc_counter PRIVATE -Wno-mismatched-new-delete)
 target_include_directories(lostplot_alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
-# lostplot_add_test(NAME SOURCES a.cc b.cc LIBS lib... [LABELS l...])
+# lostplot_add_test(NAME SOURCES a.cc b.cc LIBS lib... [LABELS l...]
+#                   [ENVIRONMENT VAR=value]); ctest sees the first label.
 function(lostplot_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS;ENVIRONMENT" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} lostplot_test_util GTest::gtest
     GTest::gtest_main lostplot_warnings)
@@ -39,8 +40,22 @@ function(lostplot_add_test name)
     LOSTPLOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     LOSTPLOT_EXE="$<TARGET_FILE:lostplot>")
   add_dependencies(${name} lostplot)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS "${T_LABELS}")
+  # gtest_discover_tests (CMake 3.25) writes list-valued properties as
+  # separate words, so a second label became a property name and swallowed
+  # what followed: one label (the first) and one environment entry per test.
+  set(properties "")
+  if(T_LABELS)
+    list(GET T_LABELS 0 label)
+    set(properties LABELS "${label}")
+  endif()
+  if(T_ENVIRONMENT)
+    list(LENGTH T_ENVIRONMENT entries)
+    if(entries GREATER 1)
+      message(FATAL_ERROR "lostplot_add_test(${name}): one ENVIRONMENT entry at most")
+    endif()
+    list(APPEND properties ENVIRONMENT "${T_ENVIRONMENT}")
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
 endfunction()
 
 foreach(part detector calib sim apps readers service)

@@ -4,7 +4,14 @@ lostplot_add_test(psd_cli_test SOURCES psd_cli_test.cc
 lostplot_add_test(report_test SOURCES report_test.cc LIBS png LABELS apps)
 lostplot_add_test(calib_cli_test SOURCES calib_cli_test.cc
   LIBS lostplot::calib LABELS apps)
-lostplot_add_test(mpi_test SOURCES mpi_test.cc LIBS lostplot::detector LABELS apps mpi)
+# Under the sanitizers, OpenMPI's own allocations at MPI_Finalize (in its
+# plugins, one frame deep) would fail every rank: no leak check for them.
+set(mpi_test_env "")
+if(LOSTPLOT_SANITIZE)
+  set(mpi_test_env "ASAN_OPTIONS=detect_leaks=0")
+endif()
+lostplot_add_test(mpi_test SOURCES mpi_test.cc LIBS lostplot::detector LABELS apps mpi
+  ENVIRONMENT ${mpi_test_env})
 target_compile_definitions(mpi_test PRIVATE LOSTPLOT_TEST_HAVE_MPI=$<BOOL:${LOSTPLOT_HAVE_MPI}> LOSTPLOT_MPIEXEC="${LOSTPLOT_MPIEXEC}")
 lostplot_add_test(baselines_cli_test SOURCES baselines_cli_test.cc
   LIBS lostplot::detector LABELS apps)

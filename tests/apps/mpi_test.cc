@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <random>
@@ -83,6 +84,9 @@ std::string Mpirun(const std::string& arguments) {
              "OMPI_MCA_btl_vader_single_copy_mechanism=none "
              "OMPI_MCA_rmaps_base_oversubscribe=1 timeout 60 ") +
          LOSTPLOT_MPIEXEC + (geteuid() == 0 ? " --allow-run-as-root" : "") +
+         // The sanitizer build's options (tests/apps/CMakeLists.txt) reach
+         // the ranks only when forwarded.
+         (std::getenv("ASAN_OPTIONS") != nullptr ? " -x ASAN_OPTIONS" : "") +
          " --oversubscribe -np 2 " + LOSTPLOT_EXE + " " + arguments;
 }
 
