@@ -283,23 +283,35 @@ void FlightsOfRatios(const std::vector<double>& offsets, int n, unsigned seed,
   }
 }
 
+// FlightPoolingFactor's results at fp-rate 1.5 %.
+struct Pooling {
+  bool ok = false;
+  double factor = 0.0, spread = 0.0;
+  std::int64_t flights = 0;
+};
+Pooling Pool(const std::vector<double>& r, const std::vector<int>& flight,
+             std::int64_t min_flight_windows = 200) {
+  Pooling p;
+  p.ok = FlightPoolingFactor(r, flight, 0.015, min_flight_windows, &p.factor,
+                             &p.flights, &p.spread);
+  return p;
+}
+
 TEST(FlightPoolingTest, AlikeFlightsGiveNoSpreadAndTheNominalRate) {
   // GIVEN six flights from one distribution
   std::vector<double> r;
   std::vector<int> flight;
   FlightsOfRatios({0, 0, 0, 0, 0, 0}, 5000, 11, &r, &flight);
   // WHEN the flights-pooling factor is found
-  double factor = 0.0, spread = -1.0;
-  std::int64_t flights = 0;
-  ASSERT_TRUE(FlightPoolingFactor(r, flight, 0.015, 200, &factor, &flights,
-                                  &spread));
+  const Pooling p = Pool(r, flight);
+  ASSERT_TRUE(p.ok);
   // THEN the between-flight spread is (nearly) nothing but sampling noise
-  EXPECT_EQ(flights, 6);
-  EXPECT_LT(spread, 0.08);
+  EXPECT_EQ(p.flights, 6);
+  EXPECT_LT(p.spread, 0.08);
   // AND the factor is the 98.5 % quantile of N(0, 1): exp(2.1701)
-  EXPECT_NEAR(std::log(factor), 2.1701, 0.08);
+  EXPECT_NEAR(std::log(p.factor), 2.1701, 0.08);
   int over = 0;
-  for (double x : r) over += x > factor;
+  for (double x : r) over += x > p.factor;
   EXPECT_NEAR(over / static_cast<double>(r.size()), 0.015, 0.002);
 }
 
@@ -314,15 +326,13 @@ TEST(FlightPoolingTest, UnlikeFlightsRaiseTheThresholdToTheNewFlightsQuantile) {
   std::vector<double> r;
   std::vector<int> flight;
   FlightsOfRatios(offsets, 20000, 12, &r, &flight);
-  double factor = 0.0, spread = 0.0;
-  std::int64_t flights = 0;
-  ASSERT_TRUE(FlightPoolingFactor(r, flight, 0.015, 200, &factor, &flights,
-                                  &spread));
-  EXPECT_EQ(flights, 8);
-  EXPECT_NEAR(spread, 0.5 * std::sqrt(1.125), 0.05);
-  EXPECT_NEAR(std::log(factor), 2.456, 0.06);
+  const Pooling p = Pool(r, flight);
+  ASSERT_TRUE(p.ok);
+  EXPECT_EQ(p.flights, 8);
+  EXPECT_NEAR(p.spread, 0.5 * std::sqrt(1.125), 0.05);
+  EXPECT_NEAR(std::log(p.factor), 2.456, 0.06);
   // AND it is above the windows-pooled quantile of the same ratios
-  EXPECT_GT(factor, ExceedanceThreshold(r, 0.015));
+  EXPECT_GT(p.factor, ExceedanceThreshold(r, 0.015));
 }
 
 TEST(FlightPoolingTest, AFlightWithoutFloorIsLeftOut) {
@@ -335,14 +345,12 @@ TEST(FlightPoolingTest, AFlightWithoutFloorIsLeftOut) {
     r.push_back(0.0);
     flight.push_back(99);
   }
-  double factor = 0.0, spread = 0.0;
-  std::int64_t flights = 0;
-  ASSERT_TRUE(FlightPoolingFactor(r, flight, 0.015, 200, &factor, &flights,
-                                  &spread));
+  const Pooling p = Pool(r, flight);
+  ASSERT_TRUE(p.ok);
   // THEN it neither counts nor makes the threshold unbounded
-  EXPECT_EQ(flights, 2);
-  EXPECT_LT(spread, 0.1);
-  EXPECT_NEAR(std::log(factor), 2.1701, 0.1);
+  EXPECT_EQ(p.flights, 2);
+  EXPECT_LT(p.spread, 0.1);
+  EXPECT_NEAR(std::log(p.factor), 2.1701, 0.1);
 }
 
 TEST(FlightPoolingTest, NeedsTwoFlightsWithEnoughWindows) {
@@ -356,9 +364,9 @@ TEST(FlightPoolingTest, NeedsTwoFlightsWithEnoughWindows) {
   EXPECT_FALSE(FlightPoolingFactor(r, flight, 0.015, 200, &factor, &flights,
                                    &spread));
   EXPECT_EQ(factor, 7.0);
-  EXPECT_TRUE(FlightPoolingFactor(r, flight, 0.015, 100, &factor, &flights,
-                                  &spread));
-  EXPECT_EQ(flights, 3);
+  const Pooling p = Pool(r, flight, 100);
+  EXPECT_TRUE(p.ok);
+  EXPECT_EQ(p.flights, 3);
 }
 
 TEST(CalibratorTest, FlightsPoolingAndTheHeldOutCheckOnAlikeAndUnlikeFlights) {
