@@ -2,12 +2,12 @@
 // examples, exit codes and error messages.
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
 
 #include "lostplot/detector/file_io.h"
+#include "test_util.h"
 #include "lostplot/detector/stream.h"
 
 namespace {
@@ -22,15 +22,9 @@ Result RunLostplot(const std::string& arguments, const std::string& env = "") {
                               "' && " + env + " '" + LOSTPLOT_EXE + "' " +
                               arguments +
                               " 2>&1";
-  Result result{-1, ""};
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof(buffer), pipe) != nullptr)
-    result.output += buffer;
-  const int status = pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
+  // stdout and stderr together, through the suites' shared runner.
+  const lostplot::testing::CommandResult r = lostplot::testing::RunCommand(command);
+  return Result{r.exit_code, r.out};
 }
 
 std::string Temp(const std::string& name) {

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "lostplot/detector/file_io.h"
+#include "test_util.h"
 
 namespace {
 
@@ -29,15 +30,9 @@ struct Result {
 Result RunIn(const std::string& dir, const std::string& arguments) {
   const std::string command =
       "cd '" + dir + "' && '" + LOSTPLOT_EXE + "' -q " + arguments + " 2>&1";
-  Result result{-1, ""};
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof(buffer), pipe) != nullptr)
-    result.output += buffer;
-  const int status = pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
+  // stdout and stderr together, through the suites' shared runner.
+  const lostplot::testing::CommandResult r = lostplot::testing::RunCommand(command);
+  return Result{r.exit_code, r.out};
 }
 
 std::vector<std::string> Split(const std::string& line) {
