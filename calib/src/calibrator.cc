@@ -25,6 +25,12 @@ double Median(std::vector<double>* values) {
   return 0.5 * (lower + upper);
 }
 
+// score / threshold, with a zero threshold exceeded by any positive score.
+double ScoreRatio(double score, double threshold) {
+  if (threshold > 0.0) return score / threshold;
+  return score > 0.0 ? INFINITY : 0.0;
+}
+
 }  // namespace
 
 int FirstBinAtOrAbove(double hz, double df_hz, int bins) {
@@ -195,16 +201,21 @@ double ExceedanceThreshold(std::vector<double> scores, double fp_rate) {
   return scores[index];
 }
 
+double WindowScore(const WindowTable& table, std::size_t i,
+                   const DetectorConfig& config, int* bin) {
+  *bin = config.BinIndex(table.speed_mps[i]);
+  return BandPower(table.Psd(i), table.bins, table.bin_width_hz,
+                   config.bins[*bin].cutoff_hz, config.sample_rate_hz / 2.0);
+}
+
 void ScoreWindows(const WindowTable& table, const DetectorConfig& config,
                   std::vector<double>* scores_m2_s2,
                   std::vector<double>* thresholds_m2_s2) {
-  const double nyquist_hz = config.sample_rate_hz / 2.0;
   scores_m2_s2->resize(table.size());
   if (thresholds_m2_s2) thresholds_m2_s2->resize(table.size());
   for (std::size_t i = 0; i < table.size(); ++i) {
-    const int bin = config.BinIndex(table.speed_mps[i]);
-    (*scores_m2_s2)[i] = BandPower(table.Psd(i), table.bins, table.bin_width_hz,
-                                   config.bins[bin].cutoff_hz, nyquist_hz);
+    int bin = 0;
+    (*scores_m2_s2)[i] = WindowScore(table, i, config, &bin);
     if (thresholds_m2_s2) (*thresholds_m2_s2)[i] = config.BinThreshold(bin);
   }
 }
@@ -291,14 +302,12 @@ Status LearnThresholds(const WindowTable& table,
   DetectorConfig& c = *config;
   CalibrationSummary& s = *summary;
   Status status;
-  // Scores of the healthy windows, each with its own bin's cut-off.
-  std::vector<double> all_scores;
-  ScoreWindows(table, c, &all_scores, nullptr);
+  // Scores of the healthy windows (only these: the held-out check calls
+  // this once per fold), each with its own bin's cut-off.
   std::vector<double> scores(healthy.size());
   std::vector<int> bin_of(healthy.size());
   for (std::size_t h = 0; h < healthy.size(); ++h) {
-    scores[h] = all_scores[healthy[h]];
-    bin_of[h] = c.BinIndex(table.speed_mps[healthy[h]]);
+    scores[h] = WindowScore(table, healthy[h], c, &bin_of[h]);
   }
   c.threshold_m2_s2 = ExceedanceThreshold(scores, options.fp_rate);
 
@@ -356,9 +365,7 @@ Status LearnThresholds(const WindowTable& table,
     // One common factor so that exactly round(fp n) healthy windows exceed.
     std::vector<double> ratio(healthy.size());
     for (std::size_t h = 0; h < healthy.size(); ++h) {
-      const double tb = t[bin_of[h]];
-      ratio[h] = tb > 0.0 ? scores[h] / tb
-                          : (scores[h] > 0.0 ? INFINITY : 0.0);
+      ratio[h] = ScoreRatio(scores[h], t[bin_of[h]]);
     }
     double scale = ExceedanceThreshold(ratio, options.fp_rate);
     if (!(scale > 0.0) || !std::isfinite(scale)) scale = 1.0;
@@ -378,8 +385,7 @@ Status LearnThresholds(const WindowTable& table,
     std::vector<double> ratio(healthy.size());
     std::vector<int> flight(healthy.size());
     for (std::size_t h = 0; h < healthy.size(); ++h) {
-      const double t = c.BinThreshold(bin_of[h]);
-      ratio[h] = t > 0.0 ? scores[h] / t : (scores[h] > 0.0 ? INFINITY : 0.0);
+      ratio[h] = ScoreRatio(scores[h], c.BinThreshold(bin_of[h]));
       flight[h] = table.input[healthy[h]];
     }
     double factor = 1.0, spread = 0.0;
@@ -443,10 +449,8 @@ Status HeldOutCheck(const WindowTable& table,
     for (std::size_t i : healthy) {
       const int j = table.input[i];
       if (j % folds != fold) continue;
-      const int bin = held.BinIndex(table.speed_mps[i]);
-      const double score =
-          BandPower(table.Psd(i), table.bins, table.bin_width_hz,
-                    held.bins[bin].cutoff_hz, held.sample_rate_hz / 2.0);
+      int bin = 0;
+      const double score = WindowScore(table, i, held, &bin);
       flagged[j] += score > held.BinThreshold(bin);
       ++own[j];
       measured[j] = true;

@@ -232,6 +232,11 @@ bool FlightPoolingFactor(const std::vector<double>& ratios,
                          std::int64_t min_flight_windows, double* factor,
                          std::int64_t* flights, double* spread_log);
 
+// The score of window `i` of `table` with `config`: the power above its
+// bin's cut-off; sets *bin to that bin.
+double WindowScore(const WindowTable& table, std::size_t i,
+                   const DetectorConfig& config, int* bin);
+
 // Scores every window of `table` with `config` (its bin's cut-off) and writes
 // score and per-bin threshold; used by calibration and evaluation alike.
 void ScoreWindows(const WindowTable& table, const DetectorConfig& config,
