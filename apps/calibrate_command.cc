@@ -191,7 +191,14 @@ Status Run(const CalibrateArgs& args) {
   }
   options.tool_version = LOSTPLOT_VERSION;
   options.created_utc = UtcNowText();
-  Status status = ParseCutoff(args.cutoff, &options.cutoff);
+  // With --stats-out, -o is not written (statistics instead of a config).
+  Status status = CheckOutputPaths(
+      Named("input", args.inputs),
+      {args.stats_out.empty()
+           ? NamedPath{"-o", args.output.empty() ? "-" : args.output}
+           : NamedPath{"--stats-out", args.stats_out}});
+  if (!status.ok()) return status;
+  status = ParseCutoff(args.cutoff, &options.cutoff);
   if (!status.ok()) return status;
   status = options.Validate();
   if (!status.ok()) return status;

@@ -110,12 +110,22 @@ bool ParseNumberList(const std::string& text, std::vector<double>* values) {
 }
 
 Status WriteOutput(const std::string& path, const std::string& text) {
-  if (path.empty() || path == "-") {
-    std::fwrite(text.data(), 1, text.size(), stdout);
-    std::fflush(stdout);
-    return Status::Ok();
+  return WriteFileAtomically(path.empty() ? "-" : path, text);
+}
+
+Status WriteOutputs(const std::vector<OutputFile>& outputs) {
+  std::vector<OutputFile> wanted;
+  for (const OutputFile& output : outputs) {
+    if (!output.path.empty()) wanted.push_back(output);
   }
-  return WriteFileAtomically(path, text);
+  return WriteFilesAtomically(wanted);
+}
+
+std::vector<NamedPath> Named(const std::string& option,
+                             const std::vector<std::string>& paths) {
+  std::vector<NamedPath> named;
+  for (const std::string& path : paths) named.push_back({option, path});
+  return named;
 }
 
 std::string Fixed(double value, int digits) {

@@ -8,6 +8,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "lostplot/detector/file_io.h"
 #include "lostplot/detector/status.h"
 #include "lostplot/detector/stream.h"
 
@@ -66,8 +67,19 @@ double ResolveRate(const VelocityStream& stream, double requested_hz);
 // values.)
 bool ParseNumberList(const std::string& text, std::vector<double>* values);
 
-// Writes `text` to `path` atomically, or to stdout when `path` is "" or "-".
+// Writes `text` to `path` with the output writer (lostplot/detector/file_io.h:
+// atomic for files, streamed to devices and FIFOs, through symlinks), or to
+// standard output when `path` is "" or "-".
 Status WriteOutput(const std::string& path, const std::string& text);
+
+// Writes several outputs all-or-nothing (WriteFilesAtomically); an empty
+// path is an output not asked for and is skipped.
+Status WriteOutputs(const std::vector<OutputFile>& outputs);
+
+// `paths` named `option` ("input", "--healthy"), for CheckOutputPaths, which
+// every command calls before it runs.
+std::vector<NamedPath> Named(const std::string& option,
+                             const std::vector<std::string>& paths);
 
 // Table cells of the printed summaries: fixed-point and scientific (%.3e)
 // numbers ("-" for a non-finite one), and a cell right-aligned to `width`.

@@ -176,13 +176,12 @@ Status RunFile(const DetectArgs& args, const DetectorConfig& config) {
     AppendRow(d, with_label, with_label ? labeler.LabelEnding(d.t_end_s) : 0,
               &out);
   }
-  // Write the JSON first: both files are whole or absent on failure.
-  if (!args.json.empty()) {
-    status = WriteOutput(args.json,
-                         tally.Json(args.input, args.config_path, rejected, 0));
-    if (!status.ok()) return status;
-  }
-  status = WriteOutput(args.output, out);
+  // Both outputs whole, or neither replaced.
+  const std::string json =
+      args.json.empty() ? std::string()
+                        : tally.Json(args.input, args.config_path, rejected, 0);
+  status = WriteOutputs({{args.output.empty() ? "-" : args.output, out},
+                         {args.json, json}});
   if (!status.ok()) return status;
   Info(tally.Line(args.input));
   return Status::Ok();
@@ -345,8 +344,13 @@ void AddDetectCommand(CLI::App* app, Runner* runner) {
                       "Summary JSON: windows, flagged fraction, events");
   command->callback([args, runner] {
     *runner = [args]() -> Status {
+      Status status = CheckOutputPaths(
+          {{"input", args->input}, {"--config", args->config_path}},
+          {{"-o", args->output.empty() ? "-" : args->output},
+           {"--json", args->json}});
+      if (!status.ok()) return status;
       DetectorConfig config;
-      Status status = LoadDetectorConfig(args->config_path, &config);
+      status = LoadDetectorConfig(args->config_path, &config);
       if (!status.ok()) return status;
       return args->input == "-" ? RunLive(*args, config)
                                 : RunFile(*args, config);

@@ -58,8 +58,15 @@ void ScoreRow(const std::vector<double>& scores,
 }
 
 Status Run(const EvaluateArgs& args) {
+  std::vector<NamedPath> inputs = Named("input", args.inputs);
+  const std::vector<NamedPath> healthy = Named("--healthy", args.healthy);
+  inputs.insert(inputs.end(), healthy.begin(), healthy.end());
+  inputs.push_back({"--config", args.config_path});
+  Status status = CheckOutputPaths(
+      inputs, {{"--pr-curve", args.pr_curve}, {"--json", args.json}});
+  if (!status.ok()) return status;
   DetectorConfig config;
-  Status status = LoadDetectorConfig(args.config_path, &config);
+  status = LoadDetectorConfig(args.config_path, &config);
   if (!status.ok()) return status;
   const calib::LabelOptions label_options;
   calib::ComparisonWindows windows;  // The detector's own decisions.
@@ -241,9 +248,10 @@ Status Run(const EvaluateArgs& args) {
   }
   j.EndObject();
 
-  // Outputs, each whole or not at all.
+  // Outputs all-or-nothing: both whole, or neither replaced.
+  std::string csv;
   if (!args.pr_curve.empty()) {
-    std::string csv = "threshold,precision,recall\n";
+    csv = "threshold,precision,recall\n";
     for (std::size_t k = 0; k < curve.precision.size(); ++k) {
       if (k < curve.threshold.size()) AppendNumber(curve.threshold[k], &csv);
       csv += ',';
@@ -252,14 +260,12 @@ Status Run(const EvaluateArgs& args) {
       AppendNumber(curve.recall[k], &csv);
       csv += '\n';
     }
-    status = WriteOutput(args.pr_curve, csv);
-    if (!status.ok()) return status;
   }
-  const bool json_to_stdout = args.json == "-";
-  if (!args.json.empty()) {
-    status = WriteOutput(args.json, j.str());
-    if (!status.ok()) return status;
-  }
+  // The table goes to stderr when an output takes standard output.
+  const bool json_to_stdout = args.json == "-" || args.pr_curve == "-";
+  const std::string json = j.str();
+  status = WriteOutputs({{args.pr_curve, csv}, {args.json, json}});
+  if (!status.ok()) return status;
   if (!GlobalVerbosity().quiet) {
     std::fputs(text.c_str(), json_to_stdout ? stderr : stdout);
     std::fflush(json_to_stdout ? stderr : stdout);

@@ -19,6 +19,9 @@ struct InspectArgs {
 };
 
 Status RunInspect(const InspectArgs& args) {
+  Status status =
+      CheckOutputPaths({{"input", args.input}}, {{"-o", args.output}});
+  if (!status.ok()) return status;
   if (args.features) {
     std::string out;
     for (const auto& [name, built] : readers::OptionalFeatures()) {
@@ -28,7 +31,7 @@ Status RunInspect(const InspectArgs& args) {
   }
   if (args.input.empty()) return Status::Invalid("inspect: give a FILE");
   readers::LogFormat format;
-  Status status = readers::DetectFormat(args.input, &format);
+  status = readers::DetectFormat(args.input, &format);
   if (!status.ok()) return status;
   if (format == readers::LogFormat::kStreamCsv) {
     VelocityStream stream;

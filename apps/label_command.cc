@@ -38,8 +38,12 @@ Status RunTruth(const LabelArgs& args) {
     return Status::Invalid("--truth writes one output; got " +
                            std::to_string(args.outputs.size()) + " -o");
   }
+  Status status = CheckOutputPaths(
+      {{"input", args.inputs[0]}},
+      {{"-o", args.outputs.empty() ? "-" : args.outputs[0]}});
+  if (!status.ok()) return status;
   VelocityStream stream;
-  Status status = LoadStream(args.inputs[0], args.input_options, &stream);
+  status = LoadStream(args.inputs[0], args.input_options, &stream);
   if (!status.ok()) return status;
   std::vector<int8_t> labels;
   status = calib::TruthLabels(stream, calib::LabelOptions{}, &labels);
@@ -66,28 +70,31 @@ Status RunConsensus(const LabelArgs& args) {
                            "give " + std::to_string(args.consensus.size()) +
                            " -o, got " + std::to_string(args.outputs.size()));
   }
+  Status status = CheckOutputPaths(Named("--consensus", args.consensus),
+                                   Named("-o", args.outputs));
+  if (!status.ok()) return status;
   std::vector<VelocityStream> streams(args.consensus.size());
   std::vector<const VelocityStream*> pointers;
   for (std::size_t i = 0; i < streams.size(); ++i) {
-    Status status = LoadStream(args.consensus[i], args.input_options, &streams[i]);
+    status = LoadStream(args.consensus[i], args.input_options, &streams[i]);
     if (!status.ok()) return status;
     pointers.push_back(&streams[i]);
   }
   std::vector<std::vector<int8_t>> labels;
   calib::ConsensusSummary summary;
-  Status status = calib::ConsensusLabels(pointers, calib::LabelOptions{},
+  status = calib::ConsensusLabels(pointers, calib::LabelOptions{},
                                          &labels, &summary);
   if (!status.ok()) return status;
-  // Format everything first, then write each file atomically.
+  // Format everything first, then write all or nothing.
   std::vector<std::string> texts(streams.size());
+  std::vector<OutputFile> outputs(streams.size());
   for (std::size_t i = 0; i < streams.size(); ++i) {
     streams[i].label = std::move(labels[i]);
     texts[i] = FormatStreamCsv(streams[i]);
+    outputs[i] = {args.outputs[i], texts[i]};
   }
-  for (std::size_t i = 0; i < streams.size(); ++i) {
-    status = WriteOutput(args.outputs[i], texts[i]);
-    if (!status.ok()) return status;
-  }
+  status = WriteOutputs(outputs);
+  if (!status.ok()) return status;
   Info("label --consensus: " + std::to_string(summary.windows) +
        " windows of 0.1 s in the common span, " +
        std::to_string(summary.unknown_windows) + " where no two agree");

@@ -38,8 +38,12 @@ Status MergeCampaign(const MergeArgs& args) {
         "(summary.json is written beside it), got '" +
         args.output + "'");
   }
+  Status status = CheckOutputPaths(
+      Named("input", args.parts),
+      {{"-o", args.output}, {"summary.json", dir + "/summary.json"}});
+  if (!status.ok()) return status;
   sim::ShardMergeSummary summary;
-  const Status status = sim::MergeCampaignShards(args.parts, dir, &summary);
+  status = sim::MergeCampaignShards(args.parts, dir, &summary);
   if (!status.ok()) return status;
   Info("merge: campaign " + summary.campaign_name + ", " +
        std::to_string(summary.shards) + " shards, " +
@@ -53,14 +57,16 @@ Status MergeStats(const MergeArgs& args) {
     return Status::Invalid(
         "merge: give -o CONFIG.yaml and/or --stats-out FILE");
   }
-  std::unique_ptr<calib::CalibrationStats> merged;
-  Status status = calib::MergeStatsFiles(args.parts, &merged);
+  Status status = CheckOutputPaths(
+      Named("input", args.parts),
+      {{"-o", args.output}, {"--stats-out", args.stats_out}});
   if (!status.ok()) return status;
-  if (!args.stats_out.empty()) {
-    status = WriteOutput(args.stats_out, merged->Format());
-    if (!status.ok()) return status;
-  }
-  if (args.output.empty()) return Status::Ok();
+  std::unique_ptr<calib::CalibrationStats> merged;
+  status = calib::MergeStatsFiles(args.parts, &merged);
+  if (!status.ok()) return status;
+  const std::string stats_text =
+      args.stats_out.empty() ? std::string() : merged->Format();
+  if (args.output.empty()) return WriteOutput(args.stats_out, stats_text);
   calib::CalibratorOptions options;
   options.estimator = args.name;
   options.bin_width_mps = merged->geometry().bin_width_mps;
@@ -77,7 +83,10 @@ Status MergeStats(const MergeArgs& args) {
   if (!status.ok()) return status;
   status = config.Validate();
   if (!status.ok()) return status;
-  status = WriteOutput(args.output, FormatDetectorConfig(config));
+  // Both outputs whole, or neither replaced.
+  const std::string config_text = FormatDetectorConfig(config);
+  status = WriteOutputs(
+      {{args.stats_out, stats_text}, {args.output, config_text}});
   if (!status.ok()) return status;
   Info("merge: " + std::to_string(args.parts.size()) + " statistics, " +
        std::to_string(merged->inputs().size()) + " inputs, " +

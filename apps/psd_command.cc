@@ -190,8 +190,11 @@ void AddPsdCommand(CLI::App* app, Runner* runner) {
                       "Output CSV (default: standard output)");
   command->callback([args, runner] {
     *runner = [args]() -> Status {
+      Status status = CheckOutputPaths({{"input", args->input}},
+                                       {{"-o", args->output}});
+      if (!status.ok()) return status;
       VelocityStream stream;
-      Status status = LoadStream(args->input, args->input_options, &stream);
+      status = LoadStream(args->input, args->input_options, &stream);
       if (!status.ok()) return status;
       const double rate_hz = ResolveRate(stream, args->rate_hz);
       if (!(rate_hz > 0.0)) {

@@ -38,8 +38,13 @@ Status Run(ReportArgs args) {
     std::string unused;
     return RenderReportHtml("", &unused);
   }
+  std::vector<NamedPath> inputs = Named("input", args.inputs);
+  inputs.push_back({"--config", args.config_path});
+  inputs.push_back({"--eval", args.eval_path});
+  Status status = CheckOutputPaths(inputs, {{"-o", args.output}});
+  if (!status.ok()) return status;
   DetectorConfig config;
-  Status status = LoadDetectorConfig(args.config_path, &config);
+  status = LoadDetectorConfig(args.config_path, &config);
   if (!status.ok()) return status;
   std::string evaluation;
   if (!args.eval_path.empty()) {

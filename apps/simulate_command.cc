@@ -19,8 +19,12 @@ struct SimulateArgs {
 };
 
 Status RunSimulate(const SimulateArgs& args) {
+  std::vector<NamedPath> inputs = Named("--fault", args.faults);
+  inputs.push_back({"--scenario", args.scenario});
+  Status status = CheckOutputPaths(inputs, {{"-o", args.output}});
+  if (!status.ok()) return status;
   sim::ScenarioConfig scenario;
-  Status status = sim::LoadScenario(args.scenario, &scenario);
+  status = sim::LoadScenario(args.scenario, &scenario);
   if (!status.ok()) return status;
   std::vector<sim::FaultSpec> faults;
   for (const std::string& path : args.faults) {

@@ -472,11 +472,15 @@ Status Service::CommitOne(int estimator) {
   Status status = m.stats->ToConfig(options, &learned, &summary);
   if (!status.ok()) return fail("commit: estimator '" + m.spec.name + "': " + status.message());
   learned.debounce = m.config.debounce;
-  if (!m.spec.learn.stats_path.empty()) {
-    status = WriteFileAtomically(m.spec.learn.stats_path, m.stats->Format());
-    if (!status.ok()) return fail("commit: " + status.message());
-  }
-  status = SaveDetectorConfig(m.spec.learned_config_path, learned);
+  status = learned.Validate();
+  if (!status.ok()) return fail("commit: " + status.message());
+  // The statistics and the learned config: both whole, or neither replaced.
+  const std::string config_text = FormatDetectorConfig(learned);
+  const std::string stats_text =
+      m.spec.learn.stats_path.empty() ? std::string() : m.stats->Format();
+  std::vector<OutputFile> outputs = {{m.spec.learned_config_path, config_text}};
+  if (!stats_text.empty()) outputs.push_back({m.spec.learn.stats_path, stats_text});
+  status = WriteFilesAtomically(outputs);
   if (!status.ok()) return fail("commit: " + status.message());
   listener_->OnCommit(estimator, m.spec.learned_config_path, m.spec.learn.stats_path,
                       summary, learned);
