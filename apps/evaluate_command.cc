@@ -59,8 +59,8 @@ void ScoreRow(const std::vector<double>& scores,
 
 Status Run(const EvaluateArgs& args) {
   std::vector<NamedPath> inputs = Named("input", args.inputs);
-  const std::vector<NamedPath> healthy = Named("--healthy", args.healthy);
-  inputs.insert(inputs.end(), healthy.begin(), healthy.end());
+  const std::vector<NamedPath> healthy_paths = Named("--healthy", args.healthy);
+  inputs.insert(inputs.end(), healthy_paths.begin(), healthy_paths.end());
   inputs.push_back({"--config", args.config_path});
   Status status = CheckOutputPaths(
       inputs, {{"--pr-curve", args.pr_curve}, {"--json", args.json}});

@@ -38,10 +38,10 @@ Status Run(ReportArgs args) {
     std::string unused;
     return RenderReportHtml("", &unused);
   }
-  std::vector<NamedPath> inputs = Named("input", args.inputs);
-  inputs.push_back({"--config", args.config_path});
-  inputs.push_back({"--eval", args.eval_path});
-  Status status = CheckOutputPaths(inputs, {{"-o", args.output}});
+  std::vector<NamedPath> paths_read = Named("input", args.inputs);
+  paths_read.push_back({"--config", args.config_path});
+  paths_read.push_back({"--eval", args.eval_path});
+  Status status = CheckOutputPaths(paths_read, {{"-o", args.output}});
   if (!status.ok()) return status;
   DetectorConfig config;
   status = LoadDetectorConfig(args.config_path, &config);
