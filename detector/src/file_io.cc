@@ -373,11 +373,14 @@ Status WriteStream(const Target& target, std::string_view contents) {
   Status status = OpenStream(target, &fd);
   if (!status.ok()) return status;
   bool ok;
+  int error = 0;
   {
     const SigpipeBlock block;
     ok = WriteAll(fd, contents, &written);
+    error = errno;  // Before the block's clean-up sets its own.
   }
   if (!ok) {
+    errno = error;
     status = Status::Output(PartialWrite(shown, written, contents.size()));
     ::close(fd);
     return status;
