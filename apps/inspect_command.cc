@@ -24,6 +24,11 @@ Status RunInspect(const InspectArgs& args) {
     for (const auto& [name, built] : readers::OptionalFeatures()) {
       out += name + ": " + (built ? "built" : "not built") + "\n";
     }
+#ifdef LOSTPLOT_ROS2_NODE
+    out += "ros2-node: built (lostplot_ros2, CycloneDDS)\n";
+#else
+    out += "ros2-node: not built (needs cyclonedds-dev and cyclonedds-tools)\n";
+#endif
     return WriteOutput(args.output, out);
   }
   if (args.input.empty()) return Status::Invalid("inspect: give a FILE");
@@ -79,7 +84,7 @@ void AddInspectCommand(CLI::App* app, Runner* runner) {
                     "strings, DataFlash MSG)");
   command->add_flag("--features", args->features,
                     "List the optional readers this build has (lz4, zstd, "
-                    "bz2, sqlite3)");
+                    "bz2, sqlite3) and whether the ROS 2 node was built");
   command->add_flag("--json", args->json, "Write the report as one JSON object");
   command->add_option("-o,--output", args->output,
                       "Output file (default: standard output)");

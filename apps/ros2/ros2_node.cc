@@ -1,0 +1,650 @@
+#include "ros2_node.h"
+
+#include <time.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+
+#include "diagnostic_msgs.h"
+#include "dds/dds.h"
+#include "geometry_msgs.h"
+#include "lostplot/detector/number_format.h"
+#include "lostplot/service/service_runner.h"
+#include "nav_msgs.h"
+#include "std_srvs.h"
+
+namespace lostplot::ros2 {
+namespace {
+
+using service::Health;
+
+// Samples taken from a reader at a time.
+constexpr int kTakeBatch = 64;
+// How long a reply waits for the client's reply reader to be matched, s.
+constexpr double kReplyWait_s = 2.0;
+// Key-values of each DiagnosticStatus, and the characters of a value.
+constexpr int kKeyValues = 13;
+constexpr int kValueChars = 48;
+const char* const kKeys[kKeyValues] = {
+    "score_m2_s2",  "threshold_m2_s2", "cutoff_hz",           "speed_mps",
+    "speed_bin",    "decision",        "t_end_s",             "samples",
+    "rejected_samples", "wrong_frame_samples", "learning", "learned_windows",
+    "config"};
+
+double WallSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+bool ValidNameChars(const std::string& name) {
+  for (char c : name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+                    (c >= '0' && c <= '9') || c == '_' || c == '/' || c == '~';
+    if (!ok) return false;
+  }
+  return true;
+}
+
+// A QoS: reliable or best effort, keep last `depth`, volatile, XCDR1 (the
+// plain CDR that rmw_cyclonedds_cpp writes).
+dds_qos_t* MakeQos(bool reliable, int depth) {
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_reliability(qos, reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT,
+                       DDS_SECS(1));
+  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, depth);
+  dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
+  const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
+  dds_qset_data_representation(qos, 1, &xcdr1);
+  return qos;
+}
+
+// The kinds of service the node offers.
+enum class ServiceKind : uint8_t { kLearn, kCommit, kReload };
+
+}  // namespace
+
+Status ParseInputTopic(const std::string& text, InputTopic* input) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t colon = text.find(':', start);
+    parts.push_back(text.substr(start, colon - start));
+    if (colon == std::string::npos) break;
+    start = colon + 1;
+  }
+  if (parts.size() < 2 || parts.size() > 4 || parts[0].empty() || parts[1].empty()) {
+    return Status::Invalid("--input '" + text +
+                           "': expected NAME:TOPIC[:odometry|twist_stamped[:FRAME]]");
+  }
+  *input = InputTopic();
+  input->estimator = parts[0];
+  input->topic = parts[1];
+  if (parts.size() >= 3) {
+    if (parts[2] == "odometry") {
+      input->type = InputType::kOdometry;
+    } else if (parts[2] == "twist_stamped") {
+      input->type = InputType::kTwistStamped;
+    } else {
+      return Status::Invalid("--input '" + text + "': type '" + parts[2] +
+                             "' is not odometry or twist_stamped");
+    }
+  }
+  if (parts.size() == 4) input->frame = parts[3];
+  return Status::Ok();
+}
+
+std::string ResolveName(const std::string& ns, const std::string& node,
+                        const std::string& name) {
+  if (name.empty() || !ValidNameChars(name)) return "";
+  std::string out;
+  if (name[0] == '/') {
+    out = name;
+  } else if (name[0] == '~') {
+    if (name.size() > 1 && name[1] != '/') return "";
+    out = ns + "/" + node + name.substr(1);
+  } else {
+    out = ns + "/" + name;
+  }
+  if (out.find('~') != std::string::npos || out.find("//") != std::string::npos) return "";
+  while (out.size() > 1 && out.back() == '/') out.pop_back();
+  return out;
+}
+
+Status Ros2NodeOptions::Validate() const {
+  if (node_name.empty() || !ValidNameChars(node_name) ||
+      node_name.find_first_of("/~") != std::string::npos ||
+      (node_name[0] >= '0' && node_name[0] <= '9')) {
+    return Status::Invalid("--node-name '" + node_name +
+                           "': expected [A-Za-z_][A-Za-z0-9_]*");
+  }
+  if (!node_namespace.empty() &&
+      (node_namespace[0] != '/' || ResolveName("", "n", node_namespace) != node_namespace)) {
+    return Status::Invalid("--namespace '" + node_namespace + "': expected \"\" or /a/b");
+  }
+  if (domain_id < 0 || domain_id > 232) {
+    return Status::Invalid("domain id " + std::to_string(domain_id) +
+                           " (--domain-id or ROS_DOMAIN_ID) is outside [0, 232]");
+  }
+  if (odometry_depth < 1 || odometry_depth > 100000) {
+    return Status::Invalid("--odometry-depth " + std::to_string(odometry_depth) +
+                           " is outside [1, 100000]");
+  }
+  for (const auto& [from, to] : remaps) {
+    if (ResolveName(node_namespace, node_name, from).empty() ||
+        ResolveName(node_namespace, node_name, to).empty()) {
+      return Status::Invalid("--remap '" + from + ":=" + to + "': not a valid ROS name");
+    }
+  }
+  if (ResolveName(node_namespace, node_name, diagnostics_topic).empty()) {
+    return Status::Invalid("--diagnostics-topic '" + diagnostics_topic +
+                           "': not a valid ROS name");
+  }
+  for (const InputTopic& input : inputs) {
+    if (ResolveName(node_namespace, node_name, input.topic).empty()) {
+      return Status::Invalid("--input " + input.estimator + ": topic '" + input.topic +
+                             "' is not a valid ROS name");
+    }
+  }
+  return Status::Ok();
+}
+
+// One estimator's subscription and diagnostics.
+struct Estimator {
+  InputTopic input;
+  dds_entity_t reader = 0;
+  std::int64_t wrong_frame = 0;
+  double last_frame_report_s = -1e9;
+  // The DiagnosticStatus strings this node owns.
+  std::string name, hardware_id, message, config_path;
+  char values[kKeyValues][kValueChars] = {};
+};
+
+// One service endpoint pair.
+struct ServiceEndpoint {
+  ServiceKind kind = ServiceKind::kLearn;
+  int estimator = -1;  // -1: every estimator.
+  std::string name;    // Resolved ROS name.
+  dds_entity_t reader = 0, writer = 0;
+};
+
+// A reply waiting for its client's reply reader to be matched.
+struct PendingReply {
+  int endpoint = 0;
+  std::uint64_t guid = 0;
+  std::int64_t sequence = 0;
+  bool success = false;
+  std::string message;
+  double deadline_s = 0.0;
+};
+
+struct Ros2Node::Impl : public service::ServiceListener {
+  Ros2NodeOptions options;
+  LogSink log;
+  std::unique_ptr<service::Service> service;
+  dds_entity_t participant = 0, waitset = 0, diagnostics = 0;
+  std::vector<Estimator> estimators;
+  std::vector<ServiceEndpoint> endpoints;
+  std::deque<PendingReply> pending;
+  std::vector<std::string> topics;
+  std::vector<diagnostic_msgs_msg_dds__DiagnosticStatus_> status;
+  std::vector<diagnostic_msgs_msg_dds__KeyValue_> key_values;
+  diagnostic_msgs_msg_dds__DiagnosticArray_ array{};
+  char empty[1] = {0};
+
+  ~Impl() override {
+    if (participant > 0) dds_delete(participant);
+  }
+
+  // The resolved and remapped name of `name`.
+  std::string Name(const std::string& name) const {
+    const std::string resolved = ResolveName(options.node_namespace, options.node_name, name);
+    for (const auto& [from, to] : options.remaps) {
+      if (ResolveName(options.node_namespace, options.node_name, from) == resolved) {
+        return ResolveName(options.node_namespace, options.node_name, to);
+      }
+    }
+    return resolved;
+  }
+
+  Status Check(dds_entity_t entity, const std::string& what) {
+    if (entity >= 0) return Status::Ok();
+    return Status::Input("lostplot_ros2: cannot create the DDS " + what + ": " +
+                         dds_strretcode(entity));
+  }
+
+  Status CreateEntities() {
+    participant = dds_create_participant(static_cast<dds_domainid_t>(options.domain_id),
+                                         nullptr, nullptr);
+    LOSTPLOT_RETURN_IF_ERROR(Check(participant, "participant (domain " +
+                                                    std::to_string(options.domain_id) + ")"));
+    waitset = dds_create_waitset(participant);
+    LOSTPLOT_RETURN_IF_ERROR(Check(waitset, "waitset"));
+    // Odometry or TwistStamped readers, sensor-data QoS.
+    dds_qos_t* sensor_qos = MakeQos(false, options.odometry_depth);
+    Status status;
+    for (std::size_t e = 0; e < estimators.size() && status.ok(); ++e) {
+      Estimator& est = estimators[e];
+      const std::string topic = "rt" + Name(est.input.topic);
+      const dds_topic_descriptor_t* desc = est.input.type == InputType::kOdometry
+                                               ? &nav_msgs_msg_dds__Odometry__desc
+                                               : &geometry_msgs_msg_dds__TwistStamped__desc;
+      const dds_entity_t t = dds_create_topic(participant, desc, topic.c_str(), nullptr, nullptr);
+      status = Check(t, "topic " + topic);
+      if (!status.ok()) break;
+      est.reader = dds_create_reader(participant, t, sensor_qos, nullptr);
+      status = Check(est.reader, "reader of " + topic);
+      if (!status.ok()) break;
+      const dds_entity_t condition = dds_create_readcondition(est.reader, DDS_ANY_STATE);
+      status = Check(condition, "read condition of " + topic);
+      if (status.ok()) dds_waitset_attach(waitset, condition, static_cast<dds_attach_t>(e));
+      topics.push_back(topic);
+    }
+    dds_delete_qos(sensor_qos);
+    LOSTPLOT_RETURN_IF_ERROR(status);
+    // Diagnostics: reliable, keep last 10 (ROS 2's default profile).
+    dds_qos_t* reliable_qos = MakeQos(true, 10);
+    const std::string diag_topic = "rt" + Name(options.diagnostics_topic);
+    const dds_entity_t t = dds_create_topic(participant, &diagnostic_msgs_msg_dds__DiagnosticArray__desc,
+                                            diag_topic.c_str(), nullptr, nullptr);
+    status = Check(t, "topic " + diag_topic);
+    if (status.ok()) {
+      diagnostics = dds_create_writer(participant, t, reliable_qos, nullptr);
+      status = Check(diagnostics, "writer of " + diag_topic);
+      topics.push_back(diag_topic);
+    }
+    // Services: every estimator and each one.
+    for (int e = -1; e < static_cast<int>(estimators.size()) && status.ok(); ++e) {
+      const std::string prefix = e < 0 ? "~/" : "~/" + estimators[e].input.estimator + "/";
+      for (ServiceKind kind : {ServiceKind::kLearn, ServiceKind::kCommit, ServiceKind::kReload}) {
+        ServiceEndpoint ep;
+        ep.kind = kind;
+        ep.estimator = e;
+        ep.name = Name(prefix + (kind == ServiceKind::kLearn    ? "learn_healthy"
+                                 : kind == ServiceKind::kCommit ? "commit"
+                                                                : "reload"));
+        const bool set_bool = kind == ServiceKind::kLearn;
+        const std::string rq = "rq" + ep.name + "Request", rr = "rr" + ep.name + "Reply";
+        const dds_entity_t tq = dds_create_topic(
+            participant,
+            set_bool ? &std_srvs_srv_dds__SetBool_Request__desc : &std_srvs_srv_dds__Trigger_Request__desc,
+            rq.c_str(), nullptr, nullptr);
+        status = Check(tq, "topic " + rq);
+        if (!status.ok()) break;
+        const dds_entity_t tr = dds_create_topic(
+            participant,
+            set_bool ? &std_srvs_srv_dds__SetBool_Response__desc
+                     : &std_srvs_srv_dds__Trigger_Response__desc,
+            rr.c_str(), nullptr, nullptr);
+        status = Check(tr, "topic " + rr);
+        if (!status.ok()) break;
+        ep.reader = dds_create_reader(participant, tq, reliable_qos, nullptr);
+        status = Check(ep.reader, "reader of " + rq);
+        if (!status.ok()) break;
+        ep.writer = dds_create_writer(participant, tr, reliable_qos, nullptr);
+        status = Check(ep.writer, "writer of " + rr);
+        if (!status.ok()) break;
+        const dds_entity_t condition = dds_create_readcondition(ep.reader, DDS_ANY_STATE);
+        status = Check(condition, "read condition of " + rq);
+        if (!status.ok()) break;
+        dds_waitset_attach(waitset, condition, static_cast<dds_attach_t>(-1));
+        topics.push_back(rq);
+        topics.push_back(rr);
+        endpoints.push_back(std::move(ep));
+      }
+    }
+    dds_delete_qos(reliable_qos);
+    return status;
+  }
+
+  // Sets up the DiagnosticArray: one status per estimator, kKeyValues
+  // key-values each, all pointing at strings owned here.
+  void InitDiagnostics() {
+    const int n = static_cast<int>(estimators.size());
+    status.resize(n);
+    key_values.resize(static_cast<std::size_t>(n) * kKeyValues);
+    for (int e = 0; e < n; ++e) {
+      Estimator& est = estimators[e];
+      est.name = "lostplot: " + est.input.estimator;
+      est.hardware_id = est.input.estimator;
+      est.message = "waiting for samples";
+      est.config_path = service->GetStatus(service::MonotonicSeconds()).estimators[e].config_path;
+      diagnostic_msgs_msg_dds__DiagnosticStatus_& s = status[e];
+      s.level = 0;
+      s.name = est.name.data();
+      s.hardware_id = est.hardware_id.data();
+      s.message = est.message.data();
+      s.values._maximum = s.values._length = kKeyValues;
+      s.values._buffer = &key_values[static_cast<std::size_t>(e) * kKeyValues];
+      s.values._release = false;
+      for (int k = 0; k < kKeyValues; ++k) {
+        s.values._buffer[k].key = const_cast<char*>(kKeys[k]);
+        s.values._buffer[k].value = est.values[k];
+      }
+      s.values._buffer[kKeyValues - 1].value = est.config_path.data();
+      UpdateCounters(e);
+    }
+    array.header.frame_id = empty;
+    array.status._maximum = array.status._length = static_cast<uint32_t>(n);
+    array.status._buffer = status.data();
+    array.status._release = false;
+  }
+
+  void SetValue(int e, int k, double value) {
+    if (std::isfinite(value)) {
+      std::snprintf(estimators[e].values[k], kValueChars, "%.9g", value);
+    } else {
+      estimators[e].values[k][0] = 0;
+    }
+  }
+  void SetValue(int e, int k, std::int64_t value) {
+    std::snprintf(estimators[e].values[k], kValueChars, "%lld", static_cast<long long>(value));
+  }
+  void SetValue(int e, int k, const char* value) {
+    std::snprintf(estimators[e].values[k], kValueChars, "%s", value);
+  }
+
+  // Sample counters, learning state (allocation-free).
+  void UpdateCounters(int e) {
+    SetValue(e, 7, samples_[e]);
+    SetValue(e, 8, rejected_[e]);
+    SetValue(e, 9, estimators[e].wrong_frame);
+    SetValue(e, 10, service->learning(e) ? "true" : "false");
+    SetValue(e, 11, learned_[e]);
+  }
+
+  void SetMessage(int e, const char* message) {
+    Estimator& est = estimators[e];
+    est.message.assign(message);
+    status[e].message = est.message.data();
+  }
+
+  void Publish() {
+    const double now = WallSeconds();
+    array.header.stamp.sec = static_cast<int32_t>(std::floor(now));
+    array.header.stamp.nanosec =
+        static_cast<uint32_t>(std::min(999999999.0, (now - std::floor(now)) * 1e9));
+    dds_write(diagnostics, &array);
+  }
+
+  static uint8_t Level(Health health, bool flagged) {
+    if (health == Health::kStale) return 3;
+    if (health == Health::kDegraded) return 2;
+    return flagged ? 1 : 0;
+  }
+
+  // ServiceListener.
+  void OnDecision(int e, const Decision& d, Health health) override {
+    status[e].level = Level(health, d.flagged);
+    SetMessage(e, d.flagged && health == Health::kHealthy ? "flagged window"
+                                                          : service::HealthName(health));
+    SetValue(e, 0, d.score_m2_s2);
+    SetValue(e, 1, d.threshold_m2_s2);
+    SetValue(e, 2, d.cutoff_hz);
+    SetValue(e, 3, d.speed_mps);
+    SetValue(e, 4, static_cast<std::int64_t>(d.bin));
+    SetValue(e, 5, DecisionStatusName(d.status));
+    SetValue(e, 6, d.t_end_s);
+    UpdateCounters(e);
+    Publish();
+  }
+  void OnHealthChange(int e, double t_s, Health from, Health to) override {
+    log("lostplot_ros2: " + estimators[e].input.estimator + ": " + service::HealthName(from) +
+        " -> " + service::HealthName(to) + " at t = " + FormatNumber(t_s) + " s");
+    if (to == Health::kStale || from == Health::kStale) {
+      status[e].level = Level(to, false);
+      SetMessage(e, service::HealthName(to));
+      Publish();
+    }
+  }
+  void OnError(const service::ServiceError& error) override {
+    const std::string who =
+        error.estimator >= 0 ? estimators[error.estimator].input.estimator + ": " : "";
+    log("lostplot_ros2: " + who + service::ErrorKindName(error.kind) + ": " + error.message);
+  }
+  void OnConfig(int e, const std::string& path, const std::string& reason, double) override {
+    log("lostplot_ros2: " + estimators[e].input.estimator + " uses " + path + " (" + reason + ")");
+    if (!status.empty()) {
+      estimators[e].config_path = path;
+      status[e].values._buffer[kKeyValues - 1].value = estimators[e].config_path.data();
+    }
+  }
+  void OnLearning(int e, bool learning, std::int64_t windows) override {
+    log("lostplot_ros2: " + estimators[e].input.estimator + " learning " +
+        (learning ? "on" : "off") + " (" + std::to_string(windows) + " windows so far)");
+    if (!status.empty()) UpdateCounters(e);
+  }
+  void OnCommit(int e, const std::string& config_path, const std::string&,
+                const calib::StatsConfigSummary& summary, const DetectorConfig& config) override {
+    log("lostplot_ros2: " + estimators[e].input.estimator + " committed " + config_path + ": " +
+        std::to_string(summary.windows) + " windows, threshold " +
+        FormatNumber(config.threshold_m2_s2) + " (bound " +
+        FormatNumber(summary.relative_error_bound) + ")");
+  }
+  void OnStatus(const service::ServiceStatus& st) override {
+    for (std::size_t e = 0; e < st.estimators.size() && e < learned_.size(); ++e) {
+      learned_[e] = st.estimators[e].learned_windows;
+    }
+  }
+
+  // Per estimator: messages received, samples the service rejected (not
+  // finite, or not after the previous one) and windows learned (copied from
+  // the service's status at every tick).
+  std::vector<std::int64_t> samples_, rejected_, learned_;
+
+  void RefreshCounters(double now_s) { OnStatus(service->GetStatus(now_s)); }
+
+  // Takes one sample of estimator `e`.
+  void OnSample(int e, const std_msgs_msg_dds__Header_& header, const char* frame,
+                const geometry_msgs_msg_dds__Vector3_& v, double now_s) {
+    Estimator& est = estimators[e];
+    ++samples_[e];
+    if (!est.input.frame.empty() && std::strcmp(frame ? frame : "", est.input.frame.c_str()) != 0) {
+      ++est.wrong_frame;
+      if (now_s - est.last_frame_report_s >= 1.0) {
+        est.last_frame_report_s = now_s;
+        log("lostplot_ros2: " + est.input.estimator + ": sample in frame '" +
+            std::string(frame ? frame : "") + "', expected '" + est.input.frame +
+            "'; dropped (" + std::to_string(est.wrong_frame) + " so far)");
+      }
+      return;
+    }
+    double t_s = static_cast<double>(header.stamp.sec) + 1e-9 * header.stamp.nanosec;
+    if (header.stamp.sec == 0 && header.stamp.nanosec == 0) t_s = WallSeconds();
+    const double v_body_mps[3] = {v.x, v.y, v.z};
+    if (!service->PushSample(e, t_s, v_body_mps, now_s)) ++rejected_[e];
+  }
+
+  void TakeInputs(double now_s) {
+    void* samples[kTakeBatch];
+    dds_sample_info_t infos[kTakeBatch];
+    for (std::size_t e = 0; e < estimators.size(); ++e) {
+      while (true) {
+        for (void*& s : samples) s = nullptr;
+        const int n = dds_take(estimators[e].reader, samples, infos, kTakeBatch, kTakeBatch);
+        if (n <= 0) break;
+        for (int i = 0; i < n; ++i) {
+          if (!infos[i].valid_data) continue;
+          if (estimators[e].input.type == InputType::kOdometry) {
+            const auto* m = static_cast<const nav_msgs_msg_dds__Odometry_*>(samples[i]);
+            OnSample(static_cast<int>(e), m->header, m->child_frame_id, m->twist.twist.linear,
+                     now_s);
+          } else {
+            const auto* m = static_cast<const geometry_msgs_msg_dds__TwistStamped_*>(samples[i]);
+            OnSample(static_cast<int>(e), m->header, m->header.frame_id, m->twist.linear, now_s);
+          }
+        }
+        dds_return_loan(estimators[e].reader, samples, n);
+        if (n < kTakeBatch) break;
+      }
+    }
+  }
+
+  // Carries out one request; returns the reply's success and message.
+  std::pair<bool, std::string> Execute(const ServiceEndpoint& ep, bool data) {
+    std::vector<int> which;
+    if (ep.estimator >= 0) {
+      which.push_back(ep.estimator);
+    } else {
+      for (int e = 0; e < static_cast<int>(estimators.size()); ++e) which.push_back(e);
+    }
+    std::string message;
+    bool success = true;
+    for (int e : which) {
+      const std::string& name = estimators[e].input.estimator;
+      Status st;
+      std::string done;
+      switch (ep.kind) {
+        case ServiceKind::kLearn:
+          st = service->SetHealthy(e, data);
+          done = data ? "learning" : "not learning";
+          break;
+        case ServiceKind::kCommit:
+          st = service->Commit(e);
+          done = "committed " + estimators[e].config_path;
+          break;
+        case ServiceKind::kReload:
+          st = service->Reload(e, estimators[e].config_path);
+          done = "reloaded " + estimators[e].config_path;
+          break;
+      }
+      if (!message.empty()) message += "; ";
+      message += name + ": " + (st.ok() ? done : st.message());
+      success = success && st.ok();
+      UpdateCounters(e);
+    }
+    return {success, message};
+  }
+
+  void TakeRequests(double now_s) {
+    for (std::size_t i = 0; i < endpoints.size(); ++i) {
+      const ServiceEndpoint& ep = endpoints[i];
+      void* samples[1] = {nullptr};
+      dds_sample_info_t info;
+      while (dds_take(ep.reader, samples, &info, 1, 1) == 1) {
+        PendingReply reply;
+        reply.endpoint = static_cast<int>(i);
+        bool data = false;
+        if (ep.kind == ServiceKind::kLearn) {
+          const auto* rq = static_cast<const std_srvs_srv_dds__SetBool_Request_*>(samples[0]);
+          reply.guid = rq->client_guid;
+          reply.sequence = rq->sequence_number;
+          data = rq->data;
+        } else {
+          const auto* rq = static_cast<const std_srvs_srv_dds__Trigger_Request_*>(samples[0]);
+          reply.guid = rq->client_guid;
+          reply.sequence = rq->sequence_number;
+        }
+        const bool valid = info.valid_data;
+        dds_return_loan(ep.reader, samples, 1);
+        samples[0] = nullptr;
+        if (!valid) continue;
+        const auto [success, message] = Execute(ep, data);
+        log("lostplot_ros2: " + ep.name + ": " + message);
+        reply.success = success;
+        reply.message = message;
+        reply.deadline_s = now_s + kReplyWait_s;
+        pending.push_back(std::move(reply));
+      }
+    }
+  }
+
+  // Sends the replies whose client is matched (rmw_cyclonedds' client
+  // takes only replies that carry its own guid).
+  void SendReplies(double now_s) {
+    for (auto it = pending.begin(); it != pending.end();) {
+      const ServiceEndpoint& ep = endpoints[it->endpoint];
+      dds_publication_matched_status_t matched;
+      dds_get_publication_matched_status(ep.writer, &matched);
+      if (matched.current_count == 0 && now_s < it->deadline_s) {
+        ++it;
+        continue;
+      }
+      // SetBool_Response_ and Trigger_Response_ have the same fields.
+      std_srvs_srv_dds__SetBool_Response_ reply;
+      reply.client_guid = it->guid;
+      reply.sequence_number = it->sequence;
+      reply.success = it->success;
+      reply.message = it->message.data();
+      if (matched.current_count == 0) {
+        log("lostplot_ros2: " + ep.name + ": no client reader matched; reply sent anyway");
+      }
+      dds_write(ep.writer, &reply);
+      it = pending.erase(it);
+    }
+  }
+};
+
+Ros2Node::Ros2Node(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Ros2Node::~Ros2Node() = default;
+
+const std::vector<std::string>& Ros2Node::dds_topics() const { return impl_->topics; }
+
+Status Ros2Node::Create(const service::ServiceConfig& config, const Ros2NodeOptions& options,
+                        LogSink log, std::unique_ptr<Ros2Node>* node) {
+  LOSTPLOT_RETURN_IF_ERROR(options.Validate());
+  auto impl = std::make_unique<Impl>();
+  impl->options = options;
+  impl->log = log ? std::move(log) : [](const std::string&) {};
+  // One input per estimator: the given one or <name>/odom.
+  for (const service::EstimatorSpec& spec : config.estimators) {
+    Estimator est;
+    est.input.estimator = spec.name;
+    est.input.topic = spec.name + "/odom";
+    impl->estimators.push_back(std::move(est));
+  }
+  for (const InputTopic& input : options.inputs) {
+    const int e = config.EstimatorIndex(input.estimator);
+    if (e < 0) {
+      return Status::Invalid("--input names '" + input.estimator +
+                             "', which the service config does not");
+    }
+    impl->estimators[e].input = input;
+  }
+  const std::size_t n = impl->estimators.size();
+  impl->samples_.assign(n, 0);
+  impl->rejected_.assign(n, 0);
+  impl->learned_.assign(n, 0);
+  Status status = service::Service::Create(config, options.service, impl.get(),
+                                           service::MonotonicSeconds(), &impl->service);
+  if (!status.ok()) return Status::Config(status.message());
+  LOSTPLOT_RETURN_IF_ERROR(impl->CreateEntities());
+  impl->service->Start();
+  impl->InitDiagnostics();
+  node->reset(new Ros2Node(std::move(impl)));
+  return Status::Ok();
+}
+
+Status Ros2Node::Run(const std::atomic<bool>* stop, double max_duration_s) {
+  Impl& m = *impl_;
+  const double start_s = service::MonotonicSeconds();
+  double last_tick_s = start_s;
+  m.Publish();
+  dds_attach_t triggered[8];
+  while (!(stop && stop->load())) {
+    const double now0 = service::MonotonicSeconds();
+    if (max_duration_s > 0.0 && now0 - start_s >= max_duration_s) break;
+    dds_waitset_wait(m.waitset, triggered, 8, DDS_MSECS(50));
+    const double now_s = service::MonotonicSeconds();
+    m.TakeInputs(now_s);
+    m.TakeRequests(now_s);
+    m.SendReplies(now_s);
+    if (now_s - last_tick_s >= 0.1) {
+      last_tick_s = now_s;
+      m.service->Tick(now_s);
+      m.RefreshCounters(now_s);
+    }
+  }
+  const double end_s = service::MonotonicSeconds();
+  Status status = m.service->Finish(end_s);
+  // Replies still waiting go out now.
+  m.SendReplies(end_s + kReplyWait_s);
+  m.RefreshCounters(end_s);
+  for (std::size_t e = 0; e < m.estimators.size(); ++e) m.UpdateCounters(static_cast<int>(e));
+  m.Publish();
+  return status;
+}
+
+}  // namespace lostplot::ros2

@@ -1,0 +1,635 @@
+// lostplot_ros2 end to end on the loopback: a test peer (CycloneDDS, the
+// node's own IDL) replays the nav2 turtlebot recording's /odom and a
+// simulated faulty flight, reads /diagnostics through DDS, calls the
+// services as `ros2 service call` would (rmw_cyclonedds' request header),
+// and reads the node's QoS from DDS discovery. CYCLONEDDS_URI keeps
+// discovery on 127.0.0.1 and every test uses a ROS_DOMAIN_ID of its own.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "dds/dds.h"
+#include "diagnostic_msgs.h"
+#include "lostplot/readers/log_reader.h"
+#include "mcap_messages.h"
+#include "nav_msgs.h"
+#include "ros2_cdr.h"
+#include "std_srvs.h"
+#include "test_util.h"
+
+namespace lostplot::ros2 {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+namespace lt = lostplot::testing;
+
+// One DiagnosticStatus as received.
+struct StatusCopy {
+  int level = 0;
+  std::string message;
+  std::map<std::string, std::string> values;
+  double Value(const std::string& key) const {
+    const auto it = values.find(key);
+    return it == values.end() || it->second.empty() ? NAN : std::stod(it->second);
+  }
+};
+// One DiagnosticArray: hardware_id -> status.
+using Snapshot = std::map<std::string, StatusCopy>;
+
+// A DDS domain of this test process, on the loopback only.
+int SetUpDomain() {
+  const int domain = 1 + static_cast<int>(getpid() % 200);
+  setenv("CYCLONEDDS_URI",
+         "<CycloneDDS><Domain Id=\"any\"><General><Interfaces>"
+         "<NetworkInterface address=\"127.0.0.1\"/></Interfaces>"
+         "<AllowMulticast>false</AllowMulticast></General><Discovery>"
+         "<ParticipantIndex>auto</ParticipantIndex>"
+         "<MaxAutoParticipantIndex>20</MaxAutoParticipantIndex>"
+         "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery></Domain></CycloneDDS>",
+         1);
+  setenv("ROS_DOMAIN_ID", std::to_string(domain).c_str(), 1);
+  return domain;
+}
+
+dds_qos_t* Qos(bool reliable, bool keep_all, int depth) {
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_reliability(qos, reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT,
+                       DDS_SECS(1));
+  dds_qset_history(qos, keep_all ? DDS_HISTORY_KEEP_ALL : DDS_HISTORY_KEEP_LAST, depth);
+  const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
+  dds_qset_data_representation(qos, 1, &xcdr1);
+  return qos;
+}
+
+// The test's side: publishers, a /diagnostics reader and service clients.
+class Peer {
+ public:
+  explicit Peer(int domain) {
+    participant_ = dds_create_participant(domain, nullptr, nullptr);
+    EXPECT_GT(participant_, 0) << dds_strretcode(participant_);
+    dds_qos_t* qos = Qos(true, true, 0);
+    const dds_entity_t topic = dds_create_topic(
+        participant_, &diagnostic_msgs_msg_dds__DiagnosticArray__desc, "rt/diagnostics", nullptr,
+        nullptr);
+    diagnostics_ = dds_create_reader(participant_, topic, qos, nullptr);
+    dds_delete_qos(qos);
+    reader_thread_ = std::thread([this] { ReadDiagnostics(); });
+  }
+  ~Peer() {
+    stop_ = true;
+    reader_thread_.join();
+    dds_delete(participant_);
+  }
+
+  // A best-effort Odometry writer on DDS topic `topic`, waiting until the
+  // node's reader is matched.
+  dds_entity_t OdometryWriter(const std::string& topic) {
+    dds_qos_t* qos = Qos(false, false, 100);
+    const dds_entity_t t = dds_create_topic(participant_, &nav_msgs_msg_dds__Odometry__desc,
+                                            topic.c_str(), nullptr, nullptr);
+    const dds_entity_t w = dds_create_writer(participant_, t, qos, nullptr);
+    dds_delete_qos(qos);
+    EXPECT_TRUE(WaitMatched(w)) << topic;
+    return w;
+  }
+
+  static bool WaitMatched(dds_entity_t writer) {
+    const auto end = Clock::now() + std::chrono::seconds(20);
+    while (Clock::now() < end) {
+      dds_publication_matched_status_t st;
+      dds_get_publication_matched_status(writer, &st);
+      if (st.current_count > 0) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return false;
+  }
+
+  // Calls the ROS 2 service `name` (e.g. /lostplot/commit): SetBool with
+  // `data` when `set_bool`, else Trigger. Returns the reply's success.
+  bool Call(const std::string& name, bool set_bool, bool data, std::string* message) {
+    dds_qos_t* qos = Qos(true, false, 10);
+    const dds_entity_t tq = dds_create_topic(
+        participant_,
+        set_bool ? &std_srvs_srv_dds__SetBool_Request__desc : &std_srvs_srv_dds__Trigger_Request__desc,
+        ("rq" + name + "Request").c_str(), nullptr, nullptr);
+    const dds_entity_t tr = dds_create_topic(
+        participant_,
+        set_bool ? &std_srvs_srv_dds__SetBool_Response__desc : &std_srvs_srv_dds__Trigger_Response__desc,
+        ("rr" + name + "Reply").c_str(), nullptr, nullptr);
+    const dds_entity_t reader = dds_create_reader(participant_, tr, qos, nullptr);
+    const dds_entity_t writer = dds_create_writer(participant_, tq, qos, nullptr);
+    dds_delete_qos(qos);
+    EXPECT_TRUE(WaitMatched(writer)) << name;
+    // Wait until the node's reply writer has matched our reply reader.
+    for (int i = 0; i < 500; ++i) {
+      dds_subscription_matched_status_t st;
+      dds_get_subscription_matched_status(reader, &st);
+      if (st.current_count > 0) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    const std::uint64_t guid = 0xabcdef0012345678ull;
+    const std::int64_t sequence = ++sequence_;
+    if (set_bool) {
+      std_srvs_srv_dds__SetBool_Request_ rq{guid, sequence, data};
+      dds_write(writer, &rq);
+    } else {
+      std_srvs_srv_dds__Trigger_Request_ rq{guid, sequence, 0};
+      dds_write(writer, &rq);
+    }
+    bool success = false, got = false;
+    const auto end = Clock::now() + std::chrono::seconds(20);
+    while (!got && Clock::now() < end) {
+      void* samples[1] = {nullptr};
+      dds_sample_info_t info;
+      if (dds_take(reader, samples, &info, 1, 1) == 1) {
+        const auto* r = static_cast<const std_srvs_srv_dds__SetBool_Response_*>(samples[0]);
+        if (info.valid_data && r->client_guid == guid && r->sequence_number == sequence) {
+          got = true;
+          success = r->success;
+          *message = r->message;
+        }
+        dds_return_loan(reader, samples, 1);
+      } else {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+    }
+    EXPECT_TRUE(got) << "no reply from " << name;
+    dds_delete(writer);
+    dds_delete(reader);
+    dds_delete(tq);
+    dds_delete(tr);
+    return success;
+  }
+
+  bool WaitDiagnosticsMatched() {
+    for (int i = 0; i < 2000; ++i) {
+      dds_subscription_matched_status_t st;
+      dds_get_subscription_matched_status(diagnostics_, &st);
+      if (st.current_count > 0) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return false;
+  }
+
+  std::vector<Snapshot> snapshots() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return snapshots_;
+  }
+  // Waits until a snapshot satisfies `pred`.
+  template <typename Pred>
+  bool WaitFor(Pred pred, double timeout_s) {
+    const auto end = Clock::now() + std::chrono::milliseconds(static_cast<int>(timeout_s * 1e3));
+    while (Clock::now() < end) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (!snapshots_.empty() && pred(snapshots_.back())) return true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return false;
+  }
+  dds_entity_t participant() const { return participant_; }
+
+ private:
+  void ReadDiagnostics() {
+    while (!stop_) {
+      void* samples[16] = {nullptr};
+      dds_sample_info_t infos[16];
+      const int n = dds_take(diagnostics_, samples, infos, 16, 16);
+      if (n <= 0) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        continue;
+      }
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (int i = 0; i < n; ++i) {
+        if (!infos[i].valid_data) continue;
+        const auto* a = static_cast<const diagnostic_msgs_msg_dds__DiagnosticArray_*>(samples[i]);
+        Snapshot snapshot;
+        for (uint32_t s = 0; s < a->status._length; ++s) {
+          const auto& st = a->status._buffer[s];
+          StatusCopy copy;
+          copy.level = st.level;
+          copy.message = st.message;
+          for (uint32_t k = 0; k < st.values._length; ++k) {
+            copy.values[st.values._buffer[k].key] = st.values._buffer[k].value;
+          }
+          snapshot[st.hardware_id] = copy;
+        }
+        snapshots_.push_back(std::move(snapshot));
+      }
+      dds_return_loan(diagnostics_, samples, n);
+    }
+  }
+
+  dds_entity_t participant_ = 0, diagnostics_ = 0;
+  std::int64_t sequence_ = 0;
+  std::atomic<bool> stop_{false};
+  std::mutex mutex_;
+  std::vector<Snapshot> snapshots_;
+  std::thread reader_thread_;
+};
+
+// The node as a child process; stderr goes to a file.
+class NodeProcess {
+ public:
+  NodeProcess(const std::vector<std::string>& args, const std::string& log_path) {
+    pid_ = fork();
+    if (pid_ == 0) {
+      std::vector<char*> argv;
+      static std::string exe = LOSTPLOT_ROS2_EXE;
+      argv.push_back(exe.data());
+      std::vector<std::string> copy = args;
+      for (std::string& a : copy) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      freopen(log_path.c_str(), "w", stderr);
+      execv(exe.c_str(), argv.data());
+      _exit(127);
+    }
+  }
+  // Sends SIGTERM and returns the exit code.
+  int Stop() {
+    if (pid_ <= 0) return -1;
+    kill(pid_, SIGTERM);
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    pid_ = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  }
+  ~NodeProcess() { Stop(); }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+std::string Num(double v) {
+  char buffer[40];
+  std::snprintf(buffer, sizeof(buffer), "%.17g", v);
+  return buffer;
+}
+
+struct Sample {
+  double t_s;
+  double v[3];
+};
+
+std::vector<Sample> ReadStream(const std::string& path, double offset_s) {
+  const lt::CsvTable table = lt::ReadCsvTable(path);
+  const int t = table.Column("t"), x = table.Column("vx"), y = table.Column("vy"),
+            z = table.Column("vz");
+  std::vector<Sample> out;
+  for (const auto& row : table.rows) out.push_back({row[t] + offset_s, {row[x], row[y], row[z]}});
+  return out;
+}
+
+void Write(dds_entity_t writer, const Sample& s, const char* frame) {
+  nav_msgs_msg_dds__Odometry_ m;
+  std::memset(&m, 0, sizeof(m));
+  const double sec = std::floor(s.t_s);
+  m.header.stamp.sec = static_cast<int32_t>(sec);
+  m.header.stamp.nanosec = static_cast<uint32_t>(std::llround((s.t_s - sec) * 1e9) % 1000000000);
+  char empty[] = "odom";
+  m.header.frame_id = empty;
+  m.child_frame_id = const_cast<char*>(frame);
+  m.pose.pose.orientation.w = 1.0;
+  m.twist.twist.linear = {s.v[0], s.v[1], s.v[2]};
+  dds_write(writer, &m);
+}
+
+// The stamp as the node reads it back (sec + nanosec * 1e-9).
+double Stamped(double t_s) {
+  const double sec = std::floor(t_s);
+  return sec + static_cast<double>(std::llround((t_s - sec) * 1e9) % 1000000000) * 1e-9;
+}
+
+// Decisions of `estimator` in `serve`'s JSON lines: (t, health).
+std::vector<std::pair<double, std::string>> ServeDecisions(const std::string& jsonl,
+                                                           const std::string& estimator) {
+  std::vector<std::pair<double, std::string>> out;
+  std::istringstream in(jsonl);
+  std::string line;
+  const std::string tag = "\"estimator\":\"" + estimator + "\"";
+  while (std::getline(in, line)) {
+    if (line.find("\"type\":\"decision\"") == std::string::npos || line.find(tag) == std::string::npos) {
+      continue;
+    }
+    const std::size_t t = line.find("\"t\":") + 4, h = line.find("\"health\":\"") + 10;
+    out.emplace_back(std::stod(line.substr(t)), line.substr(h, line.find('"', h) - h));
+  }
+  return out;
+}
+
+double YamlNumber(const std::string& text, const std::string& key) {
+  const std::size_t p = text.find("\n" + key + ":");
+  return p == std::string::npos ? NAN : std::stod(text.substr(p + key.size() + 2));
+}
+
+class Ros2NodeTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    domain_ = SetUpDomain();
+    const std::string src = LOSTPLOT_SOURCE_DIR;
+    ASSERT_EQ(lt::RunLostplot("simulate --scenario " + src + "/configs/sim/figure8.yaml --seed 1 "
+                              "--duration 40 --rate 200 -o " + dir_.File("healthy.csv")).exit_code, 0);
+    ASSERT_EQ(lt::RunLostplot("calibrate -q " + dir_.File("healthy.csv") + " --name drone -o " +
+                              dir_.File("drone.yaml")).exit_code, 0);
+  }
+  int domain_ = 0;
+  lt::TempDir dir_;
+};
+
+TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
+  const std::string mcap = lt::SharedDataPath("evo_testdata/nav2_turtlebot.mcap");
+  if (!lt::FileExists(mcap)) GTEST_SKIP() << mcap << " absent: skipped";
+  const std::string src = LOSTPLOT_SOURCE_DIR;
+  // GIVEN a faulty flight (spikes at 12-18 s and 22-27 s), the turtlebot's
+  // /odom with a config calibrated on it, and serve's decisions on both.
+  ASSERT_EQ(lt::RunLostplot("simulate --scenario " + src + "/configs/sim/figure8.yaml --fault " +
+                            src + "/configs/faults/spikes.yaml --seed 3 --duration 30 --rate 200 -o " +
+                            dir_.File("faulty.csv")).exit_code, 0);
+  const lt::CommandResult cal =
+      lt::RunLostplot("calibrate -q " + mcap + " --name turtlebot -o " + dir_.File("turtle.yaml"));
+  ASSERT_EQ(cal.exit_code, 0) << cal.err;
+  lt::WriteText(dir_.File("service.yaml"),
+                "schema_version: 1\ninput: {on_full: block}\nestimators:\n"
+                "  - name: turtlebot\n    config: turtle.yaml\n"
+                "  - name: drone\n    config: drone.yaml\n    learned_config: drone.learned.yaml\n"
+                "    learn: {enabled: true}\n");
+  const std::vector<ros2_test::McapMessage> odom = ros2_test::ReadMcapTopic(mcap, "/odom");
+  const std::vector<Sample> faulty = ReadStream(dir_.File("faulty.csv"), 0.0);
+  std::string lines;
+  std::vector<std::string> turtle_payloads;
+  for (const auto& m : odom) {
+    nav_msgs_msg_dds__Odometry_ o;
+    std::memset(&o, 0, sizeof(o));
+    ASSERT_TRUE(DecodeCdr(m.data, nav_msgs_msg_dds__Odometry__desc, "odom", &o).ok());
+    lines += "turtlebot," + Num(o.header.stamp.sec + o.header.stamp.nanosec * 1e-9) +
+             "," + Num(o.twist.twist.linear.x) + "," +
+             Num(o.twist.twist.linear.y) + "," +
+             Num(o.twist.twist.linear.z) + "\n";
+    FreeSample(nav_msgs_msg_dds__Odometry__desc, &o);
+  }
+  for (const Sample& s : faulty) {
+    lines += "drone," + Num(Stamped(s.t_s)) + "," + Num(s.v[0]) + "," +
+             Num(s.v[1]) + "," + Num(s.v[2]) + "\n";
+  }
+  lt::WriteText(dir_.File("lines.txt"), lines);
+  const lt::CommandResult serve = lt::RunLostplot("serve --config " + dir_.File("service.yaml") +
+                                                  " < " + dir_.File("lines.txt"));
+  ASSERT_EQ(serve.exit_code, 0) << serve.err;
+  const auto serve_drone = ServeDecisions(serve.out, "drone");
+  const auto serve_turtle = ServeDecisions(serve.out, "turtlebot");
+  ASSERT_GT(serve_drone.size(), 200u);
+  ASSERT_GT(serve_turtle.size(), 10u);
+  const lt::CommandResult eval = lt::RunLostplot("evaluate -q " + dir_.File("faulty.csv") +
+                                                 " --config " + dir_.File("drone.yaml") +
+                                                 " --json " + dir_.File("eval.json"));
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  const std::string eval_json = lt::ReadText(dir_.File("eval.json"));
+  const std::size_t p90 = eval_json.find("\"p90_latency_s\":");
+  ASSERT_NE(p90, std::string::npos);
+  const double p90_latency_s = std::stod(eval_json.substr(p90 + 16));
+
+  // WHEN the node runs (the drone's topic remapped, its frame checked) and
+  // the peer replays both at 4x real time.
+  Peer peer(domain_);
+  NodeProcess node({"--config", dir_.File("service.yaml"), "--input", "turtlebot:/odom",
+                    "--input", "drone:drone/odom:odometry:base_link", "-r",
+                    "drone/odom:=/sim/odom", "--odometry-depth", "1000"},
+                   dir_.File("node.log"));
+  const dds_entity_t turtle_writer = peer.OdometryWriter("rt/odom");
+  const dds_entity_t drone_writer = peer.OdometryWriter("rt/sim/odom");
+  ASSERT_TRUE(peer.WaitDiagnosticsMatched());
+  {
+    // Merge both by their own clocks, from their first samples.
+    struct Event { double at_s; int which; std::size_t i; };
+    std::vector<Event> events;
+    nav_msgs_msg_dds__Odometry_ o;
+    std::memset(&o, 0, sizeof(o));
+    double t0 = NAN;
+    for (std::size_t i = 0; i < odom.size(); ++i) {
+      ASSERT_TRUE(DecodeCdr(odom[i].data, nav_msgs_msg_dds__Odometry__desc, "odom", &o).ok());
+      const double t = o.header.stamp.sec + o.header.stamp.nanosec * 1e-9;
+      if (std::isnan(t0)) t0 = t;
+      events.push_back({(t - t0) / 4.0, 0, i});
+    }
+    FreeSample(nav_msgs_msg_dds__Odometry__desc, &o);
+    for (std::size_t i = 0; i < faulty.size(); ++i) {
+      events.push_back({(faulty[i].t_s - faulty[0].t_s) / 4.0, 1, i});
+    }
+    std::stable_sort(events.begin(), events.end(),
+                     [](const Event& a, const Event& b) { return a.at_s < b.at_s; });
+    const auto start = Clock::now();
+    for (const Event& e : events) {
+      std::this_thread::sleep_until(start + std::chrono::microseconds(static_cast<long long>(e.at_s * 1e6)));
+      if (e.which == 0) {
+        std::memset(&o, 0, sizeof(o));
+        ASSERT_TRUE(DecodeCdr(odom[e.i].data, nav_msgs_msg_dds__Odometry__desc, "odom", &o).ok());
+        dds_write(turtle_writer, &o);
+        FreeSample(nav_msgs_msg_dds__Odometry__desc, &o);
+      } else {
+        Write(drone_writer, faulty[e.i], "base_link");
+      }
+    }
+  }
+  // Malformed samples: a NaN, a time going back, a wrong frame.
+  const Sample last = faulty.back();
+  Write(drone_writer, {last.t_s + 0.005, {NAN, 0.0, 0.0}}, "base_link");
+  Write(drone_writer, {last.t_s - 1.0, {0.0, 0.0, 0.0}}, "base_link");
+  Write(drone_writer, {last.t_s + 0.010, {0.0, 0.0, 0.0}}, "map");
+  ASSERT_TRUE(peer.WaitFor(
+      [](const Snapshot& s) {
+        return s.count("drone") && s.at("drone").Value("wrong_frame_samples") == 1.0 &&
+               s.at("drone").Value("rejected_samples") == 2.0;
+      },
+      10.0));
+
+  // THEN the drone's and the turtlebot's decisions are serve's, one by one.
+  const std::vector<Snapshot> snapshots = peer.snapshots();
+  auto decisions = [&](const std::string& name) {
+    std::vector<std::pair<double, int>> out;
+    for (const Snapshot& s : snapshots) {
+      if (!s.count(name)) continue;
+      const double t = s.at(name).Value("t_end_s");
+      if (std::isnan(t) || (!out.empty() && out.back().first == t)) continue;
+      out.emplace_back(t, s.at(name).level);
+    }
+    return out;
+  };
+  for (const auto& [name, reference] : {std::make_pair(std::string("drone"), serve_drone),
+                                        std::make_pair(std::string("turtlebot"), serve_turtle)}) {
+    const auto got = decisions(name);
+    ASSERT_EQ(got.size(), reference.size()) << name;
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      EXPECT_NEAR(got[i].first, reference[i].first, 1e-6) << name << " " << i;
+      EXPECT_EQ(got[i].second == 2, reference[i].second == "degraded") << name << " " << i;
+    }
+  }
+  // OK, then ERROR within evaluate's latency (plus the hysteresis' two
+  // more windows) of the first fault, then OK again.
+  const auto drone = decisions("drone");
+  double first_error_s = NAN, ok_after_s = NAN;
+  for (const auto& [t, level] : drone) {
+    if (std::isnan(first_error_s) && level == 2) first_error_s = t;
+    if (!std::isnan(first_error_s) && std::isnan(ok_after_s) && level == 0) ok_after_s = t;
+  }
+  EXPECT_EQ(drone.front().second, 0);
+  ASSERT_FALSE(std::isnan(first_error_s));
+  EXPECT_GE(first_error_s, 12.0);
+  EXPECT_LE(first_error_s - 12.0, p90_latency_s + 0.2 + 1e-6) << "evaluate p90 " << p90_latency_s;
+  EXPECT_FALSE(std::isnan(ok_after_s));
+  std::printf("ros2 node: ERROR %.2f s after the fault (evaluate p90 latency %.2f s), OK again at "
+              "t = %.2f s\n", first_error_s - 12.0, p90_latency_s, ok_after_s);
+
+  // WHEN the drone learns a healthy flight through the services and commits.
+  std::string message;
+  EXPECT_TRUE(peer.Call("/lostplot/drone/learn_healthy", true, true, &message)) << message;
+  const std::vector<Sample> healthy = ReadStream(dir_.File("healthy.csv"), 1000.0);
+  {
+    const auto start = Clock::now();
+    for (std::size_t i = 0; i < healthy.size(); ++i) {
+      std::this_thread::sleep_until(
+          start + std::chrono::microseconds(static_cast<long long>((healthy[i].t_s - healthy[0].t_s) / 4.0 * 1e6)));
+      Write(drone_writer, healthy[i], "base_link");
+    }
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_TRUE(peer.Call("/lostplot/learn_healthy", true, false, &message)) << message;
+  EXPECT_TRUE(peer.Call("/lostplot/drone/commit", false, false, &message)) << message;
+  EXPECT_NE(message.find("committed"), std::string::npos) << message;
+  // THEN the learned config's threshold is within the stated bound
+  // (1.16 %) of calibrate's on the same flight, and it reloads.
+  ASSERT_TRUE(lt::FileExists(dir_.File("drone.learned.yaml")));
+  const double learned = YamlNumber(lt::ReadText(dir_.File("drone.learned.yaml")), "threshold_m2_s2");
+  const double exact = YamlNumber(lt::ReadText(dir_.File("drone.yaml")), "threshold_m2_s2");
+  EXPECT_NEAR(learned / exact, 1.0, 0.0116) << learned << " vs " << exact;
+  std::printf("ros2 node: learned threshold %.6g, calibrate %.6g (ratio %.5f)\n", learned, exact,
+              learned / exact);
+  EXPECT_TRUE(peer.Call("/lostplot/reload", false, false, &message)) << message;
+  EXPECT_NE(message.find("drone.learned.yaml"), std::string::npos) << message;
+  // Silence makes both stale; the node ends cleanly on SIGTERM.
+  EXPECT_TRUE(peer.WaitFor(
+      [](const Snapshot& s) {
+        return s.count("drone") && s.at("drone").level == 3 && s.at("turtlebot").level == 3;
+      },
+      10.0));
+  EXPECT_EQ(node.Stop(), 0) << lt::ReadText(dir_.File("node.log"));
+}
+
+// Three estimators at 200 Hz in real time with the default sensor-data QoS
+// (keep last 5): nothing is lost; the node's endpoints carry ROS 2's names,
+// types and QoS.
+TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
+  lt::WriteText(dir_.File("service.yaml"),
+                "schema_version: 1\nestimators:\n"
+                "  - {name: a, config: drone.yaml}\n  - {name: b, config: drone.yaml}\n"
+                "  - {name: c, config: drone.yaml}\n");
+  Peer peer(domain_);
+  NodeProcess node({"--config", dir_.File("service.yaml"), "--namespace", "/robot"},
+                   dir_.File("node.log"));
+  std::vector<dds_entity_t> writers;
+  for (const char* name : {"a", "b", "c"}) {
+    writers.push_back(peer.OdometryWriter(std::string("rt/robot/") + name + "/odom"));
+  }
+  // The node's endpoints as DDS discovery shows them.
+  std::map<std::string, std::pair<std::string, dds_reliability_kind_t>> endpoints;
+  std::map<std::string, int> depth;
+  for (const dds_entity_t builtin : {DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, DDS_BUILTIN_TOPIC_DCPSPUBLICATION}) {
+    const dds_entity_t reader = dds_create_reader(peer.participant(), builtin, nullptr, nullptr);
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    void* samples[256] = {nullptr};
+    dds_sample_info_t infos[256];
+    const int n = dds_read(reader, samples, infos, 256, 256);
+    for (int i = 0; i < n; ++i) {
+      const auto* e = static_cast<const dds_builtintopic_endpoint_t*>(samples[i]);
+      if (!infos[i].valid_data) continue;
+      dds_reliability_kind_t kind = DDS_RELIABILITY_BEST_EFFORT;
+      dds_duration_t blocking;
+      dds_qget_reliability(e->qos, &kind, &blocking);
+      dds_history_kind_t history;
+      int32_t d = 0;
+      dds_qget_history(e->qos, &history, &d);
+      const std::string key = (builtin == DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION ? "sub " : "pub ") +
+                              std::string(e->topic_name);
+      // Keep the node's endpoints: the peer has no subscription to odom and
+      // publishes no diagnostics.
+      endpoints[key] = {e->type_name, kind};
+      depth[key] = history == DDS_HISTORY_KEEP_LAST ? d : -1;
+    }
+    dds_return_loan(reader, samples, n);
+    dds_delete(reader);
+  }
+  ASSERT_TRUE(endpoints.count("sub rt/robot/a/odom"));
+  EXPECT_EQ(endpoints["sub rt/robot/a/odom"].first, "nav_msgs::msg::dds_::Odometry_");
+  EXPECT_EQ(endpoints["sub rt/robot/a/odom"].second, DDS_RELIABILITY_BEST_EFFORT);
+  EXPECT_EQ(depth["sub rt/robot/a/odom"], 5);
+  ASSERT_TRUE(endpoints.count("pub rt/diagnostics"));
+  EXPECT_EQ(endpoints["pub rt/diagnostics"].first, "diagnostic_msgs::msg::dds_::DiagnosticArray_");
+  EXPECT_EQ(endpoints["pub rt/diagnostics"].second, DDS_RELIABILITY_RELIABLE);
+  for (const char* rq : {"sub rq/robot/lostplot/learn_healthyRequest",
+                         "sub rq/robot/lostplot/b/commitRequest", "sub rq/robot/lostplot/c/reloadRequest"}) {
+    ASSERT_TRUE(endpoints.count(rq)) << rq;
+    EXPECT_EQ(endpoints[rq].second, DDS_RELIABILITY_RELIABLE) << rq;
+  }
+  EXPECT_EQ(endpoints["sub rq/robot/lostplot/learn_healthyRequest"].first,
+            "std_srvs::srv::dds_::SetBool_Request_");
+  EXPECT_EQ(endpoints["pub rr/robot/lostplot/commitReply"].first,
+            "std_srvs::srv::dds_::Trigger_Response_");
+
+  // WHEN 10 s of the healthy flight go to each estimator at 200 Hz.
+  const std::vector<Sample> healthy = ReadStream(dir_.File("healthy.csv"), 0.0);
+  const std::size_t n = 2000;
+  ASSERT_GE(healthy.size(), n);
+  const auto start = Clock::now();
+  for (std::size_t i = 0; i < n; ++i) {
+    std::this_thread::sleep_until(start + std::chrono::microseconds(5000 * i));
+    for (const dds_entity_t w : writers) Write(w, healthy[i], "base_link");
+  }
+  // THEN every sample arrived, none was rejected.
+  const bool all = peer.WaitFor(
+      [n](const Snapshot& s) {
+        for (const char* e : {"a", "b", "c"}) {
+          if (!s.count(e) || s.at(e).Value("samples") != static_cast<double>(n)) return false;
+        }
+        return true;
+      },
+      10.0);
+  const std::vector<Snapshot> snapshots = peer.snapshots();
+  ASSERT_FALSE(snapshots.empty());
+  for (const char* e : {"a", "b", "c"}) {
+    ASSERT_TRUE(snapshots.back().count(e));
+    EXPECT_EQ(snapshots.back().at(e).Value("samples"), static_cast<double>(n)) << e;
+    EXPECT_EQ(snapshots.back().at(e).Value("rejected_samples"), 0.0) << e;
+  }
+  EXPECT_TRUE(all);
+  EXPECT_EQ(node.Stop(), 0) << lt::ReadText(dir_.File("node.log"));
+}
+
+// Bad command lines and configs give the documented exit codes.
+TEST_F(Ros2NodeTest, BadArgumentsGiveExitCodes) {
+  const std::string exe = LOSTPLOT_ROS2_EXE;
+  lt::WriteText(dir_.File("service.yaml"),
+                "schema_version: 1\nestimators:\n  - {name: a, config: drone.yaml}\n");
+  EXPECT_EQ(lt::RunCommand(exe + " --config " + dir_.File("service.yaml") + " --input a").exit_code, 2);
+  EXPECT_EQ(lt::RunCommand(exe + " --config " + dir_.File("service.yaml") + " --input x:/odom").exit_code, 2);
+  EXPECT_EQ(lt::RunCommand(exe + " --config " + dir_.File("service.yaml") + " --domain-id 300").exit_code, 2);
+  EXPECT_EQ(lt::RunCommand("ROS_DOMAIN_ID=abc " + exe + " --config " + dir_.File("service.yaml")).exit_code, 2);
+  const lt::CommandResult missing = lt::RunCommand(exe + " --config " + dir_.File("none.yaml"));
+  EXPECT_EQ(missing.exit_code, 4);
+  EXPECT_NE(missing.err.find("none.yaml"), std::string::npos) << missing.err;
+  // A short run with --duration ends by itself with 0.
+  EXPECT_EQ(lt::RunCommand(exe + " --config " + dir_.File("service.yaml") + " --duration 0.5").exit_code, 0);
+}
+
+}  // namespace
+}  // namespace lostplot::ros2
