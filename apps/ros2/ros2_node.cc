@@ -361,7 +361,21 @@ struct Ros2Node::Impl : public service::ServiceListener {
     status[e].message = est.message.data();
   }
 
+  // Whether a counter of dropped samples changed since the last publish,
+  // and when the node last published (monotonic s).
+  bool dropped_changed = false;
+  double last_publish_s = 0.0;
+
+  // Publishes when a drop counter changed, and at least once a second.
+  void PublishIfDue(double now_s) {
+    if (!dropped_changed && now_s - last_publish_s < 1.0) return;
+    for (std::size_t e = 0; e < estimators.size(); ++e) UpdateCounters(static_cast<int>(e));
+    Publish();
+  }
+
   void Publish() {
+    dropped_changed = false;
+    last_publish_s = service::MonotonicSeconds();
     const double now = WallSeconds();
     array.header.stamp.sec = static_cast<int32_t>(std::floor(now));
     array.header.stamp.nanosec =
@@ -443,6 +457,7 @@ struct Ros2Node::Impl : public service::ServiceListener {
     ++samples_[e];
     if (!est.input.frame.empty() && std::strcmp(frame ? frame : "", est.input.frame.c_str()) != 0) {
       ++est.wrong_frame;
+      dropped_changed = true;
       if (now_s - est.last_frame_report_s >= 1.0) {
         est.last_frame_report_s = now_s;
         log("lostplot_ros2: " + est.input.estimator + ": sample in frame '" +
@@ -454,7 +469,10 @@ struct Ros2Node::Impl : public service::ServiceListener {
     double t_s = static_cast<double>(header.stamp.sec) + 1e-9 * header.stamp.nanosec;
     if (header.stamp.sec == 0 && header.stamp.nanosec == 0) t_s = WallSeconds();
     const double v_body_mps[3] = {v.x, v.y, v.z};
-    if (!service->PushSample(e, t_s, v_body_mps, now_s)) ++rejected_[e];
+    if (!service->PushSample(e, t_s, v_body_mps, now_s)) {
+      ++rejected_[e];
+      dropped_changed = true;
+    }
   }
 
   void TakeInputs(double now_s) {
@@ -635,6 +653,7 @@ Status Ros2Node::Run(const std::atomic<bool>* stop, double max_duration_s) {
       last_tick_s = now_s;
       m.service->Tick(now_s);
       m.RefreshCounters(now_s);
+      m.PublishIfDue(now_s);
     }
   }
   const double end_s = service::MonotonicSeconds();

@@ -11,8 +11,9 @@
 // DiagnosticStatus per estimator (OK healthy, WARN a flagged window while
 // still healthy, ERROR degraded, STALE silent; hysteresis and staleness are
 // the service's, as in `lostplot serve`). It publishes at every decision and
-// health change. Services (std_srvs, reliable): ~/learn_healthy (SetBool,
-// every estimator) and ~/<estimator>/learn_healthy, ~/commit and
+// health change, when a sample was dropped, and at least once a second.
+// Services (std_srvs, reliable): ~/learn_healthy (SetBool, every
+// estimator) and ~/<estimator>/learn_healthy, ~/commit and
 // ~/<estimator>/commit (Trigger: write the learned config and switch to
 // it), ~/reload and ~/<estimator>/reload (Trigger: read the estimator's
 // config file again).

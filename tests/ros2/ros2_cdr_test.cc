@@ -24,8 +24,8 @@ const char kMcap[] = "evo_testdata/nav2_turtlebot.mcap";
 class Ros2CdrTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    path_ = test::SharedDataPath(kMcap);
-    if (!test::FileExists(path_)) GTEST_SKIP() << path_ << " absent: skipped";
+    path_ = lostplot::testing::SharedDataPath(kMcap);
+    if (!lostplot::testing::FileExists(path_)) GTEST_SKIP() << path_ << " absent: skipped";
   }
   std::string path_;
 };

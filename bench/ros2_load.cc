@@ -1,0 +1,86 @@
+// lostplot_ros2_load: publishes nav_msgs/Odometry for bench/ros2_node_cpu.sh,
+// K estimators (topics rt/e0/odom ... rt/e<K-1>/odom) at R Hz for D
+// seconds, with sensor-data QoS, on the domain of ROS_DOMAIN_ID. The
+// velocity is 1 m/s forward plus white noise of 0.01 m/s.
+// Usage: lostplot_ros2_load K RATE_HZ DURATION_S
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "dds/dds.h"
+#include "nav_msgs.h"
+
+int main(int argc, char** argv) {
+  if (argc != 4) {
+    std::fprintf(stderr, "usage: lostplot_ros2_load K RATE_HZ DURATION_S\n");
+    return 2;
+  }
+  const int k = std::atoi(argv[1]);
+  const double rate_hz = std::atof(argv[2]), duration_s = std::atof(argv[3]);
+  if (k < 1 || k > 100 || !(rate_hz > 0.0) || !(duration_s > 0.0)) {
+    std::fprintf(stderr, "lostplot_ros2_load: K in [1, 100], RATE_HZ and DURATION_S > 0\n");
+    return 2;
+  }
+  const char* env = std::getenv("ROS_DOMAIN_ID");
+  const dds_entity_t participant =
+      dds_create_participant(env ? std::atoi(env) : 0, nullptr, nullptr);
+  if (participant < 0) {
+    std::fprintf(stderr, "lostplot_ros2_load: %s\n", dds_strretcode(participant));
+    return 3;
+  }
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_reliability(qos, DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 5);
+  const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
+  dds_qset_data_representation(qos, 1, &xcdr1);
+  std::vector<dds_entity_t> writers;
+  for (int e = 0; e < k; ++e) {
+    const std::string name = "rt/e" + std::to_string(e) + "/odom";
+    const dds_entity_t topic = dds_create_topic(participant, &nav_msgs_msg_dds__Odometry__desc,
+                                                name.c_str(), nullptr, nullptr);
+    writers.push_back(dds_create_writer(participant, topic, qos, nullptr));
+  }
+  dds_delete_qos(qos);
+  // Wait (at most 10 s) for the node's readers.
+  for (int i = 0; i < 1000; ++i) {
+    int matched = 0;
+    for (const dds_entity_t w : writers) {
+      dds_publication_matched_status_t st;
+      dds_get_publication_matched_status(w, &st);
+      matched += st.current_count > 0;
+    }
+    if (matched == k) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::mt19937 rng(1);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  char frame[] = "base_link", odom[] = "odom";
+  nav_msgs_msg_dds__Odometry_ m;
+  std::memset(&m, 0, sizeof(m));
+  m.header.frame_id = odom;
+  m.child_frame_id = frame;
+  m.pose.pose.orientation.w = 1.0;
+  const auto start = std::chrono::steady_clock::now();
+  const long n = std::lround(duration_s * rate_hz);
+  for (long i = 0; i < n; ++i) {
+    std::this_thread::sleep_until(start + std::chrono::nanoseconds(std::llround(i * 1e9 / rate_hz)));
+    const double t_s = 1000.0 + i / rate_hz;
+    m.header.stamp.sec = static_cast<int32_t>(std::floor(t_s));
+    m.header.stamp.nanosec = static_cast<uint32_t>(std::llround((t_s - std::floor(t_s)) * 1e9) % 1000000000);
+    for (const dds_entity_t w : writers) {
+      m.twist.twist.linear.x = 1.0 + noise(rng);
+      m.twist.twist.linear.y = noise(rng);
+      m.twist.twist.linear.z = noise(rng);
+      dds_write(w, &m);
+    }
+  }
+  std::printf("%ld samples per estimator\n", n);
+  dds_delete(participant);
+  return 0;
+}
