@@ -20,8 +20,10 @@ foreach(name ${LOSTPLOT_ROS2_IDL})
 endforeach()
 idlc_generate(TARGET lostplot_ros2_idl FILES ${idl_files}
   INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/idl DEFAULT_EXTENSIBILITY final)
+# (The generated sources stay private to it; its users get the headers.)
 add_library(lostplot_ros2_types STATIC)
-target_link_libraries(lostplot_ros2_types PUBLIC lostplot_ros2_idl CycloneDDS::ddsc)
+target_link_libraries(lostplot_ros2_types PRIVATE lostplot_ros2_idl PUBLIC CycloneDDS::ddsc)
+target_include_directories(lostplot_ros2_types PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 set_target_properties(lostplot_ros2_types PROPERTIES POSITION_INDEPENDENT_CODE ON)
 add_library(lostplot::ros2_types ALIAS lostplot_ros2_types)
 
