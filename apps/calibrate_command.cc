@@ -272,8 +272,8 @@ void AddCalibrateCommand(CLI::App* app, Runner* runner) {
   command->add_option("inputs", args->inputs, "Healthy velocity logs")
       ->required();
   AddInputOptions(command, &args->input_options);
-  command->add_option("-o,--output", args->output,
-                      "Config YAML to write (default: standard output)");
+  CLI::Option* output = command->add_option(
+      "-o,--output", args->output, "Config YAML to write (default: standard output)");
   command->add_option("--name", args->name, "Estimator name to record");
   command->add_option("--cutoff", args->cutoff,
                       "relative[:FRACTION] | absolute[:POWER] | fixed:HZ")
@@ -305,7 +305,8 @@ void AddCalibrateCommand(CLI::App* app, Runner* runner) {
                       "Welch segment length L, samples (default N/2)");
   command->add_option("--stats-out", args->stats_out,
                       "Write the mergeable statistics (lostplot merge) instead "
-                      "of a config");
+                      "of a config")
+      ->excludes(output);
   command->callback([args, runner] {
     *runner = [args]() -> Status { return Run(*args); };
   });

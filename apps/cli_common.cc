@@ -29,15 +29,15 @@ Verbosity& GlobalVerbosity() {
 }
 
 void Info(const std::string& message) {
-  if (!GlobalVerbosity().quiet) std::cerr << message << '\n';
+  if (!GlobalVerbosity().quiet) std::cerr << EscapeBytes(message) << '\n';
 }
 
 void Detail(const std::string& message) {
-  if (GlobalVerbosity().verbose) std::cerr << message << '\n';
+  if (GlobalVerbosity().verbose) std::cerr << EscapeBytes(message) << '\n';
 }
 
 void Warning(const std::string& message) {
-  std::cerr << "lostplot: warning: " << message << '\n';
+  std::cerr << "lostplot: warning: " << EscapeBytes(message) << '\n';
 }
 
 void AddInputOptions(CLI::App* command, InputOptions* options) {
@@ -52,6 +52,14 @@ void AddInputOptions(CLI::App* command, InputOptions* options) {
   command->add_option("--frame", options->frame,
                       "Accept world-frame velocity without attitude: 'world'")
       ->check(CLI::IsMember({"body", "world"}));
+  AddMaxSpeedOption(command, &options->max_speed_mps);
+}
+
+void AddMaxSpeedOption(CLI::App* command, double* max_speed_mps) {
+  command->add_option("--max-speed", *max_speed_mps,
+                      "Largest |vx|, |vy|, |vz| an input may hold, m/s "
+                      "(default 1e4); a sample beyond it is an input error")
+      ->check(CLI::Range(1e-3, 1e7));
 }
 
 Status LoadStream(const std::string& path, const InputOptions& options,
@@ -63,6 +71,7 @@ Status LoadStream(const std::string& path, const InputOptions& options,
   read_options.instance = options.instance;
   read_options.from_poses = options.from_poses;
   read_options.accept_world_frame = options.frame == "world";
+  read_options.limits = options.limits();
   std::vector<std::string> notes;
   const Status status = readers::ReadVelocity(path, read_options, stream, &notes);
   if (!status.ok()) return status;

@@ -48,8 +48,18 @@ struct InputOptions {
   int instance = -1;       // --instance: a multi-instance topic's instance.
   bool from_poses = false; // --from-poses: differentiate poses.
   std::string frame;       // --frame: "" (body) or "world".
+  // --max-speed: largest |vx|, |vy|, |vz| an input may hold, m/s (issue 20).
+  double max_speed_mps = InputLimits().max_speed_mps;
+  // The limits these options set.
+  InputLimits limits() const {
+    InputLimits l;
+    l.max_speed_mps = max_speed_mps;
+    return l;
+  }
 };
 void AddInputOptions(CLI::App* command, InputOptions* options);
+// Adds only --max-speed (for commands that read streams but no other log).
+void AddMaxSpeedOption(CLI::App* command, double* max_speed_mps);
 
 // Reads a velocity stream from `path` (the stream CSV; other formats where
 // the readers support them).

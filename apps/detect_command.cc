@@ -1,8 +1,10 @@
 // lostplot detect: run the online detector over a log, or live over stdin.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <deque>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -14,6 +16,7 @@
 #include "lostplot/detector/detector.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/number_format.h"
+#include "lostplot/detector/sample_rate_monitor.h"
 #include "lostplot/detector/stream.h"
 
 namespace lostplot::cli {
@@ -42,6 +45,7 @@ class Tally {
     ++decisions_;
     if (d.status == DecisionStatus::kWarmUp) ++warm_up_;
     if (d.status == DecisionStatus::kDropout) ++dropouts_;
+    if (d.status == DecisionStatus::kInvalid) ++invalid_;
     if (!d.scored()) {
       open_ = false;
       return;
@@ -81,6 +85,7 @@ class Tally {
     j.Key("decisions").Int(decisions_);
     j.Key("warm_up_decisions").Int(warm_up_);
     j.Key("dropouts").Int(dropouts_);
+    j.Key("invalid_decisions").Int(invalid_);
     j.Key("rejected_samples").Int(rejected);
     j.Key("malformed_lines").Int(malformed);
     j.Key("events").BeginArray();
@@ -106,13 +111,14 @@ class Tally {
            std::to_string(flagged_) + " flagged (" + fraction + " %), " +
            std::to_string(events_.size()) + " events, " +
            std::to_string(extrapolated_) + " extrapolated, " +
-           std::to_string(dropouts_) + " dropouts";
+           std::to_string(dropouts_) + " dropouts" +
+           (invalid_ ? ", " + std::to_string(invalid_) + " invalid" : "");
   }
 
  private:
   double hop_s_;
   long long decisions_ = 0, windows_ = 0, flagged_ = 0, extrapolated_ = 0;
-  long long warm_up_ = 0, dropouts_ = 0;
+  long long warm_up_ = 0, dropouts_ = 0, invalid_ = 0;
   bool open_ = false;
   std::vector<FlagEvent> events_;
 };
@@ -249,11 +255,20 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
   std::unique_ptr<Detector> detector;
   Status status = Detector::Create(config, &detector);
   if (!status.ok()) return status;
-  StreamCsvParser parser("<stdin>");
+  detector->set_max_speed_mps(args.input_options.max_speed_mps);
+  // The parser takes any finite velocity: one beyond --max-speed is the
+  // detector's "invalid" decision, so that the stream goes on.
+  InputLimits limits;
+  limits.max_speed_mps = std::numeric_limits<double>::infinity();
+  StreamCsvParser parser("<stdin>", limits);
+  // The rate, checked as file mode checks it, over about a window of
+  // intervals (at least 8, at most 32).
+  SampleRateMonitor rate(config.sample_rate_hz,
+                         std::clamp(detector->analyzer().window_samples() - 1, 8, 32));
   Tally tally(config.hop_s);
   LiveLabels labels(calib::LabelOptions{}.window_s,
                     calib::LabelOptions{}.error_threshold_mps);
-  bool with_label = false, truth = false, rate_checked = false;
+  bool with_label = false, truth = false;
   long long rejected = 0, malformed = 0;
   std::string line, row_text;
   std::size_t line_number = 0;
@@ -285,19 +300,20 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
               ": sample rejected (non-finite or not after the previous one)");
       continue;
     }
+    if (rate.Push(row.t_s) && rate.state() == SampleRateMonitor::State::kMismatch) {
+      // As file mode: refused, here at the line where the rate became known.
+      status = CheckSampleRate(config, rate.rate_hz(), "<stdin>");
+      return Status::Config("<stdin>:" + std::to_string(line_number) +
+                            ": median of the last intervals: " + status.message());
+    }
     if (r != Detector::PushResult::kDecision) continue;
     const Decision& d = detector->decision();
-    // The first whole window tells the input's rate.
-    if (d.scored() && !rate_checked) {
-      const WindowResult& w = detector->analyzer().result();
-      double rate_hz =
-          (detector->analyzer().window_samples() - 1) / (w.t_end_s - w.t_start_s);
-      if (std::fabs(rate_hz - std::round(rate_hz)) <= 1e-4 * rate_hz) {
-        rate_hz = std::round(rate_hz);
-      }
-      status = CheckSampleRate(config, rate_hz, "<stdin>");
-      if (!status.ok()) return status;
-      rate_checked = true;
+    if (d.status == DecisionStatus::kInvalid) {
+      Warning("<stdin>:" + std::to_string(line_number) + ": velocity (" +
+              ShortNumber(row.v_mps[0]) + ", " + ShortNumber(row.v_mps[1]) + ", " +
+              ShortNumber(row.v_mps[2]) + ") m/s is outside the physical range of " +
+              ShortNumber(args.input_options.max_speed_mps) +
+              " m/s per axis (--max-speed): decision 'invalid', window restarted");
     }
     tally.Add(d);
     row_text.clear();

@@ -291,14 +291,15 @@ void AddEvaluateCommand(CLI::App* app, Runner* runner) {
   command->add_option("--pr-curve", args->pr_curve,
                       "PR curve CSV: threshold,precision,recall");
   command->add_option("--json", args->json, "Metrics JSON");
-  command->add_flag("--baselines", args->baselines,
+  CLI::Option* baselines = command->add_flag("--baselines", args->baselines,
                     "Also score the covariance, NIS and velocity-jump "
                     "baselines (and spectral OR NIS) on the same windows, "
                     "with a by-fault table");
   command->add_option("--healthy", args->healthy,
                       "With --baselines: healthy runs to calibrate the "
                       "baselines on (default: the config's calibration "
-                      "inputs); give them after the inputs");
+                      "inputs); give them after the inputs")
+      ->needs(baselines);
   command->callback([args, runner] {
     *runner = [args]() -> Status { return Run(*args); };
   });

@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "commands.h"
+#include "lostplot/detector/number_format.h"
 #include "lostplot/readers/log_reader.h"
 
 namespace lostplot::cli {
@@ -27,19 +28,23 @@ Status RunInspect(const InspectArgs& args) {
     return WriteOutput(args.output, out);
   }
   if (args.input.empty()) return Status::Invalid("inspect: give a FILE");
-  readers::LogFormat format;
-  Status status = readers::DetectFormat(args.input, &format);
+  // Opened once: a named pipe or process substitution is read whole here.
+  readers::LogInput input;
+  Status status = readers::OpenLogInput(args.input, &input);
   if (!status.ok()) return status;
-  if (format == readers::LogFormat::kStreamCsv) {
+  if (input.format == readers::LogFormat::kStreamCsv) {
     VelocityStream stream;
-    status = ReadStreamCsv(args.input, &stream);
+    std::vector<std::string> notes;
+    readers::ReadOptions csv_options;
+    csv_options.limits = args.input_options.limits();
+    status = readers::ReadVelocity(input, csv_options, &stream, &notes);
     if (!status.ok()) return status;
     std::string out = "file: " + args.input + "\nformat: stream-csv\nsamples: " +
                       std::to_string(stream.size()) + "\n";
     if (stream.size() > 0) {
-      out += "time: " + std::to_string(stream.t_s.front()) + " .. " +
-             std::to_string(stream.t_s.back()) + " s\nmedian rate: " +
-             std::to_string(MedianSampleRateHz(stream.t_s)) + " Hz\n";
+      out += "time: " + FormatNumber(stream.t_s.front()) + " .. " +
+             FormatNumber(stream.t_s.back()) + " s\nmedian rate: " +
+             FormatNumber(MedianSampleRateHz(stream.t_s)) + " Hz\n";
     }
     out += std::string("columns: t,vx,vy,vz") + (stream.has_label() ? ",label" : "") +
            (stream.has_truth() ? ",vx_true,vy_true,vz_true" : "") +
@@ -51,8 +56,9 @@ Status RunInspect(const InspectArgs& args) {
   options.instance = args.input_options.instance;
   options.from_poses = args.input_options.from_poses;
   options.accept_world_frame = args.input_options.frame == "world";
+  options.limits = args.input_options.limits();
   readers::LogContents contents;
-  status = readers::ReadLog(args.input, options, &contents);
+  status = readers::ReadLog(input, options, &contents);
   if (!status.ok()) return status;
   return WriteOutput(args.output,
                      args.json ? readers::FormatInspectJson(contents, options, args.messages)

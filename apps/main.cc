@@ -4,9 +4,11 @@
 // and maps its Status to a documented exit code.
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include "cli_common.h"
 #include "commands.h"
+#include "lostplot/detector/number_format.h"
 
 namespace {
 
@@ -54,6 +56,22 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
+    // A first word that names no subcommand is said as such (CLI11 would
+    // say "a subcommand is required").
+    if (argc > 1 && argv[1][0] != '-') {
+      std::string names;
+      bool known = false;
+      for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+        known = known || sub->get_name() == argv[1];
+        names += (names.empty() ? "" : ", ") + sub->get_name();
+      }
+      if (!known) {
+        std::cerr << "lostplot: error: unknown subcommand '"
+                  << lostplot::EscapeBytes(argv[1]) << "'; the subcommands are: "
+                  << names << " (lostplot --help)\n";
+        return kExitUsage;
+      }
+    }
     app.exit(e);
     return kExitUsage;
   }
@@ -64,7 +82,8 @@ int main(int argc, char** argv) {
   try {
     const lostplot::Status status = runner();
     if (!status.ok()) {
-      std::cerr << "lostplot: error: " << status.message() << '\n';
+      // Never raw bytes of a hostile input on the terminal.
+      std::cerr << "lostplot: error: " << lostplot::EscapeBytes(status.message()) << '\n';
       return ExitCodeFor(status);
     }
   } catch (const std::exception& e) {

@@ -37,9 +37,9 @@ Status ParseBands(const std::vector<std::string>& specs, std::vector<Band>* band
     double low, high;
     if (colon == std::string::npos || !ParseNumber(spec.substr(0, colon), &low) ||
         !ParseNumber(spec.substr(colon + 1), &high) || !(low >= 0.0) ||
-        !(high >= low)) {
+        !(high >= low) || !std::isfinite(high)) {
       return Status::Invalid("--band '" + spec +
-                             "': expected F1:F2 in Hz with 0 <= F1 <= F2");
+                             "': expected F1:F2 in Hz with 0 <= F1 <= F2, both finite");
     }
     bands->push_back({low, high, "band_" + FormatNumber(low) + "_" +
                                      FormatNumber(high) + "hz"});
@@ -178,14 +178,19 @@ void AddPsdCommand(CLI::App* app, Runner* runner) {
       ->capture_default_str();
   command->add_option("--hop-s", args->hop_s, "Hop between windows, s")
       ->capture_default_str();
-  command->add_flag("--sliding", args->sliding, "One row per sliding window");
+  CLI::Option* sliding =
+      command->add_flag("--sliding", args->sliding, "One row per sliding window");
+  // Options of --sliding only: given without it they would do nothing, so
+  // they are refused (exit 2).
   command->add_option("--tail-hz", args->tail_hz,
                       "With --sliding: tail-power columns over [F, fs/2]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->needs(sliding);
   command->add_option("--band", args->bands,
                       "With --sliding: band metrics over F1:F2 Hz (repeatable)")
       ->expected(1)
-      ->take_all();
+      ->take_all()
+      ->needs(sliding);
   command->add_option("-o,--output", args->output,
                       "Output CSV (default: standard output)");
   command->callback([args, runner] {

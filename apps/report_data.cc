@@ -10,6 +10,7 @@
 #include <string_view>
 #include <utility>
 
+#include "lostplot/detector/number_format.h"
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/comparison.h"
 #include "lostplot/calib/evaluator.h"
@@ -539,7 +540,7 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     if (!config.bins[b].extrapolated) highest_bin = static_cast<int>(b);
   }
   for (double s : table.speed_mps) {
-    highest_bin = std::max(highest_bin, static_cast<int>(std::floor(s / bw)));
+    highest_bin = std::max(highest_bin, SaturatingInt(std::floor(s / bw), 0, 400));
   }
   const int map_bins = std::min(highest_bin + 1, 400);
   const int fbins = table.bins;
@@ -555,9 +556,7 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     const bool is_faulty = label == kLabelFaulty;
     // Without any label source, every window counts as healthy.
     if (label == kLabelUnknown && any_label_source) continue;
-    const int b = std::min(
-        map_bins - 1,
-        std::max(0, static_cast<int>(std::floor(table.speed_mps[w] / bw))));
+    const int b = SaturatingInt(std::floor(table.speed_mps[w] / bw), 0, map_bins - 1);
     double* sum = (is_faulty ? sum_faulty : sum_healthy).data() +
                   static_cast<std::size_t>(b) * fbins;
     const double* psd = table.Psd(w);

@@ -27,7 +27,10 @@ Status RunSimulate(const SimulateArgs& args) {
     status = sim::LoadFaults(path, &faults);
     if (!status.ok()) return status;
   }
-  status = sim::CheckFaultsFit(scenario, faults);
+  // The faults must fit the flight that will run (--duration included).
+  sim::ScenarioConfig flown = scenario;
+  if (args.duration_s > 0.0) flown.duration_s = args.duration_s;
+  status = sim::CheckFaultsFit(flown, faults);
   if (!status.ok()) return status;
   sim::SimulationOptions options;
   options.seed = args.seed;

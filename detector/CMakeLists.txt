@@ -8,6 +8,7 @@ add_library(lostplot_detector
   src/file_io.cc
   src/log_psd.cc
   src/number_format.cc
+  src/sample_rate_monitor.cc
   src/stream.cc
   src/welch.cc
   src/window_analyzer.cc

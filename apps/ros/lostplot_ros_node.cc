@@ -77,9 +77,9 @@ class RosListener : public lostplot::service::ServiceListener {
   void OnHealthChange(int e, double t_s, Health from, Health to) override {
     ROS_INFO("lostplot: %s: %s -> %s at t = %.3f s", Name(e).c_str(),
              lostplot::service::HealthName(from), lostplot::service::HealthName(to), t_s);
-    if (to == Health::kStale) {
-      status_[e].level = 3;  // STALE
-      status_[e].message = "stale";
+    if (to == Health::kStale || to == Health::kWrongRate) {
+      status_[e].level = Level(to, false);
+      status_[e].message = lostplot::service::HealthName(to);
       Publish(e, std::isfinite(t_s) ? t_s : ros::Time::now().toSec());
     }
   }
@@ -114,6 +114,8 @@ class RosListener : public lostplot::service::ServiceListener {
   static std::uint8_t Level(Health health, bool flagged) {
     if (health == Health::kStale) return 3;
     if (health == Health::kDegraded) return diagnostic_msgs::DiagnosticStatus::ERROR;
+    // The rate does not match the config: the decisions mean nothing.
+    if (health == Health::kWrongRate) return diagnostic_msgs::DiagnosticStatus::ERROR;
     return flagged ? diagnostic_msgs::DiagnosticStatus::WARN : diagnostic_msgs::DiagnosticStatus::OK;
   }
   static void Set(diagnostic_msgs::KeyValue* kv, const char* key, double value) {

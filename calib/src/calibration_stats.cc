@@ -248,8 +248,9 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
     if (bin_windows_[b] > 0) highest = b;
   }
   const int table_bins = std::min(
-      100000, std::max(highest + 1, static_cast<int>(std::ceil(
-                                        options.table_max_speed_mps / g.bin_width_mps - 1e-9))));
+      100000, std::max(highest + 1,
+                       SaturatingInt(std::ceil(options.table_max_speed_mps / g.bin_width_mps - 1e-9),
+                                     0, 100000)));
   c.bins.assign(table_bins, SpeedBin{});
 
   // Measured cut-offs: the calibrator's own rule (BinCutoffHz) applied to

@@ -230,17 +230,16 @@ Status LearnCutoffs(const WindowTable& table,
   // Healthy windows per speed bin.
   int highest = -1;
   for (std::size_t i : healthy) {
-    highest = std::max(highest, static_cast<int>(std::floor(
-                                    std::max(0.0, table.speed_mps[i]) / bw)));
+    highest = std::max(highest, SaturatingInt(std::floor(std::max(0.0, table.speed_mps[i]) / bw),
+                                              0, 100000));
   }
   const int table_bins = std::min(
-      100000, std::max(highest + 1, static_cast<int>(std::ceil(
-                                        options.table_max_speed_mps / bw - 1e-9))));
+      100000, std::max(highest + 1, SaturatingInt(std::ceil(options.table_max_speed_mps / bw - 1e-9),
+                                                  0, 100000)));
   std::vector<std::vector<std::size_t>> rows(table_bins);
   for (std::size_t i : healthy) {
-    const int b = std::min(table_bins - 1,
-                           static_cast<int>(std::floor(
-                               std::max(0.0, table.speed_mps[i]) / bw)));
+    const int b = SaturatingInt(std::floor(std::max(0.0, table.speed_mps[i]) / bw), 0,
+                                table_bins - 1);
     rows[b].push_back(i);
   }
   std::vector<SpeedBin>& bins = config->bins;

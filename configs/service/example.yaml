@@ -17,6 +17,10 @@ input:
                                  # lines are reported and dropped.
   on_full: drop                  # drop (counted) | block (stdin only: the
                                  # reader waits; lossless replay of a file).
+  max_speed_mps: 1e4             # Largest |vx|,|vy|,|vz|, m/s, [1e-3, 1e7]; a
+                                 # sample beyond it (a diverged estimator)
+                                 # gives an "invalid" decision, counted, and
+                                 # restarts the window.
 
 emit_decisions: true             # true: a JSON line per decision (every
                                  # 0.1 s per estimator); false: only health

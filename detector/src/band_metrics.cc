@@ -3,14 +3,16 @@
 #include <algorithm>
 #include <cmath>
 
+#include "lostplot/detector/number_format.h"
+
 namespace lostplot {
 
 bool BandBinRange(int bins, double df_hz, double f1_hz, double f2_hz,
                   int* first, int* last) {
   const double slack = 1e-9;
-  const int lo = std::max(0, static_cast<int>(std::ceil(f1_hz / df_hz - slack)));
-  const int hi =
-      std::min(bins - 1, static_cast<int>(std::floor(f2_hz / df_hz + slack)));
+  // Clamped before the conversion, so any band edge is safe.
+  const int lo = SaturatingInt(std::ceil(f1_hz / df_hz - slack), 0, bins);
+  const int hi = SaturatingInt(std::floor(f2_hz / df_hz + slack), -1, bins - 1);
   if (lo > hi) return false;
   *first = lo;
   *last = hi;

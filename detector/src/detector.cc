@@ -13,6 +13,7 @@ const char* DecisionStatusName(DecisionStatus status) {
     case DecisionStatus::kWarmUp: return "warm-up";
     case DecisionStatus::kDropout: return "dropout";
     case DecisionStatus::kExtrapolated: return "extrapolated";
+    case DecisionStatus::kInvalid: return "invalid";
   }
   return "ok";
 }
@@ -58,6 +59,17 @@ Detector::PushResult Detector::Push(double t_s,
 
 Detector::PushResult Detector::Push(double t_s, double vx_mps, double vy_mps,
                                     double vz_mps) noexcept {
+  // A finite velocity outside the physical range: no window that holds it
+  // is scored; the window restarts after it. (Non-finite values are
+  // rejected by the analyzer and leave the detector unchanged.)
+  if (std::isfinite(t_s) && std::isfinite(vx_mps) && std::isfinite(vy_mps) &&
+      std::isfinite(vz_mps) &&
+      (std::fabs(vx_mps) > max_speed_mps_ || std::fabs(vy_mps) > max_speed_mps_ ||
+       std::fabs(vz_mps) > max_speed_mps_)) {
+    Reset();
+    Unscored(t_s, DecisionStatus::kInvalid);
+    return PushResult::kDecision;
+  }
   const PushEvent event = analyzer_->Push(t_s, vx_mps, vy_mps, vz_mps);
   switch (event) {
     case PushEvent::kRejected:

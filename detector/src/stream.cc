@@ -64,8 +64,8 @@ void VelocityStream::Append(double t, double vx, double vy, double vz) {
   vz_mps.push_back(vz);
 }
 
-StreamCsvParser::StreamCsvParser(std::string source_name)
-    : source_name_(std::move(source_name)) {
+StreamCsvParser::StreamCsvParser(std::string source_name, InputLimits limits)
+    : source_name_(std::move(source_name)), limits_(limits) {
   fields_.reserve(32);
 }
 
@@ -96,9 +96,14 @@ Status StreamCsvParser::ParseHeader(std::string_view line,
   const int required_cols[4] = {col_t, col_v[0], col_v[1], col_v[2]};
   for (int i = 0; i < 4; ++i) {
     if (required_cols[i] < 0) {
+      const bool bom = line.rfind("\xEF\xBB\xBF", 0) == 0;
       return Status::Input(where + "missing column '" + required[i] +
                            "' (header: " + std::string(Trim(line)) +
-                           "); a stream needs t,vx,vy,vz");
+                           "); a stream needs t,vx,vy,vz" +
+                           (bom ? "; the line starts with a UTF-8 byte-order "
+                                  "mark (EF BB BF), which is part of the first "
+                                  "column's name: save the file without it"
+                                : ""));
     }
   }
   const int col_true[3] = {find("vx_true"), find("vy_true"), find("vz_true")};
@@ -161,15 +166,18 @@ Status StreamCsvParser::ParseLine(std::string_view line,
                          std::to_string(field_count_) + " fields, found " +
                          std::to_string(fields_.size()));
   }
-  // Numeric fields that must be present and finite.
-  auto number = [&](int col, double* value) -> Status {
+  // Numeric fields that must be present, finite and within `limit`.
+  auto number = [&](int col, double limit, const char* unit,
+                    double* value) -> Status {
     const std::string_view field = fields_[col];
     if (!ParseNumber(field, value)) {
       return Status::Input(
           Where(source_name_, line_number) + "column '" + names_[col] +
           "' (field " + std::to_string(col + 1) + "): " +
-          (field.empty() ? std::string("empty value")
-                         : "non-numeric value " + Shown(field)));
+          (field.empty()               ? std::string("empty value")
+           : IsOutOfDoubleRange(field) ? "value " + Shown(field) +
+                                             " is beyond the range of a double"
+                                       : "non-numeric value " + Shown(field)));
     }
     if (!std::isfinite(*value)) {
       return Status::Input(Where(source_name_, line_number) + "column '" +
@@ -177,15 +185,25 @@ Status StreamCsvParser::ParseLine(std::string_view line,
                            std::to_string(col + 1) + "): non-finite value " +
                            Shown(field));
     }
+    if (!(std::fabs(*value) <= limit)) {
+      return Status::Input(Where(source_name_, line_number) + "column '" +
+                           names_[col] + "' (field " +
+                           std::to_string(col + 1) + "): value " +
+                           ShortNumber(*value) + " " + unit +
+                           " is outside the physical range [-" +
+                           ShortNumber(limit) + ", " + ShortNumber(limit) +
+                           "] " + unit);
+    }
     return Status::Ok();
   };
   StreamRow parsed;
-  Status status = number(col_t_, &parsed.t_s);
+  Status status = number(col_t_, limits_.max_time_s, "s", &parsed.t_s);
   for (int a = 0; a < 3 && status.ok(); ++a) {
-    status = number(col_v_[a], &parsed.v_mps[a]);
+    status = number(col_v_[a], limits_.max_speed_mps, "m/s", &parsed.v_mps[a]);
   }
   for (int a = 0; a < 3 && status.ok() && col_true_[0] >= 0; ++a) {
-    status = number(col_true_[a], &parsed.v_true_mps[a]);
+    status = number(col_true_[a], limits_.max_speed_mps, "m/s",
+                    &parsed.v_true_mps[a]);
   }
   if (!status.ok()) return status;
   if (col_label_ >= 0) {
@@ -228,8 +246,8 @@ Status StreamCsvParser::ParseLine(std::string_view line,
 }
 
 Status ParseStreamCsv(std::string_view text, const std::string& source_name,
-                      VelocityStream* stream) {
-  StreamCsvParser parser(source_name);
+                      VelocityStream* stream, const InputLimits& limits) {
+  StreamCsvParser parser(source_name, limits);
   VelocityStream out;
   out.source = source_name;
   std::size_t line_number = 0;
@@ -285,11 +303,12 @@ Status ParseStreamCsv(std::string_view text, const std::string& source_name,
   return Status::Ok();
 }
 
-Status ReadStreamCsv(const std::string& path, VelocityStream* stream) {
+Status ReadStreamCsv(const std::string& path, VelocityStream* stream,
+                     const InputLimits& limits) {
   std::string text;
   Status status = ReadFile(path, &text);
   if (!status.ok()) return status;
-  return ParseStreamCsv(text, path, stream);
+  return ParseStreamCsv(text, path, stream, limits);
 }
 
 std::string FormatStreamCsv(const VelocityStream& stream) {

@@ -15,6 +15,41 @@ std::string CommaList(const std::vector<std::string>& names) {
   return list;
 }
 
+// The first key given twice in a map of `node` or below it (YAML says keys
+// are unique; yaml-cpp keeps both and lookups take the first), as "key 'K'
+// given twice: lines A and B"; empty when there is none.
+std::string FindDuplicateKey(const YAML::Node& node, const std::string& path,
+                             int depth) {
+  if (depth > 64) return "";
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      std::string found = FindDuplicateKey(node[i], path + "[" + std::to_string(i) + "]",
+                                           depth + 1);
+      if (!found.empty()) return found;
+    }
+    return "";
+  }
+  if (!node.IsMap()) return "";
+  std::vector<std::pair<std::string, int>> seen;
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    if (!it->first.IsScalar()) continue;
+    const std::string name = it->first.Scalar();
+    const int line = it->first.Mark().line + 1;
+    const std::string key = path.empty() ? name : path + "." + name;
+    for (const auto& [other, other_line] : seen) {
+      if (other == name) {
+        return "line " + std::to_string(line) + ": key '" + key +
+               "' given twice (lines " + std::to_string(other_line) + " and " +
+               std::to_string(line) + "); keep one";
+      }
+    }
+    seen.emplace_back(name, line);
+    std::string found = FindDuplicateKey(it->second, key, depth + 1);
+    if (!found.empty()) return found;
+  }
+  return "";
+}
+
 }  // namespace
 
 std::string DescribeYamlValue(const YAML::Node& node) {
@@ -34,6 +69,8 @@ Status YamlReader::Load(const std::string& text, YAML::Node* root) const {
     return Status::Config(source_ + ": line " + std::to_string(e.mark.line + 1) +
                           ": " + wording_.syntax_error + e.msg);
   }
+  const std::string duplicate = FindDuplicateKey(*root, "", 0);
+  if (!duplicate.empty()) return Status::Config(source_ + ": " + duplicate);
   return Status::Ok();
 }
 

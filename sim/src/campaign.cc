@@ -4,11 +4,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <mutex>
+#include <set>
 #include <thread>
 
 #include "lostplot/detector/file_io.h"
 #include "lostplot/detector/number_format.h"
 #include "lostplot/sim/digest.h"
+#include "flight.h"
 #include "yaml_util.h"
 
 namespace lostplot::sim {
@@ -107,9 +109,32 @@ Status LoadCampaign(const std::string& path, CampaignConfig* campaign) {
       }
     }
     if (seeds.empty()) seeds.push_back(1.0);
+    // duration_s, when given, replaces the scenarios' own: it must be a
+    // flight (the scenario's range is checked per run below, naming this
+    // file).
     double duration = 0.0;
     status = yaml::GetDouble(group, "duration_s", gw, &duration);
     if (!status.ok()) return status;
+    if (group["duration_s"] && !(duration > 0.0)) {
+      return yaml::Error(gw.Child("duration_s"), group["duration_s"],
+                         "must be positive (s), got " + group["duration_s"].Scalar());
+    }
+    // What this group sets, for the errors of the runs it makes.
+    auto set_here = [&](double rate) {
+      std::string what;
+      if (duration > 0.0) what += "duration_s " + FormatNumber(duration);
+      if (!rates.empty()) what += (what.empty() ? "" : ", ") + std::string("rate ") +
+                                  FormatNumber(rate) + " Hz";
+      return what;
+    };
+    auto in_group = [&](const Status& error, double rate) {
+      const std::string what = set_here(rate);
+      const int line = group.Mark().line >= 0 ? group.Mark().line + 1 : 0;
+      return Status::Config(path + ": line " + std::to_string(line) + ": group " +
+                            std::to_string(g) +
+                            (what.empty() ? "" : " (which sets " + what + ")") +
+                            ": " + error.message());
+    };
     for (const std::string& scenario_rel : scenario_paths) {
       ScenarioConfig scenario;
       const std::string scenario_path = yaml::Resolve(base, scenario_rel);
@@ -124,10 +149,7 @@ Status LoadCampaign(const std::string& path, CampaignConfig* campaign) {
           status = LoadFaults(fault_path, &faults);
           if (!status.ok()) return status;
           status = CheckFaultsFit(scenario, faults);
-          if (!status.ok()) {
-            return Status::Config(path + ": group " + std::to_string(g) + ": " +
-                                  status.message());
-          }
+          if (!status.ok()) return in_group(status, scenario.output_rate_hz);
         }
         std::vector<double> group_rates = rates;
         if (group_rates.empty()) group_rates.push_back(scenario.output_rate_hz);
@@ -145,7 +167,7 @@ Status LoadCampaign(const std::string& path, CampaignConfig* campaign) {
             run.rate_hz = rate;
             run.duration_s = scenario.duration_s;
             status = run.scenario.Validate();
-            if (!status.ok()) return status;
+            if (!status.ok()) return in_group(status, rate);
             run.file = "streams/run" + Padded(run.run, 4) + "_" +
                        scenario.name + "_" + run.fault_name + "_" +
                        FormatNumber(rate) + "hz_s" + std::to_string(run.seed) +
@@ -189,6 +211,27 @@ Status RunCampaignSelection(const CampaignConfig& campaign,
   if (options.jobs < 1 || options.jobs > 256) {
     return Status::Invalid("--jobs " + std::to_string(options.jobs) +
                            " out of range [1, 256]");
+  }
+  const std::size_t n_runs = campaign.runs.size();
+  for (std::size_t i : selection) {
+    if (i >= n_runs) {
+      return Status::Invalid("run index " + std::to_string(i) + " out of range");
+    }
+  }
+  // Every run is checked before anything is written: the airframe of each
+  // scenario loads (the rest was checked by LoadCampaign), so that a
+  // campaign does not stop mid-way with streams but no index.
+  std::set<std::string> airframes;
+  for (std::size_t i : selection) {
+    const CampaignRun& run = campaign.runs[i];
+    if (!airframes.insert(run.scenario.airframe_path).second) continue;
+    internal::Flight flight;
+    const Status loaded = flight.Load(run.scenario, run.faults);
+    if (!loaded.ok()) {
+      return Status::Config(campaign.source + ": run " + std::to_string(run.run) +
+                            " (" + run.scenario_path + "): " + loaded.message() +
+                            "; nothing was written");
+    }
   }
   std::error_code error;
   std::filesystem::create_directories(options.output_dir + "/streams", error);

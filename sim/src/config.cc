@@ -281,6 +281,8 @@ Status ReadFault(const YAML::Node& node, const Where& where, FaultSpec* f) {
                        "unknown fault type '" + type + "' (" + list + ")");
   }
   f->name = type;
+  f->source = where.source;
+  f->line = node.Mark().line >= 0 ? node.Mark().line + 1 : 0;
   LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(node, "name", where, &f->name));
   LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(node, "sensor", where, &f->sensor));
   LOSTPLOT_RETURN_IF_ERROR(yaml::GetDouble(node, "start_s", where, &f->start_s));
@@ -593,6 +595,16 @@ Status CheckFaultsFit(const ScenarioConfig& scenario,
                       const std::vector<FaultSpec>& faults) {
   for (const FaultSpec& fault : faults) {
     FaultSpec f = fault;
+    if (!(f.start_s < scenario.duration_s)) {
+      return Status::Config(
+          (f.source.empty() ? std::string()
+                            : f.source + ": " + (f.line > 0 ? "line " + std::to_string(f.line) + ": "
+                                                            : std::string())) +
+          "fault '" + f.name + "': start_s " + FormatNumber(f.start_s) +
+          " is at or after the end of the flight (duration_s " +
+          FormatNumber(scenario.duration_s) + " of " + scenario.source +
+          "); the fault would never act");
+    }
     f.sensor = ResolveSensorName(scenario, f.sensor);
     const bool imu_only =
         f.type == FaultType::kImuVibration || f.type == FaultType::kImuBiasStep;

@@ -4,6 +4,22 @@
 if(NOT TARGET lostplot::readers)
   return()
 endif()
+# The text fuzz targets' bounded smoke run (stream CSV and YAML configs).
+set(fuzz_smoke_libs lostplot::readers)
+set(fuzz_smoke_defs "")
+if(TARGET lostplot::service)
+  list(APPEND fuzz_smoke_libs lostplot::service)
+  list(APPEND fuzz_smoke_defs LOSTPLOT_FUZZ_HAVE_SERVICE=1)
+endif()
+if(TARGET lostplot::sim)
+  list(APPEND fuzz_smoke_libs lostplot::sim)
+  list(APPEND fuzz_smoke_defs LOSTPLOT_FUZZ_HAVE_SIM=1)
+endif()
+lostplot_add_test(fuzz_smoke_test SOURCES fuzz_smoke_test.cc LIBS ${fuzz_smoke_libs}
+  LABELS readers)
+target_include_directories(fuzz_smoke_test PRIVATE ${PROJECT_SOURCE_DIR}/detector/readers/fuzz)
+target_compile_definitions(fuzz_smoke_test PRIVATE ${fuzz_smoke_defs})
+
 # The test writers compress with the same libraries the optional readers
 # use; without all of them the reader tests are left out (and say so), the
 # product itself still builds.

@@ -24,6 +24,8 @@ TEST(FuzzCorpus, EverySeedParsesAndValidOnesGiveVelocity) {
   ASSERT_TRUE(fs::exists(root)) << root;
   int seeds = 0, with_velocity = 0;
   for (const auto& folder : fs::directory_iterator(root)) {
+    // The text targets' seeds are fuzz_smoke_test's.
+    if (folder.path().filename() == "stream_csv") continue;
     const readers::LogFormat format = FormatOfFolder(folder.path().filename().string());
     ASSERT_NE(format, readers::LogFormat::kUnknown) << folder.path();
     for (const auto& file : fs::directory_iterator(folder.path())) {

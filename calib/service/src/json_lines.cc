@@ -221,6 +221,10 @@ void JsonLinesListener::OnStatus(const ServiceStatus& s) {
     Int(e.samples);
     Key("rejected");
     Int(e.rejected);
+    Key("invalid");
+    Int(e.invalid);
+    Key("rate_hz");
+    Num(e.rate_hz);
     Key("decisions");
     Int(e.decisions);
     Key("scored");

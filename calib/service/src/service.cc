@@ -6,6 +6,7 @@
 
 #include "lostplot/detector/file_io.h"
 #include "lostplot/detector/number_format.h"
+#include "lostplot/detector/sample_rate_monitor.h"
 
 namespace lostplot::service {
 namespace {
@@ -24,6 +25,7 @@ const char* HealthName(Health health) {
     case Health::kHealthy: return "healthy";
     case Health::kDegraded: return "degraded";
     case Health::kStale: return "stale";
+    case Health::kWrongRate: return "wrong_rate";
   }
   return "?";
 }
@@ -37,12 +39,14 @@ const char* ErrorKindName(ErrorKind kind) {
     case ErrorKind::kReload: return "reload";
     case ErrorKind::kCommit: return "commit";
     case ErrorKind::kInput: return "input";
+    case ErrorKind::kRate: return "rate";
+    case ErrorKind::kInvalid: return "invalid";
   }
   return "?";
 }
 
 bool HealthTracker::OnDecision(bool scored, bool flagged) noexcept {
-  if (!scored) return false;
+  if (!scored || wrong_rate_) return false;
   const Health before = health();
   if (flagged) {
     clear_run_ = 0;
@@ -64,6 +68,16 @@ bool HealthTracker::OnDecision(bool scored, bool flagged) noexcept {
   return false;
 }
 
+bool HealthTracker::SetWrongRate(bool wrong) noexcept {
+  if (wrong == wrong_rate_) return false;
+  const Health before = health();
+  wrong_rate_ = wrong;
+  flagged_run_ = clear_run_ = 0;
+  if (health() == before) return false;
+  previous_ = before;
+  return true;
+}
+
 bool HealthTracker::SetStale(bool stale) noexcept {
   if (stale == stale_) return false;
   previous_ = health();
@@ -80,6 +94,9 @@ struct Service::Monitor {
   DetectorConfig config;
   std::string config_path;
   std::unique_ptr<Detector> detector;
+  // The live rate check (created with the detector; the rate never changes
+  // at a switch, which requires the same rate).
+  std::unique_ptr<SampleRateMonitor> rate;
   HealthTracker tracker;
   // The last samples since the window's last reset (ring of capacity).
   std::vector<double> ring_t, ring_v;
@@ -91,6 +108,7 @@ struct Service::Monitor {
   double last_t_s = kNan;
   double last_wall_s = 0.0;
   std::int64_t samples = 0, rejected = 0, decisions = 0, scored = 0, flagged = 0;
+  std::int64_t invalid = 0;
   std::int64_t switches = 0;
   Decision last_decision;
   // Self-calibration.
@@ -166,6 +184,10 @@ Status Service::Create(const ServiceConfig& config, const ServiceOptions& option
     if (!status.ok()) {
       return Status::Config("estimator '" + spec.name + "': " + status.message());
     }
+    m->detector->set_max_speed_mps(config.input.max_speed_mps);
+    m->rate = std::make_unique<SampleRateMonitor>(
+        m->config.sample_rate_hz,
+        std::clamp(m->detector->analyzer().window_samples() - 1, 8, 32));
     m->AllocateRing();
     if (spec.learn.enabled || options.learn_all) {
       status = s->CreateStats(m.get());
@@ -209,7 +231,7 @@ void Service::Report(ErrorKind kind, int estimator, std::int64_t line_number,
   ServiceError error;
   error.kind = kind;
   error.estimator = estimator;
-  error.line_number = line_number;
+  error.line_number = line_number != 0 ? line_number : current_line_;
   error.message = std::move(message);
   listener_->OnError(error);
 }
@@ -233,12 +255,27 @@ bool Service::PushSample(int estimator, double t_s, const double v[3], double no
   m.last_t_s = t_s;
   m.last_wall_s = now_s;
   ++m.samples;
+  // The live rate check: a mismatch is reported once and holds the health
+  // at wrong_rate until the rate matches again.
+  if (m.rate->Push(t_s)) {
+    const bool wrong = m.rate->state() == SampleRateMonitor::State::kMismatch;
+    const Health from = m.tracker.health();
+    if (wrong) {
+      Report(ErrorKind::kRate, estimator, 0,
+             CheckSampleRate(m.config, m.rate->rate_hz(), m.spec.name).message() +
+                 " (median of the last sample intervals); its decisions do not "
+                 "count for health until it does");
+    }
+    if (m.tracker.SetWrongRate(wrong)) {
+      listener_->OnHealthChange(estimator, t_s, from, m.tracker.health());
+    }
+  }
   if (m.tracker.health() == Health::kStale) {
     const Health from = m.tracker.health();
     m.tracker.SetStale(false);
     listener_->OnHealthChange(estimator, t_s, from, m.tracker.health());
   }
-  if (m.learning) {
+  if (m.learning && !m.tracker.wrong_rate()) {
     ++m.learned_samples;
     if (std::isnan(m.learn_first_t_s)) m.learn_first_t_s = t_s;
     m.learn_last_t_s = t_s;
@@ -251,6 +288,18 @@ bool Service::PushSample(int estimator, double t_s, const double v[3], double no
   }
   const Decision& d = m.detector->decision();
   if (d.status == DecisionStatus::kDropout) m.since_reset = 0;
+  if (d.status == DecisionStatus::kInvalid) {
+    // The window restarts after this sample, which the ring must not
+    // replay at a switch.
+    ++m.invalid;
+    m.since_reset = -1;
+    Report(ErrorKind::kInvalid, estimator, 0,
+           "sample at t = " + FormatNumber(t_s) + " s: velocity (" + ShortNumber(v[0]) +
+               ", " + ShortNumber(v[1]) + ", " + ShortNumber(v[2]) +
+               ") m/s is beyond input.max_speed_mps " +
+               ShortNumber(config_.input.max_speed_mps) +
+               "; decision 'invalid', window restarted");
+  }
   ++m.since_reset;
   m.Remember(t_s, v);
   ++m.decisions;
@@ -258,7 +307,7 @@ bool Service::PushSample(int estimator, double t_s, const double v[3], double no
   if (d.scored()) {
     ++m.scored;
     if (d.flagged) ++m.flagged;
-    if (m.learning) {
+    if (m.learning && !m.tracker.wrong_rate()) {
       const WindowResult& w = m.detector->analyzer().result();
       m.stats->AddWindow(w.speed_mps, w.psd, w.bins);
     }
@@ -279,6 +328,12 @@ void Service::HandleOverlongLine(std::int64_t line_number) {
 
 void Service::HandleLine(std::string_view text, std::int64_t line_number, double now_s) {
   ++lines_;
+  // Commands and samples report errors at this line.
+  struct LineScope {
+    std::int64_t* current;
+    ~LineScope() { *current = 0; }
+  } scope{&current_line_};
+  current_line_ = line_number;
   InputLine line;
   const char* error = nullptr;
   if (!ParseInputLine(text, config_.input.format, &line, &error)) {
@@ -386,6 +441,7 @@ Status Service::Switch(int estimator, DetectorConfig config, const std::string& 
   std::unique_ptr<Detector> detector;
   status = Detector::Create(config, &detector);
   if (!status.ok()) return status;
+  detector->set_max_speed_mps(config_.input.max_speed_mps);
   // Feed the new detector the samples of the current window so that its
   // windows continue at the same hop phase (see the file comment).
   const int n_new = detector->analyzer().window_samples();
@@ -548,6 +604,8 @@ ServiceStatus Service::GetStatus(double now_s) const {
     e.config_path = m.config_path;
     e.samples = m.samples;
     e.rejected = m.rejected;
+    e.invalid = m.invalid;
+    e.rate_hz = m.rate->rate_hz();
     e.decisions = m.decisions;
     e.scored = m.scored;
     e.flagged = m.flagged;

@@ -196,7 +196,10 @@ Status ParseServiceConfig(std::string_view yaml_text,
   if (root["input"].IsDefined()) {
     const YAML::Node in = root["input"];
     LOSTPLOT_RETURN_IF_ERROR(r.Map(in, "input", {"source", "udp_port", "format",
-                                                 "queue_capacity", "max_line_bytes", "on_full"}));
+                                                 "queue_capacity", "max_line_bytes", "on_full",
+                                                 "max_speed_mps"}));
+    LOSTPLOT_RETURN_IF_ERROR(r.Number(in, "input", "max_speed_mps", false, 1e-3, 1e7,
+                                      &config->input.max_speed_mps));
     int source = static_cast<int>(config->input.source);
     LOSTPLOT_RETURN_IF_ERROR(r.Choice(in, "input", "source", {"stdin", "udp"}, &source));
     config->input.source = static_cast<InputSource>(source);

@@ -2,6 +2,8 @@
 // source and its conversion to the body frame, and the inspect report.
 #include "lostplot/readers/log_reader.h"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -142,6 +144,39 @@ LogFormat DetectFormatFromBytes(std::string_view head, std::string_view name) {
   return LogFormat::kUnknown;
 }
 
+namespace {
+
+Status UnknownFormat(const std::string& path) {
+  return Status::Input(path + ": unknown log format; expected a ULog, "
+                       "DataFlash .bin, ROS bag, MCAP, .db3, ROS 2 bag folder, "
+                       "EuRoC/OpenVINS/VINS-Mono CSV, TUM trajectory or a "
+                       "velocity-stream CSV with columns t,vx,vy,vz");
+}
+
+}  // namespace
+
+Status OpenLogInput(const std::string& path, LogInput* input) {
+  input->path = path;
+  input->buffered = false;
+  input->data.clear();
+  struct stat info;
+  if (::stat(path.c_str(), &info) == 0 && !S_ISREG(info.st_mode) &&
+      !S_ISDIR(info.st_mode)) {
+    // A pipe or device: read once, detect and parse from memory.
+    LOSTPLOT_RETURN_IF_ERROR(ReadFile(path, &input->data));
+    input->buffered = true;
+    input->format = DetectFormatFromBytes(
+        std::string_view(input->data).substr(0, 8192), path);
+    if (input->format == LogFormat::kUnknown) return UnknownFormat(path);
+    if (input->format == LogFormat::kRos2Db3) {
+      return Status::Input(path + ": a ROS 2 .db3 (sqlite3) bag needs seeking "
+                           "and cannot be read from a pipe; save it to a file");
+    }
+    return Status::Ok();
+  }
+  return DetectFormat(path, &input->format);
+}
+
 Status DetectFormat(const std::string& path, LogFormat* format) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) {
@@ -154,12 +189,7 @@ Status DetectFormat(const std::string& path, LogFormat* format) {
   head.resize(std::fread(head.data(), 1, head.size(), file));
   std::fclose(file);
   *format = DetectFormatFromBytes(head, path);
-  if (*format == LogFormat::kUnknown) {
-    return Status::Input(path + ": unknown log format; expected a ULog, "
-                         "DataFlash .bin, ROS bag, MCAP, .db3, ROS 2 bag folder, "
-                         "EuRoC/OpenVINS/VINS-Mono CSV, TUM trajectory or a "
-                         "velocity-stream CSV with columns t,vx,vy,vz");
-  }
+  if (*format == LogFormat::kUnknown) return UnknownFormat(path);
   return Status::Ok();
 }
 
@@ -219,9 +249,15 @@ Status ParseLogBuffer(std::string_view data, LogFormat format,
 
 Status ReadLog(const std::string& path, const ReadOptions& options,
                LogContents* contents) {
-  LogFormat format;
-  Status status = DetectFormat(path, &format);
-  if (!status.ok()) return status;
+  LogInput input;
+  LOSTPLOT_RETURN_IF_ERROR(OpenLogInput(path, &input));
+  return ReadLog(input, options, contents);
+}
+
+Status ReadLog(const LogInput& input, const ReadOptions& options,
+               LogContents* contents) {
+  const std::string& path = input.path;
+  const LogFormat format = input.format;
   contents->path = path;
   if (format == LogFormat::kRos2BagDir) {
     return internal::ReadRos2BagDir(path, options, contents);
@@ -233,9 +269,9 @@ Status ReadLog(const std::string& path, const ReadOptions& options,
     return Status::Invalid(path + ": a velocity-stream CSV; read it with "
                            "ReadStreamCsv");
   }
+  if (input.buffered) return ParseLogBuffer(input.data, format, path, options, contents);
   std::string data;
-  status = ReadFile(path, &data);
-  if (!status.ok()) return status;
+  LOSTPLOT_RETURN_IF_ERROR(ReadFile(path, &data));
   return ParseLogBuffer(data, format, path, options, contents);
 }
 
@@ -390,8 +426,12 @@ static Status ChooseSeries(const LogContents& c, const ReadOptions& o,
             "\nlostplot does not differentiate poses unless asked: add "
             "--from-poses (and --topic when there are several)");
       } else {
-        return Status::Invalid(path + ": no topic holds velocity or poses "
-                               "that lostplot reads; the log holds:" + AllTopics(c));
+        // The input lacks what is needed (a truncated log, a log without an
+        // estimator): an input error, not a command-line one.
+        return Status::Input(path + ": no topic holds velocity or poses "
+                             "that lostplot reads" +
+                             (c.notes.empty() ? std::string() : " (" + c.notes.front() + ")") +
+                             "; the log holds:" + AllTopics(c));
       }
     }
     *chosen = pick;
@@ -586,6 +626,24 @@ Status SelectVelocity(const LogContents& c, const ReadOptions& o,
       ++non_finite;
       continue;
     }
+    // The physical range (ReadOptions::limits): a diverged estimator's
+    // absurd numbers are an input error, as in the stream CSV.
+    const InputLimits& limits = o.limits;
+    if (!(std::fabs(t[i]) <= limits.max_time_s)) {
+      return Status::Input(what + ": sample " + std::to_string(i) + ": time " +
+                           ShortNumber(t[i]) + " s is outside the physical range [-" +
+                           ShortNumber(limits.max_time_s) + ", " +
+                           ShortNumber(limits.max_time_s) + "] s");
+    }
+    for (int a = 0; a < 3; ++a) {
+      if (!(std::fabs(v[i][a]) <= limits.max_speed_mps)) {
+        return Status::Input(what + ": sample " + std::to_string(i) + " (t = " +
+                             ShortNumber(t[i]) + " s): v" + "xyz"[a] + " = " +
+                             ShortNumber(v[i][a]) + " m/s is outside the physical "
+                             "range [-" + ShortNumber(limits.max_speed_mps) + ", " +
+                             ShortNumber(limits.max_speed_mps) + "] m/s (--max-speed)");
+      }
+    }
     if (!stream->t_s.empty() && !(t[i] > stream->t_s.back())) {
       ++repeated;
       continue;
@@ -612,18 +670,24 @@ Status SelectVelocity(const LogContents& c, const ReadOptions& o,
 
 Status ReadVelocity(const std::string& path, const ReadOptions& options,
                     VelocityStream* stream, std::vector<std::string>* notes) {
-  LogFormat format;
-  Status status = DetectFormat(path, &format);
-  if (!status.ok()) return status;
-  if (format == LogFormat::kStreamCsv) {
+  LogInput input;
+  LOSTPLOT_RETURN_IF_ERROR(OpenLogInput(path, &input));
+  return ReadVelocity(input, options, stream, notes);
+}
+
+Status ReadVelocity(const LogInput& input, const ReadOptions& options,
+                    VelocityStream* stream, std::vector<std::string>* notes) {
+  const std::string& path = input.path;
+  if (input.format == LogFormat::kStreamCsv) {
     if (!options.topic.empty() || options.instance >= 0 || options.from_poses) {
       return Status::Invalid(path + ": a velocity-stream CSV has one source; "
                              "--topic, --instance and --from-poses do not apply");
     }
-    return ReadStreamCsv(path, stream);
+    return input.buffered ? ParseStreamCsv(input.data, path, stream, options.limits)
+                          : ReadStreamCsv(path, stream, options.limits);
   }
   LogContents contents;
-  status = ReadLog(path, options, &contents);
+  Status status = ReadLog(input, options, &contents);
   if (!status.ok()) return status;
   notes->insert(notes->end(), contents.notes.begin(), contents.notes.end());
   return SelectVelocity(contents, options, stream, notes);

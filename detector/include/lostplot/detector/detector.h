@@ -10,7 +10,10 @@
 // Decisions come every hop: while the window fills after a start or a
 // dropout they have status kWarmUp (every H samples, not scored); the sample
 // after a gap longer than max_gap_periods / fs gives one kDropout decision
-// (the window restarts); scored windows have status kOk, or kExtrapolated
+// (the window restarts); a velocity beyond the physical range (a diverged
+// estimator's 1e20 m/s) gives one kInvalid decision and restarts the window
+// after it, so that no window holding it is scored; scored windows have
+// status kOk, or kExtrapolated
 // when the window's speed fell in a bin the calibration did not populate or
 // beyond the table.
 //
@@ -39,9 +42,12 @@ enum class DecisionStatus : uint8_t {
   kWarmUp,        // The window is still filling; not scored.
   kDropout,       // A gap reset the window; not scored.
   kExtrapolated,  // Scored with an extrapolated bin (or beyond the table).
+  kInvalid,       // A finite sample outside the physical range
+                  // (set_max_speed_mps): the window restarts after it; not
+                  // scored (issue 20).
 };
 
-// "ok", "warm-up", "dropout", "extrapolated".
+// "ok", "warm-up", "dropout", "extrapolated", "invalid".
 const char* DecisionStatusName(DecisionStatus status);
 
 // One decision. Unscored decisions (warm-up, dropout) have NaN speed, cut-off,
@@ -95,6 +101,14 @@ class Detector {
   // Forgets all samples and the debounce history. Allocates nothing.
   void Reset() noexcept;
 
+  // The largest |vx|, |vy|, |vz| a sample may have, m/s (> 0; default
+  // InputLimits().max_speed_mps, 1e4). A finite sample beyond it gives a
+  // kInvalid decision.
+  void set_max_speed_mps(double max_speed_mps) noexcept {
+    max_speed_mps_ = max_speed_mps;
+  }
+  double max_speed_mps() const { return max_speed_mps_; }
+
  private:
   explicit Detector(const DetectorConfig& config);
   void Score(const WindowResult& window) noexcept;
@@ -110,6 +124,7 @@ class Detector {
   double table_end_mps_ = 0.0;
   int hop_samples_ = 1;
   int window_samples_ = 1;
+  double max_speed_mps_ = 1e4;
   // Samples since the last reset (saturating) for warm-up decisions.
   std::int64_t since_reset_ = 0;
   // Debounce ring of the last n window flags.

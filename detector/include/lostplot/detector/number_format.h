@@ -25,4 +25,21 @@ std::string FormatNumber(double value);
 // `text` is empty or not entirely a number.
 bool ParseNumber(std::string_view text, double* value);
 
+// True when `text` is written as a number but lies outside the range of a
+// double ("1e400"), so that messages can say so instead of "non-numeric".
+bool IsOutOfDoubleRange(std::string_view text);
+
+// A number for a message: at most 6 significant digits ("1e+20",
+// "0.00125"), never hundreds of digits.
+std::string ShortNumber(double value);
+
+// `value` rounded towards zero and clamped to [lo, hi] before the
+// conversion (NaN gives lo), so that no double reaches an int out of range.
+int SaturatingInt(double value, int lo, int hi);
+
+// `text` with every byte that is a control character (other than newline
+// and tab) or not part of valid UTF-8 written as \xHH, so that a message
+// never echoes raw bytes of a hostile input to a terminal.
+std::string EscapeBytes(std::string_view text);
+
 }  // namespace lostplot

@@ -56,6 +56,21 @@ struct VelocityStream {
   void Append(double t_s_value, double vx, double vy, double vz);
 };
 
+// The physical range an input sample must lie in for the method to use it
+// (issue 20): a diverged estimator writes finite but absurd numbers (1e20
+// m/s), which no speed bin, PSD or integer conversion downstream can take.
+// Readers refuse a sample outside it with an error naming the file, the line
+// (or sample) and the value; live paths give the window an "invalid" status.
+struct InputLimits {
+  // Largest magnitude of each velocity component (estimate and truth), m/s;
+  // > 0. The default is far beyond any robot and far below where squared
+  // speeds or speed-bin indices overflow.
+  double max_speed_mps = 1e4;
+  // Largest magnitude of a sample time, s; > 0. 1e11 s is over 3000 years,
+  // so nanosecond stamps written as seconds (1.7e18) are refused.
+  double max_time_s = 1e11;
+};
+
 // One parsed data row of a stream CSV. Views point into the parsed line and
 // into the parser and are valid until the next call to ParseLine.
 struct StreamRow {
@@ -75,7 +90,9 @@ class StreamCsvParser {
   enum class LineKind { kSkip, kHeader, kRow };
 
   // `source_name` prefixes every error message (a file name or "<stdin>").
-  explicit StreamCsvParser(std::string source_name);
+  // Samples outside `limits` are errors naming the line, column and value.
+  explicit StreamCsvParser(std::string source_name,
+                           InputLimits limits = InputLimits());
 
   // Parses one line (without its newline; a trailing '\r' is ignored).
   // `line_number` is 1-based and only used in messages. On success sets
@@ -99,6 +116,7 @@ class StreamCsvParser {
   Status ParseHeader(std::string_view line, std::size_t line_number);
 
   std::string source_name_;
+  InputLimits limits_;
   bool has_header_ = false;
   int field_count_ = 0;
   int col_t_ = -1;
@@ -117,12 +135,15 @@ class StreamCsvParser {
   double last_t_s_ = 0.0;
 };
 
-// Parses a whole stream CSV held in memory.
+// Parses a whole stream CSV held in memory; samples outside `limits` are
+// errors.
 Status ParseStreamCsv(std::string_view text, const std::string& source_name,
-                      VelocityStream* stream);
+                      VelocityStream* stream,
+                      const InputLimits& limits = InputLimits());
 
 // Reads a stream CSV file. Errors name the file, line, column and value.
-Status ReadStreamCsv(const std::string& path, VelocityStream* stream);
+Status ReadStreamCsv(const std::string& path, VelocityStream* stream,
+                     const InputLimits& limits = InputLimits());
 
 // Formats `stream` as CSV text with all its columns.
 std::string FormatStreamCsv(const VelocityStream& stream);

@@ -235,6 +235,11 @@ struct FaultSpec {
   double accel_amplitude = 0.0;  // imu_vibration m/s^2 [0, 100]
   double gyro_amplitude = 0.0;   // imu_vibration rad/s [0, 10]
 
+  // The fault file and the line of the fault's entry, for messages ("" and
+  // 0 when the fault was not read from a file).
+  std::string source;
+  int line = 0;
+
   double end_s() const { return start_s + duration_s; }
   bool Active(double t_s) const { return t_s >= start_s && t_s < end_s(); }
 };
@@ -255,7 +260,8 @@ Status ParseFaults(const std::string& text, const std::string& source,
                    std::vector<FaultSpec>* faults);
 
 // Checks that every fault names a sensor of `scenario` (or imu) that its type
-// can act on.
+// can act on, and that it starts before the flight ends (scenario.duration_s:
+// a fault that never acts is a mistake, not a healthy run).
 Status CheckFaultsFit(const ScenarioConfig& scenario,
                       const std::vector<FaultSpec>& faults);
 

@@ -46,9 +46,12 @@
 
 namespace lostplot::service {
 
-enum class Health : uint8_t { kHealthy = 0, kDegraded, kStale };
+// kWrongRate: the estimator's median sample rate does not match its config's
+// (by more than kSampleRateTolerance, as file mode refuses), so its windows
+// are not what was calibrated and its decisions do not count for health.
+enum class Health : uint8_t { kHealthy = 0, kDegraded, kStale, kWrongRate };
 
-// "healthy", "degraded", "stale".
+// "healthy", "degraded", "stale", "wrong_rate".
 const char* HealthName(Health health);
 
 // The hysteresis state machine of one estimator (see the file comment).
@@ -59,7 +62,13 @@ class HealthTracker {
   bool OnDecision(bool scored, bool flagged) noexcept;
   // Marks the estimator stale or not; returns true when the health changed.
   bool SetStale(bool stale) noexcept;
-  Health health() const { return stale_ ? Health::kStale : base_; }
+  // Marks the estimator's rate wrong or not; returns true when the health
+  // changed. While it is wrong, decisions do not count.
+  bool SetWrongRate(bool wrong) noexcept;
+  bool wrong_rate() const { return wrong_rate_; }
+  Health health() const {
+    return stale_ ? Health::kStale : wrong_rate_ ? Health::kWrongRate : base_;
+  }
   // The health before the last change.
   Health previous() const { return previous_; }
 
@@ -68,6 +77,7 @@ class HealthTracker {
   Health base_ = Health::kHealthy;
   Health previous_ = Health::kHealthy;
   bool stale_ = false;
+  bool wrong_rate_ = false;
   int flagged_run_ = 0;
   int clear_run_ = 0;
 };
@@ -81,6 +91,8 @@ enum class ErrorKind : uint8_t {
   kReload,            // A config that does not load or validate.
   kCommit,            // Learned statistics that do not make a config.
   kInput,             // The input source failed.
+  kRate,              // The sample rate does not match the config's.
+  kInvalid,           // A sample beyond input.max_speed_mps.
 };
 const char* ErrorKindName(ErrorKind kind);
 
@@ -98,6 +110,10 @@ struct EstimatorStatus {
   std::string config_path;
   std::int64_t samples = 0;
   std::int64_t rejected = 0;   // Out-of-order samples dropped.
+  std::int64_t invalid = 0;    // Decisions "invalid" (a sample beyond
+                               // input.max_speed_mps).
+  double rate_hz = 0.0;        // Median rate of the last samples (0 while
+                               // unknown).
   std::int64_t decisions = 0;
   std::int64_t scored = 0;
   std::int64_t flagged = 0;
@@ -236,6 +252,9 @@ class Service {
   std::int64_t malformed_ = 0;
   std::int64_t suppressed_ = 0;
   double error_second_ = -1.0;
+  // The input line being handled (0 outside HandleLine), for messages of
+  // the commands and samples it causes.
+  std::int64_t current_line_ = 0;
   int errors_this_second_ = 0;
 };
 

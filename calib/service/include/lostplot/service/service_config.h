@@ -51,6 +51,9 @@ struct InputSpec {
   // Longest accepted line, bytes, [64, 65536]; longer lines are malformed.
   int max_line_bytes = 512;
   OverflowPolicy on_full = OverflowPolicy::kDrop;
+  // Largest |vx|, |vy|, |vz| a sample may have, m/s, [1e-3, 1e7]; a sample
+  // beyond it gives an "invalid" decision (counted) and restarts the window.
+  double max_speed_mps = 1e4;
 };
 
 // Hysteresis of the health state (healthy <-> degraded).

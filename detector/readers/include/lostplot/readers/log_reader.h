@@ -138,7 +138,27 @@ struct ReadOptions {
   bool accept_world_frame = false;
   // Which message kinds to decode (false: only count, for a quick inspect).
   bool decode = true;
+  // --max-speed: the physical range of the selected samples; one outside it
+  // is an error naming the topic, the sample and the value.
+  InputLimits limits;
 };
+
+// One input, opened once. A regular file or a folder is left to the readers
+// to open (they may read it again or seek); anything else (a FIFO, process
+// substitution, a terminal, /dev/stdin) is read whole into `data` here, so
+// that format detection does not consume it, and parsed from memory.
+struct LogInput {
+  std::string path;
+  LogFormat format = LogFormat::kUnknown;
+  // True when `data` holds the input's whole content.
+  bool buffered = false;
+  std::string data;
+};
+
+// Opens `path` as LogInput describes and recognises its format. Fails when
+// it cannot be opened, nothing matches, or the format needs seeking and the
+// input is a pipe (sqlite3 .db3).
+Status OpenLogInput(const std::string& path, LogInput* input);
 
 // Recognises the format of `path` by its content (magic bytes, CSV header,
 // folder with metadata.yaml), with the extension as a hint only. Fails when
@@ -152,6 +172,9 @@ LogFormat DetectFormatFromBytes(std::string_view head, std::string_view name);
 // Reads `path` (of any supported format but the stream CSV) into
 // `contents`. With `options.decode` false only counts and times are kept.
 Status ReadLog(const std::string& path, const ReadOptions& options,
+               LogContents* contents);
+// The same for an input opened with OpenLogInput.
+Status ReadLog(const LogInput& input, const ReadOptions& options,
                LogContents* contents);
 
 // Parses a log held in memory (every binary format except sqlite3 and the
@@ -171,6 +194,9 @@ Status SelectVelocity(const LogContents& contents, const ReadOptions& options,
 
 // ReadLog() then SelectVelocity(); the stream CSV is read as it is.
 Status ReadVelocity(const std::string& path, const ReadOptions& options,
+                    VelocityStream* stream, std::vector<std::string>* notes);
+// The same for an input opened with OpenLogInput.
+Status ReadVelocity(const LogInput& input, const ReadOptions& options,
                     VelocityStream* stream, std::vector<std::string>* notes);
 
 // The flags that select `series` on the command line ("--topic X
