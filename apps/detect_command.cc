@@ -302,9 +302,9 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
     }
     if (rate.Push(row.t_s) && rate.state() == SampleRateMonitor::State::kMismatch) {
       // As file mode: refused, here at the line where the rate became known.
-      status = CheckSampleRate(config, rate.rate_hz(), "<stdin>");
-      return Status::Config("<stdin>:" + std::to_string(line_number) +
-                            ": median of the last intervals: " + status.message());
+      return CheckSampleRate(config, rate.rate_hz(),
+                             "<stdin>:" + std::to_string(line_number) +
+                                 ": median of the last intervals:");
     }
     if (r != Detector::PushResult::kDecision) continue;
     const Decision& d = detector->decision();
@@ -346,10 +346,13 @@ void AddDetectCommand(CLI::App* app, Runner* runner) {
   command->footer(
       "One row per decision (every hop): t_end (s), speed_mps, bin, cutoff_hz,\n"
       "score ((m/s)^2 over [cutoff, fs/2]), threshold, flagged (0/1), status\n"
-      "(ok, warm-up, dropout, extrapolated; warm-up and dropout rows leave the\n"
+      "(ok, warm-up, dropout, extrapolated, invalid; unscored rows leave the\n"
       "numbers empty), plus label when the input has labels or truth columns.\n"
       "IN '-' reads CSV lines from standard input and writes each decision the\n"
-      "moment its window completes; malformed lines are reported and skipped.");
+      "moment its window completes; malformed lines are reported and skipped, a\n"
+      "velocity beyond --max-speed gives an 'invalid' decision (counted) and\n"
+      "restarts the window, and a median rate unlike the config's is refused\n"
+      "(exit 4) as in file mode.");
   command->add_option("input", args->input, "Velocity log, or - for stdin")
       ->required();
   AddInputOptions(command, &args->input_options);

@@ -11,6 +11,7 @@
 
 #include "alloc_counter.h"
 #include "lostplot/detector/band_metrics.h"
+#include "lostplot/detector/sample_rate_monitor.h"
 #include "lostplot/detector/window_analyzer.h"
 
 namespace lostplot {
@@ -277,6 +278,87 @@ TEST(OnlineDetectorTest, PushAllocatesNothing) {
   EXPECT_EQ(dropouts, 5);
   EXPECT_GT(flagged, 0);
   EXPECT_EQ(after - before, 0) << "Push allocated";
+}
+
+}  // namespace
+}  // namespace lostplot
+
+namespace lostplot {
+namespace {
+
+// Issue 20: a finite velocity beyond the physical range gives one "invalid"
+// decision, the window restarts after it, and what follows equals a fresh
+// detector started on the next sample.
+TEST(OnlineDetectorTest, AbsurdVelocityGivesInvalidAndRestartsTheWindow) {
+  const Signal s = MakeSignal(600, 0.3, 0.05);
+  std::unique_ptr<Detector> dirty, fresh;
+  ASSERT_TRUE(Detector::Create(MakeConfig(), &dirty).ok());
+  ASSERT_TRUE(Detector::Create(MakeConfig(), &fresh).ok());
+  EXPECT_STREQ(DecisionStatusName(DecisionStatus::kInvalid), "invalid");
+  std::vector<Decision> after_dirty, after_fresh;
+  for (std::size_t i = 0; i < s.t.size(); ++i) {
+    const double v[3] = {s.vx[i], s.vy[i], s.vz[i]};
+    if (i == 200) {
+      ASSERT_EQ(dirty->Push(s.t[i], 1e20, 0.0, 0.0), Detector::PushResult::kDecision);
+      EXPECT_EQ(dirty->decision().status, DecisionStatus::kInvalid);
+      EXPECT_FALSE(dirty->decision().scored());
+      EXPECT_FALSE(dirty->decision().flagged);
+      continue;
+    }
+    const Detector::PushResult r = dirty->Push(s.t[i], v);
+    if (i > 200 && r == Detector::PushResult::kDecision) after_dirty.push_back(dirty->decision());
+    if (i > 200 && fresh->Push(s.t[i], v) == Detector::PushResult::kDecision) {
+      after_fresh.push_back(fresh->decision());
+    }
+  }
+  ASSERT_EQ(after_dirty.size(), after_fresh.size());
+  ASSERT_GT(after_dirty.size(), 20u);
+  for (std::size_t k = 0; k < after_dirty.size(); ++k) {
+    EXPECT_EQ(after_dirty[k].status, after_fresh[k].status) << k;
+    if (after_dirty[k].scored()) {
+      EXPECT_EQ(after_dirty[k].score_m2_s2, after_fresh[k].score_m2_s2) << k;
+    }
+  }
+  // The limit is the caller's: 1e20 passes a detector told to allow 1e21.
+  dirty->set_max_speed_mps(1e21);
+  EXPECT_NE(dirty->Push(100.0, 1e20, 0.0, 0.0), Detector::PushResult::kDecision);
+}
+
+// The live rate check: unknown until the ring is full, then the median
+// interval against the config's rate with the file mode's 1 % tolerance;
+// a few dropouts do not move the median; a change of rate is seen.
+TEST(SampleRateMonitorTest, MedianRateAgainstTheConfig) {
+  SampleRateMonitor m(100.0, 16);
+  double t = 0.0;
+  int changes = 0;
+  for (int i = 0; i < 16; ++i) {
+    changes += m.Push(t);
+    EXPECT_EQ(m.state(), SampleRateMonitor::State::kUnknown) << i;
+    t += 0.01;
+  }
+  changes += m.Push(t);
+  EXPECT_EQ(m.state(), SampleRateMonitor::State::kMatch);
+  EXPECT_EQ(m.rate_hz(), 100.0);
+  for (int i = 0; i < 200; ++i) {
+    t += (i % 50 == 7) ? 0.5 : 0.01;  // dropouts
+    changes += m.Push(t);
+  }
+  EXPECT_EQ(m.state(), SampleRateMonitor::State::kMatch);
+  EXPECT_EQ(changes, 1);
+  // 100.9 Hz is within 1 %, 98.9 Hz is not.
+  for (int i = 0; i < 40; ++i) m.Push(t += 1.0 / 100.9);
+  EXPECT_EQ(m.state(), SampleRateMonitor::State::kMatch);
+  for (int i = 0; i < 40; ++i) m.Push(t += 1.0 / 98.9);
+  EXPECT_EQ(m.state(), SampleRateMonitor::State::kMismatch);
+  EXPECT_NEAR(m.rate_hz(), 98.9, 1e-6);
+  for (int i = 0; i < 40; ++i) m.Push(t += 0.1);
+  EXPECT_EQ(m.rate_hz(), 10.0);
+  m.Reset();
+  EXPECT_EQ(m.state(), SampleRateMonitor::State::kUnknown);
+  // No allocation on the sample path.
+  const long before = testing::AllocationCount();
+  for (int i = 0; i < 1000; ++i) m.Push(t += 0.01);
+  EXPECT_EQ(testing::AllocationCount() - before, 0);
 }
 
 }  // namespace

@@ -186,3 +186,51 @@ TEST(NumberFormatTest, ShortestFormReadsBackExactly) {
 
 }  // namespace
 }  // namespace lostplot
+
+namespace lostplot {
+namespace {
+
+// Issue 20: samples outside the physical range are errors naming the line,
+// the column and the value; the limits are the caller's.
+TEST(StreamCsvTest, PhysicalRangeIsCheckedAtTheEdge) {
+  VelocityStream s;
+  Status st = ParseStreamCsv("t,vx,vy,vz\n0,0,0,0\n0.01,0,-2e4,0\n", "in.csv", &s);
+  ASSERT_FALSE(st.ok());
+  EXPECT_EQ(st.code(), StatusCode::kInputError);
+  EXPECT_NE(st.message().find("in.csv:3: column 'vy' (field 3): value -20000 m/s"),
+            std::string::npos)
+      << st.message();
+  InputLimits wide;
+  wide.max_speed_mps = 1e5;
+  EXPECT_TRUE(ParseStreamCsv("t,vx,vy,vz\n0,0,0,0\n0.01,0,-2e4,0\n", "in.csv", &s, wide).ok());
+  st = ParseStreamCsv("t,vx,vy,vz,vx_true,vy_true,vz_true\n0,0,0,0,0,0,3e4\n", "in.csv", &s);
+  EXPECT_NE(st.message().find("column 'vz_true'"), std::string::npos) << st.message();
+  st = ParseStreamCsv("t,vx,vy,vz\n2e11,0,0,0\n", "in.csv", &s);
+  EXPECT_NE(st.message().find("column 't' (field 1): value 2e+11 s"), std::string::npos)
+      << st.message();
+  st = ParseStreamCsv("t,vx,vy,vz\n0,1e999,0,0\n", "in.csv", &s);
+  EXPECT_NE(st.message().find("'1e999' is beyond the range of a double"), std::string::npos)
+      << st.message();
+}
+
+TEST(NumberFormatTest, SaturatingIntAndEscapedBytes) {
+  EXPECT_EQ(SaturatingInt(1e20, 0, 99), 99);
+  EXPECT_EQ(SaturatingInt(-1e20, 0, 99), 0);
+  EXPECT_EQ(SaturatingInt(std::nan(""), -1, 99), -1);
+  EXPECT_EQ(SaturatingInt(41.9, 0, 99), 41);
+  EXPECT_EQ(ShortNumber(1.7976931348623157e308), "1.79769e+308");
+  EXPECT_TRUE(IsOutOfDoubleRange("1e400"));
+  EXPECT_TRUE(IsOutOfDoubleRange("-1e400"));
+  EXPECT_FALSE(IsOutOfDoubleRange("1e300"));
+  EXPECT_FALSE(IsOutOfDoubleRange("abc"));
+  // Control bytes and invalid UTF-8 are escaped; valid UTF-8, newlines and
+  // tabs are kept; a byte-order mark is shown.
+  EXPECT_EQ(EscapeBytes("a\x1b[1mb\x7f"), "a\\x1B[1mb\\x7F");
+  EXPECT_EQ(EscapeBytes("caf\xC3\xA9 \xE2\x82\xAC\n\t"), "caf\xC3\xA9 \xE2\x82\xAC\n\t");
+  EXPECT_EQ(EscapeBytes("\xFF\xC3"), "\\xFF\\xC3");
+  EXPECT_EQ(EscapeBytes("\xEF\xBB\xBFt"), "\\xEF\\xBB\\xBFt");
+  EXPECT_EQ(EscapeBytes("\xED\xA0\x80"), "\\xED\\xA0\\x80");  // a surrogate
+}
+
+}  // namespace
+}  // namespace lostplot

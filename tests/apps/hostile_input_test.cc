@@ -1,0 +1,444 @@
+// Hostile input (issue 20), end to end through the lostplot executable and
+// serve's stdin: a diverged estimator's absurd numbers, pipes read once,
+// live streams at the wrong rate, duplicate YAML keys, faults after the
+// flight, non-positive campaign durations, options without effect,
+// truncated binary logs, raw bytes and byte-order marks, unknown
+// subcommands. Each case asserts the exit code, that the message names the
+// file, line or key and the value, and that no existing file changed.
+//
+// LOSTPLOT_UNDER_TEST=/path/to/lostplot runs the cases against another
+// build (for example main's, to count the cases it fails).
+#include <gtest/gtest.h>
+
+#include <sys/stat.h>
+
+#include <cstdlib>
+#include <map>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include "lostplot/detector/number_format.h"
+#include "service/serve_test_util.h"
+#include "service/synthetic_streams.h"
+#include "test_util.h"
+
+namespace lostplot::testing {
+namespace {
+
+std::string Exe() {
+  const char* other = std::getenv("LOSTPLOT_UNDER_TEST");
+  return std::string("'") + (other != nullptr && *other ? other : LOSTPLOT_EXE) + "'";
+}
+
+// Runs lostplot with `arguments`; stdin from `stdin_file` (or /dev/null).
+CommandResult Run(const std::string& arguments, const std::string& stdin_file = "") {
+  return RunCommand(Exe() + " " + arguments + " <'" +
+                    (stdin_file.empty() ? std::string("/dev/null") : stdin_file) + "'");
+}
+
+std::string Q(const std::string& path) { return "'" + path + "'"; }
+
+// Remembers the content of files (or their absence) and checks that
+// nothing changed.
+class Unchanged {
+ public:
+  explicit Unchanged(std::vector<std::string> paths) : paths_(std::move(paths)) {
+    for (const std::string& p : paths_) before_[p] = State(p);
+  }
+  void Check() const {
+    for (const std::string& p : paths_) {
+      EXPECT_EQ(State(p), before_.at(p)) << p << " changed";
+    }
+  }
+
+ private:
+  static std::string State(const std::string& path) {
+    struct stat info;
+    if (::stat(path.c_str(), &info) != 0) return "<absent>";
+    if (S_ISDIR(info.st_mode)) return "<folder>";
+    return ReadText(path);
+  }
+  std::vector<std::string> paths_;
+  std::map<std::string, std::string> before_;
+};
+
+void ExpectMessage(const CommandResult& r, int exit_code,
+                   const std::vector<std::string>& parts) {
+  EXPECT_EQ(r.exit_code, exit_code) << r.err;
+  for (const std::string& part : parts) {
+    EXPECT_NE(r.err.find(part), std::string::npos) << "no '" << part << "' in: " << r.err;
+  }
+  // Never a crash, never hundreds of digits.
+  EXPECT_EQ(r.err.find("internal error"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::regex_search(r.err, std::regex("[0-9]{25}"))) << r.err;
+}
+
+// A 100 Hz healthy stream (40 s), its config, and a service config.
+class HostileInput : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir();
+    SyntheticSpec spec;
+    spec.duration_s = 40.0;
+    spec.seed = 7;
+    stream_ = new VelocityStream(MakeSyntheticStream(spec));
+    WriteText(File("healthy.csv"), StreamCsv(*stream_));
+    const CommandResult r = RunCommand(std::string("'") + LOSTPLOT_EXE + "' calibrate -q " +
+                                       Q(File("healthy.csv")) + " --name dlio -o " +
+                                       Q(File("dlio.yaml")));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    WriteText(File("service.yaml"),
+              "schema_version: 1\ninput: {on_full: block}\nestimators:\n"
+              "  - name: dlio\n    config: " + File("dlio.yaml") + "\n");
+  }
+  static void TearDownTestSuite() {
+    delete stream_;
+    delete dir_;
+  }
+  static std::string File(const std::string& name) { return dir_->File(name); }
+
+  // The healthy CSV with line `line` (1-based, header is line 1) replaced.
+  static std::string WithLine(int line, const std::string& text) {
+    std::vector<std::string> lines = Lines(StreamCsv(*stream_));
+    lines[line - 1] = text;
+    std::string out;
+    for (const std::string& l : lines) out += l + "\n";
+    return out;
+  }
+
+  // Service input lines of every `every`-th sample of the 100 Hz stream
+  // (100 / every Hz) with from_s <= t < to_s.
+  static std::string ServiceLines(int every, double to_s, double from_s = 0.0) {
+    std::string out;
+    for (std::size_t i = 0; i < stream_->size() && stream_->t_s[i] < to_s; i += every) {
+      if (stream_->t_s[i] >= from_s) out += ServiceLine("dlio", *stream_, i);
+    }
+    return out;
+  }
+
+  static TempDir* dir_;
+  static VelocityStream* stream_;
+};
+TempDir* HostileInput::dir_ = nullptr;
+VelocityStream* HostileInput::stream_ = nullptr;
+
+// 1. A diverged estimator's 1e20 m/s: no crash; an input error naming the
+// file, line, column and value, in every command, nothing written.
+TEST_F(HostileInput, AbsurdVelocityIsAnInputErrorInEveryCommand) {
+  const std::string bad = File("diverged.csv");
+  WriteText(bad, WithLine(1001, "9.99,1e20,0,0"));
+  const std::string out = File("out.keep");
+  WriteText(out, "keep\n");
+  Unchanged files({bad, out, File("dlio.yaml")});
+  const std::vector<std::string> where = {bad + ":1001:", "column 'vx'", "1e+20", "10000"};
+  for (const std::string& command :
+       {"calibrate -q " + Q(bad) + " -o " + Q(out),
+        "calibrate -q " + Q(bad) + " --speed-model -o " + Q(out),
+        "evaluate -q " + Q(bad) + " --config " + Q(File("dlio.yaml")) + " --json " + Q(out),
+        "evaluate -q " + Q(bad) + " --config " + Q(File("dlio.yaml")) + " --baselines --json " +
+            Q(out),
+        "psd -q " + Q(bad) + " -o " + Q(out), "psd -q --sliding " + Q(bad) + " -o " + Q(out),
+        "detect -q " + Q(bad) + " --config " + Q(File("dlio.yaml")) + " -o " + Q(out),
+        "report -q " + Q(bad) + " --config " + Q(File("dlio.yaml")) + " -o " + Q(out)}) {
+    SCOPED_TRACE(command);
+    const CommandResult r = Run(command);
+    if (r.exit_code == 6) continue;  // report without its front end
+    ExpectMessage(r, 3, where);
+  }
+  files.Check();
+}
+
+// The range is configurable: --max-speed 5 refuses a 6 m/s sample that the
+// default accepts.
+TEST_F(HostileInput, MaxSpeedIsConfigurable) {
+  const std::string fast = File("fast.csv");
+  WriteText(fast, WithLine(501, "4.99,6,0,0"));
+  EXPECT_EQ(Run("psd -q " + Q(fast)).exit_code, 0);
+  ExpectMessage(Run("psd -q --max-speed 5 " + Q(fast)), 3,
+                {fast + ":501:", "column 'vx'", "6 m/s", "[-5, 5]"});
+  ExpectMessage(Run("psd -q --max-speed -1 " + Q(fast)), 2, {"--max-speed"});
+}
+
+// Values beyond a double are said to be so (not "non-numeric"); times in
+// nanoseconds are out of the physical range.
+TEST_F(HostileInput, OutOfDoubleRangeAndNanosecondTimes) {
+  const std::string huge = File("huge.csv");
+  WriteText(huge, WithLine(12, "0.11,1e400,0,0"));
+  ExpectMessage(Run("psd -q " + Q(huge)), 3,
+                {huge + ":12:", "column 'vx'", "'1e400'", "beyond the range of a double"});
+  const std::string ns = File("ns.csv");
+  WriteText(ns, "t,vx,vy,vz\n1700000000000000000,0,0,0\n");
+  ExpectMessage(Run("psd -q " + Q(ns)), 3, {ns + ":2:", "column 't'", "1.7e+18"});
+  const std::string big = File("big.csv");
+  WriteText(big, WithLine(3, "0.02,1.7976931348623157e308,0,0"));
+  ExpectMessage(Run("calibrate -q " + Q(big)), 3, {big + ":3:", "1.79769e+308"});
+}
+
+// 1, live: `detect -` and `serve` go on with a counted "invalid" decision.
+TEST_F(HostileInput, LiveAbsurdVelocityGivesAnInvalidDecision) {
+  const std::string in = File("live_bad.csv");
+  WriteText(in, WithLine(1501, "14.99,1e20,0,0"));
+  const std::string json = File("live.json");
+  const CommandResult r =
+      Run("detect - --config " + Q(File("dlio.yaml")) + " --json " + Q(json), in);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("<stdin>:1501:"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find(",invalid"), std::string::npos);
+  EXPECT_NE(ReadText(json).find("\"invalid_decisions\":1"), std::string::npos) << ReadText(json);
+
+  std::string lines = ServiceLines(1, 20.0);
+  const std::size_t at = lines.find("dlio,10,");
+  ASSERT_NE(at, std::string::npos);
+  lines.insert(at, "dlio,9.995,1e20,0,0\n");
+  WriteText(File("serve_bad.txt"), lines + "!status\n");
+  const CommandResult s =
+      Run("serve --config " + Q(File("service.yaml")), File("serve_bad.txt"));
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  const auto errors = LinesOf(s.out, "error");
+  ASSERT_EQ(errors.size(), 1u) << s.out.substr(0, 2000);
+  EXPECT_EQ(JsonField(errors[0], "kind"), "invalid");
+  EXPECT_EQ(JsonField(errors[0], "line"), "1001");
+  const auto status = LinesOf(s.out, "status");
+  ASSERT_FALSE(status.empty());
+  EXPECT_EQ(JsonField(status.back(), "invalid"), "1");
+  EXPECT_GT(LinesOf(s.out, "decision").size(), 150u);  // it went on
+}
+
+// 2. A FIFO is read once: a slow writer neither hangs nor garbles it.
+TEST_F(HostileInput, NamedPipesAreReadOnce) {
+  const CommandResult want = Run("psd -q " + Q(File("healthy.csv")));
+  ASSERT_EQ(want.exit_code, 0) << want.err;
+  const std::string fifo = File("pipe.csv");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const CommandResult got = RunCommand("(sleep 1; cat " + Q(File("healthy.csv")) + " > " +
+                                       Q(fifo) + ") & timeout 10 " + Exe() + " psd -q " +
+                                       Q(fifo) + "; wait");
+  ASSERT_EQ(got.exit_code, 0) << got.err;
+  EXPECT_EQ(got.out, want.out);
+  const CommandResult inspect = RunCommand("(cat " + Q(File("healthy.csv")) + " > " + Q(fifo) +
+                                           ") & timeout 10 " + Exe() + " inspect " + Q(fifo) +
+                                           "; wait");
+  ASSERT_EQ(inspect.exit_code, 0) << inspect.err;
+  EXPECT_NE(inspect.out.find("samples: 4000"), std::string::npos) << inspect.out;
+  // Standard input as a file name, too.
+  const CommandResult stdin_psd = Run("psd -q /dev/stdin", File("healthy.csv"));
+  ASSERT_EQ(stdin_psd.exit_code, 0) << stdin_psd.err;
+  EXPECT_EQ(stdin_psd.out, want.out);
+}
+
+// 3. `detect -` at the wrong rate is refused as file mode refuses it, at
+// the line where the rate became known.
+TEST_F(HostileInput, LiveDetectChecksTheRate) {
+  const std::vector<std::string> rows = Lines(StreamCsv(*stream_));
+  for (int every : {10, 2}) {
+    SCOPED_TRACE(every);
+    std::string csv = "t,vx,vy,vz\n";
+    for (std::size_t i = 0; i < stream_->size(); i += every) csv += rows[i + 1] + "\n";
+    const std::string in = File("slow.csv");
+    WriteText(in, csv);
+    const CommandResult file = Run("detect -q " + Q(in) + " --config " + Q(File("dlio.yaml")));
+    EXPECT_EQ(file.exit_code, 4) << file.err;
+    ExpectMessage(Run("detect - --config " + Q(File("dlio.yaml")), in), 4,
+                  {"<stdin>:", "sample rate " + std::to_string(100 / every) + " Hz",
+                   "config's 100 Hz"});
+  }
+}
+
+// 3. `serve` at the wrong rate: an error line and the health wrong_rate,
+// never healthy by default; the right rate is never flagged so.
+TEST_F(HostileInput, ServeChecksTheRate) {
+  for (int every : {10, 2, 1}) {
+    SCOPED_TRACE(every);
+    WriteText(File("rate.txt"), ServiceLines(every, 20.0) + "!status\n");
+    const CommandResult s = Run("serve --config " + Q(File("service.yaml")), File("rate.txt"));
+    ASSERT_EQ(s.exit_code, 0) << s.err;
+    const auto errors = LinesOf(s.out, "error");
+    const auto status = LinesOf(s.out, "status");
+    ASSERT_FALSE(status.empty());
+    if (every == 1) {
+      EXPECT_TRUE(errors.empty()) << errors[0];
+      EXPECT_EQ(JsonField(status.back(), "health"), "healthy");
+      continue;
+    }
+    ASSERT_EQ(errors.size(), 1u) << s.out.substr(0, 3000);
+    EXPECT_EQ(JsonField(errors[0], "kind"), "rate");
+    EXPECT_NE(errors[0].find("sample rate " + std::to_string(100 / every) + " Hz"),
+              std::string::npos)
+        << errors[0];
+    EXPECT_GT(std::stoll(JsonField(errors[0], "line")), 0);
+    EXPECT_EQ(JsonField(status.back(), "health"), "wrong_rate");
+    bool changed = false;
+    for (const std::string& h : LinesOf(s.out, "state")) {
+      changed = changed || JsonField(h, "to") == "wrong_rate";
+    }
+    EXPECT_TRUE(changed) << s.out.substr(0, 3000);
+  }
+}
+
+// 4. A key given twice is an error naming both lines.
+TEST_F(HostileInput, DuplicateYamlKeysNameBothLines) {
+  std::string config = ReadText(File("dlio.yaml"));
+  config += "estimator: other\n";
+  const int last = static_cast<int>(Lines(config).size());
+  int first = 0;
+  const auto lines = Lines(config);
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    if (lines[i].rfind("estimator:", 0) == 0) {
+      first = static_cast<int>(i) + 1;
+      break;
+    }
+  }
+  ASSERT_GT(first, 0);
+  const std::string twice = File("twice.yaml");
+  WriteText(twice, config);
+  ExpectMessage(Run("detect -q " + Q(File("healthy.csv")) + " --config " + Q(twice)), 4,
+                {twice, "key 'estimator' given twice",
+                 "lines " + std::to_string(first) + " and " + std::to_string(last)});
+  // Nested keys, in the service config.
+  const std::string service = File("service_twice.yaml");
+  WriteText(service, "schema_version: 1\ninput:\n  on_full: block\n  on_full: drop\n"
+                     "estimators:\n  - name: dlio\n    config: " + File("dlio.yaml") + "\n");
+  ExpectMessage(Run("serve --config " + Q(service)), 4,
+                {service, "key 'input.on_full' given twice", "lines 3 and 4"});
+}
+
+// 6. Faults that start after the flight are refused, naming the fault file.
+TEST_F(HostileInput, FaultsAfterTheFlightAreRefused) {
+  const std::string root = LOSTPLOT_SOURCE_DIR;
+  const std::string out = File("sim.csv");
+  Unchanged files({out});
+  ExpectMessage(Run("simulate --scenario " + Q(root + "/configs/sim/hover.yaml") + " --fault " +
+                    Q(root + "/configs/faults/spikes.yaml") + " --duration 10 -o " + Q(out)),
+                4, {root + "/configs/faults/spikes.yaml: line ", "fault 'spikes'", "start_s 12",
+                    "duration_s 10"});
+  files.Check();
+}
+
+// 7. A campaign group's duration_s must be positive; an error in a run
+// names the campaign (and what it set) before the scenario; nothing is
+// written.
+TEST_F(HostileInput, CampaignDurationsAndErrorsNameTheCampaign) {
+  const std::string root = LOSTPLOT_SOURCE_DIR;
+  const std::string out = File("campaign_out");
+  Unchanged files({out});
+  for (const char* duration : {"-5", "0"}) {
+    const std::string campaign = File("neg.yaml");
+    WriteText(campaign, "schema_version: 1\ngroups:\n  - scenarios: [" + root +
+                            "/configs/sim/hover.yaml]\n    duration_s: " + duration + "\n");
+    ExpectMessage(Run("campaign --config " + Q(campaign) + " -o " + Q(out)), 4,
+                  {campaign + ": line 4: key 'groups[0].duration_s'", "must be positive",
+                   duration});
+  }
+  const std::string campaign = File("short.yaml");
+  WriteText(campaign, "schema_version: 1\ngroups:\n  - scenarios: [" + root +
+                          "/configs/sim/hover.yaml]\n    duration_s: 3\n");
+  const CommandResult r = Run("campaign --config " + Q(campaign) + " -o " + Q(out));
+  ExpectMessage(r, 4, {campaign + ": line 3: group 0 (which sets duration_s 3)", "duration_s"});
+  EXPECT_EQ(r.err.find(campaign), r.err.find(": error: ") + 9) << r.err;
+  // Faults after the flight that the campaign's duration cut off.
+  const std::string cut = File("cut.yaml");
+  WriteText(cut, "schema_version: 1\ngroups:\n  - scenarios: [" + root +
+                     "/configs/sim/hover.yaml]\n    faults: [" + root +
+                     "/configs/faults/spikes.yaml]\n    duration_s: 10\n");
+  ExpectMessage(Run("campaign --config " + Q(cut) + " -o " + Q(out)), 4,
+                {cut + ": line 3: group 0 (which sets duration_s 10)", "start_s 12"});
+  files.Check();
+}
+
+// Every run is checked before anything is written: a second scenario whose
+// airframe does not load leaves no streams behind.
+TEST_F(HostileInput, CampaignChecksEveryRunBeforeWriting) {
+  const std::string root = LOSTPLOT_SOURCE_DIR;
+  WriteText(File("broken.xml"), "<mujoco><worldbody><body name='body'>\n");
+  std::string scenario = ReadText(root + "/configs/sim/hover.yaml");
+  scenario = std::regex_replace(scenario, std::regex("airframe: x500"),
+                                "airframe: " + File("broken.xml"));
+  scenario = std::regex_replace(scenario, std::regex("name: hover"), "name: broken");
+  WriteText(File("broken.yaml"), scenario);
+  const std::string campaign = File("two.yaml");
+  WriteText(campaign, "schema_version: 1\ngroups:\n  - scenarios: [" + root +
+                          "/configs/sim/hover.yaml, " + File("broken.yaml") +
+                          "]\n    duration_s: 8\n");
+  const std::string out = File("two_out");
+  Unchanged files({out});
+  const CommandResult r = Run("campaign --config " + Q(campaign) + " -o " + Q(out));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_TRUE(r.exit_code == 4 || r.exit_code == 3) << r.err;
+  EXPECT_NE(r.err.find("broken"), std::string::npos) << r.err;
+  files.Check();
+}
+
+// Options that would have no effect are refused before anything runs.
+TEST_F(HostileInput, OptionsWithoutEffectAreRefused) {
+  const std::string out = File("noeffect.csv");
+  const std::string stats = File("noeffect.stats");
+  Unchanged files({out, stats});
+  ExpectMessage(Run("psd --band 10:40 " + Q(File("healthy.csv")) + " -o " + Q(out)), 2,
+                {"--band", "--sliding"});
+  ExpectMessage(Run("psd --tail-hz 4 " + Q(File("healthy.csv")) + " -o " + Q(out)), 2,
+                {"--tail-hz", "--sliding"});
+  ExpectMessage(Run("calibrate " + Q(File("healthy.csv")) + " -o " + Q(out) + " --stats-out " +
+                    Q(stats)),
+                2, {"--stats-out", "--output"});
+  ExpectMessage(Run("evaluate " + Q(File("healthy.csv")) + " --config " + Q(File("dlio.yaml")) +
+                    " --json " + Q(out) + " --healthy " + Q(File("healthy.csv"))),
+                2, {"--healthy", "--baselines"});
+  files.Check();
+}
+
+// A truncated binary log is an input error (3), not a command-line one.
+TEST_F(HostileInput, TruncatedBinaryLogsAreInputErrors) {
+  const std::string root = LOSTPLOT_SOURCE_DIR;
+  for (const char* seed : {"ulog/valid.ulg", "dataflash/valid.bin"}) {
+    const std::string data = ReadText(root + "/tests/readers/fuzz_corpus/" + seed);
+    ASSERT_GT(data.size(), 400u) << seed;
+    for (std::size_t cut : {std::size_t{16}, std::size_t{100}, data.size() / 3}) {
+      SCOPED_TRACE(std::string(seed) + " cut at " + std::to_string(cut));
+      const std::string path = File(std::string("cut") + (seed[0] == 'u' ? ".ulg" : ".bin"));
+      WriteText(path, data.substr(0, cut));
+      const CommandResult r = Run("psd -q " + Q(path));
+      EXPECT_EQ(r.exit_code, 3) << r.err;
+      EXPECT_NE(r.err.find(path), std::string::npos) << r.err;
+    }
+  }
+}
+
+// Raw bytes are escaped in messages; a byte-order mark is named.
+TEST_F(HostileInput, RawBytesAreEscapedAndBomIsNamed) {
+  const std::string raw = File("raw.csv");
+  WriteText(raw, "t,vx,vy,vz\n0,\x1b[31mred\x07,0,0\n");
+  const CommandResult r = Run("psd -q " + Q(raw));
+  ExpectMessage(r, 3, {raw + ":2:", "column 'vx'", "\\x1B[31mred\\x07"});
+  EXPECT_EQ(r.err.find('\x1b'), std::string::npos);
+  EXPECT_EQ(r.err.find('\x07'), std::string::npos);
+  const std::string bom = File("bom.csv");
+  WriteText(bom, "\xEF\xBB\xBFt,vx,vy,vz\n0,0,0,0\n0.01,0,0,0\n");
+  const CommandResult b = Run("psd -q " + Q(bom));
+  ExpectMessage(b, 3, {bom + ":1:", "missing column 't'", "byte-order mark", "\\xEF\\xBB\\xBF"});
+}
+
+// Unknown subcommands are named as such.
+TEST_F(HostileInput, UnknownSubcommandIsNamed) {
+  ExpectMessage(Run("frobnicate x.csv"), 2, {"unknown subcommand 'frobnicate'", "calibrate"});
+  ExpectMessage(Run("$(printf 'ps\\033d')"), 2, {"unknown subcommand 'ps\\x1Bd'"});
+}
+
+// serve: errors of control lines name their input line, and the service
+// goes on.
+TEST_F(HostileInput, ServeControlLineErrorsNameTheirLine) {
+  WriteText(File("control.txt"), ServiceLines(1, 2.0) + "!healthy,nosuch,on\n" +
+                                     "!healthy,dlio,on\n!commit,dlio\n" + ServiceLines(1, 3.0, 2.0) +
+                                     "!status\n");
+  const CommandResult s = Run("serve --config " + Q(File("service.yaml")), File("control.txt"));
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  const auto errors = LinesOf(s.out, "error");
+  ASSERT_EQ(errors.size(), 3u) << s.out.substr(0, 3000);
+  EXPECT_EQ(JsonField(errors[0], "line"), "201");
+  EXPECT_EQ(JsonField(errors[1], "line"), "202");
+  EXPECT_EQ(JsonField(errors[2], "line"), "203");
+  EXPECT_FALSE(LinesOf(s.out, "status").empty());
+}
+
+}  // namespace
+}  // namespace lostplot::testing
