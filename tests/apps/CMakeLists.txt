@@ -17,3 +17,5 @@ lostplot_add_test(baselines_cli_test SOURCES baselines_cli_test.cc
   LIBS lostplot::detector LABELS apps)
 lostplot_add_test(output_safety_test SOURCES output_safety_test.cc
   LIBS lostplot::detector LABELS apps)
+lostplot_add_test(hostile_input_test SOURCES hostile_input_test.cc
+  LIBS lostplot::detector LABELS apps)
