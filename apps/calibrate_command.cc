@@ -22,12 +22,13 @@ struct CalibrateArgs {
   InputOptions input_options;
   std::string output = "-";
   std::string name;
-  std::string cutoff = "relative:0.005";
+  std::string cutoff = "detectable";
   double fp_rate = 0.015;
   double bin_width_mps = 0.1;
   bool per_bin_threshold = false;
   bool speed_model = false;
-  std::string threshold_pooling = "windows";
+  std::string threshold_pooling = "next-flight";
+  std::string extrapolated_threshold = "scaled";
   bool no_held_out_check = false;
   double rate_hz = 0.0;
   double window_s = 1.0;
@@ -36,7 +37,7 @@ struct CalibrateArgs {
   std::string stats_out;
 };
 
-// relative[:FRACTION] | absolute[:POWER] | fixed:HZ
+// detectable | relative[:FRACTION] | absolute[:POWER] | fixed:HZ
 Status ParseCutoff(const std::string& text, CutoffSpec* spec) {
   const auto colon = text.find(':');
   const std::string rule = text.substr(0, colon);
@@ -46,7 +47,12 @@ Status ParseCutoff(const std::string& text, CutoffSpec* spec) {
     return Status::Invalid("--cutoff '" + text + "': '" +
                            text.substr(colon + 1) + "' is not a number");
   }
-  if (rule == "relative") {
+  if (rule == "detectable") {
+    if (has_value) {
+      return Status::Invalid("--cutoff detectable takes no value, got '" + text + "'");
+    }
+    spec->rule = CutoffRule::kDetectable;
+  } else if (rule == "relative") {
     spec->rule = CutoffRule::kRelative;
     if (has_value) spec->fraction = value;
     if (!(spec->fraction > 0.0 && spec->fraction < 1.0)) {
@@ -72,8 +78,8 @@ Status ParseCutoff(const std::string& text, CutoffSpec* spec) {
     }
   } else {
     return Status::Invalid("--cutoff '" + text +
-                           "': expected relative[:FRACTION], absolute[:POWER] "
-                           "or fixed:HZ");
+                           "': expected detectable, relative[:FRACTION], "
+                           "absolute[:POWER] or fixed:HZ");
   }
   return Status::Ok();
 }
@@ -91,6 +97,9 @@ std::string SummaryTable(const DetectorConfig& c,
   if (c.cutoff.rule == CutoffRule::kRelative) out += " " + FormatNumber(c.cutoff.fraction);
   if (c.cutoff.rule == CutoffRule::kAbsolute) out += " " + FormatNumber(c.cutoff.power_m2_s2) + " (m/s)^2";
   if (c.cutoff.rule == CutoffRule::kFixed) out += " " + FormatNumber(c.cutoff.fixed_hz) + " Hz";
+  if (c.cutoff.rule == CutoffRule::kDetectable && s.detectable.bin >= 0) {
+    out += " (one cut-off for every bin)";
+  }
   out += ", fallback " + std::string(FallbackMethodName(c.fallback)) + "\n";
   const bool per_bin = c.threshold_rule == ThresholdRule::kPerBin;
   out += "  bin     speed_mps  healthy  cutoff_hz" +
@@ -120,6 +129,18 @@ std::string SummaryTable(const DetectorConfig& c,
            Fixed(first.cutoff_hz, 2) + " to " + Fixed(end.cutoff_hz, 2) +
            " Hz; faster windows use the last bin\n";
   }
+  if (c.cutoff.rule == CutoffRule::kDetectable && s.detectable.bin >= 0) {
+    // sigma per axis of the white noise: density d over three axes at fs.
+    const double sigma = std::sqrt(s.detectable.level[0] * c.sample_rate_hz / 6.0);
+    out += "detectable cut-off " + Fixed(s.detectable.bin * c.sample_rate_hz / c.segment_length, 2) +
+           " Hz: the median window crosses the threshold with added white velocity noise of " +
+           Sci(s.detectable.level[0]) + " (m/s)^2/Hz (" + Sci(sigma) +
+           " m/s per axis) or jumps of level " + Sci(s.detectable.level[1]) +
+           "; regret " + Fixed(s.detectable.regret, 3) + " (next candidate " +
+           Fixed(s.detectable.runner_up_regret, 3) + "), threshold proxy from " +
+           (s.detectable_flights > 0 ? std::to_string(s.detectable_flights) + " flights"
+                                     : std::string("all windows")) + "\n";
+  }
   out += "threshold " + Sci(c.threshold_m2_s2) + " (m/s)^2 (" +
          (per_bin ? "per-bin where a bin has " +
                         std::to_string(c.min_threshold_windows) +
@@ -129,13 +150,20 @@ std::string SummaryTable(const DetectorConfig& c,
          std::to_string(s.flagged_healthy_windows) + " of " +
          std::to_string(s.healthy_windows) + " healthy calibration windows (" +
          Fixed(100.0 * s.calibration_flagged_fraction, 3) + " %)\n";
-  if (c.threshold_pooling == ThresholdPooling::kFlights) {
-    out += "pooled over flights: " + std::to_string(c.pooling_flights) +
+  if (c.threshold_pooling != ThresholdPooling::kWindows) {
+    out += std::string(c.threshold_pooling == ThresholdPooling::kNextFlight
+                           ? "meant for the next flight"
+                           : "pooled over flights") +
+           ": " + std::to_string(c.pooling_flights) +
            " flights, flight-effect spread " + Fixed(c.flight_spread_log, 3) +
            " (ln), threshold x " + Fixed(c.flight_factor, 3) +
            " the windows-pooled one\n";
-  } else if (!s.flights_note.empty()) {
-    out += "--threshold-pooling flights: " + s.flights_note + "\n";
+  }
+  int beyond = 0;
+  for (const SpeedBin& bin : c.bins) beyond += bin.extrapolated && std::isfinite(bin.threshold_m2_s2) && !per_bin;
+  if (beyond > 0) {
+    out += "beyond the calibrated speeds: " + std::to_string(beyond) +
+           " extrapolated bins take the threshold x (speed / calibrated top speed)^2\n";
   }
   if (s.held_out_inputs > 0) {
     out += s.held_out_folds == static_cast<int>(c.provenance.inputs.size())
@@ -153,13 +181,10 @@ std::string SummaryTable(const DetectorConfig& c,
                         " %") +
              "  " + in.path + "\n";
     }
-    out += "  mean " + Fixed(100.0 * s.held_out_mean_fraction, 2) +
-           " % against the nominal " + Fixed(100.0 * c.fp_rate, 2) + " %";
-    if (s.held_out_mean_fraction > 2.0 * c.fp_rate) {
-      out += ": the flights differ more than their windows; expect more on a "
-             "new flight (--threshold-pooling flights, or more varied healthy "
-             "flights)";
-    }
+    out += "  expected on a new flight: " + Fixed(100.0 * s.held_out_mean_fraction, 2) +
+           " % (sd " + Fixed(100.0 * s.held_out_sd_fraction, 2) + " %, max " +
+           Fixed(100.0 * s.held_out_max_fraction, 2) + " %, leave-one-flight-out) against the nominal " +
+           Fixed(100.0 * c.fp_rate, 2) + " %";
     out += "\n";
   }
   if (c.speed_model.present) {
@@ -183,15 +208,12 @@ Status Run(const CalibrateArgs& args) {
   options.per_bin_threshold = args.per_bin_threshold;
   options.speed_model = args.speed_model;
   options.held_out_check = !args.no_held_out_check;
-  if (args.threshold_pooling == "flights") {
-    options.threshold_pooling = ThresholdPooling::kFlights;
-  } else if (args.threshold_pooling != "windows") {
-    return Status::Invalid("--threshold-pooling must be windows or flights, "
-                           "got '" + args.threshold_pooling + "'");
-  }
+  Status status = ParseThresholdOptions(args.threshold_pooling,
+                                        args.extrapolated_threshold, &options);
+  if (!status.ok()) return status;
   options.tool_version = LOSTPLOT_VERSION;
   options.created_utc = UtcNowText();
-  Status status = ParseCutoff(args.cutoff, &options.cutoff);
+  status = ParseCutoff(args.cutoff, &options.cutoff);
   if (!status.ok()) return status;
   status = options.Validate();
   if (!status.ok()) return status;
@@ -201,11 +223,6 @@ Status Run(const CalibrateArgs& args) {
   }
   // Statistics instead of a config: apps/distributed.h.
   if (!args.stats_out.empty()) {
-    if (options.threshold_pooling == ThresholdPooling::kFlights) {
-      return Status::Invalid(
-          "--threshold-pooling flights needs every flight's own quantile, "
-          "which the mergeable statistics do not keep; calibrate with -o");
-    }
     return RunCalibrationDistributed(args.inputs, args.input_options, options,
                                      args.stats_out);
   }
@@ -230,8 +247,27 @@ Status Run(const CalibrateArgs& args) {
   progress.Finish();
   DetectorConfig config;
   calib::CalibrationSummary summary;
+  // The same log twice would count one flight twice (and pass the held-out
+  // check by construction).
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (!inputs[i].sha256.empty() && inputs[i].sha256 == inputs[j].sha256) {
+        return Status::Input(inputs[i].path + ": identical to " + inputs[j].path +
+                             " (SHA-256 " + inputs[i].sha256.substr(0, 12) +
+                             "...): give each flight once");
+      }
+    }
+  }
   status = calib::Calibrate(inputs, options, &config, &summary);
   if (!status.ok()) return status;
+  if (!summary.flights_note.empty()) Warning("calibrate: " + summary.flights_note);
+  if (summary.held_out_inputs > 0 && summary.held_out_mean_fraction > 2.0 * options.fp_rate) {
+    Warning("calibrate: the held-out check flags " +
+            Fixed(100.0 * summary.held_out_mean_fraction, 2) +
+            " % of a new flight on average (over twice the nominal " +
+            Fixed(100.0 * options.fp_rate, 2) +
+            " %): the flights differ more than their windows; calibrate on more varied healthy flights");
+  }
   status = config.Validate();
   if (!status.ok()) return status;
   const bool to_stdout = args.output.empty() || args.output == "-";
@@ -255,18 +291,42 @@ Status ParseCutoffSpec(const std::string& text, CutoffSpec* spec) {
   return ParseCutoff(text, spec);
 }
 
+Status ParseThresholdOptions(const std::string& pooling,
+                             const std::string& extrapolated,
+                             calib::CalibratorOptions* options) {
+  if (pooling == "flights") {
+    options->threshold_pooling = ThresholdPooling::kFlights;
+  } else if (pooling == "windows") {
+    options->threshold_pooling = ThresholdPooling::kWindows;
+  } else if (pooling == "next-flight") {
+    options->threshold_pooling = ThresholdPooling::kNextFlight;
+  } else {
+    return Status::Invalid("--threshold-pooling must be next-flight, windows or flights, got '" +
+                           pooling + "'");
+  }
+  if (extrapolated != "scaled" && extrapolated != "global") {
+    return Status::Invalid("--extrapolated-threshold must be scaled or global, got '" +
+                           extrapolated + "'");
+  }
+  options->scale_beyond_calibrated_speeds = extrapolated == "scaled";
+  return Status::Ok();
+}
+
 void AddCalibrateCommand(CLI::App* app, Runner* runner) {
   auto args = std::make_shared<CalibrateArgs>();
   CLI::App* command = app->add_subcommand(
       "calibrate", "Learn a detector config from healthy velocity logs");
   command->footer(
       "Windows whose input label (or truth columns, 0.2 m/s rule) says faulty\n"
-      "are left out. Per 0.1 m/s speed bin: the cut-off by rule; bins with\n"
-      "fewer than 20 healthy windows take the nearest populated bin below (or\n"
-      "the speed model) and are marked extrapolated. The threshold is exceeded\n"
-      "by --fp-rate of the healthy windows (--threshold-pooling flights: the\n"
-      "rate expected on a new flight, from the spread between the inputs'\n"
-      "own quantiles). Prints a per-bin table and, with two or more inputs,\n"
+      "are left out. The default cut-off (detectable) is one f_co for every\n"
+      "bin, where an added disturbance is most detectable (calib/DETECTABLE.md);\n"
+      "the paper's rules per 0.1 m/s speed bin stay (--cutoff relative, ...);\n"
+      "bins with fewer than 20 healthy windows take the nearest populated bin\n"
+      "below (or the speed model) and are marked extrapolated, and beyond the\n"
+      "calibrated speeds their threshold grows with speed squared. The default\n"
+      "threshold (next-flight) is respected by every input flight and expected\n"
+      "to hold on a new one; --threshold-pooling windows is the paper's quantile\n"
+      "of all windows. Prints a per-bin table and, with two or more inputs,\n"
       "the held-out check: what a calibration on the other inputs flags of\n"
       "each one.");
   command->add_option("inputs", args->inputs, "Healthy velocity logs")
@@ -276,6 +336,7 @@ void AddCalibrateCommand(CLI::App* app, Runner* runner) {
                       "Config YAML to write (default: standard output)");
   command->add_option("--name", args->name, "Estimator name to record");
   command->add_option("--cutoff", args->cutoff,
+                      "detectable (one cut-off, the most detectable disturbance) | "
                       "relative[:FRACTION] | absolute[:POWER] | fixed:HZ")
       ->capture_default_str();
   command->add_option("--fp-rate", args->fp_rate,
@@ -289,8 +350,12 @@ void AddCalibrateCommand(CLI::App* app, Runner* runner) {
   command->add_flag("--speed-model", args->speed_model,
                     "Fit a monotone speed model (Ceres) for sparse bins");
   command->add_option("--threshold-pooling", args->threshold_pooling,
+                      "next-flight (respected by every flight and expected on a new one) | "
                       "windows (the paper: fp-rate of all calibration windows) "
                       "| flights (expected fp-rate on a new flight)")
+      ->capture_default_str();
+  command->add_option("--extrapolated-threshold", args->extrapolated_threshold,
+                      "scaled (beyond the calibrated speeds x speed^2) | global (the paper)")
       ->capture_default_str();
   command->add_flag("--no-held-out-check", args->no_held_out_check,
                     "Skip the leave-one-input-out check");

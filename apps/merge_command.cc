@@ -22,8 +22,10 @@ struct MergeArgs {
   std::string output;
   std::string stats_out;
   std::string name;
-  std::string cutoff = "relative:0.005";
+  std::string cutoff = "detectable";
   double fp_rate = 0.015;
+  std::string threshold_pooling = "next-flight";
+  std::string extrapolated_threshold = "scaled";
 };
 
 Status MergeCampaign(const MergeArgs& args) {
@@ -69,12 +71,15 @@ Status MergeStats(const MergeArgs& args) {
   options.created_utc = UtcNowText();
   status = ParseCutoffSpec(args.cutoff, &options.cutoff);
   if (!status.ok()) return status;
+  status = ParseThresholdOptions(args.threshold_pooling, args.extrapolated_threshold, &options);
+  if (!status.ok()) return status;
   status = options.Validate();
   if (!status.ok()) return status;
   DetectorConfig config;
   calib::StatsConfigSummary summary;
   status = merged->ToConfig(options, &config, &summary);
   if (!status.ok()) return status;
+  if (!summary.pooling_note.empty()) Warning("merge: " + summary.pooling_note);
   status = config.Validate();
   if (!status.ok()) return status;
   status = WriteOutput(args.output, FormatDetectorConfig(config));
@@ -132,7 +137,15 @@ void AddMergeCommand(CLI::App* app, Runner* runner) {
   command->add_option("--name", args->name, "Estimator name to record");
   command
       ->add_option("--cutoff", args->cutoff,
-                   "relative[:FRACTION] | absolute[:POWER] | fixed:HZ")
+                   "detectable | relative[:FRACTION] | absolute[:POWER] | fixed:HZ")
+      ->capture_default_str();
+  command
+      ->add_option("--threshold-pooling", args->threshold_pooling,
+                   "next-flight | windows (the paper) | flights")
+      ->capture_default_str();
+  command
+      ->add_option("--extrapolated-threshold", args->extrapolated_threshold,
+                   "scaled (x speed^2 beyond the calibrated speeds) | global")
       ->capture_default_str();
   command
       ->add_option("--fp-rate", args->fp_rate,

@@ -139,13 +139,23 @@ void CalibrationStats::AddWindow(double speed_mps, const double* psd,
   const int bin = static_cast<int>(b);
   // T(f_k) = sum_{j >= k} S[j] df, summed from the top as the calibrator does.
   const double df = geometry_.psd_bin_width_hz;
+  std::uint32_t* flight = in_flight_ ? flight_counts_.back().data() : nullptr;
   double tail = 0.0;
   for (int k = bins - 1; k >= 0; --k) {
     tail += psd[k] * df;
-    ++Cell(bin, k)[BucketOf(tail)];
+    const int bucket = BucketOf(tail);
+    ++Cell(bin, k)[bucket];
+    if (flight) ++flight[static_cast<std::size_t>(k) * buckets_ + bucket];
   }
+  if (flight) ++flight_windows_.back();
   ++bin_windows_[bin];
   ++windows_;
+}
+
+void CalibrationStats::BeginFlight() {
+  flight_counts_.emplace_back(static_cast<std::size_t>(geometry_.psd_bins) * buckets_, 0u);
+  flight_windows_.push_back(0);
+  in_flight_ = true;
 }
 
 Status CalibrationStats::Merge(const CalibrationStats& other) {
@@ -162,6 +172,11 @@ Status CalibrationStats::Merge(const CalibrationStats& other) {
   rejected_windows_ += other.rejected_windows_;
   flight_time_s_ += other.flight_time_s_;
   inputs_.insert(inputs_.end(), other.inputs_.begin(), other.inputs_.end());
+  flight_counts_.insert(flight_counts_.end(), other.flight_counts_.begin(),
+                        other.flight_counts_.end());
+  flight_windows_.insert(flight_windows_.end(), other.flight_windows_.begin(),
+                         other.flight_windows_.end());
+  in_flight_ = false;
   return Status::Ok();
 }
 
@@ -171,6 +186,9 @@ void CalibrationStats::Clear() noexcept {
   windows_ = excluded_faulty_windows_ = out_of_range_windows_ = rejected_windows_ = 0;
   flight_time_s_ = 0.0;
   inputs_.clear();
+  flight_counts_.clear();
+  flight_windows_.clear();
+  in_flight_ = false;
 }
 
 double CalibrationStats::OrderStatistic(int bin, int k, std::int64_t rank,
@@ -179,6 +197,21 @@ double CalibrationStats::OrderStatistic(int bin, int k, std::int64_t rank,
   std::int64_t below = 0;
   for (int q = 0; q < buckets_; ++q) {
     below += cell[q];
+    if (below > rank) {
+      if (q == 0 || q == buckets_ - 1) *out_of_range = true;
+      return q == 0 ? 0.0 : BucketValue(q);
+    }
+  }
+  *out_of_range = true;
+  return kNan;
+}
+
+double CalibrationStats::HistogramOrderStatistic(const std::int64_t* counts,
+                                                 std::int64_t rank,
+                                                 bool* out_of_range) const {
+  std::int64_t below = 0;
+  for (int q = 0; q < buckets_; ++q) {
+    below += counts[q];
     if (below > rank) {
       if (q == 0 || q == buckets_ - 1) *out_of_range = true;
       return q == 0 ? 0.0 : BucketValue(q);
@@ -268,6 +301,54 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
   median_window.psd.assign(g.psd_bins, 0.0);
   const std::vector<std::size_t> one_row = {0};
   std::vector<double> median_tail(g.psd_bins + 1, 0.0);
+  // The detectable rule: one cut-off from the median over all windows and
+  // the envelope of the flights' own quantiles (TailStatistics' estimate).
+  double shared_cutoff_hz = kNan;
+  std::vector<int> flights_used;
+  for (int j = 0; j < flights(); ++j) {
+    if (flight_windows_[j] >= options.min_flight_windows) flights_used.push_back(j);
+  }
+  if (flights_used.size() < 2) flights_used.clear();
+  if (options.cutoff.rule == CutoffRule::kDetectable) {
+    std::vector<double> threshold(g.psd_bins, 0.0), median(g.psd_bins, 0.0);
+    std::vector<std::int64_t> all(buckets_);
+    for (int k = 0; k < g.psd_bins; ++k) {
+      std::fill(all.begin(), all.end(), 0);
+      for (int b = 0; b < g.speed_bins; ++b) {
+        if (bin_windows_[b] == 0) continue;
+        const std::uint32_t* cell = Cell(b, k);
+        for (int q = 0; q < buckets_; ++q) all[q] += cell[q];
+      }
+      bool outside = false;
+      const std::int64_t n = windows_;
+      median[k] = HistogramOrderStatistic(all.data(), n / 2, &outside);
+      if (n % 2 == 0) {
+        median[k] = 0.5 * (median[k] + HistogramOrderStatistic(all.data(), n / 2 - 1, &outside));
+      }
+      if (flights_used.empty()) {
+        threshold[k] = HistogramOrderStatistic(all.data(), ExceedanceIndex(n, options.fp_rate), &outside);
+      } else {
+        for (int j : flights_used) {
+          std::vector<std::int64_t> own(flight_counts_[j].begin() + static_cast<std::ptrdiff_t>(k) * buckets_,
+                                        flight_counts_[j].begin() + static_cast<std::ptrdiff_t>(k + 1) * buckets_);
+          threshold[k] = std::max(threshold[k], HistogramOrderStatistic(
+              own.data(), ExceedanceIndex(flight_windows_[j], options.fp_rate), &outside));
+        }
+      }
+    }
+    s.detectable = ChooseDetectableCutoff(threshold, median, df, nyquist_hz);
+    s.flights = static_cast<int>(flights_used.size());
+    if (s.detectable.bin < 0) {
+      return Status::Input("no healthy power above any candidate cut-off (0 < f < fs/2) in " +
+                           std::to_string(windows_) + " healthy windows");
+    }
+    shared_cutoff_hz = s.detectable.bin * df;
+    // Marginal when another candidate's regret lies within the bound's
+    // reach of the chosen one's (levels are ratios of estimates).
+    if (s.detectable.runner_up_regret <= s.detectable.regret * std::pow(1.0 + s.relative_error_bound, 4.0)) {
+      s.marginal_cutoff_bins = 1;
+    }
+  }
   int populated = 0;
   for (int b = 0; b < table_bins; ++b) {
     SpeedBin& bin = c.bins[b];
@@ -276,6 +357,12 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
     bin.healthy_windows = b < g.speed_bins ? bin_windows_[b] : 0;
     bin.threshold_m2_s2 = kNan;
     if (bin.healthy_windows < options.min_bin_windows) continue;
+    if (!std::isnan(shared_cutoff_hz)) {
+      bin.cutoff_hz = shared_cutoff_hz;
+      bin.cutoff_source = BinSource::kMeasured;
+      ++populated;
+      continue;
+    }
     bool outside = false;
     for (int k = 0; k < g.psd_bins; ++k) median_tail[k] = Median(b, k, &outside);
     median_tail[g.psd_bins] = 0.0;
@@ -338,10 +425,67 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
   }
   if (threshold_bucket == 0 || threshold_bucket == buckets_ - 1) ++s.out_of_range_quantiles;
   c.threshold_m2_s2 = threshold_bucket == 0 ? 0.0 : BucketValue(threshold_bucket);
+  // The next-flight threshold: the calibrator's NextFlightFactor on every
+  // flight's windows, each taken at its bucket's value (one shared cut-off).
+  c.threshold_pooling = ThresholdPooling::kWindows;
+  if (options.threshold_pooling != ThresholdPooling::kWindows) {
+    int shared_k = -1;
+    for (int b = 0; b < table_bins && shared_k != -2; ++b) {
+      const int k = FirstBinAtOrAbove(c.bins[b].cutoff_hz, df, g.psd_bins);
+      shared_k = shared_k == -1 || shared_k == k ? k : -2;
+    }
+    if (shared_k < 0) {
+      s.pooling_note = "the statistics keep each flight's tail powers pooled over speed, so a "
+                       "threshold for the next flight needs one cut-off for every bin "
+                       "(--cutoff detectable or fixed): the windows' quantile instead";
+    } else if (flights_used.empty()) {
+      s.pooling_note = "fewer than two flights with " + std::to_string(options.min_flight_windows) +
+                       " healthy windows: the quantile of the windows (the paper's rule) "
+                       "instead of a threshold for the next flight";
+    } else {
+      std::vector<double> ratio;
+      std::vector<int> flight;
+      for (int j : flights_used) {
+        const std::uint32_t* cell = flight_counts_[j].data() + static_cast<std::size_t>(shared_k) * buckets_;
+        for (int q = 0; q < buckets_; ++q) {
+          const double value = q == 0 ? 0.0 : BucketValue(q);
+          const double r = c.threshold_m2_s2 > 0.0 ? value / c.threshold_m2_s2
+                                                   : (value > 0.0 ? INFINITY : 0.0);
+          for (std::uint32_t n = 0; n < cell[q]; ++n) {
+            ratio.push_back(r);
+            flight.push_back(j);
+          }
+        }
+      }
+      double factor = 1.0, spread = 0.0;
+      std::int64_t used = 0;
+      const bool pooled_ok =
+          options.threshold_pooling == ThresholdPooling::kFlights
+              ? FlightPoolingFactor(ratio, flight, options.fp_rate, options.min_flight_windows,
+                                    &factor, &used, &spread)
+              : NextFlightFactor(ratio, flight, options.fp_rate, options.min_flight_windows,
+                                 &factor, &used, &spread);
+      if (pooled_ok && std::isfinite(factor)) {
+        c.threshold_pooling = options.threshold_pooling;
+        c.pooling_flights = used;
+        c.flight_spread_log = spread;
+        c.flight_factor = factor;
+        c.threshold_m2_s2 = std::min(c.threshold_m2_s2 * factor, 1e12);
+        s.flights = static_cast<int>(used);
+      }
+    }
+  }
+  if (options.scale_beyond_calibrated_speeds) ScaleThresholdsBeyondCalibratedSpeeds(&c);
   // Healthy windows the config flags: those in buckets above the
-  // threshold's (the threshold's own bucket straddles it).
+  // threshold's bucket (which straddles it), each bin with its threshold.
   std::int64_t above = 0;
-  for (int q = threshold_bucket + 1; q < buckets_; ++q) above += pooled[q];
+  for (int b = 0; b < std::min(table_bins, g.speed_bins); ++b) {
+    if (bin_windows_[b] == 0) continue;
+    const int k = FirstBinAtOrAbove(c.bins[b].cutoff_hz, df, g.psd_bins);
+    const std::uint32_t* cell = Cell(b, k);
+    const int from = BucketOf(c.BinThreshold(b)) + 1;
+    for (int q = std::max(from, 1); q < buckets_; ++q) above += cell[q];
+  }
 
   Provenance& p = c.provenance;
   p.tool_version = options.tool_version;
@@ -426,6 +570,32 @@ std::string CalibrationStats::Format() const {
       out += '\n';
     }
   }
+  // Flights in a canonical order (by windows, then counts), so that the
+  // text does not depend on the order in which flights were merged.
+  std::vector<std::size_t> order(flight_counts_.size());
+  for (std::size_t j = 0; j < order.size(); ++j) order[j] = j;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    if (flight_windows_[a] != flight_windows_[b]) return flight_windows_[a] < flight_windows_[b];
+    return flight_counts_[a] < flight_counts_[b];
+  });
+  for (std::size_t j : order) {
+    out += "flight ";
+    AppendInt(flight_windows_[j], &out);
+    out += '\n';
+    for (int k = 0; k < g.psd_bins; ++k) {
+      const std::uint32_t* cell = flight_counts_[j].data() + static_cast<std::size_t>(k) * buckets_;
+      out += "fcell ";
+      AppendInt(k, &out);
+      for (int q = 0; q < buckets_; ++q) {
+        if (cell[q] == 0) continue;
+        out += ' ';
+        AppendInt(q, &out);
+        out += ':';
+        AppendInt(cell[q], &out);
+      }
+      out += '\n';
+    }
+  }
   out += "end\n";
   return out;
 }
@@ -465,6 +635,42 @@ Status CalibrationStats::Parse(std::string_view text, const std::string& source_
       std::getline(fields, p.path);
       if (!p.path.empty() && p.path[0] == ' ') p.path.erase(0, 1);
       inputs.push_back(p);
+      continue;
+    }
+    if (key == "flight" || key == "fcell") {
+      if (!s) {
+        Status status = g.Validate();
+        if (!status.ok()) return error(status.message());
+        s.reset(new CalibrationStats(g));
+      }
+      if (key == "flight") {
+        long long n = -1;
+        if (!(fields >> n) || n < 0) return error("bad flight window count");
+        s->flight_counts_.emplace_back(static_cast<std::size_t>(g.psd_bins) * s->buckets_, 0u);
+        s->flight_windows_.push_back(n);
+        continue;
+      }
+      long long k = -1;
+      if (s->flight_counts_.empty()) return error("'fcell' before any 'flight'");
+      if (!(fields >> k) || k < 0 || k >= g.psd_bins) return error("bad frequency index");
+      std::uint32_t* cell = s->flight_counts_.back().data() + static_cast<std::size_t>(k) * s->buckets_;
+      std::string pair;
+      std::int64_t sum = 0;
+      while (fields >> pair) {
+        const auto colon = pair.find(':');
+        double q = -1, count = -1;
+        if (colon == std::string::npos || !ParseNumber(pair.substr(0, colon), &q) ||
+            !ParseNumber(pair.substr(colon + 1), &count) || q != std::floor(q) || q < 0 ||
+            q >= s->buckets_ || count != std::floor(count) || count < 0 || count > 4294967295.0) {
+          return error("bad bucket:count '" + pair + "'");
+        }
+        cell[static_cast<int>(q)] = static_cast<std::uint32_t>(count);
+        sum += static_cast<std::int64_t>(count);
+      }
+      if (sum != s->flight_windows_.back()) {
+        return error("flight counts (" + std::to_string(sum) + ") differ from the flight's windows (" +
+                     std::to_string(s->flight_windows_.back()) + ")");
+      }
       continue;
     }
     if (key == "bin" || key == "cell") {
@@ -510,7 +716,7 @@ Status CalibrationStats::Parse(std::string_view text, const std::string& source_
     }
     if (s) return error("key '" + key + "' after the bins");
     if (key == "lostplot_calibration_stats") {
-      if (value != kCalibrationStatsSchemaVersion) {
+      if (value != kCalibrationStatsSchemaVersion && value != 1) {
         return error("unsupported statistics version " + value_text);
       }
       have_version = true;

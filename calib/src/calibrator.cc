@@ -80,6 +80,22 @@ void FillSparseBins(const CutoffSpec& cutoff, std::int64_t min_bin_windows,
   }
 }
 
+void ScaleThresholdsBeyondCalibratedSpeeds(DetectorConfig* config) {
+  DetectorConfig& c = *config;
+  double calibrated_top_mps = 0.0;  // Upper edge of the nearest measured bin below.
+  for (std::size_t b = 0; b < c.bins.size(); ++b) {
+    SpeedBin& bin = c.bins[b];
+    if (!bin.extrapolated) {
+      calibrated_top_mps = bin.speed_max_mps;
+      continue;
+    }
+    if (!(calibrated_top_mps > 0.0)) continue;  // Below every measured bin.
+    const double ratio = bin.speed_max_mps / calibrated_top_mps;
+    bin.threshold_m2_s2 =
+        std::min(c.BinThreshold(static_cast<int>(b)) * ratio * ratio, 1e12);
+  }
+}
+
 double StreamRateHz(const VelocityStream& stream) {
   const double median = MedianSampleRateHz(stream.t_s);
   const double nearest = std::round(median);
@@ -162,6 +178,8 @@ double BinCutoffHz(const WindowTable& table,
                    const CutoffSpec& spec) {
   if (spec.rule == CutoffRule::kFixed) return spec.fixed_hz;
   const int bins = table.bins;
+  // Not a per-bin rule: LearnCutoffs chooses it once for every bin.
+  if (spec.rule == CutoffRule::kDetectable) return (bins - 1) * table.bin_width_hz;
   const double df = table.bin_width_hz;
   const std::size_t n = rows.size();
   // Tail powers T(f_k) = sum_{j >= k} S[j] df of every row, by k.
@@ -199,6 +217,125 @@ double ExceedanceThreshold(std::vector<double> scores, double fp_rate) {
       ExceedanceIndex(static_cast<std::int64_t>(n), fp_rate));
   std::nth_element(scores.begin(), scores.begin() + index, scores.end());
   return scores[index];
+}
+
+double DisturbanceTailPower(Disturbance disturbance, double f_hz,
+                            double nyquist_hz) {
+  if (!(f_hz > 0.0 && f_hz < nyquist_hz)) return 0.0;
+  switch (disturbance) {
+    case Disturbance::kWhite: return nyquist_hz - f_hz;
+    case Disturbance::kJumps: return 1.0 / f_hz - 1.0 / nyquist_hz;
+  }
+  return 0.0;
+}
+
+DetectableCutoff ChooseDetectableCutoff(const std::vector<double>& threshold,
+                                        const std::vector<double>& median,
+                                        double df_hz, double nyquist_hz) {
+  DetectableCutoff out;
+  const int n = static_cast<int>(std::min(threshold.size(), median.size()));
+  // Per candidate and disturbance: the level d = (T - m) / G that lifts the
+  // median window to the threshold (METHOD-style write-up: DETECTABLE.md).
+  std::vector<int> candidates;
+  std::vector<double> level[kDisturbances];
+  double best[kDisturbances];
+  for (int d = 0; d < kDisturbances; ++d) best[d] = INFINITY;
+  for (int k = 1; k + 1 < n; ++k) {
+    if (!(threshold[k] > 0.0) || !std::isfinite(threshold[k])) continue;
+    candidates.push_back(k);
+    for (int d = 0; d < kDisturbances; ++d) {
+      const double g = DisturbanceTailPower(static_cast<Disturbance>(d),
+                                            k * df_hz, nyquist_hz);
+      const double v =
+          g > 0.0 ? std::max(0.0, threshold[k] - median[k]) / g : INFINITY;
+      level[d].push_back(v);
+      best[d] = std::min(best[d], v);
+    }
+  }
+  if (candidates.empty()) return out;
+  // Regret: the worst, over disturbances, of a candidate's level relative to
+  // the best level for that disturbance at any candidate.
+  std::vector<double> regret(candidates.size(), 0.0);
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    for (int d = 0; d < kDisturbances; ++d) {
+      const double r = best[d] > 0.0 ? level[d][c] / best[d]
+                                     : (level[d][c] > 0.0 ? INFINITY : 1.0);
+      regret[c] = std::max(regret[c], r);
+    }
+  }
+  std::size_t chosen = 0;
+  for (std::size_t c = 1; c < candidates.size(); ++c) {
+    if (regret[c] < regret[chosen]) chosen = c;
+  }
+  out.bin = candidates[chosen];
+  out.regret = regret[chosen];
+  out.runner_up_regret = INFINITY;
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    if (c != chosen) out.runner_up_regret = std::min(out.runner_up_regret, regret[c]);
+  }
+  for (int d = 0; d < kDisturbances; ++d) out.level[d] = level[d][chosen];
+  return out;
+}
+
+void TailStatistics(const WindowTable& table,
+                    const std::vector<std::size_t>& rows, double fp_rate,
+                    std::int64_t min_flight_windows,
+                    std::vector<double>* threshold_m2_s2,
+                    std::vector<double>* median_m2_s2, int* flights) {
+  const int bins = table.bins;
+  const double df = table.bin_width_hz;
+  // Rows grouped by flight (input), each group contiguous.
+  std::vector<std::size_t> order(rows);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return table.input[a] < table.input[b];
+  });
+  const std::size_t n = order.size();
+  std::vector<std::size_t> group_start = {0};
+  for (std::size_t r = 1; r < n; ++r) {
+    if (table.input[order[r]] != table.input[order[r - 1]]) group_start.push_back(r);
+  }
+  group_start.push_back(n);
+  std::vector<std::size_t> used;  // Groups with enough windows.
+  for (std::size_t g = 0; g + 1 < group_start.size(); ++g) {
+    if (static_cast<std::int64_t>(group_start[g + 1] - group_start[g]) >=
+        min_flight_windows) {
+      used.push_back(g);
+    }
+  }
+  const bool by_flight = used.size() >= 2;
+  *flights = by_flight ? static_cast<int>(used.size()) : 0;
+  // Tail powers T(f_k) of every row, by k.
+  std::vector<double> tails(static_cast<std::size_t>(bins) * n);
+  for (std::size_t r = 0; r < n; ++r) {
+    const double* psd = table.Psd(order[r]);
+    double tail = 0.0;
+    for (int k = bins - 1; k >= 0; --k) {
+      tail += psd[k] * df;
+      tails[static_cast<std::size_t>(k) * n + r] = tail;
+    }
+  }
+  threshold_m2_s2->assign(bins, 0.0);
+  median_m2_s2->assign(bins, 0.0);
+  if (n == 0) return;
+  std::vector<double> column(n);
+  for (int k = 0; k < bins; ++k) {
+    const auto first = tails.begin() + static_cast<std::ptrdiff_t>(k * n);
+    std::copy(first, first + static_cast<std::ptrdiff_t>(n), column.begin());
+    (*median_m2_s2)[k] = Median(&column);
+    if (!by_flight) {
+      (*threshold_m2_s2)[k] = ExceedanceThreshold(column, fp_rate);
+      continue;
+    }
+    double envelope = 0.0;
+    for (std::size_t g : used) {
+      envelope = std::max(
+          envelope, ExceedanceThreshold(
+                        std::vector<double>(first + static_cast<std::ptrdiff_t>(group_start[g]),
+                                            first + static_cast<std::ptrdiff_t>(group_start[g + 1])),
+                        fp_rate));
+    }
+    (*threshold_m2_s2)[k] = envelope;
+  }
 }
 
 double WindowScore(const WindowTable& table, std::size_t i,
@@ -243,6 +380,25 @@ Status LearnCutoffs(const WindowTable& table,
                                std::max(0.0, table.speed_mps[i]) / bw)));
     rows[b].push_back(i);
   }
+  // The detectable rule: one shared cut-off from all healthy windows.
+  double shared_cutoff_hz = kNan;
+  if (options.cutoff.rule == CutoffRule::kDetectable) {
+    std::vector<double> threshold, median;
+    int flights = 0;
+    TailStatistics(table, healthy, options.fp_rate, options.min_flight_windows,
+                   &threshold, &median, &flights);
+    summary->detectable = ChooseDetectableCutoff(threshold, median, df, nyquist_hz);
+    summary->detectable_flights = flights;
+    if (summary->detectable.bin < 0) {
+      return Status::Input(
+          "no healthy power above any candidate cut-off (0 < f < fs/2) in " +
+          std::to_string(healthy.size()) +
+          " healthy windows: the velocity is constant or quantised to steps "
+          "longer than a window; give a real estimator's log, or --cutoff "
+          "fixed:HZ");
+    }
+    shared_cutoff_hz = summary->detectable.bin * df;
+  }
   std::vector<SpeedBin>& bins = config->bins;
   bins.assign(table_bins, SpeedBin{});
   int populated = 0;
@@ -253,8 +409,10 @@ Status LearnCutoffs(const WindowTable& table,
     bin.healthy_windows = static_cast<std::int64_t>(rows[b].size());
     bin.threshold_m2_s2 = kNan;
     if (bin.healthy_windows >= options.min_bin_windows) {
-      bin.cutoff_hz = std::min(BinCutoffHz(table, rows[b], options.cutoff),
-                               nyquist_hz);
+      bin.cutoff_hz = std::isnan(shared_cutoff_hz)
+                          ? std::min(BinCutoffHz(table, rows[b], options.cutoff),
+                                     nyquist_hz)
+                          : shared_cutoff_hz;
       bin.cutoff_source = BinSource::kMeasured;
       ++populated;
     }
@@ -381,7 +539,7 @@ Status LearnThresholds(const WindowTable& table,
   c.flight_factor = 1.0;
   s.flights_pooled = false;
   s.flights_note.clear();
-  if (options.threshold_pooling == ThresholdPooling::kFlights) {
+  if (options.threshold_pooling != ThresholdPooling::kWindows) {
     std::vector<double> ratio(healthy.size());
     std::vector<int> flight(healthy.size());
     for (std::size_t h = 0; h < healthy.size(); ++h) {
@@ -390,10 +548,16 @@ Status LearnThresholds(const WindowTable& table,
     }
     double factor = 1.0, spread = 0.0;
     std::int64_t flights = 0;
-    if (FlightPoolingFactor(ratio, flight, options.fp_rate,
-                            options.min_flight_windows, &factor, &flights,
-                            &spread)) {
-      c.threshold_pooling = ThresholdPooling::kFlights;
+    const bool pooled =
+        options.threshold_pooling == ThresholdPooling::kFlights
+            ? FlightPoolingFactor(ratio, flight, options.fp_rate,
+                                  options.min_flight_windows, &factor,
+                                  &flights, &spread)
+            : NextFlightFactor(ratio, flight, options.fp_rate,
+                               options.min_flight_windows, &factor, &flights,
+                               &spread);
+    if (pooled) {
+      c.threshold_pooling = options.threshold_pooling;
       c.pooling_flights = flights;
       c.flight_spread_log = spread;
       c.flight_factor = factor;
@@ -407,9 +571,12 @@ Status LearnThresholds(const WindowTable& table,
     } else {
       s.flights_note = "fewer than two inputs with " +
                        std::to_string(options.min_flight_windows) +
-                       " healthy windows: pooled over windows instead";
+                       " healthy windows: the quantile of the windows (the "
+                       "paper's rule) instead of a threshold for the next "
+                       "flight";
     }
   }
+  if (options.scale_beyond_calibrated_speeds) ScaleThresholdsBeyondCalibratedSpeeds(&c);
   // What the config flags on its own healthy data.
   s.flagged_healthy_windows = 0;
   for (std::size_t h = 0; h < healthy.size(); ++h) {
@@ -456,18 +623,30 @@ Status HeldOutCheck(const WindowTable& table,
       measured[j] = true;
     }
   }
-  double sum = 0.0;
-  int count = 0;
+  std::vector<double> fractions;
   for (int j = 0; j < inputs; ++j) {
     if (!measured[j]) continue;
     const double fraction = static_cast<double>(flagged[j]) / own[j];
     provenance->inputs[j].held_out_flagged_fraction = fraction;
-    sum += fraction;
-    ++count;
+    fractions.push_back(fraction);
   }
+  const int count = static_cast<int>(fractions.size());
   summary->held_out_inputs = count;
   summary->held_out_folds = folds;
-  if (count > 0) summary->held_out_mean_fraction = sum / count;
+  if (count > 0) {
+    double sum = 0.0, squares = 0.0, largest = 0.0;
+    for (double f : fractions) {
+      sum += f;
+      largest = std::max(largest, f);
+    }
+    const double mean = sum / count;
+    for (double f : fractions) squares += (f - mean) * (f - mean);
+    summary->held_out_mean_fraction = mean;
+    summary->held_out_max_fraction = largest;
+    // The spread of the rate a new flight sees (sample sd, 0 for one input).
+    summary->held_out_sd_fraction =
+        count > 1 ? std::sqrt(squares / (count - 1)) : 0.0;
+  }
   return Status::Ok();
 }
 
@@ -557,6 +736,41 @@ bool FlightPoolingFactor(const std::vector<double>& ratios,
   *factor = std::exp(hi);
   *flights = static_cast<std::int64_t>(J);
   *spread_log = tau;
+  return true;
+}
+
+bool NextFlightFactor(const std::vector<double>& ratios,
+                      const std::vector<int>& flight, double fp_rate,
+                      std::int64_t min_flight_windows, double* factor,
+                      std::int64_t* flights, double* spread_log) {
+  double pooled = 1.0, spread = 0.0;
+  std::int64_t used = 0;
+  if (!FlightPoolingFactor(ratios, flight, fp_rate, min_flight_windows,
+                           &pooled, &used, &spread)) {
+    return false;
+  }
+  // The largest of the flights' own quantiles (the same flights as above).
+  std::vector<std::pair<int, double>> by_flight(ratios.size());
+  for (std::size_t i = 0; i < ratios.size(); ++i) by_flight[i] = {flight[i], ratios[i]};
+  std::sort(by_flight.begin(), by_flight.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  double envelope = 0.0;
+  std::vector<double> own;
+  for (std::size_t i = 0; i < by_flight.size();) {
+    own.clear();
+    std::size_t j = i;
+    for (; j < by_flight.size() && by_flight[j].first == by_flight[i].first; ++j) {
+      own.push_back(by_flight[j].second);
+    }
+    if (static_cast<std::int64_t>(own.size()) >= min_flight_windows) {
+      const double q = ExceedanceThreshold(own, fp_rate);
+      if (std::isfinite(q)) envelope = std::max(envelope, q);
+    }
+    i = j;
+  }
+  *factor = std::max(pooled, envelope);
+  *flights = used;
+  *spread_log = spread;
   return true;
 }
 

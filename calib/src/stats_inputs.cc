@@ -63,6 +63,7 @@ Status AddStreamToStats(const VelocityStream& stream, const std::string& path,
   if (!status.ok()) return Status::Input(path + ": " + status.message());
   // The calibrator's labels: faulty windows are left out and counted.
   const WindowLabeler labeler(stream, labels);
+  stats->BeginFlight();  // Every input is one flight.
   *provenance = InputProvenance();
   provenance->path = path;
   provenance->samples = static_cast<std::int64_t>(stream.size());

@@ -140,7 +140,8 @@ Status ParseDocument(const YamlReader& r, const YAML::Node& root,
                                                     "power_m2_s2", "fixed_hz"}));
     int rule = 0;
     LOSTPLOT_RETURN_IF_ERROR(r.Choice(node, "cutoff", "rule",
-                                      {"relative", "absolute", "fixed"}, &rule));
+                                      {"relative", "absolute", "fixed", "detectable"},
+                                      &rule));
     c.cutoff.rule = static_cast<CutoffRule>(rule);
     LOSTPLOT_RETURN_IF_ERROR(r.Number(node, "cutoff", "fraction", false, 1e-12,
                                       1 - 1e-12, &c.cutoff.fraction));
@@ -171,7 +172,8 @@ Status ParseDocument(const YamlReader& r, const YAML::Node& root,
                                        false, 1, 1e9, &c.min_threshold_windows));
     int pooling = 0;
     LOSTPLOT_RETURN_IF_ERROR(r.Choice(node, "threshold", "pooling",
-                                      {"windows", "flights"}, &pooling));
+                                      {"windows", "flights", "next_flight"},
+                                      &pooling));
     c.threshold_pooling = static_cast<ThresholdPooling>(pooling);
     LOSTPLOT_RETURN_IF_ERROR(r.Integer(node, "threshold", "flights", false, 0,
                                        1e9, &c.pooling_flights));
@@ -451,7 +453,7 @@ std::string FormatDetectorConfig(const DetectorConfig& c) {
        "bin b covers [b w, (b+1) w) m/s, (0, 100]");
   out += "cutoff:  # rule that chose each bin's cut-off f_co\n";
   Line(&out, 2, "rule", CutoffRuleName(c.cutoff.rule),
-       "relative | absolute | fixed");
+       "relative | absolute | fixed | detectable (one shared f_co)");
   Line(&out, 2, "fraction", Num(c.cutoff.fraction),
        "relative: median tail / median total, (0, 1)");
   Line(&out, 2, "power_m2_s2", Num(c.cutoff.power_m2_s2),
@@ -467,8 +469,8 @@ std::string FormatDetectorConfig(const DetectorConfig& c) {
   Line(&out, 2, "min_bin_windows", Int(c.min_threshold_windows),
        "per_bin: fewest windows for a bin's own threshold");
   Line(&out, 2, "pooling", ThresholdPoolingName(c.threshold_pooling),
-       "windows (paper) | flights (expected rate on a new flight)");
-  if (c.threshold_pooling == ThresholdPooling::kFlights) {
+       "windows (paper) | flights | next_flight (respected by every flight)");
+  if (c.threshold_pooling != ThresholdPooling::kWindows) {
     Line(&out, 2, "flights", Int(c.pooling_flights),
          "flights whose own quantile entered the flight effect");
     Line(&out, 2, "flight_spread_log", Num(c.flight_spread_log),
@@ -485,7 +487,8 @@ std::string FormatDetectorConfig(const DetectorConfig& c) {
   Line(&out, 2, "k", Int(c.debounce.k), "[1, n]; k = n = 1 is off");
   Line(&out, 2, "n", Int(c.debounce.n), "[1, 1000]");
   out += "# Per-bin table: speed range (m/s), healthy calibration windows, cut-off\n";
-  out += "# (Hz), threshold ((m/s)^2, only with rule per_bin; null = global),\n";
+  out += "# (Hz), threshold ((m/s)^2, rule per_bin or an extrapolated bin beyond\n";
+  out += "# the calibrated speeds; null = global),\n";
   out += "# extrapolated (not from enough own windows), source (measured |\n";
   out += "# nearest_below | nearest_above | speed_model). Speeds beyond the last\n";
   out += "# bin use the last bin and are reported as extrapolated.\n";

@@ -13,6 +13,7 @@ const char* CutoffRuleName(CutoffRule rule) {
     case CutoffRule::kRelative: return "relative";
     case CutoffRule::kAbsolute: return "absolute";
     case CutoffRule::kFixed: return "fixed";
+    case CutoffRule::kDetectable: return "detectable";
   }
   return "relative";
 }
@@ -31,7 +32,12 @@ std::string UtcNowText() {
 }
 
 const char* ThresholdPoolingName(ThresholdPooling pooling) {
-  return pooling == ThresholdPooling::kFlights ? "flights" : "windows";
+  switch (pooling) {
+    case ThresholdPooling::kWindows: return "windows";
+    case ThresholdPooling::kFlights: return "flights";
+    case ThresholdPooling::kNextFlight: return "next_flight";
+  }
+  return "windows";
 }
 
 const char* FallbackMethodName(FallbackMethod method) {
@@ -246,8 +252,7 @@ bool DetectorConfig::IsExtrapolated(double speed_mps) const {
 }
 
 double DetectorConfig::BinThreshold(int bin) const {
-  if (threshold_rule == ThresholdRule::kPerBin && bin >= 0 &&
-      bin < static_cast<int>(bins.size()) &&
+  if (bin >= 0 && bin < static_cast<int>(bins.size()) &&
       std::isfinite(bins[bin].threshold_m2_s2)) {
     return bins[bin].threshold_m2_s2;
   }

@@ -132,7 +132,10 @@ Status Service::CreateStats(Monitor* m) {
   g.histogram_min_m2_s2 = l.histogram_min_m2_s2;
   g.histogram_max_m2_s2 = l.histogram_max_m2_s2;
   g.bins_per_decade = l.bins_per_decade;
-  return calib::CalibrationStats::Create(g, &m->stats);
+  const Status status = calib::CalibrationStats::Create(g, &m->stats);
+  // This run's learning is one flight (its own histograms).
+  if (status.ok()) m->stats->BeginFlight();
+  return status;
 }
 
 Status Service::Create(const ServiceConfig& config, const ServiceOptions& options,
@@ -370,6 +373,7 @@ Status Service::ResetStats(int estimator) {
     Monitor& m = *monitors_[i];
     if (!m.stats) continue;
     m.stats->Clear();
+    m.stats->BeginFlight();
     m.learned_samples = 0;
     m.learn_first_t_s = m.learn_last_t_s = kNan;
     m.live_input = -1;
@@ -446,6 +450,8 @@ Status Service::CommitOne(int estimator) {
   options.bin_width_mps = m.config.bin_width_mps;
   options.cutoff = m.config.cutoff;
   options.fp_rate = m.config.fp_rate;
+  options.threshold_pooling = m.config.threshold_pooling;
+  options.scale_beyond_calibrated_speeds = m.config.cutoff.rule == CutoffRule::kDetectable;
   options.min_bin_windows = m.config.min_bin_windows;
   options.min_threshold_windows = m.config.min_threshold_windows;
   options.table_max_speed_mps = m.spec.learn.max_speed_mps;

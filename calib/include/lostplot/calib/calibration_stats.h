@@ -28,8 +28,16 @@
 // power lies within the bound of the cut-off limit (such "marginal" bins are
 // counted in the summary).
 //
-// Real-time contract: Create allocates everything; AddWindow allocates
-// nothing, takes no lock, throws nothing. Not thread-safe.
+// Per-flight histograms (schema 2): BeginFlight starts a flight, and every
+// later AddWindow also counts its tail powers T(f_k), pooled over speed,
+// into that flight's histogram (psd_bins x Buckets() counts, 4 bytes each:
+// 0.3 MB per flight at 100 Hz, 0.6 MB at 200 Hz). They carry what the
+// next-flight threshold and the detectable cut-off need (the flights' own
+// quantiles); flights merge by concatenation and are written in a canonical
+// order, so the text does not depend on the order of merging.
+//
+// Real-time contract: Create and BeginFlight allocate everything; AddWindow
+// allocates nothing, takes no lock, throws nothing. Not thread-safe.
 #pragma once
 
 #include <cstdint>
@@ -46,7 +54,8 @@
 namespace lostplot::calib {
 
 // The schema version of the statistics text format.
-inline constexpr int kCalibrationStatsSchemaVersion = 1;
+// Version 1 (no per-flight histograms) is still read.
+inline constexpr int kCalibrationStatsSchemaVersion = 2;
 
 // The shape of the statistics. Two statistics merge only when their
 // geometries are equal.
@@ -100,6 +109,12 @@ struct StatsConfigSummary {
   int out_of_range_quantiles = 0;
   // The relative error bound of every threshold and median.
   double relative_error_bound = 0.0;
+  // The detectable cut-off's choice, and the flights its threshold proxy
+  // and the next-flight threshold used (0: the quantile of all windows).
+  DetectableCutoff detectable;
+  int flights = 0;
+  // Why the threshold is not meant for the next flight, when it is not.
+  std::string pooling_note;
 };
 
 class CalibrationStats {
@@ -115,6 +130,12 @@ class CalibrationStats {
   void AddWindow(double speed_mps, const double* psd, int bins) noexcept;
   // Counts a window left out because its label said faulty.
   void AddExcludedFaulty() noexcept { ++excluded_faulty_windows_; }
+  // Starts a new flight: later windows count into its own histograms too.
+  // Allocates (psd_bins x Buckets() counts); not for the hot path.
+  void BeginFlight();
+  // Flights begun (or merged or parsed), and the windows of flight `j`.
+  int flights() const { return static_cast<int>(flight_windows_.size()); }
+  std::int64_t flight_windows(int j) const { return flight_windows_[j]; }
   // Adds learned flight time, s (the time the samples learned from span).
   void AddFlightTime(double seconds) noexcept { flight_time_s_ += seconds; }
   // Records one input for the provenance (allocates; not for the hot path).
@@ -127,10 +148,18 @@ class CalibrationStats {
   void Clear() noexcept;
 
   // Makes a config by the calibrator's rules (calibrator.h) with `options`'
-  // cut-off rule, fp_rate, min_bin_windows and table_max_speed_mps; the
-  // analysis geometry comes from the statistics. Supports the pooled
-  // threshold and the nearest-below fallback (per-bin thresholds and the
-  // speed model need the windows themselves: kUnavailable).
+  // cut-off rule, fp_rate, threshold pooling, min_bin_windows,
+  // min_flight_windows, scale_beyond_calibrated_speeds and
+  // table_max_speed_mps; the analysis geometry comes from the statistics.
+  // Supports the pooled threshold and the nearest-below fallback (per-bin
+  // thresholds and the speed model need the windows themselves:
+  // kUnavailable). The next-flight threshold needs one cut-off for every
+  // bin (detectable or fixed) and two flights; otherwise the windows'
+  // quantile, said in summary->pooling_note. The detectable cut-off and the
+  // envelope of the flights' quantiles are read from the flights'
+  // histograms within the error bound; the flights-pooling factor is
+  // computed on the histograms' bucket values (within the bound in the
+  // tests, not proven: it rests on quantile slopes).
   Status ToConfig(const CalibratorOptions& options, DetectorConfig* config,
                   StatsConfigSummary* summary) const;
 
@@ -175,6 +204,10 @@ class CalibrationStats {
   const std::uint32_t* Cell(int bin, int k) const {
     return counts_.data() + (static_cast<std::size_t>(bin) * geometry_.psd_bins + k) * buckets_;
   }
+  // The order statistic of 0-based rank `rank` of a histogram of buckets_
+  // counts, as OrderStatistic.
+  double HistogramOrderStatistic(const std::int64_t* counts, std::int64_t rank,
+                                 bool* out_of_range) const;
   // Median (numpy's) of T(f_k) over bin `bin`'s windows.
   double Median(int bin, int k, bool* out_of_range) const;
 
@@ -189,6 +222,10 @@ class CalibrationStats {
   std::int64_t rejected_windows_ = 0;
   double flight_time_s_ = 0.0;
   std::vector<InputProvenance> inputs_;
+  // Per flight: psd_bins x buckets_ counts of T(f_k), and its windows.
+  std::vector<std::vector<std::uint32_t>> flight_counts_;
+  std::vector<std::int64_t> flight_windows_;
+  bool in_flight_ = false;  // AddWindow counts into the last flight.
 };
 
 }  // namespace lostplot::calib

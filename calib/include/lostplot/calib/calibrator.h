@@ -48,6 +48,18 @@
 // fp_rate: the promise moves from the calibration data to the next flight.
 // Fewer than two such inputs: windows pooling, said in the summary.
 //
+// Next-flight pooling (kNextFlight, the default): the threshold factor is
+// the larger of the flights pooling factor above and the largest of the
+// flights' own (1 - fp_rate) quantiles of r, so that every calibration
+// flight respects the threshold and a new flight from their population is
+// expected to exceed it at most fp_rate of the time. Fewer than two flights:
+// windows pooling, said in the summary (NextFlightFactor).
+//
+// The detectable cut-off (CutoffRule::kDetectable, the default): one f_co
+// for every bin, the f_k at which an added disturbance is most detectable
+// under the threshold meant for the next flight; see calib/DETECTABLE.md and
+// ChooseDetectableCutoff.
+//
 // The held-out check (held_out_check, two or more inputs): for each input j,
 // the calibration (cut-offs and threshold, same options) on the other inputs
 // alone, and the fraction of j's healthy windows it flags; recorded in the
@@ -129,6 +141,59 @@ void FillSparseBins(const CutoffSpec& cutoff, std::int64_t min_bin_windows,
 
 inline constexpr int kHeldOutFolds = 10;
 
+// The disturbance families the detectable cut-off is chosen for: an added
+// velocity disturbance whose one-sided PSD (sum of the three axes) is
+// level * shape(f), (m/s)^2/Hz.
+enum class Disturbance : std::uint8_t {
+  kWhite,  // Broadband velocity noise: shape 1.
+  kJumps,  // Sparse velocity jumps (steps) or a random walk: shape 1 / f^2.
+};
+inline constexpr int kDisturbances = 2;
+
+// The power a disturbance of unit level adds to the tail [f_hz, nyquist_hz]:
+// the integral of its shape, (fs/2 - f) for white noise, (1/f - 2/fs) for
+// jumps (Hz and 1/Hz). 0 < f_hz < nyquist_hz, else 0.
+double DisturbanceTailPower(Disturbance disturbance, double f_hz,
+                            double nyquist_hz);
+
+// What ChooseDetectableCutoff found.
+struct DetectableCutoff {
+  // The chosen PSD bin k (f_co = k df), -1 when no candidate holds power.
+  int bin = -1;
+  // Per disturbance at the chosen bin: the smallest level whose added
+  // power lifts the median window's tail power to the threshold, d =
+  // (T(f) - m(f)) / G(f); ((m/s)^2/Hz for white noise).
+  double level[kDisturbances] = {0.0, 0.0};
+  // The chosen bin's regret (>= 1: the worst over disturbances of its level
+  // over that disturbance's best level at any candidate), and the smallest
+  // regret of any other candidate (infinity when none).
+  double regret = 0.0;
+  double runner_up_regret = 0.0;
+};
+
+// The detectable cut-off from, per PSD bin k = 0 .. n - 1 (n >= 3), the
+// threshold T(f_k) a healthy window's tail power T(f_k) would be compared
+// with and the median m(f_k) of the healthy tail powers: the candidate k in
+// [1, n - 2] (0 < f_k < fs/2) with T(f_k) > 0 that minimises the regret
+// max over disturbances of d(k) / min_k' d(k'), d as in DetectableCutoff.
+// Deterministic (ties: the lowest k). Works for any score that is a tail
+// power of a PSD (a second signal calibrates with it too).
+DetectableCutoff ChooseDetectableCutoff(const std::vector<double>& threshold,
+                                        const std::vector<double>& median,
+                                        double df_hz, double nyquist_hz);
+
+// Per PSD bin k of `table`, over the windows `rows`: the median tail power
+// m(f_k) and the threshold proxy of the next-flight rule, the largest of the
+// own (1 - fp_rate) quantiles (ExceedanceThreshold) of the flights (inputs)
+// with at least min_flight_windows rows, or with fewer than two such flights
+// the quantile of all rows. Sets *flights to the flights used (0 when the
+// quantile of all rows was taken).
+void TailStatistics(const WindowTable& table,
+                    const std::vector<std::size_t>& rows, double fp_rate,
+                    std::int64_t min_flight_windows,
+                    std::vector<double>* threshold_m2_s2,
+                    std::vector<double>* median_m2_s2, int* flights);
+
 struct CalibratorOptions {
   // The estimator's name, recorded in the config.
   std::string estimator;
@@ -141,11 +206,12 @@ struct CalibratorOptions {
   int segment_length = 0;
   // Speed bin width, m/s. Range (0, 100].
   double bin_width_mps = 0.1;
-  CutoffSpec cutoff;
+  // The cut-off rule; the detectable shared cut-off by default.
+  CutoffSpec cutoff = DefaultCutoff();
   // Healthy fraction meant to be flagged. Range (0, 0.5].
   double fp_rate = 0.015;
   bool per_bin_threshold = false;
-  ThresholdPooling threshold_pooling = ThresholdPooling::kWindows;
+  ThresholdPooling threshold_pooling = ThresholdPooling::kNextFlight;
   // Fewest healthy windows for an input to count as a flight in flights
   // pooling. Range [1, 1e9].
   std::int64_t min_flight_windows = 200;
@@ -157,6 +223,11 @@ struct CalibratorOptions {
   std::int64_t min_threshold_windows = 200;
   // Fit the monotone speed model (Ceres) and use it for sparse bins.
   bool speed_model = false;
+  // Beyond the calibrated speeds, scale each extrapolated bin's threshold by
+  // the square of its speed over the calibrated top speed
+  // (ScaleThresholdsBeyondCalibratedSpeeds); false keeps the paper's one
+  // threshold there.
+  bool scale_beyond_calibrated_speeds = true;
   // The table covers at least [0, this) m/s. Range [0, 1000].
   double table_max_speed_mps = 5.0;
   LabelOptions labels;
@@ -165,6 +236,11 @@ struct CalibratorOptions {
   std::string created_utc;
 
   Status Validate() const;
+  static CutoffSpec DefaultCutoff() {
+    CutoffSpec spec;
+    spec.rule = CutoffRule::kDetectable;
+    return spec;
+  }
 };
 
 // One calibration input: the stream (not owned; must outlive the call), the
@@ -191,12 +267,18 @@ struct CalibrationSummary {
   // the flights used, and the spread and factor (as in the config).
   bool flights_pooled = false;
   std::string flights_note;
-  // The held-out check: inputs measured and the mean of their fractions
-  // (NaN when none was measured).
+  // The detectable cut-off (kDetectable only): what it chose, and the
+  // flights its threshold proxy used (0: the quantile of all windows).
+  DetectableCutoff detectable;
+  int detectable_flights = 0;
+  // The held-out check: inputs measured, the mean of their fractions and
+  // their standard deviation and largest value (NaN when none was measured).
   int held_out_inputs = 0;
   int held_out_folds = 0;  // Calibrations made (inputs left out one by one
                            // when equal to the inputs).
   double held_out_mean_fraction = std::numeric_limits<double>::quiet_NaN();
+  double held_out_sd_fraction = std::numeric_limits<double>::quiet_NaN();
+  double held_out_max_fraction = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Learns a config from `inputs`. Fails when an input's rate differs from the
@@ -231,6 +313,25 @@ bool FlightPoolingFactor(const std::vector<double>& ratios,
                          const std::vector<int>& flight, double fp_rate,
                          std::int64_t min_flight_windows, double* factor,
                          std::int64_t* flights, double* spread_log);
+
+// The next-flight factor (kNextFlight, see the file comment) for `ratios`
+// grouped by `flight`: the larger of FlightPoolingFactor's and of the
+// flights' own (1 - fp_rate) quantiles of the ratios. Returns false (and
+// leaves the outputs) with fewer than two flights of min_flight_windows.
+// Usable for any score: a second signal's ratios calibrate with it too.
+bool NextFlightFactor(const std::vector<double>& ratios,
+                      const std::vector<int>& flight, double fp_rate,
+                      std::int64_t min_flight_windows, double* factor,
+                      std::int64_t* flights, double* spread_log);
+
+// Beyond the calibrated speeds no healthy window says how loud a healthy
+// window is, and the tail power of a manoeuvre flown faster grows with the
+// square of its speed: so every extrapolated bin above a measured one takes
+// the threshold of its bin (BinThreshold) times (v_b / v_c)^2, with v_b its
+// upper speed edge and v_c the upper edge of the nearest measured bin below
+// (capped at 1e12). Bins below every measured bin keep theirs. Used by
+// Calibrate and by the statistics' ToConfig alike.
+void ScaleThresholdsBeyondCalibratedSpeeds(DetectorConfig* config);
 
 // The score of window `i` of `table` with `config`: the power above its
 // bin's cut-off; sets *bin to that bin.

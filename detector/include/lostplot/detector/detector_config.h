@@ -33,6 +33,10 @@ enum class CutoffRule : uint8_t {
   kRelative,  // Lowest f_k whose median tail power <= fraction * median total.
   kAbsolute,  // Lowest f_k whose median tail power <= power_m2_s2.
   kFixed,     // One f_co for every bin.
+  // One f_co for every bin: the f_k at which an added disturbance (white
+  // velocity noise, velocity jumps) is most detectable under the threshold
+  // meant for the next flight (calib/DETECTABLE.md). The default.
+  kDetectable,
 };
 
 // How the threshold was chosen.
@@ -51,6 +55,10 @@ enum class ThresholdPooling : uint8_t {
   // expected to exceed in fp_rate of its windows (calibrate
   // --threshold-pooling flights; see calibrator.h).
   kFlights,
+  // Next flight: the larger of the flights pooling threshold and the
+  // largest of the flights' own (1 - fp_rate) quantiles, so that every
+  // calibration flight respects it (calib/DETECTABLE.md). The default.
+  kNextFlight,
 };
 
 // What a bin with too few healthy windows takes (METHOD.md fallback).
@@ -93,6 +101,8 @@ struct SpeedBin {
   // Cut-off frequency f_co, Hz. Range [0, fs / 2].
   double cutoff_hz = 0.0;
   // Per-bin threshold, (m/s)^2; NaN when the bin uses the global threshold.
+  // Finite with the per-bin rule, or in an extrapolated bin beyond the
+  // calibrated speeds (its threshold scaled with speed squared).
   double threshold_m2_s2 = 0.0;
   // True when the bin's cut-off or threshold did not come from enough of its
   // own healthy windows (fallback or speed model).
@@ -190,7 +200,8 @@ struct DetectorConfig {
   double fp_rate = 0.015;
   // The global threshold on the score, (m/s)^2, range [0, 1e12].
   double threshold_m2_s2 = 0.0;
-  // What the quantile was taken over. With kFlights: the flights (inputs)
+  // What the quantile was taken over. With kFlights or kNextFlight: the
+  // flights (inputs)
   // whose own quantile entered the flight effect, range [0, 1e9]; the
   // predictive spread of the flight effect, natural-log units, range
   // [0, 100]; and the factor the windows-pooled threshold(s) were scaled
@@ -222,8 +233,8 @@ struct DetectorConfig {
   int BinIndex(double speed_mps) const;
   // True when `speed_mps` lies beyond the table or in an extrapolated bin.
   bool IsExtrapolated(double speed_mps) const;
-  // The threshold of bin `bin`: its own where per-bin and finite, else the
-  // global one, (m/s)^2.
+  // The threshold of bin `bin`: its own where finite, else the global one,
+  // (m/s)^2.
   double BinThreshold(int bin) const;
 };
 
