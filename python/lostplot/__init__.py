@@ -1,0 +1,306 @@
+"""lostplot: tell when a robot's state estimator has lost the plot.
+
+The C++ engine of the ``lostplot`` command line, from Python and NumPy: the
+same readers, the same numbers (equal to the last digit the CLI prints), no
+second implementation.
+
+Functions (each mirrors a CLI command)::
+
+    s = lostplot.read("flight.ulg")              # lostplot psd/detect/... FILE
+    f, p = lostplot.psd(s)                       # lostplot psd
+    w = lostplot.windows(s, band=(10, 40))       # lostplot psd --sliding
+    cfg = lostplot.calibrate([s1, s2, "log3.csv"], name="dlio")
+    cfg.save("dlio.yaml"); cfg = lostplot.Config.load("dlio.yaml")
+    d = lostplot.detect(s, cfg)                  # lostplot detect
+    m = lostplot.evaluate([s1, s2], cfg)         # lostplot evaluate --json
+    det = lostplot.Detector(cfg)                 # online: det.push(t, vx, vy, vz)
+    s = lostplot.simulate("configs/sim/figure8.yaml", seed=3)  # lostplot simulate
+
+Units: time in s, velocity in m/s (body frame), PSD in (m/s)^2/Hz, powers
+and scores in (m/s)^2, frequencies in Hz.
+
+Memory: a Stream's arrays (``t``, ``vx``, ``vy``, ``vz``, ``label`` and the
+``columns``) are read-only NumPy views of the C++ stream, not copies; ``v``
+(N, 3) is a new array (the stream keeps its axes apart). Results are C++
+buffers handed to NumPy without a copy.
+
+Errors raise a subclass of :class:`lostplot.Error` whose message is the CLI's
+(file, line, column and value) and whose ``exit_code`` is the CLI's:
+:class:`UsageError` (2, also a ValueError), :class:`InputError` (3),
+:class:`ConfigError` (4), :class:`OutputError` (5, also an OSError),
+:class:`UnavailableError` (6).
+
+Threads: the GIL is released while C++ reads, analyses, calibrates, detects
+and simulates, so a thread pool runs several flights at once.
+"""
+
+import json as _json
+
+from . import _lostplot as _core
+from ._lostplot import (ConfigError, Decision, Error, InputError, OutputError,
+                        UnavailableError, UsageError)
+
+__version__ = _core.__version__
+
+__all__ = [
+    "Stream", "Config", "Decision", "Detector", "read", "psd", "windows",
+    "calibrate", "detect", "evaluate", "simulate", "Error", "UsageError",
+    "InputError", "ConfigError", "OutputError", "UnavailableError",
+]
+
+Stream = _core.Stream
+Stream.__doc__ = """A velocity stream: samples in time with body-frame velocity.
+
+Stream(t, v, label=None, columns=None, source="<arrays>") makes one from
+arrays (copied): t (N,) in s, strictly increasing; v (N, 3) in m/s, body
+frame; label (N,) 0 healthy, 1 faulty, -1 or NaN unknown; columns a dict of
+(N,) arrays (``vx_true``, ``vy_true``, ``vz_true`` in m/s are the truth,
+others are kept, e.g. ``var_vx`` or ``nis``).
+
+Attributes (read-only views unless said):
+  t (N,) s; vx, vy, vz (N,) m/s; v (N, 3) m/s (a new array);
+  label (N,) int8 or None; columns: dict of (N,) float64 views (truth, then
+  the other numeric columns); fault: list of str or None; source (the name
+  used in messages); path (the file read, or ""); notes (what the reader did:
+  rotations, skipped records); comments (the CSV's '#' lines); summary (a
+  simulated run's summary, else {}); rate_hz (median sample rate, Hz).
+Methods: len(s); s.to_csv(path) writes the stream CSV (atomically, the
+bytes `lostplot simulate -o` writes); s.to_csv_text().
+"""
+
+
+class Config:
+    """A detector config (the YAML that ``lostplot calibrate`` writes).
+
+    Config.load(path) reads one (ConfigError naming the key and line on a bad
+    file); Config.from_yaml(text); cfg.save(path) writes it atomically, byte
+    for byte what the CLI writes; cfg.to_yaml().
+
+    Attributes: name (estimator), sample_rate_hz (Hz), window_s and hop_s
+    (s), fp_rate, bin_width_mps (m/s), cutoff_rule, threshold_rule,
+    threshold (the global threshold, (m/s)^2), bins (dict of arrays per speed
+    bin: speed_min_mps, speed_max_mps, healthy_windows, cutoff_hz,
+    threshold_m2_s2 (the bin's threshold in use), extrapolated, source),
+    inputs (provenance per calibration input, with the held-out fraction),
+    summary (what calibrate() did; None for a loaded config).
+    """
+
+    def __init__(self, _core_config):
+        self._c = _core_config
+
+    @staticmethod
+    def load(path):
+        """Reads a config YAML file."""
+        return Config(_core.Config.load(str(path)))
+
+    @staticmethod
+    def from_yaml(text, source="<string>"):
+        """Parses config YAML text; `source` prefixes error messages."""
+        return Config(_core.Config.from_yaml(text, source))
+
+    def save(self, path):
+        """Validates and writes the config YAML to `path` atomically."""
+        self._c.save(str(path))
+
+    def to_yaml(self):
+        """The config as the YAML text save() writes."""
+        return self._c.to_yaml()
+
+    def __getattr__(self, name):
+        if name == "_c":
+            raise AttributeError(name)
+        return getattr(self._c, name)
+
+    def __repr__(self):
+        return ("Config(name=%r, sample_rate_hz=%g, bins=%d, threshold=%.6g)"
+                % (self.name, self.sample_rate_hz, len(self.bins["cutoff_hz"]),
+                   self.threshold))
+
+
+def _stream(item, topic=None, frame=None, instance=None, from_poses=False):
+    if isinstance(item, Stream):
+        return item
+    return read(item, topic=topic, frame=frame, instance=instance,
+                from_poses=from_poses)
+
+
+def read(path, topic=None, frame=None, instance=None, from_poses=False):
+    """Reads a velocity log of any format the CLI reads, chosen by content.
+
+    PX4 ULog, ArduPilot DataFlash, ROS 1 bags, ROS 2 MCAP / .db3 / bag
+    folder, EuRoC / OpenVINS / VINS-Mono CSV, TUM and the stream CSV.
+    topic, instance: which series (as --topic / --instance; see
+    `lostplot inspect`); frame: None (body frame: world-frame velocity is
+    rotated with the logged attitude, refused without it) or "world" (accept
+    world-frame velocity, a note says so); from_poses: differentiate poses.
+    Returns a Stream (times in s on the log's clock, velocity in m/s).
+    Raises InputError naming the file and offset or line.
+    """
+    return _core.read(str(path), topic or "", -1 if instance is None else
+                      int(instance), bool(from_poses), frame or "")
+
+
+def psd(stream, rate=None, nperseg=None, window_s=1.0):
+    """The Welch PSD of a whole log, as ``lostplot psd``.
+
+    stream: a Stream or a path; rate: Hz (default the median rate); nperseg:
+    segment length L in samples (default N/2 of the window_s window).
+    Returns (f, p): f (K,) in Hz and p (K, 4) in (m/s)^2/Hz, columns x, y,
+    z and their sum; equal to scipy.signal.welch(hann, L, L//2).
+    """
+    return _core.psd(_stream(stream), rate, int(nperseg or 0), float(window_s))
+
+
+def _bands(band):
+    if band is None:
+        return []
+    if len(band) == 2 and all(isinstance(x, (int, float)) for x in band):
+        return [(float(band[0]), float(band[1]))]
+    return [(float(lo), float(hi)) for lo, hi in band]
+
+
+def windows(stream, band=None, tail_hz=(), rate=None, nperseg=None,
+            window_s=1.0, hop_s=0.1):
+    """Sliding-window metrics, as ``lostplot psd --sliding``.
+
+    One entry per 1 s window every 0.1 s (window_s, hop_s in s). band: None,
+    (F1, F2) or a list of them, Hz; tail_hz: frequencies F, Hz, for the tail
+    power over [F, fs/2] (those above fs/2 are left out, as the CLI does).
+    Returns a dict of (W,) float64 arrays named as the CLI's CSV columns:
+    t_end (s), speed_mps, total_power ((m/s)^2), centroid_hz, bandwidth_hz,
+    entropy_bits, tail_<F>hz ((m/s)^2), then band_<F1>_<F2>hz_power,
+    _centroid_hz, _bandwidth_hz, _entropy_bits per band.
+    """
+    if isinstance(tail_hz, (int, float)):
+        tail_hz = [tail_hz]
+    return _core.windows(_stream(stream), _bands(band),
+                         [float(f) for f in tail_hz], rate, int(nperseg or 0),
+                         float(window_s), float(hop_s))
+
+
+def _cutoff(cutoff):
+    text = str(cutoff)
+    rule, sep, value = text.partition(":")
+    if not sep:
+        return rule, None
+    try:
+        return rule, float(value)
+    except ValueError:
+        raise UsageError("cutoff '%s': '%s' is not a number" % (text, value))
+
+
+def calibrate(inputs, name="", cutoff="relative", fp_rate=0.015,
+              per_bin_threshold=False, speed_model=False,
+              threshold_pooling="windows", held_out_check=True,
+              bin_width=0.1, rate=None, window_s=1.0, hop_s=0.1, nperseg=None,
+              topic=None, frame=None, created_utc=None):
+    """Learns a detector config from healthy logs, as ``lostplot calibrate``.
+
+    inputs: Streams and/or paths (read with topic / frame). cutoff:
+    "relative[:FRACTION]" (0.005), "absolute[:POWER]" ((m/s)^2) or
+    "fixed:HZ"; fp_rate: healthy fraction the threshold lets through, (0,
+    0.5]; threshold_pooling: "windows" or "flights"; bin_width: speed bin
+    width, m/s; rate: Hz (default the first input's median rate); window_s,
+    hop_s: s; nperseg: samples; created_utc: the provenance time stamp
+    (default now, ISO 8601). Windows labelled faulty are left out.
+    Returns a Config whose ``summary`` says what calibration did; it saves
+    byte for byte what the CLI writes with the same inputs and time stamp.
+    """
+    streams = [_stream(i, topic=topic, frame=frame) for i in inputs]
+    rule, value = _cutoff(cutoff)
+    return Config(_core.calibrate(
+        streams, name, rule, value, float(fp_rate), bool(per_bin_threshold),
+        bool(speed_model), threshold_pooling, bool(held_out_check),
+        float(bin_width), rate, float(window_s), float(hop_s),
+        int(nperseg or 0), created_utc))
+
+
+def _config(config):
+    if isinstance(config, Config):
+        return config._c
+    return _core.Config.load(str(config))
+
+
+def detect(stream, config):
+    """Runs the detector over a log, as ``lostplot detect FILE``.
+
+    stream: a Stream or a path; config: a Config or a path. Returns a dict
+    of (D,) arrays, one entry per decision (every hop), named as detect's
+    CSV columns: t_end (s), speed_mps, bin (-1 when unscored), cutoff_hz,
+    score ((m/s)^2 over [cutoff, fs/2]), threshold ((m/s)^2), flagged
+    (bool), status ("ok", "warm-up", "dropout", "extrapolated"), and label
+    (int8) when the stream has labels or truth. Unscored decisions have NaN
+    where the CSV leaves a field empty. Raises ConfigError when the
+    stream's rate differs from the config's by over 1 %.
+    """
+    return _core.detect(_stream(stream), _config(config))
+
+
+class Detector:
+    """The online detector: one sample at a time, a Decision every hop.
+
+    det = Detector(config); det.push(t, vx, vy, vz) takes one sample (t in s
+    strictly increasing, velocity in m/s, body frame) and returns None or a
+    Decision (t_end, speed_mps, bin, cutoff_hz, score, threshold,
+    window_flagged, flagged, status, scored), the same as detect() gives at
+    that sample. A non-finite value or a time not after the previous one
+    raises InputError and leaves the detector unchanged. det.reset() forgets
+    every sample. Not thread-safe: one per stream.
+    """
+
+    def __init__(self, config):
+        self._d = _core.Detector(_config(config))
+
+    def push(self, t, vx, vy, vz):
+        """Takes one sample; returns a Decision when a hop completes."""
+        return self._d.push(t, vx, vy, vz)
+
+    def reset(self):
+        """Forgets all samples and the debounce history."""
+        self._d.reset()
+
+    @property
+    def config(self):
+        """The detector's Config."""
+        return Config(self._d.config)
+
+
+def simulate(scenario, faults=(), seed=1, duration=None, rate=None):
+    """Simulates one quadrotor flight, as ``lostplot simulate``.
+
+    scenario: scenario YAML (configs/sim/NAME.yaml); faults: fault YAML
+    files (configs/faults/F.yaml); seed: random seed; duration: s and rate:
+    EKF output rate, Hz (default the scenario's). Returns a Stream with
+    truth, labels, fault names and the EKF's var_vx.. and nis columns, and
+    the run's ``summary``; s.to_csv(path) writes the bytes the CLI writes.
+    """
+    if not hasattr(_core, "simulate"):
+        raise UnavailableError("lostplot was built without the simulation")
+    if isinstance(faults, str):
+        faults = [faults]
+    return _core.simulate(str(scenario), [str(f) for f in faults], int(seed),
+                          duration, rate)
+
+
+def evaluate(inputs, config, baselines=False, sweep_cutoff=(4, 10, 12, 25, 30, 45),
+             healthy=None, topic=None, frame=None):
+    """Scores a config on labelled logs, as ``lostplot evaluate --json``.
+
+    inputs: Streams and/or paths with labels or truth; config: a Config or
+    a path; sweep_cutoff: fixed cut-offs to sweep, Hz; baselines: also the
+    covariance, NIS and velocity-jump baselines, learned on `healthy`
+    (Streams or paths; default the config's calibration inputs). Returns the
+    dict that ``evaluate --json`` writes (precision, recall, f1, pr_auc,
+    events, sweep, and with baselines: baselines, baselines_skipped,
+    by_fault).
+    """
+    streams = [_stream(i, topic=topic, frame=frame) for i in inputs]
+    healthy_streams = None
+    if healthy is not None:
+        healthy_streams = [_stream(i, topic=topic, frame=frame) for i in healthy]
+    if not hasattr(_core, "evaluate"):
+        raise UnavailableError("evaluate is not in this build")
+    text = _core.evaluate(streams, _config(config), bool(baselines),
+                          [float(f) for f in sweep_cutoff], healthy_streams,
+                          config if isinstance(config, str) else "")
+    return _json.loads(text)

@@ -1,0 +1,807 @@
+// lostplot._lostplot: the C++ engine bound for Python with pybind11 (issue
+// 19). Every function calls the libraries the CLI calls (readers, Welch PSD,
+// window analyzer, calibrator, detector, simulation); python/lostplot/
+// __init__.py is the documented front of it.
+//
+// Memory: a Stream's arrays are read-only NumPy views of the C++ stream's
+// columns (no copy); results are C++ vectors handed to NumPy without a copy.
+// Errors: a failed Status becomes the exception class of its exit-code class
+// with the library's message. The GIL is released while C++ reads, analyses,
+// calibrates, detects or simulates.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "cli_common.h"
+#include "lostplot/calib/calibrator.h"
+#include "lostplot/calib/labels.h"
+#include "lostplot/calib/sha256.h"
+#include "lostplot/detector/band_metrics.h"
+#include "lostplot/detector/detector.h"
+#include "lostplot/detector/detector_config.h"
+#include "lostplot/detector/log_psd.h"
+#include "lostplot/detector/number_format.h"
+#include "lostplot/detector/status.h"
+#include "lostplot/detector/stream.h"
+#include "lostplot/detector/window_analyzer.h"
+#include "lostplot/readers/log_reader.h"
+#ifdef LOSTPLOT_HAVE_SIM
+#include "lostplot/sim/config.h"
+#include "lostplot/sim/simulation.h"
+#endif
+
+namespace py = pybind11;
+
+namespace lostplot::python {
+namespace {
+
+// The exception classes, one per exit-code class (created in the module
+// init, kept for the module's lifetime).
+struct Exceptions {
+  PyObject* error = nullptr;        // lostplot.Error (exit 1)
+  PyObject* usage = nullptr;        // lostplot.UsageError (exit 2)
+  PyObject* input = nullptr;        // lostplot.InputError (exit 3)
+  PyObject* config = nullptr;       // lostplot.ConfigError (exit 4)
+  PyObject* output = nullptr;       // lostplot.OutputError (exit 5)
+  PyObject* unavailable = nullptr;  // lostplot.UnavailableError (exit 6)
+};
+Exceptions& Errors() {
+  static Exceptions errors;
+  return errors;
+}
+
+// Raises the exception of `status`'s class with its message. Needs the GIL.
+[[noreturn]] void Raise(const Status& status) {
+  const Exceptions& e = Errors();
+  PyObject* type = e.error;
+  switch (status.code()) {
+    case StatusCode::kInvalidArgument: type = e.usage; break;
+    case StatusCode::kInputError: type = e.input; break;
+    case StatusCode::kConfigError: type = e.config; break;
+    case StatusCode::kOutputError: type = e.output; break;
+    case StatusCode::kUnavailable: type = e.unavailable; break;
+    case StatusCode::kOk: break;
+  }
+  PyErr_SetString(type, status.message().c_str());
+  throw py::error_already_set();
+}
+
+void Check(const Status& status) {
+  if (!status.ok()) Raise(status);
+}
+
+// A NumPy array that owns `values` (moved, not copied).
+template <typename T>
+py::array_t<T> Owned(std::vector<T>&& values) {
+  auto* held = new std::vector<T>(std::move(values));
+  py::capsule owner(held, [](void* p) { delete static_cast<std::vector<T>*>(p); });
+  return py::array_t<T>({static_cast<py::ssize_t>(held->size())}, {sizeof(T)},
+                        held->data(), owner);
+}
+
+// A read-only view of `values`, kept alive by `base`.
+template <typename T>
+py::array View(const std::vector<T>& values, py::handle base) {
+  py::array_t<T> array({static_cast<py::ssize_t>(values.size())}, {sizeof(T)},
+                       values.data(), base);
+  py::detail::array_proxy(array.ptr())->flags &=
+      ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  return std::move(array);
+}
+
+// A Python Stream: the C++ stream (shared, immutable once made) and where it
+// came from.
+struct Stream {
+  std::shared_ptr<const VelocityStream> stream;
+  // The file it was read from ("" when made from arrays or simulated), for
+  // the calibration provenance's SHA-256.
+  std::string path;
+  std::vector<std::string> notes;
+  py::dict summary;  // Simulated streams: the run summary.
+};
+
+// A Stream from NumPy arrays (copied into the C++ stream's columns).
+Stream StreamFromArrays(py::array_t<double, py::array::c_style | py::array::forcecast> t,
+                        py::array_t<double, py::array::c_style | py::array::forcecast> v,
+                        py::object label, py::object columns,
+                        const std::string& source) {
+  if (t.ndim() != 1) throw py::value_error("t must be one-dimensional (N,)");
+  const py::ssize_t n = t.shape(0);
+  if (v.ndim() != 2 || v.shape(0) != n || v.shape(1) != 3) {
+    throw py::value_error("v must have shape (N, 3) with N = len(t)");
+  }
+  auto stream = std::make_shared<VelocityStream>();
+  stream->source = source;
+  stream->t_s.assign(t.data(), t.data() + n);
+  auto vr = v.unchecked<2>();
+  stream->vx_mps.resize(n);
+  stream->vy_mps.resize(n);
+  stream->vz_mps.resize(n);
+  for (py::ssize_t i = 0; i < n; ++i) {
+    stream->vx_mps[i] = vr(i, 0);
+    stream->vy_mps[i] = vr(i, 1);
+    stream->vz_mps[i] = vr(i, 2);
+  }
+  for (py::ssize_t i = 1; i < n; ++i) {
+    if (!(stream->t_s[i] > stream->t_s[i - 1])) {
+      Raise(Status::Input(source + ": t[" + std::to_string(i) + "] = " +
+                          FormatNumber(stream->t_s[i]) +
+                          " is not after the previous sample's " +
+                          FormatNumber(stream->t_s[i - 1]) +
+                          " (times must increase strictly)"));
+    }
+  }
+  if (!label.is_none()) {
+    auto l = py::array_t<double, py::array::c_style | py::array::forcecast>(label);
+    if (l.ndim() != 1 || l.shape(0) != n) {
+      throw py::value_error("label must have shape (N,) with N = len(t)");
+    }
+    stream->label.resize(n);
+    for (py::ssize_t i = 0; i < n; ++i) {
+      const double value = l.data()[i];
+      if (value == 0.0) {
+        stream->label[i] = kLabelHealthy;
+      } else if (value == 1.0) {
+        stream->label[i] = kLabelFaulty;
+      } else if (value == -1.0 || std::isnan(value)) {
+        stream->label[i] = kLabelUnknown;
+      } else {
+        Raise(Status::Input(source + ": label[" + std::to_string(i) + "] = " +
+                            FormatNumber(value) +
+                            ": expected 0, 1, -1 or NaN (unknown)"));
+      }
+    }
+  }
+  if (!columns.is_none()) {
+    for (auto item : py::dict(columns)) {
+      const std::string name = py::str(item.first);
+      auto c = py::array_t<double, py::array::c_style | py::array::forcecast>(
+          py::reinterpret_borrow<py::object>(item.second));
+      if (c.ndim() != 1 || c.shape(0) != n) {
+        throw py::value_error("columns['" + name +
+                              "'] must have shape (N,) with N = len(t)");
+      }
+      std::vector<double> values(c.data(), c.data() + n);
+      if (name == "vx_true") {
+        stream->vx_true_mps = std::move(values);
+      } else if (name == "vy_true") {
+        stream->vy_true_mps = std::move(values);
+      } else if (name == "vz_true") {
+        stream->vz_true_mps = std::move(values);
+      } else {
+        stream->extra_names.push_back(name);
+        stream->extra_columns.push_back(std::move(values));
+      }
+    }
+    const bool any = stream->has_truth() || !stream->vy_true_mps.empty() ||
+                     !stream->vz_true_mps.empty();
+    if (any && (stream->vx_true_mps.empty() || stream->vy_true_mps.empty() ||
+                stream->vz_true_mps.empty())) {
+      throw py::value_error(
+          "columns: give all three of vx_true, vy_true, vz_true or none");
+    }
+  }
+  Stream result;
+  result.stream = std::move(stream);
+  return result;
+}
+
+// Reads a log of any format the CLI reads (as its LoadStream does).
+Stream Read(const std::string& path, const std::string& topic, int instance,
+            bool from_poses, const std::string& frame) {
+  if (!frame.empty() && frame != "body" && frame != "world") {
+    Raise(Status::Invalid("frame must be None, 'body' or 'world', got '" +
+                          frame + "'"));
+  }
+  readers::ReadOptions options;
+  options.topic = topic;
+  options.instance = instance;
+  options.from_poses = from_poses;
+  options.accept_world_frame = frame == "world";
+  auto stream = std::make_shared<VelocityStream>();
+  Stream result;
+  Status status;
+  {
+    py::gil_scoped_release release;
+    status = readers::ReadVelocity(path, options, stream.get(), &result.notes);
+  }
+  Check(status);
+  result.stream = std::move(stream);
+  result.path = path;
+  return result;
+}
+
+// The sample rate to analyse at: `rate_hz` when given, else the stream's
+// median rate as the CLI resolves it; refuses streams too short to tell.
+double RateOf(const VelocityStream& stream, const py::object& rate_hz) {
+  const double requested = rate_hz.is_none() ? 0.0 : rate_hz.cast<double>();
+  if (!rate_hz.is_none() && !(requested > 0.0)) {
+    Raise(Status::Invalid("rate must be > 0 Hz, got " + FormatNumber(requested)));
+  }
+  const double rate = cli::ResolveRate(stream, requested);
+  if (!(rate > 0.0)) {
+    Raise(Status::Input(stream.source +
+                        ": cannot tell the sample rate (fewer than two "
+                        "samples); pass rate"));
+  }
+  return rate;
+}
+
+// lostplot psd: the whole-log Welch PSD, f (K,) and (K, 4) x, y, z, sum.
+py::tuple Psd(const Stream& s, const py::object& rate, int nperseg,
+              double window_s) {
+  const VelocityStream& stream = *s.stream;
+  AnalyzerOptions options;
+  options.sample_rate_hz = RateOf(stream, rate);
+  options.window_s = window_s;
+  options.segment_length = nperseg;
+  Check(options.Validate());
+  LogPsd psd;
+  Status status;
+  {
+    py::gil_scoped_release release;
+    status = ComputeLogPsd(stream, options.sample_rate_hz,
+                           options.SegmentLength(), &psd);
+  }
+  Check(status);
+  const py::ssize_t k = static_cast<py::ssize_t>(psd.frequency_hz.size());
+  py::array_t<double> p({k, py::ssize_t{4}});
+  auto out = p.mutable_unchecked<2>();
+  for (py::ssize_t i = 0; i < k; ++i) {
+    out(i, 0) = psd.psd_x[i];
+    out(i, 1) = psd.psd_y[i];
+    out(i, 2) = psd.psd_z[i];
+    out(i, 3) = psd.psd_sum[i];
+  }
+  return py::make_tuple(Owned(std::move(psd.frequency_hz)), p);
+}
+
+struct Band {
+  double low_hz, high_hz;
+  std::string name;
+};
+
+// lostplot psd --sliding: one entry per window, the CSV's columns by name.
+py::dict Windows(const Stream& s, const std::vector<std::pair<double, double>>& band_list,
+                 const std::vector<double>& tail_hz, const py::object& rate,
+                 int nperseg, double window_s, double hop_s) {
+  const VelocityStream& stream = *s.stream;
+  AnalyzerOptions options;
+  options.sample_rate_hz = RateOf(stream, rate);
+  options.window_s = window_s;
+  options.hop_s = hop_s;
+  options.segment_length = nperseg;
+  std::vector<Band> bands;
+  for (const auto& [low, high] : band_list) {
+    if (!(low >= 0.0) || !(high >= low)) {
+      Raise(Status::Invalid("band (" + FormatNumber(low) + ", " +
+                            FormatNumber(high) +
+                            "): expected (F1, F2) in Hz with 0 <= F1 <= F2"));
+    }
+    bands.push_back({low, high, "band_" + FormatNumber(low) + "_" +
+                                    FormatNumber(high) + "hz"});
+  }
+  std::unique_ptr<WindowAnalyzer> analyzer;
+  Check(WindowAnalyzer::Create(options, &analyzer));
+  const double nyquist_hz = options.sample_rate_hz / 2.0;
+  std::vector<double> tails;
+  for (double f : tail_hz) {
+    if (!(f >= 0.0)) {
+      Raise(Status::Invalid("tail_hz: frequencies must be >= 0 Hz, got " +
+                            FormatNumber(f)));
+    }
+    if (f <= nyquist_hz) tails.push_back(f);
+  }
+  // Columns in the CLI's order: t_end, speed, total power, band metrics over
+  // [0, fs/2], tails, then four metrics per band.
+  const std::size_t fixed = 6, columns = fixed + tails.size() + 4 * bands.size();
+  std::vector<std::vector<double>> data(columns);
+  const std::size_t expected = stream.size() / analyzer->hop_samples() + 1;
+  for (auto& column : data) column.reserve(expected);
+  {
+    py::gil_scoped_release release;
+    for (std::size_t i = 0; i < stream.size(); ++i) {
+      const PushEvent event = analyzer->Push(stream.t_s[i], stream.vx_mps[i],
+                                             stream.vy_mps[i], stream.vz_mps[i]);
+      if (event != PushEvent::kWindow) continue;
+      const WindowResult& r = analyzer->result();
+      data[0].push_back(r.t_end_s);
+      data[1].push_back(r.speed_mps);
+      data[2].push_back(r.total_power);
+      data[3].push_back(r.band.centroid_hz);
+      data[4].push_back(r.band.bandwidth_hz);
+      data[5].push_back(r.band.entropy_bits);
+      std::size_t c = fixed;
+      for (double f : tails) {
+        data[c++].push_back(BandPower(r.psd, r.bins, r.bin_width_hz, f, nyquist_hz));
+      }
+      for (const Band& band : bands) {
+        const BandMetrics m = ComputeBandMetrics(r.psd, r.bins, r.bin_width_hz,
+                                                 band.low_hz, band.high_hz);
+        data[c++].push_back(m.power);
+        data[c++].push_back(m.centroid_hz);
+        data[c++].push_back(m.bandwidth_hz);
+        data[c++].push_back(m.entropy_bits);
+      }
+    }
+  }
+  std::vector<std::string> names = {"t_end",        "speed_mps",    "total_power",
+                                    "centroid_hz",  "bandwidth_hz", "entropy_bits"};
+  for (double f : tails) names.push_back("tail_" + FormatNumber(f) + "hz");
+  for (const Band& band : bands) {
+    for (const char* metric : {"_power", "_centroid_hz", "_bandwidth_hz",
+                               "_entropy_bits"}) {
+      names.push_back(band.name + metric);
+    }
+  }
+  py::dict result;
+  for (std::size_t c = 0; c < columns; ++c) {
+    result[py::str(names[c])] = Owned(std::move(data[c]));
+  }
+  return result;
+}
+
+// A detector config with, after calibrate(), what calibration did.
+struct Config {
+  DetectorConfig config;
+  py::object summary = py::none();
+};
+
+Config LoadConfig(const std::string& path) {
+  Config c;
+  Check(LoadDetectorConfig(path, &c.config));
+  return c;
+}
+
+Config ParseConfig(const std::string& yaml, const std::string& source) {
+  Config c;
+  Check(ParseDetectorConfig(yaml, source, &c.config));
+  return c;
+}
+
+py::dict SummaryDict(const calib::CalibrationSummary& s) {
+  py::dict d;
+  d["windows"] = s.windows;
+  d["healthy_windows"] = s.healthy_windows;
+  d["excluded_faulty_windows"] = s.excluded_faulty_windows;
+  d["flagged_healthy_windows"] = s.flagged_healthy_windows;
+  d["calibration_flagged_fraction"] = s.calibration_flagged_fraction;
+  d["populated_bins"] = s.populated_bins;
+  d["highest_healthy_bin"] = s.highest_healthy_bin;
+  d["per_bin_scale"] = s.per_bin_scale;
+  d["flights_pooled"] = s.flights_pooled;
+  d["flights_note"] = s.flights_note;
+  d["held_out_inputs"] = s.held_out_inputs;
+  d["held_out_folds"] = s.held_out_folds;
+  d["held_out_mean_fraction"] = s.held_out_mean_fraction;
+  return d;
+}
+
+// lostplot calibrate: `inputs` are Streams (or paths already read into
+// Streams by the Python front), `cutoff` is parsed by the front into a rule
+// and its value.
+Config Calibrate(const std::vector<Stream>& inputs, const std::string& name,
+                 const std::string& cutoff_rule, const py::object& cutoff_value,
+                 double fp_rate, bool per_bin_threshold, bool speed_model,
+                 const std::string& threshold_pooling, bool held_out_check,
+                 double bin_width_mps, const py::object& rate, double window_s,
+                 double hop_s, int nperseg, const py::object& created_utc) {
+  calib::CalibratorOptions options;
+  options.estimator = name;
+  options.sample_rate_hz = rate.is_none() ? 0.0 : rate.cast<double>();
+  options.window_s = window_s;
+  options.hop_s = hop_s;
+  options.segment_length = nperseg;
+  options.bin_width_mps = bin_width_mps;
+  options.fp_rate = fp_rate;
+  options.per_bin_threshold = per_bin_threshold;
+  options.speed_model = speed_model;
+  options.held_out_check = held_out_check;
+  if (threshold_pooling == "flights") {
+    options.threshold_pooling = ThresholdPooling::kFlights;
+  } else if (threshold_pooling != "windows") {
+    Raise(Status::Invalid("threshold_pooling must be 'windows' or 'flights', "
+                          "got '" + threshold_pooling + "'"));
+  }
+  const bool has_value = !cutoff_value.is_none();
+  const double value = has_value ? cutoff_value.cast<double>() : 0.0;
+  if (cutoff_rule == "relative") {
+    options.cutoff.rule = CutoffRule::kRelative;
+    if (has_value) options.cutoff.fraction = value;
+  } else if (cutoff_rule == "absolute") {
+    options.cutoff.rule = CutoffRule::kAbsolute;
+    if (has_value) options.cutoff.power_m2_s2 = value;
+  } else if (cutoff_rule == "fixed") {
+    if (!has_value) {
+      Raise(Status::Invalid("cutoff 'fixed:HZ' needs a frequency, e.g. 'fixed:25'"));
+    }
+    options.cutoff.rule = CutoffRule::kFixed;
+    options.cutoff.fixed_hz = value;
+  } else {
+    Raise(Status::Invalid("cutoff '" + cutoff_rule +
+                          "': expected relative[:FRACTION], absolute[:POWER] "
+                          "or fixed:HZ"));
+  }
+  options.tool_version = LOSTPLOT_VERSION;
+  options.created_utc =
+      created_utc.is_none() ? UtcNowText() : created_utc.cast<std::string>();
+  Check(options.Validate());
+  if (inputs.empty()) Raise(Status::Invalid("calibrate needs at least one input"));
+  std::vector<calib::CalibrationInput> calibration(inputs.size());
+  Config c;
+  calib::CalibrationSummary summary;
+  Status status;
+  {
+    py::gil_scoped_release release;
+    // Provenance as the CLI records it: the path and the file's SHA-256.
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+      calibration[i].stream = inputs[i].stream.get();
+      calibration[i].path = inputs[i].stream->source;
+      if (!inputs[i].path.empty() &&
+          !calib::Sha256File(inputs[i].path, &calibration[i].sha256).ok()) {
+        calibration[i].sha256.clear();  // A folder (ROS 2): no hash.
+      }
+    }
+    status = calib::Calibrate(calibration, options, &c.config, &summary);
+    if (status.ok()) status = c.config.Validate();
+  }
+  Check(status);
+  c.summary = SummaryDict(summary);
+  return c;
+}
+
+// The decision of one row as the detect CSV has it.
+struct DetectColumns {
+  std::vector<double> t_end, speed, cutoff, score, threshold;
+  std::vector<std::int32_t> bin;
+  std::vector<std::int8_t> flagged, label;
+  std::vector<std::string> status;
+};
+
+// lostplot detect FILE: one entry per decision, the CSV's columns by name
+// (unscored decisions: NaN numbers and bin -1, as the CSV's empty fields).
+py::dict Detect(const Stream& s, const Config& c) {
+  const VelocityStream& stream = *s.stream;
+  const DetectorConfig& config = c.config;
+  Check(CheckSampleRate(config, cli::ResolveRate(stream, 0.0), stream.source));
+  std::unique_ptr<Detector> detector;
+  Check(Detector::Create(config, &detector));
+  const bool with_label = stream.has_label() || stream.has_truth();
+  DetectColumns out;
+  long long rejected = 0;
+  {
+    py::gil_scoped_release release;
+    const calib::WindowLabeler labeler(stream, calib::LabelOptions{});
+    for (std::size_t i = 0; i < stream.size(); ++i) {
+      const Detector::PushResult r = detector->Push(
+          stream.t_s[i], stream.vx_mps[i], stream.vy_mps[i], stream.vz_mps[i]);
+      if (r == Detector::PushResult::kRejected) ++rejected;
+      if (r != Detector::PushResult::kDecision) continue;
+      const Decision& d = detector->decision();
+      const double nan = std::nan("");
+      out.t_end.push_back(d.t_end_s);
+      out.speed.push_back(d.scored() ? d.speed_mps : nan);
+      out.bin.push_back(d.scored() ? d.bin : -1);
+      out.cutoff.push_back(d.scored() ? d.cutoff_hz : nan);
+      out.score.push_back(d.scored() ? d.score_m2_s2 : nan);
+      out.threshold.push_back(d.scored() ? d.threshold_m2_s2 : nan);
+      out.flagged.push_back(d.flagged ? 1 : 0);
+      out.status.push_back(DecisionStatusName(d.status));
+      if (with_label) out.label.push_back(labeler.LabelEnding(d.t_end_s));
+    }
+  }
+  py::dict result;
+  result["t_end"] = Owned(std::move(out.t_end));
+  result["speed_mps"] = Owned(std::move(out.speed));
+  result["bin"] = Owned(std::move(out.bin));
+  result["cutoff_hz"] = Owned(std::move(out.cutoff));
+  result["score"] = Owned(std::move(out.score));
+  result["threshold"] = Owned(std::move(out.threshold));
+  result["flagged"] = Owned(std::move(out.flagged)).attr("astype")("bool");
+  result["status"] = py::array(py::cast(out.status)).attr("astype")("U12");
+  if (with_label) result["label"] = Owned(std::move(out.label));
+  return result;
+}
+
+py::dict BinsDict(const DetectorConfig& config) {
+  std::vector<double> low, high, cutoff, threshold;
+  std::vector<std::int64_t> healthy;
+  std::vector<std::int8_t> extrapolated;
+  std::vector<std::string> source;
+  for (std::size_t b = 0; b < config.bins.size(); ++b) {
+    const SpeedBin& bin = config.bins[b];
+    low.push_back(bin.speed_min_mps);
+    high.push_back(bin.speed_max_mps);
+    healthy.push_back(bin.healthy_windows);
+    cutoff.push_back(bin.cutoff_hz);
+    threshold.push_back(config.BinThreshold(static_cast<int>(b)));
+    extrapolated.push_back(bin.extrapolated ? 1 : 0);
+    source.push_back(BinSourceName(bin.cutoff_source));
+  }
+  py::dict d;
+  d["speed_min_mps"] = Owned(std::move(low));
+  d["speed_max_mps"] = Owned(std::move(high));
+  d["healthy_windows"] = Owned(std::move(healthy));
+  d["cutoff_hz"] = Owned(std::move(cutoff));
+  d["threshold_m2_s2"] = Owned(std::move(threshold));
+  d["extrapolated"] = Owned(std::move(extrapolated)).attr("astype")("bool");
+  d["source"] = py::array(py::cast(source));
+  return d;
+}
+
+// The online detector for Python: one sample at a time.
+class PyDetector {
+ public:
+  explicit PyDetector(const Config& c) : config_(c) {
+    Check(Detector::Create(config_.config, &detector_));
+  }
+
+  py::object Push(double t_s, double vx_mps, double vy_mps, double vz_mps) {
+    const Detector::PushResult r = detector_->Push(t_s, vx_mps, vy_mps, vz_mps);
+    if (r == Detector::PushResult::kRejected) {
+      Raise(Status::Input(
+          "sample rejected at t = " + FormatNumber(t_s) +
+          " s: a non-finite value or a time not after the previous sample "
+          "(the detector is unchanged)"));
+    }
+    if (r != Detector::PushResult::kDecision) return py::none();
+    return py::cast(detector_->decision());
+  }
+
+  void Reset() { detector_->Reset(); }
+  const Config& config() const { return config_; }
+
+ private:
+  Config config_;
+  std::unique_ptr<Detector> detector_;
+};
+
+#ifdef LOSTPLOT_HAVE_SIM
+// lostplot simulate: one flight, its stream and its summary.
+Stream Simulate(const std::string& scenario_path,
+                const std::vector<std::string>& fault_paths, std::uint64_t seed,
+                const py::object& duration_s, const py::object& rate_hz) {
+  sim::ScenarioConfig scenario;
+  Check(sim::LoadScenario(scenario_path, &scenario));
+  std::vector<sim::FaultSpec> faults;
+  for (const std::string& path : fault_paths) Check(sim::LoadFaults(path, &faults));
+  Check(sim::CheckFaultsFit(scenario, faults));
+  sim::SimulationOptions options;
+  options.seed = seed;
+  options.duration_s = duration_s.is_none() ? 0.0 : duration_s.cast<double>();
+  options.output_rate_hz = rate_hz.is_none() ? 0.0 : rate_hz.cast<double>();
+  if (!duration_s.is_none() && !(options.duration_s > 0.0)) {
+    Raise(Status::Invalid("duration must be > 0 s"));
+  }
+  if (!rate_hz.is_none() && !(options.output_rate_hz > 0.0)) {
+    Raise(Status::Invalid("rate must be > 0 Hz"));
+  }
+  auto result = std::make_shared<sim::SimulationResult>();
+  Status status;
+  {
+    py::gil_scoped_release release;
+    status = sim::RunSimulation(scenario, faults, options, result.get());
+  }
+  Check(status);
+  Stream s;
+  const sim::RunSummary& r = result->summary;
+  s.summary["scenario"] = scenario.name;
+  s.summary["seed"] = seed;
+  s.summary["outcome"] = sim::RunOutcomeName(r.outcome);
+  s.summary["detail"] = r.detail;
+  s.summary["end_time_s"] = r.end_time_s;
+  s.summary["samples"] = r.samples;
+  s.summary["velocity_rmse_mps"] = r.velocity_rmse_mps;
+  s.summary["label_windows"] = r.label_windows;
+  s.summary["faulty_windows"] = r.faulty_windows;
+  s.summary["velocity_nees_mean"] = r.velocity_nees_mean;
+  s.summary["state_nees_mean"] = r.state_nees_mean;
+  s.summary["updates_accepted"] = r.updates_accepted;
+  s.summary["updates_rejected"] = r.updates_rejected;
+  s.summary["mujoco_warnings"] = r.mujoco_warnings;
+  // The stream lives as long as the result that holds it.
+  s.stream = std::shared_ptr<const VelocityStream>(result, &result->stream);
+  return s;
+}
+#endif
+
+}  // namespace
+}  // namespace lostplot::python
+
+PYBIND11_MODULE(_lostplot, m) {
+  using namespace lostplot;
+  using namespace lostplot::python;
+  m.doc() = "The C++ engine of lostplot (use the `lostplot` package).";
+
+  // Exceptions: one class per exit-code class of the CLI.
+  Exceptions& e = Errors();
+  auto make = [&m](const char* name, PyObject* base, int exit_code,
+                   const char* doc) {
+    PyObject* type = PyErr_NewExceptionWithDoc(
+        (std::string("lostplot.") + name).c_str(), doc, base, nullptr);
+    py::object handle = py::reinterpret_borrow<py::object>(type);
+    handle.attr("exit_code") = exit_code;
+    m.attr(name) = handle;
+    return type;
+  };
+  e.error = make("Error", PyExc_Exception, 1,
+                 "A lostplot failure; the message is the CLI's. Subclasses "
+                 "carry the CLI's exit code as `exit_code`.");
+  PyObject* usage_bases = PyTuple_Pack(2, e.error, PyExc_ValueError);
+  e.usage = make("UsageError", usage_bases, 2,
+                 "A parameter out of range (the CLI's exit code 2).");
+  Py_DECREF(usage_bases);
+  e.input = make("InputError", e.error, 3,
+                 "An input log or stream is unreadable or malformed; the "
+                 "message names the file, line or offset, column and value "
+                 "(exit code 3).");
+  e.config = make("ConfigError", e.error, 4,
+                  "A configuration (detector config, scenario, fault file) is "
+                  "malformed or does not fit the input (exit code 4).");
+  PyObject* output_bases = PyTuple_Pack(2, e.error, PyExc_OSError);
+  e.output = make("OutputError", output_bases, 5,
+                  "An output file could not be written (exit code 5).");
+  Py_DECREF(output_bases);
+  e.unavailable = make("UnavailableError", e.error, 6,
+                       "A feature this build lacks (exit code 6).");
+
+  py::class_<Stream>(m, "Stream")
+      .def(py::init(&StreamFromArrays), py::arg("t"), py::arg("v"),
+           py::arg("label") = py::none(), py::arg("columns") = py::none(),
+           py::arg("source") = "<arrays>")
+      .def_property_readonly("t", [](py::object self) {
+        return View(self.cast<const Stream&>().stream->t_s, self);
+      })
+      .def_property_readonly("vx", [](py::object self) {
+        return View(self.cast<const Stream&>().stream->vx_mps, self);
+      })
+      .def_property_readonly("vy", [](py::object self) {
+        return View(self.cast<const Stream&>().stream->vy_mps, self);
+      })
+      .def_property_readonly("vz", [](py::object self) {
+        return View(self.cast<const Stream&>().stream->vz_mps, self);
+      })
+      .def_property_readonly("v", [](const Stream& s) {
+        const VelocityStream& st = *s.stream;
+        const py::ssize_t n = static_cast<py::ssize_t>(st.size());
+        py::array_t<double> v({n, py::ssize_t{3}});
+        auto out = v.mutable_unchecked<2>();
+        for (py::ssize_t i = 0; i < n; ++i) {
+          out(i, 0) = st.vx_mps[i];
+          out(i, 1) = st.vy_mps[i];
+          out(i, 2) = st.vz_mps[i];
+        }
+        return v;
+      })
+      .def_property_readonly("label", [](py::object self) -> py::object {
+        const Stream& s = self.cast<const Stream&>();
+        if (!s.stream->has_label()) return py::none();
+        return View(s.stream->label, self);
+      })
+      .def_property_readonly("columns", [](py::object self) {
+        const VelocityStream& st = *self.cast<const Stream&>().stream;
+        py::dict d;
+        if (st.has_truth()) {
+          d["vx_true"] = View(st.vx_true_mps, self);
+          d["vy_true"] = View(st.vy_true_mps, self);
+          d["vz_true"] = View(st.vz_true_mps, self);
+        }
+        for (std::size_t k = 0; k < st.extra_names.size(); ++k) {
+          d[py::str(st.extra_names[k])] = View(st.extra_columns[k], self);
+        }
+        return d;
+      })
+      .def_property_readonly("fault", [](const Stream& s) -> py::object {
+        if (!s.stream->has_fault()) return py::none();
+        return py::cast(s.stream->fault);
+      })
+      .def_property_readonly("source", [](const Stream& s) { return s.stream->source; })
+      .def_property_readonly("path", [](const Stream& s) { return s.path; })
+      .def_property_readonly("notes", [](const Stream& s) { return s.notes; })
+      .def_property_readonly("comments", [](const Stream& s) { return s.stream->comments; })
+      .def_property_readonly("summary", [](const Stream& s) { return s.summary; })
+      .def_property_readonly("rate_hz", [](const Stream& s) {
+        return cli::ResolveRate(*s.stream, 0.0);
+      })
+      .def("__len__", [](const Stream& s) { return s.stream->size(); })
+      .def("to_csv", [](const Stream& s, const std::string& path) {
+        Status status;
+        {
+          py::gil_scoped_release release;
+          status = WriteStreamCsv(path, *s.stream);
+        }
+        Check(status);
+      }, py::arg("path"))
+      .def("to_csv_text", [](const Stream& s) { return FormatStreamCsv(*s.stream); });
+
+  py::class_<Config>(m, "Config")
+      .def_static("load", &LoadConfig, py::arg("path"))
+      .def_static("from_yaml", &ParseConfig, py::arg("text"),
+                  py::arg("source") = "<string>")
+      .def("save", [](const Config& c, const std::string& path) {
+        Check(SaveDetectorConfig(path, c.config));
+      }, py::arg("path"))
+      .def("to_yaml", [](const Config& c) { return FormatDetectorConfig(c.config); })
+      .def_property_readonly("bins", [](const Config& c) { return BinsDict(c.config); })
+      .def_property_readonly("threshold", [](const Config& c) { return c.config.threshold_m2_s2; })
+      .def_property_readonly("name", [](const Config& c) { return c.config.estimator; })
+      .def_property_readonly("sample_rate_hz", [](const Config& c) { return c.config.sample_rate_hz; })
+      .def_property_readonly("window_s", [](const Config& c) { return c.config.window_s; })
+      .def_property_readonly("hop_s", [](const Config& c) { return c.config.hop_s; })
+      .def_property_readonly("fp_rate", [](const Config& c) { return c.config.fp_rate; })
+      .def_property_readonly("bin_width_mps", [](const Config& c) { return c.config.bin_width_mps; })
+      .def_property_readonly("cutoff_rule", [](const Config& c) {
+        return std::string(CutoffRuleName(c.config.cutoff.rule));
+      })
+      .def_property_readonly("threshold_rule", [](const Config& c) {
+        return std::string(ThresholdRuleName(c.config.threshold_rule));
+      })
+      .def_property_readonly("inputs", [](const Config& c) {
+        py::list inputs;
+        for (const InputProvenance& p : c.config.provenance.inputs) {
+          py::dict d;
+          d["path"] = p.path;
+          d["sha256"] = p.sha256;
+          d["samples"] = p.samples;
+          d["windows"] = p.windows;
+          d["healthy_windows"] = p.healthy_windows;
+          d["excluded_faulty_windows"] = p.excluded_faulty_windows;
+          d["held_out_flagged_fraction"] = p.held_out_flagged_fraction;
+          inputs.append(d);
+        }
+        return inputs;
+      })
+      .def_readonly("summary", &Config::summary);
+
+  py::class_<Decision>(m, "Decision")
+      .def_readonly("t_end", &Decision::t_end_s)
+      .def_readonly("speed_mps", &Decision::speed_mps)
+      .def_readonly("bin", &Decision::bin)
+      .def_readonly("cutoff_hz", &Decision::cutoff_hz)
+      .def_readonly("score", &Decision::score_m2_s2)
+      .def_readonly("threshold", &Decision::threshold_m2_s2)
+      .def_readonly("window_flagged", &Decision::window_flagged)
+      .def_readonly("flagged", &Decision::flagged)
+      .def_property_readonly("scored", &Decision::scored)
+      .def_property_readonly("status", [](const Decision& d) {
+        return std::string(DecisionStatusName(d.status));
+      })
+      .def("__repr__", [](const Decision& d) {
+        return "Decision(t_end=" + FormatNumber(d.t_end_s) + ", status='" +
+               DecisionStatusName(d.status) + "', score=" +
+               FormatNumber(d.score_m2_s2) + ", threshold=" +
+               FormatNumber(d.threshold_m2_s2) +
+               ", flagged=" + (d.flagged ? "True" : "False") + ")";
+      });
+
+  py::class_<PyDetector>(m, "Detector")
+      .def(py::init<const Config&>(), py::arg("config"))
+      .def("push", &PyDetector::Push, py::arg("t"), py::arg("vx"), py::arg("vy"),
+           py::arg("vz"))
+      .def("reset", &PyDetector::Reset)
+      .def_property_readonly("config", &PyDetector::config);
+
+  m.def("read", &Read, py::arg("path"), py::arg("topic") = "",
+        py::arg("instance") = -1, py::arg("from_poses") = false,
+        py::arg("frame") = "");
+  m.def("psd", &Psd, py::arg("stream"), py::arg("rate") = py::none(),
+        py::arg("nperseg") = 0, py::arg("window_s") = 1.0);
+  m.def("windows", &Windows, py::arg("stream"), py::arg("bands"),
+        py::arg("tail_hz"), py::arg("rate") = py::none(), py::arg("nperseg") = 0,
+        py::arg("window_s") = 1.0, py::arg("hop_s") = 0.1);
+  m.def("calibrate", &Calibrate);
+  m.def("detect", &Detect, py::arg("stream"), py::arg("config"));
+#ifdef LOSTPLOT_HAVE_SIM
+  m.def("simulate", &Simulate, py::arg("scenario"), py::arg("faults"),
+        py::arg("seed"), py::arg("duration") = py::none(),
+        py::arg("rate") = py::none());
+#endif
+  m.attr("__version__") = LOSTPLOT_VERSION;
+}
