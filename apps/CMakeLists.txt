@@ -8,6 +8,7 @@ add_executable(lostplot
   cli_common.cc
   detect_command.cc
   evaluate_command.cc
+  evaluation.cc
   inspect_command.cc
   label_command.cc
   psd_command.cc

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <memory>
 
 #include "lostplot/calib/baselines.h"
 #include "lostplot/calib/calibrator.h"
@@ -26,16 +27,17 @@ struct LoadedWindows {
 // Loads each input, runs the detector and scores every available baseline.
 // `skipped[k]` is set (with a reason) for baselines some input cannot feed.
 Status LoadAndScore(const std::vector<std::string>& paths,
-                    const InputOptions& input_options,
-                    const DetectorConfig& config, LoadedWindows* out,
+                    const StreamLoader& load, const DetectorConfig& config,
+                    LoadedWindows* out,
                     std::vector<std::string>* skipped) {
   const std::size_t kinds = std::size(calib::kAllBaselines);
   out->baseline_scores.assign(kinds, {});
   const calib::LabelOptions label_options;
   for (std::size_t i = 0; i < paths.size(); ++i) {
-    VelocityStream stream;
-    Status status = LoadStream(paths[i], input_options, &stream);
+    std::shared_ptr<const VelocityStream> loaded;
+    Status status = load(i, paths[i], &loaded);
     if (!status.ok()) return status;
+    const VelocityStream& stream = *loaded;
     const std::size_t before = out->windows.size();
     status = calib::AppendComparisonWindows(stream, config, label_options,
                                             static_cast<int>(i), &out->windows);
@@ -62,13 +64,11 @@ Status LoadAndScore(const std::vector<std::string>& paths,
 
 }  // namespace
 
-Status EvaluateBaselines(const std::vector<std::string>& inputs,
-                         const std::vector<std::string>& healthy_inputs,
-                         const InputOptions& input_options,
+Status EvaluateBaselines(const EvaluationRequest& request,
                          const DetectorConfig& config,
                          calib::JsonWriter* json, std::string* text) {
   // The healthy runs the baselines learn from: as given, else the config's.
-  std::vector<std::string> healthy = healthy_inputs;
+  std::vector<std::string> healthy = request.healthy;
   if (healthy.empty()) {
     for (const InputProvenance& p : config.provenance.inputs) {
       if (!Exists(p.path)) {
@@ -85,9 +85,11 @@ Status EvaluateBaselines(const std::vector<std::string>& inputs,
   const std::size_t kinds = std::size(calib::kAllBaselines);
   std::vector<std::string> skipped(kinds);
   LoadedWindows learn, eval;
-  Status status = LoadAndScore(healthy, input_options, config, &learn, &skipped);
+  Status status =
+      LoadAndScore(healthy, request.load_healthy, config, &learn, &skipped);
   if (!status.ok()) return status;
-  status = LoadAndScore(inputs, input_options, config, &eval, &skipped);
+  status = LoadAndScore(request.inputs, request.load_input, config, &eval,
+                        &skipped);
   if (!status.ok()) return status;
 
   // The spectral detector as configured, then each baseline calibrated the

@@ -6,18 +6,17 @@
 #include <vector>
 
 #include "cli_common.h"
+#include "evaluation.h"
 #include "lostplot/calib/json_writer.h"
 #include "lostplot/detector/detector_config.h"
 
 namespace lostplot::cli {
 
-// Calibrates each baseline label-free on `healthy_inputs` (the config's
-// provenance inputs when empty), scores `inputs`, and adds the keys
+// Calibrates each baseline label-free on `request.healthy` (the config's
+// provenance inputs when empty), scores `request.inputs`, and adds the keys
 // `baselines`, `baselines_skipped` and `by_fault` to the open JSON object
 // `json`, and the comparison tables to `text`.
-Status EvaluateBaselines(const std::vector<std::string>& inputs,
-                         const std::vector<std::string>& healthy_inputs,
-                         const InputOptions& input_options,
+Status EvaluateBaselines(const EvaluationRequest& request,
                          const DetectorConfig& config,
                          calib::JsonWriter* json, std::string* text);
 

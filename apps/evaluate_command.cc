@@ -1,21 +1,14 @@
 // lostplot evaluate: precision, recall, PR-AUC, events and the cut-off sweep
 // of a config on labelled logs (the paper's Table I).
-#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "baselines_eval.h"
 #include "commands.h"
+#include "evaluation.h"
 #include "progress.h"
-#include "lostplot/calib/calibrator.h"
-#include "lostplot/calib/comparison.h"
-#include "lostplot/calib/evaluator.h"
-#include "lostplot/calib/json_writer.h"
-#include "lostplot/calib/labels.h"
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/number_format.h"
 
 namespace lostplot::cli {
 namespace {
@@ -31,233 +24,48 @@ struct EvaluateArgs {
   std::vector<std::string> healthy;
 };
 
-// One row of the sweep table.
-struct SweepRow {
-  std::string rule;        // "fixed", "relative", "absolute"
-  double cutoff_hz = NAN;  // Fixed rows only.
-  double parameter = NAN;  // Fraction or power of the label-free rules.
-  bool ok = true;
-  std::string note;
-  double pr_auc = NAN;
-  calib::BestF1 best;
-  // At the label-free threshold that fp_rate of healthy windows exceed.
-  double th_fp = NAN, precision_fp = NAN, recall_fp = NAN;
-};
-
-// Fills a row from per-window scores.
-void ScoreRow(const std::vector<double>& scores,
-              const std::vector<int8_t>& labels, double fp_rate,
-              SweepRow* row) {
-  const calib::ScoreEvaluation e =
-      calib::EvaluateScores(scores, labels, fp_rate);
-  row->pr_auc = e.pr_auc;
-  row->best = e.best;
-  row->th_fp = e.fp_threshold;
-  row->precision_fp = e.fp_precision;
-  row->recall_fp = e.fp_recall;
-}
-
 Status Run(const EvaluateArgs& args) {
   DetectorConfig config;
   Status status = LoadDetectorConfig(args.config_path, &config);
   if (!status.ok()) return status;
-  const calib::LabelOptions label_options;
-  calib::ComparisonWindows windows;  // The detector's own decisions.
-  calib::WindowTable table;          // The same windows, PSDs and labels.
   Progress progress("evaluate", static_cast<double>(args.inputs.size()), "files");
-  for (std::size_t i = 0; i < args.inputs.size(); ++i) {
-    const std::string& path = args.inputs[i];
+  EvaluationRequest request;
+  request.config_name = args.config_path;
+  request.inputs = args.inputs;
+  // The CLI reads every input from its file, one at a time.
+  const auto read_file = [&args](const std::string& path,
+                                 std::shared_ptr<const VelocityStream>* stream) {
+    auto loaded = std::make_shared<VelocityStream>();
+    const Status s = LoadStream(path, args.input_options, loaded.get());
+    if (s.ok()) *stream = std::move(loaded);
+    return s;
+  };
+  request.load_input = [&](std::size_t i, const std::string& path,
+                           std::shared_ptr<const VelocityStream>* stream) {
     progress.Update(static_cast<double>(i), path);
-    VelocityStream stream;
-    status = LoadStream(path, args.input_options, &stream);
-    if (!status.ok()) return status;
-    if (!stream.has_label() && !stream.has_truth()) {
-      return Status::Input(path + ": no labels: evaluate needs a 'label' column "
-                           "or truth columns vx_true,vy_true,vz_true (see "
-                           "lostplot label)");
-    }
-    status = CheckSampleRate(config, ResolveRate(stream, 0.0), path);
-    if (!status.ok()) return status;
-    // The detector's own decisions (scores, flags with any debouncing).
-    const std::size_t first = windows.size();
-    status = calib::AppendComparisonWindows(stream, config, label_options,
-                                            static_cast<int>(i), &windows);
-    if (!status.ok()) return status;
-    // The same windows with their PSDs and labels, for the sweep.
-    const std::size_t before = table.size();
-    status = calib::AppendWindows(stream, config.ToAnalyzerOptions(),
-                                  label_options, static_cast<int>(i), &table);
-    if (!status.ok()) return status;
-    if (table.size() - before != windows.size() - first) {
-      return Status::Invalid("internal: detector and analyzer disagree on the "
-                             "windows of " + path);
-    }
-  }
+    return read_file(path, stream);
+  };
+  request.sweep = args.sweep;
+  request.baselines = args.baselines;
+  request.healthy = args.healthy;
+  request.load_healthy = [&](std::size_t, const std::string& path,
+                             std::shared_ptr<const VelocityStream>* stream) {
+    return read_file(path, stream);
+  };
+  EvaluationResult result;
+  status = Evaluate(request, config, &result);
   progress.Finish();
-  // The config's decisions against the table's labels, events per input.
-  const std::vector<int8_t>& labels = table.label;
-  const std::vector<double>& scores = windows.spectral_score;
-  const std::vector<uint8_t>& flagged = windows.spectral_flagged;
-  const calib::EventMetrics events = calib::PooledEventMetrics(
-      windows.input, windows.t_end_s, labels, flagged, calib::EventOptions{});
-  const calib::BinaryMetrics metrics = calib::ComputeBinaryMetrics(labels, flagged);
-  const calib::PrCurve curve = calib::PrecisionRecallCurve(scores, labels);
-  const double pr_auc = calib::AveragePrecision(curve);
-  const calib::BestF1 best = calib::BestF1Point(curve);
-  long long unknown = 0;
-  for (int8_t l : labels) unknown += l == kLabelUnknown;
-  if (metrics.windows == 0) {
-    return Status::Input("no labelled window in the inputs (" +
-                         std::to_string(labels.size()) +
-                         " windows, all unknown)");
-  }
-
-  // The sweep: fixed cut-offs, then the two label-free rules.
-  std::vector<SweepRow> sweep;
-  const double nyquist_hz = config.sample_rate_hz / 2.0;
-  std::vector<double> sweep_hz;
-  if (!ParseNumberList(args.sweep, &sweep_hz)) {
-    return Status::Invalid("--sweep-cutoff '" + args.sweep +
-                           "': expected comma-separated cut-offs in Hz");
-  }
-  for (double f : sweep_hz) {
-    SweepRow row;
-    row.rule = "fixed";
-    row.cutoff_hz = f;
-    if (!(f >= 0.0 && f <= nyquist_hz)) {
-      row.ok = false;
-      row.note = "above fs/2";
-      sweep.push_back(row);
-      continue;
-    }
-    ScoreRow(calib::FixedCutoffScores(table, f, nyquist_hz), labels,
-             config.fp_rate, &row);
-    sweep.push_back(row);
-  }
-  const std::vector<std::size_t> healthy = calib::HealthyRows(labels);
-  for (CutoffRule rule : {CutoffRule::kRelative, CutoffRule::kAbsolute}) {
-    SweepRow row;
-    row.rule = CutoffRuleName(rule);
-    std::vector<double> s;
-    status = calib::LearnedCutoffScores(table, healthy, config, rule,
-                                        &row.parameter, &s);
-    if (!status.ok()) {
-      row.ok = false;
-      row.note = status.message();
-      sweep.push_back(row);
-      continue;
-    }
-    ScoreRow(s, labels, config.fp_rate, &row);
-    sweep.push_back(row);
-  }
-
-  // The table (the paper's Table I) and the headline numbers.
-  std::string text;
-  text += "evaluate: " + std::to_string(args.inputs.size()) + " inputs, " +
-          std::to_string(metrics.windows) + " labelled windows (" +
-          std::to_string(metrics.positives) + " faulty), " +
-          std::to_string(unknown) + " unknown left out\n";
-  text += "config: precision " + Fixed(metrics.precision) + ", recall " +
-          Fixed(metrics.recall) + ", F1 " + Fixed(metrics.f1) + ", FPR " +
-          Fixed(metrics.false_positive_rate, 4) + ", PR-AUC " + Fixed(pr_auc) + "\n";
-  text += "best F1: threshold " + Sci(best.threshold) + " (m/s)^2, precision " +
-          Fixed(best.precision) + ", recall " + Fixed(best.recall) + ", F1 " +
-          Fixed(best.f1) + "\n";
-  text += "events: " + std::to_string(events.count) + ", detected " +
-          std::to_string(events.detected) + ", median latency " +
-          Fixed(events.median_latency_s, 2) + " s, p90 " +
-          Fixed(events.p90_latency_s, 2) + " s\n";
-  text += "rule      f_co [Hz]   th_f1 (m/s)^2  PR-AUC  precision  recall   "
-          "th_fp (m/s)^2  precision  recall (at fp-rate " +
-          FormatNumber(config.fp_rate) + ")\n";
-  for (const SweepRow& row : sweep) {
-    std::string f_co = row.rule == "fixed" ? FormatNumber(row.cutoff_hz)
-                       : row.rule == "relative"
-                           ? FormatNumber(100.0 * row.parameter) + "%"
-                           : Sci(row.parameter);
-    text += row.rule + std::string(10 - row.rule.size(), ' ') + PadLeft(f_co, 9);
-    if (!row.ok) {
-      text += "   (" + row.note + ")\n";
-      continue;
-    }
-    text += PadLeft(Sci(row.best.threshold), 16) + PadLeft(Fixed(row.pr_auc), 8) +
-            PadLeft(Fixed(row.best.precision), 11) + PadLeft(Fixed(row.best.recall), 8) +
-            PadLeft(Sci(row.th_fp), 15) + PadLeft(Fixed(row.precision_fp), 11) +
-            PadLeft(Fixed(row.recall_fp), 8) + "\n";
-  }
-
-  // JSON.
-  calib::JsonWriter j;
-  j.BeginObject();
-  j.Key("config").String(args.config_path);
-  j.Key("inputs").BeginArray();
-  for (const std::string& in : args.inputs) j.String(in);
-  j.EndArray();
-  j.Key("windows").Int(metrics.windows);
-  j.Key("positives").Int(metrics.positives);
-  j.Key("unknown_windows").Int(unknown);
-  j.Key("true_positives").Int(metrics.true_positives);
-  j.Key("false_positives").Int(metrics.false_positives);
-  j.Key("precision").Number(metrics.precision);
-  j.Key("recall").Number(metrics.recall);
-  j.Key("f1").Number(metrics.f1);
-  j.Key("false_positive_rate").Number(metrics.false_positive_rate);
-  j.Key("pr_auc").Number(pr_auc);
-  j.Key("best_f1").BeginObject();
-  j.Key("threshold").Number(best.threshold);
-  j.Key("precision").Number(best.precision);
-  j.Key("recall").Number(best.recall);
-  j.Key("f1").Number(best.f1);
-  j.EndObject();
-  j.Key("events").BeginObject();
-  j.Key("count").Int(events.count);
-  j.Key("detected").Int(events.detected);
-  j.Key("median_latency_s").Number(events.median_latency_s);
-  j.Key("p90_latency_s").Number(events.p90_latency_s);
-  j.EndObject();
-  j.Key("sweep").BeginArray();
-  for (const SweepRow& row : sweep) {
-    j.BeginObject();
-    j.Key("rule").String(row.rule);
-    j.Key("cutoff_hz").Number(row.cutoff_hz);
-    if (row.rule == "relative") j.Key("fraction").Number(row.parameter);
-    if (row.rule == "absolute") j.Key("power_m2_s2").Number(row.parameter);
-    j.Key("th_f1").Number(row.best.threshold);
-    j.Key("pr_auc").Number(row.pr_auc);
-    j.Key("precision").Number(row.best.precision);
-    j.Key("recall").Number(row.best.recall);
-    j.Key("f1").Number(row.best.f1);
-    j.Key("th_fp_rate").Number(row.th_fp);
-    j.Key("precision_at_fp_rate").Number(row.precision_fp);
-    j.Key("recall_at_fp_rate").Number(row.recall_fp);
-    if (!row.ok) j.Key("note").String(row.note);
-    j.EndObject();
-  }
-  j.EndArray();
-  if (args.baselines) {
-    status = EvaluateBaselines(args.inputs, args.healthy, args.input_options,
-                               config, &j, &text);
-    if (!status.ok()) return status;
-  }
-  j.EndObject();
+  if (!status.ok()) return status;
+  const std::string& text = result.text;
 
   // Outputs, each whole or not at all.
   if (!args.pr_curve.empty()) {
-    std::string csv = "threshold,precision,recall\n";
-    for (std::size_t k = 0; k < curve.precision.size(); ++k) {
-      if (k < curve.threshold.size()) AppendNumber(curve.threshold[k], &csv);
-      csv += ',';
-      AppendNumber(curve.precision[k], &csv);
-      csv += ',';
-      AppendNumber(curve.recall[k], &csv);
-      csv += '\n';
-    }
-    status = WriteOutput(args.pr_curve, csv);
+    status = WriteOutput(args.pr_curve, result.pr_curve_csv);
     if (!status.ok()) return status;
   }
   const bool json_to_stdout = args.json == "-";
   if (!args.json.empty()) {
-    status = WriteOutput(args.json, j.str());
+    status = WriteOutput(args.json, result.json);
     if (!status.ok()) return status;
   }
   if (!GlobalVerbosity().quiet) {

@@ -1,6 +1,8 @@
 # The Python module `lostplot` (issue 19): the C++ libraries bound with
 # pybind11, a thin package around them, and its pytest suite. Built when
-# pybind11, Python 3 (with its headers) and NumPy are found.
+# pybind11, Python 3 (with its headers) and NumPy are found. The module
+# compiles the CLI's own apps/cli_common.cc (rate resolution), evaluation.cc
+# and baselines_eval.cc (what `evaluate` computes) rather than copying them.
 #
 # Debian's interpreter first: scripts/setup installs python3-numpy and
 # python3-pytest for it, while a pyenv or virtualenv python3 earlier on PATH
@@ -30,6 +32,8 @@ set(LOSTPLOT_PYTHON_DIR ${CMAKE_BINARY_DIR}/python/lostplot)
 pybind11_add_module(lostplot_python MODULE
   src/module.cc
   ${PROJECT_SOURCE_DIR}/apps/cli_common.cc
+  ${PROJECT_SOURCE_DIR}/apps/evaluation.cc
+  ${PROJECT_SOURCE_DIR}/apps/baselines_eval.cc
 )
 target_include_directories(lostplot_python PRIVATE ${PROJECT_SOURCE_DIR}/apps)
 target_compile_definitions(lostplot_python PRIVATE

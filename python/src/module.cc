@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "cli_common.h"
+#include "evaluation.h"
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/labels.h"
 #include "lostplot/calib/sha256.h"
@@ -563,6 +564,51 @@ class PyDetector {
   std::unique_ptr<Detector> detector_;
 };
 
+// lostplot evaluate: the JSON text that --json writes. `healthy` (None or a
+// list of Streams) feeds the baselines; None takes the config's calibration
+// inputs by path, read as the CLI reads them.
+std::string Evaluate(const std::vector<Stream>& inputs, const Config& c,
+                     bool baselines, const std::vector<double>& sweep_hz,
+                     const py::object& healthy, const std::string& config_name) {
+  cli::EvaluationRequest request;
+  request.config_name = config_name;
+  for (const Stream& s : inputs) request.inputs.push_back(s.stream->source);
+  request.load_input = [&inputs](std::size_t i, const std::string&,
+                                 std::shared_ptr<const VelocityStream>* stream) {
+    *stream = inputs[i].stream;
+    return Status::Ok();
+  };
+  for (std::size_t k = 0; k < sweep_hz.size(); ++k) {
+    request.sweep += (k ? "," : "") + FormatNumber(sweep_hz[k]);
+  }
+  request.baselines = baselines;
+  std::vector<Stream> healthy_streams;
+  if (!healthy.is_none()) healthy_streams = healthy.cast<std::vector<Stream>>();
+  for (const Stream& s : healthy_streams) request.healthy.push_back(s.stream->source);
+  request.load_healthy = [&healthy_streams](
+                             std::size_t i, const std::string& name,
+                             std::shared_ptr<const VelocityStream>* stream) {
+    if (!healthy_streams.empty()) {
+      *stream = healthy_streams[i].stream;
+      return Status::Ok();
+    }
+    auto loaded = std::make_shared<VelocityStream>();
+    std::vector<std::string> notes;
+    const Status status =
+        readers::ReadVelocity(name, readers::ReadOptions{}, loaded.get(), &notes);
+    if (status.ok()) *stream = std::move(loaded);
+    return status;
+  };
+  cli::EvaluationResult result;
+  Status status;
+  {
+    py::gil_scoped_release release;
+    status = cli::Evaluate(request, c.config, &result);
+  }
+  Check(status);
+  return result.json;
+}
+
 #ifdef LOSTPLOT_HAVE_SIM
 // lostplot simulate: one flight, its stream and its summary.
 Stream Simulate(const std::string& scenario_path,
@@ -798,6 +844,7 @@ PYBIND11_MODULE(_lostplot, m) {
         py::arg("window_s") = 1.0, py::arg("hop_s") = 0.1);
   m.def("calibrate", &Calibrate);
   m.def("detect", &Detect, py::arg("stream"), py::arg("config"));
+  m.def("evaluate", &Evaluate);
 #ifdef LOSTPLOT_HAVE_SIM
   m.def("simulate", &Simulate, py::arg("scenario"), py::arg("faults"),
         py::arg("seed"), py::arg("duration") = py::none(),

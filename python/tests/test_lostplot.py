@@ -1,0 +1,330 @@
+"""`import lostplot` against the CLI on the same inputs (issue 19): every
+function equals the CLI to the last printed digit, or writes the same bytes.
+"""
+
+import pathlib
+import re
+import threading
+
+import numpy as np
+import pytest
+
+import lostplot
+from conftest import (ROOT, assert_same_numbers, cli_error, data, numbers,
+                      read_csv, run_cli)
+
+# Real logs of every binary format and a text one, each with the reader's
+# flags as the CLI takes them.
+REAL_LOGS = [
+    ("px4_ulog_pyulog/sample_log_small.ulg", {}),
+    ("ardupilot_sitl_gps_spoof/00000001.BIN", {}),
+    ("euroc_groundtruth/V1_02_medium_state_groundtruth.csv", {}),
+    ("evo_testdata/nav2_turtlebot.mcap", {}),
+    ("robot_localization_bags/test2.bag", {}),
+    ("evo_testdata/V1_02_estimate_tum.txt", {"from_poses": True}),
+]
+
+
+def cli_flags(options):
+    return ["--from-poses"] if options.get("from_poses") else []
+
+
+@pytest.mark.parametrize("relative,options", REAL_LOGS,
+                         ids=[p.split("/")[-1] for p, _ in REAL_LOGS])
+def test_read_and_psd_equal_the_cli_on_real_logs(tmp_path, relative, options):
+    # GIVEN a real log, WHEN read and analysed in Python and by `lostplot psd`
+    path = data(relative)
+    s = lostplot.read(path, **options)
+    f, p = lostplot.psd(s)
+    run_cli("psd", path, *cli_flags(options), "-o", tmp_path / "psd.csv")
+    # THEN every frequency and density equals the CLI's
+    header, cols = read_csv(tmp_path / "psd.csv")
+    assert header == ["f_hz", "psd_x", "psd_y", "psd_z", "psd_sum"]
+    assert p.shape == (len(f), 4)
+    assert_same_numbers(f, cols["f_hz"], "f_hz")
+    for k, name in enumerate(header[1:]):
+        assert_same_numbers(p[:, k], cols[name], name)
+    assert len(s) > 100 and s.v.shape == (len(s), 3)
+
+
+def test_stream_csv_read_is_the_file_and_zero_copy(sim_dir):
+    s = lostplot.read(sim_dir / "faulty.csv")
+    header, cols = read_csv(sim_dir / "faulty.csv")
+    assert_same_numbers(s.t, cols["t"])
+    for k, axis in enumerate("xyz"):
+        assert_same_numbers(s.v[:, k], cols["v" + axis])
+        assert_same_numbers(getattr(s, "v" + axis), cols["v" + axis])
+    assert_same_numbers(s.label, cols["label"])
+    assert_same_numbers(s.columns["vx_true"], cols["vx_true"])
+    assert_same_numbers(s.columns["nis"], cols["nis"])
+    assert s.fault == cols["fault"]
+    # Views: no copy on access, the same memory every time, read-only.
+    for name in ("t", "vx", "vy", "vz", "label"):
+        a, b = getattr(s, name), getattr(s, name)
+        assert not a.flags.owndata and not a.flags.writeable, name
+        assert a.__array_interface__["data"][0] == b.__array_interface__["data"][0]
+        assert np.shares_memory(a, b)
+    c1, c2 = s.columns["var_vx"], s.columns["var_vx"]
+    assert np.shares_memory(c1, c2) and not c1.flags.writeable
+    # v is documented as a new (N, 3) array.
+    assert s.v.flags.owndata and not np.shares_memory(s.v, s.vx)
+    with pytest.raises(ValueError):
+        s.t[0] = 1.0
+
+
+def test_stream_from_arrays_round_trips_through_the_csv(tmp_path, sim_dir):
+    s = lostplot.read(sim_dir / "healthy1.csv")
+    made = lostplot.Stream(np.array(s.t), s.v, label=np.array(s.label),
+                           columns=dict(s.columns), source="made")
+    np.testing.assert_array_equal(made.t, s.t)
+    np.testing.assert_array_equal(made.v, s.v)
+    f1, p1 = lostplot.psd(made)
+    f2, p2 = lostplot.psd(s)
+    np.testing.assert_array_equal(p1, p2)
+    made.to_csv(tmp_path / "made.csv")
+    again = lostplot.read(tmp_path / "made.csv")
+    np.testing.assert_array_equal(again.v, s.v)
+    np.testing.assert_array_equal(again.columns["nis"], s.columns["nis"])
+
+
+def test_windows_equal_psd_sliding(tmp_path):
+    path = data("euroc_groundtruth/V2_01_easy_state_groundtruth.csv")
+    s = lostplot.read(path)
+    w = lostplot.windows(s, band=(10, 40), tail_hz=(4, 25))
+    run_cli("psd", "--sliding", "--band", "10:40", "--tail-hz", "4,25", path,
+            "-o", tmp_path / "w.csv")
+    header, cols = read_csv(tmp_path / "w.csv")
+    assert list(w) == header
+    for name in header:
+        assert_same_numbers(w[name], cols[name], name)
+    assert len(w["t_end"]) > 1000
+
+
+def test_windows_options_and_two_bands(tmp_path, sim_dir):
+    path = sim_dir / "faulty.csv"
+    w = lostplot.windows(path, band=[(0, 5), (20, 50)], tail_hz=[4, 10, 25, 80],
+                         window_s=2.0, hop_s=0.5, nperseg=150)
+    run_cli("psd", "--sliding", "--band", "0:5", "--band", "20:50",
+            "--tail-hz", "4,10,25,80", "--window-s", 2, "--hop-s", 0.5,
+            "--nperseg", 150, path, "-o", tmp_path / "w.csv")
+    header, cols = read_csv(tmp_path / "w.csv")
+    assert list(w) == header and "tail_80hz" not in header  # above fs/2
+    for name in header:
+        assert_same_numbers(w[name], cols[name], name)
+
+
+def created_utc(path):
+    return re.search(r"created_utc: (\S+)", pathlib.Path(path).read_text()).group(1)
+
+
+def test_calibrate_writes_the_cli_config_byte_for_byte(tmp_path, sim_dir):
+    a, b = sim_dir / "healthy1.csv", sim_dir / "healthy2.csv"
+    run_cli("calibrate", "-q", a, b, "--name", "ekf", "-o", tmp_path / "cli.yaml")
+    cfg = lostplot.calibrate([lostplot.read(a), str(b)], name="ekf",
+                             cutoff="relative", fp_rate=0.015,
+                             created_utc=created_utc(tmp_path / "cli.yaml"))
+    cfg.save(tmp_path / "py.yaml")
+    assert (tmp_path / "py.yaml").read_bytes() == (tmp_path / "cli.yaml").read_bytes()
+    # Load and save round trip, and the attributes match the file.
+    loaded = lostplot.Config.load(tmp_path / "cli.yaml")
+    loaded.save(tmp_path / "again.yaml")
+    assert (tmp_path / "again.yaml").read_bytes() == (tmp_path / "cli.yaml").read_bytes()
+    assert loaded.threshold == cfg.threshold > 0
+    assert loaded.name == "ekf" and loaded.sample_rate_hz == 100
+    np.testing.assert_array_equal(loaded.bins["cutoff_hz"], cfg.bins["cutoff_hz"])
+    assert cfg.summary["healthy_windows"] > 0 and loaded.summary is None
+    assert [i["path"] for i in cfg.inputs] == [str(a), str(b)]
+    assert len(cfg.inputs[0]["sha256"]) == 64
+
+
+def test_calibrate_options_on_real_logs_match_the_cli(tmp_path):
+    paths = [data("euroc_groundtruth/V1_02_medium_state_groundtruth.csv"),
+             data("euroc_groundtruth/V2_01_easy_state_groundtruth.csv")]
+    run_cli("calibrate", "-q", *paths, "--cutoff", "fixed:25",
+            "--per-bin-threshold", "--fp-rate", 0.02,
+            "--threshold-pooling", "flights", "-o", tmp_path / "cli.yaml")
+    cfg = lostplot.calibrate(paths, cutoff="fixed:25", per_bin_threshold=True,
+                             fp_rate=0.02, threshold_pooling="flights",
+                             created_utc=created_utc(tmp_path / "cli.yaml"))
+    assert cfg.to_yaml() == (tmp_path / "cli.yaml").read_text()
+
+
+@pytest.fixture(scope="module")
+def sim_config(tmp_path_factory, sim_dir):
+    d = tmp_path_factory.mktemp("cfg")
+    run_cli("calibrate", "-q", sim_dir / "healthy1.csv", sim_dir / "healthy2.csv",
+            "--name", "ekf", "-o", d / "ekf.yaml")
+    return d / "ekf.yaml"
+
+
+def detect_cli(tmp_path, stream_path, config_path):
+    run_cli("detect", stream_path, "--config", config_path, "-o", tmp_path / "d.csv")
+    return read_csv(tmp_path / "d.csv")
+
+
+def assert_detect_equal(d, header, cols):
+    assert list(d) == header
+    for name in ("t_end", "speed_mps", "cutoff_hz", "score", "threshold"):
+        assert_same_numbers(d[name], cols[name], name)
+    bins = numbers(cols["bin"])
+    np.testing.assert_array_equal(d["bin"], np.where(np.isnan(bins), -1, bins))
+    np.testing.assert_array_equal(d["flagged"], numbers(cols["flagged"]) == 1)
+    assert list(d["status"]) == cols["status"]
+    if "label" in header:
+        assert_same_numbers(d["label"], cols["label"])
+
+
+def test_detect_equals_the_cli(tmp_path, sim_dir, sim_config):
+    header, cols = detect_cli(tmp_path, sim_dir / "faulty.csv", sim_config)
+    d = lostplot.detect(lostplot.read(sim_dir / "faulty.csv"),
+                        lostplot.Config.load(sim_config))
+    assert_detect_equal(d, header, cols)
+    assert d["flagged"].any() and (d["status"] == "warm-up").any()
+
+
+def test_detect_on_a_real_failure_equals_the_cli(tmp_path):
+    healthy = [data("ardupilot_sitl_gps_spoof/00000001.BIN"),
+               data("ardupilot_sitl_gps_spoof/00000002.BIN")]
+    spoofed = data("ardupilot_sitl_gps_spoof/00000235.BIN")
+    run_cli("calibrate", "-q", *healthy, "-o", tmp_path / "ap.yaml")
+    header, cols = detect_cli(tmp_path, spoofed, tmp_path / "ap.yaml")
+    d = lostplot.detect(spoofed, tmp_path / "ap.yaml")
+    assert_detect_equal(d, header, cols)
+
+
+def test_online_detector_sample_by_sample_equals_detect(sim_dir, sim_config):
+    s = lostplot.read(sim_dir / "faulty.csv")
+    cfg = lostplot.Config.load(sim_config)
+    d = lostplot.detect(s, cfg)
+    det = lostplot.Detector(cfg)
+    decisions = [x for x in (det.push(t, vx, vy, vz) for t, vx, vy, vz in
+                             zip(s.t, s.vx, s.vy, s.vz)) if x is not None]
+    assert len(decisions) == len(d["t_end"])
+    np.testing.assert_array_equal([x.t_end for x in decisions], d["t_end"])
+    np.testing.assert_array_equal([x.status for x in decisions], d["status"])
+    np.testing.assert_array_equal([x.flagged for x in decisions], d["flagged"])
+    scored = [x for x in decisions if x.scored]
+    mask = np.isin(d["status"], ["ok", "extrapolated"])
+    np.testing.assert_array_equal([x.score for x in scored], d["score"][mask])
+    np.testing.assert_array_equal([x.threshold for x in scored], d["threshold"][mask])
+    np.testing.assert_array_equal([x.bin for x in scored], d["bin"][mask])
+    # A rejected sample raises and leaves the detector as it was.
+    with pytest.raises(lostplot.InputError, match="rejected"):
+        det.push(s.t[-1], 0.0, 0.0, 0.0)
+
+
+def test_simulate_writes_the_cli_stream_byte_for_byte(tmp_path, sim_dir):
+    s = lostplot.simulate("configs/sim/figure8.yaml",
+                          faults=["configs/faults/spikes.yaml"], seed=3,
+                          duration=30, rate=100)
+    s.to_csv(tmp_path / "py.csv")
+    assert (tmp_path / "py.csv").read_bytes() == (sim_dir / "faulty.csv").read_bytes()
+    assert s.summary["outcome"] == "completed" and s.summary["samples"] == len(s)
+    assert s.summary["faulty_windows"] > 0
+
+
+def test_gil_is_released_during_analysis(sim_dir):
+    # Two threads analysing at once give the same answer as one after the
+    # other (and would deadlock or crash if the engine touched Python
+    # objects without the GIL).
+    s = lostplot.read(sim_dir / "faulty.csv")
+    expected = lostplot.windows(s, tail_hz=(10,))["tail_10hz"]
+    results = [None, None]
+
+    def work(i):
+        results[i] = lostplot.windows(s, tail_hz=(10,))["tail_10hz"]
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for r in results:
+        np.testing.assert_array_equal(r, expected)
+
+
+# Bad input of each kind: the CLI's message, and the class of its exit code.
+def test_bad_csv_value_is_an_input_error_with_the_cli_message(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,vx,vy,vz\n0,0,0,0\n0.01,1,abc,0\n")
+    code, message = cli_error("psd", bad)
+    with pytest.raises(lostplot.InputError) as caught:
+        lostplot.read(bad)
+    assert str(caught.value) == message
+    assert code == lostplot.InputError.exit_code == 3
+    assert "bad.csv" in message and "3" in message and "abc" in message
+
+
+def test_missing_file_is_an_input_error(tmp_path):
+    code, message = cli_error("psd", tmp_path / "none.ulg")
+    with pytest.raises(lostplot.InputError) as caught:
+        lostplot.read(tmp_path / "none.ulg")
+    assert str(caught.value) == message and code == 3
+
+
+def test_bad_config_is_a_config_error_with_the_cli_message(tmp_path, sim_dir, sim_config):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(pathlib.Path(sim_config).read_text().replace(
+        "fp_rate:", "fp_rat:", 1))
+    code, message = cli_error("detect", sim_dir / "faulty.csv", "--config", bad)
+    with pytest.raises(lostplot.ConfigError) as caught:
+        lostplot.Config.load(bad)
+    assert str(caught.value) == message
+    assert code == lostplot.ConfigError.exit_code == 4
+
+
+def test_rate_mismatch_is_a_config_error(tmp_path, sim_dir, sim_config):
+    other = tmp_path / "fast.csv"
+    lostplot.simulate("configs/sim/figure8.yaml", seed=5, duration=6,
+                      rate=200).to_csv(other)
+    code, message = cli_error("detect", other, "--config", sim_config)
+    with pytest.raises(lostplot.ConfigError) as caught:
+        lostplot.detect(lostplot.read(other), sim_config)
+    assert str(caught.value) == message and code == 4
+
+
+def test_unwritable_output_is_an_output_error(tmp_path, sim_config):
+    target = tmp_path / "no" / "such" / "dir" / "c.yaml"
+    cfg = lostplot.Config.load(sim_config)
+    with pytest.raises(lostplot.OutputError) as caught:
+        cfg.save(target)
+    assert isinstance(caught.value, OSError)
+    assert str(target) in str(caught.value)
+    assert lostplot.OutputError.exit_code == 5
+
+
+def test_parameter_out_of_range_is_a_usage_error(sim_dir):
+    code, message = cli_error("calibrate", sim_dir / "healthy1.csv",
+                              "--fp-rate", 0.9)
+    with pytest.raises(lostplot.UsageError) as caught:
+        lostplot.calibrate([sim_dir / "healthy1.csv"], fp_rate=0.9)
+    assert str(caught.value) == message and code == 2
+    assert isinstance(caught.value, ValueError)
+    with pytest.raises(lostplot.UsageError):
+        lostplot.calibrate([sim_dir / "healthy1.csv"], cutoff="median:3")
+    with pytest.raises(ValueError):
+        lostplot.Stream(np.zeros(3), np.zeros((3, 2)))
+    with pytest.raises(lostplot.InputError, match="increase"):
+        lostplot.Stream(np.array([0.0, 0.0, 1.0]), np.zeros((3, 3)))
+
+
+def test_bad_scenario_is_a_config_error(tmp_path):
+    bad = tmp_path / "s.yaml"
+    bad.write_text((ROOT / "configs/sim/figure8.yaml").read_text().replace(
+        "duration_s:", "duration_sec:", 1))
+    code, message = cli_error("simulate", "--scenario", bad, "-o", tmp_path / "o.csv")
+    with pytest.raises(lostplot.Error) as caught:
+        lostplot.simulate(bad)
+    assert str(caught.value) == message
+    assert caught.value.exit_code == code
+
+
+def test_help_is_useful():
+    doc = lostplot.__doc__
+    for name in ("read", "psd", "windows", "calibrate", "detect", "evaluate",
+                 "Detector", "simulate", "InputError", "(m/s)^2/Hz"):
+        assert name in doc
+    for f in (lostplot.read, lostplot.psd, lostplot.windows, lostplot.calibrate,
+              lostplot.detect, lostplot.simulate, lostplot.evaluate,
+              lostplot.Detector, lostplot.Config, lostplot.Stream):
+        assert f.__doc__ and re.search(r"\b(s|Hz|m/s)\b", f.__doc__), f
