@@ -2,6 +2,7 @@
 function equals the CLI to the last printed digit, or writes the same bytes.
 """
 
+import json
 import pathlib
 import re
 import threading
@@ -328,3 +329,33 @@ def test_help_is_useful():
               lostplot.detect, lostplot.simulate, lostplot.evaluate,
               lostplot.Detector, lostplot.Config, lostplot.Stream):
         assert f.__doc__ and re.search(r"\b(s|Hz|m/s)\b", f.__doc__), f
+
+
+def test_evaluate_equals_evaluate_json(tmp_path, sim_dir, sim_config):
+    faulty = sim_dir / "faulty.csv"
+    run_cli("evaluate", "-q", faulty, "--config", sim_config, "--json",
+            tmp_path / "m.json")
+    m = lostplot.evaluate([lostplot.read(faulty)], str(sim_config))
+    assert m == json.loads((tmp_path / "m.json").read_text())
+    assert m["windows"] > 0 and 0 < m["recall"] <= 1
+
+
+def test_evaluate_with_baselines_equals_the_cli(tmp_path, sim_dir, sim_config):
+    inputs = [sim_dir / "faulty.csv", sim_dir / "healthy1.csv"]
+    run_cli("evaluate", "-q", *inputs, "--config", sim_config, "--baselines",
+            "--sweep-cutoff", "5,20", "--json", tmp_path / "m.json")
+    m = lostplot.evaluate([lostplot.read(p) for p in inputs], str(sim_config),
+                          baselines=True, sweep_cutoff=(5, 20))
+    assert m == json.loads((tmp_path / "m.json").read_text())
+    assert {b["name"] for b in m["baselines"]} >= {"spectral", "nis", "covariance"}
+    # Healthy runs given as Streams: the same as the config's inputs by path.
+    healthy = [lostplot.read(sim_dir / n) for n in ("healthy1.csv", "healthy2.csv")]
+    m2 = lostplot.evaluate([lostplot.read(p) for p in inputs], str(sim_config),
+                           baselines=True, sweep_cutoff=(5, 20), healthy=healthy)
+    assert m2 == m
+
+
+def test_evaluate_without_labels_is_an_input_error(tmp_path, sim_config):
+    path = data("euroc_groundtruth/V1_02_medium_state_groundtruth.csv")
+    with pytest.raises(lostplot.InputError, match="no labels"):
+        lostplot.evaluate([path], sim_config)
