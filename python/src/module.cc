@@ -108,6 +108,12 @@ struct Stream {
   py::dict summary;  // Simulated streams: the run summary.
 };
 
+// The name the CLI gives an input in messages and outputs: the path it was
+// read from, else the stream's source.
+const std::string& NameOf(const Stream& s) {
+  return s.path.empty() ? s.stream->source : s.path;
+}
+
 // A Stream from NumPy arrays (copied into the C++ stream's columns).
 Stream StreamFromArrays(py::array_t<double, py::array::c_style | py::array::forcecast> t,
                         py::array_t<double, py::array::c_style | py::array::forcecast> v,
@@ -221,14 +227,15 @@ Stream Read(const std::string& path, const std::string& topic, int instance,
 
 // The sample rate to analyse at: `rate_hz` when given, else the stream's
 // median rate as the CLI resolves it; refuses streams too short to tell.
-double RateOf(const VelocityStream& stream, const py::object& rate_hz) {
+double RateOf(const Stream& s, const py::object& rate_hz) {
+  const VelocityStream& stream = *s.stream;
   const double requested = rate_hz.is_none() ? 0.0 : rate_hz.cast<double>();
   if (!rate_hz.is_none() && !(requested > 0.0)) {
     Raise(Status::Invalid("rate must be > 0 Hz, got " + FormatNumber(requested)));
   }
   const double rate = cli::ResolveRate(stream, requested);
   if (!(rate > 0.0)) {
-    Raise(Status::Input(stream.source +
+    Raise(Status::Input(NameOf(s) +
                         ": cannot tell the sample rate (fewer than two "
                         "samples); pass rate"));
   }
@@ -240,7 +247,7 @@ py::tuple Psd(const Stream& s, const py::object& rate, int nperseg,
               double window_s) {
   const VelocityStream& stream = *s.stream;
   AnalyzerOptions options;
-  options.sample_rate_hz = RateOf(stream, rate);
+  options.sample_rate_hz = RateOf(s, rate);
   options.window_s = window_s;
   options.segment_length = nperseg;
   Check(options.Validate());
@@ -275,7 +282,7 @@ py::dict Windows(const Stream& s, const std::vector<std::pair<double, double>>& 
                  int nperseg, double window_s, double hop_s) {
   const VelocityStream& stream = *s.stream;
   AnalyzerOptions options;
-  options.sample_rate_hz = RateOf(stream, rate);
+  options.sample_rate_hz = RateOf(s, rate);
   options.window_s = window_s;
   options.hop_s = hop_s;
   options.segment_length = nperseg;
@@ -444,7 +451,7 @@ Config Calibrate(const std::vector<Stream>& inputs, const std::string& name,
     // Provenance as the CLI records it: the path and the file's SHA-256.
     for (std::size_t i = 0; i < inputs.size(); ++i) {
       calibration[i].stream = inputs[i].stream.get();
-      calibration[i].path = inputs[i].stream->source;
+      calibration[i].path = NameOf(inputs[i]);
       if (!inputs[i].path.empty() &&
           !calib::Sha256File(inputs[i].path, &calibration[i].sha256).ok()) {
         calibration[i].sha256.clear();  // A folder (ROS 2): no hash.
@@ -471,7 +478,7 @@ struct DetectColumns {
 py::dict Detect(const Stream& s, const Config& c) {
   const VelocityStream& stream = *s.stream;
   const DetectorConfig& config = c.config;
-  Check(CheckSampleRate(config, cli::ResolveRate(stream, 0.0), stream.source));
+  Check(CheckSampleRate(config, cli::ResolveRate(stream, 0.0), NameOf(s)));
   std::unique_ptr<Detector> detector;
   Check(Detector::Create(config, &detector));
   const bool with_label = stream.has_label() || stream.has_truth();
@@ -572,19 +579,20 @@ std::string Evaluate(const std::vector<Stream>& inputs, const Config& c,
                      const py::object& healthy, const std::string& config_name) {
   cli::EvaluationRequest request;
   request.config_name = config_name;
-  for (const Stream& s : inputs) request.inputs.push_back(s.stream->source);
+  for (const Stream& s : inputs) request.inputs.push_back(NameOf(s));
   request.load_input = [&inputs](std::size_t i, const std::string&,
                                  std::shared_ptr<const VelocityStream>* stream) {
     *stream = inputs[i].stream;
     return Status::Ok();
   };
+  request.sweep.clear();
   for (std::size_t k = 0; k < sweep_hz.size(); ++k) {
     request.sweep += (k ? "," : "") + FormatNumber(sweep_hz[k]);
   }
   request.baselines = baselines;
   std::vector<Stream> healthy_streams;
   if (!healthy.is_none()) healthy_streams = healthy.cast<std::vector<Stream>>();
-  for (const Stream& s : healthy_streams) request.healthy.push_back(s.stream->source);
+  for (const Stream& s : healthy_streams) request.healthy.push_back(NameOf(s));
   request.load_healthy = [&healthy_streams](
                              std::size_t i, const std::string& name,
                              std::shared_ptr<const VelocityStream>* stream) {
@@ -757,7 +765,10 @@ PYBIND11_MODULE(_lostplot, m) {
         return cli::ResolveRate(*s.stream, 0.0);
       })
       .def("__len__", [](const Stream& s) { return s.stream->size(); })
-      .def("to_csv", [](const Stream& s, const std::string& path) {
+      .def("to_csv", [](const Stream& s, const py::object& path_like) {
+        // A str or any os.PathLike.
+        const std::string path =
+            py::str(py::module_::import("os").attr("fspath")(path_like));
         Status status;
         {
           py::gil_scoped_release release;

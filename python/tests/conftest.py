@@ -79,6 +79,6 @@ def sim_dir(tmp_path_factory):
                 "--seed", seed, "--duration", 30, "--rate", 100,
                 "-o", d / ("healthy%d.csv" % seed))
     run_cli("simulate", "--scenario", "configs/sim/figure8.yaml", "--fault",
-            "configs/faults/spikes.yaml", "--seed", 3, "--duration", 30,
+            "configs/faults/imu_vibration.yaml", "--seed", 3, "--duration", 30,
             "--rate", 100, "-o", d / "faulty.csv")
     return d

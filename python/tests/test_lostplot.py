@@ -115,7 +115,7 @@ def test_windows_options_and_two_bands(tmp_path, sim_dir):
 
 
 def created_utc(path):
-    return re.search(r"created_utc: (\S+)", pathlib.Path(path).read_text()).group(1)
+    return re.search(r"created_utc: \"?([^\"\s]+)", pathlib.Path(path).read_text()).group(1)
 
 
 def test_calibrate_writes_the_cli_config_byte_for_byte(tmp_path, sim_dir):
@@ -216,7 +216,7 @@ def test_online_detector_sample_by_sample_equals_detect(sim_dir, sim_config):
 
 def test_simulate_writes_the_cli_stream_byte_for_byte(tmp_path, sim_dir):
     s = lostplot.simulate("configs/sim/figure8.yaml",
-                          faults=["configs/faults/spikes.yaml"], seed=3,
+                          faults=["configs/faults/imu_vibration.yaml"], seed=3,
                           duration=30, rate=100)
     s.to_csv(tmp_path / "py.csv")
     assert (tmp_path / "py.csv").read_bytes() == (sim_dir / "faulty.csv").read_bytes()
@@ -276,7 +276,7 @@ def test_bad_config_is_a_config_error_with_the_cli_message(tmp_path, sim_dir, si
 
 def test_rate_mismatch_is_a_config_error(tmp_path, sim_dir, sim_config):
     other = tmp_path / "fast.csv"
-    lostplot.simulate("configs/sim/figure8.yaml", seed=5, duration=6,
+    lostplot.simulate("configs/sim/figure8.yaml", seed=5, duration=15,
                       rate=200).to_csv(other)
     code, message = cli_error("detect", other, "--config", sim_config)
     with pytest.raises(lostplot.ConfigError) as caught:
