@@ -274,13 +274,13 @@ TEST_F(OutputSafetyTest, DashIsStandardOutputForEverySingleFileOutput) {
   r = RunLostplot("inspect " + Q(File("in.csv")) + " -o -");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("format: stream-csv"), std::string::npos) << r.out;
-  // A failing standard output is reported (exit 5), not ignored.
-  if (FileExists("/dev/full")) {
-    r = RunCommand(std::string("'") + LOSTPLOT_EXE + "' psd -q " + Q(File("in.csv")) +
-                   " -o - >/dev/full");
-    EXPECT_EQ(r.exit_code, 5) << r.err;
-    EXPECT_NE(r.err.find("standard output: write failed"), std::string::npos) << r.err;
-  }
+  // A failing standard output (a private full device) is reported, exit 5.
+  if (!MakeDevice(File("full"), 7)) GTEST_SKIP() << why_;
+  r = RunCommand(std::string("'") + LOSTPLOT_EXE + "' psd -q " + Q(File("in.csv")) +
+                 " -o - >" + Q(File("full")));
+  EXPECT_EQ(r.exit_code, 5) << r.err;
+  EXPECT_NE(r.err.find("standard output: write failed after 0 of"), std::string::npos)
+      << r.err;
 }
 
 TEST_F(OutputSafetyTest, FolderOrMissingFolderIsExit5NamingThePath) {
@@ -434,10 +434,12 @@ TEST_F(OutputSafetyTest, OutputNamingAnInputOrAnotherOutputIsExit2) {
   r = RunLostplot("detect -q " + Q(File("long.csv")) + " --config " + Q(File("c.yaml")) +
                   " --json -");
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  // Two outputs to a character device are fine (/dev/null for both).
+  // Two outputs to one character device are fine (a private null device).
+  if (!MakeDevice(File("null"), 3)) GTEST_SKIP() << why_;
   r = RunLostplot("detect -q " + Q(File("long.csv")) + " --config " + Q(File("c.yaml")) +
-                  " -o /dev/null --json /dev/null");
+                  " -o " + Q(File("null")) + " --json " + Q(File("null")));
   EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(S_ISCHR(ModeOf(File("null"))));
 }
 
 // Issue 20, case 5: a multi-output command whose last output cannot be
