@@ -82,8 +82,8 @@ Status RunConsensus(const LabelArgs& args) {
   }
   std::vector<std::vector<int8_t>> labels;
   calib::ConsensusSummary summary;
-  status = calib::ConsensusLabels(pointers, calib::LabelOptions{},
-                                         &labels, &summary);
+  status = calib::ConsensusLabels(pointers, calib::LabelOptions{}, &labels,
+                                  &summary);
   if (!status.ok()) return status;
   // Format everything first, then write all or nothing.
   std::vector<std::string> texts(streams.size());

@@ -29,6 +29,7 @@
 
 #include "lostplot/detector/file_io.h"
 #include "lostplot/detector/stream.h"
+#include "service/synthetic_streams.h"
 #include "test_util.h"
 
 namespace lostplot {
@@ -487,6 +488,49 @@ TEST_F(OutputSafetyTest, MultiOutputCommandsAreAllOrNothing) {
   EXPECT_EQ(ReadText(File("l0.csv")), "old 0\n");
   EXPECT_EQ(ReadText(File("l1.csv")), "old 1\n");
   EXPECT_EQ(Temporaries(dir_.path()), "");
+}
+
+// serve --learn: the commit writes the statistics and the learned config
+// together; when the statistics cannot be written the old learned config
+// stays.
+TEST_F(OutputSafetyTest, ServeCommitWritesStatisticsAndLearnedConfigTogether) {
+  TmpfsMount mount(File("ro"), "size=64k");
+  if (!mount.ok()) GTEST_SKIP() << mount.why();
+  if (!mount.RemountReadOnly()) GTEST_SKIP() << mount.why();
+  testing::SyntheticSpec spec;
+  spec.rate_hz = 200.0;
+  spec.duration_s = 90.0;
+  spec.seed = 6;
+  ASSERT_TRUE(WriteStreamCsv(File("healthy.csv"), testing::MakeSyntheticStream(spec)).ok());
+  auto r = RunLostplot("calibrate -q " + Q(File("healthy.csv")) + " --name a -o " +
+                       Q(File("a.yaml")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  spec.duration_s = 80.0;
+  spec.seed = 41;
+  const VelocityStream flight = testing::MakeSyntheticStream(spec);
+  std::string input;
+  for (std::size_t i = 0; i < flight.size(); ++i) input += testing::ServiceLine("a", flight, i);
+  WriteText(File("in.txt"), input);
+  auto serve = [&](const std::string& stats) {
+    WriteText(File("service.yaml"),
+              "schema_version: 1\ninput:\n  on_full: block\nestimators:\n  - name: a\n"
+              "    config: a.yaml\n    learned_config: learned.yaml\n"
+              "    stale_timeout_s: 60\n    learn:\n      enabled: true\n      stats: " +
+                  stats + "\n");
+    return RunCommand(std::string("'") + LOSTPLOT_EXE + "' serve --learn --config " +
+                      Q(File("service.yaml")) + " < " + Q(File("in.txt")));
+  };
+  WriteText(File("learned.yaml"), "old learned config\n");
+  r = serve("ro/a.stats");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("Read-only file system"), std::string::npos) << r.err;
+  EXPECT_EQ(ReadText(File("learned.yaml")), "old learned config\n");
+  EXPECT_EQ(Temporaries(dir_.path()), "");
+  // Both writable: both written.
+  r = serve("a.stats");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(ReadText(File("learned.yaml")).find("estimator: a"), std::string::npos);
+  EXPECT_FALSE(ReadText(File("a.stats")).empty());
 }
 
 }  // namespace
