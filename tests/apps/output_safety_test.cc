@@ -491,11 +491,12 @@ TEST_F(OutputSafetyTest, MultiOutputCommandsAreAllOrNothing) {
 }
 
 // serve --learn: the commit writes the statistics and the learned config
-// together; when the statistics cannot be written the old learned config
-// stays.
+// together; when the learned config cannot be written the old statistics
+// stay (they were written first, and replaced alone, before).
 TEST_F(OutputSafetyTest, ServeCommitWritesStatisticsAndLearnedConfigTogether) {
   TmpfsMount mount(File("ro"), "size=64k");
   if (!mount.ok()) GTEST_SKIP() << mount.why();
+  WriteText(File("ro/learned.yaml"), "old learned config\n");
   if (!mount.RemountReadOnly()) GTEST_SKIP() << mount.why();
   testing::SyntheticSpec spec;
   spec.rate_hz = 200.0;
@@ -511,26 +512,27 @@ TEST_F(OutputSafetyTest, ServeCommitWritesStatisticsAndLearnedConfigTogether) {
   std::string input;
   for (std::size_t i = 0; i < flight.size(); ++i) input += testing::ServiceLine("a", flight, i);
   WriteText(File("in.txt"), input);
-  auto serve = [&](const std::string& stats) {
+  auto serve = [&](const std::string& learned) {
     WriteText(File("service.yaml"),
               "schema_version: 1\ninput:\n  on_full: block\nestimators:\n  - name: a\n"
-              "    config: a.yaml\n    learned_config: learned.yaml\n"
-              "    stale_timeout_s: 60\n    learn:\n      enabled: true\n      stats: " +
-                  stats + "\n");
+              "    config: a.yaml\n    learned_config: " + learned +
+                  "\n    stale_timeout_s: 60\n    learn:\n      enabled: true\n"
+                  "      stats: a.stats\n");
     return RunCommand(std::string("'") + LOSTPLOT_EXE + "' serve --learn --config " +
                       Q(File("service.yaml")) + " < " + Q(File("in.txt")));
   };
-  WriteText(File("learned.yaml"), "old learned config\n");
-  r = serve("ro/a.stats");
+  WriteText(File("a.stats"), "old statistics\n");
+  r = serve("ro/learned.yaml");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("Read-only file system"), std::string::npos) << r.err;
-  EXPECT_EQ(ReadText(File("learned.yaml")), "old learned config\n");
+  EXPECT_EQ(ReadText(File("a.stats")), "old statistics\n");
+  EXPECT_EQ(ReadText(File("ro/learned.yaml")), "old learned config\n");
   EXPECT_EQ(Temporaries(dir_.path()), "");
   // Both writable: both written.
-  r = serve("a.stats");
+  r = serve("learned.yaml");
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(ReadText(File("learned.yaml")).find("estimator: a"), std::string::npos);
-  EXPECT_FALSE(ReadText(File("a.stats")).empty());
+  EXPECT_NE(ReadText(File("learned.yaml")).find("schema_version"), std::string::npos);
+  EXPECT_NE(ReadText(File("a.stats")), "old statistics\n");
 }
 
 }  // namespace
