@@ -6,7 +6,9 @@
 //     temporary file beside the target (name + ".tmp." + random), which is
 //     flushed and then renamed over it. A replaced file keeps its mode (and
 //     its owner where the process may set it); a new file gets 0666 less the
-//     umask, as any program's output does.
+//     umask, as any program's output does. (A replaced file with other hard
+//     links is replaced under this name only; its ACLs and extended
+//     attributes are not copied.)
 //   - a character device, FIFO or socket: written directly, streamed, with
 //     no temporary file (a FIFO's open waits for a reader, as `>` does).
 //   - a symlink: written through to its target, following the chain; the
