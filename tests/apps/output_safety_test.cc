@@ -29,6 +29,7 @@
 
 #include "lostplot/detector/file_io.h"
 #include "lostplot/detector/stream.h"
+#include "service/synthetic_streams.h"
 #include "test_util.h"
 
 namespace lostplot {
@@ -274,13 +275,13 @@ TEST_F(OutputSafetyTest, DashIsStandardOutputForEverySingleFileOutput) {
   r = RunLostplot("inspect " + Q(File("in.csv")) + " -o -");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("format: stream-csv"), std::string::npos) << r.out;
-  // A failing standard output is reported (exit 5), not ignored.
-  if (FileExists("/dev/full")) {
-    r = RunCommand(std::string("'") + LOSTPLOT_EXE + "' psd -q " + Q(File("in.csv")) +
-                   " -o - >/dev/full");
-    EXPECT_EQ(r.exit_code, 5) << r.err;
-    EXPECT_NE(r.err.find("standard output: write failed"), std::string::npos) << r.err;
-  }
+  // A failing standard output (a private full device) is reported, exit 5.
+  if (!MakeDevice(File("full"), 7)) GTEST_SKIP() << why_;
+  r = RunCommand(std::string("'") + LOSTPLOT_EXE + "' psd -q " + Q(File("in.csv")) +
+                 " -o - >" + Q(File("full")));
+  EXPECT_EQ(r.exit_code, 5) << r.err;
+  EXPECT_NE(r.err.find("standard output: write failed after 0 of"), std::string::npos)
+      << r.err;
 }
 
 TEST_F(OutputSafetyTest, FolderOrMissingFolderIsExit5NamingThePath) {
@@ -434,10 +435,12 @@ TEST_F(OutputSafetyTest, OutputNamingAnInputOrAnotherOutputIsExit2) {
   r = RunLostplot("detect -q " + Q(File("long.csv")) + " --config " + Q(File("c.yaml")) +
                   " --json -");
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  // Two outputs to a character device are fine (/dev/null for both).
+  // Two outputs to one character device are fine (a private null device).
+  if (!MakeDevice(File("null"), 3)) GTEST_SKIP() << why_;
   r = RunLostplot("detect -q " + Q(File("long.csv")) + " --config " + Q(File("c.yaml")) +
-                  " -o /dev/null --json /dev/null");
+                  " -o " + Q(File("null")) + " --json " + Q(File("null")));
   EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(S_ISCHR(ModeOf(File("null"))));
 }
 
 // Issue 20, case 5: a multi-output command whose last output cannot be
@@ -485,6 +488,51 @@ TEST_F(OutputSafetyTest, MultiOutputCommandsAreAllOrNothing) {
   EXPECT_EQ(ReadText(File("l0.csv")), "old 0\n");
   EXPECT_EQ(ReadText(File("l1.csv")), "old 1\n");
   EXPECT_EQ(Temporaries(dir_.path()), "");
+}
+
+// serve --learn: the commit writes the statistics and the learned config
+// together; when the learned config cannot be written the old statistics
+// stay (they were written first, and replaced alone, before).
+TEST_F(OutputSafetyTest, ServeCommitWritesStatisticsAndLearnedConfigTogether) {
+  TmpfsMount mount(File("ro"), "size=64k");
+  if (!mount.ok()) GTEST_SKIP() << mount.why();
+  WriteText(File("ro/learned.yaml"), "old learned config\n");
+  if (!mount.RemountReadOnly()) GTEST_SKIP() << mount.why();
+  testing::SyntheticSpec spec;
+  spec.rate_hz = 200.0;
+  spec.duration_s = 90.0;
+  spec.seed = 6;
+  ASSERT_TRUE(WriteStreamCsv(File("healthy.csv"), testing::MakeSyntheticStream(spec)).ok());
+  auto r = RunLostplot("calibrate -q " + Q(File("healthy.csv")) + " --name a -o " +
+                       Q(File("a.yaml")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  spec.duration_s = 80.0;
+  spec.seed = 41;
+  const VelocityStream flight = testing::MakeSyntheticStream(spec);
+  std::string input;
+  for (std::size_t i = 0; i < flight.size(); ++i) input += testing::ServiceLine("a", flight, i);
+  WriteText(File("in.txt"), input);
+  auto serve = [&](const std::string& learned) {
+    WriteText(File("service.yaml"),
+              "schema_version: 1\ninput:\n  on_full: block\nestimators:\n  - name: a\n"
+              "    config: a.yaml\n    learned_config: " + learned +
+                  "\n    stale_timeout_s: 60\n    learn:\n      enabled: true\n"
+                  "      stats: a.stats\n");
+    return RunCommand(std::string("'") + LOSTPLOT_EXE + "' serve --learn --config " +
+                      Q(File("service.yaml")) + " < " + Q(File("in.txt")));
+  };
+  WriteText(File("a.stats"), "old statistics\n");
+  r = serve("ro/learned.yaml");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("Read-only file system"), std::string::npos) << r.err;
+  EXPECT_EQ(ReadText(File("a.stats")), "old statistics\n");
+  EXPECT_EQ(ReadText(File("ro/learned.yaml")), "old learned config\n");
+  EXPECT_EQ(Temporaries(dir_.path()), "");
+  // Both writable: both written.
+  r = serve("learned.yaml");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(ReadText(File("learned.yaml")).find("schema_version"), std::string::npos);
+  EXPECT_NE(ReadText(File("a.stats")), "old statistics\n");
 }
 
 }  // namespace
