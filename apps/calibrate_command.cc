@@ -296,7 +296,7 @@ void AddCalibrateCommand(CLI::App* app, Runner* runner) {
                     "Skip the leave-one-input-out check");
   command->add_option("--rate", args->rate_hz,
                       "Sample rate, Hz (default: the first input's median)")
-      ->check(CLI::PositiveNumber);
+      ->check(PositiveFinite());
   command->add_option("--window-s", args->window_s, "Window length, s")
       ->capture_default_str();
   command->add_option("--hop-s", args->hop_s, "Hop between windows, s")

@@ -55,6 +55,16 @@ void AddInputOptions(CLI::App* command, InputOptions* options) {
   AddMaxSpeedOption(command, &options->max_speed_mps);
 }
 
+CLI::Validator PositiveFinite() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        double value;
+        if (ParseNumber(text, &value) && std::isfinite(value) && value > 0.0) return "";
+        return "must be a finite number > 0, got '" + EscapeBytes(text) + "'";
+      },
+      "POSITIVE");
+}
+
 void AddMaxSpeedOption(CLI::App* command, double* max_speed_mps) {
   command->add_option("--max-speed", *max_speed_mps,
                       "Largest |vx|, |vy|, |vz| an input may hold, m/s "

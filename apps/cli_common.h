@@ -58,6 +58,10 @@ struct InputOptions {
   }
 };
 void AddInputOptions(CLI::App* command, InputOptions* options);
+// A check for CLI11 options: a finite number > 0. (CLI::PositiveNumber's
+// message prints the largest double in 309 digits.)
+CLI::Validator PositiveFinite();
+
 // Adds only --max-speed (for commands that read streams but no other log).
 void AddMaxSpeedOption(CLI::App* command, double* max_speed_mps);
 

@@ -302,9 +302,9 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
     }
     if (rate.Push(row.t_s) && rate.state() == SampleRateMonitor::State::kMismatch) {
       // As file mode: refused, here at the line where the rate became known.
-      return CheckSampleRate(config, rate.rate_hz(),
-                             "<stdin>:" + std::to_string(line_number) +
-                                 ": median of the last intervals:");
+      status = CheckSampleRate(config, rate.rate_hz(), "<stdin>:" + std::to_string(line_number));
+      return Status::Config(status.message() +
+                            " (the rate is the median of the last sample intervals)");
     }
     if (r != Detector::PushResult::kDecision) continue;
     const Decision& d = detector->decision();

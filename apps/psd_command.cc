@@ -170,7 +170,7 @@ void AddPsdCommand(CLI::App* app, Runner* runner) {
   AddInputOptions(command, &args->input_options);
   command->add_option("--rate", args->rate_hz,
                       "Sample rate, Hz (default: the input's median rate)")
-      ->check(CLI::PositiveNumber);
+      ->check(PositiveFinite());
   command->add_option("--nperseg", args->nperseg,
                       "Welch segment length L, samples (default N/2 of the 1 s "
                       "window; allowed N/2..N)");

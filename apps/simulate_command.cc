@@ -95,11 +95,11 @@ void AddSimulateCommand(CLI::App* app, Runner* runner) {
   command
       ->add_option("--duration", args->duration_s,
                    "Flight length, s (default: the scenario's)")
-      ->check(CLI::PositiveNumber);
+      ->check(PositiveFinite());
   command
       ->add_option("--rate", args->rate_hz,
                    "EKF output rate, Hz (default: the scenario's)")
-      ->check(CLI::PositiveNumber);
+      ->check(PositiveFinite());
   command->add_option("-o,--output", args->output, "Output stream CSV")
       ->required();
   command->callback([args, runner] {

@@ -121,6 +121,9 @@ Status YamlReader::Number(const YAML::Node& map, const std::string& parent,
   }
   double value = 0.0;
   if (!node.IsScalar() || !ParseNumber(node.Scalar(), &value)) {
+    if (node.IsScalar() && IsOutOfDoubleRange(node.Scalar())) {
+      return Error(node, key, "'" + node.Scalar() + "' is beyond the range of a double");
+    }
     return Error(node, key, "expected a number" + Got(node));
   }
   if (!(value >= lo && value <= hi)) {

@@ -243,12 +243,6 @@ Status RunCampaignSelection(const CampaignConfig& campaign,
   *result = CampaignResult();
   result->summaries.resize(n);
   result->digests.resize(n);
-  for (std::size_t i : selection) {
-    if (i >= n) {
-      return Status::Invalid("run index " + std::to_string(i) +
-                             " out of range");
-    }
-  }
   std::vector<Status> statuses(selection.size());
   // Workers take runs in order; each run depends only on its own inputs, so
   // the output does not depend on the number of jobs or their timing.

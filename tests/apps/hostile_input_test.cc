@@ -12,6 +12,7 @@
 
 #include <sys/stat.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <regex>
@@ -402,6 +403,20 @@ TEST_F(HostileInput, TruncatedBinaryLogsAreInputErrors) {
       EXPECT_NE(r.err.find(path), std::string::npos) << r.err;
     }
   }
+  // A real log cut after its definitions, before any velocity message: the
+  // log holds no velocity, which is the input's fault (was exit 2).
+  const std::string real = SharedDataPath("px4_ulog_pyulog/sample_log_small.ulg");
+  if (!FileExists(real)) {
+    std::printf("[  SKIPPED ] %s absent: the real-log truncation case is left out\n",
+                real.c_str());
+    return;
+  }
+  const std::string data = ReadText(real);
+  for (std::size_t cut : {std::size_t{61500}, std::size_t{64500}}) {
+    const std::string path = File("real_cut.ulg");
+    WriteText(path, data.substr(0, cut));
+    ExpectMessage(Run("psd -q " + Q(path)), 3, {path, "no topic holds velocity"});
+  }
 }
 
 // Raw bytes are escaped in messages; a byte-order mark is named.
@@ -418,6 +433,24 @@ TEST_F(HostileInput, RawBytesAreEscapedAndBomIsNamed) {
   ExpectMessage(b, 3, {bom + ":1:", "missing column 't'", "byte-order mark", "\\xEF\\xBB\\xBF"});
 }
 
+// Range messages are short (no 309-digit largest double).
+TEST_F(HostileInput, RangeMessagesAreShort) {
+  const std::string root = LOSTPLOT_SOURCE_DIR;
+  ExpectMessage(Run("psd --rate -1 " + Q(File("healthy.csv"))), 2, {"--rate", "'-1'"});
+  ExpectMessage(Run("calibrate --rate 0 " + Q(File("healthy.csv"))), 2, {"--rate", "'0'"});
+  ExpectMessage(Run("simulate --scenario " + Q(root + "/configs/sim/hover.yaml") +
+                    " --duration -5 -o " + Q(File("never.csv"))),
+                2, {"--duration", "'-5'"});
+  EXPECT_FALSE(FileExists(File("never.csv")));
+  const std::string yaml = File("huge.yaml");
+  std::string config = ReadText(File("dlio.yaml"));
+  config = std::regex_replace(config, std::regex("sample_rate_hz: [0-9.]+"),
+                              "sample_rate_hz: 1e400", std::regex_constants::format_first_only);
+  WriteText(yaml, config);
+  ExpectMessage(Run("detect -q " + Q(File("healthy.csv")) + " --config " + Q(yaml)), 4,
+                {yaml + ": line ", "sample_rate_hz", "beyond the range of a double"});
+}
+
 // Unknown subcommands are named as such.
 TEST_F(HostileInput, UnknownSubcommandIsNamed) {
   ExpectMessage(Run("frobnicate x.csv"), 2, {"unknown subcommand 'frobnicate'", "calibrate"});
@@ -427,7 +460,7 @@ TEST_F(HostileInput, UnknownSubcommandIsNamed) {
 // serve: errors of control lines name their input line, and the service
 // goes on.
 TEST_F(HostileInput, ServeControlLineErrorsNameTheirLine) {
-  WriteText(File("control.txt"), ServiceLines(1, 2.0) + "!healthy,nosuch,on\n" +
+  WriteText(File("control.txt"), ServiceLines(1, 2.0) + "!healthy,no\xFFsuch,on\n" +
                                      "!healthy,dlio,on\n!commit,dlio\n" + ServiceLines(1, 3.0, 2.0) +
                                      "!status\n");
   const CommandResult s = Run("serve --config " + Q(File("service.yaml")), File("control.txt"));
@@ -435,6 +468,8 @@ TEST_F(HostileInput, ServeControlLineErrorsNameTheirLine) {
   const auto errors = LinesOf(s.out, "error");
   ASSERT_EQ(errors.size(), 3u) << s.out.substr(0, 3000);
   EXPECT_EQ(JsonField(errors[0], "line"), "201");
+  EXPECT_NE(errors[0].find("no\\\\xFFsuch"), std::string::npos) << errors[0];
+  EXPECT_EQ(s.out.find('\xFF'), std::string::npos);
   EXPECT_EQ(JsonField(errors[1], "line"), "202");
   EXPECT_EQ(JsonField(errors[2], "line"), "203");
   EXPECT_FALSE(LinesOf(s.out, "status").empty());

@@ -139,7 +139,8 @@ void JsonLinesListener::OnError(const ServiceError& e) {
   Key("line");
   Int(e.line_number);
   Key("message");
-  Str(e.message);
+  // Raw bytes of a hostile line escaped, so that the output stays UTF-8.
+  Str(EscapeBytes(e.message));
   End();
 }
 
