@@ -33,7 +33,7 @@ std::string Exe() {
 }
 
 // Runs lostplot with `arguments`; stdin from `stdin_file` (or /dev/null).
-CommandResult Run(const std::string& arguments, const std::string& stdin_file = "") {
+CommandResult Lp(const std::string& arguments, const std::string& stdin_file = "") {
   return RunCommand(Exe() + " " + arguments + " <'" +
                     (stdin_file.empty() ? std::string("/dev/null") : stdin_file) + "'");
 }
@@ -143,7 +143,7 @@ TEST_F(HostileInput, AbsurdVelocityIsAnInputErrorInEveryCommand) {
         "detect -q " + Q(bad) + " --config " + Q(File("dlio.yaml")) + " -o " + Q(out),
         "report -q " + Q(bad) + " --config " + Q(File("dlio.yaml")) + " -o " + Q(out)}) {
     SCOPED_TRACE(command);
-    const CommandResult r = Run(command);
+    const CommandResult r = Lp(command);
     if (r.exit_code == 6) continue;  // report without its front end
     ExpectMessage(r, 3, where);
   }
@@ -155,10 +155,10 @@ TEST_F(HostileInput, AbsurdVelocityIsAnInputErrorInEveryCommand) {
 TEST_F(HostileInput, MaxSpeedIsConfigurable) {
   const std::string fast = File("fast.csv");
   WriteText(fast, WithLine(501, "4.99,6,0,0"));
-  EXPECT_EQ(Run("psd -q " + Q(fast)).exit_code, 0);
-  ExpectMessage(Run("psd -q --max-speed 5 " + Q(fast)), 3,
+  EXPECT_EQ(Lp("psd -q " + Q(fast)).exit_code, 0);
+  ExpectMessage(Lp("psd -q --max-speed 5 " + Q(fast)), 3,
                 {fast + ":501:", "column 'vx'", "6 m/s", "[-5, 5]"});
-  ExpectMessage(Run("psd -q --max-speed -1 " + Q(fast)), 2, {"--max-speed"});
+  ExpectMessage(Lp("psd -q --max-speed -1 " + Q(fast)), 2, {"--max-speed"});
 }
 
 // Values beyond a double are said to be so (not "non-numeric"); times in
@@ -166,14 +166,14 @@ TEST_F(HostileInput, MaxSpeedIsConfigurable) {
 TEST_F(HostileInput, OutOfDoubleRangeAndNanosecondTimes) {
   const std::string huge = File("huge.csv");
   WriteText(huge, WithLine(12, "0.11,1e400,0,0"));
-  ExpectMessage(Run("psd -q " + Q(huge)), 3,
+  ExpectMessage(Lp("psd -q " + Q(huge)), 3,
                 {huge + ":12:", "column 'vx'", "'1e400'", "beyond the range of a double"});
   const std::string ns = File("ns.csv");
   WriteText(ns, "t,vx,vy,vz\n1700000000000000000,0,0,0\n");
-  ExpectMessage(Run("psd -q " + Q(ns)), 3, {ns + ":2:", "column 't'", "1.7e+18"});
+  ExpectMessage(Lp("psd -q " + Q(ns)), 3, {ns + ":2:", "column 't'", "1.7e+18"});
   const std::string big = File("big.csv");
   WriteText(big, WithLine(3, "0.02,1.7976931348623157e308,0,0"));
-  ExpectMessage(Run("calibrate -q " + Q(big)), 3, {big + ":3:", "1.79769e+308"});
+  ExpectMessage(Lp("calibrate -q " + Q(big)), 3, {big + ":3:", "1.79769e+308"});
 }
 
 // 1, live: `detect -` and `serve` go on with a counted "invalid" decision.
@@ -182,7 +182,7 @@ TEST_F(HostileInput, LiveAbsurdVelocityGivesAnInvalidDecision) {
   WriteText(in, WithLine(1501, "14.99,1e20,0,0"));
   const std::string json = File("live.json");
   const CommandResult r =
-      Run("detect - --config " + Q(File("dlio.yaml")) + " --json " + Q(json), in);
+      Lp("detect - --config " + Q(File("dlio.yaml")) + " --json " + Q(json), in);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("<stdin>:1501:"), std::string::npos) << r.err;
   EXPECT_NE(r.out.find(",invalid"), std::string::npos);
@@ -194,7 +194,7 @@ TEST_F(HostileInput, LiveAbsurdVelocityGivesAnInvalidDecision) {
   lines.insert(at, "dlio,9.995,1e20,0,0\n");
   WriteText(File("serve_bad.txt"), lines + "!status\n");
   const CommandResult s =
-      Run("serve --config " + Q(File("service.yaml")), File("serve_bad.txt"));
+      Lp("serve --config " + Q(File("service.yaml")), File("serve_bad.txt"));
   ASSERT_EQ(s.exit_code, 0) << s.err;
   const auto errors = LinesOf(s.out, "error");
   ASSERT_EQ(errors.size(), 1u) << s.out.substr(0, 2000);
@@ -208,7 +208,7 @@ TEST_F(HostileInput, LiveAbsurdVelocityGivesAnInvalidDecision) {
 
 // 2. A FIFO is read once: a slow writer neither hangs nor garbles it.
 TEST_F(HostileInput, NamedPipesAreReadOnce) {
-  const CommandResult want = Run("psd -q " + Q(File("healthy.csv")));
+  const CommandResult want = Lp("psd -q " + Q(File("healthy.csv")));
   ASSERT_EQ(want.exit_code, 0) << want.err;
   const std::string fifo = File("pipe.csv");
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
@@ -223,7 +223,7 @@ TEST_F(HostileInput, NamedPipesAreReadOnce) {
   ASSERT_EQ(inspect.exit_code, 0) << inspect.err;
   EXPECT_NE(inspect.out.find("samples: 4000"), std::string::npos) << inspect.out;
   // Standard input as a file name, too.
-  const CommandResult stdin_psd = Run("psd -q /dev/stdin", File("healthy.csv"));
+  const CommandResult stdin_psd = Lp("psd -q /dev/stdin", File("healthy.csv"));
   ASSERT_EQ(stdin_psd.exit_code, 0) << stdin_psd.err;
   EXPECT_EQ(stdin_psd.out, want.out);
 }
@@ -238,9 +238,9 @@ TEST_F(HostileInput, LiveDetectChecksTheRate) {
     for (std::size_t i = 0; i < stream_->size(); i += every) csv += rows[i + 1] + "\n";
     const std::string in = File("slow.csv");
     WriteText(in, csv);
-    const CommandResult file = Run("detect -q " + Q(in) + " --config " + Q(File("dlio.yaml")));
+    const CommandResult file = Lp("detect -q " + Q(in) + " --config " + Q(File("dlio.yaml")));
     EXPECT_EQ(file.exit_code, 4) << file.err;
-    ExpectMessage(Run("detect - --config " + Q(File("dlio.yaml")), in), 4,
+    ExpectMessage(Lp("detect - --config " + Q(File("dlio.yaml")), in), 4,
                   {"<stdin>:", "sample rate " + std::to_string(100 / every) + " Hz",
                    "config's 100 Hz"});
   }
@@ -252,7 +252,7 @@ TEST_F(HostileInput, ServeChecksTheRate) {
   for (int every : {10, 2, 1}) {
     SCOPED_TRACE(every);
     WriteText(File("rate.txt"), ServiceLines(every, 20.0) + "!status\n");
-    const CommandResult s = Run("serve --config " + Q(File("service.yaml")), File("rate.txt"));
+    const CommandResult s = Lp("serve --config " + Q(File("service.yaml")), File("rate.txt"));
     ASSERT_EQ(s.exit_code, 0) << s.err;
     const auto errors = LinesOf(s.out, "error");
     const auto status = LinesOf(s.out, "status");
@@ -293,14 +293,14 @@ TEST_F(HostileInput, DuplicateYamlKeysNameBothLines) {
   ASSERT_GT(first, 0);
   const std::string twice = File("twice.yaml");
   WriteText(twice, config);
-  ExpectMessage(Run("detect -q " + Q(File("healthy.csv")) + " --config " + Q(twice)), 4,
+  ExpectMessage(Lp("detect -q " + Q(File("healthy.csv")) + " --config " + Q(twice)), 4,
                 {twice, "key 'estimator' given twice",
                  "lines " + std::to_string(first) + " and " + std::to_string(last)});
   // Nested keys, in the service config.
   const std::string service = File("service_twice.yaml");
   WriteText(service, "schema_version: 1\ninput:\n  on_full: block\n  on_full: drop\n"
                      "estimators:\n  - name: dlio\n    config: " + File("dlio.yaml") + "\n");
-  ExpectMessage(Run("serve --config " + Q(service)), 4,
+  ExpectMessage(Lp("serve --config " + Q(service)), 4,
                 {service, "key 'input.on_full' given twice", "lines 3 and 4"});
 }
 
@@ -309,7 +309,7 @@ TEST_F(HostileInput, FaultsAfterTheFlightAreRefused) {
   const std::string root = LOSTPLOT_SOURCE_DIR;
   const std::string out = File("sim.csv");
   Unchanged files({out});
-  ExpectMessage(Run("simulate --scenario " + Q(root + "/configs/sim/hover.yaml") + " --fault " +
+  ExpectMessage(Lp("simulate --scenario " + Q(root + "/configs/sim/hover.yaml") + " --fault " +
                     Q(root + "/configs/faults/spikes.yaml") + " --duration 10 -o " + Q(out)),
                 4, {root + "/configs/faults/spikes.yaml: line ", "fault 'spikes'", "start_s 12",
                     "duration_s 10"});
@@ -327,14 +327,14 @@ TEST_F(HostileInput, CampaignDurationsAndErrorsNameTheCampaign) {
     const std::string campaign = File("neg.yaml");
     WriteText(campaign, "schema_version: 1\ngroups:\n  - scenarios: [" + root +
                             "/configs/sim/hover.yaml]\n    duration_s: " + duration + "\n");
-    ExpectMessage(Run("campaign --config " + Q(campaign) + " -o " + Q(out)), 4,
+    ExpectMessage(Lp("campaign --config " + Q(campaign) + " -o " + Q(out)), 4,
                   {campaign + ": line 4: key 'groups[0].duration_s'", "must be positive",
                    duration});
   }
   const std::string campaign = File("short.yaml");
   WriteText(campaign, "schema_version: 1\ngroups:\n  - scenarios: [" + root +
                           "/configs/sim/hover.yaml]\n    duration_s: 3\n");
-  const CommandResult r = Run("campaign --config " + Q(campaign) + " -o " + Q(out));
+  const CommandResult r = Lp("campaign --config " + Q(campaign) + " -o " + Q(out));
   ExpectMessage(r, 4, {campaign + ": line 3: group 0 (which sets duration_s 3)", "duration_s"});
   EXPECT_EQ(r.err.find(campaign), r.err.find(": error: ") + 9) << r.err;
   // Faults after the flight that the campaign's duration cut off.
@@ -342,7 +342,7 @@ TEST_F(HostileInput, CampaignDurationsAndErrorsNameTheCampaign) {
   WriteText(cut, "schema_version: 1\ngroups:\n  - scenarios: [" + root +
                      "/configs/sim/hover.yaml]\n    faults: [" + root +
                      "/configs/faults/spikes.yaml]\n    duration_s: 10\n");
-  ExpectMessage(Run("campaign --config " + Q(cut) + " -o " + Q(out)), 4,
+  ExpectMessage(Lp("campaign --config " + Q(cut) + " -o " + Q(out)), 4,
                 {cut + ": line 3: group 0 (which sets duration_s 10)", "start_s 12"});
   files.Check();
 }
@@ -363,7 +363,7 @@ TEST_F(HostileInput, CampaignChecksEveryRunBeforeWriting) {
                           "]\n    duration_s: 8\n");
   const std::string out = File("two_out");
   Unchanged files({out});
-  const CommandResult r = Run("campaign --config " + Q(campaign) + " -o " + Q(out));
+  const CommandResult r = Lp("campaign --config " + Q(campaign) + " -o " + Q(out));
   EXPECT_NE(r.exit_code, 0);
   EXPECT_TRUE(r.exit_code == 4 || r.exit_code == 3) << r.err;
   EXPECT_NE(r.err.find("broken"), std::string::npos) << r.err;
@@ -375,14 +375,14 @@ TEST_F(HostileInput, OptionsWithoutEffectAreRefused) {
   const std::string out = File("noeffect.csv");
   const std::string stats = File("noeffect.stats");
   Unchanged files({out, stats});
-  ExpectMessage(Run("psd --band 10:40 " + Q(File("healthy.csv")) + " -o " + Q(out)), 2,
+  ExpectMessage(Lp("psd " + Q(File("healthy.csv")) + " --band 10:40 -o " + Q(out)), 2,
                 {"--band", "--sliding"});
-  ExpectMessage(Run("psd --tail-hz 4 " + Q(File("healthy.csv")) + " -o " + Q(out)), 2,
+  ExpectMessage(Lp("psd --tail-hz 4 " + Q(File("healthy.csv")) + " -o " + Q(out)), 2,
                 {"--tail-hz", "--sliding"});
-  ExpectMessage(Run("calibrate " + Q(File("healthy.csv")) + " -o " + Q(out) + " --stats-out " +
+  ExpectMessage(Lp("calibrate " + Q(File("healthy.csv")) + " -o " + Q(out) + " --stats-out " +
                     Q(stats)),
                 2, {"--stats-out", "--output"});
-  ExpectMessage(Run("evaluate " + Q(File("healthy.csv")) + " --config " + Q(File("dlio.yaml")) +
+  ExpectMessage(Lp("evaluate " + Q(File("healthy.csv")) + " --config " + Q(File("dlio.yaml")) +
                     " --json " + Q(out) + " --healthy " + Q(File("healthy.csv"))),
                 2, {"--healthy", "--baselines"});
   files.Check();
@@ -398,7 +398,7 @@ TEST_F(HostileInput, TruncatedBinaryLogsAreInputErrors) {
       SCOPED_TRACE(std::string(seed) + " cut at " + std::to_string(cut));
       const std::string path = File(std::string("cut") + (seed[0] == 'u' ? ".ulg" : ".bin"));
       WriteText(path, data.substr(0, cut));
-      const CommandResult r = Run("psd -q " + Q(path));
+      const CommandResult r = Lp("psd -q " + Q(path));
       EXPECT_EQ(r.exit_code, 3) << r.err;
       EXPECT_NE(r.err.find(path), std::string::npos) << r.err;
     }
@@ -415,7 +415,7 @@ TEST_F(HostileInput, TruncatedBinaryLogsAreInputErrors) {
   for (std::size_t cut : {std::size_t{61500}, std::size_t{64500}}) {
     const std::string path = File("real_cut.ulg");
     WriteText(path, data.substr(0, cut));
-    ExpectMessage(Run("psd -q " + Q(path)), 3, {path, "no topic holds velocity"});
+    ExpectMessage(Lp("psd -q " + Q(path)), 3, {path, "no topic holds velocity"});
   }
 }
 
@@ -423,22 +423,22 @@ TEST_F(HostileInput, TruncatedBinaryLogsAreInputErrors) {
 TEST_F(HostileInput, RawBytesAreEscapedAndBomIsNamed) {
   const std::string raw = File("raw.csv");
   WriteText(raw, "t,vx,vy,vz\n0,\x1b[31mred\x07,0,0\n");
-  const CommandResult r = Run("psd -q " + Q(raw));
+  const CommandResult r = Lp("psd -q " + Q(raw));
   ExpectMessage(r, 3, {raw + ":2:", "column 'vx'", "\\x1B[31mred\\x07"});
   EXPECT_EQ(r.err.find('\x1b'), std::string::npos);
   EXPECT_EQ(r.err.find('\x07'), std::string::npos);
   const std::string bom = File("bom.csv");
   WriteText(bom, "\xEF\xBB\xBFt,vx,vy,vz\n0,0,0,0\n0.01,0,0,0\n");
-  const CommandResult b = Run("psd -q " + Q(bom));
+  const CommandResult b = Lp("psd -q " + Q(bom));
   ExpectMessage(b, 3, {bom + ":1:", "missing column 't'", "byte-order mark", "\\xEF\\xBB\\xBF"});
 }
 
 // Range messages are short (no 309-digit largest double).
 TEST_F(HostileInput, RangeMessagesAreShort) {
   const std::string root = LOSTPLOT_SOURCE_DIR;
-  ExpectMessage(Run("psd --rate -1 " + Q(File("healthy.csv"))), 2, {"--rate", "'-1'"});
-  ExpectMessage(Run("calibrate --rate 0 " + Q(File("healthy.csv"))), 2, {"--rate", "'0'"});
-  ExpectMessage(Run("simulate --scenario " + Q(root + "/configs/sim/hover.yaml") +
+  ExpectMessage(Lp("psd --rate -1 " + Q(File("healthy.csv"))), 2, {"--rate", "'-1'"});
+  ExpectMessage(Lp("calibrate --rate 0 " + Q(File("healthy.csv"))), 2, {"--rate", "'0'"});
+  ExpectMessage(Lp("simulate --scenario " + Q(root + "/configs/sim/hover.yaml") +
                     " --duration -5 -o " + Q(File("never.csv"))),
                 2, {"--duration", "'-5'"});
   EXPECT_FALSE(FileExists(File("never.csv")));
@@ -447,14 +447,14 @@ TEST_F(HostileInput, RangeMessagesAreShort) {
   config = std::regex_replace(config, std::regex("sample_rate_hz: [0-9.]+"),
                               "sample_rate_hz: 1e400", std::regex_constants::format_first_only);
   WriteText(yaml, config);
-  ExpectMessage(Run("detect -q " + Q(File("healthy.csv")) + " --config " + Q(yaml)), 4,
+  ExpectMessage(Lp("detect -q " + Q(File("healthy.csv")) + " --config " + Q(yaml)), 4,
                 {yaml + ": line ", "sample_rate_hz", "beyond the range of a double"});
 }
 
 // Unknown subcommands are named as such.
 TEST_F(HostileInput, UnknownSubcommandIsNamed) {
-  ExpectMessage(Run("frobnicate x.csv"), 2, {"unknown subcommand 'frobnicate'", "calibrate"});
-  ExpectMessage(Run("$(printf 'ps\\033d')"), 2, {"unknown subcommand 'ps\\x1Bd'"});
+  ExpectMessage(Lp("frobnicate x.csv"), 2, {"unknown subcommand 'frobnicate'", "calibrate"});
+  ExpectMessage(Lp("$(printf 'ps\\033d')"), 2, {"unknown subcommand 'ps\\x1Bd'"});
 }
 
 // serve: errors of control lines name their input line, and the service
@@ -463,7 +463,7 @@ TEST_F(HostileInput, ServeControlLineErrorsNameTheirLine) {
   WriteText(File("control.txt"), ServiceLines(1, 2.0) + "!healthy,no\xFFsuch,on\n" +
                                      "!healthy,dlio,on\n!commit,dlio\n" + ServiceLines(1, 3.0, 2.0) +
                                      "!status\n");
-  const CommandResult s = Run("serve --config " + Q(File("service.yaml")), File("control.txt"));
+  const CommandResult s = Lp("serve --config " + Q(File("service.yaml")), File("control.txt"));
   ASSERT_EQ(s.exit_code, 0) << s.err;
   const auto errors = LinesOf(s.out, "error");
   ASSERT_EQ(errors.size(), 3u) << s.out.substr(0, 3000);
