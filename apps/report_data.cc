@@ -286,6 +286,10 @@ std::string CutoffRuleText(const DetectorConfig& config) {
     case CutoffRule::kFixed:
       std::snprintf(b, sizeof(b), "fixed: %.4g Hz", config.cutoff.fixed_hz);
       break;
+    case CutoffRule::kDetectable:
+      std::snprintf(b, sizeof(b), "detectable: %.4g Hz for every bin",
+                    config.bins.empty() ? 0.0 : config.bins.front().cutoff_hz);
+      break;
   }
   return b;
 }
