@@ -104,8 +104,14 @@ VelocityStream SyntheticFlight(double seconds, double top_mps, unsigned seed,
   return s;
 }
 
+// The paper's rules (relative cut-off, windows pooling, one threshold
+// beyond the calibrated speeds), which these tests pin; the default rule is
+// tested in detectable_test.cc.
 CalibratorOptions Options() {
   CalibratorOptions o;
+  o.cutoff = CutoffSpec{};
+  o.threshold_pooling = ThresholdPooling::kWindows;
+  o.scale_beyond_calibrated_speeds = false;
   o.table_max_speed_mps = 1.0;
   return o;
 }

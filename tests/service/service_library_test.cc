@@ -164,6 +164,7 @@ std::unique_ptr<calib::CalibrationStats> StatsOf(const std::vector<const Velocit
                   calib::StatsGeometry::For(analyzer, config.bin_width_mps, 50), &stats)
                   .ok());
   for (const VelocityStream* s : streams) {
+    stats->BeginFlight();  // Each stream one flight, as calibrate's inputs.
     StreamAnalysis analysis;
     EXPECT_TRUE(AnalyzeStream(*s, analyzer, true, &analysis).ok());
     for (std::size_t w = 0; w < analysis.windows.size(); ++w) {

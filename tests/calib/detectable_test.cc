@@ -1,0 +1,299 @@
+// Tests of the default label-free rule (calib/DETECTABLE.md): the detectable
+// shared cut-off on synthetic healthy flights whose motion band and noise
+// floor are known, the detectability level d it reports, the threshold meant
+// for the next flight, the thresholds beyond the calibrated speeds, and the
+// errors and fallbacks.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "lostplot/calib/calibrator.h"
+#include "lostplot/detector/detector.h"
+
+namespace lostplot::calib {
+namespace {
+
+constexpr double kRateHz = 100.0;
+constexpr double kMotionTopHz = 8.0;  // Manoeuvres fill 0.3 .. 8 Hz.
+
+// A healthy flight at 100 Hz: speed around `speed_mps`, manoeuvres of
+// `motion_mps` amplitude at 0.3 .. 8 Hz (a sum of tones with random phases)
+// and white estimator noise of `noise_mps` per axis; plus white noise of
+// `added_mps` per axis (the disturbance) when positive.
+VelocityStream HealthyFlight(double seconds, unsigned seed, double noise_mps,
+                             double added_mps = 0.0, double speed_mps = 0.5,
+                             double motion_mps = 0.05) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  std::uniform_real_distribution<double> phase(0.0, 2.0 * M_PI);
+  std::vector<double> tone_hz, tone_phase[3];
+  for (double f = 0.3; f <= kMotionTopHz; f += 0.35) {
+    tone_hz.push_back(f);
+    for (auto& p : tone_phase) p.push_back(phase(rng));
+  }
+  VelocityStream s;
+  s.source = "flight" + std::to_string(seed);
+  const int count = static_cast<int>(seconds * kRateHz);
+  for (int i = 0; i < count; ++i) {
+    const double t = i / kRateHz;
+    double v[3] = {speed_mps, 0.0, 0.0};
+    for (int a = 0; a < 3; ++a) {
+      for (std::size_t j = 0; j < tone_hz.size(); ++j) {
+        v[a] += motion_mps / std::sqrt(tone_hz.size()) *
+                std::sin(2.0 * M_PI * tone_hz[j] * t + tone_phase[a][j]);
+      }
+      v[a] += noise_mps * n01(rng) + added_mps * n01(rng);
+    }
+    s.Append(t, v[0], v[1], v[2]);
+  }
+  return s;
+}
+
+CalibratorOptions Defaults() {
+  CalibratorOptions o;
+  o.table_max_speed_mps = 2.0;
+  return o;
+}
+
+// Fraction of a stream's scored windows that `config` flags.
+double FlaggedFraction(const DetectorConfig& config, const VelocityStream& stream) {
+  std::unique_ptr<Detector> d;
+  EXPECT_TRUE(Detector::Create(config, &d).ok());
+  int flagged = 0, scored = 0;
+  for (std::size_t i = 0; i < stream.size(); ++i) {
+    if (d->Push(stream.t_s[i], stream.vx_mps[i], stream.vy_mps[i], stream.vz_mps[i]) ==
+            Detector::PushResult::kDecision &&
+        d->decision().scored()) {
+      ++scored;
+      flagged += d->decision().flagged;
+    }
+  }
+  return scored > 0 ? static_cast<double>(flagged) / scored : 0.0;
+}
+
+struct Learned {
+  DetectorConfig config;
+  CalibrationSummary summary;
+  Status status;
+};
+
+Learned Learn(const std::vector<const VelocityStream*>& flights,
+              const CalibratorOptions& options = Defaults()) {
+  std::vector<CalibrationInput> inputs;
+  for (const VelocityStream* f : flights) inputs.push_back({f, f->source, ""});
+  Learned l;
+  l.status = Calibrate(inputs, options, &l.config, &l.summary);
+  return l;
+}
+
+TEST(DetectableCutoffTest, TailPowerOfTheDisturbances) {
+  EXPECT_DOUBLE_EQ(DisturbanceTailPower(Disturbance::kWhite, 10.0, 50.0), 40.0);
+  EXPECT_DOUBLE_EQ(DisturbanceTailPower(Disturbance::kJumps, 10.0, 50.0), 0.1 - 0.02);
+  EXPECT_EQ(DisturbanceTailPower(Disturbance::kWhite, 0.0, 50.0), 0.0);
+  EXPECT_EQ(DisturbanceTailPower(Disturbance::kJumps, 50.0, 50.0), 0.0);
+}
+
+TEST(DetectableCutoffTest, ChoosesTheMinimaxRegretCandidate) {
+  // A flat threshold over a median that falls with f: white noise prefers
+  // the lowest f where T - m is small against fs/2 - f.
+  const int n = 51;
+  std::vector<double> threshold(n), median(n);
+  for (int k = 0; k < n; ++k) {
+    const double f = k;
+    // Motion (1/f^4 above 5 Hz) over a white floor of 1e-6 per Hz.
+    const double motion = f <= 5.0 ? 1.0 : std::pow(5.0 / f, 4.0);
+    median[k] = motion * (50.0 - f) * 1e-3 + 1e-6 * (50.0 - f);
+    threshold[k] = 3.0 * median[k];
+  }
+  const DetectableCutoff c = ChooseDetectableCutoff(threshold, median, 1.0, 50.0);
+  ASSERT_GE(c.bin, 1);
+  EXPECT_GE(c.regret, 1.0);
+  EXPECT_GE(c.runner_up_regret, c.regret);
+  // The regret is attained: recompute it by brute force.
+  double best_white = INFINITY, best_jump = INFINITY;
+  for (int k = 1; k < n - 1; ++k) {
+    best_white = std::min(best_white, (threshold[k] - median[k]) / (50.0 - k));
+    best_jump = std::min(best_jump, (threshold[k] - median[k]) / (1.0 / k - 1.0 / 50.0));
+  }
+  const int k = c.bin;
+  const double white = (threshold[k] - median[k]) / (50.0 - k);
+  const double jump = (threshold[k] - median[k]) / (1.0 / k - 1.0 / 50.0);
+  EXPECT_NEAR(c.regret, std::max(white / best_white, jump / best_jump), 1e-12);
+  EXPECT_NEAR(c.level[0], white, 1e-15);
+  for (int other = 1; other < n - 1; ++other) {
+    const double w = (threshold[other] - median[other]) / (50.0 - other);
+    const double j = (threshold[other] - median[other]) / (1.0 / other - 1.0 / 50.0);
+    EXPECT_GE(std::max(w / best_white, j / best_jump), c.regret - 1e-12) << other;
+  }
+  // No candidate holds power: no cut-off.
+  EXPECT_EQ(ChooseDetectableCutoff(std::vector<double>(n, 0.0), std::vector<double>(n, 0.0),
+                                   1.0, 50.0)
+                .bin,
+            -1);
+}
+
+TEST(DetectableCutoffTest, PicksACutoffAboveTheMotionBand) {
+  const VelocityStream a = HealthyFlight(120, 1, 0.003);
+  const VelocityStream b = HealthyFlight(120, 2, 0.003);
+  const VelocityStream c = HealthyFlight(120, 3, 0.003);
+  const Learned l = Learn({&a, &b, &c});
+  ASSERT_TRUE(l.status.ok()) << l.status.message();
+  EXPECT_EQ(l.config.cutoff.rule, CutoffRule::kDetectable);
+  const double cutoff_hz = l.config.bins[5].cutoff_hz;
+  EXPECT_GT(cutoff_hz, kMotionTopHz + 1.0);
+  EXPECT_LT(cutoff_hz, kRateHz / 2.0);
+  // One cut-off for every bin, measured or extrapolated.
+  for (const SpeedBin& bin : l.config.bins) EXPECT_EQ(bin.cutoff_hz, cutoff_hz);
+  EXPECT_EQ(l.summary.detectable_flights, 3);
+  // The paper's relative rule sits inside the motion band here.
+  CalibratorOptions paper = Defaults();
+  paper.cutoff = CutoffSpec{};
+  const Learned p = Learn({&a, &b, &c}, paper);
+  ASSERT_TRUE(p.status.ok());
+  EXPECT_LE(p.config.bins[5].cutoff_hz, kMotionTopHz);
+}
+
+TEST(DetectableCutoffTest, WhiteNoiseOfTheReportedLevelIsFlagged) {
+  const double noise = 0.003;
+  const VelocityStream a = HealthyFlight(120, 11, noise);
+  const VelocityStream b = HealthyFlight(120, 12, noise);
+  const VelocityStream c = HealthyFlight(120, 13, noise);
+  const Learned l = Learn({&a, &b, &c});
+  ASSERT_TRUE(l.status.ok()) << l.status.message();
+  // d is the one-sided density summed over the three axes: per axis
+  // sigma^2 = d fs / 6.
+  const double d = l.summary.detectable.level[static_cast<int>(Disturbance::kWhite)];
+  ASSERT_GT(d, 0.0);
+  auto sigma_of = [&](double level) { return std::sqrt(level * kRateHz / 6.0); };
+  // The threshold meant for the next flight is at least the proxy the level
+  // was computed with, so 1.2 d is compared with a possibly higher final
+  // threshold: say by how much.
+  std::printf("[ detectable ] cut-off %.1f Hz, d = %.3g (m/s)^2/Hz, sigma %.3g m/s per axis, "
+              "threshold factor %.3f\n",
+              l.config.bins[5].cutoff_hz, d, sigma_of(d), l.config.flight_factor);
+  const VelocityStream louder = HealthyFlight(120, 14, noise, sigma_of(1.2 * d));
+  const VelocityStream quieter = HealthyFlight(120, 14, noise, sigma_of(0.8 * d));
+  const VelocityStream healthy = HealthyFlight(120, 14, noise);
+  const double at_12 = FlaggedFraction(l.config, louder);
+  const double at_08 = FlaggedFraction(l.config, quieter);
+  const double none = FlaggedFraction(l.config, healthy);
+  std::printf("[ detectable ] flagged: healthy %.3f, 0.8 d %.3f, 1.2 d %.3f\n", none, at_08, at_12);
+  EXPECT_GT(at_12, 0.5);
+  EXPECT_LT(at_08, 0.5);
+  EXPECT_LE(none, 0.03);
+}
+
+TEST(NextFlightThresholdTest, ALouderCalibrationFlightRaisesTheThreshold) {
+  const VelocityStream a = HealthyFlight(100, 21, 0.003);
+  const VelocityStream b = HealthyFlight(100, 22, 0.003);
+  const VelocityStream loud = HealthyFlight(100, 23, 0.006);
+  CalibratorOptions o = Defaults();
+  o.cutoff.rule = CutoffRule::kFixed;  // Same score for both calibrations.
+  o.cutoff.fixed_hz = 20.0;
+  const Learned two = Learn({&a, &b}, o);
+  const Learned three = Learn({&a, &b, &loud}, o);
+  ASSERT_TRUE(two.status.ok() && three.status.ok());
+  EXPECT_EQ(three.config.threshold_pooling, ThresholdPooling::kNextFlight);
+  EXPECT_GT(three.config.threshold_m2_s2, 2.0 * two.config.threshold_m2_s2);
+  // Every calibration flight, alone, is flagged at most fp_rate (+ one window).
+  for (const VelocityStream* f : {&a, &b, &loud}) {
+    EXPECT_LE(FlaggedFraction(three.config, *f), 0.015 + 1.0 / 990) << f->source;
+  }
+  // The windows' quantile (the paper's) lets the loud flight through more.
+  o.threshold_pooling = ThresholdPooling::kWindows;
+  const Learned windows = Learn({&a, &b, &loud}, o);
+  ASSERT_TRUE(windows.status.ok());
+  EXPECT_GT(FlaggedFraction(windows.config, loud), 0.03);
+}
+
+TEST(NextFlightThresholdTest, OneFlightFallsBackToTheWindowsQuantileAndSaysSo) {
+  const VelocityStream a = HealthyFlight(100, 31, 0.003);
+  const Learned one = Learn({&a});
+  ASSERT_TRUE(one.status.ok());
+  EXPECT_EQ(one.config.threshold_pooling, ThresholdPooling::kWindows);
+  EXPECT_NE(one.summary.flights_note.find("fewer than two"), std::string::npos);
+  EXPECT_EQ(one.summary.detectable_flights, 0);
+  EXPECT_NEAR(one.summary.calibration_flagged_fraction, 0.015, 1.0 / 990);
+}
+
+TEST(NextFlightThresholdTest, FactorIsTheLargerOfEnvelopeAndPooling) {
+  // Two flights of ratios 0..1 and 0..3: the louder flight's own quantile
+  // is the envelope.
+  std::vector<double> ratio;
+  std::vector<int> flight;
+  for (int j = 0; j < 2; ++j) {
+    for (int i = 0; i < 1000; ++i) {
+      ratio.push_back((j == 0 ? 1.0 : 3.0) * (i + 1) / 1000.0);
+      flight.push_back(j);
+    }
+  }
+  double factor = 0.0, spread = 0.0, pooled = 0.0, pooled_spread = 0.0;
+  std::int64_t flights = 0, pooled_flights = 0;
+  ASSERT_TRUE(NextFlightFactor(ratio, flight, 0.015, 200, &factor, &flights, &spread));
+  ASSERT_TRUE(FlightPoolingFactor(ratio, flight, 0.015, 200, &pooled, &pooled_flights,
+                                  &pooled_spread));
+  const double envelope = 3.0 * 985 / 1000.0;
+  EXPECT_DOUBLE_EQ(factor, std::max(envelope, pooled));
+  EXPECT_GE(factor, envelope);
+  EXPECT_EQ(flights, 2);
+  EXPECT_FALSE(NextFlightFactor(ratio, flight, 0.015, 5000, &factor, &flights, &spread));
+}
+
+TEST(BeyondCalibratedSpeedsTest, ThresholdGrowsWithSpeedSquared) {
+  DetectorConfig c;
+  c.threshold_m2_s2 = 1e-3;
+  for (int b = 0; b < 10; ++b) {
+    SpeedBin bin;
+    bin.speed_min_mps = 0.5 * b;
+    bin.speed_max_mps = 0.5 * (b + 1);
+    bin.threshold_m2_s2 = NAN;
+    bin.extrapolated = b == 0 || b >= 4;  // Measured: bins 1..3, to 2 m/s.
+    c.bins.push_back(bin);
+  }
+  ScaleThresholdsBeyondCalibratedSpeeds(&c);
+  EXPECT_EQ(c.BinThreshold(0), 1e-3);  // Below every measured bin: kept.
+  for (int b = 1; b <= 3; ++b) EXPECT_EQ(c.BinThreshold(b), 1e-3);
+  for (int b = 4; b < 10; ++b) {
+    const double ratio = 0.5 * (b + 1) / 2.0;
+    EXPECT_NEAR(c.BinThreshold(b), 1e-3 * ratio * ratio, 1e-15) << b;
+  }
+}
+
+TEST(BeyondCalibratedSpeedsTest, FasterHealthyFlightIsNotFlaggedThere) {
+  // Calibrated at 0.5 m/s; a healthy flight at 1.5 m/s whose manoeuvres
+  // and noise scale with speed (3x the amplitude) lands in extrapolated bins.
+  const VelocityStream a = HealthyFlight(100, 41, 0.003);
+  const VelocityStream b = HealthyFlight(100, 42, 0.003);
+  const VelocityStream fast = HealthyFlight(100, 43, 0.009, 0.0, 1.5, 0.15);
+  const Learned scaled = Learn({&a, &b});
+  CalibratorOptions global = Defaults();
+  global.scale_beyond_calibrated_speeds = false;
+  const Learned same = Learn({&a, &b}, global);
+  ASSERT_TRUE(scaled.status.ok() && same.status.ok());
+  EXPECT_TRUE(scaled.config.IsExtrapolated(1.5));
+  const double with_scaling = FlaggedFraction(scaled.config, fast);
+  const double without = FlaggedFraction(same.config, fast);
+  std::printf("[ beyond ] healthy 3x faster flight flagged: %.3f scaled, %.3f one threshold\n",
+              with_scaling, without);
+  EXPECT_GT(without, 0.5);
+  EXPECT_LE(with_scaling, 0.03);
+  // A real disturbance there is still seen: 30x the noise.
+  const VelocityStream broken = HealthyFlight(100, 44, 0.009, 0.1, 1.5, 0.15);
+  EXPECT_GT(FlaggedFraction(scaled.config, broken), 0.9);
+}
+
+TEST(DetectableCutoffTest, NoPowerAboveAnyCutoffIsAnInputError) {
+  VelocityStream flat;
+  flat.source = "flat";
+  for (int i = 0; i < 3000; ++i) flat.Append(i / kRateHz, 1.0, 0.0, 0.0);
+  const Learned l = Learn({&flat});
+  EXPECT_EQ(l.status.code(), StatusCode::kInputError);
+  EXPECT_NE(l.status.message().find("no healthy power above any candidate cut-off"),
+            std::string::npos)
+      << l.status.message();
+}
+
+}  // namespace
+}  // namespace lostplot::calib
