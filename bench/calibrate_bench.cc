@@ -1,7 +1,9 @@
 // Calibration cost, side by side in one run: Calibrate on ten healthy
-// 10-minute 200 Hz flights (1 h 40 min, 60,000 windows) without the held-out
-// check (the baseline), with it (ten leave-one-out calibrations of the
-// window table), and with flights pooling on top.
+// 10-minute 200 Hz flights (1 h 40 min, 60,000 windows) with the paper's
+// rule (relative cut-off, windows pooling: the baseline) and with the
+// default (detectable cut-off, next-flight threshold), each without and
+// with the held-out check (ten leave-one-out calibrations of the window
+// table); and the paper's cut-off with flights pooling.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -43,12 +45,19 @@ const std::vector<VelocityStream>& Flights() {
   return flights;
 }
 
-void RunCalibrate(benchmark::State& state, bool held_out, bool flights) {
+enum class Rule { kPaper, kPaperFlightsPooling, kDefault };
+
+void RunCalibrate(benchmark::State& state, bool held_out, Rule rule) {
   std::vector<calib::CalibrationInput> inputs;
   for (const VelocityStream& s : Flights()) inputs.push_back({&s, s.source, ""});
   calib::CalibratorOptions options;
   options.held_out_check = held_out;
-  if (flights) options.threshold_pooling = ThresholdPooling::kFlights;
+  if (rule != Rule::kDefault) {
+    options.cutoff = CutoffSpec{};
+    options.scale_beyond_calibrated_speeds = false;
+    options.threshold_pooling = rule == Rule::kPaper ? ThresholdPooling::kWindows
+                                                     : ThresholdPooling::kFlights;
+  }
   for (auto _ : state) {
     DetectorConfig config;
     calib::CalibrationSummary summary;
@@ -59,19 +68,30 @@ void RunCalibrate(benchmark::State& state, bool held_out, bool flights) {
   state.counters["windows"] = 60000;
 }
 
-// Baseline: the calibration alone.
+// Baseline: the paper's rule, the calibration alone.
 void BM_CalibrateTenFlights(benchmark::State& state) {
-  RunCalibrate(state, false, false);
+  RunCalibrate(state, false, Rule::kPaper);
 }
 BENCHMARK(BM_CalibrateTenFlights)->Unit(benchmark::kMillisecond);
 
+// The default rule beside it.
+void BM_CalibrateTenFlightsDefaultRule(benchmark::State& state) {
+  RunCalibrate(state, false, Rule::kDefault);
+}
+BENCHMARK(BM_CalibrateTenFlightsDefaultRule)->Unit(benchmark::kMillisecond);
+
 void BM_CalibrateTenFlightsHeldOutCheck(benchmark::State& state) {
-  RunCalibrate(state, true, false);
+  RunCalibrate(state, true, Rule::kPaper);
 }
 BENCHMARK(BM_CalibrateTenFlightsHeldOutCheck)->Unit(benchmark::kMillisecond);
 
+void BM_CalibrateTenFlightsHeldOutCheckDefaultRule(benchmark::State& state) {
+  RunCalibrate(state, true, Rule::kDefault);
+}
+BENCHMARK(BM_CalibrateTenFlightsHeldOutCheckDefaultRule)->Unit(benchmark::kMillisecond);
+
 void BM_CalibrateTenFlightsHeldOutCheckFlightsPooling(benchmark::State& state) {
-  RunCalibrate(state, true, true);
+  RunCalibrate(state, true, Rule::kPaperFlightsPooling);
 }
 BENCHMARK(BM_CalibrateTenFlightsHeldOutCheckFlightsPooling)
     ->Unit(benchmark::kMillisecond);

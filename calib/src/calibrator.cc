@@ -231,7 +231,8 @@ double DisturbanceTailPower(Disturbance disturbance, double f_hz,
 
 DetectableCutoff ChooseDetectableCutoff(const std::vector<double>& threshold,
                                         const std::vector<double>& median,
-                                        double df_hz, double nyquist_hz) {
+                                        double df_hz, double nyquist_hz,
+                                        const std::vector<Disturbance>& chosen_for) {
   DetectableCutoff out;
   const int n = static_cast<int>(std::min(threshold.size(), median.size()));
   // Per candidate and disturbance: the level d = (T - m) / G that lifts the
@@ -257,7 +258,8 @@ DetectableCutoff ChooseDetectableCutoff(const std::vector<double>& threshold,
   // the best level for that disturbance at any candidate.
   std::vector<double> regret(candidates.size(), 0.0);
   for (std::size_t c = 0; c < candidates.size(); ++c) {
-    for (int d = 0; d < kDisturbances; ++d) {
+    for (Disturbance disturbance : chosen_for) {
+      const int d = static_cast<int>(disturbance);
       const double r = best[d] > 0.0 ? level[d][c] / best[d]
                                      : (level[d][c] > 0.0 ? INFINITY : 1.0);
       regret[c] = std::max(regret[c], r);

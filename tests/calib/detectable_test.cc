@@ -107,7 +107,12 @@ TEST(DetectableCutoffTest, ChoosesTheMinimaxRegretCandidate) {
     median[k] = motion * (50.0 - f) * 1e-3 + 1e-6 * (50.0 - f);
     threshold[k] = 3.0 * median[k];
   }
-  const DetectableCutoff c = ChooseDetectableCutoff(threshold, median, 1.0, 50.0);
+  const DetectableCutoff c = ChooseDetectableCutoff(
+      threshold, median, 1.0, 50.0, {Disturbance::kWhite, Disturbance::kJumps});
+  // White noise alone (the default) prefers a cut-off at least as high.
+  const DetectableCutoff white_only = ChooseDetectableCutoff(threshold, median, 1.0, 50.0);
+  EXPECT_GE(white_only.bin, c.bin);
+  EXPECT_EQ(white_only.regret, 1.0);
   ASSERT_GE(c.bin, 1);
   EXPECT_GE(c.regret, 1.0);
   EXPECT_GE(c.runner_up_regret, c.regret);

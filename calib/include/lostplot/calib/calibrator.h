@@ -175,12 +175,16 @@ struct DetectableCutoff {
 // threshold T(f_k) a healthy window's tail power T(f_k) would be compared
 // with and the median m(f_k) of the healthy tail powers: the candidate k in
 // [1, n - 2] (0 < f_k < fs/2) with T(f_k) > 0 that minimises the regret
-// max over disturbances of d(k) / min_k' d(k'), d as in DetectableCutoff.
-// Deterministic (ties: the lowest k). Works for any score that is a tail
-// power of a PSD (a second signal calibrates with it too).
-DetectableCutoff ChooseDetectableCutoff(const std::vector<double>& threshold,
-                                        const std::vector<double>& median,
-                                        double df_hz, double nyquist_hz);
+// max over the disturbances `chosen_for` of d(k) / min_k' d(k'), d as in
+// DetectableCutoff (levels are reported for every disturbance). The default
+// is white noise alone: with jumps in the minimax the cut-off fell into the
+// motion band and lost PR-AUC (calib/DETECTABLE.md). Deterministic (ties:
+// the lowest k). Works for any score that is a tail power of a PSD (a
+// second signal calibrates with it too).
+DetectableCutoff ChooseDetectableCutoff(
+    const std::vector<double>& threshold, const std::vector<double>& median,
+    double df_hz, double nyquist_hz,
+    const std::vector<Disturbance>& chosen_for = {Disturbance::kWhite});
 
 // Per PSD bin k of `table`, over the windows `rows`: the median tail power
 // m(f_k) and the threshold proxy of the next-flight rule, the largest of the
