@@ -7,6 +7,12 @@
 # Debian's interpreter first: scripts/setup installs python3-numpy and
 # python3-pytest for it, while a pyenv or virtualenv python3 earlier on PATH
 # usually has neither. Pass -DPython3_EXECUTABLE=... to choose another.
+if(LOSTPLOT_SANITIZE)
+  # An instrumented module needs the sanitizer runtime preloaded into the
+  # interpreter; the sanitizer build tests the C++ suites only.
+  message(STATUS "lostplot: Python module not built in the sanitizer build")
+  return()
+endif()
 if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python3_EXECUTABLE /usr/bin/python3)
 endif()
@@ -50,10 +56,17 @@ set_target_properties(lostplot_python PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${LOSTPLOT_PYTHON_DIR})
 configure_file(lostplot/__init__.py ${LOSTPLOT_PYTHON_DIR}/__init__.py COPYONLY)
 
-# cmake --install: into the interpreter's site-packages (Python3_SITEARCH,
-# /usr/local/lib/python3.X/dist-packages for Debian's python3).
-set(LOSTPLOT_PYTHON_INSTALL_DIR "${Python3_SITEARCH}" CACHE PATH
-    "Where cmake --install puts the lostplot Python package")
+# cmake --install: into the interpreter's site-packages under the install
+# prefix (Debian's python3 and the default prefix /usr/local:
+# /usr/local/lib/python3.X/dist-packages, on its sys.path).
+execute_process(COMMAND ${Python3_EXECUTABLE} -c
+  "import os, sysconfig as s; local = 'posix_local' in s.get_scheme_names(); \
+p = s.get_path('platlib', 'posix_local' if local else 'posix_prefix', \
+vars={'platbase': '/P', 'base': '/P'}); \
+print(os.path.relpath(p, '/P/local' if local else '/P'))"
+  OUTPUT_VARIABLE python_site OUTPUT_STRIP_TRAILING_WHITESPACE)
+set(LOSTPLOT_PYTHON_INSTALL_DIR "${python_site}" CACHE PATH
+    "Where cmake --install puts the lostplot package (relative to the prefix)")
 install(TARGETS lostplot_python LIBRARY DESTINATION
         ${LOSTPLOT_PYTHON_INSTALL_DIR}/lostplot)
 install(FILES lostplot/__init__.py DESTINATION

@@ -3,6 +3,10 @@ function equals the CLI to the last printed digit, or writes the same bytes.
 """
 
 import json
+import os
+import shutil
+import subprocess
+import sys
 import pathlib
 import re
 import threading
@@ -359,3 +363,18 @@ def test_evaluate_without_labels_is_an_input_error(tmp_path, sim_config):
     path = data("euroc_groundtruth/V1_02_medium_state_groundtruth.csv")
     with pytest.raises(lostplot.InputError, match="no labels"):
         lostplot.evaluate([path], sim_config)
+
+
+def test_cmake_install_puts_an_importable_package(tmp_path):
+    build = os.environ.get("LOSTPLOT_BUILD")
+    if not build or shutil.which("cmake") is None:
+        pytest.skip("LOSTPLOT_BUILD or cmake not set (run by ctest)")
+    subprocess.run(["cmake", "--install", build, "--prefix", tmp_path],
+                   check=True, capture_output=True)
+    site = list(tmp_path.glob("lib/python3*/*-packages"))
+    assert len(site) == 1 and (site[0] / "lostplot" / "__init__.py").exists()
+    env = dict(os.environ, PYTHONPATH=str(site[0]))
+    out = subprocess.run([sys.executable, "-c",
+                          "import lostplot; print(lostplot.__file__)"],
+                         env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.startswith(str(site[0]))
