@@ -88,6 +88,9 @@ def main():
         ",".join(map(str, tails)), py_s))
     print("lostplot.windows / CLI:            %.2fx (issue: <= 1.2x)" % (py_s / cli_s))
     print("(lostplot.read + windows) / CLI:   %.2fx" % ((read_s + py_s) / cli_s))
+    # The CLI reads with the same reader; what is left is its analysis and
+    # formatting the CSV it writes.
+    print("lostplot.windows / (CLI - read):   %.2fx" % (py_s / max(cli_s - read_s, 1e-9)))
     if scipy_s is not None:
         print("scipy.signal.welch, same windows:             %.3f s" % scipy_s)
         print("scipy.signal.welch / lostplot.windows: %.1fx (issue: >= 10x); "
