@@ -676,34 +676,34 @@ PYBIND11_MODULE(_lostplot, m) {
 
   // Exceptions: one class per exit-code class of the CLI.
   Exceptions& e = Errors();
-  auto make = [&m](const char* name, PyObject* base, int exit_code,
-                   const char* doc) {
+  // Each class derives from lostplot.Error and, where one fits, from the
+  // built-in exception Python code already catches (ValueError, OSError).
+  auto make = [&m](const char* name, PyObject* base, PyObject* builtin,
+                   int exit_code, const char* doc) {
+    PyObject* bases = builtin ? PyTuple_Pack(2, base, builtin) : PyTuple_Pack(1, base);
     PyObject* type = PyErr_NewExceptionWithDoc(
-        (std::string("lostplot.") + name).c_str(), doc, base, nullptr);
+        (std::string("lostplot.") + name).c_str(), doc, bases, nullptr);
+    Py_DECREF(bases);
     py::object handle = py::reinterpret_borrow<py::object>(type);
     handle.attr("exit_code") = exit_code;
     m.attr(name) = handle;
     return type;
   };
-  e.error = make("Error", PyExc_Exception, 1,
+  e.error = make("Error", PyExc_Exception, nullptr, 1,
                  "A lostplot failure; the message is the CLI's. Subclasses "
                  "carry the CLI's exit code as `exit_code`.");
-  PyObject* usage_bases = PyTuple_Pack(2, e.error, PyExc_ValueError);
-  e.usage = make("UsageError", usage_bases, 2,
+  e.usage = make("UsageError", e.error, PyExc_ValueError, 2,
                  "A parameter out of range (the CLI's exit code 2).");
-  Py_DECREF(usage_bases);
-  e.input = make("InputError", e.error, 3,
+  e.input = make("InputError", e.error, nullptr, 3,
                  "An input log or stream is unreadable or malformed; the "
                  "message names the file, line or offset, column and value "
                  "(exit code 3).");
-  e.config = make("ConfigError", e.error, 4,
+  e.config = make("ConfigError", e.error, nullptr, 4,
                   "A configuration (detector config, scenario, fault file) is "
                   "malformed or does not fit the input (exit code 4).");
-  PyObject* output_bases = PyTuple_Pack(2, e.error, PyExc_OSError);
-  e.output = make("OutputError", output_bases, 5,
+  e.output = make("OutputError", e.error, PyExc_OSError, 5,
                   "An output file could not be written (exit code 5).");
-  Py_DECREF(output_bases);
-  e.unavailable = make("UnavailableError", e.error, 6,
+  e.unavailable = make("UnavailableError", e.error, nullptr, 6,
                        "A feature this build lacks (exit code 6).");
 
   py::class_<Stream>(m, "Stream")
