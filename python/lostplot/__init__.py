@@ -165,7 +165,8 @@ def windows(stream, band=None, tail_hz=(), rate=None, nperseg=None,
 
     One entry per 1 s window every 0.1 s (window_s, hop_s in s). band: None,
     (F1, F2) or a list of them, Hz; tail_hz: frequencies F, Hz, for the tail
-    power over [F, fs/2] (those above fs/2 are left out, as the CLI does).
+    power over [F, fs/2] (those above fs/2 are left out, as the CLI does;
+    none by default, where the CLI's --tail-hz defaults to 4,10,25).
     Returns a dict of (W,) float64 arrays named as the CLI's CSV columns:
     t_end (s), speed_mps, total_power ((m/s)^2), centroid_hz, bandwidth_hz,
     entropy_bits, tail_<F>hz ((m/s)^2), then band_<F1>_<F2>hz_power,

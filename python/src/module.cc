@@ -775,8 +775,11 @@ PYBIND11_MODULE(_lostplot, m) {
           status = WriteStreamCsv(path, *s.stream);
         }
         Check(status);
-      }, py::arg("path"))
-      .def("to_csv_text", [](const Stream& s) { return FormatStreamCsv(*s.stream); });
+      }, py::arg("path"),
+           "Writes the stream CSV with every column to `path` (str or "
+           "os.PathLike) atomically; OutputError when it cannot.")
+      .def("to_csv_text", [](const Stream& s) { return FormatStreamCsv(*s.stream); },
+           "The stream CSV text that to_csv writes.");
 
   py::class_<Config>(m, "Config")
       .def_static("load", &LoadConfig, py::arg("path"))
@@ -817,7 +820,14 @@ PYBIND11_MODULE(_lostplot, m) {
       })
       .def_readonly("summary", &Config::summary);
 
-  py::class_<Decision>(m, "Decision")
+  py::class_<Decision>(m, "Decision",
+                       "One decision of the online detector: t_end (s, the "
+                       "newest sample), speed_mps (mean |v| of the window, "
+                       "m/s), bin, cutoff_hz (Hz), score and threshold "
+                       "((m/s)^2), window_flagged (score > threshold), flagged "
+                       "(after k-of-n debouncing), status ('ok', 'warm-up', "
+                       "'dropout', 'extrapolated') and scored. Unscored "
+                       "decisions have NaN numbers and bin -1.")
       .def_readonly("t_end", &Decision::t_end_s)
       .def_readonly("speed_mps", &Decision::speed_mps)
       .def_readonly("bin", &Decision::bin)
