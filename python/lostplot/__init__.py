@@ -290,7 +290,8 @@ def evaluate(inputs, config, baselines=False, sweep_cutoff=(4, 10, 12, 25, 30, 4
     inputs: Streams and/or paths with labels or truth; config: a Config or
     a path; sweep_cutoff: fixed cut-offs to sweep, Hz; baselines: also the
     covariance, NIS and velocity-jump baselines, learned on `healthy`
-    (Streams or paths; default the config's calibration inputs). Returns the
+    (Streams or paths; default the config's calibration inputs, read with
+    topic / frame as the inputs are). Returns the
     dict that ``evaluate --json`` writes (precision, recall, f1, pr_auc,
     events, sweep, and with baselines: baselines, baselines_skipped,
     by_fault).
@@ -303,5 +304,6 @@ def evaluate(inputs, config, baselines=False, sweep_cutoff=(4, 10, 12, 25, 30, 4
         raise UnavailableError("evaluate is not in this build")
     text = _core.evaluate(streams, _config(config), bool(baselines),
                           [float(f) for f in sweep_cutoff], healthy_streams,
-                          config if isinstance(config, str) else "")
+                          "" if isinstance(config, Config) else str(config),
+                          topic or "", frame or "")
     return _json.loads(text)

@@ -576,7 +576,8 @@ class PyDetector {
 // inputs by path, read as the CLI reads them.
 std::string Evaluate(const std::vector<Stream>& inputs, const Config& c,
                      bool baselines, const std::vector<double>& sweep_hz,
-                     const py::object& healthy, const std::string& config_name) {
+                     const py::object& healthy, const std::string& config_name,
+                     const std::string& topic, const std::string& frame) {
   cli::EvaluationRequest request;
   request.config_name = config_name;
   for (const Stream& s : inputs) request.inputs.push_back(NameOf(s));
@@ -593,7 +594,11 @@ std::string Evaluate(const std::vector<Stream>& inputs, const Config& c,
   std::vector<Stream> healthy_streams;
   if (!healthy.is_none()) healthy_streams = healthy.cast<std::vector<Stream>>();
   for (const Stream& s : healthy_streams) request.healthy.push_back(NameOf(s));
-  request.load_healthy = [&healthy_streams](
+  // The config's own inputs are read with the same selection as the inputs.
+  readers::ReadOptions read_options;
+  read_options.topic = topic;
+  read_options.accept_world_frame = frame == "world";
+  request.load_healthy = [&healthy_streams, &read_options](
                              std::size_t i, const std::string& name,
                              std::shared_ptr<const VelocityStream>* stream) {
     if (!healthy_streams.empty()) {
@@ -603,7 +608,7 @@ std::string Evaluate(const std::vector<Stream>& inputs, const Config& c,
     auto loaded = std::make_shared<VelocityStream>();
     std::vector<std::string> notes;
     const Status status =
-        readers::ReadVelocity(name, readers::ReadOptions{}, loaded.get(), &notes);
+        readers::ReadVelocity(name, read_options, loaded.get(), &notes);
     if (status.ok()) *stream = std::move(loaded);
     return status;
   };
