@@ -10,6 +10,7 @@ import sys
 import pathlib
 import re
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -228,11 +229,61 @@ def test_simulate_writes_the_cli_stream_byte_for_byte(tmp_path, sim_dir):
     assert s.summary["faulty_windows"] > 0
 
 
-def test_gil_is_released_during_analysis(sim_dir):
-    # Two threads analysing at once give the same answer as one after the
-    # other (and would deadlock or crash if the engine touched Python
-    # objects without the GIL).
-    s = lostplot.read(sim_dir / "faulty.csv")
+def gil_released_during(call, attempts=5):
+    """True when another Python thread ran while `call` was in C++.
+
+    With a switch interval of minutes, a thread holding the GIL keeps it
+    until it releases it itself; the spinning thread gives it back at every
+    time.sleep(0). So the counter moves during `call` only if `call`
+    released the GIL."""
+    counter, done = [0], [False]
+
+    def spin():
+        while not done[0]:
+            counter[0] += 1
+            time.sleep(0)
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(100.0)
+    thread = threading.Thread(target=spin)
+    thread.start()
+    try:
+        time.sleep(0.05)
+        for _ in range(attempts):
+            before = counter[0]
+            call()
+            if counter[0] > before:
+                return True
+        return False
+    finally:
+        done[0] = True
+        sys.setswitchinterval(old)
+        thread.join()
+
+
+def test_gil_is_released_during_analysis_calibration_and_simulation(
+        tmp_path, sim_config):
+    # A long stream (30 min at 100 Hz), so that each call lasts long enough
+    # for the other thread to be scheduled.
+    rng = np.random.default_rng(7)
+    t = np.arange(180000) / 100.0
+    v = np.column_stack([np.sin(0.1 * t), np.cos(0.1 * t), 0 * t])
+    s = lostplot.Stream(t, v + 0.01 * rng.standard_normal(v.shape))
+    s.to_csv(tmp_path / "long.csv")
+    cfg = lostplot.Config.load(sim_config)
+    # The check itself: pure Python work, and C++ that keeps the GIL
+    # (to_csv_text formats 180,000 rows holding it), never let the other
+    # thread in.
+    assert not gil_released_during(lambda: sum(range(200000)))
+    assert not gil_released_during(s.to_csv_text)
+    assert gil_released_during(lambda: lostplot.windows(s, tail_hz=(10,)))
+    assert gil_released_during(lambda: lostplot.psd(s))
+    assert gil_released_during(lambda: lostplot.read(tmp_path / "long.csv"))
+    assert gil_released_during(lambda: lostplot.detect(s, cfg))
+    assert gil_released_during(lambda: lostplot.calibrate([s], held_out_check=False))
+    assert gil_released_during(lambda: lostplot.simulate(
+        "configs/sim/figure8.yaml", seed=4, duration=10))
+    # Two threads analysing at once give the answer of one after the other.
     expected = lostplot.windows(s, tail_hz=(10,))["tail_10hz"]
     results = [None, None]
 
