@@ -104,6 +104,9 @@ def test_windows_equal_psd_sliding(tmp_path):
     for name in header:
         assert_same_numbers(w[name], cols[name], name)
     assert len(w["t_end"]) > 1000
+    # The engine's own buffers, handed to NumPy without a copy.
+    for name in header:
+        assert type(w[name].base).__name__ == "PyCapsule", name
 
 
 def test_windows_options_and_two_bands(tmp_path, sim_dir):
