@@ -165,7 +165,8 @@ def windows(stream, band=None, tail_hz=(), rate=None, nperseg=None,
 
     One entry per 1 s window every 0.1 s (window_s, hop_s in s). band: None,
     (F1, F2) or a list of them, Hz; tail_hz: frequencies F, Hz, for the tail
-    power over [F, fs/2] (those above fs/2 are left out, as the CLI does).
+    power over [F, fs/2] (those above fs/2 are left out, as the CLI does;
+    none by default, where the CLI's --tail-hz defaults to 4,10,25).
     Returns a dict of (W,) float64 arrays named as the CLI's CSV columns:
     t_end (s), speed_mps, total_power ((m/s)^2), centroid_hz, bandwidth_hz,
     entropy_bits, tail_<F>hz ((m/s)^2), then band_<F1>_<F2>hz_power,
@@ -289,7 +290,8 @@ def evaluate(inputs, config, baselines=False, sweep_cutoff=(4, 10, 12, 25, 30, 4
     inputs: Streams and/or paths with labels or truth; config: a Config or
     a path; sweep_cutoff: fixed cut-offs to sweep, Hz; baselines: also the
     covariance, NIS and velocity-jump baselines, learned on `healthy`
-    (Streams or paths; default the config's calibration inputs). Returns the
+    (Streams or paths; default the config's calibration inputs, read with
+    topic / frame as the inputs are). Returns the
     dict that ``evaluate --json`` writes (precision, recall, f1, pr_auc,
     events, sweep, and with baselines: baselines, baselines_skipped,
     by_fault).
@@ -302,5 +304,6 @@ def evaluate(inputs, config, baselines=False, sweep_cutoff=(4, 10, 12, 25, 30, 4
         raise UnavailableError("evaluate is not in this build")
     text = _core.evaluate(streams, _config(config), bool(baselines),
                           [float(f) for f in sweep_cutoff], healthy_streams,
-                          config if isinstance(config, str) else "")
+                          "" if isinstance(config, Config) else str(config),
+                          topic or "", frame or "")
     return _json.loads(text)

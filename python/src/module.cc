@@ -576,7 +576,8 @@ class PyDetector {
 // inputs by path, read as the CLI reads them.
 std::string Evaluate(const std::vector<Stream>& inputs, const Config& c,
                      bool baselines, const std::vector<double>& sweep_hz,
-                     const py::object& healthy, const std::string& config_name) {
+                     const py::object& healthy, const std::string& config_name,
+                     const std::string& topic, const std::string& frame) {
   cli::EvaluationRequest request;
   request.config_name = config_name;
   for (const Stream& s : inputs) request.inputs.push_back(NameOf(s));
@@ -593,7 +594,11 @@ std::string Evaluate(const std::vector<Stream>& inputs, const Config& c,
   std::vector<Stream> healthy_streams;
   if (!healthy.is_none()) healthy_streams = healthy.cast<std::vector<Stream>>();
   for (const Stream& s : healthy_streams) request.healthy.push_back(NameOf(s));
-  request.load_healthy = [&healthy_streams](
+  // The config's own inputs are read with the same selection as the inputs.
+  readers::ReadOptions read_options;
+  read_options.topic = topic;
+  read_options.accept_world_frame = frame == "world";
+  request.load_healthy = [&healthy_streams, &read_options](
                              std::size_t i, const std::string& name,
                              std::shared_ptr<const VelocityStream>* stream) {
     if (!healthy_streams.empty()) {
@@ -603,7 +608,7 @@ std::string Evaluate(const std::vector<Stream>& inputs, const Config& c,
     auto loaded = std::make_shared<VelocityStream>();
     std::vector<std::string> notes;
     const Status status =
-        readers::ReadVelocity(name, readers::ReadOptions{}, loaded.get(), &notes);
+        readers::ReadVelocity(name, read_options, loaded.get(), &notes);
     if (status.ok()) *stream = std::move(loaded);
     return status;
   };
@@ -676,34 +681,34 @@ PYBIND11_MODULE(_lostplot, m) {
 
   // Exceptions: one class per exit-code class of the CLI.
   Exceptions& e = Errors();
-  auto make = [&m](const char* name, PyObject* base, int exit_code,
-                   const char* doc) {
+  // Each class derives from lostplot.Error and, where one fits, from the
+  // built-in exception Python code already catches (ValueError, OSError).
+  auto make = [&m](const char* name, PyObject* base, PyObject* builtin,
+                   int exit_code, const char* doc) {
+    PyObject* bases = builtin ? PyTuple_Pack(2, base, builtin) : PyTuple_Pack(1, base);
     PyObject* type = PyErr_NewExceptionWithDoc(
-        (std::string("lostplot.") + name).c_str(), doc, base, nullptr);
+        (std::string("lostplot.") + name).c_str(), doc, bases, nullptr);
+    Py_DECREF(bases);
     py::object handle = py::reinterpret_borrow<py::object>(type);
     handle.attr("exit_code") = exit_code;
     m.attr(name) = handle;
     return type;
   };
-  e.error = make("Error", PyExc_Exception, 1,
+  e.error = make("Error", PyExc_Exception, nullptr, 1,
                  "A lostplot failure; the message is the CLI's. Subclasses "
                  "carry the CLI's exit code as `exit_code`.");
-  PyObject* usage_bases = PyTuple_Pack(2, e.error, PyExc_ValueError);
-  e.usage = make("UsageError", usage_bases, 2,
+  e.usage = make("UsageError", e.error, PyExc_ValueError, 2,
                  "A parameter out of range (the CLI's exit code 2).");
-  Py_DECREF(usage_bases);
-  e.input = make("InputError", e.error, 3,
+  e.input = make("InputError", e.error, nullptr, 3,
                  "An input log or stream is unreadable or malformed; the "
                  "message names the file, line or offset, column and value "
                  "(exit code 3).");
-  e.config = make("ConfigError", e.error, 4,
+  e.config = make("ConfigError", e.error, nullptr, 4,
                   "A configuration (detector config, scenario, fault file) is "
                   "malformed or does not fit the input (exit code 4).");
-  PyObject* output_bases = PyTuple_Pack(2, e.error, PyExc_OSError);
-  e.output = make("OutputError", output_bases, 5,
+  e.output = make("OutputError", e.error, PyExc_OSError, 5,
                   "An output file could not be written (exit code 5).");
-  Py_DECREF(output_bases);
-  e.unavailable = make("UnavailableError", e.error, 6,
+  e.unavailable = make("UnavailableError", e.error, nullptr, 6,
                        "A feature this build lacks (exit code 6).");
 
   py::class_<Stream>(m, "Stream")
@@ -775,8 +780,11 @@ PYBIND11_MODULE(_lostplot, m) {
           status = WriteStreamCsv(path, *s.stream);
         }
         Check(status);
-      }, py::arg("path"))
-      .def("to_csv_text", [](const Stream& s) { return FormatStreamCsv(*s.stream); });
+      }, py::arg("path"),
+           "Writes the stream CSV with every column to `path` (str or "
+           "os.PathLike) atomically; OutputError when it cannot.")
+      .def("to_csv_text", [](const Stream& s) { return FormatStreamCsv(*s.stream); },
+           "The stream CSV text that to_csv writes.");
 
   py::class_<Config>(m, "Config")
       .def_static("load", &LoadConfig, py::arg("path"))
@@ -817,7 +825,14 @@ PYBIND11_MODULE(_lostplot, m) {
       })
       .def_readonly("summary", &Config::summary);
 
-  py::class_<Decision>(m, "Decision")
+  py::class_<Decision>(m, "Decision",
+                       "One decision of the online detector: t_end (s, the "
+                       "newest sample), speed_mps (mean |v| of the window, "
+                       "m/s), bin, cutoff_hz (Hz), score and threshold "
+                       "((m/s)^2), window_flagged (score > threshold), flagged "
+                       "(after k-of-n debouncing), status ('ok', 'warm-up', "
+                       "'dropout', 'extrapolated') and scored. Unscored "
+                       "decisions have NaN numbers and bin -1.")
       .def_readonly("t_end", &Decision::t_end_s)
       .def_readonly("speed_mps", &Decision::speed_mps)
       .def_readonly("bin", &Decision::bin)

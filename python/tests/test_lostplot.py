@@ -3,9 +3,14 @@ function equals the CLI to the last printed digit, or writes the same bytes.
 """
 
 import json
+import os
+import shutil
+import subprocess
+import sys
 import pathlib
 import re
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -99,6 +104,9 @@ def test_windows_equal_psd_sliding(tmp_path):
     for name in header:
         assert_same_numbers(w[name], cols[name], name)
     assert len(w["t_end"]) > 1000
+    # The engine's own buffers, handed to NumPy without a copy.
+    for name in header:
+        assert type(w[name].base).__name__ == "PyCapsule", name
 
 
 def test_windows_options_and_two_bands(tmp_path, sim_dir):
@@ -224,11 +232,61 @@ def test_simulate_writes_the_cli_stream_byte_for_byte(tmp_path, sim_dir):
     assert s.summary["faulty_windows"] > 0
 
 
-def test_gil_is_released_during_analysis(sim_dir):
-    # Two threads analysing at once give the same answer as one after the
-    # other (and would deadlock or crash if the engine touched Python
-    # objects without the GIL).
-    s = lostplot.read(sim_dir / "faulty.csv")
+def gil_released_during(call, attempts=5):
+    """True when another Python thread ran while `call` was in C++.
+
+    With a switch interval of minutes, a thread holding the GIL keeps it
+    until it releases it itself; the spinning thread gives it back at every
+    time.sleep(0). So the counter moves during `call` only if `call`
+    released the GIL."""
+    counter, done = [0], [False]
+
+    def spin():
+        while not done[0]:
+            counter[0] += 1
+            time.sleep(0)
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(100.0)
+    thread = threading.Thread(target=spin)
+    thread.start()
+    try:
+        time.sleep(0.05)
+        for _ in range(attempts):
+            before = counter[0]
+            call()
+            if counter[0] > before:
+                return True
+        return False
+    finally:
+        done[0] = True
+        sys.setswitchinterval(old)
+        thread.join()
+
+
+def test_gil_is_released_during_analysis_calibration_and_simulation(
+        tmp_path, sim_config):
+    # A long stream (30 min at 100 Hz), so that each call lasts long enough
+    # for the other thread to be scheduled.
+    rng = np.random.default_rng(7)
+    t = np.arange(180000) / 100.0
+    v = np.column_stack([np.sin(0.1 * t), np.cos(0.1 * t), 0 * t])
+    s = lostplot.Stream(t, v + 0.01 * rng.standard_normal(v.shape))
+    s.to_csv(tmp_path / "long.csv")
+    cfg = lostplot.Config.load(sim_config)
+    # The check itself: pure Python work, and C++ that keeps the GIL
+    # (to_csv_text formats 180,000 rows holding it), never let the other
+    # thread in.
+    assert not gil_released_during(lambda: sum(range(200000)))
+    assert not gil_released_during(s.to_csv_text)
+    assert gil_released_during(lambda: lostplot.windows(s, tail_hz=(10,)))
+    assert gil_released_during(lambda: lostplot.psd(s))
+    assert gil_released_during(lambda: lostplot.read(tmp_path / "long.csv"))
+    assert gil_released_during(lambda: lostplot.detect(s, cfg))
+    assert gil_released_during(lambda: lostplot.calibrate([s], held_out_check=False))
+    assert gil_released_during(lambda: lostplot.simulate(
+        "configs/sim/figure8.yaml", seed=4, duration=10))
+    # Two threads analysing at once give the answer of one after the other.
     expected = lostplot.windows(s, tail_hz=(10,))["tail_10hz"]
     results = [None, None]
 
@@ -359,3 +417,18 @@ def test_evaluate_without_labels_is_an_input_error(tmp_path, sim_config):
     path = data("euroc_groundtruth/V1_02_medium_state_groundtruth.csv")
     with pytest.raises(lostplot.InputError, match="no labels"):
         lostplot.evaluate([path], sim_config)
+
+
+def test_cmake_install_puts_an_importable_package(tmp_path):
+    build = os.environ.get("LOSTPLOT_BUILD")
+    if not build or shutil.which("cmake") is None:
+        pytest.skip("LOSTPLOT_BUILD or cmake not set (run by ctest)")
+    subprocess.run(["cmake", "--install", build, "--prefix", tmp_path],
+                   check=True, capture_output=True)
+    site = list(tmp_path.glob("lib/python3*/*-packages"))
+    assert len(site) == 1 and (site[0] / "lostplot" / "__init__.py").exists()
+    env = dict(os.environ, PYTHONPATH=str(site[0]))
+    out = subprocess.run([sys.executable, "-c",
+                          "import lostplot; print(lostplot.__file__)"],
+                         env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.startswith(str(site[0]))
