@@ -500,39 +500,38 @@ struct Ros2Node::Impl : public service::ServiceListener {
     }
   }
 
-  // Carries out one request; returns the reply's success and message.
+  // Carries out one request; returns the reply's success and message. For
+  // every estimator, learning and commit concern those that can learn
+  // (learn.enabled), as `serve`'s `*` does.
   std::pair<bool, std::string> Execute(const ServiceEndpoint& ep, bool data) {
     std::vector<int> which;
-    if (ep.estimator >= 0) {
-      which.push_back(ep.estimator);
-    } else {
-      for (int e = 0; e < static_cast<int>(estimators.size()); ++e) which.push_back(e);
-    }
-    std::string message;
-    bool success = true;
-    for (int e : which) {
-      const std::string& name = estimators[e].input.estimator;
-      Status st;
-      std::string done;
-      switch (ep.kind) {
-        case ServiceKind::kLearn:
-          st = service->SetHealthy(e, data);
-          done = data ? "learning" : "not learning";
-          break;
-        case ServiceKind::kCommit:
-          st = service->Commit(e);
-          done = "committed " + estimators[e].config_path;
-          break;
-        case ServiceKind::kReload:
-          st = service->Reload(e, estimators[e].config_path);
-          done = "reloaded " + estimators[e].config_path;
-          break;
+    for (int e = 0; e < static_cast<int>(estimators.size()); ++e) {
+      const bool can_learn = service->config().estimators[e].learn.enabled;
+      if (ep.estimator == e || (ep.estimator < 0 && (ep.kind == ServiceKind::kReload || can_learn))) {
+        which.push_back(e);
       }
-      if (!message.empty()) message += "; ";
-      message += name + ": " + (st.ok() ? done : st.message());
-      success = success && st.ok();
+    }
+    if (which.empty()) return {false, "no estimator can learn (learn.enabled is false)"};
+    Status status;
+    if (ep.kind == ServiceKind::kLearn) status = service->SetHealthy(ep.estimator, data);
+    if (ep.kind == ServiceKind::kCommit) status = service->Commit(ep.estimator);
+    std::string message;
+    bool success = status.ok();
+    for (int e : which) {
+      std::string done;
+      if (ep.kind == ServiceKind::kLearn) {
+        done = service->learning(e) ? "learning" : "not learning";
+      } else if (ep.kind == ServiceKind::kCommit) {
+        done = "config " + estimators[e].config_path;
+      } else {
+        const Status st = service->Reload(e, estimators[e].config_path);
+        done = st.ok() ? "reloaded " + estimators[e].config_path : st.message();
+        success = success && st.ok();
+      }
+      message += (message.empty() ? "" : "; ") + estimators[e].input.estimator + ": " + done;
       UpdateCounters(e);
     }
+    if (!status.ok()) message = status.message() + "; " + message;
     return {success, message};
   }
 

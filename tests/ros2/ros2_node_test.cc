@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -352,10 +353,11 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
   const std::string mcap = lt::SharedDataPath("evo_testdata/nav2_turtlebot.mcap");
   if (!lt::FileExists(mcap)) GTEST_SKIP() << mcap << " absent: skipped";
   const std::string src = LOSTPLOT_SOURCE_DIR;
-  // GIVEN a faulty flight (spikes at 12-18 s and 22-27 s), the turtlebot's
+  // GIVEN a faulty flight (noise inflation from 15 s for 10 s; replayed
+  // from 5 s on, after the take-off transient), the turtlebot's
   // /odom with a config calibrated on it, and serve's decisions on both.
   ASSERT_EQ(lt::RunLostplot("simulate --scenario " + src + "/configs/sim/figure8.yaml --fault " +
-                            src + "/configs/faults/spikes.yaml --seed 3 --duration 30 --rate 200 -o " +
+                            src + "/configs/faults/noise_inflation.yaml --seed 3 --duration 30 --rate 200 -o " +
                             dir_.File("faulty.csv")).exit_code, 0);
   const lt::CommandResult cal =
       lt::RunLostplot("calibrate -q " + mcap + " --name turtlebot -o " + dir_.File("turtle.yaml"));
@@ -366,7 +368,18 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
                 "  - name: drone\n    config: drone.yaml\n    learned_config: drone.learned.yaml\n"
                 "    learn: {enabled: true}\n");
   const std::vector<ros2_test::McapMessage> odom = ros2_test::ReadMcapTopic(mcap, "/odom");
-  const std::vector<Sample> faulty = ReadStream(dir_.File("faulty.csv"), 0.0);
+  std::vector<Sample> faulty = ReadStream(dir_.File("faulty.csv"), 0.0);
+  faulty.erase(faulty.begin(), std::find_if(faulty.begin(), faulty.end(),
+                                            [](const Sample& s) { return s.t_s >= 5.0; }));
+  const lt::CsvTable faulty_table = lt::ReadCsvTable(dir_.File("faulty.csv"));
+  double first_label_s = NAN;
+  for (const auto& row : faulty_table.rows) {
+    if (row[faulty_table.Column("label")] == 1.0) {
+      first_label_s = row[faulty_table.Column("t")];
+      break;
+    }
+  }
+  ASSERT_FALSE(std::isnan(first_label_s));
   std::string lines;
   std::vector<std::string> turtle_payloads;
   for (const auto& m : odom) {
@@ -384,12 +397,13 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
              Num(s.v[1]) + "," + Num(s.v[2]) + "\n";
   }
   lt::WriteText(dir_.File("lines.txt"), lines);
-  const lt::CommandResult serve = lt::RunLostplot("serve --config " + dir_.File("service.yaml") +
-                                                  " < " + dir_.File("lines.txt"));
+  const lt::CommandResult serve =
+      lt::RunCommand(std::string("'") + LOSTPLOT_EXE + "' serve --config " +
+                     dir_.File("service.yaml") + " < " + dir_.File("lines.txt"));
   ASSERT_EQ(serve.exit_code, 0) << serve.err;
   const auto serve_drone = ServeDecisions(serve.out, "drone");
   const auto serve_turtle = ServeDecisions(serve.out, "turtlebot");
-  ASSERT_GT(serve_drone.size(), 200u);
+  ASSERT_GT(serve_drone.size(), 200u) << serve.out.substr(0, 3000);
   ASSERT_GT(serve_turtle.size(), 10u);
   const lt::CommandResult eval = lt::RunLostplot("evaluate -q " + dir_.File("faulty.csv") +
                                                  " --config " + dir_.File("drone.yaml") +
@@ -475,8 +489,9 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
       EXPECT_EQ(got[i].second == 2, reference[i].second == "degraded") << name << " " << i;
     }
   }
-  // OK, then ERROR within evaluate's latency (plus the hysteresis' two
-  // more windows) of the first fault, then OK again.
+  // OK, then ERROR not before the fault's onset (15 s) and within
+  // evaluate's latency (plus the hysteresis' two more windows) of the first
+  // faulty label, then OK again.
   const auto drone = decisions("drone");
   double first_error_s = NAN, ok_after_s = NAN;
   for (const auto& [t, level] : drone) {
@@ -485,11 +500,13 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
   }
   EXPECT_EQ(drone.front().second, 0);
   ASSERT_FALSE(std::isnan(first_error_s));
-  EXPECT_GE(first_error_s, 12.0);
-  EXPECT_LE(first_error_s - 12.0, p90_latency_s + 0.2 + 1e-6) << "evaluate p90 " << p90_latency_s;
+  EXPECT_GE(first_error_s, 15.0);
+  EXPECT_LE(first_error_s, first_label_s + p90_latency_s + 0.2 + 1e-6)
+      << "first label " << first_label_s << ", evaluate p90 latency " << p90_latency_s;
   EXPECT_FALSE(std::isnan(ok_after_s));
-  std::printf("ros2 node: ERROR %.2f s after the fault (evaluate p90 latency %.2f s), OK again at "
-              "t = %.2f s\n", first_error_s - 12.0, p90_latency_s, ok_after_s);
+  std::printf("ros2 node: ERROR at t = %.2f s (fault from 15 s, first faulty label %.2f s, "
+              "evaluate p90 latency %.2f s), OK again at t = %.2f s\n",
+              first_error_s, first_label_s, p90_latency_s, ok_after_s);
 
   // WHEN the drone learns a healthy flight through the services and commits.
   std::string message;
@@ -506,12 +523,12 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_TRUE(peer.Call("/lostplot/learn_healthy", true, false, &message)) << message;
   EXPECT_TRUE(peer.Call("/lostplot/drone/commit", false, false, &message)) << message;
-  EXPECT_NE(message.find("committed"), std::string::npos) << message;
+  EXPECT_NE(message.find("drone.learned.yaml"), std::string::npos) << message;
   // THEN the learned config's threshold is within the stated bound
   // (1.16 %) of calibrate's on the same flight, and it reloads.
   ASSERT_TRUE(lt::FileExists(dir_.File("drone.learned.yaml")));
-  const double learned = YamlNumber(lt::ReadText(dir_.File("drone.learned.yaml")), "threshold_m2_s2");
-  const double exact = YamlNumber(lt::ReadText(dir_.File("drone.yaml")), "threshold_m2_s2");
+  const double learned = YamlNumber(lt::ReadText(dir_.File("drone.learned.yaml")), "  value_m2_s2");
+  const double exact = YamlNumber(lt::ReadText(dir_.File("drone.yaml")), "  value_m2_s2");
   EXPECT_NEAR(learned / exact, 1.0, 0.0116) << learned << " vs " << exact;
   std::printf("ros2 node: learned threshold %.6g, calibrate %.6g (ratio %.5f)\n", learned, exact,
               learned / exact);
