@@ -369,11 +369,12 @@ struct Ros2Node::Impl : public service::ServiceListener {
   // Publishes when a drop counter changed, and at least once a second.
   void PublishIfDue(double now_s) {
     if (!dropped_changed && now_s - last_publish_s < 1.0) return;
-    for (std::size_t e = 0; e < estimators.size(); ++e) UpdateCounters(static_cast<int>(e));
     Publish();
   }
 
+  // Publishes the array with every estimator's counters as they are now.
   void Publish() {
+    for (std::size_t e = 0; e < estimators.size(); ++e) UpdateCounters(static_cast<int>(e));
     dropped_changed = false;
     last_publish_s = service::MonotonicSeconds();
     const double now = WallSeconds();
@@ -401,7 +402,6 @@ struct Ros2Node::Impl : public service::ServiceListener {
     SetValue(e, 4, static_cast<std::int64_t>(d.bin));
     SetValue(e, 5, DecisionStatusName(d.status));
     SetValue(e, 6, d.t_end_s);
-    UpdateCounters(e);
     Publish();
   }
   void OnHealthChange(int e, double t_s, Health from, Health to) override {
@@ -660,7 +660,6 @@ Status Ros2Node::Run(const std::atomic<bool>* stop, double max_duration_s) {
   // Replies still waiting go out now.
   m.SendReplies(end_s + kReplyWait_s);
   m.RefreshCounters(end_s);
-  for (std::size_t e = 0; e < m.estimators.size(); ++e) m.UpdateCounters(static_cast<int>(e));
   m.Publish();
   return status;
 }

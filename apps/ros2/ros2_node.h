@@ -84,9 +84,11 @@ struct Ros2NodeOptions {
   std::vector<std::pair<std::string, std::string>> remaps;
   // Where the DiagnosticArray goes.
   std::string diagnostics_topic = "/diagnostics";
-  // History depth of the odometry readers, [1, 100000] (ROS 2's sensor-data
-  // profile keeps 5).
-  int odometry_depth = 5;
+  // History depth of the odometry readers, [1, 100000]. rclcpp's
+  // sensor-data profile keeps 5, 25 ms at 200 Hz, which a node on a busy
+  // computer loses to one scheduling stall; 50 keeps 250 ms. (Depth does not
+  // take part in QoS matching.)
+  int odometry_depth = 50;
   // Options of the service (learn_all, tool version).
   service::ServiceOptions service;
 

@@ -544,7 +544,7 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
 }
 
 // Three estimators at 200 Hz in real time with the default sensor-data QoS
-// (keep last 5): nothing is lost; the node's endpoints carry ROS 2's names,
+// (best effort, keep last 50): nothing is lost; the node's endpoints carry ROS 2's names,
 // types and QoS.
 TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
   lt::WriteText(dir_.File("service.yaml"),
@@ -589,7 +589,7 @@ TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
   ASSERT_TRUE(endpoints.count("sub rt/robot/a/odom"));
   EXPECT_EQ(endpoints["sub rt/robot/a/odom"].first, "nav_msgs::msg::dds_::Odometry_");
   EXPECT_EQ(endpoints["sub rt/robot/a/odom"].second, DDS_RELIABILITY_BEST_EFFORT);
-  EXPECT_EQ(depth["sub rt/robot/a/odom"], 5);
+  EXPECT_EQ(depth["sub rt/robot/a/odom"], 50);
   ASSERT_TRUE(endpoints.count("pub rt/diagnostics"));
   EXPECT_EQ(endpoints["pub rt/diagnostics"].first, "diagnostic_msgs::msg::dds_::DiagnosticArray_");
   EXPECT_EQ(endpoints["pub rt/diagnostics"].second, DDS_RELIABILITY_RELIABLE);
@@ -603,8 +603,29 @@ TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
   EXPECT_EQ(endpoints["pub rr/robot/lostplot/commitReply"].first,
             "std_srvs::srv::dds_::Trigger_Response_");
 
-  // WHEN 10 s of the healthy flight go to each estimator at 200 Hz.
+  // Discovery is over when the node has taken a sample from every writer
+  // (DDS drops what a reader gets before it knows the writer): prime with
+  // samples before the flight, then read the counts a heartbeat later.
   const std::vector<Sample> healthy = ReadStream(dir_.File("healthy.csv"), 0.0);
+  auto seen_all = [](const Snapshot& s) {
+    for (const char* e : {"a", "b", "c"}) {
+      if (!s.count(e) || !(s.at(e).Value("samples") >= 1.0)) return false;
+    }
+    return true;
+  };
+  double t_prime_s = healthy[0].t_s - 100.0;
+  bool primed = false;
+  for (int k = 0; k < 100 && !primed; ++k) {
+    for (const dds_entity_t w : writers) Write(w, {t_prime_s, {0.0, 0.0, 0.0}}, "base_link");
+    t_prime_s += 0.005;
+    primed = peer.WaitFor(seen_all, 0.5);
+  }
+  ASSERT_TRUE(primed);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  std::map<std::string, double> base;
+  for (const char* e : {"a", "b", "c"}) base[e] = peer.snapshots().back().at(e).Value("samples");
+
+  // WHEN 10 s of the healthy flight go to each estimator at 200 Hz.
   const std::size_t n = 2000;
   ASSERT_GE(healthy.size(), n);
   const auto start = Clock::now();
@@ -614,9 +635,11 @@ TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
   }
   // THEN every sample arrived, none was rejected.
   const bool all = peer.WaitFor(
-      [n](const Snapshot& s) {
+      [n, &base](const Snapshot& s) {
         for (const char* e : {"a", "b", "c"}) {
-          if (!s.count(e) || s.at(e).Value("samples") != static_cast<double>(n)) return false;
+          if (!s.count(e) || s.at(e).Value("samples") != base.at(e) + static_cast<double>(n)) {
+            return false;
+          }
         }
         return true;
       },
@@ -625,7 +648,7 @@ TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
   ASSERT_FALSE(snapshots.empty());
   for (const char* e : {"a", "b", "c"}) {
     ASSERT_TRUE(snapshots.back().count(e));
-    EXPECT_EQ(snapshots.back().at(e).Value("samples"), static_cast<double>(n)) << e;
+    EXPECT_EQ(snapshots.back().at(e).Value("samples") - base[e], static_cast<double>(n)) << e;
     EXPECT_EQ(snapshots.back().at(e).Value("rejected_samples"), 0.0) << e;
   }
   EXPECT_TRUE(all);
