@@ -381,11 +381,12 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
   }
   ASSERT_FALSE(std::isnan(first_label_s));
   std::string lines;
-  std::vector<std::string> turtle_payloads;
+  std::string turtle_frame;
   for (const auto& m : odom) {
     nav_msgs_msg_dds__Odometry_ o;
     std::memset(&o, 0, sizeof(o));
     ASSERT_TRUE(DecodeCdr(m.data, nav_msgs_msg_dds__Odometry__desc, "odom", &o).ok());
+    turtle_frame = o.child_frame_id;
     lines += "turtlebot," + Num(o.header.stamp.sec + o.header.stamp.nanosec * 1e-9) +
              "," + Num(o.twist.twist.linear.x) + "," +
              Num(o.twist.twist.linear.y) + "," +
@@ -417,13 +418,32 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
   // WHEN the node runs (the drone's topic remapped, its frame checked) and
   // the peer replays both at 4x real time.
   Peer peer(domain_);
-  NodeProcess node({"--config", dir_.File("service.yaml"), "--input", "turtlebot:/odom",
+  NodeProcess node({"--config", dir_.File("service.yaml"), "--input",
+                    "turtlebot:/odom:odometry:" + turtle_frame,
                     "--input", "drone:drone/odom:odometry:base_link", "-r",
                     "drone/odom:=/sim/odom", "--odometry-depth", "1000"},
                    dir_.File("node.log"));
   const dds_entity_t turtle_writer = peer.OdometryWriter("rt/odom");
   const dds_entity_t drone_writer = peer.OdometryWriter("rt/sim/odom");
   ASSERT_TRUE(peer.WaitDiagnosticsMatched());
+  // Discovery is over when the node has taken a sample from each writer
+  // (DDS drops what a reader gets before it knows the writer): prime with
+  // samples in a wrong frame, which the node counts and drops.
+  auto prime = [&peer](dds_entity_t writer, const std::string& name) {
+    for (int k = 0; k < 100; ++k) {
+      Write(writer, {1.0 + k, {0.0, 0.0, 0.0}}, "priming");
+      if (peer.WaitFor([&name](const Snapshot& s) {
+            return s.count(name) && s.at(name).Value("wrong_frame_samples") >= 1.0;
+          }, 0.5)) {
+        return true;
+      }
+    }
+    return false;
+  };
+  ASSERT_TRUE(prime(turtle_writer, "turtlebot"));
+  ASSERT_TRUE(prime(drone_writer, "drone"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const double wrong_frame_base = peer.snapshots().back().at("drone").Value("wrong_frame_samples");
   {
     // Merge both by their own clocks, from their first samples.
     struct Event { double at_s; int which; std::size_t i; };
@@ -462,8 +482,9 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
   Write(drone_writer, {last.t_s - 1.0, {0.0, 0.0, 0.0}}, "base_link");
   Write(drone_writer, {last.t_s + 0.010, {0.0, 0.0, 0.0}}, "map");
   ASSERT_TRUE(peer.WaitFor(
-      [](const Snapshot& s) {
-        return s.count("drone") && s.at("drone").Value("wrong_frame_samples") == 1.0 &&
+      [wrong_frame_base](const Snapshot& s) {
+        return s.count("drone") &&
+               s.at("drone").Value("wrong_frame_samples") == wrong_frame_base + 1.0 &&
                s.at("drone").Value("rejected_samples") == 2.0;
       },
       10.0));
