@@ -4,7 +4,7 @@
 # discovery, timers and the stale watch alone).
 # Usage: bench/ros2_node_cpu.sh [BUILD_DIR] [ESTIMATORS] [RATE_HZ] [SECONDS]
 # Prints per run: CPU seconds, CPU % of one core (total and per estimator,
-# load minus idle), VmRSS 3 s after start and at the end, and VmHWM.
+# load minus idle), VmRSS 5 s into the run and at its end, and VmHWM.
 # Discovery stays on 127.0.0.1 (CYCLONEDDS_URI) in a domain of its own.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -38,19 +38,21 @@ cpu_s() { awk -v t="$ticks" '{print ($14 + $15) / t}' "/proc/$1/stat"; }
 rss_kb() { awk '/^VmRSS/ {print $2}' "/proc/$1/status"; }
 hwm_kb() { awk '/^VmHWM/ {print $2}' "/proc/$1/status"; }
 
-# run LABEL WITH_LOAD: starts the node, optionally the load, and measures.
+# run LABEL WITH_LOAD: starts the node, optionally the load, and measures
+# CPU over the load's seconds and VmRSS 5 s into them and at their end.
 run() {
   "$node" --config "$work/service.yaml" 2> "$work/node.log" &
   local pid=$!
   sleep 3
-  local cpu0 rss0
+  local cpu0 rss0 lpid=""
   cpu0=$(cpu_s $pid)
-  rss0=$(rss_kb $pid)
   if [[ $2 == yes ]]; then
-    "$load" "$k" "$rate" "$seconds" > /dev/null
-  else
-    sleep "$seconds"
+    "$load" "$k" "$rate" "$seconds" > /dev/null &
+    lpid=$!
   fi
+  sleep 5
+  rss0=$(rss_kb $pid)
+  if [[ -n $lpid ]]; then wait $lpid; else sleep $((seconds - 5)); fi
   local cpu1 rss1 hwm
   cpu1=$(cpu_s $pid)
   rss1=$(rss_kb $pid)

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <algorithm>
 #include <deque>
 
 #include "diagnostic_msgs.h"
@@ -22,6 +23,9 @@ using service::Health;
 
 // Samples taken from a reader at a time.
 constexpr int kTakeBatch = 64;
+// Passes over the readers a second at most (each pass takes everything
+// waiting): 10 ms of 200 Hz samples, far within the odometry history.
+constexpr double kMaxWakeups_hz = 100.0;
 // How long a reply waits for the client's reply reader to be matched, s.
 constexpr double kReplyWait_s = 2.0;
 // Key-values of each DiagnosticStatus, and the characters of a value.
@@ -375,6 +379,8 @@ struct Ros2Node::Impl : public service::ServiceListener {
   // Publishes the array with every estimator's counters as they are now.
   void Publish() {
     for (std::size_t e = 0; e < estimators.size(); ++e) UpdateCounters(static_cast<int>(e));
+    std::fill(unpublished.begin(), unpublished.end(), 0);
+    publish_due = false;
     dropped_changed = false;
     last_publish_s = service::MonotonicSeconds();
     const double now = WallSeconds();
@@ -391,7 +397,16 @@ struct Ros2Node::Impl : public service::ServiceListener {
   }
 
   // ServiceListener.
+  // Decisions not yet published, per estimator; the array goes out once per
+  // pass over the readers (so estimators deciding together share one
+  // message), or before a second decision of the same estimator.
+  std::vector<char> unpublished;
+  bool publish_due = false;
+
   void OnDecision(int e, const Decision& d, Health health) override {
+    if (unpublished[e]) Publish();
+    unpublished[e] = 1;
+    publish_due = true;
     status[e].level = Level(health, d.flagged);
     SetMessage(e, d.flagged && health == Health::kHealthy ? "flagged window"
                                                           : service::HealthName(health));
@@ -402,7 +417,6 @@ struct Ros2Node::Impl : public service::ServiceListener {
     SetValue(e, 4, static_cast<std::int64_t>(d.bin));
     SetValue(e, 5, DecisionStatusName(d.status));
     SetValue(e, 6, d.t_end_s);
-    Publish();
   }
   void OnHealthChange(int e, double t_s, Health from, Health to) override {
     log("lostplot_ros2: " + estimators[e].input.estimator + ": " + service::HealthName(from) +
@@ -624,6 +638,7 @@ Status Ros2Node::Create(const service::ServiceConfig& config, const Ros2NodeOpti
   impl->samples_.assign(n, 0);
   impl->rejected_.assign(n, 0);
   impl->learned_.assign(n, 0);
+  impl->unpublished.assign(n, 0);
   Status status = service::Service::Create(config, options.service, impl.get(),
                                            service::MonotonicSeconds(), &impl->service);
   if (!status.ok()) return Status::Config(status.message());
@@ -637,17 +652,27 @@ Status Ros2Node::Create(const service::ServiceConfig& config, const Ros2NodeOpti
 Status Ros2Node::Run(const std::atomic<bool>* stop, double max_duration_s) {
   Impl& m = *impl_;
   const double start_s = service::MonotonicSeconds();
-  double last_tick_s = start_s;
+  double last_tick_s = start_s, last_pass_s = 0.0;
   m.Publish();
   dds_attach_t triggered[8];
   while (!(stop && stop->load())) {
     const double now0 = service::MonotonicSeconds();
     if (max_duration_s > 0.0 && now0 - start_s >= max_duration_s) break;
     dds_waitset_wait(m.waitset, triggered, 8, DDS_MSECS(50));
+    // At most kMaxWakeups_hz passes a second: samples wait in the readers'
+    // history (odometry_depth) instead of waking the node one by one.
+    const double woke_s = service::MonotonicSeconds();
+    if (woke_s - last_pass_s < 1.0 / kMaxWakeups_hz) {
+      const double rest_s = 1.0 / kMaxWakeups_hz - (woke_s - last_pass_s);
+      timespec ts{0, static_cast<long>(rest_s * 1e9)};
+      nanosleep(&ts, nullptr);
+    }
     const double now_s = service::MonotonicSeconds();
+    last_pass_s = now_s;
     m.TakeInputs(now_s);
     m.TakeRequests(now_s);
     m.SendReplies(now_s);
+    if (m.publish_due) m.Publish();
     if (now_s - last_tick_s >= 0.1) {
       last_tick_s = now_s;
       m.service->Tick(now_s);

@@ -11,7 +11,8 @@
 // DiagnosticStatus per estimator (OK healthy, WARN a flagged window while
 // still healthy, ERROR degraded, STALE silent; hysteresis and staleness are
 // the service's, as in `lostplot serve`). It publishes at every decision and
-// health change, when a sample was dropped, and at least once a second.
+// health change (decisions that come together in one message), when a
+// sample was dropped, and at least once a second.
 // Services (std_srvs, reliable): ~/learn_healthy (SetBool, every
 // estimator) and ~/<estimator>/learn_healthy, ~/commit and
 // ~/<estimator>/commit (Trigger: write the learned config and switch to
