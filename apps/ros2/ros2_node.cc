@@ -24,8 +24,8 @@ using service::Health;
 // Samples taken from a reader at a time.
 constexpr int kTakeBatch = 64;
 // Passes over the readers a second at most (each pass takes everything
-// waiting): 10 ms of 200 Hz samples, far within the odometry history.
-constexpr double kMaxWakeups_hz = 100.0;
+// waiting): 25 ms of samples, half the default odometry history at 1 kHz.
+constexpr double kMaxWakeups_hz = 40.0;
 // How long a reply waits for the client's reply reader to be matched, s.
 constexpr double kReplyWait_s = 2.0;
 // Key-values of each DiagnosticStatus, and the characters of a value.
