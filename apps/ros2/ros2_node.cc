@@ -219,6 +219,32 @@ struct Ros2Node::Impl : public service::ServiceListener {
                          dds_strretcode(entity));
   }
 
+  // Creates a reader of `desc` on DDS topic `topic`, attached to the
+  // waitset with `attach` (the estimator, or -1 for a service).
+  Status CreateReader(const dds_topic_descriptor_t& desc, const std::string& topic,
+                      const dds_qos_t* qos, dds_attach_t attach, dds_entity_t* reader) {
+    const dds_entity_t t = dds_create_topic(participant, &desc, topic.c_str(), nullptr, nullptr);
+    LOSTPLOT_RETURN_IF_ERROR(Check(t, "topic " + topic));
+    *reader = dds_create_reader(participant, t, qos, nullptr);
+    LOSTPLOT_RETURN_IF_ERROR(Check(*reader, "reader of " + topic));
+    const dds_entity_t condition = dds_create_readcondition(*reader, DDS_ANY_STATE);
+    LOSTPLOT_RETURN_IF_ERROR(Check(condition, "read condition of " + topic));
+    dds_waitset_attach(waitset, condition, attach);
+    topics.push_back(topic);
+    return Status::Ok();
+  }
+
+  // Creates a writer of `desc` on DDS topic `topic`.
+  Status CreateWriter(const dds_topic_descriptor_t& desc, const std::string& topic,
+                      const dds_qos_t* qos, dds_entity_t* writer) {
+    const dds_entity_t t = dds_create_topic(participant, &desc, topic.c_str(), nullptr, nullptr);
+    LOSTPLOT_RETURN_IF_ERROR(Check(t, "topic " + topic));
+    *writer = dds_create_writer(participant, t, qos, nullptr);
+    LOSTPLOT_RETURN_IF_ERROR(Check(*writer, "writer of " + topic));
+    topics.push_back(topic);
+    return Status::Ok();
+  }
+
   Status CreateEntities() {
     participant = dds_create_participant(static_cast<dds_domainid_t>(options.domain_id),
                                          nullptr, nullptr);
@@ -226,41 +252,25 @@ struct Ros2Node::Impl : public service::ServiceListener {
                                                     std::to_string(options.domain_id) + ")"));
     waitset = dds_create_waitset(participant);
     LOSTPLOT_RETURN_IF_ERROR(Check(waitset, "waitset"));
-    // Odometry or TwistStamped readers, sensor-data QoS.
-    dds_qos_t* sensor_qos = MakeQos(false, options.odometry_depth);
-    Status status;
-    for (std::size_t e = 0; e < estimators.size() && status.ok(); ++e) {
+    // Odometry or TwistStamped readers, sensor-data QoS; diagnostics and
+    // services reliable, keep last 10 (ROS 2's default profiles).
+    std::unique_ptr<dds_qos_t, void (*)(dds_qos_t*)> sensor_qos(
+        MakeQos(false, options.odometry_depth), dds_delete_qos);
+    std::unique_ptr<dds_qos_t, void (*)(dds_qos_t*)> reliable_qos(MakeQos(true, 10),
+                                                                   dds_delete_qos);
+    for (std::size_t e = 0; e < estimators.size(); ++e) {
       Estimator& est = estimators[e];
-      const std::string topic = "rt" + Name(est.input.topic);
-      const dds_topic_descriptor_t* desc = est.input.type == InputType::kOdometry
-                                               ? &nav_msgs_msg_dds__Odometry__desc
-                                               : &geometry_msgs_msg_dds__TwistStamped__desc;
-      const dds_entity_t t = dds_create_topic(participant, desc, topic.c_str(), nullptr, nullptr);
-      status = Check(t, "topic " + topic);
-      if (!status.ok()) break;
-      est.reader = dds_create_reader(participant, t, sensor_qos, nullptr);
-      status = Check(est.reader, "reader of " + topic);
-      if (!status.ok()) break;
-      const dds_entity_t condition = dds_create_readcondition(est.reader, DDS_ANY_STATE);
-      status = Check(condition, "read condition of " + topic);
-      if (status.ok()) dds_waitset_attach(waitset, condition, static_cast<dds_attach_t>(e));
-      topics.push_back(topic);
+      LOSTPLOT_RETURN_IF_ERROR(CreateReader(
+          est.input.type == InputType::kOdometry ? nav_msgs_msg_dds__Odometry__desc
+                                                 : geometry_msgs_msg_dds__TwistStamped__desc,
+          "rt" + Name(est.input.topic), sensor_qos.get(), static_cast<dds_attach_t>(e),
+          &est.reader));
     }
-    dds_delete_qos(sensor_qos);
-    LOSTPLOT_RETURN_IF_ERROR(status);
-    // Diagnostics: reliable, keep last 10 (ROS 2's default profile).
-    dds_qos_t* reliable_qos = MakeQos(true, 10);
-    const std::string diag_topic = "rt" + Name(options.diagnostics_topic);
-    const dds_entity_t t = dds_create_topic(participant, &diagnostic_msgs_msg_dds__DiagnosticArray__desc,
-                                            diag_topic.c_str(), nullptr, nullptr);
-    status = Check(t, "topic " + diag_topic);
-    if (status.ok()) {
-      diagnostics = dds_create_writer(participant, t, reliable_qos, nullptr);
-      status = Check(diagnostics, "writer of " + diag_topic);
-      topics.push_back(diag_topic);
-    }
+    LOSTPLOT_RETURN_IF_ERROR(CreateWriter(diagnostic_msgs_msg_dds__DiagnosticArray__desc,
+                                          "rt" + Name(options.diagnostics_topic),
+                                          reliable_qos.get(), &diagnostics));
     // Services: every estimator and each one.
-    for (int e = -1; e < static_cast<int>(estimators.size()) && status.ok(); ++e) {
+    for (int e = -1; e < static_cast<int>(estimators.size()); ++e) {
       const std::string prefix = e < 0 ? "~/" : "~/" + estimators[e].input.estimator + "/";
       for (ServiceKind kind : {ServiceKind::kLearn, ServiceKind::kCommit, ServiceKind::kReload}) {
         ServiceEndpoint ep;
@@ -270,37 +280,18 @@ struct Ros2Node::Impl : public service::ServiceListener {
                                  : kind == ServiceKind::kCommit ? "commit"
                                                                 : "reload"));
         const bool set_bool = kind == ServiceKind::kLearn;
-        const std::string rq = "rq" + ep.name + "Request", rr = "rr" + ep.name + "Reply";
-        const dds_entity_t tq = dds_create_topic(
-            participant,
-            set_bool ? &std_srvs_srv_dds__SetBool_Request__desc : &std_srvs_srv_dds__Trigger_Request__desc,
-            rq.c_str(), nullptr, nullptr);
-        status = Check(tq, "topic " + rq);
-        if (!status.ok()) break;
-        const dds_entity_t tr = dds_create_topic(
-            participant,
-            set_bool ? &std_srvs_srv_dds__SetBool_Response__desc
-                     : &std_srvs_srv_dds__Trigger_Response__desc,
-            rr.c_str(), nullptr, nullptr);
-        status = Check(tr, "topic " + rr);
-        if (!status.ok()) break;
-        ep.reader = dds_create_reader(participant, tq, reliable_qos, nullptr);
-        status = Check(ep.reader, "reader of " + rq);
-        if (!status.ok()) break;
-        ep.writer = dds_create_writer(participant, tr, reliable_qos, nullptr);
-        status = Check(ep.writer, "writer of " + rr);
-        if (!status.ok()) break;
-        const dds_entity_t condition = dds_create_readcondition(ep.reader, DDS_ANY_STATE);
-        status = Check(condition, "read condition of " + rq);
-        if (!status.ok()) break;
-        dds_waitset_attach(waitset, condition, static_cast<dds_attach_t>(-1));
-        topics.push_back(rq);
-        topics.push_back(rr);
+        LOSTPLOT_RETURN_IF_ERROR(CreateReader(
+            set_bool ? std_srvs_srv_dds__SetBool_Request__desc : std_srvs_srv_dds__Trigger_Request__desc,
+            "rq" + ep.name + "Request", reliable_qos.get(), static_cast<dds_attach_t>(-1),
+            &ep.reader));
+        LOSTPLOT_RETURN_IF_ERROR(CreateWriter(
+            set_bool ? std_srvs_srv_dds__SetBool_Response__desc
+                     : std_srvs_srv_dds__Trigger_Response__desc,
+            "rr" + ep.name + "Reply", reliable_qos.get(), &ep.writer));
         endpoints.push_back(std::move(ep));
       }
     }
-    dds_delete_qos(reliable_qos);
-    return status;
+    return Status::Ok();
   }
 
   // Sets up the DiagnosticArray: one status per estimator, kKeyValues
