@@ -136,9 +136,6 @@ int main(int argc, char** argv) {
   for (const std::string& t : node->dds_topics()) topics += (topics.empty() ? "" : " ") + t;
   Log("lostplot_ros2: domain " + std::to_string(domain_id) + ", DDS topics: " + topics);
   status = node->Run(&g_stop, duration_s);
-  if (!status.ok()) {
-    Log("lostplot_ros2: " + status.message());
-    return status.code() == lostplot::StatusCode::kOk ? 0 : 4;
-  }
-  return 0;
+  if (!status.ok()) Log("lostplot_ros2: " + status.message());
+  return ExitCode(status);
 }

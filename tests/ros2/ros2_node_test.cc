@@ -22,6 +22,7 @@
 
 #include "dds/dds.h"
 #include "diagnostic_msgs.h"
+#include "geometry_msgs.h"
 #include "lostplot/readers/log_reader.h"
 #include "mcap_messages.h"
 #include "nav_msgs.h"
@@ -93,12 +94,12 @@ class Peer {
     dds_delete(participant_);
   }
 
-  // A best-effort Odometry writer on DDS topic `topic`, waiting until the
-  // node's reader is matched.
-  dds_entity_t OdometryWriter(const std::string& topic) {
+  // A best-effort writer of Odometry (or `desc`) on DDS topic `topic`,
+  // waiting until the node's reader is matched.
+  dds_entity_t OdometryWriter(const std::string& topic,
+                              const dds_topic_descriptor_t& desc = nav_msgs_msg_dds__Odometry__desc) {
     dds_qos_t* qos = Qos(false, false, 100);
-    const dds_entity_t t = dds_create_topic(participant_, &nav_msgs_msg_dds__Odometry__desc,
-                                            topic.c_str(), nullptr, nullptr);
+    const dds_entity_t t = dds_create_topic(participant_, &desc, topic.c_str(), nullptr, nullptr);
     const dds_entity_t w = dds_create_writer(participant_, t, qos, nullptr);
     dds_delete_qos(qos);
     EXPECT_TRUE(WaitMatched(w)) << topic;
@@ -304,6 +305,17 @@ void Write(dds_entity_t writer, const Sample& s, const char* frame) {
   m.child_frame_id = const_cast<char*>(frame);
   m.pose.pose.orientation.w = 1.0;
   m.twist.twist.linear = {s.v[0], s.v[1], s.v[2]};
+  dds_write(writer, &m);
+}
+
+void WriteTwist(dds_entity_t writer, const Sample& s, const char* frame) {
+  geometry_msgs_msg_dds__TwistStamped_ m;
+  std::memset(&m, 0, sizeof(m));
+  const double sec = std::floor(s.t_s);
+  m.header.stamp.sec = static_cast<int32_t>(sec);
+  m.header.stamp.nanosec = static_cast<uint32_t>(std::llround((s.t_s - sec) * 1e9) % 1000000000);
+  m.header.frame_id = const_cast<char*>(frame);
+  m.twist.linear = {s.v[0], s.v[1], s.v[2]};
   dds_write(writer, &m);
 }
 
@@ -573,12 +585,23 @@ TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
                 "  - {name: a, config: drone.yaml}\n  - {name: b, config: drone.yaml}\n"
                 "  - {name: c, config: drone.yaml}\n");
   Peer peer(domain_);
-  NodeProcess node({"--config", dir_.File("service.yaml"), "--namespace", "/robot"},
+  // c sends geometry_msgs/TwistStamped.
+  NodeProcess node({"--config", dir_.File("service.yaml"), "--namespace", "/robot", "--input",
+                    "c:c/twist:twist_stamped:base_link"},
                    dir_.File("node.log"));
   std::vector<dds_entity_t> writers;
-  for (const char* name : {"a", "b", "c"}) {
+  for (const char* name : {"a", "b"}) {
     writers.push_back(peer.OdometryWriter(std::string("rt/robot/") + name + "/odom"));
   }
+  writers.push_back(
+      peer.OdometryWriter("rt/robot/c/twist", geometry_msgs_msg_dds__TwistStamped__desc));
+  auto write = [&writers](std::size_t w, const Sample& s) {
+    if (w < 2) {
+      Write(writers[w], s, "base_link");
+    } else {
+      WriteTwist(writers[w], s, "base_link");
+    }
+  };
   // The node's endpoints as DDS discovery shows them.
   std::map<std::string, std::pair<std::string, dds_reliability_kind_t>> endpoints;
   std::map<std::string, int> depth;
@@ -611,6 +634,8 @@ TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
   EXPECT_EQ(endpoints["sub rt/robot/a/odom"].first, "nav_msgs::msg::dds_::Odometry_");
   EXPECT_EQ(endpoints["sub rt/robot/a/odom"].second, DDS_RELIABILITY_BEST_EFFORT);
   EXPECT_EQ(depth["sub rt/robot/a/odom"], 50);
+  ASSERT_TRUE(endpoints.count("sub rt/robot/c/twist"));
+  EXPECT_EQ(endpoints["sub rt/robot/c/twist"].first, "geometry_msgs::msg::dds_::TwistStamped_");
   ASSERT_TRUE(endpoints.count("pub rt/diagnostics"));
   EXPECT_EQ(endpoints["pub rt/diagnostics"].first, "diagnostic_msgs::msg::dds_::DiagnosticArray_");
   EXPECT_EQ(endpoints["pub rt/diagnostics"].second, DDS_RELIABILITY_RELIABLE);
@@ -637,7 +662,7 @@ TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
   double t_prime_s = healthy[0].t_s - 100.0;
   bool primed = false;
   for (int k = 0; k < 100 && !primed; ++k) {
-    for (const dds_entity_t w : writers) Write(w, {t_prime_s, {0.0, 0.0, 0.0}}, "base_link");
+    for (std::size_t w = 0; w < writers.size(); ++w) write(w, {t_prime_s, {0.0, 0.0, 0.0}});
     t_prime_s += 0.005;
     primed = peer.WaitFor(seen_all, 0.5);
   }
@@ -652,7 +677,7 @@ TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
   const auto start = Clock::now();
   for (std::size_t i = 0; i < n; ++i) {
     std::this_thread::sleep_until(start + std::chrono::microseconds(5000 * i));
-    for (const dds_entity_t w : writers) Write(w, healthy[i], "base_link");
+    for (std::size_t w = 0; w < writers.size(); ++w) write(w, healthy[i]);
   }
   // THEN every sample arrived, none was rejected.
   const bool all = peer.WaitFor(
