@@ -701,7 +701,8 @@ TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
   EXPECT_EQ(node.Stop(), 0) << lt::ReadText(dir_.File("node.log"));
 }
 
-// Bad command lines and configs give the documented exit codes.
+// Bad command lines and configs give the documented exit codes; inspect
+// reports the node.
 TEST_F(Ros2NodeTest, BadArgumentsGiveExitCodes) {
   const std::string exe = LOSTPLOT_ROS2_EXE;
   lt::WriteText(dir_.File("service.yaml"),
@@ -713,6 +714,10 @@ TEST_F(Ros2NodeTest, BadArgumentsGiveExitCodes) {
   const lt::CommandResult missing = lt::RunCommand(exe + " --config " + dir_.File("none.yaml"));
   EXPECT_EQ(missing.exit_code, 4);
   EXPECT_NE(missing.err.find("none.yaml"), std::string::npos) << missing.err;
+  // `inspect --features` says the node was built.
+  const lt::CommandResult features = lt::RunLostplot("inspect --features");
+  EXPECT_EQ(features.exit_code, 0);
+  EXPECT_NE(features.out.find("ros2-node: built"), std::string::npos) << features.out;
   // A short run with --duration ends by itself with 0.
   EXPECT_EQ(lt::RunCommand(exe + " --config " + dir_.File("service.yaml") + " --duration 0.5").exit_code, 0);
 }
