@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <algorithm>
 #include <deque>
 
 #include "diagnostic_msgs.h"
@@ -22,6 +23,9 @@ using service::Health;
 
 // Samples taken from a reader at a time.
 constexpr int kTakeBatch = 64;
+// Passes over the readers a second at most (each pass takes everything
+// waiting): 25 ms of samples, half the default odometry history at 1 kHz.
+constexpr double kMaxWakeups_hz = 40.0;
 // How long a reply waits for the client's reply reader to be matched, s.
 constexpr double kReplyWait_s = 2.0;
 // Key-values of each DiagnosticStatus, and the characters of a value.
@@ -215,6 +219,32 @@ struct Ros2Node::Impl : public service::ServiceListener {
                          dds_strretcode(entity));
   }
 
+  // Creates a reader of `desc` on DDS topic `topic`, attached to the
+  // waitset with `attach` (the estimator, or -1 for a service).
+  Status CreateReader(const dds_topic_descriptor_t& desc, const std::string& topic,
+                      const dds_qos_t* qos, dds_attach_t attach, dds_entity_t* reader) {
+    const dds_entity_t t = dds_create_topic(participant, &desc, topic.c_str(), nullptr, nullptr);
+    LOSTPLOT_RETURN_IF_ERROR(Check(t, "topic " + topic));
+    *reader = dds_create_reader(participant, t, qos, nullptr);
+    LOSTPLOT_RETURN_IF_ERROR(Check(*reader, "reader of " + topic));
+    const dds_entity_t condition = dds_create_readcondition(*reader, DDS_ANY_STATE);
+    LOSTPLOT_RETURN_IF_ERROR(Check(condition, "read condition of " + topic));
+    dds_waitset_attach(waitset, condition, attach);
+    topics.push_back(topic);
+    return Status::Ok();
+  }
+
+  // Creates a writer of `desc` on DDS topic `topic`.
+  Status CreateWriter(const dds_topic_descriptor_t& desc, const std::string& topic,
+                      const dds_qos_t* qos, dds_entity_t* writer) {
+    const dds_entity_t t = dds_create_topic(participant, &desc, topic.c_str(), nullptr, nullptr);
+    LOSTPLOT_RETURN_IF_ERROR(Check(t, "topic " + topic));
+    *writer = dds_create_writer(participant, t, qos, nullptr);
+    LOSTPLOT_RETURN_IF_ERROR(Check(*writer, "writer of " + topic));
+    topics.push_back(topic);
+    return Status::Ok();
+  }
+
   Status CreateEntities() {
     participant = dds_create_participant(static_cast<dds_domainid_t>(options.domain_id),
                                          nullptr, nullptr);
@@ -222,41 +252,25 @@ struct Ros2Node::Impl : public service::ServiceListener {
                                                     std::to_string(options.domain_id) + ")"));
     waitset = dds_create_waitset(participant);
     LOSTPLOT_RETURN_IF_ERROR(Check(waitset, "waitset"));
-    // Odometry or TwistStamped readers, sensor-data QoS.
-    dds_qos_t* sensor_qos = MakeQos(false, options.odometry_depth);
-    Status status;
-    for (std::size_t e = 0; e < estimators.size() && status.ok(); ++e) {
+    // Odometry or TwistStamped readers, sensor-data QoS; diagnostics and
+    // services reliable, keep last 10 (ROS 2's default profiles).
+    std::unique_ptr<dds_qos_t, void (*)(dds_qos_t*)> sensor_qos(
+        MakeQos(false, options.odometry_depth), dds_delete_qos);
+    std::unique_ptr<dds_qos_t, void (*)(dds_qos_t*)> reliable_qos(MakeQos(true, 10),
+                                                                   dds_delete_qos);
+    for (std::size_t e = 0; e < estimators.size(); ++e) {
       Estimator& est = estimators[e];
-      const std::string topic = "rt" + Name(est.input.topic);
-      const dds_topic_descriptor_t* desc = est.input.type == InputType::kOdometry
-                                               ? &nav_msgs_msg_dds__Odometry__desc
-                                               : &geometry_msgs_msg_dds__TwistStamped__desc;
-      const dds_entity_t t = dds_create_topic(participant, desc, topic.c_str(), nullptr, nullptr);
-      status = Check(t, "topic " + topic);
-      if (!status.ok()) break;
-      est.reader = dds_create_reader(participant, t, sensor_qos, nullptr);
-      status = Check(est.reader, "reader of " + topic);
-      if (!status.ok()) break;
-      const dds_entity_t condition = dds_create_readcondition(est.reader, DDS_ANY_STATE);
-      status = Check(condition, "read condition of " + topic);
-      if (status.ok()) dds_waitset_attach(waitset, condition, static_cast<dds_attach_t>(e));
-      topics.push_back(topic);
+      LOSTPLOT_RETURN_IF_ERROR(CreateReader(
+          est.input.type == InputType::kOdometry ? nav_msgs_msg_dds__Odometry__desc
+                                                 : geometry_msgs_msg_dds__TwistStamped__desc,
+          "rt" + Name(est.input.topic), sensor_qos.get(), static_cast<dds_attach_t>(e),
+          &est.reader));
     }
-    dds_delete_qos(sensor_qos);
-    LOSTPLOT_RETURN_IF_ERROR(status);
-    // Diagnostics: reliable, keep last 10 (ROS 2's default profile).
-    dds_qos_t* reliable_qos = MakeQos(true, 10);
-    const std::string diag_topic = "rt" + Name(options.diagnostics_topic);
-    const dds_entity_t t = dds_create_topic(participant, &diagnostic_msgs_msg_dds__DiagnosticArray__desc,
-                                            diag_topic.c_str(), nullptr, nullptr);
-    status = Check(t, "topic " + diag_topic);
-    if (status.ok()) {
-      diagnostics = dds_create_writer(participant, t, reliable_qos, nullptr);
-      status = Check(diagnostics, "writer of " + diag_topic);
-      topics.push_back(diag_topic);
-    }
+    LOSTPLOT_RETURN_IF_ERROR(CreateWriter(diagnostic_msgs_msg_dds__DiagnosticArray__desc,
+                                          "rt" + Name(options.diagnostics_topic),
+                                          reliable_qos.get(), &diagnostics));
     // Services: every estimator and each one.
-    for (int e = -1; e < static_cast<int>(estimators.size()) && status.ok(); ++e) {
+    for (int e = -1; e < static_cast<int>(estimators.size()); ++e) {
       const std::string prefix = e < 0 ? "~/" : "~/" + estimators[e].input.estimator + "/";
       for (ServiceKind kind : {ServiceKind::kLearn, ServiceKind::kCommit, ServiceKind::kReload}) {
         ServiceEndpoint ep;
@@ -266,37 +280,18 @@ struct Ros2Node::Impl : public service::ServiceListener {
                                  : kind == ServiceKind::kCommit ? "commit"
                                                                 : "reload"));
         const bool set_bool = kind == ServiceKind::kLearn;
-        const std::string rq = "rq" + ep.name + "Request", rr = "rr" + ep.name + "Reply";
-        const dds_entity_t tq = dds_create_topic(
-            participant,
-            set_bool ? &std_srvs_srv_dds__SetBool_Request__desc : &std_srvs_srv_dds__Trigger_Request__desc,
-            rq.c_str(), nullptr, nullptr);
-        status = Check(tq, "topic " + rq);
-        if (!status.ok()) break;
-        const dds_entity_t tr = dds_create_topic(
-            participant,
-            set_bool ? &std_srvs_srv_dds__SetBool_Response__desc
-                     : &std_srvs_srv_dds__Trigger_Response__desc,
-            rr.c_str(), nullptr, nullptr);
-        status = Check(tr, "topic " + rr);
-        if (!status.ok()) break;
-        ep.reader = dds_create_reader(participant, tq, reliable_qos, nullptr);
-        status = Check(ep.reader, "reader of " + rq);
-        if (!status.ok()) break;
-        ep.writer = dds_create_writer(participant, tr, reliable_qos, nullptr);
-        status = Check(ep.writer, "writer of " + rr);
-        if (!status.ok()) break;
-        const dds_entity_t condition = dds_create_readcondition(ep.reader, DDS_ANY_STATE);
-        status = Check(condition, "read condition of " + rq);
-        if (!status.ok()) break;
-        dds_waitset_attach(waitset, condition, static_cast<dds_attach_t>(-1));
-        topics.push_back(rq);
-        topics.push_back(rr);
+        LOSTPLOT_RETURN_IF_ERROR(CreateReader(
+            set_bool ? std_srvs_srv_dds__SetBool_Request__desc : std_srvs_srv_dds__Trigger_Request__desc,
+            "rq" + ep.name + "Request", reliable_qos.get(), static_cast<dds_attach_t>(-1),
+            &ep.reader));
+        LOSTPLOT_RETURN_IF_ERROR(CreateWriter(
+            set_bool ? std_srvs_srv_dds__SetBool_Response__desc
+                     : std_srvs_srv_dds__Trigger_Response__desc,
+            "rr" + ep.name + "Reply", reliable_qos.get(), &ep.writer));
         endpoints.push_back(std::move(ep));
       }
     }
-    dds_delete_qos(reliable_qos);
-    return status;
+    return Status::Ok();
   }
 
   // Sets up the DiagnosticArray: one status per estimator, kKeyValues
@@ -369,11 +364,14 @@ struct Ros2Node::Impl : public service::ServiceListener {
   // Publishes when a drop counter changed, and at least once a second.
   void PublishIfDue(double now_s) {
     if (!dropped_changed && now_s - last_publish_s < 1.0) return;
-    for (std::size_t e = 0; e < estimators.size(); ++e) UpdateCounters(static_cast<int>(e));
     Publish();
   }
 
+  // Publishes the array with every estimator's counters as they are now.
   void Publish() {
+    for (std::size_t e = 0; e < estimators.size(); ++e) UpdateCounters(static_cast<int>(e));
+    std::fill(unpublished.begin(), unpublished.end(), 0);
+    publish_due = false;
     dropped_changed = false;
     last_publish_s = service::MonotonicSeconds();
     const double now = WallSeconds();
@@ -390,7 +388,16 @@ struct Ros2Node::Impl : public service::ServiceListener {
   }
 
   // ServiceListener.
+  // Decisions not yet published, per estimator; the array goes out once per
+  // pass over the readers (so estimators deciding together share one
+  // message), or before a second decision of the same estimator.
+  std::vector<char> unpublished;
+  bool publish_due = false;
+
   void OnDecision(int e, const Decision& d, Health health) override {
+    if (unpublished[e]) Publish();
+    unpublished[e] = 1;
+    publish_due = true;
     status[e].level = Level(health, d.flagged);
     SetMessage(e, d.flagged && health == Health::kHealthy ? "flagged window"
                                                           : service::HealthName(health));
@@ -401,8 +408,6 @@ struct Ros2Node::Impl : public service::ServiceListener {
     SetValue(e, 4, static_cast<std::int64_t>(d.bin));
     SetValue(e, 5, DecisionStatusName(d.status));
     SetValue(e, 6, d.t_end_s);
-    UpdateCounters(e);
-    Publish();
   }
   void OnHealthChange(int e, double t_s, Health from, Health to) override {
     log("lostplot_ros2: " + estimators[e].input.estimator + ": " + service::HealthName(from) +
@@ -500,39 +505,38 @@ struct Ros2Node::Impl : public service::ServiceListener {
     }
   }
 
-  // Carries out one request; returns the reply's success and message.
+  // Carries out one request; returns the reply's success and message. For
+  // every estimator, learning and commit concern those that can learn
+  // (learn.enabled), as `serve`'s `*` does.
   std::pair<bool, std::string> Execute(const ServiceEndpoint& ep, bool data) {
     std::vector<int> which;
-    if (ep.estimator >= 0) {
-      which.push_back(ep.estimator);
-    } else {
-      for (int e = 0; e < static_cast<int>(estimators.size()); ++e) which.push_back(e);
-    }
-    std::string message;
-    bool success = true;
-    for (int e : which) {
-      const std::string& name = estimators[e].input.estimator;
-      Status st;
-      std::string done;
-      switch (ep.kind) {
-        case ServiceKind::kLearn:
-          st = service->SetHealthy(e, data);
-          done = data ? "learning" : "not learning";
-          break;
-        case ServiceKind::kCommit:
-          st = service->Commit(e);
-          done = "committed " + estimators[e].config_path;
-          break;
-        case ServiceKind::kReload:
-          st = service->Reload(e, estimators[e].config_path);
-          done = "reloaded " + estimators[e].config_path;
-          break;
+    for (int e = 0; e < static_cast<int>(estimators.size()); ++e) {
+      const bool can_learn = service->config().estimators[e].learn.enabled;
+      if (ep.estimator == e || (ep.estimator < 0 && (ep.kind == ServiceKind::kReload || can_learn))) {
+        which.push_back(e);
       }
-      if (!message.empty()) message += "; ";
-      message += name + ": " + (st.ok() ? done : st.message());
-      success = success && st.ok();
+    }
+    if (which.empty()) return {false, "no estimator can learn (learn.enabled is false)"};
+    Status status;
+    if (ep.kind == ServiceKind::kLearn) status = service->SetHealthy(ep.estimator, data);
+    if (ep.kind == ServiceKind::kCommit) status = service->Commit(ep.estimator);
+    std::string message;
+    bool success = status.ok();
+    for (int e : which) {
+      std::string done;
+      if (ep.kind == ServiceKind::kLearn) {
+        done = service->learning(e) ? "learning" : "not learning";
+      } else if (ep.kind == ServiceKind::kCommit) {
+        done = "config " + estimators[e].config_path;
+      } else {
+        const Status st = service->Reload(e, estimators[e].config_path);
+        done = st.ok() ? "reloaded " + estimators[e].config_path : st.message();
+        success = success && st.ok();
+      }
+      message += (message.empty() ? "" : "; ") + estimators[e].input.estimator + ": " + done;
       UpdateCounters(e);
     }
+    if (!status.ok()) message = status.message() + "; " + message;
     return {success, message};
   }
 
@@ -625,6 +629,7 @@ Status Ros2Node::Create(const service::ServiceConfig& config, const Ros2NodeOpti
   impl->samples_.assign(n, 0);
   impl->rejected_.assign(n, 0);
   impl->learned_.assign(n, 0);
+  impl->unpublished.assign(n, 0);
   Status status = service::Service::Create(config, options.service, impl.get(),
                                            service::MonotonicSeconds(), &impl->service);
   if (!status.ok()) return Status::Config(status.message());
@@ -638,17 +643,27 @@ Status Ros2Node::Create(const service::ServiceConfig& config, const Ros2NodeOpti
 Status Ros2Node::Run(const std::atomic<bool>* stop, double max_duration_s) {
   Impl& m = *impl_;
   const double start_s = service::MonotonicSeconds();
-  double last_tick_s = start_s;
+  double last_tick_s = start_s, last_pass_s = 0.0;
   m.Publish();
   dds_attach_t triggered[8];
   while (!(stop && stop->load())) {
     const double now0 = service::MonotonicSeconds();
     if (max_duration_s > 0.0 && now0 - start_s >= max_duration_s) break;
     dds_waitset_wait(m.waitset, triggered, 8, DDS_MSECS(50));
+    // At most kMaxWakeups_hz passes a second: samples wait in the readers'
+    // history (odometry_depth) instead of waking the node one by one.
+    const double woke_s = service::MonotonicSeconds();
+    if (woke_s - last_pass_s < 1.0 / kMaxWakeups_hz) {
+      const double rest_s = 1.0 / kMaxWakeups_hz - (woke_s - last_pass_s);
+      timespec ts{0, static_cast<long>(rest_s * 1e9)};
+      nanosleep(&ts, nullptr);
+    }
     const double now_s = service::MonotonicSeconds();
+    last_pass_s = now_s;
     m.TakeInputs(now_s);
     m.TakeRequests(now_s);
     m.SendReplies(now_s);
+    if (m.publish_due) m.Publish();
     if (now_s - last_tick_s >= 0.1) {
       last_tick_s = now_s;
       m.service->Tick(now_s);
@@ -661,7 +676,6 @@ Status Ros2Node::Run(const std::atomic<bool>* stop, double max_duration_s) {
   // Replies still waiting go out now.
   m.SendReplies(end_s + kReplyWait_s);
   m.RefreshCounters(end_s);
-  for (std::size_t e = 0; e < m.estimators.size(); ++e) m.UpdateCounters(static_cast<int>(e));
   m.Publish();
   return status;
 }

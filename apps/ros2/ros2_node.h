@@ -11,7 +11,8 @@
 // DiagnosticStatus per estimator (OK healthy, WARN a flagged window while
 // still healthy, ERROR degraded, STALE silent; hysteresis and staleness are
 // the service's, as in `lostplot serve`). It publishes at every decision and
-// health change, when a sample was dropped, and at least once a second.
+// health change (decisions that come together in one message), when a
+// sample was dropped, and at least once a second.
 // Services (std_srvs, reliable): ~/learn_healthy (SetBool, every
 // estimator) and ~/<estimator>/learn_healthy, ~/commit and
 // ~/<estimator>/commit (Trigger: write the learned config and switch to
@@ -84,9 +85,11 @@ struct Ros2NodeOptions {
   std::vector<std::pair<std::string, std::string>> remaps;
   // Where the DiagnosticArray goes.
   std::string diagnostics_topic = "/diagnostics";
-  // History depth of the odometry readers, [1, 100000] (ROS 2's sensor-data
-  // profile keeps 5).
-  int odometry_depth = 5;
+  // History depth of the odometry readers, [1, 100000]. rclcpp's
+  // sensor-data profile keeps 5, 25 ms at 200 Hz, which a node on a busy
+  // computer loses to one scheduling stall; 50 keeps 250 ms. (Depth does not
+  // take part in QoS matching.)
+  int odometry_depth = 50;
   // Options of the service (learn_all, tool version).
   service::ServiceOptions service;
 

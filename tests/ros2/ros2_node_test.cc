@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -21,6 +22,7 @@
 
 #include "dds/dds.h"
 #include "diagnostic_msgs.h"
+#include "geometry_msgs.h"
 #include "lostplot/readers/log_reader.h"
 #include "mcap_messages.h"
 #include "nav_msgs.h"
@@ -92,12 +94,12 @@ class Peer {
     dds_delete(participant_);
   }
 
-  // A best-effort Odometry writer on DDS topic `topic`, waiting until the
-  // node's reader is matched.
-  dds_entity_t OdometryWriter(const std::string& topic) {
+  // A best-effort writer of Odometry (or `desc`) on DDS topic `topic`,
+  // waiting until the node's reader is matched.
+  dds_entity_t OdometryWriter(const std::string& topic,
+                              const dds_topic_descriptor_t& desc = nav_msgs_msg_dds__Odometry__desc) {
     dds_qos_t* qos = Qos(false, false, 100);
-    const dds_entity_t t = dds_create_topic(participant_, &nav_msgs_msg_dds__Odometry__desc,
-                                            topic.c_str(), nullptr, nullptr);
+    const dds_entity_t t = dds_create_topic(participant_, &desc, topic.c_str(), nullptr, nullptr);
     const dds_entity_t w = dds_create_writer(participant_, t, qos, nullptr);
     dds_delete_qos(qos);
     EXPECT_TRUE(WaitMatched(w)) << topic;
@@ -306,6 +308,17 @@ void Write(dds_entity_t writer, const Sample& s, const char* frame) {
   dds_write(writer, &m);
 }
 
+void WriteTwist(dds_entity_t writer, const Sample& s, const char* frame) {
+  geometry_msgs_msg_dds__TwistStamped_ m;
+  std::memset(&m, 0, sizeof(m));
+  const double sec = std::floor(s.t_s);
+  m.header.stamp.sec = static_cast<int32_t>(sec);
+  m.header.stamp.nanosec = static_cast<uint32_t>(std::llround((s.t_s - sec) * 1e9) % 1000000000);
+  m.header.frame_id = const_cast<char*>(frame);
+  m.twist.linear = {s.v[0], s.v[1], s.v[2]};
+  dds_write(writer, &m);
+}
+
 // The stamp as the node reads it back (sec + nanosec * 1e-9).
 double Stamped(double t_s) {
   const double sec = std::floor(t_s);
@@ -352,10 +365,11 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
   const std::string mcap = lt::SharedDataPath("evo_testdata/nav2_turtlebot.mcap");
   if (!lt::FileExists(mcap)) GTEST_SKIP() << mcap << " absent: skipped";
   const std::string src = LOSTPLOT_SOURCE_DIR;
-  // GIVEN a faulty flight (spikes at 12-18 s and 22-27 s), the turtlebot's
+  // GIVEN a faulty flight (noise inflation from 15 s for 10 s; replayed
+  // from 5 s on, after the take-off transient), the turtlebot's
   // /odom with a config calibrated on it, and serve's decisions on both.
   ASSERT_EQ(lt::RunLostplot("simulate --scenario " + src + "/configs/sim/figure8.yaml --fault " +
-                            src + "/configs/faults/spikes.yaml --seed 3 --duration 30 --rate 200 -o " +
+                            src + "/configs/faults/noise_inflation.yaml --seed 3 --duration 30 --rate 200 -o " +
                             dir_.File("faulty.csv")).exit_code, 0);
   const lt::CommandResult cal =
       lt::RunLostplot("calibrate -q " + mcap + " --name turtlebot -o " + dir_.File("turtle.yaml"));
@@ -366,13 +380,25 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
                 "  - name: drone\n    config: drone.yaml\n    learned_config: drone.learned.yaml\n"
                 "    learn: {enabled: true}\n");
   const std::vector<ros2_test::McapMessage> odom = ros2_test::ReadMcapTopic(mcap, "/odom");
-  const std::vector<Sample> faulty = ReadStream(dir_.File("faulty.csv"), 0.0);
+  std::vector<Sample> faulty = ReadStream(dir_.File("faulty.csv"), 0.0);
+  faulty.erase(faulty.begin(), std::find_if(faulty.begin(), faulty.end(),
+                                            [](const Sample& s) { return s.t_s >= 5.0; }));
+  const lt::CsvTable faulty_table = lt::ReadCsvTable(dir_.File("faulty.csv"));
+  double first_label_s = NAN;
+  for (const auto& row : faulty_table.rows) {
+    if (row[faulty_table.Column("label")] == 1.0) {
+      first_label_s = row[faulty_table.Column("t")];
+      break;
+    }
+  }
+  ASSERT_FALSE(std::isnan(first_label_s));
   std::string lines;
-  std::vector<std::string> turtle_payloads;
+  std::string turtle_frame;
   for (const auto& m : odom) {
     nav_msgs_msg_dds__Odometry_ o;
     std::memset(&o, 0, sizeof(o));
     ASSERT_TRUE(DecodeCdr(m.data, nav_msgs_msg_dds__Odometry__desc, "odom", &o).ok());
+    turtle_frame = o.child_frame_id;
     lines += "turtlebot," + Num(o.header.stamp.sec + o.header.stamp.nanosec * 1e-9) +
              "," + Num(o.twist.twist.linear.x) + "," +
              Num(o.twist.twist.linear.y) + "," +
@@ -384,12 +410,13 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
              Num(s.v[1]) + "," + Num(s.v[2]) + "\n";
   }
   lt::WriteText(dir_.File("lines.txt"), lines);
-  const lt::CommandResult serve = lt::RunLostplot("serve --config " + dir_.File("service.yaml") +
-                                                  " < " + dir_.File("lines.txt"));
+  const lt::CommandResult serve =
+      lt::RunCommand(std::string("'") + LOSTPLOT_EXE + "' serve --config " +
+                     dir_.File("service.yaml") + " < " + dir_.File("lines.txt"));
   ASSERT_EQ(serve.exit_code, 0) << serve.err;
   const auto serve_drone = ServeDecisions(serve.out, "drone");
   const auto serve_turtle = ServeDecisions(serve.out, "turtlebot");
-  ASSERT_GT(serve_drone.size(), 200u);
+  ASSERT_GT(serve_drone.size(), 200u) << serve.out.substr(0, 3000);
   ASSERT_GT(serve_turtle.size(), 10u);
   const lt::CommandResult eval = lt::RunLostplot("evaluate -q " + dir_.File("faulty.csv") +
                                                  " --config " + dir_.File("drone.yaml") +
@@ -403,13 +430,32 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
   // WHEN the node runs (the drone's topic remapped, its frame checked) and
   // the peer replays both at 4x real time.
   Peer peer(domain_);
-  NodeProcess node({"--config", dir_.File("service.yaml"), "--input", "turtlebot:/odom",
+  NodeProcess node({"--config", dir_.File("service.yaml"), "--input",
+                    "turtlebot:/odom:odometry:" + turtle_frame,
                     "--input", "drone:drone/odom:odometry:base_link", "-r",
                     "drone/odom:=/sim/odom", "--odometry-depth", "1000"},
                    dir_.File("node.log"));
   const dds_entity_t turtle_writer = peer.OdometryWriter("rt/odom");
   const dds_entity_t drone_writer = peer.OdometryWriter("rt/sim/odom");
   ASSERT_TRUE(peer.WaitDiagnosticsMatched());
+  // Discovery is over when the node has taken a sample from each writer
+  // (DDS drops what a reader gets before it knows the writer): prime with
+  // samples in a wrong frame, which the node counts and drops.
+  auto prime = [&peer](dds_entity_t writer, const std::string& name) {
+    for (int k = 0; k < 100; ++k) {
+      Write(writer, {1.0 + k, {0.0, 0.0, 0.0}}, "priming");
+      if (peer.WaitFor([&name](const Snapshot& s) {
+            return s.count(name) && s.at(name).Value("wrong_frame_samples") >= 1.0;
+          }, 0.5)) {
+        return true;
+      }
+    }
+    return false;
+  };
+  ASSERT_TRUE(prime(turtle_writer, "turtlebot"));
+  ASSERT_TRUE(prime(drone_writer, "drone"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const double wrong_frame_base = peer.snapshots().back().at("drone").Value("wrong_frame_samples");
   {
     // Merge both by their own clocks, from their first samples.
     struct Event { double at_s; int which; std::size_t i; };
@@ -448,8 +494,9 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
   Write(drone_writer, {last.t_s - 1.0, {0.0, 0.0, 0.0}}, "base_link");
   Write(drone_writer, {last.t_s + 0.010, {0.0, 0.0, 0.0}}, "map");
   ASSERT_TRUE(peer.WaitFor(
-      [](const Snapshot& s) {
-        return s.count("drone") && s.at("drone").Value("wrong_frame_samples") == 1.0 &&
+      [wrong_frame_base](const Snapshot& s) {
+        return s.count("drone") &&
+               s.at("drone").Value("wrong_frame_samples") == wrong_frame_base + 1.0 &&
                s.at("drone").Value("rejected_samples") == 2.0;
       },
       10.0));
@@ -475,8 +522,9 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
       EXPECT_EQ(got[i].second == 2, reference[i].second == "degraded") << name << " " << i;
     }
   }
-  // OK, then ERROR within evaluate's latency (plus the hysteresis' two
-  // more windows) of the first fault, then OK again.
+  // OK, then ERROR not before the fault's onset (15 s) and within
+  // evaluate's latency (plus the hysteresis' two more windows) of the first
+  // faulty label, then OK again.
   const auto drone = decisions("drone");
   double first_error_s = NAN, ok_after_s = NAN;
   for (const auto& [t, level] : drone) {
@@ -485,11 +533,13 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
   }
   EXPECT_EQ(drone.front().second, 0);
   ASSERT_FALSE(std::isnan(first_error_s));
-  EXPECT_GE(first_error_s, 12.0);
-  EXPECT_LE(first_error_s - 12.0, p90_latency_s + 0.2 + 1e-6) << "evaluate p90 " << p90_latency_s;
+  EXPECT_GE(first_error_s, 15.0);
+  EXPECT_LE(first_error_s, first_label_s + p90_latency_s + 0.2 + 1e-6)
+      << "first label " << first_label_s << ", evaluate p90 latency " << p90_latency_s;
   EXPECT_FALSE(std::isnan(ok_after_s));
-  std::printf("ros2 node: ERROR %.2f s after the fault (evaluate p90 latency %.2f s), OK again at "
-              "t = %.2f s\n", first_error_s - 12.0, p90_latency_s, ok_after_s);
+  std::printf("ros2 node: ERROR at t = %.2f s (fault from 15 s, first faulty label %.2f s, "
+              "evaluate p90 latency %.2f s), OK again at t = %.2f s\n",
+              first_error_s, first_label_s, p90_latency_s, ok_after_s);
 
   // WHEN the drone learns a healthy flight through the services and commits.
   std::string message;
@@ -506,12 +556,12 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_TRUE(peer.Call("/lostplot/learn_healthy", true, false, &message)) << message;
   EXPECT_TRUE(peer.Call("/lostplot/drone/commit", false, false, &message)) << message;
-  EXPECT_NE(message.find("committed"), std::string::npos) << message;
+  EXPECT_NE(message.find("drone.learned.yaml"), std::string::npos) << message;
   // THEN the learned config's threshold is within the stated bound
   // (1.16 %) of calibrate's on the same flight, and it reloads.
   ASSERT_TRUE(lt::FileExists(dir_.File("drone.learned.yaml")));
-  const double learned = YamlNumber(lt::ReadText(dir_.File("drone.learned.yaml")), "threshold_m2_s2");
-  const double exact = YamlNumber(lt::ReadText(dir_.File("drone.yaml")), "threshold_m2_s2");
+  const double learned = YamlNumber(lt::ReadText(dir_.File("drone.learned.yaml")), "  value_m2_s2");
+  const double exact = YamlNumber(lt::ReadText(dir_.File("drone.yaml")), "  value_m2_s2");
   EXPECT_NEAR(learned / exact, 1.0, 0.0116) << learned << " vs " << exact;
   std::printf("ros2 node: learned threshold %.6g, calibrate %.6g (ratio %.5f)\n", learned, exact,
               learned / exact);
@@ -527,7 +577,7 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
 }
 
 // Three estimators at 200 Hz in real time with the default sensor-data QoS
-// (keep last 5): nothing is lost; the node's endpoints carry ROS 2's names,
+// (best effort, keep last 50): nothing is lost; the node's endpoints carry ROS 2's names,
 // types and QoS.
 TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
   lt::WriteText(dir_.File("service.yaml"),
@@ -535,12 +585,23 @@ TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
                 "  - {name: a, config: drone.yaml}\n  - {name: b, config: drone.yaml}\n"
                 "  - {name: c, config: drone.yaml}\n");
   Peer peer(domain_);
-  NodeProcess node({"--config", dir_.File("service.yaml"), "--namespace", "/robot"},
+  // c sends geometry_msgs/TwistStamped.
+  NodeProcess node({"--config", dir_.File("service.yaml"), "--namespace", "/robot", "--input",
+                    "c:c/twist:twist_stamped:base_link"},
                    dir_.File("node.log"));
   std::vector<dds_entity_t> writers;
-  for (const char* name : {"a", "b", "c"}) {
+  for (const char* name : {"a", "b"}) {
     writers.push_back(peer.OdometryWriter(std::string("rt/robot/") + name + "/odom"));
   }
+  writers.push_back(
+      peer.OdometryWriter("rt/robot/c/twist", geometry_msgs_msg_dds__TwistStamped__desc));
+  auto write = [&writers](std::size_t w, const Sample& s) {
+    if (w < 2) {
+      Write(writers[w], s, "base_link");
+    } else {
+      WriteTwist(writers[w], s, "base_link");
+    }
+  };
   // The node's endpoints as DDS discovery shows them.
   std::map<std::string, std::pair<std::string, dds_reliability_kind_t>> endpoints;
   std::map<std::string, int> depth;
@@ -572,7 +633,9 @@ TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
   ASSERT_TRUE(endpoints.count("sub rt/robot/a/odom"));
   EXPECT_EQ(endpoints["sub rt/robot/a/odom"].first, "nav_msgs::msg::dds_::Odometry_");
   EXPECT_EQ(endpoints["sub rt/robot/a/odom"].second, DDS_RELIABILITY_BEST_EFFORT);
-  EXPECT_EQ(depth["sub rt/robot/a/odom"], 5);
+  EXPECT_EQ(depth["sub rt/robot/a/odom"], 50);
+  ASSERT_TRUE(endpoints.count("sub rt/robot/c/twist"));
+  EXPECT_EQ(endpoints["sub rt/robot/c/twist"].first, "geometry_msgs::msg::dds_::TwistStamped_");
   ASSERT_TRUE(endpoints.count("pub rt/diagnostics"));
   EXPECT_EQ(endpoints["pub rt/diagnostics"].first, "diagnostic_msgs::msg::dds_::DiagnosticArray_");
   EXPECT_EQ(endpoints["pub rt/diagnostics"].second, DDS_RELIABILITY_RELIABLE);
@@ -586,20 +649,43 @@ TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
   EXPECT_EQ(endpoints["pub rr/robot/lostplot/commitReply"].first,
             "std_srvs::srv::dds_::Trigger_Response_");
 
-  // WHEN 10 s of the healthy flight go to each estimator at 200 Hz.
+  // Discovery is over when the node has taken a sample from every writer
+  // (DDS drops what a reader gets before it knows the writer): prime with
+  // samples before the flight, then read the counts a heartbeat later.
   const std::vector<Sample> healthy = ReadStream(dir_.File("healthy.csv"), 0.0);
+  auto seen_all = [](const Snapshot& s) {
+    for (const char* e : {"a", "b", "c"}) {
+      if (!s.count(e) || !(s.at(e).Value("samples") >= 1.0)) return false;
+    }
+    return true;
+  };
+  double t_prime_s = healthy[0].t_s - 100.0;
+  bool primed = false;
+  for (int k = 0; k < 100 && !primed; ++k) {
+    for (std::size_t w = 0; w < writers.size(); ++w) write(w, {t_prime_s, {0.0, 0.0, 0.0}});
+    t_prime_s += 0.005;
+    primed = peer.WaitFor(seen_all, 0.5);
+  }
+  ASSERT_TRUE(primed);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  std::map<std::string, double> base;
+  for (const char* e : {"a", "b", "c"}) base[e] = peer.snapshots().back().at(e).Value("samples");
+
+  // WHEN 10 s of the healthy flight go to each estimator at 200 Hz.
   const std::size_t n = 2000;
   ASSERT_GE(healthy.size(), n);
   const auto start = Clock::now();
   for (std::size_t i = 0; i < n; ++i) {
     std::this_thread::sleep_until(start + std::chrono::microseconds(5000 * i));
-    for (const dds_entity_t w : writers) Write(w, healthy[i], "base_link");
+    for (std::size_t w = 0; w < writers.size(); ++w) write(w, healthy[i]);
   }
   // THEN every sample arrived, none was rejected.
   const bool all = peer.WaitFor(
-      [n](const Snapshot& s) {
+      [n, &base](const Snapshot& s) {
         for (const char* e : {"a", "b", "c"}) {
-          if (!s.count(e) || s.at(e).Value("samples") != static_cast<double>(n)) return false;
+          if (!s.count(e) || s.at(e).Value("samples") != base.at(e) + static_cast<double>(n)) {
+            return false;
+          }
         }
         return true;
       },
@@ -608,14 +694,15 @@ TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
   ASSERT_FALSE(snapshots.empty());
   for (const char* e : {"a", "b", "c"}) {
     ASSERT_TRUE(snapshots.back().count(e));
-    EXPECT_EQ(snapshots.back().at(e).Value("samples"), static_cast<double>(n)) << e;
+    EXPECT_EQ(snapshots.back().at(e).Value("samples") - base[e], static_cast<double>(n)) << e;
     EXPECT_EQ(snapshots.back().at(e).Value("rejected_samples"), 0.0) << e;
   }
   EXPECT_TRUE(all);
   EXPECT_EQ(node.Stop(), 0) << lt::ReadText(dir_.File("node.log"));
 }
 
-// Bad command lines and configs give the documented exit codes.
+// Bad command lines and configs give the documented exit codes; inspect
+// reports the node.
 TEST_F(Ros2NodeTest, BadArgumentsGiveExitCodes) {
   const std::string exe = LOSTPLOT_ROS2_EXE;
   lt::WriteText(dir_.File("service.yaml"),
@@ -627,6 +714,10 @@ TEST_F(Ros2NodeTest, BadArgumentsGiveExitCodes) {
   const lt::CommandResult missing = lt::RunCommand(exe + " --config " + dir_.File("none.yaml"));
   EXPECT_EQ(missing.exit_code, 4);
   EXPECT_NE(missing.err.find("none.yaml"), std::string::npos) << missing.err;
+  // `inspect --features` says the node was built.
+  const lt::CommandResult features = lt::RunLostplot("inspect --features");
+  EXPECT_EQ(features.exit_code, 0);
+  EXPECT_NE(features.out.find("ros2-node: built"), std::string::npos) << features.out;
   // A short run with --duration ends by itself with 0.
   EXPECT_EQ(lt::RunCommand(exe + " --config " + dir_.File("service.yaml") + " --duration 0.5").exit_code, 0);
 }
