@@ -14,6 +14,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <memory>
 #include <string>
 #include <utility>
@@ -95,6 +96,19 @@ py::array View(const std::vector<T>& values, py::handle base) {
   py::detail::array_proxy(array.ptr())->flags &=
       ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
   return std::move(array);
+}
+
+// A new (N, K) array whose column k is `columns[k]` (all of length N).
+py::array_t<double> Stacked(std::initializer_list<const std::vector<double>*> columns) {
+  const py::ssize_t n = static_cast<py::ssize_t>((*columns.begin())->size());
+  py::array_t<double> out({n, static_cast<py::ssize_t>(columns.size())});
+  auto o = out.mutable_unchecked<2>();
+  py::ssize_t k = 0;
+  for (const std::vector<double>* column : columns) {
+    for (py::ssize_t i = 0; i < n; ++i) o(i, k) = (*column)[i];
+    ++k;
+  }
+  return out;
 }
 
 // A Python Stream: the C++ stream (shared, immutable once made) and where it
@@ -259,15 +273,7 @@ py::tuple Psd(const Stream& s, const py::object& rate, int nperseg,
                            options.SegmentLength(), &psd);
   }
   Check(status);
-  const py::ssize_t k = static_cast<py::ssize_t>(psd.frequency_hz.size());
-  py::array_t<double> p({k, py::ssize_t{4}});
-  auto out = p.mutable_unchecked<2>();
-  for (py::ssize_t i = 0; i < k; ++i) {
-    out(i, 0) = psd.psd_x[i];
-    out(i, 1) = psd.psd_y[i];
-    out(i, 2) = psd.psd_z[i];
-    out(i, 3) = psd.psd_sum[i];
-  }
+  py::array_t<double> p = Stacked({&psd.psd_x, &psd.psd_y, &psd.psd_z, &psd.psd_sum});
   return py::make_tuple(Owned(std::move(psd.frequency_hz)), p);
 }
 
@@ -729,15 +735,7 @@ PYBIND11_MODULE(_lostplot, m) {
       })
       .def_property_readonly("v", [](const Stream& s) {
         const VelocityStream& st = *s.stream;
-        const py::ssize_t n = static_cast<py::ssize_t>(st.size());
-        py::array_t<double> v({n, py::ssize_t{3}});
-        auto out = v.mutable_unchecked<2>();
-        for (py::ssize_t i = 0; i < n; ++i) {
-          out(i, 0) = st.vx_mps[i];
-          out(i, 1) = st.vy_mps[i];
-          out(i, 2) = st.vz_mps[i];
-        }
-        return v;
+        return Stacked({&st.vx_mps, &st.vy_mps, &st.vz_mps});
       })
       .def_property_readonly("label", [](py::object self) -> py::object {
         const Stream& s = self.cast<const Stream&>();
