@@ -6,6 +6,7 @@ add_library(lostplot_detector
   src/detector.cc
   src/detector_config.cc
   src/file_io.cc
+  src/imu_consistency.cc
   src/log_psd.cc
   src/number_format.cc
   src/stream.cc

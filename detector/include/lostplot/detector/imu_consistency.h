@@ -1,0 +1,131 @@
+// The IMU consistency channel: how much of the estimator's own body-frame
+// acceleration the IMU does not explain (issue 16). The definition, frames,
+// interpolation, rates and latency are fixed in detector/IMU_CONSISTENCY.md;
+// this header follows it.
+//
+// Per interval (t_{i-1}, t_i] of the estimator's samples, body frame, m/s^2:
+//   r_i = (v_i - v_{i-1}) / dt_i + w_i x (v_i + v_{i-1}) / 2
+//         - f_i - R_mid^T g_world,
+// with v the estimator's body-frame velocity, R_mid the half-way slerp of
+// its attitudes (world from body) at t_{i-1} and t_i, g_world = (0, 0, -g)
+// (world z up), and f_i, w_i the IMU's specific force and angular rate
+// averaged over the interval (each IMU sample held over the period ending at
+// its stamp, as the estimator integrates it). A window's score is the mean
+// of |r - mean(r)|^2 over its intervals: the window's constant IMU bias
+// removed, (m/s^2)^2.
+//
+// Streams carry the channel in optional columns: qw,qx,qy,qz (world from
+// body, unit quaternion) and ax,ay,az (m/s^2), wx,wy,wz (rad/s), body frame,
+// each row's IMU value being the interval mean over (t_{i-1}, t_i].
+// An IMU at its own rate becomes such columns with ResampleImuToStamps.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "lostplot/detector/status.h"
+#include "lostplot/detector/stream.h"
+
+namespace lostplot {
+
+// Column names of the channel in the stream CSV, in this order: attitude
+// (4), specific force (3), angular rate (3).
+inline constexpr const char* kAttitudeColumns[4] = {"qw", "qx", "qy", "qz"};
+inline constexpr const char* kImuColumns[6] = {"ax", "ay", "az",
+                                               "wx", "wy", "wz"};
+
+// Parameters of the residual.
+struct ImuResidualOptions {
+  // g, m/s^2 (world z up: g_world = (0, 0, -g)). Valid range [9, 10.5].
+  double gravity_mps2 = 9.80665;
+
+  // Returns an error naming the first invalid field.
+  Status Validate() const;
+};
+
+// An IMU at its own rate: stamps (s, strictly increasing, on the
+// estimator's clock after subtracting any latency) and body-frame specific
+// force (m/s^2) and angular rate (rad/s).
+struct ImuSeries {
+  std::string source;
+  std::vector<double> t_s;
+  std::vector<double> ax_mps2, ay_mps2, az_mps2;
+  std::vector<double> wx_rps, wy_rps, wz_rps;
+  std::size_t size() const { return t_s.size(); }
+};
+
+// One interval's inputs: the estimator's samples at both ends and the IMU
+// mean over the interval.
+struct ImuResidualInput {
+  double t0_s, t1_s;
+  double v0_body_mps[3], v1_body_mps[3];
+  // world_q_body at both ends, (w, x, y, z); need not be normalised.
+  double q0[4], q1[4];
+  double f_body_mps2[3];
+  double w_body_rps[3];
+};
+
+// The residual of one interval (the formula above), body frame, m/s^2.
+// Allocates nothing; t1 must be after t0.
+void ImuResidual(const ImuResidualInput& in, double gravity_mps2,
+                 double r_body_mps2[3]) noexcept;
+
+// True when `stream` has all ten channel columns. Otherwise false, and
+// `missing` (when not null) lists the absent ones, comma-separated; when
+// none of them is there `missing` is empty and the channel is off.
+bool HasImuColumns(const VelocityStream& stream, std::string* missing);
+
+// The residual of every sample of `stream` (row 0 and the first sample
+// after a gap longer than max_gap_periods / fs have NaN: no interval), as
+// three columns. Fails, naming the file, the row (0-based, with its t) and
+// the column, when a column is missing (only some of the ten present), or a
+// value is not finite, or a quaternion's norm is not within [0.5, 2].
+Status ComputeImuResidual(const VelocityStream& stream,
+                          const ImuResidualOptions& options,
+                          double max_gap_periods,
+                          std::vector<double> residual_body_mps2[3]);
+
+// Checks `imu` (strictly increasing stamps, finite values, no gap longer
+// than max_gap_periods IMU periods inside the estimator's span, a median
+// rate at least that of `t_s`) and writes into `stream`'s ax..wz extra
+// columns (added or replaced) each row's interval mean over (t_{i-1}, t_i]
+// of the IMU held over the period ending at each stamp. Row 0 takes the IMU
+// sample at or after its stamp. Rows before the first IMU sample or after
+// the last are an error. Errors name the IMU's source, the sample index and
+// the value.
+Status ResampleImuToStamps(const ImuSeries& imu, double max_gap_periods,
+                           VelocityStream* stream);
+
+// Streaming window scorer for the online detector: takes each sample's
+// residual (NaN at resets) and returns, for a window of the last
+// window_samples samples, the mean |r - mean r|^2 over its
+// window_samples - 1 intervals. Create allocates the ring; Push and Score
+// allocate nothing and throw nothing.
+class ImuWindowScorer {
+ public:
+  // window_samples >= 3.
+  explicit ImuWindowScorer(int window_samples);
+  // Takes the residual of the newest sample (NaN: no interval, which
+  // restarts the window).
+  void Push(const double r_body_mps2[3]) noexcept;
+  // The score of the newest full window, (m/s^2)^2, or NaN when fewer than
+  // window_samples - 1 residuals followed the last restart.
+  double Score() const noexcept;
+  void Reset() noexcept;
+
+ private:
+  int intervals_;
+  std::vector<double> ring_;  // 3 per interval
+  int next_ = 0;
+  int filled_ = 0;
+};
+
+// Score of the window of samples (end - window_samples, end] from residual
+// columns (ComputeImuResidual): the mean |r - mean r|^2 over its
+// window_samples - 1 intervals; NaN when one of them is NaN.
+double ImuWindowScore(const std::vector<double> residual_body_mps2[3],
+                      std::int64_t end_index, int window_samples);
+
+}  // namespace lostplot

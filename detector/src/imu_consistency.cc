@@ -1,0 +1,358 @@
+#include "lostplot/detector/imu_consistency.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "lostplot/detector/number_format.h"
+
+namespace lostplot {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// v' = R(q)^T v for a unit quaternion q = (w, x, y, z), world from body.
+void RotateToBody(const double q[4], const double v[3], double out[3]) {
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  // R(q) rows; R^T v = columns dotted with v.
+  const double r00 = 1 - 2 * (y * y + z * z), r01 = 2 * (x * y - w * z),
+               r02 = 2 * (x * z + w * y);
+  const double r10 = 2 * (x * y + w * z), r11 = 1 - 2 * (x * x + z * z),
+               r12 = 2 * (y * z - w * x);
+  const double r20 = 2 * (x * z - w * y), r21 = 2 * (y * z + w * x),
+               r22 = 1 - 2 * (x * x + y * y);
+  out[0] = r00 * v[0] + r10 * v[1] + r20 * v[2];
+  out[1] = r01 * v[0] + r11 * v[1] + r21 * v[2];
+  out[2] = r02 * v[0] + r12 * v[1] + r22 * v[2];
+}
+
+std::string RowText(const VelocityStream& stream, std::size_t i) {
+  return "row " + std::to_string(i) + " (t = " + FormatNumber(stream.t_s[i]) +
+         " s)";
+}
+
+}  // namespace
+
+Status ImuResidualOptions::Validate() const {
+  if (!(gravity_mps2 >= 9.0 && gravity_mps2 <= 10.5)) {
+    return Status::Invalid("imu gravity_mps2 must be in [9, 10.5], got " +
+                           FormatNumber(gravity_mps2));
+  }
+  return Status::Ok();
+}
+
+void ImuResidual(const ImuResidualInput& in, double gravity_mps2,
+                 double r_body_mps2[3]) noexcept {
+  const double dt = in.t1_s - in.t0_s;
+  // Half-way slerp of the two attitudes: the normalised sum, on the same
+  // hemisphere (exact for slerp at 1/2).
+  const double dot = in.q0[0] * in.q1[0] + in.q0[1] * in.q1[1] +
+                     in.q0[2] * in.q1[2] + in.q0[3] * in.q1[3];
+  const double n0 = std::sqrt(in.q0[0] * in.q0[0] + in.q0[1] * in.q0[1] +
+                              in.q0[2] * in.q0[2] + in.q0[3] * in.q0[3]);
+  const double n1 = std::sqrt(in.q1[0] * in.q1[0] + in.q1[1] * in.q1[1] +
+                              in.q1[2] * in.q1[2] + in.q1[3] * in.q1[3]);
+  const double sign = dot < 0.0 ? -1.0 : 1.0;
+  double q_mid[4];
+  for (int k = 0; k < 4; ++k) q_mid[k] = in.q0[k] / n0 + sign * in.q1[k] / n1;
+  const double nm = std::sqrt(q_mid[0] * q_mid[0] + q_mid[1] * q_mid[1] +
+                              q_mid[2] * q_mid[2] + q_mid[3] * q_mid[3]);
+  for (double& c : q_mid) c /= nm;
+  // Gravity in the body frame, through the estimator's attitude.
+  const double g_world[3] = {0.0, 0.0, -gravity_mps2};
+  double g_body[3];
+  RotateToBody(q_mid, g_world, g_body);
+  // dv/dt + w x v_mid - f - R^T g.
+  double v_mid[3], dv[3];
+  for (int k = 0; k < 3; ++k) {
+    v_mid[k] = 0.5 * (in.v0_body_mps[k] + in.v1_body_mps[k]);
+    dv[k] = (in.v1_body_mps[k] - in.v0_body_mps[k]) / dt;
+  }
+  const double* w = in.w_body_rps;
+  const double wxv[3] = {w[1] * v_mid[2] - w[2] * v_mid[1],
+                         w[2] * v_mid[0] - w[0] * v_mid[2],
+                         w[0] * v_mid[1] - w[1] * v_mid[0]};
+  for (int k = 0; k < 3; ++k) {
+    r_body_mps2[k] = dv[k] + wxv[k] - in.f_body_mps2[k] - g_body[k];
+  }
+}
+
+bool HasImuColumns(const VelocityStream& stream, std::string* missing) {
+  std::string absent;
+  int present = 0;
+  auto check = [&](const char* name) {
+    if (stream.FindExtra(name) != nullptr) {
+      ++present;
+    } else {
+      absent += (absent.empty() ? "" : ",") + std::string(name);
+    }
+  };
+  for (const char* name : kAttitudeColumns) check(name);
+  for (const char* name : kImuColumns) check(name);
+  if (missing != nullptr) *missing = present == 0 ? std::string() : absent;
+  return present == 10;
+}
+
+Status ComputeImuResidual(const VelocityStream& stream,
+                          const ImuResidualOptions& options,
+                          double max_gap_periods,
+                          std::vector<double> residual_body_mps2[3]) {
+  LOSTPLOT_RETURN_IF_ERROR(options.Validate());
+  std::string missing;
+  if (!HasImuColumns(stream, &missing)) {
+    if (missing.empty()) {
+      return Status::Input(stream.source +
+                           ": no IMU columns (qw,qx,qy,qz,ax,ay,az,wx,wy,wz)");
+    }
+    return Status::Input(stream.source + ": the IMU channel needs the column(s) " +
+                         missing + " beside the ones present");
+  }
+  const std::vector<double>* q[4];
+  const std::vector<double>* imu[6];
+  for (int k = 0; k < 4; ++k) q[k] = stream.FindExtra(kAttitudeColumns[k]);
+  for (int k = 0; k < 6; ++k) imu[k] = stream.FindExtra(kImuColumns[k]);
+  const std::size_t n = stream.size();
+  // Values: finite, quaternions of plausible norm.
+  for (std::size_t i = 0; i < n; ++i) {
+    double norm2 = 0.0;
+    for (int k = 0; k < 4; ++k) {
+      const double value = (*q[k])[i];
+      if (!std::isfinite(value)) {
+        return Status::Input(stream.source + ": " + RowText(stream, i) +
+                             ", column " + kAttitudeColumns[k] +
+                             ": missing or non-finite attitude '" +
+                             FormatNumber(value) + "'");
+      }
+      norm2 += value * value;
+    }
+    if (!(norm2 >= 0.25 && norm2 <= 4.0)) {
+      return Status::Input(stream.source + ": " + RowText(stream, i) +
+                           ", columns qw,qx,qy,qz: quaternion norm " +
+                           FormatNumber(std::sqrt(norm2)) +
+                           " is not a unit quaternion");
+    }
+    // Row 0's IMU values are unused (no interval).
+    if (i == 0) continue;
+    for (int k = 0; k < 6; ++k) {
+      const double value = (*imu[k])[i];
+      if (!std::isfinite(value)) {
+        return Status::Input(stream.source + ": " + RowText(stream, i) +
+                             ", column " + kImuColumns[k] +
+                             ": missing or non-finite IMU value '" +
+                             FormatNumber(value) + "'");
+      }
+    }
+  }
+  for (int k = 0; k < 3; ++k) residual_body_mps2[k].assign(n, kNaN);
+  const double fs = MedianSampleRateHz(stream.t_s);
+  const double max_gap_s = fs > 0.0 ? max_gap_periods / fs : 0.0;
+  for (std::size_t i = 1; i < n; ++i) {
+    ImuResidualInput in;
+    in.t0_s = stream.t_s[i - 1];
+    in.t1_s = stream.t_s[i];
+    if (!(in.t1_s > in.t0_s) || in.t1_s - in.t0_s > max_gap_s) continue;
+    const std::vector<double>* v[3] = {&stream.vx_mps, &stream.vy_mps,
+                                       &stream.vz_mps};
+    for (int k = 0; k < 3; ++k) {
+      in.v0_body_mps[k] = (*v[k])[i - 1];
+      in.v1_body_mps[k] = (*v[k])[i];
+      in.f_body_mps2[k] = (*imu[k])[i];
+      in.w_body_rps[k] = (*imu[3 + k])[i];
+    }
+    for (int k = 0; k < 4; ++k) {
+      in.q0[k] = (*q[k])[i - 1];
+      in.q1[k] = (*q[k])[i];
+    }
+    double r[3];
+    ImuResidual(in, options.gravity_mps2, r);
+    for (int k = 0; k < 3; ++k) residual_body_mps2[k][i] = r[k];
+  }
+  return Status::Ok();
+}
+
+Status ResampleImuToStamps(const ImuSeries& imu, double max_gap_periods,
+                           VelocityStream* stream) {
+  const std::size_t m = imu.size();
+  const std::vector<double>* values[6] = {&imu.ax_mps2, &imu.ay_mps2,
+                                          &imu.az_mps2, &imu.wx_rps,
+                                          &imu.wy_rps,  &imu.wz_rps};
+  for (const auto* column : values) {
+    if (column->size() != m) {
+      return Status::Invalid(imu.source + ": IMU columns of unequal length");
+    }
+  }
+  if (m < 2) {
+    return Status::Input(imu.source + ": fewer than two IMU samples");
+  }
+  // Order and values.
+  for (std::size_t j = 0; j < m; ++j) {
+    if (!std::isfinite(imu.t_s[j]) || (j > 0 && !(imu.t_s[j] > imu.t_s[j - 1]))) {
+      return Status::Input(imu.source + ": IMU sample " + std::to_string(j) +
+                           ": time " + FormatNumber(imu.t_s[j]) +
+                           " s is not after the previous sample's " +
+                           (j > 0 ? FormatNumber(imu.t_s[j - 1]) : "-") +
+                           " s (IMU samples out of order)");
+    }
+    for (int k = 0; k < 6; ++k) {
+      if (!std::isfinite((*values[k])[j])) {
+        return Status::Input(imu.source + ": IMU sample " + std::to_string(j) +
+                             " (t = " + FormatNumber(imu.t_s[j]) + " s), " +
+                             kImuColumns[k] + ": non-finite value '" +
+                             FormatNumber((*values[k])[j]) + "'");
+      }
+    }
+  }
+  // Rates: the IMU must be at least as fast as the estimator.
+  const double imu_rate_hz = MedianSampleRateHz(imu.t_s);
+  const double velocity_rate_hz = MedianSampleRateHz(stream->t_s);
+  if (imu_rate_hz < velocity_rate_hz * (1.0 - 1e-6)) {
+    return Status::Input(imu.source + ": IMU at " + FormatNumber(imu_rate_hz) +
+                         " Hz is slower than the velocity at " +
+                         FormatNumber(velocity_rate_hz) +
+                         " Hz; the residual needs at least one IMU sample per "
+                         "velocity interval");
+  }
+  const std::size_t n = stream->size();
+  if (n == 0) return Status::Ok();
+  // The IMU must cover the estimator's span: its first sample holds over
+  // the period before its stamp.
+  const double imu_start_s = imu.t_s[0] - (imu.t_s[1] - imu.t_s[0]);
+  if (stream->t_s.front() < imu_start_s) {
+    return Status::Input(imu.source + ": the IMU starts at " +
+                         FormatNumber(imu.t_s.front()) + " s, after " +
+                         stream->source + "'s first sample at " +
+                         FormatNumber(stream->t_s.front()) + " s");
+  }
+  if (stream->t_s.back() > imu.t_s.back()) {
+    return Status::Input(imu.source + ": the IMU ends at " +
+                         FormatNumber(imu.t_s.back()) + " s, before " +
+                         stream->source + "'s last sample at " +
+                         FormatNumber(stream->t_s.back()) + " s");
+  }
+  // Gaps inside the estimator's span.
+  const double max_gap_s = max_gap_periods / imu_rate_hz;
+  for (std::size_t j = 1; j < m; ++j) {
+    if (imu.t_s[j] - imu.t_s[j - 1] > max_gap_s &&
+        imu.t_s[j] > stream->t_s.front() && imu.t_s[j - 1] < stream->t_s.back()) {
+      return Status::Input(imu.source + ": IMU gap of " +
+                           FormatNumber(imu.t_s[j] - imu.t_s[j - 1]) +
+                           " s before sample " + std::to_string(j) + " (t = " +
+                           FormatNumber(imu.t_s[j]) + " s), over " +
+                           FormatNumber(max_gap_periods) + " IMU periods");
+    }
+  }
+  // Columns to fill.
+  std::vector<double>* out[6];
+  for (int k = 0; k < 6; ++k) {
+    std::vector<double>* column = nullptr;
+    for (std::size_t e = 0; e < stream->extra_names.size(); ++e) {
+      if (stream->extra_names[e] == kImuColumns[k]) {
+        column = &stream->extra_columns[e];
+      }
+    }
+    if (column == nullptr) {
+      stream->extra_names.push_back(kImuColumns[k]);
+      stream->extra_columns.emplace_back();
+      column = &stream->extra_columns.back();
+    }
+    column->assign(n, kNaN);
+  }
+  // emplace_back may have moved the columns: look them up again.
+  for (int k = 0; k < 6; ++k) {
+    for (std::size_t e = 0; e < stream->extra_names.size(); ++e) {
+      if (stream->extra_names[e] == kImuColumns[k]) out[k] = &stream->extra_columns[e];
+    }
+  }
+  // Sample j holds over (t_{j-1}, t_j]; sample 0 over (t_0 - (t_1 - t_0), t_0].
+  auto period_start = [&](std::size_t j) {
+    return j == 0 ? imu.t_s[0] - (imu.t_s[1] - imu.t_s[0]) : imu.t_s[j - 1];
+  };
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t1 = stream->t_s[i];
+    if (i == 0) {
+      while (j < m && imu.t_s[j] < t1) ++j;
+      for (int k = 0; k < 6; ++k) (*out[k])[0] = (*values[k])[std::min(j, m - 1)];
+      continue;
+    }
+    const double t0 = stream->t_s[i - 1];
+    // Rewind to the first sample whose period ends after t0.
+    while (j > 0 && imu.t_s[j - 1] > t0) --j;
+    while (j < m && imu.t_s[j] <= t0) ++j;
+    double sum[6] = {0, 0, 0, 0, 0, 0};
+    double covered = 0.0;
+    for (std::size_t s = j; s < m; ++s) {
+      const double a = std::max(t0, period_start(s));
+      const double b = std::min(t1, imu.t_s[s]);
+      if (b > a) {
+        for (int k = 0; k < 6; ++k) sum[k] += (b - a) * (*values[k])[s];
+        covered += b - a;
+      }
+      if (imu.t_s[s] >= t1) break;
+    }
+    if (!(covered > 0.0)) continue;
+    for (int k = 0; k < 6; ++k) (*out[k])[i] = sum[k] / covered;
+  }
+  return Status::Ok();
+}
+
+ImuWindowScorer::ImuWindowScorer(int window_samples)
+    : intervals_(std::max(2, window_samples - 1)),
+      ring_(3 * static_cast<std::size_t>(intervals_), 0.0) {}
+
+void ImuWindowScorer::Push(const double r_body_mps2[3]) noexcept {
+  if (!(std::isfinite(r_body_mps2[0]) && std::isfinite(r_body_mps2[1]) &&
+        std::isfinite(r_body_mps2[2]))) {
+    Reset();
+    return;
+  }
+  for (int k = 0; k < 3; ++k) ring_[3 * next_ + k] = r_body_mps2[k];
+  next_ = next_ + 1 == intervals_ ? 0 : next_ + 1;
+  if (filled_ < intervals_) ++filled_;
+}
+
+double ImuWindowScorer::Score() const noexcept {
+  if (filled_ < intervals_) return kNaN;
+  double mean[3] = {0.0, 0.0, 0.0};
+  for (int j = 0; j < intervals_; ++j) {
+    for (int k = 0; k < 3; ++k) mean[k] += ring_[3 * j + k];
+  }
+  for (double& c : mean) c /= intervals_;
+  double sum = 0.0;
+  for (int j = 0; j < intervals_; ++j) {
+    for (int k = 0; k < 3; ++k) {
+      const double d = ring_[3 * j + k] - mean[k];
+      sum += d * d;
+    }
+  }
+  return sum / intervals_;
+}
+
+void ImuWindowScorer::Reset() noexcept {
+  next_ = 0;
+  filled_ = 0;
+}
+
+double ImuWindowScore(const std::vector<double> residual_body_mps2[3],
+                      std::int64_t end_index, int window_samples) {
+  const std::int64_t first = end_index - window_samples + 2;
+  if (first < 1 || end_index >= static_cast<std::int64_t>(residual_body_mps2[0].size())) {
+    return kNaN;
+  }
+  const int count = window_samples - 1;
+  double mean[3] = {0.0, 0.0, 0.0};
+  for (std::int64_t i = first; i <= end_index; ++i) {
+    for (int k = 0; k < 3; ++k) mean[k] += residual_body_mps2[k][i];
+  }
+  for (double& c : mean) c /= count;
+  double sum = 0.0;
+  for (std::int64_t i = first; i <= end_index; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      const double d = residual_body_mps2[k][i] - mean[k];
+      sum += d * d;
+    }
+  }
+  return sum / count;  // NaN propagates from any NaN residual.
+}
+
+}  // namespace lostplot

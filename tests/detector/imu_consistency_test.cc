@@ -1,0 +1,295 @@
+#include "lostplot/detector/imu_consistency.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "alloc_counter.h"
+#include "lostplot/detector/stream.h"
+#include "test_util.h"
+
+namespace lostplot {
+namespace {
+
+constexpr double kG = 9.80665;
+
+ImuSeries ReadImu(const std::string& path) {
+  const testing::CsvTable table = testing::ReadCsvTable(path);
+  ImuSeries imu;
+  imu.source = path;
+  std::vector<double>* columns[7] = {&imu.t_s,    &imu.ax_mps2, &imu.ay_mps2,
+                                     &imu.az_mps2, &imu.wx_rps, &imu.wy_rps,
+                                     &imu.wz_rps};
+  for (const auto& row : table.rows) {
+    for (int k = 0; k < 7; ++k) columns[k]->push_back(row[k]);
+  }
+  return imu;
+}
+
+class ImuGoldenTest : public ::testing::TestWithParam<const char*> {};
+
+// GIVEN numpy's residual of a rotating flight with IMU bias at another rate
+// WHEN the C++ resamples the IMU and computes the residual and window scores
+// THEN every interval mean, residual and score agrees to 1e-9.
+TEST_P(ImuGoldenTest, EqualsNumpyOnEverySample) {
+  const std::string name = GetParam();
+  const std::string base = testing::TestDataPath("golden/imu_" + name);
+  VelocityStream stream;
+  Status status = ReadStreamCsv(base + "_stream.csv", &stream);
+  ASSERT_TRUE(status.ok()) << status.message();
+  const ImuSeries imu = ReadImu(base + "_imu.csv");
+  ASSERT_GT(imu.size(), 10u);
+  status = ResampleImuToStamps(imu, 2.5, &stream);
+  ASSERT_TRUE(status.ok()) << status.message();
+  ASSERT_TRUE(HasImuColumns(stream, nullptr));
+  std::vector<double> r[3];
+  status = ComputeImuResidual(stream, ImuResidualOptions(), 2.5, r);
+  ASSERT_TRUE(status.ok()) << status.message();
+
+  const testing::CsvTable expected = testing::ReadCsvTable(base + "_expected.csv");
+  ASSERT_EQ(expected.rows.size(), stream.size());
+  for (std::size_t i = 0; i < stream.size(); ++i) {
+    for (int k = 0; k < 6; ++k) {
+      const double got = (*stream.FindExtra(kImuColumns[k]))[i];
+      EXPECT_NEAR(got, expected.rows[i][1 + k], 1e-9 * (1 + std::fabs(got)))
+          << name << " row " << i << " " << kImuColumns[k];
+    }
+    for (int k = 0; k < 3; ++k) {
+      const double want = expected.rows[i][7 + k];
+      if (i == 0) {
+        EXPECT_TRUE(std::isnan(r[k][i]));
+        continue;
+      }
+      EXPECT_NEAR(r[k][i], want, 1e-9 * (1 + std::fabs(want)))
+          << name << " row " << i << " r" << k;
+    }
+  }
+  const testing::CsvTable scores = testing::ReadCsvTable(base + "_scores.csv");
+  ASSERT_FALSE(scores.rows.empty());
+  const double fs = MedianSampleRateHz(stream.t_s);
+  const int n = static_cast<int>(std::lround(fs));
+  for (const auto& row : scores.rows) {
+    const double got = ImuWindowScore(r, static_cast<std::int64_t>(row[0]), n);
+    EXPECT_NEAR(got, row[1], 1e-9 * std::fabs(row[1])) << name << " end " << row[0];
+  }
+  // The streaming scorer gives the same scores.
+  ImuWindowScorer scorer(n);
+  std::size_t next = 0;
+  for (std::size_t i = 0; i < stream.size() && next < scores.rows.size(); ++i) {
+    const double ri[3] = {r[0][i], r[1][i], r[2][i]};
+    scorer.Push(ri);
+    if (static_cast<double>(i) == scores.rows[next][0]) {
+      EXPECT_NEAR(scorer.Score(), scores.rows[next][1],
+                  1e-9 * std::fabs(scores.rows[next][1]));
+      ++next;
+    }
+  }
+  EXPECT_EQ(next, scores.rows.size());
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, ImuGoldenTest,
+                         ::testing::Values("r100_i400", "r30_i200", "r200_i200"));
+
+// A flight sampled from closed forms: hover-like circle with a constant yaw
+// rate and a tilt, consistent IMU at the same stamps (interval means computed
+// by fine quadrature), optional velocity offset step at t_step.
+VelocityStream ConsistentCircle(double fs, double duration_s, double step_mps,
+                                double bias_mps2) {
+  VelocityStream s;
+  s.source = "circle";
+  s.extra_names = {"qw", "qx", "qy", "qz", "ax", "ay", "az", "wx", "wy", "wz"};
+  s.extra_columns.assign(10, {});
+  const double radius = 3.0, omega = 0.8, yaw_rate = omega;
+  // World velocity and acceleration of the circle; body yaw = omega t, so in
+  // the body frame v is constant (0, radius omega, 0) and the centripetal
+  // acceleration points to -x body.
+  const int n = static_cast<int>(duration_s * fs);
+  for (int i = 0; i < n; ++i) {
+    const double t = i / fs;
+    const double yaw = yaw_rate * t;
+    double vb[3] = {0.0, radius * omega, 0.0};
+    if (t >= 0.6 * duration_s) vb[0] += step_mps;
+    s.t_s.push_back(t);
+    s.vx_mps.push_back(vb[0]);
+    s.vy_mps.push_back(vb[1]);
+    s.vz_mps.push_back(vb[2]);
+    const double q[4] = {std::cos(yaw / 2), 0.0, 0.0, std::sin(yaw / 2)};
+    for (int k = 0; k < 4; ++k) s.extra_columns[k].push_back(q[k]);
+    // Specific force: centripetal (-r w^2 along body x) minus gravity.
+    const double f[3] = {-radius * omega * omega + bias_mps2, 0.0, kG};
+    for (int k = 0; k < 3; ++k) s.extra_columns[4 + k].push_back(f[k]);
+    const double w[3] = {0.0, 0.0, yaw_rate};
+    for (int k = 0; k < 3; ++k) s.extra_columns[7 + k].push_back(w[k]);
+  }
+  return s;
+}
+
+// GIVEN a consistent synthetic flight (a turning circle) with an IMU bias
+// THEN the residual is the constant bias and every window scores ~ 0; an
+// injected velocity step makes the windows that hold it score far more.
+TEST(ImuResidualTest, ZeroForConsistentFlightAndGrowsWithInconsistency) {
+  const double fs = 100.0;
+  VelocityStream good = ConsistentCircle(fs, 10.0, 0.0, 0.25);
+  std::vector<double> r[3];
+  Status status = ComputeImuResidual(good, ImuResidualOptions(), 2.5, r);
+  ASSERT_TRUE(status.ok()) << status.message();
+  for (std::size_t i = 1; i < good.size(); ++i) {
+    // w x v with v = (0, 2.4, 0), w = (0, 0, 0.8) gives -1.92 along x, which
+    // the centripetal specific force explains; the bias is left.
+    EXPECT_NEAR(r[0][i], -0.25, 1e-9) << i;
+    EXPECT_NEAR(r[1][i], 0.0, 1e-9) << i;
+    EXPECT_NEAR(r[2][i], 0.0, 1e-9) << i;
+  }
+  const int n = 100;
+  for (std::int64_t end = n - 1; end < static_cast<std::int64_t>(good.size()); end += 10) {
+    EXPECT_LT(ImuWindowScore(r, end, n), 1e-20);
+  }
+  // Steps of growing size: the score of the window holding the step grows
+  // as the square of the step.
+  double previous = 0.0;
+  for (double step : {0.01, 0.03, 0.1}) {
+    VelocityStream bad = ConsistentCircle(fs, 10.0, step, 0.25);
+    ASSERT_TRUE(ComputeImuResidual(bad, ImuResidualOptions(), 2.5, r).ok());
+    const double score = ImuWindowScore(r, 6 * 100 + 50, n);
+    // One interval of step * fs in n - 1: (step fs)^2 (n - 2) / (n - 1)^2.
+    const double want = step * fs * step * fs * (n - 2) / ((n - 1.0) * (n - 1.0));
+    // The turn rate adds w x step along y after the step: under 1 %.
+    EXPECT_NEAR(score, want, 1e-2 * want);
+    EXPECT_GT(score, previous);
+    previous = score;
+  }
+}
+
+// A tilted, rotated hover: the gravity term goes through the attitude.
+TEST(ImuResidualTest, GravityThroughAttitude) {
+  ImuResidualInput in{};
+  in.t0_s = 0.0;
+  in.t1_s = 0.01;
+  // 30 deg roll about x.
+  const double a = 30.0 * M_PI / 180.0;
+  const double q[4] = {std::cos(a / 2), std::sin(a / 2), 0.0, 0.0};
+  for (int k = 0; k < 4; ++k) in.q0[k] = in.q1[k] = q[k];
+  // A resting IMU reads -R^T g_world = R^T (0, 0, g).
+  in.f_body_mps2[0] = 0.0;
+  in.f_body_mps2[1] = kG * std::sin(a);
+  in.f_body_mps2[2] = kG * std::cos(a);
+  double r[3];
+  ImuResidual(in, kG, r);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(r[k], 0.0, 1e-12);
+  // The same quaternion negated is the same attitude.
+  for (int k = 0; k < 4; ++k) in.q1[k] = -q[k];
+  ImuResidual(in, kG, r);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(r[k], 0.0, 1e-12);
+  // An attitude error of 0.01 rad in roll shows as about g * 0.01 in y.
+  const double b = a + 0.01;
+  const double qb[4] = {std::cos(b / 2), std::sin(b / 2), 0.0, 0.0};
+  for (int k = 0; k < 4; ++k) in.q0[k] = in.q1[k] = qb[k];
+  ImuResidual(in, kG, r);
+  EXPECT_NEAR(std::fabs(r[1]), kG * 0.01, 2e-3);
+}
+
+// Errors: missing attitude, non-finite IMU, IMU out of order, gaps, slower.
+TEST(ImuResidualTest, ErrorsNameFileRowAndColumn) {
+  VelocityStream s = ConsistentCircle(100.0, 2.0, 0.0, 0.0);
+  std::vector<double> r[3];
+  {
+    VelocityStream no_q = s;
+    no_q.extra_names.erase(no_q.extra_names.begin());
+    no_q.extra_columns.erase(no_q.extra_columns.begin());
+    const Status status = ComputeImuResidual(no_q, ImuResidualOptions(), 2.5, r);
+    ASSERT_FALSE(status.ok());
+    EXPECT_NE(status.message().find("circle"), std::string::npos) << status.message();
+    EXPECT_NE(status.message().find("qw"), std::string::npos) << status.message();
+  }
+  {
+    VelocityStream hole = s;
+    hole.extra_columns[5][17] = std::nan("");
+    const Status status = ComputeImuResidual(hole, ImuResidualOptions(), 2.5, r);
+    ASSERT_FALSE(status.ok());
+    EXPECT_NE(status.message().find("row 17"), std::string::npos) << status.message();
+    EXPECT_NE(status.message().find("column ay"), std::string::npos) << status.message();
+  }
+  {
+    VelocityStream zero_q = s;
+    for (int k = 0; k < 4; ++k) zero_q.extra_columns[k][3] = 0.0;
+    const Status status = ComputeImuResidual(zero_q, ImuResidualOptions(), 2.5, r);
+    ASSERT_FALSE(status.ok());
+    EXPECT_NE(status.message().find("row 3"), std::string::npos) << status.message();
+  }
+  // An IMU at its own rate.
+  VelocityStream v;
+  v.source = "v.csv";
+  for (int i = 0; i < 100; ++i) v.Append(i / 100.0, 0, 0, 0);
+  auto make_imu = [](double rate_hz, int count) {
+    ImuSeries imu;
+    imu.source = "imu.csv";
+    for (int j = 0; j < count; ++j) {
+      imu.t_s.push_back(-0.02 + j / rate_hz);
+      for (auto* c : {&imu.ax_mps2, &imu.ay_mps2, &imu.az_mps2, &imu.wx_rps,
+                      &imu.wy_rps, &imu.wz_rps})
+        c->push_back(0.0);
+    }
+    return imu;
+  };
+  {
+    ImuSeries imu = make_imu(200.0, 250);
+    std::swap(imu.t_s[40], imu.t_s[41]);
+    const Status status = ResampleImuToStamps(imu, 2.5, &v);
+    ASSERT_FALSE(status.ok());
+    EXPECT_NE(status.message().find("imu.csv: IMU sample 41"), std::string::npos)
+        << status.message();
+    EXPECT_NE(status.message().find("out of order"), std::string::npos);
+  }
+  {
+    ImuSeries imu = make_imu(200.0, 250);
+    for (std::size_t j = 60; j < imu.size(); ++j) imu.t_s[j] += 0.05;
+    const Status status = ResampleImuToStamps(imu, 2.5, &v);
+    ASSERT_FALSE(status.ok());
+    EXPECT_NE(status.message().find("gap"), std::string::npos) << status.message();
+    EXPECT_NE(status.message().find("sample 60"), std::string::npos) << status.message();
+  }
+  {
+    const Status status = ResampleImuToStamps(make_imu(50.0, 60), 2.5, &v);
+    ASSERT_FALSE(status.ok());
+    EXPECT_NE(status.message().find("slower than the velocity"), std::string::npos)
+        << status.message();
+  }
+  {
+    const Status status = ResampleImuToStamps(make_imu(200.0, 150), 2.5, &v);
+    ASSERT_FALSE(status.ok());
+    EXPECT_NE(status.message().find("the IMU ends at"), std::string::npos)
+        << status.message();
+  }
+  EXPECT_TRUE(ResampleImuToStamps(make_imu(200.0, 250), 2.5, &v).ok());
+}
+
+// The online parts allocate nothing per sample.
+TEST(ImuResidualTest, StreamingScorerAllocatesNothing) {
+  VelocityStream s = ConsistentCircle(200.0, 5.0, 0.05, 0.1);
+  std::vector<double> r[3];
+  ASSERT_TRUE(ComputeImuResidual(s, ImuResidualOptions(), 2.5, r).ok());
+  ImuWindowScorer scorer(200);
+  double sum = 0.0;
+  const long before = testing::AllocationCount();
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    ImuResidualInput in{};
+    in.q0[0] = in.q1[0] = 1.0;
+    if (i > 0) {
+      in.t0_s = s.t_s[i - 1];
+      in.t1_s = s.t_s[i];
+      double rr[3];
+      ImuResidual(in, kG, rr);
+      sum += rr[0];
+    }
+    const double ri[3] = {r[0][i], r[1][i], r[2][i]};
+    scorer.Push(ri);
+    const double score = scorer.Score();
+    if (std::isfinite(score)) sum += score;
+  }
+  EXPECT_EQ(testing::AllocationCount() - before, 0);
+  EXPECT_TRUE(std::isfinite(sum));
+}
+
+}  // namespace
+}  // namespace lostplot
