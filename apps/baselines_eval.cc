@@ -8,6 +8,8 @@
 #include "lostplot/calib/baselines.h"
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/comparison.h"
+#include "lostplot/calib/imu_channel.h"
+#include "lostplot/detector/imu_consistency.h"
 
 namespace lostplot::cli {
 namespace {
@@ -21,6 +23,8 @@ struct LoadedWindows {
   calib::ComparisonWindows windows;
   // Per baseline kind: scores of every window, or empty when skipped.
   std::vector<std::vector<double>> baseline_scores;
+  // The IMU consistency score of every window, (m/s^2)^2, unless skipped.
+  std::vector<double> imu_scores;
 };
 
 // Loads each input, runs the detector and scores every available baseline.
@@ -28,7 +32,11 @@ struct LoadedWindows {
 Status LoadAndScore(const std::vector<std::string>& paths,
                     const InputOptions& input_options,
                     const DetectorConfig& config, LoadedWindows* out,
-                    std::vector<std::string>* skipped) {
+                    std::vector<std::string>* skipped,
+                    std::string* imu_skipped) {
+  AnalyzerOptions analyzer = config.ToAnalyzerOptions();
+  LOSTPLOT_RETURN_IF_ERROR(analyzer.Validate());
+  const int window_samples = analyzer.WindowSamples();
   const std::size_t kinds = std::size(calib::kAllBaselines);
   out->baseline_scores.assign(kinds, {});
   const calib::LabelOptions label_options;
@@ -56,6 +64,24 @@ Status LoadAndScore(const std::vector<std::string>& paths,
       auto& all = out->baseline_scores[k];
       all.insert(all.end(), scores.begin(), scores.end());
     }
+    // The IMU channel: off for inputs without any of its columns; an input
+    // with only some of them is an error.
+    if (!imu_skipped->empty()) continue;
+    std::string missing;
+    if (!HasImuColumns(stream, &missing)) {
+      if (!missing.empty()) {
+        return Status::Input(paths[i] + ": the IMU channel needs the column(s) " +
+                             missing + " beside the ones present");
+      }
+      *imu_skipped = paths[i] + " has no IMU columns (qw,qx,qy,qz,ax,...,wz)";
+      continue;
+    }
+    std::vector<double> scores;
+    status = calib::ImuWindowScores(stream, ImuResidualOptions(),
+                                    config.max_gap_periods, window_samples,
+                                    t_end, &scores);
+    if (!status.ok()) return status;
+    out->imu_scores.insert(out->imu_scores.end(), scores.begin(), scores.end());
   }
   return Status::Ok();
 }
@@ -84,10 +110,13 @@ Status EvaluateBaselines(const std::vector<std::string>& inputs,
   }
   const std::size_t kinds = std::size(calib::kAllBaselines);
   std::vector<std::string> skipped(kinds);
+  std::string imu_skipped;
   LoadedWindows learn, eval;
-  Status status = LoadAndScore(healthy, input_options, config, &learn, &skipped);
+  Status status = LoadAndScore(healthy, input_options, config, &learn, &skipped,
+                               &imu_skipped);
   if (!status.ok()) return status;
-  status = LoadAndScore(inputs, input_options, config, &eval, &skipped);
+  status = LoadAndScore(inputs, input_options, config, &eval, &skipped,
+                        &imu_skipped);
   if (!status.ok()) return status;
 
   // The spectral detector as configured, then each baseline calibrated the
@@ -96,7 +125,7 @@ Status EvaluateBaselines(const std::vector<std::string>& inputs,
   std::vector<calib::DetectorScores> detectors;
   detectors.push_back({"spectral", config.threshold_m2_s2, w.spectral_score,
                        w.spectral_flagged});
-  std::vector<double> nis_ratio;
+  std::vector<double> nis_ratio, learn_nis_ratio;
   std::vector<uint8_t> nis_flagged;
   for (std::size_t k = 0; k < kinds; ++k) {
     if (!skipped[k].empty()) continue;
@@ -118,6 +147,7 @@ Status EvaluateBaselines(const std::vector<std::string>& inputs,
     if (calib::kAllBaselines[k] == calib::BaselineKind::kNis) {
       nis_flagged = d.flagged;
       for (double s : d.score) nis_ratio.push_back(s / d.threshold);
+      for (double s : learn_scores) learn_nis_ratio.push_back(s / d.threshold);
     }
     detectors.push_back(std::move(d));
   }
@@ -135,6 +165,54 @@ Status EvaluateBaselines(const std::vector<std::string>& inputs,
       d.flagged[i] = w.spectral_flagged[i] || nis_flagged[i];
     }
     detectors.push_back(std::move(d));
+  }
+  // The IMU channel alone, and its joint combinations with the spectral
+  // check (black box) and with NIS (detector/IMU_CONSISTENCY.md).
+  if (imu_skipped.empty()) {
+    calib::ImuCalibration imu;
+    status = calib::CalibrateImuChannel(
+        learn.imu_scores, learn.windows.speed_mps, learn.windows.label,
+        config.bin_width_mps, static_cast<int>(config.min_bin_windows),
+        config.fp_rate, &imu);
+    if (!status.ok()) return status;
+    auto ratios = [&imu](const LoadedWindows& loaded) {
+      std::vector<double> r(loaded.imu_scores.size());
+      for (std::size_t i = 0; i < r.size(); ++i) {
+        r[i] = imu.Ratio(loaded.imu_scores[i], loaded.windows.speed_mps[i]);
+      }
+      return r;
+    };
+    auto spectral_ratios = [](const calib::ComparisonWindows& cw) {
+      std::vector<double> r(cw.size());
+      for (std::size_t i = 0; i < r.size(); ++i) {
+        r[i] = cw.spectral_score[i] / cw.spectral_threshold[i];
+      }
+      return r;
+    };
+    const std::vector<double> imu_learn = ratios(learn), imu_eval = ratios(eval);
+    auto add = [&](const std::string& name, double threshold,
+                   std::vector<double> score) {
+      calib::DetectorScores d;
+      d.name = name;
+      d.threshold = threshold;
+      d.score = std::move(score);
+      d.flagged.resize(d.score.size());
+      for (std::size_t i = 0; i < d.score.size(); ++i) {
+        d.flagged[i] = d.score[i] > d.threshold ? 1 : 0;
+      }
+      detectors.push_back(std::move(d));
+    };
+    add("imu", 1.0, imu_eval);
+    auto joint = [&](const std::string& name, const std::vector<double>& other_learn,
+                     const std::vector<double>& other_eval) {
+      const std::vector<double> combined_learn =
+          calib::CombinedScores({other_learn, imu_learn});
+      add(name,
+          calib::JointThreshold(combined_learn, learn.windows.label, config.fp_rate),
+          calib::CombinedScores({other_eval, imu_eval}));
+    };
+    joint("spectral_imu", spectral_ratios(learn.windows), spectral_ratios(w));
+    if (!nis_flagged.empty()) joint("nis_imu", learn_nis_ratio, nis_ratio);
   }
   const calib::EventOptions event_options;
   const auto summaries = calib::SummarizeDetectors(w, detectors, event_options);
@@ -161,6 +239,12 @@ Status EvaluateBaselines(const std::vector<std::string>& inputs,
   }
   json->EndArray();
   json->Key("baselines_skipped").BeginArray();
+  if (!imu_skipped.empty()) {
+    json->BeginObject();
+    json->Key("name").String("imu");
+    json->Key("reason").String(imu_skipped);
+    json->EndObject();
+  }
   for (std::size_t k = 0; k < kinds; ++k) {
     if (skipped[k].empty()) continue;
     json->BeginObject();
@@ -207,6 +291,10 @@ Status EvaluateBaselines(const std::vector<std::string>& inputs,
       t += std::string("skipped ") + calib::BaselineName(calib::kAllBaselines[k]) +
            ": " + skipped[k] + "\n";
     }
+  }
+  if (!imu_skipped.empty()) {
+    t += "skipped imu, spectral_imu, nis_imu (the IMU channel is off): " +
+         imu_skipped + "\n";
   }
   if (!by_fault.empty()) {
     t += "\nby fault: window recall / median event latency [s]\nfault                   windows";

@@ -15,6 +15,7 @@ struct SimulateArgs {
   std::uint64_t seed = 1;
   double duration_s = 0.0;
   double rate_hz = 0.0;
+  bool imu_columns = false;
   std::string output;
 };
 
@@ -33,6 +34,7 @@ Status RunSimulate(const SimulateArgs& args) {
   options.seed = args.seed;
   options.duration_s = args.duration_s;
   options.output_rate_hz = args.rate_hz;
+  options.imu_columns = args.imu_columns;
   sim::SimulationResult result;
   status = sim::RunSimulation(scenario, faults, options, &result);
   if (!status.ok()) return status;
@@ -97,6 +99,11 @@ void AddSimulateCommand(CLI::App* app, Runner* runner) {
       ->add_option("--rate", args->rate_hz,
                    "EKF output rate, Hz (default: the scenario's)")
       ->check(CLI::PositiveNumber);
+  command->add_flag("--imu-columns", args->imu_columns,
+                    "Add the IMU consistency columns: qw,qx,qy,qz (EKF "
+                    "attitude, world from body), ax,ay,az (m/s^2), wx,wy,wz "
+                    "(rad/s): the IMU the EKF took, mean over each row's "
+                    "interval");
   command->add_option("-o,--output", args->output, "Output stream CSV")
       ->required();
   command->callback([args, runner] {

@@ -12,6 +12,7 @@ add_library(lostplot_calib
   src/calibration_stats.cc
   src/calibrator.cc
   src/evaluator.cc
+  src/imu_channel.cc
   src/json_writer.cc
   src/labels.cc
   src/sha256.cc

@@ -59,6 +59,7 @@ Status AppendComparisonWindows(
     if (!d.scored()) continue;
     windows->input.push_back(input);
     windows->t_end_s.push_back(d.t_end_s);
+    windows->speed_mps.push_back(d.speed_mps);
     windows->label.push_back(labeler.LabelEnding(d.t_end_s));
     windows->fault.push_back(stream.has_fault() ? stream.fault[n] : "");
     windows->spectral_score.push_back(d.score_m2_s2);

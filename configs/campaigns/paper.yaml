@@ -4,6 +4,7 @@
 # 3 minutes on 2 cores. Paths are relative to this file; `none` is healthy.
 schema_version: 1                # schema of this file; must be 1
 name: paper                      # campaign name (text)
+imu_columns: true                # add attitude and IMU columns (issue 16); default false
 groups:
   # Healthy flights for calibration: every scenario, two seeds, three rates.
   - scenarios: [../sim/hover.yaml, ../sim/figure8.yaml, ../sim/circle.yaml,

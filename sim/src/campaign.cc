@@ -45,7 +45,8 @@ Status LoadCampaign(const std::string& path, CampaignConfig* campaign) {
   status = yaml::Parse(text, path, &root);
   if (!status.ok()) return status;
   const Where where{path, ""};
-  status = yaml::CheckMap(root, where, {"schema_version", "name", "groups"});
+  status = yaml::CheckMap(root, where,
+                          {"schema_version", "name", "imu_columns", "groups"});
   if (!status.ok()) return status;
   status = yaml::CheckSchema(root, where);
   if (!status.ok()) return status;
@@ -53,6 +54,8 @@ Status LoadCampaign(const std::string& path, CampaignConfig* campaign) {
   campaign->source = path;
   campaign->name = Stem(path);
   status = yaml::GetString(root, "name", where, &campaign->name);
+  if (!status.ok()) return status;
+  status = yaml::GetBool(root, "imu_columns", where, &campaign->imu_columns);
   if (!status.ok()) return status;
   const YAML::Node groups = root["groups"];
   if (!groups || !groups.IsSequence() || groups.size() == 0) {
@@ -169,6 +172,7 @@ Status SimulateCampaignRun(const CampaignConfig& campaign, std::size_t index,
   const CampaignRun& run = campaign.runs[index];
   SimulationOptions sim_options;
   sim_options.seed = run.seed;
+  sim_options.imu_columns = campaign.imu_columns;
   SimulationResult sim;
   Status status = RunSimulation(run.scenario, run.faults, sim_options, &sim);
   output->summary = sim.summary;

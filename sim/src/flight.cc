@@ -3,10 +3,12 @@
 #include <mujoco/mujoco.h>
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <mutex>
 
+#include "lostplot/detector/imu_consistency.h"
 #include "lostplot/detector/number_format.h"
 #include "lostplot/sim/controller.h"
 #include "lostplot/sim/faults.h"
@@ -65,6 +67,8 @@ struct Running {
   double nees_v_sum = 0.0, nees_x_sum = 0.0;
   double nees_block_sum[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
   long nees_count = 0;
+  // Index of the qw column in the stream's extras, or -1.
+  int q_column = -1;
 };
 
 }  // namespace
@@ -183,6 +187,9 @@ void Flight::Fly(const FlightOptions& options,
       static_cast<int>(std::lround(scenario.imu.latency_s / imu.output_dt_s()));
   std::vector<ImuSample> imu_queue(imu_delay + 1);
   long imu_count = 0;
+  // The IMU samples the estimators took, for the IMU columns.
+  ImuSeries seen_imu;
+  seen_imu.source = scenario.name + " IMU";
   std::array<double, 4> rotor_command{};
   double blade_phase[4] = {0.0, 0.7, 1.9, 2.6};
 
@@ -210,6 +217,13 @@ void Flight::Fly(const FlightOptions& options,
       stream.extra_names = {kVarVxColumn, kVarVyColumn, kVarVzColumn,
                             kNisColumn, kNisDofColumn};
       stream.extra_columns.assign(5, {});
+    }
+    if (options.imu_columns) {
+      est.q_column = static_cast<int>(stream.extra_names.size());
+      for (const char* name : kAttitudeColumns) {
+        stream.extra_names.push_back(name);
+        stream.extra_columns.emplace_back();
+      }
     }
     const std::size_t expected =
         static_cast<std::size_t>(scenario.duration_s *
@@ -393,6 +407,15 @@ void Flight::Fly(const FlightOptions& options,
     if (imu_due && imu_count > imu_delay) {
       const ImuSample& sample =
           imu_queue[(imu_count - 1 - imu_delay) % imu_queue.size()];
+      if (options.imu_columns) {
+        seen_imu.t_s.push_back(sample.t_s);
+        seen_imu.ax_mps2.push_back(sample.accel_mps2.x());
+        seen_imu.ay_mps2.push_back(sample.accel_mps2.y());
+        seen_imu.az_mps2.push_back(sample.accel_mps2.z());
+        seen_imu.wx_rps.push_back(sample.gyro_rps.x());
+        seen_imu.wy_rps.push_back(sample.gyro_rps.y());
+        seen_imu.wz_rps.push_back(sample.gyro_rps.z());
+      }
       for (Running& est : estimators) {
         if (!est.ready) {
           // Start from the truth with errors drawn from the initial
@@ -502,6 +525,13 @@ void Flight::Fly(const FlightOptions& options,
           names += faults[f].name;
         }
         out.fault.push_back(names);
+        if (est.q_column >= 0) {
+          const Eigen::Quaterniond& q_est = s.world_q_body;
+          const double q_values[4] = {q_est.w(), q_est.x(), q_est.y(),
+                                      q_est.z()};
+          for (int k = 0; k < 4; ++k)
+            out.extra_columns[est.q_column + k].push_back(q_values[k]);
+        }
         if (!est.diagnosed) continue;
         const ErrorStateEkf& ekf = *est.diagnosed;
         const Eigen::Matrix3d cov = ekf.VelocityBodyCovariance();
@@ -543,6 +573,30 @@ void Flight::Fly(const FlightOptions& options,
       }
     }
     clock.Charge(&summary.output_wall_s);
+  }
+
+  // The IMU columns: the samples the estimators took, as interval means at
+  // each stream's stamps. Past the last sample taken the estimators
+  // extrapolate with it, so it is held to the last stamp.
+  if (options.imu_columns && seen_imu.size() > 0) {
+    double last_stamp_s = seen_imu.t_s.back();
+    for (const Running& est : estimators) {
+      const VelocityStream& out = *est.slot->stream;
+      if (out.size() > 0) last_stamp_s = std::max(last_stamp_s, out.t_s.back());
+    }
+    if (last_stamp_s > seen_imu.t_s.back()) {
+      seen_imu.t_s.push_back(
+          std::max(last_stamp_s, seen_imu.t_s.back() + imu.output_dt_s()));
+      for (auto* column : {&seen_imu.ax_mps2, &seen_imu.ay_mps2,
+                           &seen_imu.az_mps2, &seen_imu.wx_rps,
+                           &seen_imu.wy_rps, &seen_imu.wz_rps})
+        column->push_back(column->back());
+    }
+  }
+  for (Running& est : estimators) {
+    if (!options.imu_columns || est.slot->stream->size() < 2) continue;
+    est.slot->imu_status =
+        ResampleImuToStamps(seen_imu, 2.5, est.slot->stream);
   }
 
   // Labels, the estimators' measures and the flight's summary.

@@ -119,6 +119,8 @@ struct FlightEstimatorSlot {
   // with FlightOptions::diagnostics on an EKF, the NEES means of
   // RunSummary (0 otherwise).
   LabelCounts labels;
+  // With FlightOptions::imu_columns: whether the IMU columns were made.
+  Status imu_status;
   double velocity_rmse_mps = 0.0;
   double velocity_nees_mean = 0.0;
   double state_nees_mean = 0.0;
@@ -138,6 +140,10 @@ struct FlightOptions {
   // Measure the wall time of each stage into the summary
   // (SimulationOptions::profile).
   bool profile = false;
+  // Every stream gets the IMU consistency columns
+  // (SimulationOptions::imu_columns); a failure to make them is in the
+  // slot's imu_status.
+  bool imu_columns = false;
 };
 
 // The airframe of one flight and the loop that flies it.

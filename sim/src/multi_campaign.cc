@@ -39,9 +39,11 @@ Status LoadMultiCampaign(const std::string& path, MultiCampaign* campaign) {
   LOSTPLOT_RETURN_IF_ERROR(yaml::Parse(text, path, &root));
   const yaml::Where where{path, ""};
   LOSTPLOT_RETURN_IF_ERROR(yaml::CheckMap(root, where,
-                           {"schema_version", "name", "scenario", "flights"}));
+                           {"schema_version", "name", "imu_columns", "scenario", "flights"}));
   LOSTPLOT_RETURN_IF_ERROR(yaml::CheckSchema(root, where));
   LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(root, "name", where, &campaign->name));
+  LOSTPLOT_RETURN_IF_ERROR(
+      yaml::GetBool(root, "imu_columns", where, &campaign->imu_columns));
   std::string scenario_path;
   LOSTPLOT_RETURN_IF_ERROR(yaml::GetString(root, "scenario", where, &scenario_path));
   if (scenario_path.empty())
@@ -122,6 +124,7 @@ Status RunMultiCampaign(const MultiCampaign& campaign, int jobs,
       const MultiFlight& f = campaign.flights[i];
       SimulationOptions options;
       options.seed = f.seed;
+      options.imu_columns = campaign.imu_columns;
       statuses[i] =
           RunMultiEstimatorSimulation(f.config, f.faults, options, &results[i]);
       if (!statuses[i].ok()) continue;

@@ -102,8 +102,16 @@ Status RunMultiEstimatorSimulation(const MultiScenarioConfig& config_in,
   internal::FlightOptions flight_options;
   flight_options.seed = options.seed;
   flight_options.fly_on = config.fly_on;
+  flight_options.imu_columns = options.imu_columns;
+  for (const EstimatorSpec& spec : config.estimators) {
+    LOSTPLOT_RETURN_IF_ERROR(
+        CheckImuColumnsFit(scenario, spec.output_rate_hz, options));
+  }
   RunSummary& summary = result->summary;
   flight.Fly(flight_options, &slots, &summary);
+  for (const internal::FlightEstimatorSlot& slot : slots) {
+    if (!slot.imu_status.ok()) return slot.imu_status;
+  }
 
   // The estimators' summaries and comments.
   for (std::size_t e = 0; e < count; ++e) {
@@ -127,9 +135,11 @@ Status RunMultiEstimatorSimulation(const MultiScenarioConfig& config_in,
             (static_cast<int>(e) == config.fly_on ? ", flown on" : "") +
             ", seed " + std::to_string(options.seed),
         scenario, spec.output_rate_hz, faults, summary,
-        "columns: t s; vx,vy,vz estimated body-frame velocity m/s; *_true true "
-        "body-frame velocity m/s; label 0/1 per 0.1 s window (mean |error| > "
-        "0.2 m/s); fault active faults on this estimator's sensors or the IMU");
+        std::string("columns: t s; vx,vy,vz estimated body-frame velocity "
+                    "m/s; *_true true body-frame velocity m/s; label 0/1 per "
+                    "0.1 s window (mean |error| > 0.2 m/s); fault active "
+                    "faults on this estimator's sensors or the IMU") +
+            (options.imu_columns ? kImuColumnsComment : ""));
   }
   summary.samples = count == 0 ? 0 : result->estimators[0].samples;
   return Status::Ok();

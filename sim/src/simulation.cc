@@ -4,8 +4,22 @@
 #include <vector>
 
 #include "flight.h"
+#include "lostplot/detector/number_format.h"
 
 namespace lostplot::sim {
+
+Status CheckImuColumnsFit(const ScenarioConfig& scenario,
+                          double output_rate_hz,
+                          const SimulationOptions& options) {
+  if (options.imu_columns && scenario.imu.rate_hz < output_rate_hz) {
+    return Status::Config(
+        scenario.source + ": the IMU columns need the IMU (imu.rate_hz " +
+        FormatNumber(scenario.imu.rate_hz) +
+        " Hz) at least as fast as the output (" +
+        FormatNumber(output_rate_hz) + " Hz)");
+  }
+  return Status::Ok();
+}
 
 const char* RunOutcomeName(RunOutcome outcome) {
   switch (outcome) {
@@ -28,6 +42,8 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
   if (options.output_rate_hz > 0.0)
     scenario.output_rate_hz = options.output_rate_hz;
   Status status = scenario.Validate();
+  if (!status.ok()) return status;
+  status = CheckImuColumnsFit(scenario, scenario.output_rate_hz, options);
   if (!status.ok()) return status;
 
   // The faults and the airframe (MuJoCo model and our parameters).
@@ -54,8 +70,10 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
   flight_options.seed = options.seed;
   flight_options.diagnostics = true;
   flight_options.profile = options.profile;
+  flight_options.imu_columns = options.imu_columns;
   RunSummary& summary = result->summary;
   flight.Fly(flight_options, &slots, &summary);
+  if (!slot.imu_status.ok()) return slot.imu_status;
 
   // The estimator's part of the summary.
   summary.samples = stream.size();
@@ -74,10 +92,12 @@ Status RunSimulation(const ScenarioConfig& scenario_in,
       "lostplot simulate: scenario " + scenario.name + ", airframe " +
           scenario.airframe + ", seed " + std::to_string(options.seed),
       scenario, scenario.output_rate_hz, faults, summary,
-      "columns: t s; vx,vy,vz EKF body-frame velocity m/s; *_true true "
-      "body-frame velocity m/s; label 0/1 per 0.1 s window (mean |error| > 0.2 "
-      "m/s); fault active fault names; var_vx,var_vy,var_vz EKF velocity "
-      "variance (m/s)^2; nis,nis_dof latest EKF update");
+      std::string(
+          "columns: t s; vx,vy,vz EKF body-frame velocity m/s; *_true true "
+          "body-frame velocity m/s; label 0/1 per 0.1 s window (mean |error| "
+          "> 0.2 m/s); fault active fault names; var_vx,var_vy,var_vz EKF "
+          "velocity variance (m/s)^2; nis,nis_dof latest EKF update") +
+          (options.imu_columns ? kImuColumnsComment : ""));
   return Status::Ok();
 }
 

@@ -181,12 +181,13 @@ TEST(ImuResidualTest, GravityThroughAttitude) {
   for (int k = 0; k < 4; ++k) in.q1[k] = -q[k];
   ImuResidual(in, kG, r);
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(r[k], 0.0, 1e-12);
-  // An attitude error of 0.01 rad in roll shows as about g * 0.01 in y.
+  // An attitude error of 0.01 rad in roll shows as |r| = 2 g sin(0.005).
   const double b = a + 0.01;
   const double qb[4] = {std::cos(b / 2), std::sin(b / 2), 0.0, 0.0};
   for (int k = 0; k < 4; ++k) in.q0[k] = in.q1[k] = qb[k];
   ImuResidual(in, kG, r);
-  EXPECT_NEAR(std::fabs(r[1]), kG * 0.01, 2e-3);
+  EXPECT_NEAR(std::hypot(r[0], r[1], r[2]), 2 * kG * std::sin(0.005), 1e-12);
+  EXPECT_NEAR(r[0], 0.0, 1e-12);
 }
 
 // Errors: missing attitude, non-finite IMU, IMU out of order, gaps, slower.

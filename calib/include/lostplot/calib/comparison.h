@@ -26,6 +26,7 @@ namespace lostplot::calib {
 struct ComparisonWindows {
   std::vector<int> input;           // Index of the stream.
   std::vector<double> t_end_s;
+  std::vector<double> speed_mps;    // Mean |v| over the window.
   std::vector<int8_t> label;        // Of the label window ending at t_end.
   std::vector<std::string> fault;   // Active injected fault at t_end, or "".
   std::vector<double> spectral_score;      // (m/s)^2

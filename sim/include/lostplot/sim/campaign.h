@@ -4,7 +4,8 @@
 // A campaign file (configs/campaigns/*.yaml) has `schema_version: 1`, a
 // `name` and `groups`; each group lists `scenarios` and `faults` (paths
 // relative to the campaign file; the fault `none` is a healthy run),
-// `seeds`, and optionally `rates_hz` and `duration_s`. Runs are numbered in
+// `seeds`, and optionally `rates_hz` and `duration_s`. The optional
+// top-level `imu_columns: true` adds the IMU consistency columns. Runs are numbered in
 // group, scenario, fault, rate, seed order.
 //
 // Output in DIR: one stream per run under streams/, `index.csv` with
@@ -43,6 +44,9 @@ struct CampaignRun {
 struct CampaignConfig {
   std::string source;
   std::string name;
+  // The optional top-level key `imu_columns` (default false): every stream
+  // gets the IMU consistency columns (SimulationOptions::imu_columns).
+  bool imu_columns = false;
   std::vector<CampaignRun> runs;
   // Total simulated flight time, s.
   double TotalDuration() const;

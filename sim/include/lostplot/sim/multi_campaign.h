@@ -35,6 +35,9 @@ struct MultiFlight {
 struct MultiCampaign {
   std::string source;
   std::string name;
+  // The optional top-level key `imu_columns` (default false): every stream
+  // gets the IMU consistency columns (SimulationOptions::imu_columns).
+  bool imu_columns = false;
   std::vector<MultiFlight> flights;
   // Estimator names, in scenario order.
   std::vector<std::string> estimators;

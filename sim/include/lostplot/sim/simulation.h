@@ -50,7 +50,25 @@ struct SimulationOptions {
   // Measure the wall time of each stage (physics, sensors, EKF, controller,
   // output) into RunSummary; costs a few clock reads per step.
   bool profile = false;
+  // Write the IMU consistency columns (detector/IMU_CONSISTENCY.md): the
+  // estimator's attitude qw,qx,qy,qz (world from body) on every row and
+  // ax,ay,az,wx,wy,wz, the mean over each row's interval of the IMU samples
+  // the estimator took (held over the period ending at each stamp). Needs
+  // the IMU at least as fast as the output. Off by default, so that streams
+  // and their digests stay as they were.
+  bool imu_columns = false;
 };
+
+// The stream comment's part on the IMU columns.
+inline constexpr const char* kImuColumnsComment =
+    "; qw,qx,qy,qz EKF attitude world from body; ax,ay,az m/s^2, wx,wy,wz "
+    "rad/s the IMU the estimator took, mean over each row's interval";
+
+// Fails (a config error naming the scenario) when options.imu_columns asks
+// for IMU columns but the scenario's IMU is slower than `output_rate_hz`.
+Status CheckImuColumnsFit(const ScenarioConfig& scenario,
+                          double output_rate_hz,
+                          const SimulationOptions& options);
 
 enum class RunOutcome { kCompleted, kCrashed, kFlyaway };
 const char* RunOutcomeName(RunOutcome outcome);
