@@ -203,16 +203,25 @@ Status EvaluateBaselines(const std::vector<std::string>& inputs,
       detectors.push_back(std::move(d));
     };
     add("imu", 1.0, imu_eval);
-    auto joint = [&](const std::string& name, const std::vector<double>& other_learn,
+    // The black box: either channel (the larger ratio); with NIS: the
+    // evidence of both (the geometric mean of the ratios). Each at the joint
+    // threshold that fp_rate of the healthy windows exceed.
+    auto joint = [&](const std::string& name, calib::CombineRule rule,
+                     const std::vector<double>& other_learn,
                      const std::vector<double>& other_eval) {
       const std::vector<double> combined_learn =
-          calib::CombinedScores({other_learn, imu_learn});
+          calib::CombinedScores({other_learn, imu_learn}, rule);
       add(name,
           calib::JointThreshold(combined_learn, learn.windows.label, config.fp_rate),
-          calib::CombinedScores({other_eval, imu_eval}));
+          calib::CombinedScores({other_eval, imu_eval}, rule));
     };
-    joint("spectral_imu", spectral_ratios(learn.windows), spectral_ratios(w));
-    if (!nis_flagged.empty()) joint("nis_imu", learn_nis_ratio, nis_ratio);
+    joint("spectral_imu", calib::CombineRule::kMax,
+          spectral_ratios(learn.windows), spectral_ratios(w));
+    if (!nis_flagged.empty()) {
+      joint("nis_imu", calib::CombineRule::kGeometricMean, learn_nis_ratio,
+            nis_ratio);
+    }
+
   }
   const calib::EventOptions event_options;
   const auto summaries = calib::SummarizeDetectors(w, detectors, event_options);

@@ -15,9 +15,11 @@ For each case it writes
                            sample the IMU's interval mean over (t_{i-1}, t_i]
                            and the residual (detector/IMU_CONSISTENCY.md);
                            row 0 has no residual (empty),
-  imu_<case>_scores.csv    end_index,score: the window score (mean
-                           |r - mean r|^2 over the N - 1 intervals of the N
-                           samples ending at end_index), every H samples.
+  imu_<case>_scores.csv    end_index,score: the window score, every H
+                           samples where it is defined: |mean of r over the
+                           N - 1 intervals of the N samples ending at
+                           end_index - mean of r over the up to round(10 fs)
+                           intervals before them|^2.
 """
 import os
 import numpy as np
@@ -140,14 +142,21 @@ def case(name, fs, imu_hz, duration, imu_phase, rng, bias, noise_v=0.0,
     for i in range(1, n):
         means[i] = interval_means(t_imu, x_imu, t[i - 1], t[i])
     r = residual(t, v_body, q, means[:, :3], means[:, 3:])
-    # Window scores: N = round(fs), H = round(0.1 fs).
+    # Window scores: N = round(fs), H = round(0.1 fs); the window's mean
+    # residual against the mean over up to B = round(10 fs) intervals before
+    # it (at least N - 1 of them; interval 0 does not exist).
     N = int(round(fs))
     H = max(1, int(round(0.1 * fs)))
+    B = int(round(10.0 * fs))
     scores = []
     for end in range(N - 1, n, H):
-        rr = r[end - N + 2:end + 1]
-        d = rr - rr.mean(axis=0)
-        scores.append((end, float((d ** 2).sum(axis=1).mean())))
+        first = end - N + 2
+        lo = max(1, first - B)
+        if first - lo < N - 1:
+            continue
+        m_window = r[first:end + 1].mean(axis=0)
+        m_base = r[lo:first].mean(axis=0)
+        scores.append((end, float(((m_window - m_base) ** 2).sum())))
     write(os.path.join(OUT, f"imu_{name}_stream.csv"), "t,vx,vy,vz,qw,qx,qy,qz",
           [(t[i], *v_body[i], *q[i]) for i in range(n)])
     write(os.path.join(OUT, f"imu_{name}_imu.csv"), "t,ax,ay,az,wx,wy,wz",

@@ -29,6 +29,8 @@ Status ImuWindowScores(const VelocityStream& stream,
   LOSTPLOT_RETURN_IF_ERROR(
       ComputeImuResidual(stream, options, max_gap_periods, residual));
   scores->assign(t_end_s.size(), kNaN);
+  const int baseline_samples = ImuBaselineSamples(
+      options, MedianSampleRateHz(stream.t_s), window_samples);
   auto at = stream.t_s.begin();
   for (std::size_t w = 0; w < t_end_s.size(); ++w) {
     at = std::lower_bound(at, stream.t_s.end(), t_end_s[w]);
@@ -38,7 +40,7 @@ Status ImuWindowScores(const VelocityStream& stream,
                              " s is not a sample time");
     }
     (*scores)[w] = ImuWindowScore(residual, at - stream.t_s.begin(),
-                                  window_samples);
+                                  window_samples, baseline_samples);
   }
   return Status::Ok();
 }
@@ -116,14 +118,22 @@ Status CalibrateImuChannel(const std::vector<double>& scores_m2_s4,
   return Status::Ok();
 }
 
-std::vector<double> CombinedScores(const std::vector<std::vector<double>>& ratios) {
+std::vector<double> CombinedScores(const std::vector<std::vector<double>>& ratios,
+                                   CombineRule rule) {
   const std::size_t n = ratios.empty() ? 0 : ratios[0].size();
   std::vector<double> combined(n, kNaN);
   for (std::size_t i = 0; i < n; ++i) {
+    double best = kNaN, log_sum = 0.0;
+    int count = 0;
     for (const auto& channel : ratios) {
       const double r = channel[i];
-      if (std::isfinite(r) && !(r <= combined[i])) combined[i] = r;
+      if (!std::isfinite(r)) continue;
+      if (!(r <= best)) best = r;
+      log_sum += std::log(std::max(r, 1e-300));
+      ++count;
     }
+    if (count == 0) continue;
+    combined[i] = rule == CombineRule::kMax ? best : std::exp(log_sum / count);
   }
   return combined;
 }

@@ -38,6 +38,10 @@ Status ImuResidualOptions::Validate() const {
     return Status::Invalid("imu gravity_mps2 must be in [9, 10.5], got " +
                            FormatNumber(gravity_mps2));
   }
+  if (!(bias_horizon_s >= 1.0 && bias_horizon_s <= 600.0)) {
+    return Status::Invalid("imu bias_horizon_s must be in [1, 600], got " +
+                           FormatNumber(bias_horizon_s));
+  }
   return Status::Ok();
 }
 
@@ -296,9 +300,11 @@ Status ResampleImuToStamps(const ImuSeries& imu, double max_gap_periods,
   return Status::Ok();
 }
 
-ImuWindowScorer::ImuWindowScorer(int window_samples)
+ImuWindowScorer::ImuWindowScorer(int window_samples, int baseline_samples)
     : intervals_(std::max(2, window_samples - 1)),
-      ring_(3 * static_cast<std::size_t>(intervals_), 0.0) {}
+      baseline_(std::max(intervals_, baseline_samples)),
+      capacity_(intervals_ + baseline_),
+      ring_(3 * static_cast<std::size_t>(capacity_), 0.0) {}
 
 void ImuWindowScorer::Push(const double r_body_mps2[3]) noexcept {
   if (!(std::isfinite(r_body_mps2[0]) && std::isfinite(r_body_mps2[1]) &&
@@ -307,25 +313,33 @@ void ImuWindowScorer::Push(const double r_body_mps2[3]) noexcept {
     return;
   }
   for (int k = 0; k < 3; ++k) ring_[3 * next_ + k] = r_body_mps2[k];
-  next_ = next_ + 1 == intervals_ ? 0 : next_ + 1;
-  if (filled_ < intervals_) ++filled_;
+  next_ = next_ + 1 == capacity_ ? 0 : next_ + 1;
+  if (filled_ < capacity_) ++filled_;
+}
+
+void ImuWindowScorer::Sum(int back, int count, double sum[3]) const noexcept {
+  sum[0] = sum[1] = sum[2] = 0.0;
+  // The newest interval sits at next_ - 1.
+  int at = next_ - 1 - back;
+  if (at < 0) at += capacity_;
+  for (int j = 0; j < count; ++j) {
+    for (int k = 0; k < 3; ++k) sum[k] += ring_[3 * at + k];
+    at = at == 0 ? capacity_ - 1 : at - 1;
+  }
 }
 
 double ImuWindowScorer::Score() const noexcept {
-  if (filled_ < intervals_) return kNaN;
-  double mean[3] = {0.0, 0.0, 0.0};
-  for (int j = 0; j < intervals_; ++j) {
-    for (int k = 0; k < 3; ++k) mean[k] += ring_[3 * j + k];
+  const int before = std::min(filled_ - intervals_, baseline_);
+  if (before < intervals_) return kNaN;
+  double window[3], baseline[3];
+  Sum(0, intervals_, window);
+  Sum(intervals_, before, baseline);
+  double score = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double d = window[k] / intervals_ - baseline[k] / before;
+    score += d * d;
   }
-  for (double& c : mean) c /= intervals_;
-  double sum = 0.0;
-  for (int j = 0; j < intervals_; ++j) {
-    for (int k = 0; k < 3; ++k) {
-      const double d = ring_[3 * j + k] - mean[k];
-      sum += d * d;
-    }
-  }
-  return sum / intervals_;
+  return score;
 }
 
 void ImuWindowScorer::Reset() noexcept {
@@ -334,25 +348,42 @@ void ImuWindowScorer::Reset() noexcept {
 }
 
 double ImuWindowScore(const std::vector<double> residual_body_mps2[3],
-                      std::int64_t end_index, int window_samples) {
-  const std::int64_t first = end_index - window_samples + 2;
-  if (first < 1 || end_index >= static_cast<std::int64_t>(residual_body_mps2[0].size())) {
-    return kNaN;
-  }
-  const int count = window_samples - 1;
-  double mean[3] = {0.0, 0.0, 0.0};
+                      std::int64_t end_index, int window_samples,
+                      int baseline_samples) {
+  const std::int64_t n = static_cast<std::int64_t>(residual_body_mps2[0].size());
+  const int intervals = window_samples - 1;
+  const std::int64_t first = end_index - intervals + 1;
+  if (first < 1 || end_index >= n) return kNaN;
+  auto finite = [&](std::int64_t i) {
+    return std::isfinite(residual_body_mps2[0][i]) &&
+           std::isfinite(residual_body_mps2[1][i]) &&
+           std::isfinite(residual_body_mps2[2][i]);
+  };
+  double window[3] = {0.0, 0.0, 0.0};
   for (std::int64_t i = first; i <= end_index; ++i) {
-    for (int k = 0; k < 3; ++k) mean[k] += residual_body_mps2[k][i];
+    if (!finite(i)) return kNaN;
+    for (int k = 0; k < 3; ++k) window[k] += residual_body_mps2[k][i];
   }
-  for (double& c : mean) c /= count;
-  double sum = 0.0;
-  for (std::int64_t i = first; i <= end_index; ++i) {
-    for (int k = 0; k < 3; ++k) {
-      const double d = residual_body_mps2[k][i] - mean[k];
-      sum += d * d;
-    }
+  // The baseline: back from the window while finite, up to B intervals.
+  double baseline[3] = {0.0, 0.0, 0.0};
+  int count = 0;
+  for (std::int64_t i = first - 1; i >= 0 && count < baseline_samples && finite(i);
+       --i, ++count) {
+    for (int k = 0; k < 3; ++k) baseline[k] += residual_body_mps2[k][i];
   }
-  return sum / count;  // NaN propagates from any NaN residual.
+  if (count < intervals) return kNaN;
+  double score = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double d = window[k] / intervals - baseline[k] / count;
+    score += d * d;
+  }
+  return score;
+}
+
+int ImuBaselineSamples(const ImuResidualOptions& options,
+                       double sample_rate_hz, int window_samples) {
+  const long b = std::lround(options.bias_horizon_s * sample_rate_hz);
+  return static_cast<int>(std::max<long>(b, window_samples - 1));
 }
 
 }  // namespace lostplot

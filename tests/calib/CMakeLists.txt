@@ -8,3 +8,5 @@ lostplot_add_test(speed_model_test SOURCES speed_model_test.cc
   LIBS lostplot::calib LABELS calib)
 lostplot_add_test(baselines_test SOURCES baselines_test.cc
   LIBS lostplot::calib LABELS calib)
+lostplot_add_test(imu_channel_test SOURCES imu_channel_test.cc
+  LIBS lostplot::calib LABELS calib)

@@ -70,11 +70,12 @@ TEST_P(ImuGoldenTest, EqualsNumpyOnEverySample) {
   const double fs = MedianSampleRateHz(stream.t_s);
   const int n = static_cast<int>(std::lround(fs));
   for (const auto& row : scores.rows) {
-    const double got = ImuWindowScore(r, static_cast<std::int64_t>(row[0]), n);
+    const double got =
+        ImuWindowScore(r, static_cast<std::int64_t>(row[0]), n, 10 * n);
     EXPECT_NEAR(got, row[1], 1e-9 * std::fabs(row[1])) << name << " end " << row[0];
   }
   // The streaming scorer gives the same scores.
-  ImuWindowScorer scorer(n);
+  ImuWindowScorer scorer(n, 10 * n);
   std::size_t next = 0;
   for (std::size_t i = 0; i < stream.size() && next < scores.rows.size(); ++i) {
     const double ri[3] = {r[0][i], r[1][i], r[2][i]};
@@ -126,8 +127,9 @@ VelocityStream ConsistentCircle(double fs, double duration_s, double step_mps,
 }
 
 // GIVEN a consistent synthetic flight (a turning circle) with an IMU bias
-// THEN the residual is the constant bias and every window scores ~ 0; an
-// injected velocity step makes the windows that hold it score far more.
+// THEN the residual is the constant bias and every window scores ~ 0 (its
+// mean equals the bias before it); an injected velocity step makes the
+// window that holds it score as the square of the step.
 TEST(ImuResidualTest, ZeroForConsistentFlightAndGrowsWithInconsistency) {
   const double fs = 100.0;
   VelocityStream good = ConsistentCircle(fs, 10.0, 0.0, 0.25);
@@ -143,19 +145,25 @@ TEST(ImuResidualTest, ZeroForConsistentFlightAndGrowsWithInconsistency) {
   }
   const int n = 100;
   for (std::int64_t end = n - 1; end < static_cast<std::int64_t>(good.size()); end += 10) {
-    EXPECT_LT(ImuWindowScore(r, end, n), 1e-20);
+    const double score = ImuWindowScore(r, end, n, 10 * n);
+    if (end < 2 * n - 2) {
+      EXPECT_TRUE(std::isnan(score)) << end;  // under 1 s of baseline
+    } else {
+      EXPECT_LT(score, 1e-20) << end;
+    }
   }
-  // Steps of growing size: the score of the window holding the step grows
-  // as the square of the step.
+  // Steps of growing size: the window holding the step scores its mean
+  // against the baseline before it (the bias cancels): one interval of
+  // step fs along x, and w x step along y on the 50.5 intervals after it.
   double previous = 0.0;
   for (double step : {0.01, 0.03, 0.1}) {
     VelocityStream bad = ConsistentCircle(fs, 10.0, step, 0.25);
     ASSERT_TRUE(ComputeImuResidual(bad, ImuResidualOptions(), 2.5, r).ok());
-    const double score = ImuWindowScore(r, 6 * 100 + 50, n);
-    // One interval of step * fs in n - 1: (step fs)^2 (n - 2) / (n - 1)^2.
-    const double want = step * fs * step * fs * (n - 2) / ((n - 1.0) * (n - 1.0));
-    // The turn rate adds w x step along y after the step: under 1 %.
-    EXPECT_NEAR(score, want, 1e-2 * want);
+    const double score = ImuWindowScore(r, 6 * 100 + 50, n, 10 * n);
+    const double mean_x = step * fs / (n - 1);
+    const double mean_y = 0.8 * step * 50.5 / (n - 1);
+    const double want = mean_x * mean_x + mean_y * mean_y;
+    EXPECT_NEAR(score, want, 1e-9 * want);
     EXPECT_GT(score, previous);
     previous = score;
   }
@@ -270,7 +278,7 @@ TEST(ImuResidualTest, StreamingScorerAllocatesNothing) {
   VelocityStream s = ConsistentCircle(200.0, 5.0, 0.05, 0.1);
   std::vector<double> r[3];
   ASSERT_TRUE(ComputeImuResidual(s, ImuResidualOptions(), 2.5, r).ok());
-  ImuWindowScorer scorer(200);
+  ImuWindowScorer scorer(200, 2000);
   double sum = 0.0;
   const long before = testing::AllocationCount();
   for (std::size_t i = 0; i < s.size(); ++i) {

@@ -17,7 +17,8 @@ namespace lostplot::calib {
 // The IMU score of each window of `stream` ending at the sample stamped
 // t_end_s[w] (increasing, each a sample time of the stream), over the
 // window's window_samples samples: ImuWindowScore of the residual
-// (ComputeImuResidual). Windows crossing a gap score NaN. Fails as
+// (ComputeImuResidual) against the bias of the options.bias_horizon_s
+// before. Windows crossing a gap, or with under 1 s of baseline, score NaN. Fails as
 // ComputeImuResidual does, or when a t_end is not a sample time.
 Status ImuWindowScores(const VelocityStream& stream,
                        const ImuResidualOptions& options,
@@ -57,13 +58,23 @@ Status CalibrateImuChannel(const std::vector<double>& scores_m2_s4,
                            double bin_width_mps, int min_bin_windows,
                            double fp_rate, ImuCalibration* calibration);
 
+// How CombinedScores joins the channels' ratios (each > 1 when that
+// channel alone flags at fp_rate).
+enum class CombineRule {
+  // The largest ratio: flags what either channel flags (the black box
+  // spectral_imu; the spectral channel is weak where the IMU one is strong).
+  kMax,
+  // The geometric mean of the ratios: the evidence of both adds (nis_imu;
+  // NIS and the IMU residual both see the estimator's corrections).
+  kGeometricMean,
+};
+
 // A combination of channels whose joint healthy false-positive rate is
-// fp_rate: each window's combined score is the largest of its channels'
-// ratios (each > 1 when that channel alone flags); the joint threshold is
-// the value that fp_rate of the healthy windows' combined scores exceed.
-// `ratios` holds one vector per channel, parallel to `labels`; a NaN ratio
-// is left out of the maximum (a window with only NaN scores NaN).
-std::vector<double> CombinedScores(const std::vector<std::vector<double>>& ratios);
+// fp_rate once thresholded with JointThreshold. `ratios` holds one vector
+// per channel, all of one length; a NaN ratio is left out (a window with
+// only NaN ratios scores NaN).
+std::vector<double> CombinedScores(const std::vector<std::vector<double>>& ratios,
+                                   CombineRule rule);
 
 // The joint threshold of CombinedScores over the windows labelled not
 // faulty with a finite combined score.

@@ -10,9 +10,9 @@
 // its attitudes (world from body) at t_{i-1} and t_i, g_world = (0, 0, -g)
 // (world z up), and f_i, w_i the IMU's specific force and angular rate
 // averaged over the interval (each IMU sample held over the period ending at
-// its stamp, as the estimator integrates it). A window's score is the mean
-// of |r - mean(r)|^2 over its intervals: the window's constant IMU bias
-// removed, (m/s^2)^2.
+// its stamp, as the estimator integrates it). A window's score is the
+// squared distance of its mean residual from the mean over the preceding
+// bias_horizon_s (the slowly varying IMU bias removed), (m/s^2)^2.
 //
 // Streams carry the channel in optional columns: qw,qx,qy,qz (world from
 // body, unit quaternion) and ax,ay,az (m/s^2), wx,wy,wz (rad/s), body frame,
@@ -40,6 +40,9 @@ inline constexpr const char* kImuColumns[6] = {"ax", "ay", "az",
 struct ImuResidualOptions {
   // g, m/s^2 (world z up: g_world = (0, 0, -g)). Valid range [9, 10.5].
   double gravity_mps2 = 9.80665;
+  // The IMU bias is taken as the mean residual over up to this long before
+  // each window, s. Valid range [1, 600].
+  double bias_horizon_s = 10.0;
 
   // Returns an error naming the first invalid field.
   Status Validate() const;
@@ -98,34 +101,49 @@ Status ComputeImuResidual(const VelocityStream& stream,
 Status ResampleImuToStamps(const ImuSeries& imu, double max_gap_periods,
                            VelocityStream* stream);
 
-// Streaming window scorer for the online detector: takes each sample's
-// residual (NaN at resets) and returns, for a window of the last
-// window_samples samples, the mean |r - mean r|^2 over its
-// window_samples - 1 intervals. Create allocates the ring; Push and Score
-// allocate nothing and throw nothing.
+// The window score (detector/IMU_CONSISTENCY.md): the window's mean
+// residual against the IMU bias of the time before it,
+//   score = |mean of r over the window's N - 1 intervals
+//            - mean of r over the up to B intervals before them|^2,
+// (m/s^2)^2, with N = window_samples and B = baseline_samples; the
+// baseline holds only intervals since the last restart (NaN residual) and
+// must hold at least N - 1 of them, else the window is not scored (NaN).
+
+// Streaming form of the score for the online detector: takes each sample's
+// residual (NaN at restarts). The constructor allocates the ring; Push and
+// Score allocate nothing and throw nothing.
 class ImuWindowScorer {
  public:
-  // window_samples >= 3.
-  explicit ImuWindowScorer(int window_samples);
+  // window_samples >= 3, baseline_samples >= window_samples - 1.
+  ImuWindowScorer(int window_samples, int baseline_samples);
   // Takes the residual of the newest sample (NaN: no interval, which
-  // restarts the window).
+  // restarts the window and the baseline).
   void Push(const double r_body_mps2[3]) noexcept;
-  // The score of the newest full window, (m/s^2)^2, or NaN when fewer than
-  // window_samples - 1 residuals followed the last restart.
+  // The score of the window ending at the newest sample, (m/s^2)^2, or NaN.
   double Score() const noexcept;
   void Reset() noexcept;
 
  private:
-  int intervals_;
+  // Sum of the `count` intervals ending `back` intervals before the newest.
+  void Sum(int back, int count, double sum[3]) const noexcept;
+
+  int intervals_;   // N - 1
+  int baseline_;    // B
+  int capacity_;    // N - 1 + B
   std::vector<double> ring_;  // 3 per interval
   int next_ = 0;
   int filled_ = 0;
 };
 
-// Score of the window of samples (end - window_samples, end] from residual
-// columns (ComputeImuResidual): the mean |r - mean r|^2 over its
-// window_samples - 1 intervals; NaN when one of them is NaN.
+// The same score of the window of samples (end - window_samples, end] from
+// residual columns (ComputeImuResidual).
 double ImuWindowScore(const std::vector<double> residual_body_mps2[3],
-                      std::int64_t end_index, int window_samples);
+                      std::int64_t end_index, int window_samples,
+                      int baseline_samples);
+
+// B for a stream at sample_rate_hz: round(options.bias_horizon_s fs), at
+// least window_samples - 1.
+int ImuBaselineSamples(const ImuResidualOptions& options,
+                       double sample_rate_hz, int window_samples);
 
 }  // namespace lostplot
