@@ -2,6 +2,7 @@
 # analyzer and the online detector. Eigen and FFTW3 only.
 add_library(lostplot_detector
   src/band_metrics.cc
+  src/black_box_detector.cc
   src/config_yaml.cc
   src/detector.cc
   src/detector_config.cc

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "lostplot/calib/calibrator.h"
+#include "lostplot/calib/comparison.h"
 #include "lostplot/detector/number_format.h"
 
 namespace lostplot::calib {
@@ -147,6 +148,48 @@ double JointThreshold(const std::vector<double>& combined,
     }
   }
   return ExceedanceThreshold(healthy, fp_rate);
+}
+
+Status CalibrateImuSpec(const std::vector<const VelocityStream*>& healthy,
+                        const DetectorConfig& config,
+                        const ImuResidualOptions& options, ImuChannelSpec* spec) {
+  AnalyzerOptions analyzer = config.ToAnalyzerOptions();
+  LOSTPLOT_RETURN_IF_ERROR(analyzer.Validate());
+  const int window_samples = analyzer.WindowSamples();
+  ComparisonWindows windows;
+  std::vector<double> scores;
+  for (std::size_t i = 0; i < healthy.size(); ++i) {
+    const VelocityStream& stream = *healthy[i];
+    const std::size_t before = windows.size();
+    LOSTPLOT_RETURN_IF_ERROR(AppendComparisonWindows(
+        stream, config, LabelOptions(), static_cast<int>(i), &windows));
+    const std::vector<double> t_end(windows.t_end_s.begin() + before,
+                                    windows.t_end_s.end());
+    std::vector<double> own;
+    LOSTPLOT_RETURN_IF_ERROR(ImuWindowScores(
+        stream, options, config.max_gap_periods, window_samples, t_end, &own));
+    scores.insert(scores.end(), own.begin(), own.end());
+  }
+  ImuCalibration imu;
+  LOSTPLOT_RETURN_IF_ERROR(CalibrateImuChannel(
+      scores, windows.speed_mps, windows.label, config.bin_width_mps,
+      static_cast<int>(config.min_bin_windows), config.fp_rate, &imu));
+  std::vector<double> velocity_ratio(windows.size()), imu_ratio(windows.size());
+  for (std::size_t i = 0; i < windows.size(); ++i) {
+    velocity_ratio[i] = windows.spectral_score[i] / windows.spectral_threshold[i];
+    imu_ratio[i] = imu.Ratio(scores[i], windows.speed_mps[i]);
+  }
+  ImuChannelSpec made;
+  made.residual = options;
+  made.bin_width_mps = imu.bin_width_mps;
+  made.bin_median_m2_s4 = imu.bin_median_m2_s4;
+  made.threshold = imu.threshold;
+  made.joint_threshold = JointThreshold(
+      CombinedScores({velocity_ratio, imu_ratio}, CombineRule::kMax),
+      windows.label, config.fp_rate);
+  LOSTPLOT_RETURN_IF_ERROR(made.Validate());
+  *spec = std::move(made);
+  return Status::Ok();
 }
 
 }  // namespace lostplot::calib

@@ -16,4 +16,4 @@ target_compile_definitions(mpi_test PRIVATE LOSTPLOT_TEST_HAVE_MPI=$<BOOL:${LOST
 lostplot_add_test(baselines_cli_test SOURCES baselines_cli_test.cc
   LIBS lostplot::detector LABELS apps)
 lostplot_add_test(imu_cli_test SOURCES imu_cli_test.cc
-  LIBS lostplot::detector LABELS apps)
+  LIBS lostplot::calib lostplot_alloc_counter LABELS apps)

@@ -8,6 +8,10 @@
 #include <cmath>
 #include <string>
 
+#include "alloc_counter.h"
+#include "lostplot/calib/imu_channel.h"
+#include "lostplot/detector/black_box_detector.h"
+#include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/imu_consistency.h"
 #include "lostplot/detector/stream.h"
 #include "test_util.h"
@@ -178,6 +182,89 @@ TEST_F(ImuCliTest, SimulatorRefusesAnImuSlowerThanTheOutput) {
   EXPECT_NE(result.err.find("at least as fast as the output (400 Hz)"),
             std::string::npos)
       << result.err;
+}
+
+}  // namespace
+}  // namespace lostplot
+
+namespace lostplot {
+namespace {
+
+ImuSampleInput ImuAt(const VelocityStream& s, std::size_t i) {
+  ImuSampleInput in;
+  const char* q[4] = {"qw", "qx", "qy", "qz"};
+  const char* f[3] = {"ax", "ay", "az"};
+  const char* w[3] = {"wx", "wy", "wz"};
+  for (int k = 0; k < 4; ++k) in.world_q_body[k] = (*s.FindExtra(q[k]))[i];
+  for (int k = 0; k < 3; ++k) in.f_body_mps2[k] = (*s.FindExtra(f[k]))[i];
+  for (int k = 0; k < 3; ++k) in.w_body_rps[k] = (*s.FindExtra(w[k]))[i];
+  return in;
+}
+
+// GIVEN the black-box detector calibrated on two healthy flights
+// WHEN it runs online over them, one sample at a time
+// THEN its IMU scores equal the offline ones, it flags the configured
+// 1.5 % of their windows jointly (not the 3 % of an OR), and Push allocates
+// nothing.
+TEST_F(ImuCliTest, OnlineBlackBoxDetectorHoldsTheJointRate) {
+  VelocityStream h1, h2;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("h1.csv"), &h1).ok());
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("h2.csv"), &h2).ok());
+  DetectorConfig config;
+  ASSERT_TRUE(LoadDetectorConfig(dir_->File("config.yaml"), &config).ok());
+  ImuChannelSpec spec;
+  Status status =
+      calib::CalibrateImuSpec({&h1, &h2}, config, ImuResidualOptions(), &spec);
+  ASSERT_TRUE(status.ok()) << status.message();
+  EXPECT_GT(spec.joint_threshold, 1.0);
+  std::unique_ptr<BlackBoxDetector> detector;
+  ASSERT_TRUE(BlackBoxDetector::Create(config, spec, &detector).ok());
+  const int n = config.ToAnalyzerOptions().WindowSamples();
+  long windows = 0, flagged = 0, either = 0, compared = 0;
+  for (const VelocityStream* s : {&h1, &h2}) {
+    detector->Reset();
+    std::vector<double> t_end, online;
+    std::vector<uint8_t> joint, alone;
+    for (auto* v : {&t_end, &online}) v->reserve(s->size());
+    for (auto* v : {&joint, &alone}) v->reserve(s->size());
+    const long before = testing::AllocationCount();
+    for (std::size_t i = 0; i < s->size(); ++i) {
+      const double v[3] = {s->vx_mps[i], s->vy_mps[i], s->vz_mps[i]};
+      if (detector->Push(s->t_s[i], v, ImuAt(*s, i)) !=
+          Detector::PushResult::kDecision) {
+        continue;
+      }
+      const BlackBoxDecision& d = detector->decision();
+      if (!d.velocity.scored()) continue;
+      t_end.push_back(d.velocity.t_end_s);
+      online.push_back(d.imu_score_m2_s4);
+      joint.push_back(d.flagged);
+      alone.push_back(d.imu_ratio > 1.0 || d.velocity.window_flagged);
+    }
+    EXPECT_EQ(testing::AllocationCount() - before, 0) << "Push allocated";
+    // The offline scores of the same windows.
+    std::vector<double> offline;
+    ASSERT_TRUE(calib::ImuWindowScores(*s, ImuResidualOptions(),
+                                       config.max_gap_periods, n, t_end, &offline)
+                    .ok());
+    for (std::size_t w = 0; w < t_end.size(); ++w) {
+      ASSERT_EQ(std::isnan(online[w]), std::isnan(offline[w])) << w;
+      if (std::isnan(online[w])) continue;
+      EXPECT_NEAR(online[w], offline[w], 1e-9 * offline[w] + 1e-15) << w;
+      ++compared;
+    }
+    windows += static_cast<long>(t_end.size());
+    for (std::size_t w = 0; w < joint.size(); ++w) {
+      flagged += joint[w];
+      either += alone[w];
+    }
+  }
+  EXPECT_GT(compared, 400);
+  // Labels aside (a few truth-faulty windows are left out of calibration),
+  // the joint rule flags 1.5 %; the two 1.5 % rules OR-ed flag more.
+  EXPECT_NEAR(static_cast<double>(flagged) / windows, 0.015, 0.003)
+      << flagged << " of " << windows;
+  EXPECT_GT(either, flagged);
 }
 
 }  // namespace

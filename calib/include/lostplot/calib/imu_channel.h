@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "lostplot/detector/black_box_detector.h"
+#include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/imu_consistency.h"
 #include "lostplot/detector/status.h"
 #include "lostplot/detector/stream.h"
@@ -80,5 +82,16 @@ std::vector<double> CombinedScores(const std::vector<std::vector<double>>& ratio
 // faulty with a finite combined score.
 double JointThreshold(const std::vector<double>& combined,
                       const std::vector<int8_t>& labels, double fp_rate);
+
+// The online black-box detector's IMU calibration from healthy streams
+// (every one with the IMU columns): the velocity detector of `config` and
+// the IMU channel score the same windows; CalibrateImuChannel with the
+// config's bin width, min_bin_windows and fp_rate; the joint threshold of
+// kMax over the velocity ratio (score / its bin's threshold) and the IMU
+// ratio. Windows labelled faulty (label column, else the truth rule) are
+// left out. Fails naming the stream when one has no or broken IMU columns.
+Status CalibrateImuSpec(const std::vector<const VelocityStream*>& healthy,
+                        const DetectorConfig& config,
+                        const ImuResidualOptions& options, ImuChannelSpec* spec);
 
 }  // namespace lostplot::calib

@@ -1,0 +1,93 @@
+// The black-box detector online: the velocity spectrum (Detector) and the
+// IMU consistency channel (imu_consistency.h) on one stream, one sample at
+// a time, flagging at one joint false-positive rate
+// (detector/IMU_CONSISTENCY.md, "Combining channels").
+//
+// Each sample brings the body-frame velocity and, beside it, the
+// estimator's attitude and the IMU's mean over the interval since the
+// previous sample. Every decision of the velocity detector also gets the
+// IMU score of the same window, its ratio to the IMU threshold, the
+// velocity's ratio score / threshold, and the combined score (the larger
+// finite ratio); a scored window is flagged when the combined score
+// exceeds the joint threshold. While the IMU channel cannot score (its
+// first seconds, after a gap or an IMU sample with a non-finite value) the
+// velocity ratio alone is compared with the joint threshold.
+//
+// Real-time contract: Create allocates everything; Push allocates nothing,
+// takes no lock, throws nothing and does no I/O. Not thread-safe.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "lostplot/detector/detector.h"
+#include "lostplot/detector/detector_config.h"
+#include "lostplot/detector/imu_consistency.h"
+#include "lostplot/detector/status.h"
+
+namespace lostplot {
+
+// The IMU channel's calibration (calib/imu_channel.h makes it).
+struct ImuChannelSpec {
+  ImuResidualOptions residual;
+  // Per speed bin of bin_width_mps (m/s): the median healthy IMU score,
+  // (m/s^2)^2, > 0. Speeds past the table take the last bin.
+  double bin_width_mps = 0.1;
+  std::vector<double> bin_median_m2_s4;
+  // The IMU channel alone flags when score / median > threshold (> 0).
+  double threshold = 1.0;
+  // The joint threshold on the combined score (> 0).
+  double joint_threshold = 1.0;
+
+  // Returns an error naming the first invalid field.
+  Status Validate() const;
+  // score / median of the speed's bin / threshold; NaN for a NaN score.
+  double Ratio(double score_m2_s4, double speed_mps) const;
+};
+
+// The IMU beside one velocity sample.
+struct ImuSampleInput {
+  double world_q_body[4];  // (w, x, y, z), the estimator's attitude
+  double f_body_mps2[3];   // mean specific force since the previous sample
+  double w_body_rps[3];    // mean angular rate since the previous sample
+};
+
+struct BlackBoxDecision {
+  Decision velocity;             // The velocity detector's decision.
+  double imu_score_m2_s4 = 0.0;  // NaN when the IMU channel cannot score.
+  double imu_ratio = 0.0;        // imu score / median / threshold, or NaN.
+  double velocity_ratio = 0.0;   // velocity score / its threshold, or NaN.
+  double combined = 0.0;         // The larger finite ratio, or NaN.
+  bool flagged = false;          // combined > joint threshold.
+};
+
+class BlackBoxDetector {
+ public:
+  // Validates both and allocates everything.
+  static Status Create(const DetectorConfig& config, const ImuChannelSpec& imu,
+                       std::unique_ptr<BlackBoxDetector>* detector);
+  BlackBoxDetector(const BlackBoxDetector&) = delete;
+  BlackBoxDetector& operator=(const BlackBoxDetector&) = delete;
+
+  // Takes one sample. Returns what the velocity detector's Push returned;
+  // a rejected sample changes nothing.
+  Detector::PushResult Push(double t_s, const double v_body_mps[3],
+                            const ImuSampleInput& imu) noexcept;
+  // The last decision (valid after Push returned kDecision).
+  const BlackBoxDecision& decision() const { return decision_; }
+  // Forgets all samples. Allocates nothing.
+  void Reset() noexcept;
+
+ private:
+  BlackBoxDetector(const ImuChannelSpec& imu, int window_samples,
+                   int baseline_samples);
+
+  ImuChannelSpec imu_;
+  std::unique_ptr<Detector> velocity_;
+  ImuWindowScorer scorer_;
+  bool has_previous_ = false;
+  ImuResidualInput interval_{};
+  BlackBoxDecision decision_;
+};
+
+}  // namespace lostplot

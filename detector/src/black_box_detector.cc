@@ -1,0 +1,130 @@
+#include "lostplot/detector/black_box_detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "lostplot/detector/number_format.h"
+
+namespace lostplot {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+}  // namespace
+
+Status ImuChannelSpec::Validate() const {
+  LOSTPLOT_RETURN_IF_ERROR(residual.Validate());
+  if (!(bin_width_mps > 0.0 && bin_width_mps <= 100.0)) {
+    return Status::Config("imu bin_width_mps must be in (0, 100], got " +
+                          FormatNumber(bin_width_mps));
+  }
+  if (bin_median_m2_s4.empty()) {
+    return Status::Config("imu bin_median_m2_s4: no bins");
+  }
+  for (std::size_t b = 0; b < bin_median_m2_s4.size(); ++b) {
+    if (!(bin_median_m2_s4[b] > 0.0) || !std::isfinite(bin_median_m2_s4[b])) {
+      return Status::Config("imu bin_median_m2_s4[" + std::to_string(b) +
+                            "] must be positive, got " +
+                            FormatNumber(bin_median_m2_s4[b]));
+    }
+  }
+  if (!(threshold > 0.0) || !std::isfinite(threshold)) {
+    return Status::Config("imu threshold must be positive, got " +
+                          FormatNumber(threshold));
+  }
+  if (!(joint_threshold > 0.0) || !std::isfinite(joint_threshold)) {
+    return Status::Config("imu joint_threshold must be positive, got " +
+                          FormatNumber(joint_threshold));
+  }
+  return Status::Ok();
+}
+
+double ImuChannelSpec::Ratio(double score_m2_s4, double speed_mps) const {
+  if (!std::isfinite(score_m2_s4) || bin_median_m2_s4.empty()) return kNaN;
+  const int last = static_cast<int>(bin_median_m2_s4.size()) - 1;
+  const double b = std::floor(speed_mps / bin_width_mps);
+  const int bin = b >= last ? last : b <= 0.0 ? 0 : static_cast<int>(b);
+  return score_m2_s4 / bin_median_m2_s4[bin] / threshold;
+}
+
+BlackBoxDetector::BlackBoxDetector(const ImuChannelSpec& imu,
+                                   int window_samples, int baseline_samples)
+    : imu_(imu), scorer_(window_samples, baseline_samples) {}
+
+Status BlackBoxDetector::Create(const DetectorConfig& config,
+                                const ImuChannelSpec& imu,
+                                std::unique_ptr<BlackBoxDetector>* detector) {
+  LOSTPLOT_RETURN_IF_ERROR(imu.Validate());
+  std::unique_ptr<Detector> velocity;
+  LOSTPLOT_RETURN_IF_ERROR(Detector::Create(config, &velocity));
+  const int n = velocity->analyzer().window_samples();
+  const int baseline =
+      ImuBaselineSamples(imu.residual, config.sample_rate_hz, n);
+  std::unique_ptr<BlackBoxDetector> made(new BlackBoxDetector(imu, n, baseline));
+  made->velocity_ = std::move(velocity);
+  *detector = std::move(made);
+  return Status::Ok();
+}
+
+void BlackBoxDetector::Reset() noexcept {
+  velocity_->Reset();
+  scorer_.Reset();
+  has_previous_ = false;
+}
+
+Detector::PushResult BlackBoxDetector::Push(double t_s,
+                                            const double v_body_mps[3],
+                                            const ImuSampleInput& imu) noexcept {
+  const Detector::PushResult result = velocity_->Push(t_s, v_body_mps);
+  if (result == Detector::PushResult::kRejected) return result;
+  const Decision& d = velocity_->decision();
+  const bool restart =
+      result == Detector::PushResult::kDecision &&
+      d.status == DecisionStatus::kDropout;
+  // The residual of the interval since the previous sample (none after a
+  // dropout or at the start; a non-finite IMU value restarts the channel).
+  double r[3] = {kNaN, kNaN, kNaN};
+  bool finite = true;
+  for (double x : imu.world_q_body) finite = finite && std::isfinite(x);
+  for (double x : imu.f_body_mps2) finite = finite && std::isfinite(x);
+  for (double x : imu.w_body_rps) finite = finite && std::isfinite(x);
+  if (has_previous_ && !restart && finite) {
+    interval_.t1_s = t_s;
+    for (int k = 0; k < 3; ++k) {
+      interval_.v1_body_mps[k] = v_body_mps[k];
+      interval_.f_body_mps2[k] = imu.f_body_mps2[k];
+      interval_.w_body_rps[k] = imu.w_body_rps[k];
+    }
+    for (int k = 0; k < 4; ++k) interval_.q1[k] = imu.world_q_body[k];
+    ImuResidual(interval_, imu_.residual.gravity_mps2, r);
+  }
+  scorer_.Push(r);
+  // This sample starts the next interval.
+  has_previous_ = finite;
+  interval_.t0_s = t_s;
+  for (int k = 0; k < 3; ++k) interval_.v0_body_mps[k] = v_body_mps[k];
+  for (int k = 0; k < 4; ++k) interval_.q0[k] = imu.world_q_body[k];
+  if (result != Detector::PushResult::kDecision) return result;
+
+  decision_.velocity = d;
+  if (!d.scored()) {
+    decision_.imu_score_m2_s4 = decision_.imu_ratio = kNaN;
+    decision_.velocity_ratio = decision_.combined = kNaN;
+    decision_.flagged = false;
+    return result;
+  }
+  decision_.imu_score_m2_s4 = scorer_.Score();
+  decision_.imu_ratio = imu_.Ratio(decision_.imu_score_m2_s4, d.speed_mps);
+  decision_.velocity_ratio = d.score_m2_s2 / d.threshold_m2_s2;
+  double combined = kNaN;
+  for (double ratio : {decision_.velocity_ratio, decision_.imu_ratio}) {
+    if (std::isfinite(ratio) && !(ratio <= combined)) combined = ratio;
+  }
+  decision_.combined = combined;
+  decision_.flagged = combined > imu_.joint_threshold;
+  return result;
+}
+
+}  // namespace lostplot
