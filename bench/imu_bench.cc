@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -74,7 +75,22 @@ const ImuFlight& Flight200Hz() {
   return flight;
 }
 
-void Report(benchmark::State& state, double total_ns, long samples) {
+// Runs `push(i)` over every sample of the flight per iteration and reports
+// the mean wall ns per sample.
+template <typename Push>
+void TimePasses(benchmark::State& state, std::size_t samples_per_pass,
+                const std::function<void()>& reset, Push push) {
+  double total_ns = 0.0;
+  long samples = 0;
+  for (auto _ : state) {
+    reset();
+    const auto start = std::chrono::steady_clock::now();
+    for (std::size_t i = 0; i < samples_per_pass; ++i) push(i);
+    total_ns += std::chrono::duration<double, std::nano>(
+                    std::chrono::steady_clock::now() - start)
+                    .count();
+    samples += static_cast<long>(samples_per_pass);
+  }
   state.counters["mean_ns_per_sample"] = total_ns / samples;
   state.SetItemsProcessed(samples);
 }
@@ -84,21 +100,10 @@ void BM_OnlineVelocityOnly(benchmark::State& state) {
   std::unique_ptr<Detector> detector;
   if (!Detector::Create(f.config, &detector).ok()) std::abort();
   const VelocityStream& s = f.stream;
-  double total_ns = 0.0;
-  long samples = 0;
-  for (auto _ : state) {
-    detector->Reset();
-    const auto start = std::chrono::steady_clock::now();
-    for (std::size_t i = 0; i < s.size(); ++i) {
-      benchmark::DoNotOptimize(
-          detector->Push(s.t_s[i], s.vx_mps[i], s.vy_mps[i], s.vz_mps[i]));
-    }
-    total_ns += std::chrono::duration<double, std::nano>(
-                    std::chrono::steady_clock::now() - start)
-                    .count();
-    samples += static_cast<long>(s.size());
-  }
-  Report(state, total_ns, samples);
+  TimePasses(state, s.size(), [&] { detector->Reset(); }, [&](std::size_t i) {
+    benchmark::DoNotOptimize(
+        detector->Push(s.t_s[i], s.vx_mps[i], s.vy_mps[i], s.vz_mps[i]));
+  });
 }
 BENCHMARK(BM_OnlineVelocityOnly)->Unit(benchmark::kMillisecond);
 
@@ -107,21 +112,10 @@ void BM_OnlineVelocityAndImu(benchmark::State& state) {
   std::unique_ptr<BlackBoxDetector> detector;
   if (!BlackBoxDetector::Create(f.config, f.spec, &detector).ok()) std::abort();
   const VelocityStream& s = f.stream;
-  double total_ns = 0.0;
-  long samples = 0;
-  for (auto _ : state) {
-    detector->Reset();
-    const auto start = std::chrono::steady_clock::now();
-    for (std::size_t i = 0; i < s.size(); ++i) {
-      const double v[3] = {s.vx_mps[i], s.vy_mps[i], s.vz_mps[i]};
-      benchmark::DoNotOptimize(detector->Push(s.t_s[i], v, f.imu[i]));
-    }
-    total_ns += std::chrono::duration<double, std::nano>(
-                    std::chrono::steady_clock::now() - start)
-                    .count();
-    samples += static_cast<long>(s.size());
-  }
-  Report(state, total_ns, samples);
+  TimePasses(state, s.size(), [&] { detector->Reset(); }, [&](std::size_t i) {
+    const double v[3] = {s.vx_mps[i], s.vy_mps[i], s.vz_mps[i]};
+    benchmark::DoNotOptimize(detector->Push(s.t_s[i], v, f.imu[i]));
+  });
 }
 BENCHMARK(BM_OnlineVelocityAndImu)->Unit(benchmark::kMillisecond);
 

@@ -47,11 +47,8 @@ Status ImuWindowScores(const VelocityStream& stream,
 }
 
 double ImuCalibration::Ratio(double score_m2_s4, double speed_mps) const {
-  if (!std::isfinite(score_m2_s4) || bin_median_m2_s4.empty()) return kNaN;
-  const int last = static_cast<int>(bin_median_m2_s4.size()) - 1;
-  const int bin = std::clamp(
-      static_cast<int>(std::floor(speed_mps / bin_width_mps)), 0, last);
-  return score_m2_s4 / bin_median_m2_s4[bin] / threshold;
+  return ImuBinRatio(bin_median_m2_s4, bin_width_mps, threshold, score_m2_s4,
+                     speed_mps);
 }
 
 Status CalibrateImuChannel(const std::vector<double>& scores_m2_s4,

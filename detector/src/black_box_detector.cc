@@ -41,12 +41,19 @@ Status ImuChannelSpec::Validate() const {
   return Status::Ok();
 }
 
-double ImuChannelSpec::Ratio(double score_m2_s4, double speed_mps) const {
+double ImuBinRatio(const std::vector<double>& bin_median_m2_s4,
+                   double bin_width_mps, double threshold, double score_m2_s4,
+                   double speed_mps) {
   if (!std::isfinite(score_m2_s4) || bin_median_m2_s4.empty()) return kNaN;
   const int last = static_cast<int>(bin_median_m2_s4.size()) - 1;
   const double b = std::floor(speed_mps / bin_width_mps);
   const int bin = b >= last ? last : b <= 0.0 ? 0 : static_cast<int>(b);
   return score_m2_s4 / bin_median_m2_s4[bin] / threshold;
+}
+
+double ImuChannelSpec::Ratio(double score_m2_s4, double speed_mps) const {
+  return ImuBinRatio(bin_median_m2_s4, bin_width_mps, threshold, score_m2_s4,
+                     speed_mps);
 }
 
 BlackBoxDetector::BlackBoxDetector(const ImuChannelSpec& imu,

@@ -45,6 +45,12 @@ struct ImuChannelSpec {
   double Ratio(double score_m2_s4, double speed_mps) const;
 };
 
+// score / medians[bin of speed] / threshold with bins of bin_width_mps
+// (speeds past the table take the last bin); NaN for a NaN score or no bin.
+double ImuBinRatio(const std::vector<double>& bin_median_m2_s4,
+                   double bin_width_mps, double threshold, double score_m2_s4,
+                   double speed_mps);
+
 // The IMU beside one velocity sample.
 struct ImuSampleInput {
   double world_q_body[4];  // (w, x, y, z), the estimator's attitude
