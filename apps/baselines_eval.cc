@@ -247,13 +247,12 @@ Status EvaluateBaselines(const std::vector<std::string>& inputs,
     json->EndObject();
   }
   json->EndArray();
+  // The IMU channel's rows (imu, spectral_imu, nis_imu), on or off.
+  json->Key("imu_channel").BeginObject();
+  json->Key("on").Bool(imu_skipped.empty());
+  json->Key("reason").String(imu_skipped);
+  json->EndObject();
   json->Key("baselines_skipped").BeginArray();
-  if (!imu_skipped.empty()) {
-    json->BeginObject();
-    json->Key("name").String("imu");
-    json->Key("reason").String(imu_skipped);
-    json->EndObject();
-  }
   for (std::size_t k = 0; k < kinds; ++k) {
     if (skipped[k].empty()) continue;
     json->BeginObject();

@@ -135,6 +135,13 @@ TEST_F(ImuCliTest, StreamsWithoutTheColumnsSayTheChannelIsOff) {
       << result.out;
   EXPECT_NE(result.out.find("plain.csv has no IMU columns"), std::string::npos);
   EXPECT_EQ(result.out.find("\nspectral_imu "), std::string::npos);
+  const auto json = RunLostplot("evaluate -q " + Q(dir_->File("plain.csv")) +
+                                " --config " + Q(dir_->File("config.yaml")) +
+                                " --baselines --json " + Q(dir_->File("off.json")));
+  ASSERT_EQ(json.exit_code, 0) << json.err;
+  EXPECT_NE(testing::ReadText(dir_->File("off.json")).find("\"imu_channel\":{\"on\":false"),
+            std::string::npos)
+      << testing::ReadText(dir_->File("off.json"));
 }
 
 // A missing attitude column and a hole in the IMU: exit 3, naming the file,
