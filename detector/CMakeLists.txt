@@ -2,10 +2,12 @@
 # analyzer and the online detector. Eigen and FFTW3 only.
 add_library(lostplot_detector
   src/band_metrics.cc
+  src/black_box_detector.cc
   src/config_yaml.cc
   src/detector.cc
   src/detector_config.cc
   src/file_io.cc
+  src/imu_consistency.cc
   src/log_psd.cc
   src/number_format.cc
   src/sample_rate_monitor.cc
