@@ -3,7 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
+#include <memory>
+
+#include <sys/stat.h>
 
 #include "lostplot/detector/file_io.h"
 #include "lostplot/detector/number_format.h"
@@ -86,12 +90,91 @@ Status LoadStream(const std::string& path, const InputOptions& options,
 
 double ResolveRate(const VelocityStream& stream, double requested_hz) {
   if (requested_hz > 0.0) return requested_hz;
-  const double median = MedianSampleRateHz(stream.t_s);
+  return RoundMedianRate(MedianSampleRateHz(stream.t_s));
+}
+
+double RoundMedianRate(double median) {
   const double nearest = std::round(median);
   if (nearest > 0.0 && std::fabs(median - nearest) <= 1e-6 * nearest) {
     return nearest;
   }
   return median;
+}
+
+std::size_t ChunkRows() {
+  static const std::size_t rows = [] {
+    const char* text = std::getenv("LOSTPLOT_CHUNK_ROWS");
+    double value = 0.0;
+    if (text != nullptr && ParseNumber(text, &value) && value >= 0.0 &&
+        value <= 1e9 && value == std::floor(value)) {
+      return static_cast<std::size_t>(value);
+    }
+    return static_cast<std::size_t>(65536);
+  }();
+  return rows;
+}
+
+bool StreamsInChunks(const std::string& path, const InputOptions& options) {
+  if (ChunkRows() == 0) return false;
+  if (!options.topic.empty() || options.instance >= 0 || options.from_poses) {
+    return false;
+  }
+  struct stat info;
+  if (::stat(path.c_str(), &info) != 0 || !S_ISREG(info.st_mode)) return false;
+  readers::LogFormat format;
+  return readers::DetectFormat(path, &format).ok() &&
+         format == readers::LogFormat::kStreamCsv;
+}
+
+Status RunChunked(const std::string& path, double requested_hz,
+                  const std::function<ChunkedPass()>& make, bool* whole) {
+  *whole = false;
+  double rate_hz = requested_hz;
+  for (int attempt = 0;; ++attempt) {
+    std::unique_ptr<StreamCsvReader> reader;
+    Status status = StreamCsvReader::Open(path, &reader);
+    if (!status.ok()) return status;
+    VelocityStream chunk;
+    status = reader->Read(ChunkRows(), &chunk);
+    if (!status.ok()) return status;
+    IntervalMedian median;
+    for (double t : chunk.t_s) median.Add(t);
+    // The second pass runs at the whole input's rate: nothing to verify.
+    const bool verify = !(requested_hz > 0.0) && attempt == 0;
+    if (!(rate_hz > 0.0)) {
+      rate_hz = RoundMedianRate(MedianSampleRateHz(chunk.t_s));
+    }
+    if (!(rate_hz > 0.0)) {
+      return Status::Input(path +
+                           ": cannot tell the sample rate (fewer than two "
+                           "samples); pass --rate");
+    }
+    ChunkedPass pass = make();
+    status = pass.begin(rate_hz);
+    if (!status.ok()) return status;
+    while (chunk.size() > 0) {
+      pass.add(chunk);
+      status = reader->Read(ChunkRows(), &chunk);
+      if (!status.ok()) return status;
+      for (double t : chunk.t_s) median.Add(t);
+    }
+    if (verify) {
+      if (median.overflowed()) {
+        *whole = true;
+        return Status::Ok();
+      }
+      const double exact_hz = RoundMedianRate(median.RateHz());
+      if (exact_hz != rate_hz) {
+        Detail("read: " + path + ": the median rate of the whole log (" +
+               FormatNumber(exact_hz) + " Hz) differs from its first " +
+               std::to_string(ChunkRows()) + " samples' (" +
+               FormatNumber(rate_hz) + " Hz); reading it again");
+        rate_hz = exact_hz;
+        continue;
+      }
+    }
+    return pass.finish();
+  }
 }
 
 bool ParseNumberList(const std::string& text, std::vector<double>* values) {

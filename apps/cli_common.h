@@ -59,6 +59,36 @@ Status LoadStream(const std::string& path, const InputOptions& options,
 // The sample rate to use: `requested_hz` if positive, else the stream's
 // median rate (rounded to an integer when within 1e-6 of one).
 double ResolveRate(const VelocityStream& stream, double requested_hz);
+// The rate ResolveRate takes for a median rate of `median_hz`.
+double RoundMedianRate(double median_hz);
+
+// Streaming input (issue 17). An input is read in chunks of ChunkRows()
+// samples, in memory bounded by the chunk and the analysis, when it is a
+// regular file holding a velocity-stream CSV and no --topic, --instance or
+// --from-poses applies; every other input is read whole.
+// ChunkRows() is 65536, or the environment's LOSTPLOT_CHUNK_ROWS (a whole
+// number; 0 reads every input whole), which tests use to cut files at every
+// chunk boundary.
+std::size_t ChunkRows();
+bool StreamsInChunks(const std::string& path, const InputOptions& options);
+
+// One pass of an analysis over a chunked input: `begin` once with the
+// sample rate, `add` for every chunk in order, `finish` at the end.
+struct ChunkedPass {
+  std::function<Status(double rate_hz)> begin;
+  std::function<void(const VelocityStream& chunk)> add;
+  std::function<Status()> finish;
+};
+
+// Runs a pass made by `make` over the stream CSV `path` in chunks, with
+// `requested_hz` or else the median rate of the first chunk. The median rate
+// of the whole input is counted on the way; when it differs from the first
+// chunk's, a second pass at the right rate runs, so the result is always that
+// of ResolveRate over the whole input. Sets *whole to true (and runs
+// nothing to its end) when the input has too many distinct sample intervals
+// to count; the caller then reads it whole.
+Status RunChunked(const std::string& path, double requested_hz,
+                  const std::function<ChunkedPass()>& make, bool* whole);
 
 // Parses a comma-separated list of numbers ("4,10,25"). Returns false when
 // a field is empty or not a number. (A plain string option, parsed here, so

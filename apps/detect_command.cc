@@ -188,6 +188,67 @@ Status RunFile(const DetectArgs& args, const DetectorConfig& config) {
   return Status::Ok();
 }
 
+// RunFile on a stream CSV read in chunks (issue 17: memory bounded by the
+// chunk and the detector). Inputs with label or truth columns, whose labels
+// need the whole log, and inputs whose intervals cannot be counted set
+// *whole and are left to RunFile. The sample rate is checked against the
+// median rate of the whole input at its end, before anything is written.
+Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
+                      bool* whole) {
+  *whole = false;
+  std::unique_ptr<StreamCsvReader> reader;
+  Status status = StreamCsvReader::Open(args.input, &reader);
+  if (!status.ok()) return status;
+  VelocityStream chunk;
+  status = reader->Read(ChunkRows(), &chunk);
+  if (!status.ok()) return status;
+  if (chunk.has_label() || chunk.has_truth()) {
+    *whole = true;
+    return Status::Ok();
+  }
+  std::unique_ptr<Detector> detector;
+  status = Detector::Create(config, &detector);
+  if (!status.ok()) return status;
+  std::string out = Header(false);
+  Tally tally(config.hop_s);
+  IntervalMedian median;
+  long long rejected = 0;
+  while (chunk.size() > 0) {
+    out.reserve(out.size() +
+                chunk.size() /
+                    std::max(1, detector->analyzer().hop_samples()) * 80);
+    for (std::size_t i = 0; i < chunk.size(); ++i) {
+      median.Add(chunk.t_s[i]);
+      const Detector::PushResult r = detector->Push(
+          chunk.t_s[i], chunk.vx_mps[i], chunk.vy_mps[i], chunk.vz_mps[i]);
+      if (r == Detector::PushResult::kRejected) ++rejected;
+      if (r != Detector::PushResult::kDecision) continue;
+      const Decision& d = detector->decision();
+      tally.Add(d);
+      AppendRow(d, false, 0, &out);
+    }
+    status = reader->Read(ChunkRows(), &chunk);
+    if (!status.ok()) return status;
+  }
+  if (median.overflowed()) {
+    *whole = true;
+    return Status::Ok();
+  }
+  status = CheckSampleRate(config, RoundMedianRate(median.RateHz()),
+                           args.input);
+  if (!status.ok()) return status;
+  // Write the JSON first: both files are whole or absent on failure.
+  if (!args.json.empty()) {
+    status = WriteOutput(args.json,
+                         tally.Json(args.input, args.config_path, rejected, 0));
+    if (!status.ok()) return status;
+  }
+  status = WriteOutput(args.output, out);
+  if (!status.ok()) return status;
+  Info(tally.Line(args.input));
+  return Status::Ok();
+}
+
 // The label of the last label window from the samples seen so far (live).
 class LiveLabels {
  public:
@@ -348,8 +409,13 @@ void AddDetectCommand(CLI::App* app, Runner* runner) {
       DetectorConfig config;
       Status status = LoadDetectorConfig(args->config_path, &config);
       if (!status.ok()) return status;
-      return args->input == "-" ? RunLive(*args, config)
-                                : RunFile(*args, config);
+      if (args->input == "-") return RunLive(*args, config);
+      if (StreamsInChunks(args->input, args->input_options)) {
+        bool whole = true;
+        status = RunFileChunked(*args, config, &whole);
+        if (!status.ok() || !whole) return status;
+      }
+      return RunFile(*args, config);
     };
   });
 }

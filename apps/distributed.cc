@@ -323,7 +323,18 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
   Status ready;
   if (world.root()) {
     double rate_hz = options.sample_rate_hz;
-    if (!(rate_hz > 0.0)) {
+    bool whole = true;
+    if (!(rate_hz > 0.0) && StreamsInChunks(inputs.front(), input_options)) {
+      // A stream CSV: its rate in chunks, not the whole log in memory.
+      ready = calib::CsvStreamRateHz(inputs.front(), ChunkRows(), &rate_hz,
+                                     &whole);
+      if (ready.ok() && !whole && !(rate_hz > 0.0)) {
+        ready = Status::Input(inputs.front() +
+                              ": cannot tell the sample rate (fewer than "
+                              "two samples); pass --rate");
+      }
+    }
+    if (!(rate_hz > 0.0) && ready.ok() && whole) {
       VelocityStream first;
       ready = LoadStream(inputs.front(), input_options, &first);
       if (ready.ok()) {
@@ -359,14 +370,25 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
   status = RunMpiWorkQueue(
       inputs.size(),
       [&](std::size_t i, std::string* payload) -> Status {
-        VelocityStream stream;
-        Status s = LoadStream(inputs[i], input_options, &stream);
-        if (!s.ok()) return s;
         InputProvenance p;
         double flight = 0.0;
-        s = calib::AddStreamToStats(stream, inputs[i], build.labels,
-                                    local.get(), &p, &flight);
-        if (!s.ok()) return s;
+        // A stream CSV streams in chunks (bounded memory); other inputs,
+        // and labelled ones, are read whole.
+        bool whole = true;
+        Status s;
+        if (StreamsInChunks(inputs[i], input_options)) {
+          s = calib::AddCsvToStats(inputs[i], build.labels, ChunkRows(),
+                                   local.get(), &p, &flight, &whole);
+          if (!s.ok()) return s;
+        }
+        if (whole) {
+          VelocityStream stream;
+          s = LoadStream(inputs[i], input_options, &stream);
+          if (!s.ok()) return s;
+          s = calib::AddStreamToStats(stream, inputs[i], build.labels,
+                                      local.get(), &p, &flight);
+          if (!s.ok()) return s;
+        }
         if (!calib::Sha256File(inputs[i], &p.sha256).ok()) p.sha256.clear();
         *payload = EncodeProvenance(p, flight);
         return Status::Ok();

@@ -47,107 +47,169 @@ Status ParseBands(const std::vector<std::string>& specs, std::vector<Band>* band
   return Status::Ok();
 }
 
-Status RunWholeLog(const PsdArgs& args, const VelocityStream& stream,
-                   double rate_hz) {
-  AnalyzerOptions defaults;
-  defaults.sample_rate_hz = rate_hz;
-  defaults.window_s = args.window_s;
-  defaults.segment_length = args.nperseg;
-  Status status = defaults.Validate();
-  if (!status.ok()) return status;
-  const int length = defaults.SegmentLength();
-  LogPsd psd;
-  status = ComputeLogPsd(stream, rate_hz, length, &psd);
-  if (!status.ok()) return status;
-  std::string out = "f_hz,psd_x,psd_y,psd_z,psd_sum\n";
-  for (std::size_t k = 0; k < psd.frequency_hz.size(); ++k) {
-    AppendNumber(psd.frequency_hz[k], &out);
-    for (double v : {psd.psd_x[k], psd.psd_y[k], psd.psd_z[k], psd.psd_sum[k]}) {
-      out += ',';
-      AppendNumber(v, &out);
-    }
-    out += '\n';
-  }
-  Info("psd: " + stream.source + ": " + std::to_string(stream.size()) +
-       " samples at " + FormatNumber(rate_hz) + " Hz, " +
-       std::to_string(psd.segments) + " segments of " + std::to_string(length) +
-       ", " + std::to_string(psd.dropouts.size()) + " dropouts");
-  return WriteOutput(args.output, out);
-}
-
-Status RunSliding(const PsdArgs& args, const VelocityStream& stream,
-                  double rate_hz) {
-  AnalyzerOptions options;
-  options.sample_rate_hz = rate_hz;
-  options.window_s = args.window_s;
-  options.hop_s = args.hop_s;
-  options.segment_length = args.nperseg;
-  std::vector<Band> bands;
-  Status status = ParseBands(args.bands, &bands);
-  if (!status.ok()) return status;
-  std::unique_ptr<WindowAnalyzer> analyzer;
-  status = WindowAnalyzer::Create(options, &analyzer);
-  if (!status.ok()) return status;
-  const double nyquist_hz = rate_hz / 2.0;
-  std::vector<double> requested, tails;
-  if (!args.tail_hz.empty() && !ParseNumberList(args.tail_hz, &requested)) {
-    return Status::Invalid("--tail-hz '" + args.tail_hz +
-                           "': expected comma-separated frequencies in Hz");
-  }
-  for (double f : requested) {
-    if (!(f >= 0.0)) {
-      return Status::Invalid("--tail-hz '" + args.tail_hz +
-                             "': frequencies must be >= 0 Hz");
-    }
-    if (f <= nyquist_hz) tails.push_back(f);
-  }
-  // Header.
-  std::string out =
-      "t_end,speed_mps,total_power,centroid_hz,bandwidth_hz,entropy_bits";
-  for (double f : tails) out += ",tail_" + FormatNumber(f) + "hz";
-  for (const Band& band : bands) {
-    for (const char* metric : {"_power", "_centroid_hz", "_bandwidth_hz",
-                               "_entropy_bits"}) {
-      out += "," + band.name + metric;
-    }
-  }
-  out += '\n';
-  out.reserve(stream.size() / analyzer->hop_samples() * 160 + out.size());
-  std::size_t windows = 0, dropouts = 0;
-  for (std::size_t i = 0; i < stream.size(); ++i) {
-    const PushEvent event = analyzer->Push(stream.t_s[i], stream.vx_mps[i],
-                                           stream.vy_mps[i], stream.vz_mps[i]);
-    if (event == PushEvent::kDropout) ++dropouts;
-    if (event != PushEvent::kWindow) continue;
-    ++windows;
-    const WindowResult& r = analyzer->result();
-    AppendNumber(r.t_end_s, &out);
-    for (double v : {r.speed_mps, r.total_power, r.band.centroid_hz,
-                     r.band.bandwidth_hz, r.band.entropy_bits}) {
-      out += ',';
-      AppendNumber(v, &out);
-    }
-    for (double f : tails) {
-      out += ',';
-      AppendNumber(BandPower(r.psd, r.bins, r.bin_width_hz, f, nyquist_hz),
-                   &out);
-    }
-    for (const Band& band : bands) {
-      const BandMetrics m = ComputeBandMetrics(r.psd, r.bins, r.bin_width_hz,
-                                               band.low_hz, band.high_hz);
-      for (double v : {m.power, m.centroid_hz, m.bandwidth_hz, m.entropy_bits}) {
+// The whole-log PSD, built a chunk at a time.
+ChunkedPass WholeLogPass(const PsdArgs& args) {
+  struct State {
+    std::unique_ptr<LogPsdBuilder> builder;
+    double rate_hz = 0.0;
+    int length = 0;
+    std::size_t samples = 0;
+  };
+  auto state = std::make_shared<State>();
+  ChunkedPass pass;
+  pass.begin = [&args, state](double rate_hz) {
+    AnalyzerOptions defaults;
+    defaults.sample_rate_hz = rate_hz;
+    defaults.window_s = args.window_s;
+    defaults.segment_length = args.nperseg;
+    Status status = defaults.Validate();
+    if (!status.ok()) return status;
+    state->rate_hz = rate_hz;
+    state->length = defaults.SegmentLength();
+    return LogPsdBuilder::Create(rate_hz, state->length, &state->builder);
+  };
+  pass.add = [state](const VelocityStream& chunk) {
+    state->builder->Add(chunk.t_s.data(), chunk.vx_mps.data(),
+                        chunk.vy_mps.data(), chunk.vz_mps.data(),
+                        chunk.size());
+    state->samples += chunk.size();
+  };
+  pass.finish = [&args, state]() {
+    LogPsd psd;
+    Status status = state->builder->Finish(args.input, &psd);
+    if (!status.ok()) return status;
+    std::string out = "f_hz,psd_x,psd_y,psd_z,psd_sum\n";
+    for (std::size_t k = 0; k < psd.frequency_hz.size(); ++k) {
+      AppendNumber(psd.frequency_hz[k], &out);
+      for (double v : {psd.psd_x[k], psd.psd_y[k], psd.psd_z[k],
+                       psd.psd_sum[k]}) {
         out += ',';
         AppendNumber(v, &out);
       }
+      out += '\n';
+    }
+    Info("psd: " + args.input + ": " + std::to_string(state->samples) +
+         " samples at " + FormatNumber(state->rate_hz) + " Hz, " +
+         std::to_string(psd.segments) + " segments of " +
+         std::to_string(state->length) + ", " +
+         std::to_string(psd.dropouts.size()) + " dropouts");
+    return WriteOutput(args.output, out);
+  };
+  return pass;
+}
+
+// One row per sliding window, a chunk at a time.
+ChunkedPass SlidingPass(const PsdArgs& args) {
+  struct State {
+    std::unique_ptr<WindowAnalyzer> analyzer;
+    std::vector<Band> bands;
+    std::vector<double> tails;
+    double rate_hz = 0.0, nyquist_hz = 0.0;
+    std::string out;
+    std::size_t windows = 0, dropouts = 0;
+  };
+  auto state = std::make_shared<State>();
+  ChunkedPass pass;
+  pass.begin = [&args, state](double rate_hz) {
+    AnalyzerOptions options;
+    options.sample_rate_hz = rate_hz;
+    options.window_s = args.window_s;
+    options.hop_s = args.hop_s;
+    options.segment_length = args.nperseg;
+    Status status = ParseBands(args.bands, &state->bands);
+    if (!status.ok()) return status;
+    status = WindowAnalyzer::Create(options, &state->analyzer);
+    if (!status.ok()) return status;
+    state->rate_hz = rate_hz;
+    state->nyquist_hz = rate_hz / 2.0;
+    std::vector<double> requested;
+    if (!args.tail_hz.empty() && !ParseNumberList(args.tail_hz, &requested)) {
+      return Status::Invalid("--tail-hz '" + args.tail_hz +
+                             "': expected comma-separated frequencies in Hz");
+    }
+    for (double f : requested) {
+      if (!(f >= 0.0)) {
+        return Status::Invalid("--tail-hz '" + args.tail_hz +
+                               "': frequencies must be >= 0 Hz");
+      }
+      if (f <= state->nyquist_hz) state->tails.push_back(f);
+    }
+    // Header.
+    std::string& out = state->out;
+    out = "t_end,speed_mps,total_power,centroid_hz,bandwidth_hz,entropy_bits";
+    for (double f : state->tails) out += ",tail_" + FormatNumber(f) + "hz";
+    for (const Band& band : state->bands) {
+      for (const char* metric : {"_power", "_centroid_hz", "_bandwidth_hz",
+                                 "_entropy_bits"}) {
+        out += "," + band.name + metric;
+      }
     }
     out += '\n';
+    return Status::Ok();
+  };
+  pass.add = [state](const VelocityStream& chunk) {
+    WindowAnalyzer& analyzer = *state->analyzer;
+    std::string& out = state->out;
+    out.reserve(out.size() + chunk.size() / analyzer.hop_samples() * 160);
+    for (std::size_t i = 0; i < chunk.size(); ++i) {
+      const PushEvent event = analyzer.Push(chunk.t_s[i], chunk.vx_mps[i],
+                                            chunk.vy_mps[i], chunk.vz_mps[i]);
+      if (event == PushEvent::kDropout) ++state->dropouts;
+      if (event != PushEvent::kWindow) continue;
+      ++state->windows;
+      const WindowResult& r = analyzer.result();
+      AppendNumber(r.t_end_s, &out);
+      for (double v : {r.speed_mps, r.total_power, r.band.centroid_hz,
+                       r.band.bandwidth_hz, r.band.entropy_bits}) {
+        out += ',';
+        AppendNumber(v, &out);
+      }
+      for (double f : state->tails) {
+        out += ',';
+        AppendNumber(
+            BandPower(r.psd, r.bins, r.bin_width_hz, f, state->nyquist_hz),
+            &out);
+      }
+      for (const Band& band : state->bands) {
+        const BandMetrics m = ComputeBandMetrics(r.psd, r.bins, r.bin_width_hz,
+                                                 band.low_hz, band.high_hz);
+        for (double v :
+             {m.power, m.centroid_hz, m.bandwidth_hz, m.entropy_bits}) {
+          out += ',';
+          AppendNumber(v, &out);
+        }
+      }
+      out += '\n';
+    }
+  };
+  pass.finish = [&args, state]() {
+    const WindowAnalyzer& analyzer = *state->analyzer;
+    Info("psd --sliding: " + args.input + ": " +
+         std::to_string(state->windows) + " windows of " +
+         std::to_string(analyzer.window_samples()) + " samples every " +
+         std::to_string(analyzer.hop_samples()) + " at " +
+         FormatNumber(state->rate_hz) + " Hz, " +
+         std::to_string(state->dropouts) + " dropouts");
+    return WriteOutput(args.output, state->out);
+  };
+  return pass;
+}
+
+// Reads the input whole (any format) and runs `pass` over it as one chunk.
+Status RunWhole(const PsdArgs& args, const ChunkedPass& pass) {
+  VelocityStream stream;
+  Status status = LoadStream(args.input, args.input_options, &stream);
+  if (!status.ok()) return status;
+  const double rate_hz = ResolveRate(stream, args.rate_hz);
+  if (!(rate_hz > 0.0)) {
+    return Status::Input(args.input +
+                         ": cannot tell the sample rate (fewer than two "
+                         "samples); pass --rate");
   }
-  Info("psd --sliding: " + stream.source + ": " + std::to_string(windows) +
-       " windows of " + std::to_string(analyzer->window_samples()) +
-       " samples every " + std::to_string(analyzer->hop_samples()) + " at " +
-       FormatNumber(rate_hz) + " Hz, " + std::to_string(dropouts) +
-       " dropouts");
-  return WriteOutput(args.output, out);
+  status = pass.begin(rate_hz);
+  if (!status.ok()) return status;
+  pass.add(stream);
+  return pass.finish();
 }
 
 }  // namespace
@@ -190,17 +252,17 @@ void AddPsdCommand(CLI::App* app, Runner* runner) {
                       "Output CSV (default: standard output)");
   command->callback([args, runner] {
     *runner = [args]() -> Status {
-      VelocityStream stream;
-      Status status = LoadStream(args->input, args->input_options, &stream);
-      if (!status.ok()) return status;
-      const double rate_hz = ResolveRate(stream, args->rate_hz);
-      if (!(rate_hz > 0.0)) {
-        return Status::Input(args->input +
-                             ": cannot tell the sample rate (fewer than two "
-                             "samples); pass --rate");
+      // A stream CSV file streams in chunks (bounded memory); every other
+      // input, or one whose intervals cannot be counted, is read whole.
+      auto make = [args] {
+        return args->sliding ? SlidingPass(*args) : WholeLogPass(*args);
+      };
+      bool whole = true;
+      if (StreamsInChunks(args->input, args->input_options)) {
+        Status status = RunChunked(args->input, args->rate_hz, make, &whole);
+        if (!status.ok() || !whole) return status;
       }
-      return args->sliding ? RunSliding(*args, stream, rate_hz)
-                           : RunWholeLog(*args, stream, rate_hz);
+      return RunWhole(*args, make());
     };
   });
 }

@@ -6,6 +6,7 @@
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/detector/file_io.h"
 #include "lostplot/detector/number_format.h"
+#include "lostplot/detector/stream.h"
 #include "lostplot/detector/window_analyzer.h"
 
 namespace lostplot::calib {
@@ -85,6 +86,104 @@ Status AddStreamToStats(const VelocityStream& stream, const std::string& path,
       stream.size() >= 2
           ? QuantizedFlightTimeS(stream.t_s.back() - stream.t_s.front())
           : 0.0;
+  return Status::Ok();
+}
+
+namespace {
+
+// StreamRateHz of a stream whose median rate is `median_hz`.
+double RoundedRateHz(double median_hz) {
+  const double nearest = std::round(median_hz);
+  if (nearest > 0.0 && std::fabs(median_hz - nearest) <= 1e-4 * nearest) {
+    return nearest;
+  }
+  return median_hz;
+}
+
+}  // namespace
+
+Status CsvStreamRateHz(const std::string& path, std::size_t chunk_rows,
+                       double* rate_hz, bool* whole) {
+  *rate_hz = 0.0;
+  *whole = false;
+  std::unique_ptr<StreamCsvReader> reader;
+  Status status = StreamCsvReader::Open(path, &reader);
+  if (!status.ok()) return status;
+  IntervalMedian median;
+  VelocityStream chunk;
+  do {
+    status = reader->Read(chunk_rows, &chunk);
+    if (!status.ok()) return status;
+    for (double t : chunk.t_s) median.Add(t);
+  } while (chunk.size() > 0);
+  *whole = median.overflowed();
+  *rate_hz = RoundedRateHz(median.RateHz());
+  return Status::Ok();
+}
+
+Status AddCsvToStats(const std::string& path, const LabelOptions& labels,
+                     std::size_t chunk_rows, CalibrationStats* stats,
+                     InputProvenance* provenance, double* flight_time_s,
+                     bool* whole) {
+  (void)labels;  // Labelled inputs are read whole (see the header).
+  *whole = false;
+  std::unique_ptr<StreamCsvReader> reader;
+  Status status = StreamCsvReader::Open(path, &reader);
+  if (!status.ok()) return status;
+  VelocityStream chunk;
+  status = reader->Read(chunk_rows, &chunk);
+  if (!status.ok()) return status;
+  if (chunk.has_label() || chunk.has_truth()) {
+    *whole = true;
+    return Status::Ok();
+  }
+  const StatsGeometry& g = stats->geometry();
+  std::unique_ptr<WindowAnalyzer> analyzer;
+  status = WindowAnalyzer::Create(AnalyzerOf(g), &analyzer);
+  if (!status.ok()) return Status::Input(path + ": " + status.message());
+  std::unique_ptr<CalibrationStats> part;
+  status = CalibrationStats::Create(g, &part);
+  if (!status.ok()) return status;
+  // As AddStreamToStats; without labels no window is faulty.
+  InputProvenance p;
+  p.path = path;
+  IntervalMedian median;
+  const double first_t_s = chunk.t_s.front();
+  double last_t_s = first_t_s;
+  while (chunk.size() > 0) {
+    for (std::size_t i = 0; i < chunk.size(); ++i) {
+      median.Add(chunk.t_s[i]);
+      if (analyzer->Push(chunk.t_s[i], chunk.vx_mps[i], chunk.vy_mps[i],
+                         chunk.vz_mps[i]) != PushEvent::kWindow) {
+        continue;
+      }
+      const WindowResult& window = analyzer->result();
+      ++p.windows;
+      ++p.healthy_windows;
+      part->AddWindow(window.speed_mps, window.psd, window.bins);
+    }
+    p.samples += static_cast<std::int64_t>(chunk.size());
+    last_t_s = chunk.t_s.back();
+    status = reader->Read(chunk_rows, &chunk);
+    if (!status.ok()) return status;
+  }
+  if (median.overflowed()) {
+    *whole = true;
+    return Status::Ok();
+  }
+  const double rate_hz = RoundedRateHz(median.RateHz());
+  if (!(std::fabs(rate_hz - g.sample_rate_hz) <=
+        kSampleRateTolerance * g.sample_rate_hz)) {
+    return Status::Input(path + ": sample rate " + FormatNumber(rate_hz) +
+                         " Hz differs from the calibration rate " +
+                         FormatNumber(g.sample_rate_hz) +
+                         " Hz by more than 1 %; calibrate each rate apart");
+  }
+  status = stats->Merge(*part);
+  if (!status.ok()) return status;
+  *provenance = p;
+  *flight_time_s =
+      p.samples >= 2 ? QuantizedFlightTimeS(last_t_s - first_t_s) : 0.0;
   return Status::Ok();
 }
 

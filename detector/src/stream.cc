@@ -1,6 +1,12 @@
 #include "lostplot/detector/stream.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -134,6 +140,17 @@ Status StreamCsvParser::ParseHeader(std::string_view line,
     }
   }
   extras_.assign(extra_names_.size(), 0.0);
+  column_kind_.assign(names_.size(), Column::kExtra);
+  column_kind_[col_t_] = Column::kT;
+  const Column v_kinds[3] = {Column::kVx, Column::kVy, Column::kVz};
+  const Column true_kinds[3] = {Column::kTrueX, Column::kTrueY,
+                                Column::kTrueZ};
+  for (int a = 0; a < 3; ++a) {
+    column_kind_[col_v_[a]] = v_kinds[a];
+    if (col_true_[a] >= 0) column_kind_[col_true_[a]] = true_kinds[a];
+  }
+  if (col_label_ >= 0) column_kind_[col_label_] = Column::kLabel;
+  if (col_fault_ >= 0) column_kind_[col_fault_] = Column::kFault;
   has_header_ = true;
   return Status::Ok();
 }
@@ -227,6 +244,170 @@ Status StreamCsvParser::ParseLine(std::string_view line,
   return Status::Ok();
 }
 
+namespace {
+
+// A whole field as a finite number, exactly as ParseNumber reads it (no
+// blanks, no '+'; those lines take the slow path).
+inline bool FastFinite(const char* begin, const char* end, double* value) {
+  const auto result = std::from_chars(begin, end, *value);
+  return result.ec == std::errc() && result.ptr == end && begin != end &&
+         std::isfinite(*value);
+}
+
+// What Trim removes at the front and at the back of a field.
+inline bool IsBlankFront(char c) { return c == ' ' || c == '\t'; }
+inline bool IsBlankBack(char c) { return c == ' ' || c == '\t' || c == '\r'; }
+
+}  // namespace
+
+bool StreamCsvParser::ParseRowFast(std::string_view line, StreamRow* row) {
+  if (!has_header_) return false;
+  const char* p = line.data();
+  const char* end = p + line.size();
+  if (p != end && end[-1] == '\r') --end;
+  StreamRow parsed;
+  int col = 0;
+  while (true) {
+    const char* field_end = p;
+    while (field_end != end && *field_end != ',') ++field_end;
+    if (col >= field_count_) return false;
+    switch (column_kind_[col]) {
+      case Column::kT:
+        if (!FastFinite(p, field_end, &parsed.t_s)) return false;
+        break;
+      case Column::kVx:
+      case Column::kVy:
+      case Column::kVz:
+        if (!FastFinite(p, field_end,
+                        &parsed.v_mps[static_cast<int>(column_kind_[col]) -
+                                      static_cast<int>(Column::kVx)])) {
+          return false;
+        }
+        break;
+      case Column::kTrueX:
+      case Column::kTrueY:
+      case Column::kTrueZ:
+        if (!FastFinite(p, field_end,
+                        &parsed.v_true_mps[static_cast<int>(column_kind_[col]) -
+                                           static_cast<int>(Column::kTrueX)])) {
+          return false;
+        }
+        break;
+      case Column::kLabel: {
+        if (p == field_end) break;  // unknown
+        double value;
+        if (!FastFinite(p, field_end, &value) ||
+            !(value == 0.0 || value == 1.0 || value == -1.0)) {
+          return false;
+        }
+        parsed.label = static_cast<int8_t>(value);
+        break;
+      }
+      case Column::kFault:
+        if (p != field_end && (IsBlankFront(*p) || IsBlankBack(field_end[-1]))) {
+          return false;
+        }
+        parsed.fault = std::string_view(p, field_end - p);
+        break;
+      case Column::kExtra: {
+        double value = std::numeric_limits<double>::quiet_NaN();
+        if (p != field_end) {
+          const auto result = std::from_chars(p, field_end, value);
+          if (result.ec != std::errc() || result.ptr != field_end) {
+            // Not a plain number: NaN, unless blanks or a '+' hide one.
+            if (IsBlankFront(*p) || IsBlankBack(field_end[-1]) || *p == '+') {
+              return false;
+            }
+            value = std::numeric_limits<double>::quiet_NaN();
+          }
+        }
+        extras_[extra_of_column_[col]] = value;
+        break;
+      }
+    }
+    ++col;
+    if (field_end == end) break;
+    p = field_end + 1;
+  }
+  if (col != field_count_) return false;
+  if (has_last_t_ && !(parsed.t_s > last_t_s_)) return false;
+  parsed.extras = &extras_;
+  has_last_t_ = true;
+  last_t_s_ = parsed.t_s;
+  *row = parsed;
+  return true;
+}
+
+namespace {
+
+// Sets up the extra columns of `out` for `parser`'s header.
+void PrepareColumns(const StreamCsvParser& parser, VelocityStream* out) {
+  if (out->extra_names != parser.extra_names()) {
+    out->extra_names = parser.extra_names();
+  }
+  out->extra_columns.resize(out->extra_names.size());
+}
+
+// Reserves room for `rows` samples in every column the header has.
+void ReserveRows(const StreamCsvParser& parser, std::size_t rows,
+                 VelocityStream* out) {
+  for (auto* c : {&out->t_s, &out->vx_mps, &out->vy_mps, &out->vz_mps}) {
+    c->reserve(rows);
+  }
+  if (parser.has_label()) out->label.reserve(rows);
+  if (parser.has_truth()) {
+    for (auto* c : {&out->vx_true_mps, &out->vy_true_mps, &out->vz_true_mps}) {
+      c->reserve(rows);
+    }
+  }
+  if (parser.has_fault()) out->fault.reserve(rows);
+  for (auto& c : out->extra_columns) c.reserve(rows);
+}
+
+// Empties every column of `out`, keeping its capacity.
+void ClearRows(VelocityStream* out) {
+  for (auto* c : {&out->t_s, &out->vx_mps, &out->vy_mps, &out->vz_mps,
+                  &out->vx_true_mps, &out->vy_true_mps, &out->vz_true_mps}) {
+    c->clear();
+  }
+  out->label.clear();
+  out->fault.clear();
+  for (auto& c : out->extra_columns) c.clear();
+}
+
+void AppendRow(const StreamCsvParser& parser, const StreamRow& row,
+               VelocityStream* out) {
+  out->Append(row.t_s, row.v_mps[0], row.v_mps[1], row.v_mps[2]);
+  if (parser.has_label()) out->label.push_back(row.label);
+  if (parser.has_truth()) {
+    out->vx_true_mps.push_back(row.v_true_mps[0]);
+    out->vy_true_mps.push_back(row.v_true_mps[1]);
+    out->vz_true_mps.push_back(row.v_true_mps[2]);
+  }
+  if (parser.has_fault()) out->fault.emplace_back(row.fault);
+  for (std::size_t e = 0; e < out->extra_columns.size(); ++e) {
+    out->extra_columns[e].push_back((*row.extras)[e]);
+  }
+}
+
+Status NoHeader(const std::string& source_name) {
+  return Status::Input(source_name +
+                       ": no header row (expected a line such as "
+                       "'t,vx,vy,vz')");
+}
+
+Status NoData(const std::string& source_name) {
+  return Status::Input(source_name + ": the header is followed by no data");
+}
+
+// Rows to reserve after the header: the rest of the input over half the
+// header's length plus 8 bytes (a row is rarely shorter).
+std::size_t RowGuess(std::size_t rest_bytes, std::size_t header_bytes) {
+  return rest_bytes / (header_bytes / 2 + 8) + 16;
+}
+
+}  // namespace
+
 Status ParseStreamCsv(std::string_view text, const std::string& source_name,
                       VelocityStream* stream) {
   StreamCsvParser parser(source_name);
@@ -234,7 +415,6 @@ Status ParseStreamCsv(std::string_view text, const std::string& source_name,
   out.source = source_name;
   std::size_t line_number = 0;
   std::size_t pos = 0;
-  bool columns_ready = false;
   while (pos < text.size()) {
     const char* begin = text.data() + pos;
     const void* newline = std::memchr(begin, '\n', text.size() - pos);
@@ -243,53 +423,160 @@ Status ParseStreamCsv(std::string_view text, const std::string& source_name,
     const std::string_view line(begin, length);
     pos += length + 1;
     ++line_number;
-    StreamCsvParser::LineKind kind;
     StreamRow row;
-    Status status = parser.ParseLine(line, line_number, &kind, &row);
-    if (!status.ok()) return status;
-    if (kind == StreamCsvParser::LineKind::kHeader && !columns_ready) {
-      // Reserve from the size of the rest of the text and the header length.
-      const std::size_t guess = (text.size() - pos) / (line.size() / 2 + 8) + 16;
-      out.t_s.reserve(guess);
-      out.vx_mps.reserve(guess);
-      out.vy_mps.reserve(guess);
-      out.vz_mps.reserve(guess);
-      out.extra_names = parser.extra_names();
-      out.extra_columns.assign(out.extra_names.size(), {});
-      columns_ready = true;
+    if (parser.ParseRowFast(line, &row)) {
+      AppendRow(parser, row, &out);
       continue;
     }
-    if (kind != StreamCsvParser::LineKind::kRow) continue;
-    out.Append(row.t_s, row.v_mps[0], row.v_mps[1], row.v_mps[2]);
-    if (parser.has_label()) out.label.push_back(row.label);
-    if (parser.has_truth()) {
-      out.vx_true_mps.push_back(row.v_true_mps[0]);
-      out.vy_true_mps.push_back(row.v_true_mps[1]);
-      out.vz_true_mps.push_back(row.v_true_mps[2]);
+    StreamCsvParser::LineKind kind;
+    Status status = parser.ParseLine(line, line_number, &kind, &row);
+    if (!status.ok()) return status;
+    if (kind == StreamCsvParser::LineKind::kHeader) {
+      PrepareColumns(parser, &out);
+      ReserveRows(parser, RowGuess(text.size() - std::min(pos, text.size()),
+                                   line.size()),
+                  &out);
+      continue;
     }
-    if (parser.has_fault()) out.fault.emplace_back(row.fault);
-    for (std::size_t e = 0; e < out.extra_columns.size(); ++e) {
-      out.extra_columns[e].push_back((*row.extras)[e]);
-    }
+    if (kind == StreamCsvParser::LineKind::kRow) AppendRow(parser, row, &out);
   }
-  if (!parser.has_header()) {
-    return Status::Input(source_name +
-                         ": no header row (expected a line such as "
-                         "'t,vx,vy,vz')");
-  }
-  if (out.size() == 0) {
-    return Status::Input(source_name + ": the header is followed by no data");
-  }
+  if (!parser.has_header()) return NoHeader(source_name);
+  if (out.size() == 0) return NoData(source_name);
   out.comments = parser.comments();
   *stream = std::move(out);
   return Status::Ok();
 }
 
 Status ReadStreamCsv(const std::string& path, VelocityStream* stream) {
-  std::string text;
-  Status status = ReadFile(path, &text);
+  std::unique_ptr<StreamCsvReader> reader;
+  Status status = StreamCsvReader::Open(path, &reader);
   if (!status.ok()) return status;
-  return ParseStreamCsv(text, path, stream);
+  VelocityStream out;
+  status = reader->Read(std::numeric_limits<std::size_t>::max(), &out);
+  if (!status.ok()) return status;
+  *stream = std::move(out);
+  return Status::Ok();
+}
+
+Status StreamCsvReader::Open(const std::string& path,
+                             std::unique_ptr<StreamCsvReader>* reader,
+                             std::size_t block_bytes) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    return Status::Input(path + ": cannot open: " + std::strerror(errno));
+  }
+  struct stat info;
+  std::size_t bytes = 0;
+  if (::fstat(fd, &info) == 0 && S_ISREG(info.st_mode)) {
+    bytes = static_cast<std::size_t>(info.st_size);
+#ifdef POSIX_FADV_SEQUENTIAL
+    ::posix_fadvise(fd, 0, 0, POSIX_FADV_SEQUENTIAL);
+#endif
+  }
+  reader->reset(
+      new StreamCsvReader(path, fd, bytes, std::max<std::size_t>(1, block_bytes)));
+  return Status::Ok();
+}
+
+StreamCsvReader::StreamCsvReader(std::string path, int fd,
+                                 std::size_t file_bytes,
+                                 std::size_t block_bytes)
+    : path_(std::move(path)),
+      fd_(fd),
+      file_bytes_(file_bytes),
+      parser_(path_),
+      buffer_(block_bytes) {}
+
+StreamCsvReader::~StreamCsvReader() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+Status StreamCsvReader::Fill(bool* more) {
+  // Keep the unparsed tail (a line cut by the block end) at the front.
+  if (begin_ > 0) {
+    std::memmove(buffer_.data(), buffer_.data() + begin_, end_ - begin_);
+    end_ -= begin_;
+    begin_ = 0;
+  }
+  // A line longer than the buffer: grow it (bounded by the longest line).
+  if (end_ == buffer_.size()) buffer_.resize(2 * buffer_.size());
+  while (true) {
+    const ssize_t got =
+        ::read(fd_, buffer_.data() + end_, buffer_.size() - end_);
+    if (got < 0 && errno == EINTR) continue;
+    if (got < 0) {
+      return Status::Input(path_ + ": read error after byte " +
+                           std::to_string(bytes_read_) + ": " +
+                           std::strerror(errno));
+    }
+    end_ += static_cast<std::size_t>(got);
+    bytes_read_ += static_cast<std::size_t>(got);
+    *more = got > 0;
+    if (got == 0) eof_ = true;
+    return Status::Ok();
+  }
+}
+
+Status StreamCsvReader::Read(std::size_t max_rows, VelocityStream* chunk) {
+  chunk->source = path_;
+  ClearRows(chunk);
+  if (parser_.has_header()) PrepareColumns(parser_, chunk);
+  std::size_t got = 0;
+  while (!done_ && got < max_rows) {
+    const char* data = buffer_.data();
+    const void* newline = std::memchr(data + begin_, '\n', end_ - begin_);
+    std::string_view line;
+    if (newline != nullptr) {
+      const std::size_t at = static_cast<const char*>(newline) - data;
+      line = std::string_view(data + begin_, at - begin_);
+      begin_ = at + 1;
+    } else if (!eof_) {
+      bool more;
+      Status status = Fill(&more);
+      if (!status.ok()) return status;
+      continue;
+    } else if (begin_ < end_) {
+      // The last line has no newline (or the file was cut short).
+      line = std::string_view(data + begin_, end_ - begin_);
+      begin_ = end_;
+    } else {
+      done_ = true;
+      break;
+    }
+    ++line_number_;
+    StreamRow row;
+    if (parser_.ParseRowFast(line, &row)) {
+      AppendRow(parser_, row, chunk);
+      ++got;
+      continue;
+    }
+    StreamCsvParser::LineKind kind;
+    Status status = parser_.ParseLine(line, line_number_, &kind, &row);
+    if (!status.ok()) return status;
+    if (kind == StreamCsvParser::LineKind::kHeader) {
+      PrepareColumns(parser_, chunk);
+      const std::size_t rest =
+          file_bytes_ > bytes_read_ ? file_bytes_ - bytes_read_ : 0;
+      ReserveRows(parser_,
+                  std::min(max_rows, RowGuess(rest + (end_ - begin_),
+                                              line.size())),
+                  chunk);
+      continue;
+    }
+    if (kind == StreamCsvParser::LineKind::kRow) {
+      AppendRow(parser_, row, chunk);
+      ++got;
+    }
+  }
+  rows_ += got;
+  if (done_) {
+    if (!parser_.has_header()) return NoHeader(path_);
+    if (rows_ == 0) return NoData(path_);
+  }
+  if (chunk->comments.size() != parser_.comments().size()) {
+    chunk->comments = parser_.comments();
+  }
+  return Status::Ok();
 }
 
 std::string FormatStreamCsv(const VelocityStream& stream) {
@@ -353,6 +640,50 @@ double MedianSampleRateHz(const std::vector<double>& t_s) {
   if (dt.size() % 2 == 0) {
     median = 0.5 * (median + *std::max_element(dt.begin(), dt.begin() + mid));
   }
+  return median > 0.0 ? 1.0 / median : 0.0;
+}
+
+void IntervalMedian::Add(double t_s) {
+  if (has_last_ && !overflowed_) {
+    const double interval = t_s - last_t_s_;
+    ++intervals_;
+    if (cached_count_ != nullptr && interval == cached_interval_) {
+      ++*cached_count_;
+    } else {
+      auto [it, inserted] = counts_.try_emplace(interval, 0);
+      if (inserted && counts_.size() > kMaxDistinct) {
+        overflowed_ = true;
+        counts_.clear();
+        cached_count_ = nullptr;
+      } else {
+        cached_interval_ = interval;
+        cached_count_ = &it->second;
+        ++*cached_count_;
+      }
+    }
+  }
+  has_last_ = true;
+  last_t_s_ = t_s;
+}
+
+double IntervalMedian::RateHz() const {
+  if (overflowed_ || intervals_ == 0) return 0.0;
+  std::vector<std::pair<double, std::uint64_t>> sorted(counts_.begin(),
+                                                       counts_.end());
+  std::sort(sorted.begin(), sorted.end());
+  // The k-th smallest interval (0-based).
+  auto order = [&](std::uint64_t k) {
+    for (const auto& [interval, count] : sorted) {
+      if (k < count) return interval;
+      k -= count;
+    }
+    return sorted.back().first;
+  };
+  // As MedianSampleRateHz: the upper middle, averaged with the lower middle
+  // for an even count.
+  const std::uint64_t mid = intervals_ / 2;
+  double median = order(mid);
+  if (intervals_ % 2 == 0) median = 0.5 * (median + order(mid - 1));
   return median > 0.0 ? 1.0 / median : 0.0;
 }
 

@@ -115,10 +115,29 @@ WindowAnalyzer::WindowAnalyzer(const AnalyzerOptions& options)
       hop_samples_(options.HopSamples()) {
   const int length = geometry_.segment_length;
   segments_ = geometry_.SegmentCount(window_samples_);
+  // Segment starts are multiples of g = gcd(H, step) since the reset. With
+  // H = g h and step = g s (h, s coprime), segment j of window w is segment
+  // j + h of window w - s, so windows share segments exactly when h < M, and
+  // every window after the first transforms min(h, M) new ones.
   position_step_ = std::gcd(hop_samples_, geometry_.step);
+  const int h = hop_samples_ / position_step_;
   // Live segment starts lie within N samples of each other, so N/g + 1
   // slots never collide.
-  slots_ = window_samples_ / position_step_ + 1;
+  const std::int64_t cache_slots = window_samples_ / position_step_ + 1;
+  reuse_ = h < segments_ &&
+           cache_slots * geometry_.bins * sizeof(double) <= kMaxCacheBytes;
+  new_segments_ = reuse_ ? h : segments_;
+  if (reuse_) {
+    slots_ = static_cast<int>(cache_slots);
+    hop_slots_ = h;
+    step_slots_ = geometry_.step / position_step_;
+  } else {
+    // The fallback: every window transforms its own M segments (slot j is
+    // segment j), as a from-scratch Welch does.
+    slots_ = segments_;
+    hop_slots_ = 0;
+    step_slots_ = 1;
+  }
   band_high_hz_ = options.band_high_hz < 0.0 ? options.sample_rate_hz / 2.0
                                              : options.band_high_hz;
   max_gap_s_ = options.max_gap_periods / options.sample_rate_hz;
@@ -130,10 +149,10 @@ WindowAnalyzer::WindowAnalyzer(const AnalyzerOptions& options)
   }
   slot_tag_.assign(slots_, -1);
   segment_slot_.assign(segments_, 0);
-  hop_slots_ = hop_samples_ / position_step_;
-  step_slots_ = geometry_.step / position_step_;
   slot_psd_.assign(static_cast<std::size_t>(slots_) * geometry_.bins, 0.0);
   missing_.assign(segments_, 0);
+  power_.assign(static_cast<std::size_t>(length) + 1, 0.0);
+  reversed_.assign(2 * static_cast<std::size_t>(geometry_.bins), 0.0);
   psd_.assign(geometry_.bins, 0.0);
 
   // Window and density scaling (METHOD.md: c_k / (fs U)).
@@ -225,7 +244,12 @@ LOSTPLOT_VECTOR_CLONES void WindowAnalyzer::ComputeWindow() noexcept {
   const std::size_t base = static_cast<std::size_t>(ring_at_);
   auto* in = static_cast<fftw_complex*>(fft_in_);
   auto* out = static_cast<fftw_complex*>(fft_out_);
+  const double* __restrict out_flat = &out[0][0];
   const fftw_plan plan = static_cast<fftw_plan>(plan_);
+  const double* __restrict window = window_.data();
+  const double* __restrict scale = scale_.data();
+  double* __restrict power = power_.data();
+  double* __restrict reversed = reversed_.data();
 
   // Slots of this window's segments (slot = (position / g) % slots, kept
   // incrementally), and the segments whose periodograms are not cached.
@@ -236,7 +260,7 @@ LOSTPLOT_VECTOR_CLONES void WindowAnalyzer::ComputeWindow() noexcept {
     segment_slot_[j] = slot;
     const std::int64_t position = start + static_cast<std::int64_t>(j) *
                                               geometry_.step;
-    if (slot_tag_[slot] != position) missing_[missing++] = j;
+    if (!reuse_ || slot_tag_[slot] != position) missing_[missing++] = j;
   }
   window_slot_ += hop_slots_;
   if (window_slot_ >= slots_) window_slot_ -= slots_;
@@ -244,76 +268,98 @@ LOSTPLOT_VECTOR_CLONES void WindowAnalyzer::ComputeWindow() noexcept {
   auto segment_mean = [&](const double* x) { return Sum(x, length) / length; };
   // x and y of each missing segment in one complex FFT:
   // |X_k|^2 + |Y_k|^2 = (|Z_k|^2 + |Z_{L-k}|^2) / 2 for Z = FFT(x + i y).
+  // Every loop below runs over contiguous arrays (the reversed index L - k
+  // only on a real array), so that it vectorizes.
   for (int m = 0; m < missing; ++m) {
     const std::size_t offset = base + static_cast<std::size_t>(missing_[m]) *
                                           geometry_.step;
-    const double* x = ring_x_.data() + offset;
-    const double* y = ring_y_.data() + offset;
+    const double* __restrict x = ring_x_.data() + offset;
+    const double* __restrict y = ring_y_.data() + offset;
     const double mean_x = segment_mean(x), mean_y = segment_mean(y);
+    double* __restrict in_flat = &in[0][0];
     for (int i = 0; i < length; ++i) {
-      in[i][0] = (x[i] - mean_x) * window_[i];
-      in[i][1] = (y[i] - mean_y) * window_[i];
+      in_flat[2 * i] = (x[i] - mean_x) * window[i];
+      in_flat[2 * i + 1] = (y[i] - mean_y) * window[i];
     }
     fftw_execute_dft(plan, in, out);
-    double* slot = SlotPsd(slot_of(missing_[m]));
+    for (int k = 0; k < length; ++k) {
+      power[k] = out_flat[2 * k] * out_flat[2 * k] +
+                 out_flat[2 * k + 1] * out_flat[2 * k + 1];
+    }
+    power[length] = power[0];
+    double* __restrict slot = SlotPsd(slot_of(missing_[m]));
     for (int k = 0; k < bins; ++k) {
-      const int r = k == 0 ? 0 : length - k;
-      slot[k] = 0.5 * (out[k][0] * out[k][0] + out[k][1] * out[k][1] +
-                       out[r][0] * out[r][0] + out[r][1] * out[r][1]);
+      slot[k] = 0.5 * (power[k] + power[length - k]);
     }
   }
   // z of two missing segments a and b in one complex FFT:
   // A_k = (Z_k + conj Z_{L-k}) / 2, B_k = (Z_k - conj Z_{L-k}) / 2i.
   for (int m = 0; m < missing; m += 2) {
     const bool pair = m + 1 < missing;
-    const double* a = ring_z_.data() + base +
-                      static_cast<std::size_t>(missing_[m]) * geometry_.step;
+    const double* __restrict a =
+        ring_z_.data() + base +
+        static_cast<std::size_t>(missing_[m]) * geometry_.step;
     const double mean_a = segment_mean(a);
+    double* __restrict in_flat = &in[0][0];
     if (pair) {
-      const double* b = ring_z_.data() + base +
-                        static_cast<std::size_t>(missing_[m + 1]) *
-                            geometry_.step;
+      const double* __restrict b =
+          ring_z_.data() + base +
+          static_cast<std::size_t>(missing_[m + 1]) * geometry_.step;
       const double mean_b = segment_mean(b);
       for (int i = 0; i < length; ++i) {
-        in[i][0] = (a[i] - mean_a) * window_[i];
-        in[i][1] = (b[i] - mean_b) * window_[i];
+        in_flat[2 * i] = (a[i] - mean_a) * window[i];
+        in_flat[2 * i + 1] = (b[i] - mean_b) * window[i];
       }
     } else {
       for (int i = 0; i < length; ++i) {
-        in[i][0] = (a[i] - mean_a) * window_[i];
-        in[i][1] = 0.0;
+        in_flat[2 * i] = (a[i] - mean_a) * window[i];
+        in_flat[2 * i + 1] = 0.0;
       }
     }
     fftw_execute_dft(plan, in, out);
-    double* slot_a = SlotPsd(slot_of(missing_[m]));
-    double* slot_b = pair ? SlotPsd(slot_of(missing_[m + 1])) : nullptr;
-    for (int k = 0; k < bins; ++k) {
-      const int r = k == 0 ? 0 : length - k;
-      const double sr = out[k][0] + out[r][0], di = out[k][1] - out[r][1];
-      slot_a[k] = scale_[k] * (slot_a[k] + 0.25 * (sr * sr + di * di));
-      if (pair) {
-        const double si = out[k][1] + out[r][1], dr = out[k][0] - out[r][0];
-        slot_b[k] = scale_[k] * (slot_b[k] + 0.25 * (si * si + dr * dr));
+    // reversed[k] = Z_{(L - k) mod L}, so that the loop below is contiguous.
+    reversed[0] = out_flat[0];
+    reversed[1] = out_flat[1];
+    for (int k = 1; k < bins; ++k) {
+      reversed[2 * k] = out_flat[2 * (length - k)];
+      reversed[2 * k + 1] = out_flat[2 * (length - k) + 1];
+    }
+    double* __restrict slot_a = SlotPsd(slot_of(missing_[m]));
+    if (pair) {
+      double* __restrict slot_b = SlotPsd(slot_of(missing_[m + 1]));
+      for (int k = 0; k < bins; ++k) {
+        const double re = out_flat[2 * k], im = out_flat[2 * k + 1];
+        const double re_r = reversed[2 * k], im_r = reversed[2 * k + 1];
+        const double sr = re + re_r, di = im - im_r;
+        const double si = im + im_r, dr = re - re_r;
+        slot_a[k] = scale[k] * (slot_a[k] + 0.25 * (sr * sr + di * di));
+        slot_b[k] = scale[k] * (slot_b[k] + 0.25 * (si * si + dr * dr));
+      }
+    } else {
+      for (int k = 0; k < bins; ++k) {
+        const double sr = out_flat[2 * k] + reversed[2 * k];
+        const double di = out_flat[2 * k + 1] - reversed[2 * k + 1];
+        slot_a[k] = scale[k] * (slot_a[k] + 0.25 * (sr * sr + di * di));
       }
     }
   }
-  for (int m = 0; m < missing; ++m) {
-    const std::int64_t position =
-        start + static_cast<std::int64_t>(missing_[m]) * geometry_.step;
-    slot_tag_[slot_of(missing_[m])] = position;
+  if (reuse_) {
+    for (int m = 0; m < missing; ++m) {
+      const std::int64_t position =
+          start + static_cast<std::int64_t>(missing_[m]) * geometry_.step;
+      slot_tag_[slot_of(missing_[m])] = position;
+    }
   }
   // Welch average over the window's segments.
-  std::memcpy(psd_.data(), SlotPsd(slot_of(0)), sizeof(double) * bins);
+  double* __restrict psd = psd_.data();
+  std::memcpy(psd, SlotPsd(slot_of(0)), sizeof(double) * bins);
   for (int j = 1; j < segments_; ++j) {
-    const double* slot = SlotPsd(slot_of(j));
-    for (int k = 0; k < bins; ++k) psd_[k] += slot[k];
+    const double* __restrict slot = SlotPsd(slot_of(j));
+    for (int k = 0; k < bins; ++k) psd[k] += slot[k];
   }
   const double inverse_segments = 1.0 / segments_;
-  double total = 0.0;
-  for (int k = 0; k < bins; ++k) {
-    psd_[k] *= inverse_segments;
-    total += psd_[k];
-  }
+  for (int k = 0; k < bins; ++k) psd[k] *= inverse_segments;
+  const double total = Sum(psd, bins);
   // Mean speed, summed afresh so that no rounding accumulates over a flight.
   const double speed_sum = Sum(ring_speed_.data() + base, window_samples_);
 

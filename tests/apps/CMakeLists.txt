@@ -15,3 +15,5 @@ lostplot_add_test(mpi_test SOURCES mpi_test.cc LIBS lostplot::detector LABELS ap
 target_compile_definitions(mpi_test PRIVATE LOSTPLOT_TEST_HAVE_MPI=$<BOOL:${LOSTPLOT_HAVE_MPI}> LOSTPLOT_MPIEXEC="${LOSTPLOT_MPIEXEC}")
 lostplot_add_test(baselines_cli_test SOURCES baselines_cli_test.cc
   LIBS lostplot::detector LABELS apps)
+lostplot_add_test(streaming_cli_test SOURCES streaming_cli_test.cc
+  LIBS lostplot::detector lostplot::readers LABELS apps)

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -208,6 +209,42 @@ TEST(LogPsdTest, GapsSplitTheLogIntoRuns) {
   const Status status = ComputeLogPsd(tiny, 100.0, 50, &psd);
   EXPECT_FALSE(status.ok());
   EXPECT_NE(status.message().find("segment of 50"), std::string::npos);
+}
+
+// The builder fed in chunks of any size gives the whole stream's PSD to the
+// last bit (the same segments accumulated in the same order).
+TEST(LogPsdTest, ChunksGiveTheWholeStreamsPsdExactly) {
+  VelocityStream stream;
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  double t = 0.0;
+  for (int i = 0; i < 2000; ++i) {
+    t += (i == 700 || i == 1313) ? 0.2 : 0.01;
+    stream.Append(t, noise(rng), 0.5 * noise(rng), std::sin(t) + noise(rng));
+  }
+  LogPsd whole;
+  ASSERT_TRUE(ComputeLogPsd(stream, 100.0, 51, &whole).ok());
+  EXPECT_EQ(whole.runs, 3);
+  for (std::size_t chunk : {1, 7, 25, 26, 51, 52, 999, 5000}) {
+    std::unique_ptr<LogPsdBuilder> builder;
+    ASSERT_TRUE(LogPsdBuilder::Create(100.0, 51, &builder).ok());
+    for (std::size_t at = 0; at < stream.size(); at += chunk) {
+      const std::size_t n = std::min(chunk, stream.size() - at);
+      builder->Add(stream.t_s.data() + at, stream.vx_mps.data() + at,
+                   stream.vy_mps.data() + at, stream.vz_mps.data() + at, n);
+    }
+    LogPsd psd;
+    ASSERT_TRUE(builder->Finish("s", &psd).ok());
+    EXPECT_EQ(psd.psd_x, whole.psd_x) << chunk;
+    EXPECT_EQ(psd.psd_y, whole.psd_y) << chunk;
+    EXPECT_EQ(psd.psd_z, whole.psd_z) << chunk;
+    EXPECT_EQ(psd.psd_sum, whole.psd_sum) << chunk;
+    EXPECT_EQ(psd.segments, whole.segments);
+    EXPECT_EQ(psd.runs, whole.runs);
+    ASSERT_EQ(psd.dropouts.size(), 2u);
+    EXPECT_EQ(psd.dropouts[1].index, whole.dropouts[1].index);
+    EXPECT_EQ(psd.dropouts[1].index, 1313u);
+  }
 }
 
 }  // namespace

@@ -125,6 +125,94 @@ INSTANTIATE_TEST_SUITE_P(
                       Geometry{1000, 1.0, 0.1, 0}, Geometry{10, 1.0, 0.1, 0},
                       Geometry{200, 2.0, 0.05, 301}, Geometry{60, 1.0, 0.2, 31}));
 
+// Largest relative difference, over every bin of every window, between the
+// analyzer's PSD and a from-scratch Welch of each axis of the same window
+// (the naive path: every segment transformed by itself, no reuse, no
+// packing). Counts the windows into `windows`.
+double MaxRelativeToNaive(const AnalyzerOptions& options,
+                          const VelocityStream& s, int* windows) {
+  auto analyzer = MakeAnalyzer(options);
+  const int n = analyzer->window_samples();
+  std::unique_ptr<WelchPsd> welch;
+  EXPECT_TRUE(WelchPsd::Create(WelchOptions{options.sample_rate_hz,
+                                            analyzer->geometry().segment_length},
+                               &welch)
+                  .ok());
+  std::vector<double> px(welch->geometry().bins), py(px), pz(px);
+  double worst = 0.0;
+  *windows = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (analyzer->Push(s.t_s[i], s.vx_mps[i], s.vy_mps[i], s.vz_mps[i]) !=
+        PushEvent::kWindow) {
+      continue;
+    }
+    ++*windows;
+    const std::size_t first = i + 1 - n;
+    welch->Compute(s.vx_mps.data() + first, n, px.data());
+    welch->Compute(s.vy_mps.data() + first, n, py.data());
+    welch->Compute(s.vz_mps.data() + first, n, pz.data());
+    const WindowResult& r = analyzer->result();
+    for (int k = 0; k < r.bins; ++k) {
+      const double want = px[k] + py[k] + pz[k];
+      worst = std::max(worst, std::fabs(r.psd[k] - want) / want);
+    }
+  }
+  return worst;
+}
+
+// Random geometries (rates 30-1000 Hz, windows 0.5-2 s, hops 0.05-0.5 s,
+// any allowed segment length): the segment-reuse kernel equals the naive
+// per-window Welch to 1e-12 relative on every bin, where segments align
+// (reused) and where they do not (the fallback).
+TEST(WindowAnalyzerTest, ReuseKernelEqualsNaiveOnRandomGeometries) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> rate(30.0, 1000.0), window(0.5, 2.0),
+      hop(0.05, 0.5);
+  int reused = 0, fallback = 0;
+  for (int c = 0; c < 40; ++c) {
+    AnalyzerOptions options;
+    // Half the cases on whole rates (where hops and segments tend to align).
+    options.sample_rate_hz = c % 2 ? std::round(rate(rng)) : rate(rng);
+    options.window_s = window(rng);
+    options.hop_s = std::min(hop(rng), options.window_s);
+    options.compute_band_metrics = false;
+    ASSERT_TRUE(options.Validate().ok());
+    const int n = options.WindowSamples();
+    if (c % 3 == 1) {
+      options.segment_length =
+          n / 2 + static_cast<int>(rng() % static_cast<unsigned>(n - n / 2 + 1));
+    }
+    auto probe = MakeAnalyzer(options);
+    (probe->reuses_segments() ? reused : fallback) += 1;
+    const VelocityStream s = NoisyFlight(options.sample_rate_hz, 6 * n + 11,
+                                         static_cast<unsigned>(c));
+    int windows = 0;
+    const double worst = MaxRelativeToNaive(options, s, &windows);
+    EXPECT_GT(windows, 10);
+    EXPECT_LE(worst, 1e-12) << "fs " << options.sample_rate_hz << " W "
+                            << options.window_s << " H " << options.hop_s
+                            << " L " << options.SegmentLength();
+  }
+  EXPECT_GT(reused, 5);
+  EXPECT_GT(fallback, 2);
+}
+
+// At the defaults window k's third segment is window k+5's first: the
+// kernel transforms two new segments per window, not three.
+TEST(WindowAnalyzerTest, DefaultGeometryReusesSegments) {
+  AnalyzerOptions options;
+  options.sample_rate_hz = 200.0;
+  auto analyzer = MakeAnalyzer(options);
+  EXPECT_TRUE(analyzer->reuses_segments());
+  EXPECT_EQ(analyzer->new_segments_per_window(), 2);
+  // A hop of 0.105 s (21 samples) against a step of 50: no window shares a
+  // segment with another, so the analyzer keeps no cache.
+  options.hop_s = 0.105;
+  auto unaligned = MakeAnalyzer(options);
+  EXPECT_FALSE(unaligned->reuses_segments());
+  EXPECT_EQ(unaligned->new_segments_per_window(), 3);
+}
+
 TEST(WindowAnalyzerTest, BatchAnalysisEqualsPushingOneSampleAtATime) {
   AnalyzerOptions options;
   options.sample_rate_hz = 200;

@@ -60,6 +60,25 @@ Status AddStreamToStats(const VelocityStream& stream, const std::string& path,
                         const LabelOptions& labels, CalibrationStats* stats,
                         InputProvenance* provenance, double* flight_time_s);
 
+// AddStreamToStats for the velocity-stream CSV file `path`, read in chunks
+// of `chunk_rows` samples (issue 17): memory is one chunk, the analyzer and
+// one more CalibrationStats, not the log. The statistics are added only
+// when the whole input was read and its rate checked, so a failure leaves
+// `stats` as it was. An input with label or truth columns (whose labels
+// need the whole log) or with more distinct intervals than IntervalMedian
+// counts sets *whole and adds nothing: read it whole and call
+// AddStreamToStats.
+Status AddCsvToStats(const std::string& path, const LabelOptions& labels,
+                     std::size_t chunk_rows, CalibrationStats* stats,
+                     InputProvenance* provenance, double* flight_time_s,
+                     bool* whole);
+
+// The median rate of the stream CSV file `path` as StreamRateHz gives it
+// for the whole stream, read in chunks; 0 with fewer than two samples. Sets
+// *whole (and returns 0) when the intervals cannot be counted.
+Status CsvStreamRateHz(const std::string& path, std::size_t chunk_rows,
+                       double* rate_hz, bool* whole);
+
 // Reads and merges the statistics files `paths` in the given order.
 // Errors name the file (and line where Parse gives one).
 Status MergeStatsFiles(const std::vector<std::string>& paths,

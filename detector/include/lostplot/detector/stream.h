@@ -11,8 +11,10 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 #include <vector>
 
 #include "lostplot/detector/status.h"
@@ -85,6 +87,14 @@ class StreamCsvParser {
   Status ParseLine(std::string_view line, std::size_t line_number,
                    LineKind* kind, StreamRow* row);
 
+  // The fast path for the common line: a data row with the header's field
+  // count, no blanks or '+' around its numbers and valid values. Returns
+  // true and fills `row` (as ParseLine would) for such a line; returns
+  // false, changing nothing, for any other line (comment, blank, header,
+  // padded or malformed), which the caller then gives to ParseLine for the
+  // result or the exact error. Allocates nothing.
+  bool ParseRowFast(std::string_view line, StreamRow* row);
+
   bool has_header() const { return has_header_; }
   bool has_label() const { return col_label_ >= 0; }
   bool has_truth() const { return col_true_[0] >= 0; }
@@ -98,7 +108,13 @@ class StreamCsvParser {
  private:
   Status ParseHeader(std::string_view line, std::size_t line_number);
 
+  // What each column of the header is, for ParseRowFast.
+  enum class Column : uint8_t {
+    kT, kVx, kVy, kVz, kTrueX, kTrueY, kTrueZ, kLabel, kFault, kExtra
+  };
+
   std::string source_name_;
+  std::vector<Column> column_kind_;
   bool has_header_ = false;
   int field_count_ = 0;
   int col_t_ = -1;
@@ -122,7 +138,62 @@ Status ParseStreamCsv(std::string_view text, const std::string& source_name,
                       VelocityStream* stream);
 
 // Reads a stream CSV file. Errors name the file, line, column and value.
+// The file is read in large blocks straight into the columns (its text is
+// never held whole).
 Status ReadStreamCsv(const std::string& path, VelocityStream* stream);
+
+// Reads a stream CSV front to back in large blocks (kBlockBytes), a chunk of
+// rows at a time, so that a caller can analyse a log of any length in
+// bounded memory: the block, the longest line and one chunk. The file is
+// read once (a pipe works too). Not thread-safe; one reader per file.
+class StreamCsvReader {
+ public:
+  // Bytes asked of the operating system per read.
+  static constexpr std::size_t kBlockBytes = 1 << 20;
+
+  // Opens `path`; fails (naming it) when it cannot be opened.
+  // `block_bytes` (>= 1) is the read size; tests make it small to cut lines
+  // at every place.
+  static Status Open(const std::string& path,
+                     std::unique_ptr<StreamCsvReader>* reader,
+                     std::size_t block_bytes = kBlockBytes);
+  ~StreamCsvReader();
+  StreamCsvReader(const StreamCsvReader&) = delete;
+  StreamCsvReader& operator=(const StreamCsvReader&) = delete;
+
+  // Replaces `chunk`'s samples with the next rows, at most `max_rows` of
+  // them (max_rows >= 1), keeping the vectors' capacity: after the first
+  // chunk it allocates only for fault names longer than a short string.
+  // `chunk` gets the source, the column layout, the extra names and the
+  // comments of the file. At the end of the data it returns Ok with an empty
+  // chunk. Errors are ReadStreamCsv's, naming the file, line, column and
+  // value; a file without a header or without data rows is an error at its
+  // end.
+  Status Read(std::size_t max_rows, VelocityStream* chunk);
+
+  // Data rows read so far.
+  std::size_t rows() const { return rows_; }
+  // Size of the file in bytes when it is a regular file, else 0.
+  std::size_t file_bytes() const { return file_bytes_; }
+
+ private:
+  StreamCsvReader(std::string path, int fd, std::size_t file_bytes,
+                  std::size_t block_bytes);
+  // Reads more bytes after the unparsed tail; false at the end of the file.
+  Status Fill(bool* more);
+
+  std::string path_;
+  int fd_ = -1;
+  std::size_t file_bytes_ = 0;
+  StreamCsvParser parser_;
+  std::vector<char> buffer_;
+  std::size_t begin_ = 0, end_ = 0;  // Unparsed bytes [begin_, end_).
+  bool eof_ = false;
+  bool done_ = false;
+  std::size_t line_number_ = 0;
+  std::size_t rows_ = 0;
+  std::size_t bytes_read_ = 0;
+};
 
 // Formats `stream` as CSV text with all its columns.
 std::string FormatStreamCsv(const VelocityStream& stream);
@@ -133,6 +204,33 @@ Status WriteStreamCsv(const std::string& path, const VelocityStream& stream);
 // The median sample rate of `t_s` (1 / median interval), Hz; 0 if fewer than
 // two samples.
 double MedianSampleRateHz(const std::vector<double>& t_s);
+
+// The median sample rate of a stream seen one sample at a time, exactly as
+// MedianSampleRateHz gives it for all the times at once, in memory bounded
+// by the number of distinct intervals (a steady clock has few). Past
+// kMaxDistinct distinct intervals it stops counting and says so.
+class IntervalMedian {
+ public:
+  static constexpr std::size_t kMaxDistinct = 1 << 16;
+
+  // Takes the next sample time, s (strictly increasing).
+  void Add(double t_s);
+  // Whether more than kMaxDistinct distinct intervals were seen (the median
+  // is then unknown).
+  bool overflowed() const { return overflowed_; }
+  // MedianSampleRateHz of every time added; 0 with fewer than two, or after
+  // an overflow.
+  double RateHz() const;
+
+ private:
+  bool has_last_ = false;
+  bool overflowed_ = false;
+  double last_t_s_ = 0.0;
+  std::uint64_t intervals_ = 0;
+  double cached_interval_ = 0.0;
+  std::uint64_t* cached_count_ = nullptr;
+  std::unordered_map<double, std::uint64_t> counts_;
+};
 
 // A gap in the samples longer than 2.5 nominal sample periods (METHOD.md):
 // it resets the analysis window and is reported, never scored.

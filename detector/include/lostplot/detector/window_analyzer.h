@@ -16,11 +16,16 @@
 // allocated in Create. Push allocates nothing, takes no lock, throws nothing
 // and does no I/O. An analyzer is not thread-safe; use one per stream.
 //
-// Segment reuse: consecutive windows share most of their Welch segments
-// (segments start at multiples of gcd(H, L - L/2) samples), so each
-// segment's periodogram is computed once and kept in a small cache. Two real
-// segments are transformed with one complex FFT (x + i y), which halves the
-// FFT work; the result equals the per-axis definition to rounding.
+// Segment reuse: segments start at multiples of g = gcd(H, L - L/2) samples
+// since the reset; with H = g h, windows share segments when h < M (at the
+// defaults window k's third segment is window k+5's first), and then each
+// segment's periodogram is computed once and kept in a small cache (at most
+// kMaxCacheBytes). Where no two windows share a segment (h >= M), or the
+// cache would be larger, every window transforms its own M segments, as a
+// from-scratch Welch does. Two real segments are transformed with one
+// complex FFT (x + i y), which halves the FFT work. Either way the result
+// equals a from-scratch Welch of each axis to rounding (tested to 1e-12
+// relative on every bin).
 #pragma once
 
 #include <cstddef>
@@ -121,6 +126,16 @@ class WindowAnalyzer {
   int hop_samples() const { return hop_samples_; }
   // Samples since the last reset (saturates at N).
   int fill() const;
+  // Whether windows share Welch segments and the analyzer keeps each
+  // segment's periodogram for the windows after (see "Segment reuse").
+  bool reuses_segments() const { return reuse_; }
+  // Segments transformed per window once the window is full (M when no
+  // segment is shared).
+  int new_segments_per_window() const { return new_segments_; }
+
+  // The segment cache is kept only when it fits in this many bytes; larger
+  // geometries take the fallback (every window transforms its M segments).
+  static constexpr std::int64_t kMaxCacheBytes = 16 << 20;
 
  private:
   explicit WindowAnalyzer(const AnalyzerOptions& options);
@@ -134,6 +149,8 @@ class WindowAnalyzer {
   int segments_ = 0;        // M
   int position_step_ = 0;   // gcd(H, step): segment starts are multiples
   int slots_ = 0;
+  bool reuse_ = false;      // segment cache in use
+  int new_segments_ = 0;    // segments transformed per full window
   double band_high_hz_ = 0.0;
 
   // Mirrored rings (2 N values each): sample c sits at c % N and c % N + N.
@@ -158,6 +175,8 @@ class WindowAnalyzer {
 
   std::vector<double> window_;  // periodic Hann
   std::vector<double> scale_;   // c_k / (fs U) per bin
+  std::vector<double> power_;     // |Z_k|^2, k = 0..L (Z_L = Z_0)
+  std::vector<double> reversed_;  // Z_{(L-k) mod L}, k < bins, interleaved
   void* fft_in_ = nullptr;      // fftw_complex[L]
   void* fft_out_ = nullptr;     // fftw_complex[L]
   void* plan_ = nullptr;        // fftw_plan, complex forward

@@ -1,0 +1,182 @@
+// Streaming input (issue 17): `psd`, `psd --sliding`, `detect` and
+// `calibrate --stats-out` read a stream CSV in chunks and write, byte for
+// byte, what reading it whole writes (LOSTPLOT_CHUNK_ROWS=0), wherever the
+// chunks cut the file, on simulated flights and on every shared real log
+// (turned into stream CSVs).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "lostplot/detector/number_format.h"
+#include "lostplot/detector/stream.h"
+#include "lostplot/readers/log_reader.h"
+#include "test_util.h"
+
+namespace lostplot {
+namespace {
+
+using testing::RunLostplot;
+
+// Runs lostplot with LOSTPLOT_CHUNK_ROWS set to `chunk_rows` (0: whole).
+testing::CommandResult RunChunked(const std::string& arguments,
+                                  int chunk_rows) {
+  ::setenv("LOSTPLOT_CHUNK_ROWS", std::to_string(chunk_rows).c_str(), 1);
+  testing::CommandResult result = RunLostplot(arguments);
+  ::unsetenv("LOSTPLOT_CHUNK_ROWS");
+  return result;
+}
+
+// A flight at `rate_hz` with a dropout and an extra column.
+VelocityStream Flight(double rate_hz, int n, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  VelocityStream s;
+  s.extra_names = {"nis"};
+  s.extra_columns.resize(1);
+  double t = 10.0;
+  for (int i = 0; i < n; ++i) {
+    t += i == n / 2 ? 0.5 : 1.0 / rate_hz;
+    s.Append(t, std::sin(0.7 * t) + noise(rng), 0.5 * std::cos(0.3 * t),
+             0.1 + (i > n / 3 && i < n / 3 + 300 ? 4.0 : 1.0) * noise(rng));
+    s.extra_columns[0].push_back(noise(rng));
+  }
+  return s;
+}
+
+// Runs `arguments` (with "OUT" replaced by an output path) with the given
+// chunk size; returns the output file's text ("" and a failure if it failed).
+std::string RunWithChunks(const testing::TempDir& dir,
+                          const std::string& arguments, int chunk_rows) {
+  const std::string out = dir.File("out_" + std::to_string(chunk_rows) + ".csv");
+  std::string args = arguments;
+  args.replace(args.find("OUT"), 3, "'" + out + "'");
+  const auto result = RunChunked(args, chunk_rows);
+  EXPECT_EQ(result.exit_code, 0) << args << "\n" << result.err;
+  return testing::ReadText(out);
+}
+
+// Every command's output equals the whole-file read for each chunk size.
+void ExpectStreamingEqualsWhole(const testing::TempDir& dir,
+                                const std::string& input,
+                                const std::string& config,
+                                const std::vector<int>& chunk_rows) {
+  std::vector<std::string> commands = {
+      "psd -q '" + input + "' -o OUT",
+      "psd --sliding -q --band 5:20 --tail-hz 2,10 '" + input + "' -o OUT",
+      "calibrate -q '" + input + "' --stats-out OUT"};
+  if (!config.empty()) {
+    commands.push_back("detect -q '" + input + "' --config '" + config +
+                       "' -o OUT");
+  }
+  for (const std::string& command : commands) {
+    const std::string whole = RunWithChunks(dir, command, 0);
+    ASSERT_FALSE(whole.empty()) << command;
+    for (int rows : chunk_rows) {
+      EXPECT_EQ(RunWithChunks(dir, command, rows), whole)
+          << command << " in chunks of " << rows << " rows";
+    }
+  }
+}
+
+TEST(StreamingCliTest, ChunkedEqualsWholeAtEveryChunkSize) {
+  testing::TempDir dir;
+  const std::string input = dir.File("flight.csv");
+  ASSERT_TRUE(WriteStreamCsv(input, Flight(200.0, 9000, 1)).ok());
+  const std::string config = dir.File("config.yaml");
+  const auto calibrated =
+      RunLostplot("calibrate -q '" + input + "' -o '" + config + "'");
+  ASSERT_EQ(calibrated.exit_code, 0) << calibrated.err;
+  ExpectStreamingEqualsWhole(dir, input, config, {1, 2, 7, 19, 20, 1000, 65536});
+}
+
+// The first chunk's median rate (100 Hz) is not the log's (200 Hz): a second
+// pass at the right rate gives what the whole read gives.
+TEST(StreamingCliTest, AFirstChunkAtAnotherRateIsReadAgain) {
+  testing::TempDir dir;
+  VelocityStream s;
+  double t = 0.0;
+  for (int i = 0; i < 4000; ++i) {
+    t += i < 300 ? 0.01 : 0.005;
+    s.Append(t, std::sin(3.0 * t), std::cos(t), 0.01 * (i % 7));
+  }
+  const std::string input = dir.File("rates.csv");
+  ASSERT_TRUE(WriteStreamCsv(input, s).ok());
+  ExpectStreamingEqualsWhole(dir, input, "", {100, 299});
+  const auto result =
+      RunChunked("psd -v '" + input + "' -o '" + dir.File("v.csv") + "'", 100);
+  EXPECT_NE(result.err.find("reading it again"), std::string::npos)
+      << result.err;
+  EXPECT_NE(result.err.find("200 Hz"), std::string::npos) << result.err;
+}
+
+// An error in a later chunk names the file, line, column and value, and
+// nothing is written.
+TEST(StreamingCliTest, AnErrorInALaterChunkNamesTheLine) {
+  testing::TempDir dir;
+  std::string text = "t,vx,vy,vz\n";
+  for (int i = 0; i < 3000; ++i) {
+    text += FormatNumber(0.005 * i) + (i == 2500 ? ",0.1,1e,0.3\n" : ",0.1,0.2,0.3\n");
+  }
+  const std::string input = dir.File("bad.csv");
+  testing::WriteText(input, text);
+  for (int rows : {0, 1, 500, 2501}) {
+    const std::string out = dir.File("o.csv");
+    const auto result =
+        RunChunked("psd --sliding '" + input + "' -o '" + out + "'", rows);
+    EXPECT_EQ(result.exit_code, 3) << rows;
+    EXPECT_NE(result.err.find(input + ":2502: column 'vy' (field 3): "
+                                      "non-numeric value '1e'"),
+              std::string::npos)
+        << result.err;
+    EXPECT_FALSE(testing::FileExists(out));
+  }
+}
+
+// The shared real logs, each turned into a stream CSV of its default
+// velocity.
+TEST(StreamingCliTest, EverySharedRealLogStreamsLikeItsWholeRead) {
+  const std::vector<std::string> logs = {
+      "px4_ulog_pyulog/sample_log_small.ulg",
+      "px4_ulog_pyulog/sample_logging_tagged_and_default_params.ulg",
+      "px4_ulog_pyulog/sample_px4_events.ulg",
+      "ardupilot_sitl_gps_spoof/00000001.BIN",
+      "ardupilot_sitl_gps_spoof/00000235.BIN",
+      "ardupilot_dronekit_la/log171.bin",
+      "euroc_groundtruth/V1_02_medium_state_groundtruth.csv",
+      "openvins_rpng_plane_gt/table_01.csv",
+      "evo_testdata/ROS_example.bag",
+      "evo_testdata/nav2_turtlebot.mcap",
+  };
+  testing::TempDir dir;
+  int used = 0;
+  for (const std::string& name : logs) {
+    const std::string path = testing::SharedDataPath(name);
+    if (!testing::FileExists(path)) {
+      std::printf("skipping %s: ../shared/data is absent\n", name.c_str());
+      continue;
+    }
+    VelocityStream stream;
+    std::vector<std::string> notes;
+    readers::ReadOptions options;
+    options.accept_world_frame = true;
+    const Status read = readers::ReadVelocity(path, options, &stream, &notes);
+    if (!read.ok()) {
+      std::printf("skipping %s: %s\n", name.c_str(), read.message().c_str());
+      continue;
+    }
+    const std::string input = dir.File("real.csv");
+    ASSERT_TRUE(WriteStreamCsv(input, stream).ok());
+    SCOPED_TRACE(name);
+    ExpectStreamingEqualsWhole(dir, input, "", {997, 65536});
+    ++used;
+  }
+  if (used == 0) GTEST_SKIP() << "no shared real log found";
+}
+
+}  // namespace
+}  // namespace lostplot

@@ -1,0 +1,294 @@
+// The block reader and the fast row path of the stream CSV: the same
+// samples and the same errors as the line-by-line parser, wherever blocks
+// and chunks cut the file.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <memory>
+#include <random>
+#include <string>
+
+#include "lostplot/detector/number_format.h"
+#include "lostplot/detector/stream.h"
+#include "test_util.h"
+
+namespace lostplot {
+namespace {
+
+// A stream CSV with comments, labels, truth, a fault and extra columns, some
+// fields padded, signed with '+' or in CRLF lines (which take the slow path).
+std::string MixedCsv(int rows) {
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  std::string text = "# a comment\n#another\n\nvz,label,t,nis,vy,fault,vx,vx_true,vy_true,vz_true\n";
+  for (int i = 0; i < rows; ++i) {
+    const double t = 0.005 * i;
+    std::string row;
+    for (int c = 0; c < 10; ++c) {
+      if (c) row += ',';
+      switch (c) {
+        case 1: row += i % 7 == 0 ? "" : (i % 5 == 0 ? "1" : "0"); break;
+        case 2: AppendNumber(t, &row); break;
+        case 3:
+          if (i % 11 == 0) row += "x";
+          else if (i % 13 == 0) row += " 2.5";
+          else if (i % 17 == 0) row += "";
+          else AppendNumber(noise(rng), &row);
+          break;
+        case 5: row += i % 9 == 0 ? "spikes" : (i % 19 == 0 ? " drift " : ""); break;
+        default: {
+          const double v = noise(rng);
+          if (i % 23 == 0 && c == 0 && v >= 0.0) row += "+";
+          AppendNumber(v, &row);
+        }
+      }
+    }
+    if (i % 29 == 0) row += "\r";
+    if (i % 31 == 0) row = "  " + row + " ";
+    text += row + "\n";
+    if (i % 37 == 0) text += "# inside\n";
+  }
+  return text;
+}
+
+void ExpectSameStream(const VelocityStream& a, const VelocityStream& b) {
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(a.t_s, b.t_s);
+  EXPECT_EQ(a.vx_mps, b.vx_mps);
+  EXPECT_EQ(a.vy_mps, b.vy_mps);
+  EXPECT_EQ(a.vz_mps, b.vz_mps);
+  EXPECT_EQ(a.label, b.label);
+  EXPECT_EQ(a.vx_true_mps, b.vx_true_mps);
+  EXPECT_EQ(a.vz_true_mps, b.vz_true_mps);
+  EXPECT_EQ(a.fault, b.fault);
+  EXPECT_EQ(a.extra_names, b.extra_names);
+  ASSERT_EQ(a.extra_columns.size(), b.extra_columns.size());
+  for (std::size_t e = 0; e < a.extra_columns.size(); ++e) {
+    ASSERT_EQ(a.extra_columns[e].size(), b.extra_columns[e].size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const double x = a.extra_columns[e][i], y = b.extra_columns[e][i];
+      EXPECT_TRUE(x == y || (std::isnan(x) && std::isnan(y))) << i;
+    }
+  }
+  EXPECT_EQ(a.comments, b.comments);
+}
+
+// The reference: every line through ParseLine alone (no fast path).
+Status ParseLineByLine(const std::string& text, const std::string& name,
+                       VelocityStream* out) {
+  StreamCsvParser parser(name);
+  out->source = name;
+  std::size_t line_number = 0, pos = 0;
+  while (pos < text.size()) {
+    std::size_t nl = text.find('\n', pos);
+    if (nl == std::string::npos) nl = text.size();
+    const std::string_view line(text.data() + pos, nl - pos);
+    pos = nl + 1;
+    StreamCsvParser::LineKind kind;
+    StreamRow row;
+    Status status = parser.ParseLine(line, ++line_number, &kind, &row);
+    if (!status.ok()) return status;
+    if (kind == StreamCsvParser::LineKind::kHeader) {
+      out->extra_names = parser.extra_names();
+      out->extra_columns.assign(out->extra_names.size(), {});
+    }
+    if (kind != StreamCsvParser::LineKind::kRow) continue;
+    out->Append(row.t_s, row.v_mps[0], row.v_mps[1], row.v_mps[2]);
+    if (parser.has_label()) out->label.push_back(row.label);
+    if (parser.has_truth()) {
+      out->vx_true_mps.push_back(row.v_true_mps[0]);
+      out->vy_true_mps.push_back(row.v_true_mps[1]);
+      out->vz_true_mps.push_back(row.v_true_mps[2]);
+    }
+    if (parser.has_fault()) out->fault.emplace_back(row.fault);
+    for (std::size_t e = 0; e < out->extra_columns.size(); ++e) {
+      out->extra_columns[e].push_back((*row.extras)[e]);
+    }
+  }
+  if (!parser.has_header()) return Status::Input(name + ": no header row");
+  if (out->size() == 0) return Status::Input(name + ": no data");
+  out->comments = parser.comments();
+  return Status::Ok();
+}
+
+std::string WriteText(const testing::TempDir& dir, const std::string& name,
+                      const std::string& text) {
+  const std::string path = dir.path() + "/" + name;
+  std::ofstream(path, std::ios::binary) << text;
+  return path;
+}
+
+// Reads `path` in chunks of `chunk_rows` with blocks of `block_bytes`,
+// appending every chunk.
+Status ReadChunked(const std::string& path, std::size_t block_bytes,
+                   std::size_t chunk_rows, VelocityStream* all) {
+  std::unique_ptr<StreamCsvReader> reader;
+  Status status = StreamCsvReader::Open(path, &reader, block_bytes);
+  if (!status.ok()) return status;
+  VelocityStream chunk;
+  bool first = true;
+  while (true) {
+    status = reader->Read(chunk_rows, &chunk);
+    if (!status.ok()) return status;
+    if (chunk.size() == 0) break;
+    EXPECT_LE(chunk.size(), chunk_rows);
+    if (first) {
+      *all = chunk;
+      first = false;
+      continue;
+    }
+    auto append = [](auto* to, const auto& from) {
+      to->insert(to->end(), from.begin(), from.end());
+    };
+    append(&all->t_s, chunk.t_s);
+    append(&all->vx_mps, chunk.vx_mps);
+    append(&all->vy_mps, chunk.vy_mps);
+    append(&all->vz_mps, chunk.vz_mps);
+    append(&all->label, chunk.label);
+    append(&all->vx_true_mps, chunk.vx_true_mps);
+    append(&all->vy_true_mps, chunk.vy_true_mps);
+    append(&all->vz_true_mps, chunk.vz_true_mps);
+    append(&all->fault, chunk.fault);
+    for (std::size_t e = 0; e < chunk.extra_columns.size(); ++e) {
+      append(&all->extra_columns[e], chunk.extra_columns[e]);
+    }
+    all->comments = chunk.comments;
+  }
+  EXPECT_EQ(reader->rows(), all->size());
+  return Status::Ok();
+}
+
+TEST(StreamCsvReaderTest, FastPathEqualsLineByLineParsing) {
+  const std::string text = MixedCsv(3000);
+  VelocityStream fast, slow;
+  ASSERT_TRUE(ParseStreamCsv(text, "m.csv", &fast).ok());
+  ASSERT_TRUE(ParseLineByLine(text, "m.csv", &slow).ok());
+  ExpectSameStream(fast, slow);
+  EXPECT_EQ(fast.size(), 3000u);
+  // The padded and signed fields took the slow path and were still read.
+  EXPECT_EQ(fast.extra_columns[0][13], 2.5);
+  EXPECT_EQ(fast.fault[19], "drift");
+}
+
+TEST(StreamCsvReaderTest, ChunksAndBlocksCutAnywhereGiveTheWholeFile) {
+  testing::TempDir dir;
+  const std::string text = MixedCsv(400);
+  const std::string path = WriteText(dir, "m.csv", text);
+  VelocityStream whole;
+  ASSERT_TRUE(ParseStreamCsv(text, path, &whole).ok());
+  VelocityStream read;
+  ASSERT_TRUE(ReadStreamCsv(path, &read).ok());
+  ExpectSameStream(read, whole);
+  // Every block size up to a few lines cuts every line at every place.
+  for (std::size_t block : {1, 2, 3, 5, 8, 13, 21, 34, 55, 89, 144, 233, 4096}) {
+    for (std::size_t rows : {1, 7, 64, 1000}) {
+      VelocityStream chunked;
+      const Status status = ReadChunked(path, block, rows, &chunked);
+      ASSERT_TRUE(status.ok()) << status.message();
+      ExpectSameStream(chunked, whole);
+    }
+  }
+}
+
+TEST(StreamCsvReaderTest, ErrorsAtABlockBoundaryNameTheRightLine) {
+  testing::TempDir dir;
+  std::string text = "t,vx,vy,vz\n";
+  for (int i = 0; i < 60; ++i) {
+    text += FormatNumber(0.01 * i) + (i == 41 ? ",0.1,abc,0.3\n" : ",0.1,0.2,0.3\n");
+  }
+  const std::string path = WriteText(dir, "bad.csv", text);
+  VelocityStream whole;
+  const Status expected = ParseStreamCsv(text, path, &whole);
+  ASSERT_FALSE(expected.ok());
+  EXPECT_NE(expected.message().find(path + ":43: column 'vy' (field 3): "
+                                           "non-numeric value 'abc'"),
+            std::string::npos)
+      << expected.message();
+  for (std::size_t block = 1; block <= 40; ++block) {
+    VelocityStream chunked;
+    const Status status = ReadChunked(path, block, 5, &chunked);
+    EXPECT_EQ(status.code(), StatusCode::kInputError);
+    EXPECT_EQ(status.message(), expected.message()) << "block " << block;
+  }
+}
+
+// A file cut at every byte of its last rows gives the samples or the error
+// that the whole-text parser gives for the same bytes.
+TEST(StreamCsvReaderTest, ATruncatedFileGivesTheSameClearError) {
+  testing::TempDir dir;
+  std::string text = "t,vx,vy,vz,label\n";
+  for (int i = 0; i < 30; ++i) {
+    text += FormatNumber(0.01 * i) + ",0.125,-0.25,0.5," + (i % 2 ? "1" : "0") + "\n";
+  }
+  int errors = 0;
+  for (std::size_t cut = text.size() - 60; cut <= text.size(); ++cut) {
+    const std::string part = text.substr(0, cut);
+    const std::string path = WriteText(dir, "cut.csv", part);
+    VelocityStream whole, chunked;
+    const Status expected = ParseStreamCsv(part, path, &whole);
+    const Status status = ReadChunked(path, 16, 4, &chunked);
+    EXPECT_EQ(status.ok(), expected.ok()) << cut;
+    EXPECT_EQ(status.message(), expected.message()) << cut;
+    if (!expected.ok()) {
+      ++errors;
+      EXPECT_NE(expected.message().find(path + ":"), std::string::npos);
+    } else {
+      ExpectSameStream(chunked, whole);
+    }
+  }
+  EXPECT_GT(errors, 10);  // a cut inside "label" or before it is an error
+}
+
+TEST(StreamCsvReaderTest, EmptyAndHeaderOnlyFilesAreErrorsAtTheEnd) {
+  testing::TempDir dir;
+  for (const char* text : {"", "# only a comment\n", "t,vx,vy,vz\n"}) {
+    const std::string path = WriteText(dir, "e.csv", text);
+    VelocityStream s;
+    const Status status = ReadStreamCsv(path, &s);
+    EXPECT_EQ(status.code(), StatusCode::kInputError) << text;
+    EXPECT_EQ(status.message().rfind(path + ": ", 0), 0u) << status.message();
+  }
+  VelocityStream s;
+  const Status missing = ReadStreamCsv(dir.path() + "/none.csv", &s);
+  EXPECT_NE(missing.message().find("cannot open"), std::string::npos);
+}
+
+// The streamed median rate equals MedianSampleRateHz over all the times, for
+// even and odd counts, a steady clock and a jittery one.
+TEST(IntervalMedianTest, EqualsTheMedianOfAllIntervals) {
+  std::mt19937_64 rng(5);
+  std::uniform_int_distribution<int> jitter(-40, 40);
+  for (int n : {2, 3, 10, 11, 1000, 1001, 20000}) {
+    for (bool steady : {true, false}) {
+      std::vector<double> t;
+      double now = 3.0;
+      for (int i = 0; i < n; ++i) {
+        now = steady ? 3.0 + i / 200.0 : now + (5000 + jitter(rng)) * 1e-6;
+        if (i % 97 == 96) now += 0.1;  // a dropout
+        t.push_back(now);
+      }
+      IntervalMedian median;
+      for (double x : t) median.Add(x);
+      EXPECT_FALSE(median.overflowed());
+      EXPECT_EQ(median.RateHz(), MedianSampleRateHz(t)) << n << steady;
+    }
+  }
+  IntervalMedian none;
+  none.Add(1.0);
+  EXPECT_EQ(none.RateHz(), 0.0);
+}
+
+TEST(IntervalMedianTest, TooManyDistinctIntervalsOverflow) {
+  IntervalMedian median;
+  double t = 0.0;
+  for (std::size_t i = 0; i <= IntervalMedian::kMaxDistinct + 1; ++i) {
+    t += 1e-3 + 1e-9 * static_cast<double>(i);
+    median.Add(t);
+  }
+  EXPECT_TRUE(median.overflowed());
+  EXPECT_EQ(median.RateHz(), 0.0);
+}
+
+}  // namespace
+}  // namespace lostplot
