@@ -152,9 +152,17 @@ double MaxRelativeToNaive(const AnalyzerOptions& options,
     welch->Compute(s.vy_mps.data() + first, n, py.data());
     welch->Compute(s.vz_mps.data() + first, n, pz.data());
     const WindowResult& r = analyzer->result();
+    // Relative to the bin; a bin more than 1e3 below the window's largest
+    // is measured against 1e-3 of that peak (so 1e-12 there means 1e-15 of
+    // the peak: the rounding floor of an FFT of doubles).
+    double peak = 0.0;
+    for (int k = 0; k < r.bins; ++k) {
+      peak = std::max(peak, px[k] + py[k] + pz[k]);
+    }
     for (int k = 0; k < r.bins; ++k) {
       const double want = px[k] + py[k] + pz[k];
-      worst = std::max(worst, std::fabs(r.psd[k] - want) / want);
+      worst = std::max(worst, std::fabs(r.psd[k] - want) /
+                                  std::max(want, 1e-3 * peak));
     }
   }
   return worst;
@@ -162,7 +170,8 @@ double MaxRelativeToNaive(const AnalyzerOptions& options,
 
 // Random geometries (rates 30-1000 Hz, windows 0.5-2 s, hops 0.05-0.5 s,
 // any allowed segment length): the segment-reuse kernel equals the naive
-// per-window Welch to 1e-12 relative on every bin, where segments align
+// per-window Welch to 1e-12 relative on every bin (see MaxRelativeToNaive
+// for bins far below the peak), where segments align
 // (reused) and where they do not (the fallback).
 TEST(WindowAnalyzerTest, ReuseKernelEqualsNaiveOnRandomGeometries) {
   std::mt19937_64 rng(17);
@@ -171,21 +180,29 @@ TEST(WindowAnalyzerTest, ReuseKernelEqualsNaiveOnRandomGeometries) {
   int reused = 0, fallback = 0;
   for (int c = 0; c < 40; ++c) {
     AnalyzerOptions options;
-    // Half the cases on whole rates (where hops and segments tend to align).
-    options.sample_rate_hz = c % 2 ? std::round(rate(rng)) : rate(rng);
+    options.sample_rate_hz = rate(rng);
     options.window_s = window(rng);
     options.hop_s = std::min(hop(rng), options.window_s);
+    if (c % 2) {
+      // Half the cases on round numbers, where hops and segments align.
+      const double windows[4] = {0.5, 1.0, 1.5, 2.0};
+      const double hops[4] = {0.05, 0.1, 0.2, 0.25};
+      options.sample_rate_hz = 40.0 * std::round(options.sample_rate_hz / 40.0);
+      options.window_s = windows[rng() % 4];
+      options.hop_s = std::min(hops[rng() % 4], options.window_s);
+    }
     options.compute_band_metrics = false;
     ASSERT_TRUE(options.Validate().ok());
     const int n = options.WindowSamples();
-    if (c % 3 == 1) {
+    if (c % 4 == 2) {
       options.segment_length =
           n / 2 + static_cast<int>(rng() % static_cast<unsigned>(n - n / 2 + 1));
     }
     auto probe = MakeAnalyzer(options);
     (probe->reuses_segments() ? reused : fallback) += 1;
-    const VelocityStream s = NoisyFlight(options.sample_rate_hz, 6 * n + 11,
-                                         static_cast<unsigned>(c));
+    const VelocityStream s = NoisyFlight(
+        options.sample_rate_hz, 2 * n + 12 * options.HopSamples() + 11,
+        static_cast<unsigned>(c));
     int windows = 0;
     const double worst = MaxRelativeToNaive(options, s, &windows);
     EXPECT_GT(windows, 10);
@@ -193,8 +210,22 @@ TEST(WindowAnalyzerTest, ReuseKernelEqualsNaiveOnRandomGeometries) {
                             << options.window_s << " H " << options.hop_s
                             << " L " << options.SegmentLength();
   }
-  EXPECT_GT(reused, 5);
-  EXPECT_GT(fallback, 2);
+  EXPECT_GE(reused, 8);
+  EXPECT_GE(fallback, 10);
+}
+
+// The same on the golden cases' inputs and geometries.
+TEST_P(AnalyzerGoldenTest, ReuseKernelEqualsNaiveToTheLastDigits) {
+  const std::string name = GetParam();
+  VelocityStream stream;
+  ASSERT_TRUE(ReadStreamCsv(
+      testing::TestDataPath("golden/psd_" + name + "_input.csv"), &stream).ok());
+  AnalyzerOptions options;
+  options.sample_rate_hz = std::stod(name.substr(name.find('_') + 1));
+  options.segment_length = std::stoi(name.substr(name.find("_L") + 2));
+  int windows = 0;
+  EXPECT_LE(MaxRelativeToNaive(options, stream, &windows), 1e-12);
+  EXPECT_GT(windows, 0);
 }
 
 // At the defaults window k's third segment is window k+5's first: the
