@@ -135,7 +135,8 @@ Status RunChunked(const std::string& path, double requested_hz,
     Status status = StreamCsvReader::Open(path, &reader);
     if (!status.ok()) return status;
     VelocityStream chunk;
-    status = reader->Read(ChunkRows(), &chunk);
+    // At least two samples in the first chunk, for its median rate.
+    status = reader->Read(std::max<std::size_t>(2, ChunkRows()), &chunk);
     if (!status.ok()) return status;
     IntervalMedian median;
     for (double t : chunk.t_s) median.Add(t);
