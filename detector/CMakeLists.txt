@@ -19,4 +19,13 @@ target_include_directories(lostplot_detector PUBLIC
 target_link_libraries(lostplot_detector
   PUBLIC Eigen3::Eigen
   PRIVATE PkgConfig::FFTW3 yaml-cpp lostplot_warnings)
+# fast_float (Debian's header-only libfast-float-dev) parses the stream
+# CSV's numbers in its fast path; without it std::from_chars does (the same
+# correctly rounded values, somewhat slower).
+find_path(LOSTPLOT_FAST_FLOAT_INCLUDE fast_float/fast_float.h)
+if(LOSTPLOT_FAST_FLOAT_INCLUDE)
+  target_include_directories(lostplot_detector SYSTEM PRIVATE
+    ${LOSTPLOT_FAST_FLOAT_INCLUDE})
+  target_compile_definitions(lostplot_detector PRIVATE LOSTPLOT_HAVE_FAST_FLOAT=1)
+endif()
 add_subdirectory(readers)

@@ -11,6 +11,10 @@
 #include <cstring>
 #include <limits>
 
+#ifdef LOSTPLOT_HAVE_FAST_FLOAT
+#include <fast_float/fast_float.h>
+#endif
+
 #include "lostplot/detector/file_io.h"
 #include "lostplot/detector/number_format.h"
 
@@ -246,17 +250,40 @@ Status StreamCsvParser::ParseLine(std::string_view line,
 
 namespace {
 
+// std::from_chars, or fast_float's (the same correctly rounded value and
+// the same grammar for what the fast path accepts: no '+', no blanks).
+inline std::from_chars_result FastFromChars(const char* begin, const char* end,
+                                            double* value) {
+#ifdef LOSTPLOT_HAVE_FAST_FLOAT
+  const fast_float::from_chars_result r =
+      fast_float::from_chars(begin, end, *value);
+  // fast_float rounds overflow to infinity and underflow to zero where
+  // std::from_chars reports them out of range: those (and zeros) are read
+  // again by std::from_chars, so that both paths agree on every field.
+  if (r.ec == std::errc() &&
+      !(std::fabs(*value) >= std::numeric_limits<double>::min() &&
+        std::isfinite(*value))) {
+    return std::from_chars(begin, end, *value);
+  }
+  return {r.ptr, r.ec};
+#else
+  return std::from_chars(begin, end, *value);
+#endif
+}
+
 // A whole field as a finite number, exactly as ParseNumber reads it (no
 // blanks, no '+'; those lines take the slow path).
 inline bool FastFinite(const char* begin, const char* end, double* value) {
-  const auto result = std::from_chars(begin, end, *value);
+  const auto result = FastFromChars(begin, end, value);
   return result.ec == std::errc() && result.ptr == end && begin != end &&
          std::isfinite(*value);
 }
 
 // What Trim removes at the front and at the back of a field.
 inline bool IsBlankFront(char c) { return c == ' ' || c == '\t'; }
-inline bool IsBlankBack(char c) { return c == ' ' || c == '\t' || c == '\r'; }
+inline bool IsBlankBack(char c) {
+  return c == ' ' || c == '\t' || c == '\r';
+}
 
 }  // namespace
 
@@ -310,15 +337,13 @@ bool StreamCsvParser::ParseRowFast(std::string_view line, StreamRow* row) {
         parsed.fault = std::string_view(p, field_end - p);
         break;
       case Column::kExtra: {
+        // Empty is NaN; anything but a plain number (text, blanks, '+')
+        // takes the slow path, which decides.
         double value = std::numeric_limits<double>::quiet_NaN();
         if (p != field_end) {
-          const auto result = std::from_chars(p, field_end, value);
+          const auto result = FastFromChars(p, field_end, &value);
           if (result.ec != std::errc() || result.ptr != field_end) {
-            // Not a plain number: NaN, unless blanks or a '+' hide one.
-            if (IsBlankFront(*p) || IsBlankBack(field_end[-1]) || *p == '+') {
-              return false;
-            }
-            value = std::numeric_limits<double>::quiet_NaN();
+            return false;
           }
         }
         extras_[extra_of_column_[col]] = value;

@@ -32,6 +32,9 @@ std::string MixedCsv(int rows) {
         case 2: AppendNumber(t, &row); break;
         case 3:
           if (i % 11 == 0) row += "x";
+          else if (i % 41 == 0) row += "1e-400";
+          else if (i % 43 == 0) row += "1e400";
+          else if (i % 47 == 0) row += "4.9e-324";
           else if (i % 13 == 0) row += " 2.5";
           else if (i % 17 == 0) row += "";
           else AppendNumber(noise(rng), &row);
