@@ -242,6 +242,14 @@ TEST(WindowAnalyzerTest, DefaultGeometryReusesSegments) {
   auto unaligned = MakeAnalyzer(options);
   EXPECT_FALSE(unaligned->reuses_segments());
   EXPECT_EQ(unaligned->new_segments_per_window(), 3);
+  // 100 s windows at 1 kHz would share segments, but the cache (1001
+  // periodograms of 25001 bins, 200 MB) exceeds kMaxCacheBytes: fallback.
+  options.sample_rate_hz = 1000.0;
+  options.window_s = 100.0;
+  options.hop_s = 0.1;
+  auto large = MakeAnalyzer(options);
+  EXPECT_FALSE(large->reuses_segments());
+  EXPECT_EQ(large->new_segments_per_window(), 3);
 }
 
 TEST(WindowAnalyzerTest, BatchAnalysisEqualsPushingOneSampleAtATime) {
@@ -337,25 +345,30 @@ TEST(WindowAnalyzerTest, OptionsValidationNamesTheField) {
 // The real-time rule: after Create, Push allocates nothing, whatever happens
 // (windows, dropouts, rejected samples).
 TEST(WindowAnalyzerTest, PushAllocatesNothingOverALongRun) {
-  AnalyzerOptions options;
-  options.sample_rate_hz = 200.0;
-  auto analyzer = MakeAnalyzer(options);
-  std::mt19937_64 rng(1);
-  std::normal_distribution<double> noise(0.0, 0.1);
-  std::vector<double> v(3 * 4096);
-  for (double& x : v) x = noise(rng);
-  const long before = testing::AllocationCount();
-  long windows = 0;
-  double t = 0.0;
-  for (int i = 0; i < 200000; ++i) {
-    t += (i % 50000 == 49999) ? 0.5 : 0.005;  // a few dropouts
-    const double* s = v.data() + 3 * (i % 4096);
-    windows += analyzer->Push(t, s[0], s[1], s[2]) == PushEvent::kWindow;
-    if (i % 70001 == 0) analyzer->Push(t, NAN, 0, 0);  // rejected
+  // With the segment cache (hop 0.1 s) and without it (0.105 s).
+  for (double hop_s : {0.1, 0.105}) {
+    AnalyzerOptions options;
+    options.sample_rate_hz = 200.0;
+    options.hop_s = hop_s;
+    auto analyzer = MakeAnalyzer(options);
+    EXPECT_EQ(analyzer->reuses_segments(), hop_s == 0.1);
+    std::mt19937_64 rng(1);
+    std::normal_distribution<double> noise(0.0, 0.1);
+    std::vector<double> v(3 * 4096);
+    for (double& x : v) x = noise(rng);
+    const long before = testing::AllocationCount();
+    long windows = 0;
+    double t = 0.0;
+    for (int i = 0; i < 200000; ++i) {
+      t += (i % 50000 == 49999) ? 0.5 : 0.005;  // a few dropouts
+      const double* s = v.data() + 3 * (i % 4096);
+      windows += analyzer->Push(t, s[0], s[1], s[2]) == PushEvent::kWindow;
+      if (i % 70001 == 0) analyzer->Push(t, NAN, 0, 0);  // rejected
+    }
+    const long after = testing::AllocationCount();
+    EXPECT_GT(windows, 9000);
+    EXPECT_EQ(after - before, 0) << "Push allocated";
   }
-  const long after = testing::AllocationCount();
-  EXPECT_GT(windows, 9000);
-  EXPECT_EQ(after - before, 0) << "Push allocated";
 }
 
 }  // namespace
