@@ -1,5 +1,5 @@
 // Benchmarks of the velocity-stream CSV reader, each beside its baseline in
-// the same run, on a 1-hour 200 Hz stream CSV (720,000 rows, about 37 MB,
+// the same run, on a 1-hour 200 Hz stream CSV (720,000 rows, about 49 MB,
 // shortest round-trip numbers as numpy's repr writes them) made in the
 // temporary folder when the benchmark starts.
 //
