@@ -16,3 +16,5 @@ lostplot_add_test(file_io_test SOURCES file_io_test.cc
   LIBS lostplot::detector LABELS detector)
 lostplot_add_test(imu_consistency_test SOURCES imu_consistency_test.cc
   LIBS lostplot::detector lostplot_alloc_counter LABELS detector)
+lostplot_add_test(stream_csv_reader_test SOURCES stream_csv_reader_test.cc
+  LIBS lostplot::detector LABELS detector)

@@ -125,6 +125,133 @@ INSTANTIATE_TEST_SUITE_P(
                       Geometry{1000, 1.0, 0.1, 0}, Geometry{10, 1.0, 0.1, 0},
                       Geometry{200, 2.0, 0.05, 301}, Geometry{60, 1.0, 0.2, 31}));
 
+// Largest relative difference, over every bin of every window, between the
+// analyzer's PSD and a from-scratch Welch of each axis of the same window
+// (the naive path: every segment transformed by itself, no reuse, no
+// packing). Counts the windows into `windows`.
+double MaxRelativeToNaive(const AnalyzerOptions& options,
+                          const VelocityStream& s, int* windows) {
+  auto analyzer = MakeAnalyzer(options);
+  const int n = analyzer->window_samples();
+  std::unique_ptr<WelchPsd> welch;
+  EXPECT_TRUE(WelchPsd::Create(WelchOptions{options.sample_rate_hz,
+                                            analyzer->geometry().segment_length},
+                               &welch)
+                  .ok());
+  std::vector<double> px(welch->geometry().bins), py(px), pz(px);
+  double worst = 0.0;
+  *windows = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (analyzer->Push(s.t_s[i], s.vx_mps[i], s.vy_mps[i], s.vz_mps[i]) !=
+        PushEvent::kWindow) {
+      continue;
+    }
+    ++*windows;
+    const std::size_t first = i + 1 - n;
+    welch->Compute(s.vx_mps.data() + first, n, px.data());
+    welch->Compute(s.vy_mps.data() + first, n, py.data());
+    welch->Compute(s.vz_mps.data() + first, n, pz.data());
+    const WindowResult& r = analyzer->result();
+    // Relative to the bin; a bin more than 1e3 below the window's largest
+    // is measured against 1e-3 of that peak (so 1e-12 there means 1e-15 of
+    // the peak: the rounding floor of an FFT of doubles).
+    double peak = 0.0;
+    for (int k = 0; k < r.bins; ++k) {
+      peak = std::max(peak, px[k] + py[k] + pz[k]);
+    }
+    for (int k = 0; k < r.bins; ++k) {
+      const double want = px[k] + py[k] + pz[k];
+      worst = std::max(worst, std::fabs(r.psd[k] - want) /
+                                  std::max(want, 1e-3 * peak));
+    }
+  }
+  return worst;
+}
+
+// Random geometries (rates 30-1000 Hz, windows 0.5-2 s, hops 0.05-0.5 s,
+// any allowed segment length): the segment-reuse kernel equals the naive
+// per-window Welch to 1e-12 relative on every bin (see MaxRelativeToNaive
+// for bins far below the peak), where segments align
+// (reused) and where they do not (the fallback).
+TEST(WindowAnalyzerTest, ReuseKernelEqualsNaiveOnRandomGeometries) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> rate(30.0, 1000.0), window(0.5, 2.0),
+      hop(0.05, 0.5);
+  int reused = 0, fallback = 0;
+  for (int c = 0; c < 40; ++c) {
+    AnalyzerOptions options;
+    options.sample_rate_hz = rate(rng);
+    options.window_s = window(rng);
+    options.hop_s = std::min(hop(rng), options.window_s);
+    if (c % 2) {
+      // Half the cases on round numbers, where hops and segments align.
+      const double windows[4] = {0.5, 1.0, 1.5, 2.0};
+      const double hops[4] = {0.05, 0.1, 0.2, 0.25};
+      options.sample_rate_hz = 40.0 * std::round(options.sample_rate_hz / 40.0);
+      options.window_s = windows[rng() % 4];
+      options.hop_s = std::min(hops[rng() % 4], options.window_s);
+    }
+    options.compute_band_metrics = false;
+    ASSERT_TRUE(options.Validate().ok());
+    const int n = options.WindowSamples();
+    if (c % 4 == 2) {
+      options.segment_length =
+          n / 2 + static_cast<int>(rng() % static_cast<unsigned>(n - n / 2 + 1));
+    }
+    auto probe = MakeAnalyzer(options);
+    (probe->reuses_segments() ? reused : fallback) += 1;
+    const VelocityStream s = NoisyFlight(
+        options.sample_rate_hz, 2 * n + 12 * options.HopSamples() + 11,
+        static_cast<unsigned>(c));
+    int windows = 0;
+    const double worst = MaxRelativeToNaive(options, s, &windows);
+    EXPECT_GT(windows, 10);
+    EXPECT_LE(worst, 1e-12) << "fs " << options.sample_rate_hz << " W "
+                            << options.window_s << " H " << options.hop_s
+                            << " L " << options.SegmentLength();
+  }
+  EXPECT_GE(reused, 8);
+  EXPECT_GE(fallback, 10);
+}
+
+// The same on the golden cases' inputs and geometries.
+TEST_P(AnalyzerGoldenTest, ReuseKernelEqualsNaiveToTheLastDigits) {
+  const std::string name = GetParam();
+  VelocityStream stream;
+  ASSERT_TRUE(ReadStreamCsv(
+      testing::TestDataPath("golden/psd_" + name + "_input.csv"), &stream).ok());
+  AnalyzerOptions options;
+  options.sample_rate_hz = std::stod(name.substr(name.find('_') + 1));
+  options.segment_length = std::stoi(name.substr(name.find("_L") + 2));
+  int windows = 0;
+  EXPECT_LE(MaxRelativeToNaive(options, stream, &windows), 1e-12);
+  EXPECT_GT(windows, 0);
+}
+
+// At the defaults window k's third segment is window k+5's first: the
+// kernel transforms two new segments per window, not three.
+TEST(WindowAnalyzerTest, DefaultGeometryReusesSegments) {
+  AnalyzerOptions options;
+  options.sample_rate_hz = 200.0;
+  auto analyzer = MakeAnalyzer(options);
+  EXPECT_TRUE(analyzer->reuses_segments());
+  EXPECT_EQ(analyzer->new_segments_per_window(), 2);
+  // A hop of 0.105 s (21 samples) against a step of 50: no window shares a
+  // segment with another, so the analyzer keeps no cache.
+  options.hop_s = 0.105;
+  auto unaligned = MakeAnalyzer(options);
+  EXPECT_FALSE(unaligned->reuses_segments());
+  EXPECT_EQ(unaligned->new_segments_per_window(), 3);
+  // 100 s windows at 1 kHz would share segments, but the cache (1001
+  // periodograms of 25001 bins, 200 MB) exceeds kMaxCacheBytes: fallback.
+  options.sample_rate_hz = 1000.0;
+  options.window_s = 100.0;
+  options.hop_s = 0.1;
+  auto large = MakeAnalyzer(options);
+  EXPECT_FALSE(large->reuses_segments());
+  EXPECT_EQ(large->new_segments_per_window(), 3);
+}
+
 TEST(WindowAnalyzerTest, BatchAnalysisEqualsPushingOneSampleAtATime) {
   AnalyzerOptions options;
   options.sample_rate_hz = 200;
@@ -218,25 +345,30 @@ TEST(WindowAnalyzerTest, OptionsValidationNamesTheField) {
 // The real-time rule: after Create, Push allocates nothing, whatever happens
 // (windows, dropouts, rejected samples).
 TEST(WindowAnalyzerTest, PushAllocatesNothingOverALongRun) {
-  AnalyzerOptions options;
-  options.sample_rate_hz = 200.0;
-  auto analyzer = MakeAnalyzer(options);
-  std::mt19937_64 rng(1);
-  std::normal_distribution<double> noise(0.0, 0.1);
-  std::vector<double> v(3 * 4096);
-  for (double& x : v) x = noise(rng);
-  const long before = testing::AllocationCount();
-  long windows = 0;
-  double t = 0.0;
-  for (int i = 0; i < 200000; ++i) {
-    t += (i % 50000 == 49999) ? 0.5 : 0.005;  // a few dropouts
-    const double* s = v.data() + 3 * (i % 4096);
-    windows += analyzer->Push(t, s[0], s[1], s[2]) == PushEvent::kWindow;
-    if (i % 70001 == 0) analyzer->Push(t, NAN, 0, 0);  // rejected
+  // With the segment cache (hop 0.1 s) and without it (0.105 s).
+  for (double hop_s : {0.1, 0.105}) {
+    AnalyzerOptions options;
+    options.sample_rate_hz = 200.0;
+    options.hop_s = hop_s;
+    auto analyzer = MakeAnalyzer(options);
+    EXPECT_EQ(analyzer->reuses_segments(), hop_s == 0.1);
+    std::mt19937_64 rng(1);
+    std::normal_distribution<double> noise(0.0, 0.1);
+    std::vector<double> v(3 * 4096);
+    for (double& x : v) x = noise(rng);
+    const long before = testing::AllocationCount();
+    long windows = 0;
+    double t = 0.0;
+    for (int i = 0; i < 200000; ++i) {
+      t += (i % 50000 == 49999) ? 0.5 : 0.005;  // a few dropouts
+      const double* s = v.data() + 3 * (i % 4096);
+      windows += analyzer->Push(t, s[0], s[1], s[2]) == PushEvent::kWindow;
+      if (i % 70001 == 0) analyzer->Push(t, NAN, 0, 0);  // rejected
+    }
+    const long after = testing::AllocationCount();
+    EXPECT_GT(windows, 9000);
+    EXPECT_EQ(after - before, 0) << "Push allocated";
   }
-  const long after = testing::AllocationCount();
-  EXPECT_GT(windows, 9000);
-  EXPECT_EQ(after - before, 0) << "Push allocated";
 }
 
 }  // namespace
