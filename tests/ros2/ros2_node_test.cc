@@ -409,6 +409,8 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
     lines += "drone," + Num(Stamped(s.t_s)) + "," + Num(s.v[0]) + "," +
              Num(s.v[1]) + "," + Num(s.v[2]) + "\n";
   }
+  std::printf("ros2 node: %zu /odom messages, child_frame_id '%s'\n", odom.size(),
+              turtle_frame.c_str());
   lt::WriteText(dir_.File("lines.txt"), lines);
   const lt::CommandResult serve =
       lt::RunCommand(std::string("'") + LOSTPLOT_EXE + "' serve --config " +
