@@ -23,6 +23,7 @@
 #include "dds/dds.h"
 #include "diagnostic_msgs.h"
 #include "geometry_msgs.h"
+#include "lostplot/detector/detector_config.h"
 #include "lostplot/readers/log_reader.h"
 #include "mcap_messages.h"
 #include "nav_msgs.h"
@@ -342,11 +343,6 @@ std::vector<std::pair<double, std::string>> ServeDecisions(const std::string& js
   return out;
 }
 
-double YamlNumber(const std::string& text, const std::string& key) {
-  const std::size_t p = text.find("\n" + key + ":");
-  return p == std::string::npos ? NAN : std::stod(text.substr(p + key.size() + 2));
-}
-
 class Ros2NodeTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -561,12 +557,23 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
   EXPECT_NE(message.find("drone.learned.yaml"), std::string::npos) << message;
   // THEN the learned config's threshold is within the stated bound
   // (1.16 %) of calibrate's on the same flight, and it reloads.
+  // The same windows in every speed bin and the same cut-offs, too.
   ASSERT_TRUE(lt::FileExists(dir_.File("drone.learned.yaml")));
-  const double learned = YamlNumber(lt::ReadText(dir_.File("drone.learned.yaml")), "  value_m2_s2");
-  const double exact = YamlNumber(lt::ReadText(dir_.File("drone.yaml")), "  value_m2_s2");
-  EXPECT_NEAR(learned / exact, 1.0, 0.0116) << learned << " vs " << exact;
-  std::printf("ros2 node: learned threshold %.6g, calibrate %.6g (ratio %.5f)\n", learned, exact,
-              learned / exact);
+  DetectorConfig learned_config, exact_config;
+  ASSERT_TRUE(LoadDetectorConfig(dir_.File("drone.learned.yaml"), &learned_config).ok());
+  ASSERT_TRUE(LoadDetectorConfig(dir_.File("drone.yaml"), &exact_config).ok());
+  ASSERT_EQ(learned_config.bins.size(), exact_config.bins.size());
+  int same_cutoffs = 0;
+  for (std::size_t b = 0; b < exact_config.bins.size(); ++b) {
+    EXPECT_EQ(learned_config.bins[b].healthy_windows, exact_config.bins[b].healthy_windows) << b;
+    same_cutoffs += learned_config.bins[b].cutoff_hz == exact_config.bins[b].cutoff_hz;
+  }
+  EXPECT_EQ(same_cutoffs, static_cast<int>(exact_config.bins.size()));
+  const double learned = learned_config.threshold_m2_s2, exact = exact_config.threshold_m2_s2;
+  EXPECT_NEAR(learned / exact, 1.0, std::pow(10.0, 0.005) - 1.0) << learned << " vs " << exact;
+  std::printf("ros2 node: learned threshold %.6g, calibrate %.6g (ratio %.5f), %d of %zu "
+              "cut-offs equal\n", learned, exact, learned / exact, same_cutoffs,
+              exact_config.bins.size());
   EXPECT_TRUE(peer.Call("/lostplot/reload", false, false, &message)) << message;
   EXPECT_NE(message.find("drone.learned.yaml"), std::string::npos) << message;
   // Silence makes both stale; the node ends cleanly on SIGTERM.
