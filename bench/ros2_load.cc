@@ -71,8 +71,9 @@ int main(int argc, char** argv) {
   for (long i = 0; i < n; ++i) {
     std::this_thread::sleep_until(start + std::chrono::nanoseconds(std::llround(i * 1e9 / rate_hz)));
     const double t_s = 1000.0 + i / rate_hz;
-    m.header.stamp.sec = static_cast<int32_t>(std::floor(t_s));
-    m.header.stamp.nanosec = static_cast<uint32_t>(std::llround((t_s - std::floor(t_s)) * 1e9) % 1000000000);
+    const long long ns = std::llround(t_s * 1e9);  // t_s > 0
+    m.header.stamp.sec = static_cast<int32_t>(ns / 1000000000);
+    m.header.stamp.nanosec = static_cast<uint32_t>(ns % 1000000000);
     for (const dds_entity_t w : writers) {
       m.twist.twist.linear.x = 1.0 + noise(rng);
       m.twist.twist.linear.y = noise(rng);

@@ -295,14 +295,29 @@ std::vector<Sample> ReadStream(const std::string& path, double offset_s) {
   return out;
 }
 
+// The ROS time of `t_s` (whole seconds below it, nanoseconds rounded).
+builtin_interfaces_msg_dds__Time_ StampOf(double t_s) {
+  double sec = std::floor(t_s);
+  long long nanosec = std::llround((t_s - sec) * 1e9);
+  if (nanosec >= 1000000000) {
+    sec += 1.0;
+    nanosec -= 1000000000;
+  }
+  return {static_cast<int32_t>(sec), static_cast<uint32_t>(nanosec)};
+}
+
+// The stamp as the node reads it back (sec + nanosec * 1e-9).
+double Stamped(double t_s) {
+  const builtin_interfaces_msg_dds__Time_ stamp = StampOf(t_s);
+  return static_cast<double>(stamp.sec) + stamp.nanosec * 1e-9;
+}
+
 void Write(dds_entity_t writer, const Sample& s, const char* frame) {
   nav_msgs_msg_dds__Odometry_ m;
   std::memset(&m, 0, sizeof(m));
-  const double sec = std::floor(s.t_s);
-  m.header.stamp.sec = static_cast<int32_t>(sec);
-  m.header.stamp.nanosec = static_cast<uint32_t>(std::llround((s.t_s - sec) * 1e9) % 1000000000);
-  char empty[] = "odom";
-  m.header.frame_id = empty;
+  m.header.stamp = StampOf(s.t_s);
+  char odom[] = "odom";
+  m.header.frame_id = odom;
   m.child_frame_id = const_cast<char*>(frame);
   m.pose.pose.orientation.w = 1.0;
   m.twist.twist.linear = {s.v[0], s.v[1], s.v[2]};
@@ -312,18 +327,10 @@ void Write(dds_entity_t writer, const Sample& s, const char* frame) {
 void WriteTwist(dds_entity_t writer, const Sample& s, const char* frame) {
   geometry_msgs_msg_dds__TwistStamped_ m;
   std::memset(&m, 0, sizeof(m));
-  const double sec = std::floor(s.t_s);
-  m.header.stamp.sec = static_cast<int32_t>(sec);
-  m.header.stamp.nanosec = static_cast<uint32_t>(std::llround((s.t_s - sec) * 1e9) % 1000000000);
+  m.header.stamp = StampOf(s.t_s);
   m.header.frame_id = const_cast<char*>(frame);
   m.twist.linear = {s.v[0], s.v[1], s.v[2]};
   dds_write(writer, &m);
-}
-
-// The stamp as the node reads it back (sec + nanosec * 1e-9).
-double Stamped(double t_s) {
-  const double sec = std::floor(t_s);
-  return sec + static_cast<double>(std::llround((t_s - sec) * 1e9) % 1000000000) * 1e-9;
 }
 
 // Decisions of `estimator` in `serve`'s JSON lines: (t, health).
