@@ -23,6 +23,7 @@
 #include "dds/dds.h"
 #include "diagnostic_msgs.h"
 #include "geometry_msgs.h"
+#include "lostplot/detector/detector_config.h"
 #include "lostplot/readers/log_reader.h"
 #include "mcap_messages.h"
 #include "nav_msgs.h"
@@ -294,14 +295,29 @@ std::vector<Sample> ReadStream(const std::string& path, double offset_s) {
   return out;
 }
 
+// The ROS time of `t_s` (whole seconds below it, nanoseconds rounded).
+builtin_interfaces_msg_dds__Time_ StampOf(double t_s) {
+  double sec = std::floor(t_s);
+  long long nanosec = std::llround((t_s - sec) * 1e9);
+  if (nanosec >= 1000000000) {
+    sec += 1.0;
+    nanosec -= 1000000000;
+  }
+  return {static_cast<int32_t>(sec), static_cast<uint32_t>(nanosec)};
+}
+
+// The stamp as the node reads it back (sec + nanosec * 1e-9).
+double Stamped(double t_s) {
+  const builtin_interfaces_msg_dds__Time_ stamp = StampOf(t_s);
+  return static_cast<double>(stamp.sec) + stamp.nanosec * 1e-9;
+}
+
 void Write(dds_entity_t writer, const Sample& s, const char* frame) {
   nav_msgs_msg_dds__Odometry_ m;
   std::memset(&m, 0, sizeof(m));
-  const double sec = std::floor(s.t_s);
-  m.header.stamp.sec = static_cast<int32_t>(sec);
-  m.header.stamp.nanosec = static_cast<uint32_t>(std::llround((s.t_s - sec) * 1e9) % 1000000000);
-  char empty[] = "odom";
-  m.header.frame_id = empty;
+  m.header.stamp = StampOf(s.t_s);
+  char odom[] = "odom";
+  m.header.frame_id = odom;
   m.child_frame_id = const_cast<char*>(frame);
   m.pose.pose.orientation.w = 1.0;
   m.twist.twist.linear = {s.v[0], s.v[1], s.v[2]};
@@ -311,18 +327,10 @@ void Write(dds_entity_t writer, const Sample& s, const char* frame) {
 void WriteTwist(dds_entity_t writer, const Sample& s, const char* frame) {
   geometry_msgs_msg_dds__TwistStamped_ m;
   std::memset(&m, 0, sizeof(m));
-  const double sec = std::floor(s.t_s);
-  m.header.stamp.sec = static_cast<int32_t>(sec);
-  m.header.stamp.nanosec = static_cast<uint32_t>(std::llround((s.t_s - sec) * 1e9) % 1000000000);
+  m.header.stamp = StampOf(s.t_s);
   m.header.frame_id = const_cast<char*>(frame);
   m.twist.linear = {s.v[0], s.v[1], s.v[2]};
   dds_write(writer, &m);
-}
-
-// The stamp as the node reads it back (sec + nanosec * 1e-9).
-double Stamped(double t_s) {
-  const double sec = std::floor(t_s);
-  return sec + static_cast<double>(std::llround((t_s - sec) * 1e9) % 1000000000) * 1e-9;
 }
 
 // Decisions of `estimator` in `serve`'s JSON lines: (t, health).
@@ -340,11 +348,6 @@ std::vector<std::pair<double, std::string>> ServeDecisions(const std::string& js
     out.emplace_back(std::stod(line.substr(t)), line.substr(h, line.find('"', h) - h));
   }
   return out;
-}
-
-double YamlNumber(const std::string& text, const std::string& key) {
-  const std::size_t p = text.find("\n" + key + ":");
-  return p == std::string::npos ? NAN : std::stod(text.substr(p + key.size() + 2));
 }
 
 class Ros2NodeTest : public ::testing::Test {
@@ -409,6 +412,8 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
     lines += "drone," + Num(Stamped(s.t_s)) + "," + Num(s.v[0]) + "," +
              Num(s.v[1]) + "," + Num(s.v[2]) + "\n";
   }
+  std::printf("ros2 node: %zu /odom messages, child_frame_id '%s'\n", odom.size(),
+              turtle_frame.c_str());
   lt::WriteText(dir_.File("lines.txt"), lines);
   const lt::CommandResult serve =
       lt::RunCommand(std::string("'") + LOSTPLOT_EXE + "' serve --config " +
@@ -559,12 +564,23 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
   EXPECT_NE(message.find("drone.learned.yaml"), std::string::npos) << message;
   // THEN the learned config's threshold is within the stated bound
   // (1.16 %) of calibrate's on the same flight, and it reloads.
+  // The same windows in every speed bin and the same cut-offs, too.
   ASSERT_TRUE(lt::FileExists(dir_.File("drone.learned.yaml")));
-  const double learned = YamlNumber(lt::ReadText(dir_.File("drone.learned.yaml")), "  value_m2_s2");
-  const double exact = YamlNumber(lt::ReadText(dir_.File("drone.yaml")), "  value_m2_s2");
-  EXPECT_NEAR(learned / exact, 1.0, 0.0116) << learned << " vs " << exact;
-  std::printf("ros2 node: learned threshold %.6g, calibrate %.6g (ratio %.5f)\n", learned, exact,
-              learned / exact);
+  DetectorConfig learned_config, exact_config;
+  ASSERT_TRUE(LoadDetectorConfig(dir_.File("drone.learned.yaml"), &learned_config).ok());
+  ASSERT_TRUE(LoadDetectorConfig(dir_.File("drone.yaml"), &exact_config).ok());
+  ASSERT_EQ(learned_config.bins.size(), exact_config.bins.size());
+  int same_cutoffs = 0;
+  for (std::size_t b = 0; b < exact_config.bins.size(); ++b) {
+    EXPECT_EQ(learned_config.bins[b].healthy_windows, exact_config.bins[b].healthy_windows) << b;
+    same_cutoffs += learned_config.bins[b].cutoff_hz == exact_config.bins[b].cutoff_hz;
+  }
+  EXPECT_EQ(same_cutoffs, static_cast<int>(exact_config.bins.size()));
+  const double learned = learned_config.threshold_m2_s2, exact = exact_config.threshold_m2_s2;
+  EXPECT_NEAR(learned / exact, 1.0, std::pow(10.0, 0.005) - 1.0) << learned << " vs " << exact;
+  std::printf("ros2 node: learned threshold %.6g, calibrate %.6g (ratio %.5f), %d of %zu "
+              "cut-offs equal\n", learned, exact, learned / exact, same_cutoffs,
+              exact_config.bins.size());
   EXPECT_TRUE(peer.Call("/lostplot/reload", false, false, &message)) << message;
   EXPECT_NE(message.find("drone.learned.yaml"), std::string::npos) << message;
   // Silence makes both stale; the node ends cleanly on SIGTERM.
