@@ -336,18 +336,17 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
         }
       }
     }
-    s.detectable = ChooseDetectableCutoff(threshold, median, df, nyquist_hz);
+    s.detectable = ChooseDetectableCutoff(threshold, median, df, nyquist_hz,
+                                          {Disturbance::kWhite}, s.relative_error_bound);
     s.flights = static_cast<int>(flights_used.size());
     if (s.detectable.bin < 0) {
       return Status::Input("no healthy power above any candidate cut-off (0 < f < fs/2) in " +
                            std::to_string(windows_) + " healthy windows");
     }
     shared_cutoff_hz = s.detectable.bin * df;
-    // Marginal when another candidate's regret lies within the bound's
-    // reach of the chosen one's (levels are ratios of estimates).
-    if (s.detectable.runner_up_regret <= s.detectable.regret * std::pow(1.0 + s.relative_error_bound, 4.0)) {
-      s.marginal_cutoff_bins = 1;
-    }
+    // Marginal: another candidate could win once every estimate of T and m
+    // is off by the bound; then every populated bin's cut-off is marginal.
+    s.marginal_cutoff_bins = s.detectable.marginal ? -1 : 0;
   }
   int populated = 0;
   for (int b = 0; b < table_bins; ++b) {
@@ -497,6 +496,7 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
   p.calibration_flagged_fraction = static_cast<double>(above) / windows_;
   s.populated_bins = populated;
   s.highest_healthy_bin = highest;
+  if (s.marginal_cutoff_bins < 0) s.marginal_cutoff_bins = populated;
   status = c.Validate();
   if (!status.ok()) return status;
   *config = std::move(c);

@@ -232,7 +232,8 @@ double DisturbanceTailPower(Disturbance disturbance, double f_hz,
 DetectableCutoff ChooseDetectableCutoff(const std::vector<double>& threshold,
                                         const std::vector<double>& median,
                                         double df_hz, double nyquist_hz,
-                                        const std::vector<Disturbance>& chosen_for) {
+                                        const std::vector<Disturbance>& chosen_for,
+                                        double relative_error) {
   DetectableCutoff out;
   const int n = static_cast<int>(std::min(threshold.size(), median.size()));
   // Per candidate and disturbance: the level d = (T - m) / G that lifts the
@@ -276,6 +277,42 @@ DetectableCutoff ChooseDetectableCutoff(const std::vector<double>& threshold,
     if (c != chosen) out.runner_up_regret = std::min(out.runner_up_regret, regret[c]);
   }
   for (int d = 0; d < kDisturbances; ++d) out.level[d] = level[d][chosen];
+  // Marginal: the regret intervals when T and m may be off by (1 + e).
+  if (relative_error > 0.0) {
+    const double e = 1.0 + relative_error;
+    auto bounds = [&](std::size_t c, int d, double* lo, double* hi) {
+      const int k = candidates[c];
+      const double g = DisturbanceTailPower(static_cast<Disturbance>(d), k * df_hz, nyquist_hz);
+      *lo = std::max(0.0, threshold[k] / e - median[k] * e) / g;
+      *hi = std::max(0.0, threshold[k] * e - median[k] / e) / g;
+    };
+    double best_lo[kDisturbances], best_hi[kDisturbances];
+    for (int d = 0; d < kDisturbances; ++d) best_lo[d] = best_hi[d] = INFINITY;
+    for (std::size_t c = 0; c < candidates.size(); ++c) {
+      for (Disturbance disturbance : chosen_for) {
+        const int d = static_cast<int>(disturbance);
+        double lo, hi;
+        bounds(c, d, &lo, &hi);
+        best_lo[d] = std::min(best_lo[d], lo);
+        best_hi[d] = std::min(best_hi[d], hi);
+      }
+    }
+    auto regret_bound = [&](std::size_t c, bool upper) {
+      double r = 0.0;
+      for (Disturbance disturbance : chosen_for) {
+        const int d = static_cast<int>(disturbance);
+        double lo, hi;
+        bounds(c, d, &lo, &hi);
+        const double den = upper ? best_lo[d] : best_hi[d];
+        r = std::max(r, den > 0.0 ? (upper ? hi : lo) / den : INFINITY);
+      }
+      return r;
+    };
+    const double chosen_upper = regret_bound(chosen, true);
+    for (std::size_t c = 0; c < candidates.size() && !out.marginal; ++c) {
+      if (c != chosen && regret_bound(c, false) <= chosen_upper) out.marginal = true;
+    }
+  }
   return out;
 }
 

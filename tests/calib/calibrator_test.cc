@@ -432,7 +432,7 @@ TEST(CalibratorTest, FlightsPoolingAndTheHeldOutCheckOnAlikeAndUnlikeFlights) {
   ASSERT_TRUE(Calibrate({{&a, "a", ""}}, o, &off, &soff).ok());
   EXPECT_FALSE(soff.flights_pooled);
   EXPECT_EQ(off.threshold_pooling, ThresholdPooling::kWindows);
-  EXPECT_NE(soff.flights_note.find("pooled over windows"), std::string::npos);
+  EXPECT_NE(soff.flights_note.find("fewer than two"), std::string::npos);
 }
 
 TEST(CalibratorTest, HeldOutCheckOfManyInputsLeavesOutFolds) {

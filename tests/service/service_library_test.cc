@@ -186,13 +186,30 @@ TEST(CalibrationStatsTest, MatchesTheCalibratorWithinTheBound) {
     ASSERT_TRUE(status.ok()) << status.message();
     EXPECT_EQ(summary.out_of_range_quantiles, 0);
     ASSERT_EQ(learned.bins.size(), c.config.bins.size());
+    // The default rule: one detectable cut-off, the next-flight threshold.
+    EXPECT_EQ(learned.threshold_pooling, c.config.threshold_pooling);
+    EXPECT_EQ(learned.threshold_pooling, ThresholdPooling::kNextFlight);
+    const bool marginal = summary.marginal_cutoff_bins > 0;
     for (std::size_t b = 0; b < learned.bins.size(); ++b) {
       EXPECT_EQ(learned.bins[b].healthy_windows, c.config.bins[b].healthy_windows) << b;
-      EXPECT_EQ(learned.bins[b].cutoff_hz, c.config.bins[b].cutoff_hz) << "bin " << b;
+      if (!marginal) {
+        EXPECT_EQ(learned.bins[b].cutoff_hz, c.config.bins[b].cutoff_hz) << "bin " << b;
+      }
       EXPECT_EQ(learned.bins[b].extrapolated, c.config.bins[b].extrapolated) << b;
     }
     const double bound = summary.relative_error_bound;
     EXPECT_NEAR(bound, std::pow(10.0, 0.005) - 1.0, 1e-12);
+    // A marginal cut-off may differ, and the thresholds with it.
+    if (marginal) {
+      std::printf("[ stats ] %g Hz: marginal cut-off %g vs calibrate %g Hz\n", rate_hz,
+                  learned.bins[0].cutoff_hz, c.config.bins[0].cutoff_hz);
+      continue;
+    }
+    for (std::size_t b = 0; b < learned.bins.size(); ++b) {
+      EXPECT_LE(std::fabs(learned.BinThreshold(static_cast<int>(b)) /
+                              c.config.BinThreshold(static_cast<int>(b)) - 1.0),
+                bound) << "bin " << b;
+    }
     EXPECT_LE(std::fabs(learned.threshold_m2_s2 / c.config.threshold_m2_s2 - 1.0), bound)
         << learned.threshold_m2_s2 << " vs " << c.config.threshold_m2_s2;
     std::printf("[ stats ] %g Hz: threshold %.6g vs calibrate %.6g (rel diff %.3g, bound %.3g), "
@@ -200,6 +217,43 @@ TEST(CalibrationStatsTest, MatchesTheCalibratorWithinTheBound) {
                 rate_hz, learned.threshold_m2_s2, c.config.threshold_m2_s2,
                 learned.threshold_m2_s2 / c.config.threshold_m2_s2 - 1.0, bound,
                 summary.marginal_cutoff_bins, stats->geometry().CountBytes() / 1e6);
+  }
+}
+
+// The next-flight threshold from the statistics (a fixed cut-off, so that
+// the cut-off is the same): within the bound of the exact calibrate's.
+TEST(CalibrationStatsTest, NextFlightThresholdMatchesTheCalibratorWithinTheBound) {
+  for (double rate_hz : {30.0, 100.0, 200.0}) {
+    SCOPED_TRACE("rate " + FormatNumber(rate_hz));
+    const Calibrated base = CalibrateStreams(rate_hz, 3, 90.0);
+    calib::CalibratorOptions options;
+    options.cutoff.rule = CutoffRule::kFixed;
+    options.cutoff.fixed_hz = rate_hz / 4.0;
+    std::vector<calib::CalibrationInput> inputs;
+    for (const VelocityStream& s : base.streams) inputs.push_back({&s, "s", ""});
+    DetectorConfig exact;
+    calib::CalibrationSummary exact_summary;
+    ASSERT_TRUE(calib::Calibrate(inputs, options, &exact, &exact_summary).ok());
+    auto stats = StatsOf({&base.streams[0], &base.streams[1], &base.streams[2]}, exact);
+    DetectorConfig learned;
+    calib::StatsConfigSummary summary;
+    ASSERT_TRUE(stats->ToConfig(options, &learned, &summary).ok());
+    EXPECT_EQ(exact.threshold_pooling, ThresholdPooling::kNextFlight);
+    EXPECT_EQ(learned.threshold_pooling, ThresholdPooling::kNextFlight);
+    EXPECT_EQ(learned.pooling_flights, 3);
+    EXPECT_TRUE(summary.pooling_note.empty()) << summary.pooling_note;
+    const double bound = summary.relative_error_bound;
+    for (std::size_t b = 0; b < learned.bins.size(); ++b) {
+      EXPECT_EQ(learned.bins[b].cutoff_hz, exact.bins[b].cutoff_hz);
+      EXPECT_LE(std::fabs(learned.BinThreshold(static_cast<int>(b)) /
+                              exact.BinThreshold(static_cast<int>(b)) - 1.0),
+                bound)
+          << "bin " << b << ": " << learned.BinThreshold(static_cast<int>(b)) << " vs "
+          << exact.BinThreshold(static_cast<int>(b));
+    }
+    std::printf("[ stats ] %g Hz next-flight: threshold %.6g vs calibrate %.6g (factor %.4g vs %.4g)\n",
+                rate_hz, learned.threshold_m2_s2, exact.threshold_m2_s2, learned.flight_factor,
+                exact.flight_factor);
   }
 }
 

@@ -169,6 +169,10 @@ struct DetectableCutoff {
   // regret of any other candidate (infinity when none).
   double regret = 0.0;
   double runner_up_regret = 0.0;
+  // With a relative error e of T and m (histogram estimates): true when
+  // another candidate's regret could be below the chosen one's once every
+  // T and m may be off by a factor (1 + e) either way.
+  bool marginal = false;
 };
 
 // The detectable cut-off from, per PSD bin k = 0 .. n - 1 (n >= 3), the
@@ -184,7 +188,8 @@ struct DetectableCutoff {
 DetectableCutoff ChooseDetectableCutoff(
     const std::vector<double>& threshold, const std::vector<double>& median,
     double df_hz, double nyquist_hz,
-    const std::vector<Disturbance>& chosen_for = {Disturbance::kWhite});
+    const std::vector<Disturbance>& chosen_for = {Disturbance::kWhite},
+    double relative_error = 0.0);
 
 // Per PSD bin k of `table`, over the windows `rows`: the median tail power
 // m(f_k) and the threshold proxy of the next-flight rule, the largest of the
