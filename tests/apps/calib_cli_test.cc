@@ -125,7 +125,10 @@ TEST_F(CalibCliTest, CalibrateHeldOutCheckAndFlightsPooling) {
     EXPECT_GE(in.held_out_flagged_fraction, 0.0) << in.path;
     EXPECT_LE(in.held_out_flagged_fraction, 0.2) << in.path;
   }
-  EXPECT_EQ(c.threshold_pooling, ThresholdPooling::kWindows);
+  // The default threshold is meant for the next flight.
+  EXPECT_EQ(c.threshold_pooling, ThresholdPooling::kNextFlight);
+  EXPECT_EQ(c.cutoff.rule, CutoffRule::kDetectable);
+  EXPECT_NE(calibrate_out_.find("expected on a new flight"), std::string::npos) << calibrate_out_;
   // GIVEN a third healthy flight, noisier (an unlike flight)
   VelocityStream loud = Flight(80, 4, false);
   std::mt19937 rng(5);
@@ -142,14 +145,14 @@ TEST_F(CalibCliTest, CalibrateHeldOutCheckAndFlightsPooling) {
   // windows-pooled one by the recorded factor
   EXPECT_NE(r.out.find("pooled over flights: 3 flights"), std::string::npos)
       << r.out;
-  EXPECT_NE(r.out.find("the flights differ more than their windows"),
-            std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("the flights differ more than their windows"),
+            std::string::npos) << r.err;
   DetectorConfig f, w;
   ASSERT_TRUE(LoadDetectorConfig(File("fl.yaml"), &f).ok());
   EXPECT_EQ(f.threshold_pooling, ThresholdPooling::kFlights);
   EXPECT_EQ(f.pooling_flights, 3);
   EXPECT_GT(f.flight_factor, 1.0);
-  r = RunLostplot("calibrate -q " + inputs + " --no-held-out-check -o " +
+  r = RunLostplot("calibrate -q " + inputs + " --threshold-pooling windows --no-held-out-check -o " +
                   Q(File("w.yaml")));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   ASSERT_TRUE(LoadDetectorConfig(File("w.yaml"), &w).ok());
@@ -159,15 +162,31 @@ TEST_F(CalibCliTest, CalibrateHeldOutCheckAndFlightsPooling) {
   r = RunLostplot("calibrate " + inputs + " --threshold-pooling rooms -o " +
                   Q(File("bad.yaml")));
   EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.err.find("--threshold-pooling must be windows or flights, got "
+  EXPECT_NE(r.err.find("--threshold-pooling must be next-flight, windows or flights, got "
                        "'rooms'"),
             std::string::npos) << r.err;
-  r = RunLostplot("calibrate " + inputs + " --threshold-pooling flights "
-                  "--stats-out " + Q(File("s.bin")));
-  EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.err.find("mergeable statistics"), std::string::npos) << r.err;
   EXPECT_FALSE(testing::FileExists(File("bad.yaml")));
-  EXPECT_FALSE(testing::FileExists(File("s.bin")));
+  // AND the same flight twice is an input error naming both files
+  r = RunLostplot("calibrate " + Q(File("a.csv")) + " " + Q(File("a.csv")) + " -o " +
+                  Q(File("twice.yaml")));
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("identical to"), std::string::npos) << r.err;
+  EXPECT_FALSE(testing::FileExists(File("twice.yaml")));
+  // AND a single flight falls back to the windows' quantile with a warning
+  r = RunLostplot("calibrate -q " + Q(File("a.csv")) + " -o " + Q(File("one.yaml")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: calibrate: fewer than two inputs"), std::string::npos) << r.err;
+  DetectorConfig one;
+  ASSERT_TRUE(LoadDetectorConfig(File("one.yaml"), &one).ok());
+  EXPECT_EQ(one.threshold_pooling, ThresholdPooling::kWindows);
+  // AND a constant velocity has no power above any cut-off: exit 3
+  VelocityStream flat;
+  for (int i = 0; i < 3000; ++i) flat.Append(i * 0.01, 1.0, 0.0, 0.0);
+  ASSERT_TRUE(WriteStreamCsv(File("flat.csv"), flat).ok());
+  r = RunLostplot("calibrate " + Q(File("flat.csv")) + " -o " + Q(File("flat.yaml")));
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("no healthy power above any candidate cut-off"), std::string::npos)
+      << r.err;
 }
 
 TEST_F(CalibCliTest, HeldOutScriptLeavesEachFlightOutAndSummarises) {
