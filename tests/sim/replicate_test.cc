@@ -51,8 +51,10 @@ TEST(ReplicateTest, ShortCampaignEndToEnd) {
   std::string table;
   ASSERT_TRUE(lostplot::ReadFile(dir.File("out/table1.md"), &table).ok());
   EXPECT_NE(table.find("| dlio, best fixed |"), std::string::npos) << table;
-  EXPECT_NE(table.find("| all, 0.5 % cut-off + 1.5 % FP, no labels |"),
-            std::string::npos);
+  EXPECT_NE(table.find("| all, paper: 0.5 % cut-off + 1.5 % FP, no labels |"),
+            std::string::npos) << table;
+  EXPECT_NE(table.find("| all, default: detectable cut-off + next-flight threshold, no labels |"),
+            std::string::npos) << table;
   EXPECT_NE(table.find("| DLIO (LiDAR, 100 Hz), best fixed | 25 Hz |"),
             std::string::npos);
   // AND consensus labels agree with the truth on most windows of all
