@@ -23,7 +23,9 @@ speed_bins:              # speed binning of windows
   bin_width_mps: 0.1     # bin b covers window speeds [b w, (b+1) w), m/s, (0, 100]
 
 cutoff:                  # the rule calibration used for each bin's cut-off f_co
-  rule: relative         # relative | absolute | fixed
+  rule: relative         # relative | absolute | fixed | detectable (calibrate's
+                         #   default: one f_co for every bin, where added white
+                         #   noise is most detectable; calib/DETECTABLE.md)
   fraction: 0.005        # relative: lowest f_k with median tail power <= this
                          #   fraction of the median total power, (0, 1)
   power_m2_s2: 1e-05     # absolute: lowest f_k with median tail power <= this,
@@ -40,7 +42,9 @@ threshold:               # (required) a window is flagged when score > threshold
   pooling: windows       # windows (the paper: fp_rate of all calibration
                          #   windows exceed it) | flights (the rate expected
                          #   on a new flight; calibrate --threshold-pooling)
-  # With pooling flights calibration also writes (informational):
+                         #   | next_flight (calibrate's default: the larger of
+                         #   flights and the loudest flight's own quantile)
+  # With pooling flights or next_flight calibration also writes (informational):
   #   flights: 3               flights whose own quantile entered, [0, 1e9]
   #   flight_spread_log: 0.3   predictive sd of the flight effect, ln, [0, 100]
   #   flight_factor: 1.17      factor on the windows-pooled threshold, > 0
@@ -58,7 +62,9 @@ debounce:                # flag when k of the last n scored windows exceed;
 #   healthy_windows               healthy calibration windows in it, >= 0
 #   cutoff_hz                     (required) f_co, Hz, [0, fs/2]; the score is
 #                                 the power over [f_co, fs/2], (m/s)^2
-#   threshold_m2_s2               per-bin threshold, (m/s)^2, or null (global)
+#   threshold_m2_s2               per-bin threshold, (m/s)^2, or null (global);
+#                                 with rule pooled, finite only in extrapolated
+#                                 bins beyond the calibrated speeds (x speed^2)
 #   extrapolated                  true when the bin lacked own healthy windows;
 #                                 its decisions have status "extrapolated"
 #   source                        measured | nearest_below | nearest_above |
