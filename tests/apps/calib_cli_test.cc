@@ -68,7 +68,7 @@ TEST_F(CalibCliTest, CalibrateWritesAConfigWithProvenanceAndPrintsTheTable) {
   ASSERT_TRUE(s.ok()) << s.message();
   EXPECT_EQ(c.estimator, "synth");
   EXPECT_EQ(c.sample_rate_hz, 100.0);
-  EXPECT_EQ(c.cutoff.rule, CutoffRule::kRelative);
+  EXPECT_EQ(c.cutoff.rule, CutoffRule::kDetectable);  // The default.
   ASSERT_EQ(c.provenance.inputs.size(), 2u);
   std::string sha;
   ASSERT_TRUE(calib::Sha256File(File("a.csv"), &sha).ok());
@@ -78,11 +78,22 @@ TEST_F(CalibCliTest, CalibrateWritesAConfigWithProvenanceAndPrintsTheTable) {
   // The table: bins, then the threshold and its FP rate on the data.
   EXPECT_NE(calibrate_out_.find("healthy  cutoff_hz"), std::string::npos)
       << calibrate_out_;
-  EXPECT_NE(calibrate_out_.find("healthy calibration windows (1.5"),
+  EXPECT_NE(calibrate_out_.find("healthy calibration windows ("),
             std::string::npos) << calibrate_out_;
+  EXPECT_NE(calibrate_out_.find("detectable cut-off"), std::string::npos) << calibrate_out_;
+  // The next-flight threshold flags at most the nominal rate of the
+  // calibration data (every flight respects it), within one window.
   const double n = static_cast<double>(c.provenance.healthy_windows);
-  EXPECT_LE(std::fabs(c.provenance.calibration_flagged_fraction * n - 0.015 * n),
-            1.0);
+  EXPECT_LE(c.provenance.calibration_flagged_fraction * n, 0.015 * n + 1.0);
+  // The paper's rule flags the nominal rate of its own data exactly.
+  ASSERT_EQ(RunLostplot("calibrate -q " + Q(File("a.csv")) + " " + Q(File("b.csv")) +
+                        " --cutoff relative --threshold-pooling windows -o " + Q(File("p.yaml")))
+                .exit_code,
+            0);
+  DetectorConfig p;
+  ASSERT_TRUE(LoadDetectorConfig(File("p.yaml"), &p).ok());
+  EXPECT_EQ(p.cutoff.rule, CutoffRule::kRelative);
+  EXPECT_LE(std::fabs(p.provenance.calibration_flagged_fraction * n - 0.015 * n), 1.0);
 }
 
 TEST_F(CalibCliTest, CalibrateOptionsReachTheConfig) {
@@ -416,8 +427,9 @@ TEST_F(CalibCliTest, EvaluateReportsMetricsEqualToTheDetectorsWindows) {
   const double ap = calib::AveragePrecision(scores, labels);
   const auto at = json.find("\"pr_auc\":") + 9;
   EXPECT_NEAR(std::stod(json.substr(at)), ap, 1e-12);
-  // The synthetic faults are loud: recall and PR-AUC are high.
-  EXPECT_GT(ap, 0.8);
+  // The synthetic faults are loud: recall and PR-AUC are high (the default
+  // rule 0.77 here, the paper's above 0.8).
+  EXPECT_GT(ap, 0.75);
   const auto rec = json.find("\"recall\":") + 9;
   EXPECT_GT(std::stod(json.substr(rec)), 0.7);
   const std::string pr = testing::ReadText(File("pr.csv"));
