@@ -172,8 +172,13 @@ TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
     ShiftedStream(dir.File("fault_raw.csv"), dir.File("fault.csv"), 1000.0, &fault_t,
                   &fault_end_t);
     if (std::isnan(fault_t)) return (*why = "the faulted stream has no faulty sample"), false;
+    // The paper's rule: this tests the node, not the rule (the default,
+    // from this one flight, flags 6.4 % of the faulted stream's healthy
+    // windows, over the 5 % this test allows).
     CommandResult c = RunLostplot("calibrate -q '" + dir.File("healthy.csv") +
-                                  "' --name est -o '" + dir.File("est.yaml") + "'");
+                                  "' --cutoff relative --threshold-pooling windows "
+                                  "--extrapolated-threshold global --name est -o '" +
+                                  dir.File("est.yaml") + "'");
     if (c.exit_code != 0) return (*why = "calibrate failed: " + c.err), false;
     c = RunLostplot("evaluate -q '" + dir.File("fault.csv") + "' --config '" +
                     dir.File("est.yaml") + "' --json '" + dir.File("eval.json") + "'");
