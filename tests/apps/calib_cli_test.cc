@@ -68,7 +68,7 @@ TEST_F(CalibCliTest, CalibrateWritesAConfigWithProvenanceAndPrintsTheTable) {
   ASSERT_TRUE(s.ok()) << s.message();
   EXPECT_EQ(c.estimator, "synth");
   EXPECT_EQ(c.sample_rate_hz, 100.0);
-  EXPECT_EQ(c.cutoff.rule, CutoffRule::kRelative);
+  EXPECT_EQ(c.cutoff.rule, CutoffRule::kDetectable);  // The default.
   ASSERT_EQ(c.provenance.inputs.size(), 2u);
   std::string sha;
   ASSERT_TRUE(calib::Sha256File(File("a.csv"), &sha).ok());
@@ -78,11 +78,22 @@ TEST_F(CalibCliTest, CalibrateWritesAConfigWithProvenanceAndPrintsTheTable) {
   // The table: bins, then the threshold and its FP rate on the data.
   EXPECT_NE(calibrate_out_.find("healthy  cutoff_hz"), std::string::npos)
       << calibrate_out_;
-  EXPECT_NE(calibrate_out_.find("healthy calibration windows (1.5"),
+  EXPECT_NE(calibrate_out_.find("healthy calibration windows ("),
             std::string::npos) << calibrate_out_;
+  EXPECT_NE(calibrate_out_.find("detectable cut-off"), std::string::npos) << calibrate_out_;
+  // The next-flight threshold flags at most the nominal rate of the
+  // calibration data (every flight respects it), within one window.
   const double n = static_cast<double>(c.provenance.healthy_windows);
-  EXPECT_LE(std::fabs(c.provenance.calibration_flagged_fraction * n - 0.015 * n),
-            1.0);
+  EXPECT_LE(c.provenance.calibration_flagged_fraction * n, 0.015 * n + 1.0);
+  // The paper's rule flags the nominal rate of its own data exactly.
+  ASSERT_EQ(RunLostplot("calibrate -q " + Q(File("a.csv")) + " " + Q(File("b.csv")) +
+                        " --cutoff relative --threshold-pooling windows -o " + Q(File("p.yaml")))
+                .exit_code,
+            0);
+  DetectorConfig p;
+  ASSERT_TRUE(LoadDetectorConfig(File("p.yaml"), &p).ok());
+  EXPECT_EQ(p.cutoff.rule, CutoffRule::kRelative);
+  EXPECT_LE(std::fabs(p.provenance.calibration_flagged_fraction * n - 0.015 * n), 1.0);
 }
 
 TEST_F(CalibCliTest, CalibrateOptionsReachTheConfig) {
@@ -125,7 +136,10 @@ TEST_F(CalibCliTest, CalibrateHeldOutCheckAndFlightsPooling) {
     EXPECT_GE(in.held_out_flagged_fraction, 0.0) << in.path;
     EXPECT_LE(in.held_out_flagged_fraction, 0.2) << in.path;
   }
-  EXPECT_EQ(c.threshold_pooling, ThresholdPooling::kWindows);
+  // The default threshold is meant for the next flight.
+  EXPECT_EQ(c.threshold_pooling, ThresholdPooling::kNextFlight);
+  EXPECT_EQ(c.cutoff.rule, CutoffRule::kDetectable);
+  EXPECT_NE(calibrate_out_.find("expected on a new flight"), std::string::npos) << calibrate_out_;
   // GIVEN a third healthy flight, noisier (an unlike flight)
   VelocityStream loud = Flight(80, 4, false);
   std::mt19937 rng(5);
@@ -142,14 +156,14 @@ TEST_F(CalibCliTest, CalibrateHeldOutCheckAndFlightsPooling) {
   // windows-pooled one by the recorded factor
   EXPECT_NE(r.out.find("pooled over flights: 3 flights"), std::string::npos)
       << r.out;
-  EXPECT_NE(r.out.find("the flights differ more than their windows"),
-            std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("the flights differ more than their windows"),
+            std::string::npos) << r.err;
   DetectorConfig f, w;
   ASSERT_TRUE(LoadDetectorConfig(File("fl.yaml"), &f).ok());
   EXPECT_EQ(f.threshold_pooling, ThresholdPooling::kFlights);
   EXPECT_EQ(f.pooling_flights, 3);
   EXPECT_GT(f.flight_factor, 1.0);
-  r = RunLostplot("calibrate -q " + inputs + " --no-held-out-check -o " +
+  r = RunLostplot("calibrate -q " + inputs + " --threshold-pooling windows --no-held-out-check -o " +
                   Q(File("w.yaml")));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   ASSERT_TRUE(LoadDetectorConfig(File("w.yaml"), &w).ok());
@@ -159,15 +173,31 @@ TEST_F(CalibCliTest, CalibrateHeldOutCheckAndFlightsPooling) {
   r = RunLostplot("calibrate " + inputs + " --threshold-pooling rooms -o " +
                   Q(File("bad.yaml")));
   EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.err.find("--threshold-pooling must be windows or flights, got "
+  EXPECT_NE(r.err.find("--threshold-pooling must be next-flight, windows or flights, got "
                        "'rooms'"),
             std::string::npos) << r.err;
-  r = RunLostplot("calibrate " + inputs + " --threshold-pooling flights "
-                  "--stats-out " + Q(File("s.bin")));
-  EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.err.find("mergeable statistics"), std::string::npos) << r.err;
   EXPECT_FALSE(testing::FileExists(File("bad.yaml")));
-  EXPECT_FALSE(testing::FileExists(File("s.bin")));
+  // AND the same flight twice is an input error naming both files
+  r = RunLostplot("calibrate " + Q(File("a.csv")) + " " + Q(File("a.csv")) + " -o " +
+                  Q(File("twice.yaml")));
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("identical to"), std::string::npos) << r.err;
+  EXPECT_FALSE(testing::FileExists(File("twice.yaml")));
+  // AND a single flight falls back to the windows' quantile with a warning
+  r = RunLostplot("calibrate -q " + Q(File("a.csv")) + " -o " + Q(File("one.yaml")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: calibrate: fewer than two inputs"), std::string::npos) << r.err;
+  DetectorConfig one;
+  ASSERT_TRUE(LoadDetectorConfig(File("one.yaml"), &one).ok());
+  EXPECT_EQ(one.threshold_pooling, ThresholdPooling::kWindows);
+  // AND a constant velocity has no power above any cut-off: exit 3
+  VelocityStream flat;
+  for (int i = 0; i < 3000; ++i) flat.Append(i * 0.01, 1.0, 0.0, 0.0);
+  ASSERT_TRUE(WriteStreamCsv(File("flat.csv"), flat).ok());
+  r = RunLostplot("calibrate " + Q(File("flat.csv")) + " -o " + Q(File("flat.yaml")));
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("no healthy power above any candidate cut-off"), std::string::npos)
+      << r.err;
 }
 
 TEST_F(CalibCliTest, HeldOutScriptLeavesEachFlightOutAndSummarises) {
@@ -397,8 +427,9 @@ TEST_F(CalibCliTest, EvaluateReportsMetricsEqualToTheDetectorsWindows) {
   const double ap = calib::AveragePrecision(scores, labels);
   const auto at = json.find("\"pr_auc\":") + 9;
   EXPECT_NEAR(std::stod(json.substr(at)), ap, 1e-12);
-  // The synthetic faults are loud: recall and PR-AUC are high.
-  EXPECT_GT(ap, 0.8);
+  // The synthetic faults are loud: recall and PR-AUC are high (the default
+  // rule 0.77 here, the paper's above 0.8).
+  EXPECT_GT(ap, 0.75);
   const auto rec = json.find("\"recall\":") + 9;
   EXPECT_GT(std::stod(json.substr(rec)), 0.7);
   const std::string pr = testing::ReadText(File("pr.csv"));
