@@ -193,22 +193,19 @@ void CalibrationStats::Clear() noexcept {
 
 double CalibrationStats::OrderStatistic(int bin, int k, std::int64_t rank,
                                         bool* out_of_range) const {
-  const std::uint32_t* cell = Cell(bin, k);
-  std::int64_t below = 0;
-  for (int q = 0; q < buckets_; ++q) {
-    below += cell[q];
-    if (below > rank) {
-      if (q == 0 || q == buckets_ - 1) *out_of_range = true;
-      return q == 0 ? 0.0 : BucketValue(q);
-    }
-  }
-  *out_of_range = true;
-  return kNan;
+  return CountsOrderStatistic(Cell(bin, k), rank, out_of_range);
 }
 
 double CalibrationStats::HistogramOrderStatistic(const std::int64_t* counts,
                                                  std::int64_t rank,
                                                  bool* out_of_range) const {
+  return CountsOrderStatistic(counts, rank, out_of_range);
+}
+
+template <typename Count>
+double CalibrationStats::CountsOrderStatistic(const Count* counts,
+                                              std::int64_t rank,
+                                              bool* out_of_range) const {
   std::int64_t below = 0;
   for (int q = 0; q < buckets_; ++q) {
     below += counts[q];

@@ -24,6 +24,19 @@ AnalyzerOptions AnalyzerOf(const StatsGeometry& g) {
   return a;
 }
 
+// An input's rate must be the statistics' within kSampleRateTolerance.
+Status CheckStatsRate(const std::string& path, double rate_hz,
+                      const StatsGeometry& g) {
+  if (!(std::fabs(rate_hz - g.sample_rate_hz) <=
+        kSampleRateTolerance * g.sample_rate_hz)) {
+    return Status::Input(path + ": sample rate " + FormatNumber(rate_hz) +
+                         " Hz differs from the calibration rate " +
+                         FormatNumber(g.sample_rate_hz) +
+                         " Hz by more than 1 %; calibrate each rate apart");
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status StatsGeometryForRate(const StatsBuildOptions& options, double rate_hz,
@@ -50,13 +63,7 @@ Status AddStreamToStats(const VelocityStream& stream, const std::string& path,
                         InputProvenance* provenance, double* flight_time_s) {
   const StatsGeometry& g = stats->geometry();
   const double rate_hz = StreamRateHz(stream);
-  if (!(std::fabs(rate_hz - g.sample_rate_hz) <=
-        kSampleRateTolerance * g.sample_rate_hz)) {
-    return Status::Input(path + ": sample rate " + FormatNumber(rate_hz) +
-                         " Hz differs from the calibration rate " +
-                         FormatNumber(g.sample_rate_hz) +
-                         " Hz by more than 1 %; calibrate each rate apart");
-  }
+  LOSTPLOT_RETURN_IF_ERROR(CheckStatsRate(path, rate_hz, g));
   // The detector's analyzer, one sample at a time (as AnalyzeStream does),
   // so that no window PSD is kept: memory is the stream's alone.
   std::unique_ptr<WindowAnalyzer> analyzer;
@@ -173,13 +180,7 @@ Status AddCsvToStats(const std::string& path, const LabelOptions& labels,
     return Status::Ok();
   }
   const double rate_hz = RoundedRateHz(median.RateHz());
-  if (!(std::fabs(rate_hz - g.sample_rate_hz) <=
-        kSampleRateTolerance * g.sample_rate_hz)) {
-    return Status::Input(path + ": sample rate " + FormatNumber(rate_hz) +
-                         " Hz differs from the calibration rate " +
-                         FormatNumber(g.sample_rate_hz) +
-                         " Hz by more than 1 %; calibrate each rate apart");
-  }
+  LOSTPLOT_RETURN_IF_ERROR(CheckStatsRate(path, rate_hz, g));
   status = stats->Merge(*part);
   if (!status.ok()) return status;
   *provenance = p;

@@ -208,6 +208,11 @@ class CalibrationStats {
   // counts, as OrderStatistic.
   double HistogramOrderStatistic(const std::int64_t* counts, std::int64_t rank,
                                  bool* out_of_range) const;
+  // The one walk behind OrderStatistic and HistogramOrderStatistic, over
+  // `buckets_` counts of either width.
+  template <typename Count>
+  double CountsOrderStatistic(const Count* counts, std::int64_t rank,
+                              bool* out_of_range) const;
   // Median (numpy's) of T(f_k) over bin `bin`'s windows.
   double Median(int bin, int k, bool* out_of_range) const;
 
