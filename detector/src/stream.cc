@@ -267,7 +267,10 @@ Status ParseStreamCsv(std::string_view text, const std::string& source_name,
     if (!status.ok()) return status;
     if (kind == StreamCsvParser::LineKind::kHeader && !columns_ready) {
       // Reserve from the size of the rest of the text and the header length.
-      const std::size_t guess = (text.size() - pos) / (line.size() / 2 + 8) + 16;
+      // (pos is past the end when the header is the last line without a
+      // newline.)
+      const std::size_t rest = pos < text.size() ? text.size() - pos : 0;
+      const std::size_t guess = rest / (line.size() / 2 + 8) + 16;
       out.t_s.reserve(guess);
       out.vx_mps.reserve(guess);
       out.vy_mps.reserve(guess);

@@ -353,7 +353,8 @@ TEST_F(CalibCliTest, DetectLiveFromStdinFlushesEachDecisionAndSkipsBadLines) {
   r = testing::RunCommand("cat " + Q(File("fast.csv")) + " | " + Q(exe) +
                           " detect - --config " + Q(File("c.yaml")));
   EXPECT_EQ(r.exit_code, 4);
-  EXPECT_NE(r.err.find("<stdin>: sample rate 200 Hz"), std::string::npos) << r.err;
+  // At the line where the rate became known (the first 33 samples).
+  EXPECT_NE(r.err.find("<stdin>:34: sample rate 200 Hz"), std::string::npos) << r.err;
   r = testing::RunCommand("printf '' | " + Q(exe) + " detect - --config " +
                           Q(File("c.yaml")));
   EXPECT_EQ(r.exit_code, 3);

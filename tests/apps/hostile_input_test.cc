@@ -451,6 +451,14 @@ TEST_F(HostileInput, RangeMessagesAreShort) {
                 {yaml + ": line ", "sample_rate_hz", "beyond the range of a double"});
 }
 
+// A header as the last line without a newline (found by fuzz_smoke_test:
+// an unsigned underflow reserved 2^64 samples, exit 1).
+TEST_F(HostileInput, HeaderWithoutNewlineIsNoData) {
+  const std::string header = File("header_only.csv");
+  WriteText(header, "t,vx,vy,vz");
+  ExpectMessage(Lp("psd -q " + Q(header)), 3, {header, "no data"});
+}
+
 // Unknown subcommands are named as such.
 TEST_F(HostileInput, UnknownSubcommandIsNamed) {
   ExpectMessage(Lp("frobnicate x.csv"), 2, {"unknown subcommand 'frobnicate'", "calibrate"});

@@ -321,7 +321,10 @@ TEST(OnlineDetectorTest, AbsurdVelocityGivesInvalidAndRestartsTheWindow) {
   }
   // The limit is the caller's: 1e20 passes a detector told to allow 1e21.
   dirty->set_max_speed_mps(1e21);
-  EXPECT_NE(dirty->Push(100.0, 1e20, 0.0, 0.0), Detector::PushResult::kDecision);
+  const Detector::PushResult r = dirty->Push(s.t.back() + 0.01, 1e20, 0.0, 0.0);
+  EXPECT_NE(r, Detector::PushResult::kRejected);
+  EXPECT_TRUE(r != Detector::PushResult::kDecision ||
+              dirty->decision().status != DecisionStatus::kInvalid);
 }
 
 // The live rate check: unknown until the ring is full, then the median

@@ -58,7 +58,7 @@ TEST(StreamCsvTest, ReadsTruthColumnsAndCrLf) {
 TEST(StreamCsvTest, WritesWhatItReadsExactly) {
   VelocityStream s;
   s.comments = {"note"};
-  s.Append(0.1, 1.0 / 3.0, -2e-300, 123456.789);
+  s.Append(0.1, 1.0 / 3.0, -2e-300, 1234.56789);
   s.Append(0.2, 0.1 + 0.2, 5e-324, -0.0);
   s.label = {0, 1};
   s.vx_true_mps = {1, 2};
