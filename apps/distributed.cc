@@ -226,8 +226,10 @@ Status RunCampaignDistributed(const sim::CampaignConfig& campaign, int jobs,
     std::string unused;
     Status ready;
     if (world.root()) {
+      // Every run checked before anything is written (as one process does).
+      ready = sim::CheckCampaignRuns(campaign, runs);
       std::error_code error;
-      std::filesystem::create_directories(output_dir + "/streams", error);
+      if (ready.ok()) std::filesystem::create_directories(output_dir + "/streams", error);
       if (error) {
         ready = Status::Output(
             output_dir + ": cannot create the folder: " + error.message());

@@ -32,6 +32,13 @@ Status RunSimulate(const SimulateArgs& args) {
   if (args.duration_s > 0.0) flown.duration_s = args.duration_s;
   status = sim::CheckFaultsFit(flown, faults);
   if (!status.ok()) return status;
+  for (const sim::FaultSpec& f : faults) {
+    if (!(f.start_s < flown.duration_s)) {
+      Warning(f.source + ": line " + std::to_string(f.line) + ": fault '" + f.name +
+              "' starts at " + FormatNumber(f.start_s) + " s, at or after the end of the " +
+              FormatNumber(flown.duration_s) + " s flight: it will not act");
+    }
+  }
   sim::SimulationOptions options;
   options.seed = args.seed;
   options.duration_s = args.duration_s;

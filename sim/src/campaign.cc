@@ -204,23 +204,13 @@ Status SimulateCampaignRun(const CampaignConfig& campaign, std::size_t index,
   return Status::Ok();
 }
 
-Status RunCampaignSelection(const CampaignConfig& campaign,
-                            const CampaignOptions& options,
-                            const std::vector<std::size_t>& selection,
-                            CampaignResult* result) {
-  if (options.jobs < 1 || options.jobs > 256) {
-    return Status::Invalid("--jobs " + std::to_string(options.jobs) +
-                           " out of range [1, 256]");
-  }
-  const std::size_t n_runs = campaign.runs.size();
+Status CheckCampaignRuns(const CampaignConfig& campaign,
+                         const std::vector<std::size_t>& selection) {
   for (std::size_t i : selection) {
-    if (i >= n_runs) {
+    if (i >= campaign.runs.size()) {
       return Status::Invalid("run index " + std::to_string(i) + " out of range");
     }
   }
-  // Every run is checked before anything is written: the airframe of each
-  // scenario loads (the rest was checked by LoadCampaign), so that a
-  // campaign does not stop mid-way with streams but no index.
   std::set<std::string> airframes;
   for (std::size_t i : selection) {
     const CampaignRun& run = campaign.runs[i];
@@ -233,6 +223,18 @@ Status RunCampaignSelection(const CampaignConfig& campaign,
                             "; nothing was written");
     }
   }
+  return Status::Ok();
+}
+
+Status RunCampaignSelection(const CampaignConfig& campaign,
+                            const CampaignOptions& options,
+                            const std::vector<std::size_t>& selection,
+                            CampaignResult* result) {
+  if (options.jobs < 1 || options.jobs > 256) {
+    return Status::Invalid("--jobs " + std::to_string(options.jobs) +
+                           " out of range [1, 256]");
+  }
+  LOSTPLOT_RETURN_IF_ERROR(CheckCampaignRuns(campaign, selection));
   std::error_code error;
   std::filesystem::create_directories(options.output_dir + "/streams", error);
   if (error) {

@@ -593,18 +593,23 @@ std::string ResolveSensorName(const ScenarioConfig& scenario,
 
 Status CheckFaultsFit(const ScenarioConfig& scenario,
                       const std::vector<FaultSpec>& faults) {
+  // A fault list of which no fault starts before the flight ends would make
+  // a healthy run marked faulty: refused, naming the first fault.
+  bool any_acts = faults.empty();
+  for (const FaultSpec& f : faults) any_acts = any_acts || f.start_s < scenario.duration_s;
+  if (!any_acts) {
+    const FaultSpec& f = faults.front();
+    return Status::Config(
+        (f.source.empty() ? std::string()
+                          : f.source + ": " + (f.line > 0 ? "line " + std::to_string(f.line) + ": "
+                                                          : std::string())) +
+        "fault '" + f.name + "': start_s " + FormatNumber(f.start_s) +
+        " is at or after the end of the flight (duration_s " +
+        FormatNumber(scenario.duration_s) + " of " + scenario.source +
+        "), as is every other fault given; no fault would act");
+  }
   for (const FaultSpec& fault : faults) {
     FaultSpec f = fault;
-    if (!(f.start_s < scenario.duration_s)) {
-      return Status::Config(
-          (f.source.empty() ? std::string()
-                            : f.source + ": " + (f.line > 0 ? "line " + std::to_string(f.line) + ": "
-                                                            : std::string())) +
-          "fault '" + f.name + "': start_s " + FormatNumber(f.start_s) +
-          " is at or after the end of the flight (duration_s " +
-          FormatNumber(scenario.duration_s) + " of " + scenario.source +
-          "); the fault would never act");
-    }
     f.sensor = ResolveSensorName(scenario, f.sensor);
     const bool imu_only =
         f.type == FaultType::kImuVibration || f.type == FaultType::kImuBiasStep;

@@ -312,8 +312,15 @@ TEST_F(HostileInput, FaultsAfterTheFlightAreRefused) {
   ExpectMessage(Lp("simulate --scenario " + Q(root + "/configs/sim/hover.yaml") + " --fault " +
                     Q(root + "/configs/faults/spikes.yaml") + " --duration 10 -o " + Q(out)),
                 4, {root + "/configs/faults/spikes.yaml: line ", "fault 'spikes'", "start_s 12",
-                    "duration_s 10"});
+                    "duration_s 10", "no fault would act"});
   files.Check();
+  // One of two after the end: the run goes on, with a warning naming it.
+  const CommandResult r = Lp("simulate -q --scenario " + Q(root + "/configs/sim/hover.yaml") +
+                             " --fault " + Q(root + "/configs/faults/spikes.yaml") +
+                             " --duration 20 -o " + Q(out));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("spikes.yaml: line 17: fault 'spikes' starts at 22 s"), std::string::npos)
+      << r.err;
 }
 
 // 7. A campaign group's duration_s must be positive; an error in a run

@@ -283,30 +283,26 @@ TEST_F(DistributedTest, MpiCorruptInputIsNamedAndDoesNotHang) {
   EXPECT_FALSE(testing::FileExists(File("never.stats")));
 }
 
-TEST_F(DistributedTest, MpiFailedRunIsNamedAndTheOthersComplete) {
+TEST_F(DistributedTest, MpiFailedRunIsNamedAndNothingIsWritten) {
   if (!MpiBuilt()) GTEST_SKIP() << "MPI not built";
-  // GIVEN a campaign of two good runs and two that fail in the simulator
+  // GIVEN a campaign of two good runs and two whose airframe does not load
   const std::string campaign = testing::TestDataPath("campaigns/failing.yaml");
   const auto one = RunLostplot("campaign -q --config " + Q(campaign) + " -o " +
                                Q(File("fail-one")));
   // WHEN it runs on two MPI ranks
   const auto r = RunCommand(Mpirun("campaign -q --config " + Q(campaign) +
                                    " -o " + Q(File("fail-mpi"))));
-  // THEN the job ends with the single process's exit code, naming both runs
-  EXPECT_NE(one.exit_code, 0);
+  // THEN the job ends with the single process's exit code, naming the
+  // first broken run, and (issue 20: every run is checked before anything
+  // is written) neither wrote a stream or an index
+  EXPECT_EQ(one.exit_code, 4) << one.err;
   EXPECT_EQ(r.exit_code, one.exit_code) << r.err;
-  EXPECT_NE(r.err.find("2 of 4 runs failed"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("run 3 (streams/run0003_broken"), std::string::npos)
-      << r.err;
-  EXPECT_NE(r.err.find("run 4 (streams/run0004_broken"), std::string::npos)
-      << r.err;
-  // AND the good runs' streams were written, equal to one process's, but no
-  // index
-  const std::string good = "/streams/run0002_hover_none_100hz_s2.csv";
-  EXPECT_FALSE(ReadText(File("fail-mpi") + good).empty());
-  EXPECT_EQ(ReadText(File("fail-mpi") + good),
-            ReadText(File("fail-one") + good));
-  EXPECT_FALSE(testing::FileExists(File("fail-mpi") + "/index.csv"));
+  EXPECT_NE(r.err.find("run 3 (") , std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("broken"), std::string::npos) << r.err;
+  for (const char* dir : {"fail-one", "fail-mpi"}) {
+    EXPECT_FALSE(testing::FileExists(File(dir) + "/streams/run0002_hover_none_100hz_s2.csv"));
+    EXPECT_FALSE(testing::FileExists(File(dir) + "/index.csv"));
+  }
 }
 
 }  // namespace

@@ -93,6 +93,14 @@ struct CampaignRunOutput {
 Status SimulateCampaignRun(const CampaignConfig& campaign, std::size_t index,
                            CampaignRunOutput* output);
 
+// Checks the runs `selection` (0-based indexes) before anything is written:
+// each index is in range and each scenario's airframe loads (LoadCampaign
+// checked the rest), so that a campaign does not stop mid-way with streams
+// but no index. RunCampaignSelection calls it; the MPI path calls it on rank
+// 0.
+Status CheckCampaignRuns(const CampaignConfig& campaign,
+                         const std::vector<std::size_t>& selection);
+
 // Runs the runs `selection` (0-based indexes) on options.jobs threads and
 // writes their streams under options.output_dir; fills result->summaries and
 // result->digests (sized to every run; entries not selected stay empty).

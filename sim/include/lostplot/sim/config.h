@@ -260,8 +260,9 @@ Status ParseFaults(const std::string& text, const std::string& source,
                    std::vector<FaultSpec>* faults);
 
 // Checks that every fault names a sensor of `scenario` (or imu) that its type
-// can act on, and that it starts before the flight ends (scenario.duration_s:
-// a fault that never acts is a mistake, not a healthy run).
+// can act on, and that at least one of them starts before the flight ends
+// (scenario.duration_s): a run of faults that never act would be healthy
+// but marked faulty.
 Status CheckFaultsFit(const ScenarioConfig& scenario,
                       const std::vector<FaultSpec>& faults);
 
