@@ -37,53 +37,6 @@ struct CalibrateArgs {
   std::string stats_out;
 };
 
-// detectable | relative[:FRACTION] | absolute[:POWER] | fixed:HZ
-Status ParseCutoff(const std::string& text, CutoffSpec* spec) {
-  const auto colon = text.find(':');
-  const std::string rule = text.substr(0, colon);
-  const bool has_value = colon != std::string::npos;
-  double value = 0.0;
-  if (has_value && !ParseNumber(text.substr(colon + 1), &value)) {
-    return Status::Invalid("--cutoff '" + text + "': '" +
-                           text.substr(colon + 1) + "' is not a number");
-  }
-  if (rule == "detectable") {
-    if (has_value) {
-      return Status::Invalid("--cutoff detectable takes no value, got '" + text + "'");
-    }
-    spec->rule = CutoffRule::kDetectable;
-  } else if (rule == "relative") {
-    spec->rule = CutoffRule::kRelative;
-    if (has_value) spec->fraction = value;
-    if (!(spec->fraction > 0.0 && spec->fraction < 1.0)) {
-      return Status::Invalid("--cutoff relative:FRACTION needs 0 < FRACTION < 1, got " +
-                             text.substr(colon + 1));
-    }
-  } else if (rule == "absolute") {
-    spec->rule = CutoffRule::kAbsolute;
-    if (has_value) spec->power_m2_s2 = value;
-    if (!(spec->power_m2_s2 > 0.0 && spec->power_m2_s2 <= 1e6)) {
-      return Status::Invalid("--cutoff absolute:POWER needs 0 < POWER <= 1e6 (m/s)^2, got " +
-                             text.substr(colon + 1));
-    }
-  } else if (rule == "fixed") {
-    spec->rule = CutoffRule::kFixed;
-    if (!has_value) {
-      return Status::Invalid("--cutoff fixed:HZ needs a frequency, e.g. fixed:25");
-    }
-    spec->fixed_hz = value;
-    if (!(value >= 0.0)) {
-      return Status::Invalid("--cutoff fixed:HZ needs HZ >= 0, got " +
-                             text.substr(colon + 1));
-    }
-  } else {
-    return Status::Invalid("--cutoff '" + text +
-                           "': expected detectable, relative[:FRACTION], "
-                           "absolute[:POWER] or fixed:HZ");
-  }
-  return Status::Ok();
-}
-
 // The short table: per populated or in-range bin, then the threshold.
 std::string SummaryTable(const DetectorConfig& c,
                          const calib::CalibrationSummary& s) {
@@ -220,7 +173,7 @@ Status Run(const CalibrateArgs& args) {
            ? NamedPath{"-o", args.output.empty() ? "-" : args.output}
            : NamedPath{"--stats-out", args.stats_out}});
   if (!status.ok()) return status;
-  status = ParseCutoff(args.cutoff, &options.cutoff);
+  status = ParseCutoffSpec(args.cutoff, &options.cutoff);
   if (!status.ok()) return status;
   status = options.Validate();
   if (!status.ok()) return status;
@@ -293,31 +246,6 @@ Status Run(const CalibrateArgs& args) {
 }
 
 }  // namespace
-
-Status ParseCutoffSpec(const std::string& text, CutoffSpec* spec) {
-  return ParseCutoff(text, spec);
-}
-
-Status ParseThresholdOptions(const std::string& pooling,
-                             const std::string& extrapolated,
-                             calib::CalibratorOptions* options) {
-  if (pooling == "flights") {
-    options->threshold_pooling = ThresholdPooling::kFlights;
-  } else if (pooling == "windows") {
-    options->threshold_pooling = ThresholdPooling::kWindows;
-  } else if (pooling == "next-flight") {
-    options->threshold_pooling = ThresholdPooling::kNextFlight;
-  } else {
-    return Status::Invalid("--threshold-pooling must be next-flight, windows or flights, got '" +
-                           pooling + "'");
-  }
-  if (extrapolated != "scaled" && extrapolated != "global") {
-    return Status::Invalid("--extrapolated-threshold must be scaled or global, got '" +
-                           extrapolated + "'");
-  }
-  options->scale_beyond_calibrated_speeds = extrapolated == "scaled";
-  return Status::Ok();
-}
 
 void AddCalibrateCommand(CLI::App* app, Runner* runner) {
   auto args = std::make_shared<CalibrateArgs>();

@@ -253,4 +253,71 @@ std::string PadLeft(std::string text, std::size_t width) {
   return text;
 }
 
+Status ParseCutoffSpec(const std::string& text, CutoffSpec* spec) {
+  const auto colon = text.find(':');
+  const std::string rule = text.substr(0, colon);
+  const bool has_value = colon != std::string::npos;
+  double value = 0.0;
+  if (has_value && !ParseNumber(text.substr(colon + 1), &value)) {
+    return Status::Invalid("--cutoff '" + text + "': '" +
+                           text.substr(colon + 1) + "' is not a number");
+  }
+  if (rule == "detectable") {
+    if (has_value) {
+      return Status::Invalid("--cutoff detectable takes no value, got '" + text + "'");
+    }
+    spec->rule = CutoffRule::kDetectable;
+  } else if (rule == "relative") {
+    spec->rule = CutoffRule::kRelative;
+    if (has_value) spec->fraction = value;
+    if (!(spec->fraction > 0.0 && spec->fraction < 1.0)) {
+      return Status::Invalid("--cutoff relative:FRACTION needs 0 < FRACTION < 1, got " +
+                             text.substr(colon + 1));
+    }
+  } else if (rule == "absolute") {
+    spec->rule = CutoffRule::kAbsolute;
+    if (has_value) spec->power_m2_s2 = value;
+    if (!(spec->power_m2_s2 > 0.0 && spec->power_m2_s2 <= 1e6)) {
+      return Status::Invalid("--cutoff absolute:POWER needs 0 < POWER <= 1e6 (m/s)^2, got " +
+                             text.substr(colon + 1));
+    }
+  } else if (rule == "fixed") {
+    spec->rule = CutoffRule::kFixed;
+    if (!has_value) {
+      return Status::Invalid("--cutoff fixed:HZ needs a frequency, e.g. fixed:25");
+    }
+    spec->fixed_hz = value;
+    if (!(value >= 0.0)) {
+      return Status::Invalid("--cutoff fixed:HZ needs HZ >= 0, got " +
+                             text.substr(colon + 1));
+    }
+  } else {
+    return Status::Invalid("--cutoff '" + text +
+                           "': expected detectable, relative[:FRACTION], "
+                           "absolute[:POWER] or fixed:HZ");
+  }
+  return Status::Ok();
+}
+
+Status ParseThresholdOptions(const std::string& pooling,
+                             const std::string& extrapolated,
+                             calib::CalibratorOptions* options) {
+  if (pooling == "flights") {
+    options->threshold_pooling = ThresholdPooling::kFlights;
+  } else if (pooling == "windows") {
+    options->threshold_pooling = ThresholdPooling::kWindows;
+  } else if (pooling == "next-flight") {
+    options->threshold_pooling = ThresholdPooling::kNextFlight;
+  } else {
+    return Status::Invalid("--threshold-pooling must be next-flight, windows or flights, got '" +
+                           pooling + "'");
+  }
+  if (extrapolated != "scaled" && extrapolated != "global") {
+    return Status::Invalid("--extrapolated-threshold must be scaled or global, got '" +
+                           extrapolated + "'");
+  }
+  options->scale_beyond_calibrated_speeds = extrapolated == "scaled";
+  return Status::Ok();
+}
+
 }  // namespace lostplot::cli

@@ -8,6 +8,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "lostplot/calib/calibrator.h"
 #include "lostplot/detector/file_io.h"
 #include "lostplot/detector/status.h"
 #include "lostplot/detector/stream.h"
@@ -131,5 +132,14 @@ std::vector<NamedPath> Named(const std::string& option,
 std::string Fixed(double value, int digits = 3);
 std::string Sci(double value);
 std::string PadLeft(std::string text, std::size_t width);
+
+// Parses calibrate's --cutoff text: detectable | relative[:FRACTION] |
+// absolute[:POWER] | fixed:HZ (calibrate, merge and the Python module take the same text).
+Status ParseCutoffSpec(const std::string& text, CutoffSpec* spec);
+// --threshold-pooling next-flight|windows|flights and
+// --extrapolated-threshold scaled|global into `options`.
+Status ParseThresholdOptions(const std::string& pooling,
+                             const std::string& extrapolated,
+                             calib::CalibratorOptions* options);
 
 }  // namespace lostplot::cli

@@ -57,13 +57,4 @@ Status ReadInputsOverMpi(const std::vector<std::string>& paths,
                          std::vector<calib::CalibrationInput>* inputs,
                          MpiRead* read);
 
-// Parses calibrate's --cutoff text: relative[:FRACTION] | absolute[:POWER]
-// | fixed:HZ (defined in calibrate_command.cc; merge takes the same text).
-Status ParseCutoffSpec(const std::string& text, CutoffSpec* spec);
-// --threshold-pooling next-flight|windows|flights and
-// --extrapolated-threshold scaled|global into `options`.
-Status ParseThresholdOptions(const std::string& pooling,
-                             const std::string& extrapolated,
-                             calib::CalibratorOptions* options);
-
 }  // namespace lostplot::cli

@@ -152,7 +152,9 @@ Status AddCsvToStats(const std::string& path, const LabelOptions& labels,
   std::unique_ptr<CalibrationStats> part;
   status = CalibrationStats::Create(g, &part);
   if (!status.ok()) return status;
-  // As AddStreamToStats; without labels no window is faulty.
+  // As AddStreamToStats (every input is one flight); without labels no
+  // window is faulty.
+  part->BeginFlight();
   InputProvenance p;
   p.path = path;
   IntervalMedian median;

@@ -179,28 +179,22 @@ def windows(stream, band=None, tail_hz=(), rate=None, nperseg=None,
                          float(window_s), float(hop_s))
 
 
-def _cutoff(cutoff):
-    text = str(cutoff)
-    rule, sep, value = text.partition(":")
-    if not sep:
-        return rule, None
-    try:
-        return rule, float(value)
-    except ValueError:
-        raise UsageError("cutoff '%s': '%s' is not a number" % (text, value))
-
-
-def calibrate(inputs, name="", cutoff="relative", fp_rate=0.015,
+def calibrate(inputs, name="", cutoff="detectable", fp_rate=0.015,
               per_bin_threshold=False, speed_model=False,
-              threshold_pooling="windows", held_out_check=True,
+              threshold_pooling="next-flight", extrapolated_threshold="scaled",
+              held_out_check=True,
               bin_width=0.1, rate=None, window_s=1.0, hop_s=0.1, nperseg=None,
               topic=None, frame=None, created_utc=None):
     """Learns a detector config from healthy logs, as ``lostplot calibrate``.
 
     inputs: Streams and/or paths (read with topic / frame). cutoff:
-    "relative[:FRACTION]" (0.005), "absolute[:POWER]" ((m/s)^2) or
-    "fixed:HZ"; fp_rate: healthy fraction the threshold lets through, (0,
-    0.5]; threshold_pooling: "windows" or "flights"; bin_width: speed bin
+    "detectable" (the default: one cut-off where an added disturbance is
+    most detectable), or the paper's "relative[:FRACTION]" (0.005),
+    "absolute[:POWER]" ((m/s)^2) or "fixed:HZ"; fp_rate: healthy fraction
+    the threshold lets through, (0, 0.5]; threshold_pooling: "next-flight"
+    (default), "windows" (the paper's) or "flights"; extrapolated_threshold:
+    "scaled" (default: beyond the calibrated speeds the threshold grows with
+    speed squared) or "global"; bin_width: speed bin
     width, m/s; rate: Hz (default the first input's median rate); window_s,
     hop_s: s; nperseg: samples; created_utc: the provenance time stamp
     (default now, ISO 8601). Windows labelled faulty are left out.
@@ -208,10 +202,10 @@ def calibrate(inputs, name="", cutoff="relative", fp_rate=0.015,
     byte for byte what the CLI writes with the same inputs and time stamp.
     """
     streams = [_stream(i, topic=topic, frame=frame) for i in inputs]
-    rule, value = _cutoff(cutoff)
     return Config(_core.calibrate(
-        streams, name, rule, value, float(fp_rate), bool(per_bin_threshold),
-        bool(speed_model), threshold_pooling, bool(held_out_check),
+        streams, name, str(cutoff), float(fp_rate), bool(per_bin_threshold),
+        bool(speed_model), str(threshold_pooling), str(extrapolated_threshold),
+        bool(held_out_check),
         float(bin_width), rate, float(window_s), float(hop_s),
         int(nperseg or 0), created_utc))
 

@@ -402,9 +402,10 @@ py::dict SummaryDict(const calib::CalibrationSummary& s) {
 // Streams by the Python front), `cutoff` is parsed by the front into a rule
 // and its value.
 Config Calibrate(const std::vector<Stream>& inputs, const std::string& name,
-                 const std::string& cutoff_rule, const py::object& cutoff_value,
-                 double fp_rate, bool per_bin_threshold, bool speed_model,
-                 const std::string& threshold_pooling, bool held_out_check,
+                 const std::string& cutoff, double fp_rate,
+                 bool per_bin_threshold, bool speed_model,
+                 const std::string& threshold_pooling,
+                 const std::string& extrapolated_threshold, bool held_out_check,
                  double bin_width_mps, const py::object& rate, double window_s,
                  double hop_s, int nperseg, const py::object& created_utc) {
   calib::CalibratorOptions options;
@@ -418,31 +419,10 @@ Config Calibrate(const std::vector<Stream>& inputs, const std::string& name,
   options.per_bin_threshold = per_bin_threshold;
   options.speed_model = speed_model;
   options.held_out_check = held_out_check;
-  if (threshold_pooling == "flights") {
-    options.threshold_pooling = ThresholdPooling::kFlights;
-  } else if (threshold_pooling != "windows") {
-    Raise(Status::Invalid("threshold_pooling must be 'windows' or 'flights', "
-                          "got '" + threshold_pooling + "'"));
-  }
-  const bool has_value = !cutoff_value.is_none();
-  const double value = has_value ? cutoff_value.cast<double>() : 0.0;
-  if (cutoff_rule == "relative") {
-    options.cutoff.rule = CutoffRule::kRelative;
-    if (has_value) options.cutoff.fraction = value;
-  } else if (cutoff_rule == "absolute") {
-    options.cutoff.rule = CutoffRule::kAbsolute;
-    if (has_value) options.cutoff.power_m2_s2 = value;
-  } else if (cutoff_rule == "fixed") {
-    if (!has_value) {
-      Raise(Status::Invalid("cutoff 'fixed:HZ' needs a frequency, e.g. 'fixed:25'"));
-    }
-    options.cutoff.rule = CutoffRule::kFixed;
-    options.cutoff.fixed_hz = value;
-  } else {
-    Raise(Status::Invalid("cutoff '" + cutoff_rule +
-                          "': expected relative[:FRACTION], absolute[:POWER] "
-                          "or fixed:HZ"));
-  }
+  // The CLI's own parsers, so the rules and their messages are calibrate's.
+  Check(cli::ParseThresholdOptions(threshold_pooling, extrapolated_threshold,
+                                   &options));
+  Check(cli::ParseCutoffSpec(cutoff, &options.cutoff));
   options.tool_version = LOSTPLOT_VERSION;
   options.created_utc =
       created_utc.is_none() ? UtcNowText() : created_utc.cast<std::string>();

@@ -130,7 +130,7 @@ def test_calibrate_writes_the_cli_config_byte_for_byte(tmp_path, sim_dir):
     a, b = sim_dir / "healthy1.csv", sim_dir / "healthy2.csv"
     run_cli("calibrate", "-q", a, b, "--name", "ekf", "-o", tmp_path / "cli.yaml")
     cfg = lostplot.calibrate([lostplot.read(a), str(b)], name="ekf",
-                             cutoff="relative", fp_rate=0.015,
+                             fp_rate=0.015,
                              created_utc=created_utc(tmp_path / "cli.yaml"))
     cfg.save(tmp_path / "py.yaml")
     assert (tmp_path / "py.yaml").read_bytes() == (tmp_path / "cli.yaml").read_bytes()
