@@ -2,12 +2,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "test_util.h"
 
 namespace lostplot {
 namespace {
 
+using testing::RunCommand;
 using testing::RunLostplot;
 using testing::TestDataPath;
 
@@ -117,6 +119,34 @@ TEST(PsdCliTest, AFailedRunLeavesTheExistingOutputAlone) {
       "psd " + Golden("psd_white_200_L100_input.csv") + " -o '" +
       dir.File("no/such/dir/out.csv") + "'");
   EXPECT_EQ(unwritable.exit_code, 5) << unwritable.err;
+}
+
+// GIVEN a stream CSV and a binary log WHEN they come on standard input as
+// "-" THEN psd writes what it writes for the file, and an empty standard
+// input is an input error naming "-".
+TEST(PsdCliTest, DashReadsStandardInputLikeTheFile) {
+  const std::string csv = Golden("psd_white_200_L100_input.csv");
+  const std::string exe = std::string("'") + LOSTPLOT_EXE + "'";
+  const auto file = RunLostplot("psd -q " + csv);
+  const auto piped = RunCommand("cat " + csv + " | " + exe + " psd -q -");
+  const auto redirected = RunCommand(exe + " psd -q - < " + csv);
+  ASSERT_EQ(file.exit_code, 0) << file.err;
+  EXPECT_EQ(piped.exit_code, 0) << piped.err;
+  EXPECT_EQ(piped.out, file.out);
+  EXPECT_EQ(redirected.out, file.out);
+  const std::string ulog =
+      testing::SharedDataPath("px4_ulog_pyulog/sample_log_small.ulg");
+  if (testing::FileExists(ulog)) {
+    const auto ulog_file = RunLostplot("psd -q '" + ulog + "'");
+    const auto ulog_stdin = RunCommand(exe + " psd -q - < '" + ulog + "'");
+    EXPECT_EQ(ulog_stdin.exit_code, 0) << ulog_stdin.err;
+    EXPECT_EQ(ulog_stdin.out, ulog_file.out);
+  } else {
+    std::printf("[  SKIPPED ] shared data absent: %s\n", ulog.c_str());
+  }
+  const auto empty = RunLostplot("psd -");
+  EXPECT_EQ(empty.exit_code, 3) << empty.err;
+  EXPECT_NE(empty.err.find("-:"), std::string::npos) << empty.err;
 }
 
 TEST(PsdCliTest, HelpDocumentsColumnsAndExitCodes) {

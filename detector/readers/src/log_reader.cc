@@ -159,11 +159,17 @@ Status OpenLogInput(const std::string& path, LogInput* input) {
   input->path = path;
   input->buffered = false;
   input->data.clear();
+  // "-" is standard input (issue 14), read once like a pipe.
+  const bool stdin_input = path == "-";
   struct stat info;
-  if (::stat(path.c_str(), &info) == 0 && !S_ISREG(info.st_mode) &&
-      !S_ISDIR(info.st_mode)) {
+  if (stdin_input || (::stat(path.c_str(), &info) == 0 &&
+                      !S_ISREG(info.st_mode) && !S_ISDIR(info.st_mode))) {
     // A pipe or device: read once, detect and parse from memory.
-    LOSTPLOT_RETURN_IF_ERROR(ReadFile(path, &input->data));
+    Status read = ReadFile(stdin_input ? "/dev/stdin" : path, &input->data);
+    if (!read.ok()) {
+      return stdin_input ? Status::Input("-: standard input: " + read.message())
+                         : read;
+    }
     input->buffered = true;
     input->format = DetectFormatFromBytes(
         std::string_view(input->data).substr(0, 8192), path);

@@ -155,9 +155,10 @@ struct LogInput {
   std::string data;
 };
 
-// Opens `path` as LogInput describes and recognises its format. Fails when
-// it cannot be opened, nothing matches, or the format needs seeking and the
-// input is a pipe (sqlite3 .db3).
+// Opens `path` as LogInput describes and recognises its format; "-" is
+// standard input, read whole like a pipe. Fails when it cannot be opened,
+// nothing matches, or the format needs seeking and the input is a pipe
+// (sqlite3 .db3).
 Status OpenLogInput(const std::string& path, LogInput* input);
 
 // Recognises the format of `path` by its content (magic bytes, CSV header,
