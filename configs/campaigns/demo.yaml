@@ -4,6 +4,7 @@
 # this file; the fault `none` is a healthy run.
 schema_version: 1                # schema of this file; must be 1
 name: demo                       # campaign name (text)
+imu_columns: true                # add attitude and IMU columns (issue 16); default false
 groups:
   # Healthy flights over the speed range, for calibration only.
   - scenarios: [../sim/hover.yaml, ../sim/figure8.yaml, ../sim/circle.yaml,
