@@ -12,6 +12,17 @@ namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 
+// Appends " BUCKET:COUNT" for every non-empty bucket of `cell`.
+void AppendSparseCounts(const std::uint32_t* cell, int buckets, std::string* out) {
+  for (int q = 0; q < buckets; ++q) {
+    if (cell[q] == 0) continue;
+    *out += ' ';
+    AppendInt(q, out);
+    *out += ':';
+    AppendInt(cell[q], out);
+  }
+}
+
 int RegularBuckets(const StatsGeometry& g) {
   return static_cast<int>(std::ceil(
       std::log10(g.histogram_max_m2_s2 / g.histogram_min_m2_s2) * g.bins_per_decade - 1e-9));
@@ -558,13 +569,7 @@ std::string CalibrationStats::Format() const {
       AppendInt(b, &out);
       out += ' ';
       AppendInt(k, &out);
-      for (int q = 0; q < buckets_; ++q) {
-        if (cell[q] == 0) continue;
-        out += ' ';
-        AppendInt(q, &out);
-        out += ':';
-        AppendInt(cell[q], &out);
-      }
+      AppendSparseCounts(cell, buckets_, &out);
       out += '\n';
     }
   }
@@ -584,13 +589,7 @@ std::string CalibrationStats::Format() const {
       const std::uint32_t* cell = flight_counts_[j].data() + static_cast<std::size_t>(k) * buckets_;
       out += "fcell ";
       AppendInt(k, &out);
-      for (int q = 0; q < buckets_; ++q) {
-        if (cell[q] == 0) continue;
-        out += ' ';
-        AppendInt(q, &out);
-        out += ':';
-        AppendInt(cell[q], &out);
-      }
+      AppendSparseCounts(cell, buckets_, &out);
       out += '\n';
     }
   }
