@@ -16,8 +16,11 @@ foreach(lib lostplot::calib lostplot::sim lostplot::sim_multi lostplot::readers 
 endforeach()
 target_compile_definitions(lostplot_bench PRIVATE
   LOSTPLOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# The load generator of bench/ros2_node_cpu.sh (ROS 2 node's CPU and memory).
+# The load generator of bench/ros2_node_cpu.sh (ROS 2 node's CPU and memory)
+# and its floor (a bare CycloneDDS participant with the node's readers).
 if(TARGET lostplot_ros2_node)
   add_executable(lostplot_ros2_load ros2_load.cc)
   target_link_libraries(lostplot_ros2_load PRIVATE lostplot::ros2_types lostplot_warnings)
+  add_executable(lostplot_ros2_sink ros2_sink.cc)
+  target_link_libraries(lostplot_ros2_sink PRIVATE lostplot::ros2_types lostplot_warnings)
 endif()

@@ -23,9 +23,19 @@ using service::Health;
 
 // Samples taken from a reader at a time.
 constexpr int kTakeBatch = 64;
-// Passes over the readers a second at most (each pass takes everything
-// waiting): 25 ms of samples, half the default odometry history at 1 kHz.
-constexpr double kMaxWakeups_hz = 40.0;
+// The node wakes for a pass over the odometry readers (each pass takes
+// everything waiting; samples wait in the readers' history, not waking the
+// node one by one) every depth / (4 x the fastest arrival rate), so a pass
+// takes a quarter of a reader's history and a stall of three periods loses
+// nothing: 62 ms at 200 Hz with the default depth of 50. The period stays
+// within [kMinPass_s, kMaxPass_s]; without input the node passes every
+// kMaxPass_s (service requests wake it at once).
+constexpr double kMinPass_s = 0.005;
+constexpr double kMaxPass_s = 0.1;
+// How long the arrival rate remembers a faster past, s (e-folding time).
+constexpr double kRateMemory_s = 2.0;
+// The attachment of an odometry reader: not attached to the waitset.
+constexpr dds_attach_t kNotAttached = static_cast<dds_attach_t>(-2);
 // How long a reply waits for the client's reply reader to be matched, s.
 constexpr double kReplyWait_s = 2.0;
 // Key-values of each DiagnosticStatus, and the characters of a value.
@@ -229,7 +239,7 @@ struct Ros2Node::Impl : public service::ServiceListener {
     LOSTPLOT_RETURN_IF_ERROR(Check(*reader, "reader of " + topic));
     const dds_entity_t condition = dds_create_readcondition(*reader, DDS_ANY_STATE);
     LOSTPLOT_RETURN_IF_ERROR(Check(condition, "read condition of " + topic));
-    dds_waitset_attach(waitset, condition, attach);
+    if (attach != kNotAttached) dds_waitset_attach(waitset, condition, attach);
     topics.push_back(topic);
     return Status::Ok();
   }
@@ -263,7 +273,7 @@ struct Ros2Node::Impl : public service::ServiceListener {
       LOSTPLOT_RETURN_IF_ERROR(CreateReader(
           est.input.type == InputType::kOdometry ? nav_msgs_msg_dds__Odometry__desc
                                                  : geometry_msgs_msg_dds__TwistStamped__desc,
-          "rt" + Name(est.input.topic), sensor_qos.get(), static_cast<dds_attach_t>(e),
+          "rt" + Name(est.input.topic), sensor_qos.get(), kNotAttached,
           &est.reader));
     }
     LOSTPLOT_RETURN_IF_ERROR(CreateWriter(diagnostic_msgs_msg_dds__DiagnosticArray__desc,
@@ -480,14 +490,18 @@ struct Ros2Node::Impl : public service::ServiceListener {
     }
   }
 
-  void TakeInputs(double now_s) {
+  // Takes every sample waiting; returns the most taken from one reader.
+  int TakeInputs(double now_s) {
     void* samples[kTakeBatch];
     dds_sample_info_t infos[kTakeBatch];
+    int most = 0;
     for (std::size_t e = 0; e < estimators.size(); ++e) {
+      int taken = 0;
       while (true) {
         for (void*& s : samples) s = nullptr;
         const int n = dds_take(estimators[e].reader, samples, infos, kTakeBatch, kTakeBatch);
         if (n <= 0) break;
+        taken += n;
         for (int i = 0; i < n; ++i) {
           if (!infos[i].valid_data) continue;
           if (estimators[e].input.type == InputType::kOdometry) {
@@ -502,7 +516,22 @@ struct Ros2Node::Impl : public service::ServiceListener {
         dds_return_loan(estimators[e].reader, samples, n);
         if (n < kTakeBatch) break;
       }
+      most = std::max(most, taken);
     }
+    return most;
+  }
+
+  // The fastest arrival rate of one reader, decaying over kRateMemory_s,
+  // Hz; and the pass period it gives, s.
+  double arrival_hz = 0.0;
+  double PassPeriod(int most, double since_last_pass_s) {
+    if (since_last_pass_s > 0.0) {
+      arrival_hz = std::max(most / since_last_pass_s,
+                            arrival_hz * std::exp(-since_last_pass_s / kRateMemory_s));
+    }
+    const double period_s = arrival_hz > 0.0 ? options.odometry_depth / (4.0 * arrival_hz)
+                                             : kMaxPass_s;
+    return std::clamp(period_s, kMinPass_s, kMaxPass_s);
   }
 
   // Carries out one request; returns the reply's success and message. For
@@ -643,33 +672,35 @@ Status Ros2Node::Create(const service::ServiceConfig& config, const Ros2NodeOpti
 Status Ros2Node::Run(const std::atomic<bool>* stop, double max_duration_s) {
   Impl& m = *impl_;
   const double start_s = service::MonotonicSeconds();
-  double last_tick_s = start_s, last_pass_s = 0.0;
+  double last_tick_s = start_s;
   m.Publish();
   dds_attach_t triggered[8];
+  double last_pass_s = start_s, next_pass_s = start_s + kMaxPass_s;
   while (!(stop && stop->load())) {
     const double now0 = service::MonotonicSeconds();
     if (max_duration_s > 0.0 && now0 - start_s >= max_duration_s) break;
-    dds_waitset_wait(m.waitset, triggered, 8, DDS_MSECS(50));
-    // At most kMaxWakeups_hz passes a second: samples wait in the readers'
-    // history (odometry_depth) instead of waking the node one by one.
-    const double woke_s = service::MonotonicSeconds();
-    if (woke_s - last_pass_s < 1.0 / kMaxWakeups_hz) {
-      const double rest_s = 1.0 / kMaxWakeups_hz - (woke_s - last_pass_s);
-      timespec ts{0, static_cast<long>(rest_s * 1e9)};
-      nanosleep(&ts, nullptr);
-    }
+    // Sleep until the next pass or a service request.
+    double wait_s = next_pass_s - now0;
+    if (max_duration_s > 0.0) wait_s = std::min(wait_s, start_s + max_duration_s - now0);
+    const dds_return_t requests =
+        wait_s > 0.0 ? dds_waitset_wait(m.waitset, triggered, 8,
+                                        static_cast<dds_duration_t>(wait_s * 1e9))
+                     : 0;
     const double now_s = service::MonotonicSeconds();
-    last_pass_s = now_s;
-    m.TakeInputs(now_s);
-    m.TakeRequests(now_s);
-    m.SendReplies(now_s);
-    if (m.publish_due) m.Publish();
-    if (now_s - last_tick_s >= 0.1) {
-      last_tick_s = now_s;
-      m.service->Tick(now_s);
-      m.RefreshCounters(now_s);
-      m.PublishIfDue(now_s);
+    if (requests > 0) m.TakeRequests(now_s);
+    if (now_s >= next_pass_s) {
+      const int most = m.TakeInputs(now_s);
+      next_pass_s = now_s + m.PassPeriod(most, now_s - last_pass_s);
+      last_pass_s = now_s;
+      if (m.publish_due) m.Publish();
+      if (now_s - last_tick_s >= 0.1) {
+        last_tick_s = now_s;
+        m.service->Tick(now_s);
+        m.RefreshCounters(now_s);
+        m.PublishIfDue(now_s);
+      }
     }
+    if (!m.pending.empty()) m.SendReplies(now_s);
   }
   const double end_s = service::MonotonicSeconds();
   Status status = m.service->Finish(end_s);

@@ -114,7 +114,8 @@ class Ros2Node {
   Ros2Node(const Ros2Node&) = delete;
   Ros2Node& operator=(const Ros2Node&) = delete;
 
-  // Serves until *stop is true (checked every 50 ms) or, when
+  // Serves until *stop is true (checked at every pass over the readers, at
+  // least every 100 ms) or, when
   // `max_duration_s` > 0, that much wall time has passed; then ends the
   // service (with learn_all: commits). Returns the result of that end.
   Status Run(const std::atomic<bool>* stop, double max_duration_s);
