@@ -1,8 +1,11 @@
 // lostplot_ros2_load: publishes nav_msgs/Odometry for bench/ros2_node_cpu.sh,
 // K estimators (topics rt/e0/odom ... rt/e<K-1>/odom) at R Hz for D
 // seconds, with sensor-data QoS, on the domain of ROS_DOMAIN_ID. The
-// velocity is 1 m/s forward plus white noise of 0.01 m/s.
-// Usage: lostplot_ros2_load K RATE_HZ DURATION_S
+// velocity is 1 m/s forward plus white noise of 0.01 m/s. The estimators
+// write together (one burst of K samples per period) or, with `staggered`,
+// each 1/K of a period after the previous one, as independent estimators
+// would (K datagrams that arrive one by one).
+// Usage: lostplot_ros2_load K RATE_HZ DURATION_S [together|staggered]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -17,10 +20,17 @@
 #include "nav_msgs.h"
 
 int main(int argc, char** argv) {
-  if (argc != 4) {
-    std::fprintf(stderr, "usage: lostplot_ros2_load K RATE_HZ DURATION_S\n");
+  if (argc != 4 && argc != 5) {
+    std::fprintf(stderr, "usage: lostplot_ros2_load K RATE_HZ DURATION_S [together|staggered]\n");
     return 2;
   }
+  const std::string mode = argc == 5 ? argv[4] : "together";
+  if (mode != "together" && mode != "staggered") {
+    std::fprintf(stderr, "lostplot_ros2_load: mode '%s' is not together or staggered\n",
+                 mode.c_str());
+    return 2;
+  }
+  const bool staggered = mode == "staggered";
   const int k = std::atoi(argv[1]);
   const double rate_hz = std::atof(argv[2]), duration_s = std::atof(argv[3]);
   if (k < 1 || k > 100 || !(rate_hz > 0.0) || !(duration_s > 0.0)) {
@@ -69,16 +79,18 @@ int main(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
   const long n = std::lround(duration_s * rate_hz);
   for (long i = 0; i < n; ++i) {
-    std::this_thread::sleep_until(start + std::chrono::nanoseconds(std::llround(i * 1e9 / rate_hz)));
-    const double t_s = 1000.0 + i / rate_hz;
-    const long long ns = std::llround(t_s * 1e9);  // t_s > 0
-    m.header.stamp.sec = static_cast<int32_t>(ns / 1000000000);
-    m.header.stamp.nanosec = static_cast<uint32_t>(ns % 1000000000);
-    for (const dds_entity_t w : writers) {
+    for (int e = 0; e < k; ++e) {
+      const double offset = staggered ? static_cast<double>(e) / k : 0.0;
+      std::this_thread::sleep_until(
+          start + std::chrono::nanoseconds(std::llround((i + offset) * 1e9 / rate_hz)));
+      const double t_s = 1000.0 + (i + offset) / rate_hz;
+      const long long ns = std::llround(t_s * 1e9);  // t_s > 0
+      m.header.stamp.sec = static_cast<int32_t>(ns / 1000000000);
+      m.header.stamp.nanosec = static_cast<uint32_t>(ns % 1000000000);
       m.twist.twist.linear.x = 1.0 + noise(rng);
       m.twist.twist.linear.y = noise(rng);
       m.twist.twist.linear.z = noise(rng);
-      dds_write(w, &m);
+      dds_write(writers[e], &m);
     }
   }
   std::printf("%ld samples per estimator\n", n);
