@@ -16,8 +16,7 @@
 #include <thread>
 #include <vector>
 
-#include "dds/dds.h"
-#include "nav_msgs.h"
+#include "ros2_bench_dds.h"
 
 int main(int argc, char** argv) {
   if (argc != 4 && argc != 5) {
@@ -37,24 +36,16 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "lostplot_ros2_load: K in [1, 100], RATE_HZ and DURATION_S > 0\n");
     return 2;
   }
-  const char* env = std::getenv("ROS_DOMAIN_ID");
-  const dds_entity_t participant =
-      dds_create_participant(env ? std::atoi(env) : 0, nullptr, nullptr);
+  const dds_entity_t participant = lostplot::bench::Participant();
   if (participant < 0) {
     std::fprintf(stderr, "lostplot_ros2_load: %s\n", dds_strretcode(participant));
     return 3;
   }
-  dds_qos_t* qos = dds_create_qos();
-  dds_qset_reliability(qos, DDS_RELIABILITY_BEST_EFFORT, 0);
-  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 5);
-  const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
-  dds_qset_data_representation(qos, 1, &xcdr1);
+  dds_qos_t* qos = lostplot::bench::SensorQos(5);
   std::vector<dds_entity_t> writers;
   for (int e = 0; e < k; ++e) {
-    const std::string name = "rt/e" + std::to_string(e) + "/odom";
-    const dds_entity_t topic = dds_create_topic(participant, &nav_msgs_msg_dds__Odometry__desc,
-                                                name.c_str(), nullptr, nullptr);
-    writers.push_back(dds_create_writer(participant, topic, qos, nullptr));
+    writers.push_back(
+        dds_create_writer(participant, lostplot::bench::OdometryTopic(participant, e), qos, nullptr));
   }
   dds_delete_qos(qos);
   // Wait (at most 10 s) for the node's readers.

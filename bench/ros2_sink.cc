@@ -14,8 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "dds/dds.h"
-#include "nav_msgs.h"
+#include "ros2_bench_dds.h"
 
 namespace {
 
@@ -36,25 +35,16 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "lostplot_ros2_sink: K in [1, 100], DEPTH >= 1, PERIOD_S in (0, 10)\n");
     return 2;
   }
-  const char* env = std::getenv("ROS_DOMAIN_ID");
-  const dds_entity_t participant =
-      dds_create_participant(env ? std::atoi(env) : 0, nullptr, nullptr);
+  const dds_entity_t participant = lostplot::bench::Participant();
   if (participant < 0) {
     std::fprintf(stderr, "lostplot_ros2_sink: %s\n", dds_strretcode(participant));
     return 3;
   }
-  dds_qos_t* qos = dds_create_qos();
-  dds_qset_reliability(qos, DDS_RELIABILITY_BEST_EFFORT, 0);
-  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, depth);
-  dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
-  const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
-  dds_qset_data_representation(qos, 1, &xcdr1);
+  dds_qos_t* qos = lostplot::bench::SensorQos(depth);
   std::vector<dds_entity_t> readers;
   for (int e = 0; e < k; ++e) {
-    const std::string name = "rt/e" + std::to_string(e) + "/odom";
-    const dds_entity_t topic = dds_create_topic(participant, &nav_msgs_msg_dds__Odometry__desc,
-                                                name.c_str(), nullptr, nullptr);
-    readers.push_back(dds_create_reader(participant, topic, qos, nullptr));
+    readers.push_back(
+        dds_create_reader(participant, lostplot::bench::OdometryTopic(participant, e), qos, nullptr));
   }
   dds_delete_qos(qos);
   std::signal(SIGINT, OnSignal);

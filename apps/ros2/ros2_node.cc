@@ -23,13 +23,9 @@ using service::Health;
 
 // Samples taken from a reader at a time.
 constexpr int kTakeBatch = 64;
-// The node wakes for a pass over the odometry readers (each pass takes
-// everything waiting; samples wait in the readers' history, not waking the
-// node one by one) every depth / (4 x the fastest arrival rate), so a pass
-// takes a quarter of a reader's history and a stall of three periods loses
-// nothing: 62 ms at 200 Hz with the default depth of 50. The period stays
-// within [kMinPass_s, kMaxPass_s]; without input the node passes every
-// kMaxPass_s (service requests wake it at once).
+// The node wakes only for its passes over the odometry readers (PassPeriod_s:
+// samples wait in the readers' history instead of waking the node one by
+// one) and for service requests. The bounds of the pass period, s.
 constexpr double kMinPass_s = 0.005;
 constexpr double kMaxPass_s = 0.1;
 // How long the arrival rate remembers a faster past, s (e-folding time).
@@ -125,6 +121,11 @@ std::string ResolveName(const std::string& ns, const std::string& node,
   if (out.find('~') != std::string::npos || out.find("//") != std::string::npos) return "";
   while (out.size() > 1 && out.back() == '/') out.pop_back();
   return out;
+}
+
+double PassPeriod_s(int odometry_depth, double arrival_hz) {
+  if (!(arrival_hz > 0.0)) return kMaxPass_s;
+  return std::clamp(odometry_depth / (4.0 * arrival_hz), kMinPass_s, kMaxPass_s);
 }
 
 Status Ros2NodeOptions::Validate() const {
@@ -529,9 +530,7 @@ struct Ros2Node::Impl : public service::ServiceListener {
       arrival_hz = std::max(most / since_last_pass_s,
                             arrival_hz * std::exp(-since_last_pass_s / kRateMemory_s));
     }
-    const double period_s = arrival_hz > 0.0 ? options.odometry_depth / (4.0 * arrival_hz)
-                                             : kMaxPass_s;
-    return std::clamp(period_s, kMinPass_s, kMaxPass_s);
+    return ros2::PassPeriod_s(options.odometry_depth, arrival_hz);
   }
 
   // Carries out one request; returns the reply's success and message. For

@@ -72,6 +72,14 @@ Status ParseInputTopic(const std::string& text, InputTopic* input);
 std::string ResolveName(const std::string& ns, const std::string& node,
                         const std::string& name);
 
+// The period of the node's passes over its odometry readers, s: each pass
+// takes everything waiting, and the period keeps that to a quarter of a
+// reader's history (`odometry_depth`) at `arrival_hz`, the fastest
+// estimator's arrival rate, so that a stall of three periods loses nothing;
+// within [0.005, 0.1] (0.1 when nothing arrives). 62.5 ms at 200 Hz with the
+// default depth of 50.
+double PassPeriod_s(int odometry_depth, double arrival_hz);
+
 struct Ros2NodeOptions {
   // Node name, [A-Za-z_][A-Za-z0-9_]*; services live under /<ns>/<node>/.
   std::string node_name = "lostplot";

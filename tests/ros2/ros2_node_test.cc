@@ -28,6 +28,7 @@
 #include "mcap_messages.h"
 #include "nav_msgs.h"
 #include "ros2_cdr.h"
+#include "ros2_node.h"
 #include "std_srvs.h"
 #include "test_util.h"
 
@@ -736,6 +737,18 @@ TEST_F(Ros2NodeTest, BadArgumentsGiveExitCodes) {
   EXPECT_NE(features.out.find("ros2-node: built"), std::string::npos) << features.out;
   // A short run with --duration ends by itself with 0.
   EXPECT_EQ(lt::RunCommand(exe + " --config " + dir_.File("service.yaml") + " --duration 0.5").exit_code, 0);
+}
+
+// The pass period keeps a pass to a quarter of a reader's history at the
+// fastest arrival rate, within [5, 100] ms.
+TEST(Ros2PassPeriod, QuarterOfTheHistoryWithinBounds) {
+  EXPECT_DOUBLE_EQ(PassPeriod_s(50, 200.0), 0.0625);   // 12.5 samples a pass
+  EXPECT_DOUBLE_EQ(PassPeriod_s(50, 1000.0), 0.0125);  // 12.5 samples a pass
+  EXPECT_DOUBLE_EQ(PassPeriod_s(200, 1000.0), 0.05);
+  EXPECT_DOUBLE_EQ(PassPeriod_s(50, 100.0), 0.1);      // 125 ms, bounded
+  EXPECT_DOUBLE_EQ(PassPeriod_s(1, 1e5), 0.005);       // 2.5 us, bounded
+  EXPECT_DOUBLE_EQ(PassPeriod_s(50, 0.0), 0.1);        // nothing arrives
+  EXPECT_DOUBLE_EQ(PassPeriod_s(50, std::nan("")), 0.1);
 }
 
 }  // namespace
