@@ -77,7 +77,9 @@ std::string ResolveName(const std::string& ns, const std::string& node,
 // reader's history (`odometry_depth`) at `arrival_hz`, the fastest
 // estimator's arrival rate, so that a stall of three periods loses nothing;
 // within [0.005, 0.1] (0.1 when nothing arrives). 62.5 ms at 200 Hz with the
-// default depth of 50.
+// default depth of 50. A stream that starts after silence waits up to 0.1 s
+// for its first pass, so one faster than depth / 0.1 s (500 Hz at depth 50)
+// wants a deeper history to keep its first samples.
 double PassPeriod_s(int odometry_depth, double arrival_hz);
 
 struct Ros2NodeOptions {
