@@ -44,6 +44,7 @@ find_package(Threads REQUIRED)
 
 set(LOSTPLOT_VERSION "${PROJECT_VERSION}")
 
+add_subdirectory(base)
 add_subdirectory(detector)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/calib/CMakeLists.txt)
   add_subdirectory(calib)

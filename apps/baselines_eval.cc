@@ -91,7 +91,7 @@ Status LoadAndScore(const std::vector<std::string>& paths,
 
 Status EvaluateBaselines(const EvaluationRequest& request,
                          const DetectorConfig& config,
-                         calib::JsonWriter* json, std::string* text) {
+                         JsonWriter* json, std::string* text) {
   // The healthy runs the baselines learn from: as given, else the config's.
   std::vector<std::string> healthy = request.healthy;
   if (healthy.empty()) {

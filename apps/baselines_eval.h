@@ -7,7 +7,7 @@
 
 #include "cli_common.h"
 #include "evaluation.h"
-#include "lostplot/calib/json_writer.h"
+#include "lostplot/base/json_writer.h"
 #include "lostplot/detector/detector_config.h"
 
 namespace lostplot::cli {
@@ -18,6 +18,6 @@ namespace lostplot::cli {
 // `json`, and the comparison tables to `text`.
 Status EvaluateBaselines(const EvaluationRequest& request,
                          const DetectorConfig& config,
-                         calib::JsonWriter* json, std::string* text);
+                         JsonWriter* json, std::string* text);
 
 }  // namespace lostplot::cli

@@ -9,10 +9,10 @@
 #include "distributed.h"
 #include "progress.h"
 #include "lostplot/calib/calibrator.h"
-#include "lostplot/calib/sha256.h"
+#include "lostplot/base/sha256.h"
 #include "lostplot/calib/speed_model.h"
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot::cli {
 namespace {
@@ -201,7 +201,7 @@ Status Run(const CalibrateArgs& args) {
     if (!status.ok()) return status;
     inputs[i].stream = &streams[i];
     inputs[i].path = args.inputs[i];
-    status = calib::Sha256File(args.inputs[i], &inputs[i].sha256);
+    status = Sha256File(args.inputs[i], &inputs[i].sha256);
     if (!status.ok()) inputs[i].sha256.clear();  // A folder (ROS 2): no hash.
   }
   progress.Finish();

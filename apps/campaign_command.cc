@@ -7,7 +7,7 @@
 #include "commands.h"
 #include "progress.h"
 #include "distributed.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/sim/campaign.h"
 
 namespace lostplot::cli {

@@ -9,8 +9,8 @@
 
 #include <sys/stat.h>
 
-#include "lostplot/detector/file_io.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/file_io.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/readers/log_reader.h"
 
 namespace lostplot::cli {

@@ -9,8 +9,8 @@
 #include <CLI/CLI.hpp>
 
 #include "lostplot/calib/calibrator.h"
-#include "lostplot/detector/file_io.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/file_io.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
 
 namespace lostplot::cli {
@@ -113,7 +113,7 @@ Status RunChunked(const std::string& path, double requested_hz,
 // values.)
 bool ParseNumberList(const std::string& text, std::vector<double>* values);
 
-// Writes `text` to `path` with the output writer (lostplot/detector/file_io.h:
+// Writes `text` to `path` with the output writer (lostplot/base/file_io.h:
 // atomic for files, streamed to devices and FIFOs, through symlinks), or to
 // standard output when `path` is "" or "-".
 Status WriteOutput(const std::string& path, const std::string& text);

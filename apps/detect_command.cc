@@ -11,11 +11,11 @@
 
 #include "commands.h"
 #include "lostplot/calib/calibrator.h"
-#include "lostplot/calib/json_writer.h"
+#include "lostplot/base/json_writer.h"
 #include "lostplot/calib/labels.h"
 #include "lostplot/detector/detector.h"
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/detector/sample_rate_monitor.h"
 #include "lostplot/detector/stream.h"
 
@@ -74,7 +74,7 @@ class Tally {
 
   std::string Json(const std::string& input, const std::string& config,
                    long long rejected, long long malformed) const {
-    calib::JsonWriter j;
+    JsonWriter j;
     j.BeginObject();
     j.Key("input").String(input);
     j.Key("config").String(config);

@@ -9,11 +9,11 @@
 #include <sstream>
 
 #include "lostplot/calib/calibration_stats.h"
-#include "lostplot/calib/sha256.h"
+#include "lostplot/base/sha256.h"
 #include "lostplot/calib/stats_inputs.h"
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/file_io.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/file_io.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/sim/campaign_shard.h"
 #include "mpi_runner.h"
 
@@ -391,7 +391,7 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
                                       local.get(), &p, &flight);
           if (!s.ok()) return s;
         }
-        if (!calib::Sha256File(inputs[i], &p.sha256).ok()) p.sha256.clear();
+        if (!Sha256File(inputs[i], &p.sha256).ok()) p.sha256.clear();
         *payload = EncodeProvenance(p, flight);
         return Status::Ok();
       },
@@ -470,7 +470,7 @@ Status ReadInputsOverMpi(const std::vector<std::string>& paths,
         const Status s = LoadStream(paths[i], input_options, &stream);
         if (!s.ok()) return s;
         std::string sha256;
-        if (!calib::Sha256File(paths[i], &sha256).ok()) sha256.clear();
+        if (!Sha256File(paths[i], &sha256).ok()) sha256.clear();
         *payload = EncodeCalibrationStream(stream, sha256);
         return Status::Ok();
       },

@@ -11,9 +11,9 @@
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/comparison.h"
 #include "lostplot/calib/evaluator.h"
-#include "lostplot/calib/json_writer.h"
+#include "lostplot/base/json_writer.h"
 #include "lostplot/calib/labels.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot::cli {
 namespace {
@@ -173,7 +173,7 @@ Status Evaluate(const EvaluationRequest& request, const DetectorConfig& config,
   }
 
   // JSON.
-  calib::JsonWriter j;
+  JsonWriter j;
   j.BeginObject();
   j.Key("config").String(request.config_name);
   j.Key("inputs").BeginArray();

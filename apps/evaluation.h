@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
 
 namespace lostplot::cli {

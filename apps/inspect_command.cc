@@ -4,7 +4,7 @@
 #include <memory>
 
 #include "commands.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/readers/log_reader.h"
 
 namespace lostplot::cli {

@@ -8,7 +8,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace {
 

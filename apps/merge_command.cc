@@ -10,8 +10,8 @@
 #include "lostplot/calib/calibration_stats.h"
 #include "lostplot/calib/stats_inputs.h"
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/file_io.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/file_io.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/sim/campaign_shard.h"
 
 namespace lostplot::cli {

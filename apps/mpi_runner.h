@@ -16,7 +16,7 @@
 #include <functional>
 #include <string>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 
 namespace lostplot::cli {
 

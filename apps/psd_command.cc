@@ -7,7 +7,7 @@
 #include "commands.h"
 #include "lostplot/detector/band_metrics.h"
 #include "lostplot/detector/log_psd.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/detector/window_analyzer.h"
 
 namespace lostplot::cli {

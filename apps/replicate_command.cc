@@ -5,7 +5,7 @@
 #include <memory>
 
 #include "commands.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #ifdef LOSTPLOT_HAVE_REPLICATE
 #include "lostplot/sim/multi_campaign.h"
 #endif

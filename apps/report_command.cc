@@ -7,7 +7,7 @@
 
 #include "commands.h"
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/file_io.h"
+#include "lostplot/base/file_io.h"
 #include "progress.h"
 #include "report_data.h"
 

@@ -10,18 +10,17 @@
 #include <string_view>
 #include <utility>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/comparison.h"
 #include "lostplot/calib/evaluator.h"
-#include "lostplot/calib/json_writer.h"
+#include "lostplot/base/json_writer.h"
 #include "lostplot/calib/labels.h"
 #include "report_assets.h"
 
 namespace lostplot::cli {
 namespace {
 
-using calib::JsonWriter;
 using Intervals = std::vector<std::pair<double, double>>;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();

@@ -2,7 +2,7 @@
 #include <memory>
 
 #include "commands.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/sim/config.h"
 #include "lostplot/sim/simulation.h"
 

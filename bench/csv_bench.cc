@@ -25,8 +25,8 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/detector/file_io.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/file_io.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/detector/stream.h"
 #include "lostplot/detector/window_analyzer.h"
 

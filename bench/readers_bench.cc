@@ -23,7 +23,7 @@
 #include <string>
 
 #include "../tests/readers/log_writers.h"
-#include "lostplot/detector/file_io.h"
+#include "lostplot/base/file_io.h"
 #include "lostplot/readers/log_reader.h"
 
 namespace lostplot {

@@ -25,7 +25,7 @@
 
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/detector/detector.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/detector/window_analyzer.h"
 #include "lostplot/service/json_lines.h"
 #include "lostplot/service/service.h"

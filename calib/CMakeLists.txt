@@ -2,7 +2,6 @@
 # labelers (ground truth, consensus), the evaluator (PR curves, PR-AUC,
 # event metrics) and the Ceres speed model. Ceres only here, and optional:
 # without it --speed-model reports that it is unavailable.
-pkg_check_modules(LIBCRYPTO REQUIRED IMPORTED_TARGET libcrypto)
 find_package(Ceres QUIET)
 find_package(Boost 1.71 REQUIRED)  # Boost.Math (chi-square quantiles), headers only
 
@@ -13,17 +12,16 @@ add_library(lostplot_calib
   src/calibrator.cc
   src/evaluator.cc
   src/imu_channel.cc
-  src/json_writer.cc
   src/labels.cc
-  src/sha256.cc
   src/speed_model.cc
+  src/stats_inputs.cc
 )
 add_library(lostplot::calib ALIAS lostplot_calib)
 target_include_directories(lostplot_calib PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(lostplot_calib
   PUBLIC lostplot::detector
-  PRIVATE PkgConfig::LIBCRYPTO Boost::headers lostplot_warnings)
+  PRIVATE Boost::headers lostplot_warnings)
 if(Ceres_FOUND)
   target_link_libraries(lostplot_calib PRIVATE Ceres::ceres)
   target_compile_definitions(lostplot_calib PRIVATE LOSTPLOT_HAVE_CERES=1)
@@ -31,4 +29,3 @@ else()
   message(STATUS "lostplot: Ceres not found; calibrate --speed-model is unavailable")
 endif()
 add_subdirectory(service)
-target_sources(lostplot_calib PRIVATE src/stats_inputs.cc)

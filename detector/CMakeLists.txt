@@ -1,4 +1,4 @@
-# The core library: streams, readers, Welch PSD, band metrics, the window
+# The core library: streams, Welch PSD, band metrics, the window
 # analyzer and the online detector. Eigen and FFTW3 only.
 add_library(lostplot_detector
   src/band_metrics.cc
@@ -6,21 +6,18 @@ add_library(lostplot_detector
   src/config_yaml.cc
   src/detector.cc
   src/detector_config.cc
-  src/file_io.cc
   src/imu_consistency.cc
   src/log_psd.cc
-  src/number_format.cc
   src/sample_rate_monitor.cc
   src/stream.cc
   src/welch.cc
   src/window_analyzer.cc
-  src/yaml_reader.cc
 )
 add_library(lostplot::detector ALIAS lostplot_detector)
 target_include_directories(lostplot_detector PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(lostplot_detector
-  PUBLIC Eigen3::Eigen
+  PUBLIC lostplot::base Eigen3::Eigen
   PRIVATE PkgConfig::FFTW3 yaml-cpp lostplot_warnings)
 # fast_float (Debian's header-only libfast-float-dev) parses the stream
 # CSV's numbers in its fast path; without it std::from_chars does (the same

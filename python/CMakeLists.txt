@@ -28,7 +28,7 @@ message(STATUS "lostplot: Python module for ${Python3_EXECUTABLE} "
 
 # The static libraries go into a shared object, so they are compiled as
 # position-independent code.
-foreach(library lostplot_detector lostplot_readers lostplot_calib lostplot_sim)
+foreach(library lostplot_base lostplot_detector lostplot_readers lostplot_calib lostplot_sim)
   if(TARGET ${library})
     set_target_properties(${library} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   endif()

@@ -12,6 +12,7 @@ find_package(Threads REQUIRED)
 
 add_library(lostplot_sim
   src/campaign.cc
+  src/campaign_shard.cc
   src/config.cc
   src/controller.cc
   src/digest.cc
@@ -37,4 +38,3 @@ target_link_libraries(lostplot_sim
 target_compile_definitions(lostplot_sim PRIVATE
   LOSTPLOT_SIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 include(${CMAKE_CURRENT_SOURCE_DIR}/multi_estimator.cmake)
-target_sources(lostplot_sim PRIVATE src/campaign_shard.cc)

@@ -31,7 +31,7 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/service/service.h"
 #include "lostplot/service/service_config.h"
 #include "lostplot/service/service_runner.h"

@@ -9,7 +9,7 @@
 #include <string_view>
 
 #include "dds/dds.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 
 namespace lostplot::ros2 {
 

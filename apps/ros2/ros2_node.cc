@@ -11,7 +11,7 @@
 #include "diagnostic_msgs.h"
 #include "dds/dds.h"
 #include "geometry_msgs.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/service/service_runner.h"
 #include "nav_msgs.h"
 #include "std_srvs.h"

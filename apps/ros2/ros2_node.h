@@ -41,7 +41,7 @@
 #include <utility>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/service/service.h"
 #include "lostplot/service/service_config.h"
 

@@ -5,7 +5,7 @@
 #include <limits>
 #include <sstream>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot::calib {
 namespace {

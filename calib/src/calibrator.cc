@@ -6,7 +6,7 @@
 
 #include "lostplot/calib/speed_model.h"
 #include "lostplot/detector/band_metrics.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot::calib {
 namespace {

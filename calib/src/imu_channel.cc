@@ -6,7 +6,7 @@
 
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/comparison.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot::calib {
 namespace {

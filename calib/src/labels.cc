@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot::calib {
 namespace {

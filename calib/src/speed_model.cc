@@ -4,7 +4,7 @@
 #include <cmath>
 #include <memory>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 #ifdef LOSTPLOT_HAVE_CERES
 #include <ceres/ceres.h>

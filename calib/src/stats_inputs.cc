@@ -4,8 +4,8 @@
 #include <memory>
 
 #include "lostplot/calib/calibrator.h"
-#include "lostplot/detector/file_io.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/file_io.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/detector/stream.h"
 #include "lostplot/detector/window_analyzer.h"
 

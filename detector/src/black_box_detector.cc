@@ -5,7 +5,7 @@
 #include <limits>
 #include <string>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot {
 namespace {

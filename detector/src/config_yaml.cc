@@ -13,9 +13,9 @@
 #include <string>
 
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/file_io.h"
-#include "lostplot/detector/number_format.h"
-#include "lostplot/detector/yaml_reader.h"
+#include "lostplot/base/file_io.h"
+#include "lostplot/base/number_format.h"
+#include "lostplot/base/yaml_reader.h"
 
 namespace lostplot {
 namespace {

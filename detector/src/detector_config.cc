@@ -4,7 +4,7 @@
 #include <cmath>
 #include <ctime>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot {
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot {
 namespace {

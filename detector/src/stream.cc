@@ -15,8 +15,8 @@
 #include <fast_float/fast_float.h>
 #endif
 
-#include "lostplot/detector/file_io.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/file_io.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot {
 namespace {

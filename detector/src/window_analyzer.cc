@@ -9,7 +9,7 @@
 #include <string>
 
 #include "lostplot/detector/fftw_lock.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 // The hot kernels are built twice, for the x86-64 baseline and for AVX2,
 // and the loader picks the one the processor runs (GCC function

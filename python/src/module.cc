@@ -24,13 +24,13 @@
 #include "evaluation.h"
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/labels.h"
-#include "lostplot/calib/sha256.h"
+#include "lostplot/base/sha256.h"
 #include "lostplot/detector/band_metrics.h"
 #include "lostplot/detector/detector.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/log_psd.h"
-#include "lostplot/detector/number_format.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/number_format.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
 #include "lostplot/detector/window_analyzer.h"
 #include "lostplot/readers/log_reader.h"
@@ -439,7 +439,7 @@ Config Calibrate(const std::vector<Stream>& inputs, const std::string& name,
       calibration[i].stream = inputs[i].stream.get();
       calibration[i].path = NameOf(inputs[i]);
       if (!inputs[i].path.empty() &&
-          !calib::Sha256File(inputs[i].path, &calibration[i].sha256).ok()) {
+          !Sha256File(inputs[i].path, &calibration[i].sha256).ok()) {
         calibration[i].sha256.clear();  // A folder (ROS 2): no hash.
       }
     }

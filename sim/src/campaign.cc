@@ -7,8 +7,8 @@
 #include <set>
 #include <thread>
 
-#include "lostplot/detector/file_io.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/file_io.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/sim/digest.h"
 #include "flight.h"
 #include "yaml_util.h"

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <sstream>
 
-#include "lostplot/detector/file_io.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/file_io.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot::sim {
 namespace {

@@ -4,8 +4,8 @@
 #include <cstdlib>
 #include <set>
 
-#include "lostplot/detector/file_io.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/file_io.h"
+#include "lostplot/base/number_format.h"
 #include "yaml_util.h"
 
 #ifndef LOSTPLOT_SIM_MODELS_DIR

@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <sstream>
 
-#include "lostplot/detector/file_io.h"
+#include "lostplot/base/file_io.h"
 
 namespace lostplot::sim {
 

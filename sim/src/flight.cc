@@ -9,7 +9,7 @@
 #include <mutex>
 
 #include "lostplot/detector/imu_consistency.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/sim/controller.h"
 #include "lostplot/sim/faults.h"
 #include "lostplot/sim/random.h"

@@ -27,7 +27,7 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
 #include "lostplot/sim/config.h"
 #include "lostplot/sim/dynamics.h"

@@ -9,8 +9,8 @@
 #include <mutex>
 #include <thread>
 
-#include "lostplot/detector/file_io.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/file_io.h"
+#include "lostplot/base/number_format.h"
 #include "yaml_util.h"
 
 namespace lostplot::sim {

@@ -6,7 +6,7 @@
 
 #include <set>
 
-#include "lostplot/detector/file_io.h"
+#include "lostplot/base/file_io.h"
 #include "lostplot/sim/multi_estimator.h"
 #include "yaml_util.h"
 

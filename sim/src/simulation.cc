@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "flight.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot::sim {
 

@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "lostplot/detector/number_format.h"
-#include "lostplot/detector/yaml_reader.h"
+#include "lostplot/base/number_format.h"
+#include "lostplot/base/yaml_reader.h"
 
 namespace lostplot::sim::yaml {
 namespace {

@@ -1,7 +1,7 @@
 // Strict YAML reading for the simulation's configs (private to sim/): every
 // map's keys are checked against the allowed ones, and errors name the file,
 // the key path, the line and the value. The key, map and number checks are
-// lostplot's shared YamlReader (lostplot/detector/yaml_reader.h) in the
+// lostplot's shared YamlReader (lostplot/base/yaml_reader.h) in the
 // simulation's wording; this adds the key path type and the sim-only reads.
 #pragma once
 
@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 
 namespace lostplot::sim::yaml {
 

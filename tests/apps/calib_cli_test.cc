@@ -8,7 +8,7 @@
 #include <string>
 
 #include "lostplot/calib/evaluator.h"
-#include "lostplot/calib/sha256.h"
+#include "lostplot/base/sha256.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/stream.h"
 #include "test_util.h"
@@ -71,7 +71,7 @@ TEST_F(CalibCliTest, CalibrateWritesAConfigWithProvenanceAndPrintsTheTable) {
   EXPECT_EQ(c.cutoff.rule, CutoffRule::kDetectable);  // The default.
   ASSERT_EQ(c.provenance.inputs.size(), 2u);
   std::string sha;
-  ASSERT_TRUE(calib::Sha256File(File("a.csv"), &sha).ok());
+  ASSERT_TRUE(Sha256File(File("a.csv"), &sha).ok());
   EXPECT_EQ(c.provenance.inputs[0].sha256, sha);
   EXPECT_EQ(sha.size(), 64u);
   EXPECT_FALSE(c.provenance.created_utc.empty());

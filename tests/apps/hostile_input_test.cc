@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "service/serve_test_util.h"
 #include "service/synthetic_streams.h"
 #include "test_util.h"

@@ -27,7 +27,7 @@
 #include <string>
 #include <thread>
 
-#include "lostplot/detector/file_io.h"
+#include "lostplot/base/file_io.h"
 #include "lostplot/detector/stream.h"
 #include "service/synthetic_streams.h"
 #include "test_util.h"

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/detector/stream.h"
 #include "lostplot/readers/log_reader.h"
 #include "test_util.h"

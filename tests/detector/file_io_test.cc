@@ -1,8 +1,8 @@
-// Tests of the output writer (lostplot/detector/file_io.h) called directly:
+// Tests of the output writer (lostplot/base/file_io.h) called directly:
 // all-or-nothing multi-output writes, the checks on output paths, and
 // threads writing one path. The command-line cases (devices, FIFOs, mounts)
 // are in tests/apps/output_safety_test.cc.
-#include "lostplot/detector/file_io.h"
+#include "lostplot/base/file_io.h"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "test_util.h"
 
 namespace lostplot {

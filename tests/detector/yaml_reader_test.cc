@@ -1,6 +1,6 @@
 // The shared strict YAML reader: every message names the file, the line and
 // the key, in the wording its caller chose.
-#include "lostplot/detector/yaml_reader.h"
+#include "lostplot/base/yaml_reader.h"
 
 #include <gtest/gtest.h>
 

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/detector/file_io.h"
+#include "lostplot/base/file_io.h"
 #include "lostplot/readers/log_reader.h"
 
 namespace lostplot::test {

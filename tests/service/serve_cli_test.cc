@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "serve_test_util.h"
 #include "synthetic_streams.h"
 #include "test_util.h"

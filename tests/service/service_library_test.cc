@@ -12,7 +12,7 @@
 #include "lostplot/calib/calibration_stats.h"
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/detector/detector.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/service/input_line.h"
 #include "lostplot/service/json_lines.h"
 #include "lostplot/service/service.h"

@@ -7,7 +7,7 @@
 #include <random>
 #include <string>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/detector/stream.h"
 
 namespace lostplot::testing {

@@ -8,7 +8,7 @@
 #include <map>
 #include <sstream>
 
-#include "lostplot/detector/file_io.h"
+#include "lostplot/base/file_io.h"
 #include "lostplot/sim/digest.h"
 #include "sim_test_util.h"
 

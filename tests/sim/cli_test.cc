@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <string>
 
-#include "lostplot/detector/file_io.h"
+#include "lostplot/base/file_io.h"
 #include "test_util.h"
 #include "lostplot/detector/stream.h"
 

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/detector/file_io.h"
+#include "lostplot/base/file_io.h"
 #include "lostplot/sim/simulation.h"
 #include "sim_test_util.h"
 #include "test_util.h"

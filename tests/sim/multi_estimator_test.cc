@@ -5,7 +5,7 @@
 
 #include <string>
 
-#include "lostplot/detector/file_io.h"
+#include "lostplot/base/file_io.h"
 #include "sim_test_util.h"
 
 namespace lostplot::sim {

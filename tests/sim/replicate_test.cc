@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/detector/file_io.h"
+#include "lostplot/base/file_io.h"
 #include "test_util.h"
 
 namespace {

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot::service {
 

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <limits>
 
-#include "lostplot/detector/file_io.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/file_io.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/detector/sample_rate_monitor.h"
 
 namespace lostplot::service {

@@ -5,8 +5,8 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "lostplot/detector/file_io.h"
-#include "lostplot/detector/yaml_reader.h"
+#include "lostplot/base/file_io.h"
+#include "lostplot/base/yaml_reader.h"
 
 namespace lostplot::service {
 namespace {

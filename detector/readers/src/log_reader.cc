@@ -9,8 +9,8 @@
 #include <filesystem>
 #include <numeric>
 
-#include "lostplot/detector/file_io.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/file_io.h"
+#include "lostplot/base/number_format.h"
 #include "internal.h"
 
 namespace lostplot::readers {

@@ -12,7 +12,7 @@
 #include <sqlite3.h>
 #endif
 
-#include "lostplot/detector/file_io.h"
+#include "lostplot/base/file_io.h"
 #include "internal.h"
 
 namespace lostplot::readers::internal {

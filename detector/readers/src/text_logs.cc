@@ -12,7 +12,7 @@
 #include <algorithm>
 #include <charconv>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "internal.h"
 
 namespace lostplot::readers::internal {

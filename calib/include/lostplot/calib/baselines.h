@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
 
 namespace lostplot::calib {

@@ -48,7 +48,7 @@
 
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/window_analyzer.h"
 
 namespace lostplot::calib {

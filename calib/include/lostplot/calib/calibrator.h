@@ -76,7 +76,7 @@
 
 #include "lostplot/calib/labels.h"
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
 #include "lostplot/detector/window_analyzer.h"
 

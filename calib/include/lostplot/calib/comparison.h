@@ -17,7 +17,7 @@
 #include "lostplot/calib/evaluator.h"
 #include "lostplot/calib/labels.h"
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
 
 namespace lostplot::calib {

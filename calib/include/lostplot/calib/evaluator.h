@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 
 namespace lostplot::calib {
 

@@ -11,7 +11,7 @@
 #include "lostplot/detector/black_box_detector.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/imu_consistency.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
 
 namespace lostplot::calib {

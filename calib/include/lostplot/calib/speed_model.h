@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 
 namespace lostplot::calib {
 

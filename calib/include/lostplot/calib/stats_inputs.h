@@ -20,7 +20,7 @@
 
 #include "lostplot/calib/calibration_stats.h"
 #include "lostplot/calib/labels.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
 
 namespace lostplot::calib {

@@ -23,7 +23,7 @@
 #include "lostplot/detector/detector.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/imu_consistency.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 
 namespace lostplot {
 

@@ -32,7 +32,7 @@
 #include <vector>
 
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/window_analyzer.h"
 
 namespace lostplot {

@@ -20,7 +20,7 @@
 #include <string_view>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/window_analyzer.h"
 
 namespace lostplot {

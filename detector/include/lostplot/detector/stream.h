@@ -17,7 +17,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 
 namespace lostplot {
 

@@ -15,7 +15,7 @@
 #include <memory>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 
 namespace lostplot {
 

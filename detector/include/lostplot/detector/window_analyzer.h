@@ -34,7 +34,7 @@
 #include <vector>
 
 #include "lostplot/detector/band_metrics.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
 #include "lostplot/detector/welch.h"
 

@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/sim/config.h"
 #include "lostplot/sim/simulation.h"
 

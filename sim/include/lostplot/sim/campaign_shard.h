@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/sim/campaign.h"
 
 namespace lostplot::sim {

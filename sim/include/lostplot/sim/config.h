@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 
 namespace lostplot::sim {
 

@@ -11,7 +11,7 @@
 #include <string>
 #include <string_view>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
 
 namespace lostplot::sim {

@@ -9,7 +9,7 @@
 #include <array>
 #include <string>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/sim/config.h"
 #include "lostplot/sim/random.h"
 

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/sim/multi_estimator.h"
 
 namespace lostplot::sim {

@@ -36,7 +36,7 @@
 #include <memory>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/sim/config.h"
 #include "lostplot/sim/ekf.h"
 #include "lostplot/sim/sensors.h"

@@ -40,7 +40,7 @@
 #include "lostplot/calib/calibration_stats.h"
 #include "lostplot/detector/detector.h"
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/service/input_line.h"
 #include "lostplot/service/service_config.h"
 

@@ -14,7 +14,7 @@
 #include <string_view>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 
 namespace lostplot::service {
 

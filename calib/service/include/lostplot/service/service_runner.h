@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/service/service.h"
 
 namespace lostplot::service {

@@ -32,7 +32,7 @@
 #include <string_view>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
 
 namespace lostplot::readers {

@@ -1,4 +1,4 @@
-#include "lostplot/calib/sha256.h"
+#include "lostplot/base/sha256.h"
 
 #include <openssl/evp.h>
 
@@ -7,7 +7,7 @@
 #include <cstring>
 #include <memory>
 
-namespace lostplot::calib {
+namespace lostplot {
 namespace {
 
 struct DigestContext {
@@ -63,4 +63,4 @@ Status Sha256File(const std::string& path, std::string* hex) {
   return Status::Ok();
 }
 
-}  // namespace lostplot::calib
+}  // namespace lostplot

@@ -1,4 +1,4 @@
-#include "lostplot/detector/file_io.h"
+#include "lostplot/base/file_io.h"
 
 #include <fcntl.h>
 #include <pthread.h>

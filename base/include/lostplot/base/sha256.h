@@ -4,9 +4,9 @@
 #include <string>
 #include <string_view>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 
-namespace lostplot::calib {
+namespace lostplot {
 
 // The SHA-256 of `data` as 64 lower-case hex digits.
 std::string Sha256Hex(std::string_view data);
@@ -14,4 +14,4 @@ std::string Sha256Hex(std::string_view data);
 // Reads `path` and sets `hex` to its SHA-256. Errors name the file.
 Status Sha256File(const std::string& path, std::string* hex);
 
-}  // namespace lostplot::calib
+}  // namespace lostplot

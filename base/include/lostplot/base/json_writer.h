@@ -7,7 +7,7 @@
 #include <string_view>
 #include <vector>
 
-namespace lostplot::calib {
+namespace lostplot {
 
 class JsonWriter {
  public:
@@ -36,4 +36,4 @@ class JsonWriter {
   bool after_key_ = false;
 };
 
-}  // namespace lostplot::calib
+}  // namespace lostplot

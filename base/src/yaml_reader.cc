@@ -1,9 +1,9 @@
-#include "lostplot/detector/yaml_reader.h"
+#include "lostplot/base/yaml_reader.h"
 
 #include <limits>
 #include <utility>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot {
 namespace {

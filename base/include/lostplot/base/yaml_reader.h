@@ -4,9 +4,9 @@
 // path and (as the caller's wording asks) the offending value:
 // "<source>: line L: key 'K': <what>".
 //
-// Internal to lostplot's config readers: this header exposes yaml-cpp types,
-// so a target that includes it links yaml-cpp itself. A YamlReader is
-// immutable after construction.
+// Used by every config reader of lostplot (detector, service, simulation).
+// This header exposes yaml-cpp types, so lostplot_base links yaml-cpp
+// publicly. A YamlReader is immutable after construction.
 #pragma once
 
 #include <yaml-cpp/yaml.h>
@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 
 namespace lostplot {
 

@@ -1,10 +1,10 @@
-#include "lostplot/calib/json_writer.h"
+#include "lostplot/base/json_writer.h"
 
 #include <cmath>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
-namespace lostplot::calib {
+namespace lostplot {
 
 void JsonWriter::Separate() {
   if (after_key_) {
@@ -105,4 +105,4 @@ void JsonWriter::AppendString(std::string_view value) {
   out_ += '"';
 }
 
-}  // namespace lostplot::calib
+}  // namespace lostplot

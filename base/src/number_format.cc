@@ -1,4 +1,4 @@
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 #include <charconv>
 #include <cmath>
