@@ -46,6 +46,7 @@ class Tally {
     if (d.status == DecisionStatus::kWarmUp) ++warm_up_;
     if (d.status == DecisionStatus::kDropout) ++dropouts_;
     if (d.status == DecisionStatus::kInvalid) ++invalid_;
+    if (d.status == DecisionStatus::kWrongRate) ++wrong_rate_;
     if (!d.scored()) {
       open_ = false;
       return;
@@ -72,8 +73,10 @@ class Tally {
     }
   }
 
+  // `live` adds the count of wrong_rate decisions (file mode refuses a
+  // stream at the wrong rate instead).
   std::string Json(const std::string& input, const std::string& config,
-                   long long rejected, long long malformed) const {
+                   long long rejected, long long malformed, bool live = false) const {
     calib::JsonWriter j;
     j.BeginObject();
     j.Key("input").String(input);
@@ -86,6 +89,7 @@ class Tally {
     j.Key("warm_up_decisions").Int(warm_up_);
     j.Key("dropouts").Int(dropouts_);
     j.Key("invalid_decisions").Int(invalid_);
+    if (live) j.Key("wrong_rate_decisions").Int(wrong_rate_);
     j.Key("rejected_samples").Int(rejected);
     j.Key("malformed_lines").Int(malformed);
     j.Key("events").BeginArray();
@@ -112,13 +116,16 @@ class Tally {
            std::to_string(events_.size()) + " events, " +
            std::to_string(extrapolated_) + " extrapolated, " +
            std::to_string(dropouts_) + " dropouts" +
-           (invalid_ ? ", " + std::to_string(invalid_) + " invalid" : "");
+           (invalid_ ? ", " + std::to_string(invalid_) + " invalid" : "") +
+           (wrong_rate_ ? ", " + std::to_string(wrong_rate_) + " wrong_rate" : "");
   }
+
+  long long wrong_rate() const { return wrong_rate_; }
 
  private:
   double hop_s_;
   long long decisions_ = 0, windows_ = 0, flagged_ = 0, extrapolated_ = 0;
-  long long warm_up_ = 0, dropouts_ = 0, invalid_ = 0;
+  long long warm_up_ = 0, dropouts_ = 0, invalid_ = 0, wrong_rate_ = 0;
   bool open_ = false;
   std::vector<FlagEvent> events_;
 };
@@ -305,6 +312,11 @@ class LiveLabels {
   std::deque<Sample> samples_;
 };
 
+// An error that a live stream reports and goes on after.
+void ErrorLine(const std::string& message) {
+  std::cerr << "lostplot: error: " << EscapeBytes(message) << '\n';
+}
+
 // Live mode: CSV lines from stdin, one decision per line on stdout, flushed.
 Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
   if (!(args.output.empty() || args.output == "-")) {
@@ -316,19 +328,20 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
   Status status = Detector::Create(config, &detector);
   if (!status.ok()) return status;
   detector->set_max_speed_mps(args.input_options.max_speed_mps);
-  // The parser takes any finite velocity: one beyond --max-speed is the
-  // detector's "invalid" decision, so that the stream goes on.
+  // The parser takes any velocity: one beyond --max-speed, NaN or infinite
+  // is the detector's "invalid" decision, so that the stream goes on.
   InputLimits limits;
   limits.max_speed_mps = std::numeric_limits<double>::infinity();
+  limits.non_finite_velocity = true;
   StreamCsvParser parser("<stdin>", limits);
   // The rate, checked as file mode checks it, over about a window of
   // intervals (at least 8, at most 32).
-  SampleRateMonitor rate(config.sample_rate_hz,
-                         std::clamp(detector->analyzer().window_samples() - 1, 8, 32));
+  const int intervals = std::clamp(detector->analyzer().window_samples() - 1, 8, 32);
+  SampleRateMonitor rate(config.sample_rate_hz, intervals);
   Tally tally(config.hop_s);
   LiveLabels labels(calib::LabelOptions{}.window_s,
                     calib::LabelOptions{}.error_threshold_mps);
-  bool with_label = false, truth = false;
+  bool with_label = false, truth = false, wrong_rate = false;
   long long rejected = 0, malformed = 0;
   std::string line, row_text;
   std::size_t line_number = 0;
@@ -354,26 +367,41 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
     if (kind != StreamCsvParser::LineKind::kRow) continue;
     if (with_label) labels.Add(row, truth);
     const Detector::PushResult r = detector->Push(row.t_s, row.v_mps);
+    const std::string where = "<stdin>:" + std::to_string(line_number);
     if (r == Detector::PushResult::kRejected) {
       ++rejected;
-      Warning("<stdin>:" + std::to_string(line_number) +
-              ": sample rejected (non-finite or not after the previous one)");
+      Warning(where + ": sample rejected (time not after the previous one)");
       continue;
     }
-    if (rate.Push(row.t_s) && rate.state() == SampleRateMonitor::State::kMismatch) {
-      // As file mode: refused, here at the line where the rate became known.
-      status = CheckSampleRate(config, rate.rate_hz(), "<stdin>:" + std::to_string(line_number));
-      return Status::Config(status.message() +
-                            " (the rate is the median of the last sample intervals)");
+    if (rate.Push(row.t_s)) {
+      // Checked as file mode checks it, but the stream goes on: an error
+      // line at each change to a mismatch, and every decision "wrong_rate"
+      // (not scored) until the rate matches again.
+      const bool was_wrong = wrong_rate;
+      wrong_rate = rate.state() == SampleRateMonitor::State::kMismatch;
+      if (wrong_rate) {
+        ErrorLine(CheckSampleRate(config, rate.rate_hz(), where).message() +
+                  " (the median of the last " + std::to_string(intervals) +
+                  " sample intervals); decisions are 'wrong_rate', not scored, until it does");
+      } else if (was_wrong) {
+        Info(where + ": sample rate " + FormatNumber(rate.rate_hz()) +
+             " Hz matches the config's again; decisions are scored");
+      }
     }
     if (r != Detector::PushResult::kDecision) continue;
-    const Decision& d = detector->decision();
+    Decision d = detector->decision();
     if (d.status == DecisionStatus::kInvalid) {
-      Warning("<stdin>:" + std::to_string(line_number) + ": velocity (" +
-              ShortNumber(row.v_mps[0]) + ", " + ShortNumber(row.v_mps[1]) + ", " +
-              ShortNumber(row.v_mps[2]) + ") m/s is outside the physical range of " +
-              ShortNumber(args.input_options.max_speed_mps) +
-              " m/s per axis (--max-speed): decision 'invalid', window restarted");
+      const bool finite = std::isfinite(row.v_mps[0]) && std::isfinite(row.v_mps[1]) &&
+                          std::isfinite(row.v_mps[2]);
+      Warning(where + ": velocity (" + ShortNumber(row.v_mps[0]) + ", " +
+              ShortNumber(row.v_mps[1]) + ", " + ShortNumber(row.v_mps[2]) + ") m/s is " +
+              (finite ? "outside the physical range of " +
+                            ShortNumber(args.input_options.max_speed_mps) +
+                            " m/s per axis (--max-speed)"
+                      : std::string("not finite")) +
+              ": decision 'invalid', window restarted");
+    } else if (wrong_rate) {
+      MarkUnscored(DecisionStatus::kWrongRate, &d);
     }
     tally.Add(d);
     row_text.clear();
@@ -388,12 +416,18 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
   }
   if (!args.json.empty()) {
     status = WriteOutput(args.json,
-                         tally.Json("-", args.config_path, rejected, malformed));
+                         tally.Json("-", args.config_path, rejected, malformed, true));
     if (!status.ok()) return status;
   }
   Info(tally.Line("<stdin>") +
        (malformed ? ", " + std::to_string(malformed) + " malformed lines skipped"
                   : std::string()));
+  if (tally.wrong_rate() > 0) {
+    return Status::Config("<stdin>: " + std::to_string(tally.wrong_rate()) +
+                          " decisions were 'wrong_rate' (not scored): the stream's "
+                          "sample rate did not match the config's " +
+                          FormatNumber(config.sample_rate_hz) + " Hz");
+  }
   return Status::Ok();
 }
 
@@ -406,13 +440,16 @@ void AddDetectCommand(CLI::App* app, Runner* runner) {
   command->footer(
       "One row per decision (every hop): t_end (s), speed_mps, bin, cutoff_hz,\n"
       "score ((m/s)^2 over [cutoff, fs/2]), threshold, flagged (0/1), status\n"
-      "(ok, warm-up, dropout, extrapolated, invalid; unscored rows leave the\n"
-      "numbers empty), plus label when the input has labels or truth columns.\n"
+      "(ok, warm-up, dropout, extrapolated, invalid, wrong_rate; unscored rows\n"
+      "leave the numbers empty), plus label when the input has labels or truth\n"
+      "columns.\n"
       "IN '-' reads CSV lines from standard input and writes each decision the\n"
       "moment its window completes; malformed lines are reported and skipped, a\n"
-      "velocity beyond --max-speed gives an 'invalid' decision (counted) and\n"
-      "restarts the window, and a median rate unlike the config's is refused\n"
-      "(exit 4) as in file mode.");
+      "velocity beyond --max-speed (per axis), NaN or infinite gives an\n"
+      "'invalid' decision (counted) and restarts the window, and while the\n"
+      "median rate of the last intervals differs from the config's by over 1 %\n"
+      "an error line is written and decisions are 'wrong_rate' (not scored;\n"
+      "the exit code is then 4 at the end).");
   command->add_option("input", args->input, "Velocity log, or - for stdin")
       ->required();
   AddInputOptions(command, &args->input_options);

@@ -2,9 +2,11 @@
 //
 // Subscribes to one nav_msgs/Odometry or geometry_msgs/TwistStamped topic
 // per estimator of the service config and publishes, per decision, a
-// diagnostic_msgs/DiagnosticArray on /diagnostics (one DiagnosticStatus:
-// OK healthy, WARN a flagged window while still healthy, ERROR degraded,
-// STALE silent; key-values score, threshold, speed, speed bin, cut-off) and
+// diagnostic_msgs/DiagnosticArray on /diagnostics (one DiagnosticStatus,
+// Service::Diagnose: OK healthy, WARN a flagged window or an invalid sample
+// while still healthy, ERROR degraded or wrong_rate (the message names both
+// rates), STALE silent; key-values score, threshold, speed, speed bin,
+// cut-off) and
 // the same DiagnosticStatus, latched, on ~<name>/health. Services:
 // ~<name>/set_healthy (std_srvs/SetBool: learn while true) and
 // ~<name>/commit (std_srvs/Trigger: write the learned config and switch).
@@ -59,9 +61,10 @@ class RosListener : public lostplot::service::ServiceListener {
 
   void OnDecision(int e, const lostplot::Decision& d, Health health) override {
     diagnostic_msgs::DiagnosticStatus& s = status_[e];
-    s.level = Level(health, d.flagged);
-    s.message = lostplot::service::HealthName(health);
-    if (d.flagged && health == Health::kHealthy) s.message = "flagged window";
+    // The service's rule, as the ROS 2 node's (wrong_rate names both rates).
+    const lostplot::service::DiagnosticState diagnostic = service_->Diagnose(e, &d);
+    s.level = diagnostic.level;
+    s.message = diagnostic.message;
     s.values.resize(7);
     Set(&s.values[0], "score_m2_s2", d.score_m2_s2);
     Set(&s.values[1], "threshold_m2_s2", d.threshold_m2_s2);
@@ -78,8 +81,9 @@ class RosListener : public lostplot::service::ServiceListener {
     ROS_INFO("lostplot: %s: %s -> %s at t = %.3f s", Name(e).c_str(),
              lostplot::service::HealthName(from), lostplot::service::HealthName(to), t_s);
     if (to == Health::kStale || to == Health::kWrongRate) {
-      status_[e].level = Level(to, false);
-      status_[e].message = lostplot::service::HealthName(to);
+      const lostplot::service::DiagnosticState diagnostic = service_->Diagnose(e, nullptr);
+      status_[e].level = diagnostic.level;
+      status_[e].message = diagnostic.message;
       Publish(e, std::isfinite(t_s) ? t_s : ros::Time::now().toSec());
     }
   }
@@ -111,13 +115,6 @@ class RosListener : public lostplot::service::ServiceListener {
   }
 
  private:
-  static std::uint8_t Level(Health health, bool flagged) {
-    if (health == Health::kStale) return 3;
-    if (health == Health::kDegraded) return diagnostic_msgs::DiagnosticStatus::ERROR;
-    // The rate does not match the config: the decisions mean nothing.
-    if (health == Health::kWrongRate) return diagnostic_msgs::DiagnosticStatus::ERROR;
-    return flagged ? diagnostic_msgs::DiagnosticStatus::WARN : diagnostic_msgs::DiagnosticStatus::OK;
-  }
   static void Set(diagnostic_msgs::KeyValue* kv, const char* key, double value) {
     kv->key = key;
     kv->value = std::isfinite(value) ? lostplot::FormatNumber(value) : "";

@@ -29,13 +29,13 @@ constexpr double kMaxWakeups_hz = 40.0;
 // How long a reply waits for the client's reply reader to be matched, s.
 constexpr double kReplyWait_s = 2.0;
 // Key-values of each DiagnosticStatus, and the characters of a value.
-constexpr int kKeyValues = 13;
+constexpr int kKeyValues = 14;
 constexpr int kValueChars = 48;
 const char* const kKeys[kKeyValues] = {
     "score_m2_s2",  "threshold_m2_s2", "cutoff_hz",           "speed_mps",
     "speed_bin",    "decision",        "t_end_s",             "samples",
     "rejected_samples", "wrong_frame_samples", "learning", "learned_windows",
-    "config"};
+    "invalid_samples", "config"};
 
 double WallSeconds() {
   timespec ts;
@@ -348,6 +348,7 @@ struct Ros2Node::Impl : public service::ServiceListener {
     SetValue(e, 9, estimators[e].wrong_frame);
     SetValue(e, 10, service->learning(e) ? "true" : "false");
     SetValue(e, 11, learned_[e]);
+    SetValue(e, 12, invalid_[e]);
   }
 
   void SetMessage(int e, const char* message) {
@@ -381,12 +382,6 @@ struct Ros2Node::Impl : public service::ServiceListener {
     dds_write(diagnostics, &array);
   }
 
-  static uint8_t Level(Health health, bool flagged) {
-    if (health == Health::kStale) return 3;
-    if (health == Health::kDegraded) return 2;
-    return flagged ? 1 : 0;
-  }
-
   // ServiceListener.
   // Decisions not yet published, per estimator; the array goes out once per
   // pass over the readers (so estimators deciding together share one
@@ -398,9 +393,11 @@ struct Ros2Node::Impl : public service::ServiceListener {
     if (unpublished[e]) Publish();
     unpublished[e] = 1;
     publish_due = true;
-    status[e].level = Level(health, d.flagged);
-    SetMessage(e, d.flagged && health == Health::kHealthy ? "flagged window"
-                                                          : service::HealthName(health));
+    if (d.status == DecisionStatus::kInvalid) ++invalid_[e];
+    // The service's rule: level and message (wrong_rate names both rates).
+    const service::DiagnosticState diagnostic = service->Diagnose(e, &d);
+    status[e].level = diagnostic.level;
+    SetMessage(e, diagnostic.message);
     SetValue(e, 0, d.score_m2_s2);
     SetValue(e, 1, d.threshold_m2_s2);
     SetValue(e, 2, d.cutoff_hz);
@@ -412,9 +409,11 @@ struct Ros2Node::Impl : public service::ServiceListener {
   void OnHealthChange(int e, double t_s, Health from, Health to) override {
     log("lostplot_ros2: " + estimators[e].input.estimator + ": " + service::HealthName(from) +
         " -> " + service::HealthName(to) + " at t = " + FormatNumber(t_s) + " s");
-    if (to == Health::kStale || from == Health::kStale) {
-      status[e].level = Level(to, false);
-      SetMessage(e, service::HealthName(to));
+    if (to == Health::kStale || from == Health::kStale || to == Health::kWrongRate ||
+        from == Health::kWrongRate) {
+      const service::DiagnosticState diagnostic = service->Diagnose(e, nullptr);
+      status[e].level = diagnostic.level;
+      SetMessage(e, diagnostic.message);
       Publish();
     }
   }
@@ -445,13 +444,15 @@ struct Ros2Node::Impl : public service::ServiceListener {
   void OnStatus(const service::ServiceStatus& st) override {
     for (std::size_t e = 0; e < st.estimators.size() && e < learned_.size(); ++e) {
       learned_[e] = st.estimators[e].learned_windows;
+      invalid_[e] = st.estimators[e].invalid;
     }
   }
 
   // Per estimator: messages received, samples the service rejected (not
-  // finite, or not after the previous one) and windows learned (copied from
-  // the service's status at every tick).
-  std::vector<std::int64_t> samples_, rejected_, learned_;
+  // after the previous one), samples it gave an "invalid" decision (a
+  // velocity NaN, infinite or beyond input.max_speed_mps) and windows
+  // learned (copied from the service's status at every tick).
+  std::vector<std::int64_t> samples_, rejected_, invalid_, learned_;
 
   void RefreshCounters(double now_s) { OnStatus(service->GetStatus(now_s)); }
 
@@ -628,6 +629,7 @@ Status Ros2Node::Create(const service::ServiceConfig& config, const Ros2NodeOpti
   const std::size_t n = impl->estimators.size();
   impl->samples_.assign(n, 0);
   impl->rejected_.assign(n, 0);
+  impl->invalid_.assign(n, 0);
   impl->learned_.assign(n, 0);
   impl->unpublished.assign(n, 0);
   Status status = service::Service::Create(config, options.service, impl.get(),

@@ -14,6 +14,7 @@ const char* DecisionStatusName(DecisionStatus status) {
     case DecisionStatus::kDropout: return "dropout";
     case DecisionStatus::kExtrapolated: return "extrapolated";
     case DecisionStatus::kInvalid: return "invalid";
+    case DecisionStatus::kWrongRate: return "wrong_rate";
   }
   return "ok";
 }
@@ -59,13 +60,13 @@ Detector::PushResult Detector::Push(double t_s,
 
 Detector::PushResult Detector::Push(double t_s, double vx_mps, double vy_mps,
                                     double vz_mps) noexcept {
-  // A finite velocity outside the physical range: no window that holds it
-  // is scored; the window restarts after it. (Non-finite values are
-  // rejected by the analyzer and leave the detector unchanged.)
-  if (std::isfinite(t_s) && std::isfinite(vx_mps) && std::isfinite(vy_mps) &&
-      std::isfinite(vz_mps) &&
-      (std::fabs(vx_mps) > max_speed_mps_ || std::fabs(vy_mps) > max_speed_mps_ ||
-       std::fabs(vz_mps) > max_speed_mps_)) {
+  // A velocity the method cannot use (a component non-finite or beyond the
+  // physical range, each component checked): no window that holds it is
+  // scored; the window restarts after it. (A non-finite time is rejected
+  // by the analyzer and leaves the detector unchanged.)
+  if (std::isfinite(t_s) &&
+      !(std::fabs(vx_mps) <= max_speed_mps_ && std::fabs(vy_mps) <= max_speed_mps_ &&
+        std::fabs(vz_mps) <= max_speed_mps_)) {
     Reset();
     Unscored(t_s, DecisionStatus::kInvalid);
     return PushResult::kDecision;
@@ -97,16 +98,20 @@ Detector::PushResult Detector::Push(double t_s, double vx_mps, double vy_mps,
 }
 
 void Detector::Unscored(double t_s, DecisionStatus status) noexcept {
-  constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
   decision_.t_end_s = t_s;
-  decision_.speed_mps = kNan;
-  decision_.bin = -1;
-  decision_.cutoff_hz = kNan;
-  decision_.score_m2_s2 = kNan;
-  decision_.threshold_m2_s2 = kNan;
-  decision_.window_flagged = false;
-  decision_.flagged = false;
-  decision_.status = status;
+  MarkUnscored(status, &decision_);
+}
+
+void MarkUnscored(DecisionStatus status, Decision* decision) noexcept {
+  constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+  decision->speed_mps = kNan;
+  decision->bin = -1;
+  decision->cutoff_hz = kNan;
+  decision->score_m2_s2 = kNan;
+  decision->threshold_m2_s2 = kNan;
+  decision->window_flagged = false;
+  decision->flagged = false;
+  decision->status = status;
 }
 
 void Detector::Score(const WindowResult& window) noexcept {

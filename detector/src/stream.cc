@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 
@@ -187,10 +188,16 @@ Status StreamCsvParser::ParseLine(std::string_view line,
                          std::to_string(field_count_) + " fields, found " +
                          std::to_string(fields_.size()));
   }
-  // Numeric fields that must be present, finite and within `limit`.
-  auto number = [&](int col, double limit, const char* unit,
-                    double* value) -> Status {
+  // Numeric fields that must be present, finite and within `limit`
+  // (`non_finite`: NaN and +-inf, beyond a double's range too, are values).
+  auto number = [&](int col, double limit, const char* unit, double* value,
+                    bool non_finite = false) -> Status {
     const std::string_view field = fields_[col];
+    if (non_finite && IsOutOfDoubleRange(field)) {
+      // Overflow is +-inf; underflow (1e-400) stays an error.
+      *value = std::strtod(std::string(field).c_str(), nullptr);
+      if (std::isinf(*value)) return Status::Ok();
+    }
     if (!ParseNumber(field, value)) {
       return Status::Input(
           Where(source_name_, line_number) + "column '" + names_[col] +
@@ -200,6 +207,7 @@ Status StreamCsvParser::ParseLine(std::string_view line,
                                              " is beyond the range of a double"
                                        : "non-numeric value " + Shown(field)));
     }
+    if (non_finite && !std::isfinite(*value)) return Status::Ok();
     if (!std::isfinite(*value)) {
       return Status::Input(Where(source_name_, line_number) + "column '" +
                            names_[col] + "' (field " +
@@ -220,7 +228,8 @@ Status StreamCsvParser::ParseLine(std::string_view line,
   StreamRow parsed;
   Status status = number(col_t_, limits_.max_time_s, "s", &parsed.t_s);
   for (int a = 0; a < 3 && status.ok(); ++a) {
-    status = number(col_v_[a], limits_.max_speed_mps, "m/s", &parsed.v_mps[a]);
+    status = number(col_v_[a], limits_.max_speed_mps, "m/s", &parsed.v_mps[a],
+                    limits_.non_finite_velocity);
   }
   for (int a = 0; a < 3 && status.ok() && col_true_[0] >= 0; ++a) {
     status = number(col_true_[a], limits_.max_speed_mps, "m/s",

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "alloc_counter.h"
@@ -188,7 +189,9 @@ TEST(OnlineDetectorTest, RejectedSamplesLeaveTheDetectorUnchanged) {
   std::vector<Decision> a = RunAll(clean.get(), s), b;
   for (std::size_t i = 0; i < s.t.size(); ++i) {
     if (i == 150) {
-      EXPECT_EQ(dirty->Push(s.t[i], NAN, 0.0, 0.0),
+      EXPECT_EQ(dirty->Push(NAN, 0.0, 0.0, 0.0),
+                Detector::PushResult::kRejected);
+      EXPECT_EQ(dirty->Push(INFINITY, NAN, 0.0, 0.0),
                 Detector::PushResult::kRejected);
     }
     if (i == 250) {
@@ -286,45 +289,85 @@ TEST(OnlineDetectorTest, PushAllocatesNothing) {
 namespace lostplot {
 namespace {
 
-// Issue 20: a finite velocity beyond the physical range gives one "invalid"
-// decision, the window restarts after it, and what follows equals a fresh
-// detector started on the next sample.
-TEST(OnlineDetectorTest, AbsurdVelocityGivesInvalidAndRestartsTheWindow) {
+// Issue 20: a velocity the method cannot use (beyond the physical range
+// in any one component, NaN or infinite) gives one "invalid" decision, the
+// window restarts after it, and what follows equals a fresh detector
+// started on the next sample.
+TEST(OnlineDetectorTest, UnusableVelocityGivesInvalidAndRestartsTheWindow) {
   const Signal s = MakeSignal(600, 0.3, 0.05);
-  std::unique_ptr<Detector> dirty, fresh;
-  ASSERT_TRUE(Detector::Create(MakeConfig(), &dirty).ok());
-  ASSERT_TRUE(Detector::Create(MakeConfig(), &fresh).ok());
   EXPECT_STREQ(DecisionStatusName(DecisionStatus::kInvalid), "invalid");
-  std::vector<Decision> after_dirty, after_fresh;
-  for (std::size_t i = 0; i < s.t.size(); ++i) {
-    const double v[3] = {s.vx[i], s.vy[i], s.vz[i]};
-    if (i == 200) {
-      ASSERT_EQ(dirty->Push(s.t[i], 1e20, 0.0, 0.0), Detector::PushResult::kDecision);
-      EXPECT_EQ(dirty->decision().status, DecisionStatus::kInvalid);
-      EXPECT_FALSE(dirty->decision().scored());
-      EXPECT_FALSE(dirty->decision().flagged);
-      continue;
-    }
-    const Detector::PushResult r = dirty->Push(s.t[i], v);
-    if (i > 200 && r == Detector::PushResult::kDecision) after_dirty.push_back(dirty->decision());
-    if (i > 200 && fresh->Push(s.t[i], v) == Detector::PushResult::kDecision) {
-      after_fresh.push_back(fresh->decision());
+  EXPECT_STREQ(DecisionStatusName(DecisionStatus::kWrongRate), "wrong_rate");
+  // Each bad value in each component in turn.
+  for (const double bad : {1e20, -1.0001e4, double(NAN), double(INFINITY), -double(INFINITY)}) {
+    for (int axis = 0; axis < 3; ++axis) {
+      SCOPED_TRACE(std::to_string(bad) + " in axis " + std::to_string(axis));
+      std::unique_ptr<Detector> dirty, fresh;
+      ASSERT_TRUE(Detector::Create(MakeConfig(), &dirty).ok());
+      ASSERT_TRUE(Detector::Create(MakeConfig(), &fresh).ok());
+      std::vector<Decision> after_dirty, after_fresh;
+      for (std::size_t i = 0; i < s.t.size(); ++i) {
+        const double v[3] = {s.vx[i], s.vy[i], s.vz[i]};
+        if (i == 200) {
+          double w[3] = {s.vx[i], s.vy[i], s.vz[i]};
+          w[axis] = bad;
+          ASSERT_EQ(dirty->Push(s.t[i], w), Detector::PushResult::kDecision);
+          EXPECT_EQ(dirty->decision().status, DecisionStatus::kInvalid);
+          EXPECT_EQ(dirty->decision().t_end_s, s.t[i]);
+          EXPECT_FALSE(dirty->decision().scored());
+          EXPECT_FALSE(dirty->decision().flagged);
+          continue;
+        }
+        const Detector::PushResult r = dirty->Push(s.t[i], v);
+        if (i > 200 && r == Detector::PushResult::kDecision) {
+          after_dirty.push_back(dirty->decision());
+        }
+        if (i > 200 && fresh->Push(s.t[i], v) == Detector::PushResult::kDecision) {
+          after_fresh.push_back(fresh->decision());
+        }
+      }
+      ASSERT_EQ(after_dirty.size(), after_fresh.size());
+      ASSERT_GT(after_dirty.size(), 20u);
+      for (std::size_t k = 0; k < after_dirty.size(); ++k) {
+        EXPECT_EQ(after_dirty[k].status, after_fresh[k].status) << k;
+        if (after_dirty[k].scored()) {
+          EXPECT_EQ(after_dirty[k].score_m2_s2, after_fresh[k].score_m2_s2) << k;
+        }
+      }
     }
   }
-  ASSERT_EQ(after_dirty.size(), after_fresh.size());
-  ASSERT_GT(after_dirty.size(), 20u);
-  for (std::size_t k = 0; k < after_dirty.size(); ++k) {
-    EXPECT_EQ(after_dirty[k].status, after_fresh[k].status) << k;
-    if (after_dirty[k].scored()) {
-      EXPECT_EQ(after_dirty[k].score_m2_s2, after_fresh[k].score_m2_s2) << k;
-    }
+  // The limit is the caller's and holds per component: 1e20 passes a
+  // detector told to allow 1e21, and so does (0.9, 0.9, 0.9) x the limit,
+  // whose norm is over it.
+  std::unique_ptr<Detector> wide;
+  ASSERT_TRUE(Detector::Create(MakeConfig(), &wide).ok());
+  wide->set_max_speed_mps(1e21);
+  for (const double v : {1e20, 0.9e21}) {
+    const Detector::PushResult r =
+        wide->Push(s.t.back() + (v == 1e20 ? 0.01 : 0.02), v, v, v);
+    EXPECT_NE(r, Detector::PushResult::kRejected);
+    EXPECT_TRUE(r != Detector::PushResult::kDecision ||
+                wide->decision().status != DecisionStatus::kInvalid);
   }
-  // The limit is the caller's: 1e20 passes a detector told to allow 1e21.
-  dirty->set_max_speed_mps(1e21);
-  const Detector::PushResult r = dirty->Push(s.t.back() + 0.01, 1e20, 0.0, 0.0);
-  EXPECT_NE(r, Detector::PushResult::kRejected);
-  EXPECT_TRUE(r != Detector::PushResult::kDecision ||
-              dirty->decision().status != DecisionStatus::kInvalid);
+}
+
+// MarkUnscored keeps the time and clears the rest.
+TEST(OnlineDetectorTest, MarkUnscoredClearsTheScore) {
+  Decision d;
+  d.t_end_s = 3.5;
+  d.speed_mps = 1.0;
+  d.bin = 4;
+  d.score_m2_s2 = 2.0;
+  d.threshold_m2_s2 = 1.0;
+  d.flagged = d.window_flagged = true;
+  d.status = DecisionStatus::kOk;
+  MarkUnscored(DecisionStatus::kWrongRate, &d);
+  EXPECT_EQ(d.t_end_s, 3.5);
+  EXPECT_EQ(d.status, DecisionStatus::kWrongRate);
+  EXPECT_FALSE(d.scored());
+  EXPECT_FALSE(d.flagged || d.window_flagged);
+  EXPECT_EQ(d.bin, -1);
+  EXPECT_TRUE(std::isnan(d.speed_mps) && std::isnan(d.score_m2_s2) &&
+              std::isnan(d.threshold_m2_s2) && std::isnan(d.cutoff_hz));
 }
 
 // The live rate check: unknown until the ring is full, then the median

@@ -1,6 +1,9 @@
 #include "lostplot/service/input_line.h"
 
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
 
 #include "lostplot/detector/number_format.h"
 
@@ -56,6 +59,19 @@ bool FiniteNumber(std::string_view s, double* value) {
   return ParseNumber(s, value) && std::isfinite(*value);
 }
 
+// A velocity component: any number, NaN and +-inf included ("nan", "inf",
+// and beyond a double's range, "1e400", as +-inf), which the detector gives
+// an "invalid" decision. Allocates nothing.
+bool VelocityNumber(std::string_view s, double* value) {
+  if (ParseNumber(s, value)) return true;
+  char text[64];
+  if (s.size() >= sizeof(text) || !IsOutOfDoubleRange(s)) return false;
+  std::memcpy(text, s.data(), s.size());
+  text[s.size()] = 0;
+  *value = std::strtod(text, nullptr);
+  return std::isinf(*value);  // Underflow (1e-400) is not a velocity.
+}
+
 bool ParseCsvLine(std::string_view line, InputLine* out, const char** error) {
   std::string_view f[6];
   if (line.front() == '!') {
@@ -91,8 +107,8 @@ bool ParseCsvLine(std::string_view line, InputLine* out, const char** error) {
   out->estimator = f[0];
   if (!FiniteNumber(f[1], &out->t_s)) return *error = "sample: t is not a finite number", false;
   for (int a = 0; a < 3; ++a) {
-    if (!FiniteNumber(f[2 + a], &out->v_body_mps[a])) {
-      return *error = "sample: a velocity is not a finite number", false;
+    if (!VelocityNumber(f[2 + a], &out->v_body_mps[a])) {
+      return *error = "sample: a velocity is not a number", false;
     }
   }
   out->kind = InputLine::Kind::kSample;
@@ -204,18 +220,20 @@ bool ParseJsonLine(std::string_view line, InputLine* out, const char** error) {
             return *err = "json: value must be true or false", false;
           }
           has_value = true;
-        } else if (key == "t" || key == "vx" || key == "vy" || key == "vz") {
-          double number = 0.0;
-          if (is_string || !FiniteNumber(value, &number)) {
-            return *err = "json: t, vx, vy, vz must be finite numbers", false;
+        } else if (key == "t") {
+          if (is_string || !FiniteNumber(value, &out->t_s)) {
+            return *err = "json: t must be a finite number", false;
           }
-          if (key == "t") {
-            out->t_s = number;
-            has_t = true;
-          } else {
-            out->v_body_mps[key[1] - 'x'] = number;
-            has_v |= 1 << (key[1] - 'x');
+          has_t = true;
+        } else if (key == "vx" || key == "vy" || key == "vz") {
+          // null (and NaN, Infinity) is a velocity the estimator did not
+          // have: an "invalid" decision.
+          double number = std::numeric_limits<double>::quiet_NaN();
+          if (is_string || (value != "null" && !VelocityNumber(value, &number))) {
+            return *err = "json: vx, vy, vz must be numbers or null", false;
           }
+          out->v_body_mps[key[1] - 'x'] = number;
+          has_v |= 1 << (key[1] - 'x');
         }
         return true;
       },

@@ -224,6 +224,8 @@ void JsonLinesListener::OnStatus(const ServiceStatus& s) {
     Int(e.rejected);
     Key("invalid");
     Int(e.invalid);
+    Key("wrong_rate");
+    Int(e.wrong_rate);
     Key("rate_hz");
     Num(e.rate_hz);
     Key("decisions");

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "lostplot/detector/file_io.h"
@@ -108,7 +109,7 @@ struct Service::Monitor {
   double last_t_s = kNan;
   double last_wall_s = 0.0;
   std::int64_t samples = 0, rejected = 0, decisions = 0, scored = 0, flagged = 0;
-  std::int64_t invalid = 0;
+  std::int64_t invalid = 0, wrong_rate = 0;
   std::int64_t switches = 0;
   Decision last_decision;
   // Self-calibration.
@@ -222,6 +223,35 @@ Health Service::health(int estimator) const {
   return monitors_[estimator]->tracker.health();
 }
 
+DiagnosticState Service::Diagnose(int estimator, const Decision* decision) const noexcept {
+  const Monitor& m = *monitors_[estimator];
+  DiagnosticState out;
+  const Health health = m.tracker.health();
+  const char* text = HealthName(health);
+  switch (health) {
+    case Health::kStale: out.level = 3; break;
+    case Health::kDegraded: out.level = 2; break;
+    case Health::kWrongRate:
+      // The decisions mean nothing: an error naming both rates.
+      out.level = 2;
+      std::snprintf(out.message, sizeof(out.message),
+                    "wrong_rate: sample rate %.6g Hz, config's %.6g Hz", m.rate->rate_hz(),
+                    m.config.sample_rate_hz);
+      return out;
+    case Health::kHealthy:
+      if (decision != nullptr && decision->flagged) {
+        out.level = 1;
+        text = "flagged window";
+      } else if (decision != nullptr && decision->status == DecisionStatus::kInvalid) {
+        out.level = 1;
+        text = "invalid sample (velocity not finite or beyond input.max_speed_mps)";
+      }
+      break;
+  }
+  std::snprintf(out.message, sizeof(out.message), "%s", text);
+  return out;
+}
+
 void Service::Report(ErrorKind kind, int estimator, std::int64_t line_number,
                      std::string message) {
   if (kind == ErrorKind::kMalformed || kind == ErrorKind::kUnknownEstimator) ++malformed_;
@@ -251,7 +281,8 @@ bool Service::PushSample(int estimator, double t_s, const double v[3], double no
   const Detector::PushResult result = m.detector->Push(t_s, v);
   if (result == Detector::PushResult::kRejected) {
     ++m.rejected;
-    Report(ErrorKind::kMalformed, estimator, 0, "sample rejected by the detector");
+    Report(ErrorKind::kMalformed, estimator, 0,
+           "sample at t = " + FormatNumber(t_s) + " s: the time is not finite; dropped");
     return false;
   }
   m.has_last = true;
@@ -289,19 +320,25 @@ bool Service::PushSample(int estimator, double t_s, const double v[3], double no
     m.Remember(t_s, v);
     return true;
   }
-  const Decision& d = m.detector->decision();
+  Decision d = m.detector->decision();
   if (d.status == DecisionStatus::kDropout) m.since_reset = 0;
   if (d.status == DecisionStatus::kInvalid) {
     // The window restarts after this sample, which the ring must not
     // replay at a switch.
     ++m.invalid;
     m.since_reset = -1;
+    const bool finite = std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
     Report(ErrorKind::kInvalid, estimator, 0,
            "sample at t = " + FormatNumber(t_s) + " s: velocity (" + ShortNumber(v[0]) +
-               ", " + ShortNumber(v[1]) + ", " + ShortNumber(v[2]) +
-               ") m/s is beyond input.max_speed_mps " +
-               ShortNumber(config_.input.max_speed_mps) +
+               ", " + ShortNumber(v[1]) + ", " + ShortNumber(v[2]) + ") m/s is " +
+               (finite ? "beyond input.max_speed_mps " +
+                             ShortNumber(config_.input.max_speed_mps) + " (per axis)"
+                       : std::string("not finite")) +
                "; decision 'invalid', window restarted");
+  } else if (m.tracker.wrong_rate()) {
+    // Not what was calibrated: never scored (issue 20).
+    MarkUnscored(DecisionStatus::kWrongRate, &d);
+    ++m.wrong_rate;
   }
   ++m.since_reset;
   m.Remember(t_s, v);
@@ -615,6 +652,7 @@ ServiceStatus Service::GetStatus(double now_s) const {
     e.samples = m.samples;
     e.rejected = m.rejected;
     e.invalid = m.invalid;
+    e.wrong_rate = m.wrong_rate;
     e.rate_hz = m.rate->rate_hz();
     e.decisions = m.decisions;
     e.scored = m.scored;

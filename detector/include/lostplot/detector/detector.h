@@ -11,10 +11,10 @@
 // dropout they have status kWarmUp (every H samples, not scored); the sample
 // after a gap longer than max_gap_periods / fs gives one kDropout decision
 // (the window restarts); a velocity beyond the physical range (a diverged
-// estimator's 1e20 m/s) gives one kInvalid decision and restarts the window
-// after it, so that no window holding it is scored; scored windows have
-// status kOk, or kExtrapolated
-// when the window's speed fell in a bin the calibration did not populate or
+// estimator's 1e20 m/s) or not finite (NaN, inf) gives one kInvalid
+// decision and restarts the window after it, so that no window holding it
+// is scored; scored windows have status kOk, or kExtrapolated when the
+// window's speed fell in a bin the calibration did not populate or
 // beyond the table.
 //
 // Optional k-of-n debouncing (config `debounce`) flags a decision when at
@@ -42,12 +42,17 @@ enum class DecisionStatus : uint8_t {
   kWarmUp,        // The window is still filling; not scored.
   kDropout,       // A gap reset the window; not scored.
   kExtrapolated,  // Scored with an extrapolated bin (or beyond the table).
-  kInvalid,       // A finite sample outside the physical range
-                  // (set_max_speed_mps): the window restarts after it; not
+  kInvalid,       // A sample whose velocity the method cannot use: a
+                  // component NaN, infinite or beyond the physical range
+                  // (set_max_speed_mps); the window restarts after it; not
                   // scored (issue 20).
+  kWrongRate,     // Never given by Push: a live path (`detect -`, serve)
+                  // marks a decision so (MarkUnscored) while the stream's
+                  // median rate does not match the config's
+                  // (SampleRateMonitor); not scored.
 };
 
-// "ok", "warm-up", "dropout", "extrapolated", "invalid".
+// "ok", "warm-up", "dropout", "extrapolated", "invalid", "wrong_rate".
 const char* DecisionStatusName(DecisionStatus status);
 
 // One decision. Unscored decisions (warm-up, dropout) have NaN speed, cut-off,
@@ -69,14 +74,19 @@ struct Decision {
   }
 };
 
+// Makes `decision` an unscored one of `status` (its time kept): NaN speed,
+// cut-off, score and threshold, bin -1, not flagged. Allocates nothing.
+void MarkUnscored(DecisionStatus status, Decision* decision) noexcept;
+
 class Detector {
  public:
   // What one Push did.
   enum class PushResult : uint8_t {
     kNone = 0,   // Sample taken; no decision this sample.
     kDecision,   // Sample taken and a decision is ready: see decision().
-    kRejected,   // Non-finite value or non-increasing time: sample dropped,
-                 // detector unchanged.
+    kRejected,   // Non-finite or non-increasing time: sample dropped,
+                 // detector unchanged. (A non-finite velocity at a finite
+                 // time is a kInvalid decision.)
   };
 
   // Validates `config` and allocates everything the detector will use.
@@ -102,8 +112,9 @@ class Detector {
   void Reset() noexcept;
 
   // The largest |vx|, |vy|, |vz| a sample may have, m/s (> 0; default
-  // InputLimits().max_speed_mps, 1e4). A finite sample beyond it gives a
-  // kInvalid decision.
+  // InputLimits().max_speed_mps, 1e4), each component checked (not the
+  // norm), as the readers check it. A sample beyond it gives a kInvalid
+  // decision.
   void set_max_speed_mps(double max_speed_mps) noexcept {
     max_speed_mps_ = max_speed_mps;
   }

@@ -71,6 +71,12 @@ struct InputLimits {
   // Largest magnitude of a sample time, s; > 0. 1e11 s is over 3000 years,
   // so nanosecond stamps written as seconds (1.7e18) are refused.
   double max_time_s = 1e11;
+  // Live paths (`detect -`) set it: a velocity field (vx, vy, vz) that
+  // reads as NaN or +-inf ("nan", "inf", or beyond a double's range like
+  // "1e400") is passed on as that value, for the detector to give an
+  // "invalid" decision, instead of being an error. Times and truth columns
+  // must still be finite.
+  bool non_finite_velocity = false;
 };
 
 // One parsed data row of a stream CSV. Views point into the parsed line and

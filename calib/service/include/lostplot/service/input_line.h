@@ -45,8 +45,9 @@ struct InputLine {
 };
 
 // Parses `line` (without its newline). On failure returns false and sets
-// `*error` to a static message; values are finite-checked (a non-finite
-// velocity or time is an error).
+// `*error` to a static message. The time must be a finite number; a
+// velocity component may be NaN or +-inf ("nan", "inf", "1e400"; JSON null,
+// NaN, Infinity), which the service reports as an "invalid" decision.
 bool ParseInputLine(std::string_view line, InputFormat format,
                     InputLine* parsed, const char** error) noexcept;
 

@@ -92,7 +92,8 @@ enum class ErrorKind : uint8_t {
   kCommit,            // Learned statistics that do not make a config.
   kInput,             // The input source failed.
   kRate,              // The sample rate does not match the config's.
-  kInvalid,           // A sample beyond input.max_speed_mps.
+  kInvalid,           // A velocity NaN, infinite or beyond
+                      // input.max_speed_mps in a component.
 };
 const char* ErrorKindName(ErrorKind kind);
 
@@ -109,9 +110,13 @@ struct EstimatorStatus {
   Health health = Health::kHealthy;
   std::string config_path;
   std::int64_t samples = 0;
-  std::int64_t rejected = 0;   // Out-of-order samples dropped.
-  std::int64_t invalid = 0;    // Decisions "invalid" (a sample beyond
-                               // input.max_speed_mps).
+  std::int64_t rejected = 0;   // Samples dropped: out of order (or a
+                               // non-finite time, by PushSample).
+  std::int64_t invalid = 0;    // Decisions "invalid" (a velocity NaN,
+                               // infinite or beyond input.max_speed_mps
+                               // in a component).
+  std::int64_t wrong_rate = 0; // Decisions "wrong_rate" (not scored: the
+                               // median rate did not match the config's).
   double rate_hz = 0.0;        // Median rate of the last samples (0 while
                                // unknown).
   std::int64_t decisions = 0;
@@ -134,6 +139,18 @@ struct ServiceStatus {
   std::int64_t malformed = 0;       // Malformed or unknown-estimator lines.
   std::int64_t suppressed_errors = 0;  // Errors not reported (rate limit).
   std::vector<EstimatorStatus> estimators;
+};
+
+// What the ROS nodes publish for one estimator (one rule for both nodes):
+// the diagnostic_msgs/DiagnosticStatus level and message.
+struct DiagnosticState {
+  // 0 OK (healthy), 1 WARN (healthy, but the decision was flagged or
+  // invalid), 2 ERROR (degraded, or wrong_rate), 3 STALE.
+  std::uint8_t level = 0;
+  // "healthy", "flagged window", "invalid sample (velocity not finite or
+  // beyond input.max_speed_mps)", "degraded", "stale", or "wrong_rate:
+  // sample rate 10 Hz, config's 100 Hz"; NUL-terminated.
+  char message[112] = {};
 };
 
 // Receives what the service does. Calls come on the service's thread.
@@ -203,7 +220,10 @@ class Service {
   // Reports an input line longer than the configured maximum.
   void HandleOverlongLine(std::int64_t line_number);
   // Takes one sample of estimator `estimator` (0-based). Returns false when
-  // it was rejected (out of order or non-finite), after reporting it.
+  // it was rejected (out of order, or a non-finite time), after reporting
+  // it. A velocity NaN, infinite or beyond input.max_speed_mps is taken: an
+  // "invalid" decision (reported, counted). While the median rate does not
+  // match the config's, decisions are "wrong_rate" (not scored).
   bool PushSample(int estimator, double t_s, const double v_body_mps[3],
                   double now_s);
 
@@ -228,6 +248,9 @@ class Service {
   const DetectorConfig& detector_config(int estimator) const;
   bool learning(int estimator) const;
   Health health(int estimator) const;
+  // The diagnostic of estimator `estimator` as it is now; `decision` is the
+  // decision just made (nullptr at a health change). Allocates nothing.
+  DiagnosticState Diagnose(int estimator, const Decision* decision) const noexcept;
 
  private:
   struct Monitor;
