@@ -597,6 +597,11 @@ std::string CalibrationStats::Format() const {
   return out;
 }
 
+// The largest window count a statistics file may state: far beyond any
+// fleet (1e15 windows are 3 million years at 10 windows a second) and far
+// below where sums of counts overflow 64 bits.
+constexpr double kMaxStatsCount = 1e15;
+
 Status CalibrationStats::Parse(std::string_view text, const std::string& source_name,
                                std::unique_ptr<CalibrationStats>* stats) {
   std::istringstream in{std::string(text)};
@@ -642,7 +647,7 @@ Status CalibrationStats::Parse(std::string_view text, const std::string& source_
       }
       if (key == "flight") {
         long long n = -1;
-        if (!(fields >> n) || n < 0) return error("bad flight window count");
+        if (!(fields >> n) || n < 0 || n > kMaxStatsCount) return error("bad flight window count");
         s->flight_counts_.emplace_back(static_cast<std::size_t>(g.psd_bins) * s->buckets_, 0u);
         s->flight_windows_.push_back(n);
         continue;
@@ -680,7 +685,7 @@ Status CalibrationStats::Parse(std::string_view text, const std::string& source_
       if (!(fields >> b) || b < 0 || b >= g.speed_bins) return error("bad speed bin");
       if (key == "bin") {
         long long n = -1;
-        if (!(fields >> n) || n < 0) return error("bad window count");
+        if (!(fields >> n) || n < 0 || n > kMaxStatsCount) return error("bad window count");
         s->bin_windows_[b] = n;
         cell_windows_total += n;
         continue;
@@ -712,6 +717,16 @@ Status CalibrationStats::Parse(std::string_view text, const std::string& source_
       return error("key '" + key + "': expected a number");
     }
     if (s) return error("key '" + key + "' after the bins");
+    // Integer keys: whole numbers in range before any conversion (issue 20).
+    const bool int_key = key == "segment_length" || key == "min_window_samples" ||
+                         key == "psd_bins" || key == "speed_bins" || key == "bins_per_decade";
+    const bool count_key = key == "windows" || key == "excluded_faulty_windows" ||
+                           key == "out_of_range_windows" || key == "rejected_windows";
+    const double largest = int_key ? 2147483647.0 : kMaxStatsCount;
+    if ((int_key || count_key) && !(value == std::floor(value) && value >= 0 && value <= largest)) {
+      return error("key '" + key + "': expected a whole number in [0, " + ShortNumber(largest) +
+                   "], got '" + EscapeBytes(value_text) + "'");
+    }
     if (key == "lostplot_calibration_stats") {
       if (value != kCalibrationStatsSchemaVersion && value != 1) {
         return error("unsupported statistics version " + value_text);

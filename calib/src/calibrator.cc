@@ -35,7 +35,8 @@ double ScoreRatio(double score, double threshold) {
 
 int FirstBinAtOrAbove(double hz, double df_hz, int bins) {
   const double k = std::ceil(hz / df_hz - 1e-9);
-  return static_cast<int>(std::clamp(k, 0.0, static_cast<double>(bins - 1)));
+  if (!(k >= 0.0)) return 0;  // NaN too: no conversion without a range.
+  return static_cast<int>(std::min(k, static_cast<double>(bins - 1)));
 }
 
 std::int64_t ExceedanceIndex(std::int64_t n, double fp_rate) {

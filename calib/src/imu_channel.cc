@@ -11,6 +11,10 @@
 namespace lostplot::calib {
 namespace {
 
+// The most speed bins the IMU calibration keeps (10 km/s at 0.1 m/s bins;
+// 2.4 MB of empty bins at most).
+constexpr int kMaxImuSpeedBins = 100000;
+
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double Median(std::vector<double> values) {
@@ -71,7 +75,10 @@ Status CalibrateImuChannel(const std::vector<double>& scores_m2_s4,
         !std::isfinite(speeds_mps[i])) {
       continue;
     }
-    const int bin = std::max(0, static_cast<int>(std::floor(speeds_mps[i] / bin_width_mps)));
+    // Range-checked (issue 20): speeds past the last of kMaxImuSpeedBins
+    // pool in it, as lookups beyond the table take the last bin.
+    const int bin = SaturatingInt(std::floor(speeds_mps[i] / bin_width_mps), 0,
+                                  kMaxImuSpeedBins - 1);
     if (bin >= static_cast<int>(by_bin.size())) by_bin.resize(bin + 1);
     by_bin[bin].push_back(scores_m2_s4[i]);
     healthy.push_back(i);

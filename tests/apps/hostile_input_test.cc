@@ -228,22 +228,171 @@ TEST_F(HostileInput, NamedPipesAreReadOnce) {
   EXPECT_EQ(stdin_psd.out, want.out);
 }
 
-// 3. `detect -` at the wrong rate is refused as file mode refuses it, at
-// the line where the rate became known.
-TEST_F(HostileInput, LiveDetectChecksTheRate) {
+// 3. `detect -` at the wrong rate (file mode refuses it, exit 4): an error
+// line naming the line and both rates, every decision "wrong_rate" (not
+// scored) while it lasts, the stream goes on to its end, and exit 4 at the
+// end; the JSON counts them. The right rate has none.
+TEST_F(HostileInput, LiveDetectReportsTheWrongRateAndGoesOn) {
   const std::vector<std::string> rows = Lines(StreamCsv(*stream_));
-  for (int every : {10, 2}) {
+  for (int every : {10, 2, 1}) {
     SCOPED_TRACE(every);
     std::string csv = "t,vx,vy,vz\n";
     for (std::size_t i = 0; i < stream_->size(); i += every) csv += rows[i + 1] + "\n";
     const std::string in = File("slow.csv");
     WriteText(in, csv);
+    const std::string json = File("slow.json");
     const CommandResult file = Lp("detect -q " + Q(in) + " --config " + Q(File("dlio.yaml")));
+    const CommandResult live =
+        Lp("detect - --config " + Q(File("dlio.yaml")) + " --json " + Q(json), in);
+    const auto decisions = Lines(live.out);
+    ASSERT_GT(decisions.size(), 10u) << live.err;
+    // It went on to the end of the stream.
+    const std::size_t last = (stream_->size() - 1) / every * every;
+    const double last_t = stream_->t_s[last];
+    const double end_t = std::stod(decisions.back().substr(0, decisions.back().find(',')));
+    EXPECT_GT(end_t, last_t - 0.11) << decisions.back();
+    int wrong = 0, scored = 0;
+    for (const std::string& d : decisions) {
+      wrong += d.find(",,,,,0,wrong_rate") != std::string::npos;
+      scored += d.find(",ok") != std::string::npos || d.find(",extrapolated") != std::string::npos;
+    }
+    if (every == 1) {
+      EXPECT_EQ(file.exit_code, 0) << file.err;
+      EXPECT_EQ(live.exit_code, 0) << live.err;
+      EXPECT_EQ(wrong, 0);
+      EXPECT_GT(scored, 300);
+      EXPECT_NE(ReadText(json).find("\"wrong_rate_decisions\":0"), std::string::npos);
+      continue;
+    }
     EXPECT_EQ(file.exit_code, 4) << file.err;
-    ExpectMessage(Lp("detect - --config " + Q(File("dlio.yaml")), in), 4,
-                  {"<stdin>:", "sample rate " + std::to_string(100 / every) + " Hz",
-                   "config's 100 Hz"});
+    ExpectMessage(live, 4,
+                  {"lostplot: error: <stdin>:", "sample rate " + std::to_string(100 / every) + " Hz",
+                   "config's 100 Hz", "'wrong_rate'",
+                   std::to_string(wrong) + " decisions were 'wrong_rate'"});
+    // The error line names the line where the rate became known: after 32
+    // intervals (33 samples, the header is line 1).
+    EXPECT_NE(live.err.find("<stdin>:34: sample rate"), std::string::npos) << live.err;
+    EXPECT_EQ(scored, 0);
+    EXPECT_GT(wrong, 0);
+    EXPECT_NE(ReadText(json).find("\"wrong_rate_decisions\":" + std::to_string(wrong)),
+              std::string::npos)
+        << ReadText(json);
   }
+}
+
+// A stream whose rate changes: 100 Hz, then 50 Hz from 15 s, then 100 Hz
+// from 25 s. Scored before, wrong_rate within about 1.25 x 32 samples of
+// the change, scored again after; exit 4 at the end.
+TEST_F(HostileInput, LiveDetectFollowsARateChange) {
+  const std::vector<std::string> rows = Lines(StreamCsv(*stream_));
+  std::string csv = "t,vx,vy,vz\n";
+  int line = 1, slow_from_line = 0;
+  for (std::size_t i = 0; i < stream_->size(); ++i) {
+    const double t = stream_->t_s[i];
+    if (t >= 15.0 && t < 25.0 && i % 2 == 1) continue;
+    csv += rows[i + 1] + "\n";
+    ++line;
+    if (slow_from_line == 0 && t >= 15.0) slow_from_line = line;
+  }
+  const std::string in = File("change.csv");
+  WriteText(in, csv);
+  const CommandResult r = Lp("detect - --config " + Q(File("dlio.yaml")), in);
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  const std::regex error("<stdin>:([0-9]+): sample rate 50 Hz does not match the config's 100 Hz");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.err, m, error)) << r.err;
+  const int at = std::stoi(m[1]);
+  EXPECT_GT(at, slow_from_line);
+  EXPECT_LE(at, slow_from_line + 41);
+  EXPECT_NE(r.err.find("sample rate 100 Hz matches the config's again"), std::string::npos)
+      << r.err;
+  int ok_before = 0, wrong_between = 0, ok_between = 0, ok_after = 0, wrong_after = 0;
+  for (const std::string& d : Lines(r.out)) {
+    if (d.empty() || d[0] == 't') continue;
+    const double t = std::stod(d.substr(0, d.find(',')));
+    const bool ok = d.find(",ok") != std::string::npos;
+    const bool wrong = d.find(",wrong_rate") != std::string::npos;
+    if (t < 15.0) ok_before += ok;
+    if (t > 16.0 && t < 25.0) {
+      wrong_between += wrong;
+      ok_between += ok;
+    }
+    if (t > 27.0) {
+      ok_after += ok;
+      wrong_after += wrong;
+    }
+  }
+  EXPECT_GT(ok_before, 100);
+  EXPECT_GT(wrong_between, 80);
+  EXPECT_EQ(ok_between, 0);
+  EXPECT_GT(ok_after, 100);
+  EXPECT_EQ(wrong_after, 0);
+}
+
+// 2. Non-finite live samples: `detect -` and `serve` give an "invalid"
+// decision per sample (counted in the JSON and the status), name the line,
+// and go on; a non-finite time is a malformed line (reported, counted).
+TEST_F(HostileInput, LiveNonFiniteVelocityGivesInvalidDecisions) {
+  std::vector<std::string> lines = Lines(StreamCsv(*stream_));
+  lines[1501 - 1] = "14.99,nan,0,0";
+  lines[2001 - 1] = "19.99,0,-inf,0";
+  lines[2501 - 1] = "24.99,0,0,1e400";
+  lines[3001 - 1] = "29.99,0,0,2e4";
+  lines[3501 - 1] = "nan,0,0,0";
+  std::string csv;
+  for (const std::string& l : lines) csv += l + "\n";
+  const std::string in = File("live_nan.csv");
+  WriteText(in, csv);
+  const std::string json = File("live_nan.json");
+  const CommandResult r =
+      Lp("detect - --config " + Q(File("dlio.yaml")) + " --json " + Q(json), in);
+  ExpectMessage(r, 0,
+                {"<stdin>:1501: velocity (nan, 0, 0) m/s is not finite: decision 'invalid'",
+                 "<stdin>:2001: velocity (0, -inf, 0) m/s is not finite",
+                 "<stdin>:2501: velocity (0, 0, inf) m/s is not finite",
+                 "<stdin>:3001: velocity (0, 0, 20000) m/s is outside the physical range",
+                 "<stdin>:3501:", "column 't'", "(line skipped)"});
+  int invalid = 0;
+  for (const std::string& d : Lines(r.out)) invalid += d.find(",,,,,0,invalid") != std::string::npos;
+  EXPECT_EQ(invalid, 4);
+  const std::string summary = ReadText(json);
+  EXPECT_NE(summary.find("\"invalid_decisions\":4"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"malformed_lines\":1"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"rejected_samples\":0"), std::string::npos) << summary;
+  EXPECT_GT(Lines(r.out).size(), 350u);  // it went on
+
+  // serve: CSV nan and inf, JSON null.
+  std::string service_lines = ServiceLines(1, 20.0);
+  for (const auto& [at, bad] :
+       {std::make_pair(std::string("dlio,5,"), std::string("dlio,4.995,nan,0,0\n")),
+        std::make_pair(std::string("dlio,10,"), std::string("dlio,9.995,0,inf,0\n")),
+        std::make_pair(std::string("dlio,15,"),
+                       std::string("{\"estimator\":\"dlio\",\"t\":14.995,\"vx\":null,"
+                                   "\"vy\":0,\"vz\":0}\n"))}) {
+    const std::size_t where = service_lines.find(at);
+    ASSERT_NE(where, std::string::npos) << at;
+    service_lines.insert(where, bad);
+  }
+  WriteText(File("serve_nan.txt"), service_lines + "!status\n");
+  const CommandResult s = Lp("serve --config " + Q(File("service.yaml")), File("serve_nan.txt"));
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  const auto errors = LinesOf(s.out, "error");
+  ASSERT_EQ(errors.size(), 3u) << s.out.substr(0, 2000);
+  for (const std::string& e : errors) {
+    EXPECT_EQ(JsonField(e, "kind"), "invalid") << e;
+    EXPECT_NE(e.find("is not finite; decision 'invalid'"), std::string::npos) << e;
+  }
+  EXPECT_EQ(JsonField(errors[0], "line"), "501");
+  int invalid_decisions = 0;
+  for (const std::string& d : LinesOf(s.out, "decision")) {
+    invalid_decisions += JsonField(d, "status") == "invalid";
+  }
+  EXPECT_EQ(invalid_decisions, 3);
+  const auto status = LinesOf(s.out, "status");
+  ASSERT_FALSE(status.empty());
+  EXPECT_EQ(JsonField(status.back(), "invalid"), "3");
+  EXPECT_EQ(JsonField(status.back(), "malformed"), "0");
+  EXPECT_EQ(JsonField(status.back(), "health"), "healthy");
 }
 
 // 3. `serve` at the wrong rate: an error line and the health wrong_rate,
@@ -269,6 +418,16 @@ TEST_F(HostileInput, ServeChecksTheRate) {
         << errors[0];
     EXPECT_GT(std::stoll(JsonField(errors[0], "line")), 0);
     EXPECT_EQ(JsonField(status.back(), "health"), "wrong_rate");
+    // Every decision after the error is wrong_rate (not scored), counted.
+    const std::size_t error_at = s.out.find(errors[0]);
+    int wrong = 0;
+    for (const std::string& d : LinesOf(s.out.substr(error_at), "decision")) {
+      EXPECT_EQ(JsonField(d, "status"), "wrong_rate") << d;
+      EXPECT_EQ(JsonField(d, "score_m2_s2"), "null") << d;
+      ++wrong;
+    }
+    EXPECT_GT(wrong, 0);
+    EXPECT_EQ(JsonField(status.back(), "wrong_rate"), std::to_string(wrong));
     bool changed = false;
     for (const std::string& h : LinesOf(s.out, "state")) {
       changed = changed || JsonField(h, "to") == "wrong_rate";

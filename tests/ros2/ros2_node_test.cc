@@ -493,7 +493,8 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
       }
     }
   }
-  // Malformed samples: a NaN, a time going back, a wrong frame.
+  // Bad samples: a NaN (an invalid decision), a time going back
+  // (rejected), a wrong frame (dropped).
   const Sample last = faulty.back();
   Write(drone_writer, {last.t_s + 0.005, {NAN, 0.0, 0.0}}, "base_link");
   Write(drone_writer, {last.t_s - 1.0, {0.0, 0.0, 0.0}}, "base_link");
@@ -502,7 +503,8 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
       [wrong_frame_base](const Snapshot& s) {
         return s.count("drone") &&
                s.at("drone").Value("wrong_frame_samples") == wrong_frame_base + 1.0 &&
-               s.at("drone").Value("rejected_samples") == 2.0;
+               s.at("drone").Value("rejected_samples") == 1.0 &&
+               s.at("drone").Value("invalid_samples") == 1.0;
       },
       10.0));
 
@@ -514,6 +516,7 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
       if (!s.count(name)) continue;
       const double t = s.at(name).Value("t_end_s");
       if (std::isnan(t) || (!out.empty() && out.back().first == t)) continue;
+      if (s.at(name).values.at("decision") == "invalid") continue;  // the NaN above
       out.emplace_back(t, s.at(name).level);
     }
     return out;
@@ -736,6 +739,70 @@ TEST_F(Ros2NodeTest, BadArgumentsGiveExitCodes) {
   EXPECT_NE(features.out.find("ros2-node: built"), std::string::npos) << features.out;
   // A short run with --duration ends by itself with 0.
   EXPECT_EQ(lt::RunCommand(exe + " --config " + dir_.File("service.yaml") + " --duration 0.5").exit_code, 0);
+}
+
+// Issue 20: an estimator publishing at 50 Hz for a 200 Hz config is ERROR
+// on /diagnostics with a message naming both rates, its decisions
+// wrong_rate; back at 200 Hz it is OK again.
+TEST_F(Ros2NodeTest, WrongRateIsAnErrorNamingBothRates) {
+  lt::WriteText(dir_.File("service.yaml"),
+                "schema_version: 1\nestimators:\n  - {name: drone, config: drone.yaml}\n");
+  Peer peer(domain_);
+  NodeProcess node({"--config", dir_.File("service.yaml"), "--odometry-depth", "1000"},
+                   dir_.File("node.log"));
+  const dds_entity_t writer = peer.OdometryWriter("rt/drone/odom");
+  ASSERT_TRUE(peer.WaitDiagnosticsMatched());
+  // Prime until the node has a sample (discovery over), far before the
+  // flight so that the gap restarts everything.
+  bool primed = false;
+  for (int k = 0; k < 100 && !primed; ++k) {
+    Write(writer, {-100.0 + 0.005 * k, {0.0, 0.0, 0.0}}, "base_link");
+    primed = peer.WaitFor(
+        [](const Snapshot& s) { return s.count("drone") && s.at("drone").Value("samples") >= 1.0; },
+        0.5);
+  }
+  ASSERT_TRUE(primed);
+  const std::vector<Sample> healthy = ReadStream(dir_.File("healthy.csv"), 0.0);
+  // WHEN every fourth sample (50 Hz) of 8 s goes out at 4x real time.
+  auto play = [&](double from_s, double to_s, int every) {
+    const auto start = Clock::now();
+    for (std::size_t i = 0; i < healthy.size(); i += every) {
+      if (healthy[i].t_s < from_s || healthy[i].t_s >= to_s) continue;
+      std::this_thread::sleep_until(start + std::chrono::microseconds(static_cast<long long>(
+                                                (healthy[i].t_s - from_s) / 4.0 * 1e6)));
+      Write(writer, healthy[i], "base_link");
+    }
+  };
+  play(0.0, 8.0, 4);
+  // THEN ERROR, the message naming both rates, decisions wrong_rate.
+  const std::string want = "wrong_rate: sample rate 50 Hz, config's 200 Hz";
+  EXPECT_TRUE(peer.WaitFor(
+      [&want](const Snapshot& s) {
+        return s.count("drone") && s.at("drone").level == 2 && s.at("drone").message == want &&
+               s.at("drone").values.at("decision") == "wrong_rate";
+      },
+      10.0))
+      << (peer.snapshots().empty() ? std::string("no diagnostics")
+                                   : peer.snapshots().back().at("drone").message)
+      << lt::ReadText(dir_.File("node.log"));
+  for (const Snapshot& s : peer.snapshots()) {
+    if (!s.count("drone")) continue;
+    const std::string decision = s.at("drone").values.at("decision");
+    EXPECT_TRUE(decision != "ok" && decision != "extrapolated") << decision;  // never scored
+  }
+  // WHEN the flight goes on at 200 Hz, THEN OK (or a flagged WARN) again.
+  play(8.0, 20.0, 1);
+  EXPECT_TRUE(peer.WaitFor(
+      [](const Snapshot& s) {
+        return s.count("drone") && s.at("drone").level <= 1 &&
+               s.at("drone").values.at("decision") == "ok";
+      },
+      10.0))
+      << peer.snapshots().back().at("drone").message;
+  EXPECT_NE(lt::ReadText(dir_.File("node.log")).find("sample rate 50 Hz does not match the config's 200 Hz"),
+            std::string::npos)
+      << lt::ReadText(dir_.File("node.log"));
+  EXPECT_EQ(node.Stop(), 0) << lt::ReadText(dir_.File("node.log"));
 }
 
 }  // namespace

@@ -44,6 +44,24 @@ TEST(InputLineTest, ParsesCsvAndJsonSamples) {
   EXPECT_EQ(line.kind, InputLine::Kind::kSkip);
 }
 
+// A velocity NaN or infinite parses (the service gives it an "invalid"
+// decision); the time must be finite.
+TEST(InputLineTest, NonFiniteVelocityIsAValue) {
+  InputLine line;
+  const char* error = nullptr;
+  ASSERT_TRUE(ParseInputLine("dlio,1,nan,0,0", InputFormat::kAuto, &line, &error));
+  EXPECT_TRUE(std::isnan(line.v_body_mps[0]));
+  ASSERT_TRUE(ParseInputLine("dlio,1,0,-inf,1e400", InputFormat::kAuto, &line, &error));
+  EXPECT_EQ(line.v_body_mps[1], -INFINITY);
+  EXPECT_EQ(line.v_body_mps[2], INFINITY);
+  ASSERT_TRUE(ParseInputLine(R"({"estimator":"a","t":2,"vx":null,"vy":NaN,"vz":-Infinity})",
+                             InputFormat::kAuto, &line, &error))
+      << error;
+  EXPECT_TRUE(std::isnan(line.v_body_mps[0]));
+  EXPECT_TRUE(std::isnan(line.v_body_mps[1]));
+  EXPECT_EQ(line.v_body_mps[2], -INFINITY);
+}
+
 TEST(InputLineTest, ParsesCommands) {
   InputLine line;
   const char* error = nullptr;
@@ -62,7 +80,9 @@ TEST(InputLineTest, ParsesCommands) {
 TEST(InputLineTest, RejectsMalformedLinesWithAMessage) {
   const char* bad[] = {
       "dlio,1,2,3",                      // too few fields
-      "dlio,1,nan,0,0",                  // non-finite
+      "dlio,nan,0,0,0",                  // non-finite time
+      "dlio,1,1e-400,0,0",               // velocity below a double's range
+      "{\"estimator\":\"a\",\"t\":null,\"vx\":0,\"vy\":0,\"vz\":0}",  // null time
       "dlio,x,0,0,0",                    // not a number
       "!healthy,dlio,maybe",             // bad value
       "!fly,dlio",                       // unknown verb
@@ -404,6 +424,62 @@ TEST(ServiceTest, SamplePathAllocatesNothing) {
   EXPECT_EQ(allocations, 0);
   EXPECT_GT(bytes, 0u);
   EXPECT_GT(service->GetStatus(0.0).estimators[0].learned_windows, 50);
+}
+
+// The path both ROS nodes publish (Service::Diagnose): a stream at 50 Hz
+// for a 100 Hz config is ERROR with a message naming both rates and its
+// decisions are wrong_rate; a NaN velocity at the right rate is an invalid
+// decision, WARN, counted; the right rate is OK.
+TEST(ServiceTest, DiagnoseNamesBothRatesAndInvalidSamples) {
+  const Calibrated c = CalibrateStreams(100.0, 1, 40.0);
+  TempDir dir;
+  Recorder recorder;
+  std::unique_ptr<Service> service;
+  ASSERT_TRUE(Service::Create(OneEstimator(dir, c.config), {}, &recorder, 0.0, &service).ok());
+  const VelocityStream& s = c.streams[0];
+  EXPECT_EQ(service->Diagnose(0, nullptr).level, 0);
+  EXPECT_STREQ(service->Diagnose(0, nullptr).message, "healthy");
+  // GIVEN every second sample (50 Hz) for 10 s.
+  std::size_t i = 0;
+  for (; s.t_s[i] < 10.0; i += 2) {
+    const double v[3] = {s.vx_mps[i], s.vy_mps[i], s.vz_mps[i]};
+    ASSERT_TRUE(service->PushSample(0, s.t_s[i], v, 0.0));
+  }
+  // THEN the health is wrong_rate, ERROR naming both rates; the decisions
+  // after the first few are wrong_rate, none scored.
+  EXPECT_EQ(service->health(0), Health::kWrongRate);
+  DiagnosticState d = service->Diagnose(0, &recorder.decisions.back());
+  EXPECT_EQ(d.level, 2);
+  EXPECT_STREQ(d.message, "wrong_rate: sample rate 50 Hz, config's 100 Hz");
+  ASSERT_GT(recorder.decisions.size(), 40u);
+  int wrong = 0;
+  for (const Decision& decision : recorder.decisions) {
+    wrong += decision.status == DecisionStatus::kWrongRate;
+    EXPECT_FALSE(decision.scored());
+  }
+  EXPECT_GT(wrong, 40);
+  EXPECT_EQ(service->GetStatus(0.0).estimators[0].wrong_rate, wrong);
+  // WHEN the stream goes on at 100 Hz, THEN it is healthy and scored again.
+  for (; s.t_s[i] < 25.0; ++i) {
+    const double v[3] = {s.vx_mps[i], s.vy_mps[i], s.vz_mps[i]};
+    ASSERT_TRUE(service->PushSample(0, s.t_s[i], v, 0.0));
+  }
+  EXPECT_EQ(service->health(0), Health::kHealthy);
+  EXPECT_TRUE(recorder.decisions.back().scored());
+  d = service->Diagnose(0, &recorder.decisions.back());
+  EXPECT_EQ(d.level, recorder.decisions.back().flagged ? 1 : 0);
+  // A NaN velocity: taken, an invalid decision, WARN, counted; not rejected.
+  const double nan_v[3] = {NAN, 0.0, 0.0};
+  ASSERT_TRUE(service->PushSample(0, s.t_s[i], nan_v, 0.0));
+  ASSERT_EQ(recorder.decisions.back().status, DecisionStatus::kInvalid);
+  d = service->Diagnose(0, &recorder.decisions.back());
+  EXPECT_EQ(d.level, 1);
+  EXPECT_NE(std::string(d.message).find("invalid sample"), std::string::npos) << d.message;
+  const EstimatorStatus status = service->GetStatus(0.0).estimators[0];
+  EXPECT_EQ(status.invalid, 1);
+  EXPECT_EQ(status.rejected, 0);
+  EXPECT_NE(recorder.errors.back().find("(nan, 0, 0) m/s is not finite"), std::string::npos)
+      << recorder.errors.back();
 }
 
 }  // namespace

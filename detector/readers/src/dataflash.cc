@@ -5,8 +5,10 @@
 // any ArduPilot version is counted and any column can be decoded.
 #include <algorithm>
 #include <array>
+#include <limits>
 
 #include "internal.h"
+#include "lostplot/detector/number_format.h"
 
 namespace lostplot::readers::internal {
 namespace {
@@ -194,7 +196,11 @@ void DataFlashParser::OnMessage(MessageFormat& f, const char* p) {
     contents_->texts.push_back({t, CString(std::string_view(p + c.offset, FormatCharSize(c.type)))});
   }
   int instance = -1;
-  if (f.instance >= 0) instance = static_cast<int>(Value(f, f.instance, p)) & 0xff;
+  // Range-checked (issue 20): a float instance field may hold anything.
+  if (f.instance >= 0) {
+    instance = SaturatingInt(Value(f, f.instance, p), std::numeric_limits<int>::min(),
+                             std::numeric_limits<int>::max()) & 0xff;
+  }
   int& index = f.builder_of_instance[instance < 0 ? 255 : instance];
   if (index < 0) {
     index = static_cast<int>(builders_.size());
