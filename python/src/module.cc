@@ -542,7 +542,7 @@ class PyDetector {
     if (r == Detector::PushResult::kRejected) {
       Raise(Status::Input(
           "sample rejected at t = " + FormatNumber(t_s) +
-          " s: a non-finite value or a time not after the previous sample "
+          " s: a non-finite time or a time not after the previous sample "
           "(the detector is unchanged)"));
     }
     if (r != Detector::PushResult::kDecision) return py::none();

@@ -3,7 +3,8 @@
 // `lostplot simulate` when it runs, else a synthetic stream), launches the
 // node with its launch file, plays the bag, and checks that /diagnostics
 // goes OK -> ERROR within the latency `lostplot evaluate` reports for the
-// same stream, and back to OK. Skips with a message when the node was not
+// same stream, and back to OK; then plays the healthy flight at a quarter
+// of the config's rate and checks ERROR "wrong_rate" naming both rates. Skips with a message when the node was not
 // built (no ROS 1 packages).
 #include <gtest/gtest.h>
 
@@ -259,6 +260,28 @@ TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
   EXPECT_NE(r.out.find("success: True"), std::string::npos) << r.out;
   DetectorConfig learned;
   EXPECT_TRUE(LoadDetectorConfig(dir.File("est.learned.yaml"), &learned).ok());
+  // Issue 20: then the healthy flight at a quarter of the config's rate
+  // (every fourth sample, 15 s, after the fault's stamps).
+  DetectorConfig est;
+  ASSERT_TRUE(LoadDetectorConfig(dir.File("est.yaml"), &est).ok());
+  ShiftedStream(dir.File("healthy_raw.csv"), dir.File("slow_all.csv"), 2000.0);
+  std::string slow;
+  int row = 0;
+  for (const std::string& line : Lines(ReadText(dir.File("slow_all.csv")))) {
+    if (row++ == 0) {
+      slow += line + "\n";
+    } else if ((row - 2) % 4 == 0 && std::stod(line.substr(0, line.find(','))) < 2015.0) {
+      slow += line + "\n";
+    }
+  }
+  WriteText(dir.File("slow.csv"), slow);
+  r = RunCommand("/usr/bin/python3 '" + source + "/tests/service/ros_helper.py' write-bag '" +
+                 dir.File("slow.csv") + "' '" + dir.File("slow.bag") + "' /est/odometry");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunCommand(env + "timeout 120 rosbag play -q -r 20 --queue=100000 '" +
+                 dir.File("slow.bag") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   listener.Signal(SIGINT);
   listener.Wait(5.0);
   node.Signal(SIGINT);
@@ -300,6 +323,21 @@ TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
               errors_before_fault, ok_after_fault - fault_end_t);
   EXPECT_LE(latency_ros_s, latency_s + 1e-6);
   EXPECT_FALSE(std::isnan(ok_after_fault)) << "no OK after the fault";
+  // The quarter-rate flight: ERROR with a message naming both rates.
+  const std::string wrong_rate = ",lostplot: est,2,wrong_rate: sample rate " +
+                                 FormatNumber(est.sample_rate_hz / 4) + " Hz, config's " +
+                                 FormatNumber(est.sample_rate_hz) + " Hz";
+  int wrong_rate_statuses = 0;
+  for (const std::string& line : Lines(ReadText(dir.File("diag.csv")))) {
+    if (line.find(wrong_rate) != std::string::npos) {
+      ++wrong_rate_statuses;
+      EXPECT_GE(std::stod(line.substr(0, line.find(','))), 2000.0) << line;
+    }
+  }
+  EXPECT_GT(wrong_rate_statuses, 10) << wrong_rate << "\n" << node_log;
+  std::printf("[ ros ] a %s Hz stream for a %s Hz config: %d ERROR statuses naming both rates\n",
+              FormatNumber(est.sample_rate_hz / 4).c_str(),
+              FormatNumber(est.sample_rate_hz).c_str(), wrong_rate_statuses);
 }
 
 }  // namespace
