@@ -59,7 +59,7 @@ class RosListener : public lostplot::service::ServiceListener {
     array_.status.resize(1);
   }
 
-  void OnDecision(int e, const lostplot::Decision& d, Health health) override {
+  void OnDecision(int e, const lostplot::Decision& d, Health) override {
     diagnostic_msgs::DiagnosticStatus& s = status_[e];
     // The service's rule, as the ROS 2 node's (wrong_rate names both rates).
     const lostplot::service::DiagnosticState diagnostic = service_->Diagnose(e, &d);

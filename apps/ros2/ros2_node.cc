@@ -389,7 +389,7 @@ struct Ros2Node::Impl : public service::ServiceListener {
   std::vector<char> unpublished;
   bool publish_due = false;
 
-  void OnDecision(int e, const Decision& d, Health health) override {
+  void OnDecision(int e, const Decision& d, Health) override {
     if (unpublished[e]) Publish();
     unpublished[e] = 1;
     publish_due = true;

@@ -310,7 +310,7 @@ TEST_F(HostileInput, LiveDetectFollowsARateChange) {
   for (const std::string& d : Lines(r.out)) {
     if (d.empty() || d[0] == 't') continue;
     const double t = std::stod(d.substr(0, d.find(',')));
-    const bool ok = d.find(",ok") != std::string::npos;
+    const bool ok = d.find(",ok") != std::string::npos || d.find(",extrapolated") != std::string::npos;
     const bool wrong = d.find(",wrong_rate") != std::string::npos;
     if (t < 15.0) ok_before += ok;
     if (t > 16.0 && t < 25.0) {
@@ -323,7 +323,7 @@ TEST_F(HostileInput, LiveDetectFollowsARateChange) {
     }
   }
   EXPECT_GT(ok_before, 100);
-  EXPECT_GT(wrong_between, 80);
+  EXPECT_GT(wrong_between, 40);  // a decision every 10 samples, 0.2 s at 50 Hz
   EXPECT_EQ(ok_between, 0);
   EXPECT_GT(ok_after, 100);
   EXPECT_EQ(wrong_after, 0);
