@@ -791,14 +791,21 @@ TEST_F(Ros2NodeTest, WrongRateIsAnErrorNamingBothRates) {
     EXPECT_TRUE(decision != "ok" && decision != "extrapolated") << decision;  // never scored
   }
   // WHEN the flight goes on at 200 Hz, THEN OK (or a flagged WARN) again.
+  const std::size_t before = peer.snapshots().size();
   play(8.0, 20.0, 1);
-  EXPECT_TRUE(peer.WaitFor(
-      [](const Snapshot& s) {
-        return s.count("drone") && s.at("drone").level <= 1 &&
-               s.at("drone").values.at("decision") == "ok";
-      },
-      10.0))
-      << peer.snapshots().back().at("drone").message;
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const std::vector<Snapshot> after = peer.snapshots();
+  int scored_ok = 0;
+  for (std::size_t k = before; k < after.size(); ++k) {
+    if (!after[k].count("drone")) continue;
+    const StatusCopy& st = after[k].at("drone");
+    const std::string decision = st.values.at("decision");
+    if ((decision == "ok" || decision == "extrapolated") && st.level <= 1 &&
+        (st.message == "healthy" || st.message == "flagged window")) {
+      ++scored_ok;
+    }
+  }
+  EXPECT_GT(scored_ok, 20) << after.back().at("drone").message;
   EXPECT_NE(lt::ReadText(dir_.File("node.log")).find("sample rate 50 Hz does not match the config's 200 Hz"),
             std::string::npos)
       << lt::ReadText(dir_.File("node.log"));
