@@ -17,8 +17,9 @@ input:
                                  # lines are reported and dropped.
   on_full: drop                  # drop (counted) | block (stdin only: the
                                  # reader waits; lossless replay of a file).
-  max_speed_mps: 1e4             # Largest |vx|,|vy|,|vz|, m/s, [1e-3, 1e7]; a
-                                 # sample beyond it (a diverged estimator)
+  max_speed_mps: 1e4             # Largest |vx|,|vy|,|vz| (each, not the
+                                 # norm), m/s, [1e-3, 1e7]; a sample beyond
+                                 # it (a diverged estimator), NaN or inf
                                  # gives an "invalid" decision, counted, and
                                  # restarts the window.
 
