@@ -724,7 +724,7 @@ Status CalibrationStats::Parse(std::string_view text, const std::string& source_
                            key == "out_of_range_windows" || key == "rejected_windows";
     const double largest = int_key ? 2147483647.0 : kMaxStatsCount;
     if ((int_key || count_key) && !(value == std::floor(value) && value >= 0 && value <= largest)) {
-      return error("key '" + key + "': expected a whole number in [0, " + ShortNumber(largest) +
+      return error("key '" + key + "': expected a whole number in [0, " + FormatNumber(largest) +
                    "], got '" + EscapeBytes(value_text) + "'");
     }
     if (key == "lostplot_calibration_stats") {

@@ -625,6 +625,34 @@ TEST_F(HostileInput, HeaderWithoutNewlineIsNoData) {
   ExpectMessage(Lp("psd -q " + Q(header)), 3, {header, "no data"});
 }
 
+// Integers read from a statistics file are range-checked before any
+// conversion (issue 20): `merge` names the file, line, key and value.
+TEST_F(HostileInput, StatisticsIntegersAreRangeChecked) {
+  const std::string stats = File("good.stats");
+  ASSERT_EQ(Lp("calibrate -q " + Q(File("healthy.csv")) + " --stats-out " + Q(stats)).exit_code, 0);
+  const std::vector<std::string> lines = Lines(ReadText(stats));
+  for (const auto& [key, value] : {std::make_pair(std::string("psd_bins"), std::string("1e300")),
+                                   std::make_pair(std::string("windows"), std::string("nan")),
+                                   std::make_pair(std::string("speed_bins"), std::string("-3")),
+                                   std::make_pair(std::string("segment_length"), std::string("2.5"))}) {
+    SCOPED_TRACE(key);
+    std::string text;
+    int at = 0;
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+      const bool hit = lines[i].rfind(key + " ", 0) == 0;
+      if (hit) at = static_cast<int>(i) + 1;
+      text += (hit ? key + " " + value : lines[i]) + "\n";
+    }
+    ASSERT_GT(at, 0);
+    const std::string bad = File("bad.stats");
+    WriteText(bad, text);
+    ExpectMessage(Lp("merge " + Q(bad) + " -o " + Q(File("merged.yaml"))), 3,
+                  {bad + ": line " + std::to_string(at) + ": key '" + key + "'",
+                   "expected a whole number", "'" + value + "'"});
+  }
+  EXPECT_FALSE(FileExists(File("merged.yaml")));
+}
+
 // Unknown subcommands are named as such.
 TEST_F(HostileInput, UnknownSubcommandIsNamed) {
   ExpectMessage(Lp("frobnicate x.csv"), 2, {"unknown subcommand 'frobnicate'", "calibrate"});
