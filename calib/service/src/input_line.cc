@@ -5,7 +5,7 @@
 #include <cstring>
 #include <limits>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot::service {
 namespace {

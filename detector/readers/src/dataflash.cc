@@ -8,7 +8,7 @@
 #include <limits>
 
 #include "internal.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot::readers::internal {
 namespace {
