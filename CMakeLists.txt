@@ -51,6 +51,7 @@ endif()
 if(LOSTPLOT_BUILD_SIM AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim/CMakeLists.txt)
   add_subdirectory(sim)
 endif()
+add_subdirectory(evaluation)
 add_subdirectory(apps)
 
 if(LOSTPLOT_BUILD_TESTS)

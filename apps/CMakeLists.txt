@@ -3,12 +3,10 @@
 # arguments and calls the libraries.
 add_executable(lostplot
   main.cc
-  baselines_eval.cc
   calibrate_command.cc
   cli_common.cc
   detect_command.cc
   evaluate_command.cc
-  evaluation.cc
   inspect_command.cc
   label_command.cc
   psd_command.cc
@@ -19,7 +17,7 @@ add_executable(lostplot
 target_compile_definitions(lostplot PRIVATE LOSTPLOT_VERSION="${LOSTPLOT_VERSION}")
 target_link_libraries(lostplot PRIVATE lostplot::detector lostplot::readers CLI11::CLI11
   lostplot_warnings)
-target_link_libraries(lostplot PRIVATE lostplot::calib)
+target_link_libraries(lostplot PRIVATE lostplot::calib lostplot::evaluation)
 if(TARGET lostplot_sim)
   target_link_libraries(lostplot PRIVATE lostplot::sim)
 endif()

@@ -6,12 +6,100 @@
 #include <vector>
 
 #include "commands.h"
-#include "evaluation.h"
 #include "progress.h"
 #include "lostplot/detector/detector_config.h"
+#include "lostplot/detector/number_format.h"
+#include "lostplot/evaluation/evaluation.h"
+#include "lostplot/evaluation/evaluation_json.h"
 
 namespace lostplot::cli {
 namespace {
+
+using evaluation::BaselineEvaluation;
+using evaluation::Evaluation;
+using evaluation::SweepRow;
+
+// The printed tables of the baselines: the comparison, then recall and
+// median latency by fault.
+std::string BaselinesText(const BaselineEvaluation& b) {
+  std::string t;
+  t += "\ndetector          threshold  PR-AUC  precision  recall     FPR  "
+       "events  detected  median latency [s]\n";
+  for (const auto& s : b.summaries) {
+    t += s.name + std::string(s.name.size() < 16 ? 16 - s.name.size() : 1, ' ') +
+         PadLeft(Sci(s.threshold), 11) + PadLeft(Fixed(s.pr_auc), 8) +
+         PadLeft(Fixed(s.metrics.precision), 11) + PadLeft(Fixed(s.metrics.recall), 8) +
+         PadLeft(Fixed(s.metrics.false_positive_rate, 4), 8) +
+         PadLeft(std::to_string(s.events.count), 8) +
+         PadLeft(std::to_string(s.events.detected), 10) +
+         PadLeft(Fixed(s.events.median_latency_s, 2), 20) + "\n";
+  }
+  for (const auto& [name, reason] : b.skipped) {
+    t += "skipped " + name + ": " + reason + "\n";
+  }
+  if (!b.imu_on) {
+    t += "skipped imu, spectral_imu, nis_imu (the IMU channel is off): " +
+         b.imu_reason + "\n";
+  }
+  if (!b.by_fault.empty()) {
+    t += "\nby fault: window recall / median event latency [s]\nfault                   windows";
+    for (const auto& d : b.summaries) t += PadLeft(d.name, 19);
+    t += "\n";
+    for (const auto& row : b.by_fault) {
+      std::string name = row.fault.size() > 22 ? row.fault.substr(0, 22) : row.fault;
+      t += name + std::string(24 - name.size(), ' ') +
+           PadLeft(std::to_string(row.faulty_windows), 7);
+      for (std::size_t d = 0; d < row.recall.size(); ++d) {
+        t += PadLeft(Fixed(row.recall[d], 2) + " / " +
+                      Fixed(row.median_latency_s[d], 2), 19);
+      }
+      t += "\n";
+    }
+  }
+  return t;
+}
+
+// The printed tables: the headline numbers, the paper's Table I (the
+// sweep) and, when scored, the baselines.
+std::string EvaluationText(const Evaluation& e) {
+  const calib::BinaryMetrics& metrics = e.metrics;
+  std::string text;
+  text += "evaluate: " + std::to_string(e.inputs.size()) + " inputs, " +
+          std::to_string(metrics.windows) + " labelled windows (" +
+          std::to_string(metrics.positives) + " faulty), " +
+          std::to_string(e.unknown_windows) + " unknown left out\n";
+  text += "config: precision " + Fixed(metrics.precision) + ", recall " +
+          Fixed(metrics.recall) + ", F1 " + Fixed(metrics.f1) + ", FPR " +
+          Fixed(metrics.false_positive_rate, 4) + ", PR-AUC " + Fixed(e.pr_auc) + "\n";
+  text += "best F1: threshold " + Sci(e.best_f1.threshold) + " (m/s)^2, precision " +
+          Fixed(e.best_f1.precision) + ", recall " + Fixed(e.best_f1.recall) + ", F1 " +
+          Fixed(e.best_f1.f1) + "\n";
+  text += "events: " + std::to_string(e.events.count) + ", detected " +
+          std::to_string(e.events.detected) + ", median latency " +
+          Fixed(e.events.median_latency_s, 2) + " s, p90 " +
+          Fixed(e.events.p90_latency_s, 2) + " s\n";
+  text += "rule      f_co [Hz]   th_f1 (m/s)^2  PR-AUC  precision  recall   "
+          "th_fp (m/s)^2  precision  recall (at fp-rate " +
+          FormatNumber(e.fp_rate) + ")\n";
+  for (const SweepRow& row : e.sweep) {
+    std::string f_co = row.rule == "fixed" ? FormatNumber(row.cutoff_hz)
+                       : row.rule == "relative"
+                           ? FormatNumber(100.0 * row.parameter) + "%"
+                           : Sci(row.parameter);
+    text += row.rule + std::string(10 - row.rule.size(), ' ') + PadLeft(f_co, 9);
+    if (!row.ok) {
+      text += "   (" + row.note + ")\n";
+      continue;
+    }
+    const calib::ScoreEvaluation& s = row.score;
+    text += PadLeft(Sci(s.best.threshold), 16) + PadLeft(Fixed(s.pr_auc), 8) +
+            PadLeft(Fixed(s.best.precision), 11) + PadLeft(Fixed(s.best.recall), 8) +
+            PadLeft(Sci(s.fp_threshold), 15) + PadLeft(Fixed(s.fp_precision), 11) +
+            PadLeft(Fixed(s.fp_recall), 8) + "\n";
+  }
+  if (e.baselines) text += BaselinesText(*e.baselines);
+  return text;
+}
 
 struct EvaluateArgs {
   std::vector<std::string> inputs;
@@ -35,8 +123,12 @@ Status Run(const EvaluateArgs& args) {
   DetectorConfig config;
   status = LoadDetectorConfig(args.config_path, &config);
   if (!status.ok()) return status;
+  evaluation::EvaluationRequest request;
+  if (!ParseNumberList(args.sweep, &request.sweep_hz)) {
+    return Status::Invalid("--sweep-cutoff '" + args.sweep +
+                           "': expected comma-separated cut-offs in Hz");
+  }
   Progress progress("evaluate", static_cast<double>(args.inputs.size()), "files");
-  EvaluationRequest request;
   request.config_name = args.config_path;
   request.inputs = args.inputs;
   // The CLI reads every input from its file, one at a time.
@@ -52,26 +144,25 @@ Status Run(const EvaluateArgs& args) {
     progress.Update(static_cast<double>(i), path);
     return read_file(path, stream);
   };
-  request.sweep = args.sweep;
   request.baselines = args.baselines;
   request.healthy = args.healthy;
   request.load_healthy = [&](std::size_t, const std::string& path,
                              std::shared_ptr<const VelocityStream>* stream) {
     return read_file(path, stream);
   };
-  EvaluationResult result;
-  status = Evaluate(request, config, &result);
+  Evaluation result;
+  status = evaluation::Evaluate(request, config, &result);
   progress.Finish();
   if (!status.ok()) return status;
-  const std::string& text = result.text;
 
   // Outputs all-or-nothing: both whole, or neither replaced.
   // The table goes to stderr when an output takes standard output.
   const bool json_to_stdout = args.json == "-" || args.pr_curve == "-";
-  status = WriteOutputs(
-      {{args.pr_curve, result.pr_curve_csv}, {args.json, result.json}});
+  status = WriteOutputs({{args.pr_curve, evaluation::PrCurveCsv(result.pr_curve)},
+                         {args.json, evaluation::EvaluationJson(result)}});
   if (!status.ok()) return status;
   if (!GlobalVerbosity().quiet) {
+    const std::string text = EvaluationText(result);
     std::fputs(text.c_str(), json_to_stdout ? stderr : stdout);
     std::fflush(json_to_stdout ? stderr : stdout);
   }

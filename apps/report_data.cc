@@ -1,7 +1,5 @@
 #include "report_data.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -16,6 +14,8 @@
 #include "lostplot/calib/evaluator.h"
 #include "lostplot/calib/json_writer.h"
 #include "lostplot/calib/labels.h"
+#include "lostplot/evaluation/cutoff_sweep.h"
+#include "lostplot/evaluation/evaluation_json.h"
 #include "report_assets.h"
 
 namespace lostplot::cli {
@@ -231,41 +231,23 @@ std::string RuleLabel(const std::string& rule, double parameter) {
   return rule;
 }
 
-double NodeNumber(const YAML::Node& node, const char* key) {
-  const YAML::Node v = node[key];
-  if (!v || v.IsNull() || !v.IsScalar()) return kNaN;
-  try {
-    return v.as<double>();
-  } catch (const YAML::Exception&) {
-    return kNaN;
-  }
-}
-
-// Table rows from an evaluation JSON's `sweep`: the F1-optimal row of each
-// rule, then for the label-free rules the row at the fp-rate threshold.
-std::vector<TableRow> RowsFromEvaluation(const YAML::Node& root,
+// Table rows from an evaluation's sweep: the F1-optimal row of each rule,
+// then for the label-free rules the row at the fp-rate threshold.
+std::vector<TableRow> RowsFromEvaluation(const evaluation::Evaluation& e,
                                          double fp_rate) {
   std::vector<TableRow> rows, label_free;
-  const YAML::Node sweep = root["sweep"];
-  if (!sweep || !sweep.IsSequence()) return rows;
-  for (const YAML::Node& r : sweep) {
+  for (const evaluation::SweepRow& r : e.sweep) {
     TableRow row;
-    const std::string rule =
-        r["rule"] && r["rule"].IsScalar() ? r["rule"].as<std::string>() : "?";
-    const double parameter = rule == "relative"   ? NodeNumber(r, "fraction")
-                             : rule == "absolute" ? NodeNumber(r, "power_m2_s2")
-                                                  : kNaN;
-    row.rule = rule == "fixed" ? "fixed" : RuleLabel(rule, parameter);
-    row.cutoff_hz = rule == "fixed" ? NodeNumber(r, "cutoff_hz") : kNaN;
-    row.threshold = NodeNumber(r, "th_f1");
-    row.pr_auc = NodeNumber(r, "pr_auc");
-    row.precision = NodeNumber(r, "precision");
-    row.recall = NodeNumber(r, "recall");
+    row.rule = r.rule == "fixed" ? "fixed" : RuleLabel(r.rule, r.parameter);
+    row.cutoff_hz = r.rule == "fixed" ? r.cutoff_hz : kNaN;
+    row.threshold = r.score.best.threshold;
+    row.pr_auc = r.score.pr_auc;
+    row.precision = r.score.best.precision;
+    row.recall = r.score.best.recall;
     rows.push_back(row);
-    if (rule != "fixed") {
-      label_free.push_back(FpRateRow(row, fp_rate, NodeNumber(r, "th_fp_rate"),
-                                     NodeNumber(r, "precision_at_fp_rate"),
-                                     NodeNumber(r, "recall_at_fp_rate")));
+    if (r.rule != "fixed") {
+      label_free.push_back(FpRateRow(row, fp_rate, r.score.fp_threshold,
+                                     r.score.fp_precision, r.score.fp_recall));
     }
   }
   rows.insert(rows.end(), label_free.begin(), label_free.end());
@@ -398,23 +380,14 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     return Status::Config(config_path + ": " + status.message());
   if (inputs.empty()) return Status::Invalid("report needs at least one input");
 
-  // The evaluation JSON, if any (YAML reads JSON).
-  // (A default YAML::Node is a defined null, so it converts to true: test
-  // have_evaluation, not the node.)
-  YAML::Node evaluation;
+  // The evaluation JSON, if any.
+  evaluation::Evaluation evaluation;
+  evaluation::EvaluationPresence present;
   const bool have_evaluation = !evaluation_json.empty();
   if (have_evaluation) {
-    try {
-      evaluation = YAML::Load(evaluation_json);
-    } catch (const YAML::Exception& e) {
-      return Status::Input(evaluation_path +
-                           ": not a JSON document: " + e.what());
-    }
-    if (!evaluation.IsMap() || !evaluation["pr_auc"]) {
-      return Status::Input(evaluation_path +
-                           ": not the output of `lostplot evaluate --json` "
-                           "(no pr_auc key)");
-    }
+    status = evaluation::ReadEvaluationJson(evaluation_json, evaluation_path,
+                                            &evaluation, &present);
+    if (!status.ok()) return status;
   }
 
   // Analyse every input: the detector's decisions and the window table
@@ -464,11 +437,15 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
         progress->Update(i + 0.9 * fraction);
       };
     }
+    // One pass: the decisions and, in `table`, the same windows' PSDs and
+    // labels.
+    table_begin[i] = table.size();
     status = calib::AppendComparisonWindows(stream, config, label_options,
                                             static_cast<int>(i), &detected,
-                                            &in.dropouts, advance);
+                                            &in.dropouts, advance, &table);
     if (!status.ok())
       return Status::Config(config_path + ": " + status.message());
+    table_begin[i + 1] = table.size();
     const std::vector<double>& t_end = detected.t_end_s;
     const std::vector<double>& score = detected.spectral_score;
     const std::vector<double>& threshold = detected.spectral_threshold;
@@ -479,18 +456,6 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     in.windows = static_cast<std::int64_t>(t_end.size());
     for (uint8_t f : flagged) in.flagged_windows += f;
 
-    // The same windows with PSDs and labels.
-    table_begin[i] = table.size();
-    status = calib::AppendWindows(stream, config.ToAnalyzerOptions(),
-                                  label_options, static_cast<int>(i), &table);
-    if (!status.ok()) return status;
-    table_begin[i + 1] = table.size();
-    if (table.size() - table_begin[i] != t_end.size()) {
-      return Status::Invalid(
-          "internal: detector and analyzer disagree on the "
-          "windows of " +
-          in.path);
-    }
     all_scores.insert(all_scores.end(), score.begin(), score.end());
     all_flagged.insert(all_flagged.end(), window_flagged.begin(),
                        window_flagged.end());
@@ -579,7 +544,6 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
   }
 
   // PR curves: the config's rule, fixed cut-offs, the label-free rules.
-  const double nyquist_hz = config.sample_rate_hz / 2.0;
   std::vector<Curve> curves;
   std::vector<TableRow> rows;
   std::string table_source;
@@ -598,36 +562,35 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
     primary.op_threshold = config.threshold_m2_s2;
     curves.push_back(std::move(primary));
 
-    std::vector<double> sweep = options.sweep_hz;
-    if (have_evaluation && evaluation["sweep"] && evaluation["sweep"].IsSequence()) {
-      sweep.clear();
-      for (const YAML::Node& r : evaluation["sweep"]) {
-        if (r["rule"] && r["rule"].IsScalar() &&
-            r["rule"].as<std::string>() == "fixed") {
-          const double f = NodeNumber(r, "cutoff_hz");
-          if (std::isfinite(f)) sweep.push_back(f);
+    // The cut-off sweep (the evaluation's fixed cut-offs when given), one
+    // curve per row that could be scored.
+    std::vector<double> sweep_hz;
+    if (have_evaluation && present.sweep) {
+      for (const evaluation::SweepRow& r : evaluation.sweep) {
+        if (r.rule == "fixed" && std::isfinite(r.cutoff_hz)) {
+          sweep_hz.push_back(r.cutoff_hz);
         }
       }
+    } else {
+      sweep_hz = options.sweep_hz;
     }
-    for (double f : sweep) {
-      if (!(f <= nyquist_hz)) continue;
-      char name[48];
-      std::snprintf(name, sizeof(name), "fixed %g Hz", f);
-      curves.push_back(MakeCurve(name, "fixed", f,
-                                 calib::FixedCutoffScores(table, f, nyquist_hz),
-                                 labels, config.fp_rate));
-    }
-    const std::vector<std::size_t> healthy = calib::HealthyRows(labels);
-    for (CutoffRule rule : {CutoffRule::kRelative, CutoffRule::kAbsolute}) {
-      if (healthy.empty()) break;
-      double parameter = kNaN;
-      std::vector<double> s;
-      const Status learned = calib::LearnedCutoffScores(
-          table, healthy, config, rule, &parameter, &s);
-      if (!learned.ok()) continue;
-      curves.push_back(MakeCurve(
-          RuleLabel(CutoffRuleName(rule), parameter) + " (label-free)",
-          CutoffRuleName(rule), kNaN, s, labels, config.fp_rate));
+    const bool any_healthy = !calib::HealthyRows(labels).empty();
+    for (const evaluation::SweepRow& row :
+         evaluation::CutoffSweep(table, config, sweep_hz)) {
+      if (!row.ok) continue;
+      Curve c;
+      c.rule = row.rule;
+      if (row.rule == "fixed") {
+        char name[48];
+        std::snprintf(name, sizeof(name), "fixed %g Hz", row.cutoff_hz);
+        c.name = name;
+        c.cutoff_hz = row.cutoff_hz;
+      } else {
+        if (!any_healthy) continue;
+        c.name = RuleLabel(row.rule, row.parameter) + " (label-free)";
+      }
+      c.eval = row.score;
+      curves.push_back(std::move(c));
     }
     if (!have_evaluation) {
       table_source =
@@ -927,24 +890,31 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
   j.EndObject();
   j.Key("evaluation_path").String(evaluation_path);
   if (have_evaluation) {
+    const calib::BinaryMetrics& m = evaluation.metrics;
     j.Key("evaluation").BeginObject();
-    for (const char* key : {"windows", "positives", "precision", "recall", "f1",
-                            "false_positive_rate", "pr_auc"}) {
-      j.Key(key).Number(NodeNumber(evaluation, key));
-    }
-    if (evaluation["best_f1"] && evaluation["best_f1"].IsMap()) {
+    j.Key("windows").Number(static_cast<double>(m.windows));
+    j.Key("positives").Number(static_cast<double>(m.positives));
+    j.Key("precision").Number(m.precision);
+    j.Key("recall").Number(m.recall);
+    j.Key("f1").Number(m.f1);
+    j.Key("false_positive_rate").Number(m.false_positive_rate);
+    j.Key("pr_auc").Number(evaluation.pr_auc);
+    if (present.best_f1) {
+      const calib::BestF1& b = evaluation.best_f1;
       j.Key("best_f1").BeginObject();
-      for (const char* key : {"threshold", "precision", "recall", "f1"}) {
-        j.Key(key).Number(NodeNumber(evaluation["best_f1"], key));
-      }
+      j.Key("threshold").Number(b.threshold);
+      j.Key("precision").Number(b.precision);
+      j.Key("recall").Number(b.recall);
+      j.Key("f1").Number(b.f1);
       j.EndObject();
     }
-    if (evaluation["events"] && evaluation["events"].IsMap()) {
+    if (present.events) {
+      const calib::EventMetrics& e = evaluation.events;
       j.Key("events").BeginObject();
-      for (const char* key :
-           {"count", "detected", "median_latency_s", "p90_latency_s"}) {
-        j.Key(key).Number(NodeNumber(evaluation["events"], key));
-      }
+      j.Key("count").Number(e.count);
+      j.Key("detected").Number(e.detected);
+      j.Key("median_latency_s").Number(e.median_latency_s);
+      j.Key("p90_latency_s").Number(e.p90_latency_s);
       j.EndObject();
     }
     j.EndObject();

@@ -1,8 +1,8 @@
 # The Python module `lostplot` (issue 19): the C++ libraries bound with
 # pybind11, a thin package around them, and its pytest suite. Built when
 # pybind11, Python 3 (with its headers) and NumPy are found. The module
-# compiles the CLI's own apps/cli_common.cc (rate resolution), evaluation.cc
-# and baselines_eval.cc (what `evaluate` computes) rather than copying them.
+# compiles the CLI's own apps/cli_common.cc (rate resolution) rather than
+# copying it, and links the evaluation library (what `evaluate` computes).
 #
 # Debian's interpreter first: scripts/setup installs python3-numpy and
 # python3-pytest for it, while a pyenv or virtualenv python3 earlier on PATH
@@ -28,7 +28,8 @@ message(STATUS "lostplot: Python module for ${Python3_EXECUTABLE} "
 
 # The static libraries go into a shared object, so they are compiled as
 # position-independent code.
-foreach(library lostplot_detector lostplot_readers lostplot_calib lostplot_sim)
+foreach(library lostplot_detector lostplot_readers lostplot_calib lostplot_sim
+        lostplot_evaluation)
   if(TARGET ${library})
     set_target_properties(${library} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   endif()
@@ -38,14 +39,12 @@ set(LOSTPLOT_PYTHON_DIR ${CMAKE_BINARY_DIR}/python/lostplot)
 pybind11_add_module(lostplot_python MODULE
   src/module.cc
   ${PROJECT_SOURCE_DIR}/apps/cli_common.cc
-  ${PROJECT_SOURCE_DIR}/apps/evaluation.cc
-  ${PROJECT_SOURCE_DIR}/apps/baselines_eval.cc
 )
 target_include_directories(lostplot_python PRIVATE ${PROJECT_SOURCE_DIR}/apps)
 target_compile_definitions(lostplot_python PRIVATE
   LOSTPLOT_VERSION="${LOSTPLOT_VERSION}")
 target_link_libraries(lostplot_python PRIVATE lostplot::detector
-  lostplot::readers lostplot::calib CLI11::CLI11 Python3::NumPy
+  lostplot::readers lostplot::calib lostplot::evaluation CLI11::CLI11 Python3::NumPy
   lostplot_warnings)
 if(TARGET lostplot_sim)
   target_link_libraries(lostplot_python PRIVATE lostplot::sim)

@@ -16,4 +16,3 @@ target_sources(lostplot PRIVATE
   ${_report_assets})
 target_include_directories(lostplot PRIVATE ${_report_dir})
 add_dependencies(lostplot lostplot_report_assets)
-target_link_libraries(lostplot PRIVATE yaml-cpp)

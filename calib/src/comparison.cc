@@ -37,10 +37,20 @@ Status AppendComparisonWindows(
     const VelocityStream& stream, const DetectorConfig& config,
     const LabelOptions& label_options, int input, ComparisonWindows* windows,
     std::vector<std::pair<double, double>>* dropouts_s,
-    const std::function<void(double fraction)>& progress) {
+    const std::function<void(double fraction)>& progress, WindowTable* table) {
   std::unique_ptr<Detector> detector;
   Status status = Detector::Create(config, &detector);
   if (!status.ok()) return status;
+  const WelchGeometry& geometry = detector->analyzer().geometry();
+  if (table && table->bins == 0) {
+    table->sample_rate_hz = config.sample_rate_hz;
+    table->bins = geometry.bins;
+    table->bin_width_hz = geometry.bin_width_hz;
+  } else if (table && (table->bins != geometry.bins ||
+                       table->bin_width_hz != geometry.bin_width_hz)) {
+    return Status::Invalid(stream.source +
+                           ": analysed with a different PSD geometry");
+  }
   const WindowLabeler labeler(stream, label_options);
   const std::size_t n_samples = stream.size();
   for (std::size_t n = 0; n < n_samples; ++n) {
@@ -67,6 +77,16 @@ Status AppendComparisonWindows(
     windows->spectral_cutoff_hz.push_back(d.cutoff_hz);
     windows->spectral_flagged.push_back(d.flagged ? 1 : 0);
     windows->spectral_window_flagged.push_back(d.window_flagged ? 1 : 0);
+    if (!table) continue;
+    // The PSD row of the same window (the analyzer's, valid until the next
+    // Push).
+    const WindowResult& r = detector->analyzer().result();
+    table->t_end_s.push_back(r.t_end_s);
+    table->speed_mps.push_back(r.speed_mps);
+    table->total_power_m2_s2.push_back(r.total_power);
+    table->label.push_back(windows->label.back());
+    table->input.push_back(input);
+    table->psd.insert(table->psd.end(), r.psd, r.psd + r.bins);
   }
   return Status::Ok();
 }

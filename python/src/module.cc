@@ -21,7 +21,6 @@
 #include <vector>
 
 #include "cli_common.h"
-#include "evaluation.h"
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/labels.h"
 #include "lostplot/calib/sha256.h"
@@ -33,6 +32,8 @@
 #include "lostplot/detector/status.h"
 #include "lostplot/detector/stream.h"
 #include "lostplot/detector/window_analyzer.h"
+#include "lostplot/evaluation/evaluation.h"
+#include "lostplot/evaluation/evaluation_json.h"
 #include "lostplot/readers/log_reader.h"
 #ifdef LOSTPLOT_HAVE_SIM
 #include "lostplot/sim/config.h"
@@ -564,7 +565,7 @@ std::string Evaluate(const std::vector<Stream>& inputs, const Config& c,
                      bool baselines, const std::vector<double>& sweep_hz,
                      const py::object& healthy, const std::string& config_name,
                      const std::string& topic, const std::string& frame) {
-  cli::EvaluationRequest request;
+  evaluation::EvaluationRequest request;
   request.config_name = config_name;
   for (const Stream& s : inputs) request.inputs.push_back(NameOf(s));
   request.load_input = [&inputs](std::size_t i, const std::string&,
@@ -572,10 +573,7 @@ std::string Evaluate(const std::vector<Stream>& inputs, const Config& c,
     *stream = inputs[i].stream;
     return Status::Ok();
   };
-  request.sweep.clear();
-  for (std::size_t k = 0; k < sweep_hz.size(); ++k) {
-    request.sweep += (k ? "," : "") + FormatNumber(sweep_hz[k]);
-  }
+  request.sweep_hz = sweep_hz;
   request.baselines = baselines;
   std::vector<Stream> healthy_streams;
   if (!healthy.is_none()) healthy_streams = healthy.cast<std::vector<Stream>>();
@@ -598,14 +596,14 @@ std::string Evaluate(const std::vector<Stream>& inputs, const Config& c,
     if (status.ok()) *stream = std::move(loaded);
     return status;
   };
-  cli::EvaluationResult result;
+  evaluation::Evaluation result;
   Status status;
   {
     py::gil_scoped_release release;
-    status = cli::Evaluate(request, c.config, &result);
+    status = evaluation::Evaluate(request, c.config, &result);
   }
   Check(status);
-  return result.json;
+  return evaluation::EvaluationJson(result);
 }
 
 #ifdef LOSTPLOT_HAVE_SIM

@@ -44,12 +44,18 @@ struct ComparisonWindows {
 // [t of the sample before, t of the sample], s, of every dropout decision.
 // When `progress` is set, it is called with the fraction of the samples
 // pushed so far, in [0, 1), before every 65,536th sample from the first.
-// Fails only when no detector can be created from `config`.
+// When `table` is not null, also appends every scored window's PSD, speed,
+// total power and label to it, from the same pass (the rows AppendWindows
+// gives for the config's analyzer options; the first call sets the table's
+// geometry, later calls must have the same).
+// Fails only when no detector can be created from `config`, or when
+// `table` holds another geometry.
 Status AppendComparisonWindows(
     const VelocityStream& stream, const DetectorConfig& config,
     const LabelOptions& label_options, int input, ComparisonWindows* windows,
     std::vector<std::pair<double, double>>* dropouts_s = nullptr,
-    const std::function<void(double fraction)>& progress = {});
+    const std::function<void(double fraction)>& progress = {},
+    WindowTable* table = nullptr);
 
 // The events of `flagged` over windows grouped by input: the parallel
 // vectors hold each input's windows together and in time order. Events are
