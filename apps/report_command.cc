@@ -8,8 +8,10 @@
 #include "commands.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/file_io.h"
+#include "lostplot/evaluation/evaluation_json.h"
+#include "lostplot/evaluation/report.h"
 #include "progress.h"
-#include "report_data.h"
+#include "report_page.h"
 
 namespace lostplot::cli {
 namespace {
@@ -20,7 +22,7 @@ struct ReportArgs {
   std::string config_path;
   std::string eval_path;
   std::string output;
-  ReportOptions options;
+  evaluation::ReportOptions options;
 };
 
 std::string CommandLine(const ReportArgs& args) {
@@ -46,12 +48,13 @@ Status Run(ReportArgs args) {
   DetectorConfig config;
   status = LoadDetectorConfig(args.config_path, &config);
   if (!status.ok()) return status;
-  std::string evaluation;
+  std::string evaluation_text;
   if (!args.eval_path.empty()) {
-    status = ReadFile(args.eval_path, &evaluation);
+    status = ReadFile(args.eval_path, &evaluation_text);
     if (!status.ok()) return Status::Input(status.message());
   }
   args.options.tool_version = LOSTPLOT_VERSION;
+  args.options.library_version = ReportLibraryVersion();
   args.options.created_utc = UtcNowText();
   args.options.command = CommandLine(args);
 
@@ -59,7 +62,7 @@ Status Run(ReportArgs args) {
   Progress progress("report: reading", static_cast<double>(args.inputs.size()),
                     "files");
   std::vector<VelocityStream> streams(args.inputs.size());
-  std::vector<ReportInput> inputs(args.inputs.size());
+  std::vector<evaluation::ReportInput> inputs(args.inputs.size());
   for (std::size_t i = 0; i < args.inputs.size(); ++i) {
     progress.Update(static_cast<double>(i), "reading " + args.inputs[i]);
     status = LoadStream(args.inputs[i], args.input_options, &streams[i]);
@@ -70,12 +73,27 @@ Status Run(ReportArgs args) {
            std::to_string(streams[i].size()) + " samples");
   }
   progress.Finish();
+  // The evaluation, if any (an empty file is none), through the evaluation
+  // JSON's reader.
+  evaluation::Evaluation evaluation;
+  evaluation::EvaluationPresence present;
+  const bool have_evaluation = !evaluation_text.empty();
+  if (have_evaluation) {
+    status = evaluation::ReadEvaluationJson(evaluation_text, args.eval_path,
+                                            &evaluation, &present);
+    if (!status.ok()) return status;
+  }
   // Analysis, with its own progress line.
   Progress analysis("report: analysing",
                     static_cast<double>(args.inputs.size()), "files");
   std::string json;
-  status = BuildReportJson(inputs, config, args.config_path, evaluation,
-                           args.eval_path, args.options, &analysis, &json);
+  status = evaluation::BuildReportJson(
+      inputs, config, args.config_path, have_evaluation ? &evaluation : nullptr,
+      present, args.eval_path, args.options,
+      [&analysis](double done, std::string_view what) {
+        analysis.Update(done, what);
+      },
+      &json);
   analysis.Finish();
   if (!status.ok()) return status;
   std::string html;

@@ -11,7 +11,7 @@ add_custom_target(lostplot_report_assets
   VERBATIM)
 target_sources(lostplot PRIVATE
   ${_report_dir}/../report_command.cc
-  ${_report_dir}/../report_data.cc
+  ${_report_dir}/../report_page.cc
   ${_report_dir}/../progress.cc
   ${_report_assets})
 target_include_directories(lostplot PRIVATE ${_report_dir})

@@ -1,6 +1,9 @@
-// The data behind `lostplot report`: everything the HTML page draws, built
-// from the input streams, the detector config and an optional evaluation
-// JSON (`lostplot evaluate --json`), and the page itself.
+// The report model behind `lostplot report`: everything the HTML page
+// draws, built from the input streams, the detector config and an optional
+// evaluation (evaluation_json.h), one small builder per view (report_model.h
+// in src/), written as one JSON document. The page itself (the template,
+// the charting library and the script, embedded at build time) is put
+// together by the executable (apps/report_page.h).
 //
 // The page (apps/report/template.html + report.js + Apache ECharts, embedded
 // at build time, see apps/report/report_assets.h) reads one JSON document,
@@ -25,15 +28,19 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/status.h"
 #include "lostplot/detector/stream.h"
-#include "progress.h"
+#include "lostplot/evaluation/evaluation.h"
+#include "lostplot/evaluation/evaluation_json.h"
 
-namespace lostplot::cli {
+namespace lostplot::evaluation {
 
 struct ReportOptions {
   // Title of the page; "" gives "lostplot report: <estimator or config>".
@@ -54,6 +61,8 @@ struct ReportOptions {
   std::string created_utc;
   // The command line, for the provenance.
   std::string command;
+  // Version of the charting library the page embeds (written in the header).
+  std::string library_version;
 
   Status Validate() const;
 };
@@ -65,26 +74,23 @@ struct ReportInput {
   std::string path;
 };
 
+// Told how far the report has come: `done` inputs of all (fractional), and
+// the input or stage at work ("" keeps the last).
+using ReportProgress = std::function<void(double done, std::string_view what)>;
+
 // Builds the page's JSON from `inputs` scored with `config` (read from
-// `config_path`). `evaluation_json` is the text of an evaluation JSON or ""
-// (then the Table I rows are computed here), `evaluation_path` its name.
-// `progress` (may be null) is advanced by one unit per input.
+// `config_path`). `evaluation` (may be null) is an evaluation read with
+// ReadEvaluationJson, `present` what that document held and
+// `evaluation_path` its name; without one the Table I rows are computed
+// here. `progress` (may be empty) is advanced by one unit per input.
 Status BuildReportJson(const std::vector<ReportInput>& inputs,
                        const DetectorConfig& config,
                        const std::string& config_path,
-                       const std::string& evaluation_json,
+                       const Evaluation* evaluation,
+                       const EvaluationPresence& present,
                        const std::string& evaluation_path,
-                       const ReportOptions& options, Progress* progress,
-                       std::string* json);
-
-// Whether the charting library was embedded at build time (node_modules
-// present when the executable was built).
-bool ReportFrontEndAvailable();
-
-// The self-contained page: the template with `json`, the charting library
-// and the report script inlined. Unavailable when the library was not
-// embedded; the message says how to install it.
-Status RenderReportHtml(const std::string& json, std::string* html);
+                       const ReportOptions& options,
+                       const ReportProgress& progress, std::string* json);
 
 // Reduces the series (t[i], y[i]) (t increasing) to at most two points per
 // column of `columns` equal columns over [t.front(), t.back()]: the minimum
@@ -101,4 +107,4 @@ std::vector<std::pair<double, double>> MaskIntervals(
     const std::vector<double>& t, const std::vector<uint8_t>& mask,
     double width_s);
 
-}  // namespace lostplot::cli
+}  // namespace lostplot::evaluation
