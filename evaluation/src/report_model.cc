@@ -137,123 +137,136 @@ double FinitePercentile(const std::vector<double>& values, double p) {
   return calib::Percentile(std::move(v), p);
 }
 
+namespace {
+
+// One input of the inputs view: its timelines (speed, score, threshold),
+// intervals (flagged, faulty labels, faults, dropouts) and spectrogram, and
+// its windows appended to the shared table (one detector pass).
+Status AnalyseInput(const ReportInput& input, std::size_t i,
+                    const DetectorConfig& config,
+                    const std::string& config_path,
+                    const ReportOptions& options,
+                    const ReportProgress& progress, AnalysedInputs* out) {
+  const calib::LabelOptions label_options;
+  calib::WindowTable& table = out->table;
+  Status status;
+  const VelocityStream& stream = *input.stream;
+  out->views.emplace_back();
+  InputView& in = out->views.back();
+  in.path = input.path;
+  in.name = BaseName(in.path);
+  if (progress) progress(static_cast<double>(i), in.name);
+  if (stream.size() < 2) {
+    return Status::Input(in.path + ": fewer than two samples");
+  }
+  in.samples = static_cast<std::int64_t>(stream.size());
+  in.rate_hz = calib::StreamRateHz(stream);
+  in.t_start_s = stream.t_s.front();
+  in.t_end_s = stream.t_s.back();
+  status = CheckSampleRate(config, in.rate_hz, in.path);
+  if (!status.ok()) return status;
+  const calib::WindowLabeler labeler(stream, label_options);
+  in.label_source = calib::LabelSourceName(labeler.source());
+  out->any_label_source |= labeler.source() != calib::LabelSource::kNone;
+
+  // Speed |v| of every sample, decimated.
+  std::vector<double> speed(stream.size());
+  for (std::size_t n = 0; n < stream.size(); ++n) {
+    speed[n] = std::sqrt(stream.vx_mps[n] * stream.vx_mps[n] +
+                         stream.vy_mps[n] * stream.vy_mps[n] +
+                         stream.vz_mps[n] * stream.vz_mps[n]);
+  }
+  MinMaxDecimate(stream.t_s, speed, options.timeline_columns, &in.speed_t,
+                 &in.speed_v);
+  in.faults = FaultRuns(stream);
+
+  // The online detector, sample by sample, and the dropouts it reports.
+  calib::ComparisonWindows detected;
+  std::function<void(double)> advance;
+  if (progress) {
+    advance = [&progress, i](double fraction) {
+      progress(i + 0.9 * fraction, {});
+    };
+  }
+  // One pass: the decisions and, in `table`, the same windows' PSDs and
+  // labels.
+  const std::size_t begin = table.size();
+  status = calib::AppendComparisonWindows(stream, config, label_options,
+                                          static_cast<int>(i), &detected,
+                                          &in.dropouts, advance, &table);
+  if (!status.ok())
+    return Status::Config(config_path + ": " + status.message());
+  const std::size_t end = table.size();
+  const std::vector<double>& t_end = detected.t_end_s;
+  const std::vector<double>& score = detected.spectral_score;
+  const std::vector<double>& threshold = detected.spectral_threshold;
+  const std::vector<double>& cutoff = detected.spectral_cutoff_hz;
+  const std::vector<uint8_t>& flagged = detected.spectral_flagged;
+  const std::vector<uint8_t>& window_flagged =
+      detected.spectral_window_flagged;
+  in.windows = static_cast<std::int64_t>(t_end.size());
+  for (uint8_t f : flagged) in.flagged_windows += f;
+
+  out->scores.insert(out->scores.end(), score.begin(), score.end());
+  out->window_flagged.insert(out->window_flagged.end(), window_flagged.begin(),
+                     window_flagged.end());
+
+  // Timeline series: score (positive only: log axis) and threshold.
+  std::vector<double> positive(score.size());
+  for (std::size_t w = 0; w < score.size(); ++w) {
+    positive[w] = score[w] > 0.0 ? score[w] : kNaN;
+  }
+  MinMaxDecimate(t_end, positive, options.timeline_columns, &in.score_t,
+                 &in.score_v);
+  MinMaxDecimate(t_end, threshold, options.timeline_columns, &in.threshold_t,
+                 &in.threshold_v);
+  const double low = FinitePercentile(positive, 0.5);
+  if (std::isfinite(low)) {
+    double axis_min = std::pow(10.0, std::floor(std::log10(low)));
+    for (double th : threshold) {
+      if (th > 0.0 && th < axis_min) {
+        axis_min = std::pow(10.0, std::floor(std::log10(th)));
+      }
+    }
+    in.score_axis_min = axis_min;
+  }
+  const double hop_s = config.hop_s;
+  in.flagged = MaskIntervals(t_end, flagged, hop_s);
+  for (const auto& iv : in.flagged) {
+    double peak = 0.0;
+    // Windows of the interval have t_end in (first, second].
+    const auto lo =
+        std::upper_bound(t_end.begin(), t_end.end(), iv.first + 1e-9);
+    for (auto it = lo; it != t_end.end() && *it <= iv.second + 1e-9; ++it) {
+      peak = std::max(peak, score[it - t_end.begin()]);
+    }
+    in.flagged_peak.push_back(peak);
+  }
+  std::vector<uint8_t> faulty(t_end.size());
+  for (std::size_t w = 0; w < t_end.size(); ++w) {
+    faulty[w] = table.label[begin + w] == kLabelFaulty ? 1 : 0;
+  }
+  in.faulty_labels = MaskIntervals(t_end, faulty, label_options.window_s);
+  Spectrogram(table, begin, end, cutoff, options,
+              &in);
+  return Status::Ok();
+}
+
+}  // namespace
+
 Status AnalyseInputs(const std::vector<ReportInput>& inputs,
                      const DetectorConfig& config,
                      const std::string& config_path,
                      const ReportOptions& options,
                      const ReportProgress& progress, AnalysedInputs* out) {
-  const calib::LabelOptions label_options;
-  calib::WindowTable& table = out->table;
-  std::vector<InputView>& data = out->views;
-  data.assign(inputs.size(), InputView());
-  std::vector<std::size_t> table_begin(inputs.size() + 1, 0);
-  std::vector<double>& all_scores = out->scores;
-  std::vector<uint8_t>& all_flagged = out->window_flagged;
-  bool& any_label_source = out->any_label_source;
-  Status status;
   for (std::size_t i = 0; i < inputs.size(); ++i) {
-    const VelocityStream& stream = *inputs[i].stream;
-    InputView& in = data[i];
-    in.path = inputs[i].path;
-    in.name = BaseName(in.path);
-    if (progress) progress(static_cast<double>(i), in.name);
-    if (stream.size() < 2) {
-      return Status::Input(in.path + ": fewer than two samples");
-    }
-    in.samples = static_cast<std::int64_t>(stream.size());
-    in.rate_hz = calib::StreamRateHz(stream);
-    in.t_start_s = stream.t_s.front();
-    in.t_end_s = stream.t_s.back();
-    status = CheckSampleRate(config, in.rate_hz, in.path);
-    if (!status.ok()) return status;
-    const calib::WindowLabeler labeler(stream, label_options);
-    in.label_source = calib::LabelSourceName(labeler.source());
-    any_label_source |= labeler.source() != calib::LabelSource::kNone;
-
-    // Speed |v| of every sample, decimated.
-    std::vector<double> speed(stream.size());
-    for (std::size_t n = 0; n < stream.size(); ++n) {
-      speed[n] = std::sqrt(stream.vx_mps[n] * stream.vx_mps[n] +
-                           stream.vy_mps[n] * stream.vy_mps[n] +
-                           stream.vz_mps[n] * stream.vz_mps[n]);
-    }
-    MinMaxDecimate(stream.t_s, speed, options.timeline_columns, &in.speed_t,
-                   &in.speed_v);
-    in.faults = FaultRuns(stream);
-
-    // The online detector, sample by sample, and the dropouts it reports.
-    calib::ComparisonWindows detected;
-    std::function<void(double)> advance;
-    if (progress) {
-      advance = [&progress, i](double fraction) {
-        progress(i + 0.9 * fraction, {});
-      };
-    }
-    // One pass: the decisions and, in `table`, the same windows' PSDs and
-    // labels.
-    table_begin[i] = table.size();
-    status = calib::AppendComparisonWindows(stream, config, label_options,
-                                            static_cast<int>(i), &detected,
-                                            &in.dropouts, advance, &table);
-    if (!status.ok())
-      return Status::Config(config_path + ": " + status.message());
-    table_begin[i + 1] = table.size();
-    const std::vector<double>& t_end = detected.t_end_s;
-    const std::vector<double>& score = detected.spectral_score;
-    const std::vector<double>& threshold = detected.spectral_threshold;
-    const std::vector<double>& cutoff = detected.spectral_cutoff_hz;
-    const std::vector<uint8_t>& flagged = detected.spectral_flagged;
-    const std::vector<uint8_t>& window_flagged =
-        detected.spectral_window_flagged;
-    in.windows = static_cast<std::int64_t>(t_end.size());
-    for (uint8_t f : flagged) in.flagged_windows += f;
-
-    all_scores.insert(all_scores.end(), score.begin(), score.end());
-    all_flagged.insert(all_flagged.end(), window_flagged.begin(),
-                       window_flagged.end());
-
-    // Timeline series: score (positive only: log axis) and threshold.
-    std::vector<double> positive(score.size());
-    for (std::size_t w = 0; w < score.size(); ++w) {
-      positive[w] = score[w] > 0.0 ? score[w] : kNaN;
-    }
-    MinMaxDecimate(t_end, positive, options.timeline_columns, &in.score_t,
-                   &in.score_v);
-    MinMaxDecimate(t_end, threshold, options.timeline_columns, &in.threshold_t,
-                   &in.threshold_v);
-    const double low = FinitePercentile(positive, 0.5);
-    if (std::isfinite(low)) {
-      double axis_min = std::pow(10.0, std::floor(std::log10(low)));
-      for (double th : threshold) {
-        if (th > 0.0 && th < axis_min) {
-          axis_min = std::pow(10.0, std::floor(std::log10(th)));
-        }
-      }
-      in.score_axis_min = axis_min;
-    }
-    const double hop_s = config.hop_s;
-    in.flagged = MaskIntervals(t_end, flagged, hop_s);
-    for (const auto& iv : in.flagged) {
-      double peak = 0.0;
-      // Windows of the interval have t_end in (first, second].
-      const auto lo =
-          std::upper_bound(t_end.begin(), t_end.end(), iv.first + 1e-9);
-      for (auto it = lo; it != t_end.end() && *it <= iv.second + 1e-9; ++it) {
-        peak = std::max(peak, score[it - t_end.begin()]);
-      }
-      in.flagged_peak.push_back(peak);
-    }
-    std::vector<uint8_t> faulty(t_end.size());
-    for (std::size_t w = 0; w < t_end.size(); ++w) {
-      faulty[w] = table.label[table_begin[i] + w] == kLabelFaulty ? 1 : 0;
-    }
-    in.faulty_labels = MaskIntervals(t_end, faulty, label_options.window_s);
-    Spectrogram(table, table_begin[i], table_begin[i + 1], cutoff, options,
-                &in);
+    LOSTPLOT_RETURN_IF_ERROR(AnalyseInput(inputs[i], i, config, config_path,
+                                          options, progress, out));
   }
-  for (int8_t label : table.label) out->labelled += label != kLabelUnknown;
+  for (int8_t label : out->table.label) {
+    out->labelled += label != kLabelUnknown;
+  }
   return Status::Ok();
-
 }
 
 PsdMapView BuildPsdMap(const AnalysedInputs& analysed,

@@ -152,7 +152,8 @@ TEST_F(EvaluationTest, BaselinesGiveTheCliJson) {
 
 TEST_F(EvaluationTest, JsonReadsBackToTheSameDocument) {
   // GIVEN evaluate's JSON without and with the baselines
-  for (const std::string extra : {"", " --baselines --healthy " + Path("h1.csv")}) {
+  for (const std::string& extra :
+       {std::string(), " --baselines --healthy " + Path("h1.csv")}) {
     const std::string path = Path("round_trip.json");
     const auto r = RunLostplot("evaluate -q " + Path("f1.csv") + " --config " +
                                Path("config.yaml") + extra + " --json " + path);
