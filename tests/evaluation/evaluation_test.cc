@@ -210,6 +210,33 @@ TEST(EvaluationJsonTest, RefusesOtherVersionsAndOtherDocuments) {
   EXPECT_NE(status.message().find("no pr_auc key"), std::string::npos);
 }
 
+TEST_F(EvaluationTest, ReportRefusesAnotherSchemaVersion) {
+  // GIVEN evaluate's JSON marked as another schema version
+  auto r = RunLostplot("evaluate -q " + Path("f1.csv") + " --config " +
+                       Path("config.yaml") + " --json " + Path("v1.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string v1 = ReadText(Path("v1.json"));
+  ::lostplot::testing::WriteText(Path("v2.json"),
+                                 "{\"evaluation_schema\":2," + v1.substr(1));
+  // WHEN the report is asked to read it
+  r = RunLostplot("report " + Path("f1.csv") + " --config " +
+                  Path("config.yaml") + " --eval " + Path("v2.json") + " -o " +
+                  Path("r.html"));
+  if (r.exit_code == 6) GTEST_SKIP() << "report front end not built: " << r.err;
+  // THEN it stops with an input error naming the file and the version,
+  // and writes nothing; version 1 gives the page
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find(Path("v2.json") + ": evaluation_schema 2"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(::lostplot::testing::FileExists(Path("r.html")));
+  r = RunLostplot("report -q " + Path("f1.csv") + " --config " +
+                  Path("config.yaml") + " --eval " + Path("v1.json") + " -o " +
+                  Path("r.html"));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(::lostplot::testing::FileExists(Path("r.html")));
+}
+
 TEST_F(EvaluationTest, FixedSweepRowAtTheConfigsCutoffScoresAsTheConfig) {
   // GIVEN a config with a fixed 25 Hz cut-off in every speed bin
   DetectorConfig config;
