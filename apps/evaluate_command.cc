@@ -8,7 +8,7 @@
 #include "commands.h"
 #include "progress.h"
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/evaluation/evaluation.h"
 #include "lostplot/evaluation/evaluation_json.h"
 

@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 
 namespace lostplot::cli {
 

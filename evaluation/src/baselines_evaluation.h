@@ -7,7 +7,7 @@
 
 #include "lostplot/calib/comparison.h"
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
 #include "lostplot/evaluation/evaluation.h"
 

@@ -3,7 +3,7 @@
 #include "baselines_evaluation.h"
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/labels.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot::evaluation {
 

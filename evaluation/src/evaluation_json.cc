@@ -5,12 +5,10 @@
 #include <cmath>
 #include <limits>
 
-#include "lostplot/calib/json_writer.h"
+#include "lostplot/base/json_writer.h"
 
 namespace lostplot::evaluation {
 namespace {
-
-using calib::JsonWriter;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 

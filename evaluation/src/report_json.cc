@@ -3,15 +3,13 @@
 #include <cstdio>
 #include <string>
 
-#include "lostplot/calib/json_writer.h"
+#include "lostplot/base/json_writer.h"
 #include "lostplot/evaluation/report.h"
 #include "report_model.h"
 
 namespace lostplot::evaluation {
 namespace report {
 namespace {
-
-using calib::JsonWriter;
 
 // `value` rounded to `digits` significant digits, so that the page's JSON
 // stays small (display only; the numbers of record are in the CSV and JSON

@@ -7,7 +7,7 @@
 
 #include "lostplot/calib/evaluator.h"
 #include "lostplot/calib/labels.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/evaluation/cutoff_sweep.h"
 
 namespace lostplot::evaluation {

@@ -14,7 +14,7 @@
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/comparison.h"
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/evaluation/evaluation.h"
 #include "lostplot/evaluation/evaluation_json.h"
 #include "lostplot/evaluation/report.h"

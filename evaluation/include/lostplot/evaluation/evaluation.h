@@ -19,7 +19,7 @@
 #include "lostplot/calib/comparison.h"
 #include "lostplot/calib/evaluator.h"
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
 #include "lostplot/evaluation/cutoff_sweep.h"
 

@@ -22,7 +22,7 @@
 
 #include <string>
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/evaluation/evaluation.h"
 
 namespace lostplot::evaluation {

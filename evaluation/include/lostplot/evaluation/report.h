@@ -35,7 +35,7 @@
 #include <vector>
 
 #include "lostplot/detector/detector_config.h"
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
 #include "lostplot/evaluation/evaluation.h"
 #include "lostplot/evaluation/evaluation_json.h"
