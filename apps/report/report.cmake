@@ -11,9 +11,8 @@ add_custom_target(lostplot_report_assets
   VERBATIM)
 target_sources(lostplot PRIVATE
   ${_report_dir}/../report_command.cc
-  ${_report_dir}/../report_data.cc
+  ${_report_dir}/../report_page.cc
   ${_report_dir}/../progress.cc
   ${_report_assets})
 target_include_directories(lostplot PRIVATE ${_report_dir})
 add_dependencies(lostplot lostplot_report_assets)
-target_link_libraries(lostplot PRIVATE yaml-cpp)
