@@ -60,7 +60,7 @@ Status LoadAndScore(const std::vector<std::string>& paths,
       }
       std::vector<double> scores;
       status = calib::BaselineWindowScores(stream, calib::kAllBaselines[k],
-                                           t_end, config.hop_s, &scores);
+                                           t_end, config.signal.hop_s, &scores);
       if (!status.ok()) return status;
       auto& all = out->baseline_scores[k];
       all.insert(all.end(), scores.begin(), scores.end());
@@ -79,7 +79,7 @@ Status LoadAndScore(const std::vector<std::string>& paths,
     }
     std::vector<double> scores;
     status = calib::ImuWindowScores(stream, ImuResidualOptions(),
-                                    config.max_gap_periods, window_samples,
+                                    config.signal.max_gap_periods, window_samples,
                                     t_end, &scores);
     if (!status.ok()) return status;
     out->imu_scores.insert(out->imu_scores.end(), scores.begin(), scores.end());

@@ -84,8 +84,8 @@ std::string SummaryTable(const DetectorConfig& c,
   }
   if (c.cutoff.rule == CutoffRule::kDetectable && s.detectable.bin >= 0) {
     // sigma per axis of the white noise: density d over three axes at fs.
-    const double sigma = std::sqrt(s.detectable.level[0] * c.sample_rate_hz / 6.0);
-    out += "detectable cut-off " + Fixed(s.detectable.bin * c.sample_rate_hz / c.segment_length, 2) +
+    const double sigma = std::sqrt(s.detectable.level[0] * c.signal.sample_rate_hz / 6.0);
+    out += "detectable cut-off " + Fixed(s.detectable.bin * c.signal.sample_rate_hz / c.signal.segment_length, 2) +
            " Hz: the median window crosses the threshold with added white velocity noise of " +
            Sci(s.detectable.level[0]) + " (m/s)^2/Hz (" + Sci(sigma) +
            " m/s per axis) or jumps of level " + Sci(s.detectable.level[1]) +
@@ -152,10 +152,10 @@ std::string SummaryTable(const DetectorConfig& c,
 Status Run(const CalibrateArgs& args) {
   calib::CalibratorOptions options;
   options.estimator = args.name;
-  options.sample_rate_hz = args.rate_hz;
-  options.window_s = args.window_s;
-  options.hop_s = args.hop_s;
-  options.segment_length = args.nperseg;
+  options.signal.sample_rate_hz = args.rate_hz;
+  options.signal.window_s = args.window_s;
+  options.signal.hop_s = args.hop_s;
+  options.signal.segment_length = args.nperseg;
   options.bin_width_mps = args.bin_width_mps;
   options.fp_rate = args.fp_rate;
   options.per_bin_threshold = args.per_bin_threshold;
@@ -308,7 +308,8 @@ void AddCalibrateCommand(CLI::App* app, Runner* runner) {
                       "of a config")
       ->excludes(output);
   command->callback([args, runner] {
-    *runner = [args]() -> Status { return Run(*args); };
+    // Library messages name option fields; the user typed flags.
+    *runner = [args]() -> Status { return WithFlagNames(Run(*args)); };
   });
 }
 

@@ -4,8 +4,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <iostream>
 #include <memory>
+#include <utility>
 
 #include <sys/stat.h>
 
@@ -318,6 +320,40 @@ Status ParseThresholdOptions(const std::string& pooling,
   }
   options->scale_beyond_calibrated_speeds = extrapolated == "scaled";
   return Status::Ok();
+}
+
+Status WithFlagNames(const Status& status) {
+  if (status.ok()) return status;
+  // Library wording -> flag wording, longest phrases first.
+  static const std::pair<const char*, const char*> kFlagWords[] = {
+      {"sample_rate_hz must be in (0, 100000] Hz", "--rate must be in (0, 100000] Hz"},
+      {"; set sample_rate_hz", "; pass --rate"},
+      {"bin_width_mps must be in", "--bin-width must be in"},
+      {"a wider bin_width_mps", "a wider --bin-width"},
+      {"fp_rate must be in", "--fp-rate must be in"},
+      {"cutoff.fraction of the relative rule must be in (0, 1), got ",
+       "--cutoff relative:FRACTION needs 0 < FRACTION < 1, got "},
+      {"cutoff.power_m2_s2 of the absolute rule must be in (0, 1e6] (m/s)^2, got ",
+       "--cutoff absolute:POWER needs 0 < POWER <= 1e6 (m/s)^2, got "},
+      {"cutoff.fixed_hz of the fixed rule must be >= 0, got ",
+       "--cutoff fixed:HZ needs HZ >= 0, got "},
+      {"or a fixed cut-off (cutoff.fixed_hz)", "or --cutoff fixed:HZ"},
+      {"cutoff.fixed_hz ", "--cutoff fixed:"},
+  };
+  std::string message = status.message();
+  for (const auto& [library, flag] : kFlagWords) {
+    const std::size_t at = message.find(library);
+    if (at != std::string::npos) message.replace(at, std::strlen(library), flag);
+  }
+  switch (status.code()) {
+    case StatusCode::kInvalidArgument: return Status::Invalid(message);
+    case StatusCode::kInputError: return Status::Input(message);
+    case StatusCode::kConfigError: return Status::Config(message);
+    case StatusCode::kOutputError: return Status::Output(message);
+    case StatusCode::kUnavailable: return Status::Unavailable(message);
+    case StatusCode::kOk: break;
+  }
+  return status;
 }
 
 }  // namespace lostplot::cli

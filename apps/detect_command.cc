@@ -170,7 +170,7 @@ Status RunFile(const DetectArgs& args, const DetectorConfig& config) {
   const calib::WindowLabeler labeler(stream, calib::LabelOptions{});
   std::string out = Header(with_label);
   out.reserve(stream.size() / std::max(1, detector->analyzer().hop_samples()) * 80);
-  Tally tally(config.hop_s);
+  Tally tally(config.signal.hop_s);
   long long rejected = 0;
   for (std::size_t i = 0; i < stream.size(); ++i) {
     const Detector::PushResult r = detector->Push(
@@ -215,7 +215,7 @@ Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
   status = Detector::Create(config, &detector);
   if (!status.ok()) return status;
   std::string out = Header(false);
-  Tally tally(config.hop_s);
+  Tally tally(config.signal.hop_s);
   IntervalMedian median;
   long long rejected = 0;
   while (chunk.size() > 0) {
@@ -323,9 +323,9 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
   StreamCsvParser parser("<stdin>", limits);
   // The rate, checked as file mode checks it, over about a window of
   // intervals (at least 8, at most 32).
-  SampleRateMonitor rate(config.sample_rate_hz,
+  SampleRateMonitor rate(config.signal.sample_rate_hz,
                          std::clamp(detector->analyzer().window_samples() - 1, 8, 32));
-  Tally tally(config.hop_s);
+  Tally tally(config.signal.hop_s);
   LiveLabels labels(calib::LabelOptions{}.window_s,
                     calib::LabelOptions{}.error_threshold_mps);
   bool with_label = false, truth = false;

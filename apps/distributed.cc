@@ -314,17 +314,14 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
   if (!world.root()) GlobalVerbosity().quiet = true;
   if (inputs.empty()) return Status::Invalid("no calibration input");
   calib::StatsBuildOptions build;
-  build.sample_rate_hz = options.sample_rate_hz;
-  build.window_s = options.window_s;
-  build.hop_s = options.hop_s;
-  build.segment_length = options.segment_length;
+  build.signal = options.signal;
   build.bin_width_mps = options.bin_width_mps;
   build.labels = options.labels;
   // The rate: given, or the first input's (read by rank 0, shared).
   std::string rate_text;
   Status ready;
   if (world.root()) {
-    double rate_hz = options.sample_rate_hz;
+    double rate_hz = options.signal.sample_rate_hz;
     bool whole = true;
     if (!(rate_hz > 0.0) && StreamsInChunks(inputs.front(), input_options)) {
       // A stream CSV: its rate in chunks, not the whole log in memory.

@@ -100,7 +100,7 @@ Status Evaluate(const EvaluationRequest& request, const DetectorConfig& config,
 
   // The sweep: fixed cut-offs, then the two label-free rules.
   std::vector<SweepRow> sweep;
-  const double nyquist_hz = config.sample_rate_hz / 2.0;
+  const double nyquist_hz = config.signal.sample_rate_hz / 2.0;
   std::vector<double> sweep_hz;
   if (!ParseNumberList(request.sweep, &sweep_hz)) {
     return Status::Invalid("--sweep-cutoff '" + request.sweep +

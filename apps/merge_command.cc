@@ -161,7 +161,8 @@ void AddMergeCommand(CLI::App* app, Runner* runner) {
                    "Healthy fraction the threshold lets through, (0, 0.5]")
       ->capture_default_str();
   command->callback([args, runner] {
-    *runner = [args]() -> Status { return RunMerge(*args); };
+    // Library messages name option fields; the user typed flags.
+    *runner = [args]() -> Status { return WithFlagNames(RunMerge(*args)); };
   });
 }
 

@@ -59,9 +59,9 @@ ChunkedPass WholeLogPass(const PsdArgs& args) {
   ChunkedPass pass;
   pass.begin = [&args, state](double rate_hz) {
     AnalyzerOptions defaults;
-    defaults.sample_rate_hz = rate_hz;
-    defaults.window_s = args.window_s;
-    defaults.segment_length = args.nperseg;
+    defaults.signal.sample_rate_hz = rate_hz;
+    defaults.signal.window_s = args.window_s;
+    defaults.signal.segment_length = args.nperseg;
     Status status = defaults.Validate();
     if (!status.ok()) return status;
     state->rate_hz = rate_hz;
@@ -112,10 +112,10 @@ ChunkedPass SlidingPass(const PsdArgs& args) {
   ChunkedPass pass;
   pass.begin = [&args, state](double rate_hz) {
     AnalyzerOptions options;
-    options.sample_rate_hz = rate_hz;
-    options.window_s = args.window_s;
-    options.hop_s = args.hop_s;
-    options.segment_length = args.nperseg;
+    options.signal.sample_rate_hz = rate_hz;
+    options.signal.window_s = args.window_s;
+    options.signal.hop_s = args.hop_s;
+    options.signal.segment_length = args.nperseg;
     Status status = ParseBands(args.bands, &state->bands);
     if (!status.ok()) return status;
     status = WindowAnalyzer::Create(options, &state->analyzer);

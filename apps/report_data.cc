@@ -514,7 +514,7 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
       }
       in.score_axis_min = axis_min;
     }
-    const double hop_s = config.hop_s;
+    const double hop_s = config.signal.hop_s;
     in.flagged = MaskIntervals(t_end, flagged, hop_s);
     for (const auto& iv : in.flagged) {
       double peak = 0.0;
@@ -579,7 +579,7 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
   }
 
   // PR curves: the config's rule, fixed cut-offs, the label-free rules.
-  const double nyquist_hz = config.sample_rate_hz / 2.0;
+  const double nyquist_hz = config.signal.sample_rate_hz / 2.0;
   std::vector<Curve> curves;
   std::vector<TableRow> rows;
   std::string table_source;
@@ -680,10 +680,10 @@ Status BuildReportJson(const std::vector<ReportInput>& inputs,
   j.Key("config").BeginObject();
   j.Key("path").String(config_path);
   j.Key("estimator").String(config.estimator);
-  j.Key("sample_rate_hz").Number(config.sample_rate_hz);
-  j.Key("window_s").Number(config.window_s);
-  j.Key("hop_s").Number(config.hop_s);
-  j.Key("segment_length").Int(config.segment_length);
+  j.Key("sample_rate_hz").Number(config.signal.sample_rate_hz);
+  j.Key("window_s").Number(config.signal.window_s);
+  j.Key("hop_s").Number(config.signal.hop_s);
+  j.Key("segment_length").Int(config.signal.segment_length);
   j.Key("psd_bin_width_hz").Number(table.bin_width_hz);
   j.Key("bin_width_mps").Number(config.bin_width_mps);
   j.Key("cutoff_rule").String(CutoffRuleName(config.cutoff.rule));

@@ -119,7 +119,7 @@ BENCHMARK(BM_CsvReadStream)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 void BM_CsvIntoAnalysis(benchmark::State& state) {
   const HourCsv& f = HourFile();
   AnalyzerOptions options;
-  options.sample_rate_hz = 200.0;
+  options.signal.sample_rate_hz = 200.0;
   std::unique_ptr<WindowAnalyzer> analyzer;
   WindowAnalyzer::Create(options, &analyzer);
   long windows = 0;

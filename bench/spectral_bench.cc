@@ -55,10 +55,10 @@ const Flight& HourFlight() {
 
 AnalyzerOptions HourOptions() {
   AnalyzerOptions options;
-  options.sample_rate_hz = kRateHz;
-  options.window_s = 1.0;
-  options.hop_s = 0.1;
-  options.segment_length = 100;
+  options.signal.sample_rate_hz = kRateHz;
+  options.signal.window_s = 1.0;
+  options.signal.hop_s = 0.1;
+  options.signal.segment_length = 100;
   options.compute_band_metrics = false;  // calibration needs only the PSD
   return options;
 }

@@ -11,6 +11,7 @@ add_library(lostplot_detector
   src/log_psd.cc
   src/number_format.cc
   src/sample_rate_monitor.cc
+  src/signal_options.cc
   src/stream.cc
   src/welch.cc
   src/window_analyzer.cc

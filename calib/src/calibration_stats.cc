@@ -31,12 +31,13 @@ int RegularBuckets(const StatsGeometry& g) {
 }  // namespace
 
 Status StatsGeometry::Validate() const {
-  if (!(sample_rate_hz > 0.0 && sample_rate_hz <= 1e5)) {
-    return Status::Invalid("stats: sample_rate_hz must be in (0, 1e5]");
+  // The window geometry as the analyzer checks it, with L written out.
+  const Status signal_status = signal.Validate();
+  if (!signal_status.ok()) {
+    return Status::Invalid("stats: " + signal_status.message());
   }
-  if (!(window_s > 0.0) || !(hop_s > 0.0) || segment_length < 2 ||
-      min_window_samples < 4 || !(max_gap_periods >= 1.01)) {
-    return Status::Invalid("stats: invalid window geometry");
+  if (signal.segment_length == 0) {
+    return Status::Invalid("stats: segment_length must be the Welch L, got 0");
   }
   if (psd_bins < 1 || psd_bins > 10000000 || !(psd_bin_width_hz > 0.0)) {
     return Status::Invalid("stats: psd_bins must be in [1, 1e7] and the bin width positive");
@@ -65,14 +66,10 @@ Status StatsGeometry::Validate() const {
 StatsGeometry StatsGeometry::For(const AnalyzerOptions& analyzer,
                                  double bin_width_mps, int speed_bins) {
   StatsGeometry g;
-  g.sample_rate_hz = analyzer.sample_rate_hz;
-  g.window_s = analyzer.window_s;
-  g.hop_s = analyzer.hop_s;
-  g.segment_length = analyzer.SegmentLength();
-  g.min_window_samples = analyzer.min_window_samples;
-  g.max_gap_periods = analyzer.max_gap_periods;
-  g.psd_bins = g.segment_length / 2 + 1;
-  g.psd_bin_width_hz = analyzer.sample_rate_hz / g.segment_length;
+  g.signal = analyzer.signal;
+  g.signal.segment_length = analyzer.SegmentLength();
+  g.psd_bins = g.signal.segment_length / 2 + 1;
+  g.psd_bin_width_hz = g.signal.sample_rate_hz / g.signal.segment_length;
   g.bin_width_mps = bin_width_mps;
   g.speed_bins = speed_bins;
   return g;
@@ -89,10 +86,7 @@ std::size_t StatsGeometry::CountBytes() const {
 }
 
 bool StatsGeometry::operator==(const StatsGeometry& o) const {
-  return sample_rate_hz == o.sample_rate_hz && window_s == o.window_s &&
-         hop_s == o.hop_s && segment_length == o.segment_length &&
-         min_window_samples == o.min_window_samples &&
-         max_gap_periods == o.max_gap_periods && psd_bins == o.psd_bins &&
+  return signal == o.signal && psd_bins == o.psd_bins &&
          psd_bin_width_hz == o.psd_bin_width_hz && bin_width_mps == o.bin_width_mps &&
          speed_bins == o.speed_bins && histogram_min_m2_s2 == o.histogram_min_m2_s2 &&
          histogram_max_m2_s2 == o.histogram_max_m2_s2 &&
@@ -253,10 +247,10 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
                            FormatNumber(options.bin_width_mps));
   }
   const StatsGeometry& g = geometry_;
-  const double nyquist_hz = g.sample_rate_hz / 2.0;
+  const double nyquist_hz = g.signal.sample_rate_hz / 2.0;
   const double df = g.psd_bin_width_hz;
   if (options.cutoff.rule == CutoffRule::kFixed && options.cutoff.fixed_hz > nyquist_hz) {
-    return Status::Invalid("--cutoff fixed:" + FormatNumber(options.cutoff.fixed_hz) +
+    return Status::Invalid("cutoff.fixed_hz " + FormatNumber(options.cutoff.fixed_hz) +
                            " is above fs/2 = " + FormatNumber(nyquist_hz) + " Hz");
   }
   if (windows_ == 0) {
@@ -268,12 +262,7 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
 
   DetectorConfig c;
   c.estimator = options.estimator;
-  c.sample_rate_hz = g.sample_rate_hz;
-  c.window_s = g.window_s;
-  c.hop_s = g.hop_s;
-  c.segment_length = g.segment_length;
-  c.min_window_samples = g.min_window_samples;
-  c.max_gap_periods = g.max_gap_periods;
+  c.signal = g.signal;
   c.bin_width_mps = g.bin_width_mps;
   c.cutoff = options.cutoff;
   c.fp_rate = options.fp_rate;
@@ -299,7 +288,7 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
   // median tail powers (the median of one window is that window), so that
   // the rule is shared rather than copied.
   WindowTable median_window;
-  median_window.sample_rate_hz = g.sample_rate_hz;
+  median_window.sample_rate_hz = g.signal.sample_rate_hz;
   median_window.bins = g.psd_bins;
   median_window.bin_width_hz = df;
   median_window.t_end_s = {0.0};
@@ -526,12 +515,12 @@ std::string CalibrationStats::Format() const {
     out += '\n';
   };
   line("lostplot_calibration_stats", kCalibrationStatsSchemaVersion);
-  line("sample_rate_hz", g.sample_rate_hz);
-  line("window_s", g.window_s);
-  line("hop_s", g.hop_s);
-  line("segment_length", g.segment_length);
-  line("min_window_samples", g.min_window_samples);
-  line("max_gap_periods", g.max_gap_periods);
+  line("sample_rate_hz", g.signal.sample_rate_hz);
+  line("window_s", g.signal.window_s);
+  line("hop_s", g.signal.hop_s);
+  line("segment_length", g.signal.segment_length);
+  line("min_window_samples", g.signal.min_window_samples);
+  line("max_gap_periods", g.signal.max_gap_periods);
   line("psd_bins", g.psd_bins);
   line("psd_bin_width_hz", g.psd_bin_width_hz);
   line("bin_width_mps", g.bin_width_mps);
@@ -719,12 +708,12 @@ Status CalibrationStats::Parse(std::string_view text, const std::string& source_
       have_version = true;
     } else if (!have_version) {
       return error("not a lostplot statistics file (no 'lostplot_calibration_stats' line first)");
-    } else if (key == "sample_rate_hz") g.sample_rate_hz = value;
-    else if (key == "window_s") g.window_s = value;
-    else if (key == "hop_s") g.hop_s = value;
-    else if (key == "segment_length") g.segment_length = static_cast<int>(value);
-    else if (key == "min_window_samples") g.min_window_samples = static_cast<int>(value);
-    else if (key == "max_gap_periods") g.max_gap_periods = value;
+    } else if (key == "sample_rate_hz") g.signal.sample_rate_hz = value;
+    else if (key == "window_s") g.signal.window_s = value;
+    else if (key == "hop_s") g.signal.hop_s = value;
+    else if (key == "segment_length") g.signal.segment_length = static_cast<int>(value);
+    else if (key == "min_window_samples") g.signal.min_window_samples = static_cast<int>(value);
+    else if (key == "max_gap_periods") g.signal.max_gap_periods = value;
     else if (key == "psd_bins") g.psd_bins = static_cast<int>(value);
     else if (key == "psd_bin_width_hz") g.psd_bin_width_hz = value;
     else if (key == "bin_width_mps") g.bin_width_mps = value;

@@ -106,36 +106,43 @@ double StreamRateHz(const VelocityStream& stream) {
 }
 
 Status CalibratorOptions::Validate() const {
-  if (!(sample_rate_hz >= 0.0 && sample_rate_hz <= 1e5)) {
-    return Status::Invalid("--rate must be in (0, 100000] Hz, got " +
-                           FormatNumber(sample_rate_hz));
+  // Messages name the option's field (the service calibrates from YAML);
+  // the command line words them as its flags (apps/cli_common.h).
+  if (!(signal.sample_rate_hz >= 0.0 && signal.sample_rate_hz <= 1e5)) {
+    return Status::Invalid("sample_rate_hz must be in (0, 100000] Hz, got " +
+                           FormatNumber(signal.sample_rate_hz));
   }
   if (!(bin_width_mps > 0.0 && bin_width_mps <= 100.0)) {
-    return Status::Invalid("--bin-width must be in (0, 100] m/s, got " +
+    return Status::Invalid("bin_width_mps must be in (0, 100] m/s, got " +
                            FormatNumber(bin_width_mps));
   }
   if (!(fp_rate > 0.0 && fp_rate <= 0.5)) {
-    return Status::Invalid("--fp-rate must be in (0, 0.5], got " +
+    return Status::Invalid("fp_rate must be in (0, 0.5], got " +
                            FormatNumber(fp_rate));
   }
   if (cutoff.rule == CutoffRule::kRelative &&
       !(cutoff.fraction > 0.0 && cutoff.fraction < 1.0)) {
-    return Status::Invalid("--cutoff relative:FRACTION needs 0 < FRACTION < 1, "
-                           "got " + FormatNumber(cutoff.fraction));
+    return Status::Invalid("cutoff.fraction of the relative rule must be in "
+                           "(0, 1), got " + FormatNumber(cutoff.fraction));
   }
   if (cutoff.rule == CutoffRule::kAbsolute &&
       !(cutoff.power_m2_s2 > 0.0 && cutoff.power_m2_s2 <= 1e6)) {
-    return Status::Invalid("--cutoff absolute:POWER needs 0 < POWER <= 1e6 "
-                           "(m/s)^2, got " + FormatNumber(cutoff.power_m2_s2));
+    return Status::Invalid("cutoff.power_m2_s2 of the absolute rule must be in "
+                           "(0, 1e6] (m/s)^2, got " +
+                           FormatNumber(cutoff.power_m2_s2));
   }
   if (cutoff.rule == CutoffRule::kFixed && !(cutoff.fixed_hz >= 0.0)) {
-    return Status::Invalid("--cutoff fixed:HZ needs HZ >= 0, got " +
+    return Status::Invalid("cutoff.fixed_hz of the fixed rule must be >= 0, got " +
                            FormatNumber(cutoff.fixed_hz));
   }
   if (min_bin_windows < 1 || min_bin_windows > 1000000000 ||
       min_threshold_windows < 1 || min_threshold_windows > 1000000000 ||
       min_flight_windows < 1 || min_flight_windows > 1000000000) {
-    return Status::Invalid("minimum window counts must be in [1, 1e9]");
+    return Status::Invalid(
+        "min_bin_windows, min_threshold_windows and min_flight_windows must "
+        "be in [1, 1e9], got " + std::to_string(min_bin_windows) + ", " +
+        std::to_string(min_threshold_windows) + " and " +
+        std::to_string(min_flight_windows));
   }
   if (!(table_max_speed_mps >= 0.0 && table_max_speed_mps <= 1000.0)) {
     return Status::Invalid("table_max_speed_mps must be in [0, 1000], got " +
@@ -152,7 +159,7 @@ Status AppendWindows(const VelocityStream& stream,
   Status status = AnalyzeStream(stream, analyzer_options, true, &analysis);
   if (!status.ok()) return Status::Input(stream.source + ": " + status.message());
   if (table->bins == 0) {
-    table->sample_rate_hz = analyzer_options.sample_rate_hz;
+    table->sample_rate_hz = analyzer_options.signal.sample_rate_hz;
     table->bins = analysis.bins;
     table->bin_width_hz = analysis.bin_width_hz;
   } else if (table->bins != analysis.bins ||
@@ -381,7 +388,7 @@ double WindowScore(const WindowTable& table, std::size_t i,
                    const DetectorConfig& config, int* bin) {
   *bin = config.BinIndex(table.speed_mps[i]);
   return BandPower(table.Psd(i), table.bins, table.bin_width_hz,
-                   config.bins[*bin].cutoff_hz, config.sample_rate_hz / 2.0);
+                   config.bins[*bin].cutoff_hz, config.signal.sample_rate_hz / 2.0);
 }
 
 void ScoreWindows(const WindowTable& table, const DetectorConfig& config,
@@ -432,8 +439,8 @@ Status LearnCutoffs(const WindowTable& table,
           "no healthy power above any candidate cut-off (0 < f < fs/2) in " +
           std::to_string(healthy.size()) +
           " healthy windows: the velocity is constant or quantised to steps "
-          "longer than a window; give a real estimator's log, or --cutoff "
-          "fixed:HZ");
+          "longer than a window; give a real estimator's log, or a fixed "
+          "cut-off (cutoff.fixed_hz)");
     }
     shared_cutoff_hz = summary->detectable.bin * df;
   }
@@ -460,7 +467,7 @@ Status LearnCutoffs(const WindowTable& table,
         "no speed bin holds " + std::to_string(options.min_bin_windows) +
         " healthy windows (" + std::to_string(healthy.size()) +
         " healthy windows in all); give longer healthy logs or a wider "
-        "--bin-width");
+        "bin_width_mps");
   }
   // The speed model of the cut-off, fitted to the populated bins.
   config->speed_model = SpeedModel{};
@@ -822,13 +829,13 @@ Status Calibrate(const std::vector<CalibrationInput>& inputs,
     if (in.stream == nullptr) return Status::Invalid("a calibration input is null");
   }
   // One sample rate for all inputs.
-  const double rate_hz = options.sample_rate_hz > 0.0
-                             ? options.sample_rate_hz
+  const double rate_hz = options.signal.sample_rate_hz > 0.0
+                             ? options.signal.sample_rate_hz
                              : StreamRateHz(*inputs.front().stream);
   if (!(rate_hz > 0.0)) {
     return Status::Input(inputs.front().path +
                          ": cannot tell the sample rate (fewer than two "
-                         "samples); pass --rate");
+                         "samples); set sample_rate_hz");
   }
   for (const CalibrationInput& in : inputs) {
     const double r = StreamRateHz(*in.stream);
@@ -840,15 +847,13 @@ Status Calibrate(const std::vector<CalibrationInput>& inputs,
     }
   }
   AnalyzerOptions analyzer;
-  analyzer.sample_rate_hz = rate_hz;
-  analyzer.window_s = options.window_s;
-  analyzer.hop_s = options.hop_s;
-  analyzer.segment_length = options.segment_length;
+  analyzer.signal = options.signal;
+  analyzer.signal.sample_rate_hz = rate_hz;
   status = analyzer.Validate();
   if (!status.ok()) return Status::Invalid(status.message());
   if (options.cutoff.rule == CutoffRule::kFixed &&
       options.cutoff.fixed_hz > rate_hz / 2.0) {
-    return Status::Invalid("--cutoff fixed:" +
+    return Status::Invalid("cutoff.fixed_hz " +
                            FormatNumber(options.cutoff.fixed_hz) +
                            " is above fs/2 = " + FormatNumber(rate_hz / 2.0) +
                            " Hz");
@@ -863,10 +868,7 @@ Status Calibrate(const std::vector<CalibrationInput>& inputs,
   }
   DetectorConfig c;
   c.estimator = options.estimator;
-  c.sample_rate_hz = rate_hz;
-  c.window_s = analyzer.WindowSeconds();
-  c.hop_s = options.hop_s;
-  c.segment_length = analyzer.SegmentLength();
+  c.signal = analyzer.signal.Resolved();
   c.bin_width_mps = options.bin_width_mps;
   c.cutoff = options.cutoff;
   c.fp_rate = options.fp_rate;

@@ -164,7 +164,7 @@ Status CalibrateImuSpec(const std::vector<const VelocityStream*>& healthy,
                                     windows.t_end_s.end());
     std::vector<double> own;
     LOSTPLOT_RETURN_IF_ERROR(ImuWindowScores(
-        stream, options, config.max_gap_periods, window_samples, t_end, &own));
+        stream, options, config.signal.max_gap_periods, window_samples, t_end, &own));
     scores.insert(scores.end(), own.begin(), own.end());
   }
   ImuCalibration imu;

@@ -14,12 +14,7 @@ namespace {
 
 AnalyzerOptions AnalyzerOf(const StatsGeometry& g) {
   AnalyzerOptions a;
-  a.sample_rate_hz = g.sample_rate_hz;
-  a.window_s = g.window_s;
-  a.hop_s = g.hop_s;
-  a.segment_length = g.segment_length;
-  a.min_window_samples = g.min_window_samples;
-  a.max_gap_periods = g.max_gap_periods;
+  a.signal = g.signal;
   a.compute_band_metrics = false;
   return a;
 }
@@ -27,11 +22,11 @@ AnalyzerOptions AnalyzerOf(const StatsGeometry& g) {
 // An input's rate must be the statistics' within kSampleRateTolerance.
 Status CheckStatsRate(const std::string& path, double rate_hz,
                       const StatsGeometry& g) {
-  if (!(std::fabs(rate_hz - g.sample_rate_hz) <=
-        kSampleRateTolerance * g.sample_rate_hz)) {
+  if (!(std::fabs(rate_hz - g.signal.sample_rate_hz) <=
+        kSampleRateTolerance * g.signal.sample_rate_hz)) {
     return Status::Input(path + ": sample rate " + FormatNumber(rate_hz) +
                          " Hz differs from the calibration rate " +
-                         FormatNumber(g.sample_rate_hz) +
+                         FormatNumber(g.signal.sample_rate_hz) +
                          " Hz by more than 1 %; calibrate each rate apart");
   }
   return Status::Ok();
@@ -42,10 +37,8 @@ Status CheckStatsRate(const std::string& path, double rate_hz,
 Status StatsGeometryForRate(const StatsBuildOptions& options, double rate_hz,
                             StatsGeometry* geometry) {
   AnalyzerOptions analyzer;
-  analyzer.sample_rate_hz = rate_hz;
-  analyzer.window_s = options.window_s;
-  analyzer.hop_s = options.hop_s;
-  analyzer.segment_length = options.segment_length;
+  analyzer.signal = options.signal;
+  analyzer.signal.sample_rate_hz = rate_hz;
   Status status = analyzer.Validate();
   if (!status.ok()) return Status::Invalid(status.message());
   *geometry =

@@ -68,7 +68,7 @@ Status BlackBoxDetector::Create(const DetectorConfig& config,
   LOSTPLOT_RETURN_IF_ERROR(Detector::Create(config, &velocity));
   const int n = velocity->analyzer().window_samples();
   const int baseline =
-      ImuBaselineSamples(imu.residual, config.sample_rate_hz, n);
+      ImuBaselineSamples(imu.residual, config.signal.sample_rate_hz, n);
   std::unique_ptr<BlackBoxDetector> made(new BlackBoxDetector(imu, n, baseline));
   made->velocity_ = std::move(velocity);
   *detector = std::move(made);

@@ -94,17 +94,17 @@ Status ParseDocument(const YamlReader& r, const YAML::Node& root,
                                "hop_s", "segment_length", "min_window_samples",
                                "max_gap_periods"}));
   LOSTPLOT_RETURN_IF_ERROR(r.Number(signal, "signal", "sample_rate_hz", true,
-                                    1e-9, 1e5, &c.sample_rate_hz));
+                                    1e-9, 1e5, &c.signal.sample_rate_hz));
   LOSTPLOT_RETURN_IF_ERROR(
-      r.Number(signal, "signal", "window_s", false, 1e-9, 3600, &c.window_s));
+      r.Number(signal, "signal", "window_s", false, 1e-9, 3600, &c.signal.window_s));
   LOSTPLOT_RETURN_IF_ERROR(
-      r.Number(signal, "signal", "hop_s", false, 1e-9, c.window_s, &c.hop_s));
+      r.Number(signal, "signal", "hop_s", false, 1e-9, c.signal.window_s, &c.signal.hop_s));
   LOSTPLOT_RETURN_IF_ERROR(r.Integer(signal, "signal", "min_window_samples",
-                                     false, 4, 1e7, &c.min_window_samples));
+                                     false, 4, 1e7, &c.signal.min_window_samples));
   LOSTPLOT_RETURN_IF_ERROR(r.Number(signal, "signal", "max_gap_periods", false,
-                                    1.01, 1e6, &c.max_gap_periods));
+                                    1.01, 1e6, &c.signal.max_gap_periods));
   {
-    const int n = c.ToAnalyzerOptions().WindowSamples();
+    const int n = c.signal.WindowSamples();
     int window_samples = n;
     LOSTPLOT_RETURN_IF_ERROR(r.Integer(signal, "signal", "window_samples",
                                        false, 4, 1e7, &window_samples));
@@ -115,16 +115,16 @@ Status ParseDocument(const YamlReader& r, const YAML::Node& root,
                          std::to_string(n));
     }
     LOSTPLOT_RETURN_IF_ERROR(r.Integer(signal, "signal", "segment_length",
-                                       false, 0, n, &c.segment_length));
-    if (c.segment_length != 0 && c.segment_length < std::max(2, n / 2)) {
+                                       false, 0, n, &c.signal.segment_length));
+    if (c.signal.segment_length != 0 && c.signal.segment_length < std::max(2, n / 2)) {
       return r.Error(signal["segment_length"], "signal.segment_length",
                      "must be 0 (N/2) or in [" + std::to_string(std::max(2, n / 2)) +
                          ", " + std::to_string(n) + "] for N = " +
                          std::to_string(n) + ", got " +
-                         std::to_string(c.segment_length));
+                         std::to_string(c.signal.segment_length));
     }
   }
-  const double nyquist_hz = c.sample_rate_hz / 2.0;
+  const double nyquist_hz = c.signal.sample_rate_hz / 2.0;
 
   // speed_bins
   if (root["speed_bins"].IsDefined()) {
@@ -436,17 +436,17 @@ std::string FormatDetectorConfig(const DetectorConfig& c) {
        "config format version; this lostplot reads 1");
   Line(&out, 0, "estimator", Quoted(c.estimator), "estimator name (free text)");
   out += "signal:  # how windows are made (METHOD.md, Signal)\n";
-  Line(&out, 2, "sample_rate_hz", Num(c.sample_rate_hz),
+  Line(&out, 2, "sample_rate_hz", Num(c.signal.sample_rate_hz),
        "nominal input rate fs, Hz, (0, 1e5]");
-  Line(&out, 2, "window_s", Num(c.window_s), "window W actually used, s");
-  Line(&out, 2, "window_samples", Int(c.ToAnalyzerOptions().WindowSamples()),
+  Line(&out, 2, "window_s", Num(c.signal.window_s), "window W actually used, s");
+  Line(&out, 2, "window_samples", Int(c.signal.WindowSamples()),
        "N = max(round(W fs), min_window_samples)");
-  Line(&out, 2, "hop_s", Num(c.hop_s), "hop H between decisions, s, (0, W]");
-  Line(&out, 2, "segment_length", Int(c.segment_length),
+  Line(&out, 2, "hop_s", Num(c.signal.hop_s), "hop H between decisions, s, (0, W]");
+  Line(&out, 2, "segment_length", Int(c.signal.segment_length),
        "Welch L, samples; 0 = N/2; [N/2, N]");
-  Line(&out, 2, "min_window_samples", Int(c.min_window_samples),
+  Line(&out, 2, "min_window_samples", Int(c.signal.min_window_samples),
        "smallest window, samples, [4, 1e7]");
-  Line(&out, 2, "max_gap_periods", Num(c.max_gap_periods),
+  Line(&out, 2, "max_gap_periods", Num(c.signal.max_gap_periods),
        "a longer gap resets the window, [1.01, 1e6]");
   out += "speed_bins:\n";
   Line(&out, 2, "bin_width_mps", Num(c.bin_width_mps),

@@ -41,7 +41,7 @@ Detector::Detector(const DetectorConfig& config) : config_(config) {
     threshold_m2_s2_[b] = config_.BinThreshold(static_cast<int>(b));
     extrapolated_[b] = config_.bins[b].extrapolated ? 1 : 0;
   }
-  nyquist_hz_ = config_.sample_rate_hz / 2.0;
+  nyquist_hz_ = config_.signal.sample_rate_hz / 2.0;
   table_end_mps_ = config_.bins.empty() ? 0.0 : config_.bins.back().speed_max_mps;
   ring_.assign(static_cast<std::size_t>(config_.debounce.n), 0);
 }

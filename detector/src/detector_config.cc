@@ -88,7 +88,7 @@ Status DetectorConfig::Validate() const {
   if (!status.ok()) {
     return KeyError("signal", status.message());
   }
-  const double nyquist_hz = sample_rate_hz / 2.0;
+  const double nyquist_hz = signal.sample_rate_hz / 2.0;
   if (!(bin_width_mps > 0.0 && bin_width_mps <= 100.0)) {
     return KeyError("speed_bins.bin_width_mps",
                     "must be in (0, 100], got " + FormatNumber(bin_width_mps));
@@ -228,12 +228,7 @@ Status DetectorConfig::Validate() const {
 
 AnalyzerOptions DetectorConfig::ToAnalyzerOptions() const {
   AnalyzerOptions options;
-  options.sample_rate_hz = sample_rate_hz;
-  options.window_s = window_s;
-  options.hop_s = hop_s;
-  options.segment_length = segment_length;
-  options.min_window_samples = min_window_samples;
-  options.max_gap_periods = max_gap_periods;
+  options.signal = signal;
   return options;
 }
 
@@ -261,12 +256,12 @@ double DetectorConfig::BinThreshold(int bin) const {
 
 Status CheckSampleRate(const DetectorConfig& config, double input_rate_hz,
                        const std::string& input_name) {
-  if (!(std::fabs(input_rate_hz - config.sample_rate_hz) <=
-        kSampleRateTolerance * config.sample_rate_hz)) {
+  if (!(std::fabs(input_rate_hz - config.signal.sample_rate_hz) <=
+        kSampleRateTolerance * config.signal.sample_rate_hz)) {
     return Status::Config(
         input_name + ": sample rate " + FormatNumber(input_rate_hz) +
         " Hz does not match the config's " +
-        FormatNumber(config.sample_rate_hz) +
+        FormatNumber(config.signal.sample_rate_hz) +
         " Hz (allowed difference 1 %); calibrate a config for this rate");
   }
   return Status::Ok();

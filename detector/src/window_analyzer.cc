@@ -44,60 +44,12 @@ double Sum(const double* x, int n) {
 }  // namespace
 
 Status AnalyzerOptions::Validate() const {
-  if (!(sample_rate_hz > 0.0 && sample_rate_hz <= 1e5)) {
-    return Status::Invalid("sample_rate_hz must be in (0, 100000], got " +
-                           FormatNumber(sample_rate_hz));
-  }
-  if (!(window_s > 0.0 && window_s <= 3600.0)) {
-    return Status::Invalid("window_s must be in (0, 3600], got " +
-                           FormatNumber(window_s));
-  }
-  if (!(hop_s > 0.0 && hop_s <= window_s)) {
-    return Status::Invalid("hop_s must be in (0, window_s], got " +
-                           FormatNumber(hop_s));
-  }
-  if (min_window_samples < 4 || min_window_samples > 10000000) {
-    return Status::Invalid("min_window_samples must be in [4, 1e7], got " +
-                           std::to_string(min_window_samples));
-  }
-  const double n = std::max(std::round(window_s * sample_rate_hz),
-                            static_cast<double>(min_window_samples));
-  if (n > 1e7) {
-    return Status::Invalid("the window holds " + FormatNumber(n) +
-                           " samples; at most 1e7 are allowed");
-  }
-  const int window = static_cast<int>(n);
-  if (segment_length != 0 &&
-      (segment_length < std::max(2, window / 2) || segment_length > window)) {
-    return Status::Invalid("segment_length must be 0 (N/2) or in [" +
-                           std::to_string(std::max(2, window / 2)) + ", " +
-                           std::to_string(window) + "] for a window of " +
-                           std::to_string(window) + " samples, got " +
-                           std::to_string(segment_length));
-  }
+  LOSTPLOT_RETURN_IF_ERROR(signal.Validate());
   if (!(band_low_hz >= 0.0) ||
       (band_high_hz >= 0.0 && band_high_hz < band_low_hz)) {
     return Status::Invalid("band must satisfy 0 <= band_low_hz <= band_high_hz");
   }
-  if (!(max_gap_periods >= 1.01 && max_gap_periods <= 1e6)) {
-    return Status::Invalid("max_gap_periods must be in [1.01, 1e6], got " +
-                           FormatNumber(max_gap_periods));
-  }
   return Status::Ok();
-}
-
-int AnalyzerOptions::WindowSamples() const {
-  return static_cast<int>(std::max(std::round(window_s * sample_rate_hz),
-                                   static_cast<double>(min_window_samples)));
-}
-
-int AnalyzerOptions::HopSamples() const {
-  return std::max(1, static_cast<int>(std::round(hop_s * sample_rate_hz)));
-}
-
-int AnalyzerOptions::SegmentLength() const {
-  return segment_length != 0 ? segment_length
-                             : std::max(2, WindowSamples() / 2);
 }
 
 Status WindowAnalyzer::Create(const AnalyzerOptions& options,
@@ -110,7 +62,7 @@ Status WindowAnalyzer::Create(const AnalyzerOptions& options,
 
 WindowAnalyzer::WindowAnalyzer(const AnalyzerOptions& options)
     : options_(options),
-      geometry_(WelchOptions{options.sample_rate_hz, options.SegmentLength()}),
+      geometry_(WelchOptions{options.signal.sample_rate_hz, options.SegmentLength()}),
       window_samples_(options.WindowSamples()),
       hop_samples_(options.HopSamples()) {
   const int length = geometry_.segment_length;
@@ -138,9 +90,9 @@ WindowAnalyzer::WindowAnalyzer(const AnalyzerOptions& options)
     hop_slots_ = 0;
     step_slots_ = 1;
   }
-  band_high_hz_ = options.band_high_hz < 0.0 ? options.sample_rate_hz / 2.0
+  band_high_hz_ = options.band_high_hz < 0.0 ? options.signal.sample_rate_hz / 2.0
                                              : options.band_high_hz;
-  max_gap_s_ = options.max_gap_periods / options.sample_rate_hz;
+  max_gap_s_ = options.signal.max_gap_periods / options.signal.sample_rate_hz;
   until_window_ = window_samples_;
 
   const std::size_t ring = 2 * static_cast<std::size_t>(window_samples_);
@@ -163,7 +115,7 @@ WindowAnalyzer::WindowAnalyzer(const AnalyzerOptions& options)
   for (int k = 0; k < geometry_.bins; ++k) {
     const bool single = k == 0 || (length % 2 == 0 && k == length / 2);
     scale_[k] = (single ? 1.0 : 2.0) /
-                (options.sample_rate_hz * window_power);
+                (options.signal.sample_rate_hz * window_power);
   }
 
   fft_in_ = fftw_alloc_complex(length);

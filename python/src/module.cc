@@ -261,15 +261,15 @@ py::tuple Psd(const Stream& s, const py::object& rate, int nperseg,
               double window_s) {
   const VelocityStream& stream = *s.stream;
   AnalyzerOptions options;
-  options.sample_rate_hz = RateOf(s, rate);
-  options.window_s = window_s;
-  options.segment_length = nperseg;
+  options.signal.sample_rate_hz = RateOf(s, rate);
+  options.signal.window_s = window_s;
+  options.signal.segment_length = nperseg;
   Check(options.Validate());
   LogPsd psd;
   Status status;
   {
     py::gil_scoped_release release;
-    status = ComputeLogPsd(stream, options.sample_rate_hz,
+    status = ComputeLogPsd(stream, options.signal.sample_rate_hz,
                            options.SegmentLength(), &psd);
   }
   Check(status);
@@ -288,10 +288,10 @@ py::dict Windows(const Stream& s, const std::vector<std::pair<double, double>>& 
                  int nperseg, double window_s, double hop_s) {
   const VelocityStream& stream = *s.stream;
   AnalyzerOptions options;
-  options.sample_rate_hz = RateOf(s, rate);
-  options.window_s = window_s;
-  options.hop_s = hop_s;
-  options.segment_length = nperseg;
+  options.signal.sample_rate_hz = RateOf(s, rate);
+  options.signal.window_s = window_s;
+  options.signal.hop_s = hop_s;
+  options.signal.segment_length = nperseg;
   std::vector<Band> bands;
   for (const auto& [low, high] : band_list) {
     if (!(low >= 0.0) || !(high >= low)) {
@@ -304,7 +304,7 @@ py::dict Windows(const Stream& s, const std::vector<std::pair<double, double>>& 
   }
   std::unique_ptr<WindowAnalyzer> analyzer;
   Check(WindowAnalyzer::Create(options, &analyzer));
-  const double nyquist_hz = options.sample_rate_hz / 2.0;
+  const double nyquist_hz = options.signal.sample_rate_hz / 2.0;
   std::vector<double> tails;
   for (double f : tail_hz) {
     if (!(f >= 0.0)) {
@@ -410,10 +410,10 @@ Config Calibrate(const std::vector<Stream>& inputs, const std::string& name,
                  double hop_s, int nperseg, const py::object& created_utc) {
   calib::CalibratorOptions options;
   options.estimator = name;
-  options.sample_rate_hz = rate.is_none() ? 0.0 : rate.cast<double>();
-  options.window_s = window_s;
-  options.hop_s = hop_s;
-  options.segment_length = nperseg;
+  options.signal.sample_rate_hz = rate.is_none() ? 0.0 : rate.cast<double>();
+  options.signal.window_s = window_s;
+  options.signal.hop_s = hop_s;
+  options.signal.segment_length = nperseg;
   options.bin_width_mps = bin_width_mps;
   options.fp_rate = fp_rate;
   options.per_bin_threshold = per_bin_threshold;
@@ -426,7 +426,8 @@ Config Calibrate(const std::vector<Stream>& inputs, const std::string& name,
   options.tool_version = LOSTPLOT_VERSION;
   options.created_utc =
       created_utc.is_none() ? UtcNowText() : created_utc.cast<std::string>();
-  Check(options.Validate());
+  // Messages as calibrate words them (the same flags' names).
+  Check(cli::WithFlagNames(options.Validate()));
   if (inputs.empty()) Raise(Status::Invalid("calibrate needs at least one input"));
   std::vector<calib::CalibrationInput> calibration(inputs.size());
   Config c;
@@ -446,7 +447,7 @@ Config Calibrate(const std::vector<Stream>& inputs, const std::string& name,
     status = calib::Calibrate(calibration, options, &c.config, &summary);
     if (status.ok()) status = c.config.Validate();
   }
-  Check(status);
+  Check(cli::WithFlagNames(status));
   c.summary = SummaryDict(summary);
   return c;
 }
@@ -775,9 +776,9 @@ PYBIND11_MODULE(_lostplot, m) {
       .def_property_readonly("bins", [](const Config& c) { return BinsDict(c.config); })
       .def_property_readonly("threshold", [](const Config& c) { return c.config.threshold_m2_s2; })
       .def_property_readonly("name", [](const Config& c) { return c.config.estimator; })
-      .def_property_readonly("sample_rate_hz", [](const Config& c) { return c.config.sample_rate_hz; })
-      .def_property_readonly("window_s", [](const Config& c) { return c.config.window_s; })
-      .def_property_readonly("hop_s", [](const Config& c) { return c.config.hop_s; })
+      .def_property_readonly("sample_rate_hz", [](const Config& c) { return c.config.signal.sample_rate_hz; })
+      .def_property_readonly("window_s", [](const Config& c) { return c.config.signal.window_s; })
+      .def_property_readonly("hop_s", [](const Config& c) { return c.config.signal.hop_s; })
       .def_property_readonly("fp_rate", [](const Config& c) { return c.config.fp_rate; })
       .def_property_readonly("bin_width_mps", [](const Config& c) { return c.config.bin_width_mps; })
       .def_property_readonly("cutoff_rule", [](const Config& c) {

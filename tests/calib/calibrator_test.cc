@@ -470,7 +470,8 @@ TEST(CalibratorTest, InputErrorsAreReported) {
   CalibratorOptions bad = Options();
   bad.fp_rate = 0.7;
   s = Calibrate({{&a, "a.csv", ""}}, bad, &config, &summary);
-  EXPECT_NE(s.message().find("--fp-rate"), std::string::npos) << s.message();
+  // The library names the option's field, not a command-line flag.
+  EXPECT_EQ(s.message(), "fp_rate must be in (0, 0.5], got 0.7");
   CalibratorOptions many = Options();
   many.min_bin_windows = 100000;
   s = Calibrate({{&a, "a.csv", ""}}, many, &config, &summary);

@@ -189,7 +189,7 @@ Status Service::Create(const ServiceConfig& config, const ServiceOptions& option
     }
     m->detector->set_max_speed_mps(config.input.max_speed_mps);
     m->rate = std::make_unique<SampleRateMonitor>(
-        m->config.sample_rate_hz,
+        m->config.signal.sample_rate_hz,
         std::clamp(m->detector->analyzer().window_samples() - 1, 8, 32));
     m->AllocateRing();
     if (spec.learn.enabled || options.learn_all) {
@@ -282,7 +282,7 @@ bool Service::PushSample(int estimator, double t_s, const double v[3], double no
     ++m.learned_samples;
     if (std::isnan(m.learn_first_t_s)) m.learn_first_t_s = t_s;
     m.learn_last_t_s = t_s;
-    m.stats->AddFlightTime(1.0 / m.config.sample_rate_hz);
+    m.stats->AddFlightTime(1.0 / m.config.signal.sample_rate_hz);
   }
   if (result == Detector::PushResult::kNone) {
     ++m.since_reset;
@@ -440,7 +440,7 @@ Status Service::ResetStats(int estimator) {
 Status Service::Switch(int estimator, DetectorConfig config, const std::string& path,
                        const std::string& reason) {
   Monitor& m = *monitors_[estimator];
-  Status status = CheckSampleRate(config, m.config.sample_rate_hz, m.spec.name);
+  Status status = CheckSampleRate(config, m.config.signal.sample_rate_hz, m.spec.name);
   if (!status.ok()) return status;
   std::unique_ptr<Detector> detector;
   status = Detector::Create(config, &detector);
@@ -499,10 +499,7 @@ Status Service::CommitOne(int estimator) {
   // The calibrator's options: the running config's rules.
   calib::CalibratorOptions options;
   options.estimator = m.config.estimator.empty() ? m.spec.name : m.config.estimator;
-  options.sample_rate_hz = m.config.sample_rate_hz;
-  options.window_s = m.config.window_s;
-  options.hop_s = m.config.hop_s;
-  options.segment_length = m.config.segment_length;
+  options.signal = m.config.signal;
   options.bin_width_mps = m.config.bin_width_mps;
   options.cutoff = m.config.cutoff;
   options.fp_rate = m.config.fp_rate;
@@ -580,8 +577,7 @@ Status Service::Reload(int estimator, const std::string& path) {
     // Statistics of another geometry cannot continue.
     const calib::StatsGeometry& g = m.stats->geometry();
     const AnalyzerOptions& a = m.detector->analyzer().options();
-    if (g.sample_rate_hz != a.sample_rate_hz || g.window_s != a.window_s ||
-        g.hop_s != a.hop_s || g.segment_length != a.SegmentLength() ||
+    if (g.signal != calib::StatsGeometry::For(a, g.bin_width_mps, g.speed_bins).signal ||
         g.bin_width_mps != m.config.bin_width_mps) {
       status = CreateStats(&m);
       m.learned_samples = 0;

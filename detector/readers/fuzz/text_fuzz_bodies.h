@@ -33,7 +33,7 @@ inline void FuzzStreamCsv(std::string_view bytes) {
   (void)ParseStreamCsv(bytes, "fuzz", &stream);
   static const std::unique_ptr<Detector> detector = [] {
     DetectorConfig config;
-    config.sample_rate_hz = 100.0;
+    config.signal.sample_rate_hz = 100.0;
     config.bins.resize(20);
     for (std::size_t b = 0; b < config.bins.size(); ++b) {
       config.bins[b].speed_min_mps = 0.1 * b;
@@ -70,7 +70,7 @@ inline void FuzzDetectorConfig(std::string_view bytes) {
   std::unique_ptr<Detector> detector;
   if (!Detector::Create(config, &detector).ok()) return;
   const double v[3] = {0.5, 0.1, 0.0};
-  for (int i = 0; i < 8; ++i) (void)detector->Push(i / config.sample_rate_hz, v);
+  for (int i = 0; i < 8; ++i) (void)detector->Push(i / config.signal.sample_rate_hz, v);
 }
 
 #ifdef LOSTPLOT_FUZZ_HAVE_SERVICE

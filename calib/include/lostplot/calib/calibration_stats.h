@@ -61,13 +61,9 @@ inline constexpr int kCalibrationStatsSchemaVersion = 2;
 // geometries are equal.
 struct StatsGeometry {
   // The window analysis the windows came from (fs Hz, W s, H s, L samples,
-  // minimum window samples, gap periods): see AnalyzerOptions.
-  double sample_rate_hz = 0.0;
-  double window_s = 1.0;
-  double hop_s = 0.1;
-  int segment_length = 0;
-  int min_window_samples = 20;
-  double max_gap_periods = 2.5;
+  // minimum window samples, gap periods), with segment_length the Welch L
+  // (never 0): see SignalOptions.
+  SignalOptions signal;
   // PSD bins per window (floor(L / 2) + 1) and their width fs / L, Hz.
   int psd_bins = 0;
   double psd_bin_width_hz = 0.0;

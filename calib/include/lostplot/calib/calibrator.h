@@ -206,13 +206,11 @@ void TailStatistics(const WindowTable& table,
 struct CalibratorOptions {
   // The estimator's name, recorded in the config.
   std::string estimator;
-  // Sample rate, Hz; 0 takes the first input's median rate (rounded to an
-  // integer when within 0.01 % of one). Every input must be within 1 %.
-  double sample_rate_hz = 0.0;
-  // Window W and hop H, s; Welch segment length L (0 = N/2).
-  double window_s = 1.0;
-  double hop_s = 0.1;
-  int segment_length = 0;
+  // The window geometry (SignalOptions). A sample rate of 0 takes the
+  // first input's NominalRateHz (its median rate, rounded to an integer
+  // when within 0.01 % of one); every input must be within 1 % of the rate.
+  // Segment length 0 is N/2.
+  SignalOptions signal;
   // Speed bin width, m/s. Range (0, 100].
   double bin_width_mps = 0.1;
   // The cut-off rule; the detectable shared cut-off by default.

@@ -27,13 +27,10 @@ namespace lostplot::calib {
 
 // How statistics are built from logs.
 struct StatsBuildOptions {
-  // Sample rate, Hz; 0 takes the first input's (StreamRateHz). Every input
-  // must lie within kSampleRateTolerance (1 %) of it.
-  double sample_rate_hz = 0.0;
-  // Window W and hop H, s; Welch segment length L (0 = N/2).
-  double window_s = 1.0;
-  double hop_s = 0.1;
-  int segment_length = 0;
+  // The window geometry (SignalOptions). A sample rate of 0 takes the
+  // first input's (NominalRateHz); every input must lie within
+  // kSampleRateTolerance (1 %) of it. Segment length 0 is N/2.
+  SignalOptions signal;
   // Speed bins: width, m/s, (0, 100], and count, [1, 100000]. Faster
   // windows are counted as out of range.
   double bin_width_mps = 0.1;

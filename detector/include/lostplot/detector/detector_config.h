@@ -178,19 +178,10 @@ struct DetectorConfig {
   // The estimator the config was learned for (free text, may be empty).
   std::string estimator;
 
-  // Signal (METHOD.md, "Signal"). Sample rate fs, Hz, range (0, 1e5].
-  double sample_rate_hz = 0.0;
-  // Window W actually used, s, range (0, 3600]; the analyzer's N is
-  // max(round(W fs), min_window_samples).
-  double window_s = 1.0;
-  // Hop H, s, range (0, window_s].
-  double hop_s = 0.1;
-  // Welch segment length L, samples, range [floor(N / 2), N].
-  int segment_length = 0;
-  // Smallest window, samples, range [4, 1e7].
-  int min_window_samples = 20;
-  // A gap longer than this many periods resets the window, range [1.01, 1e6].
-  double max_gap_periods = 2.5;
+  // Signal (METHOD.md, "Signal"): the geometry as analysed, with window_s
+  // the window actually used (N / fs) and segment_length the Welch L
+  // (SignalOptions::Resolved); the YAML keeps these under `signal:`.
+  SignalOptions signal;
 
   // Speed bins of this width, m/s, range (0, 100].
   double bin_width_mps = 0.1;

@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "lostplot/detector/band_metrics.h"
+#include "lostplot/detector/signal_options.h"
 #include "lostplot/detector/status.h"
 #include "lostplot/detector/stream.h"
 #include "lostplot/detector/welch.h"
@@ -41,18 +42,9 @@
 namespace lostplot {
 
 struct AnalyzerOptions {
-  // Nominal sample rate fs, Hz. Valid range (0, 1e5].
-  double sample_rate_hz = 0.0;
-  // Window length W, s (METHOD.md: 1 s). Valid range (0, 3600].
-  double window_s = 1.0;
-  // Hop H between results, s (METHOD.md: 0.1 s). Valid range (0, window].
-  double hop_s = 0.1;
-  // Welch segment length L, samples; 0 means floor(N / 2). Valid range
-  // [max(2, floor(N / 2)), N].
-  int segment_length = 0;
-  // The window grows to hold at least this many samples (METHOD.md: 20, so
-  // 10 Hz logs get a 2 s window). Valid range [4, 1e7].
-  int min_window_samples = 20;
+  // The signal geometry: rate, window, hop, segment, smallest window and
+  // gap periods (see SignalOptions for units and ranges).
+  SignalOptions signal;
   // Band for the metrics in each result, Hz; a negative upper edge means
   // fs / 2. Valid: 0 <= low <= high.
   double band_low_hz = 0.0;
@@ -61,17 +53,14 @@ struct AnalyzerOptions {
   // band_high_hz] (centroid, bandwidth and entropy cost about as much as
   // the PSD itself; the detector and calibration need only the PSD).
   bool compute_band_metrics = true;
-  // A gap longer than this many nominal periods resets the window
-  // (METHOD.md: 2.5). Valid range [1.01, 1e6].
-  double max_gap_periods = 2.5;
 
-  // Returns an error naming the first invalid field.
+  // Returns an error naming the first invalid field (the signal's first).
   Status Validate() const;
-  // Derived sizes (valid only after Validate succeeded).
-  int WindowSamples() const;      // N
-  int HopSamples() const;         // H
-  int SegmentLength() const;      // L
-  double WindowSeconds() const { return WindowSamples() / sample_rate_hz; }
+  // Derived sizes (valid only after Validate succeeded): see SignalOptions.
+  int WindowSamples() const { return signal.WindowSamples(); }      // N
+  int HopSamples() const { return signal.HopSamples(); }            // H
+  int SegmentLength() const { return signal.SegmentLength(); }      // L
+  double WindowSeconds() const { return signal.WindowSeconds(); }
 };
 
 // What one Push did.
