@@ -111,15 +111,7 @@ Status LoadStream(const std::string& path, const InputOptions& options,
 
 double ResolveRate(const VelocityStream& stream, double requested_hz) {
   if (requested_hz > 0.0) return requested_hz;
-  return RoundMedianRate(MedianSampleRateHz(stream.t_s));
-}
-
-double RoundMedianRate(double median) {
-  const double nearest = std::round(median);
-  if (nearest > 0.0 && std::fabs(median - nearest) <= 1e-6 * nearest) {
-    return nearest;
-  }
-  return median;
+  return NominalRateHz(MedianSampleRateHz(stream.t_s));
 }
 
 std::size_t ChunkRows() {
@@ -167,7 +159,7 @@ Status RunChunked(const std::string& path, double requested_hz,
     // The second pass runs at the whole input's rate: nothing to verify.
     const bool verify = !(requested_hz > 0.0) && attempt == 0;
     if (!(rate_hz > 0.0)) {
-      rate_hz = RoundMedianRate(MedianSampleRateHz(chunk.t_s));
+      rate_hz = NominalRateHz(MedianSampleRateHz(chunk.t_s));
     }
     if (!(rate_hz > 0.0)) {
       return Status::Input(path +
@@ -188,7 +180,7 @@ Status RunChunked(const std::string& path, double requested_hz,
         *whole = true;
         return Status::Ok();
       }
-      const double exact_hz = RoundMedianRate(median.RateHz());
+      const double exact_hz = NominalRateHz(median.RateHz());
       if (exact_hz != rate_hz) {
         Detail("read: " + path + ": the median rate of the whole log (" +
                FormatNumber(exact_hz) + " Hz) differs from its first " +

@@ -73,10 +73,9 @@ Status LoadStream(const std::string& path, const InputOptions& options,
                   VelocityStream* stream);
 
 // The sample rate to use: `requested_hz` if positive, else the stream's
-// median rate (rounded to an integer when within 1e-6 of one).
+// NominalRateHz (its median rate, rounded to an integer when within 1e-4 of
+// one).
 double ResolveRate(const VelocityStream& stream, double requested_hz);
-// The rate ResolveRate takes for a median rate of `median_hz`.
-double RoundMedianRate(double median_hz);
 
 // Streaming input (issue 17). An input is read in chunks of ChunkRows()
 // samples, in memory bounded by the chunk and the analysis, when it is a

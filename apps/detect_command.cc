@@ -239,7 +239,7 @@ Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
     *whole = true;
     return Status::Ok();
   }
-  status = CheckSampleRate(config, RoundMedianRate(median.RateHz()),
+  status = CheckSampleRate(config, NominalRateHz(median.RateHz()),
                            args.input);
   if (!status.ok()) return status;
   // Write the JSON first: both files are whole or absent on failure.
@@ -253,57 +253,6 @@ Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
   Info(tally.Line(args.input));
   return Status::Ok();
 }
-
-// The label of the last label window from the samples seen so far (live).
-class LiveLabels {
- public:
-  LiveLabels(double window_s, double threshold_mps)
-      : window_s_(window_s), threshold_mps_(threshold_mps) {}
-
-  void Add(const StreamRow& row, bool truth) {
-    double error = 0.0;
-    if (truth) {
-      const double dx = row.v_mps[0] - row.v_true_mps[0];
-      const double dy = row.v_mps[1] - row.v_true_mps[1];
-      const double dz = row.v_mps[2] - row.v_true_mps[2];
-      error = std::sqrt(dx * dx + dy * dy + dz * dz);
-    }
-    samples_.push_back({row.t_s, row.label, error});
-    while (samples_.size() > 1 &&
-           samples_.front().t_s < row.t_s - 4.0 * window_s_) {
-      samples_.pop_front();
-    }
-  }
-
-  int LabelEnding(double t_end_s, bool truth) const {
-    const double epsilon = 1e-6 * window_s_;
-    long long n = 0, faulty = 0, unknown = 0;
-    double sum = 0.0;
-    for (const Sample& s : samples_) {
-      if (!(s.t_s > t_end_s - window_s_ + epsilon && s.t_s <= t_end_s + epsilon)) {
-        continue;
-      }
-      ++n;
-      sum += s.error;
-      if (s.label == kLabelFaulty) ++faulty;
-      if (s.label == kLabelUnknown) ++unknown;
-    }
-    if (n == 0) return kLabelUnknown;
-    if (truth) return sum / n > threshold_mps_ ? kLabelFaulty : kLabelHealthy;
-    if (2 * faulty > n) return kLabelFaulty;
-    if (2 * unknown > n) return kLabelUnknown;
-    return kLabelHealthy;
-  }
-
- private:
-  struct Sample {
-    double t_s;
-    int8_t label;
-    double error;
-  };
-  double window_s_, threshold_mps_;
-  std::deque<Sample> samples_;
-};
 
 // Live mode: CSV lines from stdin, one decision per line on stdout, flushed.
 Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
@@ -326,9 +275,9 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
   SampleRateMonitor rate(config.signal.sample_rate_hz,
                          std::clamp(detector->analyzer().window_samples() - 1, 8, 32));
   Tally tally(config.signal.hop_s);
-  LiveLabels labels(calib::LabelOptions{}.window_s,
-                    calib::LabelOptions{}.error_threshold_mps);
-  bool with_label = false, truth = false;
+  // Labels of the window ending at each decision, by the labelling rule.
+  std::unique_ptr<LiveWindowLabeler> labels;
+  bool with_label = false;
   long long rejected = 0, malformed = 0;
   std::string line, row_text;
   std::size_t line_number = 0;
@@ -345,14 +294,23 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
     }
     if (kind == StreamCsvParser::LineKind::kHeader) {
       with_label = parser.has_label() || parser.has_truth();
-      truth = !parser.has_label() && parser.has_truth();
+      labels = std::make_unique<LiveWindowLabeler>(
+          LabelOptions(),
+          parser.has_label() ? LabelSource::kColumn
+                             : (with_label ? LabelSource::kTruth : LabelSource::kNone),
+          config.signal.sample_rate_hz);
       const std::string header = Header(with_label);
       std::fwrite(header.data(), 1, header.size(), stdout);
       std::fflush(stdout);
       continue;
     }
     if (kind != StreamCsvParser::LineKind::kRow) continue;
-    if (with_label) labels.Add(row, truth);
+    if (with_label) {
+      labels->Add(row.t_s, row.label,
+                  VelocityErrorMps(row.v_mps[0], row.v_mps[1], row.v_mps[2],
+                                   row.v_true_mps[0], row.v_true_mps[1],
+                                   row.v_true_mps[2]));
+    }
     const Detector::PushResult r = detector->Push(row.t_s, row.v_mps);
     if (r == Detector::PushResult::kRejected) {
       ++rejected;
@@ -377,7 +335,7 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
     }
     tally.Add(d);
     row_text.clear();
-    AppendRow(d, with_label, with_label ? labels.LabelEnding(d.t_end_s, truth) : 0,
+    AppendRow(d, with_label, with_label ? labels->LabelEnding(d.t_end_s) : 0,
               &row_text);
     std::fwrite(row_text.data(), 1, row_text.size(), stdout);
     std::fflush(stdout);

@@ -8,6 +8,7 @@ add_library(lostplot_detector
   src/detector_config.cc
   src/file_io.cc
   src/imu_consistency.cc
+  src/labels.cc
   src/log_psd.cc
   src/number_format.cc
   src/sample_rate_monitor.cc

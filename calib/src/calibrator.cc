@@ -97,12 +97,7 @@ void ScaleThresholdsBeyondCalibratedSpeeds(DetectorConfig* config) {
 }
 
 double StreamRateHz(const VelocityStream& stream) {
-  const double median = MedianSampleRateHz(stream.t_s);
-  const double nearest = std::round(median);
-  if (nearest > 0.0 && std::fabs(median - nearest) <= 1e-4 * nearest) {
-    return nearest;
-  }
-  return median;
+  return NominalRateHz(MedianSampleRateHz(stream.t_s));
 }
 
 Status CalibratorOptions::Validate() const {

@@ -6,138 +6,6 @@
 #include "lostplot/detector/number_format.h"
 
 namespace lostplot::calib {
-namespace {
-
-double ErrorNorm(const VelocityStream& s, std::size_t i) {
-  const double dx = s.vx_mps[i] - s.vx_true_mps[i];
-  const double dy = s.vy_mps[i] - s.vy_true_mps[i];
-  const double dz = s.vz_mps[i] - s.vz_true_mps[i];
-  return std::sqrt(dx * dx + dy * dy + dz * dz);
-}
-
-// 1 % of the stream's median sample period (0 without two samples).
-double TimeEpsilon(const std::vector<double>& t_s) {
-  const double rate_hz = MedianSampleRateHz(t_s);
-  return rate_hz > 0.0 ? 0.01 / rate_hz : 0.0;
-}
-
-}  // namespace
-
-Status LabelOptions::Validate() const {
-  if (!(window_s > 0.0 && window_s <= 60.0)) {
-    return Status::Invalid("label window must be in (0, 60] s, got " +
-                           FormatNumber(window_s));
-  }
-  if (!(error_threshold_mps > 0.0 && error_threshold_mps <= 1e3)) {
-    return Status::Invalid("label error threshold must be in (0, 1000] m/s, got " +
-                           FormatNumber(error_threshold_mps));
-  }
-  return Status::Ok();
-}
-
-const char* LabelSourceName(LabelSource source) {
-  switch (source) {
-    case LabelSource::kNone: return "none";
-    case LabelSource::kColumn: return "label column";
-    case LabelSource::kTruth: return "truth columns";
-  }
-  return "none";
-}
-
-WindowLabeler::WindowLabeler(const VelocityStream& stream,
-                             const LabelOptions& options)
-    : stream_(&stream), options_(options) {
-  epsilon_s_ = TimeEpsilon(stream.t_s);
-  const std::size_t n = stream.size();
-  if (stream.has_label()) {
-    source_ = LabelSource::kColumn;
-    faulty_prefix_.assign(n + 1, 0);
-    unknown_prefix_.assign(n + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      faulty_prefix_[i + 1] =
-          faulty_prefix_[i] + (stream.label[i] == kLabelFaulty ? 1 : 0);
-      unknown_prefix_[i + 1] =
-          unknown_prefix_[i] + (stream.label[i] == kLabelUnknown ? 1 : 0);
-    }
-  } else if (stream.has_truth()) {
-    source_ = LabelSource::kTruth;
-    // Errors that cannot be computed (a NaN truth) count as unknown samples.
-    error_prefix_.assign(n + 1, 0.0);
-    unknown_prefix_.assign(n + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      const double e = ErrorNorm(stream, i);
-      const bool finite = std::isfinite(e);
-      error_prefix_[i + 1] = error_prefix_[i] + (finite ? e : 0.0);
-      unknown_prefix_[i + 1] = unknown_prefix_[i] + (finite ? 0 : 1);
-    }
-  }
-}
-
-int8_t WindowLabeler::LabelEnding(double t_end_s) const {
-  if (source_ == LabelSource::kNone) return kLabelUnknown;
-  const std::vector<double>& t = stream_->t_s;
-  const std::size_t lo = static_cast<std::size_t>(
-      std::upper_bound(t.begin(), t.end(),
-                       t_end_s - options_.window_s + epsilon_s_) -
-      t.begin());
-  const std::size_t hi = static_cast<std::size_t>(
-      std::upper_bound(t.begin(), t.end(), t_end_s + epsilon_s_) - t.begin());
-  if (hi <= lo) return kLabelUnknown;
-  const std::int64_t count = static_cast<std::int64_t>(hi - lo);
-  const std::int64_t unknown = unknown_prefix_[hi] - unknown_prefix_[lo];
-  if (source_ == LabelSource::kColumn) {
-    const std::int64_t faulty = faulty_prefix_[hi] - faulty_prefix_[lo];
-    if (2 * faulty > count) return kLabelFaulty;
-    if (2 * unknown > count) return kLabelUnknown;
-    return kLabelHealthy;
-  }
-  const std::int64_t known = count - unknown;
-  if (known <= 0) return kLabelUnknown;
-  const double mean = (error_prefix_[hi] - error_prefix_[lo]) / known;
-  return mean > options_.error_threshold_mps ? kLabelFaulty : kLabelHealthy;
-}
-
-Status TruthLabels(const VelocityStream& stream, const LabelOptions& options,
-                   std::vector<int8_t>* labels) {
-  Status status = options.Validate();
-  if (!status.ok()) return status;
-  if (!stream.has_truth()) {
-    return Status::Input(stream.source +
-                         ": no truth columns (vx_true,vy_true,vz_true) to "
-                         "label from");
-  }
-  const std::size_t n = stream.size();
-  labels->assign(n, kLabelUnknown);
-  if (n == 0) return Status::Ok();
-  const double t0 = stream.t_s[0];
-  const double epsilon = TimeEpsilon(stream.t_s);
-  // Walk the samples window by window on the grid t0 + k W.
-  std::size_t begin = 0;
-  while (begin < n) {
-    const double k = std::floor((stream.t_s[begin] - t0 + epsilon) /
-                                options.window_s);
-    const double window_end = t0 + (k + 1) * options.window_s - epsilon;
-    std::size_t end = begin;
-    double sum = 0.0;
-    std::int64_t known = 0;
-    while (end < n && stream.t_s[end] < window_end) {
-      const double e = ErrorNorm(stream, end);
-      if (std::isfinite(e)) {
-        sum += e;
-        ++known;
-      }
-      ++end;
-    }
-    if (end == begin) end = begin + 1;  // Never stall on rounding.
-    const int8_t label =
-        known == 0 ? kLabelUnknown
-                   : (sum / known > options.error_threshold_mps ? kLabelFaulty
-                                                                : kLabelHealthy);
-    std::fill(labels->begin() + begin, labels->begin() + end, label);
-    begin = end;
-  }
-  return Status::Ok();
-}
 
 namespace {
 
@@ -235,9 +103,7 @@ Status ConsensusLabels(const std::vector<const VelocityStream*>& streams,
         for (int p = 0; p < points; ++p) {
           const double* a = &v[(i * points + p) * 3];
           const double* b = &v[(j * points + p) * 3];
-          sum += std::sqrt((a[0] - b[0]) * (a[0] - b[0]) +
-                           (a[1] - b[1]) * (a[1] - b[1]) +
-                           (a[2] - b[2]) * (a[2] - b[2]));
+          sum += VelocityErrorMps(a[0], a[1], a[2], b[0], b[1], b[2]);
         }
         d[i * m + j] = d[j * m + i] = sum / points;
         if (d[i * m + j] <= options.error_threshold_mps) some_pair_agrees = true;
@@ -269,11 +135,14 @@ Status ConsensusLabels(const std::vector<const VelocityStream*>& streams,
   labels->assign(m, {});
   for (std::size_t i = 0; i < m; ++i) {
     const VelocityStream& s = *streams[i];
-    const double epsilon = TimeEpsilon(s.t_s);
+    LabelGrid grid;
+    grid.origin_s = start;
+    grid.window_s = w;
+    grid.epsilon_s = LabelTimeEpsilonS(MedianSampleRateHz(s.t_s));
     std::vector<int8_t>& l = (*labels)[i];
     l.assign(s.size(), kLabelUnknown);
     for (std::size_t n = 0; n < s.size(); ++n) {
-      const double k = std::floor((s.t_s[n] - start + epsilon) / w);
+      const double k = grid.Tile(s.t_s[n]);
       if (k >= 0.0 && k < static_cast<double>(windows)) {
         l[n] = window_label[i][static_cast<std::size_t>(k)];
       }

@@ -90,19 +90,6 @@ Status AddStreamToStats(const VelocityStream& stream, const std::string& path,
   return Status::Ok();
 }
 
-namespace {
-
-// StreamRateHz of a stream whose median rate is `median_hz`.
-double RoundedRateHz(double median_hz) {
-  const double nearest = std::round(median_hz);
-  if (nearest > 0.0 && std::fabs(median_hz - nearest) <= 1e-4 * nearest) {
-    return nearest;
-  }
-  return median_hz;
-}
-
-}  // namespace
-
 Status CsvStreamRateHz(const std::string& path, std::size_t chunk_rows,
                        double* rate_hz, bool* whole) {
   *rate_hz = 0.0;
@@ -118,7 +105,7 @@ Status CsvStreamRateHz(const std::string& path, std::size_t chunk_rows,
     for (double t : chunk.t_s) median.Add(t);
   } while (chunk.size() > 0);
   *whole = median.overflowed();
-  *rate_hz = RoundedRateHz(median.RateHz());
+  *rate_hz = NominalRateHz(median.RateHz());
   return Status::Ok();
 }
 
@@ -174,7 +161,7 @@ Status AddCsvToStats(const std::string& path, const LabelOptions& labels,
     *whole = true;
     return Status::Ok();
   }
-  const double rate_hz = RoundedRateHz(median.RateHz());
+  const double rate_hz = NominalRateHz(median.RateHz());
   LOSTPLOT_RETURN_IF_ERROR(CheckStatsRate(path, rate_hz, g));
   status = stats->Merge(*part);
   if (!status.ok()) return status;

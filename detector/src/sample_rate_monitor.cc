@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "lostplot/detector/detector_config.h"
+#include "lostplot/detector/stream.h"
 
 namespace lostplot {
 
@@ -45,9 +46,8 @@ bool SampleRateMonitor::Push(double t_s) noexcept {
   if (size % 2 == 0) {
     median = 0.5 * (median + *std::max_element(scratch_.begin(), scratch_.begin() + mid));
   }
-  double rate = 1.0 / median;
-  // A rate within 1e-4 of an integer is that integer (clock rounding).
-  if (std::fabs(rate - std::round(rate)) <= 1e-4 * rate) rate = std::round(rate);
+  // The nominal rate, as a whole file's is named (clock rounding).
+  const double rate = NominalRateHz(1.0 / median);
   rate_hz_ = rate;
   const bool match = std::fabs(rate - config_rate_hz_) <= kSampleRateTolerance * config_rate_hz_;
   const State state = match ? State::kMatch : State::kMismatch;

@@ -700,6 +700,15 @@ double MedianSampleRateHz(const std::vector<double>& t_s) {
   return median > 0.0 ? 1.0 / median : 0.0;
 }
 
+double NominalRateHz(double median_rate_hz) noexcept {
+  const double nearest = std::round(median_rate_hz);
+  if (nearest > 0.0 &&
+      std::fabs(median_rate_hz - nearest) <= kNominalRateTolerance * nearest) {
+    return nearest;
+  }
+  return median_rate_hz;
+}
+
 void IntervalMedian::Add(double t_s) {
   if (has_last_ && !overflowed_) {
     const double interval = t_s - last_t_s_;

@@ -67,7 +67,7 @@ TEST_F(CalibCliTest, CalibrateWritesAConfigWithProvenanceAndPrintsTheTable) {
   const Status s = LoadDetectorConfig(File("c.yaml"), &c);
   ASSERT_TRUE(s.ok()) << s.message();
   EXPECT_EQ(c.estimator, "synth");
-  EXPECT_EQ(c.sample_rate_hz, 100.0);
+  EXPECT_EQ(c.signal.sample_rate_hz, 100.0);
   EXPECT_EQ(c.cutoff.rule, CutoffRule::kDetectable);  // The default.
   ASSERT_EQ(c.provenance.inputs.size(), 2u);
   std::string sha;
@@ -110,9 +110,9 @@ TEST_F(CalibCliTest, CalibrateOptionsReachTheConfig) {
   EXPECT_EQ(c.fp_rate, 0.05);
   EXPECT_EQ(c.bin_width_mps, 0.2);
   EXPECT_EQ(c.threshold_rule, ThresholdRule::kPerBin);
-  EXPECT_EQ(c.window_s, 2.0);
-  EXPECT_EQ(c.hop_s, 0.2);
-  EXPECT_EQ(c.segment_length, 150);
+  EXPECT_EQ(c.signal.window_s, 2.0);
+  EXPECT_EQ(c.signal.hop_s, 0.2);
+  EXPECT_EQ(c.signal.segment_length, 150);
   r = RunLostplot("calibrate -q " + Q(File("a.csv")) +
                   " --cutoff absolute:1e-7 --speed-model -o " + Q(File("abs.yaml")));
   if (r.exit_code == 6) GTEST_SKIP() << "built without Ceres";

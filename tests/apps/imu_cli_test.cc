@@ -252,7 +252,7 @@ TEST_F(ImuCliTest, OnlineBlackBoxDetectorHoldsTheJointRate) {
     // The offline scores of the same windows.
     std::vector<double> offline;
     ASSERT_TRUE(calib::ImuWindowScores(*s, ImuResidualOptions(),
-                                       config.max_gap_periods, n, t_end, &offline)
+                                       config.signal.max_gap_periods, n, t_end, &offline)
                     .ok());
     for (std::size_t w = 0; w < t_end.size(); ++w) {
       ASSERT_EQ(std::isnan(online[w]), std::isnan(offline[w])) << w;

@@ -18,3 +18,7 @@ lostplot_add_test(imu_consistency_test SOURCES imu_consistency_test.cc
   LIBS lostplot::detector lostplot_alloc_counter LABELS detector)
 lostplot_add_test(stream_csv_reader_test SOURCES stream_csv_reader_test.cc
   LIBS lostplot::detector LABELS detector)
+lostplot_add_test(signal_options_test SOURCES signal_options_test.cc
+  LIBS lostplot::detector LABELS detector)
+lostplot_add_test(label_rule_test SOURCES label_rule_test.cc
+  LIBS lostplot::detector LABELS detector)

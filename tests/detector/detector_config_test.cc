@@ -16,10 +16,10 @@ namespace {
 DetectorConfig MakeConfig() {
   DetectorConfig c;
   c.estimator = "dlio \"lidar\"\tv2";
-  c.sample_rate_hz = 100.0;
-  c.window_s = 1.0;
-  c.hop_s = 0.1;
-  c.segment_length = 50;
+  c.signal.sample_rate_hz = 100.0;
+  c.signal.window_s = 1.0;
+  c.signal.hop_s = 0.1;
+  c.signal.segment_length = 50;
   c.bin_width_mps = 0.1;
   c.cutoff.rule = CutoffRule::kRelative;
   c.cutoff.fraction = 0.005;
@@ -79,8 +79,8 @@ TEST(DetectorConfigTest, RoundTripKeepsEveryValueExactly) {
   const Status status = Parse(FormatDetectorConfig(in), &out);
   ASSERT_TRUE(status.ok()) << status.message();
   EXPECT_EQ(out.estimator, in.estimator);
-  EXPECT_EQ(out.sample_rate_hz, in.sample_rate_hz);
-  EXPECT_EQ(out.segment_length, 50);
+  EXPECT_EQ(out.signal.sample_rate_hz, in.signal.sample_rate_hz);
+  EXPECT_EQ(out.signal.segment_length, 50);
   EXPECT_EQ(out.threshold_rule, ThresholdRule::kPerBin);
   EXPECT_EQ(out.threshold_m2_s2, in.threshold_m2_s2);
   EXPECT_EQ(out.debounce.k, 2);
@@ -125,7 +125,7 @@ TEST(DetectorConfigTest, ExampleConfigLoadsAndCommentsEveryKey) {
   const Status status = LoadDetectorConfig(path, &c);
   ASSERT_TRUE(status.ok()) << status.message();
   EXPECT_EQ(c.estimator, "dlio");
-  EXPECT_EQ(c.sample_rate_hz, 100.0);
+  EXPECT_EQ(c.signal.sample_rate_hz, 100.0);
   EXPECT_EQ(c.bins.size(), 4u);
   EXPECT_TRUE(c.bins[3].extrapolated);
   EXPECT_TRUE(c.speed_model.present);

@@ -21,7 +21,7 @@ namespace {
 // 20, 30 Hz; bin 2 extrapolated.
 DetectorConfig MakeConfig(double threshold = 1e-3) {
   DetectorConfig c;
-  c.sample_rate_hz = 100.0;
+  c.signal.sample_rate_hz = 100.0;
   c.bin_width_mps = 0.5;
   c.threshold_m2_s2 = threshold;
   for (int b = 0; b < 3; ++b) {

@@ -45,8 +45,8 @@ TEST_P(AnalyzerGoldenTest, WindowsEqualScipyWelch) {
   const double fs = std::stod(name.substr(name.find('_') + 1));
   const int length = std::stoi(name.substr(name.find("_L") + 2));
   AnalyzerOptions options;
-  options.sample_rate_hz = fs;
-  options.segment_length = length;
+  options.signal.sample_rate_hz = fs;
+  options.signal.segment_length = length;
   StreamAnalysis analysis;
   ASSERT_TRUE(AnalyzeStream(stream, options, true, &analysis).ok());
   ASSERT_EQ(analysis.windows.size(), golden.rows.size());
@@ -83,10 +83,10 @@ class AnalyzerBatchTest : public ::testing::TestWithParam<Geometry> {};
 TEST_P(AnalyzerBatchTest, StreamingEqualsFromScratchWelch) {
   const Geometry g = GetParam();
   AnalyzerOptions options;
-  options.sample_rate_hz = g.fs;
-  options.window_s = g.window_s;
-  options.hop_s = g.hop_s;
-  options.segment_length = g.segment_length;
+  options.signal.sample_rate_hz = g.fs;
+  options.signal.window_s = g.window_s;
+  options.signal.hop_s = g.hop_s;
+  options.signal.segment_length = g.segment_length;
   auto analyzer = MakeAnalyzer(options);
   const int n = analyzer->window_samples();
   std::unique_ptr<WelchPsd> welch;
@@ -134,7 +134,7 @@ double MaxRelativeToNaive(const AnalyzerOptions& options,
   auto analyzer = MakeAnalyzer(options);
   const int n = analyzer->window_samples();
   std::unique_ptr<WelchPsd> welch;
-  EXPECT_TRUE(WelchPsd::Create(WelchOptions{options.sample_rate_hz,
+  EXPECT_TRUE(WelchPsd::Create(WelchOptions{options.signal.sample_rate_hz,
                                             analyzer->geometry().segment_length},
                                &welch)
                   .ok());
@@ -180,34 +180,34 @@ TEST(WindowAnalyzerTest, ReuseKernelEqualsNaiveOnRandomGeometries) {
   int reused = 0, fallback = 0;
   for (int c = 0; c < 40; ++c) {
     AnalyzerOptions options;
-    options.sample_rate_hz = rate(rng);
-    options.window_s = window(rng);
-    options.hop_s = std::min(hop(rng), options.window_s);
+    options.signal.sample_rate_hz = rate(rng);
+    options.signal.window_s = window(rng);
+    options.signal.hop_s = std::min(hop(rng), options.signal.window_s);
     if (c % 2) {
       // Half the cases on round numbers, where hops and segments align.
       const double windows[4] = {0.5, 1.0, 1.5, 2.0};
       const double hops[4] = {0.05, 0.1, 0.2, 0.25};
-      options.sample_rate_hz = 40.0 * std::round(options.sample_rate_hz / 40.0);
-      options.window_s = windows[rng() % 4];
-      options.hop_s = std::min(hops[rng() % 4], options.window_s);
+      options.signal.sample_rate_hz = 40.0 * std::round(options.signal.sample_rate_hz / 40.0);
+      options.signal.window_s = windows[rng() % 4];
+      options.signal.hop_s = std::min(hops[rng() % 4], options.signal.window_s);
     }
     options.compute_band_metrics = false;
     ASSERT_TRUE(options.Validate().ok());
     const int n = options.WindowSamples();
     if (c % 4 == 2) {
-      options.segment_length =
+      options.signal.segment_length =
           n / 2 + static_cast<int>(rng() % static_cast<unsigned>(n - n / 2 + 1));
     }
     auto probe = MakeAnalyzer(options);
     (probe->reuses_segments() ? reused : fallback) += 1;
     const VelocityStream s = NoisyFlight(
-        options.sample_rate_hz, 2 * n + 12 * options.HopSamples() + 11,
+        options.signal.sample_rate_hz, 2 * n + 12 * options.HopSamples() + 11,
         static_cast<unsigned>(c));
     int windows = 0;
     const double worst = MaxRelativeToNaive(options, s, &windows);
     EXPECT_GT(windows, 10);
-    EXPECT_LE(worst, 1e-12) << "fs " << options.sample_rate_hz << " W "
-                            << options.window_s << " H " << options.hop_s
+    EXPECT_LE(worst, 1e-12) << "fs " << options.signal.sample_rate_hz << " W "
+                            << options.signal.window_s << " H " << options.signal.hop_s
                             << " L " << options.SegmentLength();
   }
   EXPECT_GE(reused, 8);
@@ -221,8 +221,8 @@ TEST_P(AnalyzerGoldenTest, ReuseKernelEqualsNaiveToTheLastDigits) {
   ASSERT_TRUE(ReadStreamCsv(
       testing::TestDataPath("golden/psd_" + name + "_input.csv"), &stream).ok());
   AnalyzerOptions options;
-  options.sample_rate_hz = std::stod(name.substr(name.find('_') + 1));
-  options.segment_length = std::stoi(name.substr(name.find("_L") + 2));
+  options.signal.sample_rate_hz = std::stod(name.substr(name.find('_') + 1));
+  options.signal.segment_length = std::stoi(name.substr(name.find("_L") + 2));
   int windows = 0;
   EXPECT_LE(MaxRelativeToNaive(options, stream, &windows), 1e-12);
   EXPECT_GT(windows, 0);
@@ -232,21 +232,21 @@ TEST_P(AnalyzerGoldenTest, ReuseKernelEqualsNaiveToTheLastDigits) {
 // kernel transforms two new segments per window, not three.
 TEST(WindowAnalyzerTest, DefaultGeometryReusesSegments) {
   AnalyzerOptions options;
-  options.sample_rate_hz = 200.0;
+  options.signal.sample_rate_hz = 200.0;
   auto analyzer = MakeAnalyzer(options);
   EXPECT_TRUE(analyzer->reuses_segments());
   EXPECT_EQ(analyzer->new_segments_per_window(), 2);
   // A hop of 0.105 s (21 samples) against a step of 50: no window shares a
   // segment with another, so the analyzer keeps no cache.
-  options.hop_s = 0.105;
+  options.signal.hop_s = 0.105;
   auto unaligned = MakeAnalyzer(options);
   EXPECT_FALSE(unaligned->reuses_segments());
   EXPECT_EQ(unaligned->new_segments_per_window(), 3);
   // 100 s windows at 1 kHz would share segments, but the cache (1001
   // periodograms of 25001 bins, 200 MB) exceeds kMaxCacheBytes: fallback.
-  options.sample_rate_hz = 1000.0;
-  options.window_s = 100.0;
-  options.hop_s = 0.1;
+  options.signal.sample_rate_hz = 1000.0;
+  options.signal.window_s = 100.0;
+  options.signal.hop_s = 0.1;
   auto large = MakeAnalyzer(options);
   EXPECT_FALSE(large->reuses_segments());
   EXPECT_EQ(large->new_segments_per_window(), 3);
@@ -254,7 +254,7 @@ TEST(WindowAnalyzerTest, DefaultGeometryReusesSegments) {
 
 TEST(WindowAnalyzerTest, BatchAnalysisEqualsPushingOneSampleAtATime) {
   AnalyzerOptions options;
-  options.sample_rate_hz = 200;
+  options.signal.sample_rate_hz = 200;
   const VelocityStream s = NoisyFlight(200, 3000, 9);
   StreamAnalysis batch;
   ASSERT_TRUE(AnalyzeStream(s, options, true, &batch).ok());
@@ -278,7 +278,7 @@ TEST(WindowAnalyzerTest, BatchAnalysisEqualsPushingOneSampleAtATime) {
 
 TEST(WindowAnalyzerTest, LowRatesGrowTheWindowToTwentySamples) {
   AnalyzerOptions options;
-  options.sample_rate_hz = 10.0;
+  options.signal.sample_rate_hz = 10.0;
   ASSERT_TRUE(options.Validate().ok());
   EXPECT_EQ(options.WindowSamples(), 20);
   EXPECT_DOUBLE_EQ(options.WindowSeconds(), 2.0);
@@ -288,7 +288,7 @@ TEST(WindowAnalyzerTest, LowRatesGrowTheWindowToTwentySamples) {
 
 TEST(WindowAnalyzerTest, AGapResetsTheWindowAndIsReportedAsADropout) {
   AnalyzerOptions options;
-  options.sample_rate_hz = 100.0;
+  options.signal.sample_rate_hz = 100.0;
   auto analyzer = MakeAnalyzer(options);
   int windows = 0;
   for (int i = 0; i < 150; ++i) {
@@ -313,7 +313,7 @@ TEST(WindowAnalyzerTest, AGapResetsTheWindowAndIsReportedAsADropout) {
 
 TEST(WindowAnalyzerTest, RejectsBadSamplesWithoutChangingState) {
   AnalyzerOptions options;
-  options.sample_rate_hz = 50.0;
+  options.signal.sample_rate_hz = 50.0;
   auto analyzer = MakeAnalyzer(options);
   for (int i = 0; i < 10; ++i) analyzer->Push(i * 0.02, 0, 1, 0);
   EXPECT_EQ(analyzer->Push(0.18, 0, 1, 0), PushEvent::kRejected);
@@ -327,17 +327,17 @@ TEST(WindowAnalyzerTest, RejectsBadSamplesWithoutChangingState) {
 TEST(WindowAnalyzerTest, OptionsValidationNamesTheField) {
   std::unique_ptr<WindowAnalyzer> analyzer;
   AnalyzerOptions options;
-  options.sample_rate_hz = 200;
-  options.segment_length = 99;  // below N/2 = 100
+  options.signal.sample_rate_hz = 200;
+  options.signal.segment_length = 99;  // below N/2 = 100
   Status status = WindowAnalyzer::Create(options, &analyzer);
   ASSERT_FALSE(status.ok());
   EXPECT_NE(status.message().find("segment_length"), std::string::npos);
-  options.segment_length = 0;
-  options.hop_s = 2.0;
+  options.signal.segment_length = 0;
+  options.signal.hop_s = 2.0;
   status = WindowAnalyzer::Create(options, &analyzer);
   EXPECT_NE(status.message().find("hop_s"), std::string::npos);
-  options.hop_s = 0.1;
-  options.sample_rate_hz = -1;
+  options.signal.hop_s = 0.1;
+  options.signal.sample_rate_hz = -1;
   status = WindowAnalyzer::Create(options, &analyzer);
   EXPECT_NE(status.message().find("sample_rate_hz"), std::string::npos);
 }
@@ -348,8 +348,8 @@ TEST(WindowAnalyzerTest, PushAllocatesNothingOverALongRun) {
   // With the segment cache (hop 0.1 s) and without it (0.105 s).
   for (double hop_s : {0.1, 0.105}) {
     AnalyzerOptions options;
-    options.sample_rate_hz = 200.0;
-    options.hop_s = hop_s;
+    options.signal.sample_rate_hz = 200.0;
+    options.signal.hop_s = hop_s;
     auto analyzer = MakeAnalyzer(options);
     EXPECT_EQ(analyzer->reuses_segments(), hop_s == 0.1);
     std::mt19937_64 rng(1);

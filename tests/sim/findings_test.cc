@@ -28,7 +28,7 @@ struct ScoredWindow {
 
 std::vector<ScoredWindow> Score(const VelocityStream& stream, double rate_hz) {
   AnalyzerOptions options;
-  options.sample_rate_hz = rate_hz;
+  options.signal.sample_rate_hz = rate_hz;
   std::unique_ptr<WindowAnalyzer> analyzer;
   EXPECT_TRUE(WindowAnalyzer::Create(options, &analyzer).ok());
   std::vector<ScoredWindow> windows;

@@ -351,9 +351,8 @@ void ScoreWindows(const WindowTable& table, const DetectorConfig& config,
                   std::vector<double>* scores_m2_s2,
                   std::vector<double>* thresholds_m2_s2);
 
-// The sample rate of a stream: its median rate, rounded to an integer when
-// within 0.01 % of one (logs with nanosecond stamps of a jittery clock);
-// 0 with fewer than two samples.
+// The sample rate of a stream: NominalRateHz of its median rate (rounded to
+// an integer when within 0.01 % of one); 0 with fewer than two samples.
 double StreamRateHz(const VelocityStream& stream);
 
 }  // namespace lostplot::calib

@@ -228,6 +228,17 @@ Status WriteStreamCsv(const std::string& path, const VelocityStream& stream);
 // two samples.
 double MedianSampleRateHz(const std::vector<double>& t_s);
 
+// Relative distance from an integer within which a measured rate is taken
+// as that integer: 1e-4 (100 ppm, the drift of a crystal clock and the
+// jitter of nanosecond stamps; float rounding alone is far smaller).
+inline constexpr double kNominalRateTolerance = 1e-4;
+
+// The nominal sample rate of a measured (median) rate, Hz: the nearest
+// integer when within kNominalRateTolerance of it, else the rate itself
+// (0 stays 0). The one rule by which calibrate, the statistics, psd,
+// detect, evaluate and the live rate monitor name a stream's rate.
+double NominalRateHz(double median_rate_hz) noexcept;
+
 // The median sample rate of a stream seen one sample at a time, exactly as
 // MedianSampleRateHz gives it for all the times at once, in memory bounded
 // by the number of distinct intervals (a steady clock has few). Past
