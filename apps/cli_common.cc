@@ -314,8 +314,7 @@ Status ParseThresholdOptions(const std::string& pooling,
   return Status::Ok();
 }
 
-Status WithFlagNames(const Status& status) {
-  if (status.ok()) return status;
+std::string FlagWording(std::string message) {
   // Library wording -> flag wording, longest phrases first.
   static const std::pair<const char*, const char*> kFlagWords[] = {
       {"sample_rate_hz must be in (0, 100000] Hz", "--rate must be in (0, 100000] Hz"},
@@ -331,12 +330,19 @@ Status WithFlagNames(const Status& status) {
        "--cutoff fixed:HZ needs HZ >= 0, got "},
       {"or a fixed cut-off (cutoff.fixed_hz)", "or --cutoff fixed:HZ"},
       {"cutoff.fixed_hz ", "--cutoff fixed:"},
+      {"(cutoff rule detectable or fixed)", "(--cutoff detectable or fixed)"},
+      {"speed_model needs Ceres", "--speed-model needs Ceres"},
   };
-  std::string message = status.message();
   for (const auto& [library, flag] : kFlagWords) {
     const std::size_t at = message.find(library);
     if (at != std::string::npos) message.replace(at, std::strlen(library), flag);
   }
+  return message;
+}
+
+Status WithFlagNames(const Status& status) {
+  if (status.ok()) return status;
+  const std::string message = FlagWording(status.message());
   switch (status.code()) {
     case StatusCode::kInvalidArgument: return Status::Invalid(message);
     case StatusCode::kInputError: return Status::Input(message);

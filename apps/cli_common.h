@@ -140,10 +140,12 @@ Status ParseCutoffSpec(const std::string& text, CutoffSpec* spec);
 Status ParseThresholdOptions(const std::string& pooling,
                              const std::string& extrapolated,
                              calib::CalibratorOptions* options);
-// `status` with the calibration library's wording of its option fields
+// `message` with the calibration library's wording of its option fields
 // (sample_rate_hz, bin_width_mps, fp_rate, cutoff.*) replaced by the
 // command line's flags (--rate, --bin-width, --fp-rate, --cutoff), so that
-// calibrate and merge name what the user typed. Ok stays ok.
+// calibrate and merge name what the user typed.
+std::string FlagWording(std::string message);
+// `status` with its message in FlagWording. Ok stays ok.
 Status WithFlagNames(const Status& status);
 
 }  // namespace lostplot::cli

@@ -85,7 +85,7 @@ Status MergeStats(const MergeArgs& args) {
   calib::StatsConfigSummary summary;
   status = merged->ToConfig(options, &config, &summary);
   if (!status.ok()) return status;
-  if (!summary.pooling_note.empty()) Warning("merge: " + summary.pooling_note);
+  if (!summary.pooling_note.empty()) Warning("merge: " + FlagWording(summary.pooling_note));
   status = config.Validate();
   if (!status.ok()) return status;
   // Both outputs whole, or neither replaced.

@@ -434,7 +434,7 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
     if (shared_k < 0) {
       s.pooling_note = "the statistics keep each flight's tail powers pooled over speed, so a "
                        "threshold for the next flight needs one cut-off for every bin "
-                       "(--cutoff detectable or fixed): the windows' quantile instead";
+                       "(cutoff rule detectable or fixed): the windows' quantile instead";
     } else if (flights_used.empty()) {
       s.pooling_note = "fewer than two flights with " + std::to_string(options.min_flight_windows) +
                        " healthy windows: the quantile of the windows (the paper's rule) "

@@ -100,7 +100,7 @@ Status FitNonDecreasing(const std::vector<CurvePoint>& points,
   (void)curve;
   (void)robust_cost;
   return Status::Unavailable(
-      "--speed-model needs Ceres, which this build does not have");
+      "speed_model needs Ceres, which this build does not have");
 #else
   // Knots evenly over the fitted speeds, width = their spacing.
   double lo = points.front().speed_mps, hi = lo;

@@ -1,5 +1,5 @@
-// Tests of the labelers: the truth rule, window labels from per-sample
-// labels (majority), and the consensus of three or more estimators.
+// Tests of the consensus of three or more estimators (the labelling rule
+// itself: tests/detector/label_rule_test.cc).
 #include "lostplot/calib/labels.h"
 
 #include <gtest/gtest.h>
@@ -9,73 +9,6 @@
 
 namespace lostplot::calib {
 namespace {
-
-// 100 Hz for `seconds`, vx = 1 m/s; truth off by `error(t)` in vx.
-template <typename Error>
-VelocityStream WithTruth(double seconds, Error error) {
-  VelocityStream s;
-  for (int i = 0; i < static_cast<int>(seconds * 100); ++i) {
-    const double t = 10.0 + i * 0.01;
-    s.t_s.push_back(t);
-    s.vx_mps.push_back(1.0);
-    s.vy_mps.push_back(0.0);
-    s.vz_mps.push_back(0.0);
-    s.vx_true_mps.push_back(1.0 - error(t));
-    s.vy_true_mps.push_back(0.0);
-    s.vz_true_mps.push_back(0.0);
-  }
-  return s;
-}
-
-TEST(LabelsTest, TruthRuleOnTenthSecondWindows) {
-  // Error 0.3 m/s during [11.0, 11.3), 0.05 elsewhere.
-  const VelocityStream s = WithTruth(2.0, [](double t) {
-    return t >= 11.0 - 1e-9 && t < 11.3 - 1e-9 ? 0.3 : 0.05;
-  });
-  std::vector<int8_t> labels;
-  ASSERT_TRUE(TruthLabels(s, LabelOptions{}, &labels).ok());
-  ASSERT_EQ(labels.size(), s.size());
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    const bool faulty = i >= 100 && i < 130;
-    EXPECT_EQ(labels[i], faulty ? kLabelFaulty : kLabelHealthy) << i;
-  }
-  // The analysis-window view: the 0.1 s window ending at t_end.
-  const WindowLabeler labeler(s, LabelOptions{});
-  EXPECT_EQ(labeler.source(), LabelSource::kTruth);
-  EXPECT_EQ(labeler.LabelEnding(s.t_s[109]), kLabelFaulty);   // (10.99, 11.09]
-  EXPECT_EQ(labeler.LabelEnding(s.t_s[99]), kLabelHealthy);   // (10.89, 10.99]
-  EXPECT_EQ(labeler.LabelEnding(s.t_s[129]), kLabelFaulty);
-  EXPECT_EQ(labeler.LabelEnding(s.t_s[139]), kLabelHealthy);
-  // Mixed windows go by the mean: 5 x 0.3 + 5 x 0.05 -> 0.175 (healthy),
-  // 7 x 0.3 + 3 x 0.05 -> 0.225 (faulty).
-  EXPECT_EQ(labeler.LabelEnding(s.t_s[104]), kLabelHealthy);
-  EXPECT_EQ(labeler.LabelEnding(s.t_s[106]), kLabelFaulty);
-  EXPECT_EQ(labeler.LabelEnding(100.0), kLabelUnknown);       // no sample
-  VelocityStream none = s;
-  none.vx_true_mps.clear();
-  none.vy_true_mps.clear();
-  none.vz_true_mps.clear();
-  EXPECT_FALSE(TruthLabels(none, LabelOptions{}, &labels).ok());
-  EXPECT_EQ(WindowLabeler(none, LabelOptions{}).LabelEnding(11.0), kLabelUnknown);
-}
-
-TEST(LabelsTest, WindowLabelFromSampleLabelsByMajority) {
-  VelocityStream s;
-  for (int i = 0; i < 100; ++i) s.Append(i * 0.01, 0.0, 0.0, 0.0);
-  s.label.assign(100, kLabelHealthy);
-  // Window (0.49, 0.59] = samples 50..59: 6 faulty -> faulty.
-  for (int i = 50; i < 56; ++i) s.label[i] = kLabelFaulty;
-  // Window (0.69, 0.79] = samples 70..79: 5 faulty, 5 healthy -> healthy.
-  for (int i = 70; i < 75; ++i) s.label[i] = kLabelFaulty;
-  // Window (0.89, 0.99] = samples 90..99: 6 unknown -> unknown.
-  for (int i = 90; i < 96; ++i) s.label[i] = kLabelUnknown;
-  const WindowLabeler labeler(s, LabelOptions{});
-  EXPECT_EQ(labeler.source(), LabelSource::kColumn);
-  EXPECT_EQ(labeler.LabelEnding(0.59), kLabelFaulty);
-  EXPECT_EQ(labeler.LabelEnding(0.79), kLabelHealthy);
-  EXPECT_EQ(labeler.LabelEnding(0.99), kLabelUnknown);
-  EXPECT_EQ(labeler.LabelEnding(0.29), kLabelHealthy);
-}
 
 // An estimator at `rate_hz` starting at `t0`: vx = sin(t) plus `offset(t)`.
 template <typename Offset>

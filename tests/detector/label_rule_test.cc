@@ -45,20 +45,54 @@ TEST(LabelRuleTest, ErrorNormAndTheTwoRules) {
   EXPECT_EQ(LabelTimeEpsilonS(0.0), 0.0);
 }
 
-TEST(LabelRuleTest, WindowLabelJudgesTheLastTenthEndingAtTEnd) {
-  // GIVEN an error of 0.3 m/s for t in [10.5, 10.6) (samples 10.50 .. 10.59)
+TEST(LabelRuleTest, TruthRuleOnTenthSecondWindows) {
+  // Error 0.3 m/s during [11.0, 11.3), 0.05 elsewhere.
   const VelocityStream s = WithTruth(10.0, 200, [](double t) {
-    return t > 10.495 && t < 10.595 ? 0.3 : 0.0;
+    return t >= 11.0 - 1e-9 && t < 11.3 - 1e-9 ? 0.3 : 0.05;
   });
+  std::vector<int8_t> labels;
+  ASSERT_TRUE(TruthLabels(s, LabelOptions{}, &labels).ok());
+  ASSERT_EQ(labels.size(), s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const bool faulty = i >= 100 && i < 130;
+    EXPECT_EQ(labels[i], faulty ? kLabelFaulty : kLabelHealthy) << i;
+  }
+  // The analysis-window view: the 0.1 s window ending at t_end.
   const WindowLabeler labeler(s, LabelOptions{});
-  ASSERT_EQ(labeler.source(), LabelSource::kTruth);
-  // THEN the window ending at 10.59 (samples 10.50 .. 10.59) is faulty, the
-  // one ending at 10.64 (5 of 10 off: mean 0.15) healthy
-  EXPECT_EQ(labeler.LabelEnding(10.59), kLabelFaulty);
-  EXPECT_EQ(labeler.LabelEnding(10.54), kLabelHealthy);
-  EXPECT_EQ(labeler.LabelEnding(10.64), kLabelHealthy);
-  // AND a window beyond the stream is unknown
-  EXPECT_EQ(labeler.LabelEnding(50.0), kLabelUnknown);
+  EXPECT_EQ(labeler.source(), LabelSource::kTruth);
+  EXPECT_EQ(labeler.LabelEnding(s.t_s[109]), kLabelFaulty);   // (10.99, 11.09]
+  EXPECT_EQ(labeler.LabelEnding(s.t_s[99]), kLabelHealthy);   // (10.89, 10.99]
+  EXPECT_EQ(labeler.LabelEnding(s.t_s[129]), kLabelFaulty);
+  EXPECT_EQ(labeler.LabelEnding(s.t_s[139]), kLabelHealthy);
+  // Mixed windows go by the mean: 5 x 0.3 + 5 x 0.05 -> 0.175 (healthy),
+  // 7 x 0.3 + 3 x 0.05 -> 0.225 (faulty).
+  EXPECT_EQ(labeler.LabelEnding(s.t_s[104]), kLabelHealthy);
+  EXPECT_EQ(labeler.LabelEnding(s.t_s[106]), kLabelFaulty);
+  EXPECT_EQ(labeler.LabelEnding(100.0), kLabelUnknown);       // no sample
+  VelocityStream none = s;
+  none.vx_true_mps.clear();
+  none.vy_true_mps.clear();
+  none.vz_true_mps.clear();
+  EXPECT_FALSE(TruthLabels(none, LabelOptions{}, &labels).ok());
+  EXPECT_EQ(WindowLabeler(none, LabelOptions{}).LabelEnding(11.0), kLabelUnknown);
+}
+
+TEST(LabelRuleTest, WindowLabelFromSampleLabelsByMajority) {
+  VelocityStream s;
+  for (int i = 0; i < 100; ++i) s.Append(i * 0.01, 0.0, 0.0, 0.0);
+  s.label.assign(100, kLabelHealthy);
+  // Window (0.49, 0.59] = samples 50..59: 6 faulty -> faulty.
+  for (int i = 50; i < 56; ++i) s.label[i] = kLabelFaulty;
+  // Window (0.69, 0.79] = samples 70..79: 5 faulty, 5 healthy -> healthy.
+  for (int i = 70; i < 75; ++i) s.label[i] = kLabelFaulty;
+  // Window (0.89, 0.99] = samples 90..99: 6 unknown -> unknown.
+  for (int i = 90; i < 96; ++i) s.label[i] = kLabelUnknown;
+  const WindowLabeler labeler(s, LabelOptions{});
+  EXPECT_EQ(labeler.source(), LabelSource::kColumn);
+  EXPECT_EQ(labeler.LabelEnding(0.59), kLabelFaulty);
+  EXPECT_EQ(labeler.LabelEnding(0.79), kLabelHealthy);
+  EXPECT_EQ(labeler.LabelEnding(0.99), kLabelUnknown);
+  EXPECT_EQ(labeler.LabelEnding(0.29), kLabelHealthy);
 }
 
 TEST(LabelRuleTest, RowLabelsTileTheClockFromTheGridOrigin) {
@@ -87,24 +121,6 @@ TEST(LabelRuleTest, RowLabelsTileTheClockFromTheGridOrigin) {
   EXPECT_EQ(labeler.LabelEnding(10.595), labels[59]);
 }
 
-TEST(LabelRuleTest, TruthLabelsTileFromTheFirstSample) {
-  // GIVEN a stream from t = 10 with an error in [10.2, 10.3)
-  const VelocityStream s = WithTruth(10.0, 100, [](double t) {
-    return t > 10.195 && t < 10.295 ? 0.5 : 0.0;
-  });
-  std::vector<int8_t> labels;
-  ASSERT_TRUE(TruthLabels(s, LabelOptions{}, &labels).ok());
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    EXPECT_EQ(labels[i], i >= 20 && i < 30 ? kLabelFaulty : kLabelHealthy) << i;
-  }
-  VelocityStream none = s;
-  none.vx_true_mps.clear();
-  none.vy_true_mps.clear();
-  none.vz_true_mps.clear();
-  EXPECT_EQ(TruthLabels(none, LabelOptions{}, &labels).code(),
-            StatusCode::kInputError);
-}
-
 TEST(LabelRuleTest, NonFiniteErrorsAreUnknownSamples) {
   VelocityStream s = WithTruth(0.0, 30, [](double) { return 0.5; });
   for (int i = 10; i < 20; ++i) {
@@ -124,7 +140,9 @@ TEST(LabelRuleTest, NonFiniteErrorsAreUnknownSamples) {
 TEST(LabelRuleTest, LiveLabelerEqualsWindowLabeler) {
   for (const bool column : {false, true}) {
     VelocityStream s = WithTruth(3.0, 600, [](double t) {
-      return std::fmod(t, 0.7) < 0.25 ? 0.35 : 0.05;
+      // No window mean lies on the threshold (whole-stream prefix sums and
+      // live sums round differently).
+      return std::fmod(t, 0.7) < 0.25 ? 0.33 : 0.04;
     });
     if (column) {
       for (std::size_t i = 0; i < s.size(); ++i) {
