@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <vector>
+
 #include "lostplot/detector/detector_config.h"
+#include "lostplot/detector/stream.h"
 #include "lostplot/detector/window_analyzer.h"
 
 namespace lostplot {
@@ -84,6 +87,21 @@ TEST(SignalOptionsTest, AnalyzerAndConfigShareTheGeometry) {
   config.signal.hop_s = 5.0;
   const Status status = config.Validate();
   EXPECT_EQ(status.message(), "key 'signal': hop_s must be in (0, window_s], got 5");
+}
+
+// The one nominal-rate rule: within 1e-4 of an integer is that integer.
+TEST(NominalRateTest, RoundsWithin100PpmOnly) {
+  // EuRoC's ground truth: a median interval 23 ppm longer than 5 ms.
+  EXPECT_EQ(NominalRateHz(199.99542246805265), 200.0);
+  EXPECT_EQ(NominalRateHz(100.0099), 100.0);
+  EXPECT_EQ(NominalRateHz(100.0101), 100.0101);
+  EXPECT_EQ(NominalRateHz(199.9), 199.9);
+  EXPECT_EQ(NominalRateHz(0.0), 0.0);
+  EXPECT_EQ(NominalRateHz(0.3), 0.3);  // Nearest integer 0: kept.
+  // The median of a 1 kHz clock with nanosecond stamps.
+  std::vector<double> t;
+  for (int i = 0; i < 1000; ++i) t.push_back(5.0 + i * 0.001000003);
+  EXPECT_EQ(NominalRateHz(MedianSampleRateHz(t)), 1000.0);
 }
 
 }  // namespace
