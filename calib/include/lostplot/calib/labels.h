@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "lostplot/base/status.h"
 #include "lostplot/detector/labels.h"
-#include "lostplot/detector/status.h"
 #include "lostplot/detector/stream.h"
 
 namespace lostplot::calib {

@@ -6,7 +6,7 @@
 // and compared in one place.
 #pragma once
 
-#include "lostplot/detector/status.h"
+#include "lostplot/base/status.h"
 
 namespace lostplot {
 

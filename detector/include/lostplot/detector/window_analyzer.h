@@ -33,9 +33,9 @@
 #include <memory>
 #include <vector>
 
+#include "lostplot/base/status.h"
 #include "lostplot/detector/band_metrics.h"
 #include "lostplot/detector/signal_options.h"
-#include "lostplot/detector/status.h"
 #include "lostplot/detector/stream.h"
 #include "lostplot/detector/welch.h"
 
