@@ -4,8 +4,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <iostream>
 #include <memory>
+#include <utility>
 
 #include <sys/stat.h>
 
@@ -109,15 +111,7 @@ Status LoadStream(const std::string& path, const InputOptions& options,
 
 double ResolveRate(const VelocityStream& stream, double requested_hz) {
   if (requested_hz > 0.0) return requested_hz;
-  return RoundMedianRate(MedianSampleRateHz(stream.t_s));
-}
-
-double RoundMedianRate(double median) {
-  const double nearest = std::round(median);
-  if (nearest > 0.0 && std::fabs(median - nearest) <= 1e-6 * nearest) {
-    return nearest;
-  }
-  return median;
+  return NominalRateHz(MedianSampleRateHz(stream.t_s));
 }
 
 std::size_t ChunkRows() {
@@ -165,7 +159,7 @@ Status RunChunked(const std::string& path, double requested_hz,
     // The second pass runs at the whole input's rate: nothing to verify.
     const bool verify = !(requested_hz > 0.0) && attempt == 0;
     if (!(rate_hz > 0.0)) {
-      rate_hz = RoundMedianRate(MedianSampleRateHz(chunk.t_s));
+      rate_hz = NominalRateHz(MedianSampleRateHz(chunk.t_s));
     }
     if (!(rate_hz > 0.0)) {
       return Status::Input(path +
@@ -186,7 +180,7 @@ Status RunChunked(const std::string& path, double requested_hz,
         *whole = true;
         return Status::Ok();
       }
-      const double exact_hz = RoundMedianRate(median.RateHz());
+      const double exact_hz = NominalRateHz(median.RateHz());
       if (exact_hz != rate_hz) {
         Detail("read: " + path + ": the median rate of the whole log (" +
                FormatNumber(exact_hz) + " Hz) differs from its first " +
@@ -318,6 +312,46 @@ Status ParseThresholdOptions(const std::string& pooling,
   }
   options->scale_beyond_calibrated_speeds = extrapolated == "scaled";
   return Status::Ok();
+}
+
+std::string FlagWording(std::string message) {
+  // Library wording -> flag wording, longest phrases first.
+  static const std::pair<const char*, const char*> kFlagWords[] = {
+      {"sample_rate_hz must be in (0, 100000] Hz", "--rate must be in (0, 100000] Hz"},
+      {"; set sample_rate_hz", "; pass --rate"},
+      {"bin_width_mps must be in", "--bin-width must be in"},
+      {"a wider bin_width_mps", "a wider --bin-width"},
+      {"fp_rate must be in", "--fp-rate must be in"},
+      {"cutoff.fraction of the relative rule must be in (0, 1), got ",
+       "--cutoff relative:FRACTION needs 0 < FRACTION < 1, got "},
+      {"cutoff.power_m2_s2 of the absolute rule must be in (0, 1e6] (m/s)^2, got ",
+       "--cutoff absolute:POWER needs 0 < POWER <= 1e6 (m/s)^2, got "},
+      {"cutoff.fixed_hz of the fixed rule must be >= 0, got ",
+       "--cutoff fixed:HZ needs HZ >= 0, got "},
+      {"or a fixed cut-off (cutoff.fixed_hz)", "or --cutoff fixed:HZ"},
+      {"cutoff.fixed_hz ", "--cutoff fixed:"},
+      {"(cutoff rule detectable or fixed)", "(--cutoff detectable or fixed)"},
+      {"speed_model needs Ceres", "--speed-model needs Ceres"},
+  };
+  for (const auto& [library, flag] : kFlagWords) {
+    const std::size_t at = message.find(library);
+    if (at != std::string::npos) message.replace(at, std::strlen(library), flag);
+  }
+  return message;
+}
+
+Status WithFlagNames(const Status& status) {
+  if (status.ok()) return status;
+  const std::string message = FlagWording(status.message());
+  switch (status.code()) {
+    case StatusCode::kInvalidArgument: return Status::Invalid(message);
+    case StatusCode::kInputError: return Status::Input(message);
+    case StatusCode::kConfigError: return Status::Config(message);
+    case StatusCode::kOutputError: return Status::Output(message);
+    case StatusCode::kUnavailable: return Status::Unavailable(message);
+    case StatusCode::kOk: break;
+  }
+  return status;
 }
 
 }  // namespace lostplot::cli

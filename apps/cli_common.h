@@ -73,10 +73,9 @@ Status LoadStream(const std::string& path, const InputOptions& options,
                   VelocityStream* stream);
 
 // The sample rate to use: `requested_hz` if positive, else the stream's
-// median rate (rounded to an integer when within 1e-6 of one).
+// NominalRateHz (its median rate, rounded to an integer when within 1e-4 of
+// one).
 double ResolveRate(const VelocityStream& stream, double requested_hz);
-// The rate ResolveRate takes for a median rate of `median_hz`.
-double RoundMedianRate(double median_hz);
 
 // Streaming input (issue 17). An input is read in chunks of ChunkRows()
 // samples, in memory bounded by the chunk and the analysis, when it is a
@@ -141,5 +140,12 @@ Status ParseCutoffSpec(const std::string& text, CutoffSpec* spec);
 Status ParseThresholdOptions(const std::string& pooling,
                              const std::string& extrapolated,
                              calib::CalibratorOptions* options);
+// `message` with the calibration library's wording of its option fields
+// (sample_rate_hz, bin_width_mps, fp_rate, cutoff.*) replaced by the
+// command line's flags (--rate, --bin-width, --fp-rate, --cutoff), so that
+// calibrate and merge name what the user typed.
+std::string FlagWording(std::string message);
+// `status` with its message in FlagWording. Ok stays ok.
+Status WithFlagNames(const Status& status);
 
 }  // namespace lostplot::cli

@@ -85,7 +85,7 @@ Status MergeStats(const MergeArgs& args) {
   calib::StatsConfigSummary summary;
   status = merged->ToConfig(options, &config, &summary);
   if (!status.ok()) return status;
-  if (!summary.pooling_note.empty()) Warning("merge: " + summary.pooling_note);
+  if (!summary.pooling_note.empty()) Warning("merge: " + FlagWording(summary.pooling_note));
   status = config.Validate();
   if (!status.ok()) return status;
   // Both outputs whole, or neither replaced.
@@ -161,7 +161,8 @@ void AddMergeCommand(CLI::App* app, Runner* runner) {
                    "Healthy fraction the threshold lets through, (0, 0.5]")
       ->capture_default_str();
   command->callback([args, runner] {
-    *runner = [args]() -> Status { return RunMerge(*args); };
+    // Library messages name option fields; the user typed flags.
+    *runner = [args]() -> Status { return WithFlagNames(RunMerge(*args)); };
   });
 }
 

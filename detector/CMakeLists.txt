@@ -7,8 +7,10 @@ add_library(lostplot_detector
   src/detector.cc
   src/detector_config.cc
   src/imu_consistency.cc
+  src/labels.cc
   src/log_psd.cc
   src/sample_rate_monitor.cc
+  src/signal_options.cc
   src/stream.cc
   src/welch.cc
   src/window_analyzer.cc
