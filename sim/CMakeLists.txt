@@ -19,6 +19,7 @@ add_library(lostplot_sim
   src/ekf.cc
   src/faults.cc
   src/flight.cc
+  src/flight_loop.cc
   src/labels.cc
   src/random.cc
   src/sensors.cc

@@ -6,7 +6,8 @@
 // every sensor, with the diagnostics (variance and NIS columns, NEES,
 // tracking error) switched on.
 //
-// The loop (physics at 1 kHz, the MJCF's timestep):
+// The loop (physics at 1 kHz, the MJCF's timestep; its named stages are
+// FlightLoop's, flight_loop.h):
 //   every physics step: motor lag, forces (rotors, drag, wind) -> mj_step,
 //     truth history, IMU internal sample, crash and flyaway checks;
 //   every sensor period: a measurement from the truth history (with faults);
