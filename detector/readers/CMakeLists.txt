@@ -5,6 +5,8 @@
 add_library(lostplot_readers
   src/dataflash.cc
   src/decompress.cc
+  src/format_detection.cc
+  src/inspect_report.cc
   src/log_reader.cc
   src/mcap.cc
   src/ros1_bag.cc
@@ -12,6 +14,7 @@ add_library(lostplot_readers
   src/ros_messages.cc
   src/text_logs.cc
   src/ulog.cc
+  src/velocity_selection.cc
 )
 add_library(lostplot::readers ALIAS lostplot_readers)
 target_include_directories(lostplot_readers PUBLIC

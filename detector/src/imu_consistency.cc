@@ -5,26 +5,12 @@
 #include <limits>
 
 #include "lostplot/detector/number_format.h"
+#include "lostplot/detector/rotation.h"
 
 namespace lostplot {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-// v' = R(q)^T v for a unit quaternion q = (w, x, y, z), world from body.
-void RotateToBody(const double q[4], const double v[3], double out[3]) {
-  const double w = q[0], x = q[1], y = q[2], z = q[3];
-  // R(q) rows; R^T v = columns dotted with v.
-  const double r00 = 1 - 2 * (y * y + z * z), r01 = 2 * (x * y - w * z),
-               r02 = 2 * (x * z + w * y);
-  const double r10 = 2 * (x * y + w * z), r11 = 1 - 2 * (x * x + z * z),
-               r12 = 2 * (y * z - w * x);
-  const double r20 = 2 * (x * z - w * y), r21 = 2 * (y * z + w * x),
-               r22 = 1 - 2 * (x * x + y * y);
-  out[0] = r00 * v[0] + r10 * v[1] + r20 * v[2];
-  out[1] = r01 * v[0] + r11 * v[1] + r21 * v[2];
-  out[2] = r02 * v[0] + r12 * v[1] + r22 * v[2];
-}
 
 std::string RowText(const VelocityStream& stream, std::size_t i) {
   return "row " + std::to_string(i) + " (t = " + FormatNumber(stream.t_s[i]) +
@@ -65,7 +51,7 @@ void ImuResidual(const ImuResidualInput& in, double gravity_mps2,
   // Gravity in the body frame, through the estimator's attitude.
   const double g_world[3] = {0.0, 0.0, -gravity_mps2};
   double g_body[3];
-  RotateToBody(q_mid, g_world, g_body);
+  RotateWorldToBody(q_mid, g_world, g_body);
   // dv/dt + w x v_mid - f - R^T g.
   double v_mid[3], dv[3];
   for (int k = 0; k < 3; ++k) {

@@ -137,6 +137,13 @@ bool DecodeRosMessage(std::string_view data, RosType type, bool cdr,
 void AddRosSample(const RosSample& sample, RosType type, double record_time_s,
                   SeriesBuilder* builder);
 
+// Chooses the series of `contents` that `options` asks for (or the default
+// one, velocity_selection.cc); on success `*chosen` is set and `*why` says
+// how it was chosen (empty when asked by name). The error lists the
+// candidates with the flags that select them.
+Status ChooseSeries(const LogContents& contents, const ReadOptions& options,
+                    const Series** chosen, std::string* why);
+
 // Text of an offset for messages ("offset 1234").
 inline std::string At(std::uint64_t offset) {
   return "offset " + std::to_string(offset);

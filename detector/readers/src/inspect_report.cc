@@ -1,0 +1,196 @@
+// The inspect report of a log (`lostplot inspect`): its topics with their
+// counts, rates and spans, what lostplot can use each for, the default
+// velocity source, as text or as one JSON object.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "internal.h"
+#include "lostplot/detector/number_format.h"
+#include "lostplot/readers/log_reader.h"
+
+namespace lostplot::readers {
+
+namespace {
+
+const char* KindUse(SeriesKind k) {
+  switch (k) {
+    case SeriesKind::kVelocityBody: return "velocity (body)";
+    case SeriesKind::kVelocityWorld: return "velocity (world)";
+    case SeriesKind::kPose: return "poses only (--from-poses)";
+    case SeriesKind::kAttitude: return "attitude";
+    case SeriesKind::kOther: return "-";
+  }
+  return "-";
+}
+
+std::string Pad(std::string s, std::size_t width) {
+  if (s.size() < width) s.append(width - s.size(), ' ');
+  return s;
+}
+
+std::string Fixed(double v, int decimals) {
+  if (!std::isfinite(v)) return "-";
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, v);
+  return buffer;
+}
+
+}  // namespace
+
+std::string FormatInspectReport(const LogContents& c, const ReadOptions& o,
+                                bool with_texts) {
+  std::string out = "file: " + c.path + "\nformat: " + FormatName(c.format) + "\n";
+  double first = std::numeric_limits<double>::infinity(), last = -first;
+  for (const Series& s : c.series) {
+    if (s.count > 0 && std::isfinite(s.first_t_s)) {
+      first = std::min(first, s.first_t_s);
+      last = std::max(last, s.last_t_s);
+    }
+  }
+  if (std::isfinite(first)) {
+    out += "time: " + Fixed(first, 3) + " .. " + Fixed(last, 3) + " s (" +
+           Fixed(last - first, 3) + " s on the log's clock)\n";
+  }
+  out += "topics: " + std::to_string(c.series.size()) + "\n";
+  std::size_t w_topic = 5, w_type = 4;
+  for (const Series& s : c.series) {
+    w_topic = std::max(w_topic, s.topic.size());
+    w_type = std::max(w_type, std::min<std::size_t>(s.type.size(), 48));
+  }
+  out += "  " + Pad("topic", w_topic) + "  " + Pad("type", w_type) +
+         "  inst   count   rate_hz   first_s     last_s  use\n";
+  for (const Series& s : c.series) {
+    const double span = s.last_t_s - s.first_t_s;
+    const double rate = s.count > 1 && span > 0 ? (s.count - 1) / span : NAN;
+    std::string type = s.type.size() > 48 ? s.type.substr(0, 45) + "..." : s.type;
+    out += "  " + Pad(s.topic, w_topic) + "  " + Pad(type, w_type) + "  " +
+           Pad(s.instance >= 0 ? std::to_string(s.instance) : "-", 4) + " " +
+           Pad(std::to_string(s.count), 7) + " " + Pad(Fixed(rate, 1), 9) + " " +
+           Pad(Fixed(s.first_t_s, 3), 10) + " " + Pad(Fixed(s.last_t_s, 3), 10) +
+           " " + KindUse(s.kind);
+    if (s.kind == SeriesKind::kVelocityBody || s.kind == SeriesKind::kVelocityWorld ||
+        s.kind == SeriesKind::kPose) {
+      out += "  [" + SelectionFlags(s) +
+             (s.kind == SeriesKind::kPose ? " --from-poses" : "") + "]";
+    }
+    out += "\n";
+  }
+  // What the readers would choose by default (or why they would not).
+  ReadOptions choice = o;
+  const Series* chosen = nullptr;
+  std::string why;
+  const Status status = internal::ChooseSeries(c, choice, &chosen, &why);
+  if (status.ok()) {
+    out += "velocity source: " + SelectionFlags(*chosen) +
+           (choice.from_poses ? " --from-poses" : "") + " (" + chosen->type + ")" +
+           (why.empty() ? "" : "; " + why) + "\n";
+    VelocityStream stream;
+    std::vector<std::string> notes;
+    const Status selected = SelectVelocity(c, choice, &stream, &notes);
+    if (selected.ok() && !notes.empty()) {
+      // The summary note without the path (said above) or the reason (ditto).
+      std::string summary = notes.front().substr(notes.front().find(": ") + 2);
+      const auto reason = summary.rfind(" [");
+      if (reason != std::string::npos) summary.resize(reason);
+      out += "  " + summary + "\n";
+      const double rate = MedianSampleRateHz(stream.t_s);
+      out += "  median rate " + Fixed(rate, 2) + " Hz\n";
+    } else if (!selected.ok()) {
+      out += "  cannot be read: " + selected.message() + "\n";
+    }
+  } else {
+    out += "velocity source: none by default: " + status.message() + "\n";
+  }
+  for (const std::string& note : c.notes) out += "note: " + note + "\n";
+  if (with_texts && !c.texts.empty()) {
+    out += "messages in the log: " + std::to_string(c.texts.size()) + "\n";
+    for (const LogText& t : c.texts) {
+      out += "  " + Fixed(t.t_s, 3) + " s  " + t.text + "\n";
+    }
+  }
+  return out;
+}
+
+namespace {
+
+std::string JsonString(std::string_view text) {
+  std::string out = "\"";
+  for (char c : text) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (u < 0x20) {
+      char buffer[8];
+      std::snprintf(buffer, sizeof(buffer), "\\u%04x", u);
+      out += buffer;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+std::string JsonNumber(double v) {
+  return std::isfinite(v) ? FormatNumber(v) : std::string("null");
+}
+
+const char* KindName(SeriesKind k) {
+  switch (k) {
+    case SeriesKind::kVelocityBody: return "velocity_body";
+    case SeriesKind::kVelocityWorld: return "velocity_world";
+    case SeriesKind::kPose: return "pose";
+    case SeriesKind::kAttitude: return "attitude";
+    case SeriesKind::kOther: return "other";
+  }
+  return "other";
+}
+
+}  // namespace
+
+std::string FormatInspectJson(const LogContents& c, const ReadOptions& o,
+                              bool with_texts) {
+  std::string out = "{\"file\": " + JsonString(c.path) + ", \"format\": " +
+                    JsonString(FormatName(c.format)) + ", \"series\": [";
+  for (std::size_t i = 0; i < c.series.size(); ++i) {
+    const Series& s = c.series[i];
+    const double span = s.last_t_s - s.first_t_s;
+    const double rate = s.count > 1 && span > 0 ? (s.count - 1) / span : NAN;
+    out += std::string(i ? ", " : "") + "{\"topic\": " + JsonString(s.topic) +
+           ", \"type\": " + JsonString(s.type) + ", \"instance\": " +
+           (s.instance >= 0 ? std::to_string(s.instance) : "null") +
+           ", \"count\": " + std::to_string(s.count) + ", \"rate_hz\": " +
+           JsonNumber(rate) + ", \"first_t_s\": " + JsonNumber(s.first_t_s) +
+           ", \"last_t_s\": " + JsonNumber(s.last_t_s) + ", \"use\": " +
+           JsonString(KindName(s.kind)) + ", \"flags\": " +
+           JsonString(SelectionFlags(s)) + "}";
+  }
+  out += "], \"default\": ";
+  const Series* chosen = nullptr;
+  std::string why;
+  const Status status = internal::ChooseSeries(c, o, &chosen, &why);
+  if (status.ok()) {
+    out += "{\"flags\": " + JsonString(SelectionFlags(*chosen)) + ", \"reason\": " +
+           JsonString(why) + "}";
+  } else {
+    out += "{\"flags\": null, \"reason\": " + JsonString(status.message()) + "}";
+  }
+  out += ", \"notes\": [";
+  for (std::size_t i = 0; i < c.notes.size(); ++i) {
+    out += std::string(i ? ", " : "") + JsonString(c.notes[i]);
+  }
+  out += "]";
+  if (with_texts) {
+    out += ", \"texts\": [";
+    for (std::size_t i = 0; i < c.texts.size(); ++i) {
+      out += std::string(i ? ", " : "") + "{\"t_s\": " + JsonNumber(c.texts[i].t_s) +
+             ", \"text\": " + JsonString(c.texts[i].text) + "}";
+    }
+    out += "]";
+  }
+  return out + "}\n";
+}
+
+}  // namespace lostplot::readers
