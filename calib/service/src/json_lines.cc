@@ -1,70 +1,37 @@
 #include "lostplot/service/json_lines.h"
 
-#include <cmath>
-
 #include "lostplot/detector/number_format.h"
 
 namespace lostplot::service {
 
-void AppendJsonString(std::string_view value, std::string* out) {
-  out->push_back('"');
-  for (char c : value) {
-    switch (c) {
-      case '"': out->append("\\\""); break;
-      case '\\': out->append("\\\\"); break;
-      case '\n': out->append("\\n"); break;
-      case '\r': out->append("\\r"); break;
-      case '\t': out->append("\\t"); break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          static const char* hex = "0123456789abcdef";
-          out->append("\\u00");
-          out->push_back(hex[(c >> 4) & 0xf]);
-          out->push_back(hex[c & 0xf]);
-        } else {
-          out->push_back(c);
-        }
-    }
-  }
-  out->push_back('"');
-}
-
 JsonLinesListener::JsonLinesListener(std::function<void(std::string_view)> sink)
     : sink_(std::move(sink)) {
+  json_.Reserve(4096, 8);
   line_.reserve(4096);
 }
 
 void JsonLinesListener::Begin(const char* type) {
-  line_.clear();
-  line_.append("{\"type\":\"");
-  line_.append(type);
-  line_.push_back('"');
+  json_.Clear();
+  json_.BeginObject().Key("type").String(type);
 }
-void JsonLinesListener::Key(const char* key) {
-  line_.append(",\"");
-  line_.append(key);
-  line_.append("\":");
-}
-void JsonLinesListener::Str(std::string_view value) { AppendJsonString(value, &line_); }
-void JsonLinesListener::Num(double value) {
-  if (std::isfinite(value)) {
-    AppendNumber(value, &line_);
-  } else {
-    line_.append("null");
-  }
-}
-void JsonLinesListener::Int(long long value) { AppendInt(value, &line_); }
-void JsonLinesListener::Bool(bool value) { line_.append(value ? "true" : "false"); }
+void JsonLinesListener::Key(const char* key) { json_.Key(key); }
+void JsonLinesListener::Str(std::string_view value) { json_.String(value); }
+void JsonLinesListener::Num(double value) { json_.Number(value); }
+void JsonLinesListener::Int(long long value) { json_.Int(value); }
+void JsonLinesListener::Bool(bool value) { json_.Bool(value); }
 void JsonLinesListener::Name(int estimator) {
   Key("estimator");
   if (service_ != nullptr && estimator >= 0 && estimator < service_->estimators()) {
     Str(service_->config().estimators[estimator].name);
   } else {
-    line_.append("null");
+    json_.Null();
   }
 }
 void JsonLinesListener::End() {
-  line_.append("}\n");
+  json_.EndObject();
+  // The line with its newline, in memory reserved at construction.
+  line_.assign(json_.text());
+  line_.push_back('\n');
   sink_(line_);
 }
 
@@ -79,17 +46,16 @@ void JsonLinesListener::WriteStart(const std::string& version, const std::string
   if (udp_port > 0) {
     Int(udp_port);
   } else {
-    line_.append("null");
+    json_.Null();
   }
   Key("estimators");
-  line_.push_back('[');
+  json_.BeginArray();
   if (service_ != nullptr) {
     for (int i = 0; i < service_->estimators(); ++i) {
-      if (i > 0) line_.push_back(',');
       Str(service_->config().estimators[i].name);
     }
   }
-  line_.push_back(']');
+  json_.EndArray();
   End();
 }
 
@@ -207,12 +173,10 @@ void JsonLinesListener::OnStatus(const ServiceStatus& s) {
   Key("suppressed_errors");
   Int(s.suppressed_errors);
   Key("estimators");
-  line_.push_back('[');
-  bool first = true;
+  json_.BeginArray();
   for (const EstimatorStatus& e : s.estimators) {
-    if (!first) line_.push_back(',');
-    first = false;
-    line_.append("{\"name\":");
+    json_.BeginObject();
+    Key("name");
     Str(e.name);
     Key("health");
     Str(HealthName(e.health));
@@ -244,9 +208,9 @@ void JsonLinesListener::OnStatus(const ServiceStatus& s) {
     Num(e.learned_s);
     Key("switches");
     Int(e.switches);
-    line_.push_back('}');
+    json_.EndObject();
   }
-  line_.push_back(']');
+  json_.EndArray();
   End();
 }
 

@@ -18,14 +18,15 @@
 //             "malformed":..,"suppressed_errors":..,"estimators":[{..},..]}
 // Numbers are in shortest round-trip form; non-finite numbers are null.
 //
-// Decision lines are formatted into a buffer reserved at construction, so
-// that a decision allocates nothing.
+// Lines are written with JsonWriter (compact layout) into buffers reserved
+// at construction, so that a decision allocates nothing.
 #pragma once
 
 #include <functional>
 #include <string>
 #include <string_view>
 
+#include "lostplot/calib/json_writer.h"
 #include "lostplot/service/service.h"
 
 namespace lostplot::service {
@@ -62,10 +63,10 @@ class JsonLinesListener : public ServiceListener {
 
   std::function<void(std::string_view)> sink_;
   const Service* service_ = nullptr;
+  // The line being written, and the line handed to the sink (with its
+  // newline); both reserved at construction.
+  calib::JsonWriter json_;
   std::string line_;
 };
-
-// Appends `value` as a JSON string (quoted, escaped) to `out`.
-void AppendJsonString(std::string_view value, std::string* out);
 
 }  // namespace lostplot::service
