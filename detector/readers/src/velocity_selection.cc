@@ -214,142 +214,138 @@ std::vector<std::size_t> TimeOrder(const std::vector<double>& t) {
 
 }  // namespace
 
-Status SelectVelocity(const LogContents& c, const ReadOptions& o,
-                      VelocityStream* stream, std::vector<std::string>* notes) {
-  const Series* chosen = nullptr;
-  std::string why;
-  Status status = internal::ChooseSeries(c, o, &chosen, &why);
-  if (!status.ok()) return status;
-  const Series& s = *chosen;
-  const std::string what = c.path + " " + SelectionFlags(s);
+namespace {
+
+// The samples of `s` (poses with orientation, in time `order`) as velocity:
+// central differences of the world position, rotated into the body frame
+// with the orientation of the same pose; the two end poses give no sample.
+// Appends to `t` and `v`; `how` says what was done.
+void VelocityFromPoses(const Series& s, const std::vector<std::size_t>& order,
+                       std::vector<double>* t, std::vector<Vector3>* v, std::string* how) {
   const std::size_t n = s.t_s.size();
-  if (n == 0) {
-    std::string first;
-    for (const std::string& note : c.notes) {
-      if (note.find("could not be decoded") != std::string::npos ||
-          note.find("shorter than their fields") != std::string::npos ||
-          note.find("unknown velocity_frame") != std::string::npos) {
-        first = "; " + note;
-      }
-    }
-    return Status::Input(c.path + ": topic '" + s.topic + "' has " +
-                         std::to_string(s.count) +
-                         " messages but none could be decoded as " + s.type + first);
+  for (std::size_t k = 1; k + 1 < n; ++k) {
+    const std::size_t a = order[k - 1], i = order[k], b = order[k + 1];
+    const double dt = s.t_s[b] - s.t_s[a];
+    if (!(dt > 0.0)) continue;
+    const Vector3 vw{(s.p_m[b][0] - s.p_m[a][0]) / dt,
+                     (s.p_m[b][1] - s.p_m[a][1]) / dt,
+                     (s.p_m[b][2] - s.p_m[a][2]) / dt};
+    t->push_back(s.t_s[i]);
+    v->push_back(RotateWorldToBody(s.q[i], vw));
   }
-  std::vector<double> t;
-  std::vector<Vector3> v;
-  std::string how;
-  const std::vector<std::size_t> order = TimeOrder(s.t_s);
-  if (o.from_poses) {
-    if (s.p_m.size() != n || s.q.size() != n || n < 3) {
-      return Status::Input(what + ": --from-poses needs at least 3 poses with "
-                           "orientation; found " + std::to_string(s.p_m.size()));
-    }
-    // Central differences of the world position, rotated into the body
-    // frame with the orientation of the same pose; the two end poses give no
-    // sample.
-    for (std::size_t k = 1; k + 1 < n; ++k) {
-      const std::size_t a = order[k - 1], i = order[k], b = order[k + 1];
-      const double dt = s.t_s[b] - s.t_s[a];
-      if (!(dt > 0.0)) continue;
-      const Vector3 vw{(s.p_m[b][0] - s.p_m[a][0]) / dt,
-                       (s.p_m[b][1] - s.p_m[a][1]) / dt,
-                       (s.p_m[b][2] - s.p_m[a][2]) / dt};
-      t.push_back(s.t_s[i]);
-      v.push_back(RotateWorldToBody(s.q[i], vw));
-    }
-    how = "velocity differentiated from the poses (central differences) and "
-          "rotated into the body frame with their orientation";
-  } else {
-    if (s.v_mps.size() != n) {
-      return Status::Input(what + ": internal: " + std::to_string(s.v_mps.size()) +
-                           " velocities for " + std::to_string(n) + " times");
-    }
-    const Series* attitude = nullptr;
-    if (s.kind == SeriesKind::kVelocityWorld && s.q.size() != n &&
-        !s.attitude_topic.empty()) {
-      // The attitude of the same instance, else of the primary one.
-      attitude = c.Find(s.attitude_topic, s.instance >= 0 ? s.instance : -1);
-      if (attitude == nullptr || attitude->q.empty()) attitude = c.Find(s.attitude_topic, 0);
-      if (attitude == nullptr) attitude = c.Find(s.attitude_topic, -1);
-      if (attitude != nullptr && (attitude->q.empty() || attitude->q.size() != attitude->t_s.size()))
-        attitude = nullptr;
-    }
-    std::vector<std::size_t> att_order;
-    if (attitude != nullptr) att_order = TimeOrder(attitude->t_s);
-    double max_offset_s = 0.0;
-    std::size_t no_attitude = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      const std::size_t i = order[k];
-      Vector3 vi = s.v_mps[i];
-      if (s.kind == SeriesKind::kVelocityWorld) {
-        if (s.q.size() == n) {
-          vi = RotateWorldToBody(s.q[i], vi);
-        } else if (attitude != nullptr) {
-          // Nearest attitude sample in time.
-          const auto& ta = attitude->t_s;
-          auto it = std::lower_bound(att_order.begin(), att_order.end(), s.t_s[i],
-                                     [&](std::size_t j, double x) { return ta[j] < x; });
-          std::size_t j;
-          if (it == att_order.end()) {
-            j = att_order.back();
-          } else if (it == att_order.begin()) {
-            j = *it;
-          } else {
-            const std::size_t hi = *it, lo = *(it - 1);
-            j = (ta[hi] - s.t_s[i]) < (s.t_s[i] - ta[lo]) ? hi : lo;
-          }
-          const double offset_s = std::fabs(ta[j] - s.t_s[i]);
-          if (offset_s > kMaxAttitudeOffsetS) {
-            ++no_attitude;
-            continue;
-          }
-          max_offset_s = std::max(max_offset_s, offset_s);
-          vi = RotateWorldToBody(attitude->q[j], vi);
-        } else if (!o.accept_world_frame) {
-          return Status::Input(
-              what + ": " + s.frame + " world-frame velocity and no attitude in the "
-              "log" + (s.attitude_topic.empty() ? "" : " (looked for '" + s.attitude_topic + "')") +
-              " to rotate it into the body frame; pass --frame world to accept "
-              "world-frame velocity");
+  *how = "velocity differentiated from the poses (central differences) and "
+         "rotated into the body frame with their orientation";
+}
+
+// The attitude series that rotates the world-frame velocity of `s` when it
+// carries no orientation of its own: its attitude topic of the same
+// instance, else of the primary one; null when there is none.
+const Series* AttitudeFor(const LogContents& c, const Series& s) {
+  const Series* attitude = nullptr;
+  if (s.kind == SeriesKind::kVelocityWorld && s.q.size() != s.t_s.size() &&
+      !s.attitude_topic.empty()) {
+    attitude = c.Find(s.attitude_topic, s.instance >= 0 ? s.instance : -1);
+    if (attitude == nullptr || attitude->q.empty()) attitude = c.Find(s.attitude_topic, 0);
+    if (attitude == nullptr) attitude = c.Find(s.attitude_topic, -1);
+    if (attitude != nullptr && (attitude->q.empty() || attitude->q.size() != attitude->t_s.size()))
+      attitude = nullptr;
+  }
+  return attitude;
+}
+
+// The velocity samples of `s` (in time `order`) in the body frame: body
+// velocity as it is, world velocity rotated with the attitude of the same
+// message or of `attitude` at the nearest time (samples without one within
+// kMaxAttitudeOffsetS dropped), or accepted in the world frame when asked.
+// Appends to `t` and `v` and to `notes`; `how` says what was done. `what`
+// names the file and series in messages.
+Status BodyVelocity(const ReadOptions& o, const Series& s, const Series* attitude,
+                    const std::vector<std::size_t>& order, const std::string& what,
+                    std::vector<double>* t, std::vector<Vector3>* v, std::string* how,
+                    std::vector<std::string>* notes) {
+  const std::size_t n = s.t_s.size();
+  std::vector<std::size_t> att_order;
+  if (attitude != nullptr) att_order = TimeOrder(attitude->t_s);
+  double max_offset_s = 0.0;
+  std::size_t no_attitude = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = order[k];
+    Vector3 vi = s.v_mps[i];
+    if (s.kind == SeriesKind::kVelocityWorld) {
+      if (s.q.size() == n) {
+        vi = RotateWorldToBody(s.q[i], vi);
+      } else if (attitude != nullptr) {
+        // Nearest attitude sample in time.
+        const auto& ta = attitude->t_s;
+        auto it = std::lower_bound(att_order.begin(), att_order.end(), s.t_s[i],
+                                   [&](std::size_t j, double x) { return ta[j] < x; });
+        std::size_t j;
+        if (it == att_order.end()) {
+          j = att_order.back();
+        } else if (it == att_order.begin()) {
+          j = *it;
+        } else {
+          const std::size_t hi = *it, lo = *(it - 1);
+          j = (ta[hi] - s.t_s[i]) < (s.t_s[i] - ta[lo]) ? hi : lo;
         }
+        const double offset_s = std::fabs(ta[j] - s.t_s[i]);
+        if (offset_s > kMaxAttitudeOffsetS) {
+          ++no_attitude;
+          continue;
+        }
+        max_offset_s = std::max(max_offset_s, offset_s);
+        vi = RotateWorldToBody(attitude->q[j], vi);
+      } else if (!o.accept_world_frame) {
+        return Status::Input(
+            what + ": " + s.frame + " world-frame velocity and no attitude in the "
+            "log" + (s.attitude_topic.empty() ? "" : " (looked for '" + s.attitude_topic + "')") +
+            " to rotate it into the body frame; pass --frame world to accept "
+            "world-frame velocity");
       }
-      t.push_back(s.t_s[i]);
-      v.push_back(vi);
     }
-    if (no_attitude > 0) {
-      notes->push_back(what + ": " + std::to_string(no_attitude) +
-                       " samples dropped: no attitude within " +
-                       FormatNumber(kMaxAttitudeOffsetS) + " s of them");
-    }
-    if (s.kind == SeriesKind::kVelocityBody) {
-      how = "body-frame velocity" + (s.frame.empty() ? std::string() : " (frame " + s.frame + ")") +
-            (s.note.empty() ? "" : "; " + s.note);
-      if (s.type.find("TwistStamped") != std::string::npos ||
-          s.type.find("TwistWithCovarianceStamped") != std::string::npos) {
-        how += "; the twist is taken as expressed in its header.frame_id, "
-               "assumed to be the body";
-      }
-    } else if (s.q.size() == n) {
-      how = s.frame + " velocity rotated into the body frame with the attitude of "
-            "the same message";
-    } else if (attitude != nullptr) {
-      how = s.frame + " velocity rotated into the body frame with " +
-            SelectionFlags(*attitude).substr(8) + " at the nearest time (at most " +
-            FormatNumber(std::round(max_offset_s * 1e4) / 10) + " ms apart)";
-    } else {
-      how = "WORLD-FRAME (" + s.frame + ") velocity, not body frame: accepted "
-            "with --frame world";
-      notes->push_back(what + ": " + how + "; the detector is calibrated for "
-                       "body-frame velocity");
-    }
-    if (o.accept_world_frame && (s.kind == SeriesKind::kVelocityBody || s.q.size() == n ||
-                                 attitude != nullptr)) {
-      notes->push_back(what + ": --frame world ignored: the log has the attitude "
-                       "to give body-frame velocity");
-    }
+    t->push_back(s.t_s[i]);
+    v->push_back(vi);
   }
-  // Keep strictly increasing, finite samples.
+  if (no_attitude > 0) {
+    notes->push_back(what + ": " + std::to_string(no_attitude) +
+                     " samples dropped: no attitude within " +
+                     FormatNumber(kMaxAttitudeOffsetS) + " s of them");
+  }
+  if (s.kind == SeriesKind::kVelocityBody) {
+    *how = "body-frame velocity" + (s.frame.empty() ? std::string() : " (frame " + s.frame + ")") +
+           (s.note.empty() ? "" : "; " + s.note);
+    if (s.type.find("TwistStamped") != std::string::npos ||
+        s.type.find("TwistWithCovarianceStamped") != std::string::npos) {
+      *how += "; the twist is taken as expressed in its header.frame_id, "
+              "assumed to be the body";
+    }
+  } else if (s.q.size() == n) {
+    *how = s.frame + " velocity rotated into the body frame with the attitude of "
+           "the same message";
+  } else if (attitude != nullptr) {
+    *how = s.frame + " velocity rotated into the body frame with " +
+           SelectionFlags(*attitude).substr(8) + " at the nearest time (at most " +
+           FormatNumber(std::round(max_offset_s * 1e4) / 10) + " ms apart)";
+  } else {
+    *how = "WORLD-FRAME (" + s.frame + ") velocity, not body frame: accepted "
+           "with --frame world";
+    notes->push_back(what + ": " + *how + "; the detector is calibrated for "
+                     "body-frame velocity");
+  }
+  if (o.accept_world_frame && (s.kind == SeriesKind::kVelocityBody || s.q.size() == n ||
+                               attitude != nullptr)) {
+    notes->push_back(what + ": --frame world ignored: the log has the attitude "
+                     "to give body-frame velocity");
+  }
+  return Status::Ok();
+}
+
+// Fills `stream` with the samples of `t`, `v` that are finite and strictly
+// later than the one before; a sample outside `limits` is an error naming it.
+// Adds to `notes` how many were dropped.
+Status KeepValidSamples(const std::vector<double>& t, const std::vector<Vector3>& v,
+                        const InputLimits& limits, const std::string& what,
+                        VelocityStream* stream, std::vector<std::string>* notes) {
   stream->source = what;
   stream->t_s.clear();
   stream->vx_mps.clear();
@@ -364,7 +360,6 @@ Status SelectVelocity(const LogContents& c, const ReadOptions& o,
     }
     // The physical range (ReadOptions::limits): a diverged estimator's
     // absurd numbers are an input error, as in the stream CSV.
-    const InputLimits& limits = o.limits;
     if (!(std::fabs(t[i]) <= limits.max_time_s)) {
       return Status::Input(what + ": sample " + std::to_string(i) + ": time " +
                            ShortNumber(t[i]) + " s is outside the physical range [-" +
@@ -394,6 +389,55 @@ Status SelectVelocity(const LogContents& c, const ReadOptions& o,
     notes->push_back(what + ": " + std::to_string(non_finite) +
                      " samples with non-finite time or velocity dropped");
   }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status SelectVelocity(const LogContents& c, const ReadOptions& o,
+                      VelocityStream* stream, std::vector<std::string>* notes) {
+  const Series* chosen = nullptr;
+  std::string why;
+  Status status = internal::ChooseSeries(c, o, &chosen, &why);
+  if (!status.ok()) return status;
+  const Series& s = *chosen;
+  const std::string what = c.path + " " + SelectionFlags(s);
+  const std::size_t n = s.t_s.size();
+  if (n == 0) {
+    std::string first;
+    for (const std::string& note : c.notes) {
+      if (note.find("could not be decoded") != std::string::npos ||
+          note.find("shorter than their fields") != std::string::npos ||
+          note.find("unknown velocity_frame") != std::string::npos) {
+        first = "; " + note;
+      }
+    }
+    return Status::Input(c.path + ": topic '" + s.topic + "' has " +
+                         std::to_string(s.count) +
+                         " messages but none could be decoded as " + s.type + first);
+  }
+  // The samples in the body frame, in time order.
+  std::vector<double> t;
+  std::vector<Vector3> v;
+  std::string how;
+  const std::vector<std::size_t> order = TimeOrder(s.t_s);
+  if (o.from_poses) {
+    if (s.p_m.size() != n || s.q.size() != n || n < 3) {
+      return Status::Input(what + ": --from-poses needs at least 3 poses with "
+                           "orientation; found " + std::to_string(s.p_m.size()));
+    }
+    VelocityFromPoses(s, order, &t, &v, &how);
+  } else {
+    if (s.v_mps.size() != n) {
+      return Status::Input(what + ": internal: " + std::to_string(s.v_mps.size()) +
+                           " velocities for " + std::to_string(n) + " times");
+    }
+    status = BodyVelocity(o, s, AttitudeFor(c, s), order, what, &t, &v, &how, notes);
+    if (!status.ok()) return status;
+  }
+  // Keep strictly increasing, finite samples.
+  status = KeepValidSamples(t, v, o.limits, what, stream, notes);
+  if (!status.ok()) return status;
   if (stream->size() == 0) {
     return Status::Input(what + ": no finite samples left");
   }
