@@ -7,7 +7,7 @@
 #include <mutex>
 
 #include "flight_loop.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/sim/faults.h"
 
 namespace lostplot::sim::internal {

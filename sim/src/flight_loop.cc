@@ -5,7 +5,7 @@
 #include <cmath>
 #include <string>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/sim/labels.h"
 
 namespace lostplot::sim::internal {

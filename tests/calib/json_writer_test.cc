@@ -2,7 +2,7 @@
 // Python's json.dumps writes for the same value: separators=(",", ":") for
 // the compact layout, the default separators for the spaced one, indent=2
 // for the indented one.
-#include "lostplot/calib/json_writer.h"
+#include "lostplot/base/json_writer.h"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 #include <limits>
 #include <string>
 
-namespace lostplot::calib {
+namespace lostplot {
 namespace {
 
 // {"a": 1, "b": [2, "x\ny"], "c": {}, "d": [], "e": {"f": null, "g": true}}
@@ -91,4 +91,4 @@ TEST(JsonWriterTest, ClearStartsTheNextDocument) {
 }
 
 }  // namespace
-}  // namespace lostplot::calib
+}  // namespace lostplot

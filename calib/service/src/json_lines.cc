@@ -1,6 +1,6 @@
 #include "lostplot/service/json_lines.h"
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
 namespace lostplot::service {
 

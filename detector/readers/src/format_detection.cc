@@ -8,8 +8,8 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "lostplot/detector/file_io.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/file_io.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/readers/log_reader.h"
 
 namespace lostplot::readers {

@@ -7,7 +7,7 @@
 #include <limits>
 
 #include "internal.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/readers/log_reader.h"
 
 namespace lostplot::readers {

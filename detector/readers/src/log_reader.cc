@@ -6,7 +6,7 @@
 
 #include <limits>
 
-#include "lostplot/detector/file_io.h"
+#include "lostplot/base/file_io.h"
 #include "internal.h"
 
 namespace lostplot::readers {

@@ -9,7 +9,7 @@
 #include <numeric>
 
 #include "internal.h"
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/detector/rotation.h"
 #include "lostplot/readers/log_reader.h"
 

@@ -26,7 +26,7 @@
 #include <string>
 #include <string_view>
 
-#include "lostplot/calib/json_writer.h"
+#include "lostplot/base/json_writer.h"
 #include "lostplot/service/service.h"
 
 namespace lostplot::service {
@@ -65,7 +65,7 @@ class JsonLinesListener : public ServiceListener {
   const Service* service_ = nullptr;
   // The line being written, and the line handed to the sink (with its
   // newline); both reserved at construction.
-  calib::JsonWriter json_;
+  JsonWriter json_;
   std::string line_;
 };
 

@@ -1,10 +1,10 @@
-#include "lostplot/calib/json_writer.h"
+#include "lostplot/base/json_writer.h"
 
 #include <cmath>
 
-#include "lostplot/detector/number_format.h"
+#include "lostplot/base/number_format.h"
 
-namespace lostplot::calib {
+namespace lostplot {
 
 void JsonWriter::NewLine(std::size_t depth) {
   out_ += '\n';
@@ -133,4 +133,4 @@ void JsonWriter::AppendString(std::string_view value) {
   out_ += '"';
 }
 
-}  // namespace lostplot::calib
+}  // namespace lostplot
