@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "lostplot/base/file_io.h"
+#include "lostplot/base/json_writer.h"
 #include "lostplot/base/number_format.h"
 #include "lostplot/sim/digest.h"
 #include "flight.h"
@@ -335,26 +336,26 @@ Status WriteCampaignFiles(const std::string& campaign_name,
   status = CampaignDigest(output_dir, campaign_digest);
   if (!status.ok()) return status;
   const CampaignTotals& t = totals;
-  std::string json = "{\n  \"campaign\": \"" + campaign_name + "\",\n";
-  json += "  \"runs\": " + std::to_string(t.runs) + ",\n";
-  json += "  \"healthy_runs\": " + std::to_string(t.healthy_runs) + ",\n";
-  json += "  \"faulty_runs\": " + std::to_string(t.runs - t.healthy_runs) +
-          ",\n";
-  json += "  \"flight_s\": " + FormatNumber(t.flight_s) + ",\n";
-  json += "  \"crashed\": " + std::to_string(t.crashed) + ",\n";
-  json += "  \"flyaway\": " + std::to_string(t.flyaway) + ",\n";
-  json += "  \"faulty_window_fraction_healthy_runs\": " +
-          FormatNumber(t.healthy_label_windows
-                           ? t.healthy_faulty_windows / t.healthy_label_windows
-                           : 0.0) +
-          ",\n";
-  json += "  \"faulty_window_fraction_faulty_runs\": " +
-          FormatNumber(t.faulty_label_windows
-                           ? t.faulty_faulty_windows / t.faulty_label_windows
-                           : 0.0) +
-          ",\n";
-  json += "  \"digest\": \"" + *campaign_digest + "\"\n}\n";
-  return WriteFileAtomically(output_dir + "/summary.json", json);
+  JsonWriter json(JsonWriter::Layout::kIndented);
+  json.BeginObject();
+  json.Key("campaign").String(campaign_name);
+  json.Key("runs").Int(t.runs);
+  json.Key("healthy_runs").Int(t.healthy_runs);
+  json.Key("faulty_runs").Int(t.runs - t.healthy_runs);
+  json.Key("flight_s").Number(t.flight_s);
+  json.Key("crashed").Int(t.crashed);
+  json.Key("flyaway").Int(t.flyaway);
+  json.Key("faulty_window_fraction_healthy_runs")
+      .Number(t.healthy_label_windows
+                  ? t.healthy_faulty_windows / t.healthy_label_windows
+                  : 0.0);
+  json.Key("faulty_window_fraction_faulty_runs")
+      .Number(t.faulty_label_windows
+                  ? t.faulty_faulty_windows / t.faulty_label_windows
+                  : 0.0);
+  json.Key("digest").String(*campaign_digest);
+  json.EndObject();
+  return WriteFileAtomically(output_dir + "/summary.json", json.str());
 }
 
 Status WriteCampaignIndex(const CampaignConfig& campaign,

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "internal.h"
+#include "lostplot/base/json_writer.h"
 #include "lostplot/base/number_format.h"
 #include "lostplot/readers/log_reader.h"
 
@@ -115,28 +116,6 @@ std::string FormatInspectReport(const LogContents& c, const ReadOptions& o,
 
 namespace {
 
-std::string JsonString(std::string_view text) {
-  std::string out = "\"";
-  for (char c : text) {
-    const unsigned char u = static_cast<unsigned char>(c);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (u < 0x20) {
-      char buffer[8];
-      std::snprintf(buffer, sizeof(buffer), "\\u%04x", u);
-      out += buffer;
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
-
-std::string JsonNumber(double v) {
-  return std::isfinite(v) ? FormatNumber(v) : std::string("null");
-}
-
 const char* KindName(SeriesKind k) {
   switch (k) {
     case SeriesKind::kVelocityBody: return "velocity_body";
@@ -152,45 +131,57 @@ const char* KindName(SeriesKind k) {
 
 std::string FormatInspectJson(const LogContents& c, const ReadOptions& o,
                               bool with_texts) {
-  std::string out = "{\"file\": " + JsonString(c.path) + ", \"format\": " +
-                    JsonString(FormatName(c.format)) + ", \"series\": [";
-  for (std::size_t i = 0; i < c.series.size(); ++i) {
-    const Series& s = c.series[i];
+  // One line, a blank after each comma and colon, every control character
+  // as \u00XX.
+  JsonWriter json(JsonWriter::Layout::kSpaced, JsonWriter::ControlEscapes::kUnicode);
+  json.BeginObject();
+  json.Key("file").String(c.path);
+  json.Key("format").String(FormatName(c.format));
+  json.Key("series").BeginArray();
+  for (const Series& s : c.series) {
     const double span = s.last_t_s - s.first_t_s;
     const double rate = s.count > 1 && span > 0 ? (s.count - 1) / span : NAN;
-    out += std::string(i ? ", " : "") + "{\"topic\": " + JsonString(s.topic) +
-           ", \"type\": " + JsonString(s.type) + ", \"instance\": " +
-           (s.instance >= 0 ? std::to_string(s.instance) : "null") +
-           ", \"count\": " + std::to_string(s.count) + ", \"rate_hz\": " +
-           JsonNumber(rate) + ", \"first_t_s\": " + JsonNumber(s.first_t_s) +
-           ", \"last_t_s\": " + JsonNumber(s.last_t_s) + ", \"use\": " +
-           JsonString(KindName(s.kind)) + ", \"flags\": " +
-           JsonString(SelectionFlags(s)) + "}";
+    json.BeginObject();
+    json.Key("topic").String(s.topic);
+    json.Key("type").String(s.type);
+    json.Key("instance");
+    if (s.instance >= 0) {
+      json.Int(s.instance);
+    } else {
+      json.Null();
+    }
+    json.Key("count").Int(static_cast<long long>(s.count));
+    json.Key("rate_hz").Number(rate);
+    json.Key("first_t_s").Number(s.first_t_s);
+    json.Key("last_t_s").Number(s.last_t_s);
+    json.Key("use").String(KindName(s.kind));
+    json.Key("flags").String(SelectionFlags(s));
+    json.EndObject();
   }
-  out += "], \"default\": ";
+  json.EndArray();
+  // The default choice, or why there is none.
   const Series* chosen = nullptr;
   std::string why;
   const Status status = internal::ChooseSeries(c, o, &chosen, &why);
+  json.Key("default").BeginObject().Key("flags");
   if (status.ok()) {
-    out += "{\"flags\": " + JsonString(SelectionFlags(*chosen)) + ", \"reason\": " +
-           JsonString(why) + "}";
+    json.String(SelectionFlags(*chosen)).Key("reason").String(why);
   } else {
-    out += "{\"flags\": null, \"reason\": " + JsonString(status.message()) + "}";
+    json.Null().Key("reason").String(status.message());
   }
-  out += ", \"notes\": [";
-  for (std::size_t i = 0; i < c.notes.size(); ++i) {
-    out += std::string(i ? ", " : "") + JsonString(c.notes[i]);
-  }
-  out += "]";
+  json.EndObject();
+  json.Key("notes").BeginArray();
+  for (const std::string& note : c.notes) json.String(note);
+  json.EndArray();
   if (with_texts) {
-    out += ", \"texts\": [";
-    for (std::size_t i = 0; i < c.texts.size(); ++i) {
-      out += std::string(i ? ", " : "") + "{\"t_s\": " + JsonNumber(c.texts[i].t_s) +
-             ", \"text\": " + JsonString(c.texts[i].text) + "}";
+    json.Key("texts").BeginArray();
+    for (const LogText& text : c.texts) {
+      json.BeginObject().Key("t_s").Number(text.t_s).Key("text").String(text.text).EndObject();
     }
-    out += "]";
+    json.EndArray();
   }
-  return out + "}\n";
+  json.EndObject();
+  return json.str();
 }
 
 }  // namespace lostplot::readers
