@@ -43,7 +43,7 @@ Status AppendComparisonWindows(
   if (!status.ok()) return status;
   const WelchGeometry& geometry = detector->analyzer().geometry();
   if (table && table->bins == 0) {
-    table->sample_rate_hz = config.sample_rate_hz;
+    table->sample_rate_hz = config.signal.sample_rate_hz;
     table->bins = geometry.bins;
     table->bin_width_hz = geometry.bin_width_hz;
   } else if (table && (table->bins != geometry.bins ||

@@ -84,13 +84,13 @@ Status ScoreStreamBaselines(const VelocityStream& stream,
         stream, calib::kAllBaselines[k], &out->missing[k]);
     if (!out->available[k]) continue;
     out->status[k] = calib::BaselineWindowScores(
-        stream, calib::kAllBaselines[k], t_end_s, config.hop_s,
+        stream, calib::kAllBaselines[k], t_end_s, config.signal.hop_s,
         &out->scores[k]);
   }
   out->imu_columns = HasImuColumns(stream, &out->imu_missing);
   if (out->imu_columns) {
     out->imu_status = calib::ImuWindowScores(
-        stream, ImuResidualOptions(), config.max_gap_periods,
+        stream, ImuResidualOptions(), config.signal.max_gap_periods,
         analyzer.WindowSamples(), t_end_s, &out->imu_scores);
   }
   return Status::Ok();

@@ -8,7 +8,7 @@ std::vector<SweepRow> CutoffSweep(const calib::WindowTable& table,
                                   const DetectorConfig& config,
                                   const std::vector<double>& fixed_cutoffs_hz) {
   const std::vector<int8_t>& labels = table.label;
-  const double nyquist_hz = config.sample_rate_hz / 2.0;
+  const double nyquist_hz = config.signal.sample_rate_hz / 2.0;
   std::vector<SweepRow> rows;
   // Fixed cut-offs, one for every speed.
   for (double f : fixed_cutoffs_hz) {

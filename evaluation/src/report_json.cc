@@ -131,10 +131,10 @@ void WriteConfigView(const DetectorConfig& config,
   j->Key("config").BeginObject();
   j->Key("path").String(config_path);
   j->Key("estimator").String(config.estimator);
-  j->Key("sample_rate_hz").Number(config.sample_rate_hz);
-  j->Key("window_s").Number(config.window_s);
-  j->Key("hop_s").Number(config.hop_s);
-  j->Key("segment_length").Int(config.segment_length);
+  j->Key("sample_rate_hz").Number(config.signal.sample_rate_hz);
+  j->Key("window_s").Number(config.signal.window_s);
+  j->Key("hop_s").Number(config.signal.hop_s);
+  j->Key("segment_length").Int(config.signal.segment_length);
   j->Key("psd_bin_width_hz").Number(table.bin_width_hz);
   j->Key("bin_width_mps").Number(config.bin_width_mps);
   j->Key("cutoff_rule").String(CutoffRuleName(config.cutoff.rule));

@@ -230,7 +230,7 @@ Status AnalyseInput(const ReportInput& input, std::size_t i,
     }
     in.score_axis_min = axis_min;
   }
-  const double hop_s = config.hop_s;
+  const double hop_s = config.signal.hop_s;
   in.flagged = MaskIntervals(t_end, flagged, hop_s);
   for (const auto& iv : in.flagged) {
     double peak = 0.0;

@@ -325,8 +325,8 @@ TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
   EXPECT_FALSE(std::isnan(ok_after_fault)) << "no OK after the fault";
   // The quarter-rate flight: ERROR with a message naming both rates.
   const std::string wrong_rate = ",lostplot: est,2,wrong_rate: sample rate " +
-                                 FormatNumber(est.sample_rate_hz / 4) + " Hz, config's " +
-                                 FormatNumber(est.sample_rate_hz) + " Hz";
+                                 FormatNumber(est.signal.sample_rate_hz / 4) + " Hz, config's " +
+                                 FormatNumber(est.signal.sample_rate_hz) + " Hz";
   int wrong_rate_statuses = 0;
   for (const std::string& line : Lines(ReadText(dir.File("diag.csv")))) {
     if (line.find(wrong_rate) != std::string::npos) {
@@ -336,8 +336,8 @@ TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
   }
   EXPECT_GT(wrong_rate_statuses, 10) << wrong_rate << "\n" << node_log;
   std::printf("[ ros ] a %s Hz stream for a %s Hz config: %d ERROR statuses naming both rates\n",
-              FormatNumber(est.sample_rate_hz / 4).c_str(),
-              FormatNumber(est.sample_rate_hz).c_str(), wrong_rate_statuses);
+              FormatNumber(est.signal.sample_rate_hz / 4).c_str(),
+              FormatNumber(est.signal.sample_rate_hz).c_str(), wrong_rate_statuses);
 }
 
 }  // namespace

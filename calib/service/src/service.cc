@@ -236,7 +236,7 @@ DiagnosticState Service::Diagnose(int estimator, const Decision* decision) const
       out.level = 2;
       std::snprintf(out.message, sizeof(out.message),
                     "wrong_rate: sample rate %.6g Hz, config's %.6g Hz", m.rate->rate_hz(),
-                    m.config.sample_rate_hz);
+                    m.config.signal.sample_rate_hz);
       return out;
     case Health::kHealthy:
       if (decision != nullptr && decision->flagged) {
