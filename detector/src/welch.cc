@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "lostplot/detector/fftw_lock.h"
+#include "fftw_lock.h"
 
 namespace lostplot {
 

@@ -8,7 +8,7 @@
 #include <numeric>
 #include <string>
 
-#include "lostplot/detector/fftw_lock.h"
+#include "fftw_lock.h"
 #include "lostplot/base/number_format.h"
 
 // The hot kernels are built twice, for the x86-64 baseline and for AVX2,

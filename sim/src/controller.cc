@@ -1,4 +1,4 @@
-#include "lostplot/sim/controller.h"
+#include "controller.h"
 
 #include <algorithm>
 #include <cmath>

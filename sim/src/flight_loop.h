@@ -36,7 +36,7 @@
 
 #include "flight.h"
 #include "lostplot/detector/imu_consistency.h"
-#include "lostplot/sim/controller.h"
+#include "controller.h"
 #include "lostplot/sim/dynamics.h"
 #include "lostplot/sim/faults.h"
 #include "lostplot/sim/random.h"

@@ -17,7 +17,7 @@ if(TARGET lostplot::sim)
 endif()
 lostplot_add_test(fuzz_smoke_test SOURCES fuzz_smoke_test.cc LIBS ${fuzz_smoke_libs}
   LABELS readers)
-target_include_directories(fuzz_smoke_test PRIVATE ${PROJECT_SOURCE_DIR}/detector/readers/fuzz)
+target_include_directories(fuzz_smoke_test PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
 target_compile_definitions(fuzz_smoke_test PRIVATE ${fuzz_smoke_defs})
 
 # The test writers compress with the same libraries the optional readers

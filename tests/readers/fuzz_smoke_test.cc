@@ -1,4 +1,4 @@
-// The text fuzz targets (detector/readers/fuzz/text_fuzz_bodies.h: stream
+// The text fuzz targets (fuzz/text_fuzz_bodies.h: stream
 // CSV, detector, service and simulation YAML) run for a bounded time in
 // every test run: their seeds, then deterministic mutations of them (byte
 // flips, cut and repeated lines, hostile tokens such as 1e400, NaN, a

@@ -69,32 +69,3 @@ if(ZLIB_FOUND)
   list(APPEND LOSTPLOT_READERS_FEATURES zlib)
 endif()
 message(STATUS "lostplot readers: optional features built: ${LOSTPLOT_READERS_FEATURES}")
-
-# libFuzzer targets, one per binary reader (configure with clang and
-# -DLOSTPLOT_FUZZ=ON; scripts/fuzz does it and runs them for a bounded time).
-option(LOSTPLOT_FUZZ "Build the libFuzzer targets of the log readers (clang)" OFF)
-if(LOSTPLOT_FUZZ)
-  foreach(pair ulog:kULog dataflash:kDataFlash ros1_bag:kRos1Bag mcap:kMcap
-          text:kEurocCsv tum:kTumTrajectory)
-    string(REPLACE ":" ";" pair ${pair})
-    list(GET pair 0 name)
-    list(GET pair 1 format)
-    add_executable(fuzz_${name} fuzz/reader_fuzzer.cc)
-    target_compile_definitions(fuzz_${name} PRIVATE LOSTPLOT_FUZZ_FORMAT=${format})
-    target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-    target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-    target_link_libraries(fuzz_${name} PRIVATE lostplot::readers)
-  endforeach()
-  # The text targets (text_fuzz_bodies.h): the stream CSV and the detector
-  # config; the service config's is in calib/service.
-  foreach(pair stream_csv:StreamCsv detector_config:DetectorConfig)
-    string(REPLACE ":" ";" pair ${pair})
-    list(GET pair 0 name)
-    list(GET pair 1 body)
-    add_executable(fuzz_${name} fuzz/text_fuzzer.cc)
-    target_compile_definitions(fuzz_${name} PRIVATE LOSTPLOT_FUZZ_TEXT=${body})
-    target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-    target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-    target_link_libraries(fuzz_${name} PRIVATE lostplot::readers)
-  endforeach()
-endif()
