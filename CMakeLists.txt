@@ -35,6 +35,20 @@ if(LOSTPLOT_SANITIZE)
 endif()
 
 # Dependencies, all from Debian packages.
+# One library of the project: lostplot_NAME (alias lostplot::NAME) from the
+# folder's SOURCES, its public headers in the folder's include/, linked
+# PUBLIC and PRIVATE as given, with the project's warnings.
+function(lostplot_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(lostplot_${name} ${ARG_SOURCES})
+  add_library(lostplot::${name} ALIAS lostplot_${name})
+  target_include_directories(lostplot_${name} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+  target_link_libraries(lostplot_${name}
+    PUBLIC ${ARG_PUBLIC}
+    PRIVATE ${ARG_PRIVATE} lostplot_warnings)
+endfunction()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)

@@ -5,16 +5,13 @@
 # (yaml-cpp; its header exposes yaml-cpp types, so yaml-cpp is public here).
 pkg_check_modules(LIBCRYPTO REQUIRED IMPORTED_TARGET libcrypto)
 
-add_library(lostplot_base
-  src/file_io.cc
-  src/json_writer.cc
-  src/number_format.cc
-  src/sha256.cc
-  src/yaml_reader.cc
-)
-add_library(lostplot::base ALIAS lostplot_base)
-target_include_directories(lostplot_base PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(lostplot_base
+lostplot_add_library(base
+  SOURCES
+    src/file_io.cc
+    src/json_writer.cc
+    src/number_format.cc
+    src/sha256.cc
+    src/yaml_reader.cc
   PUBLIC yaml-cpp
-  PRIVATE PkgConfig::LIBCRYPTO Threads::Threads lostplot_warnings)
+  PRIVATE PkgConfig::LIBCRYPTO Threads::Threads
+)

@@ -5,23 +5,20 @@
 find_package(Ceres QUIET)
 find_package(Boost 1.71 REQUIRED)  # Boost.Math (chi-square quantiles), headers only
 
-add_library(lostplot_calib
-  src/baselines.cc
-  src/comparison.cc
-  src/calibration_stats.cc
-  src/calibrator.cc
-  src/evaluator.cc
-  src/imu_channel.cc
-  src/labels.cc
-  src/speed_model.cc
-  src/stats_inputs.cc
-)
-add_library(lostplot::calib ALIAS lostplot_calib)
-target_include_directories(lostplot_calib PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(lostplot_calib
+lostplot_add_library(calib
+  SOURCES
+    src/baselines.cc
+    src/comparison.cc
+    src/calibration_stats.cc
+    src/calibrator.cc
+    src/evaluator.cc
+    src/imu_channel.cc
+    src/labels.cc
+    src/speed_model.cc
+    src/stats_inputs.cc
   PUBLIC lostplot::detector
-  PRIVATE Boost::headers lostplot_warnings)
+  PRIVATE Boost::headers
+)
 if(Ceres_FOUND)
   target_link_libraries(lostplot_calib PRIVATE Ceres::ceres)
   target_compile_definitions(lostplot_calib PRIVATE LOSTPLOT_HAVE_CERES=1)

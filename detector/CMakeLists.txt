@@ -1,26 +1,23 @@
 # The core library: streams, Welch PSD, band metrics, the window
 # analyzer and the online detector. Eigen and FFTW3 only.
-add_library(lostplot_detector
-  src/band_metrics.cc
-  src/black_box_detector.cc
-  src/config_yaml.cc
-  src/detector.cc
-  src/detector_config.cc
-  src/imu_consistency.cc
-  src/labels.cc
-  src/log_psd.cc
-  src/sample_rate_monitor.cc
-  src/signal_options.cc
-  src/stream.cc
-  src/welch.cc
-  src/window_analyzer.cc
-)
-add_library(lostplot::detector ALIAS lostplot_detector)
-target_include_directories(lostplot_detector PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(lostplot_detector
+lostplot_add_library(detector
+  SOURCES
+    src/band_metrics.cc
+    src/black_box_detector.cc
+    src/config_yaml.cc
+    src/detector.cc
+    src/detector_config.cc
+    src/imu_consistency.cc
+    src/labels.cc
+    src/log_psd.cc
+    src/sample_rate_monitor.cc
+    src/signal_options.cc
+    src/stream.cc
+    src/welch.cc
+    src/window_analyzer.cc
   PUBLIC lostplot::base Eigen3::Eigen
-  PRIVATE PkgConfig::FFTW3 yaml-cpp lostplot_warnings)
+  PRIVATE PkgConfig::FFTW3 yaml-cpp
+)
 # fast_float (Debian's header-only libfast-float-dev) parses the stream
 # CSV's numbers in its fast path; without it std::from_chars does (the same
 # correctly rounded values, somewhat slower).

@@ -2,17 +2,14 @@
 # decisions, events, the cut-off sweep, the baselines) and the evaluation
 # JSON, written and read here; the report model (one builder per view). `lostplot evaluate`, `lostplot report` and
 # the Python module call it; it builds on calib's evaluator and comparison.
-add_library(lostplot_evaluation
-  src/baselines_evaluation.cc
-  src/cutoff_sweep.cc
-  src/evaluation.cc
-  src/evaluation_json.cc
-  src/report_json.cc
-  src/report_model.cc
-)
-add_library(lostplot::evaluation ALIAS lostplot_evaluation)
-target_include_directories(lostplot_evaluation PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(lostplot_evaluation
+lostplot_add_library(evaluation
+  SOURCES
+    src/baselines_evaluation.cc
+    src/cutoff_sweep.cc
+    src/evaluation.cc
+    src/evaluation_json.cc
+    src/report_json.cc
+    src/report_model.cc
   PUBLIC lostplot::calib
-  PRIVATE yaml-cpp lostplot_warnings)
+  PRIVATE yaml-cpp
+)

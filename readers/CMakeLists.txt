@@ -2,26 +2,23 @@
 # .db3 and bag folders, EuRoC/OpenVINS/VINS-Mono CSV, TUM). Decompression
 # and sqlite3 are optional features: a missing library turns its feature into
 # a Status::Unavailable at run time (scripts/packages.txt installs them all).
-add_library(lostplot_readers
-  src/dataflash.cc
-  src/decompress.cc
-  src/format_detection.cc
-  src/inspect_report.cc
-  src/log_reader.cc
-  src/mcap.cc
-  src/ros1_bag.cc
-  src/ros2_bag.cc
-  src/ros_messages.cc
-  src/text_logs.cc
-  src/ulog.cc
-  src/velocity_selection.cc
-)
-add_library(lostplot::readers ALIAS lostplot_readers)
-target_include_directories(lostplot_readers PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(lostplot_readers
+lostplot_add_library(readers
+  SOURCES
+    src/dataflash.cc
+    src/decompress.cc
+    src/format_detection.cc
+    src/inspect_report.cc
+    src/log_reader.cc
+    src/mcap.cc
+    src/ros1_bag.cc
+    src/ros2_bag.cc
+    src/ros_messages.cc
+    src/text_logs.cc
+    src/ulog.cc
+    src/velocity_selection.cc
   PUBLIC lostplot::detector
-  PRIVATE yaml-cpp lostplot_warnings)
+  PRIVATE yaml-cpp
+)
 
 option(LOSTPLOT_READERS_LZ4 "Read lz4-compressed bag and MCAP chunks" ON)
 option(LOSTPLOT_READERS_ZSTD "Read zstd-compressed MCAP chunks" ON)

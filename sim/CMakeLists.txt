@@ -10,30 +10,27 @@ target_include_directories(lostplot_mujoco SYSTEM INTERFACE ${LOSTPLOT_MUJOCO_IN
 target_link_libraries(lostplot_mujoco INTERFACE ${LOSTPLOT_MUJOCO_LIBRARY})
 find_package(Threads REQUIRED)
 
-add_library(lostplot_sim
-  src/campaign.cc
-  src/campaign_shard.cc
-  src/config.cc
-  src/controller.cc
-  src/digest.cc
-  src/dynamics.cc
-  src/ekf.cc
-  src/faults.cc
-  src/flight.cc
-  src/flight_loop.cc
-  src/labels.cc
-  src/random.cc
-  src/sensors.cc
-  src/simulation.cc
-  src/trajectory.cc
-  src/yaml_util.cc
-)
-add_library(lostplot::sim ALIAS lostplot_sim)
-target_include_directories(lostplot_sim PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(lostplot_sim
+lostplot_add_library(sim
+  SOURCES
+    src/campaign.cc
+    src/campaign_shard.cc
+    src/config.cc
+    src/controller.cc
+    src/digest.cc
+    src/dynamics.cc
+    src/ekf.cc
+    src/faults.cc
+    src/flight.cc
+    src/flight_loop.cc
+    src/labels.cc
+    src/random.cc
+    src/sensors.cc
+    src/simulation.cc
+    src/trajectory.cc
+    src/yaml_util.cc
   PUBLIC lostplot::detector Eigen3::Eigen
-  PRIVATE lostplot_mujoco yaml-cpp Threads::Threads lostplot_warnings)
+  PRIVATE lostplot_mujoco yaml-cpp Threads::Threads
+)
 # Where the bundled MJCF airframes are (LOSTPLOT_MODELS_DIR overrides it at
 # run time).
 target_compile_definitions(lostplot_sim PRIVATE

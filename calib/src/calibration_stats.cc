@@ -28,6 +28,28 @@ int RegularBuckets(const StatsGeometry& g) {
       std::log10(g.histogram_max_m2_s2 / g.histogram_min_m2_s2) * g.bins_per_decade - 1e-9));
 }
 
+// Reads the "bucket:count" pairs left in `fields` into `cell` (of `buckets`
+// counts) and adds the counts to `sum`. False, with the pair in `bad_pair`,
+// for a pair that is not two whole numbers, a bucket outside [0, buckets)
+// or a count beyond 32 bits.
+bool ReadSparseCounts(std::istringstream* fields, int buckets, std::uint32_t* cell,
+                      std::int64_t* sum, std::string* bad_pair) {
+  std::string pair;
+  while (*fields >> pair) {
+    const auto colon = pair.find(':');
+    double q = -1, count = -1;
+    if (colon == std::string::npos || !ParseNumber(pair.substr(0, colon), &q) ||
+        !ParseNumber(pair.substr(colon + 1), &count) || q != std::floor(q) || q < 0 ||
+        q >= buckets || count != std::floor(count) || count < 0 || count > 4294967295.0) {
+      *bad_pair = pair;
+      return false;
+    }
+    cell[static_cast<int>(q)] = static_cast<std::uint32_t>(count);
+    *sum += static_cast<std::int64_t>(count);
+  }
+  return true;
+}
+
 }  // namespace
 
 Status StatsGeometry::Validate() const {
@@ -645,18 +667,10 @@ Status CalibrationStats::Parse(std::string_view text, const std::string& source_
       if (s->flight_counts_.empty()) return error("'fcell' before any 'flight'");
       if (!(fields >> k) || k < 0 || k >= g.psd_bins) return error("bad frequency index");
       std::uint32_t* cell = s->flight_counts_.back().data() + static_cast<std::size_t>(k) * s->buckets_;
-      std::string pair;
+      std::string bad_pair;
       std::int64_t sum = 0;
-      while (fields >> pair) {
-        const auto colon = pair.find(':');
-        double q = -1, count = -1;
-        if (colon == std::string::npos || !ParseNumber(pair.substr(0, colon), &q) ||
-            !ParseNumber(pair.substr(colon + 1), &count) || q != std::floor(q) || q < 0 ||
-            q >= s->buckets_ || count != std::floor(count) || count < 0 || count > 4294967295.0) {
-          return error("bad bucket:count '" + pair + "'");
-        }
-        cell[static_cast<int>(q)] = static_cast<std::uint32_t>(count);
-        sum += static_cast<std::int64_t>(count);
+      if (!ReadSparseCounts(&fields, s->buckets_, cell, &sum, &bad_pair)) {
+        return error("bad bucket:count '" + bad_pair + "'");
       }
       if (sum != s->flight_windows_.back()) {
         return error("flight counts (" + std::to_string(sum) + ") differ from the flight's windows (" +
@@ -680,19 +694,11 @@ Status CalibrationStats::Parse(std::string_view text, const std::string& source_
         continue;
       }
       if (!(fields >> k) || k < 0 || k >= g.psd_bins) return error("bad frequency index");
-      std::string pair;
-      std::int64_t sum = 0;
       std::uint32_t* cell = s->Cell(static_cast<int>(b), static_cast<int>(k));
-      while (fields >> pair) {
-        const auto colon = pair.find(':');
-        double q = -1, count = -1;
-        if (colon == std::string::npos || !ParseNumber(pair.substr(0, colon), &q) ||
-            !ParseNumber(pair.substr(colon + 1), &count) || q != std::floor(q) || q < 0 ||
-            q >= s->buckets_ || count != std::floor(count) || count < 0 || count > 4294967295.0) {
-          return error("bad bucket:count '" + pair + "'");
-        }
-        cell[static_cast<int>(q)] = static_cast<std::uint32_t>(count);
-        sum += static_cast<std::int64_t>(count);
+      std::string bad_pair;
+      std::int64_t sum = 0;
+      if (!ReadSparseCounts(&fields, s->buckets_, cell, &sum, &bad_pair)) {
+        return error("bad bucket:count '" + bad_pair + "'");
       }
       if (sum != s->bin_windows_[b]) {
         return error("cell counts (" + std::to_string(sum) + ") differ from the bin's windows (" +
