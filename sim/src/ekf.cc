@@ -57,12 +57,9 @@ Eigen::Vector3d LogSo3(const Eigen::Matrix3d& rotation) {
 
 ErrorStateEkf::ErrorStateEkf(const EkfConfig& config, const ImuConfig& imu,
                              double gravity_mps2)
-    : config_(config), gravity_mps2_(gravity_mps2) {
-  const double s = config.imu_noise_scale;
-  accel_noise_density_ = s * imu.accelerometer_noise_density;
-  gyro_noise_density_ = s * imu.gyroscope_noise_density;
-  accel_walk_ = s * imu.accelerometer_random_walk;
-  gyro_walk_ = s * imu.gyroscope_random_walk;
+    : config_(config),
+      gravity_mps2_(gravity_mps2),
+      noise_(ImuNoise::Scaled(imu, config.imu_noise_scale)) {
   for (int dof = 1; dof <= 6; ++dof) {
     gate_[dof] = ChiSquareQuantile(dof, config.gate_probability);
   }
@@ -112,10 +109,10 @@ void ErrorStateEkf::Propagate(const Eigen::Vector3d& accel_mps2,
   covariance_ = (f * covariance_ * f.transpose()).eval();
   // Process noise (Sola eq. 262), Kalibr densities: white noise n^2 dt, bias
   // random walks w^2 dt.
-  const double qv = accel_noise_density_ * accel_noise_density_ * dt_s;
-  const double qt = gyro_noise_density_ * gyro_noise_density_ * dt_s;
-  const double qa = accel_walk_ * accel_walk_ * dt_s;
-  const double qg = gyro_walk_ * gyro_walk_ * dt_s;
+  const double qv = noise_.accel_density * noise_.accel_density * dt_s;
+  const double qt = noise_.gyro_density * noise_.gyro_density * dt_s;
+  const double qa = noise_.accel_walk * noise_.accel_walk * dt_s;
+  const double qg = noise_.gyro_walk * noise_.gyro_walk * dt_s;
   for (int i = 0; i < 3; ++i) {
     covariance_(kVelocity + i, kVelocity + i) += qv;
     covariance_(kAttitude + i, kAttitude + i) += qt;

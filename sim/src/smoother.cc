@@ -333,12 +333,9 @@ Status SmootherConfig::Validate() const {
 SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config,
                                              const ImuConfig& imu,
                                              double gravity_mps2)
-    : config_(config), gravity_mps2_(gravity_mps2) {
-  const double s = config.imu_noise_scale;
-  accel_noise_density_ = s * imu.accelerometer_noise_density;
-  gyro_noise_density_ = s * imu.gyroscope_noise_density;
-  accel_walk_ = s * imu.accelerometer_random_walk;
-  gyro_walk_ = s * imu.gyroscope_random_walk;
+    : config_(config),
+      gravity_mps2_(gravity_mps2),
+      noise_(ImuNoise::Scaled(imu, config.imu_noise_scale)) {
   imu_since_keyframe_.reserve(1024);
 }
 
@@ -468,8 +465,8 @@ void SlidingWindowSmoother::AddKeyframe(double stamp_s,
     const ImuRecord& s = imu_since_keyframe_[i];
     const double dt = s.t_s - previous;
     previous = s.t_s;
-    pre->Integrate(s.accel_mps2, s.gyro_rps, dt, accel_noise_density_,
-                   gyro_noise_density_);
+    pre->Integrate(s.accel_mps2, s.gyro_rps, dt, noise_.accel_density,
+                   noise_.gyro_density);
   }
   const Eigen::Matrix3d r_i = start.world_q_body.toRotationMatrix();
   const Eigen::Vector3d g(0.0, 0.0, -gravity_mps2_);
@@ -482,9 +479,9 @@ void SlidingWindowSmoother::AddKeyframe(double stamp_s,
   Matrix15d covariance = Matrix15d::Zero();
   covariance.topLeftCorner<9, 9>() = pre->covariance;
   covariance.block<3, 3>(9, 9) =
-      accel_walk_ * accel_walk_ * dt_ij * Eigen::Matrix3d::Identity();
+      noise_.accel_walk * noise_.accel_walk * dt_ij * Eigen::Matrix3d::Identity();
   covariance.block<3, 3>(12, 12) =
-      gyro_walk_ * gyro_walk_ * dt_ij * Eigen::Matrix3d::Identity();
+      noise_.gyro_walk * noise_.gyro_walk * dt_ij * Eigen::Matrix3d::Identity();
   covariance += 1e-12 * Matrix15d::Identity();
   pre->sqrt_information = SqrtInformation<15>(covariance);
   keyframe->t_s = previous;

@@ -44,6 +44,17 @@ struct ImuConfig {
   double vibration_gyro_amplitude = 0.0;
 };
 
+// The IMU noise figures an estimator assumes: the ImuConfig's densities and
+// random walks times the estimator's imu_noise_scale.
+struct ImuNoise {
+  double accel_density, gyro_density;  // m/s^2/sqrt(Hz), rad/s/sqrt(Hz)
+  double accel_walk, gyro_walk;        // m/s^3/sqrt(Hz), rad/s^2/sqrt(Hz)
+  static ImuNoise Scaled(const ImuConfig& imu, double scale) {
+    return {scale * imu.accelerometer_noise_density, scale * imu.gyroscope_noise_density,
+            scale * imu.accelerometer_random_walk, scale * imu.gyroscope_random_walk};
+  }
+};
+
 // What an exteroceptive sensor measures.
 enum class SensorKind {
   kPose,          // World position and attitude (visual odometry, LiDAR).

@@ -115,8 +115,7 @@ class ErrorStateEkf {
 
   EkfConfig config_;
   double gravity_mps2_;
-  double accel_noise_density_, gyro_noise_density_;
-  double accel_walk_, gyro_walk_;
+  ImuNoise noise_;  // the IMU noise assumed (scaled)
   double gate_[7] = {0, 0, 0, 0, 0, 0, 0};  // by dof
   EkfState state_;
   Covariance covariance_ = Covariance::Identity();

@@ -145,8 +145,7 @@ class SlidingWindowSmoother {
 
   SmootherConfig config_;
   double gravity_mps2_;
-  double accel_noise_density_, gyro_noise_density_;
-  double accel_walk_, gyro_walk_;
+  ImuNoise noise_;  // the IMU noise assumed (scaled)
   std::deque<std::unique_ptr<Keyframe>> keyframes_;
   // IMU samples since the latest keyframe (the first one's interval starts
   // at the keyframe), and the time of the sample before them.
