@@ -5,7 +5,9 @@
 // and reads the node's QoS from DDS discovery. CYCLONEDDS_URI keeps
 // discovery on 127.0.0.1 and every test uses a ROS_DOMAIN_ID of its own.
 #include <gtest/gtest.h>
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -51,9 +53,33 @@ struct StatusCopy {
 // One DiagnosticArray: hardware_id -> status.
 using Snapshot = std::map<std::string, StatusCopy>;
 
-// A DDS domain of this test process, on the loopback only.
+// A DDS domain of this test process alone, on the loopback only. ctest runs
+// these tests in parallel processes: each holds an flock on a file named for
+// its domain for as long as it lives (the kernel drops it when the process
+// ends, even on a crash), so no two tests can share a domain and hear each
+// other's nodes. (A domain from the pid alone did collide in CI.)
 int SetUpDomain() {
-  const int domain = 1 + static_cast<int>(getpid() % 200);
+  static int domain = -1;
+  if (domain < 0) {
+    constexpr int kFirst = 1;
+    constexpr int kLast = 232;
+    const int start = static_cast<int>(getpid() % (kLast - kFirst + 1));
+    for (int i = 0; i <= kLast - kFirst && domain < 0; ++i) {
+      const int candidate = kFirst + (start + i) % (kLast - kFirst + 1);
+      const std::string lock = "/tmp/lostplot-test-dds-domain-" + std::to_string(candidate) + ".lock";
+      const int fd = open(lock.c_str(), O_CREAT | O_RDONLY | O_CLOEXEC, 0666);
+      if (fd < 0) continue;
+      if (flock(fd, LOCK_EX | LOCK_NB) == 0) {
+        domain = candidate;  // fd stays open: the lock lasts the process
+      } else {
+        close(fd);
+      }
+    }
+    if (domain < 0) {
+      ADD_FAILURE() << "no free DDS domain in [1, 232]: every /tmp/lostplot-test-dds-domain-*.lock is held";
+      domain = kFirst;
+    }
+  }
   setenv("CYCLONEDDS_URI",
          "<CycloneDDS><Domain Id=\"any\"><General><Interfaces>"
          "<NetworkInterface address=\"127.0.0.1\"/></Interfaces>"
