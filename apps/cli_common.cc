@@ -111,7 +111,7 @@ Status LoadStream(const std::string& path, const InputOptions& options,
 
 double ResolveRate(const VelocityStream& stream, double requested_hz) {
   if (requested_hz > 0.0) return requested_hz;
-  return NominalRateHz(MedianSampleRateHz(stream.t_s));
+  return StreamRateHz(stream);
 }
 
 std::size_t ChunkRows() {
@@ -159,7 +159,7 @@ Status RunChunked(const std::string& path, double requested_hz,
     // The second pass runs at the whole input's rate: nothing to verify.
     const bool verify = !(requested_hz > 0.0) && attempt == 0;
     if (!(rate_hz > 0.0)) {
-      rate_hz = NominalRateHz(MedianSampleRateHz(chunk.t_s));
+      rate_hz = StreamRateHz(chunk);
     }
     if (!(rate_hz > 0.0)) {
       return Status::Input(path +
@@ -226,13 +226,6 @@ std::vector<NamedPath> Named(const std::string& option,
   std::vector<NamedPath> named;
   for (const std::string& path : paths) named.push_back({option, path});
   return named;
-}
-
-std::string Fixed(double value, int digits) {
-  if (!std::isfinite(value)) return "-";
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, value);
-  return buffer;
 }
 
 std::string Sci(double value) {

@@ -126,9 +126,8 @@ Status WriteOutputs(const std::vector<OutputFile>& outputs);
 std::vector<NamedPath> Named(const std::string& option,
                              const std::vector<std::string>& paths);
 
-// Table cells of the printed summaries: fixed-point and scientific (%.3e)
-// numbers ("-" for a non-finite one), and a cell right-aligned to `width`.
-std::string Fixed(double value, int digits = 3);
+// Table cells of the printed summaries (beside base's Fixed): scientific
+// (%.3e, "-" for a non-finite value), and a cell right-aligned to `width`.
 std::string Sci(double value);
 std::string PadLeft(std::string text, std::size_t width);
 

@@ -11,7 +11,7 @@
 #include "commands.h"
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/base/json_writer.h"
-#include "lostplot/calib/labels.h"
+#include "lostplot/detector/labels.h"
 #include "lostplot/detector/detector.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/base/number_format.h"
@@ -173,7 +173,7 @@ Status RunFile(const DetectArgs& args, const DetectorConfig& config) {
   status = Detector::Create(config, &detector);
   if (!status.ok()) return status;
   const bool with_label = stream.has_label() || stream.has_truth();
-  const calib::WindowLabeler labeler(stream, calib::LabelOptions{});
+  const WindowLabeler labeler(stream, LabelOptions{});
   std::string out = Header(with_label);
   out.reserve(stream.size() / std::max(1, detector->analyzer().hop_samples()) * 80);
   Tally tally(config.signal.hop_s);

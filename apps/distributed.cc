@@ -337,7 +337,7 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
       VelocityStream first;
       ready = LoadStream(inputs.front(), input_options, &first);
       if (ready.ok()) {
-        rate_hz = calib::StreamRateHz(first);
+        rate_hz = StreamRateHz(first);
         if (!(rate_hz > 0.0)) {
           ready = Status::Input(inputs.front() +
                                 ": cannot tell the sample rate (fewer than "

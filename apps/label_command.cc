@@ -46,7 +46,7 @@ Status RunTruth(const LabelArgs& args) {
   status = LoadStream(args.inputs[0], args.input_options, &stream);
   if (!status.ok()) return status;
   std::vector<int8_t> labels;
-  status = calib::TruthLabels(stream, calib::LabelOptions{}, &labels);
+  status = TruthLabels(stream, LabelOptions{}, &labels);
   if (!status.ok()) return status;
   stream.label = std::move(labels);
   status = WriteOutput(args.outputs.empty() ? "-" : args.outputs[0],
@@ -82,7 +82,7 @@ Status RunConsensus(const LabelArgs& args) {
   }
   std::vector<std::vector<int8_t>> labels;
   calib::ConsensusSummary summary;
-  status = calib::ConsensusLabels(pointers, calib::LabelOptions{}, &labels,
+  status = calib::ConsensusLabels(pointers, LabelOptions{}, &labels,
                                   &summary);
   if (!status.ok()) return status;
   // Format everything first, then write all or nothing.

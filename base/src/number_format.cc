@@ -52,6 +52,13 @@ bool IsOutOfDoubleRange(std::string_view text) {
   return result.ec == std::errc::result_out_of_range && result.ptr == end;
 }
 
+std::string Fixed(double value, int decimals) {
+  if (!std::isfinite(value)) return "-";
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, value);
+  return buffer;
+}
+
 std::string ShortNumber(double value) {
   char buffer[32];
   std::snprintf(buffer, sizeof(buffer), "%.6g", value);

@@ -97,10 +97,6 @@ void ScaleThresholdsBeyondCalibratedSpeeds(DetectorConfig* config) {
   }
 }
 
-double StreamRateHz(const VelocityStream& stream) {
-  return NominalRateHz(MedianSampleRateHz(stream.t_s));
-}
-
 Status CalibratorOptions::Validate() const {
   // Messages name the option's field (the service calibrates from YAML);
   // the command line words them as its flags (apps/cli_common.h).

@@ -718,6 +718,10 @@ double NominalRateHz(double median_rate_hz) noexcept {
   return median_rate_hz;
 }
 
+double StreamRateHz(const VelocityStream& stream) {
+  return NominalRateHz(MedianSampleRateHz(stream.t_s));
+}
+
 void IntervalMedian::Add(double t_s) {
   if (has_last_ && !overflowed_) {
     const double interval = t_s - last_t_s_;

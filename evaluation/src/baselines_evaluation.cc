@@ -10,7 +10,7 @@
 #include "lostplot/calib/baselines.h"
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/imu_channel.h"
-#include "lostplot/calib/labels.h"
+#include "lostplot/detector/labels.h"
 #include "lostplot/detector/imu_consistency.h"
 
 namespace lostplot::evaluation::internal {
@@ -140,7 +140,7 @@ Status EvaluateBaselines(const EvaluationRequest& request,
   // The healthy runs: one detector pass each, then their baseline scores;
   // then the evaluated inputs' scores from the main pass, in input order.
   BaselineWindows learn, eval;
-  const calib::LabelOptions label_options;
+  const LabelOptions label_options;
   for (std::size_t i = 0; i < healthy.size(); ++i) {
     std::shared_ptr<const VelocityStream> loaded;
     LOSTPLOT_RETURN_IF_ERROR(request.load_healthy(i, healthy[i], &loaded));

@@ -2,14 +2,14 @@
 
 #include "baselines_evaluation.h"
 #include "lostplot/calib/calibrator.h"
-#include "lostplot/calib/labels.h"
+#include "lostplot/detector/labels.h"
 #include "lostplot/base/number_format.h"
 
 namespace lostplot::evaluation {
 
 Status Evaluate(const EvaluationRequest& request, const DetectorConfig& config,
                 Evaluation* evaluation) {
-  const calib::LabelOptions label_options;
+  const LabelOptions label_options;
   calib::ComparisonWindows windows;  // The detector's own decisions.
   calib::WindowTable table;          // The same windows' PSDs and labels.
   // Per input, when the baselines are asked for: what it gives them.
@@ -25,7 +25,7 @@ Status Evaluate(const EvaluationRequest& request, const DetectorConfig& config,
                            "lostplot label)");
     }
     LOSTPLOT_RETURN_IF_ERROR(
-        CheckSampleRate(config, calib::StreamRateHz(stream), path));
+        CheckSampleRate(config, StreamRateHz(stream), path));
     // One detector pass: its decisions and each scored window's PSD.
     const std::size_t first = windows.size();
     LOSTPLOT_RETURN_IF_ERROR(calib::AppendComparisonWindows(

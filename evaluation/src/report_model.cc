@@ -6,7 +6,7 @@
 #include <functional>
 
 #include "lostplot/calib/evaluator.h"
-#include "lostplot/calib/labels.h"
+#include "lostplot/detector/labels.h"
 #include "lostplot/base/number_format.h"
 #include "lostplot/evaluation/cutoff_sweep.h"
 
@@ -147,7 +147,7 @@ Status AnalyseInput(const ReportInput& input, std::size_t i,
                     const std::string& config_path,
                     const ReportOptions& options,
                     const ReportProgress& progress, AnalysedInputs* out) {
-  const calib::LabelOptions label_options;
+  const LabelOptions label_options;
   calib::WindowTable& table = out->table;
   Status status;
   const VelocityStream& stream = *input.stream;
@@ -160,14 +160,14 @@ Status AnalyseInput(const ReportInput& input, std::size_t i,
     return Status::Input(in.path + ": fewer than two samples");
   }
   in.samples = static_cast<std::int64_t>(stream.size());
-  in.rate_hz = calib::StreamRateHz(stream);
+  in.rate_hz = StreamRateHz(stream);
   in.t_start_s = stream.t_s.front();
   in.t_end_s = stream.t_s.back();
   status = CheckSampleRate(config, in.rate_hz, in.path);
   if (!status.ok()) return status;
-  const calib::WindowLabeler labeler(stream, label_options);
-  in.label_source = calib::LabelSourceName(labeler.source());
-  out->any_label_source |= labeler.source() != calib::LabelSource::kNone;
+  const WindowLabeler labeler(stream, label_options);
+  in.label_source = LabelSourceName(labeler.source());
+  out->any_label_source |= labeler.source() != LabelSource::kNone;
 
   // Speed |v| of every sample, decimated.
   std::vector<double> speed(stream.size());

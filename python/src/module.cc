@@ -22,7 +22,7 @@
 
 #include "cli_common.h"
 #include "lostplot/calib/calibrator.h"
-#include "lostplot/calib/labels.h"
+#include "lostplot/detector/labels.h"
 #include "lostplot/base/sha256.h"
 #include "lostplot/detector/band_metrics.h"
 #include "lostplot/detector/detector.h"
@@ -474,7 +474,7 @@ py::dict Detect(const Stream& s, const Config& c) {
   long long rejected = 0;
   {
     py::gil_scoped_release release;
-    const calib::WindowLabeler labeler(stream, calib::LabelOptions{});
+    const WindowLabeler labeler(stream, LabelOptions{});
     for (std::size_t i = 0; i < stream.size(); ++i) {
       const Detector::PushResult r = detector->Push(
           stream.t_s[i], stream.vx_mps[i], stream.vy_mps[i], stream.vz_mps[i]);

@@ -31,13 +31,6 @@ std::string Pad(std::string s, std::size_t width) {
   return s;
 }
 
-std::string Fixed(double v, int decimals) {
-  if (!std::isfinite(v)) return "-";
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, v);
-  return buffer;
-}
-
 }  // namespace
 
 std::string FormatInspectReport(const LogContents& c, const ReadOptions& o,

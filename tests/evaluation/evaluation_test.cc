@@ -13,7 +13,7 @@
 
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/comparison.h"
-#include "lostplot/calib/labels.h"
+#include "lostplot/detector/labels.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/stream.h"
 #include "lostplot/evaluation/cutoff_sweep.h"
@@ -261,7 +261,7 @@ TEST_F(EvaluationTest, OneDetectorPassGivesTheAnalyzersWindowTable) {
   VelocityStream stream;
   ASSERT_TRUE(ReadStreamCsv(Path("f1.csv"), &stream).ok());
   // WHEN the detector's pass fills the table, and the analyzer fills another
-  const calib::LabelOptions labels;
+  const LabelOptions labels;
   calib::ComparisonWindows windows;
   calib::WindowTable one_pass, analyzer;
   ASSERT_TRUE(calib::AppendComparisonWindows(stream, config, labels, 0,

@@ -33,6 +33,10 @@ bool IsOutOfDoubleRange(std::string_view text);
 // "0.00125"), never hundreds of digits.
 std::string ShortNumber(double value);
 
+// A table cell: `value` with `decimals` digits after the point ("%.*f"),
+// "-" for a non-finite value.
+std::string Fixed(double value, int decimals = 3);
+
 // `value` rounded towards zero and clamped to [lo, hi] before the
 // conversion (NaN gives lo), so that no double reaches an int out of range.
 int SaturatingInt(double value, int lo, int hi);

@@ -74,7 +74,7 @@
 #include <string>
 #include <vector>
 
-#include "lostplot/calib/labels.h"
+#include "lostplot/detector/labels.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
@@ -350,9 +350,5 @@ double WindowScore(const WindowTable& table, std::size_t i,
 void ScoreWindows(const WindowTable& table, const DetectorConfig& config,
                   std::vector<double>* scores_m2_s2,
                   std::vector<double>* thresholds_m2_s2);
-
-// The sample rate of a stream: NominalRateHz of its median rate (rounded to
-// an integer when within 0.01 % of one); 0 with fewer than two samples.
-double StreamRateHz(const VelocityStream& stream);
 
 }  // namespace lostplot::calib

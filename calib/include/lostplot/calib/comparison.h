@@ -15,7 +15,7 @@
 #include "lostplot/calib/baselines.h"
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/evaluator.h"
-#include "lostplot/calib/labels.h"
+#include "lostplot/detector/labels.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"

@@ -13,13 +13,6 @@
 
 namespace lostplot::calib {
 
-// The labelling rule, shared with the simulator and live detection.
-using lostplot::LabelOptions;
-using lostplot::LabelSource;
-using lostplot::LabelSourceName;
-using lostplot::TruthLabels;
-using lostplot::WindowLabeler;
-
 // What the consensus labelling found.
 struct ConsensusSummary {
   std::int64_t windows = 0;          // Label windows in the common span.

@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "lostplot/calib/calibration_stats.h"
-#include "lostplot/calib/labels.h"
+#include "lostplot/detector/labels.h"
 #include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
 

@@ -245,6 +245,10 @@ inline constexpr double kNominalRateTolerance = 1e-4;
 // detect, evaluate and the live rate monitor name a stream's rate.
 double NominalRateHz(double median_rate_hz) noexcept;
 
+// The sample rate of a stream: NominalRateHz of its median rate; 0 with
+// fewer than two samples.
+double StreamRateHz(const VelocityStream& stream);
+
 // The median sample rate of a stream seen one sample at a time, exactly as
 // MedianSampleRateHz gives it for all the times at once, in memory bounded
 // by the number of distinct intervals (a steady clock has few). Past
