@@ -17,6 +17,20 @@
 
 namespace lostplot {
 
+namespace {
+
+// Appends the rest of `file` to `contents`; false on a read error.
+bool ReadRest(std::FILE* file, std::string* contents) {
+  char buffer[1 << 16];
+  std::size_t got;
+  while ((got = std::fread(buffer, 1, sizeof(buffer), file)) > 0) {
+    contents->append(buffer, got);
+  }
+  return std::ferror(file) == 0;
+}
+
+}  // namespace
+
 Status ReadFile(const std::string& path, std::string* contents) {
   std::FILE* file = std::fopen(path.c_str(), "rb");
   if (file == nullptr) {
@@ -28,14 +42,17 @@ Status ReadFile(const std::string& path, std::string* contents) {
     if (size > 0) contents->reserve(static_cast<std::size_t>(size));
     std::fseek(file, 0, SEEK_SET);
   }
-  char buffer[1 << 16];
-  std::size_t got;
-  while ((got = std::fread(buffer, 1, sizeof(buffer), file)) > 0) {
-    contents->append(buffer, got);
-  }
-  const bool failed = std::ferror(file) != 0;
+  const bool ok = ReadRest(file, contents);
   std::fclose(file);
-  if (failed) return Status::Input(path + ": read error");
+  if (!ok) return Status::Input(path + ": read error");
+  return Status::Ok();
+}
+
+Status ReadStandardInput(std::string* contents) {
+  contents->clear();
+  if (!ReadRest(stdin, contents)) {
+    return Status::Input(std::string("standard input: read error: ") + std::strerror(errno));
+  }
   return Status::Ok();
 }
 

@@ -162,10 +162,10 @@ Status OpenLogInput(const std::string& path, LogInput* input) {
   if (stdin_input || (::stat(path.c_str(), &info) == 0 &&
                       !S_ISREG(info.st_mode) && !S_ISDIR(info.st_mode))) {
     // A pipe or device: read once, detect and parse from memory.
-    Status read = ReadFile(stdin_input ? "/dev/stdin" : path, &input->data);
+    Status read = stdin_input ? ReadStandardInput(&input->data)
+                              : ReadFile(path, &input->data);
     if (!read.ok()) {
-      return stdin_input ? Status::Input("-: standard input: " + read.message())
-                         : read;
+      return stdin_input ? Status::Input("-: " + read.message()) : read;
     }
     input->buffered = true;
     input->format = DetectFormatFromBytes(

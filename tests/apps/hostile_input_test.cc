@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -222,10 +223,15 @@ TEST_F(HostileInput, NamedPipesAreReadOnce) {
                                            "; wait");
   ASSERT_EQ(inspect.exit_code, 0) << inspect.err;
   EXPECT_NE(inspect.out.find("samples: 4000"), std::string::npos) << inspect.out;
-  // Standard input as a file name, too.
-  const CommandResult stdin_psd = Lp("psd -q /dev/stdin", File("healthy.csv"));
-  ASSERT_EQ(stdin_psd.exit_code, 0) << stdin_psd.err;
-  EXPECT_EQ(stdin_psd.out, want.out);
+  // Standard input as a file name, too (where the machine has /dev/stdin: a
+  // bare chroot's own /dev may not).
+  if (access("/dev/stdin", R_OK) != 0) {
+    std::printf("[ skip ] /dev/stdin is absent here: not read as a file name\n");
+  } else {
+    const CommandResult stdin_psd = Lp("psd -q /dev/stdin", File("healthy.csv"));
+    ASSERT_EQ(stdin_psd.exit_code, 0) << stdin_psd.err;
+    EXPECT_EQ(stdin_psd.out, want.out);
+  }
 }
 
 // 3. `detect -` at the wrong rate (file mode refuses it, exit 4): an error

@@ -34,6 +34,11 @@ namespace lostplot {
 // Reads all of `path` into `contents`. "-" is not special here.
 Status ReadFile(const std::string& path, std::string* contents);
 
+// Reads all of standard input (file descriptor 0) into `contents`, without
+// /dev/stdin (a bare chroot or container may have no /dev/fd). Errors name
+// "standard input".
+Status ReadStandardInput(std::string* contents);
+
 // Writes `contents` to `path` whole or not at all, as the file comment says.
 // Returns an output error (StatusCode::kOutputError) naming the path and the
 // OS error on failure. Thread-safe; blocks while a FIFO has no reader.
