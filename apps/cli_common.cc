@@ -58,6 +58,14 @@ void AddInputOptions(CLI::App* command, InputOptions* options) {
   command->add_option("--frame", options->frame,
                       "Accept world-frame velocity without attitude: 'world'")
       ->check(CLI::IsMember({"body", "world"}));
+  command->add_option("--imu-topic", options->imu_topic,
+                      "IMU for the IMU channel (see `lostplot inspect`); "
+                      "'none' leaves the channel off");
+  command->add_option("--imu-instance", options->imu_instance,
+                      "Instance of a multi-instance IMU");
+  command->add_option("--attitude-topic", options->attitude_topic,
+                      "Attitude for the IMU channel (default: the velocity's "
+                      "own, else vehicle_attitude / ATT)");
   AddMaxSpeedOption(command, &options->max_speed_mps);
 }
 
@@ -87,6 +95,9 @@ Status LoadStream(const std::string& path, const InputOptions& options,
   read_options.instance = options.instance;
   read_options.from_poses = options.from_poses;
   read_options.accept_world_frame = options.frame == "world";
+  read_options.imu_topic = options.imu_topic;
+  read_options.imu_instance = options.imu_instance;
+  read_options.attitude_topic = options.attitude_topic;
   read_options.limits = options.limits();
   std::vector<std::string> notes;
   const Status status = readers::ReadVelocity(path, read_options, stream, &notes);
@@ -95,6 +106,7 @@ Status LoadStream(const std::string& path, const InputOptions& options,
     const std::string& note = notes[i];
     if (note.find("WORLD-FRAME") != std::string::npos ||
         note.find("ignored") != std::string::npos ||
+        note.find("IMU channel off: ") != std::string::npos ||
         note.find("truncated") != std::string::npos ||
         note.find("corrupt") != std::string::npos ||
         note.find("skipped") != std::string::npos ||
@@ -129,7 +141,9 @@ std::size_t ChunkRows() {
 
 bool StreamsInChunks(const std::string& path, const InputOptions& options) {
   if (ChunkRows() == 0) return false;
-  if (!options.topic.empty() || options.instance >= 0 || options.from_poses) {
+  if (!options.topic.empty() || options.instance >= 0 || options.from_poses ||
+      !options.imu_topic.empty() || options.imu_instance >= 0 ||
+      !options.attitude_topic.empty()) {
     return false;
   }
   // The chunked readers check the default physical range; a --max-speed of

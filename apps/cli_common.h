@@ -50,6 +50,9 @@ struct InputOptions {
   int instance = -1;       // --instance: a multi-instance topic's instance.
   bool from_poses = false; // --from-poses: differentiate poses.
   std::string frame;       // --frame: "" (body) or "world".
+  std::string imu_topic;      // --imu-topic: the IMU channel's IMU ("none": off).
+  int imu_instance = -1;      // --imu-instance: that IMU's instance.
+  std::string attitude_topic; // --attitude-topic: the IMU channel's attitude.
   // --max-speed: largest |vx|, |vy|, |vz| an input may hold, m/s (issue 20).
   double max_speed_mps = InputLimits().max_speed_mps;
   // The limits these options set.

@@ -64,6 +64,9 @@ Status RunInspect(const InspectArgs& args) {
   options.instance = args.input_options.instance;
   options.from_poses = args.input_options.from_poses;
   options.accept_world_frame = args.input_options.frame == "world";
+  options.imu_topic = args.input_options.imu_topic;
+  options.imu_instance = args.input_options.imu_instance;
+  options.attitude_topic = args.input_options.attitude_topic;
   options.limits = args.input_options.limits();
   readers::LogContents contents;
   status = readers::ReadLog(input, options, &contents);

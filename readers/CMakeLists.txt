@@ -16,6 +16,7 @@ lostplot_add_library(readers
     src/text_logs.cc
     src/ulog.cc
     src/velocity_selection.cc
+    src/imu_selection.cc
   PUBLIC lostplot::detector
   PRIVATE yaml-cpp
 )

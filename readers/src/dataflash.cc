@@ -75,6 +75,7 @@ struct MessageFormat {
   int time = -1, instance = -1;
   int v[3] = {-1, -1, -1};
   int rpy[3] = {-1, -1, -1};
+  int gyr[3] = {-1, -1, -1}, acc[3] = {-1, -1, -1};  // IMU, rad/s and m/s^2.
   int text = -1;
   SeriesKind kind = SeriesKind::kOther;
   std::array<int, 256> builder_of_instance;
@@ -176,12 +177,27 @@ Status DataFlashParser::OnFmt(const char* p, std::uint64_t offset) {
     f.rpy[1] = ColumnIndex(f, "Pitch");
     f.rpy[2] = ColumnIndex(f, "Yaw");
     if (f.name == "MSG") f.text = ColumnIndex(f, "Message");
+    for (int k = 0; k < 3; ++k) {
+      f.gyr[k] = ColumnIndex(f, std::string("Gyr") + "XYZ"[k]);
+      f.acc[k] = ColumnIndex(f, std::string("Acc") + "XYZ"[k]);
+    }
+    const bool has_imu = f.name.rfind("IMU", 0) == 0 && f.gyr[0] >= 0 && f.gyr[1] >= 0 &&
+                         f.gyr[2] >= 0 && f.acc[0] >= 0 && f.acc[1] >= 0 && f.acc[2] >= 0;
+    // The IMU's instance is its column I (ArduCopter 4.x; older logs name
+    // the instances IMU, IMU2, IMU3).
+    if (has_imu && f.instance < 0) {
+      f.instance = ColumnIndex(f, "I");
+      if (f.instance >= 0 && std::string("bBhH").find(f.columns[f.instance].type) == std::string::npos)
+        f.instance = -1;
+    }
     const bool has_v = f.v[0] >= 0 && f.v[1] >= 0 && f.v[2] >= 0;
     const bool has_rpy = f.rpy[0] >= 0 && f.rpy[1] >= 0 && f.rpy[2] >= 0;
     if (f.time >= 0 && has_v) {
       f.kind = SeriesKind::kVelocityWorld;
     } else if (f.time >= 0 && has_rpy) {
       f.kind = SeriesKind::kAttitude;
+    } else if (f.time >= 0 && has_imu) {
+      f.kind = SeriesKind::kImu;
     }
   }
   formats_[type] = std::move(f);
@@ -210,7 +226,7 @@ void DataFlashParser::OnMessage(MessageFormat& f, const char* p) {
     s.type = f.name + " (" + f.format + ")";
     s.instance = instance;
     s.kind = f.kind;
-    s.frame = "NED";
+    s.frame = f.kind == SeriesKind::kImu ? "FRD" : "NED";
     if (f.kind == SeriesKind::kVelocityWorld) {
       const bool has_rpy = f.rpy[0] >= 0 && f.rpy[1] >= 0 && f.rpy[2] >= 0;
       if (has_rpy) {
@@ -236,6 +252,10 @@ void DataFlashParser::OnMessage(MessageFormat& f, const char* p) {
     s.q.push_back(QuaternionFromEuler(Value(f, f.rpy[0], p) * kDegToRad,
                                       Value(f, f.rpy[1], p) * kDegToRad,
                                       Value(f, f.rpy[2], p) * kDegToRad));
+  }
+  if (f.kind == SeriesKind::kImu) {
+    s.w_rps.push_back({Value(f, f.gyr[0], p), Value(f, f.gyr[1], p), Value(f, f.gyr[2], p)});
+    s.f_mps2.push_back({Value(f, f.acc[0], p), Value(f, f.acc[1], p), Value(f, f.acc[2], p)});
   }
   if (f.kind == SeriesKind::kVelocityWorld) {
     s.v_mps.push_back({Value(f, f.v[0], p), Value(f, f.v[1], p), Value(f, f.v[2], p)});

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "internal.h"
+#include "lostplot/detector/imu_consistency.h"
 #include "lostplot/base/json_writer.h"
 #include "lostplot/base/number_format.h"
 #include "lostplot/readers/log_reader.h"
@@ -21,9 +22,62 @@ const char* KindUse(SeriesKind k) {
     case SeriesKind::kVelocityWorld: return "velocity (world)";
     case SeriesKind::kPose: return "poses only (--from-poses)";
     case SeriesKind::kAttitude: return "attitude";
+    case SeriesKind::kImu: return "imu";
     case SeriesKind::kOther: return "-";
   }
   return "-";
+}
+
+std::string ImuSelectionFlags(const Series& s) {
+  std::string flags = "--imu-topic " + s.topic;
+  if (s.instance >= 0) flags += " --imu-instance " + std::to_string(s.instance);
+  return flags;
+}
+
+// What inspect says of the IMU channel: the IMU and attitude sources, their
+// rates, which are chosen and why, and whether the channel is on.
+struct ImuReport {
+  bool shown = false;  // Only for logs with an IMU, or when one is asked.
+  ImuChoice choice;
+  Status status;
+  bool on = false;
+  std::string why_off;
+  double imu_rate_hz = 0.0, attitude_rate_hz = 0.0;
+};
+
+ImuReport MakeImuReport(const LogContents& c, const ReadOptions& o) {
+  ImuReport r;
+  bool any_imu = false;
+  for (const Series& s : c.series) any_imu = any_imu || s.kind == SeriesKind::kImu;
+  r.shown = any_imu || !o.imu_topic.empty() || !o.attitude_topic.empty();
+  if (!r.shown) return r;
+  const Series* velocity = nullptr;
+  std::string why;
+  r.status = internal::ChooseSeries(c, o, &velocity, &why);
+  if (!r.status.ok()) {
+    r.why_off = "no velocity source";
+    return r;
+  }
+  r.status = SelectImu(c, o, *velocity, &r.choice);
+  if (!r.status.ok()) {
+    r.why_off = r.status.message();
+    return r;
+  }
+  if (r.choice.imu != nullptr) r.imu_rate_hz = MedianSampleRateHz(r.choice.imu->t_s);
+  const Series* att = r.choice.attitude_own ? velocity : r.choice.attitude_series;
+  if (att != nullptr) r.attitude_rate_hz = MedianSampleRateHz(att->t_s);
+  VelocityStream stream;
+  std::vector<std::string> notes;
+  const Status selected = SelectVelocity(c, o, &stream, &notes);
+  r.on = selected.ok() && HasImuColumns(stream, nullptr);
+  if (!r.on) {
+    r.why_off = !selected.ok() ? selected.message() : r.choice.off_reason;
+    for (const std::string& note : notes) {
+      const auto at = note.find("IMU channel off: ");
+      if (at != std::string::npos) r.why_off = note.substr(at + 17);
+    }
+  }
+  return r;
 }
 
 std::string Pad(std::string s, std::size_t width) {
@@ -76,6 +130,7 @@ std::string FormatInspectReport(const LogContents& c, const ReadOptions& o,
       out += "  [" + SelectionFlags(s) +
              (s.kind == SeriesKind::kPose ? " --from-poses" : "") + "]";
     }
+    if (s.kind == SeriesKind::kImu && !s.t_s.empty()) out += "  [" + ImuSelectionFlags(s) + "]";
     out += "\n";
   }
   // What the readers would choose by default (or why they would not).
@@ -104,6 +159,28 @@ std::string FormatInspectReport(const LogContents& c, const ReadOptions& o,
   } else {
     out += "velocity source: none by default: " + status.message() + "\n";
   }
+  const ImuReport imu = MakeImuReport(c, o);
+  if (imu.shown) {
+    const ImuChoice& ch = imu.choice;
+    if (ch.imu != nullptr) {
+      out += "imu source: " + ImuSelectionFlags(*ch.imu) + " (" + ch.imu->type + ", " +
+             Fixed(imu.imu_rate_hz, 1) + " Hz, body frame " + ch.imu->frame + ")" +
+             (ch.imu_why.empty() ? "" : "; " + ch.imu_why) + "\n";
+    } else {
+      out += "imu source: none\n";
+    }
+    if (ch.attitude_own) {
+      out += "attitude source: the velocity's own orientation (" + Fixed(imu.attitude_rate_hz, 1) +
+             " Hz)\n";
+    } else if (ch.attitude_series != nullptr) {
+      out += "attitude source: " + SelectionFlags(*ch.attitude_series).substr(8) + " (" +
+             ch.attitude_series->type + ", " + Fixed(imu.attitude_rate_hz, 1) + " Hz)" +
+             (ch.attitude_why.empty() ? "" : "; " + ch.attitude_why) + "\n";
+    } else {
+      out += "attitude source: none\n";
+    }
+    out += "imu channel: " + (imu.on ? std::string("on") : "off: " + imu.why_off) + "\n";
+  }
   for (const std::string& note : c.notes) out += "note: " + note + "\n";
   if (with_texts && !c.texts.empty()) {
     out += "messages in the log: " + std::to_string(c.texts.size()) + "\n";
@@ -122,6 +199,7 @@ const char* KindName(SeriesKind k) {
     case SeriesKind::kVelocityWorld: return "velocity_world";
     case SeriesKind::kPose: return "pose";
     case SeriesKind::kAttitude: return "attitude";
+    case SeriesKind::kImu: return "imu";
     case SeriesKind::kOther: return "other";
   }
   return "other";
@@ -170,6 +248,35 @@ std::string FormatInspectJson(const LogContents& c, const ReadOptions& o,
     json.Null().Key("reason").String(status.message());
   }
   json.EndObject();
+  const ImuReport imu = MakeImuReport(c, o);
+  if (imu.shown) {
+    const ImuChoice& ch = imu.choice;
+    json.Key("imu").BeginObject();
+    json.Key("candidates").BeginArray();
+    for (const Series* s : ch.imu_candidates) json.String(ImuSelectionFlags(*s));
+    json.EndArray();
+    json.Key("flags");
+    if (ch.imu != nullptr) {
+      json.String(ImuSelectionFlags(*ch.imu));
+    } else {
+      json.Null();
+    }
+    json.Key("reason").String(ch.imu_why);
+    json.Key("rate_hz").Number(imu.imu_rate_hz);
+    json.Key("attitude");
+    if (ch.attitude_own) {
+      json.String("own");
+    } else if (ch.attitude_series != nullptr) {
+      json.String(SelectionFlags(*ch.attitude_series));
+    } else {
+      json.Null();
+    }
+    json.Key("attitude_reason").String(ch.attitude_why);
+    json.Key("attitude_rate_hz").Number(imu.attitude_rate_hz);
+    json.Key("channel").String(imu.on ? "on" : "off");
+    json.Key("off_reason").String(imu.why_off);
+    json.EndObject();
+  }
   json.Key("notes").BeginArray();
   for (const std::string& note : c.notes) json.String(note);
   json.EndArray();

@@ -115,6 +115,10 @@ struct RosSample {
   Vector3 v{0, 0, 0};
   Vector3 p{0, 0, 0};
   Quaternion q{1, 0, 0, 0};
+  // sensor_msgs/Imu: linear acceleration (m/s^2) and angular velocity
+  // (rad/s).
+  Vector3 f{0, 0, 0};
+  Vector3 w{0, 0, 0};
   std::string frame_id, child_frame_id;
 };
 
@@ -122,7 +126,7 @@ struct RosSample {
 // ("nav_msgs/msg/Odometry").
 enum class RosType {
   kOther, kOdometry, kTwistStamped, kTwistWithCovarianceStamped,
-  kPoseStamped, kPoseWithCovarianceStamped,
+  kPoseStamped, kPoseWithCovarianceStamped, kImu,
 };
 RosType RosTypeOf(std::string_view type_name);
 SeriesKind SeriesKindOf(RosType type);
@@ -143,6 +147,12 @@ void AddRosSample(const RosSample& sample, RosType type, double record_time_s,
 // candidates with the flags that select them.
 Status ChooseSeries(const LogContents& contents, const ReadOptions& options,
                     const Series** chosen, std::string* why);
+
+// Adds the IMU channel's columns to `stream`, read from `velocity` (the
+// series of `contents` it was made from), as SelectVelocity describes.
+Status AttachImuChannel(const LogContents& contents, const ReadOptions& options,
+                        const Series& velocity, VelocityStream* stream,
+                        std::vector<std::string>* notes);
 
 // Text of an offset for messages ("offset 1234").
 inline std::string At(std::uint64_t offset) {

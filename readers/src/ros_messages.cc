@@ -128,6 +128,7 @@ RosType RosTypeOf(std::string_view type_name) {
   if (name == "geometry_msgs/PoseStamped") return RosType::kPoseStamped;
   if (name == "geometry_msgs/PoseWithCovarianceStamped")
     return RosType::kPoseWithCovarianceStamped;
+  if (name == "sensor_msgs/Imu") return RosType::kImu;
   return RosType::kOther;
 }
 
@@ -140,6 +141,8 @@ SeriesKind SeriesKindOf(RosType type) {
     case RosType::kPoseStamped:
     case RosType::kPoseWithCovarianceStamped:
       return SeriesKind::kPose;
+    case RosType::kImu:
+      return SeriesKind::kImu;
     case RosType::kOther:
       break;
   }
@@ -176,6 +179,17 @@ bool DecodeRosMessage(std::string_view data, RosType type, bool cdr,
       DecodePose(&d, sample);
       d.SkipDoubles(36, "pose.covariance");
       break;
+    case RosType::kImu: {
+      double xyzw[4];
+      d.Doubles(xyzw, 4, "orientation");
+      sample->q = {xyzw[3], xyzw[0], xyzw[1], xyzw[2]};
+      d.SkipDoubles(9, "orientation_covariance");
+      d.Doubles(sample->w.data(), 3, "angular_velocity");
+      d.SkipDoubles(9, "angular_velocity_covariance");
+      d.Doubles(sample->f.data(), 3, "linear_acceleration");
+      d.SkipDoubles(9, "linear_acceleration_covariance");
+      break;
+    }
     case RosType::kOther:
       *why = "not a type lostplot decodes";
       return false;
@@ -196,6 +210,10 @@ void AddRosSample(const RosSample& sample, RosType type, double record_time_s,
       type == RosType::kOdometry) {
     s.p_m.push_back(sample.p);
     s.q.push_back(sample.q);
+  }
+  if (type == RosType::kImu) {
+    s.f_mps2.push_back(sample.f);
+    s.w_rps.push_back(sample.w);
   }
   if (SeriesKindOf(type) == SeriesKind::kVelocityBody) {
     s.v_mps.push_back(sample.v);

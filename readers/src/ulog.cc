@@ -136,13 +136,14 @@ class ULogParser {
 struct Subscription {
   int builder = -1;
   const Format* format = nullptr;
-  enum class Decode { kNone, kLocalPosition, kAttitude, kOdometry } decode =
+  enum class Decode { kNone, kLocalPosition, kAttitude, kOdometry, kImu } decode =
       Decode::kNone;
   bool prepared = false;
   std::size_t t_off = 0;
   std::size_t v_off[3] = {0, 0, 0};
   std::size_t q_off = 0;
   std::size_t frame_off = 0;
+  std::size_t gyro_off = 0, accel_off = 0;  // sensor_combined.
   bool new_odometry = false;  // velocity_frame codes of PX4 v1.14 and later.
   std::size_t min_size = 0;   // Bytes needed to decode.
 };
@@ -296,6 +297,15 @@ void ULogParser::Prepare(Subscription* sub) {
     std::string attitude = f.name;
     attitude.replace(attitude.find("local_position"), 14, "attitude");
     s.attitude_topic = formats_.count(attitude) ? attitude : "vehicle_attitude";
+  } else if (float_at("gyro_rad", 3, &sub->gyro_off) &&
+             float_at("accelerometer_m_s2", 3, &sub->accel_off)) {
+    // sensor_combined: the IMU in FRD, stamped with the gyroscope's time
+    // (the accelerometer's relative stamp is within a sample of it).
+    sub->decode = Subscription::Decode::kImu;
+    need(sub->gyro_off + 12);
+    need(sub->accel_off + 12);
+    s.kind = SeriesKind::kImu;
+    s.frame = "FRD";
   } else if (has_q && f.name.find("attitude") != std::string::npos &&
              f.name.find("setpoint") == std::string::npos) {
     sub->decode = Subscription::Decode::kAttitude;
@@ -360,6 +370,14 @@ void ULogParser::OnData(std::string_view body, std::uint64_t offset) {
       s.t_s.push_back(t_s);
       s.q.push_back(quaternion());
       break;
+    case Subscription::Decode::kImu: {
+      const char* g = p + sub.gyro_off;
+      const char* a = p + sub.accel_off;
+      s.t_s.push_back(t_s);
+      s.w_rps.push_back({LoadFloat(g), LoadFloat(g + 4), LoadFloat(g + 8)});
+      s.f_mps2.push_back({LoadFloat(a), LoadFloat(a + 4), LoadFloat(a + 8)});
+      break;
+    }
     case Subscription::Decode::kOdometry: {
       const std::uint8_t frame = static_cast<std::uint8_t>(p[sub.frame_off]);
       // PX4 v1.14+: UNKNOWN 0, NED 1, FRD 2, BODY_FRD 3. Before:

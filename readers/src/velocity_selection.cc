@@ -443,6 +443,8 @@ Status SelectVelocity(const LogContents& c, const ReadOptions& o,
   }
   stream->comments.push_back(" source: " + what + " (" + s.type + ")");
   stream->comments.push_back(" " + how);
+  status = internal::AttachImuChannel(c, o, s, stream, notes);
+  if (!status.ok()) return status;
   notes->insert(notes->begin(), what + ": " + std::to_string(stream->size()) +
                 " samples; " + how + (why.empty() ? "" : " [" + why + "]"));
   return Status::Ok();
@@ -459,9 +461,12 @@ Status ReadVelocity(const LogInput& input, const ReadOptions& options,
                     VelocityStream* stream, std::vector<std::string>* notes) {
   const std::string& path = input.path;
   if (input.format == LogFormat::kStreamCsv) {
-    if (!options.topic.empty() || options.instance >= 0 || options.from_poses) {
+    if (!options.topic.empty() || options.instance >= 0 || options.from_poses ||
+        !options.imu_topic.empty() || options.imu_instance >= 0 ||
+        !options.attitude_topic.empty()) {
       return Status::Invalid(path + ": a velocity-stream CSV has one source; "
-                             "--topic, --instance and --from-poses do not apply");
+                             "--topic, --instance, --from-poses, --imu-topic, "
+                             "--imu-instance and --attitude-topic do not apply");
     }
     return input.buffered ? ParseStreamCsv(input.data, path, stream, options.limits)
                           : ReadStreamCsv(path, stream, options.limits);

@@ -63,6 +63,7 @@ enum class SeriesKind {
   kVelocityWorld,  // Velocity in a world frame (NED or ENU).
   kPose,           // Position and orientation only (needs --from-poses).
   kAttitude,       // Orientation only; used to rotate world velocity.
+  kImu,            // Specific force and angular rate (the IMU channel).
 };
 
 // Unit quaternion w, x, y, z that rotates body-frame vectors into the world
@@ -99,6 +100,10 @@ struct Series {
   std::vector<Vector3> v_mps;
   std::vector<Quaternion> q;
   std::vector<Vector3> p_m;
+  // For kImu: specific force, m/s^2, and angular rate, rad/s, in the body
+  // frame `frame` names (one per time in `t_s`).
+  std::vector<Vector3> f_mps2;
+  std::vector<Vector3> w_rps;
   // For kVelocityWorld without `q`: the topic whose attitude rotates it (for
   // example "vehicle_attitude"); empty if none.
   std::string attitude_topic;
@@ -136,6 +141,16 @@ struct ReadOptions {
   // --frame world: accept world-frame velocity when no attitude exists (the
   // result is then NOT body frame, and a note says so).
   bool accept_world_frame = false;
+  // --imu-topic: the IMU topic or message for the IMU channel; empty for
+  // the default choice, "none" to leave the channel off.
+  std::string imu_topic;
+  // --imu-instance: the instance of a multi-instance IMU; -1 for the
+  // default (the primary instance, 0).
+  int imu_instance = -1;
+  // --attitude-topic: the attitude (world from body) for the IMU channel;
+  // empty for the default (the velocity's own orientation, else the
+  // format's attitude topic).
+  std::string attitude_topic;
   // Which message kinds to decode (false: only count, for a quick inspect).
   bool decode = true;
   // --max-speed: the physical range of the selected samples; one outside it
@@ -186,12 +201,51 @@ Status ParseLogBuffer(std::string_view data, LogFormat format,
 
 // Picks the series `options` asks for (or the default one) and fills
 // `stream` with body-frame velocity on the log's clock, sorted by time.
+// When the log has an IMU and an attitude (SelectImu), the stream also gets
+// the IMU channel's columns (detector/IMU_CONSISTENCY.md): qw,qx,qy,qz, the
+// attitude world (z up) from body at each velocity stamp, and ax..wz, the
+// IMU in the velocity's body frame averaged over each interval
+// (ResampleImuToStamps); velocity samples outside the IMU's and the
+// attitude's span are then dropped, with a note. Without them the stream is
+// as before and a note says why the channel is off; an IMU or attitude
+// asked for by name that cannot be used is an error.
 // Adds to `notes` what was done (rotations, duplicated stamps dropped,
 // world frame accepted). Fails, listing the candidates and the exact
 // --topic / --instance flags, when the choice is ambiguous, the topic is
 // unknown, empty or of a type without velocity, or attitude is missing.
 Status SelectVelocity(const LogContents& contents, const ReadOptions& options,
                       VelocityStream* stream, std::vector<std::string>* notes);
+
+// What the IMU channel of a log would use (SelectImu), for inspect and for
+// SelectVelocity. Pointers are into the LogContents it was made from.
+struct ImuChoice {
+  // Series holding IMU samples (kImu with decoded samples), in log order.
+  std::vector<const Series*> imu_candidates;
+  // The IMU chosen (null when none) and how it was chosen.
+  const Series* imu = nullptr;
+  std::string imu_why;
+  // The attitude: `attitude_series` is null when the velocity's own
+  // orientation is used (`attitude_own` true) or none was found.
+  const Series* attitude_series = nullptr;
+  bool attitude_own = false;
+  std::string attitude_why;
+  // Whether the IMU and attitude asked for were named explicitly (then a
+  // failure is an error, not a note that the channel is off).
+  bool explicit_choice = false;
+  // Empty when the channel can be on; else why it is off.
+  std::string off_reason;
+};
+
+// Chooses the IMU and the attitude for the IMU channel beside `velocity` (a
+// series of `contents`): the IMU asked for with --imu-topic / --imu-instance
+// (or the default: PX4 sensor_combined, ArduPilot IMU of instance 0, the
+// only sensor_msgs/Imu of a bag), and the attitude asked for with
+// --attitude-topic (or the velocity's own orientation when its messages
+// carry one, else PX4 vehicle_attitude, ArduPilot ATT). Fails only when a
+// topic asked for by name is missing or of the wrong kind; otherwise
+// `choice->off_reason` says why the channel is off.
+Status SelectImu(const LogContents& contents, const ReadOptions& options,
+                 const Series& velocity, ImuChoice* choice);
 
 // ReadLog() then SelectVelocity(); the stream CSV is read as it is.
 Status ReadVelocity(const std::string& path, const ReadOptions& options,
@@ -219,6 +273,11 @@ std::string FormatInspectJson(const LogContents& contents,
 // Rotates `v_world` into the body frame: R(world_q_body)^T v_world.
 Vector3 RotateWorldToBody(const Quaternion& world_q_body,
                           const Vector3& v_world);
+
+// The attitude ENU from body of `ned_q_body` (NED from body): the world
+// frame turned to z up as the IMU channel wants it, q_enu_ned * ned_q_body,
+// normalised. The body frame is unchanged.
+Quaternion EnuFromNed(const Quaternion& ned_q_body);
 
 // The quaternion world_q_body of ZYX Euler angles (yaw about z, then pitch
 // about y, then roll about x), radians, as ArduPilot and PX4 use them.
