@@ -283,6 +283,25 @@ Status AttachImuChannel(const LogContents& c, const ReadOptions& o, const Series
                        "left out of the IMU channel");
     }
   }
+  // An IMU that starts or ends within kMaxImuGapPeriods periods of the
+  // velocity's first or last sample is held to it (its end sample
+  // repeated), as a gap that short inside the span would be bridged.
+  {
+    const double period_s = 1.0 / std::max(MedianSampleRateHz(imu.t_s), 1e-9);
+    const double reach_s = kMaxImuGapPeriods * period_s;
+    std::vector<double>* columns[7] = {&imu.t_s, &imu.ax_mps2, &imu.ay_mps2, &imu.az_mps2,
+                                       &imu.wx_rps, &imu.wy_rps, &imu.wz_rps};
+    if (stream->size() > 0 && stream->t_s.front() < imu.t_s.front() - period_s &&
+        stream->t_s.front() >= imu.t_s.front() - reach_s) {
+      for (auto* column : columns) column->insert(column->begin(), column->front());
+      imu.t_s.front() = stream->t_s.front();
+    }
+    if (stream->size() > 0 && stream->t_s.back() > imu.t_s.back() &&
+        stream->t_s.back() <= imu.t_s.back() + reach_s) {
+      for (auto* column : columns) column->push_back(column->back());
+      imu.t_s.back() = stream->t_s.back();
+    }
+  }
   // The attitude, world z up, in time order (a repeated stamp keeps the
   // first sample).
   const bool ned = c.format == LogFormat::kULog || c.format == LogFormat::kDataFlash;
