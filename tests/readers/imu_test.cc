@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 
 #include "lostplot/detector/imu_consistency.h"
 #include "lostplot/detector/rotation.h"
@@ -447,6 +448,79 @@ TEST(ImuErrors, VelocityOutsideTheImuSpanIsDropped) {
   bool said = false;
   for (const std::string& n : notes) said = said || n.find("6 velocity samples outside the span of the IMU") != std::string::npos;
   EXPECT_TRUE(said);
+}
+
+}  // namespace
+}  // namespace lostplot::test
+
+namespace lostplot::test {
+namespace {
+
+// Samples decoded by scripts/gen_golden_log_imu.py, a decoder of its own
+// (struct and scipy only): the IMU as logged, and the attitude world z up.
+TEST_F(SharedImu, ValuesMatchAnIndependentDecode) {
+  std::string text;
+  ASSERT_TRUE(ReadFile(std::string(LOSTPLOT_TEST_DATA_DIR) + "/golden/log_imu.csv", &text).ok());
+  std::size_t at = text.find('\n') + 1, rows = 0;
+  std::map<std::string, readers::LogContents> logs;
+  std::map<std::string, VelocityStream> streams;
+  while (at < text.size()) {
+    const std::size_t end = text.find('\n', at);
+    std::vector<std::string> f;
+    const std::string line = text.substr(at, end - at);
+    at = end + 1;
+    // Split the line on commas.
+    std::size_t p = 0;
+    while (true) {
+      const std::size_t c = line.find(',', p);
+      f.push_back(line.substr(p, c == std::string::npos ? std::string::npos : c - p));
+      if (c == std::string::npos) break;
+      p = c + 1;
+    }
+    ASSERT_EQ(f.size(), 11u) << line;
+    const std::string path = Shared(f[0]);
+    if (!logs.count(path)) {
+      ASSERT_TRUE(readers::ReadLog(path, {}, &logs[path]).ok());
+      std::vector<std::string> notes;
+      ASSERT_TRUE(readers::ReadVelocity(path, {}, &streams[path], &notes).ok());
+    }
+    const readers::LogContents& c = logs[path];
+    const std::size_t k = std::stoul(f[3]);
+    const double t = std::stod(f[4]);
+    double v[6];
+    for (int i = 0; i < 6; ++i) v[i] = std::stod(f[5 + i]);
+    SCOPED_TRACE(line);
+    ++rows;
+    if (f[1] == "IMU" || f[1] == "sensor_combined") {
+      const readers::Series* s = c.Find(f[1], std::stoi(f[2]));
+      ASSERT_NE(s, nullptr);
+      ASSERT_LT(k, s->t_s.size());
+      EXPECT_NEAR(s->t_s[k], t, 1e-6);
+      for (int i = 0; i < 3; ++i) {
+        EXPECT_NEAR(s->f_mps2[k][i], v[i], 1e-6 * std::max(1.0, std::fabs(v[i])));
+        EXPECT_NEAR(s->w_rps[k][i], v[3 + i], 1e-6 * std::max(1.0, std::fabs(v[3 + i])));
+      }
+    } else if (f[1] == "vehicle_attitude_enu") {
+      const readers::Series* s = c.Find("vehicle_attitude", 0);
+      ASSERT_NE(s, nullptr);
+      EXPECT_NEAR(s->t_s[k], t, 1e-6);
+      readers::Quaternion q = readers::EnuFromNed(s->q[k]);
+      const double sign = q[0] * v[0] + q[1] * v[1] + q[2] * v[2] + q[3] * v[3] < 0 ? -1 : 1;
+      for (int i = 0; i < 4; ++i) EXPECT_NEAR(sign * q[i], v[i], 1e-6);
+    } else {
+      // The IMU channel's attitude column at the velocity sample at t.
+      const VelocityStream& s = streams[path];
+      const auto it = std::lower_bound(s.t_s.begin(), s.t_s.end(), t - 1e-6);
+      ASSERT_NE(it, s.t_s.end());
+      EXPECT_NEAR(*it, t, 1e-6);
+      const std::size_t i = it - s.t_s.begin();
+      const double q[4] = {Column(s, "qw")[i], Column(s, "qx")[i], Column(s, "qy")[i],
+                           Column(s, "qz")[i]};
+      const double sign = q[0] * v[0] + q[1] * v[1] + q[2] * v[2] + q[3] * v[3] < 0 ? -1 : 1;
+      for (int j = 0; j < 4; ++j) EXPECT_NEAR(sign * q[j], v[j], 1e-6);
+    }
+  }
+  EXPECT_EQ(rows, 14u);
 }
 
 }  // namespace
