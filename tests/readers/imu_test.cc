@@ -21,6 +21,7 @@
 
 #include "lostplot/detector/imu_consistency.h"
 #include "lostplot/detector/rotation.h"
+#include "log_writers.h"
 #include "reader_test_util.h"
 
 namespace lostplot::test {
@@ -521,6 +522,87 @@ TEST_F(SharedImu, ValuesMatchAnIndependentDecode) {
     }
   }
   EXPECT_EQ(rows, 14u);
+}
+
+}  // namespace
+}  // namespace lostplot::test
+
+namespace lostplot::test {
+namespace {
+
+// sensor_msgs/msg/Imu as CDR (the layout ROS 2 writes), for a made MCAP.
+std::string CdrImu(std::uint32_t sec, std::uint32_t nsec, const std::array<double, 3>& f,
+                   const std::array<double, 3>& w) {
+  std::string body;
+  auto align = [&](std::size_t n) { while (body.size() % n) body.push_back('\0'); };
+  auto u32 = [&](std::uint32_t x) { align(4); Put(&body, x); };
+  auto f64 = [&](double x) { align(8); Put(&body, x); };
+  u32(sec);
+  u32(nsec);
+  const std::string frame = "base_link";
+  u32(static_cast<std::uint32_t>(frame.size() + 1));
+  body += frame;
+  body.push_back('\0');
+  for (double x : {0.0, 0.0, 0.0, 1.0}) f64(x);  // orientation (unused)
+  for (int i = 0; i < 9; ++i) f64(0.0);
+  for (double x : w) f64(x);
+  for (int i = 0; i < 9; ++i) f64(0.0);
+  for (double x : f) f64(x);
+  for (int i = 0; i < 9; ++i) f64(0.0);
+  return std::string("\x00\x01\x00\x00", 4) + body;
+}
+
+// A robot at rest, tilted (roll 0.2 rad, yaw 0.5 rad, ENU): odometry at
+// 50 Hz with that orientation, an IMU at 200 Hz reading the gravity
+// reaction R^T (0, 0, g) in its body frame. The channel takes the
+// odometry's orientation; the IMU columns are the IMU's interval means and
+// the residual is zero.
+TEST(ImuMcap, ImuBesideOdometryGivesAZeroResidualAtRest) {
+  McapWriter w("zstd");
+  const auto odom = w.Channel("/odom", "nav_msgs/msg/Odometry");
+  const auto imu = w.Channel("/imu", "sensor_msgs/msg/Imu");
+  // q_xyzw of yaw 0.5 after roll 0.2 (ZYX), world ENU.
+  const readers::Quaternion q = readers::QuaternionFromEuler(0.2, 0.0, 0.5);
+  const double qwxyz[4] = {q[0], q[1], q[2], q[3]};
+  const double up[3] = {0, 0, kG};
+  double f_body[3];
+  RotateWorldToBody(qwxyz, up, f_body);
+  for (int i = 0; i < 800; ++i) {
+    const std::uint64_t t_ns = 100000000000ull + 5000000ull * i;
+    w.Message(imu, t_ns, CdrImu(static_cast<std::uint32_t>(t_ns / 1000000000ull),
+                                static_cast<std::uint32_t>(t_ns % 1000000000ull),
+                                {f_body[0], f_body[1], f_body[2]}, {0, 0, 0}));
+    if (i % 4 == 2) {
+      RosMessage m;
+      m.sec = static_cast<std::uint32_t>(t_ns / 1000000000ull);
+      m.nsec = static_cast<std::uint32_t>(t_ns % 1000000000ull);
+      m.q_xyzw = {q[1], q[2], q[3], q[0]};
+      w.Message(odom, t_ns, CdrSerialize(m, RosKind::kOdometry));
+    }
+  }
+  VelocityStream s;
+  std::vector<std::string> notes;
+  const std::string mcap = w.Finish();
+  const Status status = ReadBuffer(mcap, readers::LogFormat::kMcap, {}, &s, &notes);
+  ASSERT_TRUE(status.ok()) << status.message();
+  ASSERT_TRUE(HasImuColumns(s, nullptr));
+  EXPECT_EQ(s.size(), 200u);
+  EXPECT_NEAR(Column(s, "ay")[10], f_body[1], 1e-9);
+  EXPECT_NEAR(Column(s, "qw")[10], q[0], 1e-9);
+  EXPECT_NEAR(Column(s, "qz")[10], q[3], 1e-9);
+  std::vector<double> r[3];
+  ASSERT_TRUE(ComputeImuResidual(s, ImuResidualOptions(), 2.5, r).ok());
+  for (std::size_t i = 1; i < s.size(); ++i) {
+    EXPECT_NEAR(std::hypot(r[0][i], r[1][i], r[2][i]), 0.0, 1e-9) << i;
+  }
+  // Asking for a different IMU topic that is not there: a command-line
+  // error naming it.
+  readers::ReadOptions o;
+  o.imu_topic = "/imu/data";
+  const Status missing = ReadBuffer(mcap, readers::LogFormat::kMcap, o, &s, &notes);
+  EXPECT_EQ(missing.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(missing.message().find("test.log: --imu-topic: no topic '/imu/data'"), std::string::npos)
+      << missing.message();
 }
 
 }  // namespace
