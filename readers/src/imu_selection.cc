@@ -44,12 +44,6 @@ bool HasOwnOrientation(const Series& s) {
 
 bool IsImu(const Series& s) { return s.kind == SeriesKind::kImu; }
 
-std::string ImuFlags(const Series& s) {
-  std::string flags = "--imu-topic " + s.topic;
-  if (s.instance >= 0) flags += " --imu-instance " + std::to_string(s.instance);
-  return flags;
-}
-
 // The series called `topic`: instance `instance` (or 0, or the only one).
 const Series* FindInstance(const LogContents& c, const std::string& topic,
                            int instance) {
@@ -100,6 +94,12 @@ Quaternion Slerp(const Quaternion& a, Quaternion b, double u) {
 
 }  // namespace
 
+std::string ImuSelectionFlags(const Series& s) {
+  std::string flags = "--imu-topic " + s.topic;
+  if (s.instance >= 0) flags += " --imu-instance " + std::to_string(s.instance);
+  return flags;
+}
+
 Quaternion EnuFromNed(const Quaternion& ned_q_body) {
   return Normalised(Multiply({0.0, kHalfSqrt2, kHalfSqrt2, 0.0}, ned_q_body));
 }
@@ -115,7 +115,8 @@ Status SelectImu(const LogContents& c, const ReadOptions& o, const Series& veloc
     choice->off_reason = "--imu-topic none";
     return Status::Ok();
   }
-  choice->explicit_choice = !o.imu_topic.empty() || !o.attitude_topic.empty();
+  choice->explicit_choice =
+      !o.imu_topic.empty() || o.imu_instance >= 0 || !o.attitude_topic.empty();
   // The IMU.
   if (!o.imu_topic.empty()) {
     std::vector<const Series*> matches;
@@ -165,10 +166,14 @@ Status SelectImu(const LogContents& c, const ReadOptions& o, const Series& veloc
       choice->imu_why = "the only topic with IMU samples";
     } else if (choice->imu_candidates.size() > 1) {
       std::string list;
-      for (const Series* s : choice->imu_candidates) list += " [" + ImuFlags(*s) + "]";
+      for (const Series* s : choice->imu_candidates) list += " [" + ImuSelectionFlags(*s) + "]";
       choice->off_reason = std::to_string(choice->imu_candidates.size()) +
                            " topics hold IMU samples; choose one:" + list;
       return Status::Ok();
+    }
+    if (choice->imu == nullptr && o.imu_instance >= 0 && name != nullptr) {
+      return Status::Invalid(path + ": --imu-instance " + std::to_string(o.imu_instance) +
+                             ": the log has no " + name + " of that instance");
     }
     if (choice->imu == nullptr) {
       choice->off_reason = "no IMU in the log";
@@ -230,7 +235,7 @@ Status AttachImuChannel(const LogContents& c, const ReadOptions& o, const Series
   }
   const Series& imu_series = *choice.imu;
   const Series& att = choice.attitude_own ? velocity : *choice.attitude_series;
-  const std::string imu_what = c.path + " " + ImuFlags(imu_series);
+  const std::string imu_what = c.path + " " + ImuSelectionFlags(imu_series);
   const std::string att_what = c.path + " " + SelectionFlags(att);
   // A failure of the default choice leaves the channel off, said in a note;
   // of a named one it is an error.
@@ -374,7 +379,7 @@ Status AttachImuChannel(const LogContents& c, const ReadOptions& o, const Series
   if (!resampled.ok()) return fail(resampled);
   const std::size_t dropped = stream->size() - n;
   *stream = std::move(out);
-  const std::string imu_how = ImuFlags(imu_series) + " (" + imu_series.type + ", " +
+  const std::string imu_how = ImuSelectionFlags(imu_series) + " (" + imu_series.type + ", " +
                               FormatNumber(std::round(MedianSampleRateHz(imu.t_s) * 10) / 10) +
                               " Hz, body frame " + imu_series.frame + ")";
   const std::string att_how =

@@ -28,12 +28,6 @@ const char* KindUse(SeriesKind k) {
   return "-";
 }
 
-std::string ImuSelectionFlags(const Series& s) {
-  std::string flags = "--imu-topic " + s.topic;
-  if (s.instance >= 0) flags += " --imu-instance " + std::to_string(s.instance);
-  return flags;
-}
-
 // What inspect says of the IMU channel: the IMU and attitude sources, their
 // rates, which are chosen and why, and whether the channel is on.
 struct ImuReport {

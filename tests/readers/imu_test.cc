@@ -248,6 +248,10 @@ TEST_F(SharedImu, InspectListsTheImuAndAttitude) {
   const std::string mcap =
       RunLostplot("inspect '" + Shared("evo_testdata/nav2_turtlebot.mcap") + "'", &code);
   EXPECT_EQ(mcap.find("imu"), std::string::npos) << mcap;
+  const std::string no_instance = RunLostplot("psd --imu-instance 3 '" + path + "'", &code);
+  EXPECT_EQ(code, 2) << no_instance;
+  EXPECT_NE(no_instance.find("--imu-instance 3: the log has no sensor_combined of that instance"),
+            std::string::npos) << no_instance;
   // A topic that is no IMU: a command-line error naming it.
   const std::string bad = RunLostplot("psd --imu-topic vehicle_attitude '" + path + "'", &code);
   EXPECT_EQ(code, 2) << bad;

@@ -258,6 +258,10 @@ Status ReadVelocity(const LogInput& input, const ReadOptions& options,
 // --instance N").
 std::string SelectionFlags(const Series& series);
 
+// The flags that select `series` as the IMU channel's IMU ("--imu-topic X
+// --imu-instance N").
+std::string ImuSelectionFlags(const Series& series);
+
 // A human-readable report of `contents` for `lostplot inspect`: format,
 // time span, one line per series (type, instance, count, rate, span, what
 // lostplot can use it for and the flags to select it), the default choice
