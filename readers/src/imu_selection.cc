@@ -341,6 +341,19 @@ Status AttachImuChannel(const LogContents& c, const ReadOptions& o, const Series
                               FormatNumber(ta.front()) + " .. " + FormatNumber(ta.back()) +
                               " s) cover fewer than 3 of the velocity samples"));
   }
+  // The IMU never changes the velocity channel by default: when it does not
+  // cover every velocity sample the default channel is off and psd/detect of
+  // the velocity stay as without an IMU; a named IMU (or attitude) analyses
+  // the covered span only, said in a note.
+  if ((first > 0 || last < stream->size()) && !choice.explicit_choice) {
+    return fail(Status::Input(
+        "the IMU (" + imu_what + ", " + FormatNumber(imu.t_s.front()) + " .. " +
+        FormatNumber(imu.t_s.back()) + " s) and the attitude (" + FormatNumber(ta.front()) +
+        " .. " + FormatNumber(ta.back()) + " s) leave " +
+        std::to_string(stream->size() - (last - first)) +
+        " velocity samples uncovered; name the IMU (--imu-topic) to analyse the covered span "
+        "only"));
+  }
   // The attitude at each kept stamp.
   const std::size_t n = last - first;
   std::vector<Quaternion> q_at(n);

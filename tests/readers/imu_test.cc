@@ -145,7 +145,10 @@ TEST_F(SharedImu, Px4RealFlightRestsBeforeTakeOff) {
   VelocityStream s;
   std::vector<std::string> notes;
   const std::string path = Shared("px4_ulog_pyulog/sample_log_small.ulg");
-  ASSERT_TRUE(readers::ReadVelocity(path, {}, &s, &notes).ok());
+  // Its IMU resumes after the first velocity sample: named, the covered span.
+  readers::ReadOptions named;
+  named.imu_topic = "sensor_combined";
+  ASSERT_TRUE(readers::ReadVelocity(path, named, &s, &notes).ok());
   ASSERT_TRUE(HasImuColumns(s, nullptr));
   const RestCheck r = CheckAtRest(s, s.t_s.front(), s.t_s.front() + 2.0, 0.05);
   EXPECT_GT(r.rows, 40u);
@@ -433,7 +436,8 @@ TEST(ImuErrors, OutOfOrderGapSlowAndMissingAttitude) {
   }
 }
 
-// Velocity samples outside the IMU's span are dropped, with a note.
+// Velocity samples outside the IMU's span: by default the channel is off
+// and the velocity whole; a named IMU drops them, with a note.
 TEST(ImuErrors, VelocityOutsideTheImuSpanIsDropped) {
   readers::LogContents c = MakeLog(100.0, 5.0);
   auto& imu = c.series[1];
@@ -447,6 +451,15 @@ TEST(ImuErrors, VelocityOutsideTheImuSpanIsDropped) {
   VelocityStream s;
   std::vector<std::string> notes;
   ASSERT_TRUE(readers::SelectVelocity(c, {}, &s, &notes).ok());
+  EXPECT_FALSE(HasImuColumns(s, nullptr));
+  EXPECT_EQ(s.size(), 51u);
+  bool off = false;
+  for (const std::string& n : notes) off = off || n.find("IMU channel off: the IMU (") != std::string::npos;
+  EXPECT_TRUE(off);
+  readers::ReadOptions named;
+  named.imu_topic = c.series[1].topic;
+  notes.clear();
+  ASSERT_TRUE(readers::SelectVelocity(c, named, &s, &notes).ok());
   ASSERT_TRUE(HasImuColumns(s, nullptr));
   EXPECT_EQ(s.size(), 45u);
   EXPECT_NEAR(s.t_s.front(), 1.6, 1e-9);
