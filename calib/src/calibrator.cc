@@ -222,14 +222,21 @@ double ExceedanceThreshold(std::vector<double> scores, double fp_rate) {
   return scores[index];
 }
 
-double DisturbanceTailPower(Disturbance disturbance, double f_hz,
-                            double nyquist_hz) {
-  if (!(f_hz > 0.0 && f_hz < nyquist_hz)) return 0.0;
-  switch (disturbance) {
-    case Disturbance::kWhite: return nyquist_hz - f_hz;
-    case Disturbance::kJumps: return 1.0 / f_hz - 1.0 / nyquist_hz;
+double DisturbanceTailPower(Disturbance disturbance, int k, double df_hz,
+                            int bins, double nyquist_hz) {
+  if (!(k >= 1 && k < bins && k * df_hz < nyquist_hz * (1.0 - 1e-9))) return 0.0;
+  // The expected one-sided Welch estimate of the shape at every bin j >= k
+  // (the score sums them times df): the shape itself, half of it at a
+  // Nyquist bin (a single FFT bin, WelchPsd::DensityScale). For white
+  // noise this is exact: fs/2 - f_k + df/2.
+  double sum = 0.0;
+  for (int j = k; j < bins; ++j) {
+    const double f = j * df_hz;
+    const double weight = std::fabs(f - nyquist_hz) <= 1e-9 * nyquist_hz ? 0.5 : 1.0;
+    const double shape = disturbance == Disturbance::kWhite ? 1.0 : 1.0 / (f * f);
+    sum += weight * shape;
   }
-  return 0.0;
+  return sum * df_hz;
 }
 
 DetectableCutoff ChooseDetectableCutoff(const std::vector<double>& threshold,
@@ -245,12 +252,13 @@ DetectableCutoff ChooseDetectableCutoff(const std::vector<double>& threshold,
   std::vector<double> level[kDisturbances];
   double best[kDisturbances];
   for (int d = 0; d < kDisturbances; ++d) best[d] = INFINITY;
-  for (int k = 1; k + 1 < n; ++k) {
+  for (int k = 1; k < n; ++k) {
     if (!(threshold[k] > 0.0) || !std::isfinite(threshold[k])) continue;
+    if (!(DisturbanceTailPower(Disturbance::kWhite, k, df_hz, n, nyquist_hz) > 0.0)) continue;
     candidates.push_back(k);
     for (int d = 0; d < kDisturbances; ++d) {
-      const double g = DisturbanceTailPower(static_cast<Disturbance>(d),
-                                            k * df_hz, nyquist_hz);
+      const double g = DisturbanceTailPower(static_cast<Disturbance>(d), k,
+                                            df_hz, n, nyquist_hz);
       const double v =
           g > 0.0 ? std::max(0.0, threshold[k] - median[k]) / g : INFINITY;
       level[d].push_back(v);
@@ -285,7 +293,7 @@ DetectableCutoff ChooseDetectableCutoff(const std::vector<double>& threshold,
     const double e = 1.0 + relative_error;
     auto bounds = [&](std::size_t c, int d, double* lo, double* hi) {
       const int k = candidates[c];
-      const double g = DisturbanceTailPower(static_cast<Disturbance>(d), k * df_hz, nyquist_hz);
+      const double g = DisturbanceTailPower(static_cast<Disturbance>(d), k, df_hz, n, nyquist_hz);
       *lo = std::max(0.0, threshold[k] / e - median[k] * e) / g;
       *hi = std::max(0.0, threshold[k] * e - median[k] / e) / g;
     };

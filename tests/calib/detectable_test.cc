@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "lostplot/calib/calibrator.h"
+#include "lostplot/detector/band_metrics.h"
 #include "lostplot/detector/detector.h"
 
 namespace lostplot::calib {
@@ -89,10 +90,24 @@ Learned Learn(const std::vector<const VelocityStream*>& flights,
 }
 
 TEST(DetectableCutoffTest, TailPowerOfTheDisturbances) {
-  EXPECT_DOUBLE_EQ(DisturbanceTailPower(Disturbance::kWhite, 10.0, 50.0), 40.0);
-  EXPECT_DOUBLE_EQ(DisturbanceTailPower(Disturbance::kJumps, 10.0, 50.0), 0.1 - 0.02);
-  EXPECT_EQ(DisturbanceTailPower(Disturbance::kWhite, 0.0, 50.0), 0.0);
-  EXPECT_EQ(DisturbanceTailPower(Disturbance::kJumps, 50.0, 50.0), 0.0);
+  // fs = 100 Hz, L = 50: bins 0 .. 25 of 2 Hz, bin 25 the Nyquist bin (half
+  // weight): white noise adds fs/2 - f + df/2 to the tail from f.
+  EXPECT_DOUBLE_EQ(DisturbanceTailPower(Disturbance::kWhite, 5, 2.0, 26, 50.0), 41.0);
+  EXPECT_DOUBLE_EQ(DisturbanceTailPower(Disturbance::kWhite, 24, 2.0, 26, 50.0), 3.0);
+  double jumps = 0.5 / (50.0 * 50.0);
+  for (int j = 5; j < 25; ++j) jumps += 1.0 / (2.0 * j * 2.0 * j);
+  EXPECT_DOUBLE_EQ(DisturbanceTailPower(Disturbance::kJumps, 5, 2.0, 26, 50.0), 2.0 * jumps);
+  EXPECT_EQ(DisturbanceTailPower(Disturbance::kWhite, 0, 2.0, 26, 50.0), 0.0);
+  EXPECT_EQ(DisturbanceTailPower(Disturbance::kJumps, 25, 2.0, 26, 50.0), 0.0);
+  // fs = 30 Hz, L = 15 (odd): bins 0 .. 7, the last at 14 Hz is a full bin
+  // and a candidate; the tail from it is again fs/2 - f + df/2 = 2 Hz wide.
+  EXPECT_DOUBLE_EQ(DisturbanceTailPower(Disturbance::kWhite, 7, 2.0, 8, 15.0), 2.0);
+  // The white tail power matches what BandPower sums over a flat PSD of
+  // unit level with the half Nyquist bin.
+  std::vector<double> flat(26, 1.0);
+  flat[25] = 0.5;
+  EXPECT_DOUBLE_EQ(lostplot::BandPower(flat.data(), 26, 2.0, 10.0, 50.0),
+                   DisturbanceTailPower(Disturbance::kWhite, 5, 2.0, 26, 50.0));
 }
 
 TEST(DetectableCutoffTest, ChoosesTheMinimaxRegretCandidate) {
@@ -118,18 +133,21 @@ TEST(DetectableCutoffTest, ChoosesTheMinimaxRegretCandidate) {
   EXPECT_GE(c.runner_up_regret, c.regret);
   // The regret is attained: recompute it by brute force.
   double best_white = INFINITY, best_jump = INFINITY;
+  auto white_gain = [&](int k) { return DisturbanceTailPower(Disturbance::kWhite, k, 1.0, n, 50.0); };
+  auto jump_gain = [&](int k) { return DisturbanceTailPower(Disturbance::kJumps, k, 1.0, n, 50.0); };
   for (int k = 1; k < n - 1; ++k) {
-    best_white = std::min(best_white, (threshold[k] - median[k]) / (50.0 - k));
-    best_jump = std::min(best_jump, (threshold[k] - median[k]) / (1.0 / k - 1.0 / 50.0));
+    EXPECT_DOUBLE_EQ(white_gain(k), 50.5 - k);
+    best_white = std::min(best_white, (threshold[k] - median[k]) / white_gain(k));
+    best_jump = std::min(best_jump, (threshold[k] - median[k]) / jump_gain(k));
   }
   const int k = c.bin;
-  const double white = (threshold[k] - median[k]) / (50.0 - k);
-  const double jump = (threshold[k] - median[k]) / (1.0 / k - 1.0 / 50.0);
+  const double white = (threshold[k] - median[k]) / white_gain(k);
+  const double jump = (threshold[k] - median[k]) / jump_gain(k);
   EXPECT_NEAR(c.regret, std::max(white / best_white, jump / best_jump), 1e-12);
   EXPECT_NEAR(c.level[0], white, 1e-15);
   for (int other = 1; other < n - 1; ++other) {
-    const double w = (threshold[other] - median[other]) / (50.0 - other);
-    const double j = (threshold[other] - median[other]) / (1.0 / other - 1.0 / 50.0);
+    const double w = (threshold[other] - median[other]) / white_gain(other);
+    const double j = (threshold[other] - median[other]) / jump_gain(other);
     EXPECT_GE(std::max(w / best_white, j / best_jump), c.regret - 1e-12) << other;
   }
   // No candidate holds power: no cut-off.

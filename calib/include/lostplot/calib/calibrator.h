@@ -150,11 +150,13 @@ enum class Disturbance : std::uint8_t {
 };
 inline constexpr int kDisturbances = 2;
 
-// The power a disturbance of unit level adds to the tail [f_hz, nyquist_hz]:
-// the integral of its shape, (fs/2 - f) for white noise, (1/f - 2/fs) for
-// jumps (Hz and 1/Hz). 0 < f_hz < nyquist_hz, else 0.
-double DisturbanceTailPower(Disturbance disturbance, double f_hz,
-                            double nyquist_hz);
+// The power a disturbance of unit level adds to the tail score from PSD bin
+// k of a `bins`-bin Welch PSD (bin width df_hz): the expected estimate of
+// its shape summed over bins k .. bins - 1 times df, with the half weight
+// of a Nyquist bin; fs/2 - f_k + df/2 for white noise, about 1/f - 2/fs for
+// jumps (Hz and 1/Hz). 1 <= k and f_k = k df < nyquist_hz, else 0.
+double DisturbanceTailPower(Disturbance disturbance, int k, double df_hz,
+                            int bins, double nyquist_hz);
 
 // What ChooseDetectableCutoff found.
 struct DetectableCutoff {
@@ -178,7 +180,7 @@ struct DetectableCutoff {
 // The detectable cut-off from, per PSD bin k = 0 .. n - 1 (n >= 3), the
 // threshold T(f_k) a healthy window's tail power T(f_k) would be compared
 // with and the median m(f_k) of the healthy tail powers: the candidate k in
-// [1, n - 2] (0 < f_k < fs/2) with T(f_k) > 0 that minimises the regret
+// [1, n - 1] with 0 < f_k < fs/2 and T(f_k) > 0 that minimises the regret
 // max over the disturbances `chosen_for` of d(k) / min_k' d(k'), d as in
 // DetectableCutoff (levels are reported for every disturbance). The default
 // is white noise alone: with jumps in the minimax the cut-off fell into the
