@@ -90,10 +90,7 @@ std::string SummaryTable(const DetectorConfig& c,
            Sci(s.detectable.level[0]) + " (m/s)^2/Hz (" + Sci(sigma) +
            " m/s per axis) or jumps of level " + Sci(s.detectable.level[1]) +
            "; regret " + Fixed(s.detectable.regret, 3) + " (next candidate " +
-           Fixed(s.detectable.runner_up_regret, 3) + "; least " +
-           Fixed(s.detectable.argmin_bin * c.signal.sample_rate_hz / c.signal.segment_length, 2) +
-           " Hz, the highest within one jackknife standard error " +
-           Fixed(s.detectable.regret_se, 3) + " of it chosen), threshold proxy from " +
+           Fixed(s.detectable.runner_up_regret, 3) + "), threshold proxy from " +
            (s.detectable_flights > 0 ? std::to_string(s.detectable_flights) + " flights"
                                      : std::string("all windows")) + "\n";
   }

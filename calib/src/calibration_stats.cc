@@ -331,7 +331,6 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
   if (flights_used.size() < 2) flights_used.clear();
   if (options.cutoff.rule == CutoffRule::kDetectable) {
     std::vector<double> threshold(g.psd_bins, 0.0), median(g.psd_bins, 0.0);
-    std::vector<double> threshold_se(g.psd_bins, 0.0), own_quantiles;
     std::vector<std::int64_t> all(buckets_);
     for (int k = 0; k < g.psd_bins; ++k) {
       std::fill(all.begin(), all.end(), 0);
@@ -349,20 +348,16 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
       if (flights_used.empty()) {
         threshold[k] = HistogramOrderStatistic(all.data(), ExceedanceIndex(n, options.fp_rate), &outside);
       } else {
-        own_quantiles.clear();
         for (int j : flights_used) {
           std::vector<std::int64_t> own(flight_counts_[j].begin() + static_cast<std::ptrdiff_t>(k) * buckets_,
                                         flight_counts_[j].begin() + static_cast<std::ptrdiff_t>(k + 1) * buckets_);
-          own_quantiles.push_back(HistogramOrderStatistic(
+          threshold[k] = std::max(threshold[k], HistogramOrderStatistic(
               own.data(), ExceedanceIndex(flight_windows_[j], options.fp_rate), &outside));
-          threshold[k] = std::max(threshold[k], own_quantiles.back());
         }
-        threshold_se[k] = JackknifeEnvelopeSe(own_quantiles);
       }
     }
     s.detectable = ChooseDetectableCutoff(threshold, median, df, nyquist_hz,
-                                          {Disturbance::kWhite}, s.relative_error_bound,
-                                          threshold_se);
+                                          {Disturbance::kWhite}, s.relative_error_bound);
     s.flights = static_cast<int>(flights_used.size());
     if (s.detectable.bin < 0) {
       return Status::Input("no healthy power above any candidate cut-off (0 < f < fs/2) in " +

@@ -239,33 +239,11 @@ double DisturbanceTailPower(Disturbance disturbance, int k, double df_hz,
   return sum * df_hz;
 }
 
-double JackknifeEnvelopeSe(const std::vector<double>& q) {
-  const std::size_t J = q.size();
-  if (J < 2) return 0.0;
-  // The largest and second largest: E_-j is the largest unless j holds it.
-  std::size_t top = 0;
-  for (std::size_t j = 1; j < J; ++j) {
-    if (q[j] > q[top]) top = j;
-  }
-  double second = -INFINITY;
-  for (std::size_t j = 0; j < J; ++j) {
-    if (j != top) second = std::max(second, q[j]);
-  }
-  std::vector<double> e(J, q[top]);
-  e[top] = second;
-  double mean = 0.0;
-  for (double v : e) mean += v / J;
-  double squares = 0.0;
-  for (double v : e) squares += (v - mean) * (v - mean);
-  return std::sqrt((J - 1.0) / J * squares);
-}
-
 DetectableCutoff ChooseDetectableCutoff(const std::vector<double>& threshold,
                                         const std::vector<double>& median,
                                         double df_hz, double nyquist_hz,
                                         const std::vector<Disturbance>& chosen_for,
-                                        double relative_error,
-                                        const std::vector<double>& threshold_se) {
+                                        double relative_error) {
   DetectableCutoff out;
   const int n = static_cast<int>(std::min(threshold.size(), median.size()));
   // Per candidate and disturbance: the level d = (T - m) / G that lifts the
@@ -299,28 +277,10 @@ DetectableCutoff ChooseDetectableCutoff(const std::vector<double>& threshold,
       regret[c] = std::max(regret[c], r);
     }
   }
-  std::size_t argmin = 0;
+  std::size_t chosen = 0;
   for (std::size_t c = 1; c < candidates.size(); ++c) {
-    if (regret[c] < regret[argmin]) argmin = c;
+    if (regret[c] < regret[chosen]) chosen = c;
   }
-  // One standard error of the least regret: T's error over G, relative to
-  // each family's best level (the median is of every window, its error is
-  // left out against the envelope's, which rests on a few windows per flight).
-  double regret_se = 0.0;
-  const int k_min = candidates[argmin];
-  if (static_cast<int>(threshold_se.size()) > k_min && threshold_se[k_min] > 0.0) {
-    for (Disturbance disturbance : chosen_for) {
-      const int d = static_cast<int>(disturbance);
-      const double g = DisturbanceTailPower(disturbance, k_min, df_hz, n, nyquist_hz);
-      if (best[d] > 0.0 && g > 0.0) regret_se = std::max(regret_se, threshold_se[k_min] / g / best[d]);
-    }
-  }
-  std::size_t chosen = argmin;
-  for (std::size_t c = argmin + 1; c < candidates.size(); ++c) {
-    if (regret[c] <= regret[argmin] + regret_se) chosen = c;
-  }
-  out.argmin_bin = k_min;
-  out.regret_se = regret_se;
   out.bin = candidates[chosen];
   out.regret = regret[chosen];
   out.runner_up_regret = INFINITY;
@@ -359,27 +319,9 @@ DetectableCutoff ChooseDetectableCutoff(const std::vector<double>& threshold,
       }
       return r;
     };
-    if (regret_se > 0.0) {
-      // The rule's boundary, the least regret plus its error, moves with the
-      // least regret's bounds (the error itself taken as exact): marginal
-      // when the chosen candidate or any above it straddles the boundary.
-      double boundary_lo = INFINITY, boundary_hi = INFINITY;
-      for (std::size_t c = 0; c < candidates.size(); ++c) {
-        boundary_lo = std::min(boundary_lo, regret_bound(c, false));
-        boundary_hi = std::min(boundary_hi, regret_bound(c, true));
-      }
-      boundary_lo += regret_se;
-      boundary_hi += regret_se;
-      for (std::size_t c = chosen; c < candidates.size() && !out.marginal; ++c) {
-        const bool maybe_in = regret_bound(c, false) <= boundary_hi;
-        const bool maybe_out = regret_bound(c, true) > boundary_lo;
-        if (c == chosen ? maybe_out : maybe_in) out.marginal = true;
-      }
-    } else {
-      const double chosen_upper = regret_bound(chosen, true);
-      for (std::size_t c = 0; c < candidates.size() && !out.marginal; ++c) {
-        if (c != chosen && regret_bound(c, false) <= chosen_upper) out.marginal = true;
-      }
+    const double chosen_upper = regret_bound(chosen, true);
+    for (std::size_t c = 0; c < candidates.size() && !out.marginal; ++c) {
+      if (c != chosen && regret_bound(c, false) <= chosen_upper) out.marginal = true;
     }
   }
   return out;
@@ -389,8 +331,7 @@ void TailStatistics(const WindowTable& table,
                     const std::vector<std::size_t>& rows, double fp_rate,
                     std::int64_t min_flight_windows,
                     std::vector<double>* threshold_m2_s2,
-                    std::vector<double>* median_m2_s2, int* flights,
-                    std::vector<double>* threshold_se_m2_s2) {
+                    std::vector<double>* median_m2_s2, int* flights) {
   const int bins = table.bins;
   const double df = table.bin_width_hz;
   // Rows grouped by flight (input), each group contiguous.
@@ -425,9 +366,7 @@ void TailStatistics(const WindowTable& table,
   }
   threshold_m2_s2->assign(bins, 0.0);
   median_m2_s2->assign(bins, 0.0);
-  if (threshold_se_m2_s2) threshold_se_m2_s2->assign(bins, 0.0);
   if (n == 0) return;
-  std::vector<double> own(used.size());
   std::vector<double> column(n);
   for (int k = 0; k < bins; ++k) {
     const auto first = tails.begin() + static_cast<std::ptrdiff_t>(k * n);
@@ -438,16 +377,14 @@ void TailStatistics(const WindowTable& table,
       continue;
     }
     double envelope = 0.0;
-    for (std::size_t u = 0; u < used.size(); ++u) {
-      const std::size_t g = used[u];
-      own[u] = ExceedanceThreshold(
-          std::vector<double>(first + static_cast<std::ptrdiff_t>(group_start[g]),
-                              first + static_cast<std::ptrdiff_t>(group_start[g + 1])),
-          fp_rate);
-      envelope = std::max(envelope, own[u]);
+    for (std::size_t g : used) {
+      envelope = std::max(
+          envelope, ExceedanceThreshold(
+                        std::vector<double>(first + static_cast<std::ptrdiff_t>(group_start[g]),
+                                            first + static_cast<std::ptrdiff_t>(group_start[g + 1])),
+                        fp_rate));
     }
     (*threshold_m2_s2)[k] = envelope;
-    if (threshold_se_m2_s2) (*threshold_se_m2_s2)[k] = JackknifeEnvelopeSe(own);
   }
 }
 
@@ -495,12 +432,11 @@ Status LearnCutoffs(const WindowTable& table,
   // The detectable rule: one shared cut-off from all healthy windows.
   double shared_cutoff_hz = kNan;
   if (options.cutoff.rule == CutoffRule::kDetectable) {
-    std::vector<double> threshold, median, threshold_se;
+    std::vector<double> threshold, median;
     int flights = 0;
     TailStatistics(table, healthy, options.fp_rate, options.min_flight_windows,
-                   &threshold, &median, &flights, &threshold_se);
-    summary->detectable = ChooseDetectableCutoff(threshold, median, df, nyquist_hz,
-                                                 {Disturbance::kWhite}, 0.0, threshold_se);
+                   &threshold, &median, &flights);
+    summary->detectable = ChooseDetectableCutoff(threshold, median, df, nyquist_hz);
     summary->detectable_flights = flights;
     if (summary->detectable.bin < 0) {
       return Status::Input(

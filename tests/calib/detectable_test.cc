@@ -157,46 +157,6 @@ TEST(DetectableCutoffTest, ChoosesTheMinimaxRegretCandidate) {
             -1);
 }
 
-TEST(DetectableCutoffTest, JackknifeOfTheEnvelope) {
-  // Leave-one-out envelopes of {1, 2, 4}: 4, 4, 2; mean 10/3; the jackknife
-  // standard error sqrt(2/3 ((2/3)^2 + (2/3)^2 + (4/3)^2)) = sqrt(16/9).
-  EXPECT_NEAR(JackknifeEnvelopeSe({1.0, 2.0, 4.0}), 4.0 / 3.0, 1e-12);
-  EXPECT_NEAR(JackknifeEnvelopeSe({3.0, 5.0}), 1.0, 1e-12);  // |q1 - q2| / 2.
-  EXPECT_EQ(JackknifeEnvelopeSe({3.0, 3.0, 3.0}), 0.0);
-  EXPECT_EQ(JackknifeEnvelopeSe({3.0}), 0.0);
-  EXPECT_EQ(JackknifeEnvelopeSe({}), 0.0);
-}
-
-TEST(DetectableCutoffTest, OneStandardErrorRuleTakesTheHighestIndistinguishableCandidate) {
-  // White noise: d(k) = (T - m) / G(k) with a dip at k = 20 and a plateau
-  // above 40 within 3 % of the dip.
-  const int n = 51;
-  std::vector<double> threshold(n), median(n, 0.0), se(n, 0.0);
-  auto gain = [&](int k) { return DisturbanceTailPower(Disturbance::kWhite, k, 1.0, n, 50.0); };
-  for (int k = 0; k < n; ++k) {
-    const double d = k == 20 ? 1.0 : (k >= 40 ? 1.03 : 1.5);
-    threshold[k] = d * (k >= 1 && k < 50 ? gain(k) : 1.0);
-  }
-  const DetectableCutoff argmin = ChooseDetectableCutoff(threshold, median, 1.0, 50.0);
-  EXPECT_EQ(argmin.bin, 20);
-  EXPECT_EQ(argmin.argmin_bin, 20);
-  EXPECT_EQ(argmin.regret_se, 0.0);
-  // An error of 5 % of the least d: the plateau is indistinguishable, its
-  // highest candidate (49, below fs/2) is chosen.
-  se[20] = 0.05 * gain(20);
-  const DetectableCutoff robust = ChooseDetectableCutoff(threshold, median, 1.0, 50.0,
-                                                         {Disturbance::kWhite}, 0.0, se);
-  EXPECT_EQ(robust.argmin_bin, 20);
-  EXPECT_NEAR(robust.regret_se, 0.05, 1e-12);
-  EXPECT_EQ(robust.bin, 49);
-  EXPECT_NEAR(robust.regret, 1.03, 1e-12);
-  EXPECT_NEAR(robust.level[0], 1.03, 1e-12);
-  // An error of 1 %: the plateau is distinguishable, the dip stays.
-  se[20] = 0.01 * gain(20);
-  EXPECT_EQ(ChooseDetectableCutoff(threshold, median, 1.0, 50.0, {Disturbance::kWhite}, 0.0, se).bin,
-            20);
-}
-
 TEST(DetectableCutoffTest, PicksACutoffAboveTheMotionBand) {
   const VelocityStream a = HealthyFlight(120, 1, 0.003);
   const VelocityStream b = HealthyFlight(120, 2, 0.003);

@@ -171,12 +171,6 @@ struct DetectableCutoff {
   // regret of any other candidate (infinity when none).
   double regret = 0.0;
   double runner_up_regret = 0.0;
-  // The candidate of least regret (the argmin), its regret's jackknife
-  // standard error over the calibration flights (0 without one), and the
-  // chosen bin: the highest candidate whose regret is within that one
-  // standard error of the least (equal to `argmin_bin` when the error is 0).
-  int argmin_bin = -1;
-  double regret_se = 0.0;
   // With a relative error e of T and m (histogram estimates): true when
   // another candidate's regret could be below the chosen one's once every
   // T and m may be off by a factor (1 + e) either way.
@@ -192,38 +186,24 @@ struct DetectableCutoff {
 // is white noise alone: with jumps in the minimax the cut-off fell into the
 // motion band and lost PR-AUC (calib/DETECTABLE.md). Deterministic (ties:
 // the lowest k). Works for any score that is a tail power of a PSD (a
-// second signal calibrates with it too). With `threshold_se` (per k, the
-// jackknife standard error of T over the flights, JackknifeEnvelopeSe) the
-// choice is the highest candidate whose regret is within one standard
-// error of the least regret's (the one-standard-error rule: the data cannot
-// tell those candidates apart, and the highest lies farthest above the
-// motion band); empty or zero, the least regret.
+// second signal calibrates with it too).
 DetectableCutoff ChooseDetectableCutoff(
     const std::vector<double>& threshold, const std::vector<double>& median,
     double df_hz, double nyquist_hz,
     const std::vector<Disturbance>& chosen_for = {Disturbance::kWhite},
-    double relative_error = 0.0,
-    const std::vector<double>& threshold_se = {});
-
-// The jackknife standard error of the envelope max_j q_j of the flights'
-// own quantiles `q` (leave one flight out): sqrt((J - 1) / J sum_j (E_-j -
-// mean)^2), E_-j the largest of the others; 0 for fewer than two flights.
-double JackknifeEnvelopeSe(const std::vector<double>& q);
+    double relative_error = 0.0);
 
 // Per PSD bin k of `table`, over the windows `rows`: the median tail power
 // m(f_k) and the threshold proxy of the next-flight rule, the largest of the
 // own (1 - fp_rate) quantiles (ExceedanceThreshold) of the flights (inputs)
 // with at least min_flight_windows rows, or with fewer than two such flights
 // the quantile of all rows. Sets *flights to the flights used (0 when the
-// quantile of all rows was taken) and, when given, *threshold_se_m2_s2 to
-// the envelope's jackknife standard error per k (0 with the quantile of
-// all rows).
+// quantile of all rows was taken).
 void TailStatistics(const WindowTable& table,
                     const std::vector<std::size_t>& rows, double fp_rate,
                     std::int64_t min_flight_windows,
                     std::vector<double>* threshold_m2_s2,
-                    std::vector<double>* median_m2_s2, int* flights,
-                    std::vector<double>* threshold_se_m2_s2 = nullptr);
+                    std::vector<double>* median_m2_s2, int* flights);
 
 struct CalibratorOptions {
   // The estimator's name, recorded in the config.
