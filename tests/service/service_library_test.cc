@@ -219,11 +219,39 @@ TEST(CalibrationStatsTest, MatchesTheCalibratorWithinTheBound) {
     }
     const double bound = summary.relative_error_bound;
     EXPECT_NEAR(bound, std::pow(10.0, 0.005) - 1.0, 1e-12);
-    // A marginal cut-off may differ, and the thresholds with it.
+    // A marginal cut-off may differ, and the thresholds with it; then the
+    // merge's cut-off is as detectable as calibrate's within the bound: by
+    // the exact statistics, its d = (T - m) / G is at most calibrate's
+    // times the error that a bound e on T and m puts on d at each of the two
+    // cut-offs ((T + m) e / (T - m) each, to first order).
     if (marginal) {
-      std::printf("[ stats ] %g Hz: marginal cut-off %g vs calibrate %g Hz\n", rate_hz,
-                  learned.bins[0].cutoff_hz, c.config.bins[0].cutoff_hz);
-      continue;
+      calib::WindowTable table;
+      const AnalyzerOptions analyzer = c.config.ToAnalyzerOptions();
+      for (int i = 0; i < 2; ++i) {
+        ASSERT_TRUE(calib::AppendWindows(c.streams[i], analyzer, LabelOptions{}, i, &table).ok());
+      }
+      std::vector<std::size_t> rows(table.size());
+      for (std::size_t r = 0; r < rows.size(); ++r) rows[r] = r;
+      std::vector<double> threshold, median;
+      int flights = 0;
+      calib::TailStatistics(table, rows, options.fp_rate, options.min_flight_windows, &threshold,
+                            &median, &flights);
+      const double df = table.bin_width_hz, nyquist = rate_hz / 2.0;
+      auto d_at = [&](double cutoff_hz, double* error) {
+        const int k = static_cast<int>(std::lround(cutoff_hz / df));
+        *error = bound * (threshold[k] + median[k]) / (threshold[k] - median[k]);
+        return (threshold[k] - median[k]) /
+               calib::DisturbanceTailPower(calib::Disturbance::kWhite, k, df, table.bins, nyquist);
+      };
+      double merged_error = 0.0, exact_error = 0.0;
+      const double merged_d = d_at(learned.bins[0].cutoff_hz, &merged_error);
+      const double exact_d = d_at(c.config.bins[0].cutoff_hz, &exact_error);
+      EXPECT_LE(merged_d, exact_d * (1.0 + merged_error) * (1.0 + exact_error) * (1.0 + 1e-9));
+      std::printf("[ stats ] %g Hz: marginal cut-off %g vs calibrate %g Hz, d %.4g vs %.4g "
+                  "(allowed x %.4f)\n",
+                  rate_hz, learned.bins[0].cutoff_hz, c.config.bins[0].cutoff_hz, merged_d, exact_d,
+                  (1.0 + merged_error) * (1.0 + exact_error));
+      if (learned.bins[0].cutoff_hz != c.config.bins[0].cutoff_hz) continue;
     }
     for (std::size_t b = 0; b < learned.bins.size(); ++b) {
       EXPECT_LE(std::fabs(learned.BinThreshold(static_cast<int>(b)) /
