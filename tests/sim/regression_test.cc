@@ -112,6 +112,37 @@ TEST(RegressionTest, SmokeCampaignCalibrateEvaluateMatchExpected) {
     actual += std::string("evaluate events.") + key + " " +
               Rounded(JsonNumber(json, key, events)) + "\n";
   }
+  // AND scripts/selfcal-table (the README's label-free table) on the same
+  // campaign prints the same label-free operating point, beside a best
+  // fixed cut-off at least as good (its sweep holds the label-free cut-off)
+  {
+    const lostplot::testing::CommandResult table = lostplot::testing::RunCommand(
+        "LOSTPLOT='" + std::string(LOSTPLOT_EXE) + "' '" + source + "/scripts/selfcal-table' '" +
+        dir + "/campaign' 2>&1");
+    ASSERT_EQ(table.exit_code, 0) << table.out;
+    const std::size_t row = table.out.find("| campaign, 100 Hz (2 healthy, 8 faulty) | ");
+    ASSERT_NE(row, std::string::npos) << table.out;
+    std::vector<std::string> cells;
+    std::stringstream in(table.out.substr(row + 2, table.out.find('\n', row) - row - 2));
+    for (std::string cell; std::getline(in, cell, '|');) cells.push_back(cell);
+    ASSERT_GE(cells.size(), 7u) << table.out;
+    std::string config;
+    ASSERT_TRUE(lostplot::ReadFile(dir + "/config.yaml", &config).ok());
+    const std::size_t cut = config.find("cutoff_hz: ");
+    ASSERT_NE(cut, std::string::npos);
+    const double cutoff_hz = std::strtod(config.c_str() + cut + 11, nullptr);
+    double label_free_hz = 0.0, label_free_auc = 0.0, best_hz = 0.0, best_auc = 0.0;
+    ASSERT_EQ(std::sscanf(cells[1].c_str(), " %lf Hz, %lf", &label_free_hz, &label_free_auc), 2)
+        << cells[1];
+    ASSERT_EQ(std::sscanf(cells[2].c_str(), " %lf Hz, %lf", &best_hz, &best_auc), 2) << cells[2];
+    EXPECT_EQ(label_free_hz, cutoff_hz);
+    EXPECT_NEAR(label_free_auc, JsonNumber(json, "pr_auc"), 5e-4);
+    EXPECT_NEAR(std::strtod(cells[4].c_str(), nullptr), JsonNumber(json, "precision"), 5e-4);
+    EXPECT_NEAR(std::strtod(cells[5].c_str(), nullptr), JsonNumber(json, "recall"), 5e-4);
+    EXPECT_GE(best_auc, label_free_auc);
+    EXPECT_LE(std::strtod(cells[3].c_str(), nullptr), 1.0);
+    EXPECT_NE(cells[6].find("% ("), std::string::npos) << cells[6];  // The held-out check.
+  }
   // THEN everything matches the checked-in expectation
   const std::string expected_path =
       source + "/tests/sim/expected/smoke_change_indication.txt";
