@@ -9,6 +9,7 @@
 #include "distributed.h"
 #include "progress.h"
 #include "lostplot/calib/calibrator.h"
+#include "lostplot/calib/imu_channel.h"
 #include "lostplot/base/sha256.h"
 #include "lostplot/calib/speed_model.h"
 #include "lostplot/detector/detector_config.h"
@@ -35,7 +36,37 @@ struct CalibrateArgs {
   double hop_s = 0.1;
   int nperseg = 0;
   std::string stats_out;
+  double imu_latency_s = 0.0;
 };
+
+// The IMU channel's calibration (the config's `imu:` block) when every
+// input carries the IMU columns; otherwise the channel stays off and the
+// message says why.
+Status CalibrateImu(const CalibrateArgs& args,
+                    std::vector<VelocityStream>* streams,
+                    DetectorConfig* config) {
+  std::vector<const VelocityStream*> healthy;
+  for (std::size_t i = 0; i < streams->size(); ++i) {
+    std::string missing;
+    if (!HasImuColumns((*streams)[i], &missing)) {
+      if (!missing.empty()) {
+        return Status::Input(args.inputs[i] + ": IMU columns missing: " +
+                             missing + " (beside the ones present)");
+      }
+      Info(std::string("calibrate: the IMU channel is off (") + args.inputs[i] +
+           " has no IMU columns qw,qx,qy,qz,ax,ay,az,wx,wy,wz)");
+      return Status::Ok();
+    }
+    LOSTPLOT_RETURN_IF_ERROR(ShiftImuColumns(args.imu_latency_s, &(*streams)[i]));
+    healthy.push_back(&(*streams)[i]);
+  }
+  ImuChannelSpec spec;
+  LOSTPLOT_RETURN_IF_ERROR(
+      calib::CalibrateImuSpec(healthy, *config, ImuResidualOptions(), &spec));
+  spec.latency_s = args.imu_latency_s;
+  config->imu = std::move(spec);
+  return Status::Ok();
+}
 
 // The short table: per populated or in-range bin, then the threshold.
 std::string SummaryTable(const DetectorConfig& c,
@@ -140,6 +171,17 @@ std::string SummaryTable(const DetectorConfig& c,
            Fixed(100.0 * c.fp_rate, 2) + " %";
     out += "\n";
   }
+  if (c.has_imu()) {
+    out += "imu channel: " + std::to_string(c.imu.healthy_windows) +
+           " healthy windows scored, " +
+           std::to_string(c.imu.bin_median_m2_s4.size()) +
+           " bins, threshold " + FormatNumber(c.imu.threshold) +
+           " on score / bin median, joint threshold " +
+           FormatNumber(c.imu.joint_threshold) +
+           " on the larger ratio (fp-rate " + FormatNumber(c.fp_rate) +
+           " of the healthy windows together), latency " +
+           FormatNumber(c.imu.latency_s) + " s\n";
+  }
   if (c.speed_model.present) {
     out += "speed model: " + std::to_string(c.speed_model.fitted_bins) +
            " bins fitted, cut-off RMS " + Fixed(c.speed_model.cutoff_rms_hz, 2) +
@@ -228,6 +270,8 @@ Status Run(const CalibrateArgs& args) {
             Fixed(100.0 * options.fp_rate, 2) +
             " %): the flights differ more than their windows; calibrate on more varied healthy flights");
   }
+  status = CalibrateImu(args, &streams, &config);
+  if (!status.ok()) return status;
   status = config.Validate();
   if (!status.ok()) return status;
   const bool to_stdout = args.output.empty() || args.output == "-";
@@ -303,6 +347,10 @@ void AddCalibrateCommand(CLI::App* app, Runner* runner) {
       ->capture_default_str();
   command->add_option("--nperseg", args->nperseg,
                       "Welch segment length L, samples (default N/2)");
+  command->add_option("--imu-latency", args->imu_latency_s,
+                      "IMU-to-estimator latency subtracted from the IMU's "
+                      "stamps, s, [-1, 1]; written to the config's imu block")
+      ->capture_default_str();
   command->add_option("--stats-out", args->stats_out,
                       "Write the mergeable statistics (lostplot merge) instead "
                       "of a config")

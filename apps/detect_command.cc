@@ -12,7 +12,9 @@
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/base/json_writer.h"
 #include "lostplot/calib/labels.h"
+#include "lostplot/detector/black_box_detector.h"
 #include "lostplot/detector/detector.h"
+#include "lostplot/detector/imu_consistency.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/base/number_format.h"
 #include "lostplot/detector/sample_rate_monitor.h"
@@ -27,6 +29,8 @@ struct DetectArgs {
   std::string config_path;
   std::string output = "-";
   std::string json;
+  // IMU-to-estimator latency, s; NaN takes the config's imu.latency_s.
+  double imu_latency_s = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Flagged windows merged into events.
@@ -40,7 +44,11 @@ class Tally {
  public:
   explicit Tally(double hop_s) : hop_s_(hop_s) {}
 
-  void Add(const Decision& d) {
+  void Add(const Decision& d) { Add(d, d.flagged, d.score_m2_s2); }
+
+  // A decision whose flag and event peak value are given (the black box's
+  // combined decision and ratio).
+  void Add(const Decision& d, bool flagged, double peak) {
     ++decisions_;
     if (d.status == DecisionStatus::kWarmUp) ++warm_up_;
     if (d.status == DecisionStatus::kDropout) ++dropouts_;
@@ -52,7 +60,7 @@ class Tally {
     }
     ++windows_;
     if (d.status == DecisionStatus::kExtrapolated) ++extrapolated_;
-    if (!d.flagged) {
+    if (!flagged) {
       open_ = false;
       return;
     }
@@ -61,25 +69,41 @@ class Tally {
       FlagEvent& e = events_.back();
       e.end_s = d.t_end_s;
       ++e.windows;
-      if (d.score_m2_s2 > e.peak_score) {
-        e.peak_score = d.score_m2_s2;
+      if (peak > e.peak_score) {
+        e.peak_score = peak;
         e.peak_t_s = d.t_end_s;
       }
     } else {
-      events_.push_back({d.t_end_s - hop_s_, d.t_end_s, d.score_m2_s2,
-                         d.t_end_s, 1});
+      events_.push_back({d.t_end_s - hop_s_, d.t_end_s, peak, d.t_end_s, 1});
       open_ = true;
     }
   }
 
   // `live` adds the count of wrong_rate decisions (file mode refuses a
   // stream at the wrong rate instead).
+  // Counts of the IMU channel's decisions (black-box runs only).
+  void AddImu(const BlackBoxDecision& b) {
+    imu_on_ = true;
+    if (!b.velocity.scored()) return;
+    if (std::isfinite(b.imu_ratio)) ++imu_scored_;
+    if (b.imu_ratio > 1.0) ++imu_flagged_;
+    if (b.velocity.flagged) ++velocity_flagged_;
+  }
+
   std::string Json(const std::string& input, const std::string& config,
                    long long rejected, long long malformed, bool live = false) const {
     JsonWriter j;
     j.BeginObject();
     j.Key("input").String(input);
     j.Key("config").String(config);
+    if (imu_on_) {
+      // Only with the IMU channel on, so that velocity-only runs keep their
+      // output byte for byte.
+      j.Key("channel").String("black_box");
+      j.Key("imu_scored_windows").Int(imu_scored_);
+      j.Key("imu_flagged").Int(imu_flagged_);
+      j.Key("velocity_flagged").Int(velocity_flagged_);
+    }
     j.Key("windows").Int(windows_);
     j.Key("flagged").Int(flagged_);
     j.Key("flagged_fraction").Number(windows_ ? double(flagged_) / windows_ : 0.0);
@@ -126,16 +150,24 @@ class Tally {
   long long decisions_ = 0, windows_ = 0, flagged_ = 0, extrapolated_ = 0;
   long long warm_up_ = 0, dropouts_ = 0, invalid_ = 0, wrong_rate_ = 0;
   bool open_ = false;
+  bool imu_on_ = false;
+  long long imu_scored_ = 0, imu_flagged_ = 0, velocity_flagged_ = 0;
   std::vector<FlagEvent> events_;
 };
 
-std::string Header(bool with_label) {
+std::string Header(bool with_label, bool with_imu = false) {
   return std::string("t_end,speed_mps,bin,cutoff_hz,score,threshold,flagged,status") +
+         (with_imu ? ",imu_score,imu_ratio,velocity_ratio,combined,"
+                     "joint_threshold,velocity_flagged"
+                   : "") +
          (with_label ? ",label\n" : "\n");
 }
 
-// One output row; unscored decisions leave the numeric fields empty.
-void AppendRow(const Decision& d, bool with_label, int label, std::string* out) {
+// One output row; unscored decisions leave the numeric fields empty. With
+// `imu` the flag is the black box's combined decision and the IMU channel's
+// columns follow the status.
+void AppendRow(const Decision& d, bool with_label, int label, std::string* out,
+               const BlackBoxDecision* imu = nullptr, double joint_threshold = 0.0) {
   AppendNumber(d.t_end_s, out);
   *out += ',';
   if (d.scored()) {
@@ -152,9 +184,21 @@ void AppendRow(const Decision& d, bool with_label, int label, std::string* out) 
   } else {
     *out += ",,,,,";
   }
-  *out += d.flagged ? '1' : '0';
+  *out += (imu ? imu->flagged : d.flagged) ? '1' : '0';
   *out += ',';
   *out += DecisionStatusName(d.status);
+  if (imu != nullptr) {
+    // Empty where the channel cannot score (NaN).
+    for (double v : {imu->imu_score_m2_s4, imu->imu_ratio, imu->velocity_ratio,
+                     imu->combined}) {
+      *out += ',';
+      if (d.scored() && std::isfinite(v)) AppendNumber(v, out);
+    }
+    *out += ',';
+    AppendNumber(joint_threshold, out);
+    *out += ',';
+    *out += d.flagged ? '1' : '0';
+  }
   if (with_label) {
     *out += ',';
     AppendInt(label, out);
@@ -162,13 +206,115 @@ void AppendRow(const Decision& d, bool with_label, int label, std::string* out) 
   *out += '\n';
 }
 
+// The ten IMU channel columns of a stream (kAttitudeColumns, then
+// kImuColumns), and the input of row i.
+struct ImuColumnValues {
+  const std::vector<double>* column[10] = {};
+
+  explicit ImuColumnValues(const VelocityStream& stream) {
+    for (int k = 0; k < 4; ++k) column[k] = stream.FindExtra(kAttitudeColumns[k]);
+    for (int k = 0; k < 6; ++k) column[4 + k] = stream.FindExtra(kImuColumns[k]);
+  }
+  ImuSampleInput At(std::size_t i) const {
+    ImuSampleInput in;
+    for (int k = 0; k < 4; ++k) in.world_q_body[k] = (*column[k])[i];
+    for (int k = 0; k < 3; ++k) in.f_body_mps2[k] = (*column[4 + k])[i];
+    for (int k = 0; k < 3; ++k) in.w_body_rps[k] = (*column[7 + k])[i];
+    return in;
+  }
+};
+
+// The IMU-to-estimator latency of this run: --imu-latency, else the
+// config's.
+double ImuLatencyS(const DetectArgs& args, const DetectorConfig& config) {
+  return std::isnan(args.imu_latency_s) ? config.imu.latency_s : args.imu_latency_s;
+}
+
+// Says why the IMU channel is off: the config lacks the imu block, or else
+// the input lacks the columns.
+void SayImuOff(const DetectArgs& args, const DetectorConfig& config) {
+  Info("detect: the IMU channel is off (" +
+       (config.has_imu()
+            ? args.input + " has no IMU columns qw,qx,qy,qz,ax,ay,az,wx,wy,wz"
+            : args.config_path + " has no imu block") +
+       ")");
+}
+
+// Whether the IMU channel scores `stream`: the config has the imu block and
+// the stream all ten columns; otherwise says why it is off. When on, checks
+// the columns (errors name the file, row and column) and applies the
+// latency. Fails on a stream with only some of the columns.
+Status PrepareImuChannel(const DetectArgs& args, const DetectorConfig& config,
+                         VelocityStream* stream, bool* on) {
+  *on = false;
+  std::string missing;
+  const bool columns = HasImuColumns(*stream, &missing);
+  if (!columns && !missing.empty()) {
+    return Status::Input(args.input + ": the IMU channel needs the column(s) " +
+                         missing + " beside the ones present");
+  }
+  if (!config.has_imu() || !columns) {
+    SayImuOff(args, config);
+    return Status::Ok();
+  }
+  // The residual's own checks: finite values, unit quaternions.
+  std::vector<double> residual[3];
+  LOSTPLOT_RETURN_IF_ERROR(ComputeImuResidual(*stream, config.imu.residual,
+                                              config.signal.max_gap_periods,
+                                              residual));
+  LOSTPLOT_RETURN_IF_ERROR(ShiftImuColumns(ImuLatencyS(args, config), stream));
+  *on = true;
+  return Status::Ok();
+}
+
+// RunFile with the black-box detector (both channels).
+Status RunFileBlackBox(const DetectArgs& args, const DetectorConfig& config,
+                       const VelocityStream& stream) {
+  std::unique_ptr<BlackBoxDetector> detector;
+  Status status = BlackBoxDetector::Create(config, config.imu, &detector);
+  if (!status.ok()) return status;
+  const bool with_label = stream.has_label() || stream.has_truth();
+  const calib::WindowLabeler labeler(stream, calib::LabelOptions{});
+  const ImuColumnValues imu(stream);
+  std::string out = Header(with_label, true);
+  out.reserve(stream.size() / std::max(1, static_cast<int>(config.signal.hop_s *
+                                                           config.signal.sample_rate_hz)) *
+              160);
+  Tally tally(config.signal.hop_s);
+  long long rejected = 0;
+  for (std::size_t i = 0; i < stream.size(); ++i) {
+    const double v[3] = {stream.vx_mps[i], stream.vy_mps[i], stream.vz_mps[i]};
+    const Detector::PushResult r = detector->Push(stream.t_s[i], v, imu.At(i));
+    if (r == Detector::PushResult::kRejected) ++rejected;
+    if (r != Detector::PushResult::kDecision) continue;
+    const BlackBoxDecision& b = detector->decision();
+    tally.Add(b.velocity, b.flagged, b.combined);
+    tally.AddImu(b);
+    AppendRow(b.velocity, with_label,
+              with_label ? labeler.LabelEnding(b.velocity.t_end_s) : 0, &out, &b,
+              config.imu.joint_threshold);
+  }
+  const std::string json =
+      args.json.empty() ? std::string()
+                        : tally.Json(args.input, args.config_path, rejected, 0);
+  status = WriteOutputs({{args.output.empty() ? "-" : args.output, out},
+                         {args.json, json}});
+  if (!status.ok()) return status;
+  Info(tally.Line(args.input) + ", IMU channel on");
+  return Status::Ok();
+}
+
 Status RunFile(const DetectArgs& args, const DetectorConfig& config) {
   VelocityStream stream;
   Status status = LoadStream(args.input, args.input_options, &stream);
   if (!status.ok()) return status;
+  bool imu_on = false;
+  status = PrepareImuChannel(args, config, &stream, &imu_on);
+  if (!status.ok()) return status;
   const double rate_hz = ResolveRate(stream, 0.0);
   status = CheckSampleRate(config, rate_hz, args.input);
   if (!status.ok()) return status;
+  if (imu_on) return RunFileBlackBox(args, config, stream);
   std::unique_ptr<Detector> detector;
   status = Detector::Create(config, &detector);
   if (!status.ok()) return status;
@@ -213,10 +359,13 @@ Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
   VelocityStream chunk;
   status = reader->Read(ChunkRows(), &chunk);
   if (!status.ok()) return status;
-  if (chunk.has_label() || chunk.has_truth()) {
+  std::string imu_missing;
+  if (chunk.has_label() || chunk.has_truth() ||
+      HasImuColumns(chunk, &imu_missing) || !imu_missing.empty()) {
     *whole = true;
     return Status::Ok();
   }
+  SayImuOff(args, config);
   std::unique_ptr<Detector> detector;
   status = Detector::Create(config, &detector);
   if (!status.ok()) return status;
@@ -276,6 +425,24 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
   Status status = Detector::Create(config, &detector);
   if (!status.ok()) return status;
   detector->set_max_speed_mps(args.input_options.max_speed_mps);
+  // The black box, used when the header has the IMU columns.
+  std::unique_ptr<BlackBoxDetector> black_box;
+  if (config.has_imu()) {
+    if (ImuLatencyS(args, config) != 0.0) {
+      return Status::Invalid(
+          "with IN '-' the IMU latency is not applied (it would delay every "
+          "decision by it): give --imu-latency 0, or shift the IMU stamps "
+          "before the stream (latency " +
+          FormatNumber(ImuLatencyS(args, config)) + " s)");
+    }
+    status = BlackBoxDetector::Create(config, config.imu, &black_box);
+    if (!status.ok()) return status;
+    black_box->set_max_speed_mps(args.input_options.max_speed_mps);
+  }
+  // Index into the row's extras of each IMU channel column, in
+  // kAttitudeColumns, kImuColumns order; -1 when absent.
+  int imu_extra[10];
+  bool imu_on = false;
   // The parser takes any velocity: one beyond --max-speed, NaN or infinite
   // is the detector's "invalid" decision, so that the stream goes on.
   InputLimits limits;
@@ -306,12 +473,37 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
     }
     if (kind == StreamCsvParser::LineKind::kHeader) {
       with_label = parser.has_label() || parser.has_truth();
+      int present = 0;
+      std::string missing;
+      for (int k = 0; k < 10; ++k) {
+        const char* name = k < 4 ? kAttitudeColumns[k] : kImuColumns[k - 4];
+        const auto& names = parser.extra_names();
+        const auto it = std::find(names.begin(), names.end(), name);
+        imu_extra[k] = it == names.end() ? -1 : static_cast<int>(it - names.begin());
+        if (imu_extra[k] >= 0) {
+          ++present;
+        } else {
+          missing += (missing.empty() ? "" : ",") + std::string(name);
+        }
+      }
+      if (present > 0 && present < 10) {
+        return Status::Input("<stdin>:" + std::to_string(line_number) +
+                             ": the IMU channel needs the column(s) " + missing +
+                             " beside the ones present");
+      }
+      imu_on = black_box != nullptr && present == 10;
+      if (!imu_on) {
+        Info(std::string("detect: the IMU channel is off (") +
+             (config.has_imu() ? "<stdin> has no IMU columns qw,qx,qy,qz,ax,ay,az,wx,wy,wz"
+                               : args.config_path + " has no imu block") +
+             ")");
+      }
       labels = std::make_unique<LiveWindowLabeler>(
           LabelOptions(),
           parser.has_label() ? LabelSource::kColumn
                              : (with_label ? LabelSource::kTruth : LabelSource::kNone),
           config.signal.sample_rate_hz);
-      const std::string header = Header(with_label);
+      const std::string header = Header(with_label, imu_on);
       std::fwrite(header.data(), 1, header.size(), stdout);
       std::fflush(stdout);
       continue;
@@ -323,8 +515,30 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
                                    row.v_true_mps[0], row.v_true_mps[1],
                                    row.v_true_mps[2]));
     }
-    const Detector::PushResult r = detector->Push(row.t_s, row.v_mps);
     const std::string where = "<stdin>:" + std::to_string(line_number);
+    Detector::PushResult r;
+    if (imu_on) {
+      ImuSampleInput imu;
+      double* fields[10] = {&imu.world_q_body[0], &imu.world_q_body[1],
+                            &imu.world_q_body[2], &imu.world_q_body[3],
+                            &imu.f_body_mps2[0],  &imu.f_body_mps2[1],
+                            &imu.f_body_mps2[2],  &imu.w_body_rps[0],
+                            &imu.w_body_rps[1],   &imu.w_body_rps[2]};
+      int bad = -1;
+      for (int k = 0; k < 10; ++k) {
+        *fields[k] = (*row.extras)[imu_extra[k]];
+        if (bad < 0 && !std::isfinite(*fields[k])) bad = k;
+      }
+      if (bad >= 0) {
+        Warning(where + ": column " +
+                (bad < 4 ? kAttitudeColumns[bad] : kImuColumns[bad - 4]) +
+                " is empty or not finite: the IMU channel restarts (velocity "
+                "goes on)");
+      }
+      r = black_box->Push(row.t_s, row.v_mps, imu);
+    } else {
+      r = detector->Push(row.t_s, row.v_mps);
+    }
     if (r == Detector::PushResult::kRejected) {
       ++rejected;
       Warning(where + ": sample rejected (time not after the previous one)");
@@ -346,7 +560,9 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
       }
     }
     if (r != Detector::PushResult::kDecision) continue;
-    Decision d = detector->decision();
+    BlackBoxDecision b;
+    if (imu_on) b = black_box->decision();
+    Decision d = imu_on ? b.velocity : detector->decision();
     if (d.status == DecisionStatus::kInvalid) {
       const bool finite = std::isfinite(row.v_mps[0]) && std::isfinite(row.v_mps[1]) &&
                           std::isfinite(row.v_mps[2]);
@@ -359,11 +575,20 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
               ": decision 'invalid', window restarted");
     } else if (wrong_rate) {
       MarkUnscored(DecisionStatus::kWrongRate, &d);
+      b.flagged = false;
     }
-    tally.Add(d);
     row_text.clear();
-    AppendRow(d, with_label, with_label ? labels->LabelEnding(d.t_end_s) : 0,
-              &row_text);
+    if (imu_on) {
+      b.velocity = d;
+      tally.Add(d, b.flagged, b.combined);
+      tally.AddImu(b);
+      AppendRow(d, with_label, with_label ? labels->LabelEnding(d.t_end_s) : 0,
+                &row_text, &b, config.imu.joint_threshold);
+    } else {
+      tally.Add(d);
+      AppendRow(d, with_label, with_label ? labels->LabelEnding(d.t_end_s) : 0,
+                &row_text);
+    }
     std::fwrite(row_text.data(), 1, row_text.size(), stdout);
     std::fflush(stdout);
   }
@@ -406,7 +631,16 @@ void AddDetectCommand(CLI::App* app, Runner* runner) {
       "'invalid' decision (counted) and restarts the window, and while the\n"
       "median rate of the last intervals differs from the config's by over 1 %\n"
       "an error line is written and decisions are 'wrong_rate' (not scored;\n"
-      "the exit code is then 4 at the end).");
+      "the exit code is then 4 at the end).\n"
+      "The IMU channel (detector/IMU_CONSISTENCY.md) is on when the config has\n"
+      "an imu block and the input the columns qw,qx,qy,qz,ax,ay,az,wx,wy,wz:\n"
+      "flagged is then the black box's decision (combined > joint_threshold)\n"
+      "and after status come imu_score ((m/s^2)^2), imu_ratio, velocity_ratio\n"
+      "(each channel's score over its own threshold), combined (the larger),\n"
+      "joint_threshold and velocity_flagged (the velocity channel alone); the\n"
+      "JSON adds channel, imu_scored_windows, imu_flagged, velocity_flagged and\n"
+      "its events' peak_score is the combined ratio. Otherwise the output is\n"
+      "the velocity channel's alone and a line says the channel is off.");
   command->add_option("input", args->input, "Velocity log, or - for stdin")
       ->required();
   AddInputOptions(command, &args->input_options);
@@ -416,6 +650,10 @@ void AddDetectCommand(CLI::App* app, Runner* runner) {
                       "Windows CSV (default: standard output)");
   command->add_option("--json", args->json,
                       "Summary JSON: windows, flagged fraction, events");
+  command->add_option("--imu-latency", args->imu_latency_s,
+                      "IMU-to-estimator latency subtracted from the IMU's "
+                      "stamps, s, [-1, 1] (default: the config's imu.latency_s)")
+      ->check(CLI::Range(-1.0, 1.0));
   command->callback([args, runner] {
     *runner = [args]() -> Status {
       Status status = CheckOutputPaths(

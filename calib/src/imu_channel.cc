@@ -187,6 +187,8 @@ Status CalibrateImuSpec(const std::vector<const VelocityStream*>& healthy,
   made.residual = options;
   made.bin_width_mps = imu.bin_width_mps;
   made.bin_median_m2_s4 = imu.bin_median_m2_s4;
+  made.bin_extrapolated = imu.extrapolated;
+  made.healthy_windows = imu.healthy_windows;
   made.threshold = imu.threshold;
   made.joint_threshold = JointThreshold(
       CombinedScores({velocity_ratio, imu_ratio}, CombineRule::kMax),

@@ -97,6 +97,35 @@ speed_model:             # optional, see above
     knots_mps: [0.05, 0.15, 0.25]  # sigmoid centres, m/s
     increments: [0, 0.05, 0.1]     # step heights, >= 0 (monotone)
 
+# imu (optional): the IMU consistency channel (detector/IMU_CONSISTENCY.md).
+# `lostplot calibrate` writes it when every calibration input has the columns
+# qw,qx,qy,qz,ax,ay,az,wx,wy,wz; without it detect and serve score the
+# velocity channel alone and say the channel is off.
+imu:
+  gravity_mps2: 9.80665     # g, m/s^2, world z up, [9, 10.5]; default 9.80665
+  bias_horizon_s: 10        # the IMU bias is the mean residual over up to this
+                            #   long before each window, s, [1, 600]; default 10
+  latency_s: 0              # IMU-to-estimator latency subtracted from the IMU's
+                            #   stamps, s, [-1, 1]; default 0 (detect --imu-latency
+                            #   overrides it)
+  threshold: 3.1            # (required) the IMU channel alone flags when
+                            #   score / bin median > this, > 0
+  joint_threshold: 1.02     # (required) the black box flags when the larger of
+                            #   velocity score / its threshold and IMU score /
+                            #   median / threshold exceeds this, > 0; calibrated
+                            #   so that fp_rate of the healthy windows exceed it
+  healthy_windows: 1340     # healthy windows the IMU channel scored, >= 0
+  bins:                     # (required) per bin of speed_bins.bin_width_mps,
+                            #   contiguous from 0 m/s (speeds beyond the last
+                            #   bin use the last bin):
+                            #   median_score_m2_s4: median healthy IMU score,
+                            #     (m/s^2)^2, > 0
+                            #   extrapolated: true when taken from another bin
+    - {speed_min_mps: 0, speed_max_mps: 0.1, median_score_m2_s4: 0.0021, extrapolated: false}
+    - {speed_min_mps: 0.1, speed_max_mps: 0.2, median_score_m2_s4: 0.0025, extrapolated: false}
+    - {speed_min_mps: 0.2, speed_max_mps: 0.3, median_score_m2_s4: 0.0031, extrapolated: false}
+    - {speed_min_mps: 0.3, speed_max_mps: 0.4, median_score_m2_s4: 0.0031, extrapolated: true}
+
 provenance:                 # where the config came from (informational)
   tool_version: "0.1.0"     # lostplot version that wrote it
   created_utc: "2026-01-31T12:00:00Z"  # ISO 8601, UTC

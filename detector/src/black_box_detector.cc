@@ -20,6 +20,21 @@ Status ImuChannelSpec::Validate() const {
     return Status::Config("imu bin_width_mps must be in (0, 100], got " +
                           FormatNumber(bin_width_mps));
   }
+  if (!(latency_s >= -1.0 && latency_s <= 1.0)) {
+    return Status::Config("imu latency_s must be in [-1, 1] s, got " +
+                          FormatNumber(latency_s));
+  }
+  if (!bin_extrapolated.empty() &&
+      bin_extrapolated.size() != bin_median_m2_s4.size()) {
+    return Status::Config("imu bin_extrapolated has " +
+                          std::to_string(bin_extrapolated.size()) +
+                          " entries for " +
+                          std::to_string(bin_median_m2_s4.size()) + " bins");
+  }
+  if (healthy_windows < 0) {
+    return Status::Config("imu healthy_windows must be >= 0, got " +
+                          std::to_string(healthy_windows));
+  }
   if (bin_median_m2_s4.empty()) {
     return Status::Config("imu bin_median_m2_s4: no bins");
   }

@@ -54,6 +54,65 @@ Status ParseCurve(const YamlReader& r, const YAML::Node& node,
   return Status::Ok();
 }
 
+// The `imu:` block (configs/detector/example.yaml); its bins have the
+// velocity channel's width.
+Status ParseImu(const YamlReader& r, const YAML::Node& node,
+                double bin_width_mps, ImuChannelSpec* imu) {
+  ImuChannelSpec spec;
+  spec.bin_width_mps = bin_width_mps;
+  LOSTPLOT_RETURN_IF_ERROR(
+      r.Map(node, "imu", {"gravity_mps2", "bias_horizon_s", "latency_s",
+                          "threshold", "joint_threshold", "healthy_windows",
+                          "bins"}));
+  LOSTPLOT_RETURN_IF_ERROR(r.Number(node, "imu", "gravity_mps2", false, 9,
+                                    10.5, &spec.residual.gravity_mps2));
+  LOSTPLOT_RETURN_IF_ERROR(r.Number(node, "imu", "bias_horizon_s", false, 1,
+                                    600, &spec.residual.bias_horizon_s));
+  LOSTPLOT_RETURN_IF_ERROR(
+      r.Number(node, "imu", "latency_s", false, -1, 1, &spec.latency_s));
+  LOSTPLOT_RETURN_IF_ERROR(
+      r.Number(node, "imu", "threshold", true, 1e-300, kBig, &spec.threshold));
+  LOSTPLOT_RETURN_IF_ERROR(r.Number(node, "imu", "joint_threshold", true,
+                                    1e-300, kBig, &spec.joint_threshold));
+  LOSTPLOT_RETURN_IF_ERROR(r.Integer(node, "imu", "healthy_windows", false, 0,
+                                     1e15, &spec.healthy_windows));
+  const YAML::Node bins = node["bins"];
+  if (!bins.IsDefined()) return r.Error(node, "imu.bins", "missing (required)");
+  if (!bins.IsSequence() || bins.size() == 0) {
+    return r.Error(bins, "imu.bins", "expected a non-empty list of bins");
+  }
+  for (std::size_t b = 0; b < bins.size(); ++b) {
+    const YAML::Node row = bins[b];
+    const std::string key = "imu.bins[" + std::to_string(b) + "]";
+    LOSTPLOT_RETURN_IF_ERROR(r.Map(
+        row, key,
+        {"speed_min_mps", "speed_max_mps", "median_score_m2_s4", "extrapolated"}));
+    double lo = b * bin_width_mps, hi = (b + 1) * bin_width_mps;
+    LOSTPLOT_RETURN_IF_ERROR(
+        r.Number(row, key, "speed_min_mps", false, 0, kBig, &lo));
+    LOSTPLOT_RETURN_IF_ERROR(
+        r.Number(row, key, "speed_max_mps", false, 0, kBig, &hi));
+    const double tolerance = 1e-9 * std::max(1.0, hi);
+    if (std::fabs(lo - b * bin_width_mps) > tolerance ||
+        std::fabs(hi - (b + 1) * bin_width_mps) > tolerance) {
+      return r.Error(row, key,
+                     "bins must be contiguous from 0 m/s with width " +
+                         FormatNumber(bin_width_mps) + ": expected [" +
+                         FormatNumber(b * bin_width_mps) + ", " +
+                         FormatNumber((b + 1) * bin_width_mps) + ")");
+    }
+    double median = 0.0;
+    LOSTPLOT_RETURN_IF_ERROR(r.Number(row, key, "median_score_m2_s4", true,
+                                      1e-300, kBig, &median));
+    bool extrapolated = false;
+    LOSTPLOT_RETURN_IF_ERROR(r.Bool(row, key, "extrapolated", &extrapolated));
+    spec.bin_median_m2_s4.push_back(median);
+    spec.bin_extrapolated.push_back(extrapolated ? 1 : 0);
+  }
+  *imu = std::move(spec);
+  return Status::Ok();
+}
+
 Status ParseDocument(const YamlReader& r, const YAML::Node& root,
                      DetectorConfig* out) {
   DetectorConfig c;
@@ -82,7 +141,7 @@ Status ParseDocument(const YamlReader& r, const YAML::Node& root,
   LOSTPLOT_RETURN_IF_ERROR(r.Map(root, "", {"schema_version", "estimator",
                                             "signal", "speed_bins", "cutoff",
                                             "threshold", "fallback", "debounce",
-                                            "bins", "speed_model",
+                                            "bins", "speed_model", "imu",
                                             "provenance"}));
   LOSTPLOT_RETURN_IF_ERROR(r.String(root, "", "estimator", &c.estimator));
 
@@ -276,6 +335,10 @@ Status ParseDocument(const YamlReader& r, const YAML::Node& root,
                                  : &c.speed_model.log10_threshold;
       LOSTPLOT_RETURN_IF_ERROR(ParseCurve(r, node[name], key, curve));
     }
+  }
+  // imu (optional: without it the IMU channel is off)
+  if (root["imu"].IsDefined()) {
+    LOSTPLOT_RETURN_IF_ERROR(ParseImu(r, root["imu"], c.bin_width_mps, &c.imu));
   }
   // provenance
   if (root["provenance"].IsDefined()) {
@@ -514,6 +577,33 @@ std::string FormatDetectorConfig(const DetectorConfig& c) {
     WriteCurve(&out, "cutoff_hz", c.speed_model.cutoff_hz, "f_co(s), Hz");
     WriteCurve(&out, "log10_threshold", c.speed_model.log10_threshold,
                "log10 of threshold(s) in (m/s)^2");
+  }
+  if (c.has_imu()) {
+    const ImuChannelSpec& imu = c.imu;
+    out += "imu:  # the IMU consistency channel (detector/IMU_CONSISTENCY.md)\n";
+    Line(&out, 2, "gravity_mps2", Num(imu.residual.gravity_mps2),
+         "g, m/s^2, world z up, [9, 10.5]");
+    Line(&out, 2, "bias_horizon_s", Num(imu.residual.bias_horizon_s),
+         "IMU bias: mean residual over this long before, s, [1, 600]");
+    Line(&out, 2, "latency_s", Num(imu.latency_s),
+         "subtracted from the IMU's stamps, s, [-1, 1]");
+    Line(&out, 2, "threshold", Num(imu.threshold),
+         "IMU alone flags when score / bin median > this, > 0");
+    Line(&out, 2, "joint_threshold", Num(imu.joint_threshold),
+         "black box flags when the larger ratio > this, > 0");
+    Line(&out, 2, "healthy_windows", Int(imu.healthy_windows),
+         "healthy windows the IMU channel scored");
+    out += "  # Per bin of speed_bins.bin_width_mps: the median healthy IMU score,\n";
+    out += "  # (m/s^2)^2, > 0; extrapolated: taken from another bin.\n";
+    out += "  bins:\n";
+    for (std::size_t b = 0; b < imu.bin_median_m2_s4.size(); ++b) {
+      const bool extrapolated =
+          b < imu.bin_extrapolated.size() && imu.bin_extrapolated[b];
+      out += "    - {speed_min_mps: " + Num(b * c.bin_width_mps) +
+             ", speed_max_mps: " + Num((b + 1) * c.bin_width_mps) +
+             ", median_score_m2_s4: " + Num(imu.bin_median_m2_s4[b]) +
+             ", extrapolated: " + (extrapolated ? "true" : "false") + "}\n";
+    }
   }
   const Provenance& p = c.provenance;
   out += "provenance:  # where this config came from\n";

@@ -210,6 +210,17 @@ Status DetectorConfig::Validate() const {
       }
     }
   }
+  if (has_imu()) {
+    // The IMU channel bins windows as the velocity channel does.
+    const Status imu_status = imu.Validate();
+    if (!imu_status.ok()) return KeyError("imu", imu_status.message());
+    if (std::fabs(imu.bin_width_mps - bin_width_mps) >
+        1e-12 * std::max(1.0, bin_width_mps)) {
+      return KeyError("imu", "bins must have speed_bins.bin_width_mps " +
+                                 FormatNumber(bin_width_mps) + ", got " +
+                                 FormatNumber(imu.bin_width_mps));
+    }
+  }
   if (!InRange(provenance.calibration_flagged_fraction, 0.0, 1.0)) {
     return KeyError("provenance.calibration_flagged_fraction",
                     "must be in [0, 1], got " +

@@ -160,6 +160,55 @@ Status ComputeImuResidual(const VelocityStream& stream,
   return Status::Ok();
 }
 
+namespace {
+
+// Writes into out[k][i] the mean over (t_{i-1}, t_i] of the IMU held over
+// the period ending at each stamp (sample j over (t_{j-1}, t_j], sample 0
+// over (t_0 - (t_1 - t_0), t_0]), for the rows whose interval the IMU covers
+// whole; row 0 takes the sample at or after its stamp. Other rows are NaN.
+// imu_t has at least two samples, strictly increasing.
+void AverageHeldImu(const std::vector<double>& imu_t,
+                    const std::vector<double>* const values[6],
+                    const std::vector<double>& t_s,
+                    std::vector<double>* const out[6]) {
+  const std::size_t m = imu_t.size(), n = t_s.size();
+  for (int k = 0; k < 6; ++k) out[k]->assign(n, kNaN);
+  auto period_start = [&](std::size_t j) {
+    return j == 0 ? imu_t[0] - (imu_t[1] - imu_t[0]) : imu_t[j - 1];
+  };
+  const double covered_from_s = period_start(0), covered_to_s = imu_t[m - 1];
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t1 = t_s[i];
+    if (i == 0) {
+      if (t1 < covered_from_s || t1 > covered_to_s) continue;
+      while (j < m && imu_t[j] < t1) ++j;
+      for (int k = 0; k < 6; ++k) (*out[k])[0] = (*values[k])[std::min(j, m - 1)];
+      continue;
+    }
+    const double t0 = t_s[i - 1];
+    if (t0 < covered_from_s || t1 > covered_to_s) continue;
+    // Rewind to the first sample whose period ends after t0.
+    while (j > 0 && imu_t[j - 1] > t0) --j;
+    while (j < m && imu_t[j] <= t0) ++j;
+    double sum[6] = {0, 0, 0, 0, 0, 0};
+    double covered = 0.0;
+    for (std::size_t s = j; s < m; ++s) {
+      const double a = std::max(t0, period_start(s));
+      const double b = std::min(t1, imu_t[s]);
+      if (b > a) {
+        for (int k = 0; k < 6; ++k) sum[k] += (b - a) * (*values[k])[s];
+        covered += b - a;
+      }
+      if (imu_t[s] >= t1) break;
+    }
+    if (!(covered > 0.0)) continue;
+    for (int k = 0; k < 6; ++k) (*out[k])[i] = sum[k] / covered;
+  }
+}
+
+}  // namespace
+
 Status ResampleImuToStamps(const ImuSeries& imu, double max_gap_periods,
                            VelocityStream* stream) {
   const std::size_t m = imu.size();
@@ -253,36 +302,40 @@ Status ResampleImuToStamps(const ImuSeries& imu, double max_gap_periods,
       if (stream->extra_names[e] == kImuColumns[k]) out[k] = &stream->extra_columns[e];
     }
   }
-  // Sample j holds over (t_{j-1}, t_j]; sample 0 over (t_0 - (t_1 - t_0), t_0].
-  auto period_start = [&](std::size_t j) {
-    return j == 0 ? imu.t_s[0] - (imu.t_s[1] - imu.t_s[0]) : imu.t_s[j - 1];
-  };
-  std::size_t j = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double t1 = stream->t_s[i];
-    if (i == 0) {
-      while (j < m && imu.t_s[j] < t1) ++j;
-      for (int k = 0; k < 6; ++k) (*out[k])[0] = (*values[k])[std::min(j, m - 1)];
-      continue;
-    }
-    const double t0 = stream->t_s[i - 1];
-    // Rewind to the first sample whose period ends after t0.
-    while (j > 0 && imu.t_s[j - 1] > t0) --j;
-    while (j < m && imu.t_s[j] <= t0) ++j;
-    double sum[6] = {0, 0, 0, 0, 0, 0};
-    double covered = 0.0;
-    for (std::size_t s = j; s < m; ++s) {
-      const double a = std::max(t0, period_start(s));
-      const double b = std::min(t1, imu.t_s[s]);
-      if (b > a) {
-        for (int k = 0; k < 6; ++k) sum[k] += (b - a) * (*values[k])[s];
-        covered += b - a;
-      }
-      if (imu.t_s[s] >= t1) break;
-    }
-    if (!(covered > 0.0)) continue;
-    for (int k = 0; k < 6; ++k) (*out[k])[i] = sum[k] / covered;
+  AverageHeldImu(imu.t_s, values, stream->t_s, out);
+  return Status::Ok();
+}
+
+Status ShiftImuColumns(double latency_s, VelocityStream* stream) {
+  if (!(std::fabs(latency_s) <= 1.0)) {
+    return Status::Invalid("IMU latency must be in [-1, 1] s, got " +
+                           FormatNumber(latency_s));
   }
+  if (latency_s == 0.0 || stream->size() < 2) return Status::Ok();
+  std::string missing;
+  if (!HasImuColumns(*stream, &missing)) {
+    return Status::Input(stream->source + ": an IMU latency needs the IMU columns" +
+                         (missing.empty() ? std::string()
+                                          : " (missing " + missing + ")"));
+  }
+  std::vector<double>* columns[6];
+  for (int k = 0; k < 6; ++k) {
+    for (std::size_t e = 0; e < stream->extra_names.size(); ++e) {
+      if (stream->extra_names[e] == kImuColumns[k]) {
+        columns[k] = &stream->extra_columns[e];
+      }
+    }
+  }
+  // Row j's value held over (t_{j-1}, t_j], measured latency_s earlier.
+  std::vector<double> imu_t(stream->t_s);
+  for (double& t : imu_t) t -= latency_s;
+  std::vector<double> held[6];
+  const std::vector<double>* values[6];
+  for (int k = 0; k < 6; ++k) {
+    held[k] = *columns[k];
+    values[k] = &held[k];
+  }
+  AverageHeldImu(imu_t, values, stream->t_s, columns);
   return Status::Ok();
 }
 

@@ -27,30 +27,6 @@
 
 namespace lostplot {
 
-// The IMU channel's calibration (calib/imu_channel.h makes it).
-struct ImuChannelSpec {
-  ImuResidualOptions residual;
-  // Per speed bin of bin_width_mps (m/s): the median healthy IMU score,
-  // (m/s^2)^2, > 0. Speeds past the table take the last bin.
-  double bin_width_mps = 0.1;
-  std::vector<double> bin_median_m2_s4;
-  // The IMU channel alone flags when score / median > threshold (> 0).
-  double threshold = 1.0;
-  // The joint threshold on the combined score (> 0).
-  double joint_threshold = 1.0;
-
-  // Returns an error naming the first invalid field.
-  Status Validate() const;
-  // score / median of the speed's bin / threshold; NaN for a NaN score.
-  double Ratio(double score_m2_s4, double speed_mps) const;
-};
-
-// score / medians[bin of speed] / threshold with bins of bin_width_mps
-// (speeds past the table take the last bin); NaN for a NaN score or no bin.
-double ImuBinRatio(const std::vector<double>& bin_median_m2_s4,
-                   double bin_width_mps, double threshold, double score_m2_s4,
-                   double speed_mps);
-
 // The IMU beside one velocity sample.
 struct ImuSampleInput {
   double world_q_body[4];  // (w, x, y, z), the estimator's attitude
@@ -81,6 +57,10 @@ class BlackBoxDetector {
                             const ImuSampleInput& imu) noexcept;
   // The last decision (valid after Push returned kDecision).
   const BlackBoxDecision& decision() const { return decision_; }
+  // The velocity detector's physical speed limit (Detector::set_max_speed_mps).
+  void set_max_speed_mps(double max_speed_mps) noexcept {
+    velocity_->set_max_speed_mps(max_speed_mps);
+  }
   // Forgets all samples. Allocates nothing.
   void Reset() noexcept;
 

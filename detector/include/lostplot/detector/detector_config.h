@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "lostplot/base/status.h"
+#include "lostplot/detector/imu_consistency.h"
 #include "lostplot/detector/window_analyzer.h"
 
 namespace lostplot {
@@ -173,6 +174,44 @@ struct Provenance {
   double calibration_flagged_fraction = 0.0;
 };
 
+// The IMU channel's calibration (calib/imu_channel.h makes it).
+//
+// In the config it is the optional `imu:` block (configs/detector/
+// example.yaml); DetectorConfig::has_imu() says whether the channel is on.
+struct ImuChannelSpec {
+  ImuResidualOptions residual;
+  // IMU-to-estimator latency, s, range [-1, 1]: subtracted from the IMU's
+  // stamps before the IMU is averaged over the estimator's intervals
+  // (positive: the IMU was stamped this long after it measured, relative to
+  // the estimator's clock). 0 takes the stamps as they are.
+  double latency_s = 0.0;
+  // Per speed bin of bin_width_mps (m/s): the median healthy IMU score,
+  // (m/s^2)^2, > 0. Speeds past the table take the last bin.
+  double bin_width_mps = 0.1;
+  std::vector<double> bin_median_m2_s4;
+  // Per bin: true when the median was taken from another bin (too few own
+  // healthy windows). Empty, or as long as bin_median_m2_s4.
+  std::vector<uint8_t> bin_extrapolated;
+  // Healthy calibration windows the IMU channel scored, >= 0
+  // (informational).
+  std::int64_t healthy_windows = 0;
+  // The IMU channel alone flags when score / median > threshold (> 0).
+  double threshold = 1.0;
+  // The joint threshold on the combined score (> 0).
+  double joint_threshold = 1.0;
+
+  // Returns an error naming the first invalid field.
+  Status Validate() const;
+  // score / median of the speed's bin / threshold; NaN for a NaN score.
+  double Ratio(double score_m2_s4, double speed_mps) const;
+};
+
+// score / medians[bin of speed] / threshold with bins of bin_width_mps
+// (speeds past the table take the last bin); NaN for a NaN score or no bin.
+double ImuBinRatio(const std::vector<double>& bin_median_m2_s4,
+                   double bin_width_mps, double threshold, double score_m2_s4,
+                   double speed_mps);
+
 struct DetectorConfig {
   int schema_version = kDetectorConfigSchemaVersion;
   // The estimator the config was learned for (free text, may be empty).
@@ -213,7 +252,13 @@ struct DetectorConfig {
   std::vector<SpeedBin> bins;
   SpeedModel speed_model;
   DebounceSpec debounce;
+  // The IMU consistency channel (the `imu:` block); off (no bins) when the
+  // config has no such block.
+  ImuChannelSpec imu;
   Provenance provenance;
+
+  // True when the config carries the IMU channel's calibration.
+  bool has_imu() const { return !imu.bin_median_m2_s4.empty(); }
 
   // Checks every field and the table (contiguous bins from 0 of width
   // bin_width_mps, cut-offs within [0, fs / 2]); the message names the key.

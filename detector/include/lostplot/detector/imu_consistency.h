@@ -101,6 +101,17 @@ Status ComputeImuResidual(const VelocityStream& stream,
 Status ResampleImuToStamps(const ImuSeries& imu, double max_gap_periods,
                            VelocityStream* stream);
 
+// Applies an IMU-to-estimator latency to `stream`'s IMU columns (ax..wz,
+// each row's mean over (t_{i-1}, t_i] as stamped): the IMU's row values are
+// taken as measured latency_s before their stamps, and every row gets the
+// mean over its interval of that shifted, held signal. Rows whose interval
+// the shifted IMU does not cover whole (the last latency_s of the stream for
+// a positive latency, the first for a negative one) get NaN, which the
+// channel does not score. latency_s in [-1, 1] s; 0 changes nothing. Fails
+// when the stream lacks IMU columns. The attitude columns are not moved
+// (the estimator's own output, on its own clock).
+Status ShiftImuColumns(double latency_s, VelocityStream* stream);
+
 // The window score (detector/IMU_CONSISTENCY.md): the window's mean
 // residual against the IMU bias of the time before it,
 //   score = |mean of r over the window's N - 1 intervals
