@@ -11,6 +11,7 @@
 # `sensor` names a scenario sensor.
 schema_version: 1                # schema of this file; must be 1
 name: replication                # campaign name (text)
+imu_columns: true                # add attitude and IMU columns (issue 16: the black box in scripts/replicate)
 scenario: ../sim/three_estimators.yaml  # multi-estimator scenario, relative to this file
 flights:                         # one entry per flight
   - seed: 101                  # run seed, non-negative integer

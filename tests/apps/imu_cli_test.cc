@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "alloc_counter.h"
@@ -180,6 +181,251 @@ TEST_F(ImuCliTest, BrokenImuColumnsAreInputErrors) {
 }
 
 // The IMU columns need the IMU at least as fast as the output.
+// Removes the `imu:` block of a config file's text.
+std::string WithoutImuBlock(const std::string& text) {
+  const auto begin = text.find("\nimu:");
+  const auto end = text.find("\nprovenance:");
+  if (begin == std::string::npos || end == std::string::npos) return text;
+  return text.substr(0, begin) + text.substr(end);
+}
+
+// GIVEN a config calibrated on healthy flights with the IMU columns
+// THEN it has the imu block; calibrating streams without the columns
+// writes none and says the channel is off.
+TEST_F(ImuCliTest, CalibrateWritesTheImuBlockOnlyWithTheColumns) {
+  DetectorConfig config;
+  ASSERT_TRUE(LoadDetectorConfig(dir_->File("config.yaml"), &config).ok());
+  ASSERT_TRUE(config.has_imu());
+  EXPECT_GT(config.imu.healthy_windows, 400);
+  EXPECT_GT(config.imu.joint_threshold, 1.0);
+  EXPECT_EQ(config.imu.latency_s, 0.0);
+  VelocityStream stream;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("h1.csv"), &stream).ok());
+  stream.extra_names.resize(5);
+  stream.extra_columns.resize(5);
+  ASSERT_TRUE(WriteStreamCsv(dir_->File("h1_plain.csv"), stream).ok());
+  const auto plain = RunLostplot("calibrate " + Q(dir_->File("h1_plain.csv")) +
+                                 " -o " + Q(dir_->File("plain.yaml")));
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  EXPECT_NE(plain.err.find("the IMU channel is off (" + dir_->File("h1_plain.csv") +
+                           " has no IMU columns"),
+            std::string::npos)
+      << plain.err;
+  EXPECT_EQ(testing::ReadText(dir_->File("plain.yaml")).find("\nimu:"),
+            std::string::npos);
+  // The latency is written into the block.
+  const auto late = RunLostplot("calibrate -q --imu-latency 0.01 " +
+                                Q(dir_->File("h1.csv")) + " " + Q(dir_->File("h2.csv")) +
+                                " -o " + Q(dir_->File("late.yaml")));
+  ASSERT_EQ(late.exit_code, 0) << late.err;
+  DetectorConfig late_config;
+  ASSERT_TRUE(LoadDetectorConfig(dir_->File("late.yaml"), &late_config).ok());
+  EXPECT_EQ(late_config.imu.latency_s, 0.01);
+  EXPECT_NE(late_config.imu.threshold, config.imu.threshold);
+}
+
+// GIVEN the config with the imu block and a faulty flight with the columns
+// WHEN detect runs over the file and live over standard input
+// THEN both write the black box's columns, the same rows, the flagged
+// column is the combined decision, the healthy flights are flagged at the
+// calibrated 1.5 % jointly, and the fault is flagged.
+TEST_F(ImuCliTest, DetectScoresTheBlackBox) {
+  const std::string config = Q(dir_->File("config.yaml"));
+  const auto file = RunLostplot("detect " + Q(dir_->File("f1.csv")) + " --config " +
+                                config + " -o " + Q(dir_->File("f1_out.csv")) +
+                                " --json " + Q(dir_->File("f1_out.json")));
+  ASSERT_EQ(file.exit_code, 0) << file.err;
+  EXPECT_NE(file.err.find("IMU channel on"), std::string::npos) << file.err;
+  const std::string text = testing::ReadText(dir_->File("f1_out.csv"));
+  EXPECT_EQ(text.substr(0, text.find('\n')),
+            "t_end,speed_mps,bin,cutoff_hz,score,threshold,flagged,status,"
+            "imu_score,imu_ratio,velocity_ratio,combined,joint_threshold,"
+            "velocity_flagged,label");
+  const auto live = RunLostplot("detect - --config " + config + " < " +
+                                Q(dir_->File("f1.csv")));
+  ASSERT_EQ(live.exit_code, 0) << live.err;
+  EXPECT_EQ(live.out, text);
+  // The rows: flagged = combined > joint threshold, combined the larger
+  // ratio; faulty windows are caught better than healthy ones.
+  const testing::CsvTable table = testing::ParseCsvTable(text);
+  const int flagged = table.Column("flagged"), combined = table.Column("combined");
+  const int imu = table.Column("imu_ratio"), vel = table.Column("velocity_ratio");
+  const int joint = table.Column("joint_threshold"), label = table.Column("label");
+  long faulty = 0, faulty_flagged = 0, healthy = 0, healthy_flagged = 0;
+  for (const auto& row : table.rows) {
+    if (std::isnan(row[combined])) continue;
+    EXPECT_EQ(row[flagged], row[combined] > row[joint] ? 1.0 : 0.0);
+    const double larger = std::isnan(row[imu]) ? row[vel] : std::max(row[imu], row[vel]);
+    EXPECT_DOUBLE_EQ(row[combined], larger);
+    (row[label] == 1 ? faulty : healthy) += 1;
+    (row[label] == 1 ? faulty_flagged : healthy_flagged) += row[flagged] == 1.0;
+  }
+  ASSERT_GT(faulty, 20);
+  EXPECT_GT(static_cast<double>(faulty_flagged) / faulty,
+            3.0 * healthy_flagged / std::max(1L, healthy));
+  const std::string json = testing::ReadText(dir_->File("f1_out.json"));
+  EXPECT_NE(json.find("\"channel\":\"black_box\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"imu_scored_windows\":"), std::string::npos) << json;
+  // The healthy calibration flights together: the joint 1.5 %.
+  long windows = 0, flags = 0;
+  for (const char* name : {"h1", "h2"}) {
+    const auto run = RunLostplot("detect -q " + Q(dir_->File(std::string(name) + ".csv")) +
+                                 " --config " + config);
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    const testing::CsvTable t = testing::ParseCsvTable(run.out);
+    for (const auto& row : t.rows) {
+      if (std::isnan(row[t.Column("combined")])) continue;
+      ++windows;
+      flags += row[t.Column("flagged")] == 1.0;
+    }
+  }
+  EXPECT_NEAR(static_cast<double>(flags) / windows, 0.015, 0.004)
+      << flags << " of " << windows;
+}
+
+// Streams without the IMU columns, or a config without the block: the
+// output is the velocity channel's, byte for byte, and a line says the
+// channel is off.
+TEST_F(ImuCliTest, DetectWithoutTheChannelIsUnchanged) {
+  VelocityStream stream;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &stream).ok());
+  stream.extra_names.resize(5);
+  stream.extra_columns.resize(5);
+  ASSERT_TRUE(WriteStreamCsv(dir_->File("f1_plain.csv"), stream).ok());
+  const std::string velocity_only = dir_->File("velocity_only.yaml");
+  {
+    std::FILE* f = std::fopen(velocity_only.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    const std::string text =
+        WithoutImuBlock(testing::ReadText(dir_->File("config.yaml")));
+    std::fwrite(text.data(), 1, text.size(), f);
+    std::fclose(f);
+  }
+  const auto base = RunLostplot("detect " + Q(dir_->File("f1_plain.csv")) +
+                                " --config " + Q(velocity_only) + " --json " +
+                                Q(dir_->File("base.json")));
+  ASSERT_EQ(base.exit_code, 0) << base.err;
+  EXPECT_NE(base.err.find("the IMU channel is off (" + velocity_only + " has no imu block)"),
+            std::string::npos)
+      << base.err;
+  EXPECT_EQ(base.out.substr(0, base.out.find('\n')),
+            "t_end,speed_mps,bin,cutoff_hz,score,threshold,flagged,status,label");
+  // The IMU config on the plain stream, and the plain config on the IMU
+  // stream: the same bytes.
+  const auto plain = RunLostplot("detect " + Q(dir_->File("f1_plain.csv")) +
+                                 " --config " + Q(dir_->File("config.yaml")) +
+                                 " --json " + Q(dir_->File("plain.json")));
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  EXPECT_NE(plain.err.find("f1_plain.csv has no IMU columns"), std::string::npos)
+      << plain.err;
+  EXPECT_EQ(plain.out, base.out);
+  EXPECT_EQ(testing::ReadText(dir_->File("plain.json")),
+            testing::ReadText(dir_->File("base.json")));
+  const auto columns = RunLostplot("detect " + Q(dir_->File("f1.csv")) +
+                                   " --config " + Q(velocity_only));
+  ASSERT_EQ(columns.exit_code, 0) << columns.err;
+  EXPECT_EQ(columns.out, base.out);
+  const auto live = RunLostplot("detect - --config " + Q(dir_->File("config.yaml")) +
+                                " < " + Q(dir_->File("f1_plain.csv")));
+  ASSERT_EQ(live.exit_code, 0) << live.err;
+  EXPECT_EQ(live.out, base.out);
+  EXPECT_NE(live.err.find("<stdin> has no IMU columns"), std::string::npos) << live.err;
+}
+
+// Broken IMU input to detect: a missing attitude column, a non-finite
+// value, a latency out of range or in live mode.
+TEST_F(ImuCliTest, DetectImuErrorsNameFileRowAndColumn) {
+  VelocityStream stream;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &stream).ok());
+  VelocityStream no_qx = stream, hole = stream;
+  for (std::size_t e = 0; e < no_qx.extra_names.size(); ++e) {
+    if (no_qx.extra_names[e] == "qx") {
+      no_qx.extra_names.erase(no_qx.extra_names.begin() + e);
+      no_qx.extra_columns.erase(no_qx.extra_columns.begin() + e);
+      break;
+    }
+  }
+  for (std::size_t e = 0; e < hole.extra_names.size(); ++e) {
+    if (hole.extra_names[e] == "ay") hole.extra_columns[e][777] = std::nan("");
+  }
+  ASSERT_TRUE(WriteStreamCsv(dir_->File("no_qx.csv"), no_qx).ok());
+  ASSERT_TRUE(WriteStreamCsv(dir_->File("hole_ay.csv"), hole).ok());
+  const std::string config = " --config " + Q(dir_->File("config.yaml"));
+  auto r = RunLostplot("detect " + Q(dir_->File("no_qx.csv")) + config);
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("no_qx.csv: the IMU channel needs the column(s) qx"),
+            std::string::npos)
+      << r.err;
+  r = RunLostplot("detect - " + config + " < " + Q(dir_->File("no_qx.csv")));
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("<stdin>:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("needs the column(s) qx"), std::string::npos) << r.err;
+  r = RunLostplot("detect " + Q(dir_->File("hole_ay.csv")) + config);
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("hole_ay.csv: row 777 (t = 7.78 s), column ay"),
+            std::string::npos)
+      << r.err;
+  // Live, the empty value restarts the IMU channel and the stream goes on.
+  r = RunLostplot("detect - " + config + " < " + Q(dir_->File("hole_ay.csv")));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("column ay is empty or not finite: the IMU channel restarts"),
+            std::string::npos)
+      << r.err;
+  r = RunLostplot("detect " + Q(dir_->File("f1.csv")) + config + " --imu-latency 2");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  r = RunLostplot("detect - " + config + " --imu-latency 0.01 < " + Q(dir_->File("f1.csv")));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("with IN '-' the IMU latency is not applied"), std::string::npos)
+      << r.err;
+}
+
+// GIVEN a stream whose IMU is 20 ms late on the estimator's clock
+// WHEN detect takes --imu-latency 0.02
+// THEN its IMU scores are those of the aligned stream (within the edge
+// rows the shift cannot cover), and without the option they differ.
+TEST_F(ImuCliTest, DetectLatencyRealignsALateImu) {
+  VelocityStream stream;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("h1.csv"), &stream).ok());
+  // Each row's IMU moved 2 rows (20 ms at 100 Hz) late.
+  VelocityStream late = stream;
+  for (const char* name : kImuColumns) {
+    for (std::size_t e = 0; e < late.extra_names.size(); ++e) {
+      if (late.extra_names[e] != name) continue;
+      const std::vector<double>& in = stream.extra_columns[e];
+      std::vector<double>& out = late.extra_columns[e];
+      for (std::size_t i = 2; i < in.size(); ++i) out[i] = in[i - 2];
+    }
+  }
+  ASSERT_TRUE(WriteStreamCsv(dir_->File("late.csv"), late).ok());
+  const std::string config = " --config " + Q(dir_->File("config.yaml"));
+  const auto aligned = RunLostplot("detect -q " + Q(dir_->File("h1.csv")) + config);
+  const auto fixed = RunLostplot("detect -q " + Q(dir_->File("late.csv")) + config +
+                                 " --imu-latency 0.02");
+  const auto raw = RunLostplot("detect -q " + Q(dir_->File("late.csv")) + config);
+  ASSERT_EQ(aligned.exit_code, 0) << aligned.err;
+  ASSERT_EQ(fixed.exit_code, 0) << fixed.err;
+  ASSERT_EQ(raw.exit_code, 0) << raw.err;
+  const auto a = testing::ParseCsvTable(aligned.out);
+  const auto f = testing::ParseCsvTable(fixed.out);
+  const auto u = testing::ParseCsvTable(raw.out);
+  const int score = a.Column("imu_score");
+  ASSERT_EQ(a.rows.size(), f.rows.size());
+  int compared = 0;
+  double fixed_error = 0.0, raw_error = 0.0;
+  for (std::size_t w = 0; w < a.rows.size(); ++w) {
+    const double x = a.rows[w][score];
+    if (std::isnan(x) || std::isnan(f.rows[w][score])) continue;
+    // The stream's last 20 ms have no IMU after the shift.
+    if (a.rows[w][0] > stream.t_s.back() - 1.1) continue;
+    EXPECT_NEAR(f.rows[w][score], x, 1e-9 * x + 1e-12) << a.rows[w][0];
+    fixed_error += std::fabs(f.rows[w][score] - x);
+    raw_error += std::fabs(u.rows[w][score] - x);
+    ++compared;
+  }
+  EXPECT_GT(compared, 100);
+  EXPECT_GT(raw_error, 100.0 * fixed_error + 1e-9);
+}
+
 TEST_F(ImuCliTest, SimulatorRefusesAnImuSlowerThanTheOutput) {
   const auto result = RunLostplot(
       "simulate -q --scenario '" + std::string(LOSTPLOT_SOURCE_DIR) +

@@ -242,6 +242,112 @@ TEST(DetectorConfigTest, SchemaVersionAndRequiredKeysAndSyntax) {
   EXPECT_FALSE(s.ok());
 }
 
+// MakeConfig with the IMU channel's block.
+DetectorConfig MakeImuConfig() {
+  DetectorConfig c = MakeConfig();
+  c.imu.residual.gravity_mps2 = 9.81;
+  c.imu.residual.bias_horizon_s = 20.0 / 3.0;
+  c.imu.latency_s = 0.004;
+  c.imu.bin_width_mps = c.bin_width_mps;
+  c.imu.bin_median_m2_s4 = {2.1e-3, 1.0 / 300.0};
+  c.imu.bin_extrapolated = {0, 1};
+  c.imu.threshold = 3.0 + 1.0 / 7.0;
+  c.imu.joint_threshold = 1.0 + 1.0 / 9.0;
+  c.imu.healthy_windows = 1234;
+  return c;
+}
+
+TEST(DetectorConfigTest, ImuBlockRoundTripsExactly) {
+  const DetectorConfig in = MakeImuConfig();
+  ASSERT_TRUE(in.Validate().ok()) << in.Validate().message();
+  const std::string text = FormatDetectorConfig(in);
+  EXPECT_NE(text.find("\nimu:  #"), std::string::npos) << text;
+  DetectorConfig out;
+  const Status status = Parse(text, &out);
+  ASSERT_TRUE(status.ok()) << status.message();
+  ASSERT_TRUE(out.has_imu());
+  EXPECT_EQ(out.imu.residual.gravity_mps2, 9.81);
+  EXPECT_EQ(out.imu.residual.bias_horizon_s, 20.0 / 3.0);
+  EXPECT_EQ(out.imu.latency_s, 0.004);
+  EXPECT_EQ(out.imu.bin_width_mps, 0.1);
+  EXPECT_EQ(out.imu.bin_median_m2_s4, in.imu.bin_median_m2_s4);
+  EXPECT_EQ(out.imu.bin_extrapolated, in.imu.bin_extrapolated);
+  EXPECT_EQ(out.imu.threshold, in.imu.threshold);
+  EXPECT_EQ(out.imu.joint_threshold, in.imu.joint_threshold);
+  EXPECT_EQ(out.imu.healthy_windows, 1234);
+  EXPECT_EQ(FormatDetectorConfig(out), text);
+  // Every key line of the block carries a comment.
+  const std::string block = text.substr(text.find("\nimu:"),
+                                        text.find("\nprovenance:") - text.find("\nimu:"));
+  for (const char* key : {"gravity_mps2:", "bias_horizon_s:", "latency_s:",
+                          "threshold:", "joint_threshold:", "healthy_windows:"}) {
+    const auto at = block.find(std::string("  ") + key);
+    ASSERT_NE(at, std::string::npos) << key;
+    const std::string line = block.substr(at, block.find('\n', at) - at);
+    EXPECT_NE(line.find("  # "), std::string::npos) << line;
+  }
+}
+
+TEST(DetectorConfigTest, ConfigWithoutImuBlockHasTheChannelOff) {
+  DetectorConfig out;
+  ASSERT_TRUE(Parse(FormatDetectorConfig(MakeConfig()), &out).ok());
+  EXPECT_FALSE(out.has_imu());
+  EXPECT_EQ(FormatDetectorConfig(out).find("\nimu:"), std::string::npos);
+  // The example documents the block and loads it.
+  DetectorConfig example;
+  ASSERT_TRUE(LoadDetectorConfig(std::string(LOSTPLOT_SOURCE_DIR) +
+                                     "/configs/detector/example.yaml",
+                                 &example)
+                  .ok());
+  ASSERT_TRUE(example.has_imu());
+  EXPECT_EQ(example.imu.bin_median_m2_s4.size(), 4u);
+  EXPECT_EQ(example.imu.bin_extrapolated[3], 1);
+  EXPECT_EQ(example.imu.latency_s, 0.0);
+}
+
+TEST(DetectorConfigTest, ImuBlockErrorsNameTheKey) {
+  const std::string text = FormatDetectorConfig(MakeImuConfig());
+  struct Case {
+    const char* from;
+    const char* to;
+    const char* expected;
+  };
+  for (const Case& c : {
+           Case{"  latency_s: 0.004", "  latency_s: 0.004\n  colour: red",
+                "key 'imu.colour'"},
+           Case{"  latency_s: 0.004", "  latency_s: 0.004\n  latency_s: 0.1",
+                "latency_s"},
+           Case{"  latency_s: 0.004", "  latency_s: 2", "key 'imu.latency_s'"},
+           Case{"  gravity_mps2: 9.81", "  gravity_mps2: 1.6",
+                "key 'imu.gravity_mps2'"},
+           Case{"  bias_horizon_s: ", "  bias_horizon_s: 0 #", "key 'imu.bias_horizon_s'"},
+           Case{"  joint_threshold: ", "  joint_thresh: ", "key 'imu.joint_thresh'"},
+           Case{"median_score_m2_s4: 0.0021", "median_score_m2_s4: -1",
+                "key 'imu.bins[0].median_score_m2_s4'"},
+           Case{"median_score_m2_s4: 0.0021", "median_score_m2_s4: 0.0021, x: 1",
+                "key 'imu.bins[0].x'"},
+           Case{"{speed_min_mps: 0.1, speed_max_mps: 0.2, median",
+                "{speed_min_mps: 0.2, speed_max_mps: 0.3, median",
+                "imu.bins[1]"},
+           Case{"  bins:\n    - {speed_min_mps: 0, speed_max_mps: 0.1, median_score",
+                "  bins: []\n  old:\n    - {speed_min_mps: 0, speed_max_mps: 0.1, median_score",
+                "imu"},
+       }) {
+    const Status s = Parse(Replace(text, c.from, c.to));
+    EXPECT_FALSE(s.ok()) << c.to;
+    EXPECT_EQ(s.code(), StatusCode::kConfigError) << c.to;
+    EXPECT_NE(s.message().find(c.expected), std::string::npos)
+        << c.to << ": " << s.message();
+    EXPECT_NE(s.message().find("test.yaml"), std::string::npos) << s.message();
+  }
+  // The threshold is required.
+  std::string without = text;
+  const auto at = without.find("  threshold: ");
+  without.erase(at, without.find('\n', at) + 1 - at);
+  const Status s = Parse(without);
+  EXPECT_NE(s.message().find("imu.threshold"), std::string::npos) << s.message();
+}
+
 TEST(DetectorConfigTest, SampleRateMismatchGivesBothRates) {
   const DetectorConfig c = MakeConfig();
   EXPECT_TRUE(CheckSampleRate(c, 100.4, "in.csv").ok());
