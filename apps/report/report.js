@@ -320,12 +320,28 @@
       series.push({ name: 'dropout', type: 'line', xAxisIndex: 1, yAxisIndex: 1, data: [], color: '#777',
         markArea: { silent: true, itemStyle: { color: C.dropArea }, data: dropAreas } });
     }
+    // The IMU channel's residual score (issue 16) on its own right-hand
+    // axis: score / bin median / IMU threshold, flagging alone above 1.
+    var yAxes = [
+      merge({ type: 'value', gridIndex: 0, min: 0, nameGap: 40 }, axisName('speed (m/s)')),
+      merge({ type: 'log', gridIndex: 1, nameGap: 62, min: input.score_axis_min, axisLabel: { formatter: fmtSci } }, axisName('score: power ≥ f_co ((m/s)²)'))
+    ];
+    var imu = input.imu_series;
+    if (imu) {
+      var ratio = [];
+      for (k = 0; k < imu.t.length; ++k) ratio.push([imu.t[k], imu.ratio[k]]);
+      yAxes.push(merge({ type: 'log', gridIndex: 1, position: 'right', nameGap: 46, axisLabel: { formatter: fmtSci }, splitLine: { show: false } },
+        axisName('IMU residual / its threshold')));
+      series.push({ name: 'IMU residual', type: 'line', xAxisIndex: 1, yAxisIndex: 2, data: ratio, showSymbol: false, color: C.faulty,
+        lineStyle: { width: 1 }, markLine: { silent: true, symbol: 'none', lineStyle: { color: C.faulty, type: 'dotted' }, data: [{ yAxis: 1 }] } });
+      legend.splice(2, 0, 'IMU residual');
+    }
     drawLazy(div, {
       title: { text: input.name, left: 80, top: 2, textStyle: { fontSize: 13, fontWeight: 'normal' } },
       tooltip: { trigger: 'axis', axisPointer: { type: 'line' }, valueFormatter: function (v) { return fmt(v, 4); } },
       axisPointer: { link: [{ xAxisIndex: 'all' }] },
       legend: { top: 2, right: 10, data: legend },
-      grid: [{ left: 80, right: 40, top: 44, height: '27%' }, { left: 80, right: 40, top: '43%', bottom: 96 }],
+      grid: [{ left: 80, right: imu ? 80 : 40, top: 44, height: '27%' }, { left: 80, right: imu ? 80 : 40, top: '43%', bottom: 96 }],
       dataZoom: [
         { type: 'inside', xAxisIndex: [0, 1], filterMode: 'none' },
         { type: 'slider', xAxisIndex: [0, 1], filterMode: 'none', bottom: 12, height: 22, labelFormatter: function (v) { return fmt(v, 5) + ' s'; } }
@@ -334,10 +350,7 @@
         { type: 'value', gridIndex: 0, min: input.t_start_s, max: input.t_end_s, axisLabel: { show: false } },
         merge({ type: 'value', gridIndex: 1, min: input.t_start_s, max: input.t_end_s, nameGap: 26, axisLabel: { formatter: timeLabel } }, axisName('time (s)'))
       ],
-      yAxis: [
-        merge({ type: 'value', gridIndex: 0, min: 0, nameGap: 40 }, axisName('speed (m/s)')),
-        merge({ type: 'log', gridIndex: 1, nameGap: 62, min: input.score_axis_min, axisLabel: { formatter: fmtSci } }, axisName('score: power ≥ f_co ((m/s)²)'))
-      ],
+      yAxis: yAxes,
       series: series
     });
   }
@@ -391,7 +404,9 @@
     var s = section('view-timeline', 'Timeline of each input',
       'Top: speed |v| (min/max per display column, peaks kept). Bottom: the window score, the power above the cut-off ' +
       'of the window\'s speed bin, against the threshold (log axis); red: flagged intervals; orange: labelled faulty; ' +
-      'purple: injected faults by name. Drag the slider or scroll to zoom.');
+      'purple: injected faults by name; with the IMU channel (the config\'s imu block and the input\'s IMU columns), ' +
+      'the IMU residual score over its threshold on the right-hand axis (dotted: 1, where it flags alone). ' +
+      'Drag the slider or scroll to zoom.');
     var g = section('view-spectrogram', 'Velocity spectrogram with the learned cut-off',
       'log10 of the window PSD ((m/s)²/Hz), the maximum over the windows of each time column; white: the cut-off ' +
       'f_co of the window\'s speed bin (the highest in the column).');

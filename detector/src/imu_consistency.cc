@@ -336,6 +336,22 @@ Status ShiftImuColumns(double latency_s, VelocityStream* stream) {
     values[k] = &held[k];
   }
   AverageHeldImu(imu_t, values, stream->t_s, columns);
+  // Rows the shifted IMU does not cover (at most latency_s at one end) hold
+  // the nearest covered row's value.
+  const std::size_t n = stream->size();
+  std::size_t first = 0, last = n;
+  while (first < n && std::isnan((*columns[0])[first])) ++first;
+  while (last > first && std::isnan((*columns[0])[last - 1])) --last;
+  if (first == last) {
+    return Status::Input(stream->source + ": an IMU latency of " +
+                         FormatNumber(latency_s) +
+                         " s leaves no row with IMU data");
+  }
+  for (int k = 0; k < 6; ++k) {
+    std::vector<double>& c = *columns[k];
+    for (std::size_t i = 0; i < first; ++i) c[i] = c[first];
+    for (std::size_t i = last; i < n; ++i) c[i] = c[last - 1];
+  }
   return Status::Ok();
 }
 

@@ -291,6 +291,14 @@ void WriteInputsView(const std::vector<InputView>& data, JsonWriter* j) {
     j->Key("v");
     NumberArray(j, in.threshold_v);
     j->EndObject();
+    if (in.imu_on) {
+      // Only with the IMU channel, so that other reports stay as they were.
+      j->Key("imu_series").BeginObject().Key("t");
+      TimeArray(j, in.imu_t);
+      j->Key("ratio");
+      NumberArray(j, in.imu_ratio);
+      j->EndObject();
+    }
     j->Key("flagged").BeginArray();
     for (std::size_t k = 0; k < in.flagged.size(); ++k) {
       j->BeginArray()

@@ -6,8 +6,10 @@
 #include <functional>
 
 #include "lostplot/calib/evaluator.h"
+#include "lostplot/calib/imu_channel.h"
 #include "lostplot/calib/labels.h"
 #include "lostplot/base/number_format.h"
+#include "lostplot/detector/imu_consistency.h"
 #include "lostplot/evaluation/cutoff_sweep.h"
 
 namespace lostplot::evaluation {
@@ -220,6 +222,31 @@ Status AnalyseInput(const ReportInput& input, std::size_t i,
                  &in.score_v);
   MinMaxDecimate(t_end, threshold, options.timeline_columns, &in.threshold_t,
                  &in.threshold_v);
+  if (config.has_imu() && HasImuColumns(stream, nullptr)) {
+    // The IMU residual score of the same windows, as detect scores it.
+    VelocityStream shifted;
+    const VelocityStream* with_imu = &stream;
+    if (config.imu.latency_s != 0.0) {
+      shifted = stream;
+      status = ShiftImuColumns(config.imu.latency_s, &shifted);
+      if (!status.ok()) return status;
+      with_imu = &shifted;
+    }
+    std::vector<double> imu_score;
+    status = calib::ImuWindowScores(*with_imu, config.imu.residual,
+                                    config.signal.max_gap_periods,
+                                    config.ToAnalyzerOptions().WindowSamples(),
+                                    t_end, &imu_score);
+    if (!status.ok()) return status;
+    std::vector<double> ratio(imu_score.size());
+    for (std::size_t w = 0; w < imu_score.size(); ++w) {
+      const double r = config.imu.Ratio(imu_score[w], detected.speed_mps[w]);
+      ratio[w] = r > 0.0 ? r : kNaN;  // A log axis.
+    }
+    MinMaxDecimate(t_end, ratio, options.timeline_columns, &in.imu_t,
+                   &in.imu_ratio);
+    in.imu_on = true;
+  }
   const double low = FinitePercentile(positive, 0.5);
   if (std::isfinite(low)) {
     double axis_min = std::pow(10.0, std::floor(std::log10(low)));

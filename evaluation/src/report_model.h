@@ -41,6 +41,12 @@ struct InputView {
   double rate_hz = 0.0, t_start_s = 0.0, t_end_s = 0.0;
   std::vector<double> speed_t, speed_v;
   std::vector<double> score_t, score_v, threshold_t, threshold_v;
+  // The IMU channel's residual score on the timeline (issue 16), when the
+  // config has the imu block and the input the columns: each window's IMU
+  // score / its bin's median / the IMU threshold (> 1: the IMU channel
+  // alone flags), decimated; NaN where the channel cannot score.
+  bool imu_on = false;
+  std::vector<double> imu_t, imu_ratio;
   double score_axis_min = kNaN;
   Intervals flagged, faulty_labels, dropouts;
   std::vector<double> flagged_peak;

@@ -426,6 +426,40 @@ TEST_F(ImuCliTest, DetectLatencyRealignsALateImu) {
   EXPECT_GT(raw_error, 100.0 * fixed_error + 1e-9);
 }
 
+// GIVEN the config with the imu block
+// THEN report puts the IMU residual on the timeline of an input with the
+// columns (the ratio of each window, above 1 somewhere in the fault), and
+// nowhere for an input without them.
+TEST_F(ImuCliTest, ReportHasTheImuResidualOnTheTimeline) {
+  VelocityStream stream;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &stream).ok());
+  stream.extra_names.resize(5);
+  stream.extra_columns.resize(5);
+  ASSERT_TRUE(WriteStreamCsv(dir_->File("f1_noimu.csv"), stream).ok());
+  const auto r = RunLostplot("report -q " + Q(dir_->File("f1.csv")) + " " +
+                             Q(dir_->File("f1_noimu.csv")) + " --config " +
+                             Q(dir_->File("config.yaml")) + " -o " +
+                             Q(dir_->File("report.html")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string html = testing::ReadText(dir_->File("report.html"));
+  const auto first = html.find("\"imu_series\":{\"t\":[");
+  ASSERT_NE(first, std::string::npos);
+  EXPECT_EQ(html.find("\"imu_series\"", first + 1), std::string::npos)
+      << "the input without IMU columns has no IMU series";
+  // The ratios: some above 1 (the fault), most below.
+  const auto begin = html.find("\"ratio\":[", first) + 9;
+  const std::string list = html.substr(begin, html.find(']', begin) - begin);
+  const testing::CsvTable values = testing::ParseCsvTable("x\n" + [&] {
+    std::string rows = list;
+    std::replace(rows.begin(), rows.end(), ',', '\n');
+    return rows;
+  }());
+  int above = 0, below = 0;
+  for (const auto& row : values.rows) (row[0] > 1.0 ? above : below) += 1;
+  EXPECT_GT(above, 0);
+  EXPECT_GT(below, 5 * above);
+}
+
 TEST_F(ImuCliTest, SimulatorRefusesAnImuSlowerThanTheOutput) {
   const auto result = RunLostplot(
       "simulate -q --scenario '" + std::string(LOSTPLOT_SOURCE_DIR) +

@@ -106,9 +106,9 @@ Status ResampleImuToStamps(const ImuSeries& imu, double max_gap_periods,
 // taken as measured latency_s before their stamps, and every row gets the
 // mean over its interval of that shifted, held signal. Rows whose interval
 // the shifted IMU does not cover whole (the last latency_s of the stream for
-// a positive latency, the first for a negative one) get NaN, which the
-// channel does not score. latency_s in [-1, 1] s; 0 changes nothing. Fails
-// when the stream lacks IMU columns. The attitude columns are not moved
+// a positive latency, the first for a negative one) hold the nearest covered
+// row's value. latency_s in [-1, 1] s; 0 changes nothing. Fails when the
+// stream lacks IMU columns or no row is covered. The attitude columns are not moved
 // (the estimator's own output, on its own clock).
 Status ShiftImuColumns(double latency_s, VelocityStream* stream);
 
