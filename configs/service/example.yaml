@@ -8,7 +8,12 @@ input:
   udp_port: 47800                # UDP port on 127.0.0.1, [0, 65535]; 0 = a free
                                  # port (reported in the "start" line).
   format: auto                   # auto | csv | json. CSV: name,t,vx,vy,vz
-                                 # (s, m/s body frame); JSON: {"estimator":..,
+                                 # (s, m/s body frame), and for a config with
+                                 # an imu block name,imu,t,ax,ay,az,wx,wy,wz
+                                 # (m/s^2, rad/s body frame) and
+                                 # name,att,t,qw,qx,qy,qz (world from body,
+                                 # stamped like the velocity; CSV only);
+                                 # JSON: {"estimator":..,
                                  # "t":..,"vx":..,"vy":..,"vz":..}; auto: a line
                                  # starting with '{' is JSON.
   queue_capacity: 4096           # Lines held between reader and detectors,

@@ -71,9 +71,66 @@ double ImuChannelSpec::Ratio(double score_m2_s4, double speed_mps) const {
                      speed_mps);
 }
 
+ImuChannelTracker::ImuChannelTracker(double gravity_mps2, int window_samples,
+                                     int baseline_samples)
+    : gravity_mps2_(gravity_mps2), scorer_(window_samples, baseline_samples) {}
+
+void ImuChannelTracker::Reset() noexcept {
+  scorer_.Reset();
+  has_previous_ = false;
+}
+
+void ImuChannelTracker::Push(double t_s, const double v_body_mps[3],
+                             const ImuSampleInput& imu, bool restart) noexcept {
+  // The residual of the interval since the previous sample (none after a
+  // dropout or at the start; a non-finite IMU value restarts the channel).
+  double r[3] = {kNaN, kNaN, kNaN};
+  bool finite = true;
+  for (double x : imu.world_q_body) finite = finite && std::isfinite(x);
+  for (double x : imu.f_body_mps2) finite = finite && std::isfinite(x);
+  for (double x : imu.w_body_rps) finite = finite && std::isfinite(x);
+  if (has_previous_ && !restart && finite) {
+    interval_.t1_s = t_s;
+    for (int k = 0; k < 3; ++k) {
+      interval_.v1_body_mps[k] = v_body_mps[k];
+      interval_.f_body_mps2[k] = imu.f_body_mps2[k];
+      interval_.w_body_rps[k] = imu.w_body_rps[k];
+    }
+    for (int k = 0; k < 4; ++k) interval_.q1[k] = imu.world_q_body[k];
+    ImuResidual(interval_, gravity_mps2_, r);
+  }
+  scorer_.Push(r);
+  // This sample starts the next interval.
+  has_previous_ = finite;
+  interval_.t0_s = t_s;
+  for (int k = 0; k < 3; ++k) interval_.v0_body_mps[k] = v_body_mps[k];
+  for (int k = 0; k < 4; ++k) interval_.q0[k] = imu.world_q_body[k];
+}
+
+void CombineBlackBox(const Decision& d, double imu_score_m2_s4,
+                     const ImuChannelSpec& imu, BlackBoxDecision* out) noexcept {
+  out->velocity = d;
+  if (!d.scored()) {
+    out->imu_score_m2_s4 = out->imu_ratio = kNaN;
+    out->velocity_ratio = out->combined = kNaN;
+    out->flagged = false;
+    return;
+  }
+  out->imu_score_m2_s4 = imu_score_m2_s4;
+  out->imu_ratio = imu.Ratio(imu_score_m2_s4, d.speed_mps);
+  out->velocity_ratio = d.score_m2_s2 / d.threshold_m2_s2;
+  double combined = kNaN;
+  for (double ratio : {out->velocity_ratio, out->imu_ratio}) {
+    if (std::isfinite(ratio) && !(ratio <= combined)) combined = ratio;
+  }
+  out->combined = combined;
+  out->flagged = combined > imu.joint_threshold;
+}
+
 BlackBoxDetector::BlackBoxDetector(const ImuChannelSpec& imu,
                                    int window_samples, int baseline_samples)
-    : imu_(imu), scorer_(window_samples, baseline_samples) {}
+    : imu_(imu),
+      tracker_(imu.residual.gravity_mps2, window_samples, baseline_samples) {}
 
 Status BlackBoxDetector::Create(const DetectorConfig& config,
                                 const ImuChannelSpec& imu,
@@ -92,8 +149,7 @@ Status BlackBoxDetector::Create(const DetectorConfig& config,
 
 void BlackBoxDetector::Reset() noexcept {
   velocity_->Reset();
-  scorer_.Reset();
-  has_previous_ = false;
+  tracker_.Reset();
 }
 
 Detector::PushResult BlackBoxDetector::Push(double t_s,
@@ -102,50 +158,11 @@ Detector::PushResult BlackBoxDetector::Push(double t_s,
   const Detector::PushResult result = velocity_->Push(t_s, v_body_mps);
   if (result == Detector::PushResult::kRejected) return result;
   const Decision& d = velocity_->decision();
-  const bool restart =
-      result == Detector::PushResult::kDecision &&
-      d.status == DecisionStatus::kDropout;
-  // The residual of the interval since the previous sample (none after a
-  // dropout or at the start; a non-finite IMU value restarts the channel).
-  double r[3] = {kNaN, kNaN, kNaN};
-  bool finite = true;
-  for (double x : imu.world_q_body) finite = finite && std::isfinite(x);
-  for (double x : imu.f_body_mps2) finite = finite && std::isfinite(x);
-  for (double x : imu.w_body_rps) finite = finite && std::isfinite(x);
-  if (has_previous_ && !restart && finite) {
-    interval_.t1_s = t_s;
-    for (int k = 0; k < 3; ++k) {
-      interval_.v1_body_mps[k] = v_body_mps[k];
-      interval_.f_body_mps2[k] = imu.f_body_mps2[k];
-      interval_.w_body_rps[k] = imu.w_body_rps[k];
-    }
-    for (int k = 0; k < 4; ++k) interval_.q1[k] = imu.world_q_body[k];
-    ImuResidual(interval_, imu_.residual.gravity_mps2, r);
-  }
-  scorer_.Push(r);
-  // This sample starts the next interval.
-  has_previous_ = finite;
-  interval_.t0_s = t_s;
-  for (int k = 0; k < 3; ++k) interval_.v0_body_mps[k] = v_body_mps[k];
-  for (int k = 0; k < 4; ++k) interval_.q0[k] = imu.world_q_body[k];
+  const bool restart = result == Detector::PushResult::kDecision &&
+                       d.status == DecisionStatus::kDropout;
+  tracker_.Push(t_s, v_body_mps, imu, restart);
   if (result != Detector::PushResult::kDecision) return result;
-
-  decision_.velocity = d;
-  if (!d.scored()) {
-    decision_.imu_score_m2_s4 = decision_.imu_ratio = kNaN;
-    decision_.velocity_ratio = decision_.combined = kNaN;
-    decision_.flagged = false;
-    return result;
-  }
-  decision_.imu_score_m2_s4 = scorer_.Score();
-  decision_.imu_ratio = imu_.Ratio(decision_.imu_score_m2_s4, d.speed_mps);
-  decision_.velocity_ratio = d.score_m2_s2 / d.threshold_m2_s2;
-  double combined = kNaN;
-  for (double ratio : {decision_.velocity_ratio, decision_.imu_ratio}) {
-    if (std::isfinite(ratio) && !(ratio <= combined)) combined = ratio;
-  }
-  decision_.combined = combined;
-  decision_.flagged = combined > imu_.joint_threshold;
+  CombineBlackBox(d, tracker_.Score(), imu_, &decision_);
   return result;
 }
 

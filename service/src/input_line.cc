@@ -101,6 +101,37 @@ bool ParseCsvLine(std::string_view line, InputLine* out, const char** error) {
     }
     return *error = "command: unknown verb", false;
   }
+  std::string_view g[9];
+  const int fields = SplitCsv(line, g, 9);
+  if (fields >= 2 && (g[1] == "imu" || g[1] == "att")) {
+    // IMU and attitude lines: the field named in the error.
+    static const char* const kImuErrors[6] = {
+        "imu: ax is not a finite number", "imu: ay is not a finite number",
+        "imu: az is not a finite number", "imu: wx is not a finite number",
+        "imu: wy is not a finite number", "imu: wz is not a finite number"};
+    static const char* const kAttErrors[4] = {
+        "att: qw is not a finite number", "att: qx is not a finite number",
+        "att: qy is not a finite number", "att: qz is not a finite number"};
+    const bool imu = g[1] == "imu";
+    const int count = imu ? 6 : 4;
+    if (fields != count + 3) {
+      return *error = imu ? "imu: expected 9 fields name,imu,t,ax,ay,az,wx,wy,wz"
+                          : "att: expected 7 fields name,att,t,qw,qx,qy,qz",
+             false;
+    }
+    if (g[0].empty()) return *error = imu ? "imu: empty estimator name" : "att: empty estimator name", false;
+    out->estimator = g[0];
+    if (!FiniteNumber(g[2], &out->t_s)) {
+      return *error = imu ? "imu: t is not a finite number" : "att: t is not a finite number", false;
+    }
+    for (int k = 0; k < count; ++k) {
+      if (!FiniteNumber(g[3 + k], &out->values[k])) {
+        return *error = imu ? kImuErrors[k] : kAttErrors[k], false;
+      }
+    }
+    out->kind = imu ? InputLine::Kind::kImu : InputLine::Kind::kAttitude;
+    return true;
+  }
   const int n = SplitCsv(line, f, 5);
   if (n != 5) return *error = "sample: expected 5 fields name,t,vx,vy,vz", false;
   if (f[0].empty()) return *error = "sample: empty estimator name", false;

@@ -7,6 +7,7 @@
 
 #include "lostplot/base/file_io.h"
 #include "lostplot/base/number_format.h"
+#include "lostplot/detector/black_box_detector.h"
 #include "lostplot/detector/sample_rate_monitor.h"
 
 namespace lostplot::service {
@@ -42,6 +43,7 @@ const char* ErrorKindName(ErrorKind kind) {
     case ErrorKind::kInput: return "input";
     case ErrorKind::kRate: return "rate";
     case ErrorKind::kInvalid: return "invalid";
+    case ErrorKind::kImu: return "imu";
   }
   return "?";
 }
@@ -118,6 +120,61 @@ struct Service::Monitor {
   std::int64_t learned_samples = 0;
   double learn_first_t_s = kNan, learn_last_t_s = kNan;
   int live_input = -1;  // Index of this run's entry in the stats inputs.
+  // The IMU channel (with the config's imu block): the tracker, the last
+  // kImuRing IMU samples (stamps minus the latency) and the last attitude.
+  static constexpr int kImuRing = 256;
+  std::unique_ptr<ImuChannelTracker> imu;
+  std::vector<double> imu_t, imu_x;  // imu_x: 6 values per sample.
+  std::int64_t imu_count = 0;
+  double imu_dt_s = kNan;            // The last IMU interval.
+  bool imu_gap = false;              // A gap since the last velocity sample.
+  bool imu_missing_reported = false, att_missing_reported = false;
+  bool imu_off_reported = false;
+  bool has_att = false;
+  double att_t_s = kNan, att_q[4] = {1.0, 0.0, 0.0, 0.0};
+
+  void CreateImu() {
+    imu.reset();
+    if (!config.has_imu()) return;
+    const int n = detector->analyzer().window_samples();
+    imu = std::make_unique<ImuChannelTracker>(
+        config.imu.residual.gravity_mps2, n,
+        ImuBaselineSamples(config.imu.residual, config.signal.sample_rate_hz, n));
+    if (imu_t.empty()) {
+      imu_t.assign(kImuRing, 0.0);
+      imu_x.assign(6 * kImuRing, 0.0);
+    }
+  }
+  // The mean over (t0, t1] of the IMU held over the period ending at each
+  // stamp, the part after the newest stamp held from it; false when the
+  // ring does not reach back to t0.
+  bool ImuMean(double t0, double t1, double mean[6]) const noexcept {
+    double sum[6] = {0, 0, 0, 0, 0, 0};
+    double covered = 0.0;
+    const std::int64_t oldest = std::max<std::int64_t>(1, imu_count - kImuRing + 1);
+    const std::int64_t newest = imu_count - 1;
+    const double* x_newest = &imu_x[6 * (newest % kImuRing)];
+    const double t_newest = imu_t[newest % kImuRing];
+    if (t1 > t_newest) {
+      const double a = std::max(t0, t_newest);
+      for (int k = 0; k < 6; ++k) sum[k] += (t1 - a) * x_newest[k];
+      covered += t1 - a;
+    }
+    bool reached = t_newest <= t0;
+    for (std::int64_t j = newest; j >= oldest && !reached; --j) {
+      const double tj = imu_t[j % kImuRing], tp = imu_t[(j - 1) % kImuRing];
+      const double a = std::max(t0, tp), b = std::min(t1, tj);
+      if (b > a) {
+        const double* x = &imu_x[6 * (j % kImuRing)];
+        for (int k = 0; k < 6; ++k) sum[k] += (b - a) * x[k];
+        covered += b - a;
+      }
+      reached = tp <= t0;
+    }
+    if (!reached || !(covered > 0.0)) return false;
+    for (int k = 0; k < 6; ++k) mean[k] = sum[k] / covered;
+    return true;
+  }
 
   void AllocateRing() {
     const WindowAnalyzer& a = detector->analyzer();
@@ -193,6 +250,7 @@ Status Service::Create(const ServiceConfig& config, const ServiceOptions& option
         m->config.signal.sample_rate_hz,
         std::clamp(m->detector->analyzer().window_samples() - 1, 8, 32));
     m->AllocateRing();
+    m->CreateImu();
     if (spec.learn.enabled || options.learn_all) {
       status = s->CreateStats(m.get());
       if (!status.ok()) {
@@ -285,6 +343,11 @@ bool Service::PushSample(int estimator, double t_s, const double v[3], double no
            "sample at t = " + FormatNumber(t_s) + " s: the time is not finite; dropped");
     return false;
   }
+  if (m.imu) {
+    const bool restart = result == Detector::PushResult::kDecision &&
+                         m.detector->decision().status == DecisionStatus::kDropout;
+    PushImuChannel(estimator, t_s, v, restart);
+  }
   m.has_last = true;
   m.last_t_s = t_s;
   m.last_wall_s = now_s;
@@ -340,6 +403,12 @@ bool Service::PushSample(int estimator, double t_s, const double v[3], double no
     MarkUnscored(DecisionStatus::kWrongRate, &d);
     ++m.wrong_rate;
   }
+  if (m.imu) {
+    // The black box's joint decision drives the flag and the health.
+    BlackBoxDecision joint;
+    CombineBlackBox(d, m.imu->Score(), m.config.imu, &joint);
+    d.flagged = joint.flagged;
+  }
   ++m.since_reset;
   m.Remember(t_s, v);
   ++m.decisions;
@@ -356,6 +425,140 @@ bool Service::PushSample(int estimator, double t_s, const double v[3], double no
   const bool changed = m.tracker.OnDecision(d.scored(), d.flagged);
   if (config_.emit_decisions) listener_->OnDecision(estimator, d, m.tracker.health());
   if (changed) listener_->OnHealthChange(estimator, t_s, before, m.tracker.health());
+  return true;
+}
+
+void Service::PushImuChannel(int estimator, double t_s, const double v[3],
+                             bool restart) {
+  Monitor& m = *monitors_[estimator];
+  ImuSampleInput in;
+  for (double& x : in.world_q_body) x = kNan;
+  bool ok = !m.imu_gap;
+  m.imu_gap = false;
+  // The attitude: stamped at this sample, or at most 1.5 periods before.
+  const double period_s = 1.0 / m.config.signal.sample_rate_hz;
+  if (!m.has_att || m.att_t_s > t_s + 1e-9 || m.att_t_s < t_s - 1.5 * period_s) {
+    ok = false;
+    if (!m.att_missing_reported) {
+      m.att_missing_reported = true;
+      Report(ErrorKind::kImu, estimator, 0,
+             "sample at t = " + FormatNumber(t_s) +
+                 " s: no attitude line (name,att,t,qw,qx,qy,qz) at its stamp or up to "
+                 "1.5 sample periods before" +
+                 (m.has_att ? " (the last at " + FormatNumber(m.att_t_s) + " s)"
+                            : std::string()) +
+                 "; the IMU channel restarts (the velocity channel goes on)");
+    }
+  } else {
+    m.att_missing_reported = false;
+    for (int k = 0; k < 4; ++k) in.world_q_body[k] = m.att_q[k];
+  }
+  // The IMU over the interval since the previous sample.
+  double mean[6] = {kNan, kNan, kNan, kNan, kNan, kNan};
+  const double t0 = m.has_last ? m.last_t_s : t_s;
+  const bool lagging =
+      m.imu_count == 0 ||
+      (std::isfinite(m.imu_dt_s) &&
+       m.imu_t[(m.imu_count - 1) % Monitor::kImuRing] < t_s - 2.5 * m.imu_dt_s);
+  if (lagging || (m.has_last && !m.ImuMean(t0, t_s, mean))) {
+    ok = false;
+    if (!m.imu_missing_reported) {
+      m.imu_missing_reported = true;
+      Report(ErrorKind::kImu, estimator, 0,
+             "sample at t = " + FormatNumber(t_s) + " s: " +
+                 (m.imu_count == 0
+                      ? std::string("no IMU line (name,imu,t,ax,ay,az,wx,wy,wz) yet")
+                      : "the IMU lines do not cover (" + FormatNumber(t0) + ", " +
+                            FormatNumber(t_s) + "] s (the last at " +
+                            FormatNumber(m.imu_t[(m.imu_count - 1) % Monitor::kImuRing]) +
+                            " s)") +
+                 "; the IMU channel restarts (the velocity channel goes on)");
+    }
+  } else {
+    m.imu_missing_reported = false;
+    if (!m.has_last) {
+      const double* x = &m.imu_x[6 * ((m.imu_count - 1) % Monitor::kImuRing)];
+      for (int k = 0; k < 6; ++k) mean[k] = x[k];
+    }
+  }
+  for (int k = 0; k < 3; ++k) {
+    in.f_body_mps2[k] = ok ? mean[k] : kNan;
+    in.w_body_rps[k] = ok ? mean[3 + k] : kNan;
+  }
+  m.imu->Push(t_s, v, in, restart);
+}
+
+bool Service::ImuOff(int estimator, std::int64_t line_number) {
+  Monitor& m = *monitors_[estimator];
+  if (!m.imu_off_reported) {
+    m.imu_off_reported = true;
+    Report(ErrorKind::kImu, estimator, line_number,
+           "estimator '" + m.spec.name + "': " + m.config_path +
+               " has no imu block: the IMU channel is off and its IMU and "
+               "attitude lines are ignored");
+  }
+  return false;
+}
+
+bool Service::PushImu(int estimator, double t_s, const double f_body_mps2[3],
+                      const double w_body_rps[3], std::int64_t line_number) {
+  Monitor& m = *monitors_[estimator];
+  if (!m.imu) return ImuOff(estimator, line_number);
+  const double t_imu_s = t_s - m.config.imu.latency_s;
+  if (m.imu_count > 0) {
+    const double last = m.imu_t[(m.imu_count - 1) % Monitor::kImuRing];
+    if (!(t_imu_s > last)) {
+      Report(ErrorKind::kOutOfOrder, estimator, line_number,
+             "imu sample at t = " + FormatNumber(t_s) +
+                 " s is not after the previous IMU sample (" +
+                 FormatNumber(last + m.config.imu.latency_s) + " s); dropped");
+      return false;
+    }
+    const double dt = t_imu_s - last;
+    if (std::isfinite(m.imu_dt_s) && dt > 2.5 * m.imu_dt_s) {
+      m.imu_gap = true;
+      Report(ErrorKind::kImu, estimator, line_number,
+             "imu gap of " + FormatNumber(dt) + " s before the IMU sample at t = " +
+                 FormatNumber(t_s) + " s (over 2.5 IMU periods of " +
+                 FormatNumber(m.imu_dt_s) + " s); the IMU channel restarts");
+    } else {
+      m.imu_dt_s = dt;
+    }
+  }
+  const int at = static_cast<int>(m.imu_count % Monitor::kImuRing);
+  m.imu_t[at] = t_imu_s;
+  for (int k = 0; k < 3; ++k) {
+    m.imu_x[6 * at + k] = f_body_mps2[k];
+    m.imu_x[6 * at + 3 + k] = w_body_rps[k];
+  }
+  ++m.imu_count;
+  return true;
+}
+
+bool Service::PushAttitude(int estimator, double t_s, const double world_q_body[4],
+                           std::int64_t line_number) {
+  Monitor& m = *monitors_[estimator];
+  if (!m.imu) return ImuOff(estimator, line_number);
+  const double norm = std::sqrt(world_q_body[0] * world_q_body[0] +
+                                world_q_body[1] * world_q_body[1] +
+                                world_q_body[2] * world_q_body[2] +
+                                world_q_body[3] * world_q_body[3]);
+  if (!(norm >= 0.5 && norm <= 2.0)) {
+    Report(ErrorKind::kImu, estimator, line_number,
+           "att sample at t = " + FormatNumber(t_s) + " s: quaternion norm " +
+               FormatNumber(norm) + " is not near 1 (qw,qx,qy,qz); dropped");
+    return false;
+  }
+  if (m.has_att && !(t_s > m.att_t_s)) {
+    Report(ErrorKind::kOutOfOrder, estimator, line_number,
+           "att sample at t = " + FormatNumber(t_s) +
+               " s is not after the previous attitude (" + FormatNumber(m.att_t_s) +
+               " s); dropped");
+    return false;
+  }
+  m.has_att = true;
+  m.att_t_s = t_s;
+  for (int k = 0; k < 4; ++k) m.att_q[k] = world_q_body[k];
   return true;
 }
 
@@ -389,6 +592,14 @@ void Service::HandleLine(std::string_view text, std::int64_t line_number, double
   if (index < 0) {
     Report(ErrorKind::kUnknownEstimator, -1, line_number,
            "unknown estimator '" + std::string(line.estimator) + "'; dropped");
+    return;
+  }
+  if (line.kind == InputLine::Kind::kImu) {
+    PushImu(index, line.t_s, line.values, line.values + 3, line_number);
+    return;
+  }
+  if (line.kind == InputLine::Kind::kAttitude) {
+    PushAttitude(index, line.t_s, line.values, line_number);
     return;
   }
   Monitor& m = *monitors_[index];
@@ -514,6 +725,9 @@ Status Service::Switch(int estimator, DetectorConfig config, const std::string& 
     m.Remember(old_t[at], &old_v[3 * static_cast<std::size_t>(at)]);
   }
   m.since_reset = replay;
+  // The IMU channel follows the new config (on with its imu block, else
+  // off); its window starts again.
+  m.CreateImu();
   ++m.switches;
   listener_->OnConfig(estimator, path, reason, m.last_t_s);
   return Status::Ok();

@@ -554,5 +554,143 @@ TEST_F(ImuCliTest, OnlineBlackBoxDetectorHoldsTheJointRate) {
   EXPECT_GT(either, flagged);
 }
 
+// The service lines of a stream with the IMU columns: per row an attitude
+// line, an IMU line (the row's interval mean, stamped at the row: the IMU
+// held over the period ending at its stamp) and the velocity line.
+// `skip(i, kind)` leaves lines out.
+template <typename Skip>
+std::string ServiceLines(const VelocityStream& s, const std::string& name, Skip skip) {
+  std::string out;
+  char line[512];
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const ImuSampleInput in = ImuAt(s, i);
+    if (!skip(i, 'a')) {
+      std::snprintf(line, sizeof(line), "%s,att,%.17g,%.17g,%.17g,%.17g,%.17g\n", name.c_str(),
+                    s.t_s[i], in.world_q_body[0], in.world_q_body[1], in.world_q_body[2],
+                    in.world_q_body[3]);
+      out += line;
+    }
+    if (!skip(i, 'i')) {
+      std::snprintf(line, sizeof(line), "%s,imu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                    name.c_str(), s.t_s[i], in.f_body_mps2[0], in.f_body_mps2[1],
+                    in.f_body_mps2[2], in.w_body_rps[0], in.w_body_rps[1], in.w_body_rps[2]);
+      out += line;
+    }
+    std::snprintf(line, sizeof(line), "%s,%.17g,%.17g,%.17g,%.17g\n", name.c_str(), s.t_s[i],
+                  s.vx_mps[i], s.vy_mps[i], s.vz_mps[i]);
+    out += line;
+  }
+  return out;
+}
+
+// The value of "key" in a flat JSON line ("" when absent).
+std::string Field(const std::string& line, const std::string& key) {
+  const auto at = line.find("\"" + key + "\":");
+  if (at == std::string::npos) return "";
+  auto begin = at + key.size() + 3;
+  if (line[begin] == '"') {
+    ++begin;
+    return line.substr(begin, line.find('"', begin) - begin);
+  }
+  return line.substr(begin, line.find_first_of(",}", begin) - begin);
+}
+
+// The output lines of `type` ("decision", "error", ...).
+std::vector<std::string> OfType(const std::string& out, const std::string& type) {
+  std::vector<std::string> lines;
+  std::size_t begin = 0;
+  while (begin < out.size()) {
+    const auto end = out.find('\n', begin);
+    const std::string line = out.substr(begin, end - begin);
+    if (line.find("\"type\":\"" + type + "\"") != std::string::npos) lines.push_back(line);
+    if (end == std::string::npos) break;
+    begin = end + 1;
+  }
+  return lines;
+}
+
+// GIVEN the config with the imu block in a service
+// WHEN the stream comes as attitude, IMU and velocity lines
+// THEN every decision's flag is detect's black-box flag, window for
+// window, with no error; and broken IMU lines (a field not a number, out
+// of order, a gap, a missing attitude) are errors naming the line and what
+// is wrong, and the service goes on deciding.
+TEST_F(ImuCliTest, ServeTakesImuAndAttitudeLines) {
+  VelocityStream f1;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &f1).ok());
+  const std::string yaml = dir_->File("service.yaml");
+  {
+    std::FILE* f = std::fopen(yaml.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    const std::string text =
+        "schema_version: 1\ninput:\n  source: stdin\n  on_full: block\n"
+        "status_interval_s: 0\nestimators:\n  - name: f1\n    config: " +
+        dir_->File("config.yaml") + "\n    stale_timeout_s: 30\n";
+    std::fwrite(text.data(), 1, text.size(), f);
+    std::fclose(f);
+  }
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::FILE* f = std::fopen(dir_->File(name).c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fwrite(text.data(), 1, text.size(), f);
+    std::fclose(f);
+  };
+  write("in.txt", ServiceLines(f1, "f1", [](std::size_t, char) { return false; }));
+  const auto served = RunLostplot("serve --config " + Q(yaml) + " < " + Q(dir_->File("in.txt")));
+  ASSERT_EQ(served.exit_code, 0) << served.err;
+  EXPECT_TRUE(OfType(served.out, "error").empty()) << served.out.substr(0, 2000);
+  const auto detect = RunLostplot("detect -q " + Q(dir_->File("f1.csv")) + " --config " +
+                                  Q(dir_->File("config.yaml")));
+  ASSERT_EQ(detect.exit_code, 0) << detect.err;
+  const testing::CsvTable rows = testing::ParseCsvTable(detect.out);
+  const std::vector<std::string> decisions = OfType(served.out, "decision");
+  ASSERT_EQ(decisions.size(), rows.rows.size());
+  int flagged = 0;
+  for (std::size_t w = 0; w < decisions.size(); ++w) {
+    const bool detect_flag = rows.rows[w][rows.Column("flagged")] == 1.0;
+    EXPECT_EQ(Field(decisions[w], "flagged"), detect_flag ? "true" : "false")
+        << w << ": " << decisions[w];
+    flagged += detect_flag;
+  }
+  EXPECT_GT(flagged, 5);
+
+  // Broken lines. Rows 1000-1009 without IMU (a gap), 2000-2009 without
+  // attitude; then a bad field, an IMU line out of order.
+  std::string broken = ServiceLines(f1, "f1", [](std::size_t i, char kind) {
+    return (kind == 'i' && i >= 1000 && i < 1010) || (kind == 'a' && i >= 2000 && i < 2010);
+  });
+  broken += "f1,imu,1.5,x,0,9.8,0,0,0\n";
+  broken += "f1,imu,2.5,0,0,9.8,0,0,0\n";
+  write("broken.txt", broken);
+  const auto bad = RunLostplot("serve --config " + Q(yaml) + " < " + Q(dir_->File("broken.txt")));
+  ASSERT_EQ(bad.exit_code, 0) << bad.err;
+  const std::vector<std::string> errors = OfType(bad.out, "error");
+  auto has = [&](const std::string& kind, const std::string& text, std::string* line) {
+    for (const std::string& e : errors) {
+      if (Field(e, "kind") == kind && e.find(text) != std::string::npos) {
+        *line = Field(e, "line");
+        return true;
+      }
+    }
+    return false;
+  };
+  std::string line;
+  // Without IMU lines from row 1000 on, the velocity line of row 1002
+  // (input line 3 * 1000 + 2 * 3, 1-based) is the first whose interval the
+  // IMU held over 2.5 periods no longer covers.
+  EXPECT_TRUE(has("imu", "the IMU lines do not cover", &line)) << bad.out.substr(0, 3000);
+  EXPECT_EQ(line, "3006") << line;
+  EXPECT_TRUE(has("imu", "imu gap of 0.1", &line)) << bad.out.substr(0, 3000);
+  EXPECT_TRUE(has("imu", "no attitude line (name,att,t,qw,qx,qy,qz)", &line));
+  const int total_lines = static_cast<int>(3 * f1.size() - 20 + 2);
+  EXPECT_TRUE(has("malformed", "imu: ax is not a finite number", &line));
+  EXPECT_EQ(line, std::to_string(total_lines - 1));
+  EXPECT_TRUE(has("out_of_order", "imu sample at t = 2.5 s is not after the previous IMU sample",
+                  &line));
+  EXPECT_EQ(line, std::to_string(total_lines));
+  // The service went on: as many decisions as before.
+  EXPECT_EQ(OfType(bad.out, "decision").size(), decisions.size());
+}
+
 }  // namespace
 }  // namespace lostplot

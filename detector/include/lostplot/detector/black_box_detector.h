@@ -43,6 +43,37 @@ struct BlackBoxDecision {
   bool flagged = false;          // combined > joint threshold.
 };
 
+// The IMU channel's online part, beside any velocity detector: the
+// residual of each new interval and the window score. BlackBoxDetector runs
+// one; the service runs one beside its velocity detector. The constructor
+// allocates the ring; Push, Score and Reset allocate nothing and throw
+// nothing. Not thread-safe.
+class ImuChannelTracker {
+ public:
+  // window_samples >= 3, baseline_samples >= window_samples - 1.
+  ImuChannelTracker(double gravity_mps2, int window_samples, int baseline_samples);
+  // Takes the velocity sample at t_s with its IMU. `restart` (a dropout
+  // before this sample) leaves it without an interval, as does a
+  // non-finite IMU value, which also restarts the window and baseline.
+  void Push(double t_s, const double v_body_mps[3], const ImuSampleInput& imu,
+            bool restart) noexcept;
+  // The score of the window ending at the newest sample, (m/s^2)^2, or NaN.
+  double Score() const noexcept { return scorer_.Score(); }
+  void Reset() noexcept;
+
+ private:
+  double gravity_mps2_;
+  ImuWindowScorer scorer_;
+  bool has_previous_ = false;
+  ImuResidualInput interval_{};
+};
+
+// Fills `out` from the velocity decision `d` and the IMU score of the same
+// window: the ratios, the combined score (the larger finite ratio) and the
+// joint flag. An unscored decision gets NaN and no flag. Allocates nothing.
+void CombineBlackBox(const Decision& d, double imu_score_m2_s4,
+                     const ImuChannelSpec& imu, BlackBoxDecision* out) noexcept;
+
 class BlackBoxDetector {
  public:
   // Validates both and allocates everything.
@@ -70,9 +101,7 @@ class BlackBoxDetector {
 
   ImuChannelSpec imu_;
   std::unique_ptr<Detector> velocity_;
-  ImuWindowScorer scorer_;
-  bool has_previous_ = false;
-  ImuResidualInput interval_{};
+  ImuChannelTracker tracker_;
   BlackBoxDecision decision_;
 };
 

@@ -1,7 +1,11 @@
 // Parsing of one input line of the service: a velocity sample tagged with
 // the estimator's name, or a control command.
 //
-// CSV samples are `name,t,vx,vy,vz` (t in s, v in m/s, body frame); JSON
+// CSV samples are `name,t,vx,vy,vz` (t in s, v in m/s, body frame), with,
+// for the IMU channel, IMU lines `name,imu,t,ax,ay,az,wx,wy,wz` (specific
+// force m/s^2, angular rate rad/s, body frame, at the IMU's own rate) and
+// attitude lines `name,att,t,qw,qx,qy,qz` (the estimator's attitude, world
+// from body, stamped like its velocity; CSV only); JSON
 // samples are one flat object {"estimator":"name","t":..,"vx":..,"vy":..,
 // "vz":..} (other keys are ignored). Control commands are CSV lines starting
 // with '!' (`!status`, `!healthy,NAME|*,on|off`, `!commit,NAME|*`,
@@ -32,12 +36,15 @@ enum class CommandVerb : uint8_t {
 const char* CommandVerbName(CommandVerb verb);
 
 struct InputLine {
-  enum class Kind : uint8_t { kSkip, kSample, kCommand };
+  enum class Kind : uint8_t { kSkip, kSample, kCommand, kImu, kAttitude };
   Kind kind = Kind::kSkip;
   // Sample: estimator name (or command target: a name, "*" or empty).
   std::string_view estimator;
   double t_s = 0.0;
   double v_body_mps[3] = {0.0, 0.0, 0.0};
+  // kImu: ax, ay, az (m/s^2), wx, wy, wz (rad/s); kAttitude: qw, qx, qy, qz
+  // in the first four. All finite.
+  double values[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   // Command.
   CommandVerb verb = CommandVerb::kStatus;
   bool value = false;

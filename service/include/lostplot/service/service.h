@@ -94,6 +94,8 @@ enum class ErrorKind : uint8_t {
   kRate,              // The sample rate does not match the config's.
   kInvalid,           // A velocity NaN, infinite or beyond
                       // input.max_speed_mps in a component.
+  kImu,               // The IMU channel's input: an IMU gap, a missing
+                      // attitude, IMU lines without the config's imu block.
 };
 const char* ErrorKindName(ErrorKind kind);
 
@@ -224,6 +226,17 @@ class Service {
   // it. A velocity NaN, infinite or beyond input.max_speed_mps is taken: an
   // "invalid" decision (reported, counted). While the median rate does not
   // match the config's, decisions are "wrong_rate" (not scored).
+  // Takes one IMU sample of `estimator` (stamp t_s on the estimator's clock
+  // before the config's imu.latency_s is subtracted; specific force m/s^2
+  // and angular rate rad/s, body frame) or one attitude (world from body,
+  // w, x, y, z), for the IMU channel when its config has the imu block.
+  // Errors are reported to the listener (at `line_number`, 0 for a call);
+  // returns false when the sample was dropped. Allocates nothing unless it
+  // reports an error.
+  bool PushImu(int estimator, double t_s, const double f_body_mps2[3],
+               const double w_body_rps[3], std::int64_t line_number = 0);
+  bool PushAttitude(int estimator, double t_s, const double world_q_body[4],
+                    std::int64_t line_number = 0);
   bool PushSample(int estimator, double t_s, const double v_body_mps[3],
                   double now_s);
 
@@ -259,6 +272,11 @@ class Service {
   void Report(ErrorKind kind, int estimator, std::int64_t line_number,
               std::string message);
   void HandleCommand(const InputLine& line, std::int64_t line_number, double now_s);
+  // The IMU channel's part of a velocity sample: its attitude and IMU mean
+  // (errors reported), then the tracker.
+  void PushImuChannel(int estimator, double t_s, const double v[3], bool restart);
+  // Says once that the estimator's config has no imu block; returns false.
+  bool ImuOff(int estimator, std::int64_t line_number);
   Status Switch(int estimator, DetectorConfig config, const std::string& path,
                 const std::string& reason);
   Status CommitOne(int estimator);
