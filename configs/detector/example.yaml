@@ -101,7 +101,7 @@ speed_model:             # optional, see above
 # `lostplot calibrate` writes it when every calibration input has the columns
 # qw,qx,qy,qz,ax,ay,az,wx,wy,wz; without it detect and serve score the
 # velocity channel alone and say the channel is off.
-imu:
+imu:                        # the IMU channel; optional, see above
   gravity_mps2: 9.80665     # g, m/s^2, world z up, [9, 10.5]; default 9.80665
   bias_horizon_s: 10        # the IMU bias is the mean residual over up to this
                             #   long before each window, s, [1, 600]; default 10

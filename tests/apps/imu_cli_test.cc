@@ -22,6 +22,12 @@ namespace {
 
 using testing::RunLostplot;
 
+// Runs lostplot with `arguments` that redirect its standard input (which
+// RunLostplot points at /dev/null).
+testing::CommandResult RunStdin(const std::string& arguments) {
+  return testing::RunCommand(std::string("'") + LOSTPLOT_EXE + "' " + arguments);
+}
+
 std::string Q(const std::string& path) { return "'" + path + "'"; }
 
 class ImuCliTest : public ::testing::Test {
@@ -241,8 +247,8 @@ TEST_F(ImuCliTest, DetectScoresTheBlackBox) {
             "t_end,speed_mps,bin,cutoff_hz,score,threshold,flagged,status,"
             "imu_score,imu_ratio,velocity_ratio,combined,joint_threshold,"
             "velocity_flagged,label");
-  const auto live = RunLostplot("detect - --config " + config + " < " +
-                                Q(dir_->File("f1.csv")));
+  const auto live = RunStdin("detect - --config " + config + " < " +
+                             Q(dir_->File("f1.csv")));
   ASSERT_EQ(live.exit_code, 0) << live.err;
   EXPECT_EQ(live.out, text);
   // The rows: flagged = combined > joint threshold, combined the larger
@@ -319,13 +325,18 @@ TEST_F(ImuCliTest, DetectWithoutTheChannelIsUnchanged) {
   EXPECT_NE(plain.err.find("f1_plain.csv has no IMU columns"), std::string::npos)
       << plain.err;
   EXPECT_EQ(plain.out, base.out);
-  EXPECT_EQ(testing::ReadText(dir_->File("plain.json")),
-            testing::ReadText(dir_->File("base.json")));
+  // The same JSON but for the config's name.
+  std::string plain_json = testing::ReadText(dir_->File("plain.json"));
+  const std::string imu_config = "\"config\":\"" + dir_->File("config.yaml") + "\"";
+  ASSERT_NE(plain_json.find(imu_config), std::string::npos);
+  plain_json.replace(plain_json.find(imu_config), imu_config.size(),
+                     "\"config\":\"" + velocity_only + "\"");
+  EXPECT_EQ(plain_json, testing::ReadText(dir_->File("base.json")));
   const auto columns = RunLostplot("detect " + Q(dir_->File("f1.csv")) +
                                    " --config " + Q(velocity_only));
   ASSERT_EQ(columns.exit_code, 0) << columns.err;
   EXPECT_EQ(columns.out, base.out);
-  const auto live = RunLostplot("detect - --config " + Q(dir_->File("config.yaml")) +
+  const auto live = RunStdin("detect - --config " + Q(dir_->File("config.yaml")) +
                                 " < " + Q(dir_->File("f1_plain.csv")));
   ASSERT_EQ(live.exit_code, 0) << live.err;
   EXPECT_EQ(live.out, base.out);
@@ -356,7 +367,7 @@ TEST_F(ImuCliTest, DetectImuErrorsNameFileRowAndColumn) {
   EXPECT_NE(r.err.find("no_qx.csv: the IMU channel needs the column(s) qx"),
             std::string::npos)
       << r.err;
-  r = RunLostplot("detect - " + config + " < " + Q(dir_->File("no_qx.csv")));
+  r = RunStdin("detect - " + config + " < " + Q(dir_->File("no_qx.csv")));
   EXPECT_EQ(r.exit_code, 3) << r.err;
   EXPECT_NE(r.err.find("<stdin>:"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("needs the column(s) qx"), std::string::npos) << r.err;
@@ -366,14 +377,14 @@ TEST_F(ImuCliTest, DetectImuErrorsNameFileRowAndColumn) {
             std::string::npos)
       << r.err;
   // Live, the empty value restarts the IMU channel and the stream goes on.
-  r = RunLostplot("detect - " + config + " < " + Q(dir_->File("hole_ay.csv")));
+  r = RunStdin("detect - " + config + " < " + Q(dir_->File("hole_ay.csv")));
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("column ay is empty or not finite: the IMU channel restarts"),
             std::string::npos)
       << r.err;
   r = RunLostplot("detect " + Q(dir_->File("f1.csv")) + config + " --imu-latency 2");
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  r = RunLostplot("detect - " + config + " --imu-latency 0.01 < " + Q(dir_->File("f1.csv")));
+  r = RunStdin("detect - " + config + " --imu-latency 0.01 < " + Q(dir_->File("f1.csv")));
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("with IN '-' the IMU latency is not applied"), std::string::npos)
       << r.err;
@@ -446,18 +457,30 @@ TEST_F(ImuCliTest, ReportHasTheImuResidualOnTheTimeline) {
   ASSERT_NE(first, std::string::npos);
   EXPECT_EQ(html.find("\"imu_series\"", first + 1), std::string::npos)
       << "the input without IMU columns has no IMU series";
-  // The ratios: some above 1 (the fault), most below.
-  const auto begin = html.find("\"ratio\":[", first) + 9;
-  const std::string list = html.substr(begin, html.find(']', begin) - begin);
-  const testing::CsvTable values = testing::ParseCsvTable("x\n" + [&] {
-    std::string rows = list;
+  // The ratios: above 1 mostly in the fault (15 to 25 s, windows ending
+  // up to 1 s later), rarely outside it.
+  auto numbers = [&](const std::string& key) {
+    const auto begin = html.find("\"" + key + "\":[", first) + key.size() + 4;
+    std::string rows = html.substr(begin, html.find(']', begin) - begin);
     std::replace(rows.begin(), rows.end(), ',', '\n');
-    return rows;
-  }());
-  int above = 0, below = 0;
-  for (const auto& row : values.rows) (row[0] > 1.0 ? above : below) += 1;
-  EXPECT_GT(above, 0);
-  EXPECT_GT(below, 5 * above);
+    std::vector<double> values;
+    for (const auto& row : testing::ParseCsvTable("x\n" + rows).rows) values.push_back(row[0]);
+    return values;
+  };
+  const std::vector<double> t = numbers("t"), ratio = numbers("ratio");
+  ASSERT_EQ(t.size(), ratio.size());
+  int inside_above = 0, outside_above = 0, outside = 0;
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    const bool in_fault = t[k] >= 15.0 && t[k] <= 26.5;
+    if (in_fault) inside_above += ratio[k] > 1.0;
+    if (!in_fault) {
+      ++outside;
+      outside_above += ratio[k] > 1.0;
+    }
+  }
+  EXPECT_GT(inside_above, 20);
+  EXPECT_GT(outside, 100);
+  EXPECT_LT(outside_above, 0.1 * outside);
 }
 
 TEST_F(ImuCliTest, SimulatorRefusesAnImuSlowerThanTheOutput) {
@@ -636,7 +659,7 @@ TEST_F(ImuCliTest, ServeTakesImuAndAttitudeLines) {
     std::fclose(f);
   };
   write("in.txt", ServiceLines(f1, "f1", [](std::size_t, char) { return false; }));
-  const auto served = RunLostplot("serve --config " + Q(yaml) + " < " + Q(dir_->File("in.txt")));
+  const auto served = RunStdin("serve --config " + Q(yaml) + " < " + Q(dir_->File("in.txt")));
   ASSERT_EQ(served.exit_code, 0) << served.err;
   EXPECT_TRUE(OfType(served.out, "error").empty()) << served.out.substr(0, 2000);
   const auto detect = RunLostplot("detect -q " + Q(dir_->File("f1.csv")) + " --config " +
@@ -662,7 +685,7 @@ TEST_F(ImuCliTest, ServeTakesImuAndAttitudeLines) {
   broken += "f1,imu,1.5,x,0,9.8,0,0,0\n";
   broken += "f1,imu,2.5,0,0,9.8,0,0,0\n";
   write("broken.txt", broken);
-  const auto bad = RunLostplot("serve --config " + Q(yaml) + " < " + Q(dir_->File("broken.txt")));
+  const auto bad = RunStdin("serve --config " + Q(yaml) + " < " + Q(dir_->File("broken.txt")));
   ASSERT_EQ(bad.exit_code, 0) << bad.err;
   const std::vector<std::string> errors = OfType(bad.out, "error");
   auto has = [&](const std::string& kind, const std::string& text, std::string* line) {
