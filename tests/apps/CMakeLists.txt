@@ -20,6 +20,6 @@ lostplot_add_test(output_safety_test SOURCES output_safety_test.cc
 lostplot_add_test(hostile_input_test SOURCES hostile_input_test.cc
   LIBS lostplot::detector LABELS apps)
 lostplot_add_test(imu_cli_test SOURCES imu_cli_test.cc
-  LIBS lostplot::calib lostplot_alloc_counter LABELS apps)
+  LIBS lostplot::calib lostplot::service lostplot_alloc_counter LABELS apps)
 lostplot_add_test(streaming_cli_test SOURCES streaming_cli_test.cc
   LIBS lostplot::detector lostplot::readers LABELS apps)

@@ -7,7 +7,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "alloc_counter.h"
 #include "lostplot/calib/imu_channel.h"
@@ -15,6 +18,9 @@
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/imu_consistency.h"
 #include "lostplot/detector/stream.h"
+#include "lostplot/service/input_line.h"
+#include "lostplot/service/json_lines.h"
+#include "lostplot/service/service.h"
 #include "test_util.h"
 
 namespace lostplot {
@@ -713,6 +719,65 @@ TEST_F(ImuCliTest, ServeTakesImuAndAttitudeLines) {
   EXPECT_EQ(line, std::to_string(total_lines));
   // The service went on: as many decisions as before.
   EXPECT_EQ(OfType(bad.out, "decision").size(), decisions.size());
+}
+
+// GIVEN a service whose config has the imu block
+// WHEN attitude, IMU and velocity lines come after a warm-up
+// THEN the sample path allocates nothing, and the IMU lines parse with
+// their fields (a bad field named in the message).
+TEST_F(ImuCliTest, ServiceImuPathAllocatesNothing) {
+  VelocityStream f1;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &f1).ok());
+  service::ServiceConfig config;
+  service::EstimatorSpec spec;
+  spec.name = "f1";
+  spec.config_path = dir_->File("config.yaml");
+  spec.stale_timeout_s = 1000.0;
+  config.estimators.push_back(spec);
+  std::size_t bytes = 0;
+  service::JsonLinesListener listener(
+      [&bytes](std::string_view line) { bytes += line.size(); });
+  std::unique_ptr<service::Service> svc;
+  const Status created = service::Service::Create(config, {}, &listener, 0.0, &svc);
+  ASSERT_TRUE(created.ok()) << created.message();
+  listener.set_service(svc.get());
+  const std::string text = ServiceLines(f1, "f1", [](std::size_t, char) { return false; });
+  std::vector<std::string> lines;
+  for (std::size_t begin = 0; begin < text.size();) {
+    const auto end = text.find('\n', begin);
+    lines.push_back(text.substr(begin, end - begin));
+    begin = end + 1;
+  }
+  for (std::size_t i = 0; i < 3000; ++i) svc->HandleLine(lines[i], i + 1, 0.0);
+  const long before = testing::AllocationCount();
+  for (std::size_t i = 3000; i < lines.size(); ++i) {
+    svc->HandleLine(lines[i], static_cast<std::int64_t>(i + 1), 0.0);
+  }
+  EXPECT_EQ(testing::AllocationCount() - before, 0);
+  EXPECT_GT(bytes, 0u);
+
+  service::InputLine line;
+  const char* error = nullptr;
+  ASSERT_TRUE(service::ParseInputLine("f1,imu,1.5,0.1,0.2,9.8,0.01,0.02,0.03",
+                                      service::InputFormat::kAuto, &line, &error));
+  EXPECT_EQ(line.kind, service::InputLine::Kind::kImu);
+  EXPECT_EQ(line.t_s, 1.5);
+  EXPECT_EQ(line.values[2], 9.8);
+  EXPECT_EQ(line.values[5], 0.03);
+  ASSERT_TRUE(service::ParseInputLine("f1,att,1.5,1,0,0,0", service::InputFormat::kCsv,
+                                      &line, &error));
+  EXPECT_EQ(line.kind, service::InputLine::Kind::kAttitude);
+  EXPECT_EQ(line.values[0], 1.0);
+  for (const auto& [bad, message] : std::vector<std::pair<const char*, const char*>>{
+           {"f1,imu,1.5,0.1,0.2,9.8,0.01,0.02", "imu: expected 9 fields"},
+           {"f1,imu,1.5,0.1,0.2,9.8,0.01,nan,0.03", "imu: wy is not a finite number"},
+           {"f1,att,1.5,1,0,zero,0", "att: qy is not a finite number"},
+           {"f1,att,inf,1,0,0,0", "att: t is not a finite number"},
+           {",imu,1.5,0.1,0.2,9.8,0.01,0.02,0.03", "imu: empty estimator name"}}) {
+    EXPECT_FALSE(service::ParseInputLine(bad, service::InputFormat::kAuto, &line, &error))
+        << bad;
+    EXPECT_STREQ(error, message) << bad;
+  }
 }
 
 }  // namespace
