@@ -206,6 +206,21 @@ void AppendRow(const Decision& d, bool with_label, int label, std::string* out,
   *out += '\n';
 }
 
+// Writes a file run's windows and JSON (both whole, or neither replaced)
+// and its summary line, with `note` after it.
+Status WriteFileOutputs(const DetectArgs& args, const Tally& tally,
+                        const std::string& out, long long rejected,
+                        const std::string& note) {
+  const std::string json =
+      args.json.empty() ? std::string()
+                        : tally.Json(args.input, args.config_path, rejected, 0);
+  const Status status = WriteOutputs(
+      {{args.output.empty() ? "-" : args.output, out}, {args.json, json}});
+  if (!status.ok()) return status;
+  Info(tally.Line(args.input) + note);
+  return Status::Ok();
+}
+
 // The ten IMU channel columns of a stream (kAttitudeColumns, then
 // kImuColumns), and the input of row i.
 struct ImuColumnValues {
@@ -294,14 +309,7 @@ Status RunFileBlackBox(const DetectArgs& args, const DetectorConfig& config,
               with_label ? labeler.LabelEnding(b.velocity.t_end_s) : 0, &out, &b,
               config.imu.joint_threshold);
   }
-  const std::string json =
-      args.json.empty() ? std::string()
-                        : tally.Json(args.input, args.config_path, rejected, 0);
-  status = WriteOutputs({{args.output.empty() ? "-" : args.output, out},
-                         {args.json, json}});
-  if (!status.ok()) return status;
-  Info(tally.Line(args.input) + ", IMU channel on");
-  return Status::Ok();
+  return WriteFileOutputs(args, tally, out, rejected, ", IMU channel on");
 }
 
 Status RunFile(const DetectArgs& args, const DetectorConfig& config) {
@@ -334,15 +342,7 @@ Status RunFile(const DetectArgs& args, const DetectorConfig& config) {
     AppendRow(d, with_label, with_label ? labeler.LabelEnding(d.t_end_s) : 0,
               &out);
   }
-  // Both outputs whole, or neither replaced.
-  const std::string json =
-      args.json.empty() ? std::string()
-                        : tally.Json(args.input, args.config_path, rejected, 0);
-  status = WriteOutputs({{args.output.empty() ? "-" : args.output, out},
-                         {args.json, json}});
-  if (!status.ok()) return status;
-  Info(tally.Line(args.input));
-  return Status::Ok();
+  return WriteFileOutputs(args, tally, out, rejected, "");
 }
 
 // RunFile on a stream CSV read in chunks (issue 17: memory bounded by the

@@ -54,6 +54,27 @@ Status ParseCurve(const YamlReader& r, const YAML::Node& node,
   return Status::Ok();
 }
 
+// The optional speed_min_mps and speed_max_mps of bin b of a table of
+// width bin_width_mps (default b w and (b + 1) w), which must be those.
+Status BinRange(const YamlReader& r, const YAML::Node& row,
+                const std::string& key, std::size_t b, double bin_width_mps,
+                double* lo, double* hi) {
+  *lo = b * bin_width_mps;
+  *hi = (b + 1) * bin_width_mps;
+  LOSTPLOT_RETURN_IF_ERROR(r.Number(row, key, "speed_min_mps", false, 0, kBig, lo));
+  LOSTPLOT_RETURN_IF_ERROR(r.Number(row, key, "speed_max_mps", false, 0, kBig, hi));
+  const double tolerance = 1e-9 * std::max(1.0, *hi);
+  if (std::fabs(*lo - b * bin_width_mps) > tolerance ||
+      std::fabs(*hi - (b + 1) * bin_width_mps) > tolerance) {
+    return r.Error(row, key,
+                   "bins must be contiguous from 0 m/s with width " +
+                       FormatNumber(bin_width_mps) + ": expected [" +
+                       FormatNumber(b * bin_width_mps) + ", " +
+                       FormatNumber((b + 1) * bin_width_mps) + ")");
+  }
+  return Status::Ok();
+}
+
 // The `imu:` block (configs/detector/example.yaml); its bins have the
 // velocity channel's width.
 Status ParseImu(const YamlReader& r, const YAML::Node& node,
@@ -87,20 +108,8 @@ Status ParseImu(const YamlReader& r, const YAML::Node& node,
     LOSTPLOT_RETURN_IF_ERROR(r.Map(
         row, key,
         {"speed_min_mps", "speed_max_mps", "median_score_m2_s4", "extrapolated"}));
-    double lo = b * bin_width_mps, hi = (b + 1) * bin_width_mps;
-    LOSTPLOT_RETURN_IF_ERROR(
-        r.Number(row, key, "speed_min_mps", false, 0, kBig, &lo));
-    LOSTPLOT_RETURN_IF_ERROR(
-        r.Number(row, key, "speed_max_mps", false, 0, kBig, &hi));
-    const double tolerance = 1e-9 * std::max(1.0, hi);
-    if (std::fabs(lo - b * bin_width_mps) > tolerance ||
-        std::fabs(hi - (b + 1) * bin_width_mps) > tolerance) {
-      return r.Error(row, key,
-                     "bins must be contiguous from 0 m/s with width " +
-                         FormatNumber(bin_width_mps) + ": expected [" +
-                         FormatNumber(b * bin_width_mps) + ", " +
-                         FormatNumber((b + 1) * bin_width_mps) + ")");
-    }
+    double lo = 0.0, hi = 0.0;
+    LOSTPLOT_RETURN_IF_ERROR(BinRange(r, row, key, b, bin_width_mps, &lo, &hi));
     double median = 0.0;
     LOSTPLOT_RETURN_IF_ERROR(r.Number(row, key, "median_score_m2_s4", true,
                                       1e-300, kBig, &median));
@@ -277,22 +286,9 @@ Status ParseDocument(const YamlReader& r, const YAML::Node& root,
                            "cutoff_hz", "threshold_m2_s2", "extrapolated",
                            "source"}));
       SpeedBin bin;
-      bin.speed_min_mps = b * c.bin_width_mps;
-      bin.speed_max_mps = (b + 1) * c.bin_width_mps;
       bin.threshold_m2_s2 = std::numeric_limits<double>::quiet_NaN();
-      LOSTPLOT_RETURN_IF_ERROR(r.Number(row, key, "speed_min_mps", false, 0,
-                                        kBig, &bin.speed_min_mps));
-      LOSTPLOT_RETURN_IF_ERROR(r.Number(row, key, "speed_max_mps", false, 0,
-                                        kBig, &bin.speed_max_mps));
-      const double tolerance = 1e-9 * std::max(1.0, bin.speed_max_mps);
-      if (std::fabs(bin.speed_min_mps - b * c.bin_width_mps) > tolerance ||
-          std::fabs(bin.speed_max_mps - (b + 1) * c.bin_width_mps) > tolerance) {
-        return r.Error(row, key,
-                       "bins must be contiguous from 0 m/s with width " +
-                           FormatNumber(c.bin_width_mps) + ": expected [" +
-                           FormatNumber(b * c.bin_width_mps) + ", " +
-                           FormatNumber((b + 1) * c.bin_width_mps) + ")");
-      }
+      LOSTPLOT_RETURN_IF_ERROR(BinRange(r, row, key, b, c.bin_width_mps,
+                                        &bin.speed_min_mps, &bin.speed_max_mps));
       LOSTPLOT_RETURN_IF_ERROR(r.Integer(row, key, "healthy_windows", false, 0,
                                          1e15, &bin.healthy_windows));
       LOSTPLOT_RETURN_IF_ERROR(r.Number(row, key, "cutoff_hz", true, 0,

@@ -34,6 +34,24 @@ testing::CommandResult RunStdin(const std::string& arguments) {
   return testing::RunCommand(std::string("'") + LOSTPLOT_EXE + "' " + arguments);
 }
 
+// Writes `text` to `path` (a test failure when it cannot).
+void WriteText(const std::string& path, const std::string& text) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  ASSERT_NE(f, nullptr) << path;
+  std::fwrite(text.data(), 1, text.size(), f);
+  std::fclose(f);
+}
+
+// Writes the simulated stream `from` without its attitude and IMU columns
+// (the first five extras, var_vx..nis_dof, stay) to `to`.
+void WriteWithoutImu(const std::string& from, const std::string& to) {
+  VelocityStream stream;
+  ASSERT_TRUE(ReadStreamCsv(from, &stream).ok()) << from;
+  stream.extra_names.resize(5);
+  stream.extra_columns.resize(5);
+  ASSERT_TRUE(WriteStreamCsv(to, stream).ok()) << to;
+}
+
 std::string Q(const std::string& path) { return "'" + path + "'"; }
 
 class ImuCliTest : public ::testing::Test {
@@ -211,11 +229,7 @@ TEST_F(ImuCliTest, CalibrateWritesTheImuBlockOnlyWithTheColumns) {
   EXPECT_GT(config.imu.healthy_windows, 400);
   EXPECT_GT(config.imu.joint_threshold, 1.0);
   EXPECT_EQ(config.imu.latency_s, 0.0);
-  VelocityStream stream;
-  ASSERT_TRUE(ReadStreamCsv(dir_->File("h1.csv"), &stream).ok());
-  stream.extra_names.resize(5);
-  stream.extra_columns.resize(5);
-  ASSERT_TRUE(WriteStreamCsv(dir_->File("h1_plain.csv"), stream).ok());
+  WriteWithoutImu(dir_->File("h1.csv"), dir_->File("h1_plain.csv"));
   const auto plain = RunLostplot("calibrate " + Q(dir_->File("h1_plain.csv")) +
                                  " -o " + Q(dir_->File("plain.yaml")));
   ASSERT_EQ(plain.exit_code, 0) << plain.err;
@@ -299,20 +313,9 @@ TEST_F(ImuCliTest, DetectScoresTheBlackBox) {
 // output is the velocity channel's, byte for byte, and a line says the
 // channel is off.
 TEST_F(ImuCliTest, DetectWithoutTheChannelIsUnchanged) {
-  VelocityStream stream;
-  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &stream).ok());
-  stream.extra_names.resize(5);
-  stream.extra_columns.resize(5);
-  ASSERT_TRUE(WriteStreamCsv(dir_->File("f1_plain.csv"), stream).ok());
+  WriteWithoutImu(dir_->File("f1.csv"), dir_->File("f1_plain.csv"));
   const std::string velocity_only = dir_->File("velocity_only.yaml");
-  {
-    std::FILE* f = std::fopen(velocity_only.c_str(), "w");
-    ASSERT_NE(f, nullptr);
-    const std::string text =
-        WithoutImuBlock(testing::ReadText(dir_->File("config.yaml")));
-    std::fwrite(text.data(), 1, text.size(), f);
-    std::fclose(f);
-  }
+  WriteText(velocity_only, WithoutImuBlock(testing::ReadText(dir_->File("config.yaml"))));
   const auto base = RunLostplot("detect " + Q(dir_->File("f1_plain.csv")) +
                                 " --config " + Q(velocity_only) + " --json " +
                                 Q(dir_->File("base.json")));
@@ -448,11 +451,7 @@ TEST_F(ImuCliTest, DetectLatencyRealignsALateImu) {
 // columns (the ratio of each window, above 1 somewhere in the fault), and
 // nowhere for an input without them.
 TEST_F(ImuCliTest, ReportHasTheImuResidualOnTheTimeline) {
-  VelocityStream stream;
-  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &stream).ok());
-  stream.extra_names.resize(5);
-  stream.extra_columns.resize(5);
-  ASSERT_TRUE(WriteStreamCsv(dir_->File("f1_noimu.csv"), stream).ok());
+  WriteWithoutImu(dir_->File("f1.csv"), dir_->File("f1_noimu.csv"));
   const auto r = RunLostplot("report -q " + Q(dir_->File("f1.csv")) + " " +
                              Q(dir_->File("f1_noimu.csv")) + " --config " +
                              Q(dir_->File("config.yaml")) + " -o " +
@@ -648,21 +647,12 @@ TEST_F(ImuCliTest, ServeTakesImuAndAttitudeLines) {
   VelocityStream f1;
   ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &f1).ok());
   const std::string yaml = dir_->File("service.yaml");
-  {
-    std::FILE* f = std::fopen(yaml.c_str(), "w");
-    ASSERT_NE(f, nullptr);
-    const std::string text =
-        "schema_version: 1\ninput:\n  source: stdin\n  on_full: block\n"
-        "status_interval_s: 0\nestimators:\n  - name: f1\n    config: " +
-        dir_->File("config.yaml") + "\n    stale_timeout_s: 30\n";
-    std::fwrite(text.data(), 1, text.size(), f);
-    std::fclose(f);
-  }
+  WriteText(yaml,
+            "schema_version: 1\ninput:\n  source: stdin\n  on_full: block\n"
+            "status_interval_s: 0\nestimators:\n  - name: f1\n    config: " +
+                dir_->File("config.yaml") + "\n    stale_timeout_s: 30\n");
   auto write = [&](const std::string& name, const std::string& text) {
-    std::FILE* f = std::fopen(dir_->File(name).c_str(), "w");
-    ASSERT_NE(f, nullptr);
-    std::fwrite(text.data(), 1, text.size(), f);
-    std::fclose(f);
+    WriteText(dir_->File(name), text);
   };
   write("in.txt", ServiceLines(f1, "f1", [](std::size_t, char) { return false; }));
   const auto served = RunStdin("serve --config " + Q(yaml) + " < " + Q(dir_->File("in.txt")));
