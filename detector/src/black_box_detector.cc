@@ -162,7 +162,8 @@ Detector::PushResult BlackBoxDetector::Push(double t_s,
                        d.status == DecisionStatus::kDropout;
   tracker_.Push(t_s, v_body_mps, imu, restart);
   if (result != Detector::PushResult::kDecision) return result;
-  CombineBlackBox(d, tracker_.Score(), imu_, &decision_);
+  // The IMU score only for a scored decision (its sums cost N - 1 + B).
+  CombineBlackBox(d, d.scored() ? tracker_.Score() : kNaN, imu_, &decision_);
   return result;
 }
 

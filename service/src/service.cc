@@ -406,7 +406,7 @@ bool Service::PushSample(int estimator, double t_s, const double v[3], double no
   if (m.imu) {
     // The black box's joint decision drives the flag and the health.
     BlackBoxDecision joint;
-    CombineBlackBox(d, m.imu->Score(), m.config.imu, &joint);
+    CombineBlackBox(d, d.scored() ? m.imu->Score() : kNan, m.config.imu, &joint);
     d.flagged = joint.flagged;
   }
   ++m.since_reset;

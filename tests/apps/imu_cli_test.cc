@@ -759,7 +759,7 @@ TEST_F(ImuCliTest, ServiceImuPathAllocatesNothing) {
   EXPECT_EQ(line.kind, service::InputLine::Kind::kAttitude);
   EXPECT_EQ(line.values[0], 1.0);
   for (const auto& [bad, message] : std::vector<std::pair<const char*, const char*>>{
-           {"f1,imu,1.5,0.1,0.2,9.8,0.01,0.02", "imu: expected 9 fields"},
+           {"f1,imu,1.5,0.1,0.2,9.8,0.01,0.02", "imu: expected 9 fields name,imu,t,ax,ay,az,wx,wy,wz"},
            {"f1,imu,1.5,0.1,0.2,9.8,0.01,nan,0.03", "imu: wy is not a finite number"},
            {"f1,att,1.5,1,0,zero,0", "att: qy is not a finite number"},
            {"f1,att,inf,1,0,0,0", "att: t is not a finite number"},
