@@ -442,7 +442,7 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
   // Index into the row's extras of each IMU channel column, in
   // kAttitudeColumns, kImuColumns order; -1 when absent.
   int imu_extra[10];
-  bool imu_on = false;
+  bool imu_on = false, imu_bad_run = false;
   // The parser takes any velocity: one beyond --max-speed, NaN or infinite
   // is the detector's "invalid" decision, so that the stream goes on.
   InputLimits limits;
@@ -529,12 +529,14 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
         *fields[k] = (*row.extras)[imu_extra[k]];
         if (bad < 0 && !std::isfinite(*fields[k])) bad = k;
       }
-      if (bad >= 0) {
+      // Said once per run of such rows, not on every row.
+      if (bad >= 0 && !imu_bad_run) {
         Warning(where + ": column " +
                 (bad < 4 ? kAttitudeColumns[bad] : kImuColumns[bad - 4]) +
                 " is empty or not finite: the IMU channel restarts (velocity "
-                "goes on)");
+                "goes on) until a row has all of them");
       }
+      imu_bad_run = bad >= 0;
       r = black_box->Push(row.t_s, row.v_mps, imu);
     } else {
       r = detector->Push(row.t_s, row.v_mps);
