@@ -6,7 +6,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "alloc_counter.h"
 #include "lostplot/calib/imu_channel.h"
@@ -14,12 +18,39 @@
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/imu_consistency.h"
 #include "lostplot/detector/stream.h"
+#include "lostplot/service/input_line.h"
+#include "lostplot/service/json_lines.h"
+#include "lostplot/service/service.h"
 #include "test_util.h"
 
 namespace lostplot {
 namespace {
 
 using testing::RunLostplot;
+
+// Runs lostplot with `arguments` that redirect its standard input (which
+// RunLostplot points at /dev/null).
+testing::CommandResult RunStdin(const std::string& arguments) {
+  return testing::RunCommand(std::string("'") + LOSTPLOT_EXE + "' " + arguments);
+}
+
+// Writes `text` to `path` (a test failure when it cannot).
+void WriteText(const std::string& path, const std::string& text) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  ASSERT_NE(f, nullptr) << path;
+  std::fwrite(text.data(), 1, text.size(), f);
+  std::fclose(f);
+}
+
+// Writes the simulated stream `from` without its attitude and IMU columns
+// (the first five extras, var_vx..nis_dof, stay) to `to`.
+void WriteWithoutImu(const std::string& from, const std::string& to) {
+  VelocityStream stream;
+  ASSERT_TRUE(ReadStreamCsv(from, &stream).ok()) << from;
+  stream.extra_names.resize(5);
+  stream.extra_columns.resize(5);
+  ASSERT_TRUE(WriteStreamCsv(to, stream).ok()) << to;
+}
 
 std::string Q(const std::string& path) { return "'" + path + "'"; }
 
@@ -180,6 +211,283 @@ TEST_F(ImuCliTest, BrokenImuColumnsAreInputErrors) {
 }
 
 // The IMU columns need the IMU at least as fast as the output.
+// Removes the `imu:` block of a config file's text.
+std::string WithoutImuBlock(const std::string& text) {
+  const auto begin = text.find("\nimu:");
+  const auto end = text.find("\nprovenance:");
+  if (begin == std::string::npos || end == std::string::npos) return text;
+  return text.substr(0, begin) + text.substr(end);
+}
+
+// GIVEN a config calibrated on healthy flights with the IMU columns
+// THEN it has the imu block; calibrating streams without the columns
+// writes none and says the channel is off.
+TEST_F(ImuCliTest, CalibrateWritesTheImuBlockOnlyWithTheColumns) {
+  DetectorConfig config;
+  ASSERT_TRUE(LoadDetectorConfig(dir_->File("config.yaml"), &config).ok());
+  ASSERT_TRUE(config.has_imu());
+  EXPECT_GT(config.imu.healthy_windows, 400);
+  EXPECT_GT(config.imu.joint_threshold, 1.0);
+  EXPECT_EQ(config.imu.latency_s, 0.0);
+  WriteWithoutImu(dir_->File("h1.csv"), dir_->File("h1_plain.csv"));
+  const auto plain = RunLostplot("calibrate " + Q(dir_->File("h1_plain.csv")) +
+                                 " -o " + Q(dir_->File("plain.yaml")));
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  EXPECT_NE(plain.err.find("the IMU channel is off (" + dir_->File("h1_plain.csv") +
+                           " has no IMU columns"),
+            std::string::npos)
+      << plain.err;
+  EXPECT_EQ(testing::ReadText(dir_->File("plain.yaml")).find("\nimu:"),
+            std::string::npos);
+  // The latency is written into the block.
+  const auto late = RunLostplot("calibrate -q --imu-latency 0.01 " +
+                                Q(dir_->File("h1.csv")) + " " + Q(dir_->File("h2.csv")) +
+                                " -o " + Q(dir_->File("late.yaml")));
+  ASSERT_EQ(late.exit_code, 0) << late.err;
+  DetectorConfig late_config;
+  ASSERT_TRUE(LoadDetectorConfig(dir_->File("late.yaml"), &late_config).ok());
+  EXPECT_EQ(late_config.imu.latency_s, 0.01);
+  EXPECT_NE(late_config.imu.threshold, config.imu.threshold);
+}
+
+// GIVEN the config with the imu block and a faulty flight with the columns
+// WHEN detect runs over the file and live over standard input
+// THEN both write the black box's columns, the same rows, the flagged
+// column is the combined decision, the healthy flights are flagged at the
+// calibrated 1.5 % jointly, and the fault is flagged.
+TEST_F(ImuCliTest, DetectScoresTheBlackBox) {
+  const std::string config = Q(dir_->File("config.yaml"));
+  const auto file = RunLostplot("detect " + Q(dir_->File("f1.csv")) + " --config " +
+                                config + " -o " + Q(dir_->File("f1_out.csv")) +
+                                " --json " + Q(dir_->File("f1_out.json")));
+  ASSERT_EQ(file.exit_code, 0) << file.err;
+  EXPECT_NE(file.err.find("IMU channel on"), std::string::npos) << file.err;
+  const std::string text = testing::ReadText(dir_->File("f1_out.csv"));
+  EXPECT_EQ(text.substr(0, text.find('\n')),
+            "t_end,speed_mps,bin,cutoff_hz,score,threshold,flagged,status,"
+            "imu_score,imu_ratio,velocity_ratio,combined,joint_threshold,"
+            "velocity_flagged,label");
+  const auto live = RunStdin("detect - --config " + config + " < " +
+                             Q(dir_->File("f1.csv")));
+  ASSERT_EQ(live.exit_code, 0) << live.err;
+  EXPECT_EQ(live.out, text);
+  // The rows: flagged = combined > joint threshold, combined the larger
+  // ratio; faulty windows are caught better than healthy ones.
+  const testing::CsvTable table = testing::ParseCsvTable(text);
+  const int flagged = table.Column("flagged"), combined = table.Column("combined");
+  const int imu = table.Column("imu_ratio"), vel = table.Column("velocity_ratio");
+  const int joint = table.Column("joint_threshold"), label = table.Column("label");
+  long faulty = 0, faulty_flagged = 0, healthy = 0, healthy_flagged = 0;
+  for (const auto& row : table.rows) {
+    if (std::isnan(row[combined])) continue;
+    EXPECT_EQ(row[flagged], row[combined] > row[joint] ? 1.0 : 0.0);
+    const double larger = std::isnan(row[imu]) ? row[vel] : std::max(row[imu], row[vel]);
+    EXPECT_DOUBLE_EQ(row[combined], larger);
+    (row[label] == 1 ? faulty : healthy) += 1;
+    (row[label] == 1 ? faulty_flagged : healthy_flagged) += row[flagged] == 1.0;
+  }
+  ASSERT_GT(faulty, 20);
+  EXPECT_GT(static_cast<double>(faulty_flagged) / faulty,
+            3.0 * healthy_flagged / std::max(1L, healthy));
+  const std::string json = testing::ReadText(dir_->File("f1_out.json"));
+  EXPECT_NE(json.find("\"channel\":\"black_box\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"imu_scored_windows\":"), std::string::npos) << json;
+  // The healthy calibration flights together: the joint 1.5 %.
+  long windows = 0, flags = 0;
+  for (const char* name : {"h1", "h2"}) {
+    const auto run = RunLostplot("detect -q " + Q(dir_->File(std::string(name) + ".csv")) +
+                                 " --config " + config);
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    const testing::CsvTable t = testing::ParseCsvTable(run.out);
+    for (const auto& row : t.rows) {
+      if (std::isnan(row[t.Column("combined")])) continue;
+      ++windows;
+      flags += row[t.Column("flagged")] == 1.0;
+    }
+  }
+  EXPECT_NEAR(static_cast<double>(flags) / windows, 0.015, 0.004)
+      << flags << " of " << windows;
+}
+
+// Streams without the IMU columns, or a config without the block: the
+// output is the velocity channel's, byte for byte, and a line says the
+// channel is off.
+TEST_F(ImuCliTest, DetectWithoutTheChannelIsUnchanged) {
+  WriteWithoutImu(dir_->File("f1.csv"), dir_->File("f1_plain.csv"));
+  const std::string velocity_only = dir_->File("velocity_only.yaml");
+  WriteText(velocity_only, WithoutImuBlock(testing::ReadText(dir_->File("config.yaml"))));
+  const auto base = RunLostplot("detect " + Q(dir_->File("f1_plain.csv")) +
+                                " --config " + Q(velocity_only) + " --json " +
+                                Q(dir_->File("base.json")));
+  ASSERT_EQ(base.exit_code, 0) << base.err;
+  EXPECT_NE(base.err.find("the IMU channel is off (" + velocity_only + " has no imu block)"),
+            std::string::npos)
+      << base.err;
+  EXPECT_EQ(base.out.substr(0, base.out.find('\n')),
+            "t_end,speed_mps,bin,cutoff_hz,score,threshold,flagged,status,label");
+  // The IMU config on the plain stream, and the plain config on the IMU
+  // stream: the same bytes.
+  const auto plain = RunLostplot("detect " + Q(dir_->File("f1_plain.csv")) +
+                                 " --config " + Q(dir_->File("config.yaml")) +
+                                 " --json " + Q(dir_->File("plain.json")));
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  EXPECT_NE(plain.err.find("f1_plain.csv has no IMU columns"), std::string::npos)
+      << plain.err;
+  EXPECT_EQ(plain.out, base.out);
+  // The same JSON but for the config's name.
+  std::string plain_json = testing::ReadText(dir_->File("plain.json"));
+  const std::string imu_config = "\"config\":\"" + dir_->File("config.yaml") + "\"";
+  ASSERT_NE(plain_json.find(imu_config), std::string::npos);
+  plain_json.replace(plain_json.find(imu_config), imu_config.size(),
+                     "\"config\":\"" + velocity_only + "\"");
+  EXPECT_EQ(plain_json, testing::ReadText(dir_->File("base.json")));
+  const auto columns = RunLostplot("detect " + Q(dir_->File("f1.csv")) +
+                                   " --config " + Q(velocity_only));
+  ASSERT_EQ(columns.exit_code, 0) << columns.err;
+  EXPECT_EQ(columns.out, base.out);
+  const auto live = RunStdin("detect - --config " + Q(dir_->File("config.yaml")) +
+                                " < " + Q(dir_->File("f1_plain.csv")));
+  ASSERT_EQ(live.exit_code, 0) << live.err;
+  EXPECT_EQ(live.out, base.out);
+  EXPECT_NE(live.err.find("<stdin> has no IMU columns"), std::string::npos) << live.err;
+}
+
+// Broken IMU input to detect: a missing attitude column, a non-finite
+// value, a latency out of range or in live mode.
+TEST_F(ImuCliTest, DetectImuErrorsNameFileRowAndColumn) {
+  VelocityStream stream;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &stream).ok());
+  VelocityStream no_qx = stream, hole = stream;
+  for (std::size_t e = 0; e < no_qx.extra_names.size(); ++e) {
+    if (no_qx.extra_names[e] == "qx") {
+      no_qx.extra_names.erase(no_qx.extra_names.begin() + e);
+      no_qx.extra_columns.erase(no_qx.extra_columns.begin() + e);
+      break;
+    }
+  }
+  for (std::size_t e = 0; e < hole.extra_names.size(); ++e) {
+    if (hole.extra_names[e] == "ay") hole.extra_columns[e][777] = std::nan("");
+  }
+  ASSERT_TRUE(WriteStreamCsv(dir_->File("no_qx.csv"), no_qx).ok());
+  ASSERT_TRUE(WriteStreamCsv(dir_->File("hole_ay.csv"), hole).ok());
+  const std::string config = " --config " + Q(dir_->File("config.yaml"));
+  auto r = RunLostplot("detect " + Q(dir_->File("no_qx.csv")) + config);
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("no_qx.csv: the IMU channel needs the column(s) qx"),
+            std::string::npos)
+      << r.err;
+  r = RunStdin("detect - " + config + " < " + Q(dir_->File("no_qx.csv")));
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("<stdin>:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("needs the column(s) qx"), std::string::npos) << r.err;
+  r = RunLostplot("detect " + Q(dir_->File("hole_ay.csv")) + config);
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("hole_ay.csv: row 777 (t = 7.78 s), column ay"),
+            std::string::npos)
+      << r.err;
+  // Live, the empty value restarts the IMU channel and the stream goes on.
+  r = RunStdin("detect - " + config + " < " + Q(dir_->File("hole_ay.csv")));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("column ay is empty or not finite: the IMU channel restarts"),
+            std::string::npos)
+      << r.err;
+  r = RunLostplot("detect " + Q(dir_->File("f1.csv")) + config + " --imu-latency 2");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  r = RunStdin("detect - " + config + " --imu-latency 0.01 < " + Q(dir_->File("f1.csv")));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("with IN '-' the IMU latency is not applied"), std::string::npos)
+      << r.err;
+}
+
+// GIVEN a stream whose IMU is 20 ms late on the estimator's clock
+// WHEN detect takes --imu-latency 0.02
+// THEN its IMU scores are those of the aligned stream (within the edge
+// rows the shift cannot cover), and without the option they differ.
+TEST_F(ImuCliTest, DetectLatencyRealignsALateImu) {
+  VelocityStream stream;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("h1.csv"), &stream).ok());
+  // Each row's IMU moved 2 rows (20 ms at 100 Hz) late.
+  VelocityStream late = stream;
+  for (const char* name : kImuColumns) {
+    for (std::size_t e = 0; e < late.extra_names.size(); ++e) {
+      if (late.extra_names[e] != name) continue;
+      const std::vector<double>& in = stream.extra_columns[e];
+      std::vector<double>& out = late.extra_columns[e];
+      for (std::size_t i = 2; i < in.size(); ++i) out[i] = in[i - 2];
+    }
+  }
+  ASSERT_TRUE(WriteStreamCsv(dir_->File("late.csv"), late).ok());
+  const std::string config = " --config " + Q(dir_->File("config.yaml"));
+  const auto aligned = RunLostplot("detect -q " + Q(dir_->File("h1.csv")) + config);
+  const auto fixed = RunLostplot("detect -q " + Q(dir_->File("late.csv")) + config +
+                                 " --imu-latency 0.02");
+  const auto raw = RunLostplot("detect -q " + Q(dir_->File("late.csv")) + config);
+  ASSERT_EQ(aligned.exit_code, 0) << aligned.err;
+  ASSERT_EQ(fixed.exit_code, 0) << fixed.err;
+  ASSERT_EQ(raw.exit_code, 0) << raw.err;
+  const auto a = testing::ParseCsvTable(aligned.out);
+  const auto f = testing::ParseCsvTable(fixed.out);
+  const auto u = testing::ParseCsvTable(raw.out);
+  const int score = a.Column("imu_score");
+  ASSERT_EQ(a.rows.size(), f.rows.size());
+  int compared = 0;
+  double fixed_error = 0.0, raw_error = 0.0;
+  for (std::size_t w = 0; w < a.rows.size(); ++w) {
+    const double x = a.rows[w][score];
+    if (std::isnan(x) || std::isnan(f.rows[w][score])) continue;
+    // The stream's last 20 ms have no IMU after the shift.
+    if (a.rows[w][0] > stream.t_s.back() - 1.1) continue;
+    EXPECT_NEAR(f.rows[w][score], x, 1e-9 * x + 1e-12) << a.rows[w][0];
+    fixed_error += std::fabs(f.rows[w][score] - x);
+    raw_error += std::fabs(u.rows[w][score] - x);
+    ++compared;
+  }
+  EXPECT_GT(compared, 100);
+  EXPECT_GT(raw_error, 100.0 * fixed_error + 1e-9);
+}
+
+// GIVEN the config with the imu block
+// THEN report puts the IMU residual on the timeline of an input with the
+// columns (the ratio of each window, above 1 somewhere in the fault), and
+// nowhere for an input without them.
+TEST_F(ImuCliTest, ReportHasTheImuResidualOnTheTimeline) {
+  WriteWithoutImu(dir_->File("f1.csv"), dir_->File("f1_noimu.csv"));
+  const auto r = RunLostplot("report -q " + Q(dir_->File("f1.csv")) + " " +
+                             Q(dir_->File("f1_noimu.csv")) + " --config " +
+                             Q(dir_->File("config.yaml")) + " -o " +
+                             Q(dir_->File("report.html")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string html = testing::ReadText(dir_->File("report.html"));
+  const auto first = html.find("\"imu_series\":{\"t\":[");
+  ASSERT_NE(first, std::string::npos);
+  EXPECT_EQ(html.find("\"imu_series\"", first + 1), std::string::npos)
+      << "the input without IMU columns has no IMU series";
+  // The ratios: above 1 mostly in the fault (15 to 25 s, windows ending
+  // up to 1 s later), rarely outside it.
+  auto numbers = [&](const std::string& key) {
+    const auto begin = html.find("\"" + key + "\":[", first) + key.size() + 4;
+    std::string rows = html.substr(begin, html.find(']', begin) - begin);
+    std::replace(rows.begin(), rows.end(), ',', '\n');
+    std::vector<double> values;
+    for (const auto& row : testing::ParseCsvTable("x\n" + rows).rows) values.push_back(row[0]);
+    return values;
+  };
+  const std::vector<double> t = numbers("t"), ratio = numbers("ratio");
+  ASSERT_EQ(t.size(), ratio.size());
+  int inside_above = 0, outside_above = 0, outside = 0;
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    const bool in_fault = t[k] >= 15.0 && t[k] <= 26.5;
+    if (in_fault) inside_above += ratio[k] > 1.0;
+    if (!in_fault) {
+      ++outside;
+      outside_above += ratio[k] > 1.0;
+    }
+  }
+  EXPECT_GT(inside_above, 20);
+  EXPECT_GT(outside, 100);
+  EXPECT_LT(outside_above, 0.1 * outside);
+}
+
 TEST_F(ImuCliTest, SimulatorRefusesAnImuSlowerThanTheOutput) {
   const auto result = RunLostplot(
       "simulate -q --scenario '" + std::string(LOSTPLOT_SOURCE_DIR) +
@@ -272,6 +580,194 @@ TEST_F(ImuCliTest, OnlineBlackBoxDetectorHoldsTheJointRate) {
   EXPECT_NEAR(static_cast<double>(flagged) / windows, 0.015, 0.003)
       << flagged << " of " << windows;
   EXPECT_GT(either, flagged);
+}
+
+// The service lines of a stream with the IMU columns: per row an attitude
+// line, an IMU line (the row's interval mean, stamped at the row: the IMU
+// held over the period ending at its stamp) and the velocity line.
+// `skip(i, kind)` leaves lines out.
+template <typename Skip>
+std::string ServiceLines(const VelocityStream& s, const std::string& name, Skip skip) {
+  std::string out;
+  char line[512];
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const ImuSampleInput in = ImuAt(s, i);
+    if (!skip(i, 'a')) {
+      std::snprintf(line, sizeof(line), "%s,att,%.17g,%.17g,%.17g,%.17g,%.17g\n", name.c_str(),
+                    s.t_s[i], in.world_q_body[0], in.world_q_body[1], in.world_q_body[2],
+                    in.world_q_body[3]);
+      out += line;
+    }
+    if (!skip(i, 'i')) {
+      std::snprintf(line, sizeof(line), "%s,imu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                    name.c_str(), s.t_s[i], in.f_body_mps2[0], in.f_body_mps2[1],
+                    in.f_body_mps2[2], in.w_body_rps[0], in.w_body_rps[1], in.w_body_rps[2]);
+      out += line;
+    }
+    std::snprintf(line, sizeof(line), "%s,%.17g,%.17g,%.17g,%.17g\n", name.c_str(), s.t_s[i],
+                  s.vx_mps[i], s.vy_mps[i], s.vz_mps[i]);
+    out += line;
+  }
+  return out;
+}
+
+// The value of "key" in a flat JSON line ("" when absent).
+std::string Field(const std::string& line, const std::string& key) {
+  const auto at = line.find("\"" + key + "\":");
+  if (at == std::string::npos) return "";
+  auto begin = at + key.size() + 3;
+  if (line[begin] == '"') {
+    ++begin;
+    return line.substr(begin, line.find('"', begin) - begin);
+  }
+  return line.substr(begin, line.find_first_of(",}", begin) - begin);
+}
+
+// The output lines of `type` ("decision", "error", ...).
+std::vector<std::string> OfType(const std::string& out, const std::string& type) {
+  std::vector<std::string> lines;
+  std::size_t begin = 0;
+  while (begin < out.size()) {
+    const auto end = out.find('\n', begin);
+    const std::string line = out.substr(begin, end - begin);
+    if (line.find("\"type\":\"" + type + "\"") != std::string::npos) lines.push_back(line);
+    if (end == std::string::npos) break;
+    begin = end + 1;
+  }
+  return lines;
+}
+
+// GIVEN the config with the imu block in a service
+// WHEN the stream comes as attitude, IMU and velocity lines
+// THEN every decision's flag is detect's black-box flag, window for
+// window, with no error; and broken IMU lines (a field not a number, out
+// of order, a gap, a missing attitude) are errors naming the line and what
+// is wrong, and the service goes on deciding.
+TEST_F(ImuCliTest, ServeTakesImuAndAttitudeLines) {
+  VelocityStream f1;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &f1).ok());
+  const std::string yaml = dir_->File("service.yaml");
+  WriteText(yaml,
+            "schema_version: 1\ninput:\n  source: stdin\n  on_full: block\n"
+            "status_interval_s: 0\nestimators:\n  - name: f1\n    config: " +
+                dir_->File("config.yaml") + "\n    stale_timeout_s: 30\n");
+  auto write = [&](const std::string& name, const std::string& text) {
+    WriteText(dir_->File(name), text);
+  };
+  write("in.txt", ServiceLines(f1, "f1", [](std::size_t, char) { return false; }));
+  const auto served = RunStdin("serve --config " + Q(yaml) + " < " + Q(dir_->File("in.txt")));
+  ASSERT_EQ(served.exit_code, 0) << served.err;
+  EXPECT_TRUE(OfType(served.out, "error").empty()) << served.out.substr(0, 2000);
+  const auto detect = RunLostplot("detect -q " + Q(dir_->File("f1.csv")) + " --config " +
+                                  Q(dir_->File("config.yaml")));
+  ASSERT_EQ(detect.exit_code, 0) << detect.err;
+  const testing::CsvTable rows = testing::ParseCsvTable(detect.out);
+  const std::vector<std::string> decisions = OfType(served.out, "decision");
+  ASSERT_EQ(decisions.size(), rows.rows.size());
+  int flagged = 0;
+  for (std::size_t w = 0; w < decisions.size(); ++w) {
+    const bool detect_flag = rows.rows[w][rows.Column("flagged")] == 1.0;
+    EXPECT_EQ(Field(decisions[w], "flagged"), detect_flag ? "true" : "false")
+        << w << ": " << decisions[w];
+    flagged += detect_flag;
+  }
+  EXPECT_GT(flagged, 5);
+
+  // Broken lines. Rows 1000-1009 without IMU (a gap), 2000-2009 without
+  // attitude; then a bad field, an IMU line out of order.
+  std::string broken = ServiceLines(f1, "f1", [](std::size_t i, char kind) {
+    return (kind == 'i' && i >= 1000 && i < 1010) || (kind == 'a' && i >= 2000 && i < 2010);
+  });
+  broken += "f1,imu,1.5,x,0,9.8,0,0,0\n";
+  broken += "f1,imu,2.5,0,0,9.8,0,0,0\n";
+  write("broken.txt", broken);
+  const auto bad = RunStdin("serve --config " + Q(yaml) + " < " + Q(dir_->File("broken.txt")));
+  ASSERT_EQ(bad.exit_code, 0) << bad.err;
+  const std::vector<std::string> errors = OfType(bad.out, "error");
+  auto has = [&](const std::string& kind, const std::string& text, std::string* line) {
+    for (const std::string& e : errors) {
+      if (Field(e, "kind") == kind && e.find(text) != std::string::npos) {
+        *line = Field(e, "line");
+        return true;
+      }
+    }
+    return false;
+  };
+  std::string line;
+  // Without IMU lines from row 1000 on, the velocity line of row 1002
+  // (input line 3 * 1000 + 2 * 3, 1-based) is the first whose interval the
+  // IMU held over 2.5 periods no longer covers.
+  EXPECT_TRUE(has("imu", "the IMU lines do not cover", &line)) << bad.out.substr(0, 3000);
+  EXPECT_EQ(line, "3006") << line;
+  EXPECT_TRUE(has("imu", "imu gap of 0.1", &line)) << bad.out.substr(0, 3000);
+  EXPECT_TRUE(has("imu", "no attitude line (name,att,t,qw,qx,qy,qz)", &line));
+  const int total_lines = static_cast<int>(3 * f1.size() - 20 + 2);
+  EXPECT_TRUE(has("malformed", "imu: ax is not a finite number", &line));
+  EXPECT_EQ(line, std::to_string(total_lines - 1));
+  EXPECT_TRUE(has("out_of_order", "imu sample at t = 2.5 s is not after the previous IMU sample",
+                  &line));
+  EXPECT_EQ(line, std::to_string(total_lines));
+  // The service went on: as many decisions as before.
+  EXPECT_EQ(OfType(bad.out, "decision").size(), decisions.size());
+}
+
+// GIVEN a service whose config has the imu block
+// WHEN attitude, IMU and velocity lines come after a warm-up
+// THEN the sample path allocates nothing, and the IMU lines parse with
+// their fields (a bad field named in the message).
+TEST_F(ImuCliTest, ServiceImuPathAllocatesNothing) {
+  VelocityStream f1;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &f1).ok());
+  service::ServiceConfig config;
+  service::EstimatorSpec spec;
+  spec.name = "f1";
+  spec.config_path = dir_->File("config.yaml");
+  spec.stale_timeout_s = 1000.0;
+  config.estimators.push_back(spec);
+  std::size_t bytes = 0;
+  service::JsonLinesListener listener(
+      [&bytes](std::string_view line) { bytes += line.size(); });
+  std::unique_ptr<service::Service> svc;
+  const Status created = service::Service::Create(config, {}, &listener, 0.0, &svc);
+  ASSERT_TRUE(created.ok()) << created.message();
+  listener.set_service(svc.get());
+  const std::string text = ServiceLines(f1, "f1", [](std::size_t, char) { return false; });
+  std::vector<std::string> lines;
+  for (std::size_t begin = 0; begin < text.size();) {
+    const auto end = text.find('\n', begin);
+    lines.push_back(text.substr(begin, end - begin));
+    begin = end + 1;
+  }
+  for (std::size_t i = 0; i < 3000; ++i) svc->HandleLine(lines[i], i + 1, 0.0);
+  const long before = testing::AllocationCount();
+  for (std::size_t i = 3000; i < lines.size(); ++i) {
+    svc->HandleLine(lines[i], static_cast<std::int64_t>(i + 1), 0.0);
+  }
+  EXPECT_EQ(testing::AllocationCount() - before, 0);
+  EXPECT_GT(bytes, 0u);
+
+  service::InputLine line;
+  const char* error = nullptr;
+  ASSERT_TRUE(service::ParseInputLine("f1,imu,1.5,0.1,0.2,9.8,0.01,0.02,0.03",
+                                      service::InputFormat::kAuto, &line, &error));
+  EXPECT_EQ(line.kind, service::InputLine::Kind::kImu);
+  EXPECT_EQ(line.t_s, 1.5);
+  EXPECT_EQ(line.values[2], 9.8);
+  EXPECT_EQ(line.values[5], 0.03);
+  ASSERT_TRUE(service::ParseInputLine("f1,att,1.5,1,0,0,0", service::InputFormat::kCsv,
+                                      &line, &error));
+  EXPECT_EQ(line.kind, service::InputLine::Kind::kAttitude);
+  EXPECT_EQ(line.values[0], 1.0);
+  for (const auto& [bad, message] : std::vector<std::pair<const char*, const char*>>{
+           {"f1,imu,1.5,0.1,0.2,9.8,0.01,0.02", "imu: expected 9 fields name,imu,t,ax,ay,az,wx,wy,wz"},
+           {"f1,imu,1.5,0.1,0.2,9.8,0.01,nan,0.03", "imu: wy is not a finite number"},
+           {"f1,att,1.5,1,0,zero,0", "att: qy is not a finite number"},
+           {"f1,att,inf,1,0,0,0", "att: t is not a finite number"},
+           {",imu,1.5,0.1,0.2,9.8,0.01,0.02,0.03", "imu: empty estimator name"}}) {
+    EXPECT_FALSE(service::ParseInputLine(bad, service::InputFormat::kAuto, &line, &error))
+        << bad;
+    EXPECT_STREQ(error, message) << bad;
+  }
 }
 
 }  // namespace

@@ -27,30 +27,6 @@
 
 namespace lostplot {
 
-// The IMU channel's calibration (calib/imu_channel.h makes it).
-struct ImuChannelSpec {
-  ImuResidualOptions residual;
-  // Per speed bin of bin_width_mps (m/s): the median healthy IMU score,
-  // (m/s^2)^2, > 0. Speeds past the table take the last bin.
-  double bin_width_mps = 0.1;
-  std::vector<double> bin_median_m2_s4;
-  // The IMU channel alone flags when score / median > threshold (> 0).
-  double threshold = 1.0;
-  // The joint threshold on the combined score (> 0).
-  double joint_threshold = 1.0;
-
-  // Returns an error naming the first invalid field.
-  Status Validate() const;
-  // score / median of the speed's bin / threshold; NaN for a NaN score.
-  double Ratio(double score_m2_s4, double speed_mps) const;
-};
-
-// score / medians[bin of speed] / threshold with bins of bin_width_mps
-// (speeds past the table take the last bin); NaN for a NaN score or no bin.
-double ImuBinRatio(const std::vector<double>& bin_median_m2_s4,
-                   double bin_width_mps, double threshold, double score_m2_s4,
-                   double speed_mps);
-
 // The IMU beside one velocity sample.
 struct ImuSampleInput {
   double world_q_body[4];  // (w, x, y, z), the estimator's attitude
@@ -67,6 +43,37 @@ struct BlackBoxDecision {
   bool flagged = false;          // combined > joint threshold.
 };
 
+// The IMU channel's online part, beside any velocity detector: the
+// residual of each new interval and the window score. BlackBoxDetector runs
+// one; the service runs one beside its velocity detector. The constructor
+// allocates the ring; Push, Score and Reset allocate nothing and throw
+// nothing. Not thread-safe.
+class ImuChannelTracker {
+ public:
+  // window_samples >= 3, baseline_samples >= window_samples - 1.
+  ImuChannelTracker(double gravity_mps2, int window_samples, int baseline_samples);
+  // Takes the velocity sample at t_s with its IMU. `restart` (a dropout
+  // before this sample) leaves it without an interval, as does a
+  // non-finite IMU value, which also restarts the window and baseline.
+  void Push(double t_s, const double v_body_mps[3], const ImuSampleInput& imu,
+            bool restart) noexcept;
+  // The score of the window ending at the newest sample, (m/s^2)^2, or NaN.
+  double Score() const noexcept { return scorer_.Score(); }
+  void Reset() noexcept;
+
+ private:
+  double gravity_mps2_;
+  ImuWindowScorer scorer_;
+  bool has_previous_ = false;
+  ImuResidualInput interval_{};
+};
+
+// Fills `out` from the velocity decision `d` and the IMU score of the same
+// window: the ratios, the combined score (the larger finite ratio) and the
+// joint flag. An unscored decision gets NaN and no flag. Allocates nothing.
+void CombineBlackBox(const Decision& d, double imu_score_m2_s4,
+                     const ImuChannelSpec& imu, BlackBoxDecision* out) noexcept;
+
 class BlackBoxDetector {
  public:
   // Validates both and allocates everything.
@@ -81,6 +88,10 @@ class BlackBoxDetector {
                             const ImuSampleInput& imu) noexcept;
   // The last decision (valid after Push returned kDecision).
   const BlackBoxDecision& decision() const { return decision_; }
+  // The velocity detector's physical speed limit (Detector::set_max_speed_mps).
+  void set_max_speed_mps(double max_speed_mps) noexcept {
+    velocity_->set_max_speed_mps(max_speed_mps);
+  }
   // Forgets all samples. Allocates nothing.
   void Reset() noexcept;
 
@@ -90,9 +101,7 @@ class BlackBoxDetector {
 
   ImuChannelSpec imu_;
   std::unique_ptr<Detector> velocity_;
-  ImuWindowScorer scorer_;
-  bool has_previous_ = false;
-  ImuResidualInput interval_{};
+  ImuChannelTracker tracker_;
   BlackBoxDecision decision_;
 };
 
