@@ -289,7 +289,7 @@ Status RunFileBlackBox(const DetectArgs& args, const DetectorConfig& config,
   Status status = BlackBoxDetector::Create(config, config.imu, &detector);
   if (!status.ok()) return status;
   const bool with_label = stream.has_label() || stream.has_truth();
-  const calib::WindowLabeler labeler(stream, calib::LabelOptions{});
+  const WindowLabeler labeler(stream, LabelOptions{});
   const ImuColumnValues imu(stream);
   std::string out = Header(with_label, true);
   out.reserve(stream.size() / std::max(1, static_cast<int>(config.signal.hop_s *
