@@ -195,7 +195,9 @@ def test_detect_on_a_real_failure_equals_the_cli(tmp_path):
     healthy = [data("ardupilot_sitl_gps_spoof/00000001.BIN"),
                data("ardupilot_sitl_gps_spoof/00000002.BIN")]
     spoofed = data("ardupilot_sitl_gps_spoof/00000235.BIN")
-    run_cli("calibrate", "-q", *healthy, "-o", tmp_path / "ap.yaml")
+    # The module's detect is the velocity channel's (no IMU channel yet):
+    # the config is made without the logs' IMU, as a module user's would be.
+    run_cli("calibrate", "-q", *healthy, "--imu-topic", "none", "-o", tmp_path / "ap.yaml")
     header, cols = detect_cli(tmp_path, spoofed, tmp_path / "ap.yaml")
     d = lostplot.detect(spoofed, tmp_path / "ap.yaml")
     assert_detect_equal(d, header, cols)
