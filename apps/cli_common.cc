@@ -170,7 +170,8 @@ Status RunChunked(const std::string& path, double requested_hz,
     status = pass.begin(rate_hz);
     if (!status.ok()) return status;
     while (chunk.size() > 0) {
-      pass.add(chunk);
+      status = pass.add(chunk);
+      if (!status.ok()) return status;
       status = reader->Read(ChunkRows(), &chunk);
       if (!status.ok()) return status;
       for (double t : chunk.t_s) median.Add(t);

@@ -89,10 +89,13 @@ std::size_t ChunkRows();
 bool StreamsInChunks(const std::string& path, const InputOptions& options);
 
 // One pass of an analysis over a chunked input: `begin` once with the
-// sample rate, `add` for every chunk in order, `finish` at the end.
+// sample rate, `add` for every chunk in order (an error, such as a full
+// disk under an output written as it goes, ends the pass), `finish` at the
+// end. A pass dropped before `finish` (a second pass at another rate) must
+// leave no output behind.
 struct ChunkedPass {
   std::function<Status(double rate_hz)> begin;
-  std::function<void(const VelocityStream& chunk)> add;
+  std::function<Status(const VelocityStream& chunk)> add;
   std::function<Status()> finish;
 };
 

@@ -10,6 +10,7 @@
 
 #include "commands.h"
 #include "lostplot/calib/calibrator.h"
+#include "lostplot/base/file_io.h"
 #include "lostplot/base/json_writer.h"
 #include "lostplot/calib/labels.h"
 #include "lostplot/detector/detector.h"
@@ -200,10 +201,12 @@ Status RunFile(const DetectArgs& args, const DetectorConfig& config) {
 }
 
 // RunFile on a stream CSV read in chunks (issue 17: memory bounded by the
-// chunk and the detector). Inputs with label or truth columns, whose labels
-// need the whole log, and inputs whose intervals cannot be counted set
-// *whole and are left to RunFile. The sample rate is checked against the
-// median rate of the whole input at its end, before anything is written.
+// chunk and the detector; the rows go to the output as they come, a file
+// through its temporary file). Inputs with label or truth columns, whose
+// labels need the whole log, and inputs whose intervals cannot be counted
+// set *whole and are left to RunFile. The sample rate is checked against
+// the median rate of the whole input at its end, before anything is
+// replaced.
 Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
                       bool* whole) {
   *whole = false;
@@ -220,14 +223,15 @@ Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
   std::unique_ptr<Detector> detector;
   status = Detector::Create(config, &detector);
   if (!status.ok()) return status;
+  std::unique_ptr<StreamedOutput> output;
+  status = StreamedOutput::Open(args.output.empty() ? "-" : args.output,
+                                &output);
+  if (!status.ok()) return status;
   std::string out = Header(false);
   Tally tally(config.signal.hop_s);
   IntervalMedian median;
   long long rejected = 0;
   while (chunk.size() > 0) {
-    out.reserve(out.size() +
-                chunk.size() /
-                    std::max(1, detector->analyzer().hop_samples()) * 80);
     for (std::size_t i = 0; i < chunk.size(); ++i) {
       median.Add(chunk.t_s[i]);
       const Detector::PushResult r = detector->Push(
@@ -237,6 +241,11 @@ Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
       const Decision& d = detector->decision();
       tally.Add(d);
       AppendRow(d, false, 0, &out);
+    }
+    if (out.size() >= (1 << 20)) {
+      status = output->Write(out);
+      if (!status.ok()) return status;
+      out.clear();
     }
     status = reader->Read(ChunkRows(), &chunk);
     if (!status.ok()) return status;
@@ -248,13 +257,15 @@ Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
   status = CheckSampleRate(config, NominalRateHz(median.RateHz()),
                            args.input);
   if (!status.ok()) return status;
+  status = output->Write(out);
+  if (!status.ok()) return status;
   // Write the JSON first: both files are whole or absent on failure.
   if (!args.json.empty()) {
     status = WriteOutput(args.json,
                          tally.Json(args.input, args.config_path, rejected, 0));
     if (!status.ok()) return status;
   }
-  status = WriteOutput(args.output, out);
+  status = output->Commit();
   if (!status.ok()) return status;
   Info(tally.Line(args.input));
   return Status::Ok();

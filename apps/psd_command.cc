@@ -7,6 +7,7 @@
 #include "commands.h"
 #include "lostplot/detector/band_metrics.h"
 #include "lostplot/detector/log_psd.h"
+#include "lostplot/base/file_io.h"
 #include "lostplot/base/number_format.h"
 #include "lostplot/detector/window_analyzer.h"
 
@@ -73,6 +74,7 @@ ChunkedPass WholeLogPass(const PsdArgs& args) {
                         chunk.vy_mps.data(), chunk.vz_mps.data(),
                         chunk.size());
     state->samples += chunk.size();
+    return Status::Ok();
   };
   pass.finish = [&args, state]() {
     LogPsd psd;
@@ -98,14 +100,17 @@ ChunkedPass WholeLogPass(const PsdArgs& args) {
   return pass;
 }
 
-// One row per sliding window, a chunk at a time.
+// One row per sliding window, a chunk at a time, written as it goes (a
+// file through its temporary file, renamed at the end: memory does not grow
+// with the log).
 ChunkedPass SlidingPass(const PsdArgs& args) {
   struct State {
     std::unique_ptr<WindowAnalyzer> analyzer;
     std::vector<Band> bands;
     std::vector<double> tails;
     double rate_hz = 0.0, nyquist_hz = 0.0;
-    std::string out;
+    std::unique_ptr<StreamedOutput> output;
+    std::string out;  // Rows not yet handed to `output`.
     std::size_t windows = 0, dropouts = 0;
   };
   auto state = std::make_shared<State>();
@@ -145,12 +150,13 @@ ChunkedPass SlidingPass(const PsdArgs& args) {
       }
     }
     out += '\n';
-    return Status::Ok();
+    return StreamedOutput::Open(args.output.empty() ? "-" : args.output,
+                                &state->output);
   };
   pass.add = [state](const VelocityStream& chunk) {
     WindowAnalyzer& analyzer = *state->analyzer;
     std::string& out = state->out;
-    out.reserve(out.size() + chunk.size() / analyzer.hop_samples() * 160);
+    constexpr std::size_t kFlushBytes = 1 << 20;
     for (std::size_t i = 0; i < chunk.size(); ++i) {
       const PushEvent event = analyzer.Push(chunk.t_s[i], chunk.vx_mps[i],
                                             chunk.vy_mps[i], chunk.vz_mps[i]);
@@ -180,7 +186,12 @@ ChunkedPass SlidingPass(const PsdArgs& args) {
         }
       }
       out += '\n';
+      if (out.size() >= kFlushBytes) {
+        LOSTPLOT_RETURN_IF_ERROR(state->output->Write(out));
+        out.clear();
+      }
     }
+    return Status::Ok();
   };
   pass.finish = [&args, state]() {
     const WindowAnalyzer& analyzer = *state->analyzer;
@@ -190,7 +201,8 @@ ChunkedPass SlidingPass(const PsdArgs& args) {
          std::to_string(analyzer.hop_samples()) + " at " +
          FormatNumber(state->rate_hz) + " Hz, " +
          std::to_string(state->dropouts) + " dropouts");
-    return WriteOutput(args.output, state->out);
+    LOSTPLOT_RETURN_IF_ERROR(state->output->Write(state->out));
+    return state->output->Commit();
   };
   return pass;
 }
@@ -208,7 +220,7 @@ Status RunWhole(const PsdArgs& args, const ChunkedPass& pass) {
   }
   status = pass.begin(rate_hz);
   if (!status.ok()) return status;
-  pass.add(stream);
+  LOSTPLOT_RETURN_IF_ERROR(pass.add(stream));
   return pass.finish();
 }
 

@@ -264,11 +264,10 @@ std::string PartialWrite(const std::string& shown, std::size_t written,
          std::to_string(size) + " bytes: " + Errno();
 }
 
-// Writes `contents` to a new temporary file beside the target, with the
-// replaced file's mode (and owner, where allowed) or the umask's, flushed
-// to disk. On success `*temp` names it; on failure nothing is left.
-Status WriteTemporary(const Target& target, std::string_view contents,
-                      std::string* temp) {
+// Creates a new temporary file beside the target, with the replaced file's
+// mode (and owner, where allowed) or the umask's. On success `*fd` is open
+// for writing and `*temp` names it; on failure nothing is left.
+Status CreateTemporary(const Target& target, int* fd_out, std::string* temp) {
   const std::string shown = Shown(target.shown, target.path);
   int fd = -1;
   for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
@@ -283,17 +282,15 @@ Status WriteTemporary(const Target& target, std::string_view contents,
     return Status::Output(shown + ": cannot create a temporary file in " +
                           Folder(target.path) + ": " + why);
   }
-  auto fail = [&](const std::string& message) {
-    ::close(fd);
-    ::unlink(temp->c_str());
-    temp->clear();
-    return Status::Output(message);
-  };
   if (target.kind == TargetKind::kRegular) {
     // Keep what the replaced file was: its mode, and its owner if we may.
     if (::fchmod(fd, target.info.st_mode & 07777) != 0) {
-      return fail(shown + ": cannot keep the mode of the replaced file: " +
-                  Errno());
+      const std::string why = Errno();
+      ::close(fd);
+      ::unlink(temp->c_str());
+      temp->clear();
+      return Status::Output(shown + ": cannot keep the mode of the replaced file: " +
+                            why);
     }
     struct stat mine;
     if (::fstat(fd, &mine) == 0 && (mine.st_uid != target.info.st_uid ||
@@ -303,14 +300,20 @@ Status WriteTemporary(const Target& target, std::string_view contents,
       }
     }
   }
-  std::size_t written = 0;
-  if (!WriteAll(fd, contents, &written)) {
-    return fail(PartialWrite(shown, written, contents.size()) +
-                " (the old file is unchanged)");
-  }
+  *fd_out = fd;
+  return Status::Ok();
+}
+
+// Flushes the temporary file `fd` to disk and closes it; on failure removes
+// it (and clears `*temp`).
+Status FinishTemporary(const std::string& shown, int fd, std::string* temp) {
   if (::fsync(fd) != 0) {
-    return fail(shown + ": flush failed: " + Errno() +
-                " (the old file is unchanged)");
+    const std::string why = Errno();
+    ::close(fd);
+    ::unlink(temp->c_str());
+    temp->clear();
+    return Status::Output(shown + ": flush failed: " + why +
+                          " (the old file is unchanged)");
   }
   if (::close(fd) != 0) {
     const std::string why = Errno();
@@ -320,6 +323,27 @@ Status WriteTemporary(const Target& target, std::string_view contents,
                           " (the old file is unchanged)");
   }
   return Status::Ok();
+}
+
+// Writes `contents` to a new temporary file beside the target (see
+// CreateTemporary), flushed to disk. On success `*temp` names it; on
+// failure nothing is left.
+Status WriteTemporary(const Target& target, std::string_view contents,
+                      std::string* temp) {
+  const std::string shown = Shown(target.shown, target.path);
+  int fd = -1;
+  LOSTPLOT_RETURN_IF_ERROR(CreateTemporary(target, &fd, temp));
+  std::size_t written = 0;
+  if (!WriteAll(fd, contents, &written)) {
+    const Status status = Status::Output(
+        PartialWrite(shown, written, contents.size()) +
+        " (the old file is unchanged)");
+    ::close(fd);
+    ::unlink(temp->c_str());
+    temp->clear();
+    return status;
+  }
+  return FinishTemporary(shown, fd, temp);
 }
 
 // Opens a character device, FIFO or socket for writing.
@@ -455,6 +479,110 @@ Status WriteFilesAtomically(const std::vector<OutputFile>& outputs) {
     }
     replaced += (replaced.empty() ? "" : ", ") + outputs[i].path;
   }
+  return Status::Ok();
+}
+
+struct StreamedOutput::State {
+  Target target;
+  std::string shown;       // For messages.
+  int fd = -1;             // The temporary file (file targets only).
+  std::string temp;        // Its name; empty once renamed or removed.
+  std::string pending;     // Not yet written (all of it for a stream).
+  std::size_t bytes = 0;   // Given to Write.
+  std::size_t written = 0; // Written to the temporary file.
+  Status error;            // The first error; every later call returns it.
+  bool committed = false;
+
+  bool to_file() const { return IsFileKind(target.kind); }
+
+  // Fails the output: the temporary file is removed.
+  Status Fail(Status status) {
+    if (fd >= 0) ::close(fd);
+    fd = -1;
+    if (!temp.empty()) ::unlink(temp.c_str());
+    temp.clear();
+    pending.clear();
+    pending.shrink_to_fit();
+    error = status;
+    return error;
+  }
+
+  // Writes `pending` to the temporary file.
+  Status Drain() {
+    std::size_t done = 0;
+    if (!WriteAll(fd, pending, &done)) {
+      return Fail(Status::Output(shown + ": write failed after " +
+                                 std::to_string(written + done) +
+                                 " bytes: " + Errno() +
+                                 " (the old file is unchanged)"));
+    }
+    written += done;
+    pending.clear();
+    return Status::Ok();
+  }
+};
+
+StreamedOutput::StreamedOutput(std::unique_ptr<State> state)
+    : state_(std::move(state)) {}
+
+StreamedOutput::~StreamedOutput() {
+  if (!state_->committed && state_->error.ok()) {
+    state_->Fail(Status::Output("not committed"));
+  }
+}
+
+Status StreamedOutput::Open(const std::string& path,
+                            std::unique_ptr<StreamedOutput>* output) {
+  auto state = std::make_unique<State>();
+  LOSTPLOT_RETURN_IF_ERROR(ResolveTarget(path, &state->target));
+  state->shown = Shown(state->target.shown, state->target.path);
+  if (state->to_file()) {
+    LOSTPLOT_RETURN_IF_ERROR(
+        CreateTemporary(state->target, &state->fd, &state->temp));
+  }
+  output->reset(new StreamedOutput(std::move(state)));
+  return Status::Ok();
+}
+
+std::size_t StreamedOutput::bytes() const { return state_->bytes; }
+
+Status StreamedOutput::Write(std::string_view text) {
+  State& s = *state_;
+  if (!s.error.ok()) return s.error;
+  if (s.committed) return Status::Output(s.shown + ": written after its commit");
+  s.bytes += text.size();
+  constexpr std::size_t kBlockBytes = 1 << 20;
+  if (s.to_file() && s.pending.empty() && text.size() >= kBlockBytes) {
+    s.pending.assign(text);  // One copy, then straight out.
+    return s.Drain();
+  }
+  s.pending.append(text);
+  if (s.to_file() && s.pending.size() >= kBlockBytes) return s.Drain();
+  return Status::Ok();
+}
+
+Status StreamedOutput::Commit() {
+  State& s = *state_;
+  if (!s.error.ok()) return s.error;
+  if (s.committed) return Status::Output(s.shown + ": committed twice");
+  if (!s.to_file()) {
+    const Status status = WriteStream(s.target, s.pending);
+    if (!status.ok()) return s.Fail(status);
+    s.pending.clear();
+    s.committed = true;
+    return Status::Ok();
+  }
+  if (!s.pending.empty()) LOSTPLOT_RETURN_IF_ERROR(s.Drain());
+  const int fd = s.fd;
+  s.fd = -1;
+  Status status = FinishTemporary(s.shown, fd, &s.temp);
+  if (!status.ok()) return s.Fail(status);
+  if (std::rename(s.temp.c_str(), s.target.path.c_str()) != 0) {
+    return s.Fail(Status::Output(s.shown + ": cannot rename the temporary file: " +
+                                 Errno() + " (the old file is unchanged)"));
+  }
+  s.temp.clear();
+  s.committed = true;
   return Status::Ok();
 }
 

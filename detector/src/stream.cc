@@ -161,6 +161,13 @@ Status StreamCsvParser::ParseHeader(std::string_view line,
   }
   if (col_label_ >= 0) column_kind_[col_label_] = Column::kLabel;
   if (col_fault_ >= 0) column_kind_[col_fault_] = Column::kFault;
+  // Only t, vx, vy, vz (in any order): the plain path (ParsePlainRow).
+  plain_ = field_count_ == 4;
+  for (int i = 0; i < field_count_ && plain_; ++i) {
+    const int kind = static_cast<int>(column_kind_[i]);
+    plain_ = kind <= static_cast<int>(Column::kVz);
+    if (plain_) plain_slot_[i] = kind;  // 0 t, 1..3 vx..vz
+  }
   has_header_ = true;
   return Status::Ok();
 }
@@ -399,6 +406,39 @@ bool StreamCsvParser::ParseRowFast(std::string_view line, StreamRow* row) {
   return true;
 }
 
+const char* StreamCsvParser::ParsePlainRow(const char* p, const char* end,
+                                           double* values) {
+  // Each field is parsed where it starts and must end at the separator:
+  // the same fields, and the same values, as ParseRowFast's split then
+  // parse (a number never contains ',', '\r' or '\n').
+  double parsed[4];
+  for (int i = 0; i < 4; ++i) {
+    double value;
+    const auto result = FastFromChars(p, end, &value);
+    if (result.ec != std::errc() || result.ptr == p || !std::isfinite(value)) {
+      return nullptr;
+    }
+    p = result.ptr;
+    if (i < 3) {
+      if (p == end || *p != ',') return nullptr;
+    } else {
+      if (p != end && *p == '\r') ++p;
+      if (p == end || *p != '\n') return nullptr;
+    }
+    ++p;
+    parsed[plain_slot_[i]] = value;
+  }
+  if (has_last_t_ && !(parsed[0] > last_t_s_)) return nullptr;
+  if (!(std::fabs(parsed[0]) <= limits_.max_time_s)) return nullptr;
+  for (int a = 1; a < 4; ++a) {
+    if (!(std::fabs(parsed[a]) <= limits_.max_speed_mps)) return nullptr;
+  }
+  has_last_t_ = true;
+  last_t_s_ = parsed[0];
+  for (int i = 0; i < 4; ++i) values[i] = parsed[i];
+  return p;
+}
+
 namespace {
 
 // Sets up the extra columns of `out` for `parser`'s header.
@@ -590,6 +630,24 @@ Status StreamCsvReader::Read(std::size_t max_rows, VelocityStream* chunk) {
   std::size_t got = 0;
   while (!done_ && got < max_rows) {
     const char* data = buffer_.data();
+    if (parser_.plain()) {
+      // The common file: whole rows of t,vx,vy,vz straight into the chunk,
+      // without finding the line first. Anything else (a comment, a row cut
+      // by the block's end, an error) goes on below, one line at a time.
+      const char* p = data + begin_;
+      const char* const end = data + end_;
+      double values[4];
+      while (got < max_rows) {
+        const char* next = parser_.ParsePlainRow(p, end, values);
+        if (next == nullptr) break;
+        chunk->Append(values[0], values[1], values[2], values[3]);
+        p = next;
+        ++line_number_;
+        ++got;
+      }
+      begin_ = static_cast<std::size_t>(p - data);
+      if (got == max_rows) break;
+    }
     const void* newline = std::memchr(data + begin_, '\n', end_ - begin_);
     std::string_view line;
     if (newline != nullptr) {

@@ -137,6 +137,66 @@ TEST(StreamingCliTest, AnErrorInALaterChunkNamesTheLine) {
   }
 }
 
+// `psd --sliding` and `detect` write their rows as they go (issue 17), to a
+// temporary file beside the output: an error found after megabytes of rows
+// were written, or a rate that does not match at the end, leaves the old
+// output as it was and no temporary file.
+TEST(StreamingCliTest, AnErrorAfterRowsWereWrittenLeavesTheOldOutput) {
+  testing::TempDir dir;
+  const int rows = 400000, bad_row = 390000;  // over 1 MiB of rows before it
+  std::string text = "t,vx,vy,vz\n";
+  std::string good = text;
+  for (int i = 0; i < rows; ++i) {
+    std::string row = FormatNumber(0.005 * i) + "," +
+                      FormatNumber(0.01 * std::sin(0.37 * i)) + ",0.2," +
+                      FormatNumber(0.003 * (i % 13)) + "\n";
+    good += row;
+    text += i == bad_row ? FormatNumber(0.005 * i) + ",0.1,0.2,zz\n" : row;
+  }
+  const std::string input = dir.File("long.csv");
+  testing::WriteText(input, text);
+  const std::string config = dir.File("config.yaml");
+  const std::string short_input = dir.File("short.csv");
+  testing::WriteText(short_input, good.substr(0, good.find('\n', 600000) + 1));
+  auto result = RunLostplot("calibrate -q '" + short_input + "' -o '" + config + "'");
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const std::string out = dir.File("out.csv");
+  const std::string where = input + ":" + std::to_string(bad_row + 2) +
+                            ": column 'vz' (field 4): non-numeric value 'zz'";
+  for (const std::string& command :
+       {"psd --sliding -q '" + input + "' -o '" + out + "'",
+        "detect -q '" + input + "' --config '" + config + "' -o '" + out + "'"}) {
+    testing::WriteText(out, "old\n");
+    result = RunLostplot(command);
+    EXPECT_EQ(result.exit_code, 3) << command << "\n" << result.err;
+    EXPECT_NE(result.err.find(where), std::string::npos) << result.err;
+    EXPECT_EQ(testing::ReadText(out), "old\n") << command;
+    EXPECT_EQ(testing::RunCommand("ls -a '" + dir.path() + "' | grep -c '\\.tmp\\.' || true").out,
+              "0\n") << command;
+  }
+  // The good file at half the config's rate: refused at its end (exit 4),
+  // after every row was written to the temporary file.
+  std::string slow = "t,vx,vy,vz\n";
+  for (int i = 0; i < rows; ++i) {
+    slow += FormatNumber(0.01 * i) + "," + FormatNumber(0.01 * std::sin(0.37 * i)) +
+            ",0.2,0\n";
+  }
+  const std::string slow_input = dir.File("slow.csv");
+  testing::WriteText(slow_input, slow);
+  testing::WriteText(out, "old\n");
+  result = RunLostplot("detect -q '" + slow_input + "' --config '" + config +
+                       "' -o '" + out + "'");
+  EXPECT_EQ(result.exit_code, 4) << result.err;
+  EXPECT_EQ(testing::ReadText(out), "old\n");
+  // And the good file replaces it whole.
+  testing::WriteText(input, good);
+  result = RunLostplot("psd --sliding -q '" + input + "' -o '" + out + "'");
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const std::string streamed = testing::ReadText(out);
+  EXPECT_GT(streamed.size(), 2u << 20);
+  EXPECT_EQ(streamed, RunWithChunks(dir, "psd --sliding -q '" + input + "' -o OUT", 0));
+}
+
 // The shared real logs, each turned into a stream CSV of its default
 // velocity.
 TEST(StreamingCliTest, EverySharedRealLogStreamsLikeItsWholeRead) {

@@ -1,6 +1,6 @@
 // Tests of the output writer (lostplot/base/file_io.h) called directly:
-// all-or-nothing multi-output writes, the checks on output paths, and
-// threads writing one path. The command-line cases (devices, FIFOs, mounts)
+// all-or-nothing multi-output writes, the checks on output paths, threads
+// writing one path, and outputs written as they are made (StreamedOutput). The command-line cases (devices, FIFOs, mounts)
 // are in tests/apps/output_safety_test.cc.
 #include "lostplot/base/file_io.h"
 
@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -90,6 +91,84 @@ TEST(FileIoTest, CheckOutputPathsNamesTheClash) {
 
 // Threads writing one path, each many times, while another reads it: every
 // read is one writer's whole text; the last rename wins.
+// The names in `dir` that look like a writer's temporary file.
+int Temporaries(const testing::TempDir& dir) {
+  return std::stoi(testing::RunCommand("ls -a '" + dir.path() +
+                                       "' | grep -c '\\.tmp\\.' || true")
+                       .out);
+}
+
+TEST(FileIoTest, StreamedOutputReplacesTheFileOnlyAtCommit) {
+  testing::TempDir dir;
+  const std::string path = dir.File("rows.csv");
+  WriteText(path, "old\n");
+  ASSERT_EQ(::chmod(path.c_str(), 0640), 0);
+  std::unique_ptr<StreamedOutput> out;
+  ASSERT_TRUE(StreamedOutput::Open(path, &out).ok());
+  EXPECT_EQ(Temporaries(dir), 1);
+  // Small pieces and pieces over the block size, 5 MB in all.
+  std::string expected;
+  for (int i = 0; i < 2000; ++i) {
+    const std::string piece(i % 100 == 0 ? (1 << 20) + 7 : 1500 + i, 'a' + i % 26);
+    ASSERT_TRUE(out->Write(piece).ok());
+    expected += piece;
+  }
+  EXPECT_EQ(out->bytes(), expected.size());
+  // Most of it is in the temporary file already; the target is untouched.
+  EXPECT_EQ(ReadText(path), "old\n");
+  ASSERT_TRUE(out->Commit().ok());
+  EXPECT_EQ(ReadText(path), expected);
+  struct stat info;
+  ASSERT_EQ(::stat(path.c_str(), &info), 0);
+  EXPECT_EQ(info.st_mode & 07777, 0640u);
+  EXPECT_EQ(Temporaries(dir), 0);
+  EXPECT_EQ(out->Write("more").code(), StatusCode::kOutputError);
+  EXPECT_EQ(out->Commit().code(), StatusCode::kOutputError);
+}
+
+TEST(FileIoTest, StreamedOutputNotCommittedLeavesNothing) {
+  testing::TempDir dir;
+  const std::string path = dir.File("rows.csv");
+  WriteText(path, "old\n");
+  {
+    std::unique_ptr<StreamedOutput> out;
+    ASSERT_TRUE(StreamedOutput::Open(path, &out).ok());
+    ASSERT_TRUE(out->Write(std::string(3 << 20, 'x')).ok());
+  }
+  EXPECT_EQ(ReadText(path), "old\n");
+  EXPECT_EQ(Temporaries(dir), 0);
+  {
+    std::unique_ptr<StreamedOutput> out;
+    ASSERT_TRUE(StreamedOutput::Open(dir.File("new.csv"), &out).ok());
+    ASSERT_TRUE(out->Write("rows\n").ok());
+  }
+  EXPECT_FALSE(testing::FileExists(dir.File("new.csv")));
+  EXPECT_EQ(Temporaries(dir), 0);
+  // A missing folder or a folder is an output error naming the path, at Open.
+  std::unique_ptr<StreamedOutput> out;
+  const Status missing = StreamedOutput::Open(dir.File("no/x.csv"), &out);
+  EXPECT_EQ(missing.code(), StatusCode::kOutputError);
+  EXPECT_NE(missing.message().find(dir.File("no/x.csv")), std::string::npos);
+  EXPECT_EQ(StreamedOutput::Open(dir.path(), &out).code(),
+            StatusCode::kOutputError);
+}
+
+// A FIFO cannot be taken back: its reader gets the whole text at Commit.
+TEST(FileIoTest, StreamedOutputToAFifoIsWrittenAtCommit) {
+  testing::TempDir dir;
+  const std::string fifo = dir.File("pipe");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::unique_ptr<StreamedOutput> out;
+  ASSERT_TRUE(StreamedOutput::Open(fifo, &out).ok());
+  const std::string text((2 << 20) + 3, 'x');
+  ASSERT_TRUE(out->Write(text).ok());
+  std::string got;
+  std::thread reader([&] { got = ReadText(fifo); });
+  EXPECT_TRUE(out->Commit().ok());
+  reader.join();
+  EXPECT_EQ(got, text);
+}
+
 TEST(FileIoTest, ConcurrentWritersLeaveOneWholeFile) {
   testing::TempDir dir;
   const std::string path = dir.File("shared.txt");

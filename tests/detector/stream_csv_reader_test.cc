@@ -3,6 +3,7 @@
 // and chunks cut the file.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <memory>
@@ -190,6 +191,76 @@ TEST(StreamCsvReaderTest, ChunksAndBlocksCutAnywhereGiveTheWholeFile) {
       const Status status = ReadChunked(path, block, rows, &chunked);
       ASSERT_TRUE(status.ok()) << status.message();
       ExpectSameStream(chunked, whole);
+    }
+  }
+}
+
+// A file of only t, vx, vy, vz (out of order), the plain path's kind,
+// with every line that path must leave to the others: comments, blank
+// lines, padded and '+' fields, CRLF and doubled '\r', out-of-range and
+// subnormal numbers, zeros and a last line without its newline.
+std::string PlainCsv(int rows) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  std::string text = "# plain\nvz,t,vx,vy\n";
+  for (int i = 0; i < rows; ++i) {
+    std::string row;
+    for (int c = 0; c < 4; ++c) {
+      if (c) row += ',';
+      if (c == 1) {
+        AppendNumber(0.005 * i + 1.0, &row);
+        continue;
+      }
+      if (c == 0 && i % 11 == 0) row += "1e-400";
+      else if (c == 2 && i % 13 == 0) row += "4.9e-324";
+      else if (c == 3 && i % 17 == 0) row += "0";
+      else if (c == 3 && i % 19 == 0) row += "-0.0";
+      else if (c == 0 && i % 23 == 0) row += "+0.5";
+      else if (c == 2 && i % 29 == 0) row += " 0.25";
+      else if (c == 3 && i % 31 == 0) row += "1.5E+1";
+      else AppendNumber(noise(rng), &row);
+    }
+    if (i % 37 == 0) row += "\r";
+    if (i % 41 == 0) row += " ";
+    if (i % 47 == 0) row += "\r\r";
+    if (i % 43 == 0) text += "\n# inside\n";
+    text += row + (i + 1 == rows ? "" : "\n");
+  }
+  return text;
+}
+
+TEST(StreamCsvReaderTest, PlainFilesEqualLineByLineWhereverCut) {
+  testing::TempDir dir;
+  const std::string text = PlainCsv(500);
+  const std::string path = WriteText(dir, "p.csv", text);
+  VelocityStream slow;
+  ASSERT_TRUE(ParseLineByLine(text, path, &slow).ok());
+  ASSERT_EQ(slow.size(), 500u);
+  for (std::size_t block : {1, 2, 3, 5, 8, 13, 21, 34, 55, 89, 144, 4096, 1 << 20}) {
+    for (std::size_t rows : {1, 7, 64, 1000}) {
+      VelocityStream chunked;
+      const Status status = ReadChunked(path, block, rows, &chunked);
+      ASSERT_TRUE(status.ok()) << status.message();
+      ExpectSameStream(chunked, slow);
+    }
+  }
+  // A time going back, a value out of range, an empty and an extra field
+  // give the line-by-line parser's error, at every block size.
+  for (const char* bad : {"0.1,1.3,0.1,0.2", "0.1,9,2e4,0.2", "0.1,9,0.3,",
+                          "0.1,9,0.3,0.2,"}) {
+    std::string broken = text.substr(0, text.find('\n', text.size() / 2) + 1);
+    const std::size_t line = std::count(broken.begin(), broken.end(), '\n') + 1;
+    broken += std::string(bad) + "\n0.1,99,0.1,0.1\n";
+    const std::string bad_path = WriteText(dir, "b.csv", broken);
+    VelocityStream unused;
+    const Status expected = ParseLineByLine(broken, bad_path, &unused);
+    ASSERT_FALSE(expected.ok()) << bad;
+    EXPECT_NE(expected.message().find(bad_path + ":" + std::to_string(line) + ":"),
+              std::string::npos)
+        << expected.message();
+    for (std::size_t block : {1, 7, 64, 4096}) {
+      const Status status = ReadChunked(bad_path, block, 50, &unused);
+      EXPECT_EQ(status.message(), expected.message()) << bad << " block " << block;
     }
   }
 }

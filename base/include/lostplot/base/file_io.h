@@ -1,7 +1,8 @@
 // Whole-file reading and the one output writer of lostplot.
 //
-// Every file the tool writes goes through WriteFileAtomically or
-// WriteFilesAtomically. What happens depends on what the path names:
+// Every file the tool writes goes through WriteFileAtomically,
+// WriteFilesAtomically or, for an output written as it is made,
+// StreamedOutput. What happens depends on what the path names:
 //   - a regular file or a path that does not exist yet: the data goes to a
 //     temporary file beside the target (name + ".tmp." + random), which is
 //     flushed and then renamed over it. A replaced file keeps its mode (and
@@ -23,6 +24,7 @@
 // FIFO or standard output is reported with the bytes written.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -53,6 +55,41 @@ struct OutputFile {
 // turn read-only between two renames, is reported naming the outputs
 // already replaced.) Two outputs naming the same file are refused.
 Status WriteFilesAtomically(const std::vector<OutputFile>& outputs);
+
+// One output written as it is produced, whole or not at all, in memory that
+// does not grow with it: to a file (or a path that does not exist yet) the
+// text goes to the temporary file beside it as it comes, in blocks of about
+// 1 MiB, and Commit renames it over the target, exactly as
+// WriteFileAtomically does (the mode kept, the umask for new files). A
+// character device, FIFO, socket or standard output cannot be taken back,
+// so its text is held in memory and written at Commit (as
+// WriteFileAtomically writes it). Destroyed without a successful Commit
+// (an error, an input that turned out bad), the temporary file is removed
+// and the target is unchanged. Not thread-safe; one object per output.
+class StreamedOutput {
+ public:
+  // Resolves `path` ("-" is standard output) and, for a file, creates its
+  // temporary file. Output errors name the path and the OS error.
+  static Status Open(const std::string& path,
+                     std::unique_ptr<StreamedOutput>* output);
+  ~StreamedOutput();
+  StreamedOutput(const StreamedOutput&) = delete;
+  StreamedOutput& operator=(const StreamedOutput&) = delete;
+
+  // Appends `text`. After an error every later call fails with the same
+  // error and nothing more is written.
+  Status Write(std::string_view text);
+  // Writes what is left, flushes the temporary file to disk and renames it
+  // over the target; for a stream, writes the held text. Once only.
+  Status Commit();
+  // Bytes given to Write so far.
+  std::size_t bytes() const;
+
+ private:
+  struct State;
+  explicit StreamedOutput(std::unique_ptr<State> state);
+  std::unique_ptr<State> state_;
+};
 
 // One path of a command, for CheckOutputPaths: the option that gave it
 // ("-o", "--json", "input") and the path.

@@ -118,6 +118,16 @@ class StreamCsvParser {
   // result or the exact error. Allocates nothing.
   bool ParseRowFast(std::string_view line, StreamRow* row);
 
+  // Whether the header is exactly t, vx, vy and vz (in any order), which
+  // ParsePlainRow reads.
+  bool plain() const { return plain_; }
+  // The fastest path, for plain() headers: parses the row starting at `p`
+  // (text up to `end`, no line split first) into values[0..4) = t, vx, vy,
+  // vz and returns the position after its newline; returns nullptr,
+  // changing nothing, for anything ParseRowFast would not take and for a
+  // row without its newline before `end`. Allocates nothing.
+  const char* ParsePlainRow(const char* p, const char* end, double* values);
+
   bool has_header() const { return has_header_; }
   bool has_label() const { return col_label_ >= 0; }
   bool has_truth() const { return col_true_[0] >= 0; }
@@ -155,6 +165,8 @@ class StreamCsvParser {
   std::vector<std::string> comments_;
   bool has_last_t_ = false;
   double last_t_s_ = 0.0;
+  bool plain_ = false;
+  int plain_slot_[4] = {0, 1, 2, 3};  // field -> 0 t, 1..3 vx..vz
 };
 
 // Parses a whole stream CSV held in memory; samples outside `limits` are
