@@ -197,8 +197,8 @@ TEST(StreamCsvReaderTest, ChunksAndBlocksCutAnywhereGiveTheWholeFile) {
 
 // A file of only t, vx, vy, vz (out of order), the plain path's kind,
 // with every line that path must leave to the others: comments, blank
-// lines, padded and '+' fields, CRLF and doubled '\r', out-of-range and
-// subnormal numbers, zeros and a last line without its newline.
+// lines, padded and '+' fields, CRLF and doubled '\r', the smallest normal
+// numbers, zeros and a last line without its newline.
 std::string PlainCsv(int rows) {
   std::mt19937_64 rng(5);
   std::normal_distribution<double> noise(0.0, 0.3);
@@ -211,8 +211,8 @@ std::string PlainCsv(int rows) {
         AppendNumber(0.005 * i + 1.0, &row);
         continue;
       }
-      if (c == 0 && i % 11 == 0) row += "1e-400";
-      else if (c == 2 && i % 13 == 0) row += "4.9e-324";
+      if (c == 0 && i % 11 == 0) row += "2.2250738585072014e-308";
+      else if (c == 2 && i % 13 == 0) row += "-1e-300";
       else if (c == 3 && i % 17 == 0) row += "0";
       else if (c == 3 && i % 19 == 0) row += "-0.0";
       else if (c == 0 && i % 23 == 0) row += "+0.5";
@@ -234,7 +234,8 @@ TEST(StreamCsvReaderTest, PlainFilesEqualLineByLineWhereverCut) {
   const std::string text = PlainCsv(500);
   const std::string path = WriteText(dir, "p.csv", text);
   VelocityStream slow;
-  ASSERT_TRUE(ParseLineByLine(text, path, &slow).ok());
+  const Status parsed = ParseLineByLine(text, path, &slow);
+  ASSERT_TRUE(parsed.ok()) << parsed.message();
   ASSERT_EQ(slow.size(), 500u);
   for (std::size_t block : {1, 2, 3, 5, 8, 13, 21, 34, 55, 89, 144, 4096, 1 << 20}) {
     for (std::size_t rows : {1, 7, 64, 1000}) {
@@ -244,10 +245,11 @@ TEST(StreamCsvReaderTest, PlainFilesEqualLineByLineWhereverCut) {
       ExpectSameStream(chunked, slow);
     }
   }
-  // A time going back, a value out of range, an empty and an extra field
-  // give the line-by-line parser's error, at every block size.
-  for (const char* bad : {"0.1,1.3,0.1,0.2", "0.1,9,2e4,0.2", "0.1,9,0.3,",
-                          "0.1,9,0.3,0.2,"}) {
+  // A time going back, a value beyond the speed limit, one beyond a
+  // double's range (over and under), an empty and an extra field give the
+  // line-by-line parser's error, at every block size.
+  for (const char* bad : {"0.1,1.3,0.1,0.2", "0.1,9,2e4,0.2", "1e-400,9,0.3,0.2",
+                          "0.1,9,1e400,0.2", "0.1,9,0.3,", "0.1,9,0.3,0.2,"}) {
     std::string broken = text.substr(0, text.find('\n', text.size() / 2) + 1);
     const std::size_t line = std::count(broken.begin(), broken.end(), '\n') + 1;
     broken += std::string(bad) + "\n0.1,99,0.1,0.1\n";
