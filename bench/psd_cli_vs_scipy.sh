@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # End to end: `lostplot psd --sliding` on a 1 h, 200 Hz stream CSV (720,000
 # rows) against numpy.loadtxt + scipy.signal.welch over the same windows, in
-# the same run. Needs Debian's python3-scipy. Usage:
-#   bench/psd_cli_vs_scipy.sh [BUILD_DIR]
+# the same run; with BASELINE_LOSTPLOT, that executable too (its output must
+# be the same bytes). Needs Debian's python3-scipy. Usage:
+#   bench/psd_cli_vs_scipy.sh [BUILD_DIR] [BASELINE_LOSTPLOT]
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${1:-$root/build}
+baseline=${2:-}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 py=/usr/bin/python3
@@ -21,11 +23,14 @@ with open(sys.argv[1], "w") as f:
     for i in range(n):
         f.write("%r,%r,%r,%r\n" % (t[i], v[0, i], v[1, i], v[2, i]))
 PY
-now() { date +%s.%N; }
-t0=$(now)
-"$build/apps/lostplot" psd --sliding -q "$work/hour.csv" -o "$work/lostplot.csv"
-t1=$(now)
-$py - "$work/hour.csv" "$work/scipy.csv" <<'PY'
+# Wall and CPU (user + system) seconds of each step, from /usr/bin/time; on
+# a shared machine the CPU seconds are the fair comparison.
+timed() {
+  local name=$1; shift
+  /usr/bin/time -o "$work/$name.time" -f "%e %U %S" "$@"
+}
+timed lostplot "$build/apps/lostplot" psd --sliding -q "$work/hour.csv" -o "$work/lostplot.csv"
+cat > "$work/scipy.py" <<'PY'
 import sys, numpy as np
 from scipy import signal
 from numpy.lib.stride_tricks import sliding_window_view
@@ -41,7 +46,11 @@ speed = np.sqrt((w ** 2).sum(axis=0)).mean(axis=1)
 t_end = sliding_window_view(d[:, 0], N)[::H, -1]
 np.savetxt(sys.argv[2], np.column_stack([t_end, speed, total]), delimiter=",")
 PY
-t2=$(now)
+timed scipy $py "$work/scipy.py" "$work/hour.csv" "$work/scipy.csv"
+if [[ -n $baseline ]]; then
+  timed baseline "$baseline" psd --sliding -q "$work/hour.csv" -o "$work/baseline.csv"
+  cmp "$work/baseline.csv" "$work/lostplot.csv" && echo "baseline: the same bytes"
+fi
 $py - "$work/lostplot.csv" "$work/scipy.csv" <<'PY'
 import sys, numpy as np
 a = np.loadtxt(sys.argv[1], delimiter=",", skiprows=1, usecols=(0, 1, 2))
@@ -50,6 +59,16 @@ assert a.shape == b.shape, (a.shape, b.shape)
 err = np.max(np.abs(a[:, 2] - b[:, 2]) / b[:, 2])
 print("windows: %d, max relative difference of total power: %.2e" % (len(a), err))
 PY
-awk -v a="$t0" -v b="$t1" -v c="$t2" 'BEGIN {
-  l = b - a; s = c - b;
-  printf "lostplot psd --sliding: %.2f s\nnumpy.loadtxt + scipy.signal.welch: %.2f s\nratio: %.1fx\n", l, s, s / l }'
+# Seconds from the time files: wall, or cpu (user + system).
+secs() { awk -v k="$2" '{ print k == "wall" ? $1 : $2 + $3 }' "$work/$1.time"; }
+for name in lostplot scipy baseline; do
+  [[ -f $work/$name.time ]] || continue
+  printf '%-9s wall %6.2f s  cpu %6.2f s\n' "$name" "$(secs "$name" wall)" "$(secs "$name" cpu)"
+done
+ratio() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f", a / b }'; }
+echo "ratio numpy + scipy / lostplot: $(ratio "$(secs scipy cpu)" "$(secs lostplot cpu)")x cpu," \
+  "$(ratio "$(secs scipy wall)" "$(secs lostplot wall)")x wall"
+if [[ -f $work/baseline.time ]]; then
+  echo "ratio numpy + scipy / baseline: $(ratio "$(secs scipy cpu)" "$(secs baseline cpu)")x cpu;" \
+    "baseline / lostplot: $(ratio "$(secs baseline cpu)" "$(secs lostplot cpu)")x cpu"
+fi
