@@ -5,7 +5,7 @@
 # executable beside this build's, in the same run; outputs go to files.
 # Also checks that both write the same bytes.
 # Usage: bench/memory.sh [BUILD_DIR] [BASELINE_LOSTPLOT] [HOURS...]
-#   (default hours: 1 10). Needs /usr/bin/time and python3-numpy.
+#   (default hours: 1 10). Needs /usr/bin/time.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${1:-$root/build}
@@ -17,23 +17,17 @@ candidate=$build/apps/lostplot
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-# A 200 Hz flight of `hours` hours, written a block at a time.
+# A 200 Hz flight of `hours` hours (awk: about 1 s of CPU per hour).
 make_csv() {
-  /usr/bin/python3 - "$1" "$2" <<'PY'
-import sys, numpy as np
-path, hours = sys.argv[1], float(sys.argv[2])
-fs, block = 200.0, 720000
-n = int(round(hours * 3600 * fs))
-rng = np.random.default_rng(1)
-with open(path, "w") as f:
-    f.write("t,vx,vy,vz\n")
-    for start in range(0, n, block):
-        i = np.arange(start, min(n, start + block))
-        t = i / fs
-        v = np.vstack([1.5 * np.sin(0.2 * t), np.cos(0.13 * t), 0.2 * np.sin(0.5 * t)])
-        v += 0.02 * rng.standard_normal(v.shape)
-        np.savetxt(f, np.column_stack([t, v.T]), fmt="%.17g", delimiter=",")
-PY
+  awk -v n="$(awk -v h="$2" 'BEGIN { printf "%d", h * 3600 * 200 }')" 'BEGIN {
+    srand(1)
+    print "t,vx,vy,vz"
+    for (i = 0; i < n; i++) {
+      t = i / 200
+      printf "%.17g,%.17g,%.17g,%.17g\n", t, 1.5 * sin(0.2 * t) + 0.03 * (rand() - 0.5),
+        cos(0.13 * t) + 0.03 * (rand() - 0.5), 0.2 * sin(0.5 * t) + 0.03 * (rand() - 0.5)
+    }
+  }' > "$1"
 }
 
 # Maximum resident set size in MB of running "$@".

@@ -30,7 +30,7 @@ timed() {
   /usr/bin/time -o "$work/$name.time" -f "%e %U %S" "$@"
 }
 timed lostplot "$build/apps/lostplot" psd --sliding -q "$work/hour.csv" -o "$work/lostplot.csv"
-cat > "$work/scipy.py" <<'PY'
+cat > "$work/welch_windows.py" <<'PY'
 import sys, numpy as np
 from scipy import signal
 from numpy.lib.stride_tricks import sliding_window_view
@@ -46,7 +46,7 @@ speed = np.sqrt((w ** 2).sum(axis=0)).mean(axis=1)
 t_end = sliding_window_view(d[:, 0], N)[::H, -1]
 np.savetxt(sys.argv[2], np.column_stack([t_end, speed, total]), delimiter=",")
 PY
-timed scipy $py "$work/scipy.py" "$work/hour.csv" "$work/scipy.csv"
+timed scipy $py "$work/welch_windows.py" "$work/hour.csv" "$work/scipy.csv"
 if [[ -n $baseline ]]; then
   timed baseline "$baseline" psd --sliding -q "$work/hour.csv" -o "$work/baseline.csv"
   cmp "$work/baseline.csv" "$work/lostplot.csv" && echo "baseline: the same bytes"
