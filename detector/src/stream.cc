@@ -517,6 +517,18 @@ Status ParseStreamCsv(std::string_view text, const std::string& source_name,
   std::size_t line_number = 0;
   std::size_t pos = 0;
   while (pos < text.size()) {
+    if (parser.plain()) {
+      // Whole t,vx,vy,vz rows in place (StreamCsvReader::Read does the same).
+      double values[4];
+      const char* next = parser.ParsePlainRow(text.data() + pos,
+                                              text.data() + text.size(), values);
+      if (next != nullptr) {
+        out.Append(values[0], values[1], values[2], values[3]);
+        pos = static_cast<std::size_t>(next - text.data());
+        ++line_number;
+        continue;
+      }
+    }
     const char* begin = text.data() + pos;
     const void* newline = std::memchr(begin, '\n', text.size() - pos);
     const std::size_t length =

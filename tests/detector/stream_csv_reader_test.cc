@@ -237,6 +237,9 @@ TEST(StreamCsvReaderTest, PlainFilesEqualLineByLineWhereverCut) {
   const Status parsed = ParseLineByLine(text, path, &slow);
   ASSERT_TRUE(parsed.ok()) << parsed.message();
   ASSERT_EQ(slow.size(), 500u);
+  VelocityStream in_memory;
+  ASSERT_TRUE(ParseStreamCsv(text, path, &in_memory).ok());
+  ExpectSameStream(in_memory, slow);
   for (std::size_t block : {1, 2, 3, 5, 8, 13, 21, 34, 55, 89, 144, 4096, 1 << 20}) {
     for (std::size_t rows : {1, 7, 64, 1000}) {
       VelocityStream chunked;
@@ -260,6 +263,8 @@ TEST(StreamCsvReaderTest, PlainFilesEqualLineByLineWhereverCut) {
     EXPECT_NE(expected.message().find(bad_path + ":" + std::to_string(line) + ":"),
               std::string::npos)
         << expected.message();
+    EXPECT_EQ(ParseStreamCsv(broken, bad_path, &unused).message(),
+              expected.message());
     for (std::size_t block : {1, 7, 64, 4096}) {
       const Status status = ReadChunked(bad_path, block, 50, &unused);
       EXPECT_EQ(status.message(), expected.message()) << bad << " block " << block;
