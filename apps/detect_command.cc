@@ -258,8 +258,10 @@ Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
                            args.input);
   if (!status.ok()) return status;
   status = output->Write(out);
+  if (status.ok()) status = output->Flush();
   if (!status.ok()) return status;
-  // Write the JSON first: both files are whole or absent on failure.
+  // The rows are on disk; the JSON, then the rows' rename (a failure before
+  // it leaves both files as they were).
   if (!args.json.empty()) {
     status = WriteOutput(args.json,
                          tally.Json(args.input, args.config_path, rejected, 0));

@@ -549,7 +549,9 @@ std::size_t StreamedOutput::bytes() const { return state_->bytes; }
 Status StreamedOutput::Write(std::string_view text) {
   State& s = *state_;
   if (!s.error.ok()) return s.error;
-  if (s.committed) return Status::Output(s.shown + ": written after its commit");
+  if (s.committed || (s.to_file() && s.fd < 0)) {
+    return Status::Output(s.shown + ": written after its flush");
+  }
   s.bytes += text.size();
   constexpr std::size_t kBlockBytes = 1 << 20;
   if (s.to_file() && s.pending.empty() && text.size() >= kBlockBytes) {
@@ -558,6 +560,19 @@ Status StreamedOutput::Write(std::string_view text) {
   }
   s.pending.append(text);
   if (s.to_file() && s.pending.size() >= kBlockBytes) return s.Drain();
+  return Status::Ok();
+}
+
+Status StreamedOutput::Flush() {
+  State& s = *state_;
+  if (!s.error.ok()) return s.error;
+  if (s.committed) return Status::Output(s.shown + ": flushed after its commit");
+  if (!s.to_file() || s.fd < 0) return Status::Ok();
+  if (!s.pending.empty()) LOSTPLOT_RETURN_IF_ERROR(s.Drain());
+  const int fd = s.fd;
+  s.fd = -1;
+  const Status status = FinishTemporary(s.shown, fd, &s.temp);
+  if (!status.ok()) return s.Fail(status);
   return Status::Ok();
 }
 
@@ -572,11 +587,7 @@ Status StreamedOutput::Commit() {
     s.committed = true;
     return Status::Ok();
   }
-  if (!s.pending.empty()) LOSTPLOT_RETURN_IF_ERROR(s.Drain());
-  const int fd = s.fd;
-  s.fd = -1;
-  Status status = FinishTemporary(s.shown, fd, &s.temp);
-  if (!status.ok()) return s.Fail(status);
+  LOSTPLOT_RETURN_IF_ERROR(Flush());
   if (std::rename(s.temp.c_str(), s.target.path.c_str()) != 0) {
     return s.Fail(Status::Output(s.shown + ": cannot rename the temporary file: " +
                                  Errno() + " (the old file is unchanged)"));

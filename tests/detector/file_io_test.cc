@@ -144,6 +144,16 @@ TEST(FileIoTest, StreamedOutputNotCommittedLeavesNothing) {
   }
   EXPECT_FALSE(testing::FileExists(dir.File("new.csv")));
   EXPECT_EQ(Temporaries(dir), 0);
+  // Flushed (on disk, only the rename left) but not committed: the same.
+  {
+    std::unique_ptr<StreamedOutput> out;
+    ASSERT_TRUE(StreamedOutput::Open(path, &out).ok());
+    ASSERT_TRUE(out->Write("new\n").ok());
+    ASSERT_TRUE(out->Flush().ok());
+    EXPECT_EQ(out->Write("late").code(), StatusCode::kOutputError);
+  }
+  EXPECT_EQ(ReadText(path), "old\n");
+  EXPECT_EQ(Temporaries(dir), 0);
   // A missing folder or a folder is an output error naming the path, at Open.
   std::unique_ptr<StreamedOutput> out;
   const Status missing = StreamedOutput::Open(dir.File("no/x.csv"), &out);

@@ -79,8 +79,12 @@ class StreamedOutput {
   // Appends `text`. After an error every later call fails with the same
   // error and nothing more is written.
   Status Write(std::string_view text);
-  // Writes what is left, flushes the temporary file to disk and renames it
-  // over the target; for a stream, writes the held text. Once only.
+  // Writes what is left and flushes the temporary file to disk, so that
+  // only the rename is left for Commit (a command with a second output
+  // writes it in between). Optional; a stream has nothing to flush.
+  Status Flush();
+  // Flush, then renames the temporary file over the target; for a stream,
+  // writes the held text. Once only.
   Status Commit();
   // Bytes given to Write so far.
   std::size_t bytes() const;
