@@ -296,29 +296,41 @@ TEST(StreamCsvReaderTest, ErrorsAtABlockBoundaryNameTheRightLine) {
 
 // A file cut at every byte of its last rows gives the samples or the error
 // that the whole-text parser gives for the same bytes.
+// Also for a plain t,vx,vy,vz file (the in-place path), cut anywhere in
+// its last rows.
 TEST(StreamCsvReaderTest, ATruncatedFileGivesTheSameClearError) {
   testing::TempDir dir;
-  std::string text = "t,vx,vy,vz,label\n";
-  for (int i = 0; i < 30; ++i) {
-    text += FormatNumber(0.01 * i) + ",0.125,-0.25,0.5," + (i % 2 ? "1" : "0") + "\n";
-  }
-  int errors = 0;
-  for (std::size_t cut = text.size() - 60; cut <= text.size(); ++cut) {
-    const std::string part = text.substr(0, cut);
-    const std::string path = WriteText(dir, "cut.csv", part);
-    VelocityStream whole, chunked;
-    const Status expected = ParseStreamCsv(part, path, &whole);
-    const Status status = ReadChunked(path, 16, 4, &chunked);
-    EXPECT_EQ(status.ok(), expected.ok()) << cut;
-    EXPECT_EQ(status.message(), expected.message()) << cut;
-    if (!expected.ok()) {
-      ++errors;
-      EXPECT_NE(expected.message().find(path + ":"), std::string::npos);
-    } else {
-      ExpectSameStream(chunked, whole);
+  for (const bool plain : {false, true}) {
+    std::string text = plain ? "t,vx,vy,vz\n" : "t,vx,vy,vz,label\n";
+    for (int i = 0; i < 30; ++i) {
+      text += FormatNumber(0.01 * i) + ",0.125,-0.25,0.5" +
+              (plain ? "" : (i % 2 ? ",1" : ",0")) + "\n";
     }
+    int errors = 0;
+    for (std::size_t cut = text.size() - 60; cut <= text.size(); ++cut) {
+      const std::string part = text.substr(0, cut);
+      const std::string path = WriteText(dir, "cut.csv", part);
+      VelocityStream whole, chunked;
+      const Status expected = ParseStreamCsv(part, path, &whole);
+      const Status status = ReadChunked(path, 16, 4, &chunked);
+      EXPECT_EQ(status.ok(), expected.ok()) << cut;
+      EXPECT_EQ(status.message(), expected.message()) << cut;
+      // And the line parser alone agrees (its end-of-file wording differs).
+      VelocityStream slow;
+      const Status reference = ParseLineByLine(part, path, &slow);
+      EXPECT_EQ(reference.ok(), expected.ok()) << cut;
+      if (reference.ok() && expected.ok()) ExpectSameStream(slow, whole);
+      if (!expected.ok()) {
+        ++errors;
+        EXPECT_NE(expected.message().find(path + ":"), std::string::npos);
+      } else {
+        ExpectSameStream(chunked, whole);
+      }
+    }
+    // A cut inside "label" or before it is an error; a plain row cut inside
+    // a number is still a row, so only cuts before its last field are.
+    EXPECT_GT(errors, plain ? 3 : 10);
   }
-  EXPECT_GT(errors, 10);  // a cut inside "label" or before it is an error
 }
 
 TEST(StreamCsvReaderTest, EmptyAndHeaderOnlyFilesAreErrorsAtTheEnd) {
