@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# Peak resident memory (VmHWM, /usr/bin/time -v's "Maximum resident set
+# size") of `detect`, `calibrate --stats-out` and `psd --sliding` on 200 Hz
+# stream CSVs of 1, 10 (and, with HOURS, more) hours, for a baseline
+# executable beside this build's, in the same run; outputs go to files.
+# Also checks that both write the same bytes.
+# Usage: bench/memory.sh [BUILD_DIR] [BASELINE_LOSTPLOT] [HOURS...]
+#   (default hours: 1 10). Needs /usr/bin/time.
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+build=${1:-$root/build}
+baseline=${2:-}
+shift $(( $# > 2 ? 2 : $# )) || true
+hours=("$@")
+((${#hours[@]})) || hours=(1 10)
+candidate=$build/apps/lostplot
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+# A 200 Hz flight of `hours` hours (awk: about 1 s of CPU per hour).
+make_csv() {
+  awk -v n="$(awk -v h="$2" 'BEGIN { printf "%d", h * 3600 * 200 }')" 'BEGIN {
+    srand(1)
+    print "t,vx,vy,vz"
+    for (i = 0; i < n; i++) {
+      t = i / 200
+      printf "%.17g,%.17g,%.17g,%.17g\n", t, 1.5 * sin(0.2 * t) + 0.03 * (rand() - 0.5),
+        cos(0.13 * t) + 0.03 * (rand() - 0.5), 0.2 * sin(0.5 * t) + 0.03 * (rand() - 0.5)
+    }
+  }' > "$1"
+}
+
+# Maximum resident set size in MB of running "$@".
+peak_mb() {
+  local log=$work/time.log
+  /usr/bin/time -v "$@" 2>"$log" >/dev/null || { cat "$log" >&2; return 1; }
+  awk -F: '/Maximum resident set size/ { printf "%.0f", $2 / 1024 }' "$log"
+}
+
+make_csv "$work/cal.csv" 0.25
+"$candidate" calibrate -q "$work/cal.csv" -o "$work/config.yaml"
+
+printf '%-24s %6s %8s %10s %10s %s\n' command hours "CSV MB" "base MB" "this MB" same
+for h in "${hours[@]}"; do
+  csv=$work/flight_${h}h.csv
+  make_csv "$csv" "$h"
+  mb=$(( $(stat -c %s "$csv") / 1000000 ))
+  for name in detect stats psd-sliding; do
+    case $name in
+      detect) args=(detect -q "$csv" --config "$work/config.yaml" -o) ;;
+      stats) args=(calibrate -q "$csv" --stats-out) ;;
+      psd-sliding) args=(psd --sliding -q "$csv" -o) ;;
+    esac
+    base=- same=-
+    if [[ -n $baseline ]]; then
+      base=$(peak_mb "$baseline" "${args[@]}" "$work/base.out")
+    fi
+    this=$(peak_mb "$candidate" "${args[@]}" "$work/this.out")
+    if [[ -n $baseline ]]; then
+      cmp -s "$work/base.out" "$work/this.out" && same=yes || same=NO
+    fi
+    printf '%-24s %6s %8s %10s %10s %s\n' "$name" "$h" "$mb" "$base" "$this" "$same"
+    rm -f "$work/base.out" "$work/this.out"
+  done
+  rm -f "$csv"
+done
