@@ -64,14 +64,6 @@ Quaternion Multiply(const Quaternion& a, const Quaternion& b) {
           a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]};
 }
 
-Quaternion Normalised(Quaternion q) {
-  const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-  if (n > 0.0) {
-    for (double& c : q) c /= n;
-  }
-  return q;
-}
-
 // Spherical interpolation from a (u = 0) to b (u = 1), on a's hemisphere.
 Quaternion Slerp(const Quaternion& a, Quaternion b, double u) {
   double dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];

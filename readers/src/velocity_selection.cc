@@ -15,14 +15,16 @@
 
 namespace lostplot::readers {
 
-Vector3 RotateWorldToBody(const Quaternion& q, const Vector3& v) {
-  // Normalised first, so that logged float quaternions with rounding stay
-  // rotations.
-  Quaternion unit = q;
+Quaternion Normalised(Quaternion q) {
   const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
   if (n > 0.0) {
-    for (double& c : unit) c /= n;
+    for (double& c : q) c /= n;
   }
+  return q;
+}
+
+Vector3 RotateWorldToBody(const Quaternion& q, const Vector3& v) {
+  const Quaternion unit = Normalised(q);
   Vector3 v_body;
   lostplot::RotateWorldToBody(unit.data(), v.data(), v_body.data());
   return v_body;

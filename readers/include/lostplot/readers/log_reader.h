@@ -274,6 +274,10 @@ std::string FormatInspectReport(const LogContents& contents,
 std::string FormatInspectJson(const LogContents& contents,
                               const ReadOptions& options, bool with_texts);
 
+// `q` divided by its norm (a zero quaternion is returned as it is), so that
+// logged float quaternions with rounding stay rotations.
+Quaternion Normalised(Quaternion q);
+
 // Rotates `v_world` into the body frame: R(world_q_body)^T v_world.
 Vector3 RotateWorldToBody(const Quaternion& world_q_body,
                           const Vector3& v_world);
