@@ -201,7 +201,7 @@ TEST_F(CalibCliTest, CalibrateHeldOutCheckAndFlightsPooling) {
 }
 
 TEST_F(CalibCliTest, HeldOutScriptLeavesEachFlightOutAndSummarises) {
-  // scripts/heldout (README, "Held-out check") over three flights, one left
+  // scripts/heldout (docs/GUIDE.md, "Held-out check") over three flights, one left
   // out at a time, with the faulty flight for recall.
   const std::string script =
       std::string(LOSTPLOT_SOURCE_DIR) + "/scripts/heldout";
