@@ -58,7 +58,7 @@ function(lostplot_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
 endfunction()
 
-foreach(part detector calib evaluation sim apps readers service ros2)
+foreach(part base detector calib evaluation sim apps readers service ros2)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

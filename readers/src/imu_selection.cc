@@ -92,6 +92,10 @@ std::string ImuSelectionFlags(const Series& s) {
   return flags;
 }
 
+std::string AttitudeSelectionFlags(const Series& s) {
+  return "--attitude-topic " + s.topic;
+}
+
 Quaternion EnuFromNed(const Quaternion& ned_q_body) {
   return Normalised(Multiply({0.0, kHalfSqrt2, kHalfSqrt2, 0.0}, ned_q_body));
 }

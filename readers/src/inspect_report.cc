@@ -160,7 +160,7 @@ std::string FormatInspectReport(const LogContents& c, const ReadOptions& o,
       out += "attitude source: the velocity's own orientation (" + Fixed(imu.attitude_rate_hz, 1) +
              " Hz)\n";
     } else if (ch.attitude_series != nullptr) {
-      out += "attitude source: " + SelectionFlags(*ch.attitude_series).substr(8) + " (" +
+      out += "attitude source: " + AttitudeSelectionFlags(*ch.attitude_series) + " (" +
              ch.attitude_series->type + ", " + Fixed(imu.attitude_rate_hz, 1) + " Hz)" +
              (ch.attitude_why.empty() ? "" : "; " + ch.attitude_why) + "\n";
     } else {
@@ -220,7 +220,10 @@ std::string FormatInspectJson(const LogContents& c, const ReadOptions& o,
     json.Key("first_t_s").Number(s.first_t_s);
     json.Key("last_t_s").Number(s.last_t_s);
     json.Key("use").String(KindName(s.kind));
-    json.Key("flags").String(SelectionFlags(s));
+    // The flags that select the series for what it is used for.
+    json.Key("flags").String(s.kind == SeriesKind::kImu        ? ImuSelectionFlags(s)
+                             : s.kind == SeriesKind::kAttitude ? AttitudeSelectionFlags(s)
+                                                               : SelectionFlags(s));
     json.EndObject();
   }
   json.EndArray();
@@ -254,7 +257,7 @@ std::string FormatInspectJson(const LogContents& c, const ReadOptions& o,
     if (ch.attitude_own) {
       json.String("own");
     } else if (ch.attitude_series != nullptr) {
-      json.String(SelectionFlags(*ch.attitude_series));
+      json.String(AttitudeSelectionFlags(*ch.attitude_series));
     } else {
       json.Null();
     }

@@ -331,9 +331,9 @@ Status WriteCampaignFiles(const std::string& campaign_name,
                           const CampaignTotals& totals,
                           const std::string& output_dir,
                           std::string* campaign_digest) {
-  Status status = WriteFileAtomically(output_dir + "/index.csv", index);
-  if (!status.ok()) return status;
-  status = CampaignDigest(output_dir, campaign_digest);
+  // The digest covers the index text before it is written, so index.csv and
+  // summary.json are written together, all or nothing.
+  Status status = CampaignDigestOfIndex(output_dir, index, campaign_digest);
   if (!status.ok()) return status;
   const CampaignTotals& t = totals;
   JsonWriter json(JsonWriter::Layout::kIndented);
@@ -355,7 +355,9 @@ Status WriteCampaignFiles(const std::string& campaign_name,
                   : 0.0);
   json.Key("digest").String(*campaign_digest);
   json.EndObject();
-  return WriteFileAtomically(output_dir + "/summary.json", json.str());
+  const std::string summary = json.str();
+  return WriteFilesAtomically({{output_dir + "/index.csv", index},
+                               {output_dir + "/summary.json", summary}});
 }
 
 Status WriteCampaignIndex(const CampaignConfig& campaign,

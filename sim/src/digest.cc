@@ -35,10 +35,16 @@ Status FileDigest(const std::string& path, std::string* digest) {
 }
 
 Status CampaignDigest(const std::string& dir, std::string* digest) {
-  const std::string index_path = dir + "/index.csv";
   std::string index;
-  Status status = ReadFile(index_path, &index);
+  Status status = ReadFile(dir + "/index.csv", &index);
   if (!status.ok()) return status;
+  return CampaignDigestOfIndex(dir, index, digest);
+}
+
+Status CampaignDigestOfIndex(const std::string& dir, const std::string& index,
+                             std::string* digest) {
+  const std::string index_path = dir + "/index.csv";
+  Status status;
   std::uint64_t state = Fnv1a64(index);
   // Find the `file` column, then hash each listed stream in order.
   std::istringstream lines(index);

@@ -12,5 +12,3 @@ lostplot_add_test(detectable_test SOURCES detectable_test.cc
   LIBS lostplot::calib LABELS calib)
 lostplot_add_test(imu_channel_test SOURCES imu_channel_test.cc
   LIBS lostplot::calib LABELS calib)
-lostplot_add_test(json_writer_test SOURCES json_writer_test.cc
-  LIBS lostplot::calib LABELS calib)

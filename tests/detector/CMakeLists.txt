@@ -10,10 +10,6 @@ lostplot_add_test(detector_config_test SOURCES detector_config_test.cc
   LIBS lostplot::detector LABELS detector)
 lostplot_add_test(online_detector_test SOURCES online_detector_test.cc
   LIBS lostplot::detector lostplot_alloc_counter LABELS detector)
-lostplot_add_test(yaml_reader_test SOURCES yaml_reader_test.cc
-  LIBS lostplot::detector yaml-cpp LABELS detector)
-lostplot_add_test(file_io_test SOURCES file_io_test.cc
-  LIBS lostplot::detector LABELS detector)
 lostplot_add_test(imu_consistency_test SOURCES imu_consistency_test.cc
   LIBS lostplot::detector lostplot_alloc_counter LABELS detector)
 lostplot_add_test(stream_csv_reader_test SOURCES stream_csv_reader_test.cc

@@ -238,7 +238,8 @@ TEST_F(SharedImu, InspectListsTheImuAndAttitude) {
   EXPECT_EQ(code, 0) << text;
   EXPECT_NE(text.find("imu source: --imu-topic sensor_combined --imu-instance 0 (sensor_combined, 204.6 Hz, body "
                       "frame FRD); PX4 default: sensor_combined"), std::string::npos) << text;
-  EXPECT_NE(text.find("attitude source: vehicle_attitude --instance 0 (vehicle_attitude, "), std::string::npos);
+  EXPECT_NE(text.find("attitude source: --attitude-topic vehicle_attitude (vehicle_attitude, "),
+            std::string::npos) << text;
   // Its IMU resumes after the first velocity sample: off by default, on when
   // named.
   EXPECT_NE(text.find("imu channel: off: the IMU ("), std::string::npos) << text;
@@ -250,7 +251,10 @@ TEST_F(SharedImu, InspectListsTheImuAndAttitude) {
   const std::string json = RunLostplot("inspect --json '" + path + "'", &code);
   EXPECT_EQ(code, 0);
   EXPECT_NE(json.find("\"channel\": \"off\""), std::string::npos) << json;
-  EXPECT_NE(json.find("\"use\": \"imu\""), std::string::npos);
+  EXPECT_NE(json.find("\"use\": \"imu\", \"flags\": \"--imu-topic sensor_combined --imu-instance 0\""),
+            std::string::npos) << json;
+  EXPECT_NE(json.find("\"use\": \"attitude\", \"flags\": \"--attitude-topic vehicle_attitude\""),
+            std::string::npos) << json;
   const std::string off = RunLostplot("inspect --imu-topic none '" + path + "'", &code);
   EXPECT_NE(off.find("imu channel: off: --imu-topic none"), std::string::npos) << off;
   // A log without IMU says nothing of it.

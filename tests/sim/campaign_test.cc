@@ -125,5 +125,47 @@ TEST(CampaignTest, BadCampaignFilesNameFileAndKey) {
       << status.message();
 }
 
+TEST(CampaignTest, IndexAndSummaryAreWrittenTogetherOrNotAtAll) {
+  // GIVEN a one-run campaign whose folder already holds an index.csv, and
+  // where summary.json cannot be written (a folder of that name)
+  const std::string dir = TempDir("all_or_nothing");
+  std::filesystem::create_directories(dir + "/out/summary.json");
+  const std::string path = dir + "/one.yaml";
+  const std::string hover = testing::SourcePath("configs/sim/hover.yaml");
+  ASSERT_TRUE(WriteFileAtomically(path, "schema_version: 1\nname: one\n"
+                                        "groups:\n  - scenarios: [" +
+                                            hover +
+                                            "]\n    faults: [none]\n"
+                                            "    seeds: [1]\n"
+                                            "    duration_s: 10\n")
+                  .ok());
+  ASSERT_TRUE(WriteFileAtomically(dir + "/out/index.csv", "old index\n").ok());
+  CampaignConfig campaign;
+  Status status = LoadCampaign(path, &campaign);
+  ASSERT_TRUE(status.ok()) << status.message();
+  // WHEN it runs
+  CampaignOptions options;
+  options.output_dir = dir + "/out";
+  options.jobs = 1;
+  CampaignResult result;
+  status = RunCampaign(campaign, options, &result);
+  // THEN it fails naming summary.json, and the old index is unchanged
+  ASSERT_FALSE(status.ok());
+  EXPECT_NE(status.message().find("summary.json"), std::string::npos)
+      << status.message();
+  std::string index;
+  ASSERT_TRUE(ReadFile(dir + "/out/index.csv", &index).ok());
+  EXPECT_EQ(index, "old index\n");
+  // AND once the folder is gone both files are written, with the digest
+  // that the written folder gives
+  std::filesystem::remove_all(dir + "/out/summary.json");
+  status = RunCampaign(campaign, options, &result);
+  ASSERT_TRUE(status.ok()) << status.message();
+  std::string recomputed;
+  ASSERT_TRUE(CampaignDigest(options.output_dir, &recomputed).ok());
+  EXPECT_EQ(recomputed, result.campaign_digest);
+  EXPECT_TRUE(std::filesystem::is_regular_file(dir + "/out/summary.json"));
+}
+
 }  // namespace
 }  // namespace lostplot::sim

@@ -262,6 +262,10 @@ std::string SelectionFlags(const Series& series);
 // --imu-instance N").
 std::string ImuSelectionFlags(const Series& series);
 
+// The flag that selects `series` as the IMU channel's attitude
+// ("--attitude-topic X"; its instance is the velocity's).
+std::string AttitudeSelectionFlags(const Series& series);
+
 // A human-readable report of `contents` for `lostplot inspect`: format,
 // time span, one line per series (type, instance, count, rate, span, what
 // lostplot can use it for and the flags to select it), the default choice

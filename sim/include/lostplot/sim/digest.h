@@ -33,4 +33,10 @@ Status FileDigest(const std::string& path, std::string* digest);
 // lists, in index order. Errors name the missing or unreadable file.
 Status CampaignDigest(const std::string& dir, std::string* digest);
 
+// The same digest for an index not yet written: `index` is the text that
+// DIR/index.csv will hold (errors still name that path), so a campaign can
+// write its index and summary together, all or nothing.
+Status CampaignDigestOfIndex(const std::string& dir, const std::string& index,
+                             std::string* digest);
+
 }  // namespace lostplot::sim
