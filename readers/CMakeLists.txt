@@ -15,6 +15,7 @@ lostplot_add_library(readers
     src/ros_messages.cc
     src/text_logs.cc
     src/ulog.cc
+    src/byte_source.cc
     src/velocity_selection.cc
     src/imu_selection.cc
   PUBLIC lostplot::detector

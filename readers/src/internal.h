@@ -7,6 +7,7 @@
 #include <cstring>
 #include <limits>
 #include <map>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -87,9 +88,39 @@ struct SeriesBuilder {
 // Finishes `builders` into `contents->series` (NaN times where none).
 void MoveSeries(std::vector<SeriesBuilder>* builders, LogContents* contents);
 
+// Which decoded samples a parser keeps (issue 17). The default keeps them
+// all. A first pass over a long log sets `first_only`: every series then
+// keeps only its first decoded sample (counts, times, notes and which
+// series decode at all stay exact, which is what choosing the velocity, the
+// IMU and the attitude needs), except the (topic, instance) pairs in
+// `keep_all`, which keep every sample.
+struct SampleFilter {
+  bool first_only = false;
+  std::set<std::pair<std::string, int>> keep_all;
+  bool KeepsAll(const std::string& topic, int instance) const {
+    return !first_only || keep_all.count({topic, instance}) > 0;
+  }
+};
+
+class ByteSource;
+
+// ReadLog() for SelectVelocity(): the same contents as far as the selection
+// can tell. A ULog regular file is read in two passes in blocks (the file is
+// never held whole): the first keeps one sample per series and picks what
+// the selection uses (the velocity, its attitude, the IMU channel's IMU and
+// attitude), the second keeps every sample of those only. Other formats and
+// pipes are read as ReadLog() reads them.
+Status ReadLogForSelection(const LogInput& input, const ReadOptions& options,
+                           LogContents* contents);
+
 // Per-format parsers of a whole file in memory.
 Status ParseULog(std::string_view data, const std::string& name,
                  const ReadOptions& options, LogContents* contents);
+// The same from a ByteSource (a file read in blocks), keeping the samples
+// `filter` asks for.
+Status ParseULog(ByteSource* source, const std::string& name,
+                 const ReadOptions& options, const SampleFilter& filter,
+                 LogContents* contents);
 Status ParseDataFlash(std::string_view data, const std::string& name,
                       const ReadOptions& options, LogContents* contents);
 Status ParseRos1Bag(std::string_view data, const std::string& name,

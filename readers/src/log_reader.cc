@@ -5,15 +5,63 @@
 #include "lostplot/readers/log_reader.h"
 
 #include <limits>
+#include <memory>
 
 #include "lostplot/base/file_io.h"
+#include "byte_source.h"
 #include "internal.h"
 
 namespace lostplot::readers {
 
 using internal::SeriesBuilder;
 
+namespace {
+
+std::size_t BlockBytes(const ReadOptions& options) {
+  return options.block_bytes > 0 ? options.block_bytes : internal::ByteSource::kBlockBytes;
+}
+
+}  // namespace
+
 namespace internal {
+
+Status ReadLogForSelection(const LogInput& input, const ReadOptions& options,
+                           LogContents* contents) {
+  if (input.buffered || input.format != LogFormat::kULog) {
+    return ReadLog(input, options, contents);
+  }
+  const std::string& path = input.path;
+  std::unique_ptr<ByteSource> source;
+  LOSTPLOT_RETURN_IF_ERROR(ByteSource::Open(path, BlockBytes(options), &source));
+  // Pass 1: every count, time and note, and one sample per series.
+  SampleFilter filter;
+  filter.first_only = true;
+  LogContents first;
+  first.path = path;
+  LOSTPLOT_RETURN_IF_ERROR(ParseULog(source.get(), path, options, filter, &first));
+  // What SelectVelocity will use: the chosen series, every instance of its
+  // attitude topic, and the IMU channel's IMU and attitude. A choice that
+  // fails here fails the same way in SelectVelocity, after pass 2.
+  const Series* chosen = nullptr;
+  std::string why;
+  if (ChooseSeries(first, options, &chosen, &why).ok()) {
+    filter.keep_all.insert({chosen->topic, chosen->instance});
+    for (const Series& s : first.series) {
+      if (!chosen->attitude_topic.empty() && s.topic == chosen->attitude_topic) {
+        filter.keep_all.insert({s.topic, s.instance});
+      }
+    }
+    ImuChoice choice;
+    if (SelectImu(first, options, *chosen, &choice).ok()) {
+      for (const Series* s : {choice.imu, choice.attitude_series}) {
+        if (s != nullptr) filter.keep_all.insert({s->topic, s->instance});
+      }
+    }
+  }
+  // Pass 2: the same parse, keeping every sample of those series only.
+  contents->path = path;
+  return ParseULog(source.get(), path, options, filter, contents);
+}
 
 void MoveSeries(std::vector<SeriesBuilder>* builders, LogContents* contents) {
   for (SeriesBuilder& b : *builders) {
@@ -90,6 +138,14 @@ Status ReadLog(const LogInput& input, const ReadOptions& options,
                            "ReadStreamCsv");
   }
   if (input.buffered) return ParseLogBuffer(input.data, format, path, options, contents);
+  if (format == LogFormat::kULog) {
+    // Read in blocks: the file's bytes are never held whole.
+    std::unique_ptr<internal::ByteSource> source;
+    LOSTPLOT_RETURN_IF_ERROR(internal::ByteSource::Open(
+        path, BlockBytes(options), &source));
+    return internal::ParseULog(source.get(), path, options, internal::SampleFilter(),
+                               contents);
+  }
   std::string data;
   LOSTPLOT_RETURN_IF_ERROR(ReadFile(path, &data));
   return ParseLogBuffer(data, format, path, options, contents);

@@ -8,6 +8,7 @@
 #include <memory>
 #include <unordered_map>
 
+#include "byte_source.h"
 #include "internal.h"
 
 namespace lostplot::readers::internal {
@@ -102,9 +103,11 @@ struct Subscription;
 
 class ULogParser {
  public:
-  ULogParser(std::string_view data, const std::string& name,
-             const ReadOptions& options, LogContents* contents)
-      : data_(data), name_(name), options_(options), contents_(contents) {}
+  ULogParser(ByteSource* source, const std::string& name,
+             const ReadOptions& options, const SampleFilter& filter,
+             LogContents* contents)
+      : source_(*source), name_(name), options_(options), filter_(filter),
+        contents_(contents) {}
 
   Status Parse();
 
@@ -119,12 +122,15 @@ class ULogParser {
   void OnData(std::string_view body, std::uint64_t offset);
   void Prepare(Subscription* sub);
 
-  std::string_view data_;
+  ByteSource& source_;
   const std::string& name_;
   const ReadOptions& options_;
+  const SampleFilter& filter_;
   LogContents* contents_;
   std::map<std::string, Format> formats_;
   std::vector<SeriesBuilder> builders_;
+  // Per builder: whether all its decoded samples are kept (SampleFilter).
+  std::vector<bool> keep_all_;
   std::map<std::pair<std::string, int>, int> builder_of_;
   std::vector<std::unique_ptr<Subscription>> subscriptions_;
   std::vector<int> sub_of_msg_id_ = std::vector<int>(65536, -1);
@@ -234,6 +240,7 @@ Status ULogParser::OnSubscribe(std::string_view body, std::uint64_t offset) {
     s.topic = topic;
     s.type = topic;
     s.instance = multi_id;
+    keep_all_.push_back(filter_.KeepsAll(topic, multi_id));
   } else {
     index = found->second;
   }
@@ -354,6 +361,9 @@ void ULogParser::OnData(std::string_view body, std::uint64_t offset) {
   }
   const char* p = payload.data();
   Series& s = b.series;
+  // A first pass keeps only a series' first sample (SampleFilter); the
+  // checks and counts are made for every message all the same.
+  const bool store = keep_all_[sub.builder] || s.t_s.empty();
   auto quaternion = [&]() {
     const char* q = p + sub.q_off;
     return Quaternion{LoadFloat(q), LoadFloat(q + 4), LoadFloat(q + 8),
@@ -363,14 +373,17 @@ void ULogParser::OnData(std::string_view body, std::uint64_t offset) {
             LoadFloat(p + sub.v_off[2])};
   switch (sub.decode) {
     case Subscription::Decode::kLocalPosition:
+      if (!store) break;
       s.t_s.push_back(t_s);
       s.v_mps.push_back(v);
       break;
     case Subscription::Decode::kAttitude:
+      if (!store) break;
       s.t_s.push_back(t_s);
       s.q.push_back(quaternion());
       break;
     case Subscription::Decode::kImu: {
+      if (!store) break;
       const char* g = p + sub.gyro_off;
       const char* a = p + sub.accel_off;
       s.t_s.push_back(t_s);
@@ -397,8 +410,9 @@ void ULogParser::OnData(std::string_view body, std::uint64_t offset) {
           ++unknown_frame_;
           return;
         }
-        v = RotateWorldToBody(q, v);
+        if (store) v = RotateWorldToBody(q, v);
       }
+      if (!store) break;
       s.t_s.push_back(t_s);
       s.v_mps.push_back(v);
       break;
@@ -410,14 +424,15 @@ void ULogParser::OnData(std::string_view body, std::uint64_t offset) {
 
 Status ULogParser::Parse() {
   contents_->format = LogFormat::kULog;
-  if (data_.size() < 16 || std::memcmp(data_.data(), kMagic, 7) != 0) {
-    return Error(0, data_.size() < 16
-                        ? "file of " + std::to_string(data_.size()) +
+  ByteSource& c = source_;
+  c.Seek(0);
+  std::string_view header;
+  if (!c.Read(16, &header) || std::memcmp(header.data(), kMagic, 7) != 0) {
+    return Error(0, c.size() < 16
+                        ? "file of " + std::to_string(c.size()) +
                               " bytes is shorter than the 16-byte ULog header"
                         : "no ULog magic; expected 'ULog' 01 12 35");
   }
-  ByteCursor c(data_);
-  c.Skip(16);
   bool in_data = false;
   std::vector<std::uint64_t> appended;
   std::size_t next_appended = 0;
@@ -450,7 +465,7 @@ Status ULogParser::Parse() {
       continue;
     }
     std::string_view body;
-    if (!c.ReadBytes(size, &body)) {
+    if (!c.Read(size, &body)) {
       if (!in_data) {
         return Error(offset, "truncated definitions: message of type '" +
                      std::string(1, static_cast<char>(type)) + "' needs " +
@@ -477,7 +492,7 @@ Status ULogParser::Parse() {
           for (int i = 0; i < 3; ++i) {
             std::uint64_t a;
             std::memcpy(&a, body.data() + 16 + 8 * i, 8);
-            if (a != 0 && a <= data_.size()) appended.push_back(a);
+            if (a != 0 && a <= c.size()) appended.push_back(a);
           }
           std::sort(appended.begin(), appended.end());
           if (!appended.empty()) {
@@ -530,12 +545,12 @@ Status ULogParser::Parse() {
         }
         // Corrupt data: find the next sync message and go on from there.
         const std::string_view sync(reinterpret_cast<const char*>(kSync), 8);
-        const auto found = data_.find(sync, offset + 1);
-        if (found == std::string_view::npos) {
+        const std::uint64_t found = c.Find(sync, offset + 1);
+        if (found == ByteSource::kNotFound) {
           contents_->notes.push_back(name_ + ": ULog " + At(offset) +
                                      ": corrupt message and no sync marker after "
                                      "it; the rest of the file is ignored");
-          c.Seek(data_.size());
+          c.Seek(c.size());
         } else {
           contents_->notes.push_back(
               name_ + ": ULog " + At(offset) + ": corrupt message; skipped " +
@@ -549,6 +564,7 @@ Status ULogParser::Parse() {
     }
     if (!status.ok()) return status;
   }
+  if (!c.status().ok()) return c.status();
   if (dropouts_ > 0) {
     contents_->notes.push_back(name_ + ": ULog logs " + std::to_string(dropouts_) +
                                " dropouts, " + std::to_string(dropout_ms_) +
@@ -576,7 +592,14 @@ Status ULogParser::Parse() {
 
 Status ParseULog(std::string_view data, const std::string& name,
                  const ReadOptions& options, LogContents* contents) {
-  ULogParser parser(data, name, options, contents);
+  ByteSource source(data);
+  return ParseULog(&source, name, options, SampleFilter(), contents);
+}
+
+Status ParseULog(ByteSource* source, const std::string& name,
+                 const ReadOptions& options, const SampleFilter& filter,
+                 LogContents* contents) {
+  ULogParser parser(source, name, options, filter, contents);
   return parser.Parse();
 }
 

@@ -474,7 +474,7 @@ Status ReadVelocity(const LogInput& input, const ReadOptions& options,
                           : ReadStreamCsv(path, stream, options.limits);
   }
   LogContents contents;
-  Status status = ReadLog(input, options, &contents);
+  Status status = internal::ReadLogForSelection(input, options, &contents);
   if (!status.ok()) return status;
   notes->insert(notes->end(), contents.notes.begin(), contents.notes.end());
   return SelectVelocity(contents, options, stream, notes);

@@ -36,7 +36,7 @@ if(NOT (LOSTPLOT_TEST_LZ4_FOUND AND LOSTPLOT_TEST_ZSTD_FOUND AND BZIP2_FOUND AND
 endif()
 lostplot_add_test(readers_test
   SOURCES dataflash_test.cc ros_bags_test.cc text_logs_test.cc ulog_test.cc imu_test.cc
-          real_data_test.cc fuzz_corpus_test.cc
+          real_data_test.cc fuzz_corpus_test.cc streaming_test.cc
   LIBS lostplot::readers PkgConfig::LOSTPLOT_TEST_LZ4 PkgConfig::LOSTPLOT_TEST_ZSTD
        BZip2::BZip2 SQLite::SQLite3 ZLIB::ZLIB
   LABELS readers)

@@ -156,6 +156,9 @@ struct ReadOptions {
   // --max-speed: the physical range of the selected samples; one outside it
   // is an error naming the topic, the sample and the value.
   InputLimits limits;
+  // Bytes per read of the readers that read a file in blocks (ULog); 0 for
+  // the default (1 MiB). Tests make it small to cut messages everywhere.
+  std::size_t block_bytes = 0;
 };
 
 // One input, opened once. A regular file or a folder is left to the readers

@@ -1,0 +1,230 @@
+// Binary logs read from a file in blocks (issue 17): ReadLog and
+// ReadVelocity of a ULog file (ByteSource, two passes for the selection)
+// give exactly what the whole-file parse of the same bytes gives, on the
+// shared real logs at several block sizes and on a synthetic log cut at
+// every byte; errors name the same offsets.
+#include <cstring>
+#include <filesystem>
+
+#include "log_writers.h"
+#include "reader_test_util.h"
+
+namespace lostplot::test {
+namespace {
+
+using readers::LogContents;
+using readers::LogFormat;
+using readers::ReadOptions;
+
+constexpr float kSqrtHalf = 0.70710678f;  // cos(45 deg) = sin(45 deg).
+
+// Bitwise equality of doubles (NaN times of empty series compare equal).
+bool Same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+template <typename T>
+bool SameArrays(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+void ExpectSameContents(const LogContents& a, const LogContents& b, const std::string& what) {
+  EXPECT_EQ(a.format, b.format) << what;
+  EXPECT_EQ(a.notes, b.notes) << what;
+  ASSERT_EQ(a.texts.size(), b.texts.size()) << what;
+  for (std::size_t i = 0; i < a.texts.size(); ++i) {
+    EXPECT_TRUE(Same(a.texts[i].t_s, b.texts[i].t_s)) << what;
+    EXPECT_EQ(a.texts[i].text, b.texts[i].text) << what;
+  }
+  ASSERT_EQ(a.series.size(), b.series.size()) << what;
+  for (std::size_t i = 0; i < a.series.size(); ++i) {
+    const readers::Series& x = a.series[i];
+    const readers::Series& y = b.series[i];
+    const std::string at = what + " series " + x.topic;
+    EXPECT_EQ(x.topic, y.topic) << at;
+    EXPECT_EQ(x.type, y.type) << at;
+    EXPECT_EQ(x.instance, y.instance) << at;
+    EXPECT_EQ(x.count, y.count) << at;
+    EXPECT_TRUE(Same(x.first_t_s, y.first_t_s)) << at;
+    EXPECT_TRUE(Same(x.last_t_s, y.last_t_s)) << at;
+    EXPECT_EQ(x.kind, y.kind) << at;
+    EXPECT_EQ(x.frame, y.frame) << at;
+    EXPECT_EQ(x.note, y.note) << at;
+    EXPECT_EQ(x.attitude_topic, y.attitude_topic) << at;
+    EXPECT_TRUE(SameArrays(x.t_s, y.t_s)) << at;
+    EXPECT_TRUE(SameArrays(x.v_mps, y.v_mps)) << at;
+    EXPECT_TRUE(SameArrays(x.q, y.q)) << at;
+    EXPECT_TRUE(SameArrays(x.p_m, y.p_m)) << at;
+    EXPECT_TRUE(SameArrays(x.f_mps2, y.f_mps2)) << at;
+    EXPECT_TRUE(SameArrays(x.w_rps, y.w_rps)) << at;
+  }
+}
+
+void ExpectSameStreams(const VelocityStream& a, const VelocityStream& b, const std::string& what) {
+  EXPECT_EQ(a.source, b.source) << what;
+  EXPECT_TRUE(SameArrays(a.t_s, b.t_s)) << what;
+  EXPECT_TRUE(SameArrays(a.vx_mps, b.vx_mps)) << what;
+  EXPECT_TRUE(SameArrays(a.vy_mps, b.vy_mps)) << what;
+  EXPECT_TRUE(SameArrays(a.vz_mps, b.vz_mps)) << what;
+  EXPECT_EQ(a.extra_names, b.extra_names) << what;
+  ASSERT_EQ(a.extra_columns.size(), b.extra_columns.size()) << what;
+  for (std::size_t k = 0; k < a.extra_columns.size(); ++k) {
+    EXPECT_TRUE(SameArrays(a.extra_columns[k], b.extra_columns[k])) << what << " " << a.extra_names[k];
+  }
+  EXPECT_EQ(a.comments, b.comments) << what;
+}
+
+// The whole-file path: the bytes in memory, parsed, then the selection.
+Status WholeFile(const std::string& data, const std::string& name, const ReadOptions& options,
+                 LogContents* contents, VelocityStream* stream, std::vector<std::string>* notes) {
+  Status status = readers::ParseLogBuffer(data, LogFormat::kULog, name, options, contents);
+  if (!status.ok()) return status;
+  notes->insert(notes->end(), contents->notes.begin(), contents->notes.end());
+  return readers::SelectVelocity(*contents, options, stream, notes);
+}
+
+// Reads `path` (holding `data`) both ways with `options` at each block
+// size and expects the same contents, stream, notes and errors.
+void ExpectStreamingEqualsWholeFile(const std::string& path, const std::string& data,
+                                    ReadOptions options, const std::vector<std::size_t>& blocks) {
+  LogContents whole;  // Only for the selection's notes and stream.
+  VelocityStream whole_stream;
+  std::vector<std::string> whole_notes;
+  const Status whole_status = WholeFile(data, path, options, &whole, &whole_stream, &whole_notes);
+  for (std::size_t block : blocks) {
+    options.block_bytes = block;
+    const std::string what = path + " at " + std::to_string(block) + "-byte blocks";
+    LogContents read;
+    const Status read_status = readers::ReadLog(path, options, &read);
+    // ReadLog fails exactly when the parse does.
+    LogContents memory;
+    const Status parse_status =
+        readers::ParseLogBuffer(data, LogFormat::kULog, path, options, &memory);
+    EXPECT_EQ(read_status.code(), parse_status.code()) << what;
+    EXPECT_EQ(read_status.message(), parse_status.message()) << what;
+    if (read_status.ok()) ExpectSameContents(read, memory, what);
+    VelocityStream stream;
+    std::vector<std::string> notes;
+    const Status status = readers::ReadVelocity(path, options, &stream, &notes);
+    EXPECT_EQ(status.code(), whole_status.code()) << what;
+    EXPECT_EQ(status.message(), whole_status.message()) << what;
+    EXPECT_EQ(notes, whole_notes) << what;
+    if (status.ok()) ExpectSameStreams(stream, whole_stream, what);
+  }
+}
+
+TEST(ULogStreaming, SharedLogsEqualTheWholeFileParseAtEveryBlockSize) {
+  if (!std::filesystem::exists(LOSTPLOT_SHARED_DATA_DIR)) {
+    GTEST_SKIP() << "shared data folder " << LOSTPLOT_SHARED_DATA_DIR
+                 << " is absent: real-log streaming test skipped";
+  }
+  const char* files[] = {"px4_ulog_pyulog/sample_log_small.ulg",
+                         "px4_ulog_pyulog/sample_logging_tagged_and_default_params.ulg",
+                         "px4_ulog_pyulog/sample_px4_events.ulg", "px4_ulog_roboto/test.ulg"};
+  for (const char* file : files) {
+    const std::string path = std::string(LOSTPLOT_SHARED_DATA_DIR) + "/" + file;
+    std::string data;
+    ASSERT_TRUE(ReadFile(path, &data).ok()) << path;
+    // The default choice, a named topic with a named IMU (the IMU channel
+    // on), and an IMU that is not there (an error after pass 2).
+    ReadOptions named;
+    named.topic = "vehicle_local_position";
+    named.imu_topic = "sensor_combined";
+    ReadOptions missing;
+    missing.imu_topic = "no_such_imu";
+    ExpectStreamingEqualsWholeFile(path, data, {}, {1, 7, 4096, 0});
+    ExpectStreamingEqualsWholeFile(path, data, named, {13, 0});
+    ExpectStreamingEqualsWholeFile(path, data, missing, {0});
+  }
+}
+
+// A small log with most of what a ULog holds: flag bits with appended
+// data, two velocity topics, an attitude and an IMU, a logged string, a
+// dropout, corrupt bytes before a sync marker and a message cut by the
+// appended data.
+std::string MixedLog() {
+  ULogWriter w(true, 0);
+  w.Format(ULogWriter::kLocalPosition);
+  w.Format(ULogWriter::kAttitude);
+  w.Format("sensor_combined:uint64_t timestamp;float[3] gyro_rad;"
+           "float[3] accelerometer_m_s2;");
+  w.Subscribe(0, 1, "vehicle_local_position");
+  w.Subscribe(0, 2, "vehicle_attitude");
+  w.Subscribe(0, 3, "sensor_combined");
+  auto imu = [](std::uint64_t t_us, float x) {
+    std::string p;
+    Put(&p, t_us);
+    for (float v : {x, 0.f, 0.f, 0.f, 0.f, -9.8f}) Put(&p, v);
+    return p;
+  };
+  for (int i = 0; i < 30; ++i) {
+    w.Data(3, imu(1000000 + 5000 * i, 0.01f * i));
+    if (i % 2 == 0) w.Data(2, ULogWriter::Attitude(1000000 + 5000 * i, {kSqrtHalf, 0, 0, kSqrtHalf}));
+    if (i % 2 == 1) w.Data(1, ULogWriter::LocalPosition(1000000 + 5000 * i, 0.f, 1.f, 0.1f * i));
+    if (i == 10) w.Log(1050000, "Takeoff detected");
+    if (i == 12) w.Dropout(20);
+    if (i == 15) {
+      w.data().append("\x05\x00\x7f garbage", 11);
+      w.Sync();
+    }
+  }
+  Put<std::uint16_t>(&w.data(), 40);
+  w.data().push_back('D');
+  w.data().append(6, '\x01');
+  const std::uint64_t appended_at = w.data().size();
+  std::memcpy(&w.data()[16 + 3 + 16], &appended_at, 8);
+  for (int i = 30; i < 40; ++i) {
+    w.Data(3, imu(1000000 + 5000 * i, 0.3f));
+    if (i % 2 == 0) w.Data(2, ULogWriter::Attitude(1000000 + 5000 * i, {kSqrtHalf, 0, 0, kSqrtHalf}));
+    if (i % 2 == 1) w.Data(1, ULogWriter::LocalPosition(1000000 + 5000 * i, 0.f, 1.f, 0.5f));
+  }
+  return w.data();
+}
+
+TEST(ULogStreaming, AFileCutAtEveryByteReadsAsItsBytesParseInMemory) {
+  const std::string log = MixedLog();
+  TempDir dir;
+  ReadOptions with_imu;
+  with_imu.imu_topic = "sensor_combined";
+  std::size_t ok = 0, errors = 0;
+  for (std::size_t cut = 0; cut <= log.size(); ++cut) {
+    const std::string bytes = log.substr(0, cut);
+    const std::string path = dir.File("cut.ulg", bytes);
+    ExpectStreamingEqualsWholeFile(path, bytes, {}, {5});
+    ExpectStreamingEqualsWholeFile(path, bytes, with_imu, {64});
+    LogContents contents;
+    (readers::ReadLog(path, {}, &contents).ok() ? ok : errors) += 1;
+    if (HasFailure()) {
+      ADD_FAILURE() << "first difference at a cut after " << cut << " bytes";
+      break;
+    }
+  }
+  // Both outcomes were exercised: short cuts fail (header, definitions),
+  // longer ones give the whole messages before the cut.
+  EXPECT_GT(ok, log.size() / 2);
+  EXPECT_GT(errors, 50u);
+}
+
+TEST(ULogStreaming, ErrorsFromAFileNameTheOffset) {
+  const std::string log = MixedLog();
+  TempDir dir;
+  // Cut inside the first format message (after the 16-byte header and the
+  // 43-byte flag bits message).
+  const std::string path = dir.File("cut.ulg", log.substr(0, 16 + 43 + 20));
+  LogContents contents;
+  ReadOptions options;
+  options.block_bytes = 8;
+  const Status s = readers::ReadLog(path, options, &contents);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.code(), StatusCode::kInputError);
+  EXPECT_NE(s.message().find(path + ": ULog offset 59: truncated definitions"), std::string::npos)
+      << s.message();
+  // The truncated last data message is a note naming its offset.
+  const std::string tail = dir.File("tail.ulg", log.substr(0, log.size() - 5));
+  VelocityStream stream;
+  std::vector<std::string> notes;
+  ASSERT_TRUE(readers::ReadVelocity(tail, options, &stream, &notes).ok());
+  EXPECT_TRUE(AnyContains(notes, "truncated last message")) << ::testing::PrintToString(notes);
+}
+
+}  // namespace
+}  // namespace lostplot::test
