@@ -6,6 +6,11 @@
 # Also checks that both write the same bytes.
 # Usage: bench/memory.sh [BUILD_DIR] [BASELINE_LOSTPLOT] [HOURS...]
 #   (default hours: 1 10). Needs /usr/bin/time.
+# With ULOG=SHORT.ulg (for example ../shared/data/px4_ulog_pyulog/
+# sample_log_small.ulg) it measures `detect` and `calibrate --stats-out` on
+# ULogs of the same hours made from that one by scripts/long-ulog (about
+# 125 MB per hour) instead of the CSVs; the detector config is calibrated
+# on a quarter-hour ULog made the same way.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${1:-$root/build}
@@ -36,6 +41,35 @@ peak_mb() {
   /usr/bin/time -v "$@" 2>"$log" >/dev/null || { cat "$log" >&2; return 1; }
   awk -F: '/Maximum resident set size/ { printf "%.0f", $2 / 1024 }' "$log"
 }
+
+if [[ -n ${ULOG:-} ]]; then
+  "$root/scripts/long-ulog" "$ULOG" "$work/cal.ulg" 0.25 2>/dev/null
+  "$candidate" calibrate -q "$work/cal.ulg" -o "$work/config.yaml"
+  printf '%-24s %6s %8s %10s %10s %s\n' command hours "ULog MB" "base MB" "this MB" same
+  for h in "${hours[@]}"; do
+    log=$work/flight_${h}h.ulg
+    "$root/scripts/long-ulog" "$ULOG" "$log" "$h" 2>/dev/null
+    mb=$(( $(stat -c %s "$log") / 1000000 ))
+    for name in detect stats; do
+      case $name in
+        detect) args=(detect -q "$log" --config "$work/config.yaml" -o) ;;
+        stats) args=(calibrate -q "$log" --stats-out) ;;
+      esac
+      base=- same=-
+      if [[ -n $baseline ]]; then
+        base=$(peak_mb "$baseline" "${args[@]}" "$work/base.out")
+      fi
+      this=$(peak_mb "$candidate" "${args[@]}" "$work/this.out")
+      if [[ -n $baseline ]]; then
+        cmp -s "$work/base.out" "$work/this.out" && same=yes || same=NO
+      fi
+      printf '%-24s %6s %8s %10s %10s %s\n' "$name" "$h" "$mb" "$base" "$this" "$same"
+      rm -f "$work/base.out" "$work/this.out"
+    done
+    rm -f "$log"
+  done
+  exit 0
+fi
 
 make_csv "$work/cal.csv" 0.25
 "$candidate" calibrate -q "$work/cal.csv" -o "$work/config.yaml"

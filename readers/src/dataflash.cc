@@ -7,6 +7,7 @@
 #include <array>
 #include <limits>
 
+#include "byte_source.h"
 #include "internal.h"
 #include "lostplot/base/number_format.h"
 
@@ -95,9 +96,11 @@ std::string CString(std::string_view bytes) {
 
 class DataFlashParser {
  public:
-  DataFlashParser(std::string_view data, const std::string& name,
-                  const ReadOptions& options, LogContents* contents)
-      : data_(data), name_(name), options_(options), contents_(contents) {
+  DataFlashParser(ByteSource* source, const std::string& name,
+                  const ReadOptions& options, const SampleFilter& filter,
+                  LogContents* contents)
+      : source_(*source), name_(name), options_(options), filter_(filter),
+        contents_(contents) {
     formats_[kFmtType].defined = true;
     formats_[kFmtType].name = "FMT";
     formats_[kFmtType].length = 89;
@@ -113,12 +116,15 @@ class DataFlashParser {
     return LoadValue(c.type, p + c.offset);
   }
 
-  std::string_view data_;
+  ByteSource& source_;
   const std::string& name_;
   const ReadOptions& options_;
+  const SampleFilter& filter_;
   LogContents* contents_;
   std::array<MessageFormat, 256> formats_;
   std::vector<SeriesBuilder> builders_;
+  // Per builder: whether all its decoded samples are kept (SampleFilter).
+  std::vector<bool> keep_all_;
 };
 
 Status DataFlashParser::OnFmt(const char* p, std::uint64_t offset) {
@@ -225,6 +231,7 @@ void DataFlashParser::OnMessage(MessageFormat& f, const char* p) {
     s.topic = f.name;
     s.type = f.name + " (" + f.format + ")";
     s.instance = instance;
+    keep_all_.push_back(filter_.KeepsAll(s.topic, instance));
     s.kind = f.kind;
     s.frame = f.kind == SeriesKind::kImu ? "FRD" : "NED";
     if (f.kind == SeriesKind::kVelocityWorld) {
@@ -246,6 +253,8 @@ void DataFlashParser::OnMessage(MessageFormat& f, const char* p) {
   }
   if (!options_.decode || f.kind == SeriesKind::kOther) return;
   Series& s = b.series;
+  // A first pass keeps only a series' first sample (SampleFilter).
+  if (!keep_all_[index] && !s.t_s.empty()) return;
   s.t_s.push_back(t_s);
   const bool has_rpy = f.rpy[0] >= 0 && f.rpy[1] >= 0 && f.rpy[2] >= 0;
   if (has_rpy) {
@@ -264,13 +273,20 @@ void DataFlashParser::OnMessage(MessageFormat& f, const char* p) {
 
 Status DataFlashParser::Parse() {
   contents_->format = LogFormat::kDataFlash;
-  const auto* bytes = reinterpret_cast<const unsigned char*>(data_.data());
-  const std::size_t n = data_.size();
-  if (n < 3 || bytes[0] != kHead1 || bytes[1] != kHead2) {
+  ByteSource& source = source_;
+  const std::uint64_t n = source.size();
+  // The 3-byte header at `at` (false when the content ends before it).
+  std::string_view head;
+  auto header_at = [&](std::uint64_t at) {
+    source.Seek(at);
+    return source.Read(3, &head);
+  };
+  auto byte = [&](int k) { return static_cast<unsigned char>(head[k]); };
+  if (n < 3 || !header_at(0) || byte(0) != kHead1 || byte(1) != kHead2) {
     return Status::Input(name_ + ": DataFlash " + At(0) +
                          ": no message header; expected bytes A3 95");
   }
-  std::size_t pos = 0;
+  std::uint64_t pos = 0;
   std::uint64_t skipped = 0, resyncs = 0;
   std::uint64_t first_skip_offset = 0;
   while (pos < n) {
@@ -280,15 +296,16 @@ Status DataFlashParser::Parse() {
                                  " trailing bytes shorter than a header; ignored");
       break;
     }
-    const std::uint8_t type = bytes[pos + 2];
+    if (!header_at(pos)) break;  // The file shrank while read.
+    const std::uint8_t type = byte(2);
     MessageFormat& f = formats_[type];
-    if (bytes[pos] != kHead1 || bytes[pos + 1] != kHead2 || !f.defined) {
+    if (byte(0) != kHead1 || byte(1) != kHead2 || !f.defined) {
       // Resynchronise on the next header whose type is known.
       if (resyncs == 0) first_skip_offset = pos;
       ++resyncs;
-      std::size_t next = pos + 1;
-      while (next + 2 < n && !(bytes[next] == kHead1 && bytes[next + 1] == kHead2 &&
-                               formats_[bytes[next + 2]].defined)) {
+      std::uint64_t next = pos + 1;
+      while (next + 2 < n && header_at(next) &&
+             !(byte(0) == kHead1 && byte(1) == kHead2 && formats_[byte(2)].defined)) {
         ++next;
       }
       if (next + 2 >= n) next = n;
@@ -303,7 +320,9 @@ Status DataFlashParser::Parse() {
           std::to_string(n - pos) + " left); ignored");
       break;
     }
-    const char* payload = data_.data() + pos + 3;
+    std::string_view body;
+    if (!source.Read(f.length - 3, &body)) break;  // The file shrank.
+    const char* payload = body.data();
     if (type == kFmtType) {
       Status status = OnFmt(payload, pos);
       if (!status.ok()) return status;
@@ -318,6 +337,7 @@ Status DataFlashParser::Parse() {
         " bytes without a valid message header skipped in " +
         std::to_string(resyncs) + " places, the first at " + At(first_skip_offset));
   }
+  if (!source.status().ok()) return source.status();
   MoveSeries(&builders_, contents_);
   return Status::Ok();
 }
@@ -326,7 +346,14 @@ Status DataFlashParser::Parse() {
 
 Status ParseDataFlash(std::string_view data, const std::string& name,
                       const ReadOptions& options, LogContents* contents) {
-  DataFlashParser parser(data, name, options, contents);
+  ByteSource source(data);
+  return ParseDataFlash(&source, name, options, SampleFilter(), contents);
+}
+
+Status ParseDataFlash(ByteSource* source, const std::string& name,
+                      const ReadOptions& options, const SampleFilter& filter,
+                      LogContents* contents) {
+  DataFlashParser parser(source, name, options, filter, contents);
   return parser.Parse();
 }
 

@@ -105,7 +105,7 @@ struct SampleFilter {
 class ByteSource;
 
 // ReadLog() for SelectVelocity(): the same contents as far as the selection
-// can tell. A ULog regular file is read in two passes in blocks (the file is
+// can tell. A ULog or DataFlash regular file is read in two passes in blocks (the file is
 // never held whole): the first keeps one sample per series and picks what
 // the selection uses (the velocity, its attitude, the IMU channel's IMU and
 // attitude), the second keeps every sample of those only. Other formats and
@@ -123,6 +123,9 @@ Status ParseULog(ByteSource* source, const std::string& name,
                  LogContents* contents);
 Status ParseDataFlash(std::string_view data, const std::string& name,
                       const ReadOptions& options, LogContents* contents);
+Status ParseDataFlash(ByteSource* source, const std::string& name,
+                      const ReadOptions& options, const SampleFilter& filter,
+                      LogContents* contents);
 Status ParseRos1Bag(std::string_view data, const std::string& name,
                     const ReadOptions& options, LogContents* contents);
 Status ParseMcap(std::string_view data, const std::string& name,

@@ -21,13 +21,24 @@ std::size_t BlockBytes(const ReadOptions& options) {
   return options.block_bytes > 0 ? options.block_bytes : internal::ByteSource::kBlockBytes;
 }
 
+// The parser of `format` (ULog or DataFlash) over `source`.
+Status ParseSource(LogFormat format, internal::ByteSource* source, const std::string& path,
+                   const ReadOptions& options, const internal::SampleFilter& filter,
+                   LogContents* contents) {
+  contents->path = path;
+  return format == LogFormat::kULog
+             ? internal::ParseULog(source, path, options, filter, contents)
+             : internal::ParseDataFlash(source, path, options, filter, contents);
+}
+
 }  // namespace
 
 namespace internal {
 
 Status ReadLogForSelection(const LogInput& input, const ReadOptions& options,
                            LogContents* contents) {
-  if (input.buffered || input.format != LogFormat::kULog) {
+  if (input.buffered ||
+      (input.format != LogFormat::kULog && input.format != LogFormat::kDataFlash)) {
     return ReadLog(input, options, contents);
   }
   const std::string& path = input.path;
@@ -38,7 +49,8 @@ Status ReadLogForSelection(const LogInput& input, const ReadOptions& options,
   filter.first_only = true;
   LogContents first;
   first.path = path;
-  LOSTPLOT_RETURN_IF_ERROR(ParseULog(source.get(), path, options, filter, &first));
+  LOSTPLOT_RETURN_IF_ERROR(
+      ParseSource(input.format, source.get(), path, options, filter, &first));
   // What SelectVelocity will use: the chosen series, every instance of its
   // attitude topic, and the IMU channel's IMU and attitude. A choice that
   // fails here fails the same way in SelectVelocity, after pass 2.
@@ -59,8 +71,7 @@ Status ReadLogForSelection(const LogInput& input, const ReadOptions& options,
     }
   }
   // Pass 2: the same parse, keeping every sample of those series only.
-  contents->path = path;
-  return ParseULog(source.get(), path, options, filter, contents);
+  return ParseSource(input.format, source.get(), path, options, filter, contents);
 }
 
 void MoveSeries(std::vector<SeriesBuilder>* builders, LogContents* contents) {
@@ -138,13 +149,13 @@ Status ReadLog(const LogInput& input, const ReadOptions& options,
                            "ReadStreamCsv");
   }
   if (input.buffered) return ParseLogBuffer(input.data, format, path, options, contents);
-  if (format == LogFormat::kULog) {
+  if (format == LogFormat::kULog || format == LogFormat::kDataFlash) {
     // Read in blocks: the file's bytes are never held whole.
     std::unique_ptr<internal::ByteSource> source;
     LOSTPLOT_RETURN_IF_ERROR(internal::ByteSource::Open(
         path, BlockBytes(options), &source));
-    return internal::ParseULog(source.get(), path, options, internal::SampleFilter(),
-                               contents);
+    return ParseSource(format, source.get(), path, options, internal::SampleFilter(),
+                       contents);
   }
   std::string data;
   LOSTPLOT_RETURN_IF_ERROR(ReadFile(path, &data));

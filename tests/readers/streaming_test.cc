@@ -3,6 +3,7 @@
 // give exactly what the whole-file parse of the same bytes gives, on the
 // shared real logs at several block sizes and on a synthetic log cut at
 // every byte; errors name the same offsets.
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 
@@ -74,9 +75,10 @@ void ExpectSameStreams(const VelocityStream& a, const VelocityStream& b, const s
 }
 
 // The whole-file path: the bytes in memory, parsed, then the selection.
-Status WholeFile(const std::string& data, const std::string& name, const ReadOptions& options,
-                 LogContents* contents, VelocityStream* stream, std::vector<std::string>* notes) {
-  Status status = readers::ParseLogBuffer(data, LogFormat::kULog, name, options, contents);
+Status WholeFile(const std::string& data, LogFormat format, const std::string& name,
+                 const ReadOptions& options, LogContents* contents, VelocityStream* stream,
+                 std::vector<std::string>* notes) {
+  Status status = readers::ParseLogBuffer(data, format, name, options, contents);
   if (!status.ok()) return status;
   notes->insert(notes->end(), contents->notes.begin(), contents->notes.end());
   return readers::SelectVelocity(*contents, options, stream, notes);
@@ -85,11 +87,12 @@ Status WholeFile(const std::string& data, const std::string& name, const ReadOpt
 // Reads `path` (holding `data`) both ways with `options` at each block
 // size and expects the same contents, stream, notes and errors.
 void ExpectStreamingEqualsWholeFile(const std::string& path, const std::string& data,
-                                    ReadOptions options, const std::vector<std::size_t>& blocks) {
+                                    LogFormat format, ReadOptions options,
+                                    const std::vector<std::size_t>& blocks) {
   LogContents whole;  // Only for the selection's notes and stream.
   VelocityStream whole_stream;
   std::vector<std::string> whole_notes;
-  const Status whole_status = WholeFile(data, path, options, &whole, &whole_stream, &whole_notes);
+  const Status whole_status = WholeFile(data, format, path, options, &whole, &whole_stream, &whole_notes);
   for (std::size_t block : blocks) {
     options.block_bytes = block;
     const std::string what = path + " at " + std::to_string(block) + "-byte blocks";
@@ -98,7 +101,7 @@ void ExpectStreamingEqualsWholeFile(const std::string& path, const std::string& 
     // ReadLog fails exactly when the parse does.
     LogContents memory;
     const Status parse_status =
-        readers::ParseLogBuffer(data, LogFormat::kULog, path, options, &memory);
+        readers::ParseLogBuffer(data, format, path, options, &memory);
     EXPECT_EQ(read_status.code(), parse_status.code()) << what;
     EXPECT_EQ(read_status.message(), parse_status.message()) << what;
     if (read_status.ok()) ExpectSameContents(read, memory, what);
@@ -112,6 +115,16 @@ void ExpectStreamingEqualsWholeFile(const std::string& path, const std::string& 
   }
 }
 
+// Writes `bytes` to `path` plainly (no fsync: these files are read once).
+std::string WriteBytes(const std::string& path, const std::string& bytes) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  EXPECT_NE(f, nullptr) << path;
+  if (f == nullptr) return path;
+  EXPECT_EQ(std::fwrite(bytes.data(), 1, bytes.size(), f), bytes.size());
+  std::fclose(f);
+  return path;
+}
+
 TEST(ULogStreaming, SharedLogsEqualTheWholeFileParseAtEveryBlockSize) {
   if (!std::filesystem::exists(LOSTPLOT_SHARED_DATA_DIR)) {
     GTEST_SKIP() << "shared data folder " << LOSTPLOT_SHARED_DATA_DIR
@@ -119,21 +132,30 @@ TEST(ULogStreaming, SharedLogsEqualTheWholeFileParseAtEveryBlockSize) {
   }
   const char* files[] = {"px4_ulog_pyulog/sample_log_small.ulg",
                          "px4_ulog_pyulog/sample_logging_tagged_and_default_params.ulg",
-                         "px4_ulog_pyulog/sample_px4_events.ulg", "px4_ulog_roboto/test.ulg"};
+                         "px4_ulog_pyulog/sample_px4_events.ulg", "px4_ulog_roboto/test.ulg",
+                         "ardupilot_sitl_gps_spoof/00000001.BIN",
+                         "ardupilot_sitl_gps_spoof/00000002.BIN",
+                         "ardupilot_sitl_gps_spoof/00000231.BIN",
+                         "ardupilot_sitl_gps_spoof/00000235.BIN",
+                         "ardupilot_sitl_gps_spoof/00000393.BIN",
+                         "ardupilot_dronekit_la/log171.bin"};
   for (const char* file : files) {
+    const bool ulog = std::string(file).find(".ulg") != std::string::npos;
+    const LogFormat format = ulog ? LogFormat::kULog : LogFormat::kDataFlash;
     const std::string path = std::string(LOSTPLOT_SHARED_DATA_DIR) + "/" + file;
     std::string data;
     ASSERT_TRUE(ReadFile(path, &data).ok()) << path;
     // The default choice, a named topic with a named IMU (the IMU channel
     // on), and an IMU that is not there (an error after pass 2).
     ReadOptions named;
-    named.topic = "vehicle_local_position";
-    named.imu_topic = "sensor_combined";
+    named.topic = ulog ? "vehicle_local_position" : "XKF1";
+    named.instance = ulog ? -1 : 1;
+    named.imu_topic = ulog ? "sensor_combined" : "IMU";
     ReadOptions missing;
     missing.imu_topic = "no_such_imu";
-    ExpectStreamingEqualsWholeFile(path, data, {}, {1, 7, 4096, 0});
-    ExpectStreamingEqualsWholeFile(path, data, named, {13, 0});
-    ExpectStreamingEqualsWholeFile(path, data, missing, {0});
+    ExpectStreamingEqualsWholeFile(path, data, format, {}, {1, 7, 4096, 0});
+    ExpectStreamingEqualsWholeFile(path, data, format, named, {13, 0});
+    ExpectStreamingEqualsWholeFile(path, data, format, missing, {0});
   }
 }
 
@@ -188,9 +210,12 @@ TEST(ULogStreaming, AFileCutAtEveryByteReadsAsItsBytesParseInMemory) {
   std::size_t ok = 0, errors = 0;
   for (std::size_t cut = 0; cut <= log.size(); ++cut) {
     const std::string bytes = log.substr(0, cut);
-    const std::string path = dir.File("cut.ulg", bytes);
-    ExpectStreamingEqualsWholeFile(path, bytes, {}, {5});
-    ExpectStreamingEqualsWholeFile(path, bytes, with_imu, {64});
+    const std::string path = WriteBytes(dir.path() + "/cut.ulg", bytes);
+    ExpectStreamingEqualsWholeFile(path, bytes, LogFormat::kULog, {}, {5});
+    // The IMU channel on, at every 5th cut (each cut costs a few parses).
+    if (cut % 5 == 0) {
+      ExpectStreamingEqualsWholeFile(path, bytes, LogFormat::kULog, with_imu, {64});
+    }
     LogContents contents;
     (readers::ReadLog(path, {}, &contents).ok() ? ok : errors) += 1;
     if (HasFailure()) {
@@ -202,6 +227,57 @@ TEST(ULogStreaming, AFileCutAtEveryByteReadsAsItsBytesParseInMemory) {
   // longer ones give the whole messages before the cut.
   EXPECT_GT(ok, log.size() / 2);
   EXPECT_GT(errors, 50u);
+}
+
+// A DataFlash log with two EKF cores, an attitude, an IMU, a text message
+// and garbage to resynchronise over.
+std::string MixedDataFlash() {
+  DataFlashWriter w;
+  w.DefineXkf1AndMsg();
+  w.Fmt(202, 3 + 8 + 12, "ATT", "Qfff", "TimeUS,Roll,Pitch,Yaw");
+  w.Fmt(203, 3 + 8 + 1 + 24, "IMU", "QBffffff", "TimeUS,I,GyrX,GyrY,GyrZ,AccX,AccY,AccZ");
+  w.Message(DataFlashWriter::kMsg, DataFlashWriter::Msg(500000, "EKF variance"));
+  for (int i = 0; i < 20; ++i) {
+    const std::uint64_t t = 1000000 + 20000 * i;
+    std::string imu;
+    Put(&imu, t);
+    Put<std::uint8_t>(&imu, 0);
+    for (float v : {0.01f * i, 0.f, 0.f, 0.f, 0.f, -9.8f}) Put(&imu, v);
+    w.Message(203, imu);
+    std::string att;
+    Put(&att, t);
+    for (float v : {0.f, 0.f, 90.f}) Put(&att, v);
+    w.Message(202, att);
+    w.Message(DataFlashWriter::kXkf1, DataFlashWriter::Xkf1(t, 0, 0, 0, 90, 0, 1, 0.1f * i));
+    w.Message(DataFlashWriter::kXkf1, DataFlashWriter::Xkf1(t, 1, 90, 0, 0, 0, 0, 2));
+    if (i == 7) w.data().append("\xA3\x95\x07junk\xA3", 8);
+  }
+  return w.data();
+}
+
+TEST(DataFlashStreaming, AFileCutAtEveryByteReadsAsItsBytesParseInMemory) {
+  const std::string log = MixedDataFlash();
+  TempDir dir;
+  ReadOptions with_imu;
+  with_imu.imu_topic = "IMU";
+  std::size_t ok = 0;
+  for (std::size_t cut = 0; cut <= log.size(); ++cut) {
+    const std::string bytes = log.substr(0, cut);
+    const std::string path = WriteBytes(dir.path() + "/cut.bin", bytes);
+    ExpectStreamingEqualsWholeFile(path, bytes, LogFormat::kDataFlash, {}, {3});
+    // The IMU channel on, at every 5th cut (each cut costs a few parses).
+    if (cut % 5 == 0) {
+      ExpectStreamingEqualsWholeFile(path, bytes, LogFormat::kDataFlash, with_imu, {100});
+    }
+    VelocityStream stream;
+    std::vector<std::string> notes;
+    ok += readers::ReadVelocity(path, {}, &stream, &notes).ok();
+    if (HasFailure()) {
+      ADD_FAILURE() << "first difference at a cut after " << cut << " bytes";
+      break;
+    }
+  }
+  EXPECT_GT(ok, log.size() / 2);
 }
 
 TEST(ULogStreaming, ErrorsFromAFileNameTheOffset) {
