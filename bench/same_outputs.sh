@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# Checks that this build writes the same bytes as a baseline executable on
+# the shared real logs (issue 17: readers that read files in blocks must not
+# change a single output): inspect, psd, psd --sliding, calibrate -o and
+# --stats-out, and detect with the config calibrated on the same log, each
+# compared on its output file (but for calibrate's created_utc) and on its
+# standard output and error.
+# Usage: bench/same_outputs.sh BASELINE_LOSTPLOT [BUILD_DIR] [DATA_DIR]
+#   (DATA_DIR defaults to ../shared/data beside the repository.)
+set -uo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+baseline=${1:?usage: bench/same_outputs.sh BASELINE_LOSTPLOT [BUILD_DIR] [DATA_DIR]}
+build=${2:-$root/build}
+data=${3:-$root/../shared/data}
+candidate=$build/apps/lostplot
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+same=0 differ=0
+# Runs "$@" with both executables (OUT in the arguments is the output file)
+# and compares output, stdout+stderr and exit code.
+compare() {
+  local label=$1 && shift
+  local b=() c=()
+  for a in "$@"; do b+=("${a//OUT/$work/base.out}"); c+=("${a//OUT/$work/this.out}"); done
+  rm -f "$work/base.out" "$work/this.out"
+  "$baseline" "${b[@]}" >"$work/base.log" 2>&1; local rb=$?
+  "$candidate" "${c[@]}" >"$work/this.log" 2>&1; local rc=$?
+  # The calibration's creation time is the one field allowed to differ.
+  [[ -e $work/base.out ]] && sed -i '/created_utc:/d' "$work/base.out"
+  [[ -e $work/this.out ]] && sed -i '/created_utc:/d' "$work/this.out"
+  sed -i "s#$work/base.out#OUT#g" "$work/base.log"
+  sed -i "s#$work/this.out#OUT#g" "$work/this.log"
+  if [[ $rb == "$rc" ]] && cmp -s "$work/base.log" "$work/this.log" &&
+     { [[ ! -e $work/base.out ]] || cmp -s "$work/base.out" "$work/this.out"; }; then
+    same=$((same + 1))
+  else
+    differ=$((differ + 1))
+    echo "DIFFERENT: $label (exit $rb vs $rc)"
+    diff "$work/base.log" "$work/this.log" | head -5
+  fi
+}
+while IFS= read -r log; do
+  name=${log#"$data"/}
+  compare "inspect $name" inspect "$log"
+  compare "inspect --json $name" inspect --json "$log"
+  compare "psd $name" psd "$log" -o OUT
+  compare "psd --sliding $name" psd --sliding "$log" -o OUT
+  compare "calibrate --stats-out $name" calibrate "$log" --stats-out OUT
+  compare "calibrate -o $name" calibrate "$log" -o OUT
+  if "$candidate" calibrate -q "$log" -o "$work/config.yaml" >/dev/null 2>&1; then
+    compare "detect $name" detect "$log" --config "$work/config.yaml" -o OUT
+  fi
+done < <(find "$data" -type f \( -name '*.ulg' -o -name '*.BIN' -o -name '*.bin' \) | sort)
+echo "same: $same, different: $differ"
+[[ $differ == 0 ]]
