@@ -244,6 +244,9 @@ void DataFlashParser::OnMessage(MessageFormat& f, const char* p) {
     }
   }
   SeriesBuilder& b = builders_[index];
+  if (b.series.count == 0 && keep_all_[index]) {
+    filter_.Reserve(&b.series, f.rpy[0] >= 0 && f.rpy[1] >= 0 && f.rpy[2] >= 0);
+  }
   const double t_s = f.time >= 0 ? Value(f, f.time, p) * 1e-6
                                   : std::numeric_limits<double>::quiet_NaN();
   if (f.time >= 0) {

@@ -97,8 +97,27 @@ void MoveSeries(std::vector<SeriesBuilder>* builders, LogContents* contents);
 struct SampleFilter {
   bool first_only = false;
   std::set<std::pair<std::string, int>> keep_all;
+  // Messages of each (topic, instance) counted by the first pass, so that
+  // the second reserves what it keeps once (no growth by doubling).
+  std::map<std::pair<std::string, int>, std::uint64_t> counts;
   bool KeepsAll(const std::string& topic, int instance) const {
     return !first_only || keep_all.count({topic, instance}) > 0;
+  }
+  // Reserves in `s` (a series kept whole) the samples the first pass
+  // counted, in the columns its kind fills (`with_q`: also orientation).
+  void Reserve(Series* s, bool with_q) const {
+    const auto it = counts.find({s->topic, s->instance});
+    if (!first_only || it == counts.end()) return;
+    const std::size_t n = static_cast<std::size_t>(it->second);
+    s->t_s.reserve(n);
+    if (s->kind == SeriesKind::kVelocityBody || s->kind == SeriesKind::kVelocityWorld) {
+      s->v_mps.reserve(n);
+    }
+    if (s->kind == SeriesKind::kAttitude || with_q) s->q.reserve(n);
+    if (s->kind == SeriesKind::kImu) {
+      s->f_mps2.reserve(n);
+      s->w_rps.reserve(n);
+    }
   }
 };
 

@@ -70,6 +70,11 @@ Status ReadLogForSelection(const LogInput& input, const ReadOptions& options,
       }
     }
   }
+  for (const Series& s : first.series) {
+    if (filter.keep_all.count({s.topic, s.instance})) {
+      filter.counts[{s.topic, s.instance}] = s.count;
+    }
+  }
   // Pass 2: the same parse, keeping every sample of those series only.
   return ParseSource(input.format, source.get(), path, options, filter, contents);
 }

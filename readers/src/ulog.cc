@@ -248,6 +248,9 @@ Status ULogParser::OnSubscribe(std::string_view body, std::uint64_t offset) {
   sub->builder = index;
   sub->format = &it->second;
   Prepare(sub.get());
+  if (found == builder_of_.end() && keep_all_[index]) {
+    filter_.Reserve(&builders_[index].series, false);
+  }
   sub_of_msg_id_[msg_id] = static_cast<int>(subscriptions_.size());
   subscriptions_.push_back(std::move(sub));
   return Status::Ok();
