@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Checks that this build writes the same bytes as a baseline executable on
-# the shared real logs (issue 17: readers that read files in blocks must not
+# the shared binary logs, ULog, DataFlash, ROS 1 bags and MCAP (issue 17:
+# readers that read files in blocks must not
 # change a single output): inspect, psd, psd --sliding, calibrate -o and
 # --stats-out, and detect with the config calibrated on the same log, each
 # compared on its output file (but for calibrate's created_utc) and on its
@@ -50,6 +51,6 @@ while IFS= read -r log; do
   if "$candidate" calibrate -q "$log" -o "$work/config.yaml" >/dev/null 2>&1; then
     compare "detect $name" detect "$log" --config "$work/config.yaml" -o OUT
   fi
-done < <(find "$data" -type f \( -name '*.ulg' -o -name '*.BIN' -o -name '*.bin' \) | sort)
+done < <(find "$data" -type f \( -name '*.ulg' -o -name '*.BIN' -o -name '*.bin' -o -name '*.bag' -o -name '*.mcap' \) | sort)
 echo "same: $same, different: $differ"
 [[ $differ == 0 ]]

@@ -51,6 +51,11 @@ class ByteSource {
     std::memcpy(value, bytes.data(), sizeof(T));
     return true;
   }
+  // Read() under ByteCursor's name and with its 64-bit count, so that a
+  // parser can walk either.
+  bool ReadBytes(std::uint64_t n, std::string_view* bytes) {
+    return n <= remaining() && Read(static_cast<std::size_t>(n), bytes);
+  }
   // Moves to `offset` (at most size()).
   void Seek(std::uint64_t offset) { pos_ = offset < size_ ? offset : size_; }
   // The offset of the first `pattern` at or after `from`, or kNotFound. The

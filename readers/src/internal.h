@@ -124,7 +124,7 @@ struct SampleFilter {
 class ByteSource;
 
 // ReadLog() for SelectVelocity(): the same contents as far as the selection
-// can tell. A ULog or DataFlash regular file is read in two passes in blocks (the file is
+// can tell. A ULog, DataFlash, ROS 1 bag or MCAP regular file is read in two passes in blocks (the file is
 // never held whole): the first keeps one sample per series and picks what
 // the selection uses (the velocity, its attitude, the IMU channel's IMU and
 // attitude), the second keeps every sample of those only. Other formats and
@@ -149,6 +149,12 @@ Status ParseRos1Bag(std::string_view data, const std::string& name,
                     const ReadOptions& options, LogContents* contents);
 Status ParseMcap(std::string_view data, const std::string& name,
                  const ReadOptions& options, LogContents* contents);
+Status ParseRos1Bag(ByteSource* source, const std::string& name,
+                    const ReadOptions& options, const SampleFilter& filter,
+                    LogContents* contents);
+Status ParseMcap(ByteSource* source, const std::string& name,
+                 const ReadOptions& options, const SampleFilter& filter,
+                 LogContents* contents);
 Status ParseTextLog(std::string_view data, LogFormat format,
                     const std::string& name, const ReadOptions& options,
                     LogContents* contents);

@@ -21,14 +21,25 @@ std::size_t BlockBytes(const ReadOptions& options) {
   return options.block_bytes > 0 ? options.block_bytes : internal::ByteSource::kBlockBytes;
 }
 
-// The parser of `format` (ULog or DataFlash) over `source`.
+// Whether `format` is parsed from a ByteSource (read in blocks).
+bool ReadsInBlocks(LogFormat format) {
+  return format == LogFormat::kULog || format == LogFormat::kDataFlash ||
+         format == LogFormat::kRos1Bag || format == LogFormat::kMcap;
+}
+
+// The parser of `format` (one that ReadsInBlocks) over `source`.
 Status ParseSource(LogFormat format, internal::ByteSource* source, const std::string& path,
                    const ReadOptions& options, const internal::SampleFilter& filter,
                    LogContents* contents) {
   contents->path = path;
-  return format == LogFormat::kULog
-             ? internal::ParseULog(source, path, options, filter, contents)
-             : internal::ParseDataFlash(source, path, options, filter, contents);
+  switch (format) {
+    case LogFormat::kULog: return internal::ParseULog(source, path, options, filter, contents);
+    case LogFormat::kDataFlash:
+      return internal::ParseDataFlash(source, path, options, filter, contents);
+    case LogFormat::kRos1Bag:
+      return internal::ParseRos1Bag(source, path, options, filter, contents);
+    default: return internal::ParseMcap(source, path, options, filter, contents);
+  }
 }
 
 }  // namespace
@@ -37,8 +48,7 @@ namespace internal {
 
 Status ReadLogForSelection(const LogInput& input, const ReadOptions& options,
                            LogContents* contents) {
-  if (input.buffered ||
-      (input.format != LogFormat::kULog && input.format != LogFormat::kDataFlash)) {
+  if (input.buffered || !ReadsInBlocks(input.format)) {
     return ReadLog(input, options, contents);
   }
   const std::string& path = input.path;
@@ -154,7 +164,7 @@ Status ReadLog(const LogInput& input, const ReadOptions& options,
                            "ReadStreamCsv");
   }
   if (input.buffered) return ParseLogBuffer(input.data, format, path, options, contents);
-  if (format == LogFormat::kULog || format == LogFormat::kDataFlash) {
+  if (ReadsInBlocks(format)) {
     // Read in blocks: the file's bytes are never held whole.
     std::unique_ptr<internal::ByteSource> source;
     LOSTPLOT_RETURN_IF_ERROR(internal::ByteSource::Open(

@@ -10,6 +10,7 @@
 #include <zlib.h>
 #endif
 
+#include "byte_source.h"
 #include "internal.h"
 
 namespace lostplot::readers::internal {
@@ -32,9 +33,11 @@ bool ReadString(ByteCursor* c, std::string* s) {
 
 class McapParser {
  public:
-  McapParser(std::string_view data, const std::string& name,
-             const ReadOptions& options, LogContents* contents)
-      : data_(data), name_(name), options_(options), contents_(contents) {}
+  McapParser(ByteSource* source, const std::string& name,
+             const ReadOptions& options, const SampleFilter& filter,
+             LogContents* contents)
+      : source_(*source), name_(name), options_(options), filter_(filter),
+        contents_(contents) {}
 
   Status Parse();
 
@@ -42,8 +45,10 @@ class McapParser {
   Status Error(std::uint64_t offset, const std::string& what) const {
     return Status::Input(name_ + ": MCAP " + At(offset) + ": " + what);
   }
-  // Walks the records of `c`; `in_chunk` names the chunk for messages.
-  Status Records(ByteCursor* c, bool in_chunk, std::uint64_t chunk_offset,
+  // Walks the records of `c` (the file, a ByteSource, or a chunk's plain
+  // bytes, a ByteCursor); `in_chunk` names the chunk for messages.
+  template <typename Cursor>
+  Status Records(Cursor* c, bool in_chunk, std::uint64_t chunk_offset,
                  bool* done);
   Status OnRecord(std::uint8_t op, std::string_view body, std::uint64_t offset,
                   bool in_chunk, std::uint64_t chunk_offset, bool* done);
@@ -57,10 +62,13 @@ class McapParser {
     std::string name, encoding;
   };
 
-  std::string_view data_;
+  ByteSource& source_;
   const std::string& name_;
   const ReadOptions& options_;
+  const SampleFilter& filter_;
   LogContents* contents_;
+  // Per builder: whether all its decoded samples are kept (SampleFilter).
+  std::vector<bool> keep_all_;
   std::map<std::uint16_t, Schema> schemas_;
   std::map<std::uint16_t, Channel> channels_;
   std::map<std::string, int> builder_of_topic_;
@@ -69,7 +77,8 @@ class McapParser {
   std::string first_bad_;
 };
 
-Status McapParser::Records(ByteCursor* c, bool in_chunk,
+template <typename Cursor>
+Status McapParser::Records(Cursor* c, bool in_chunk,
                            std::uint64_t chunk_offset, bool* done) {
   while (!c->at_end() && !*done) {
     const std::uint64_t offset = c->offset();
@@ -130,6 +139,8 @@ Status McapParser::OnRecord(std::uint8_t op, std::string_view body,
         s.topic = topic;
         s.type = type.empty() ? "(no schema, " + encoding + ")" : type;
         s.kind = SeriesKindOf(channel.type);
+        keep_all_.push_back(filter_.KeepsAll(topic, -1));
+        if (keep_all_.back()) filter_.Reserve(&s, false);
       } else {
         channel.builder = it->second;
       }
@@ -163,6 +174,8 @@ Status McapParser::OnRecord(std::uint8_t op, std::string_view body,
         }
         break;
       }
+      // A first pass keeps only a series' first sample (SampleFilter).
+      if (!keep_all_[channel.builder] && !b.series.t_s.empty()) break;
       AddRosSample(sample, channel.type, record_s, &b);
       break;
     }
@@ -228,12 +241,15 @@ Status McapParser::OnRecord(std::uint8_t op, std::string_view body,
 
 Status McapParser::Parse() {
   contents_->format = LogFormat::kMcap;
-  if (data_.size() < 8 || std::memcmp(data_.data(), kMagic, 8) != 0) {
+  ByteSource& c = source_;
+  c.Seek(0);
+  std::string_view head;
+  if (!c.Read(8, &head) || std::memcmp(head.data(), kMagic, 8) != 0) {
     return Error(0, "no MCAP magic; expected 89 'MCAP0' 0d 0a");
   }
-  ByteCursor c(data_.substr(8), 8);
   bool done = false;
   Status status = Records(&c, false, 0, &done);
+  if (status.ok()) status = c.status();
   if (!status.ok()) return status;
   if (!done) {
     contents_->notes.push_back(name_ + ": MCAP has no DataEnd or Footer record "
@@ -256,7 +272,14 @@ Status McapParser::Parse() {
 
 Status ParseMcap(std::string_view data, const std::string& name,
                  const ReadOptions& options, LogContents* contents) {
-  McapParser parser(data, name, options, contents);
+  ByteSource source(data);
+  return ParseMcap(&source, name, options, SampleFilter(), contents);
+}
+
+Status ParseMcap(ByteSource* source, const std::string& name,
+                 const ReadOptions& options, const SampleFilter& filter,
+                 LogContents* contents) {
+  McapParser parser(source, name, options, filter, contents);
   return parser.Parse();
 }
 

@@ -5,8 +5,10 @@
 // chunks (op 0x05), uncompressed or compressed with bz2 or lz4 (frame
 // format). The reader walks the records in file order, so bags without an
 // index (an interrupted recording) read as well.
+#include <algorithm>
 #include <map>
 
+#include "byte_source.h"
 #include "internal.h"
 
 namespace lostplot::readers::internal {
@@ -52,9 +54,11 @@ bool ParseFields(std::string_view header, Fields* fields) {
 
 class BagParser {
  public:
-  BagParser(std::string_view data, const std::string& name,
-            const ReadOptions& options, LogContents* contents)
-      : data_(data), name_(name), options_(options), contents_(contents) {}
+  BagParser(ByteSource* source, const std::string& name,
+            const ReadOptions& options, const SampleFilter& filter,
+            LogContents* contents)
+      : source_(*source), name_(name), options_(options), filter_(filter),
+        contents_(contents) {}
 
   Status Parse();
 
@@ -62,7 +66,10 @@ class BagParser {
   Status Error(std::uint64_t offset, const std::string& what) const {
     return Status::Input(name_ + ": ROS bag " + At(offset) + ": " + what);
   }
-  Status Records(ByteCursor* c, std::uint64_t chunk_offset);
+  // Walks the records of `c`: the file (a ByteSource) or a chunk's plain
+  // bytes (a ByteCursor).
+  template <typename Cursor>
+  Status Records(Cursor* c, std::uint64_t chunk_offset);
   Status OnConnection(const Fields& fields, std::string_view data,
                       std::uint64_t offset);
   void OnMessage(std::uint32_t conn, std::uint64_t time, std::string_view data,
@@ -73,10 +80,13 @@ class BagParser {
     RosType type = RosType::kOther;
   };
 
-  std::string_view data_;
+  ByteSource& source_;
   const std::string& name_;
   const ReadOptions& options_;
+  const SampleFilter& filter_;
   LogContents* contents_;
+  // Per builder: whether all its decoded samples are kept (SampleFilter).
+  std::vector<bool> keep_all_;
   std::map<std::uint32_t, Connection> connections_;
   std::map<std::string, int> builder_of_topic_;
   std::vector<SeriesBuilder> builders_;
@@ -111,6 +121,8 @@ Status BagParser::OnConnection(const Fields& fields, std::string_view data,
     s.topic = topic_name;
     s.type = std::string(type);
     s.kind = SeriesKindOf(c.type);
+    keep_all_.push_back(filter_.KeepsAll(topic_name, -1));
+    if (keep_all_.back()) filter_.Reserve(&s, false);
   } else {
     c.builder = it->second;
   }
@@ -140,19 +152,27 @@ void BagParser::OnMessage(std::uint32_t conn, std::uint64_t time,
     }
     return;
   }
+  // A first pass keeps only a series' first sample (SampleFilter).
+  if (!keep_all_[it->second.builder] && !b.series.t_s.empty()) return;
   AddRosSample(sample, it->second.type, record_s, &b);
 }
 
-Status BagParser::Records(ByteCursor* c, std::uint64_t chunk_offset) {
+template <typename Cursor>
+Status BagParser::Records(Cursor* c, std::uint64_t chunk_offset) {
   const bool in_chunk = chunk_offset != 0;
   const std::string where = in_chunk ? " in the chunk at " + At(chunk_offset) : "";
   while (!c->at_end()) {
     const std::uint64_t offset = c->offset();
     std::uint32_t header_length, data_length;
-    std::string_view header, data;
+    std::string_view header_view, data;
+    // The header is copied: a ByteSource's view ends at its next read.
+    std::string header_copy;
     const std::size_t left = c->remaining();
-    if (!c->Read(&header_length) || !c->ReadBytes(header_length, &header) ||
-        !c->Read(&data_length) || !c->ReadBytes(data_length, &data)) {
+    const bool whole = c->Read(&header_length) && c->ReadBytes(header_length, &header_view) &&
+                       (header_copy.assign(header_view.data(), header_view.size()), true) &&
+                       c->Read(&data_length) && c->ReadBytes(data_length, &data);
+    const std::string_view header = header_copy;
+    if (!whole) {
       return Error(offset, "truncated record" + where +
                    ": expected header length, header, data length and data; " +
                    std::to_string(left) + " bytes left");
@@ -223,15 +243,19 @@ Status BagParser::Records(ByteCursor* c, std::uint64_t chunk_offset) {
 
 Status BagParser::Parse() {
   contents_->format = LogFormat::kRos1Bag;
-  if (data_.substr(0, kMagic.size()) != kMagic) {
-    if (data_.substr(0, 9) == "#ROSBAG V") {
-      return Error(0, "bag version '" + std::string(data_.substr(8, 3)) +
+  ByteSource& c = source_;
+  c.Seek(0);
+  std::string_view head;
+  c.Read(static_cast<std::size_t>(std::min<std::uint64_t>(c.size(), kMagic.size())), &head);
+  if (head != kMagic) {
+    if (head.substr(0, 9) == "#ROSBAG V") {
+      return Error(0, "bag version '" + std::string(head.substr(8, 3)) +
                    "'; only 2.0 is read");
     }
     return Error(0, "no '#ROSBAG V2.0' line");
   }
-  ByteCursor c(data_.substr(kMagic.size()), kMagic.size());
   Status status = Records(&c, 0);
+  if (status.ok()) status = c.status();
   if (!status.ok()) return status;
   if (orphan_messages_ > 0) {
     contents_->notes.push_back(name_ + ": " + std::to_string(orphan_messages_) +
@@ -250,7 +274,14 @@ Status BagParser::Parse() {
 
 Status ParseRos1Bag(std::string_view data, const std::string& name,
                     const ReadOptions& options, LogContents* contents) {
-  BagParser parser(data, name, options, contents);
+  ByteSource source(data);
+  return ParseRos1Bag(&source, name, options, SampleFilter(), contents);
+}
+
+Status ParseRos1Bag(ByteSource* source, const std::string& name,
+                    const ReadOptions& options, const SampleFilter& filter,
+                    LogContents* contents) {
+  BagParser parser(source, name, options, filter, contents);
   return parser.Parse();
 }
 

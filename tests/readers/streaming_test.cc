@@ -1,9 +1,11 @@
 // Binary logs read from a file in blocks (issue 17): ReadLog and
-// ReadVelocity of a ULog file (ByteSource, two passes for the selection)
+// ReadVelocity of a ULog, DataFlash, ROS 1 bag or MCAP file (ByteSource,
+// two passes for the selection)
 // give exactly what the whole-file parse of the same bytes gives, on the
 // shared real logs at several block sizes and on a synthetic log cut at
 // every byte; errors name the same offsets.
 #include <cstdio>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 
@@ -142,6 +144,7 @@ TEST(ULogStreaming, SharedLogsEqualTheWholeFileParseAtEveryBlockSize) {
   for (const char* file : files) {
     const bool ulog = std::string(file).find(".ulg") != std::string::npos;
     const LogFormat format = ulog ? LogFormat::kULog : LogFormat::kDataFlash;
+    SCOPED_TRACE(file);
     const std::string path = std::string(LOSTPLOT_SHARED_DATA_DIR) + "/" + file;
     std::string data;
     ASSERT_TRUE(ReadFile(path, &data).ok()) << path;
@@ -278,6 +281,98 @@ TEST(DataFlashStreaming, AFileCutAtEveryByteReadsAsItsBytesParseInMemory) {
     }
   }
   EXPECT_GT(ok, log.size() / 2);
+}
+
+TEST(RosStreaming, SharedBagsAndMcapEqualTheWholeFileParse) {
+  if (!std::filesystem::exists(LOSTPLOT_SHARED_DATA_DIR)) {
+    GTEST_SKIP() << "shared data folder " << LOSTPLOT_SHARED_DATA_DIR
+                 << " is absent: real-log streaming test skipped";
+  }
+  struct File {
+    const char* path;
+    LogFormat format;
+    ReadOptions options;
+  };
+  ReadOptions poses;
+  poses.from_poses = true;
+  poses.topic = "groundtruth";
+  ReadOptions imu;
+  imu.imu_topic = "/imu/data";
+  const File files[] = {
+      {"evo_testdata/nav2_turtlebot.mcap", LogFormat::kMcap, {}},
+      {"evo_testdata/ROS_example.bag", LogFormat::kRos1Bag, {}},  // Poses only: an error.
+      {"evo_testdata/ROS_example.bag", LogFormat::kRos1Bag, poses},
+      {"robot_localization_bags/test2.bag", LogFormat::kRos1Bag, {}},
+      {"robot_localization_bags/test2.bag", LogFormat::kRos1Bag, imu},
+  };
+  for (const File& f : files) {
+    SCOPED_TRACE(f.path);
+    const std::string path = std::string(LOSTPLOT_SHARED_DATA_DIR) + "/" + f.path;
+    std::string data;
+    ASSERT_TRUE(ReadFile(path, &data).ok()) << path;
+    ExpectStreamingEqualsWholeFile(path, data, f.format, f.options, {1, 4096, 0});
+  }
+}
+
+RosMessage OdomAt(int i) {
+  RosMessage m;
+  const double t = 100.0 + 0.02 * i;
+  m.sec = static_cast<std::uint32_t>(t);
+  m.nsec = static_cast<std::uint32_t>(std::llround((t - m.sec) * 1e9));
+  m.v = {0.5 + 0.01 * i, -0.25, 0.125};
+  return m;
+}
+
+TEST(RosStreaming, BagsAndMcapCutAtEveryByteReadAsTheirBytesParseInMemory) {
+  struct Case {
+    std::string name;
+    LogFormat format;
+    std::string bytes;
+  };
+  std::vector<Case> cases;
+  for (const char* compression : {"lz4"}) {
+    BagWriter w(compression);
+    const auto odom = w.Connection("/odom", "nav_msgs/Odometry");
+    const auto chatter = w.Connection("/chatter", "std_msgs/String");
+    for (int i = 0; i < 8; ++i) {
+      const RosMessage m = OdomAt(i);
+      w.Message(odom, m.sec, m.nsec, Ros1Serialize(m, RosKind::kOdometry));
+      w.Message(chatter, m.sec, m.nsec, std::string("\x02\0\0\0hi", 6));
+      if (i % 3 == 2) w.FlushChunk();
+    }
+    cases.push_back({std::string("bag-") + compression, LogFormat::kRos1Bag, w.Finish()});
+  }
+  for (const char* compression : {""}) {
+    McapWriter w(compression);
+    const auto odom = w.Channel("/odom", "nav_msgs/msg/Odometry");
+    const auto tf = w.Channel("/tf", "tf2_msgs/msg/TFMessage");
+    for (int i = 0; i < 8; ++i) {
+      w.Message(odom, 100000000000ull + 20000000ull * i, CdrSerialize(OdomAt(i), RosKind::kOdometry));
+      w.Message(tf, 100000000000ull + 20000000ull * i, std::string(8, '\0'));
+      if (i % 3 == 2) w.FlushChunk();
+    }
+    cases.push_back({std::string("mcap-") + compression, LogFormat::kMcap, w.Finish()});
+  }
+  TempDir dir;
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    std::size_t ok = 0;
+    for (std::size_t cut = 0; cut <= c.bytes.size(); ++cut) {
+      const std::string bytes = c.bytes.substr(0, cut);
+      const std::string path = WriteBytes(
+          dir.path() + "/cut-" + c.name + (c.format == LogFormat::kMcap ? ".mcap" : ".bag"), bytes);
+      ExpectStreamingEqualsWholeFile(path, bytes, c.format, {}, {cut % 2 == 0 ? 3u : 1000u});
+      LogContents contents;
+      ok += readers::ReadLog(path, {}, &contents).ok();
+      if (HasFailure()) {
+        ADD_FAILURE() << "first difference at a cut after " << cut << " bytes";
+        break;
+      }
+    }
+    // Whole records read; a bag or MCAP cut inside a record is an error
+    // naming its offset (the same one the whole-file parse names).
+    EXPECT_GT(ok, 0u);
+  }
 }
 
 TEST(ULogStreaming, ErrorsFromAFileNameTheOffset) {
