@@ -124,11 +124,12 @@ struct SampleFilter {
 class ByteSource;
 
 // ReadLog() for SelectVelocity(): the same contents as far as the selection
-// can tell. A ULog, DataFlash, ROS 1 bag or MCAP regular file is read in two passes in blocks (the file is
-// never held whole): the first keeps one sample per series and picks what
-// the selection uses (the velocity, its attitude, the IMU channel's IMU and
-// attitude), the second keeps every sample of those only. Other formats and
-// pipes are read as ReadLog() reads them.
+// can tell. A ULog, DataFlash, ROS 1 bag or MCAP regular file is read in
+// two passes in blocks (the file is never held whole): the first keeps one
+// sample per series and picks what the selection uses (the velocity, its
+// attitude, the IMU channel's IMU and attitude), the second keeps every
+// sample of those only. Other formats and pipes are read as ReadLog() reads
+// them.
 Status ReadLogForSelection(const LogInput& input, const ReadOptions& options,
                            LogContents* contents);
 
