@@ -1,0 +1,401 @@
+// Binary logs read from a file in blocks (issue 17): ReadLog and
+// ReadVelocity of a ULog, DataFlash, ROS 1 bag or MCAP file (ByteSource,
+// two passes for the selection)
+// give exactly what the whole-file parse of the same bytes gives, on the
+// shared real logs at several block sizes and on a synthetic log cut at
+// every byte; errors name the same offsets.
+#include <cstdio>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+#include "log_writers.h"
+#include "reader_test_util.h"
+
+namespace lostplot::test {
+namespace {
+
+using readers::LogContents;
+using readers::LogFormat;
+using readers::ReadOptions;
+
+constexpr float kSqrtHalf = 0.70710678f;  // cos(45 deg) = sin(45 deg).
+
+// Bitwise equality of doubles (NaN times of empty series compare equal).
+bool Same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+template <typename T>
+bool SameArrays(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+void ExpectSameContents(const LogContents& a, const LogContents& b, const std::string& what) {
+  EXPECT_EQ(a.format, b.format) << what;
+  EXPECT_EQ(a.notes, b.notes) << what;
+  ASSERT_EQ(a.texts.size(), b.texts.size()) << what;
+  for (std::size_t i = 0; i < a.texts.size(); ++i) {
+    EXPECT_TRUE(Same(a.texts[i].t_s, b.texts[i].t_s)) << what;
+    EXPECT_EQ(a.texts[i].text, b.texts[i].text) << what;
+  }
+  ASSERT_EQ(a.series.size(), b.series.size()) << what;
+  for (std::size_t i = 0; i < a.series.size(); ++i) {
+    const readers::Series& x = a.series[i];
+    const readers::Series& y = b.series[i];
+    const std::string at = what + " series " + x.topic;
+    EXPECT_EQ(x.topic, y.topic) << at;
+    EXPECT_EQ(x.type, y.type) << at;
+    EXPECT_EQ(x.instance, y.instance) << at;
+    EXPECT_EQ(x.count, y.count) << at;
+    EXPECT_TRUE(Same(x.first_t_s, y.first_t_s)) << at;
+    EXPECT_TRUE(Same(x.last_t_s, y.last_t_s)) << at;
+    EXPECT_EQ(x.kind, y.kind) << at;
+    EXPECT_EQ(x.frame, y.frame) << at;
+    EXPECT_EQ(x.note, y.note) << at;
+    EXPECT_EQ(x.attitude_topic, y.attitude_topic) << at;
+    EXPECT_TRUE(SameArrays(x.t_s, y.t_s)) << at;
+    EXPECT_TRUE(SameArrays(x.v_mps, y.v_mps)) << at;
+    EXPECT_TRUE(SameArrays(x.q, y.q)) << at;
+    EXPECT_TRUE(SameArrays(x.p_m, y.p_m)) << at;
+    EXPECT_TRUE(SameArrays(x.f_mps2, y.f_mps2)) << at;
+    EXPECT_TRUE(SameArrays(x.w_rps, y.w_rps)) << at;
+  }
+}
+
+void ExpectSameStreams(const VelocityStream& a, const VelocityStream& b, const std::string& what) {
+  EXPECT_EQ(a.source, b.source) << what;
+  EXPECT_TRUE(SameArrays(a.t_s, b.t_s)) << what;
+  EXPECT_TRUE(SameArrays(a.vx_mps, b.vx_mps)) << what;
+  EXPECT_TRUE(SameArrays(a.vy_mps, b.vy_mps)) << what;
+  EXPECT_TRUE(SameArrays(a.vz_mps, b.vz_mps)) << what;
+  EXPECT_EQ(a.extra_names, b.extra_names) << what;
+  ASSERT_EQ(a.extra_columns.size(), b.extra_columns.size()) << what;
+  for (std::size_t k = 0; k < a.extra_columns.size(); ++k) {
+    EXPECT_TRUE(SameArrays(a.extra_columns[k], b.extra_columns[k])) << what << " " << a.extra_names[k];
+  }
+  EXPECT_EQ(a.comments, b.comments) << what;
+}
+
+// The whole-file path: the bytes in memory, parsed, then the selection.
+Status WholeFile(const std::string& data, LogFormat format, const std::string& name,
+                 const ReadOptions& options, LogContents* contents, VelocityStream* stream,
+                 std::vector<std::string>* notes) {
+  Status status = readers::ParseLogBuffer(data, format, name, options, contents);
+  if (!status.ok()) return status;
+  notes->insert(notes->end(), contents->notes.begin(), contents->notes.end());
+  return readers::SelectVelocity(*contents, options, stream, notes);
+}
+
+// Reads `path` (holding `data`) both ways with `options` at each block
+// size and expects the same contents, stream, notes and errors.
+void ExpectStreamingEqualsWholeFile(const std::string& path, const std::string& data,
+                                    LogFormat format, ReadOptions options,
+                                    const std::vector<std::size_t>& blocks) {
+  LogContents whole;  // Only for the selection's notes and stream.
+  VelocityStream whole_stream;
+  std::vector<std::string> whole_notes;
+  const Status whole_status = WholeFile(data, format, path, options, &whole, &whole_stream, &whole_notes);
+  for (std::size_t block : blocks) {
+    options.block_bytes = block;
+    const std::string what = path + " at " + std::to_string(block) + "-byte blocks";
+    LogContents read;
+    const Status read_status = readers::ReadLog(path, options, &read);
+    // ReadLog fails exactly when the parse does.
+    LogContents memory;
+    const Status parse_status =
+        readers::ParseLogBuffer(data, format, path, options, &memory);
+    EXPECT_EQ(read_status.code(), parse_status.code()) << what;
+    EXPECT_EQ(read_status.message(), parse_status.message()) << what;
+    if (read_status.ok()) ExpectSameContents(read, memory, what);
+    VelocityStream stream;
+    std::vector<std::string> notes;
+    const Status status = readers::ReadVelocity(path, options, &stream, &notes);
+    EXPECT_EQ(status.code(), whole_status.code()) << what;
+    EXPECT_EQ(status.message(), whole_status.message()) << what;
+    EXPECT_EQ(notes, whole_notes) << what;
+    if (status.ok()) ExpectSameStreams(stream, whole_stream, what);
+  }
+}
+
+// Writes `bytes` to `path` plainly (no fsync: these files are read once).
+std::string WriteBytes(const std::string& path, const std::string& bytes) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  EXPECT_NE(f, nullptr) << path;
+  if (f == nullptr) return path;
+  EXPECT_EQ(std::fwrite(bytes.data(), 1, bytes.size(), f), bytes.size());
+  std::fclose(f);
+  return path;
+}
+
+TEST(ULogStreaming, SharedLogsEqualTheWholeFileParseAtEveryBlockSize) {
+  if (!std::filesystem::exists(LOSTPLOT_SHARED_DATA_DIR)) {
+    GTEST_SKIP() << "shared data folder " << LOSTPLOT_SHARED_DATA_DIR
+                 << " is absent: real-log streaming test skipped";
+  }
+  const char* files[] = {"px4_ulog_pyulog/sample_log_small.ulg",
+                         "px4_ulog_pyulog/sample_logging_tagged_and_default_params.ulg",
+                         "px4_ulog_pyulog/sample_px4_events.ulg", "px4_ulog_roboto/test.ulg",
+                         "ardupilot_sitl_gps_spoof/00000001.BIN",
+                         "ardupilot_sitl_gps_spoof/00000002.BIN",
+                         "ardupilot_sitl_gps_spoof/00000231.BIN",
+                         "ardupilot_sitl_gps_spoof/00000235.BIN",
+                         "ardupilot_sitl_gps_spoof/00000393.BIN",
+                         "ardupilot_dronekit_la/log171.bin"};
+  for (const char* file : files) {
+    const bool ulog = std::string(file).find(".ulg") != std::string::npos;
+    const LogFormat format = ulog ? LogFormat::kULog : LogFormat::kDataFlash;
+    SCOPED_TRACE(file);
+    const std::string path = std::string(LOSTPLOT_SHARED_DATA_DIR) + "/" + file;
+    std::string data;
+    ASSERT_TRUE(ReadFile(path, &data).ok()) << path;
+    // The default choice, a named topic with a named IMU (the IMU channel
+    // on), and an IMU that is not there (an error after pass 2).
+    ReadOptions named;
+    named.topic = ulog ? "vehicle_local_position" : "XKF1";
+    named.instance = ulog ? -1 : 1;
+    named.imu_topic = ulog ? "sensor_combined" : "IMU";
+    ReadOptions missing;
+    missing.imu_topic = "no_such_imu";
+    ExpectStreamingEqualsWholeFile(path, data, format, {}, {1, 7, 4096, 0});
+    ExpectStreamingEqualsWholeFile(path, data, format, named, {13, 0});
+    ExpectStreamingEqualsWholeFile(path, data, format, missing, {0});
+  }
+}
+
+// A small log with most of what a ULog holds: flag bits with appended
+// data, two velocity topics, an attitude and an IMU, a logged string, a
+// dropout, corrupt bytes before a sync marker and a message cut by the
+// appended data.
+std::string MixedLog() {
+  ULogWriter w(true, 0);
+  w.Format(ULogWriter::kLocalPosition);
+  w.Format(ULogWriter::kAttitude);
+  w.Format("sensor_combined:uint64_t timestamp;float[3] gyro_rad;"
+           "float[3] accelerometer_m_s2;");
+  w.Subscribe(0, 1, "vehicle_local_position");
+  w.Subscribe(0, 2, "vehicle_attitude");
+  w.Subscribe(0, 3, "sensor_combined");
+  auto imu = [](std::uint64_t t_us, float x) {
+    std::string p;
+    Put(&p, t_us);
+    for (float v : {x, 0.f, 0.f, 0.f, 0.f, -9.8f}) Put(&p, v);
+    return p;
+  };
+  for (int i = 0; i < 30; ++i) {
+    w.Data(3, imu(1000000 + 5000 * i, 0.01f * i));
+    if (i % 2 == 0) w.Data(2, ULogWriter::Attitude(1000000 + 5000 * i, {kSqrtHalf, 0, 0, kSqrtHalf}));
+    if (i % 2 == 1) w.Data(1, ULogWriter::LocalPosition(1000000 + 5000 * i, 0.f, 1.f, 0.1f * i));
+    if (i == 10) w.Log(1050000, "Takeoff detected");
+    if (i == 12) w.Dropout(20);
+    if (i == 15) {
+      w.data().append("\x05\x00\x7f garbage", 11);
+      w.Sync();
+    }
+  }
+  Put<std::uint16_t>(&w.data(), 40);
+  w.data().push_back('D');
+  w.data().append(6, '\x01');
+  const std::uint64_t appended_at = w.data().size();
+  std::memcpy(&w.data()[16 + 3 + 16], &appended_at, 8);
+  for (int i = 30; i < 40; ++i) {
+    w.Data(3, imu(1000000 + 5000 * i, 0.3f));
+    if (i % 2 == 0) w.Data(2, ULogWriter::Attitude(1000000 + 5000 * i, {kSqrtHalf, 0, 0, kSqrtHalf}));
+    if (i % 2 == 1) w.Data(1, ULogWriter::LocalPosition(1000000 + 5000 * i, 0.f, 1.f, 0.5f));
+  }
+  return w.data();
+}
+
+TEST(ULogStreaming, AFileCutAtEveryByteReadsAsItsBytesParseInMemory) {
+  const std::string log = MixedLog();
+  TempDir dir;
+  ReadOptions with_imu;
+  with_imu.imu_topic = "sensor_combined";
+  std::size_t ok = 0, errors = 0;
+  for (std::size_t cut = 0; cut <= log.size(); ++cut) {
+    const std::string bytes = log.substr(0, cut);
+    const std::string path = WriteBytes(dir.path() + "/cut.ulg", bytes);
+    ExpectStreamingEqualsWholeFile(path, bytes, LogFormat::kULog, {}, {5});
+    // The IMU channel on, at every 5th cut (each cut costs a few parses).
+    if (cut % 5 == 0) {
+      ExpectStreamingEqualsWholeFile(path, bytes, LogFormat::kULog, with_imu, {64});
+    }
+    LogContents contents;
+    (readers::ReadLog(path, {}, &contents).ok() ? ok : errors) += 1;
+    if (HasFailure()) {
+      ADD_FAILURE() << "first difference at a cut after " << cut << " bytes";
+      break;
+    }
+  }
+  // Both outcomes were exercised: short cuts fail (header, definitions),
+  // longer ones give the whole messages before the cut.
+  EXPECT_GT(ok, log.size() / 2);
+  EXPECT_GT(errors, 50u);
+}
+
+// A DataFlash log with two EKF cores, an attitude, an IMU, a text message
+// and garbage to resynchronise over.
+std::string MixedDataFlash() {
+  DataFlashWriter w;
+  w.DefineXkf1AndMsg();
+  w.Fmt(202, 3 + 8 + 12, "ATT", "Qfff", "TimeUS,Roll,Pitch,Yaw");
+  w.Fmt(203, 3 + 8 + 1 + 24, "IMU", "QBffffff", "TimeUS,I,GyrX,GyrY,GyrZ,AccX,AccY,AccZ");
+  w.Message(DataFlashWriter::kMsg, DataFlashWriter::Msg(500000, "EKF variance"));
+  for (int i = 0; i < 20; ++i) {
+    const std::uint64_t t = 1000000 + 20000 * i;
+    std::string imu;
+    Put(&imu, t);
+    Put<std::uint8_t>(&imu, 0);
+    for (float v : {0.01f * i, 0.f, 0.f, 0.f, 0.f, -9.8f}) Put(&imu, v);
+    w.Message(203, imu);
+    std::string att;
+    Put(&att, t);
+    for (float v : {0.f, 0.f, 90.f}) Put(&att, v);
+    w.Message(202, att);
+    w.Message(DataFlashWriter::kXkf1, DataFlashWriter::Xkf1(t, 0, 0, 0, 90, 0, 1, 0.1f * i));
+    w.Message(DataFlashWriter::kXkf1, DataFlashWriter::Xkf1(t, 1, 90, 0, 0, 0, 0, 2));
+    if (i == 7) w.data().append("\xA3\x95\x07junk\xA3", 8);
+  }
+  return w.data();
+}
+
+TEST(DataFlashStreaming, AFileCutAtEveryByteReadsAsItsBytesParseInMemory) {
+  const std::string log = MixedDataFlash();
+  TempDir dir;
+  ReadOptions with_imu;
+  with_imu.imu_topic = "IMU";
+  std::size_t ok = 0;
+  for (std::size_t cut = 0; cut <= log.size(); ++cut) {
+    const std::string bytes = log.substr(0, cut);
+    const std::string path = WriteBytes(dir.path() + "/cut.bin", bytes);
+    ExpectStreamingEqualsWholeFile(path, bytes, LogFormat::kDataFlash, {}, {3});
+    // The IMU channel on, at every 5th cut (each cut costs a few parses).
+    if (cut % 5 == 0) {
+      ExpectStreamingEqualsWholeFile(path, bytes, LogFormat::kDataFlash, with_imu, {100});
+    }
+    VelocityStream stream;
+    std::vector<std::string> notes;
+    ok += readers::ReadVelocity(path, {}, &stream, &notes).ok();
+    if (HasFailure()) {
+      ADD_FAILURE() << "first difference at a cut after " << cut << " bytes";
+      break;
+    }
+  }
+  EXPECT_GT(ok, log.size() / 2);
+}
+
+TEST(RosStreaming, SharedBagsAndMcapEqualTheWholeFileParse) {
+  if (!std::filesystem::exists(LOSTPLOT_SHARED_DATA_DIR)) {
+    GTEST_SKIP() << "shared data folder " << LOSTPLOT_SHARED_DATA_DIR
+                 << " is absent: real-log streaming test skipped";
+  }
+  struct File {
+    const char* path;
+    LogFormat format;
+    ReadOptions options;
+  };
+  ReadOptions poses;
+  poses.from_poses = true;
+  poses.topic = "groundtruth";
+  ReadOptions imu;
+  imu.imu_topic = "/imu/data";
+  const File files[] = {
+      {"evo_testdata/nav2_turtlebot.mcap", LogFormat::kMcap, {}},
+      {"evo_testdata/ROS_example.bag", LogFormat::kRos1Bag, {}},  // Poses only: an error.
+      {"evo_testdata/ROS_example.bag", LogFormat::kRos1Bag, poses},
+      {"robot_localization_bags/test2.bag", LogFormat::kRos1Bag, {}},
+      {"robot_localization_bags/test2.bag", LogFormat::kRos1Bag, imu},
+  };
+  for (const File& f : files) {
+    SCOPED_TRACE(f.path);
+    const std::string path = std::string(LOSTPLOT_SHARED_DATA_DIR) + "/" + f.path;
+    std::string data;
+    ASSERT_TRUE(ReadFile(path, &data).ok()) << path;
+    ExpectStreamingEqualsWholeFile(path, data, f.format, f.options, {1, 4096, 0});
+  }
+}
+
+RosMessage OdomAt(int i) {
+  RosMessage m;
+  const double t = 100.0 + 0.02 * i;
+  m.sec = static_cast<std::uint32_t>(t);
+  m.nsec = static_cast<std::uint32_t>(std::llround((t - m.sec) * 1e9));
+  m.v = {0.5 + 0.01 * i, -0.25, 0.125};
+  return m;
+}
+
+TEST(RosStreaming, BagsAndMcapCutAtEveryByteReadAsTheirBytesParseInMemory) {
+  struct Case {
+    std::string name;
+    LogFormat format;
+    std::string bytes;
+  };
+  std::vector<Case> cases;
+  for (const char* compression : {"lz4"}) {
+    BagWriter w(compression);
+    const auto odom = w.Connection("/odom", "nav_msgs/Odometry");
+    const auto chatter = w.Connection("/chatter", "std_msgs/String");
+    for (int i = 0; i < 8; ++i) {
+      const RosMessage m = OdomAt(i);
+      w.Message(odom, m.sec, m.nsec, Ros1Serialize(m, RosKind::kOdometry));
+      w.Message(chatter, m.sec, m.nsec, std::string("\x02\0\0\0hi", 6));
+      if (i % 3 == 2) w.FlushChunk();
+    }
+    cases.push_back({std::string("bag-") + compression, LogFormat::kRos1Bag, w.Finish()});
+  }
+  for (const char* compression : {""}) {
+    McapWriter w(compression);
+    const auto odom = w.Channel("/odom", "nav_msgs/msg/Odometry");
+    const auto tf = w.Channel("/tf", "tf2_msgs/msg/TFMessage");
+    for (int i = 0; i < 8; ++i) {
+      w.Message(odom, 100000000000ull + 20000000ull * i, CdrSerialize(OdomAt(i), RosKind::kOdometry));
+      w.Message(tf, 100000000000ull + 20000000ull * i, std::string(8, '\0'));
+      if (i % 3 == 2) w.FlushChunk();
+    }
+    cases.push_back({std::string("mcap-") + compression, LogFormat::kMcap, w.Finish()});
+  }
+  TempDir dir;
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    std::size_t ok = 0;
+    for (std::size_t cut = 0; cut <= c.bytes.size(); ++cut) {
+      const std::string bytes = c.bytes.substr(0, cut);
+      const std::string path = WriteBytes(
+          dir.path() + "/cut-" + c.name + (c.format == LogFormat::kMcap ? ".mcap" : ".bag"), bytes);
+      ExpectStreamingEqualsWholeFile(path, bytes, c.format, {}, {cut % 2 == 0 ? 3u : 1000u});
+      LogContents contents;
+      ok += readers::ReadLog(path, {}, &contents).ok();
+      if (HasFailure()) {
+        ADD_FAILURE() << "first difference at a cut after " << cut << " bytes";
+        break;
+      }
+    }
+    // Whole records read; a bag or MCAP cut inside a record is an error
+    // naming its offset (the same one the whole-file parse names).
+    EXPECT_GT(ok, 0u);
+  }
+}
+
+TEST(ULogStreaming, ErrorsFromAFileNameTheOffset) {
+  const std::string log = MixedLog();
+  TempDir dir;
+  // Cut inside the first format message (after the 16-byte header and the
+  // 43-byte flag bits message).
+  const std::string path = dir.File("cut.ulg", log.substr(0, 16 + 43 + 20));
+  LogContents contents;
+  ReadOptions options;
+  options.block_bytes = 8;
+  const Status s = readers::ReadLog(path, options, &contents);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.code(), StatusCode::kInputError);
+  EXPECT_NE(s.message().find(path + ": ULog offset 59: truncated definitions"), std::string::npos)
+      << s.message();
+  // The truncated last data message is a note naming its offset.
+  const std::string tail = dir.File("tail.ulg", log.substr(0, log.size() - 5));
+  VelocityStream stream;
+  std::vector<std::string> notes;
+  ASSERT_TRUE(readers::ReadVelocity(tail, options, &stream, &notes).ok());
+  EXPECT_TRUE(AnyContains(notes, "truncated last message")) << ::testing::PrintToString(notes);
+}
+
+}  // namespace
+}  // namespace lostplot::test
