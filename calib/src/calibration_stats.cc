@@ -23,11 +23,6 @@ void AppendSparseCounts(const std::uint32_t* cell, int buckets, std::string* out
   }
 }
 
-int RegularBuckets(const StatsGeometry& g) {
-  return static_cast<int>(std::ceil(
-      std::log10(g.histogram_max_m2_s2 / g.histogram_min_m2_s2) * g.bins_per_decade - 1e-9));
-}
-
 // Reads the "bucket:count" pairs left in `fields` into `cell` (of `buckets`
 // counts) and adds the counts to `sum`. False, with the pair in `bad_pair`,
 // for a pair that is not two whole numbers, a bucket outside [0, buckets)
@@ -97,7 +92,7 @@ StatsGeometry StatsGeometry::For(const AnalyzerOptions& analyzer,
   return g;
 }
 
-int StatsGeometry::Buckets() const { return RegularBuckets(*this) + 2; }
+int StatsGeometry::Buckets() const { return LogGrid(Grid()).buckets(); }
 
 double StatsGeometry::RelativeErrorBound() const {
   return std::pow(10.0, 0.5 / bins_per_decade) - 1.0;
@@ -117,8 +112,8 @@ bool StatsGeometry::operator==(const StatsGeometry& o) const {
 
 CalibrationStats::CalibrationStats(const StatsGeometry& geometry)
     : geometry_(geometry),
-      buckets_(geometry.Buckets()),
-      log10_min_(std::log10(geometry.histogram_min_m2_s2)),
+      grid_(geometry.Grid()),
+      buckets_(grid_.buckets()),
       counts_(geometry.CountBytes() / sizeof(std::uint32_t), 0u),
       bin_windows_(geometry.speed_bins, 0) {}
 
@@ -130,20 +125,15 @@ Status CalibrationStats::Create(const StatsGeometry& geometry,
   return Status::Ok();
 }
 
-int CalibrationStats::BucketOf(double value) const noexcept {
-  if (!(value >= geometry_.histogram_min_m2_s2)) return 0;
-  const double position = (std::log10(value) - log10_min_) * geometry_.bins_per_decade;
-  if (!(position < buckets_ - 2)) return buckets_ - 1;
-  return 1 + static_cast<int>(position);
-}
+int CalibrationStats::BucketOf(double value) const noexcept { return grid_.BucketOf(value); }
 
-double CalibrationStats::BucketValue(int bucket) const {
-  const double bpd = geometry_.bins_per_decade;
-  if (bucket <= 0) return geometry_.histogram_min_m2_s2;
-  if (bucket >= buckets_ - 1) {
-    return std::pow(10.0, log10_min_ + (buckets_ - 2) / bpd);
-  }
-  return std::pow(10.0, log10_min_ + (bucket - 0.5) / bpd);
+double CalibrationStats::BucketValue(int bucket) const { return grid_.BucketValue(bucket); }
+
+double CalibrationStats::SpreadValue(int bucket, std::uint32_t i, std::uint32_t count) const {
+  if (bucket == 0) return 0.0;
+  if (bucket == buckets_ - 1) return BucketValue(bucket);
+  return std::pow(10.0, std::log10(geometry_.histogram_min_m2_s2) +
+                            (bucket - 1 + (i + 0.5) / count) / geometry_.bins_per_decade);
 }
 
 void CalibrationStats::AddWindow(double speed_mps, const double* psd,
@@ -364,9 +354,12 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
                            std::to_string(windows_) + " healthy windows");
     }
     shared_cutoff_hz = s.detectable.bin * df;
-    // Marginal: another candidate could win once every estimate of T and m
-    // is off by the bound; then every populated bin's cut-off is marginal.
-    s.marginal_cutoff_bins = s.detectable.marginal ? -1 : 0;
+    // The calibrator reads T and m at options.cutoff_grid: on this grid it
+    // reads exactly these values and chooses this cut-off. On another grid
+    // the choice is marginal when another candidate could win once every
+    // estimate of T and m is off by the bound; then every populated bin's
+    // cut-off is marginal.
+    s.marginal_cutoff_bins = g.Grid() == options.cutoff_grid || !s.detectable.marginal ? 0 : -1;
   }
   int populated = 0;
   for (int b = 0; b < table_bins; ++b) {
@@ -445,7 +438,8 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
   if (threshold_bucket == 0 || threshold_bucket == buckets_ - 1) ++s.out_of_range_quantiles;
   c.threshold_m2_s2 = threshold_bucket == 0 ? 0.0 : BucketValue(threshold_bucket);
   // The next-flight threshold: the calibrator's NextFlightFactor on every
-  // flight's windows, each taken at its bucket's value (one shared cut-off).
+  // flight's windows (one shared cut-off), each bucket's windows spread
+  // evenly in log over it for the pooling factor (SpreadValue).
   c.threshold_pooling = ThresholdPooling::kWindows;
   if (options.threshold_pooling != ThresholdPooling::kWindows) {
     int shared_k = -1;
@@ -467,23 +461,36 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
       for (int j : flights_used) {
         const std::uint32_t* cell = flight_counts_[j].data() + static_cast<std::size_t>(shared_k) * buckets_;
         for (int q = 0; q < buckets_; ++q) {
-          const double value = q == 0 ? 0.0 : BucketValue(q);
-          const double r = c.threshold_m2_s2 > 0.0 ? value / c.threshold_m2_s2
-                                                   : (value > 0.0 ? INFINITY : 0.0);
           for (std::uint32_t n = 0; n < cell[q]; ++n) {
-            ratio.push_back(r);
+            const double value = SpreadValue(q, n, cell[q]);
+            ratio.push_back(c.threshold_m2_s2 > 0.0 ? value / c.threshold_m2_s2
+                                                    : (value > 0.0 ? INFINITY : 0.0));
             flight.push_back(j);
           }
         }
       }
+      // NextFlightFactor is the larger of the pooling factor and the
+      // flights' own quantiles: the pooling factor from the spread values,
+      // each flight's quantile from its histogram (the bucket's middle,
+      // within the bound of the exact quantile).
       double factor = 1.0, spread = 0.0;
       std::int64_t used = 0;
-      const bool pooled_ok =
-          options.threshold_pooling == ThresholdPooling::kFlights
-              ? FlightPoolingFactor(ratio, flight, options.fp_rate, options.min_flight_windows,
-                                    &factor, &used, &spread)
-              : NextFlightFactor(ratio, flight, options.fp_rate, options.min_flight_windows,
-                                 &factor, &used, &spread);
+      const bool pooled_ok = FlightPoolingFactor(ratio, flight, options.fp_rate,
+                                                 options.min_flight_windows, &factor, &used,
+                                                 &spread);
+      if (pooled_ok && options.threshold_pooling == ThresholdPooling::kNextFlight) {
+        std::vector<std::int64_t> own(buckets_);
+        for (int j : flights_used) {
+          const std::uint32_t* cell = flight_counts_[j].data() + static_cast<std::size_t>(shared_k) * buckets_;
+          std::copy(cell, cell + buckets_, own.begin());
+          bool outside = false;
+          const double q = HistogramOrderStatistic(
+              own.data(), ExceedanceIndex(flight_windows_[j], options.fp_rate), &outside);
+          const double r = c.threshold_m2_s2 > 0.0 ? q / c.threshold_m2_s2
+                                                   : (q > 0.0 ? INFINITY : 0.0);
+          if (std::isfinite(r)) factor = std::max(factor, r);
+        }
+      }
       if (pooled_ok && std::isfinite(factor)) {
         c.threshold_pooling = options.threshold_pooling;
         c.pooling_flights = used;

@@ -39,6 +39,31 @@ int FirstBinAtOrAbove(double hz, double df_hz, int bins) {
   return static_cast<int>(std::min(k, static_cast<double>(bins - 1)));
 }
 
+LogGrid::LogGrid(const LogGridSpec& spec)
+    : spec_(spec),
+      buckets_(static_cast<int>(std::ceil(std::log10(spec.max_m2_s2 / spec.min_m2_s2) *
+                                              spec.bins_per_decade - 1e-9)) + 2),
+      log10_min_(std::log10(spec.min_m2_s2)) {}
+
+int LogGrid::BucketOf(double value) const noexcept {
+  if (!(value >= spec_.min_m2_s2)) return 0;
+  const double position = (std::log10(value) - log10_min_) * spec_.bins_per_decade;
+  if (!(position < buckets_ - 2)) return buckets_ - 1;
+  return 1 + static_cast<int>(position);
+}
+
+double LogGrid::BucketValue(int bucket) const noexcept {
+  const double bpd = spec_.bins_per_decade;
+  if (bucket <= 0) return spec_.min_m2_s2;
+  if (bucket >= buckets_ - 1) return std::pow(10.0, log10_min_ + (buckets_ - 2) / bpd);
+  return std::pow(10.0, log10_min_ + (bucket - 0.5) / bpd);
+}
+
+double LogGrid::Read(double value) const noexcept {
+  const int bucket = BucketOf(value);
+  return bucket == 0 ? 0.0 : BucketValue(bucket);
+}
+
 std::int64_t ExceedanceIndex(std::int64_t n, double fp_rate) {
   std::int64_t m = std::llround(fp_rate * static_cast<double>(n));
   if (m >= n) m = n - 1;
@@ -135,6 +160,12 @@ Status CalibratorOptions::Validate() const {
         "be in [1, 1e9], got " + std::to_string(min_bin_windows) + ", " +
         std::to_string(min_threshold_windows) + " and " +
         std::to_string(min_flight_windows));
+  }
+  if (!(cutoff_grid.min_m2_s2 > 0.0 && cutoff_grid.max_m2_s2 > cutoff_grid.min_m2_s2 &&
+        cutoff_grid.max_m2_s2 <= 1e12 && cutoff_grid.bins_per_decade >= 1 &&
+        cutoff_grid.bins_per_decade <= 10000)) {
+    return Status::Invalid("cutoff_grid needs 0 < min < max <= 1e12 (m/s)^2 and "
+                           "bins_per_decade in [1, 10000]");
   }
   if (!(table_max_speed_mps >= 0.0 && table_max_speed_mps <= 1000.0)) {
     return Status::Invalid("table_max_speed_mps must be in [0, 1000], got " +
@@ -327,7 +358,8 @@ void TailStatistics(const WindowTable& table,
                     const std::vector<std::size_t>& rows, double fp_rate,
                     std::int64_t min_flight_windows,
                     std::vector<double>* threshold_m2_s2,
-                    std::vector<double>* median_m2_s2, int* flights) {
+                    std::vector<double>* median_m2_s2, int* flights,
+                    const LogGrid* grid) {
   const int bins = table.bins;
   const double df = table.bin_width_hz;
   // Rows grouped by flight (input), each group contiguous.
@@ -357,7 +389,7 @@ void TailStatistics(const WindowTable& table,
     double tail = 0.0;
     for (int k = bins - 1; k >= 0; --k) {
       tail += psd[k] * df;
-      tails[static_cast<std::size_t>(k) * n + r] = tail;
+      tails[static_cast<std::size_t>(k) * n + r] = grid ? grid->Read(tail) : tail;
     }
   }
   threshold_m2_s2->assign(bins, 0.0);
@@ -430,8 +462,9 @@ Status LearnCutoffs(const WindowTable& table,
   if (options.cutoff.rule == CutoffRule::kDetectable) {
     std::vector<double> threshold, median;
     int flights = 0;
+    const LogGrid grid(options.cutoff_grid);
     TailStatistics(table, healthy, options.fp_rate, options.min_flight_windows,
-                   &threshold, &median, &flights);
+                   &threshold, &median, &flights, &grid);
     summary->detectable = ChooseDetectableCutoff(threshold, median, df, nyquist_hz);
     summary->detectable_flights = flights;
     if (summary->detectable.bin < 0) {

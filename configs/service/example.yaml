@@ -59,6 +59,8 @@ estimators:
       bins_per_decade: 100       # Log buckets per decade, [1, 10000]; the
                                  # quantile error bound is 10^(0.5/n) - 1
                                  # (1.16 % at 100).
+      max_flights: 100           # Learned flights kept apart (each
+                                 # !healthy,on or !flight starts one), [1, 10000].
       stats: dlio.stats          # Where !commit writes the mergeable
                                  # statistics; empty = not written.
   - name: rio

@@ -51,6 +51,7 @@ bool ParseVerb(std::string_view s, CommandVerb* verb) {
   else if (s == "commit") *verb = CommandVerb::kCommit;
   else if (s == "reload") *verb = CommandVerb::kReload;
   else if (s == "reset_stats") *verb = CommandVerb::kResetStats;
+  else if (s == "flight") *verb = CommandVerb::kFlight;
   else return false;
   return true;
 }
@@ -92,6 +93,7 @@ bool ParseCsvLine(std::string_view line, InputLine* out, const char** error) {
         return true;
       case CommandVerb::kCommit:
       case CommandVerb::kResetStats:
+      case CommandVerb::kFlight:
         if (n != 2) return *error = "command: expected one estimator name or *", false;
         return true;
       case CommandVerb::kReload:
@@ -299,6 +301,7 @@ const char* CommandVerbName(CommandVerb verb) {
     case CommandVerb::kCommit: return "commit";
     case CommandVerb::kReload: return "reload";
     case CommandVerb::kResetStats: return "reset_stats";
+    case CommandVerb::kFlight: return "flight";
   }
   return "?";
 }

@@ -155,6 +155,14 @@ void JsonLinesListener::OnCommit(int estimator, const std::string& config_path,
   Int(s.marginal_cutoff_bins);
   Key("out_of_range_quantiles");
   Int(s.out_of_range_quantiles);
+  Key("cutoff_hz");
+  Num(config.bins.empty() ? 0.0 : config.bins[0].cutoff_hz);
+  Key("threshold_pooling");
+  Str(ThresholdPoolingName(config.threshold_pooling));
+  Key("pooling_flights");
+  Int(config.pooling_flights);
+  Key("pooling_note");
+  Str(s.pooling_note);
   End();
 }
 
@@ -206,6 +214,8 @@ void JsonLinesListener::OnStatus(const ServiceStatus& s) {
     Bool(e.learning);
     Key("learned_windows");
     Int(e.learned_windows);
+    Key("learned_flights");
+    Int(e.learned_flights);
     Key("learned_s");
     Num(e.learned_s);
     Key("switches");

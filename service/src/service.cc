@@ -120,6 +120,7 @@ struct Service::Monitor {
   std::int64_t learned_samples = 0;
   double learn_first_t_s = kNan, learn_last_t_s = kNan;
   int live_input = -1;  // Index of this run's entry in the stats inputs.
+  bool flight_limit_reported = false;
   // The IMU channel (with the config's imu block): the tracker, the last
   // kImuRing IMU samples (stamps minus the latency) and the last attitude.
   static constexpr int kImuRing = 256;
@@ -208,10 +209,26 @@ Status Service::CreateStats(Monitor* m) {
   g.histogram_min_m2_s2 = l.histogram_min_m2_s2;
   g.histogram_max_m2_s2 = l.histogram_max_m2_s2;
   g.bins_per_decade = l.bins_per_decade;
-  const Status status = calib::CalibrationStats::Create(g, &m->stats);
-  // This run's learning is one flight (its own histograms).
-  if (status.ok()) m->stats->BeginFlight();
-  return status;
+  m->flight_limit_reported = false;
+  return calib::CalibrationStats::Create(g, &m->stats);
+}
+
+void Service::StartFlight(int estimator) {
+  Monitor& m = *monitors_[estimator];
+  calib::CalibrationStats& stats = *m.stats;
+  const int flights = stats.flights();
+  if (flights > 0 && stats.in_flight() && stats.flight_windows(flights - 1) == 0) return;
+  if (flights >= m.spec.learn.max_flights) {
+    if (!m.flight_limit_reported) {
+      m.flight_limit_reported = true;
+      Report(ErrorKind::kCommand, estimator, 0,
+             "learning of '" + m.spec.name + "': " + std::to_string(flights) +
+                 " flights learned (learn.max_flights); the windows go on into the last "
+                 "one (!commit, then !reset_stats, to learn more flights)");
+    }
+    return;
+  }
+  stats.BeginFlight();
 }
 
 Status Service::Create(const ServiceConfig& config, const ServiceOptions& options,
@@ -259,6 +276,7 @@ Status Service::Create(const ServiceConfig& config, const ServiceOptions& option
       m->learning = options.learn_all;
     }
     s->monitors_.push_back(std::move(m));
+    if (s->monitors_.back()->learning) s->StartFlight(static_cast<int>(s->monitors_.size()) - 1);
   }
   *service = std::move(s);
   return Status::Ok();
@@ -644,6 +662,9 @@ void Service::HandleCommand(const InputLine& line, std::int64_t line_number, dou
     case CommandVerb::kResetStats:
       ResetStats(index);
       return;
+    case CommandVerb::kFlight:
+      NewFlight(index);
+      return;
   }
 }
 
@@ -664,6 +685,7 @@ Status Service::SetHealthy(int estimator, bool healthy) {
     }
     if (m.learning == healthy) continue;
     m.learning = healthy;
+    if (healthy) StartFlight(i);
     listener_->OnLearning(i, healthy, m.stats->windows());
   }
   return Status::Ok();
@@ -676,11 +698,29 @@ Status Service::ResetStats(int estimator) {
     Monitor& m = *monitors_[i];
     if (!m.stats) continue;
     m.stats->Clear();
-    m.stats->BeginFlight();
+    m.flight_limit_reported = false;
+    if (m.learning) StartFlight(i);
     m.learned_samples = 0;
     m.learn_first_t_s = m.learn_last_t_s = kNan;
     m.live_input = -1;
     listener_->OnLearning(i, m.learning, 0);
+  }
+  return Status::Ok();
+}
+
+Status Service::NewFlight(int estimator) {
+  const int first = estimator < 0 ? 0 : estimator;
+  const int last = estimator < 0 ? static_cast<int>(monitors_.size()) - 1 : estimator;
+  for (int i = first; i <= last; ++i) {
+    Monitor& m = *monitors_[i];
+    if (!m.stats) {
+      const std::string message = "flight: estimator '" + m.spec.name +
+                                  "' cannot learn (learn.enabled is false in the service config)";
+      Report(ErrorKind::kCommand, i, 0, message);
+      if (estimator >= 0) return Status::Invalid(message);
+      continue;
+    }
+    if (m.learning) StartFlight(i);
   }
   return Status::Ok();
 }
@@ -831,6 +871,7 @@ Status Service::Reload(int estimator, const std::string& path) {
     if (g.signal != calib::StatsGeometry::For(a, g.bin_width_mps, g.speed_bins).signal ||
         g.bin_width_mps != m.config.bin_width_mps) {
       status = CreateStats(&m);
+      if (status.ok() && m.learning) StartFlight(estimator);
       m.learned_samples = 0;
       m.live_input = -1;
       m.learn_first_t_s = m.learn_last_t_s = kNan;
@@ -871,6 +912,7 @@ ServiceStatus Service::GetStatus(double now_s) const {
     e.silent_s = now_s - m.last_wall_s;
     e.learning = m.learning;
     e.learned_windows = m.stats ? m.stats->windows() : 0;
+    e.learned_flights = m.stats ? m.stats->flights() : 0;
     e.learned_s = m.stats ? m.stats->flight_time_s() : 0.0;
     e.switches = m.switches;
     e.last_decision = m.last_decision;

@@ -65,13 +65,15 @@ Status ParseEstimator(const Reader& r, const YAML::Node& node,
     const YAML::Node l = node["learn"];
     const std::string lk = Reader::Join(key, "learn");
     LOSTPLOT_RETURN_IF_ERROR(r.Map(l, lk, {"enabled", "max_speed_mps", "histogram_min_m2_s2",
-                                           "histogram_max_m2_s2", "bins_per_decade", "stats"}));
+                                           "histogram_max_m2_s2", "bins_per_decade", "max_flights",
+                                           "stats"}));
     LearnSpec& s = e->learn;
     LOSTPLOT_RETURN_IF_ERROR(r.Bool(l, lk, "enabled", &s.enabled));
     LOSTPLOT_RETURN_IF_ERROR(r.Number(l, lk, "max_speed_mps", false, 1e-3, 1000, &s.max_speed_mps));
     LOSTPLOT_RETURN_IF_ERROR(r.Number(l, lk, "histogram_min_m2_s2", false, 1e-300, 1, &s.histogram_min_m2_s2));
     LOSTPLOT_RETURN_IF_ERROR(r.Number(l, lk, "histogram_max_m2_s2", false, 1e-300, 1e12, &s.histogram_max_m2_s2));
     LOSTPLOT_RETURN_IF_ERROR(r.Integer(l, lk, "bins_per_decade", false, 1, 10000, &s.bins_per_decade));
+    LOSTPLOT_RETURN_IF_ERROR(r.Integer(l, lk, "max_flights", false, 1, 10000, &s.max_flights));
     LOSTPLOT_RETURN_IF_ERROR(r.Path(l, lk, "stats", &s.stats_path));
   }
   return Status::Ok();
@@ -162,6 +164,9 @@ Status ServiceConfig::Validate() const {
     }
     if (l.bins_per_decade < 1 || l.bins_per_decade > 10000) {
       return Status::Config("key '" + key + ".learn.bins_per_decade': must be in [1, 10000]");
+    }
+    if (l.max_flights < 1 || l.max_flights > 10000) {
+      return Status::Config("key '" + key + ".learn.max_flights': must be in [1, 10000]");
     }
   }
   return Status::Ok();

@@ -218,11 +218,11 @@ TEST(ServeCliTest, UdpOnLoopbackMatchesDetectAndReportsStale) {
 }
 
 // The learned config of the serve run against `lostplot calibrate` on the
-// same stream(s).
-// A marginal cut-off decision (the commit line's marginal_cutoff_bins) may
-// differ from calibrate's, and the threshold with it: then only the table.
+// same stream(s): the same table and cut-offs (the detectable rule reads its
+// tail statistics at the histogram's grid in both), the threshold within
+// the bound.
 void ExpectMatchesCalibrate(const std::string& learned_path, const std::string& calibrate_args,
-                            double bound, bool marginal = false) {
+                            double bound) {
   DetectorConfig learned, reference;
   Status s = LoadDetectorConfig(learned_path, &learned);
   ASSERT_TRUE(s.ok()) << s.message();
@@ -234,20 +234,19 @@ void ExpectMatchesCalibrate(const std::string& learned_path, const std::string& 
   ASSERT_TRUE(s.ok()) << s.message();
   ASSERT_EQ(learned.bins.size(), reference.bins.size());
   for (std::size_t b = 0; b < learned.bins.size(); ++b) {
-    if (!marginal) {
-      EXPECT_EQ(learned.bins[b].cutoff_hz, reference.bins[b].cutoff_hz) << "bin " << b;
-    }
+    EXPECT_EQ(learned.bins[b].cutoff_hz, reference.bins[b].cutoff_hz) << "bin " << b;
     EXPECT_EQ(learned.bins[b].healthy_windows, reference.bins[b].healthy_windows) << "bin " << b;
   }
-  if (marginal) {
-    std::printf("[ learn ] marginal cut-off %g Hz vs calibrate %g Hz\n", learned.bins[0].cutoff_hz,
-                reference.bins[0].cutoff_hz);
-    return;
-  }
+  EXPECT_EQ(learned.threshold_pooling, reference.threshold_pooling);
+  EXPECT_EQ(learned.pooling_flights, reference.pooling_flights);
   const double diff = learned.threshold_m2_s2 / reference.threshold_m2_s2 - 1.0;
   EXPECT_LE(std::fabs(diff), bound);
-  std::printf("[ learn ] threshold %.6g vs calibrate %.6g: relative difference %.3g (bound %.3g)\n",
-              learned.threshold_m2_s2, reference.threshold_m2_s2, diff, bound);
+  std::printf("[ learn ] cut-off %g Hz (calibrate %g Hz), threshold %.6g vs calibrate %.6g: "
+              "relative difference %.3g (bound %.3g), %s over %lld flights\n",
+              learned.bins[0].cutoff_hz, reference.bins[0].cutoff_hz, learned.threshold_m2_s2,
+              reference.threshold_m2_s2, diff, bound,
+              ThresholdPoolingName(learned.threshold_pooling),
+              static_cast<long long>(learned.pooling_flights));
 }
 
 TEST(ServeCliTest, SelfCalibrationMatchesCalibrateAndSwitchesWithoutLoss) {
@@ -264,13 +263,8 @@ TEST(ServeCliTest, SelfCalibrationMatchesCalibrateAndSwitchesWithoutLoss) {
   const VelocityStream flight2 = MakeSyntheticStream(spec);
   WriteText(dir.File("f1.csv"), StreamCsv(flight1));
   WriteText(dir.File("f2.csv"), StreamCsv(flight2));
-  // One learning run is one flight to the next-flight rule: calibrate's
-  // reference is both flights as one input.
-  VelocityStream both = flight1;
-  for (std::size_t i = 0; i < flight2.size(); ++i) {
-    both.Append(flight2.t_s[i], flight2.vx_mps[i], flight2.vy_mps[i], flight2.vz_mps[i]);
-  }
-  WriteText(dir.File("f12.csv"), StreamCsv(both));
+  // `!flight` between them: two flights to the next-flight rule, as
+  // calibrate's two inputs.
   // After learning: a third flight, with the commit in the middle of it.
   spec.seed = 33;
   spec.t0_s = 2000.0;
@@ -279,6 +273,7 @@ TEST(ServeCliTest, SelfCalibrationMatchesCalibrateAndSwitchesWithoutLoss) {
   WriteText(dir.File("f3.csv"), StreamCsv(flight3));
   std::string input = "!healthy,a,on\n";
   for (std::size_t i = 0; i < flight1.size(); ++i) input += ServiceLine("a", flight1, i);
+  input += "!flight,a\n";
   for (std::size_t i = 0; i < flight2.size(); ++i) input += ServiceLine("a", flight2, i);
   input += "!healthy,a,off\n";
   const std::size_t commit_at = 1234;
@@ -299,8 +294,11 @@ TEST(ServeCliTest, SelfCalibrationMatchesCalibrateAndSwitchesWithoutLoss) {
   const double bound = std::stod(JsonField(commits[0], "relative_error_bound"));
   EXPECT_NEAR(bound, 0.0116, 1e-4);
   EXPECT_EQ(JsonField(commits[0], "out_of_range_quantiles"), "0");
-  ExpectMatchesCalibrate(dir.File("a.learned.yaml"), "'" + dir.File("f12.csv") + "'", bound,
-                         JsonField(commits[0], "marginal_cutoff_bins") != "0");
+  EXPECT_EQ(JsonField(commits[0], "marginal_cutoff_bins"), "0");
+  EXPECT_EQ(JsonField(commits[0], "threshold_pooling"), "next_flight");
+  EXPECT_EQ(JsonField(commits[0], "pooling_flights"), "2");
+  ExpectMatchesCalibrate(dir.File("a.learned.yaml"),
+                         "'" + dir.File("f1.csv") + "' '" + dir.File("f2.csv") + "'", bound);
   // Provenance: the learned flight time and windows per bin.
   const std::string learned_text = ReadText(dir.File("a.learned.yaml"));
   EXPECT_NE(learned_text.find("live:a (learned 120 s of flight"), std::string::npos);

@@ -3,8 +3,10 @@
 // no-allocation sample path and the lossless config switch.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -75,6 +77,13 @@ TEST(InputLineTest, ParsesCommands) {
   EXPECT_EQ(line.path, "x.yaml");
   ASSERT_TRUE(ParseInputLine("!status", InputFormat::kCsv, &line, &error));
   EXPECT_EQ(line.verb, CommandVerb::kStatus);
+  ASSERT_TRUE(ParseInputLine("!flight,*", InputFormat::kCsv, &line, &error));
+  EXPECT_EQ(line.verb, CommandVerb::kFlight);
+  EXPECT_EQ(line.estimator, "*");
+  ASSERT_TRUE(ParseInputLine(R"({"cmd":"flight","estimator":"a"})", InputFormat::kAuto, &line,
+                             &error));
+  EXPECT_EQ(line.verb, CommandVerb::kFlight);
+  EXPECT_FALSE(ParseInputLine("!flight", InputFormat::kCsv, &line, &error));
 }
 
 TEST(InputLineTest, RejectsMalformedLinesWithAMessage) {
@@ -194,77 +203,88 @@ std::unique_ptr<calib::CalibrationStats> StatsOf(const std::vector<const Velocit
   return stats;
 }
 
+// Calibrate on `streams` (each one input) and the statistics of the same
+// streams (each one flight): the same table and cut-offs (the detectable
+// rule reads its tail statistics at the histogram's grid in both), every
+// threshold within the error bound. Prints the figures under `what`.
+void ExpectStatsMatchCalibrate(const std::vector<VelocityStream>& streams,
+                               const calib::CalibratorOptions& options, const std::string& what) {
+  std::vector<calib::CalibrationInput> inputs;
+  for (const VelocityStream& s : streams) inputs.push_back({&s, "s", ""});
+  DetectorConfig exact;
+  calib::CalibrationSummary exact_summary;
+  Status status = calib::Calibrate(inputs, options, &exact, &exact_summary);
+  ASSERT_TRUE(status.ok()) << status.message();
+  std::vector<const VelocityStream*> pointers;
+  for (const VelocityStream& s : streams) pointers.push_back(&s);
+  auto stats = StatsOf(pointers, exact);
+  DetectorConfig learned;
+  calib::StatsConfigSummary summary;
+  status = stats->ToConfig(options, &learned, &summary);
+  ASSERT_TRUE(status.ok()) << status.message();
+  EXPECT_EQ(summary.out_of_range_quantiles, 0);
+  EXPECT_EQ(summary.marginal_cutoff_bins, 0);
+  EXPECT_EQ(learned.threshold_pooling, exact.threshold_pooling);
+  EXPECT_EQ(learned.pooling_flights, exact.pooling_flights);
+  EXPECT_EQ(summary.detectable.bin, exact_summary.detectable.bin);
+  EXPECT_EQ(summary.flights, exact_summary.detectable_flights);
+  ASSERT_EQ(learned.bins.size(), exact.bins.size());
+  const double bound = summary.relative_error_bound;
+  EXPECT_NEAR(bound, std::pow(10.0, 0.005) - 1.0, 1e-12);
+  double worst = 0.0;
+  for (std::size_t b = 0; b < learned.bins.size(); ++b) {
+    EXPECT_EQ(learned.bins[b].healthy_windows, exact.bins[b].healthy_windows) << b;
+    EXPECT_EQ(learned.bins[b].cutoff_hz, exact.bins[b].cutoff_hz) << "bin " << b;
+    EXPECT_EQ(learned.bins[b].extrapolated, exact.bins[b].extrapolated) << b;
+    const double diff = learned.BinThreshold(static_cast<int>(b)) /
+                            exact.BinThreshold(static_cast<int>(b)) - 1.0;
+    EXPECT_LE(std::fabs(diff), bound) << "bin " << b;
+    worst = std::max(worst, std::fabs(diff));
+  }
+  std::printf("[ stats ] %s: cut-off %g Hz (calibrate %g Hz, runner-up regret %.4f), threshold "
+              "%.6g vs %.6g (largest relative difference %.3g, bound %.3g), pooling %s over %lld "
+              "flights (factor %.5g vs %.5g)\n",
+              what.c_str(), learned.bins[0].cutoff_hz, exact.bins[0].cutoff_hz,
+              exact_summary.detectable.runner_up_regret, learned.threshold_m2_s2,
+              exact.threshold_m2_s2, worst, bound, ThresholdPoolingName(learned.threshold_pooling),
+              static_cast<long long>(learned.pooling_flights), learned.flight_factor,
+              exact.flight_factor);
+}
+
+// The flat d(f) curves of a white floor (the 200 Hz case chose 14 Hz from the
+// histograms against calibrate's 12 Hz before the rule read both at the
+// histogram's grid).
 TEST(CalibrationStatsTest, MatchesTheCalibratorWithinTheBound) {
   for (double rate_hz : {30.0, 100.0, 200.0}) {
     SCOPED_TRACE("rate " + FormatNumber(rate_hz));
     const Calibrated c = CalibrateStreams(rate_hz, 2, 90.0);
-    auto stats = StatsOf({&c.streams[0], &c.streams[1]}, c.config);
     calib::CalibratorOptions options;
-    DetectorConfig learned;
-    calib::StatsConfigSummary summary;
-    const Status status = stats->ToConfig(options, &learned, &summary);
-    ASSERT_TRUE(status.ok()) << status.message();
-    EXPECT_EQ(summary.out_of_range_quantiles, 0);
-    ASSERT_EQ(learned.bins.size(), c.config.bins.size());
-    // The default rule: one detectable cut-off, the next-flight threshold.
-    EXPECT_EQ(learned.threshold_pooling, c.config.threshold_pooling);
-    EXPECT_EQ(learned.threshold_pooling, ThresholdPooling::kNextFlight);
-    const bool marginal = summary.marginal_cutoff_bins > 0;
-    for (std::size_t b = 0; b < learned.bins.size(); ++b) {
-      EXPECT_EQ(learned.bins[b].healthy_windows, c.config.bins[b].healthy_windows) << b;
-      if (!marginal) {
-        EXPECT_EQ(learned.bins[b].cutoff_hz, c.config.bins[b].cutoff_hz) << "bin " << b;
-      }
-      EXPECT_EQ(learned.bins[b].extrapolated, c.config.bins[b].extrapolated) << b;
+    ExpectStatsMatchCalibrate(c.streams, options, FormatNumber(rate_hz) + " Hz, 2 flights");
+  }
+}
+
+// Random healthy flights (rate, count, length, noise floor and motion drawn
+// from a seeded generator): the same cut-off as calibrate, every time.
+TEST(CalibrationStatsTest, RandomFlightsGiveCalibratesCutoff) {
+  std::mt19937 rng(2101);
+  const double rates[] = {30.0, 50.0, 100.0, 200.0};
+  for (int trial = 0; trial < 16; ++trial) {
+    const double rate_hz = rates[std::uniform_int_distribution<int>(0, 3)(rng)];
+    const int count = std::uniform_int_distribution<int>(2, 4)(rng);
+    std::vector<VelocityStream> streams;
+    for (int i = 0; i < count; ++i) {
+      SyntheticSpec spec;
+      spec.rate_hz = rate_hz;
+      spec.duration_s = std::uniform_real_distribution<double>(40.0, 120.0)(rng);
+      spec.noise_mps = std::uniform_real_distribution<double>(0.004, 0.03)(rng);
+      spec.seed = static_cast<unsigned>(rng() % 100000);
+      streams.push_back(MakeSyntheticStream(spec));
     }
-    const double bound = summary.relative_error_bound;
-    EXPECT_NEAR(bound, std::pow(10.0, 0.005) - 1.0, 1e-12);
-    // A marginal cut-off may differ, and the thresholds with it; then the
-    // merge's cut-off is as detectable as calibrate's within the bound: by
-    // the exact statistics, its d = (T - m) / G is at most calibrate's
-    // times the error that a bound e on T and m puts on d at each of the two
-    // cut-offs ((T + m) e / (T - m) each, to first order).
-    if (marginal) {
-      calib::WindowTable table;
-      const AnalyzerOptions analyzer = c.config.ToAnalyzerOptions();
-      for (int i = 0; i < 2; ++i) {
-        ASSERT_TRUE(calib::AppendWindows(c.streams[i], analyzer, LabelOptions{}, i, &table).ok());
-      }
-      std::vector<std::size_t> rows(table.size());
-      for (std::size_t r = 0; r < rows.size(); ++r) rows[r] = r;
-      std::vector<double> threshold, median;
-      int flights = 0;
-      calib::TailStatistics(table, rows, options.fp_rate, options.min_flight_windows, &threshold,
-                            &median, &flights);
-      const double df = table.bin_width_hz, nyquist = rate_hz / 2.0;
-      auto d_at = [&](double cutoff_hz, double* error) {
-        const int k = static_cast<int>(std::lround(cutoff_hz / df));
-        *error = bound * (threshold[k] + median[k]) / (threshold[k] - median[k]);
-        return (threshold[k] - median[k]) /
-               calib::DisturbanceTailPower(calib::Disturbance::kWhite, k, df, table.bins, nyquist);
-      };
-      double merged_error = 0.0, exact_error = 0.0;
-      const double merged_d = d_at(learned.bins[0].cutoff_hz, &merged_error);
-      const double exact_d = d_at(c.config.bins[0].cutoff_hz, &exact_error);
-      EXPECT_LE(merged_d, exact_d * (1.0 + merged_error) * (1.0 + exact_error) * (1.0 + 1e-9));
-      std::printf("[ stats ] %g Hz: marginal cut-off %g vs calibrate %g Hz, d %.4g vs %.4g "
-                  "(allowed x %.4f)\n",
-                  rate_hz, learned.bins[0].cutoff_hz, c.config.bins[0].cutoff_hz, merged_d, exact_d,
-                  (1.0 + merged_error) * (1.0 + exact_error));
-      if (learned.bins[0].cutoff_hz != c.config.bins[0].cutoff_hz) continue;
-    }
-    for (std::size_t b = 0; b < learned.bins.size(); ++b) {
-      EXPECT_LE(std::fabs(learned.BinThreshold(static_cast<int>(b)) /
-                              c.config.BinThreshold(static_cast<int>(b)) - 1.0),
-                bound) << "bin " << b;
-    }
-    EXPECT_LE(std::fabs(learned.threshold_m2_s2 / c.config.threshold_m2_s2 - 1.0), bound)
-        << learned.threshold_m2_s2 << " vs " << c.config.threshold_m2_s2;
-    std::printf("[ stats ] %g Hz: threshold %.6g vs calibrate %.6g (rel diff %.3g, bound %.3g), "
-                "%d marginal bins, %.1f MB of counts\n",
-                rate_hz, learned.threshold_m2_s2, c.config.threshold_m2_s2,
-                learned.threshold_m2_s2 / c.config.threshold_m2_s2 - 1.0, bound,
-                summary.marginal_cutoff_bins, stats->geometry().CountBytes() / 1e6);
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    calib::CalibratorOptions options;
+    ExpectStatsMatchCalibrate(streams, options,
+                              "random " + std::to_string(trial) + ": " + FormatNumber(rate_hz) +
+                                  " Hz, " + std::to_string(count) + " flights");
   }
 }
 
@@ -424,6 +444,87 @@ TEST(ServiceTest, CommitSwitchesWithoutLosingASample) {
                      recorder.decisions[decisions_before - 1].t_end_s;
   EXPECT_NEAR(hop, 0.1, 1e-9);
   EXPECT_TRUE(recorder.errors.empty());
+}
+
+// A flight for the service: `!healthy,on` starts one, and so does
+// `!flight` while learning. After three flights learned (two segments, the
+// second split by a flight mark) `!commit` gives calibrate's config on the
+// three flights as three inputs: the same cut-off, the next-flight threshold
+// over three flights within the bound. learn.max_flights bounds the flights
+// kept apart.
+TEST(ServiceTest, CommitAfterThreeFlightsGivesCalibratesConfig) {
+  const Calibrated c = CalibrateStreams(100.0, 1, 60.0);
+  std::vector<VelocityStream> flights;
+  for (int j = 0; j < 3; ++j) {
+    SyntheticSpec spec;
+    spec.rate_hz = 100.0;
+    spec.duration_s = 50.0 + 10.0 * j;
+    spec.noise_mps = 0.008 + 0.004 * j;  // The flights differ in their floor.
+    spec.seed = 91 + j;
+    spec.t0_s = 1000.0 * j;
+    flights.push_back(MakeSyntheticStream(spec));
+  }
+  for (int max_flights : {100, 2}) {
+    SCOPED_TRACE("max_flights " + std::to_string(max_flights));
+    TempDir dir;
+    Recorder recorder;
+    ServiceConfig sc = OneEstimator(dir, c.config);
+    sc.estimators[0].learn.max_flights = max_flights;
+    std::unique_ptr<Service> service;
+    ASSERT_TRUE(Service::Create(sc, {}, &recorder, 0.0, &service).ok());
+    auto feed = [&](const VelocityStream& s) {
+      for (std::size_t i = 0; i < s.size(); ++i) {
+        const double v[3] = {s.vx_mps[i], s.vy_mps[i], s.vz_mps[i]};
+        ASSERT_TRUE(service->PushSample(0, s.t_s[i], v, 0.0));
+      }
+    };
+    ASSERT_TRUE(service->SetHealthy(0, true).ok());
+    EXPECT_TRUE(service->NewFlight(0).ok());  // An empty flight is not a flight.
+    feed(flights[0]);
+    ASSERT_TRUE(service->SetHealthy(0, false).ok());
+    ASSERT_TRUE(service->SetHealthy(0, true).ok());
+    feed(flights[1]);
+    ASSERT_TRUE(service->NewFlight(0).ok());
+    feed(flights[2]);
+    ASSERT_TRUE(service->SetHealthy(0, false).ok());
+    EXPECT_EQ(service->GetStatus(0.0).estimators[0].learned_flights, std::min(3, max_flights));
+    ASSERT_TRUE(service->Commit(0).ok());
+    if (max_flights == 2) {
+      // The third flight's windows went into the second: said once.
+      ASSERT_EQ(recorder.errors.size(), 1u);
+      EXPECT_NE(recorder.errors[0].find("learn.max_flights"), std::string::npos)
+          << recorder.errors[0];
+      EXPECT_EQ(recorder.committed.pooling_flights, 2);
+      continue;
+    }
+    EXPECT_TRUE(recorder.errors.empty());
+    std::vector<calib::CalibrationInput> inputs;
+    for (const VelocityStream& s : flights) inputs.push_back({&s, "s", ""});
+    calib::CalibratorOptions options;
+    options.table_max_speed_mps = sc.estimators[0].learn.max_speed_mps;
+    DetectorConfig exact;
+    calib::CalibrationSummary summary;
+    ASSERT_TRUE(calib::Calibrate(inputs, options, &exact, &summary).ok());
+    const DetectorConfig& learned = recorder.committed;
+    EXPECT_EQ(exact.threshold_pooling, ThresholdPooling::kNextFlight);
+    EXPECT_EQ(learned.threshold_pooling, ThresholdPooling::kNextFlight);
+    EXPECT_EQ(learned.pooling_flights, 3);
+    EXPECT_EQ(exact.pooling_flights, 3);
+    ASSERT_EQ(learned.bins.size(), exact.bins.size());
+    const double bound = std::pow(10.0, 0.005) - 1.0;
+    for (std::size_t b = 0; b < learned.bins.size(); ++b) {
+      EXPECT_EQ(learned.bins[b].cutoff_hz, exact.bins[b].cutoff_hz) << "bin " << b;
+      EXPECT_EQ(learned.bins[b].healthy_windows, exact.bins[b].healthy_windows) << "bin " << b;
+      EXPECT_LE(std::fabs(learned.BinThreshold(static_cast<int>(b)) /
+                              exact.BinThreshold(static_cast<int>(b)) - 1.0),
+                bound) << "bin " << b;
+    }
+    std::printf("[ service ] 3 flights: cut-off %g Hz (calibrate %g Hz), threshold %.6g vs "
+                "calibrate %.6g (relative difference %.3g, bound %.3g), factor %.4g vs %.4g\n",
+                learned.bins[0].cutoff_hz, exact.bins[0].cutoff_hz, learned.threshold_m2_s2,
+                exact.threshold_m2_s2, learned.threshold_m2_s2 / exact.threshold_m2_s2 - 1.0,
+                bound, learned.flight_factor, exact.flight_factor);
+  }
 }
 
 TEST(ServiceTest, SamplePathAllocatesNothing) {

@@ -24,9 +24,12 @@
 // and the pooled threshold (the order statistic of calibrator.h's
 // ExceedanceThreshold) are read this way, so a config made from statistics
 // has every threshold within that bound of `lostplot calibrate`'s on the
-// same windows, and the same cut-offs except where the exact median tail
-// power lies within the bound of the cut-off limit (such "marginal" bins are
-// counted in the summary).
+// same windows. Cut-offs: the detectable rule reads its tail statistics at
+// the calibrator's cutoff_grid in `calibrate` too (LogGrid::Read), so with
+// that grid (the default histogram) it reads the same values and chooses
+// the same cut-off; the paper's per-bin rules (and another grid) agree
+// except where the exact median tail power lies within the bound of the
+// cut-off limit (such "marginal" bins are counted in the summary).
 //
 // Per-flight histograms (schema 2): BeginFlight starts a flight, and every
 // later AddWindow also counts its tail powers T(f_k), pooled over speed,
@@ -73,9 +76,9 @@ struct StatsGeometry {
   int speed_bins = 50;
   // The tail-power histogram, (m/s)^2: 0 < min < max <= 1e12, buckets per
   // decade in [1, 10000].
-  double histogram_min_m2_s2 = 1e-12;
-  double histogram_max_m2_s2 = 1e3;
-  int bins_per_decade = 100;
+  double histogram_min_m2_s2 = LogGridSpec{}.min_m2_s2;
+  double histogram_max_m2_s2 = LogGridSpec{}.max_m2_s2;
+  int bins_per_decade = LogGridSpec{}.bins_per_decade;
 
   // Checks every field.
   Status Validate() const;
@@ -83,6 +86,10 @@ struct StatsGeometry {
   // options), `speed_bins` bins of `bin_width_mps`.
   static StatsGeometry For(const AnalyzerOptions& analyzer,
                            double bin_width_mps, int speed_bins);
+  // The histogram's grid (the calibrator's cutoff_grid by default).
+  LogGridSpec Grid() const {
+    return {histogram_min_m2_s2, histogram_max_m2_s2, bins_per_decade};
+  }
   // Buckets per cell, under- and overflow included.
   int Buckets() const;
   // The relative error bound of a quantile, sqrt(10^(1/bins_per_decade)) - 1.
@@ -131,6 +138,8 @@ class CalibrationStats {
   void BeginFlight();
   // Flights begun (or merged or parsed), and the windows of flight `j`.
   int flights() const { return static_cast<int>(flight_windows_.size()); }
+  // Whether AddWindow counts into the last flight (false after Merge).
+  bool in_flight() const { return in_flight_; }
   std::int64_t flight_windows(int j) const { return flight_windows_[j]; }
   // Adds learned flight time, s (the time the samples learned from span).
   void AddFlightTime(double seconds) noexcept { flight_time_s_ += seconds; }
@@ -191,6 +200,12 @@ class CalibrationStats {
   // The geometric middle of a bucket (the lower range end for the underflow
   // and the upper end for the overflow bucket).
   double BucketValue(int bucket) const;
+  // The i-th (0-based) of `count` values of a bucket spread evenly in log
+  // over it (its geometric middle for one; 0 in the underflow and the upper
+  // range end in the overflow bucket): where the windows of a bucket are
+  // taken for the flights-pooling factor, whose quantile slopes a single
+  // value per bucket would make steps of.
+  double SpreadValue(int bucket, std::uint32_t i, std::uint32_t count) const;
 
  private:
   explicit CalibrationStats(const StatsGeometry& geometry);
@@ -213,8 +228,8 @@ class CalibrationStats {
   double Median(int bin, int k, bool* out_of_range) const;
 
   StatsGeometry geometry_;
+  LogGrid grid_;
   int buckets_ = 0;
-  double log10_min_ = 0.0;
   std::vector<std::uint32_t> counts_;
   std::vector<std::int64_t> bin_windows_;
   std::int64_t windows_ = 0;

@@ -158,6 +158,48 @@ inline constexpr int kDisturbances = 2;
 double DisturbanceTailPower(Disturbance disturbance, int k, double df_hz,
                             int bins, double nyquist_hz);
 
+// A log-spaced grid of tail powers, (m/s)^2: bins_per_decade buckets per
+// decade over [min_m2_s2, max_m2_s2), bucket 0 for values below the range
+// (0 included) and one overflow bucket. The mergeable statistics
+// (calibration_stats.h) count tail powers in it; the detectable cut-off
+// reads its tail statistics at its resolution (LogGrid::Read), in
+// `calibrate` and in the statistics alike, so that both choose the same
+// cut-off from the same windows (calib/DETECTABLE.md).
+struct LogGridSpec {
+  double min_m2_s2 = 1e-12;
+  double max_m2_s2 = 1e3;
+  int bins_per_decade = 100;
+  bool operator==(const LogGridSpec& o) const {
+    return min_m2_s2 == o.min_m2_s2 && max_m2_s2 == o.max_m2_s2 &&
+           bins_per_decade == o.bins_per_decade;
+  }
+};
+
+// The buckets of a LogGridSpec (0 < min < max, bins_per_decade >= 1; the
+// caller validates).
+class LogGrid {
+ public:
+  explicit LogGrid(const LogGridSpec& spec);
+  // Buckets, under- and overflow included.
+  int buckets() const { return buckets_; }
+  // The bucket of a value: 0 = underflow (NaN too), buckets() - 1 = overflow.
+  int BucketOf(double value_m2_s2) const noexcept;
+  // The geometric middle of a bucket (the lower range end for the underflow
+  // and the upper end for the overflow bucket).
+  double BucketValue(int bucket) const noexcept;
+  // What a histogram of this grid returns for an order statistic equal to
+  // `value_m2_s2`: 0 in the underflow bucket, else its bucket's value.
+  // Within a factor sqrt(10^(1 / bins_per_decade)) of the value inside the
+  // range; monotone, so an order statistic of read values is the read
+  // order statistic.
+  double Read(double value_m2_s2) const noexcept;
+
+ private:
+  LogGridSpec spec_;
+  int buckets_ = 0;
+  double log10_min_ = 0.0;
+};
+
 // What ChooseDetectableCutoff found.
 struct DetectableCutoff {
   // The chosen PSD bin k (f_co = k df), -1 when no candidate holds power.
@@ -198,12 +240,15 @@ DetectableCutoff ChooseDetectableCutoff(
 // own (1 - fp_rate) quantiles (ExceedanceThreshold) of the flights (inputs)
 // with at least min_flight_windows rows, or with fewer than two such flights
 // the quantile of all rows. Sets *flights to the flights used (0 when the
-// quantile of all rows was taken).
+// quantile of all rows was taken). With `grid`, every window's tail power
+// is read at the grid's resolution first (LogGrid::Read), as the
+// statistics' histograms hold it.
 void TailStatistics(const WindowTable& table,
                     const std::vector<std::size_t>& rows, double fp_rate,
                     std::int64_t min_flight_windows,
                     std::vector<double>* threshold_m2_s2,
-                    std::vector<double>* median_m2_s2, int* flights);
+                    std::vector<double>* median_m2_s2, int* flights,
+                    const LogGrid* grid = nullptr);
 
 struct CalibratorOptions {
   // The estimator's name, recorded in the config.
@@ -217,6 +262,10 @@ struct CalibratorOptions {
   double bin_width_mps = 0.1;
   // The cut-off rule; the detectable shared cut-off by default.
   CutoffSpec cutoff = DefaultCutoff();
+  // The resolution at which the detectable cut-off reads its tail
+  // statistics (TailStatistics' grid): the statistics' default histogram, so
+  // that `calibrate`, `merge` and the service choose the same cut-off.
+  LogGridSpec cutoff_grid;
   // Healthy fraction meant to be flagged. Range (0, 0.5].
   double fp_rate = 0.015;
   bool per_bin_threshold = false;

@@ -9,7 +9,8 @@
 // samples are one flat object {"estimator":"name","t":..,"vx":..,"vy":..,
 // "vz":..} (other keys are ignored). Control commands are CSV lines starting
 // with '!' (`!status`, `!healthy,NAME|*,on|off`, `!commit,NAME|*`,
-// `!reload,NAME,PATH`, `!reset_stats,NAME|*`) or JSON objects with a "cmd"
+// `!reload,NAME,PATH`, `!reset_stats,NAME|*`, `!flight,NAME|*`) or JSON
+// objects with a "cmd"
 // key ({"cmd":"healthy","estimator":"a","value":true}, {"cmd":"reload",
 // "estimator":"a","path":"x.yaml"}). Empty lines and lines starting with '#'
 // are skipped.
@@ -31,6 +32,7 @@ enum class CommandVerb : uint8_t {
   kCommit,      // Turn the learned statistics into a config and switch to it.
   kReload,      // Load a config from `path` and switch to it.
   kResetStats,  // Forget the learned statistics.
+  kFlight,      // Start a new learned flight (while learning).
 };
 
 const char* CommandVerbName(CommandVerb verb);

@@ -128,6 +128,7 @@ struct EstimatorStatus {
   double silent_s = 0.0;       // Wall time since the last sample.
   bool learning = false;
   std::int64_t learned_windows = 0;
+  int learned_flights = 0;     // Flights begun in the statistics.
   double learned_s = 0.0;      // Learned flight time, s.
   std::int64_t switches = 0;   // Config switches (commit or reload).
   Decision last_decision;
@@ -246,6 +247,10 @@ class Service {
   Status Commit(int estimator);
   Status Reload(int estimator, const std::string& path);
   Status ResetStats(int estimator);
+  // Starts a new learned flight for estimators that are learning (see
+  // StartFlight); a no-op for one that is not (its next `!healthy,on`
+  // starts one).
+  Status NewFlight(int estimator);
 
   // Checks staleness and writes the periodic status.
   void Tick(double now_s);
@@ -281,6 +286,12 @@ class Service {
                 const std::string& reason);
   Status CommitOne(int estimator);
   Status CreateStats(Monitor* m);
+  // A flight for the next-flight rule: learning switched on (`!healthy,on`,
+  // `--learn` at start) or `!flight` starts one, so that N flights learned
+  // give `calibrate`'s config on N inputs. An empty current flight is kept
+  // rather than a new one begun; at learn.max_flights the windows go on
+  // into the last flight (reported once), which keeps memory bounded.
+  void StartFlight(int estimator);
 
   ServiceConfig config_;
   ServiceOptions options_;

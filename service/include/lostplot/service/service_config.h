@@ -82,6 +82,10 @@ struct LearnSpec {
   double histogram_min_m2_s2 = 1e-12;
   double histogram_max_m2_s2 = 1e3;
   int bins_per_decade = 100;
+  // Flights kept apart for the next-flight threshold, [1, 10000] (each
+  // holds its own histograms, about 0.1 MB at 100 Hz); beyond, the windows
+  // count into the last flight.
+  int max_flights = 100;
   // Where commit writes the statistics (mergeable text), or "" for none.
   std::string stats_path;
 };
