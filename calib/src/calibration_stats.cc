@@ -12,12 +12,14 @@ namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 
-// Appends " BUCKET:COUNT" for every non-empty bucket of `cell`.
-void AppendSparseCounts(const std::uint32_t* cell, int buckets, std::string* out) {
+// Appends " BUCKET:COUNT" for every non-empty bucket of `cell`, whose
+// `buckets` counts are those of buckets first, first + 1, ...
+void AppendSparseCounts(const std::uint32_t* cell, int buckets, std::string* out,
+                        int first = 0) {
   for (int q = 0; q < buckets; ++q) {
     if (cell[q] == 0) continue;
     *out += ' ';
-    AppendInt(q, out);
+    AppendInt(first + q, out);
     *out += ':';
     AppendInt(cell[q], out);
   }
@@ -156,7 +158,7 @@ void CalibrationStats::AddWindow(double speed_mps, const double* psd,
   const int bin = static_cast<int>(b);
   // T(f_k) = sum_{j >= k} S[j] df, summed from the top as the calibrator does.
   const double df = geometry_.psd_bin_width_hz;
-  std::uint32_t* flight = in_flight_ ? flight_counts_.back().data() : nullptr;
+  std::uint32_t* flight = in_flight_ ? open_counts_.data() : nullptr;
   double tail = 0.0;
   for (int k = bins - 1; k >= 0; --k) {
     tail += psd[k] * df;
@@ -170,9 +172,55 @@ void CalibrationStats::AddWindow(double speed_mps, const double* psd,
 }
 
 void CalibrationStats::BeginFlight() {
-  flight_counts_.emplace_back(static_cast<std::size_t>(geometry_.psd_bins) * buckets_, 0u);
+  if (in_flight_) CloseFlight();
+  if (open_counts_.empty()) {
+    open_counts_.assign(static_cast<std::size_t>(geometry_.psd_bins) * buckets_, 0u);
+  }
   flight_windows_.push_back(0);
   in_flight_ = true;
+}
+
+CalibrationStats::FlightCounts CalibrationStats::Compact(const std::uint32_t* dense) const {
+  FlightCounts f;
+  f.first.resize(geometry_.psd_bins);
+  f.offset.assign(1, 0u);
+  f.offset.reserve(geometry_.psd_bins + 1);
+  for (int k = 0; k < geometry_.psd_bins; ++k) {
+    const std::uint32_t* cell = dense + static_cast<std::size_t>(k) * buckets_;
+    int lo = 0, hi = buckets_;
+    while (lo < hi && cell[lo] == 0) ++lo;
+    while (hi > lo && cell[hi - 1] == 0) --hi;
+    f.first[k] = lo;
+    f.counts.insert(f.counts.end(), cell + lo, cell + hi);
+    f.offset.push_back(static_cast<std::uint32_t>(f.counts.size()));
+  }
+  f.counts.shrink_to_fit();
+  return f;
+}
+
+void CalibrationStats::CloseFlight() {
+  flight_counts_.push_back(Compact(open_counts_.data()));
+  std::fill(open_counts_.begin(), open_counts_.end(), 0u);
+  in_flight_ = false;
+}
+
+std::size_t CalibrationStats::FlightCountBytes() const {
+  std::size_t bytes = open_counts_.size() * sizeof(std::uint32_t);
+  for (const FlightCounts& f : flight_counts_) {
+    bytes += f.first.size() * sizeof(int) + (f.offset.size() + f.counts.size()) * sizeof(std::uint32_t);
+  }
+  return bytes;
+}
+
+void CalibrationStats::FlightCell(int j, int k, std::int64_t* out) const {
+  std::fill(out, out + buckets_, 0);
+  if (j >= static_cast<int>(flight_counts_.size())) {
+    const std::uint32_t* cell = open_counts_.data() + static_cast<std::size_t>(k) * buckets_;
+    std::copy(cell, cell + buckets_, out);
+    return;
+  }
+  const FlightCounts& f = flight_counts_[j];
+  std::copy(f.counts.begin() + f.offset[k], f.counts.begin() + f.offset[k + 1], out + f.first[k]);
 }
 
 Status CalibrationStats::Merge(const CalibrationStats& other) {
@@ -189,11 +237,12 @@ Status CalibrationStats::Merge(const CalibrationStats& other) {
   rejected_windows_ += other.rejected_windows_;
   flight_time_s_ += other.flight_time_s_;
   inputs_.insert(inputs_.end(), other.inputs_.begin(), other.inputs_.end());
+  if (in_flight_) CloseFlight();
   flight_counts_.insert(flight_counts_.end(), other.flight_counts_.begin(),
                         other.flight_counts_.end());
+  if (other.in_flight_) flight_counts_.push_back(other.Compact(other.open_counts_.data()));
   flight_windows_.insert(flight_windows_.end(), other.flight_windows_.begin(),
                          other.flight_windows_.end());
-  in_flight_ = false;
   return Status::Ok();
 }
 
@@ -204,6 +253,7 @@ void CalibrationStats::Clear() noexcept {
   flight_time_s_ = 0.0;
   inputs_.clear();
   flight_counts_.clear();
+  std::fill(open_counts_.begin(), open_counts_.end(), 0u);
   flight_windows_.clear();
   in_flight_ = false;
 }
@@ -271,6 +321,7 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
   StatsConfigSummary s;
   s.windows = windows_;
   s.relative_error_bound = g.RelativeErrorBound();
+  s.threshold_error_bound = s.relative_error_bound;
 
   DetectorConfig c;
   c.estimator = options.estimator;
@@ -338,9 +389,9 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
       if (flights_used.empty()) {
         threshold[k] = HistogramOrderStatistic(all.data(), ExceedanceIndex(n, options.fp_rate), &outside);
       } else {
+        std::vector<std::int64_t> own(buckets_);
         for (int j : flights_used) {
-          std::vector<std::int64_t> own(flight_counts_[j].begin() + static_cast<std::ptrdiff_t>(k) * buckets_,
-                                        flight_counts_[j].begin() + static_cast<std::ptrdiff_t>(k + 1) * buckets_);
+          FlightCell(j, k, own.data());
           threshold[k] = std::max(threshold[k], HistogramOrderStatistic(
               own.data(), ExceedanceIndex(flight_windows_[j], options.fp_rate), &outside));
         }
@@ -458,10 +509,11 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
     } else {
       std::vector<double> ratio;
       std::vector<int> flight;
+      std::vector<std::int64_t> cell(buckets_);
       for (int j : flights_used) {
-        const std::uint32_t* cell = flight_counts_[j].data() + static_cast<std::size_t>(shared_k) * buckets_;
+        FlightCell(j, shared_k, cell.data());
         for (int q = 0; q < buckets_; ++q) {
-          for (std::uint32_t n = 0; n < cell[q]; ++n) {
+          for (std::int64_t n = 0; n < cell[q]; ++n) {
             const double value = SpreadValue(q, n, cell[q]);
             ratio.push_back(c.threshold_m2_s2 > 0.0 ? value / c.threshold_m2_s2
                                                     : (value > 0.0 ? INFINITY : 0.0));
@@ -478,11 +530,11 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
       const bool pooled_ok = FlightPoolingFactor(ratio, flight, options.fp_rate,
                                                  options.min_flight_windows, &factor, &used,
                                                  &spread);
+      const double pooling_factor = factor;
       if (pooled_ok && options.threshold_pooling == ThresholdPooling::kNextFlight) {
         std::vector<std::int64_t> own(buckets_);
         for (int j : flights_used) {
-          const std::uint32_t* cell = flight_counts_[j].data() + static_cast<std::size_t>(shared_k) * buckets_;
-          std::copy(cell, cell + buckets_, own.begin());
+          FlightCell(j, shared_k, own.data());
           bool outside = false;
           const double q = HistogramOrderStatistic(
               own.data(), ExceedanceIndex(flight_windows_[j], options.fp_rate), &outside);
@@ -498,6 +550,9 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
         c.flight_factor = factor;
         c.threshold_m2_s2 = std::min(c.threshold_m2_s2 * factor, 1e12);
         s.flights = static_cast<int>(used);
+        if (factor == pooling_factor && factor != 1.0) {
+          s.threshold_error_bound = std::pow(10.0, 1.0 / g.bins_per_decade) - 1.0;
+        }
       }
     }
   }
@@ -593,21 +648,29 @@ std::string CalibrationStats::Format() const {
   }
   // Flights in a canonical order (by windows, then counts), so that the
   // text does not depend on the order in which flights were merged.
-  std::vector<std::size_t> order(flight_counts_.size());
+  std::vector<const FlightCounts*> flight(flight_counts_.size());
+  for (std::size_t j = 0; j < flight.size(); ++j) flight[j] = &flight_counts_[j];
+  FlightCounts open;
+  if (in_flight_) {
+    open = Compact(open_counts_.data());
+    flight.push_back(&open);
+  }
+  std::vector<std::size_t> order(flight.size());
   for (std::size_t j = 0; j < order.size(); ++j) order[j] = j;
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     if (flight_windows_[a] != flight_windows_[b]) return flight_windows_[a] < flight_windows_[b];
-    return flight_counts_[a] < flight_counts_[b];
+    return *flight[a] < *flight[b];
   });
   for (std::size_t j : order) {
+    const FlightCounts& f = *flight[j];
     out += "flight ";
     AppendInt(flight_windows_[j], &out);
     out += '\n';
     for (int k = 0; k < g.psd_bins; ++k) {
-      const std::uint32_t* cell = flight_counts_[j].data() + static_cast<std::size_t>(k) * buckets_;
       out += "fcell ";
       AppendInt(k, &out);
-      AppendSparseCounts(cell, buckets_, &out);
+      AppendSparseCounts(f.counts.data() + f.offset[k], static_cast<int>(f.offset[k + 1] - f.offset[k]),
+                         &out, f.first[k]);
       out += '\n';
     }
   }
@@ -666,14 +729,14 @@ Status CalibrationStats::Parse(std::string_view text, const std::string& source_
       if (key == "flight") {
         long long n = -1;
         if (!(fields >> n) || n < 0 || n > kMaxStatsCount) return error("bad flight window count");
-        s->flight_counts_.emplace_back(static_cast<std::size_t>(g.psd_bins) * s->buckets_, 0u);
-        s->flight_windows_.push_back(n);
+        s->BeginFlight();  // The flight read before is compacted.
+        s->flight_windows_.back() = n;
         continue;
       }
       long long k = -1;
-      if (s->flight_counts_.empty()) return error("'fcell' before any 'flight'");
+      if (!s->in_flight_) return error("'fcell' before any 'flight'");
       if (!(fields >> k) || k < 0 || k >= g.psd_bins) return error("bad frequency index");
-      std::uint32_t* cell = s->flight_counts_.back().data() + static_cast<std::size_t>(k) * s->buckets_;
+      std::uint32_t* cell = s->open_counts_.data() + static_cast<std::size_t>(k) * s->buckets_;
       std::string bad_pair;
       std::int64_t sum = 0;
       if (!ReadSparseCounts(&fields, s->buckets_, cell, &sum, &bad_pair)) {
@@ -731,7 +794,8 @@ Status CalibrationStats::Parse(std::string_view text, const std::string& source_
     }
     if (key == "lostplot_calibration_stats") {
       if (value != kCalibrationStatsSchemaVersion && value != 1) {
-        return error("unsupported statistics version " + value_text);
+        return error("unsupported statistics version " + value_text + " (this build reads 1 and " +
+                     std::to_string(kCalibrationStatsSchemaVersion) + ")");
       }
       have_version = true;
     } else if (!have_version) {
@@ -772,6 +836,7 @@ Status CalibrationStats::Parse(std::string_view text, const std::string& source_
   s->rejected_windows_ = static_cast<std::int64_t>(rejected);
   s->flight_time_s_ = flight;
   s->inputs_ = std::move(inputs);
+  if (s->in_flight_) s->CloseFlight();
   *stats = std::move(s);
   return Status::Ok();
 }

@@ -61,6 +61,8 @@ estimators:
                                  # (1.16 % at 100).
       max_flights: 100           # Learned flights kept apart (each
                                  # !healthy,on or !flight starts one), [1, 10000].
+      threshold_pooling: next_flight  # !commit's threshold: next_flight
+                                 # (calibrate's default), flights or windows.
       stats: dlio.stats          # Where !commit writes the mergeable
                                  # statistics; empty = not written.
   - name: rio

@@ -151,6 +151,8 @@ void JsonLinesListener::OnCommit(int estimator, const std::string& config_path,
   Num(config.threshold_m2_s2);
   Key("relative_error_bound");
   Num(s.relative_error_bound);
+  Key("threshold_error_bound");
+  Num(s.threshold_error_bound);
   Key("marginal_cutoff_bins");
   Int(s.marginal_cutoff_bins);
   Key("out_of_range_quantiles");

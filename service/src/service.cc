@@ -794,7 +794,10 @@ Status Service::CommitOne(int estimator) {
   options.bin_width_mps = m.config.bin_width_mps;
   options.cutoff = m.config.cutoff;
   options.fp_rate = m.config.fp_rate;
-  options.threshold_pooling = m.config.threshold_pooling;
+  // The threshold rule is the learn block's (calibrate's default): the
+  // running config records the pooling it got, the windows' quantile when
+  // it was calibrated on one flight.
+  options.threshold_pooling = m.spec.learn.threshold_pooling;
   options.scale_beyond_calibrated_speeds = m.config.cutoff.rule == CutoffRule::kDetectable;
   options.min_bin_windows = m.config.min_bin_windows;
   options.min_threshold_windows = m.config.min_threshold_windows;

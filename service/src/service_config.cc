@@ -66,7 +66,7 @@ Status ParseEstimator(const Reader& r, const YAML::Node& node,
     const std::string lk = Reader::Join(key, "learn");
     LOSTPLOT_RETURN_IF_ERROR(r.Map(l, lk, {"enabled", "max_speed_mps", "histogram_min_m2_s2",
                                            "histogram_max_m2_s2", "bins_per_decade", "max_flights",
-                                           "stats"}));
+                                           "threshold_pooling", "stats"}));
     LearnSpec& s = e->learn;
     LOSTPLOT_RETURN_IF_ERROR(r.Bool(l, lk, "enabled", &s.enabled));
     LOSTPLOT_RETURN_IF_ERROR(r.Number(l, lk, "max_speed_mps", false, 1e-3, 1000, &s.max_speed_mps));
@@ -74,6 +74,10 @@ Status ParseEstimator(const Reader& r, const YAML::Node& node,
     LOSTPLOT_RETURN_IF_ERROR(r.Number(l, lk, "histogram_max_m2_s2", false, 1e-300, 1e12, &s.histogram_max_m2_s2));
     LOSTPLOT_RETURN_IF_ERROR(r.Integer(l, lk, "bins_per_decade", false, 1, 10000, &s.bins_per_decade));
     LOSTPLOT_RETURN_IF_ERROR(r.Integer(l, lk, "max_flights", false, 1, 10000, &s.max_flights));
+    int pooling = static_cast<int>(s.threshold_pooling);
+    LOSTPLOT_RETURN_IF_ERROR(r.Choice(l, lk, "threshold_pooling",
+                                      {"windows", "flights", "next_flight"}, &pooling));
+    s.threshold_pooling = static_cast<ThresholdPooling>(pooling);
     LOSTPLOT_RETURN_IF_ERROR(r.Path(l, lk, "stats", &s.stats_path));
   }
   return Status::Ok();

@@ -291,8 +291,8 @@ TEST(ServeCliTest, SelfCalibrationMatchesCalibrateAndSwitchesWithoutLoss) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<std::string> commits = LinesOf(r.out, "commit", "a");
   ASSERT_EQ(commits.size(), 1u) << r.out.substr(0, 3000);
-  const double bound = std::stod(JsonField(commits[0], "relative_error_bound"));
-  EXPECT_NEAR(bound, 0.0116, 1e-4);
+  EXPECT_NEAR(std::stod(JsonField(commits[0], "relative_error_bound")), 0.0116, 1e-4);
+  const double bound = std::stod(JsonField(commits[0], "threshold_error_bound"));
   EXPECT_EQ(JsonField(commits[0], "out_of_range_quantiles"), "0");
   EXPECT_EQ(JsonField(commits[0], "marginal_cutoff_bins"), "0");
   EXPECT_EQ(JsonField(commits[0], "threshold_pooling"), "next_flight");
@@ -355,7 +355,7 @@ TEST(ServeCliTest, LearnFlagLearnsTheWholeRunAndCommitsAtTheEnd) {
   const std::vector<std::string> commits = LinesOf(r.out, "commit", "a");
   ASSERT_EQ(commits.size(), 1u);
   ExpectMatchesCalibrate(dir.File("a.learned.yaml"), "'" + dir.File("f.csv") + "'",
-                         std::stod(JsonField(commits[0], "relative_error_bound")));
+                         std::stod(JsonField(commits[0], "threshold_error_bound")));
 }
 
 TEST(ServeCliTest, BadCommandsAndAFailingReloadKeepTheServiceRunning) {

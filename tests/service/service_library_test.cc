@@ -7,6 +7,7 @@
 #include <cmath>
 #include <memory>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -238,7 +239,7 @@ void ExpectStatsMatchCalibrate(const std::vector<VelocityStream>& streams,
     EXPECT_EQ(learned.bins[b].extrapolated, exact.bins[b].extrapolated) << b;
     const double diff = learned.BinThreshold(static_cast<int>(b)) /
                             exact.BinThreshold(static_cast<int>(b)) - 1.0;
-    EXPECT_LE(std::fabs(diff), bound) << "bin " << b;
+    EXPECT_LE(std::fabs(diff), summary.threshold_error_bound) << "bin " << b;
     worst = std::max(worst, std::fabs(diff));
   }
   std::printf("[ stats ] %s: cut-off %g Hz (calibrate %g Hz, runner-up regret %.4f), threshold "
@@ -246,7 +247,8 @@ void ExpectStatsMatchCalibrate(const std::vector<VelocityStream>& streams,
               "flights (factor %.5g vs %.5g)\n",
               what.c_str(), learned.bins[0].cutoff_hz, exact.bins[0].cutoff_hz,
               exact_summary.detectable.runner_up_regret, learned.threshold_m2_s2,
-              exact.threshold_m2_s2, worst, bound, ThresholdPoolingName(learned.threshold_pooling),
+              exact.threshold_m2_s2, worst, summary.threshold_error_bound,
+              ThresholdPoolingName(learned.threshold_pooling),
               static_cast<long long>(learned.pooling_flights), learned.flight_factor,
               exact.flight_factor);
 }
@@ -349,6 +351,62 @@ TEST(CalibrationStatsTest, MergeIsExactAndTextRoundTrips) {
   EXPECT_FALSE(calib::CalibrationStats::Parse(text, "cut.stats", &parsed).ok());
 }
 
+// Finished flights keep only their populated bucket range per f_k; the
+// text writes only non-empty buckets. Sizes per flight, in memory and as
+// text; schema 1 (no flights) still reads, another version is refused
+// naming it.
+TEST(CalibrationStatsTest, PerFlightHistogramsAreCompactAndOldTextReads) {
+  const Calibrated c = CalibrateStreams(100.0, 3, 90.0);
+  auto stats = StatsOf({&c.streams[0], &c.streams[1], &c.streams[2]}, c.config);
+  ASSERT_EQ(stats->flights(), 3);
+  const calib::StatsGeometry& g = stats->geometry();
+  const std::size_t dense = static_cast<std::size_t>(g.psd_bins) * g.Buckets() * 4;
+  // Two finished flights compact, the open one dense.
+  const std::size_t compact = (stats->FlightCountBytes() - dense) / 2;
+  EXPECT_LT(compact, dense / 3) << compact << " vs " << dense;
+  const std::string text = stats->Format();
+  std::size_t flight_text = 0;
+  std::istringstream lines(text);
+  std::string line;
+  std::string without_flights;
+  while (std::getline(lines, line)) {
+    if (line.rfind("flight ", 0) == 0 || line.rfind("fcell ", 0) == 0) {
+      flight_text += line.size() + 1;
+    } else {
+      without_flights += line + "\n";
+    }
+  }
+  std::printf("[ stats ] per flight at 100 Hz (%d PSD bins, %d buckets, ~890 windows): %zu bytes "
+              "dense in memory, %zu compact, %zu bytes of text\n",
+              g.psd_bins, g.Buckets(), dense, compact, flight_text / 3);
+  EXPECT_LT(flight_text / 3, dense / 4);
+  // Schema 1: no per-flight histograms.
+  const std::string version_line = "lostplot_calibration_stats " +
+                                   std::to_string(calib::kCalibrationStatsSchemaVersion);
+  std::string v1 = without_flights;
+  v1.replace(v1.find(version_line), version_line.size(), "lostplot_calibration_stats 1");
+  std::unique_ptr<calib::CalibrationStats> parsed;
+  Status status = calib::CalibrationStats::Parse(v1, "v1.stats", &parsed);
+  ASSERT_TRUE(status.ok()) << status.message();
+  EXPECT_EQ(parsed->flights(), 0);
+  EXPECT_EQ(parsed->windows(), stats->windows());
+  std::string v9 = text;
+  v9.replace(v9.find(version_line), version_line.size(), "lostplot_calibration_stats 9");
+  status = calib::CalibrationStats::Parse(v9, "v9.stats", &parsed);
+  ASSERT_FALSE(status.ok());
+  EXPECT_NE(status.message().find("v9.stats: line 4: unsupported statistics version 9"),
+            std::string::npos) << status.message();
+  // Parsed text gives the same config as the statistics it came from.
+  ASSERT_TRUE(calib::CalibrationStats::Parse(text, "all.stats", &parsed).ok());
+  EXPECT_EQ(parsed->Format(), text);
+  calib::CalibratorOptions options;
+  DetectorConfig a, b;
+  ASSERT_TRUE(stats->ToConfig(options, &a, nullptr).ok());
+  ASSERT_TRUE(parsed->ToConfig(options, &b, nullptr).ok());
+  EXPECT_EQ(a.threshold_m2_s2, b.threshold_m2_s2);
+  EXPECT_EQ(a.bins[0].cutoff_hz, b.bins[0].cutoff_hz);
+}
+
 // Records decisions and config switches.
 class Recorder : public ServiceListener {
  public:
@@ -359,15 +417,17 @@ class Recorder : public ServiceListener {
     if (reason != "start") switch_t.push_back(t);
   }
   void OnLearning(int, bool, std::int64_t) override {}
-  void OnCommit(int, const std::string&, const std::string&, const calib::StatsConfigSummary&,
+  void OnCommit(int, const std::string&, const std::string&, const calib::StatsConfigSummary& s,
                 const DetectorConfig& c) override {
     committed = c;
+    summary = s;
   }
   void OnStatus(const ServiceStatus&) override {}
   std::vector<Decision> decisions;
   std::vector<std::string> errors;
   std::vector<double> switch_t;
   DetectorConfig committed;
+  calib::StatsConfigSummary summary;
   int changes = 0;
 };
 
@@ -511,7 +571,8 @@ TEST(ServiceTest, CommitAfterThreeFlightsGivesCalibratesConfig) {
     EXPECT_EQ(learned.pooling_flights, 3);
     EXPECT_EQ(exact.pooling_flights, 3);
     ASSERT_EQ(learned.bins.size(), exact.bins.size());
-    const double bound = std::pow(10.0, 0.005) - 1.0;
+    EXPECT_EQ(recorder.summary.marginal_cutoff_bins, 0);
+    const double bound = recorder.summary.threshold_error_bound;
     for (std::size_t b = 0; b < learned.bins.size(); ++b) {
       EXPECT_EQ(learned.bins[b].cutoff_hz, exact.bins[b].cutoff_hz) << "bin " << b;
       EXPECT_EQ(learned.bins[b].healthy_windows, exact.bins[b].healthy_windows) << "bin " << b;

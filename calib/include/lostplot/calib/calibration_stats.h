@@ -33,8 +33,10 @@
 //
 // Per-flight histograms (schema 2): BeginFlight starts a flight, and every
 // later AddWindow also counts its tail powers T(f_k), pooled over speed,
-// into that flight's histogram (psd_bins x Buckets() counts, 4 bytes each:
-// 0.3 MB per flight at 100 Hz, 0.6 MB at 200 Hz). They carry what the
+// into that flight's histogram. The open flight is dense (psd_bins x
+// Buckets() counts, 4 bytes each: 0.3 MB at 100 Hz, 0.6 MB at 200 Hz, one
+// buffer reused); a finished one keeps only its populated bucket range per
+// f_k (a few hundred buckets: about 0.1 MB per flight). They carry what the
 // next-flight threshold and the detectable cut-off need (the flights' own
 // quantiles); flights merge by concatenation and are written in a canonical
 // order, so the text does not depend on the order of merging.
@@ -110,8 +112,14 @@ struct StatsConfigSummary {
   // Order statistics read from the under- or overflow bucket (their value is
   // only known to lie outside the histogram range; the bound does not hold).
   int out_of_range_quantiles = 0;
-  // The relative error bound of every threshold and median.
+  // The relative error bound of every quantile and median.
   double relative_error_bound = 0.0;
+  // The threshold's: relative_error_bound, except when the flights-pooling
+  // factor sets the next-flight (or flights) threshold: then 10^(1 /
+  // bins_per_decade) - 1 (2.33 % at 100), what the tests hold it to (the
+  // factor rests on quantile slopes and the windows spread within their
+  // buckets: measured, not proven).
+  double threshold_error_bound = 0.0;
   // The detectable cut-off's choice, and the flights its threshold proxy
   // and the next-flight threshold used (0: the quantile of all windows).
   DetectableCutoff detectable;
@@ -141,6 +149,9 @@ class CalibrationStats {
   // Whether AddWindow counts into the last flight (false after Merge).
   bool in_flight() const { return in_flight_; }
   std::int64_t flight_windows(int j) const { return flight_windows_[j]; }
+  // Bytes the per-flight histograms take: the finished flights' compact
+  // counts and the open flight's dense buffer.
+  std::size_t FlightCountBytes() const;
   // Adds learned flight time, s (the time the samples learned from span).
   void AddFlightTime(double seconds) noexcept { flight_time_s_ += seconds; }
   // Records one input for the provenance (allocates; not for the hot path).
@@ -238,10 +249,32 @@ class CalibrationStats {
   std::int64_t rejected_windows_ = 0;
   double flight_time_s_ = 0.0;
   std::vector<InputProvenance> inputs_;
-  // Per flight: psd_bins x buckets_ counts of T(f_k), and its windows.
-  std::vector<std::vector<std::uint32_t>> flight_counts_;
+  // A finished flight's counts of T(f_k), compact: for each k the buckets
+  // first[k] .. first[k] + offset[k + 1] - offset[k] - 1, whose counts are
+  // counts[offset[k] ..] (the populated range, zeros inside it kept).
+  struct FlightCounts {
+    std::vector<int> first;
+    std::vector<std::uint32_t> offset;
+    std::vector<std::uint32_t> counts;
+    // A total order (for the canonical order of the text).
+    bool operator<(const FlightCounts& o) const {
+      if (first != o.first) return first < o.first;
+      if (offset != o.offset) return offset < o.offset;
+      return counts < o.counts;
+    }
+  };
+  FlightCounts Compact(const std::uint32_t* dense) const;
+  // Ends the open flight: compacts it into flight_counts_ and zeroes it.
+  void CloseFlight();
+  // Flight j's counts of T(f_k) as buckets_ dense counts into `out`.
+  void FlightCell(int j, int k, std::int64_t* out) const;
+  // Finished flights (compact), then with in_flight_ the open one, dense
+  // (psd_bins x buckets_ counts, allocated at the first BeginFlight and
+  // reused); the windows of every flight.
+  std::vector<FlightCounts> flight_counts_;
+  std::vector<std::uint32_t> open_counts_;
   std::vector<std::int64_t> flight_windows_;
-  bool in_flight_ = false;  // AddWindow counts into the last flight.
+  bool in_flight_ = false;  // AddWindow counts into the open flight.
 };
 
 }  // namespace lostplot::calib

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "lostplot/base/status.h"
+#include "lostplot/detector/detector_config.h"
 
 namespace lostplot::service {
 
@@ -86,6 +87,10 @@ struct LearnSpec {
   // holds its own histograms, about 0.1 MB at 100 Hz); beyond, the windows
   // count into the last flight.
   int max_flights = 100;
+  // The threshold `!commit` learns: calibrate's default, next_flight (over
+  // the learned flights; with fewer than two, the windows' quantile, said in
+  // the commit line), or flights, or windows (the paper's).
+  ThresholdPooling threshold_pooling = ThresholdPooling::kNextFlight;
   // Where commit writes the statistics (mergeable text), or "" for none.
   std::string stats_path;
 };
