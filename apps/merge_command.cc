@@ -98,7 +98,7 @@ Status MergeStats(const MergeArgs& args) {
        std::to_string(summary.windows) + " healthy windows, " +
        FormatNumber(merged->flight_time_s()) + " s of flight; threshold " +
        FormatNumber(config.threshold_m2_s2) + " (m/s)^2 within " +
-       FormatNumber(summary.relative_error_bound * 100.0) +
+       FormatNumber(summary.threshold_error_bound * 100.0) +
        " % of an exact calibration, " +
        std::to_string(summary.marginal_cutoff_bins) +
        " marginal cut-off bins, " +

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -204,8 +205,19 @@ TEST_F(DistributedTest, CalibrationStatisticsMergeIntoOnePass) {
   ASSERT_TRUE(
       ParseDetectorConfig(ReadText(File("merged.yaml")), "merged", &merged)
           .ok());
+  // (the same cut-offs; the threshold within 1.16 %, or 2.33 % where the
+  // flights-pooling factor may set it: calib/DETECTABLE.md)
+  ASSERT_EQ(merged.bins.size(), exact.bins.size());
+  for (std::size_t b = 0; b < merged.bins.size(); ++b) {
+    EXPECT_EQ(merged.bins[b].cutoff_hz, exact.bins[b].cutoff_hz) << "bin " << b;
+  }
+  EXPECT_EQ(merged.threshold_pooling, exact.threshold_pooling);
   EXPECT_LE(std::fabs(merged.threshold_m2_s2 / exact.threshold_m2_s2 - 1.0),
-            std::pow(10.0, 0.005) - 1.0);
+            std::pow(10.0, merged.threshold_pooling == ThresholdPooling::kWindows ? 0.005 : 0.01) -
+                1.0);
+  std::printf("[ merge ] cut-off %g Hz (calibrate %g Hz), threshold %.6g vs %.6g (%s)\n",
+              merged.bins[0].cutoff_hz, exact.bins[0].cutoff_hz, merged.threshold_m2_s2,
+              exact.threshold_m2_s2, ThresholdPoolingName(merged.threshold_pooling));
   EXPECT_EQ(merged.provenance.inputs.size(), 3u);
   // AND statistics of another geometry do not merge
   r = RunLostplot("calibrate -q " + Q(File("f2.csv")) +

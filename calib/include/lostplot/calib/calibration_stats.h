@@ -36,7 +36,7 @@
 // into that flight's histogram. The open flight is dense (psd_bins x
 // Buckets() counts, 4 bytes each: 0.3 MB at 100 Hz, 0.6 MB at 200 Hz, one
 // buffer reused); a finished one keeps only its populated bucket range per
-// f_k (a few hundred buckets: about 0.1 MB per flight). They carry what the
+// f_k (about 5 kB per flight at 100 Hz, 1 s windows). They carry what the
 // next-flight threshold and the detectable cut-off need (the flights' own
 // quantiles); flights merge by concatenation and are written in a canonical
 // order, so the text does not depend on the order of merging.
@@ -174,8 +174,9 @@ class CalibrationStats {
   // quantile, said in summary->pooling_note. The detectable cut-off and the
   // envelope of the flights' quantiles are read from the flights'
   // histograms within the error bound; the flights-pooling factor is
-  // computed on the histograms' bucket values (within the bound in the
-  // tests, not proven: it rests on quantile slopes).
+  // computed on the histograms' windows spread over their buckets
+  // (SpreadValue; within summary->threshold_error_bound in the tests, not
+  // proven: it rests on quantile slopes).
   Status ToConfig(const CalibratorOptions& options, DetectorConfig* config,
                   StatsConfigSummary* summary) const;
 

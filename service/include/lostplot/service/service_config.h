@@ -84,7 +84,7 @@ struct LearnSpec {
   double histogram_max_m2_s2 = 1e3;
   int bins_per_decade = 100;
   // Flights kept apart for the next-flight threshold, [1, 10000] (each
-  // holds its own histograms, about 0.1 MB at 100 Hz); beyond, the windows
+  // holds its own histograms, about 5 kB at 100 Hz); beyond, the windows
   // count into the last flight.
   int max_flights = 100;
   // The threshold `!commit` learns: calibrate's default, next_flight (over
