@@ -139,6 +139,19 @@ TEST(ServiceConfigTest, ExampleLoadsAndUnknownKeysAreErrors) {
   EXPECT_NE(s.message().find("input.udp_port"), std::string::npos) << s.message();
   ASSERT_TRUE(ParseServiceConfig(base, "s.yaml", "/base", &config).ok());
   EXPECT_EQ(config.estimators[0].config_path, "/base/a.yaml");
+  // The learn block's flights and threshold rule.
+  EXPECT_EQ(config.estimators[0].learn.threshold_pooling, ThresholdPooling::kNextFlight);
+  EXPECT_EQ(config.estimators[0].learn.max_flights, 100);
+  ASSERT_TRUE(ParseServiceConfig(base + "    learn: {threshold_pooling: windows, max_flights: 7}\n",
+                                 "s.yaml", "", &config).ok());
+  EXPECT_EQ(config.estimators[0].learn.threshold_pooling, ThresholdPooling::kWindows);
+  EXPECT_EQ(config.estimators[0].learn.max_flights, 7);
+  s = ParseServiceConfig(base + "    learn: {threshold_pooling: median}\n", "s.yaml", "", &config);
+  EXPECT_NE(s.message().find("estimators[0].learn.threshold_pooling"), std::string::npos)
+      << s.message();
+  s = ParseServiceConfig(base + "    learn: {max_flights: 0}\n", "s.yaml", "", &config);
+  EXPECT_NE(s.message().find("estimators[0].learn.max_flights"), std::string::npos)
+      << s.message();
 }
 
 TEST(HealthTrackerTest, HysteresisAndStale) {
