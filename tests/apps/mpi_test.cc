@@ -317,5 +317,46 @@ TEST_F(DistributedTest, MpiFailedRunIsNamedAndNothingIsWritten) {
   }
 }
 
+// Real flights (EuRoC ground truth at 200 Hz, three rooms): each flight's
+// --stats-out merged gives calibrate's cut-off on the three, the threshold
+// within the stated bound.
+TEST(RealFlightsMergeTest, PerFlightStatisticsMergeToCalibratesCutoff) {
+  const char* names[] = {"V1_02_medium", "V2_01_easy", "MH_04_difficult"};
+  testing::TempDir dir;
+  std::string all, parts;
+  for (const char* name : names) {
+    const std::string path =
+        testing::SharedDataPath("euroc_groundtruth/" + std::string(name) + "_state_groundtruth.csv");
+    if (!testing::FileExists(path)) {
+      GTEST_SKIP() << "skipping: ../shared/data/euroc_groundtruth is absent";
+    }
+    all += " " + Q(path);
+    const std::string part = dir.File(std::string(name) + ".stats");
+    const auto r = RunLostplot("calibrate -q " + Q(path) + " --stats-out " + Q(part));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    parts += " " + Q(part);
+  }
+  auto r = RunLostplot("merge" + parts + " -o " + Q(dir.File("merged.yaml")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunLostplot("calibrate -q" + all + " -o " + Q(dir.File("exact.yaml")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  DetectorConfig exact, merged;
+  ASSERT_TRUE(ParseDetectorConfig(ReadText(dir.File("exact.yaml")), "exact", &exact).ok());
+  ASSERT_TRUE(ParseDetectorConfig(ReadText(dir.File("merged.yaml")), "merged", &merged).ok());
+  ASSERT_EQ(merged.bins.size(), exact.bins.size());
+  for (std::size_t b = 0; b < merged.bins.size(); ++b) {
+    EXPECT_EQ(merged.bins[b].cutoff_hz, exact.bins[b].cutoff_hz) << "bin " << b;
+    EXPECT_EQ(merged.bins[b].healthy_windows, exact.bins[b].healthy_windows) << "bin " << b;
+  }
+  EXPECT_EQ(merged.threshold_pooling, ThresholdPooling::kNextFlight);
+  EXPECT_EQ(merged.pooling_flights, 3);
+  const double diff = merged.threshold_m2_s2 / exact.threshold_m2_s2 - 1.0;
+  EXPECT_LE(std::fabs(diff), std::pow(10.0, 0.01) - 1.0);
+  std::printf("[ merge ] EuRoC V1_02 + V2_01 + MH_04: cut-off %g Hz (calibrate %g Hz), threshold "
+              "%.6g vs %.6g (%+.3g)\n",
+              merged.bins[0].cutoff_hz, exact.bins[0].cutoff_hz, merged.threshold_m2_s2,
+              exact.threshold_m2_s2, diff);
+}
+
 }  // namespace
 }  // namespace lostplot
