@@ -354,6 +354,10 @@ TEST(ServeCliTest, LearnFlagLearnsTheWholeRunAndCommitsAtTheEnd) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<std::string> commits = LinesOf(r.out, "commit", "a");
   ASSERT_EQ(commits.size(), 1u);
+  // One flight: the windows' quantile, and the commit line says why.
+  EXPECT_EQ(JsonField(commits[0], "threshold_pooling"), "windows");
+  EXPECT_NE(JsonField(commits[0], "pooling_note").find("fewer than two flights"),
+            std::string::npos) << commits[0];
   ExpectMatchesCalibrate(dir.File("a.learned.yaml"), "'" + dir.File("f.csv") + "'",
                          std::stod(JsonField(commits[0], "threshold_error_bound")));
 }
