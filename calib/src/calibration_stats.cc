@@ -131,11 +131,12 @@ int CalibrationStats::BucketOf(double value) const noexcept { return grid_.Bucke
 
 double CalibrationStats::BucketValue(int bucket) const { return grid_.BucketValue(bucket); }
 
-double CalibrationStats::SpreadValue(int bucket, std::uint32_t i, std::uint32_t count) const {
+double CalibrationStats::SpreadValue(int bucket, std::int64_t i, std::int64_t count) const {
   if (bucket == 0) return 0.0;
   if (bucket == buckets_ - 1) return BucketValue(bucket);
   return std::pow(10.0, std::log10(geometry_.histogram_min_m2_s2) +
-                            (bucket - 1 + (i + 0.5) / count) / geometry_.bins_per_decade);
+                            (bucket - 1 + (i + 0.5) / static_cast<double>(count)) /
+                                geometry_.bins_per_decade);
 }
 
 void CalibrationStats::AddWindow(double speed_mps, const double* psd,

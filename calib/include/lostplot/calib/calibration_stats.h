@@ -217,7 +217,7 @@ class CalibrationStats {
   // range end in the overflow bucket): where the windows of a bucket are
   // taken for the flights-pooling factor, whose quantile slopes a single
   // value per bucket would make steps of.
-  double SpreadValue(int bucket, std::uint32_t i, std::uint32_t count) const;
+  double SpreadValue(int bucket, std::int64_t i, std::int64_t count) const;
 
  private:
   explicit CalibrationStats(const StatsGeometry& geometry);
