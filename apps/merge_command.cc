@@ -98,7 +98,7 @@ Status MergeStats(const MergeArgs& args) {
        std::to_string(summary.windows) + " healthy windows, " +
        FormatNumber(merged->flight_time_s()) + " s of flight; threshold " +
        FormatNumber(config.threshold_m2_s2) + " (m/s)^2 within " +
-       FormatNumber(summary.relative_error_bound * 100.0) +
+       FormatNumber(summary.threshold_error_bound * 100.0) +
        " % of an exact calibration, " +
        std::to_string(summary.marginal_cutoff_bins) +
        " marginal cut-off bins, " +
@@ -130,7 +130,8 @@ void AddMergeCommand(CLI::App* app, Runner* runner) {
       "  lostplot merge PART... -o CONFIG.yaml [--stats-out ALL]\n"
       "  counts add exactly: the result equals one process over every input;\n"
       "  the config's thresholds lie within 10^(0.5/100) - 1 (1.16 %) of an\n"
-      "  exact `calibrate`, its cut-offs equal except in marginal bins.\n"
+      "  exact `calibrate`, its cut-offs equal (marginal bins only with another\n"
+      "  histogram or a per-bin rule).\n"
       "Campaign shards (campaign --shard I/N -o DIR):\n"
       "  lostplot merge DIR/index.shard-*-of-N.csv -o DIR/index.csv\n"
       "  writes index.csv and summary.json byte-identical to one process; the\n"

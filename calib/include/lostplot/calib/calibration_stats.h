@@ -24,14 +24,19 @@
 // and the pooled threshold (the order statistic of calibrator.h's
 // ExceedanceThreshold) are read this way, so a config made from statistics
 // has every threshold within that bound of `lostplot calibrate`'s on the
-// same windows, and the same cut-offs except where the exact median tail
-// power lies within the bound of the cut-off limit (such "marginal" bins are
-// counted in the summary).
+// same windows. Cut-offs: the detectable rule reads its tail statistics at
+// the calibrator's cutoff_grid in `calibrate` too (LogGrid::Read), so with
+// that grid (the default histogram) it reads the same values and chooses
+// the same cut-off; the paper's per-bin rules (and another grid) agree
+// except where the exact median tail power lies within the bound of the
+// cut-off limit (such "marginal" bins are counted in the summary).
 //
 // Per-flight histograms (schema 2): BeginFlight starts a flight, and every
 // later AddWindow also counts its tail powers T(f_k), pooled over speed,
-// into that flight's histogram (psd_bins x Buckets() counts, 4 bytes each:
-// 0.3 MB per flight at 100 Hz, 0.6 MB at 200 Hz). They carry what the
+// into that flight's histogram. The open flight is dense (psd_bins x
+// Buckets() counts, 4 bytes each: 0.3 MB at 100 Hz, 0.6 MB at 200 Hz, one
+// buffer reused); a finished one keeps only its populated bucket range per
+// f_k (about 5 kB per flight at 100 Hz, 1 s windows). They carry what the
 // next-flight threshold and the detectable cut-off need (the flights' own
 // quantiles); flights merge by concatenation and are written in a canonical
 // order, so the text does not depend on the order of merging.
@@ -73,9 +78,9 @@ struct StatsGeometry {
   int speed_bins = 50;
   // The tail-power histogram, (m/s)^2: 0 < min < max <= 1e12, buckets per
   // decade in [1, 10000].
-  double histogram_min_m2_s2 = 1e-12;
-  double histogram_max_m2_s2 = 1e3;
-  int bins_per_decade = 100;
+  double histogram_min_m2_s2 = LogGridSpec{}.min_m2_s2;
+  double histogram_max_m2_s2 = LogGridSpec{}.max_m2_s2;
+  int bins_per_decade = LogGridSpec{}.bins_per_decade;
 
   // Checks every field.
   Status Validate() const;
@@ -83,6 +88,10 @@ struct StatsGeometry {
   // options), `speed_bins` bins of `bin_width_mps`.
   static StatsGeometry For(const AnalyzerOptions& analyzer,
                            double bin_width_mps, int speed_bins);
+  // The histogram's grid (the calibrator's cutoff_grid by default).
+  LogGridSpec Grid() const {
+    return {histogram_min_m2_s2, histogram_max_m2_s2, bins_per_decade};
+  }
   // Buckets per cell, under- and overflow included.
   int Buckets() const;
   // The relative error bound of a quantile, sqrt(10^(1/bins_per_decade)) - 1.
@@ -103,8 +112,14 @@ struct StatsConfigSummary {
   // Order statistics read from the under- or overflow bucket (their value is
   // only known to lie outside the histogram range; the bound does not hold).
   int out_of_range_quantiles = 0;
-  // The relative error bound of every threshold and median.
+  // The relative error bound of every quantile and median.
   double relative_error_bound = 0.0;
+  // The threshold's: relative_error_bound, except when the flights-pooling
+  // factor sets the next-flight (or flights) threshold: then 10^(1 /
+  // bins_per_decade) - 1 (2.33 % at 100), what the tests hold it to (the
+  // factor rests on quantile slopes and the windows spread within their
+  // buckets: measured, not proven).
+  double threshold_error_bound = 0.0;
   // The detectable cut-off's choice, and the flights its threshold proxy
   // and the next-flight threshold used (0: the quantile of all windows).
   DetectableCutoff detectable;
@@ -131,7 +146,12 @@ class CalibrationStats {
   void BeginFlight();
   // Flights begun (or merged or parsed), and the windows of flight `j`.
   int flights() const { return static_cast<int>(flight_windows_.size()); }
+  // Whether AddWindow counts into the last flight (false after Merge).
+  bool in_flight() const { return in_flight_; }
   std::int64_t flight_windows(int j) const { return flight_windows_[j]; }
+  // Bytes the per-flight histograms take: the finished flights' compact
+  // counts and the open flight's dense buffer.
+  std::size_t FlightCountBytes() const;
   // Adds learned flight time, s (the time the samples learned from span).
   void AddFlightTime(double seconds) noexcept { flight_time_s_ += seconds; }
   // Records one input for the provenance (allocates; not for the hot path).
@@ -154,8 +174,9 @@ class CalibrationStats {
   // quantile, said in summary->pooling_note. The detectable cut-off and the
   // envelope of the flights' quantiles are read from the flights'
   // histograms within the error bound; the flights-pooling factor is
-  // computed on the histograms' bucket values (within the bound in the
-  // tests, not proven: it rests on quantile slopes).
+  // computed on the histograms' windows spread over their buckets
+  // (SpreadValue; within summary->threshold_error_bound in the tests, not
+  // proven: it rests on quantile slopes).
   Status ToConfig(const CalibratorOptions& options, DetectorConfig* config,
                   StatsConfigSummary* summary) const;
 
@@ -191,6 +212,12 @@ class CalibrationStats {
   // The geometric middle of a bucket (the lower range end for the underflow
   // and the upper end for the overflow bucket).
   double BucketValue(int bucket) const;
+  // The i-th (0-based) of `count` values of a bucket spread evenly in log
+  // over it (its geometric middle for one; 0 in the underflow and the upper
+  // range end in the overflow bucket): where the windows of a bucket are
+  // taken for the flights-pooling factor, whose quantile slopes a single
+  // value per bucket would make steps of.
+  double SpreadValue(int bucket, std::int64_t i, std::int64_t count) const;
 
  private:
   explicit CalibrationStats(const StatsGeometry& geometry);
@@ -213,8 +240,8 @@ class CalibrationStats {
   double Median(int bin, int k, bool* out_of_range) const;
 
   StatsGeometry geometry_;
+  LogGrid grid_;
   int buckets_ = 0;
-  double log10_min_ = 0.0;
   std::vector<std::uint32_t> counts_;
   std::vector<std::int64_t> bin_windows_;
   std::int64_t windows_ = 0;
@@ -223,10 +250,32 @@ class CalibrationStats {
   std::int64_t rejected_windows_ = 0;
   double flight_time_s_ = 0.0;
   std::vector<InputProvenance> inputs_;
-  // Per flight: psd_bins x buckets_ counts of T(f_k), and its windows.
-  std::vector<std::vector<std::uint32_t>> flight_counts_;
+  // A finished flight's counts of T(f_k), compact: for each k the buckets
+  // first[k] .. first[k] + offset[k + 1] - offset[k] - 1, whose counts are
+  // counts[offset[k] ..] (the populated range, zeros inside it kept).
+  struct FlightCounts {
+    std::vector<int> first;
+    std::vector<std::uint32_t> offset;
+    std::vector<std::uint32_t> counts;
+    // A total order (for the canonical order of the text).
+    bool operator<(const FlightCounts& o) const {
+      if (first != o.first) return first < o.first;
+      if (offset != o.offset) return offset < o.offset;
+      return counts < o.counts;
+    }
+  };
+  FlightCounts Compact(const std::uint32_t* dense) const;
+  // Ends the open flight: compacts it into flight_counts_ and zeroes it.
+  void CloseFlight();
+  // Flight j's counts of T(f_k) as buckets_ dense counts into `out`.
+  void FlightCell(int j, int k, std::int64_t* out) const;
+  // Finished flights (compact), then with in_flight_ the open one, dense
+  // (psd_bins x buckets_ counts, allocated at the first BeginFlight and
+  // reused); the windows of every flight.
+  std::vector<FlightCounts> flight_counts_;
+  std::vector<std::uint32_t> open_counts_;
   std::vector<std::int64_t> flight_windows_;
-  bool in_flight_ = false;  // AddWindow counts into the last flight.
+  bool in_flight_ = false;  // AddWindow counts into the open flight.
 };
 
 }  // namespace lostplot::calib

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "lostplot/base/status.h"
+#include "lostplot/detector/detector_config.h"
 
 namespace lostplot::service {
 
@@ -82,6 +83,14 @@ struct LearnSpec {
   double histogram_min_m2_s2 = 1e-12;
   double histogram_max_m2_s2 = 1e3;
   int bins_per_decade = 100;
+  // Flights kept apart for the next-flight threshold, [1, 10000] (each
+  // holds its own histograms, about 5 kB at 100 Hz); beyond, the windows
+  // count into the last flight.
+  int max_flights = 100;
+  // The threshold `!commit` learns: calibrate's default, next_flight (over
+  // the learned flights; with fewer than two, the windows' quantile, said in
+  // the commit line), or flights, or windows (the paper's).
+  ThresholdPooling threshold_pooling = ThresholdPooling::kNextFlight;
   // Where commit writes the statistics (mergeable text), or "" for none.
   std::string stats_path;
 };
