@@ -57,6 +57,25 @@ TEST(ReplicateTest, ShortCampaignEndToEnd) {
             std::string::npos) << table;
   EXPECT_NE(table.find("| DLIO (LiDAR, 100 Hz), best fixed | 25 Hz |"),
             std::string::npos);
+  // AND the default rule calibrates each estimator on the flights whose
+  // plan puts no fault on its sensors (lidar fault in 000, radar in 001),
+  // the paper's rule on every flight
+  const lostplot::testing::CommandResult free = lostplot::testing::RunCommand(
+      "'" + source + "/scripts/fault-free' '" + dir.File("out/flights/streams") +
+      "'/*.csv");
+  ASSERT_EQ(free.exit_code, 0) << free.err;
+  std::string listed;
+  for (const char* name : {"000_rio", "000_rovio", "001_dlio", "001_rovio"}) {
+    listed += dir.File("out/flights/streams/") + name + ".csv\n";
+  }
+  EXPECT_EQ(free.out, listed);
+  std::string dlio, dlio_paper;
+  ASSERT_TRUE(lostplot::ReadFile(dir.File("out/configs/dlio.yaml"), &dlio).ok());
+  ASSERT_TRUE(lostplot::ReadFile(dir.File("out/configs/dlio.paper.yaml"), &dlio_paper).ok());
+  EXPECT_EQ(dlio.find("000_dlio.csv"), std::string::npos);
+  EXPECT_NE(dlio.find("001_dlio.csv"), std::string::npos);
+  EXPECT_NE(dlio_paper.find("000_dlio.csv"), std::string::npos);
+  EXPECT_NE(dlio_paper.find("001_dlio.csv"), std::string::npos);
   // AND consensus labels agree with the truth on most windows of all
   // (row "| all | windows | unknown | agreement | ...")
   const std::size_t row = table.find("| all | ");
@@ -69,6 +88,20 @@ TEST(ReplicateTest, ShortCampaignEndToEnd) {
   }
   ASSERT_GE(cells.size(), 4u) << line;
   EXPECT_GT(std::stod(cells[3]), 0.9) << line;
+}
+
+TEST(ReplicateTest, FaultFreeNeedsTheReplicateHeader) {
+  // GIVEN a velocity CSV without lostplot replicate's comment header
+  const lostplot::testing::TempDir dir;
+  ASSERT_TRUE(lostplot::WriteFileAtomically(dir.File("plain.csv"), "t,vx,vy,vz\n0,0,0,0\n").ok());
+  // WHEN scripts/fault-free reads it
+  const lostplot::testing::CommandResult result = lostplot::testing::RunCommand(
+      "'" + std::string(LOSTPLOT_SOURCE_DIR) + "/scripts/fault-free' '" +
+      dir.File("plain.csv") + "'");
+  // THEN it is an input error naming the file
+  EXPECT_EQ(result.exit_code, 3);
+  EXPECT_NE(result.err.find("plain.csv: no lostplot replicate header"), std::string::npos)
+      << result.err;
 }
 
 TEST(ReplicateTest, BadCampaignIsAConfigError) {
