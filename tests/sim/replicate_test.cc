@@ -104,6 +104,27 @@ TEST(ReplicateTest, FaultFreeNeedsTheReplicateHeader) {
       << result.err;
 }
 
+TEST(ReplicateTest, FaultFreeReadsThePlanOfEverySensorAndTheSharedImu) {
+  // GIVEN streams of an estimator fusing vo and lidar, with a fault on the
+  // imu, on radar and on lidar
+  const lostplot::testing::TempDir dir;
+  std::string files;
+  for (const char* sensor : {"imu", "radar", "lidar"}) {
+    const std::string path = dir.File(std::string(sensor) + ".csv");
+    ASSERT_TRUE(lostplot::WriteFileAtomically(
+                    path, "# lostplot replicate: scenario s, estimator a (ekf on vo+lidar), seed 1\n"
+                          "# faults: f (noise_inflation on " + std::string(sensor) +
+                          ", 1 s for 2 s)\nt,vx,vy,vz\n0,0,0,0\n").ok());
+    files += " '" + path + "'";
+  }
+  // WHEN scripts/fault-free reads them
+  const lostplot::testing::CommandResult result = lostplot::testing::RunCommand(
+      "'" + std::string(LOSTPLOT_SOURCE_DIR) + "/scripts/fault-free'" + files);
+  // THEN only the flight whose fault is on a sensor the estimator does not fuse is listed
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_EQ(result.out, dir.File("radar.csv") + "\n");
+}
+
 TEST(ReplicateTest, BadCampaignIsAConfigError) {
   // GIVEN a campaign naming an unknown estimator to fly on
   const lostplot::testing::TempDir dir;
