@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <iostream>
 #include <limits>
 #include <memory>
@@ -16,6 +17,7 @@
 #include "lostplot/detector/labels.h"
 #include "lostplot/detector/detector.h"
 #include "lostplot/detector/imu_consistency.h"
+#include "lostplot/detector/imu_delay_line.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/base/number_format.h"
 #include "lostplot/detector/sample_rate_monitor.h"
@@ -441,13 +443,6 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
   // The black box, used when the header has the IMU columns.
   std::unique_ptr<BlackBoxDetector> black_box;
   if (config.has_imu()) {
-    if (ImuLatencyS(args, config) != 0.0) {
-      return Status::Invalid(
-          "with IN '-' the IMU latency is not applied (it would delay every "
-          "decision by it): give --imu-latency 0, or shift the IMU stamps "
-          "before the stream (latency " +
-          FormatNumber(ImuLatencyS(args, config)) + " s)");
-    }
     status = BlackBoxDetector::Create(config, config.imu, &black_box);
     if (!status.ok()) return status;
     black_box->set_max_speed_mps(args.input_options.max_speed_mps);
@@ -473,6 +468,121 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
   long long rejected = 0, malformed = 0;
   std::string line, row_text;
   std::size_t line_number = 0;
+  // The IMU latency, as file mode applies it (ShiftImuColumns): rows wait
+  // in `delayed` until the shifted IMU covers them (ImuDelayLine), so each
+  // decision comes that much stream time later.
+  ImuDelayLine delay(ImuLatencyS(args, config));
+  struct LiveRow {
+    StreamRow row;
+    std::size_t line_number = 0;
+    double imu[10] = {};  // kAttitudeColumns, then kImuColumns.
+    bool in_line = false;  // Its IMU passes the delay line.
+  };
+  std::deque<LiveRow> delayed;
+  double delayed_t_s = -std::numeric_limits<double>::infinity();
+  // One data row: labels, the detector, the rate check, the decision.
+  auto process = [&](const LiveRow& live) {
+    const StreamRow& row = live.row;
+    if (with_label) {
+      labels->Add(row.t_s, row.label,
+                  VelocityErrorMps(row.v_mps[0], row.v_mps[1], row.v_mps[2],
+                                   row.v_true_mps[0], row.v_true_mps[1],
+                                   row.v_true_mps[2]));
+    }
+    const std::string where = "<stdin>:" + std::to_string(live.line_number);
+    Detector::PushResult r;
+    if (imu_on) {
+      ImuSampleInput imu;
+      double* fields[10] = {&imu.world_q_body[0], &imu.world_q_body[1],
+                            &imu.world_q_body[2], &imu.world_q_body[3],
+                            &imu.f_body_mps2[0],  &imu.f_body_mps2[1],
+                            &imu.f_body_mps2[2],  &imu.w_body_rps[0],
+                            &imu.w_body_rps[1],   &imu.w_body_rps[2]};
+      int bad = -1;
+      for (int k = 0; k < 10; ++k) {
+        *fields[k] = live.imu[k];
+        if (bad < 0 && !std::isfinite(*fields[k])) bad = k;
+      }
+      // Said once per run of such rows, not on every row.
+      if (bad >= 0 && !imu_bad_run) {
+        Warning(where + ": column " +
+                (bad < 4 ? kAttitudeColumns[bad] : kImuColumns[bad - 4]) +
+                " is empty or not finite: the IMU channel restarts (velocity "
+                "goes on) until a row has all of them");
+      }
+      imu_bad_run = bad >= 0;
+      r = black_box->Push(row.t_s, row.v_mps, imu);
+    } else {
+      r = detector->Push(row.t_s, row.v_mps);
+    }
+    if (r == Detector::PushResult::kRejected) {
+      ++rejected;
+      Warning(where + ": sample rejected (time not after the previous one)");
+      return;
+    }
+    if (rate.Push(row.t_s)) {
+      // Checked as file mode checks it, but the stream goes on: an error
+      // line at each change to a mismatch, and every decision "wrong_rate"
+      // (not scored) until the rate matches again.
+      const bool was_wrong = wrong_rate;
+      wrong_rate = rate.state() == SampleRateMonitor::State::kMismatch;
+      if (wrong_rate) {
+        ErrorLine(CheckSampleRate(config, rate.rate_hz(), where).message() +
+                  " (the median of the last " + std::to_string(intervals) +
+                  " sample intervals); decisions are 'wrong_rate', not scored, until it does");
+      } else if (was_wrong) {
+        Info(where + ": sample rate " + FormatNumber(rate.rate_hz()) +
+             " Hz matches the config's again; decisions are scored");
+      }
+    }
+    if (r != Detector::PushResult::kDecision) return;
+    BlackBoxDecision b;
+    if (imu_on) b = black_box->decision();
+    Decision d = imu_on ? b.velocity : detector->decision();
+    if (d.status == DecisionStatus::kInvalid) {
+      const bool finite = std::isfinite(row.v_mps[0]) && std::isfinite(row.v_mps[1]) &&
+                          std::isfinite(row.v_mps[2]);
+      Warning(where + ": velocity (" + ShortNumber(row.v_mps[0]) + ", " +
+              ShortNumber(row.v_mps[1]) + ", " + ShortNumber(row.v_mps[2]) + ") m/s is " +
+              (finite ? "outside the physical range of " +
+                            ShortNumber(args.input_options.max_speed_mps) +
+                            " m/s per axis (--max-speed)"
+                      : std::string("not finite")) +
+              ": decision 'invalid', window restarted");
+    } else if (wrong_rate) {
+      MarkUnscored(DecisionStatus::kWrongRate, &d);
+      b.flagged = false;
+    }
+    row_text.clear();
+    if (imu_on) {
+      b.velocity = d;
+      tally.Add(d, b.flagged, b.combined);
+      tally.AddImu(b);
+      AppendRow(d, with_label, with_label ? labels->LabelEnding(d.t_end_s) : 0,
+                &row_text, &b, config.imu.joint_threshold);
+    } else {
+      tally.Add(d);
+      AppendRow(d, with_label, with_label ? labels->LabelEnding(d.t_end_s) : 0,
+                &row_text);
+    }
+    std::fwrite(row_text.data(), 1, row_text.size(), stdout);
+    std::fflush(stdout);
+  };
+  // The rows the delay line has made ready, with their shifted IMU.
+  // The waiting rows, in input order, as far as their IMU is ready.
+  auto drain = [&] {
+    while (!delayed.empty()) {
+      LiveRow& live = delayed.front();
+      if (live.in_line) {
+        if (delay.ready() == 0) break;
+        double shifted[6];
+        delay.Pop(shifted);
+        std::copy(shifted, shifted + 6, live.imu + 4);
+      }
+      process(live);
+      delayed.pop_front();
+    }
+  };
   while (std::getline(std::cin, line)) {
     ++line_number;
     StreamCsvParser::LineKind kind;
@@ -510,6 +620,15 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
              (config.has_imu() ? "<stdin> has no IMU columns qw,qx,qy,qz,ax,ay,az,wx,wy,wz"
                                : args.config_path + " has no imu block") +
              ")");
+      } else if (delay.latency_s() != 0.0) {
+        const std::string l = FormatNumber(std::fabs(delay.latency_s()));
+        Info("detect: IMU latency " + FormatNumber(delay.latency_s()) + " s applied as in file "
+             "mode: " +
+             (delay.latency_s() > 0.0
+                  ? "each decision is written when the row " + l + " s after its window's "
+                    "end has come in (the IMU of its last samples arrives that much later)"
+                  : "the first " + l + " s of rows wait for the first IMU that covers them") +
+             "; the last rows are decided at the end of the input");
       }
       labels = std::make_unique<LiveWindowLabeler>(
           LabelOptions(),
@@ -522,91 +641,31 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
       continue;
     }
     if (kind != StreamCsvParser::LineKind::kRow) continue;
-    if (with_label) {
-      labels->Add(row.t_s, row.label,
-                  VelocityErrorMps(row.v_mps[0], row.v_mps[1], row.v_mps[2],
-                                   row.v_true_mps[0], row.v_true_mps[1],
-                                   row.v_true_mps[2]));
-    }
-    const std::string where = "<stdin>:" + std::to_string(line_number);
-    Detector::PushResult r;
+    LiveRow live;
+    live.row = row;
+    live.row.extras = nullptr;
+    live.line_number = line_number;
     if (imu_on) {
-      ImuSampleInput imu;
-      double* fields[10] = {&imu.world_q_body[0], &imu.world_q_body[1],
-                            &imu.world_q_body[2], &imu.world_q_body[3],
-                            &imu.f_body_mps2[0],  &imu.f_body_mps2[1],
-                            &imu.f_body_mps2[2],  &imu.w_body_rps[0],
-                            &imu.w_body_rps[1],   &imu.w_body_rps[2]};
-      int bad = -1;
-      for (int k = 0; k < 10; ++k) {
-        *fields[k] = (*row.extras)[imu_extra[k]];
-        if (bad < 0 && !std::isfinite(*fields[k])) bad = k;
-      }
-      // Said once per run of such rows, not on every row.
-      if (bad >= 0 && !imu_bad_run) {
-        Warning(where + ": column " +
-                (bad < 4 ? kAttitudeColumns[bad] : kImuColumns[bad - 4]) +
-                " is empty or not finite: the IMU channel restarts (velocity "
-                "goes on) until a row has all of them");
-      }
-      imu_bad_run = bad >= 0;
-      r = black_box->Push(row.t_s, row.v_mps, imu);
-    } else {
-      r = detector->Push(row.t_s, row.v_mps);
+      for (int k = 0; k < 10; ++k) live.imu[k] = (*row.extras)[imu_extra[k]];
     }
-    if (r == Detector::PushResult::kRejected) {
-      ++rejected;
-      Warning(where + ": sample rejected (time not after the previous one)");
+    if (!imu_on || delay.latency_s() == 0.0) {
+      process(live);
       continue;
     }
-    if (rate.Push(row.t_s)) {
-      // Checked as file mode checks it, but the stream goes on: an error
-      // line at each change to a mismatch, and every decision "wrong_rate"
-      // (not scored) until the rate matches again.
-      const bool was_wrong = wrong_rate;
-      wrong_rate = rate.state() == SampleRateMonitor::State::kMismatch;
-      if (wrong_rate) {
-        ErrorLine(CheckSampleRate(config, rate.rate_hz(), where).message() +
-                  " (the median of the last " + std::to_string(intervals) +
-                  " sample intervals); decisions are 'wrong_rate', not scored, until it does");
-      } else if (was_wrong) {
-        Info(where + ": sample rate " + FormatNumber(rate.rate_hz()) +
-             " Hz matches the config's again; decisions are scored");
-      }
+    // Rows wait in input order; those the detector will reject (a time not
+    // after the previous one) wait too but pass the delay line by.
+    live.in_line = row.t_s > delayed_t_s;
+    if (live.in_line) {
+      delayed_t_s = row.t_s;
+      delay.Push(row.t_s, live.imu + 4);
     }
-    if (r != Detector::PushResult::kDecision) continue;
-    BlackBoxDecision b;
-    if (imu_on) b = black_box->decision();
-    Decision d = imu_on ? b.velocity : detector->decision();
-    if (d.status == DecisionStatus::kInvalid) {
-      const bool finite = std::isfinite(row.v_mps[0]) && std::isfinite(row.v_mps[1]) &&
-                          std::isfinite(row.v_mps[2]);
-      Warning(where + ": velocity (" + ShortNumber(row.v_mps[0]) + ", " +
-              ShortNumber(row.v_mps[1]) + ", " + ShortNumber(row.v_mps[2]) + ") m/s is " +
-              (finite ? "outside the physical range of " +
-                            ShortNumber(args.input_options.max_speed_mps) +
-                            " m/s per axis (--max-speed)"
-                      : std::string("not finite")) +
-              ": decision 'invalid', window restarted");
-    } else if (wrong_rate) {
-      MarkUnscored(DecisionStatus::kWrongRate, &d);
-      b.flagged = false;
-    }
-    row_text.clear();
-    if (imu_on) {
-      b.velocity = d;
-      tally.Add(d, b.flagged, b.combined);
-      tally.AddImu(b);
-      AppendRow(d, with_label, with_label ? labels->LabelEnding(d.t_end_s) : 0,
-                &row_text, &b, config.imu.joint_threshold);
-    } else {
-      tally.Add(d);
-      AppendRow(d, with_label, with_label ? labels->LabelEnding(d.t_end_s) : 0,
-                &row_text);
-    }
-    std::fwrite(row_text.data(), 1, row_text.size(), stdout);
-    std::fflush(stdout);
+    delayed.push_back(live);
+    drain();
   }
+  // The end of the input: the rows still waiting hold the last covered
+  // IMU value, as file mode's last rows do.
+  delay.Finish();
+  drain();
   if (!parser.has_header()) {
     return Status::Input("<stdin>: no header row (t,vx,vy,vz) before the end "
                          "of the stream");

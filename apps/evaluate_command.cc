@@ -40,6 +40,8 @@ std::string BaselinesText(const BaselineEvaluation& b) {
   if (!b.imu_on) {
     t += "skipped imu, spectral_imu, nis_imu (the IMU channel is off): " +
          b.imu_reason + "\n";
+  } else {
+    t += "imu, spectral_imu, nis_imu: " + b.imu_calibration + "\n";
   }
   if (!b.by_fault.empty()) {
     t += "\nby fault: window recall / median event latency [s]\nfault                   windows";

@@ -8,6 +8,7 @@ lostplot_add_library(detector
     src/detector.cc
     src/detector_config.cc
     src/imu_consistency.cc
+    src/imu_delay_line.cc
     src/labels.cc
     src/log_psd.cc
     src/sample_rate_monitor.cc

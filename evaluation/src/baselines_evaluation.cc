@@ -10,6 +10,7 @@
 #include "lostplot/calib/baselines.h"
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/calib/imu_channel.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/detector/labels.h"
 #include "lostplot/detector/imu_consistency.h"
 
@@ -89,9 +90,24 @@ Status ScoreStreamBaselines(const VelocityStream& stream,
   }
   out->imu_columns = HasImuColumns(stream, &out->imu_missing);
   if (out->imu_columns) {
-    out->imu_status = calib::ImuWindowScores(
-        stream, ImuResidualOptions(), config.signal.max_gap_periods,
-        analyzer.WindowSamples(), t_end_s, &out->imu_scores);
+    // The config's imu block (its residual options and latency) when it
+    // has one, as detect scores the channel; else the defaults.
+    const bool own = config.has_imu();
+    const ImuResidualOptions residual = own ? config.imu.residual : ImuResidualOptions();
+    const double latency_s = own ? config.imu.latency_s : 0.0;
+    if (latency_s != 0.0) {
+      VelocityStream shifted = stream;
+      out->imu_status = ShiftImuColumns(latency_s, &shifted);
+      if (out->imu_status.ok()) {
+        out->imu_status = calib::ImuWindowScores(
+            shifted, residual, config.signal.max_gap_periods,
+            analyzer.WindowSamples(), t_end_s, &out->imu_scores);
+      }
+    } else {
+      out->imu_status = calib::ImuWindowScores(
+          stream, residual, config.signal.max_gap_periods,
+          analyzer.WindowSamples(), t_end_s, &out->imu_scores);
+    }
   }
   return Status::Ok();
 }
@@ -208,15 +224,22 @@ Status EvaluateBaselines(const EvaluationRequest& request,
   // The IMU channel alone, and its joint combinations with the spectral
   // check (black box) and with NIS (detector/IMU_CONSISTENCY.md).
   if (imu_skipped.empty()) {
+    // The config's imu block when it has one (as the spectral row uses the
+    // config's own threshold); else calibrated on the healthy runs at the
+    // defaults, as `calibrate` would make it.
+    const bool own = config.has_imu();
     calib::ImuCalibration imu;
-    LOSTPLOT_RETURN_IF_ERROR(calib::CalibrateImuChannel(
-        learn.imu_scores, learn.windows.speed_mps, learn.windows.label,
-        config.bin_width_mps, static_cast<int>(config.min_bin_windows),
-        config.fp_rate, &imu));
-    auto ratios = [&imu](const BaselineWindows& loaded) {
+    if (!own) {
+      LOSTPLOT_RETURN_IF_ERROR(calib::CalibrateImuChannel(
+          learn.imu_scores, learn.windows.speed_mps, learn.windows.label,
+          config.bin_width_mps, static_cast<int>(config.min_bin_windows),
+          config.fp_rate, &imu));
+    }
+    auto ratios = [&](const BaselineWindows& loaded) {
       std::vector<double> r(loaded.imu_scores.size());
       for (std::size_t i = 0; i < r.size(); ++i) {
-        r[i] = imu.Ratio(loaded.imu_scores[i], loaded.windows.speed_mps[i]);
+        const double score = loaded.imu_scores[i], speed = loaded.windows.speed_mps[i];
+        r[i] = own ? config.imu.Ratio(score, speed) : imu.Ratio(score, speed);
       }
       return r;
     };
@@ -225,23 +248,30 @@ Status EvaluateBaselines(const EvaluationRequest& request,
     // The black box: either channel (the larger ratio); with NIS: the
     // evidence of both (the geometric mean of the ratios). Each at the joint
     // threshold that fp_rate of the healthy windows exceed.
+    // The black box's joint threshold is the config's when it has the imu
+    // block (detect's); NIS has no block, so nis_imu's is always learned.
     auto joint = [&](const std::string& name, calib::CombineRule rule,
                      const std::vector<double>& other_learn,
-                     const std::vector<double>& other_eval) {
-      const std::vector<double> combined_learn =
-          calib::CombinedScores({other_learn, imu_learn}, rule);
-      detectors.push_back(Thresholded(
-          name,
-          calib::JointThreshold(combined_learn, learn.windows.label,
-                                config.fp_rate),
-          calib::CombinedScores({other_eval, imu_eval}, rule)));
+                     const std::vector<double>& other_eval, double threshold) {
+      if (!(threshold > 0.0)) {
+        threshold = calib::JointThreshold(
+            calib::CombinedScores({other_learn, imu_learn}, rule), learn.windows.label,
+            config.fp_rate);
+      }
+      detectors.push_back(
+          Thresholded(name, threshold, calib::CombinedScores({other_eval, imu_eval}, rule)));
     };
-    joint("spectral_imu", calib::CombineRule::kMax,
-          SpectralRatios(learn.windows), SpectralRatios(w));
+    joint("spectral_imu", calib::CombineRule::kMax, SpectralRatios(learn.windows),
+          SpectralRatios(w), own ? config.imu.joint_threshold : 0.0);
     if (!nis_flagged.empty()) {
-      joint("nis_imu", calib::CombineRule::kGeometricMean, learn_nis_ratio,
-            nis_ratio);
+      joint("nis_imu", calib::CombineRule::kGeometricMean, learn_nis_ratio, nis_ratio, 0.0);
     }
+    result->imu_calibration =
+        own ? "the config's imu block (threshold " + FormatNumber(config.imu.threshold) +
+                  ", joint threshold " + FormatNumber(config.imu.joint_threshold) +
+                  ", latency " + FormatNumber(config.imu.latency_s) + " s)"
+            : "calibrated on the healthy runs at the defaults (the config has no imu "
+              "block)";
   }
   const calib::EventOptions event_options;
   result->summaries = calib::SummarizeDetectors(w, detectors, event_options);

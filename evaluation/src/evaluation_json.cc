@@ -60,6 +60,8 @@ void WriteBaselines(const BaselineEvaluation& b, JsonWriter* j) {
   j->Key("imu_channel").BeginObject();
   j->Key("on").Bool(b.imu_on);
   j->Key("reason").String(b.imu_reason);
+  // Only with the channel on, so that runs without it keep their bytes.
+  if (b.imu_on) j->Key("calibration").String(b.imu_calibration);
   j->EndObject();
   j->Key("baselines_skipped").BeginArray();
   for (const auto& [name, reason] : b.skipped) {
@@ -178,6 +180,7 @@ BaselineEvaluation ReadBaselines(const YAML::Node& root) {
   const YAML::Node on = Member(imu, "on");
   b.imu_on = on && IsScalar(on) && on.as<std::string>() == "true";
   b.imu_reason = Text(imu, "reason");
+  b.imu_calibration = Text(imu, "calibration");
   const YAML::Node skipped = root["baselines_skipped"];
   if (IsSequence(skipped)) {
     for (const YAML::Node& n : skipped) {

@@ -16,6 +16,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Geometry>
+
 #include "internal.h"
 #include "lostplot/base/number_format.h"
 #include "lostplot/detector/imu_consistency.h"
@@ -64,24 +66,13 @@ Quaternion Multiply(const Quaternion& a, const Quaternion& b) {
           a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]};
 }
 
-// Spherical interpolation from a (u = 0) to b (u = 1), on a's hemisphere.
-Quaternion Slerp(const Quaternion& a, Quaternion b, double u) {
-  double dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
-  if (dot < 0.0) {
-    for (double& c : b) c = -c;
-    dot = -dot;
-  }
-  if (dot > 0.9995) {
-    Quaternion q;
-    for (int k = 0; k < 4; ++k) q[k] = a[k] + u * (b[k] - a[k]);
-    return Normalised(q);
-  }
-  const double theta = std::acos(std::min(1.0, dot));
-  const double wa = std::sin((1.0 - u) * theta) / std::sin(theta);
-  const double wb = std::sin(u * theta) / std::sin(theta);
-  Quaternion q;
-  for (int k = 0; k < 4; ++k) q[k] = wa * a[k] + wb * b[k];
-  return Normalised(q);
+// Spherical interpolation from a (u = 0) to b (u = 1) along the shorter
+// arc (Eigen's slerp takes b or -b, whichever is on a's hemisphere), then
+// normalised.
+Quaternion Slerp(const Quaternion& a, const Quaternion& b, double u) {
+  const Eigen::Quaterniond qa(a[0], a[1], a[2], a[3]), qb(b[0], b[1], b[2], b[3]);
+  const Eigen::Quaterniond q = qa.slerp(u, qb);
+  return Normalised({q.w(), q.x(), q.y(), q.z()});
 }
 
 }  // namespace

@@ -130,12 +130,13 @@ struct Service::Monitor {
   bool imu_gap = false;              // A gap since the last velocity sample.
   bool imu_missing_reported = false, att_missing_reported = false;
   bool imu_off_reported = false;
+  bool imu_disabled = false;         // ServiceOptions::imu_off names it.
   bool has_att = false;
   double att_t_s = kNan, att_q[4] = {1.0, 0.0, 0.0, 0.0};
 
   void CreateImu() {
     imu.reset();
-    if (!config.has_imu()) return;
+    if (!config.has_imu() || imu_disabled) return;
     const int n = detector->analyzer().window_samples();
     imu = std::make_unique<ImuChannelTracker>(
         config.imu.residual.gravity_mps2, n,
@@ -250,6 +251,8 @@ Status Service::Create(const ServiceConfig& config, const ServiceOptions& option
         m->config.signal.sample_rate_hz,
         std::clamp(m->detector->analyzer().window_samples() - 1, 8, 32));
     m->AllocateRing();
+    m->imu_disabled = std::find(options.imu_off.begin(), options.imu_off.end(), spec.name) !=
+                      options.imu_off.end();
     m->CreateImu();
     if (spec.learn.enabled || options.learn_all) {
       status = s->CreateStats(m.get());
@@ -276,6 +279,8 @@ const DetectorConfig& Service::detector_config(int estimator) const {
 }
 
 bool Service::learning(int estimator) const { return monitors_[estimator]->learning; }
+
+bool Service::imu_on(int estimator) const { return monitors_[estimator]->imu != nullptr; }
 
 Health Service::health(int estimator) const {
   return monitors_[estimator]->tracker.health();
@@ -493,9 +498,10 @@ bool Service::ImuOff(int estimator, std::int64_t line_number) {
   if (!m.imu_off_reported) {
     m.imu_off_reported = true;
     Report(ErrorKind::kImu, estimator, line_number,
-           "estimator '" + m.spec.name + "': " + m.config_path +
-               " has no imu block: the IMU channel is off and its IMU and "
-               "attitude lines are ignored");
+           "estimator '" + m.spec.name + "': " +
+               (m.imu_disabled ? std::string("no IMU input is configured for it")
+                               : m.config_path + " has no imu block") +
+               ": the IMU channel is off and its IMU and attitude lines are ignored");
   }
   return false;
 }

@@ -353,7 +353,7 @@ TEST_F(ImuCliTest, DetectWithoutTheChannelIsUnchanged) {
 }
 
 // Broken IMU input to detect: a missing attitude column, a non-finite
-// value, a latency out of range or in live mode.
+// value, a latency out of range (file and live mode).
 TEST_F(ImuCliTest, DetectImuErrorsNameFileRowAndColumn) {
   VelocityStream stream;
   ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &stream).ok());
@@ -393,10 +393,8 @@ TEST_F(ImuCliTest, DetectImuErrorsNameFileRowAndColumn) {
       << r.err;
   r = RunLostplot("detect " + Q(dir_->File("f1.csv")) + config + " --imu-latency 2");
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  r = RunStdin("detect - " + config + " --imu-latency 0.01 < " + Q(dir_->File("f1.csv")));
+  r = RunStdin("detect - " + config + " --imu-latency -1.5 < " + Q(dir_->File("f1.csv")));
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find("with IN '-' the IMU latency is not applied"), std::string::npos)
-      << r.err;
 }
 
 // GIVEN a stream whose IMU is 20 ms late on the estimator's clock
@@ -444,6 +442,23 @@ TEST_F(ImuCliTest, DetectLatencyRealignsALateImu) {
   }
   EXPECT_GT(compared, 100);
   EXPECT_GT(raw_error, 100.0 * fixed_error + 1e-9);
+  // Live (`detect -`) applies the latency as file mode does: the same rows,
+  // byte for byte, each written once the row L later has come in; and says
+  // so. Also for a negative latency, and one longer than a window's hop.
+  for (const char* latency : {"0.02", "-0.03", "0.35"}) {
+    SCOPED_TRACE(latency);
+    const auto file = RunLostplot("detect -q " + Q(dir_->File("late.csv")) + config +
+                                  " --imu-latency " + latency);
+    const auto live = RunStdin("detect - " + config + " --imu-latency " + latency + " < " +
+                               Q(dir_->File("late.csv")));
+    ASSERT_EQ(file.exit_code, 0) << file.err;
+    ASSERT_EQ(live.exit_code, 0) << live.err;
+    EXPECT_EQ(live.out, file.out);
+    EXPECT_NE(live.err.find(std::string("IMU latency ") + latency +
+                            " s applied as in file mode"),
+              std::string::npos)
+        << live.err;
+  }
 }
 
 // GIVEN the config with the imu block

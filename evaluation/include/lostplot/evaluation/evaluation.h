@@ -61,6 +61,9 @@ struct BaselineEvaluation {
   // when not, why (an input without the IMU columns).
   bool imu_on = false;
   std::string imu_reason;
+  // With the channel on: which calibration its rows used, "the config's imu
+  // block (...)" or "calibrated on the healthy runs at the defaults (...)".
+  std::string imu_calibration;
   // The baselines left out, (name, reason), in calib::kAllBaselines order.
   std::vector<std::pair<std::string, std::string>> skipped;
   // The by-fault table; each row has one entry per summary, in order.

@@ -10,7 +10,7 @@
 //   f1, th_fp_rate, precision_at_fp_rate, recall_at_fp_rate, note (rows not
 //   scored)}; with baselines: baselines[] {name, threshold, pr_auc,
 //   precision, recall, f1, false_positive_rate, events {count, detected,
-//   median_latency_s, p90_latency_s}}, imu_channel {on, reason},
+//   median_latency_s, p90_latency_s}}, imu_channel {on, reason, calibration (on only)},
 //   baselines_skipped[] {name, reason}, by_fault[] {fault, faulty_windows,
 //   detectors[] {name, recall, events, detected, median_latency_s}}.
 // Non-finite numbers are null. Version 1 is the document evaluate has

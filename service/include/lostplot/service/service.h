@@ -188,6 +188,10 @@ struct ServiceOptions {
   // Tool version and a clock for provenance ("" = now, UTC).
   std::string tool_version;
   std::string created_utc;
+  // Estimators (by name) whose IMU channel stays off even when their config
+  // has the imu block: the ROS nodes' estimators without an IMU topic, so
+  // that they get the velocity channel's decisions.
+  std::vector<std::string> imu_off;
 };
 
 // Counters of the input source, read for the status (may be null).
@@ -260,6 +264,9 @@ class Service {
   int estimators() const { return static_cast<int>(monitors_.size()); }
   const DetectorConfig& detector_config(int estimator) const;
   bool learning(int estimator) const;
+  // Whether the estimator's IMU channel is on (its config has the imu block
+  // and ServiceOptions::imu_off does not name it).
+  bool imu_on(int estimator) const;
   Health health(int estimator) const;
   // The diagnostic of estimator `estimator` as it is now; `decision` is the
   // decision just made (nullptr at a health change). Allocates nothing.

@@ -1,0 +1,118 @@
+// ImuDelayLine, the live form of ShiftImuColumns: row by row it gives the
+// same IMU columns, bit for bit, for latencies of either sign, larger and
+// smaller than the sample interval, on jittered stamps.
+#include "lostplot/detector/imu_delay_line.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "lostplot/detector/imu_consistency.h"
+#include "lostplot/detector/stream.h"
+
+namespace lostplot {
+namespace {
+
+// A stream of n rows at about rate_hz (jittered by up to 20 % of a period)
+// with random IMU columns and a unit attitude.
+VelocityStream RandomStream(int n, double rate_hz, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> jitter(-0.2, 0.2), value(-3.0, 3.0);
+  VelocityStream s;
+  s.source = "made.csv";
+  double t = 12.5;
+  for (int i = 0; i < n; ++i) {
+    s.Append(t, value(rng), value(rng), value(rng));
+    t += (1.0 + jitter(rng)) / rate_hz;
+  }
+  for (int k = 0; k < 4; ++k) {
+    s.extra_names.push_back(kAttitudeColumns[k]);
+    s.extra_columns.emplace_back(n, k == 0 ? 1.0 : 0.0);
+  }
+  for (int k = 0; k < 6; ++k) {
+    s.extra_names.push_back(kImuColumns[k]);
+    s.extra_columns.emplace_back(n);
+    for (double& x : s.extra_columns.back()) x = value(rng);
+  }
+  return s;
+}
+
+// The stream's IMU columns after the delay line, row by row.
+std::vector<std::vector<double>> Delayed(const VelocityStream& s, double latency_s,
+                                         std::size_t* most_waiting) {
+  ImuDelayLine line(latency_s);
+  std::vector<std::vector<double>> out(6);
+  *most_waiting = 0;
+  auto drain = [&] {
+    double x[6];
+    while (line.ready() > 0) {
+      line.Pop(x);
+      for (int k = 0; k < 6; ++k) out[k].push_back(x[k]);
+    }
+  };
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    double x[6];
+    for (int k = 0; k < 6; ++k) x[k] = s.extra_columns[4 + k][i];
+    line.Push(s.t_s[i], x);
+    *most_waiting = std::max(*most_waiting, line.waiting());
+    drain();
+  }
+  line.Finish();
+  drain();
+  return out;
+}
+
+TEST(ImuDelayLine, EqualsShiftImuColumnsRowByRow) {
+  for (double rate_hz : {10.0, 100.0}) {
+    for (double latency_s : {0.0, 0.003, 0.05, 0.37, 1.0, -0.004, -0.05, -0.6}) {
+      SCOPED_TRACE("rate " + std::to_string(rate_hz) + " Hz, latency " +
+                   std::to_string(latency_s) + " s");
+      const VelocityStream s = RandomStream(400, rate_hz, 7);
+      VelocityStream shifted = s;
+      ASSERT_TRUE(ShiftImuColumns(latency_s, &shifted).ok());
+      std::size_t most_waiting = 0;
+      const auto out = Delayed(s, latency_s, &most_waiting);
+      for (int k = 0; k < 6; ++k) {
+        ASSERT_EQ(out[k].size(), s.size());
+        for (std::size_t i = 0; i < s.size(); ++i) {
+          ASSERT_EQ(out[k][i], shifted.extra_columns[4 + k][i]) << "column " << k << " row " << i;
+        }
+      }
+      // A row waits about L of stream time (L > 0): no more rows than that.
+      const double waits = latency_s > 0 ? latency_s * rate_hz * 1.25 + 2 : 1;
+      if (-latency_s * rate_hz < s.size() / 2.0) {
+        EXPECT_LE(static_cast<double>(most_waiting),
+                  std::max(waits, -latency_s * rate_hz * 1.25 + 2));
+      }
+    }
+  }
+}
+
+// Rows wait L of stream time: with L = 0.05 s at 100 Hz a row leaves when
+// the row 5 intervals later arrives.
+TEST(ImuDelayLine, APositiveLatencyHoldsRowsBackByIt) {
+  ImuDelayLine line(0.05);
+  const double x[6] = {1, 2, 3, 4, 5, 6};
+  int popped = 0;
+  for (int i = 0; i < 20; ++i) {
+    line.Push(0.01 * i, x);
+    if (i < 5) {
+      EXPECT_EQ(line.ready(), 0u) << i;
+    }
+    while (line.ready() > 0) {
+      double y[6];
+      line.Pop(y);
+      EXPECT_EQ(y[2], 3.0);
+      ++popped;
+    }
+  }
+  EXPECT_GE(popped, 14);
+  EXPECT_LE(popped, 15);
+  line.Finish();
+  EXPECT_EQ(line.ready(), static_cast<std::size_t>(20 - popped));
+}
+
+}  // namespace
+}  // namespace lostplot
