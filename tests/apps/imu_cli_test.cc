@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "alloc_counter.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/calib/imu_channel.h"
 #include "lostplot/detector/black_box_detector.h"
 #include "lostplot/detector/detector_config.h"
@@ -217,6 +218,68 @@ std::string WithoutImuBlock(const std::string& text) {
   const auto end = text.find("\nprovenance:");
   if (begin == std::string::npos || end == std::string::npos) return text;
   return text.substr(0, begin) + text.substr(end);
+}
+
+// A number of the baselines row `name` in an evaluate JSON: `key` of the
+// row itself ("threshold", "false_positive_rate").
+double RowNumber(const std::string& json, const std::string& name, const std::string& key) {
+  const auto at = json.find("\"name\":\"" + name + "\"");
+  if (at == std::string::npos) return std::nan("");
+  const auto value = json.find("\"" + key + "\":", at);
+  return std::stod(json.substr(value + key.size() + 3));
+}
+
+// GIVEN the config with its imu block, a copy whose IMU thresholds are
+// 1000 times higher, and a copy without the block
+// WHEN evaluate --baselines runs on the healthy calibration flights
+// THEN the IMU rows use the config's block and say so (the raised
+// thresholds flag nothing; spectral_imu's threshold is the config's joint
+// threshold), and without the block the channel is calibrated on the
+// healthy runs at the defaults, to the 1.5 %, and says that.
+TEST_F(ImuCliTest, EvaluateBaselinesUsesTheConfigsImuBlock) {
+  DetectorConfig config;
+  ASSERT_TRUE(LoadDetectorConfig(dir_->File("config.yaml"), &config).ok());
+  ASSERT_TRUE(config.has_imu());
+  DetectorConfig raised = config;
+  raised.imu.threshold *= 1000.0;
+  raised.imu.joint_threshold *= 1000.0;
+  ASSERT_TRUE(SaveDetectorConfig(dir_->File("raised.yaml"), raised).ok());
+  WriteText(dir_->File("no_block.yaml"),
+            WithoutImuBlock(testing::ReadText(dir_->File("config.yaml"))));
+  const std::string healthy = Q(dir_->File("h1.csv")) + " " + Q(dir_->File("h2.csv"));
+  auto evaluate = [&](const std::string& name, std::string* json) {
+    const std::string path = dir_->File(name + ".eval.json");
+    const auto r = RunLostplot("evaluate " + healthy + " --config " + Q(dir_->File(name + ".yaml")) +
+                               " --baselines --json " + Q(path));
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    *json = testing::ReadText(path);
+    return r.out;
+  };
+  std::string own_json, raised_json, none_json;
+  const std::string own = evaluate("config", &own_json);
+  EXPECT_NE(own.find("imu, spectral_imu, nis_imu: the config's imu block (threshold " +
+                     FormatNumber(config.imu.threshold) + ", joint threshold " +
+                     FormatNumber(config.imu.joint_threshold) + ", latency 0 s)"),
+            std::string::npos)
+      << own;
+  EXPECT_NE(own_json.find("\"calibration\":\"the config's imu block"), std::string::npos);
+  EXPECT_NEAR(RowNumber(own_json, "spectral_imu", "threshold"), config.imu.joint_threshold,
+              1e-12 * config.imu.joint_threshold);
+  EXPECT_NEAR(RowNumber(own_json, "spectral_imu", "false_positive_rate"), 0.015, 0.002);
+  evaluate("raised", &raised_json);
+  EXPECT_EQ(RowNumber(raised_json, "imu", "false_positive_rate"), 0.0);
+  EXPECT_EQ(RowNumber(raised_json, "spectral_imu", "false_positive_rate"), 0.0);
+  EXPECT_NEAR(RowNumber(raised_json, "spectral_imu", "threshold"), raised.imu.joint_threshold,
+              1e-12 * raised.imu.joint_threshold);
+  // NIS has no block: nis_imu's joint threshold is learned as before.
+  EXPECT_NEAR(RowNumber(raised_json, "nis_imu", "false_positive_rate"), 0.015, 0.002);
+  const std::string none = evaluate("no_block", &none_json);
+  EXPECT_NE(none.find("imu, spectral_imu, nis_imu: calibrated on the healthy runs at the "
+                      "defaults (the config has no imu block)"),
+            std::string::npos)
+      << none;
+  EXPECT_NEAR(RowNumber(none_json, "imu", "false_positive_rate"), 0.015, 0.002);
+  EXPECT_NEAR(RowNumber(none_json, "spectral_imu", "false_positive_rate"), 0.015, 0.002);
 }
 
 // GIVEN a config calibrated on healthy flights with the IMU columns
