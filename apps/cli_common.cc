@@ -13,6 +13,7 @@
 
 #include "lostplot/base/file_io.h"
 #include "lostplot/base/number_format.h"
+#include "lostplot/detector/imu_consistency.h"
 #include "lostplot/readers/log_reader.h"
 
 namespace lostplot::cli {
@@ -360,6 +361,36 @@ Status WithFlagNames(const Status& status) {
     case StatusCode::kOk: break;
   }
   return status;
+}
+
+std::string ImuOffReason(const std::string& name, const std::string& config_name,
+                         const DetectorConfig& config) {
+  return config.has_imu() ? name + " has no IMU columns qw,qx,qy,qz,ax,ay,az,wx,wy,wz"
+                          : config_name + " has no imu block";
+}
+
+Status PrepareImuChannel(const std::string& name, const std::string& config_name,
+                         const DetectorConfig& config, double latency_s,
+                         VelocityStream* stream, bool* on, std::string* off_reason) {
+  *on = false;
+  off_reason->clear();
+  std::string missing;
+  const bool columns = HasImuColumns(*stream, &missing);
+  if (!columns && !missing.empty()) {
+    return Status::Input(name + ": the IMU channel needs the column(s) " + missing +
+                         " beside the ones present");
+  }
+  if (!config.has_imu() || !columns) {
+    *off_reason = ImuOffReason(name, config_name, config);
+    return Status::Ok();
+  }
+  // The residual's own checks: finite values, unit quaternions.
+  std::vector<double> residual[3];
+  LOSTPLOT_RETURN_IF_ERROR(ComputeImuResidual(*stream, config.imu.residual,
+                                              config.signal.max_gap_periods, residual));
+  LOSTPLOT_RETURN_IF_ERROR(ShiftImuColumns(latency_s, stream));
+  *on = true;
+  return Status::Ok();
 }
 
 }  // namespace lostplot::cli

@@ -11,6 +11,8 @@
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/base/file_io.h"
 #include "lostplot/base/status.h"
+#include "lostplot/detector/black_box_detector.h"
+#include "lostplot/detector/imu_consistency.h"
 #include "lostplot/detector/stream.h"
 
 namespace lostplot::cli {
@@ -152,5 +154,38 @@ Status ParseThresholdOptions(const std::string& pooling,
 std::string FlagWording(std::string message);
 // `status` with its message in FlagWording. Ok stays ok.
 Status WithFlagNames(const Status& status);
+
+// The ten IMU channel columns of a stream (kAttitudeColumns, then
+// kImuColumns), and the input of row i. The stream must have them all and
+// outlive this.
+struct ImuColumnValues {
+  const std::vector<double>* column[10] = {};
+
+  explicit ImuColumnValues(const VelocityStream& stream) {
+    for (int k = 0; k < 4; ++k) column[k] = stream.FindExtra(kAttitudeColumns[k]);
+    for (int k = 0; k < 6; ++k) column[4 + k] = stream.FindExtra(kImuColumns[k]);
+  }
+  ImuSampleInput At(std::size_t i) const {
+    ImuSampleInput in;
+    for (int k = 0; k < 4; ++k) in.world_q_body[k] = (*column[k])[i];
+    for (int k = 0; k < 3; ++k) in.f_body_mps2[k] = (*column[4 + k])[i];
+    for (int k = 0; k < 3; ++k) in.w_body_rps[k] = (*column[7 + k])[i];
+    return in;
+  }
+};
+
+// Why the IMU channel is off for input `name` with the config `config_name`:
+// the config has no imu block, or else the input has no IMU columns.
+std::string ImuOffReason(const std::string& name, const std::string& config_name,
+                         const DetectorConfig& config);
+// Whether detect scores the IMU channel on `stream` (named `name` in
+// messages) with `config`: the config has the imu block and the stream all
+// ten columns qw..qz, ax..wz. When on, checks the columns (errors name the
+// file, row and column) and applies `latency_s` (ShiftImuColumns); when
+// off, *off_reason says why. Fails on a stream with only some of the
+// columns. `detect FILE` and the Python module's detect share it.
+Status PrepareImuChannel(const std::string& name, const std::string& config_name,
+                         const DetectorConfig& config, double latency_s,
+                         VelocityStream* stream, bool* on, std::string* off_reason);
 
 }  // namespace lostplot::cli

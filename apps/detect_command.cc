@@ -224,24 +224,6 @@ Status WriteFileOutputs(const DetectArgs& args, const Tally& tally,
   return Status::Ok();
 }
 
-// The ten IMU channel columns of a stream (kAttitudeColumns, then
-// kImuColumns), and the input of row i.
-struct ImuColumnValues {
-  const std::vector<double>* column[10] = {};
-
-  explicit ImuColumnValues(const VelocityStream& stream) {
-    for (int k = 0; k < 4; ++k) column[k] = stream.FindExtra(kAttitudeColumns[k]);
-    for (int k = 0; k < 6; ++k) column[4 + k] = stream.FindExtra(kImuColumns[k]);
-  }
-  ImuSampleInput At(std::size_t i) const {
-    ImuSampleInput in;
-    for (int k = 0; k < 4; ++k) in.world_q_body[k] = (*column[k])[i];
-    for (int k = 0; k < 3; ++k) in.f_body_mps2[k] = (*column[4 + k])[i];
-    for (int k = 0; k < 3; ++k) in.w_body_rps[k] = (*column[7 + k])[i];
-    return in;
-  }
-};
-
 // The IMU-to-estimator latency of this run: --imu-latency, else the
 // config's.
 double ImuLatencyS(const DetectArgs& args, const DetectorConfig& config) {
@@ -250,38 +232,19 @@ double ImuLatencyS(const DetectArgs& args, const DetectorConfig& config) {
 
 // Says why the IMU channel is off: the config lacks the imu block, or else
 // the input lacks the columns.
-void SayImuOff(const DetectArgs& args, const DetectorConfig& config) {
-  Info("detect: the IMU channel is off (" +
-       (config.has_imu()
-            ? args.input + " has no IMU columns qw,qx,qy,qz,ax,ay,az,wx,wy,wz"
-            : args.config_path + " has no imu block") +
-       ")");
+void SayImuOff(const std::string& reason) {
+  Info("detect: the IMU channel is off (" + reason + ")");
 }
 
-// Whether the IMU channel scores `stream`: the config has the imu block and
-// the stream all ten columns; otherwise says why it is off. When on, checks
-// the columns (errors name the file, row and column) and applies the
-// latency. Fails on a stream with only some of the columns.
-Status PrepareImuChannel(const DetectArgs& args, const DetectorConfig& config,
-                         VelocityStream* stream, bool* on) {
-  *on = false;
-  std::string missing;
-  const bool columns = HasImuColumns(*stream, &missing);
-  if (!columns && !missing.empty()) {
-    return Status::Input(args.input + ": the IMU channel needs the column(s) " +
-                         missing + " beside the ones present");
-  }
-  if (!config.has_imu() || !columns) {
-    SayImuOff(args, config);
-    return Status::Ok();
-  }
-  // The residual's own checks: finite values, unit quaternions.
-  std::vector<double> residual[3];
-  LOSTPLOT_RETURN_IF_ERROR(ComputeImuResidual(*stream, config.imu.residual,
-                                              config.signal.max_gap_periods,
-                                              residual));
-  LOSTPLOT_RETURN_IF_ERROR(ShiftImuColumns(ImuLatencyS(args, config), stream));
-  *on = true;
+// Whether the IMU channel scores `stream` (PrepareImuChannel); says why
+// when it is off.
+Status PrepareDetectImu(const DetectArgs& args, const DetectorConfig& config,
+                        VelocityStream* stream, bool* on) {
+  std::string off_reason;
+  LOSTPLOT_RETURN_IF_ERROR(PrepareImuChannel(args.input, args.config_path, config,
+                                             ImuLatencyS(args, config), stream, on,
+                                             &off_reason));
+  if (!*on) SayImuOff(off_reason);
   return Status::Ok();
 }
 
@@ -320,7 +283,7 @@ Status RunFile(const DetectArgs& args, const DetectorConfig& config) {
   Status status = LoadStream(args.input, args.input_options, &stream);
   if (!status.ok()) return status;
   bool imu_on = false;
-  status = PrepareImuChannel(args, config, &stream, &imu_on);
+  status = PrepareDetectImu(args, config, &stream, &imu_on);
   if (!status.ok()) return status;
   const double rate_hz = ResolveRate(stream, 0.0);
   status = CheckSampleRate(config, rate_hz, args.input);
@@ -370,7 +333,7 @@ Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
     *whole = true;
     return Status::Ok();
   }
-  SayImuOff(args, config);
+  SayImuOff(ImuOffReason(args.input, args.config_path, config));
   std::unique_ptr<Detector> detector;
   status = Detector::Create(config, &detector);
   if (!status.ok()) return status;
@@ -616,10 +579,7 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
       }
       imu_on = black_box != nullptr && present == 10;
       if (!imu_on) {
-        Info(std::string("detect: the IMU channel is off (") +
-             (config.has_imu() ? "<stdin> has no IMU columns qw,qx,qy,qz,ax,ay,az,wx,wy,wz"
-                               : args.config_path + " has no imu block") +
-             ")");
+        SayImuOff(ImuOffReason("<stdin>", args.config_path, config));
       } else if (delay.latency_s() != 0.0) {
         const std::string l = FormatNumber(std::fabs(delay.latency_s()));
         Info("detect: IMU latency " + FormatNumber(delay.latency_s()) + " s applied as in file "

@@ -216,7 +216,7 @@ def _config(config):
     return _core.Config.load(str(config))
 
 
-def detect(stream, config):
+def detect(stream, config, imu_latency=None):
     """Runs the detector over a log, as ``lostplot detect FILE``.
 
     stream: a Stream or a path; config: a Config or a path. Returns a dict
@@ -227,8 +227,19 @@ def detect(stream, config):
     (int8) when the stream has labels or truth. Unscored decisions have NaN
     where the CSV leaves a field empty. Raises ConfigError when the
     stream's rate differs from the config's by over 1 %.
+
+    The IMU channel (detector/IMU_CONSISTENCY.md) is on, as in the CLI,
+    when the config has an imu block and the stream the columns
+    qw,qx,qy,qz,ax,ay,az,wx,wy,wz (read() attaches them from a log's IMU
+    and attitude): flagged is then the black box's decision and after
+    status come imu_score ((m/s^2)^2), imu_ratio, velocity_ratio, combined,
+    joint_threshold and velocity_flagged (bool), NaN where the CSV is
+    empty. Those keys are there exactly when the channel is on.
+    imu_latency (s, [-1, 1]; None: the config's imu.latency_s) is detect's
+    --imu-latency. Some IMU columns without the others raise InputError.
     """
-    return _core.detect(_stream(stream), _config(config))
+    return _core.detect(_stream(stream), _config(config),
+                        None if imu_latency is None else float(imu_latency))
 
 
 class Detector:

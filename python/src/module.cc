@@ -25,6 +25,8 @@
 #include "lostplot/detector/labels.h"
 #include "lostplot/base/sha256.h"
 #include "lostplot/detector/band_metrics.h"
+#include "lostplot/detector/black_box_detector.h"
+#include "lostplot/detector/imu_consistency.h"
 #include "lostplot/detector/detector.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/log_psd.h"
@@ -453,44 +455,86 @@ Config Calibrate(const std::vector<Stream>& inputs, const std::string& name,
   return c;
 }
 
-// The decision of one row as the detect CSV has it.
+// The decision of one row as the detect CSV has it (with the IMU channel
+// on, also its columns).
 struct DetectColumns {
   std::vector<double> t_end, speed, cutoff, score, threshold;
   std::vector<std::int32_t> bin;
   std::vector<std::int8_t> flagged, label;
   std::vector<std::string> status;
+  std::vector<double> imu_score, imu_ratio, velocity_ratio, combined, joint_threshold;
+  std::vector<std::int8_t> velocity_flagged;
+
+  // `b` the black box's decision (nullptr: the velocity channel alone).
+  void Add(const Decision& d, const BlackBoxDecision* b, double joint) {
+    const double nan = std::nan("");
+    t_end.push_back(d.t_end_s);
+    speed.push_back(d.scored() ? d.speed_mps : nan);
+    bin.push_back(d.scored() ? d.bin : -1);
+    cutoff.push_back(d.scored() ? d.cutoff_hz : nan);
+    score.push_back(d.scored() ? d.score_m2_s2 : nan);
+    threshold.push_back(d.scored() ? d.threshold_m2_s2 : nan);
+    flagged.push_back((b ? b->flagged : d.flagged) ? 1 : 0);
+    status.push_back(DecisionStatusName(d.status));
+    if (b == nullptr) return;
+    // NaN where the CSV leaves a field empty.
+    auto shown = [&](double v) { return d.scored() && std::isfinite(v) ? v : nan; };
+    imu_score.push_back(shown(b->imu_score_m2_s4));
+    imu_ratio.push_back(shown(b->imu_ratio));
+    velocity_ratio.push_back(shown(b->velocity_ratio));
+    combined.push_back(shown(b->combined));
+    joint_threshold.push_back(joint);
+    velocity_flagged.push_back(d.flagged ? 1 : 0);
+  }
 };
 
 // lostplot detect FILE: one entry per decision, the CSV's columns by name
-// (unscored decisions: NaN numbers and bin -1, as the CSV's empty fields).
-py::dict Detect(const Stream& s, const Config& c) {
-  const VelocityStream& stream = *s.stream;
+// (unscored decisions: NaN numbers and bin -1, as the CSV's empty fields);
+// with the IMU channel on (the config's imu block and the stream's IMU
+// columns) the black box's decisions and its columns, as the CLI's.
+py::dict Detect(const Stream& s, const Config& c, const py::object& imu_latency) {
   const DetectorConfig& config = c.config;
+  const double latency_s =
+      imu_latency.is_none() ? config.imu.latency_s : imu_latency.cast<double>();
+  // The stream as detect FILE scores it: with the channel on, a copy with
+  // the IMU latency applied (some IMU columns without the others: an error).
+  std::string missing;
+  const bool columns = HasImuColumns(*s.stream, &missing);
+  VelocityStream shifted;
+  bool imu_on = false;
+  if ((columns && config.has_imu()) || !missing.empty()) {
+    shifted = *s.stream;
+    std::string off_reason;
+    Check(cli::PrepareImuChannel(NameOf(s), "the config", config, latency_s, &shifted, &imu_on,
+                                 &off_reason));
+  }
+  const VelocityStream& stream = imu_on ? shifted : *s.stream;
   Check(CheckSampleRate(config, cli::ResolveRate(stream, 0.0), NameOf(s)));
   std::unique_ptr<Detector> detector;
-  Check(Detector::Create(config, &detector));
+  std::unique_ptr<BlackBoxDetector> black_box;
+  if (imu_on) {
+    Check(BlackBoxDetector::Create(config, config.imu, &black_box));
+  } else {
+    Check(Detector::Create(config, &detector));
+  }
   const bool with_label = stream.has_label() || stream.has_truth();
   DetectColumns out;
-  long long rejected = 0;
   {
     py::gil_scoped_release release;
     const WindowLabeler labeler(stream, LabelOptions{});
+    const cli::ImuColumnValues imu(stream);  // Read only with the channel on.
     for (std::size_t i = 0; i < stream.size(); ++i) {
-      const Detector::PushResult r = detector->Push(
-          stream.t_s[i], stream.vx_mps[i], stream.vy_mps[i], stream.vz_mps[i]);
-      if (r == Detector::PushResult::kRejected) ++rejected;
+      const double v[3] = {stream.vx_mps[i], stream.vy_mps[i], stream.vz_mps[i]};
+      const Detector::PushResult r =
+          imu_on ? black_box->Push(stream.t_s[i], v, imu.At(i)) : detector->Push(stream.t_s[i], v);
       if (r != Detector::PushResult::kDecision) continue;
-      const Decision& d = detector->decision();
-      const double nan = std::nan("");
-      out.t_end.push_back(d.t_end_s);
-      out.speed.push_back(d.scored() ? d.speed_mps : nan);
-      out.bin.push_back(d.scored() ? d.bin : -1);
-      out.cutoff.push_back(d.scored() ? d.cutoff_hz : nan);
-      out.score.push_back(d.scored() ? d.score_m2_s2 : nan);
-      out.threshold.push_back(d.scored() ? d.threshold_m2_s2 : nan);
-      out.flagged.push_back(d.flagged ? 1 : 0);
-      out.status.push_back(DecisionStatusName(d.status));
-      if (with_label) out.label.push_back(labeler.LabelEnding(d.t_end_s));
+      if (imu_on) {
+        const BlackBoxDecision& b = black_box->decision();
+        out.Add(b.velocity, &b, config.imu.joint_threshold);
+      } else {
+        out.Add(detector->decision(), nullptr, 0.0);
+      }
+      if (with_label) out.label.push_back(labeler.LabelEnding(out.t_end.back()));
     }
   }
   py::dict result;
@@ -502,6 +546,14 @@ py::dict Detect(const Stream& s, const Config& c) {
   result["threshold"] = Owned(std::move(out.threshold));
   result["flagged"] = Owned(std::move(out.flagged)).attr("astype")("bool");
   result["status"] = py::array(py::cast(out.status)).attr("astype")("U12");
+  if (imu_on) {
+    result["imu_score"] = Owned(std::move(out.imu_score));
+    result["imu_ratio"] = Owned(std::move(out.imu_ratio));
+    result["velocity_ratio"] = Owned(std::move(out.velocity_ratio));
+    result["combined"] = Owned(std::move(out.combined));
+    result["joint_threshold"] = Owned(std::move(out.joint_threshold));
+    result["velocity_flagged"] = Owned(std::move(out.velocity_flagged)).attr("astype")("bool");
+  }
   if (with_label) result["label"] = Owned(std::move(out.label));
   return result;
 }
@@ -846,7 +898,8 @@ PYBIND11_MODULE(_lostplot, m) {
         py::arg("tail_hz"), py::arg("rate") = py::none(), py::arg("nperseg") = 0,
         py::arg("window_s") = 1.0, py::arg("hop_s") = 0.1);
   m.def("calibrate", &Calibrate);
-  m.def("detect", &Detect, py::arg("stream"), py::arg("config"));
+  m.def("detect", &Detect, py::arg("stream"), py::arg("config"),
+        py::arg("imu_latency") = py::none());
   m.def("evaluate", &Evaluate);
 #ifdef LOSTPLOT_HAVE_SIM
   m.def("simulate", &Simulate, py::arg("scenario"), py::arg("faults"),

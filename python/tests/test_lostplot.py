@@ -173,11 +173,16 @@ def detect_cli(tmp_path, stream_path, config_path):
 
 def assert_detect_equal(d, header, cols):
     assert list(d) == header
-    for name in ("t_end", "speed_mps", "cutoff_hz", "score", "threshold"):
-        assert_same_numbers(d[name], cols[name], name)
+    numeric = ("t_end", "speed_mps", "cutoff_hz", "score", "threshold", "imu_score",
+               "imu_ratio", "velocity_ratio", "combined", "joint_threshold")
+    for name in numeric:
+        if name in header:
+            assert_same_numbers(d[name], cols[name], name)
     bins = numbers(cols["bin"])
     np.testing.assert_array_equal(d["bin"], np.where(np.isnan(bins), -1, bins))
-    np.testing.assert_array_equal(d["flagged"], numbers(cols["flagged"]) == 1)
+    for name in ("flagged", "velocity_flagged"):
+        if name in header:
+            np.testing.assert_array_equal(d[name], numbers(cols[name]) == 1)
     assert list(d["status"]) == cols["status"]
     if "label" in header:
         assert_same_numbers(d["label"], cols["label"])
@@ -195,12 +200,42 @@ def test_detect_on_a_real_failure_equals_the_cli(tmp_path):
     healthy = [data("ardupilot_sitl_gps_spoof/00000001.BIN"),
                data("ardupilot_sitl_gps_spoof/00000002.BIN")]
     spoofed = data("ardupilot_sitl_gps_spoof/00000235.BIN")
-    # The module's detect is the velocity channel's (no IMU channel yet):
-    # the config is made without the logs' IMU, as a module user's would be.
-    run_cli("calibrate", "-q", *healthy, "--imu-topic", "none", "-o", tmp_path / "ap.yaml")
+    # The config has the IMU channel (the logs' IMU and EKF attitude), so
+    # both detects score the black box.
+    run_cli("calibrate", "-q", *healthy, "-o", tmp_path / "ap.yaml")
     header, cols = detect_cli(tmp_path, spoofed, tmp_path / "ap.yaml")
+    assert "imu_ratio" in header
     d = lostplot.detect(spoofed, tmp_path / "ap.yaml")
     assert_detect_equal(d, header, cols)
+    assert d["flagged"].any() and np.isfinite(d["imu_ratio"]).any()
+    # With a latency, as detect --imu-latency.
+    run_cli("detect", spoofed, "--config", tmp_path / "ap.yaml", "--imu-latency", "0.03",
+            "-o", tmp_path / "late.csv")
+    header, cols = read_csv(tmp_path / "late.csv")
+    assert_detect_equal(lostplot.detect(spoofed, tmp_path / "ap.yaml", imu_latency=0.03),
+                        header, cols)
+
+
+def test_detect_with_the_imu_columns_equals_the_cli(tmp_path):
+    # A simulated flight with the IMU columns, a config with the imu block:
+    # the black box's columns, as the CLI's; without the block, velocity only.
+    for name, seed, fault in (("h", 1, None), ("f", 3, "noise_inflation")):
+        args = ["simulate", "-q", "--scenario", "configs/sim/figure8.yaml", "--seed", str(seed),
+                "--duration", "30", "--rate", "100", "--imu-columns", "-o", tmp_path / (name + ".csv")]
+        if fault:
+            args += ["--fault", "configs/faults/%s.yaml" % fault]
+        run_cli(*args)
+    run_cli("calibrate", "-q", tmp_path / "h.csv", "-o", tmp_path / "c.yaml")
+    header, cols = detect_cli(tmp_path, tmp_path / "f.csv", tmp_path / "c.yaml")
+    assert "combined" in header and "label" in header
+    d = lostplot.detect(lostplot.read(tmp_path / "f.csv"), tmp_path / "c.yaml")
+    assert_detect_equal(d, header, cols)
+    # Some of the columns without the others: an input error, as the CLI's.
+    s = lostplot.read(tmp_path / "f.csv")
+    cut = lostplot.Stream(s.t, np.stack([s.vx, s.vy, s.vz], axis=1),
+                          columns={"qw": s.columns["qw"]}, source="cut.csv")
+    with pytest.raises(lostplot.InputError, match="needs the column"):
+        lostplot.detect(cut, tmp_path / "c.yaml")
 
 
 def test_online_detector_sample_by_sample_equals_detect(sim_dir, sim_config):
