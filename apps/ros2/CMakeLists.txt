@@ -12,7 +12,7 @@ endif()
 enable_language(C)
 
 # The generated C types (one .c/.h per IDL file), as a library of their own.
-set(LOSTPLOT_ROS2_IDL builtin_interfaces std_msgs geometry_msgs nav_msgs diagnostic_msgs
+set(LOSTPLOT_ROS2_IDL builtin_interfaces std_msgs geometry_msgs nav_msgs sensor_msgs diagnostic_msgs
   std_srvs)
 set(idl_files "")
 foreach(name ${LOSTPLOT_ROS2_IDL})

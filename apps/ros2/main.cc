@@ -45,13 +45,13 @@ int main(int argc, char** argv) {
       "lostplot_ros2: watch estimators on a ROS 2 robot (CycloneDDS, the wire "
       "protocol of rmw_cyclonedds_cpp). Subscribes to one nav_msgs/Odometry or "
       "geometry_msgs/TwistStamped topic per estimator of the service config "
-      "(default <name>/odom), publishes diagnostic_msgs/DiagnosticArray on "
+      "(default <name>/odom) and, with --imu, its sensor_msgs/Imu, publishes diagnostic_msgs/DiagnosticArray on "
       "/diagnostics and serves ~/learn_healthy (std_srvs/SetBool), ~/commit "
       "and ~/reload (std_srvs/Trigger), for all estimators and as "
       "~/<name>/... for each. Runs until SIGINT/SIGTERM.");
   app.footer(kExitCodes);
   std::string config_path;
-  std::vector<std::string> inputs, remaps;
+  std::vector<std::string> inputs, imu_inputs, remaps;
   lostplot::ros2::Ros2NodeOptions options;
   int domain_id = -1;
   double duration_s = 0.0;
@@ -61,6 +61,13 @@ int main(int argc, char** argv) {
                  "NAME:TOPIC[:odometry|twist_stamped[:FRAME]], repeatable: the topic of "
                  "estimator NAME, its type (odometry) and the frame its velocity must be in "
                  "(Odometry: child_frame_id; default: any)");
+  app.add_option("--imu", imu_inputs,
+                 "NAME:TOPIC, repeatable: the sensor_msgs/Imu topic of estimator NAME for its "
+                 "IMU channel (on when its config has the imu block and its --input is "
+                 "odometry, whose orientation is the attitude; default: off)");
+  app.add_option("--imu-depth", options.imu_depth,
+                 "History depth of the (best-effort) IMU readers, [1, 100000]")
+      ->capture_default_str();
   app.add_option("-r,--remap", remaps, "FROM:=TO, repeatable: rename a topic or service");
   app.add_option("--node-name", options.node_name, "Node name (services under ~/)")
       ->capture_default_str();
@@ -106,6 +113,15 @@ int main(int argc, char** argv) {
       return 2;
     }
     options.inputs.push_back(input);
+  }
+  for (const std::string& text : imu_inputs) {
+    lostplot::ros2::ImuTopic imu;
+    const lostplot::Status status = lostplot::ros2::ParseImuTopic(text, &imu);
+    if (!status.ok()) {
+      Log("lostplot_ros2: " + status.message());
+      return 2;
+    }
+    options.imu_inputs.push_back(imu);
   }
   for (const std::string& text : remaps) {
     const std::size_t sep = text.find(":=");

@@ -14,6 +14,7 @@
 #include "lostplot/base/number_format.h"
 #include "lostplot/service/service_runner.h"
 #include "nav_msgs.h"
+#include "sensor_msgs.h"
 #include "std_srvs.h"
 
 namespace lostplot::ros2 {
@@ -35,13 +36,19 @@ constexpr dds_attach_t kNotAttached = static_cast<dds_attach_t>(-2);
 // How long a reply waits for the client's reply reader to be matched, s.
 constexpr double kReplyWait_s = 2.0;
 // Key-values of each DiagnosticStatus, and the characters of a value.
-constexpr int kKeyValues = 14;
+constexpr int kKeyValues = 16;
 constexpr int kValueChars = 48;
 const char* const kKeys[kKeyValues] = {
     "score_m2_s2",  "threshold_m2_s2", "cutoff_hz",           "speed_mps",
     "speed_bin",    "decision",        "t_end_s",             "samples",
     "rejected_samples", "wrong_frame_samples", "learning", "learned_windows",
-    "invalid_samples", "config"};
+    "invalid_samples", "imu_channel", "imu_samples", "config"};
+// How long an odometry sample waits for the IMU that covers it, s of wall
+// time (ros2_node.h).
+constexpr double kMaxImuWait_s = 0.25;
+// IMU samples kept for odometry still to come at most; past this the
+// oldest go to the service.
+constexpr std::size_t kMaxImuPending = 4096;
 
 double WallSeconds() {
   timespec ts;
@@ -106,6 +113,17 @@ Status ParseInputTopic(const std::string& text, InputTopic* input) {
   return Status::Ok();
 }
 
+Status ParseImuTopic(const std::string& text, ImuTopic* imu) {
+  const std::size_t colon = text.find(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 >= text.size() ||
+      text.find(':', colon + 1) != std::string::npos) {
+    return Status::Invalid("--imu '" + text + "': expected NAME:TOPIC");
+  }
+  imu->estimator = text.substr(0, colon);
+  imu->topic = text.substr(colon + 1);
+  return Status::Ok();
+}
+
 std::string ResolveName(const std::string& ns, const std::string& node,
                         const std::string& name) {
   if (name.empty() || !ValidNameChars(name)) return "";
@@ -163,13 +181,45 @@ Status Ros2NodeOptions::Validate() const {
                              "' is not a valid ROS name");
     }
   }
+  if (imu_depth < 1 || imu_depth > 100000) {
+    return Status::Invalid("--imu-depth " + std::to_string(imu_depth) +
+                           " is outside [1, 100000]");
+  }
+  for (const ImuTopic& imu : imu_inputs) {
+    if (ResolveName(node_namespace, node_name, imu.topic).empty()) {
+      return Status::Invalid("--imu " + imu.estimator + ": topic '" + imu.topic +
+                             "' is not a valid ROS name");
+    }
+  }
   return Status::Ok();
 }
+
+// An IMU sample waiting for the odometry it covers.
+struct ImuSample {
+  double t_s = 0.0;
+  double f_mps2[3] = {0, 0, 0}, w_rps[3] = {0, 0, 0};
+};
+
+// An odometry sample waiting for the IMU that covers it.
+struct HeldSample {
+  double t_s = 0.0, arrived_s = 0.0;
+  double v_mps[3] = {0, 0, 0};
+  double world_q_body[4] = {1, 0, 0, 0};  // w, x, y, z.
+};
 
 // One estimator's subscription and diagnostics.
 struct Estimator {
   InputTopic input;
   dds_entity_t reader = 0;
+  // The IMU channel's topic ("" none) and reader, the IMU samples received,
+  // the ones not yet given to the service and the odometry waiting for
+  // them, and the newest IMU stamp given (minus the latency).
+  std::string imu_topic;
+  dds_entity_t imu_reader = 0;
+  std::int64_t imu_samples = 0;
+  std::deque<ImuSample> imu_pending;
+  std::deque<HeldSample> held;
+  double imu_given_s = -INFINITY;
   std::int64_t wrong_frame = 0;
   double last_frame_report_s = -1e9;
   // The DiagnosticStatus strings this node owns.
@@ -269,6 +319,8 @@ struct Ros2Node::Impl : public service::ServiceListener {
         MakeQos(false, options.odometry_depth), dds_delete_qos);
     std::unique_ptr<dds_qos_t, void (*)(dds_qos_t*)> reliable_qos(MakeQos(true, 10),
                                                                    dds_delete_qos);
+    std::unique_ptr<dds_qos_t, void (*)(dds_qos_t*)> imu_qos(MakeQos(false, options.imu_depth),
+                                                              dds_delete_qos);
     for (std::size_t e = 0; e < estimators.size(); ++e) {
       Estimator& est = estimators[e];
       LOSTPLOT_RETURN_IF_ERROR(CreateReader(
@@ -276,6 +328,11 @@ struct Ros2Node::Impl : public service::ServiceListener {
                                                  : geometry_msgs_msg_dds__TwistStamped__desc,
           "rt" + Name(est.input.topic), sensor_qos.get(), kNotAttached,
           &est.reader));
+      if (!est.imu_topic.empty()) {
+        LOSTPLOT_RETURN_IF_ERROR(CreateReader(sensor_msgs_msg_dds__Imu__desc,
+                                              "rt" + Name(est.imu_topic), imu_qos.get(),
+                                              kNotAttached, &est.imu_reader));
+      }
     }
     LOSTPLOT_RETURN_IF_ERROR(CreateWriter(diagnostic_msgs_msg_dds__DiagnosticArray__desc,
                                           "rt" + Name(options.diagnostics_topic),
@@ -360,6 +417,8 @@ struct Ros2Node::Impl : public service::ServiceListener {
     SetValue(e, 10, service->learning(e) ? "true" : "false");
     SetValue(e, 11, learned_[e]);
     SetValue(e, 12, invalid_[e]);
+    SetValue(e, 13, service->imu_on(e) ? "on" : "off");
+    SetValue(e, 14, estimators[e].imu_samples);
   }
 
   void SetMessage(int e, const char* message) {
@@ -467,9 +526,44 @@ struct Ros2Node::Impl : public service::ServiceListener {
 
   void RefreshCounters(double now_s) { OnStatus(service->GetStatus(now_s)); }
 
-  // Takes one sample of estimator `e`.
+  // The message's stamp, s (the wall time when it is zero).
+  static double StampSeconds(const std_msgs_msg_dds__Header_& header) {
+    if (header.stamp.sec == 0 && header.stamp.nanosec == 0) return WallSeconds();
+    return static_cast<double>(header.stamp.sec) + 1e-9 * header.stamp.nanosec;
+  }
+
+  // Gives the service the odometry samples of estimator `e` whose IMU has
+  // come (ros2_node.h), with the IMU before them; `finish` gives every one.
+  void Release(int e, double now_s, bool finish) {
+    Estimator& est = estimators[e];
+    const double latency_s = service->detector_config(e).imu.latency_s;
+    auto give_imu = [&] {
+      const ImuSample& m = est.imu_pending.front();
+      service->PushImu(e, m.t_s, m.f_mps2, m.w_rps);
+      est.imu_given_s = m.t_s - latency_s;
+      est.imu_pending.pop_front();
+    };
+    while (!est.held.empty()) {
+      const HeldSample& h = est.held.front();
+      while (est.imu_given_s < h.t_s && !est.imu_pending.empty()) give_imu();
+      if (est.imu_given_s < h.t_s && !finish && now_s - h.arrived_s < kMaxImuWait_s) break;
+      service->PushAttitude(e, h.t_s, h.world_q_body);
+      if (!service->PushSample(e, h.t_s, h.v_mps, now_s)) {
+        ++rejected_[e];
+        dropped_changed = true;
+      }
+      est.held.pop_front();
+    }
+    while (est.imu_pending.size() > kMaxImuPending || (finish && !est.imu_pending.empty())) {
+      give_imu();
+    }
+  }
+
+  // Takes one sample of estimator `e`; `q` the Odometry's orientation
+  // (x, y, z, w; nullptr for TwistStamped).
   void OnSample(int e, const std_msgs_msg_dds__Header_& header, const char* frame,
-                const geometry_msgs_msg_dds__Vector3_& v, double now_s) {
+                const geometry_msgs_msg_dds__Vector3_& v,
+                const geometry_msgs_msg_dds__Quaternion_* q, double now_s) {
     Estimator& est = estimators[e];
     ++samples_[e];
     if (!est.input.frame.empty() && std::strcmp(frame ? frame : "", est.input.frame.c_str()) != 0) {
@@ -483,9 +577,21 @@ struct Ros2Node::Impl : public service::ServiceListener {
       }
       return;
     }
-    double t_s = static_cast<double>(header.stamp.sec) + 1e-9 * header.stamp.nanosec;
-    if (header.stamp.sec == 0 && header.stamp.nanosec == 0) t_s = WallSeconds();
+    const double t_s = StampSeconds(header);
     const double v_body_mps[3] = {v.x, v.y, v.z};
+    if (service->imu_on(e) && q != nullptr) {
+      // Held until its IMU has come (Release).
+      HeldSample h;
+      h.t_s = t_s;
+      h.arrived_s = now_s;
+      std::copy(v_body_mps, v_body_mps + 3, h.v_mps);
+      h.world_q_body[0] = q->w;
+      h.world_q_body[1] = q->x;
+      h.world_q_body[2] = q->y;
+      h.world_q_body[3] = q->z;
+      est.held.push_back(h);
+      return;
+    }
     if (!service->PushSample(e, t_s, v_body_mps, now_s)) {
       ++rejected_[e];
       dropped_changed = true;
@@ -498,6 +604,13 @@ struct Ros2Node::Impl : public service::ServiceListener {
     dds_sample_info_t infos[kTakeBatch];
     int most = 0;
     for (std::size_t e = 0; e < estimators.size(); ++e) {
+      // The IMU first (its samples wait for the odometry they cover). Its
+      // load counts as its share of its own history.
+      if (estimators[e].imu_reader > 0) {
+        const int imu_taken = TakeImu(static_cast<int>(e));
+        most = std::max(most, static_cast<int>(static_cast<long long>(imu_taken) *
+                                               options.odometry_depth / options.imu_depth));
+      }
       int taken = 0;
       while (true) {
         for (void*& s : samples) s = nullptr;
@@ -509,18 +622,53 @@ struct Ros2Node::Impl : public service::ServiceListener {
           if (estimators[e].input.type == InputType::kOdometry) {
             const auto* m = static_cast<const nav_msgs_msg_dds__Odometry_*>(samples[i]);
             OnSample(static_cast<int>(e), m->header, m->child_frame_id, m->twist.twist.linear,
-                     now_s);
+                     &m->pose.pose.orientation, now_s);
           } else {
             const auto* m = static_cast<const geometry_msgs_msg_dds__TwistStamped_*>(samples[i]);
-            OnSample(static_cast<int>(e), m->header, m->header.frame_id, m->twist.linear, now_s);
+            OnSample(static_cast<int>(e), m->header, m->header.frame_id, m->twist.linear,
+                     nullptr, now_s);
           }
         }
         dds_return_loan(estimators[e].reader, samples, n);
         if (n < kTakeBatch) break;
       }
+      if (estimators[e].imu_reader > 0) Release(static_cast<int>(e), now_s, false);
       most = std::max(most, taken);
     }
     return most;
+  }
+
+  // Takes every IMU sample waiting for estimator `e` into its pending
+  // queue (while its channel is on); returns how many were taken.
+  int TakeImu(int e) {
+    Estimator& est = estimators[e];
+    void* samples[kTakeBatch];
+    dds_sample_info_t infos[kTakeBatch];
+    int taken = 0;
+    while (true) {
+      for (void*& s : samples) s = nullptr;
+      const int n = dds_take(est.imu_reader, samples, infos, kTakeBatch, kTakeBatch);
+      if (n <= 0) break;
+      taken += n;
+      for (int i = 0; i < n; ++i) {
+        if (!infos[i].valid_data) continue;
+        const auto* m = static_cast<const sensor_msgs_msg_dds__Imu_*>(samples[i]);
+        ++est.imu_samples;
+        if (!service->imu_on(e)) continue;
+        ImuSample x;
+        x.t_s = StampSeconds(m->header);
+        x.f_mps2[0] = m->linear_acceleration.x;
+        x.f_mps2[1] = m->linear_acceleration.y;
+        x.f_mps2[2] = m->linear_acceleration.z;
+        x.w_rps[0] = m->angular_velocity.x;
+        x.w_rps[1] = m->angular_velocity.y;
+        x.w_rps[2] = m->angular_velocity.z;
+        est.imu_pending.push_back(x);
+      }
+      dds_return_loan(est.imu_reader, samples, n);
+      if (n < kTakeBatch) break;
+    }
+    return taken;
   }
 
   // The fastest arrival rate of one reader, decaying over kRateMemory_s,
@@ -654,18 +802,44 @@ Status Ros2Node::Create(const service::ServiceConfig& config, const Ros2NodeOpti
     }
     impl->estimators[e].input = input;
   }
+  for (const ImuTopic& imu : options.imu_inputs) {
+    const int e = config.EstimatorIndex(imu.estimator);
+    if (e < 0) {
+      return Status::Invalid("--imu names '" + imu.estimator +
+                             "', which the service config does not");
+    }
+    if (impl->estimators[e].input.type != InputType::kOdometry) {
+      return Status::Invalid("--imu " + imu.estimator + ": the IMU channel takes the attitude "
+                             "from the odometry's orientation; its --input must be odometry");
+    }
+    impl->estimators[e].imu_topic = imu.topic;
+  }
+  // Estimators without an IMU topic keep the velocity channel alone.
+  service::ServiceOptions service_options = options.service;
+  for (const Estimator& est : impl->estimators) {
+    if (est.imu_topic.empty()) service_options.imu_off.push_back(est.input.estimator);
+  }
   const std::size_t n = impl->estimators.size();
   impl->samples_.assign(n, 0);
   impl->rejected_.assign(n, 0);
   impl->invalid_.assign(n, 0);
   impl->learned_.assign(n, 0);
   impl->unpublished.assign(n, 0);
-  Status status = service::Service::Create(config, options.service, impl.get(),
+  Status status = service::Service::Create(config, service_options, impl.get(),
                                            service::MonotonicSeconds(), &impl->service);
   if (!status.ok()) return Status::Config(status.message());
   LOSTPLOT_RETURN_IF_ERROR(impl->CreateEntities());
   impl->service->Start();
   impl->InitDiagnostics();
+  for (std::size_t e = 0; e < impl->estimators.size(); ++e) {
+    const Estimator& est = impl->estimators[e];
+    if (est.imu_topic.empty()) continue;
+    impl->log("lostplot_ros2: " + est.input.estimator + ": IMU channel " +
+              (impl->service->imu_on(static_cast<int>(e))
+                   ? "on (" + est.imu_topic + ", attitude from " + est.input.topic + ")"
+                   : "off (" + est.config_path + " has no imu block; " + est.imu_topic +
+                         " is read and ignored)"));
+  }
   node->reset(new Ros2Node(std::move(impl)));
   return Status::Ok();
 }
@@ -704,6 +878,9 @@ Status Ros2Node::Run(const std::atomic<bool>* stop, double max_duration_s) {
     if (!m.pending.empty()) m.SendReplies(now_s);
   }
   const double end_s = service::MonotonicSeconds();
+  for (std::size_t e = 0; e < m.estimators.size(); ++e) {
+    if (m.estimators[e].imu_reader > 0) m.Release(static_cast<int>(e), end_s, true);
+  }
   Status status = m.service->Finish(end_s);
   // Replies still waiting go out now.
   m.SendReplies(end_s + kReplyWait_s);

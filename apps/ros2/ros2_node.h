@@ -29,7 +29,15 @@
 // A sample that is not finite or not after the previous one of its
 // estimator (the service's checks), or whose frame is not the expected one,
 // is dropped and counted; the counts are key-values of the estimator's
-// DiagnosticStatus. Not thread-safe: Run() drives everything on the calling
+// DiagnosticStatus.
+//
+// With an IMU topic (Ros2NodeOptions::imu_inputs) each odometry sample
+// waits, in its pass, for the first IMU sample stamped at or after it
+// (minus the config's imu.latency_s), so that the service has the IMU over
+// the sample's whole interval, as `serve` has with its lines in time order;
+// one still uncovered after kMaxImuWait_s of wall time goes on without
+// (the service then holds the last IMU, or restarts the channel). The
+// DiagnosticStatus says imu_channel on or off and counts imu_samples. Not thread-safe: Run() drives everything on the calling
 // thread.
 #pragma once
 
@@ -66,6 +74,19 @@ struct InputTopic {
 // Parses "NAME:TOPIC[:odometry|twist_stamped[:FRAME]]".
 Status ParseInputTopic(const std::string& text, InputTopic* input);
 
+// One estimator's IMU topic (sensor_msgs/msg/Imu: angular_velocity rad/s,
+// linear_acceleration m/s^2, taken in the odometry's child frame; no TF is
+// read), for the IMU channel (detector/IMU_CONSISTENCY.md). The attitude is
+// the odometry's pose orientation (world from child frame), as the log
+// readers take it from a bag.
+struct ImuTopic {
+  std::string estimator;  // A name of the service config.
+  std::string topic;      // ROS 2 topic name (absolute, relative or ~/).
+};
+
+// Parses "NAME:TOPIC".
+Status ParseImuTopic(const std::string& text, ImuTopic* imu);
+
 // Resolves a ROS 2 name (see the file comment) for node `node` in
 // namespace `ns` ("" or "/a/b"). Returns "" when the name is not valid
 // (empty, or with characters other than [A-Za-z0-9_/~]).
@@ -91,6 +112,13 @@ struct Ros2NodeOptions {
   int domain_id = 0;
   // Input topics; an estimator without one reads <name>/odom (Odometry).
   std::vector<InputTopic> inputs;
+  // IMU topics. An estimator's IMU channel is on when it has one here, its
+  // input is Odometry and its config has the imu block; else it is off and
+  // its decisions are the velocity channel's.
+  std::vector<ImuTopic> imu_inputs;
+  // History depth of the (best-effort) IMU readers, [1, 100000]: 400 keeps
+  // 0.4 s at 1 kHz.
+  int imu_depth = 400;
   // Remap rules (FROM, TO), ROS names.
   std::vector<std::pair<std::string, std::string>> remaps;
   // Where the DiagnosticArray goes.

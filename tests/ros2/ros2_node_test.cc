@@ -26,9 +26,11 @@
 #include "diagnostic_msgs.h"
 #include "geometry_msgs.h"
 #include "lostplot/detector/detector_config.h"
+#include "lostplot/detector/stream.h"
 #include "lostplot/readers/log_reader.h"
 #include "mcap_messages.h"
 #include "nav_msgs.h"
+#include "sensor_msgs.h"
 #include "ros2_cdr.h"
 #include "ros2_node.h"
 #include "std_srvs.h"
@@ -620,6 +622,176 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
       },
       10.0));
   EXPECT_EQ(node.Stop(), 0) << lt::ReadText(dir_.File("node.log"));
+}
+
+// The IMU channel on ROS 2: a simulated faulty flight with the IMU the EKF
+// took, its attitude as the odometry's orientation and its IMU as
+// sensor_msgs/Imu at twice the odometry's rate (each interval's mean held
+// over its two halves), on topics of their own. GIVEN a config with the imu
+// block and serve's decisions on the same samples as lines in time order,
+// WHEN the node takes /drone/odom and /drone/imu (--imu), THEN every
+// decision is serve's: the same windows, flagged (WARN) on the same ones;
+// and the diagnostics say the channel is on. Without --imu it is off.
+TEST_F(Ros2NodeTest, ImuTopicGivesServesBlackBoxDecisions) {
+  const std::string src = LOSTPLOT_SOURCE_DIR;
+  for (const char* run : {"h", "f"}) {
+    const bool faulty = run[0] == 'f';
+    ASSERT_EQ(lt::RunLostplot("simulate -q --scenario " + src + "/configs/sim/figure8.yaml --seed " +
+                              (faulty ? "3" : "1") + " --duration 30 --rate 100 --imu-columns " +
+                              (faulty ? "--fault " + src + "/configs/faults/noise_inflation.yaml " : "") +
+                              "-o " + dir_.File(std::string(run) + ".csv")).exit_code, 0);
+  }
+  ASSERT_EQ(lt::RunLostplot("calibrate -q " + dir_.File("h.csv") + " --name drone -o " +
+                            dir_.File("imu.yaml")).exit_code, 0);
+  DetectorConfig imu_config;
+  ASSERT_TRUE(LoadDetectorConfig(dir_.File("imu.yaml"), &imu_config).ok());
+  ASSERT_TRUE(imu_config.has_imu());
+  // Never degraded: each decision's level is its flag (WARN flagged).
+  lt::WriteText(dir_.File("service.yaml"),
+                "schema_version: 1\ninput: {on_full: block}\nestimators:\n"
+                "  - name: drone\n    config: imu.yaml\n"
+                "    hysteresis: {degrade_after: 10000, recover_after: 1}\n");
+  VelocityStream f;
+  ASSERT_TRUE(ReadStreamCsv(dir_.File("f.csv"), &f).ok());
+  const std::vector<double>* c[10];
+  const char* names[10] = {"qw", "qx", "qy", "qz", "ax", "ay", "az", "wx", "wy", "wz"};
+  for (int k = 0; k < 10; ++k) {
+    c[k] = f.FindExtra(names[k]);
+    ASSERT_NE(c[k], nullptr) << names[k];
+  }
+  // The samples, 1000 s later (ROS stamps are not zero), as the node reads
+  // the stamps back; IMU k of row i at the interval's middle and its end.
+  struct Imu { double t_s; std::size_t row; };
+  std::vector<Imu> imu;
+  std::vector<double> t(f.size());
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    t[i] = Stamped(f.t_s[i] + 1000.0);
+    if (i > 0) imu.push_back({Stamped((f.t_s[i - 1] + f.t_s[i]) / 2.0 + 1000.0), i});
+    imu.push_back({t[i], i});
+  }
+  // serve's lines: each velocity after the IMU up to its stamp and its attitude.
+  std::string lines;
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    for (; k < imu.size() && imu[k].t_s <= t[i]; ++k) {
+      const std::size_t r = imu[k].row;
+      lines += "drone,imu," + Num(imu[k].t_s);
+      for (int j = 4; j < 10; ++j) lines += "," + Num((*c[j])[r]);
+      lines += "\n";
+    }
+    lines += "drone,att," + Num(t[i]);
+    for (int j = 0; j < 4; ++j) lines += "," + Num((*c[j])[i]);
+    lines += "\ndrone," + Num(t[i]) + "," + Num(f.vx_mps[i]) + "," + Num(f.vy_mps[i]) + "," +
+             Num(f.vz_mps[i]) + "\n";
+  }
+  lt::WriteText(dir_.File("lines.txt"), lines);
+  const lt::CommandResult serve =
+      lt::RunCommand(std::string("'") + LOSTPLOT_EXE + "' serve --config " +
+                     dir_.File("service.yaml") + " < " + dir_.File("lines.txt"));
+  ASSERT_EQ(serve.exit_code, 0) << serve.err;
+  std::vector<std::pair<double, bool>> reference;
+  {
+    std::istringstream in(serve.out);
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.find("\"type\":\"decision\"") == std::string::npos) continue;
+      const std::size_t at = line.find("\"t\":") + 4;
+      reference.emplace_back(std::stod(line.substr(at)),
+                             line.find("\"flagged\":true") != std::string::npos);
+    }
+  }
+  int reference_flagged = 0;
+  for (const auto& r : reference) reference_flagged += r.second;
+  ASSERT_GT(reference.size(), 200u);
+  ASSERT_GT(reference_flagged, 5);
+
+  Peer peer(domain_);
+  NodeProcess node({"--config", dir_.File("service.yaml"), "--input",
+                    "drone:/drone/odom:odometry:base_link", "--imu", "drone:/drone/imu",
+                    "--odometry-depth", "1000", "--imu-depth", "2000"},
+                   dir_.File("node.log"));
+  const dds_entity_t odom_writer = peer.OdometryWriter("rt/drone/odom");
+  const dds_entity_t imu_writer = peer.OdometryWriter("rt/drone/imu", sensor_msgs_msg_dds__Imu__desc);
+  ASSERT_TRUE(peer.WaitDiagnosticsMatched());
+  auto write_imu = [&](std::size_t k) {
+    sensor_msgs_msg_dds__Imu_ m;
+    std::memset(&m, 0, sizeof(m));
+    m.header.stamp = StampOf(imu[k].t_s);
+    char frame[] = "base_link";
+    m.header.frame_id = frame;
+    m.orientation.w = 1.0;
+    const std::size_t r = imu[k].row;
+    m.linear_acceleration = {(*c[4])[r], (*c[5])[r], (*c[6])[r]};
+    m.angular_velocity = {(*c[7])[r], (*c[8])[r], (*c[9])[r]};
+    dds_write(imu_writer, &m);
+  };
+  auto write_odom = [&](std::size_t i, const char* frame) {
+    nav_msgs_msg_dds__Odometry_ m;
+    std::memset(&m, 0, sizeof(m));
+    m.header.stamp = StampOf(t[i]);
+    char odom[] = "odom";
+    m.header.frame_id = odom;
+    m.child_frame_id = const_cast<char*>(frame);
+    m.pose.pose.orientation = {(*c[1])[i], (*c[2])[i], (*c[3])[i], (*c[0])[i]};
+    m.twist.twist.linear = {f.vx_mps[i], f.vy_mps[i], f.vz_mps[i]};
+    dds_write(odom_writer, &m);
+  };
+  // Discovery: odometry in a wrong frame (dropped), and the first IMU
+  // sample again and again (the copies after the first are out of order:
+  // dropped by the service) until the node has seen each.
+  bool primed = false;
+  for (int n = 0; n < 100 && !primed; ++n) {
+    write_odom(0, "priming");
+    write_imu(0);
+    primed = peer.WaitFor([](const Snapshot& s) {
+      return s.count("drone") && s.at("drone").Value("wrong_frame_samples") >= 1.0 &&
+             s.at("drone").Value("imu_samples") >= 1.0;
+    }, 0.5);
+  }
+  ASSERT_TRUE(primed);
+  EXPECT_EQ(peer.snapshots().back().at("drone").values.at("imu_channel"), "on");
+  {
+    // At 4x real time, each odometry after its IMU (as a robot publishes).
+    const auto start = Clock::now();
+    std::size_t k = 1;
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      std::this_thread::sleep_until(
+          start + std::chrono::microseconds(static_cast<long long>((t[i] - t[0]) / 4.0 * 1e6)));
+      for (; k < imu.size() && imu[k].t_s <= t[i]; ++k) write_imu(k);
+      write_odom(i, "base_link");
+    }
+  }
+  const double last_t_end = reference.back().first;
+  ASSERT_TRUE(peer.WaitFor([last_t_end](const Snapshot& s) {
+    return s.count("drone") && std::fabs(s.at("drone").Value("t_end_s") - last_t_end) < 1e-6;
+  }, 20.0)) << lt::ReadText(dir_.File("node.log"));
+  std::vector<std::pair<double, bool>> got;
+  for (const Snapshot& s : peer.snapshots()) {
+    if (!s.count("drone")) continue;
+    const double t_end = s.at("drone").Value("t_end_s");
+    if (std::isnan(t_end) || (!got.empty() && got.back().first == t_end)) continue;
+    got.emplace_back(t_end, s.at("drone").level == 1);
+  }
+  ASSERT_EQ(got.size(), reference.size()) << lt::ReadText(dir_.File("node.log"));
+  int same = 0;
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    EXPECT_NEAR(got[i].first, reference[i].first, 1e-6) << i;
+    EXPECT_EQ(got[i].second, reference[i].second) << i << " at t_end " << reference[i].first;
+    same += got[i].second == reference[i].second;
+  }
+  std::printf("ros2 node, IMU channel: %zu decisions, %d flagged by serve, %d of them the same "
+              "in the node\n", got.size(), reference_flagged, same);
+  EXPECT_NE(lt::ReadText(dir_.File("node.log")).find("drone: IMU channel on (/drone/imu"),
+            std::string::npos);
+  node.Stop();
+
+  // Without --imu the channel is off, though the config has the block.
+  NodeProcess plain({"--config", dir_.File("service.yaml"), "--duration", "60"},
+                    dir_.File("plain.log"));
+  ASSERT_TRUE(peer.WaitFor([](const Snapshot& s) {
+    return s.count("drone") && s.at("drone").values.count("imu_channel") &&
+           s.at("drone").values.at("imu_channel") == "off";
+  }, 20.0));
 }
 
 // Three estimators at 200 Hz in real time with the default sensor-data QoS
