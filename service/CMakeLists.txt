@@ -4,6 +4,7 @@
 # statistics. yaml-cpp for the service config.
 lostplot_add_library(service
   SOURCES
+    src/imu_sync.cc
     src/input_line.cc
     src/json_lines.cc
     src/service.cc

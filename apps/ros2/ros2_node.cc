@@ -12,6 +12,7 @@
 #include "dds/dds.h"
 #include "geometry_msgs.h"
 #include "lostplot/base/number_format.h"
+#include "lostplot/service/imu_sync.h"
 #include "lostplot/service/service_runner.h"
 #include "nav_msgs.h"
 #include "sensor_msgs.h"
@@ -46,9 +47,7 @@ const char* const kKeys[kKeyValues] = {
 // How long an odometry sample waits for the IMU that covers it, s of wall
 // time (ros2_node.h).
 constexpr double kMaxImuWait_s = 0.25;
-// IMU samples kept for odometry still to come at most; past this the
-// oldest go to the service.
-constexpr std::size_t kMaxImuPending = 4096;
+
 
 double WallSeconds() {
   timespec ts;
@@ -194,32 +193,16 @@ Status Ros2NodeOptions::Validate() const {
   return Status::Ok();
 }
 
-// An IMU sample waiting for the odometry it covers.
-struct ImuSample {
-  double t_s = 0.0;
-  double f_mps2[3] = {0, 0, 0}, w_rps[3] = {0, 0, 0};
-};
-
-// An odometry sample waiting for the IMU that covers it.
-struct HeldSample {
-  double t_s = 0.0, arrived_s = 0.0;
-  double v_mps[3] = {0, 0, 0};
-  double world_q_body[4] = {1, 0, 0, 0};  // w, x, y, z.
-};
-
 // One estimator's subscription and diagnostics.
 struct Estimator {
   InputTopic input;
   dds_entity_t reader = 0;
-  // The IMU channel's topic ("" none) and reader, the IMU samples received,
-  // the ones not yet given to the service and the odometry waiting for
-  // them, and the newest IMU stamp given (minus the latency).
+  // The IMU channel's topic ("" none) and reader, the IMU samples
+  // received, and the order they and the odometry go to the service in.
   std::string imu_topic;
   dds_entity_t imu_reader = 0;
   std::int64_t imu_samples = 0;
-  std::deque<ImuSample> imu_pending;
-  std::deque<HeldSample> held;
-  double imu_given_s = -INFINITY;
+  std::unique_ptr<service::ImuSync> sync;
   std::int64_t wrong_frame = 0;
   double last_frame_report_s = -1e9;
   // The DiagnosticStatus strings this node owns.
@@ -532,30 +515,13 @@ struct Ros2Node::Impl : public service::ServiceListener {
     return static_cast<double>(header.stamp.sec) + 1e-9 * header.stamp.nanosec;
   }
 
-  // Gives the service the odometry samples of estimator `e` whose IMU has
-  // come (ros2_node.h), with the IMU before them; `finish` gives every one.
+  // Gives the service the samples of estimator `e` that are ready
+  // (service::ImuSync); `finish` gives every one.
   void Release(int e, double now_s, bool finish) {
-    Estimator& est = estimators[e];
-    const double latency_s = service->detector_config(e).imu.latency_s;
-    auto give_imu = [&] {
-      const ImuSample& m = est.imu_pending.front();
-      service->PushImu(e, m.t_s, m.f_mps2, m.w_rps);
-      est.imu_given_s = m.t_s - latency_s;
-      est.imu_pending.pop_front();
-    };
-    while (!est.held.empty()) {
-      const HeldSample& h = est.held.front();
-      while (est.imu_given_s < h.t_s && !est.imu_pending.empty()) give_imu();
-      if (est.imu_given_s < h.t_s && !finish && now_s - h.arrived_s < kMaxImuWait_s) break;
-      service->PushAttitude(e, h.t_s, h.world_q_body);
-      if (!service->PushSample(e, h.t_s, h.v_mps, now_s)) {
-        ++rejected_[e];
-        dropped_changed = true;
-      }
-      est.held.pop_front();
-    }
-    while (est.imu_pending.size() > kMaxImuPending || (finish && !est.imu_pending.empty())) {
-      give_imu();
+    const int rejected = estimators[e].sync->Release(service.get(), now_s, finish);
+    if (rejected > 0) {
+      rejected_[e] += rejected;
+      dropped_changed = true;
     }
   }
 
@@ -579,17 +545,10 @@ struct Ros2Node::Impl : public service::ServiceListener {
     }
     const double t_s = StampSeconds(header);
     const double v_body_mps[3] = {v.x, v.y, v.z};
-    if (service->imu_on(e) && q != nullptr) {
+    if (est.sync && service->imu_on(e) && q != nullptr) {
       // Held until its IMU has come (Release).
-      HeldSample h;
-      h.t_s = t_s;
-      h.arrived_s = now_s;
-      std::copy(v_body_mps, v_body_mps + 3, h.v_mps);
-      h.world_q_body[0] = q->w;
-      h.world_q_body[1] = q->x;
-      h.world_q_body[2] = q->y;
-      h.world_q_body[3] = q->z;
-      est.held.push_back(h);
+      const double world_q_body[4] = {q->w, q->x, q->y, q->z};
+      est.sync->AddSample(t_s, v_body_mps, world_q_body, now_s);
       return;
     }
     if (!service->PushSample(e, t_s, v_body_mps, now_s)) {
@@ -655,15 +614,11 @@ struct Ros2Node::Impl : public service::ServiceListener {
         const auto* m = static_cast<const sensor_msgs_msg_dds__Imu_*>(samples[i]);
         ++est.imu_samples;
         if (!service->imu_on(e)) continue;
-        ImuSample x;
-        x.t_s = StampSeconds(m->header);
-        x.f_mps2[0] = m->linear_acceleration.x;
-        x.f_mps2[1] = m->linear_acceleration.y;
-        x.f_mps2[2] = m->linear_acceleration.z;
-        x.w_rps[0] = m->angular_velocity.x;
-        x.w_rps[1] = m->angular_velocity.y;
-        x.w_rps[2] = m->angular_velocity.z;
-        est.imu_pending.push_back(x);
+        const double f[3] = {m->linear_acceleration.x, m->linear_acceleration.y,
+                             m->linear_acceleration.z};
+        const double w[3] = {m->angular_velocity.x, m->angular_velocity.y,
+                             m->angular_velocity.z};
+        est.sync->AddImu(StampSeconds(m->header), f, w);
       }
       dds_return_loan(est.imu_reader, samples, n);
       if (n < kTakeBatch) break;
@@ -813,6 +768,7 @@ Status Ros2Node::Create(const service::ServiceConfig& config, const Ros2NodeOpti
                              "from the odometry's orientation; its --input must be odometry");
     }
     impl->estimators[e].imu_topic = imu.topic;
+    impl->estimators[e].sync = std::make_unique<service::ImuSync>(e, kMaxImuWait_s);
   }
   // Estimators without an IMU topic keep the velocity channel alone.
   service::ServiceOptions service_options = options.service;

@@ -32,12 +32,11 @@
 // DiagnosticStatus.
 //
 // With an IMU topic (Ros2NodeOptions::imu_inputs) each odometry sample
-// waits, in its pass, for the first IMU sample stamped at or after it
-// (minus the config's imu.latency_s), so that the service has the IMU over
-// the sample's whole interval, as `serve` has with its lines in time order;
-// one still uncovered after kMaxImuWait_s of wall time goes on without
-// (the service then holds the last IMU, or restarts the channel). The
-// DiagnosticStatus says imu_channel on or off and counts imu_samples. Not thread-safe: Run() drives everything on the calling
+// waits for the first IMU sample stamped at or after it (minus the
+// config's imu.latency_s), up to 0.25 s of wall time (service::ImuSync),
+// so that the service has the IMU over the sample's whole interval, as
+// `serve` has with its lines in time order. The DiagnosticStatus says
+// imu_channel on or off and counts imu_samples. Not thread-safe: Run() drives everything on the calling
 // thread.
 #pragma once
 
