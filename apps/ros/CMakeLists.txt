@@ -7,10 +7,12 @@ find_path(LOSTPLOT_ROS_MSGS_INCLUDE nav_msgs/Odometry.h)
 find_path(LOSTPLOT_ROS_DIAG_INCLUDE diagnostic_msgs/DiagnosticArray.h)
 find_path(LOSTPLOT_ROS_SRVS_INCLUDE std_srvs/SetBool.h)
 find_path(LOSTPLOT_ROS_GEOM_INCLUDE geometry_msgs/TwistStamped.h)
+find_path(LOSTPLOT_ROS_SENSOR_INCLUDE sensor_msgs/Imu.h)
 find_package(Boost QUIET COMPONENTS system)
 if(NOT LOSTPLOT_ROSCPP_FOUND OR NOT LOSTPLOT_ROS_MSGS_INCLUDE OR NOT LOSTPLOT_ROS_DIAG_INCLUDE
-   OR NOT LOSTPLOT_ROS_SRVS_INCLUDE OR NOT LOSTPLOT_ROS_GEOM_INCLUDE OR NOT Boost_FOUND)
-  message(STATUS "lostplot: ROS 1 (roscpp, nav/geometry/diagnostic msgs, std_srvs) not found; "
+   OR NOT LOSTPLOT_ROS_SRVS_INCLUDE OR NOT LOSTPLOT_ROS_GEOM_INCLUDE
+   OR NOT LOSTPLOT_ROS_SENSOR_INCLUDE OR NOT Boost_FOUND)
+  message(STATUS "lostplot: ROS 1 (roscpp, nav/geometry/sensor/diagnostic msgs, std_srvs) not found; "
                  "the ROS node is not built")
   return()
 endif()

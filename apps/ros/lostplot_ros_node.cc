@@ -6,7 +6,7 @@
 // Service::Diagnose: OK healthy, WARN a flagged window or an invalid sample
 // while still healthy, ERROR degraded or wrong_rate (the message names both
 // rates), STALE silent; key-values score, threshold, speed, speed bin,
-// cut-off) and
+// cut-off, status, t_end_s, imu_channel on/off) and
 // the same DiagnosticStatus, latched, on ~<name>/health. Services:
 // ~<name>/set_healthy (std_srvs/SetBool: learn while true) and
 // ~<name>/commit (std_srvs/Trigger: write the learned config and switch).
@@ -17,14 +17,22 @@
 //   ~service_config  path of the service config (SERVICE.yaml), required
 //   ~inputs          list of "NAME:TOPIC:TYPE", TYPE odometry | twist_stamped
 //   ~learn           learn on every estimator for the whole run (bool)
+//   ~imu_inputs      list of "NAME:TOPIC": the sensor_msgs/Imu topic of
+//                    estimator NAME for its IMU channel (on when its config
+//                    has the imu block and its input is odometry, whose
+//                    orientation is the attitude; default: none, off)
 // Stream time is the message header stamp (the receive time if it is zero);
 // Odometry velocity is taken in its child (body) frame, TwistStamped as given.
+// The IMU is taken in the odometry's child frame (no TF is read); each
+// odometry sample waits for the IMU that covers it (service::ImuSync, at
+// most 0.25 s), as `serve` takes its lines in time order.
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <diagnostic_msgs/DiagnosticStatus.h>
 #include <diagnostic_msgs/KeyValue.h>
 #include <geometry_msgs/TwistStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
+#include <sensor_msgs/Imu.h>
 #include <std_srvs/SetBool.h>
 #include <std_srvs/Trigger.h>
 
@@ -34,6 +42,7 @@
 #include <vector>
 
 #include "lostplot/base/number_format.h"
+#include "lostplot/service/imu_sync.h"
 #include "lostplot/service/service.h"
 #include "lostplot/service/service_config.h"
 #include "lostplot/service/service_runner.h"
@@ -65,7 +74,7 @@ class RosListener : public lostplot::service::ServiceListener {
     const lostplot::service::DiagnosticState diagnostic = service_->Diagnose(e, &d);
     s.level = diagnostic.level;
     s.message = diagnostic.message;
-    s.values.resize(7);
+    s.values.resize(8);
     Set(&s.values[0], "score_m2_s2", d.score_m2_s2);
     Set(&s.values[1], "threshold_m2_s2", d.threshold_m2_s2);
     Set(&s.values[2], "speed_mps", d.speed_mps);
@@ -75,6 +84,8 @@ class RosListener : public lostplot::service::ServiceListener {
     s.values[5].value = lostplot::DecisionStatusName(d.status);
     s.values[6].key = "t_end_s";
     s.values[6].value = lostplot::FormatNumber(d.t_end_s);
+    s.values[7].key = "imu_channel";
+    s.values[7].value = service_->imu_on(e) ? "on" : "off";
     Publish(e, d.t_end_s);
   }
   void OnHealthChange(int e, double t_s, Health from, Health to) override {
@@ -145,11 +156,12 @@ int main(int argc, char** argv) {
   ros::NodeHandle nh;
   ros::NodeHandle private_nh("~");
   std::string config_path;
-  std::vector<std::string> inputs;
+  std::vector<std::string> inputs, imu_inputs;
   bool learn = false;
   private_nh.getParam("service_config", config_path);
   private_nh.getParam("inputs", inputs);
   private_nh.getParam("learn", learn);
+  private_nh.getParam("imu_inputs", imu_inputs);
   if (config_path.empty()) {
     ROS_FATAL("lostplot: parameter ~service_config is required");
     return 2;
@@ -160,10 +172,62 @@ int main(int argc, char** argv) {
     ROS_FATAL("lostplot: %s", status.message().c_str());
     return 4;
   }
+  // "NAME:TOPIC:TYPE" entries and "NAME:TOPIC" IMU entries, checked first.
+  struct Input {
+    int estimator;
+    std::string topic, type;
+  };
+  std::vector<Input> parsed;
+  for (const std::string& input : inputs) {
+    const auto a = input.find(':');
+    const auto b = input.rfind(':');
+    if (a == std::string::npos || b == a) {
+      ROS_FATAL("lostplot: ~inputs entry '%s' is not NAME:TOPIC:TYPE", input.c_str());
+      return 2;
+    }
+    const std::string name = input.substr(0, a);
+    const int e = config.EstimatorIndex(name);
+    if (e < 0) {
+      ROS_FATAL("lostplot: ~inputs names '%s', which the service config does not", name.c_str());
+      return 2;
+    }
+    parsed.push_back({e, input.substr(a + 1, b - a - 1), input.substr(b + 1)});
+    if (parsed.back().type != "odometry" && parsed.back().type != "twist_stamped") {
+      ROS_FATAL("lostplot: input type '%s' must be odometry or twist_stamped",
+                parsed.back().type.c_str());
+      return 2;
+    }
+  }
+  std::vector<std::string> imu_topic(config.estimators.size());
+  for (const std::string& entry : imu_inputs) {
+    const auto a = entry.find(':');
+    const int e = a == std::string::npos ? -1 : config.EstimatorIndex(entry.substr(0, a));
+    if (a == std::string::npos || a + 1 >= entry.size()) {
+      ROS_FATAL("lostplot: ~imu_inputs entry '%s' is not NAME:TOPIC", entry.c_str());
+      return 2;
+    }
+    if (e < 0) {
+      ROS_FATAL("lostplot: ~imu_inputs names '%s', which the service config does not",
+                entry.substr(0, a).c_str());
+      return 2;
+    }
+    bool odometry = false;
+    for (const Input& in : parsed) odometry = odometry || (in.estimator == e && in.type == "odometry");
+    if (!odometry) {
+      ROS_FATAL("lostplot: ~imu_inputs '%s': the IMU channel takes the attitude from the "
+                "odometry's orientation; give the estimator an odometry input", entry.c_str());
+      return 2;
+    }
+    imu_topic[e] = entry.substr(a + 1);
+  }
   RosListener listener;
   lostplot::service::ServiceOptions options;
   options.learn_all = learn;
   options.tool_version = "lostplot_ros_node";
+  // Estimators without an IMU topic keep the velocity channel alone.
+  for (std::size_t e = 0; e < imu_topic.size(); ++e) {
+    if (imu_topic[e].empty()) options.imu_off.push_back(config.estimators[e].name);
+  }
   std::unique_ptr<lostplot::service::Service> service;
   status = lostplot::service::Service::Create(config, options, &listener,
                                               lostplot::service::MonotonicSeconds(), &service);
@@ -175,40 +239,58 @@ int main(int argc, char** argv) {
   service->Start();
   lostplot::service::Service* s = service.get();
 
-  // One subscription per "NAME:TOPIC:TYPE".
+  // The IMU channel's order of IMU and odometry, per estimator with one.
+  std::vector<std::unique_ptr<lostplot::service::ImuSync>> sync(imu_topic.size());
   std::vector<ros::Subscriber> subscribers;
-  for (const std::string& input : inputs) {
-    const auto a = input.find(':');
-    const auto b = input.rfind(':');
-    if (a == std::string::npos || b == a) {
-      ROS_FATAL("lostplot: ~inputs entry '%s' is not NAME:TOPIC:TYPE", input.c_str());
-      return 2;
+  for (std::size_t e = 0; e < imu_topic.size(); ++e) {
+    if (imu_topic[e].empty()) continue;
+    const std::string& name = config.estimators[e].name;
+    if (!s->imu_on(static_cast<int>(e))) {
+      ROS_WARN("lostplot: %s: IMU channel off (its config has no imu block); %s is ignored",
+               name.c_str(), imu_topic[e].c_str());
+      continue;
     }
-    const std::string name = input.substr(0, a), topic = input.substr(a + 1, b - a - 1),
-                      type = input.substr(b + 1);
-    const int e = config.EstimatorIndex(name);
-    if (e < 0) {
-      ROS_FATAL("lostplot: ~inputs names '%s', which the service config does not", name.c_str());
-      return 2;
-    }
-    if (type == "odometry") {
+    ROS_INFO("lostplot: %s: IMU channel on (%s, attitude from the odometry)", name.c_str(),
+             imu_topic[e].c_str());
+    sync[e] = std::make_unique<lostplot::service::ImuSync>(static_cast<int>(e));
+    lostplot::service::ImuSync* q = sync[e].get();
+    subscribers.push_back(nh.subscribe<sensor_msgs::Imu>(
+        imu_topic[e], 10000, [s, q](const sensor_msgs::Imu::ConstPtr& m) {
+          const double f[3] = {m->linear_acceleration.x, m->linear_acceleration.y,
+                               m->linear_acceleration.z};
+          const double w[3] = {m->angular_velocity.x, m->angular_velocity.y,
+                               m->angular_velocity.z};
+          q->AddImu(StampSeconds(m->header.stamp), f, w);
+          q->Release(s, lostplot::service::MonotonicSeconds(), false);
+        }));
+  }
+
+  // One subscription per "NAME:TOPIC:TYPE".
+  for (const Input& input : parsed) {
+    const int e = input.estimator;
+    if (input.type == "odometry") {
+      lostplot::service::ImuSync* q = sync[e].get();
       subscribers.push_back(nh.subscribe<nav_msgs::Odometry>(
-          topic, 10000, [s, e](const nav_msgs::Odometry::ConstPtr& m) {
+          input.topic, 10000, [s, e, q](const nav_msgs::Odometry::ConstPtr& m) {
             const double v[3] = {m->twist.twist.linear.x, m->twist.twist.linear.y,
                                  m->twist.twist.linear.z};
-            s->PushSample(e, StampSeconds(m->header.stamp), v,
-                          lostplot::service::MonotonicSeconds());
+            const double now_s = lostplot::service::MonotonicSeconds();
+            if (q != nullptr && s->imu_on(e)) {
+              const auto& o = m->pose.pose.orientation;
+              const double world_q_body[4] = {o.w, o.x, o.y, o.z};
+              q->AddSample(StampSeconds(m->header.stamp), v, world_q_body, now_s);
+              q->Release(s, now_s, false);
+              return;
+            }
+            s->PushSample(e, StampSeconds(m->header.stamp), v, now_s);
           }));
-    } else if (type == "twist_stamped") {
+    } else {
       subscribers.push_back(nh.subscribe<geometry_msgs::TwistStamped>(
-          topic, 10000, [s, e](const geometry_msgs::TwistStamped::ConstPtr& m) {
+          input.topic, 10000, [s, e](const geometry_msgs::TwistStamped::ConstPtr& m) {
             const double v[3] = {m->twist.linear.x, m->twist.linear.y, m->twist.linear.z};
             s->PushSample(e, StampSeconds(m->header.stamp), v,
                           lostplot::service::MonotonicSeconds());
           }));
-    } else {
-      ROS_FATAL("lostplot: input type '%s' must be odometry or twist_stamped", type.c_str());
-      return 2;
     }
   }
 
@@ -235,10 +317,18 @@ int main(int argc, char** argv) {
         }));
   }
   // Staleness, on the same (single) callback thread as the samples.
-  ros::Timer tick = nh.createTimer(ros::Duration(0.1), [s](const ros::TimerEvent&) {
-    s->Tick(lostplot::service::MonotonicSeconds());
+  // Odometry that waited too long for its IMU goes on here, too.
+  ros::Timer tick = nh.createTimer(ros::Duration(0.1), [s, &sync](const ros::TimerEvent&) {
+    const double now_s = lostplot::service::MonotonicSeconds();
+    for (auto& q : sync) {
+      if (q) q->Release(s, now_s, false);
+    }
+    s->Tick(now_s);
   });
   ros::spin();
+  for (auto& q : sync) {
+    if (q) q->Release(s, lostplot::service::MonotonicSeconds(), true);
+  }
   s->Finish(lostplot::service::MonotonicSeconds());
   return 0;
 }

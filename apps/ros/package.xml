@@ -9,6 +9,7 @@
   <depend>roscpp</depend>
   <depend>nav_msgs</depend>
   <depend>geometry_msgs</depend>
+  <depend>sensor_msgs</depend>
   <depend>diagnostic_msgs</depend>
   <depend>std_srvs</depend>
 </package>

@@ -123,18 +123,43 @@ void ShiftedStream(const std::string& in, const std::string& out, double offset_
   if (last_fault_s) *last_fault_s = last_fault;
 }
 
-TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
+// Why the ROS tests cannot run here ("" when they can): the node was not
+// built, or roslaunch cannot resolve 'localhost' for its own machine (a
+// bare system without /etc/hosts).
+std::string RosSkipReason() {
   if (std::string(LOSTPLOT_ROS_NODE).empty()) {
-    GTEST_SKIP() << "the ROS node was not built (ROS 1 packages not found): skipping";
+    return "the ROS node was not built (ROS 1 packages not found): skipping";
   }
-  // roslaunch resolves the name 'localhost' for its own machine; a bare
-  // system without /etc/hosts cannot.
   addrinfo* found = nullptr;
   if (getaddrinfo("localhost", nullptr, nullptr, &found) != 0) {
-    GTEST_SKIP() << "'localhost' does not resolve here (no /etc/hosts?); "
-                    "roslaunch needs it: skipping";
+    return "'localhost' does not resolve here (no /etc/hosts?); roslaunch needs it: skipping";
   }
   freeaddrinfo(found);
+  return "";
+}
+
+// The environment of every ROS command of a test in `dir`: the master on
+// 127.0.0.1:port, logs in `dir`, the node's package folder.
+std::string RosEnv(const TempDir& dir, int port) {
+  return "env ROS_MASTER_URI=http://127.0.0.1:" + std::to_string(port) +
+         " ROS_IP=127.0.0.1 ROS_HOME='" + dir.path() + "' ROS_LOG_DIR='" + dir.File("log") +
+         "' ROS_PACKAGE_PATH='" +
+         std::string(LOSTPLOT_ROS_NODE).substr(0, std::string(LOSTPLOT_ROS_NODE).rfind("/lostplot/")) +
+         "' ";
+}
+
+// Waits up to 15 s for the master on `port`.
+bool WaitForMaster(int port) {
+  for (int i = 0; i < 150; ++i) {
+    if (PortOpen(port)) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return false;
+}
+
+TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
+  const std::string skip = RosSkipReason();
+  if (!skip.empty()) GTEST_SKIP() << skip;
   TempDir dir;
   const ProcessSweep sweep(dir.path());
   const std::string exe = std::string("'") + LOSTPLOT_EXE + "'";
@@ -218,20 +243,10 @@ TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
 
   // roscore on a free port, loopback only.
   const int port = FreeLoopbackPort();
-  const std::string env = "env ROS_MASTER_URI=http://127.0.0.1:" + std::to_string(port) +
-                          " ROS_IP=127.0.0.1 ROS_HOME='" + dir.path() + "' ROS_LOG_DIR='" +
-                          dir.File("log") + "' ROS_PACKAGE_PATH='" +
-                          std::string(LOSTPLOT_ROS_NODE).substr(
-                              0, std::string(LOSTPLOT_ROS_NODE).rfind("/lostplot/")) +
-                          "' ";
+  const std::string env = RosEnv(dir, port);
   Background roscore(env + "roscore -p " + std::to_string(port) + " > '" +
                      dir.File("roscore.txt") + "' 2>&1");
-  bool master_up = false;
-  for (int i = 0; i < 150 && !master_up; ++i) {
-    master_up = PortOpen(port);
-    if (!master_up) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  ASSERT_TRUE(master_up) << ReadText(dir.File("roscore.txt"));
+  ASSERT_TRUE(WaitForMaster(port)) << ReadText(dir.File("roscore.txt"));
   Background node(env + "roslaunch lostplot lostplot.launch service_config:='" +
                   dir.File("service.yaml") + "' inputs:='[est:/est/odometry:odometry]' > '" +
                   dir.File("node.txt") + "' 2>&1");
@@ -338,6 +353,103 @@ TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
   std::printf("[ ros ] a %s Hz stream for a %s Hz config: %d ERROR statuses naming both rates\n",
               FormatNumber(est.signal.sample_rate_hz / 4).c_str(),
               FormatNumber(est.signal.sample_rate_hz).c_str(), wrong_rate_statuses);
+}
+
+// The IMU channel on ROS 1: a simulated faulty flight with the IMU the EKF
+// took in a bag (nav_msgs/Odometry with the attitude as its orientation,
+// sensor_msgs/Imu at twice its rate on a topic of its own). GIVEN a config
+// with the imu block and serve's decisions on the same samples as lines in
+// time order (written by the bag writer with the stamps the node reads),
+// WHEN the node takes both (~imu_inputs) and the bag is played, THEN every
+// decision is serve's, flagged (WARN) on the same windows, and the
+// diagnostics say imu_channel on.
+TEST(RosNodeTest, ImuInputGivesServesBlackBoxDecisions) {
+  const std::string skip = RosSkipReason();
+  if (!skip.empty()) GTEST_SKIP() << skip;
+  TempDir dir;
+  const ProcessSweep sweep(dir.path());
+  const std::string source = LOSTPLOT_SOURCE_DIR;
+  for (const char* run : {"h", "f"}) {
+    const bool faulty = run[0] == 'f';
+    const CommandResult r = RunLostplot(
+        "simulate -q --scenario '" + source + "/configs/sim/figure8.yaml' --seed " +
+        (faulty ? "3" : "1") + " --duration 30 --rate 100 --imu-columns " +
+        (faulty ? "--fault '" + source + "/configs/faults/noise_inflation.yaml' " : "") + "-o '" +
+        dir.File(std::string(run) + ".csv") + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  CommandResult r = RunLostplot("calibrate -q '" + dir.File("h.csv") + "' --name est -o '" +
+                                dir.File("est.yaml") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // Never degraded: each decision's level is its flag (WARN flagged).
+  WriteText(dir.File("service.yaml"),
+            "schema_version: 1\ninput: {on_full: block}\nestimators:\n"
+            "  - name: est\n    config: est.yaml\n    stale_timeout_s: 60\n"
+            "    hysteresis: {degrade_after: 10000, recover_after: 1}\n");
+  r = RunCommand("/usr/bin/python3 '" + source + "/tests/service/ros_helper.py' write-bag-imu '" +
+                 dir.File("f.csv") + "' '" + dir.File("f.bag") + "' /est/odometry /est/imu '" +
+                 dir.File("lines.txt") + "' est 1000");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const CommandResult serve = RunCommand(std::string("'") + LOSTPLOT_EXE + "' serve --config '" +
+                                         dir.File("service.yaml") + "' < '" +
+                                         dir.File("lines.txt") + "'");
+  ASSERT_EQ(serve.exit_code, 0) << serve.err;
+  std::vector<std::pair<double, bool>> reference;
+  for (const std::string& line : Lines(serve.out)) {
+    if (line.find("\"type\":\"decision\"") == std::string::npos) continue;
+    reference.emplace_back(std::stod(line.substr(line.find("\"t\":") + 4)),
+                           line.find("\"flagged\":true") != std::string::npos);
+  }
+  int reference_flagged = 0;
+  for (const auto& d : reference) reference_flagged += d.second;
+  ASSERT_GT(reference.size(), 200u) << serve.out.substr(0, 2000);
+  ASSERT_GT(reference_flagged, 5);
+
+  const int port = FreeLoopbackPort();
+  const std::string env = RosEnv(dir, port);
+  Background roscore(env + "roscore -p " + std::to_string(port) + " > '" +
+                     dir.File("roscore.txt") + "' 2>&1");
+  ASSERT_TRUE(WaitForMaster(port)) << ReadText(dir.File("roscore.txt"));
+  Background node(env + "roslaunch lostplot lostplot.launch service_config:='" +
+                  dir.File("service.yaml") + "' inputs:='[est:/est/odometry:odometry]' " +
+                  "imu_inputs:='[est:/est/imu]' > '" + dir.File("node.txt") + "' 2>&1");
+  Background listener(env + "/usr/bin/python3 '" + source +
+                      "/tests/service/ros_helper.py' listen '" + dir.File("diag.csv") +
+                      "' 300 > '" + dir.File("listener.txt") + "' 2>&1");
+  for (int i = 0; i < 150 && !FileExists(dir.File("diag.csv.ready")); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(FileExists(dir.File("diag.csv.ready"))) << ReadText(dir.File("listener.txt"));
+  r = RunCommand(env + "timeout 120 rosbag play -q -r 20 -d 0.5 --queue=100000 "
+                 "--wait-for-subscribers '" + dir.File("f.bag") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err << ReadText(dir.File("node.txt"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  listener.Signal(SIGINT);
+  listener.Wait(5.0);
+  node.Signal(SIGINT);
+  node.Wait(10.0);
+  roscore.Signal(SIGINT);
+  roscore.Wait(10.0);
+
+  // The node's decisions: one status per decision, stamped at its t_end.
+  std::vector<std::pair<double, bool>> got;
+  for (const std::string& line : Lines(ReadText(dir.File("diag.csv")))) {
+    if (line.find(",lostplot: est,") == std::string::npos) continue;
+    const double stamp = std::stod(line.substr(0, line.find(',')));
+    const int level = std::stoi(line.substr(line.find(",lostplot: est,") + 15));
+    got.emplace_back(stamp, level == 1);
+  }
+  const std::string node_log = ReadText(dir.File("node.txt"));
+  EXPECT_NE(node_log.find("est: IMU channel on (/est/imu"), std::string::npos) << node_log;
+  ASSERT_EQ(got.size(), reference.size()) << node_log;
+  int same = 0;
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    EXPECT_NEAR(got[i].first, reference[i].first, 1e-6) << i;
+    EXPECT_EQ(got[i].second, reference[i].second) << i << " at t_end " << reference[i].first;
+    same += got[i].second == reference[i].second;
+  }
+  std::printf("[ ros ] IMU channel: %zu decisions, %d flagged by serve, %d the same in the "
+              "node\n", got.size(), reference_flagged, same);
 }
 
 }  // namespace
