@@ -19,6 +19,7 @@
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/imu_consistency.h"
 #include "lostplot/detector/stream.h"
+#include "lostplot/service/imu_sync.h"
 #include "lostplot/service/input_line.h"
 #include "lostplot/service/json_lines.h"
 #include "lostplot/service/service.h"
@@ -787,6 +788,66 @@ TEST_F(ImuCliTest, ServeTakesImuAndAttitudeLines) {
   EXPECT_EQ(line, std::to_string(total_lines));
   // The service went on: as many decisions as before.
   EXPECT_EQ(OfType(bad.out, "decision").size(), decisions.size());
+}
+
+// GIVEN the service lines of a stream in time order, and the same samples
+// through service::ImuSync (the ROS nodes' order) with each odometry
+// sample arriving before the IMU that covers it
+// THEN the decisions are the same, line for line; and an odometry sample
+// whose IMU never comes goes on after the wait.
+TEST_F(ImuCliTest, ImuSyncGivesTheDecisionsOfLinesInTimeOrder) {
+  VelocityStream f1;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &f1).ok());
+  service::ServiceConfig config;
+  service::EstimatorSpec spec;
+  spec.name = "f1";
+  spec.config_path = dir_->File("config.yaml");
+  spec.stale_timeout_s = 1000.0;
+  config.estimators.push_back(spec);
+  auto decisions = [&](bool through_sync) {
+    std::vector<std::string> out;
+    service::JsonLinesListener listener([&out](std::string_view line) {
+      if (line.find("\"type\":\"decision\"") != std::string_view::npos) out.emplace_back(line);
+    });
+    std::unique_ptr<service::Service> svc;
+    EXPECT_TRUE(service::Service::Create(config, {}, &listener, 0.0, &svc).ok());
+    listener.set_service(svc.get());
+    if (!through_sync) {
+      const std::string text = ServiceLines(f1, "f1", [](std::size_t, char) { return false; });
+      std::size_t line_number = 0;
+      for (std::size_t begin = 0; begin < text.size();) {
+        const auto end = text.find('\n', begin);
+        svc->HandleLine(text.substr(begin, end - begin), ++line_number, 0.0);
+        begin = end + 1;
+      }
+      return out;
+    }
+    service::ImuSync sync(0);
+    for (std::size_t i = 0; i < f1.size(); ++i) {
+      const ImuSampleInput in = ImuAt(f1, i);
+      const double v[3] = {f1.vx_mps[i], f1.vy_mps[i], f1.vz_mps[i]};
+      sync.AddSample(f1.t_s[i], v, in.world_q_body, 0.0);
+      EXPECT_EQ(sync.Release(svc.get(), 0.0, false), 0);
+      EXPECT_EQ(sync.waiting_samples(), 1u) << i;  // Its IMU has not come.
+      sync.AddImu(f1.t_s[i], in.f_body_mps2, in.w_body_rps);
+      EXPECT_EQ(sync.Release(svc.get(), 0.0, false), 0);
+      EXPECT_EQ(sync.waiting_samples(), 0u) << i;
+    }
+    // A sample whose IMU never comes waits, then goes on.
+    const double v[3] = {0.0, 0.0, 0.0};
+    const double q[4] = {1.0, 0.0, 0.0, 0.0};
+    sync.AddSample(f1.t_s.back() + 0.01, v, q, 5.0);
+    sync.Release(svc.get(), 5.1, false);
+    EXPECT_EQ(sync.waiting_samples(), 1u);
+    sync.Release(svc.get(), 5.3, false);
+    EXPECT_EQ(sync.waiting_samples(), 0u);
+    EXPECT_EQ(svc->GetStatus(5.3).estimators[0].samples, static_cast<std::int64_t>(f1.size() + 1));
+    return out;
+  };
+  const std::vector<std::string> lines = decisions(false), synced = decisions(true);
+  ASSERT_GT(lines.size(), 250u);
+  ASSERT_GE(synced.size(), lines.size());
+  for (std::size_t i = 0; i < lines.size(); ++i) EXPECT_EQ(synced[i], lines[i]) << i;
 }
 
 // GIVEN a service whose config has the imu block
