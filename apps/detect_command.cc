@@ -674,7 +674,10 @@ void AddDetectCommand(CLI::App* app, Runner* runner) {
       "joint_threshold and velocity_flagged (the velocity channel alone); the\n"
       "JSON adds channel, imu_scored_windows, imu_flagged, velocity_flagged and\n"
       "its events' peak_score is the combined ratio. Otherwise the output is\n"
-      "the velocity channel's alone and a line says the channel is off.");
+      "the velocity channel's alone and a line says the channel is off.\n"
+      "An IMU latency (--imu-latency, else imu.latency_s) shifts the IMU's\n"
+      "stamps; with IN '-' each decision then waits for the row that much later\n"
+      "(the same rows as file mode, that much stream time later).");
   command->add_option("input", args->input, "Velocity log, or - for stdin")
       ->required();
   AddInputOptions(command, &args->input_options);
