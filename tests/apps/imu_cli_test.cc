@@ -85,6 +85,16 @@ class ImuCliTest : public ::testing::Test {
     ASSERT_EQ(cal.exit_code, 0) << cal.err;
   }
   static void TearDownTestSuite() { delete dir_; }
+  // A service of one estimator, f1, with the config that has the imu block.
+  static service::ServiceConfig F1ServiceConfig() {
+    service::ServiceConfig config;
+    service::EstimatorSpec spec;
+    spec.name = "f1";
+    spec.config_path = dir_->File("config.yaml");
+    spec.stale_timeout_s = 1000.0;
+    config.estimators.push_back(spec);
+    return config;
+  }
   static testing::TempDir* dir_;
 };
 testing::TempDir* ImuCliTest::dir_ = nullptr;
@@ -798,12 +808,7 @@ TEST_F(ImuCliTest, ServeTakesImuAndAttitudeLines) {
 TEST_F(ImuCliTest, ImuSyncGivesTheDecisionsOfLinesInTimeOrder) {
   VelocityStream f1;
   ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &f1).ok());
-  service::ServiceConfig config;
-  service::EstimatorSpec spec;
-  spec.name = "f1";
-  spec.config_path = dir_->File("config.yaml");
-  spec.stale_timeout_s = 1000.0;
-  config.estimators.push_back(spec);
+  const service::ServiceConfig config = F1ServiceConfig();
   auto decisions = [&](bool through_sync) {
     std::vector<std::string> out;
     service::JsonLinesListener listener([&out](std::string_view line) {
@@ -857,12 +862,7 @@ TEST_F(ImuCliTest, ImuSyncGivesTheDecisionsOfLinesInTimeOrder) {
 TEST_F(ImuCliTest, ServiceImuPathAllocatesNothing) {
   VelocityStream f1;
   ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &f1).ok());
-  service::ServiceConfig config;
-  service::EstimatorSpec spec;
-  spec.name = "f1";
-  spec.config_path = dir_->File("config.yaml");
-  spec.stale_timeout_s = 1000.0;
-  config.estimators.push_back(spec);
+  const service::ServiceConfig config = F1ServiceConfig();
   std::size_t bytes = 0;
   service::JsonLinesListener listener(
       [&bytes](std::string_view line) { bytes += line.size(); });

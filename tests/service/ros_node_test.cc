@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -157,6 +158,52 @@ bool WaitForMaster(int port) {
   return false;
 }
 
+// roscore on a free loopback port, the node by its launch file (with the
+// service config dir/service.yaml and `launch_args`) and a /diagnostics
+// listener writing dir/diag.csv; why() is not empty when the master or the
+// listener did not come up. Stop() ends them, listener first.
+class RosRun {
+ public:
+  RosRun(const TempDir& dir, const std::string& launch_args) {
+    const int port = FreeLoopbackPort();
+    env_ = RosEnv(dir, port);
+    roscore_ = std::make_unique<Background>(env_ + "roscore -p " + std::to_string(port) +
+                                            " > '" + dir.File("roscore.txt") + "' 2>&1");
+    if (!WaitForMaster(port)) {
+      why_ = "no master: " + ReadText(dir.File("roscore.txt"));
+      return;
+    }
+    node_ = std::make_unique<Background>(env_ + "roslaunch lostplot lostplot.launch service_config:='" +
+                                         dir.File("service.yaml") + "' " + launch_args + " > '" +
+                                         dir.File("node.txt") + "' 2>&1");
+    listener_ = std::make_unique<Background>(
+        env_ + "/usr/bin/python3 '" + std::string(LOSTPLOT_SOURCE_DIR) +
+        "/tests/service/ros_helper.py' listen '" + dir.File("diag.csv") + "' 300 > '" +
+        dir.File("listener.txt") + "' 2>&1");
+    for (int i = 0; i < 150 && !FileExists(dir.File("diag.csv.ready")); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    if (!FileExists(dir.File("diag.csv.ready"))) {
+      why_ = "no listener: " + ReadText(dir.File("listener.txt"));
+    }
+  }
+  const std::string& env() const { return env_; }
+  const std::string& why() const { return why_; }
+  void Stop() {
+    for (auto [process, wait_s] : {std::make_pair(listener_.get(), 5.0),
+                                   std::make_pair(node_.get(), 10.0),
+                                   std::make_pair(roscore_.get(), 10.0)}) {
+      if (process == nullptr) continue;
+      process->Signal(SIGINT);
+      process->Wait(wait_s);
+    }
+  }
+
+ private:
+  std::string env_, why_;
+  std::unique_ptr<Background> roscore_, node_, listener_;
+};
+
 TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
   const std::string skip = RosSkipReason();
   if (!skip.empty()) GTEST_SKIP() << skip;
@@ -241,22 +288,10 @@ TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
                  dir.File("fault.csv") + "' '" + dir.File("fault.bag") + "' /est/odometry");
   ASSERT_EQ(r.exit_code, 0) << r.err;
 
-  // roscore on a free port, loopback only.
-  const int port = FreeLoopbackPort();
-  const std::string env = RosEnv(dir, port);
-  Background roscore(env + "roscore -p " + std::to_string(port) + " > '" +
-                     dir.File("roscore.txt") + "' 2>&1");
-  ASSERT_TRUE(WaitForMaster(port)) << ReadText(dir.File("roscore.txt"));
-  Background node(env + "roslaunch lostplot lostplot.launch service_config:='" +
-                  dir.File("service.yaml") + "' inputs:='[est:/est/odometry:odometry]' > '" +
-                  dir.File("node.txt") + "' 2>&1");
-  Background listener(env + "/usr/bin/python3 '" + source +
-                      "/tests/service/ros_helper.py' listen '" + dir.File("diag.csv") +
-                      "' 300 > '" + dir.File("listener.txt") + "' 2>&1");
-  for (int i = 0; i < 150 && !FileExists(dir.File("diag.csv.ready")); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  ASSERT_TRUE(FileExists(dir.File("diag.csv.ready"))) << ReadText(dir.File("listener.txt"));
+  // roscore on a free port, loopback only; the node; the listener.
+  RosRun ros(dir, "inputs:='[est:/est/odometry:odometry]'");
+  ASSERT_TRUE(ros.why().empty()) << ros.why();
+  const std::string& env = ros.env();
   // Learning through the node's std_srvs/SetBool service.
   r = RunCommand(env + "timeout 60 rosservice call --wait /lostplot/est/set_healthy 'data: true'");
   EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
@@ -297,12 +332,7 @@ TEST(RosNodeTest, DiagnosticsGoOkErrorOkWithinEvaluateLatency) {
                  dir.File("slow.bag") + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-  listener.Signal(SIGINT);
-  listener.Wait(5.0);
-  node.Signal(SIGINT);
-  node.Wait(10.0);
-  roscore.Signal(SIGINT);
-  roscore.Wait(10.0);
+  ros.Stop();
 
   // OK before the fault; ERROR within evaluate's latency of the fault onset
   // (the start of the first faulty 0.1 s label window, at most one label
@@ -405,31 +435,13 @@ TEST(RosNodeTest, ImuInputGivesServesBlackBoxDecisions) {
   ASSERT_GT(reference.size(), 200u) << serve.out.substr(0, 2000);
   ASSERT_GT(reference_flagged, 5);
 
-  const int port = FreeLoopbackPort();
-  const std::string env = RosEnv(dir, port);
-  Background roscore(env + "roscore -p " + std::to_string(port) + " > '" +
-                     dir.File("roscore.txt") + "' 2>&1");
-  ASSERT_TRUE(WaitForMaster(port)) << ReadText(dir.File("roscore.txt"));
-  Background node(env + "roslaunch lostplot lostplot.launch service_config:='" +
-                  dir.File("service.yaml") + "' inputs:='[est:/est/odometry:odometry]' " +
-                  "imu_inputs:='[est:/est/imu]' > '" + dir.File("node.txt") + "' 2>&1");
-  Background listener(env + "/usr/bin/python3 '" + source +
-                      "/tests/service/ros_helper.py' listen '" + dir.File("diag.csv") +
-                      "' 300 > '" + dir.File("listener.txt") + "' 2>&1");
-  for (int i = 0; i < 150 && !FileExists(dir.File("diag.csv.ready")); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  ASSERT_TRUE(FileExists(dir.File("diag.csv.ready"))) << ReadText(dir.File("listener.txt"));
-  r = RunCommand(env + "timeout 120 rosbag play -q -r 20 -d 0.5 --queue=100000 "
+  RosRun ros(dir, "inputs:='[est:/est/odometry:odometry]' imu_inputs:='[est:/est/imu]'");
+  ASSERT_TRUE(ros.why().empty()) << ros.why();
+  r = RunCommand(ros.env() + "timeout 120 rosbag play -q -r 20 -d 0.5 --queue=100000 "
                  "--wait-for-subscribers '" + dir.File("f.bag") + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err << ReadText(dir.File("node.txt"));
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  listener.Signal(SIGINT);
-  listener.Wait(5.0);
-  node.Signal(SIGINT);
-  node.Wait(10.0);
-  roscore.Signal(SIGINT);
-  roscore.Wait(10.0);
+  ros.Stop();
 
   // The node's decisions: one status per decision, stamped at its t_end.
   std::vector<std::pair<double, bool>> got;
