@@ -928,6 +928,13 @@ TEST_F(Ros2NodeTest, BadArgumentsGiveExitCodes) {
   EXPECT_EQ(lt::RunCommand(exe + " --config " + dir_.File("service.yaml") + " --input a").exit_code, 2);
   EXPECT_EQ(lt::RunCommand(exe + " --config " + dir_.File("service.yaml") + " --input x:/odom").exit_code, 2);
   EXPECT_EQ(lt::RunCommand(exe + " --config " + dir_.File("service.yaml") + " --domain-id 300").exit_code, 2);
+  // --imu: not NAME:TOPIC, an unknown estimator, an input without orientation.
+  EXPECT_EQ(lt::RunCommand(exe + " --config " + dir_.File("service.yaml") + " --imu a").exit_code, 2);
+  EXPECT_EQ(lt::RunCommand(exe + " --config " + dir_.File("service.yaml") + " --imu x:/imu").exit_code, 2);
+  const lt::CommandResult twist = lt::RunCommand(exe + " --config " + dir_.File("service.yaml") +
+                                                 " --input a:/t:twist_stamped --imu a:/imu");
+  EXPECT_EQ(twist.exit_code, 2);
+  EXPECT_NE(twist.err.find("its --input must be odometry"), std::string::npos) << twist.err;
   EXPECT_EQ(lt::RunCommand("ROS_DOMAIN_ID=abc " + exe + " --config " + dir_.File("service.yaml")).exit_code, 2);
   const lt::CommandResult missing = lt::RunCommand(exe + " --config " + dir_.File("none.yaml"));
   EXPECT_EQ(missing.exit_code, 4);
