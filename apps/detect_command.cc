@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <iostream>
 #include <limits>
 #include <memory>
@@ -16,6 +17,7 @@
 #include "lostplot/detector/labels.h"
 #include "lostplot/detector/detector.h"
 #include "lostplot/detector/imu_consistency.h"
+#include "lostplot/detector/imu_delay_line.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/base/number_format.h"
 #include "lostplot/detector/sample_rate_monitor.h"
@@ -222,24 +224,6 @@ Status WriteFileOutputs(const DetectArgs& args, const Tally& tally,
   return Status::Ok();
 }
 
-// The ten IMU channel columns of a stream (kAttitudeColumns, then
-// kImuColumns), and the input of row i.
-struct ImuColumnValues {
-  const std::vector<double>* column[10] = {};
-
-  explicit ImuColumnValues(const VelocityStream& stream) {
-    for (int k = 0; k < 4; ++k) column[k] = stream.FindExtra(kAttitudeColumns[k]);
-    for (int k = 0; k < 6; ++k) column[4 + k] = stream.FindExtra(kImuColumns[k]);
-  }
-  ImuSampleInput At(std::size_t i) const {
-    ImuSampleInput in;
-    for (int k = 0; k < 4; ++k) in.world_q_body[k] = (*column[k])[i];
-    for (int k = 0; k < 3; ++k) in.f_body_mps2[k] = (*column[4 + k])[i];
-    for (int k = 0; k < 3; ++k) in.w_body_rps[k] = (*column[7 + k])[i];
-    return in;
-  }
-};
-
 // The IMU-to-estimator latency of this run: --imu-latency, else the
 // config's.
 double ImuLatencyS(const DetectArgs& args, const DetectorConfig& config) {
@@ -248,38 +232,19 @@ double ImuLatencyS(const DetectArgs& args, const DetectorConfig& config) {
 
 // Says why the IMU channel is off: the config lacks the imu block, or else
 // the input lacks the columns.
-void SayImuOff(const DetectArgs& args, const DetectorConfig& config) {
-  Info("detect: the IMU channel is off (" +
-       (config.has_imu()
-            ? args.input + " has no IMU columns qw,qx,qy,qz,ax,ay,az,wx,wy,wz"
-            : args.config_path + " has no imu block") +
-       ")");
+void SayImuOff(const std::string& reason) {
+  Info("detect: the IMU channel is off (" + reason + ")");
 }
 
-// Whether the IMU channel scores `stream`: the config has the imu block and
-// the stream all ten columns; otherwise says why it is off. When on, checks
-// the columns (errors name the file, row and column) and applies the
-// latency. Fails on a stream with only some of the columns.
-Status PrepareImuChannel(const DetectArgs& args, const DetectorConfig& config,
-                         VelocityStream* stream, bool* on) {
-  *on = false;
-  std::string missing;
-  const bool columns = HasImuColumns(*stream, &missing);
-  if (!columns && !missing.empty()) {
-    return Status::Input(args.input + ": the IMU channel needs the column(s) " +
-                         missing + " beside the ones present");
-  }
-  if (!config.has_imu() || !columns) {
-    SayImuOff(args, config);
-    return Status::Ok();
-  }
-  // The residual's own checks: finite values, unit quaternions.
-  std::vector<double> residual[3];
-  LOSTPLOT_RETURN_IF_ERROR(ComputeImuResidual(*stream, config.imu.residual,
-                                              config.signal.max_gap_periods,
-                                              residual));
-  LOSTPLOT_RETURN_IF_ERROR(ShiftImuColumns(ImuLatencyS(args, config), stream));
-  *on = true;
+// Whether the IMU channel scores `stream` (PrepareImuChannel); says why
+// when it is off.
+Status PrepareDetectImu(const DetectArgs& args, const DetectorConfig& config,
+                        VelocityStream* stream, bool* on) {
+  std::string off_reason;
+  LOSTPLOT_RETURN_IF_ERROR(PrepareImuChannel(args.input, args.config_path, config,
+                                             ImuLatencyS(args, config), stream, on,
+                                             &off_reason));
+  if (!*on) SayImuOff(off_reason);
   return Status::Ok();
 }
 
@@ -318,7 +283,7 @@ Status RunFile(const DetectArgs& args, const DetectorConfig& config) {
   Status status = LoadStream(args.input, args.input_options, &stream);
   if (!status.ok()) return status;
   bool imu_on = false;
-  status = PrepareImuChannel(args, config, &stream, &imu_on);
+  status = PrepareDetectImu(args, config, &stream, &imu_on);
   if (!status.ok()) return status;
   const double rate_hz = ResolveRate(stream, 0.0);
   status = CheckSampleRate(config, rate_hz, args.input);
@@ -368,7 +333,7 @@ Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
     *whole = true;
     return Status::Ok();
   }
-  SayImuOff(args, config);
+  SayImuOff(ImuOffReason(args.input, args.config_path, config));
   std::unique_ptr<Detector> detector;
   status = Detector::Create(config, &detector);
   if (!status.ok()) return status;
@@ -441,13 +406,6 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
   // The black box, used when the header has the IMU columns.
   std::unique_ptr<BlackBoxDetector> black_box;
   if (config.has_imu()) {
-    if (ImuLatencyS(args, config) != 0.0) {
-      return Status::Invalid(
-          "with IN '-' the IMU latency is not applied (it would delay every "
-          "decision by it): give --imu-latency 0, or shift the IMU stamps "
-          "before the stream (latency " +
-          FormatNumber(ImuLatencyS(args, config)) + " s)");
-    }
     status = BlackBoxDetector::Create(config, config.imu, &black_box);
     if (!status.ok()) return status;
     black_box->set_max_speed_mps(args.input_options.max_speed_mps);
@@ -473,6 +431,121 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
   long long rejected = 0, malformed = 0;
   std::string line, row_text;
   std::size_t line_number = 0;
+  // The IMU latency, as file mode applies it (ShiftImuColumns): rows wait
+  // in `delayed` until the shifted IMU covers them (ImuDelayLine), so each
+  // decision comes that much stream time later.
+  ImuDelayLine delay(ImuLatencyS(args, config));
+  struct LiveRow {
+    StreamRow row;
+    std::size_t line_number = 0;
+    double imu[10] = {};  // kAttitudeColumns, then kImuColumns.
+    bool in_line = false;  // Its IMU passes the delay line.
+  };
+  std::deque<LiveRow> delayed;
+  double delayed_t_s = -std::numeric_limits<double>::infinity();
+  // One data row: labels, the detector, the rate check, the decision.
+  auto process = [&](const LiveRow& live) {
+    const StreamRow& row = live.row;
+    if (with_label) {
+      labels->Add(row.t_s, row.label,
+                  VelocityErrorMps(row.v_mps[0], row.v_mps[1], row.v_mps[2],
+                                   row.v_true_mps[0], row.v_true_mps[1],
+                                   row.v_true_mps[2]));
+    }
+    const std::string where = "<stdin>:" + std::to_string(live.line_number);
+    Detector::PushResult r;
+    if (imu_on) {
+      ImuSampleInput imu;
+      double* fields[10] = {&imu.world_q_body[0], &imu.world_q_body[1],
+                            &imu.world_q_body[2], &imu.world_q_body[3],
+                            &imu.f_body_mps2[0],  &imu.f_body_mps2[1],
+                            &imu.f_body_mps2[2],  &imu.w_body_rps[0],
+                            &imu.w_body_rps[1],   &imu.w_body_rps[2]};
+      int bad = -1;
+      for (int k = 0; k < 10; ++k) {
+        *fields[k] = live.imu[k];
+        if (bad < 0 && !std::isfinite(*fields[k])) bad = k;
+      }
+      // Said once per run of such rows, not on every row.
+      if (bad >= 0 && !imu_bad_run) {
+        Warning(where + ": column " +
+                (bad < 4 ? kAttitudeColumns[bad] : kImuColumns[bad - 4]) +
+                " is empty or not finite: the IMU channel restarts (velocity "
+                "goes on) until a row has all of them");
+      }
+      imu_bad_run = bad >= 0;
+      r = black_box->Push(row.t_s, row.v_mps, imu);
+    } else {
+      r = detector->Push(row.t_s, row.v_mps);
+    }
+    if (r == Detector::PushResult::kRejected) {
+      ++rejected;
+      Warning(where + ": sample rejected (time not after the previous one)");
+      return;
+    }
+    if (rate.Push(row.t_s)) {
+      // Checked as file mode checks it, but the stream goes on: an error
+      // line at each change to a mismatch, and every decision "wrong_rate"
+      // (not scored) until the rate matches again.
+      const bool was_wrong = wrong_rate;
+      wrong_rate = rate.state() == SampleRateMonitor::State::kMismatch;
+      if (wrong_rate) {
+        ErrorLine(CheckSampleRate(config, rate.rate_hz(), where).message() +
+                  " (the median of the last " + std::to_string(intervals) +
+                  " sample intervals); decisions are 'wrong_rate', not scored, until it does");
+      } else if (was_wrong) {
+        Info(where + ": sample rate " + FormatNumber(rate.rate_hz()) +
+             " Hz matches the config's again; decisions are scored");
+      }
+    }
+    if (r != Detector::PushResult::kDecision) return;
+    BlackBoxDecision b;
+    if (imu_on) b = black_box->decision();
+    Decision d = imu_on ? b.velocity : detector->decision();
+    if (d.status == DecisionStatus::kInvalid) {
+      const bool finite = std::isfinite(row.v_mps[0]) && std::isfinite(row.v_mps[1]) &&
+                          std::isfinite(row.v_mps[2]);
+      Warning(where + ": velocity (" + ShortNumber(row.v_mps[0]) + ", " +
+              ShortNumber(row.v_mps[1]) + ", " + ShortNumber(row.v_mps[2]) + ") m/s is " +
+              (finite ? "outside the physical range of " +
+                            ShortNumber(args.input_options.max_speed_mps) +
+                            " m/s per axis (--max-speed)"
+                      : std::string("not finite")) +
+              ": decision 'invalid', window restarted");
+    } else if (wrong_rate) {
+      MarkUnscored(DecisionStatus::kWrongRate, &d);
+      b.flagged = false;
+    }
+    row_text.clear();
+    if (imu_on) {
+      b.velocity = d;
+      tally.Add(d, b.flagged, b.combined);
+      tally.AddImu(b);
+      AppendRow(d, with_label, with_label ? labels->LabelEnding(d.t_end_s) : 0,
+                &row_text, &b, config.imu.joint_threshold);
+    } else {
+      tally.Add(d);
+      AppendRow(d, with_label, with_label ? labels->LabelEnding(d.t_end_s) : 0,
+                &row_text);
+    }
+    std::fwrite(row_text.data(), 1, row_text.size(), stdout);
+    std::fflush(stdout);
+  };
+  // The rows the delay line has made ready, with their shifted IMU.
+  // The waiting rows, in input order, as far as their IMU is ready.
+  auto drain = [&] {
+    while (!delayed.empty()) {
+      LiveRow& live = delayed.front();
+      if (live.in_line) {
+        if (delay.ready() == 0) break;
+        double shifted[6];
+        delay.Pop(shifted);
+        std::copy(shifted, shifted + 6, live.imu + 4);
+      }
+      process(live);
+      delayed.pop_front();
+    }
+  };
   while (std::getline(std::cin, line)) {
     ++line_number;
     StreamCsvParser::LineKind kind;
@@ -506,10 +579,16 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
       }
       imu_on = black_box != nullptr && present == 10;
       if (!imu_on) {
-        Info(std::string("detect: the IMU channel is off (") +
-             (config.has_imu() ? "<stdin> has no IMU columns qw,qx,qy,qz,ax,ay,az,wx,wy,wz"
-                               : args.config_path + " has no imu block") +
-             ")");
+        SayImuOff(ImuOffReason("<stdin>", args.config_path, config));
+      } else if (delay.latency_s() != 0.0) {
+        const std::string l = FormatNumber(std::fabs(delay.latency_s()));
+        Info("detect: IMU latency " + FormatNumber(delay.latency_s()) + " s applied as in file "
+             "mode: " +
+             (delay.latency_s() > 0.0
+                  ? "each decision is written when the row " + l + " s after its window's "
+                    "end has come in (the IMU of its last samples arrives that much later)"
+                  : "the first " + l + " s of rows wait for the first IMU that covers them") +
+             "; the last rows are decided at the end of the input");
       }
       labels = std::make_unique<LiveWindowLabeler>(
           LabelOptions(),
@@ -522,91 +601,31 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
       continue;
     }
     if (kind != StreamCsvParser::LineKind::kRow) continue;
-    if (with_label) {
-      labels->Add(row.t_s, row.label,
-                  VelocityErrorMps(row.v_mps[0], row.v_mps[1], row.v_mps[2],
-                                   row.v_true_mps[0], row.v_true_mps[1],
-                                   row.v_true_mps[2]));
-    }
-    const std::string where = "<stdin>:" + std::to_string(line_number);
-    Detector::PushResult r;
+    LiveRow live;
+    live.row = row;
+    live.row.extras = nullptr;
+    live.line_number = line_number;
     if (imu_on) {
-      ImuSampleInput imu;
-      double* fields[10] = {&imu.world_q_body[0], &imu.world_q_body[1],
-                            &imu.world_q_body[2], &imu.world_q_body[3],
-                            &imu.f_body_mps2[0],  &imu.f_body_mps2[1],
-                            &imu.f_body_mps2[2],  &imu.w_body_rps[0],
-                            &imu.w_body_rps[1],   &imu.w_body_rps[2]};
-      int bad = -1;
-      for (int k = 0; k < 10; ++k) {
-        *fields[k] = (*row.extras)[imu_extra[k]];
-        if (bad < 0 && !std::isfinite(*fields[k])) bad = k;
-      }
-      // Said once per run of such rows, not on every row.
-      if (bad >= 0 && !imu_bad_run) {
-        Warning(where + ": column " +
-                (bad < 4 ? kAttitudeColumns[bad] : kImuColumns[bad - 4]) +
-                " is empty or not finite: the IMU channel restarts (velocity "
-                "goes on) until a row has all of them");
-      }
-      imu_bad_run = bad >= 0;
-      r = black_box->Push(row.t_s, row.v_mps, imu);
-    } else {
-      r = detector->Push(row.t_s, row.v_mps);
+      for (int k = 0; k < 10; ++k) live.imu[k] = (*row.extras)[imu_extra[k]];
     }
-    if (r == Detector::PushResult::kRejected) {
-      ++rejected;
-      Warning(where + ": sample rejected (time not after the previous one)");
+    if (!imu_on || delay.latency_s() == 0.0) {
+      process(live);
       continue;
     }
-    if (rate.Push(row.t_s)) {
-      // Checked as file mode checks it, but the stream goes on: an error
-      // line at each change to a mismatch, and every decision "wrong_rate"
-      // (not scored) until the rate matches again.
-      const bool was_wrong = wrong_rate;
-      wrong_rate = rate.state() == SampleRateMonitor::State::kMismatch;
-      if (wrong_rate) {
-        ErrorLine(CheckSampleRate(config, rate.rate_hz(), where).message() +
-                  " (the median of the last " + std::to_string(intervals) +
-                  " sample intervals); decisions are 'wrong_rate', not scored, until it does");
-      } else if (was_wrong) {
-        Info(where + ": sample rate " + FormatNumber(rate.rate_hz()) +
-             " Hz matches the config's again; decisions are scored");
-      }
+    // Rows wait in input order; those the detector will reject (a time not
+    // after the previous one) wait too but pass the delay line by.
+    live.in_line = row.t_s > delayed_t_s;
+    if (live.in_line) {
+      delayed_t_s = row.t_s;
+      delay.Push(row.t_s, live.imu + 4);
     }
-    if (r != Detector::PushResult::kDecision) continue;
-    BlackBoxDecision b;
-    if (imu_on) b = black_box->decision();
-    Decision d = imu_on ? b.velocity : detector->decision();
-    if (d.status == DecisionStatus::kInvalid) {
-      const bool finite = std::isfinite(row.v_mps[0]) && std::isfinite(row.v_mps[1]) &&
-                          std::isfinite(row.v_mps[2]);
-      Warning(where + ": velocity (" + ShortNumber(row.v_mps[0]) + ", " +
-              ShortNumber(row.v_mps[1]) + ", " + ShortNumber(row.v_mps[2]) + ") m/s is " +
-              (finite ? "outside the physical range of " +
-                            ShortNumber(args.input_options.max_speed_mps) +
-                            " m/s per axis (--max-speed)"
-                      : std::string("not finite")) +
-              ": decision 'invalid', window restarted");
-    } else if (wrong_rate) {
-      MarkUnscored(DecisionStatus::kWrongRate, &d);
-      b.flagged = false;
-    }
-    row_text.clear();
-    if (imu_on) {
-      b.velocity = d;
-      tally.Add(d, b.flagged, b.combined);
-      tally.AddImu(b);
-      AppendRow(d, with_label, with_label ? labels->LabelEnding(d.t_end_s) : 0,
-                &row_text, &b, config.imu.joint_threshold);
-    } else {
-      tally.Add(d);
-      AppendRow(d, with_label, with_label ? labels->LabelEnding(d.t_end_s) : 0,
-                &row_text);
-    }
-    std::fwrite(row_text.data(), 1, row_text.size(), stdout);
-    std::fflush(stdout);
+    delayed.push_back(live);
+    drain();
   }
+  // The end of the input: the rows still waiting hold the last covered
+  // IMU value, as file mode's last rows do.
+  delay.Finish();
+  drain();
   if (!parser.has_header()) {
     return Status::Input("<stdin>: no header row (t,vx,vy,vz) before the end "
                          "of the stream");
@@ -655,7 +674,10 @@ void AddDetectCommand(CLI::App* app, Runner* runner) {
       "joint_threshold and velocity_flagged (the velocity channel alone); the\n"
       "JSON adds channel, imu_scored_windows, imu_flagged, velocity_flagged and\n"
       "its events' peak_score is the combined ratio. Otherwise the output is\n"
-      "the velocity channel's alone and a line says the channel is off.");
+      "the velocity channel's alone and a line says the channel is off.\n"
+      "An IMU latency (--imu-latency, else imu.latency_s) shifts the IMU's\n"
+      "stamps; with IN '-' each decision then waits for the row that much later\n"
+      "(the same rows as file mode, that much stream time later).");
   command->add_option("input", args->input, "Velocity log, or - for stdin")
       ->required();
   AddInputOptions(command, &args->input_options);

@@ -13,11 +13,13 @@
 #include <vector>
 
 #include "alloc_counter.h"
+#include "lostplot/base/number_format.h"
 #include "lostplot/calib/imu_channel.h"
 #include "lostplot/detector/black_box_detector.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/imu_consistency.h"
 #include "lostplot/detector/stream.h"
+#include "lostplot/service/imu_sync.h"
 #include "lostplot/service/input_line.h"
 #include "lostplot/service/json_lines.h"
 #include "lostplot/service/service.h"
@@ -83,6 +85,16 @@ class ImuCliTest : public ::testing::Test {
     ASSERT_EQ(cal.exit_code, 0) << cal.err;
   }
   static void TearDownTestSuite() { delete dir_; }
+  // A service of one estimator, f1, with the config that has the imu block.
+  static service::ServiceConfig F1ServiceConfig() {
+    service::ServiceConfig config;
+    service::EstimatorSpec spec;
+    spec.name = "f1";
+    spec.config_path = dir_->File("config.yaml");
+    spec.stale_timeout_s = 1000.0;
+    config.estimators.push_back(spec);
+    return config;
+  }
   static testing::TempDir* dir_;
 };
 testing::TempDir* ImuCliTest::dir_ = nullptr;
@@ -219,6 +231,68 @@ std::string WithoutImuBlock(const std::string& text) {
   return text.substr(0, begin) + text.substr(end);
 }
 
+// A number of the baselines row `name` in an evaluate JSON: `key` of the
+// row itself ("threshold", "false_positive_rate").
+double RowNumber(const std::string& json, const std::string& name, const std::string& key) {
+  const auto at = json.find("\"name\":\"" + name + "\"");
+  if (at == std::string::npos) return std::nan("");
+  const auto value = json.find("\"" + key + "\":", at);
+  return std::stod(json.substr(value + key.size() + 3));
+}
+
+// GIVEN the config with its imu block, a copy whose IMU thresholds are
+// 1000 times higher, and a copy without the block
+// WHEN evaluate --baselines runs on the healthy calibration flights
+// THEN the IMU rows use the config's block and say so (the raised
+// thresholds flag nothing; spectral_imu's threshold is the config's joint
+// threshold), and without the block the channel is calibrated on the
+// healthy runs at the defaults, to the 1.5 %, and says that.
+TEST_F(ImuCliTest, EvaluateBaselinesUsesTheConfigsImuBlock) {
+  DetectorConfig config;
+  ASSERT_TRUE(LoadDetectorConfig(dir_->File("config.yaml"), &config).ok());
+  ASSERT_TRUE(config.has_imu());
+  DetectorConfig raised = config;
+  raised.imu.threshold *= 1000.0;
+  raised.imu.joint_threshold *= 1000.0;
+  ASSERT_TRUE(SaveDetectorConfig(dir_->File("raised.yaml"), raised).ok());
+  WriteText(dir_->File("no_block.yaml"),
+            WithoutImuBlock(testing::ReadText(dir_->File("config.yaml"))));
+  const std::string healthy = Q(dir_->File("h1.csv")) + " " + Q(dir_->File("h2.csv"));
+  auto evaluate = [&](const std::string& name, std::string* json) {
+    const std::string path = dir_->File(name + ".eval.json");
+    const auto r = RunLostplot("evaluate " + healthy + " --config " + Q(dir_->File(name + ".yaml")) +
+                               " --baselines --json " + Q(path));
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    *json = testing::ReadText(path);
+    return r.out;
+  };
+  std::string own_json, raised_json, none_json;
+  const std::string own = evaluate("config", &own_json);
+  EXPECT_NE(own.find("imu, spectral_imu, nis_imu: the config's imu block (threshold " +
+                     FormatNumber(config.imu.threshold) + ", joint threshold " +
+                     FormatNumber(config.imu.joint_threshold) + ", latency 0 s)"),
+            std::string::npos)
+      << own;
+  EXPECT_NE(own_json.find("\"calibration\":\"the config's imu block"), std::string::npos);
+  EXPECT_NEAR(RowNumber(own_json, "spectral_imu", "threshold"), config.imu.joint_threshold,
+              1e-12 * config.imu.joint_threshold);
+  EXPECT_NEAR(RowNumber(own_json, "spectral_imu", "false_positive_rate"), 0.015, 0.002);
+  evaluate("raised", &raised_json);
+  EXPECT_EQ(RowNumber(raised_json, "imu", "false_positive_rate"), 0.0);
+  EXPECT_EQ(RowNumber(raised_json, "spectral_imu", "false_positive_rate"), 0.0);
+  EXPECT_NEAR(RowNumber(raised_json, "spectral_imu", "threshold"), raised.imu.joint_threshold,
+              1e-12 * raised.imu.joint_threshold);
+  // NIS has no block: nis_imu's joint threshold is learned as before.
+  EXPECT_NEAR(RowNumber(raised_json, "nis_imu", "false_positive_rate"), 0.015, 0.002);
+  const std::string none = evaluate("no_block", &none_json);
+  EXPECT_NE(none.find("imu, spectral_imu, nis_imu: calibrated on the healthy runs at the "
+                      "defaults (the config has no imu block)"),
+            std::string::npos)
+      << none;
+  EXPECT_NEAR(RowNumber(none_json, "imu", "false_positive_rate"), 0.015, 0.002);
+  EXPECT_NEAR(RowNumber(none_json, "spectral_imu", "false_positive_rate"), 0.015, 0.002);
+}
+
 // GIVEN a config calibrated on healthy flights with the IMU columns
 // THEN it has the imu block; calibrating streams without the columns
 // writes none and says the channel is off.
@@ -353,7 +427,7 @@ TEST_F(ImuCliTest, DetectWithoutTheChannelIsUnchanged) {
 }
 
 // Broken IMU input to detect: a missing attitude column, a non-finite
-// value, a latency out of range or in live mode.
+// value, a latency out of range (file and live mode).
 TEST_F(ImuCliTest, DetectImuErrorsNameFileRowAndColumn) {
   VelocityStream stream;
   ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &stream).ok());
@@ -393,10 +467,8 @@ TEST_F(ImuCliTest, DetectImuErrorsNameFileRowAndColumn) {
       << r.err;
   r = RunLostplot("detect " + Q(dir_->File("f1.csv")) + config + " --imu-latency 2");
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  r = RunStdin("detect - " + config + " --imu-latency 0.01 < " + Q(dir_->File("f1.csv")));
+  r = RunStdin("detect - " + config + " --imu-latency -1.5 < " + Q(dir_->File("f1.csv")));
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find("with IN '-' the IMU latency is not applied"), std::string::npos)
-      << r.err;
 }
 
 // GIVEN a stream whose IMU is 20 ms late on the estimator's clock
@@ -444,6 +516,23 @@ TEST_F(ImuCliTest, DetectLatencyRealignsALateImu) {
   }
   EXPECT_GT(compared, 100);
   EXPECT_GT(raw_error, 100.0 * fixed_error + 1e-9);
+  // Live (`detect -`) applies the latency as file mode does: the same rows,
+  // byte for byte, each written once the row L later has come in; and says
+  // so. Also for a negative latency, and one longer than a window's hop.
+  for (const char* latency : {"0.02", "-0.03", "0.35"}) {
+    SCOPED_TRACE(latency);
+    const auto file = RunLostplot("detect -q " + Q(dir_->File("late.csv")) + config +
+                                  " --imu-latency " + latency);
+    const auto live = RunStdin("detect - " + config + " --imu-latency " + latency + " < " +
+                               Q(dir_->File("late.csv")));
+    ASSERT_EQ(file.exit_code, 0) << file.err;
+    ASSERT_EQ(live.exit_code, 0) << live.err;
+    EXPECT_EQ(live.out, file.out);
+    EXPECT_NE(live.err.find(std::string("IMU latency ") + latency +
+                            " s applied as in file mode"),
+              std::string::npos)
+        << live.err;
+  }
 }
 
 // GIVEN the config with the imu block
@@ -711,6 +800,61 @@ TEST_F(ImuCliTest, ServeTakesImuAndAttitudeLines) {
   EXPECT_EQ(OfType(bad.out, "decision").size(), decisions.size());
 }
 
+// GIVEN the service lines of a stream in time order, and the same samples
+// through service::ImuSync (the ROS nodes' order) with each odometry
+// sample arriving before the IMU that covers it
+// THEN the decisions are the same, line for line; and an odometry sample
+// whose IMU never comes goes on after the wait.
+TEST_F(ImuCliTest, ImuSyncGivesTheDecisionsOfLinesInTimeOrder) {
+  VelocityStream f1;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &f1).ok());
+  const service::ServiceConfig config = F1ServiceConfig();
+  auto decisions = [&](bool through_sync) {
+    std::vector<std::string> out;
+    service::JsonLinesListener listener([&out](std::string_view line) {
+      if (line.find("\"type\":\"decision\"") != std::string_view::npos) out.emplace_back(line);
+    });
+    std::unique_ptr<service::Service> svc;
+    EXPECT_TRUE(service::Service::Create(config, {}, &listener, 0.0, &svc).ok());
+    listener.set_service(svc.get());
+    if (!through_sync) {
+      const std::string text = ServiceLines(f1, "f1", [](std::size_t, char) { return false; });
+      std::size_t line_number = 0;
+      for (std::size_t begin = 0; begin < text.size();) {
+        const auto end = text.find('\n', begin);
+        svc->HandleLine(text.substr(begin, end - begin), ++line_number, 0.0);
+        begin = end + 1;
+      }
+      return out;
+    }
+    service::ImuSync sync(0);
+    for (std::size_t i = 0; i < f1.size(); ++i) {
+      const ImuSampleInput in = ImuAt(f1, i);
+      const double v[3] = {f1.vx_mps[i], f1.vy_mps[i], f1.vz_mps[i]};
+      sync.AddSample(f1.t_s[i], v, in.world_q_body, 0.0);
+      EXPECT_EQ(sync.Release(svc.get(), 0.0, false), 0);
+      EXPECT_EQ(sync.waiting_samples(), 1u) << i;  // Its IMU has not come.
+      sync.AddImu(f1.t_s[i], in.f_body_mps2, in.w_body_rps);
+      EXPECT_EQ(sync.Release(svc.get(), 0.0, false), 0);
+      EXPECT_EQ(sync.waiting_samples(), 0u) << i;
+    }
+    // A sample whose IMU never comes waits, then goes on.
+    const double v[3] = {0.0, 0.0, 0.0};
+    const double q[4] = {1.0, 0.0, 0.0, 0.0};
+    sync.AddSample(f1.t_s.back() + 0.01, v, q, 5.0);
+    sync.Release(svc.get(), 5.1, false);
+    EXPECT_EQ(sync.waiting_samples(), 1u);
+    sync.Release(svc.get(), 5.3, false);
+    EXPECT_EQ(sync.waiting_samples(), 0u);
+    EXPECT_EQ(svc->GetStatus(5.3).estimators[0].samples, static_cast<std::int64_t>(f1.size() + 1));
+    return out;
+  };
+  const std::vector<std::string> lines = decisions(false), synced = decisions(true);
+  ASSERT_GT(lines.size(), 250u);
+  ASSERT_GE(synced.size(), lines.size());
+  for (std::size_t i = 0; i < lines.size(); ++i) EXPECT_EQ(synced[i], lines[i]) << i;
+}
+
 // GIVEN a service whose config has the imu block
 // WHEN attitude, IMU and velocity lines come after a warm-up
 // THEN the sample path allocates nothing, and the IMU lines parse with
@@ -718,12 +862,7 @@ TEST_F(ImuCliTest, ServeTakesImuAndAttitudeLines) {
 TEST_F(ImuCliTest, ServiceImuPathAllocatesNothing) {
   VelocityStream f1;
   ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &f1).ok());
-  service::ServiceConfig config;
-  service::EstimatorSpec spec;
-  spec.name = "f1";
-  spec.config_path = dir_->File("config.yaml");
-  spec.stale_timeout_s = 1000.0;
-  config.estimators.push_back(spec);
+  const service::ServiceConfig config = F1ServiceConfig();
   std::size_t bytes = 0;
   service::JsonLinesListener listener(
       [&bytes](std::string_view line) { bytes += line.size(); });
