@@ -226,7 +226,7 @@ Status Run(const CalibrateArgs& args) {
   // Statistics instead of a config: apps/distributed.h.
   if (!args.stats_out.empty()) {
     return RunCalibrationDistributed(args.inputs, args.input_options, options,
-                                     args.stats_out);
+                                     args.stats_out, args.imu_latency_s);
   }
   // Read every input and hash it for the provenance.
   std::vector<VelocityStream> streams(args.inputs.size());

@@ -307,7 +307,8 @@ Status RunCampaignDistributed(const sim::CampaignConfig& campaign, int jobs,
 Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
                                  const InputOptions& input_options,
                                  const calib::CalibratorOptions& options,
-                                 const std::string& stats_out) {
+                                 const std::string& stats_out,
+                                 double imu_latency_s) {
   MpiWorld world;
   Status status = GetMpiWorld(&world);
   if (!status.ok()) return status;
@@ -357,6 +358,15 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
   std::unique_ptr<calib::CalibrationStats> local;
   status = calib::CalibrationStats::Create(geometry, &local);
   if (!status.ok()) return status;
+  // The IMU block, written only when an input has the IMU columns.
+  calib::ImuStatsGeometry imu_geometry;
+  imu_geometry.bin_width_mps = geometry.bin_width_mps;
+  imu_geometry.speed_bins = geometry.speed_bins;
+  imu_geometry.latency_s = imu_latency_s;
+  std::unique_ptr<calib::ImuStats> imu;
+  status = calib::ImuStats::Create(imu_geometry, &imu);
+  if (!status.ok()) return status;
+  local->set_imu(std::move(imu));
   if (world.size > 1) {
     Info("calibrate: " + std::to_string(inputs.size()) + " inputs over " +
          std::to_string(world.size) + " MPI ranks");

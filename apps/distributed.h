@@ -31,11 +31,14 @@ Status RunCampaignDistributed(const sim::CampaignConfig& campaign, int jobs,
 // Builds the calibration statistics of `inputs` (calib/stats_inputs.h; over
 // the MPI ranks when launched by mpirun/srun) and writes them to
 // `stats_out`, byte-identical whatever the number of ranks. An unreadable
-// input is reported with its name after every other input was read.
+// input is reported with its name after every other input was read. The
+// statistics carry an IMU block (calib/imu_stats.h, the IMU taken as
+// measured imu_latency_s before its stamps) when an input has IMU columns.
 Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
                                  const InputOptions& input_options,
                                  const calib::CalibratorOptions& options,
-                                 const std::string& stats_out);
+                                 const std::string& stats_out,
+                                 double imu_latency_s = 0.0);
 
 // What ReadInputsOverMpi did.
 struct MpiRead {

@@ -54,6 +54,27 @@ Status MergeCampaign(const MergeArgs& args) {
   return Status::Ok();
 }
 
+// The config's imu block from the statistics' IMU block (calib/imu_stats.h)
+// when every input was scored by the IMU channel; otherwise the channel
+// stays off and a note says why.
+Status MergeImuBlock(const calib::CalibrationStats& merged, DetectorConfig* config) {
+  const calib::ImuStats* imu = merged.imu();
+  if (imu == nullptr || imu->inputs() == 0) return Status::Ok();  // velocity only
+  if (imu->inputs() < static_cast<std::int64_t>(merged.inputs().size())) {
+    Info("merge: the IMU channel is off (" + std::to_string(imu->inputs()) + " of the " +
+         std::to_string(merged.inputs().size()) + " inputs have IMU columns)");
+    return Status::Ok();
+  }
+  calib::ImuStatsSummary summary;
+  LOSTPLOT_RETURN_IF_ERROR(calib::ImuSpecFromStats(merged, *config, &config->imu, &summary));
+  Info("merge: imu channel: " + std::to_string(summary.windows) +
+       " healthy windows, threshold " + FormatNumber(config->imu.threshold) + ", joint " +
+       FormatNumber(config->imu.joint_threshold) + " (union of the channels' ratios; medians within " +
+       FormatNumber(summary.median_error_bound * 100.0) + " %, thresholds within " +
+       FormatNumber(summary.threshold_error_bound * 100.0) + " % of an exact calibration's)");
+  return Status::Ok();
+}
+
 Status MergeStats(const MergeArgs& args) {
   if (args.output.empty() && args.stats_out.empty()) {
     return Status::Invalid(
@@ -86,6 +107,8 @@ Status MergeStats(const MergeArgs& args) {
   status = merged->ToConfig(options, &config, &summary);
   if (!status.ok()) return status;
   if (!summary.pooling_note.empty()) Warning("merge: " + FlagWording(summary.pooling_note));
+  status = MergeImuBlock(*merged, &config);
+  if (!status.ok()) return status;
   status = config.Validate();
   if (!status.ok()) return status;
   // Both outputs whole, or neither replaced.

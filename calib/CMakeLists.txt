@@ -13,6 +13,7 @@ lostplot_add_library(calib
     src/calibrator.cc
     src/evaluator.cc
     src/imu_channel.cc
+    src/imu_stats.cc
     src/labels.cc
     src/speed_model.cc
     src/stats_inputs.cc

@@ -18,7 +18,8 @@ For each case it writes
   imu_<case>_scores.csv    end_index,score: the window score, every H
                            samples where it is defined: |mean of r over the
                            N - 1 intervals of the N samples ending at
-                           end_index - mean of r over the up to round(10 fs)
+                           end_index - per-axis median of the means of the
+                           floor(round(3 fs) / (N - 1)) blocks of N - 1
                            intervals before them|^2.
 """
 import os
@@ -28,6 +29,9 @@ from scipy.spatial.transform import Rotation, Slerp
 OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests",
                    "data", "golden")
 G = 9.80665
+# The bias horizon of the golden scores, s (the C++ default is 10 s; 3 s
+# keeps the files small and gives K = 3 blocks, a median of three).
+BIAS_HORIZON_S = 3.0
 
 
 def motion(t):
@@ -143,19 +147,22 @@ def case(name, fs, imu_hz, duration, imu_phase, rng, bias, noise_v=0.0,
         means[i] = interval_means(t_imu, x_imu, t[i - 1], t[i])
     r = residual(t, v_body, q, means[:, :3], means[:, 3:])
     # Window scores: N = round(fs), H = round(0.1 fs); the window's mean
-    # residual against the mean over up to B = round(10 fs) intervals before
-    # it (at least N - 1 of them; interval 0 does not exist).
+    # residual against the per-axis median of the means of the K =
+    # floor(B / (N - 1)) blocks of N - 1 intervals before it, B =
+    # round(BIAS_HORIZON_S fs); the window and all K blocks inside the intervals (interval 0 does
+    # not exist).
     N = int(round(fs))
     H = max(1, int(round(0.1 * fs)))
-    B = int(round(10.0 * fs))
+    B = int(round(BIAS_HORIZON_S * fs))
+    K = max(1, max(N - 1, B) // (N - 1))
     scores = []
     for end in range(N - 1, n, H):
-        first = end - N + 2
-        lo = max(1, first - B)
-        if first - lo < N - 1:
+        first = end - (N - 1) * (1 + K) + 1
+        if first < 1:
             continue
-        m_window = r[first:end + 1].mean(axis=0)
-        m_base = r[lo:first].mean(axis=0)
+        blocks = r[first:end + 1].reshape(1 + K, N - 1, 3).mean(axis=1)
+        m_window = blocks[-1]
+        m_base = np.median(blocks[:-1], axis=0)
         scores.append((end, float(((m_window - m_base) ** 2).sum())))
     write(os.path.join(OUT, f"imu_{name}_stream.csv"), "t,vx,vy,vz,qw,qx,qy,qz",
           [(t[i], *v_body[i], *q[i]) for i in range(n)])
@@ -171,14 +178,15 @@ def main():
     os.makedirs(OUT, exist_ok=True)
     rng = np.random.default_rng(20261216)
     # Aligned stamps, IMU 4x faster, accelerometer and gyro bias.
-    case("r100_i400", 100.0, 400.0, 4.0, 0.0, rng,
+    case("r100_i400", 100.0, 400.0, 7.0, 0.0, rng,
          bias=(0.2, -0.1, 0.35, 0.01, -0.02, 0.005))
     # 30 Hz estimator on a 200 Hz IMU (6.67 per interval), IMU stamps off
     # the estimator's, velocity noise and a velocity step (an inconsistency).
-    case("r30_i200", 30.0, 200.0, 5.0, 0.0013, rng,
+    case("r30_i200", 30.0, 200.0, 8.0, 0.0013, rng,
          bias=(-0.3, 0.15, 0.0, 0.0, 0.01, -0.01), noise_v=0.002, step_at=3.0)
-    # Equal rates with jittered IMU stamps.
-    case("r200_i200", 200.0, 200.0, 3.0, 0.0021, rng,
+    # Equal rates (the IMU 0.1 % faster: its jittered median interval must
+    # not fall below the estimator's) with jittered IMU stamps.
+    case("r200_i200", 200.0, 200.2, 5.0, 0.0021, rng,
          bias=(0.05, 0.05, -0.05, 0.0, 0.0, 0.0), jitter=0.2)
 
 

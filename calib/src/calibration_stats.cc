@@ -191,6 +191,7 @@ Status CalibrationStats::Merge(const CalibrationStats& other) {
         "stats: cannot merge statistics of different geometry (sample rate, "
         "window, hop, segment length, speed bins or histogram differ)");
   }
+  LOSTPLOT_RETURN_IF_ERROR(MergeImu(other));
   for (std::size_t i = 0; i < counts_.size(); ++i) counts_[i] += other.counts_[i];
   for (std::size_t b = 0; b < bin_windows_.size(); ++b) bin_windows_[b] += other.bin_windows_[b];
   windows_ += other.windows_;
@@ -207,6 +208,18 @@ Status CalibrationStats::Merge(const CalibrationStats& other) {
   return Status::Ok();
 }
 
+Status CalibrationStats::MergeImu(const CalibrationStats& other) {
+  if (!other.imu_) return Status::Ok();
+  if (!imu_) {
+    std::unique_ptr<ImuStats> copy;
+    LOSTPLOT_RETURN_IF_ERROR(ImuStats::Create(other.imu_->geometry(), &copy));
+    LOSTPLOT_RETURN_IF_ERROR(copy->Merge(*other.imu_));
+    imu_ = std::move(copy);
+    return Status::Ok();
+  }
+  return imu_->Merge(*other.imu_);
+}
+
 void CalibrationStats::Clear() noexcept {
   std::fill(counts_.begin(), counts_.end(), 0u);
   std::fill(bin_windows_.begin(), bin_windows_.end(), 0);
@@ -216,6 +229,7 @@ void CalibrationStats::Clear() noexcept {
   flight_counts_.clear();
   flight_windows_.clear();
   in_flight_ = false;
+  if (imu_) imu_->Clear();
 }
 
 double CalibrationStats::OrderStatistic(int bin, int k, std::int64_t rank,
@@ -604,6 +618,7 @@ std::string CalibrationStats::Format() const {
       out += '\n';
     }
   }
+  if (imu_) imu_->Format(&out);
   out += "end\n";
   return out;
 }
@@ -627,6 +642,7 @@ Status CalibrationStats::Parse(std::string_view text, const std::string& source_
   double windows = 0, excluded = 0, out_of_range = 0, rejected = 0, flight = 0;
   std::vector<InputProvenance> inputs;
   std::int64_t cell_windows_total = 0;
+  std::vector<std::pair<int, std::string>> imu_lines;
   while (std::getline(in, raw)) {
     ++line_number;
     if (raw.empty() || raw[0] == '#') continue;
@@ -634,6 +650,10 @@ Status CalibrationStats::Parse(std::string_view text, const std::string& source_
     std::istringstream fields(raw);
     std::string key;
     fields >> key;
+    if (key.rfind("imu_", 0) == 0) {  // The IMU block (ImuStats::Parse).
+      imu_lines.emplace_back(line_number, raw);
+      continue;
+    }
     if (key == "end") {
       ended = true;
       continue;
@@ -765,6 +785,9 @@ Status CalibrationStats::Parse(std::string_view text, const std::string& source_
   s->rejected_windows_ = static_cast<std::int64_t>(rejected);
   s->flight_time_s_ = flight;
   s->inputs_ = std::move(inputs);
+  if (!imu_lines.empty()) {
+    LOSTPLOT_RETURN_IF_ERROR(ImuStats::Parse(imu_lines, source_name, &s->imu_));
+  }
   *stats = std::move(s);
   return Status::Ok();
 }

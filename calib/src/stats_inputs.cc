@@ -6,6 +6,7 @@
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/base/file_io.h"
 #include "lostplot/base/number_format.h"
+#include "lostplot/detector/imu_consistency.h"
 #include "lostplot/detector/stream.h"
 #include "lostplot/detector/window_analyzer.h"
 
@@ -29,6 +30,50 @@ Status CheckStatsRate(const std::string& path, double rate_hz,
                          FormatNumber(g.signal.sample_rate_hz) +
                          " Hz by more than 1 %; calibrate each rate apart");
   }
+  return Status::Ok();
+}
+
+// The IMU scores of a stream's windows, by the index of their last sample.
+struct ImuWindowSource {
+  bool on = false;
+  std::vector<double> residual[3];
+  int window_samples = 0, baseline_samples = 0;
+  double Score(std::size_t end) const {
+    return ImuWindowScore(residual, static_cast<std::int64_t>(end), window_samples,
+                          baseline_samples);
+  }
+};
+
+// Off when `stats` has no IMU block or the stream none of the columns; an
+// error naming `path` for some of the columns without the others or broken
+// values. The block's latency is applied to a copy of the columns.
+Status PrepareImuScores(const VelocityStream& stream, const std::string& path,
+                        const CalibrationStats& stats, ImuWindowSource* imu) {
+  const ImuStats* block = stats.imu();
+  std::string missing;
+  if (block == nullptr || !HasImuColumns(stream, &missing)) {
+    if (block != nullptr && !missing.empty()) {
+      return Status::Input(path + ": IMU columns missing: " + missing +
+                           " (beside the ones present)");
+    }
+    return Status::Ok();
+  }
+  const ImuStatsGeometry& g = block->geometry();
+  const VelocityStream* source = &stream;
+  VelocityStream shifted;
+  if (g.latency_s != 0.0) {
+    shifted = stream;
+    LOSTPLOT_RETURN_IF_ERROR(ShiftImuColumns(g.latency_s, &shifted));
+    source = &shifted;
+  }
+  Status status = ComputeImuResidual(*source, g.residual,
+                                     stats.geometry().signal.max_gap_periods, imu->residual);
+  if (!status.ok()) return Status::Input(status.message());
+  AnalyzerOptions analyzer = AnalyzerOf(stats.geometry());
+  imu->window_samples = analyzer.WindowSamples();
+  imu->baseline_samples = ImuBaselineSamples(
+      g.residual, MedianSampleRateHz(stream.t_s), imu->window_samples);
+  imu->on = true;
   return Status::Ok();
 }
 
@@ -64,6 +109,10 @@ Status AddStreamToStats(const VelocityStream& stream, const std::string& path,
   if (!status.ok()) return Status::Input(path + ": " + status.message());
   // The calibrator's labels: faulty windows are left out and counted.
   const WindowLabeler labeler(stream, labels);
+  // The IMU channel's scores of the same windows (imu_stats.h), when the
+  // statistics have an IMU block and the stream the columns.
+  ImuWindowSource imu;
+  LOSTPLOT_RETURN_IF_ERROR(PrepareImuScores(stream, path, *stats, &imu));
   stats->BeginFlight();  // Every input is one flight.
   *provenance = InputProvenance();
   provenance->path = path;
@@ -82,7 +131,9 @@ Status AddStreamToStats(const VelocityStream& stream, const std::string& path,
     }
     ++provenance->healthy_windows;
     stats->AddWindow(window.speed_mps, window.psd, window.bins);
+    if (imu.on) stats->mutable_imu()->AddWindow(window.speed_mps, imu.Score(i));
   }
+  if (imu.on) stats->mutable_imu()->AddInput();
   *flight_time_s =
       stream.size() >= 2
           ? QuantizedFlightTimeS(stream.t_s.back() - stream.t_s.front())
@@ -121,7 +172,9 @@ Status AddCsvToStats(const std::string& path, const LabelOptions& labels,
   VelocityStream chunk;
   status = reader->Read(chunk_rows, &chunk);
   if (!status.ok()) return status;
-  if (chunk.has_label() || chunk.has_truth()) {
+  // So is one with IMU columns for an IMU block (the residual needs it).
+  if (chunk.has_label() || chunk.has_truth() ||
+      (stats->imu() != nullptr && HasImuColumns(chunk, nullptr))) {
     *whole = true;
     return Status::Ok();
   }

@@ -355,11 +355,43 @@ Status ShiftImuColumns(double latency_s, VelocityStream* stream) {
   return Status::Ok();
 }
 
+namespace {
+
+// Numpy's median of n values (the mean of the two middle ones for an even
+// n); reorders `values`. n >= 1.
+double MedianInPlace(double* values, int n) noexcept {
+  std::nth_element(values, values + n / 2, values + n);
+  const double upper = values[n / 2];
+  if (n % 2) return upper;
+  return 0.5 * (*std::max_element(values, values + n / 2) + upper);
+}
+
+// |window_mean - median of the block means|^2, block_means holding
+// `blocks` means per component (3 x blocks, component-major; reordered).
+double RobustScore(const double window_mean[3], double* block_means,
+                   int blocks) noexcept {
+  double score = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double d =
+        window_mean[k] - MedianInPlace(block_means + k * blocks, blocks);
+    score += d * d;
+  }
+  return score;
+}
+
+}  // namespace
+
+int ImuBaselineBlocks(int window_samples, int baseline_samples) {
+  const int intervals = std::max(2, window_samples - 1);
+  return std::max(1, std::max(intervals, baseline_samples) / intervals);
+}
+
 ImuWindowScorer::ImuWindowScorer(int window_samples, int baseline_samples)
     : intervals_(std::max(2, window_samples - 1)),
-      baseline_(std::max(intervals_, baseline_samples)),
-      capacity_(intervals_ + baseline_),
-      ring_(3 * static_cast<std::size_t>(capacity_), 0.0) {}
+      blocks_(ImuBaselineBlocks(window_samples, baseline_samples)),
+      capacity_(intervals_ * (1 + blocks_)),
+      ring_(3 * static_cast<std::size_t>(capacity_), 0.0),
+      block_means_(3 * static_cast<std::size_t>(blocks_), 0.0) {}
 
 void ImuWindowScorer::Push(const double r_body_mps2[3]) noexcept {
   if (!(std::isfinite(r_body_mps2[0]) && std::isfinite(r_body_mps2[1]) &&
@@ -384,17 +416,17 @@ void ImuWindowScorer::Sum(int back, int count, double sum[3]) const noexcept {
 }
 
 double ImuWindowScorer::Score() const noexcept {
-  const int before = std::min(filled_ - intervals_, baseline_);
-  if (before < intervals_) return kNaN;
-  double window[3], baseline[3];
+  // The whole baseline must be there: a shorter one is a noisier bias
+  // estimate (and, at a start, the estimator's own convergence).
+  if (filled_ < capacity_) return kNaN;
+  double window[3], block[3];
   Sum(0, intervals_, window);
-  Sum(intervals_, before, baseline);
-  double score = 0.0;
-  for (int k = 0; k < 3; ++k) {
-    const double d = window[k] / intervals_ - baseline[k] / before;
-    score += d * d;
+  for (int k = 0; k < 3; ++k) window[k] /= intervals_;
+  for (int b = 0; b < blocks_; ++b) {
+    Sum(intervals_ * (1 + b), intervals_, block);
+    for (int k = 0; k < 3; ++k) block_means_[k * blocks_ + b] = block[k] / intervals_;
   }
-  return score;
+  return RobustScore(window, block_means_.data(), blocks_);
 }
 
 void ImuWindowScorer::Reset() noexcept {
@@ -407,32 +439,32 @@ double ImuWindowScore(const std::vector<double> residual_body_mps2[3],
                       int baseline_samples) {
   const std::int64_t n = static_cast<std::int64_t>(residual_body_mps2[0].size());
   const int intervals = window_samples - 1;
-  const std::int64_t first = end_index - intervals + 1;
-  if (first < 1 || end_index >= n) return kNaN;
-  auto finite = [&](std::int64_t i) {
-    return std::isfinite(residual_body_mps2[0][i]) &&
-           std::isfinite(residual_body_mps2[1][i]) &&
-           std::isfinite(residual_body_mps2[2][i]);
-  };
-  double window[3] = {0.0, 0.0, 0.0};
+  const int blocks = ImuBaselineBlocks(window_samples, baseline_samples);
+  // The window and its blocks, all finite: back to interval `first`.
+  const std::int64_t first =
+      end_index - static_cast<std::int64_t>(intervals) * (1 + blocks) + 1;
+  if (intervals < 2 || first < 1 || end_index >= n) return kNaN;
   for (std::int64_t i = first; i <= end_index; ++i) {
-    if (!finite(i)) return kNaN;
-    for (int k = 0; k < 3; ++k) window[k] += residual_body_mps2[k][i];
+    for (int k = 0; k < 3; ++k) {
+      if (!std::isfinite(residual_body_mps2[k][i])) return kNaN;
+    }
   }
-  // The baseline: back from the window while finite, up to B intervals.
-  double baseline[3] = {0.0, 0.0, 0.0};
-  int count = 0;
-  for (std::int64_t i = first - 1; i >= 0 && count < baseline_samples && finite(i);
-       --i, ++count) {
-    for (int k = 0; k < 3; ++k) baseline[k] += residual_body_mps2[k][i];
-  }
-  if (count < intervals) return kNaN;
-  double score = 0.0;
+  // Block 0 is the window; blocks 1..blocks the baseline, going back.
+  auto block_mean = [&](int b, int k) {
+    double sum = 0.0;
+    const std::int64_t last = end_index - static_cast<std::int64_t>(b) * intervals;
+    for (std::int64_t i = last - intervals + 1; i <= last; ++i) {
+      sum += residual_body_mps2[k][i];
+    }
+    return sum / intervals;
+  };
+  double window[3];
+  std::vector<double> block_means(3 * static_cast<std::size_t>(blocks));
   for (int k = 0; k < 3; ++k) {
-    const double d = window[k] / intervals - baseline[k] / count;
-    score += d * d;
+    window[k] = block_mean(0, k);
+    for (int b = 0; b < blocks; ++b) block_means[k * blocks + b] = block_mean(1 + b, k);
   }
-  return score;
+  return RobustScore(window, block_means.data(), blocks);
 }
 
 int ImuBaselineSamples(const ImuResidualOptions& options,

@@ -124,6 +124,9 @@ struct Service::Monitor {
   // kImuRing IMU samples (stamps minus the latency) and the last attitude.
   static constexpr int kImuRing = 256;
   std::unique_ptr<ImuChannelTracker> imu;
+  ImuResidualOptions imu_residual;  // The tracker's.
+  double imu_latency_s = 0.0;       // Subtracted from the IMU lines' t.
+  bool imu_learned_input = false;   // This run counted in stats' IMU block.
   std::vector<double> imu_t, imu_x;  // imu_x: 6 values per sample.
   std::int64_t imu_count = 0;
   double imu_dt_s = kNan;            // The last IMU interval.
@@ -133,13 +136,18 @@ struct Service::Monitor {
   bool has_att = false;
   double att_t_s = kNan, att_q[4] = {1.0, 0.0, 0.0, 0.0};
 
-  void CreateImu() {
+  // The tracker runs with the config's imu block, and without one while
+  // the estimator can learn (its statistics' IMU block learns the channel
+  // from the imu and att lines; the decisions stay the velocity channel's).
+  void CreateImu(bool can_learn) {
     imu.reset();
-    if (!config.has_imu()) return;
+    if (!config.has_imu() && !can_learn) return;
+    imu_residual = config.has_imu() ? config.imu.residual : ImuResidualOptions();
+    imu_latency_s = config.has_imu() ? config.imu.latency_s : 0.0;
     const int n = detector->analyzer().window_samples();
     imu = std::make_unique<ImuChannelTracker>(
-        config.imu.residual.gravity_mps2, n,
-        ImuBaselineSamples(config.imu.residual, config.signal.sample_rate_hz, n));
+        imu_residual.gravity_mps2, n,
+        ImuBaselineSamples(imu_residual, config.signal.sample_rate_hz, n));
     if (imu_t.empty()) {
       imu_t.assign(kImuRing, 0.0);
       imu_x.assign(6 * kImuRing, 0.0);
@@ -208,10 +216,22 @@ Status Service::CreateStats(Monitor* m) {
   g.histogram_min_m2_s2 = l.histogram_min_m2_s2;
   g.histogram_max_m2_s2 = l.histogram_max_m2_s2;
   g.bins_per_decade = l.bins_per_decade;
-  const Status status = calib::CalibrationStats::Create(g, &m->stats);
+  Status status = calib::CalibrationStats::Create(g, &m->stats);
+  if (!status.ok()) return status;
   // This run's learning is one flight (its own histograms).
-  if (status.ok()) m->stats->BeginFlight();
-  return status;
+  m->stats->BeginFlight();
+  // The IMU channel's block, scored with the tracker's residual and
+  // latency; written once an IMU-scored window was learned.
+  calib::ImuStatsGeometry imu_geometry;
+  imu_geometry.bin_width_mps = g.bin_width_mps;
+  imu_geometry.speed_bins = g.speed_bins;
+  imu_geometry.residual = m->imu_residual;
+  imu_geometry.latency_s = m->imu_latency_s;
+  std::unique_ptr<calib::ImuStats> imu;
+  status = calib::ImuStats::Create(imu_geometry, &imu);
+  if (!status.ok()) return status;
+  m->stats->set_imu(std::move(imu));
+  return Status::Ok();
 }
 
 Status Service::Create(const ServiceConfig& config, const ServiceOptions& options,
@@ -250,7 +270,7 @@ Status Service::Create(const ServiceConfig& config, const ServiceOptions& option
         m->config.signal.sample_rate_hz,
         std::clamp(m->detector->analyzer().window_samples() - 1, 8, 32));
     m->AllocateRing();
-    m->CreateImu();
+    m->CreateImu(spec.learn.enabled || options.learn_all);
     if (spec.learn.enabled || options.learn_all) {
       status = s->CreateStats(m.get());
       if (!status.ok()) {
@@ -343,7 +363,9 @@ bool Service::PushSample(int estimator, double t_s, const double v[3], double no
            "sample at t = " + FormatNumber(t_s) + " s: the time is not finite; dropped");
     return false;
   }
-  if (m.imu) {
+  // Without an imu block (learning only) the channel starts with the first
+  // imu or att line: a velocity-only stream reports nothing about it.
+  if (m.imu && (m.config.has_imu() || m.imu_count > 0 || m.has_att)) {
     const bool restart = result == Detector::PushResult::kDecision &&
                          m.detector->decision().status == DecisionStatus::kDropout;
     PushImuChannel(estimator, t_s, v, restart);
@@ -403,7 +425,7 @@ bool Service::PushSample(int estimator, double t_s, const double v[3], double no
     MarkUnscored(DecisionStatus::kWrongRate, &d);
     ++m.wrong_rate;
   }
-  if (m.imu) {
+  if (m.imu && m.config.has_imu()) {
     // The black box's joint decision drives the flag and the health.
     BlackBoxDecision joint;
     CombineBlackBox(d, d.scored() ? m.imu->Score() : kNan, m.config.imu, &joint);
@@ -419,6 +441,9 @@ bool Service::PushSample(int estimator, double t_s, const double v[3], double no
     if (m.learning && !m.tracker.wrong_rate()) {
       const WindowResult& w = m.detector->analyzer().result();
       m.stats->AddWindow(w.speed_mps, w.psd, w.bins);
+      if (m.imu && m.stats->mutable_imu()) {
+        m.stats->mutable_imu()->AddWindow(w.speed_mps, m.imu->Score());
+      }
     }
   }
   const Health before = m.tracker.health();
@@ -504,14 +529,14 @@ bool Service::PushImu(int estimator, double t_s, const double f_body_mps2[3],
                       const double w_body_rps[3], std::int64_t line_number) {
   Monitor& m = *monitors_[estimator];
   if (!m.imu) return ImuOff(estimator, line_number);
-  const double t_imu_s = t_s - m.config.imu.latency_s;
+  const double t_imu_s = t_s - m.imu_latency_s;
   if (m.imu_count > 0) {
     const double last = m.imu_t[(m.imu_count - 1) % Monitor::kImuRing];
     if (!(t_imu_s > last)) {
       Report(ErrorKind::kOutOfOrder, estimator, line_number,
              "imu sample at t = " + FormatNumber(t_s) +
                  " s is not after the previous IMU sample (" +
-                 FormatNumber(last + m.config.imu.latency_s) + " s); dropped");
+                 FormatNumber(last + m.imu_latency_s) + " s); dropped");
       return false;
     }
     const double dt = t_imu_s - last;
@@ -680,6 +705,7 @@ Status Service::ResetStats(int estimator) {
     m.learned_samples = 0;
     m.learn_first_t_s = m.learn_last_t_s = kNan;
     m.live_input = -1;
+    m.imu_learned_input = false;
     listener_->OnLearning(i, m.learning, 0);
   }
   return Status::Ok();
@@ -727,7 +753,7 @@ Status Service::Switch(int estimator, DetectorConfig config, const std::string& 
   m.since_reset = replay;
   // The IMU channel follows the new config (on with its imu block, else
   // off); its window starts again.
-  m.CreateImu();
+  m.CreateImu(m.stats != nullptr);
   ++m.switches;
   listener_->OnConfig(estimator, path, reason, m.last_t_s);
   return Status::Ok();
@@ -777,10 +803,28 @@ Status Service::CommitOne(int estimator) {
   } else {
     (*inputs)[m.live_input] = live;
   }
+  // This run counts as one input of the IMU block once it learned an
+  // IMU-scored window.
+  calib::ImuStats* imu = m.stats->mutable_imu();
+  if (imu != nullptr && imu->windows() > 0 && !m.imu_learned_input) {
+    imu->AddInput();
+    m.imu_learned_input = true;
+  }
   DetectorConfig learned;
   calib::StatsConfigSummary summary;
   Status status = m.stats->ToConfig(options, &learned, &summary);
   if (!status.ok()) return fail("commit: estimator '" + m.spec.name + "': " + status.message());
+  // The IMU channel from the imu and att lines learned (calib/imu_stats.h);
+  // without them the learned config is velocity-only.
+  if (imu != nullptr && imu->windows() > 0) {
+    status = calib::ImuSpecFromStats(*m.stats, learned, &learned.imu, nullptr);
+    if (!status.ok()) {
+      learned.imu = ImuChannelSpec();
+      Report(ErrorKind::kImu, estimator, 0,
+             "commit: estimator '" + m.spec.name + "': the IMU channel is not learned (" +
+                 status.message() + "); the learned config is velocity-only");
+    }
+  }
   learned.debounce = m.config.debounce;
   status = learned.Validate();
   if (!status.ok()) return fail("commit: " + status.message());
@@ -833,11 +877,24 @@ Status Service::Reload(int estimator, const std::string& path) {
       status = CreateStats(&m);
       m.learned_samples = 0;
       m.live_input = -1;
+      m.imu_learned_input = false;
       m.learn_first_t_s = m.learn_last_t_s = kNan;
       if (!status.ok()) {
         m.learning = false;
         Report(ErrorKind::kReload, estimator, 0, "learning stopped: " + status.message());
       }
+    }
+    // IMU scores of another residual or latency cannot continue either.
+    const calib::ImuStats* imu = m.stats ? m.stats->imu() : nullptr;
+    if (imu != nullptr && (imu->geometry().residual.gravity_mps2 != m.imu_residual.gravity_mps2 ||
+                           imu->geometry().residual.bias_horizon_s != m.imu_residual.bias_horizon_s ||
+                           imu->geometry().latency_s != m.imu_latency_s)) {
+      calib::ImuStatsGeometry g = imu->geometry();
+      g.residual = m.imu_residual;
+      g.latency_s = m.imu_latency_s;
+      std::unique_ptr<calib::ImuStats> fresh;
+      if (calib::ImuStats::Create(g, &fresh).ok()) m.stats->set_imu(std::move(fresh));
+      m.imu_learned_input = false;
     }
   }
   return Status::Ok();

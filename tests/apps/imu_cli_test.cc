@@ -140,7 +140,14 @@ TEST_F(ImuCliTest, EvaluateBaselinesHasTheImuRows) {
     ASSERT_NE(at, std::string::npos) << name;
     const auto fpr_at = text.find("\"false_positive_rate\":", at);
     const double fpr = std::stod(text.substr(fpr_at + 22));
-    EXPECT_NEAR(fpr, 0.015, 0.002) << name;
+    if (std::string(name) == "imu") {
+      // The IMU channel alone flags 1.5 % of the windows it scores; the
+      // first 11 s of each flight (no full bias baseline) count as not
+      // flagged: 1.5 % of the 19 s of 30 scored.
+      EXPECT_NEAR(fpr, 0.015 * 19.0 / 30.0, 0.003) << name;
+    } else {
+      EXPECT_NEAR(fpr, 0.015, 0.002) << name;
+    }
   }
   // The noise inflation on the primary sensor: most of its windows flagged.
   const auto by_fault = testing::ReadText(json).find("\"fault\":\"noise_inflation\"");
@@ -226,7 +233,9 @@ TEST_F(ImuCliTest, CalibrateWritesTheImuBlockOnlyWithTheColumns) {
   DetectorConfig config;
   ASSERT_TRUE(LoadDetectorConfig(dir_->File("config.yaml"), &config).ok());
   ASSERT_TRUE(config.has_imu());
-  EXPECT_GT(config.imu.healthy_windows, 400);
+  // Two 30 s flights; the channel scores from 11 s on (a full 10 s bias
+  // baseline behind a 1 s window): 2 x 19 s of windows every 0.1 s.
+  EXPECT_GT(config.imu.healthy_windows, 350);
   EXPECT_GT(config.imu.joint_threshold, 1.0);
   EXPECT_EQ(config.imu.latency_s, 0.0);
   WriteWithoutImu(dir_->File("h1.csv"), dir_->File("h1_plain.csv"));
@@ -277,12 +286,17 @@ TEST_F(ImuCliTest, DetectScoresTheBlackBox) {
   const int flagged = table.Column("flagged"), combined = table.Column("combined");
   const int imu = table.Column("imu_ratio"), vel = table.Column("velocity_ratio");
   const int joint = table.Column("joint_threshold"), label = table.Column("label");
+  // Healthy-labelled windows while the fault acts (15 to 25 s, windows
+  // ending up to 1 s later) or while it still holds half the 10 s bias
+  // baseline (5 s more) are not judged: the noisy updates disturb the
+  // estimator's corrections whatever the 0.2 m/s velocity label says.
   long faulty = 0, faulty_flagged = 0, healthy = 0, healthy_flagged = 0;
   for (const auto& row : table.rows) {
     if (std::isnan(row[combined])) continue;
     EXPECT_EQ(row[flagged], row[combined] > row[joint] ? 1.0 : 0.0);
     const double larger = std::isnan(row[imu]) ? row[vel] : std::max(row[imu], row[vel]);
     EXPECT_DOUBLE_EQ(row[combined], larger);
+    if (row[label] != 1 && row[0] >= 15.0 && row[0] <= 31.5) continue;
     (row[label] == 1 ? faulty : healthy) += 1;
     (row[label] == 1 ? faulty_flagged : healthy_flagged) += row[flagged] == 1.0;
   }
@@ -463,7 +477,9 @@ TEST_F(ImuCliTest, ReportHasTheImuResidualOnTheTimeline) {
   EXPECT_EQ(html.find("\"imu_series\"", first + 1), std::string::npos)
       << "the input without IMU columns has no IMU series";
   // The ratios: above 1 mostly in the fault (15 to 25 s, windows ending
-  // up to 1 s later), rarely outside it.
+  // up to 1 s later, and while half the 10 s bias baseline still holds it,
+  // 5 s more), rarely outside it (the channel scores from 11 s on: a full
+  // baseline).
   auto numbers = [&](const std::string& key) {
     const auto begin = html.find("\"" + key + "\":[", first) + key.size() + 4;
     std::string rows = html.substr(begin, html.find(']', begin) - begin);
@@ -476,7 +492,7 @@ TEST_F(ImuCliTest, ReportHasTheImuResidualOnTheTimeline) {
   ASSERT_EQ(t.size(), ratio.size());
   int inside_above = 0, outside_above = 0, outside = 0;
   for (std::size_t k = 0; k < t.size(); ++k) {
-    const bool in_fault = t[k] >= 15.0 && t[k] <= 26.5;
+    const bool in_fault = t[k] >= 15.0 && t[k] <= 31.5;
     if (in_fault) inside_above += ratio[k] > 1.0;
     if (!in_fault) {
       ++outside;
@@ -484,7 +500,7 @@ TEST_F(ImuCliTest, ReportHasTheImuResidualOnTheTimeline) {
     }
   }
   EXPECT_GT(inside_above, 20);
-  EXPECT_GT(outside, 100);
+  EXPECT_GT(outside, 30);
   EXPECT_LT(outside_above, 0.1 * outside);
 }
 
@@ -574,7 +590,7 @@ TEST_F(ImuCliTest, OnlineBlackBoxDetectorHoldsTheJointRate) {
       either += alone[w];
     }
   }
-  EXPECT_GT(compared, 400);
+  EXPECT_GT(compared, 350);  // the windows with a full IMU baseline
   // Labels aside (a few truth-faulty windows are left out of calibration),
   // the joint rule flags 1.5 %; the two 1.5 % rules OR-ed flag more.
   EXPECT_NEAR(static_cast<double>(flagged) / windows, 0.015, 0.003)

@@ -69,13 +69,16 @@ TEST_P(ImuGoldenTest, EqualsNumpyOnEverySample) {
   ASSERT_FALSE(scores.rows.empty());
   const double fs = MedianSampleRateHz(stream.t_s);
   const int n = static_cast<int>(std::lround(fs));
+  // The generator's bias horizon is 3 s (K = 3 blocks).
+  const int baseline = static_cast<int>(std::lround(3.0 * fs));
+  ASSERT_EQ(ImuBaselineBlocks(n, baseline), 3);
   for (const auto& row : scores.rows) {
     const double got =
-        ImuWindowScore(r, static_cast<std::int64_t>(row[0]), n, 10 * n);
+        ImuWindowScore(r, static_cast<std::int64_t>(row[0]), n, baseline);
     EXPECT_NEAR(got, row[1], 1e-9 * std::fabs(row[1])) << name << " end " << row[0];
   }
   // The streaming scorer gives the same scores.
-  ImuWindowScorer scorer(n, 10 * n);
+  ImuWindowScorer scorer(n, baseline);
   std::size_t next = 0;
   for (std::size_t i = 0; i < stream.size() && next < scores.rows.size(); ++i) {
     const double ri[3] = {r[0][i], r[1][i], r[2][i]};
@@ -132,7 +135,7 @@ VelocityStream ConsistentCircle(double fs, double duration_s, double step_mps,
 // window that holds it score as the square of the step.
 TEST(ImuResidualTest, ZeroForConsistentFlightAndGrowsWithInconsistency) {
   const double fs = 100.0;
-  VelocityStream good = ConsistentCircle(fs, 10.0, 0.0, 0.25);
+  VelocityStream good = ConsistentCircle(fs, 20.0, 0.0, 0.25);
   std::vector<double> r[3];
   Status status = ComputeImuResidual(good, ImuResidualOptions(), 2.5, r);
   ASSERT_TRUE(status.ok()) << status.message();
@@ -146,8 +149,9 @@ TEST(ImuResidualTest, ZeroForConsistentFlightAndGrowsWithInconsistency) {
   const int n = 100;
   for (std::int64_t end = n - 1; end < static_cast<std::int64_t>(good.size()); end += 10) {
     const double score = ImuWindowScore(r, end, n, 10 * n);
-    if (end < 2 * n - 2) {
-      EXPECT_TRUE(std::isnan(score)) << end;  // under 1 s of baseline
+    // The window and its K = 10 baseline blocks of n - 1 intervals.
+    if (end < 11 * (n - 1)) {
+      EXPECT_TRUE(std::isnan(score)) << end;  // the baseline is not full
     } else {
       EXPECT_LT(score, 1e-20) << end;
     }
@@ -157,9 +161,9 @@ TEST(ImuResidualTest, ZeroForConsistentFlightAndGrowsWithInconsistency) {
   // step fs along x, and w x step along y on the 50.5 intervals after it.
   double previous = 0.0;
   for (double step : {0.01, 0.03, 0.1}) {
-    VelocityStream bad = ConsistentCircle(fs, 10.0, step, 0.25);
+    VelocityStream bad = ConsistentCircle(fs, 20.0, step, 0.25);
     ASSERT_TRUE(ComputeImuResidual(bad, ImuResidualOptions(), 2.5, r).ok());
-    const double score = ImuWindowScore(r, 6 * 100 + 50, n, 10 * n);
+    const double score = ImuWindowScore(r, 12 * 100 + 50, n, 10 * n);
     const double mean_x = step * fs / (n - 1);
     const double mean_y = 0.8 * step * 50.5 / (n - 1);
     const double want = mean_x * mean_x + mean_y * mean_y;
@@ -273,13 +277,48 @@ TEST(ImuResidualTest, ErrorsNameFileRowAndColumn) {
   EXPECT_TRUE(ResampleImuToStamps(make_imu(200.0, 250), 2.5, &v).ok());
 }
 
+// GIVEN residuals that are the bias everywhere but in some baseline blocks
+// (a fault that ended) THEN the window's score ignores them while fewer than
+// half of the K blocks hold them (the per-axis median of the block means),
+// and the streaming scorer agrees; with an even K the median is the mean of
+// the two middle block means (numpy's).
+TEST(ImuResidualTest, BaselineIsTheMedianOfBlockMeans) {
+  const int n = 11;                 // 10 intervals per window and block
+  const int blocks = 4;             // B = 40 intervals: K = 4 (even)
+  ASSERT_EQ(ImuBaselineBlocks(n, 40), blocks);
+  ASSERT_EQ(ImuBaselineBlocks(n, 49), blocks);  // floor(49 / 10)
+  const int end = 10 * (1 + blocks);            // intervals 1..50
+  std::vector<double> r[3];
+  for (int k = 0; k < 3; ++k) r[k].assign(end + 1, 0.2 * (k + 1));
+  for (int k = 0; k < 3; ++k) r[k][0] = std::nan("");
+  // Block means of axis 0 (oldest first): bias + {3, 0, 0, 1} m/s^2; the
+  // window (the last 10 intervals) is the bias.
+  for (int i = 1; i <= 10; ++i) r[0][i] += 3.0;
+  for (int i = 31; i <= 40; ++i) r[0][i] += 1.0;
+  // Median of {3, 0, 0, 1} + bias = 0.5 + bias: the score is 0.5^2.
+  EXPECT_NEAR(ImuWindowScore(r, end, n, 40), 0.25, 1e-12);
+  ImuWindowScorer scorer(n, 40);
+  for (int i = 0; i <= end; ++i) {
+    const double ri[3] = {r[0][i], r[1][i], r[2][i]};
+    scorer.Push(ri);
+    if (i < end) {
+      EXPECT_TRUE(std::isnan(scorer.Score())) << i;
+    }
+  }
+  EXPECT_NEAR(scorer.Score(), 0.25, 1e-12);
+  // An odd K = 3 (B = 30) over the last three blocks {0, 0, 1}: median 0.
+  EXPECT_NEAR(ImuWindowScore(r, end, n, 30), 0.0, 1e-12);
+  // A mean baseline would have given (4 / 4)^2 = 1 and (1 / 3)^2.
+}
+
 // The online parts allocate nothing per sample.
 TEST(ImuResidualTest, StreamingScorerAllocatesNothing) {
-  VelocityStream s = ConsistentCircle(200.0, 5.0, 0.05, 0.1);
+  VelocityStream s = ConsistentCircle(200.0, 15.0, 0.05, 0.1);
   std::vector<double> r[3];
   ASSERT_TRUE(ComputeImuResidual(s, ImuResidualOptions(), 2.5, r).ok());
   ImuWindowScorer scorer(200, 2000);
   double sum = 0.0;
+  int scored = 0;
   const long before = testing::AllocationCount();
   for (std::size_t i = 0; i < s.size(); ++i) {
     ImuResidualInput in{};
@@ -294,9 +333,10 @@ TEST(ImuResidualTest, StreamingScorerAllocatesNothing) {
     const double ri[3] = {r[0][i], r[1][i], r[2][i]};
     scorer.Push(ri);
     const double score = scorer.Score();
-    if (std::isfinite(score)) sum += score;
+    if (std::isfinite(score)) sum += score, ++scored;
   }
   EXPECT_EQ(testing::AllocationCount() - before, 0);
+  EXPECT_GT(scored, 500);  // the median of the blocks ran
   EXPECT_TRUE(std::isfinite(sum));
 }
 

@@ -47,6 +47,7 @@
 #include <vector>
 
 #include "lostplot/calib/calibrator.h"
+#include "lostplot/calib/imu_stats.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/base/status.h"
 #include "lostplot/detector/window_analyzer.h"
@@ -167,6 +168,14 @@ class CalibrationStats {
                       std::unique_ptr<CalibrationStats>* stats);
 
   const StatsGeometry& geometry() const { return geometry_; }
+  // The IMU channel's block (imu_stats.h), or null: statistics of inputs
+  // without IMU columns have none, and their text stays as it was.
+  const ImuStats* imu() const { return imu_.get(); }
+  ImuStats* mutable_imu() { return imu_.get(); }
+  void set_imu(std::unique_ptr<ImuStats> imu) { imu_ = std::move(imu); }
+  // The counts of the cell of speed bin `bin` and PSD frequency f_k
+  // (geometry().Buckets() of them).
+  const std::uint32_t* CellCounts(int bin, int k) const { return Cell(bin, k); }
   // Healthy windows added in all, and per speed bin.
   std::int64_t windows() const { return windows_; }
   std::int64_t bin_windows(int bin) const { return bin_windows_[bin]; }
@@ -227,6 +236,9 @@ class CalibrationStats {
   std::vector<std::vector<std::uint32_t>> flight_counts_;
   std::vector<std::int64_t> flight_windows_;
   bool in_flight_ = false;  // AddWindow counts into the last flight.
+  // Merge's IMU part: checked before any velocity count changes.
+  Status MergeImu(const CalibrationStats& other);
+  std::unique_ptr<ImuStats> imu_;
 };
 
 }  // namespace lostplot::calib

@@ -114,11 +114,15 @@ Status ShiftImuColumns(double latency_s, VelocityStream* stream);
 
 // The window score (detector/IMU_CONSISTENCY.md): the window's mean
 // residual against the IMU bias of the time before it,
-//   score = |mean of r over the window's N - 1 intervals
-//            - mean of r over the up to B intervals before them|^2,
-// (m/s^2)^2, with N = window_samples and B = baseline_samples; the
-// baseline holds only intervals since the last restart (NaN residual) and
-// must hold at least N - 1 of them, else the window is not scored (NaN).
+//   score = |mean of r over the window's N - 1 intervals - b|^2,
+// (m/s^2)^2, with N = window_samples; b is the per-axis median of the means
+// of the K = max(1, floor(B / (N - 1))) blocks of N - 1 intervals before the
+// window (B = baseline_samples): a fault or transient in less than half of
+// them does not move it. The window and all K blocks must lie since the
+// last restart (NaN residual), else the window is not scored (NaN).
+
+// K, the baseline's blocks, for window_samples and baseline_samples.
+int ImuBaselineBlocks(int window_samples, int baseline_samples);
 
 // Streaming form of the score for the online detector: takes each sample's
 // residual (NaN at restarts). The constructor allocates the ring; Push and
@@ -139,9 +143,11 @@ class ImuWindowScorer {
   void Sum(int back, int count, double sum[3]) const noexcept;
 
   int intervals_;   // N - 1
-  int baseline_;    // B
-  int capacity_;    // N - 1 + B
+  int blocks_;      // K
+  int capacity_;    // (N - 1) (1 + K)
   std::vector<double> ring_;  // 3 per interval
+  // Scratch of Score: K block means per axis.
+  mutable std::vector<double> block_means_;
   int next_ = 0;
   int filled_ = 0;
 };
