@@ -23,3 +23,5 @@ lostplot_add_test(imu_cli_test SOURCES imu_cli_test.cc
   LIBS lostplot::calib lostplot::service lostplot_alloc_counter LABELS apps)
 lostplot_add_test(streaming_cli_test SOURCES streaming_cli_test.cc
   LIBS lostplot::detector lostplot::readers LABELS apps)
+lostplot_add_test(imu_stats_cli_test SOURCES imu_stats_cli_test.cc
+  LIBS lostplot::calib lostplot::service LABELS apps)
