@@ -20,7 +20,7 @@ namespace lostplot::calib {
 // t_end_s[w] (increasing, each a sample time of the stream), over the
 // window's window_samples samples: ImuWindowScore of the residual
 // (ComputeImuResidual) against the bias of the options.bias_horizon_s
-// before. Windows crossing a gap, or with under 1 s of baseline, score NaN. Fails as
+// before. Windows without the whole baseline since the last gap score NaN. Fails as
 // ComputeImuResidual does, or when a t_end is not a sample time.
 Status ImuWindowScores(const VelocityStream& stream,
                        const ImuResidualOptions& options,

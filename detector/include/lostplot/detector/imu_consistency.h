@@ -11,8 +11,9 @@
 // (world z up), and f_i, w_i the IMU's specific force and angular rate
 // averaged over the interval (each IMU sample held over the period ending at
 // its stamp, as the estimator integrates it). A window's score is the
-// squared distance of its mean residual from the mean over the preceding
-// bias_horizon_s (the slowly varying IMU bias removed), (m/s^2)^2.
+// squared distance of its mean residual from the IMU bias, the per-axis
+// median of the window-length block means over the preceding
+// bias_horizon_s (scored only with all of it), (m/s^2)^2.
 //
 // Streams carry the channel in optional columns: qw,qx,qy,qz (world from
 // body, unit quaternion) and ax,ay,az (m/s^2), wx,wy,wz (rad/s), body frame,
