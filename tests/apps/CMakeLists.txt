@@ -25,3 +25,4 @@ lostplot_add_test(streaming_cli_test SOURCES streaming_cli_test.cc
   LIBS lostplot::detector lostplot::readers LABELS apps)
 lostplot_add_test(imu_stats_cli_test SOURCES imu_stats_cli_test.cc
   LIBS lostplot::calib lostplot::service LABELS apps)
+lostplot_add_test(imu_real_logs_test SOURCES imu_real_logs_test.cc LABELS apps)

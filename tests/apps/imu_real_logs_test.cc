@@ -1,0 +1,80 @@
+// The IMU channel on the real ArduPilot spoof set (../shared/data,
+// SOURCES.md; skipped with a message when absent), through the CLI
+// (`calibrate`, `detect`), as scripts/imu-quality measures it: the spoofed
+// flights stay flagged by the black box no later than the velocity channel
+// alone (11.3, 11.3 and 27.1 s after the first window), and the held-out
+// healthy flight's flagged share is pinned near what detector/
+// IMU_CONSISTENCY.md reports (7.0 %; the IMU channel alone before the
+// full-baseline rule: 26.6 %).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <utility>
+#include <string>
+
+#include "test_util.h"
+
+namespace lostplot {
+namespace {
+
+using testing::RunLostplot;
+
+std::string Q(const std::string& path) { return "'" + path + "'"; }
+
+std::string Spoof(const std::string& name) {
+  return std::string(LOSTPLOT_SHARED_DATA_DIR) + "/ardupilot_sitl_gps_spoof/" + name + ".BIN";
+}
+
+// The first window flagged (column `column` == 1), s after the first row;
+// NaN when none is.
+double FirstFlagged(const testing::CsvTable& t, const std::string& column) {
+  const int c = t.Column(column);
+  for (const auto& row : t.rows) {
+    if (row[c] == 1.0) return row[0] - t.rows.front()[0];
+  }
+  return NAN;
+}
+
+class ImuRealLogs : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!std::filesystem::exists(Spoof("00000001"))) {
+      GTEST_SKIP() << "shared data folder " << LOSTPLOT_SHARED_DATA_DIR
+                   << " (ardupilot_sitl_gps_spoof) is absent: real-log IMU tests skipped";
+    }
+    dir_ = std::make_unique<testing::TempDir>();
+  }
+  std::unique_ptr<testing::TempDir> dir_;
+};
+
+TEST_F(ImuRealLogs, SpoofedFlightsFlaggedNoLaterAndHeldOutRatePinned) {
+  const std::string both = dir_->File("ap12.yaml"), one = dir_->File("ap1.yaml");
+  ASSERT_EQ(RunLostplot("calibrate -q " + Q(Spoof("00000001")) + " " + Q(Spoof("00000002")) +
+                        " -o " + Q(both)).exit_code, 0);
+  for (const auto& [name, limit_s] : {std::make_pair("00000231", 11.3),
+                                      std::make_pair("00000235", 11.3),
+                                      std::make_pair("00000393", 27.1)}) {
+    const auto d = RunLostplot("detect -q " + Q(Spoof(name)) + " --config " + Q(both));
+    ASSERT_EQ(d.exit_code, 0) << d.err;
+    const testing::CsvTable t = testing::ParseCsvTable(d.out);
+    const double joint = FirstFlagged(t, "flagged"), velocity = FirstFlagged(t, "velocity_flagged");
+    EXPECT_LE(joint, limit_s + 0.05) << name;
+    EXPECT_LE(joint, velocity + 1e-9) << name;
+  }
+  // Held out: calibrated on 00000001, detect 00000002.
+  ASSERT_EQ(RunLostplot("calibrate -q " + Q(Spoof("00000001")) + " -o " + Q(one)).exit_code, 0);
+  const auto d = RunLostplot("detect -q " + Q(Spoof("00000002")) + " --config " + Q(one));
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  const testing::CsvTable t = testing::ParseCsvTable(d.out);
+  const int flagged = t.Column("flagged");
+  double count = 0;
+  for (const auto& row : t.rows) count += row[flagged] == 1.0;
+  const double share = count / static_cast<double>(t.rows.size());
+  EXPECT_GT(share, 0.03);  // still above the 1.5 % promise (IMU_CONSISTENCY.md)
+  EXPECT_LT(share, 0.10);  // main (aa800ee) flagged 26.6 %
+}
+
+}  // namespace
+}  // namespace lostplot
