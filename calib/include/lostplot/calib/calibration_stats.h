@@ -168,8 +168,10 @@ class CalibrationStats {
                       std::unique_ptr<CalibrationStats>* stats);
 
   const StatsGeometry& geometry() const { return geometry_; }
-  // The IMU channel's block (imu_stats.h), or null: statistics of inputs
-  // without IMU columns have none, and their text stays as it was.
+  // The IMU channel's block (imu_stats.h), or null. Format writes it (its
+  // own `imu_` lines before `end`) only once an input was counted in it, so
+  // velocity-only statistics read and write as before; Parse reads it back
+  // and Merge adds it (a block on one side only is kept).
   const ImuStats* imu() const { return imu_.get(); }
   ImuStats* mutable_imu() { return imu_.get(); }
   void set_imu(std::unique_ptr<ImuStats> imu) { imu_ = std::move(imu); }

@@ -52,7 +52,10 @@ double QuantizedFlightTimeS(double seconds);
 // samples, windows, healthy and excluded windows; the caller sets sha256)
 // and `flight_time_s` (quantized), for the caller to add in input order.
 // Fails, naming `path`, when the stream's rate differs from the statistics'
-// by more than 1 % or the stream cannot be analysed.
+// by more than 1 % or the stream cannot be analysed. When `stats` has an IMU
+// block (imu_stats.h) and the stream the IMU columns, each healthy window's
+// IMU score goes into the block too and the input is counted in it; some of
+// the columns without the others, or broken values, are an input error.
 Status AddStreamToStats(const VelocityStream& stream, const std::string& path,
                         const LabelOptions& labels, CalibrationStats* stats,
                         InputProvenance* provenance, double* flight_time_s);
@@ -62,9 +65,10 @@ Status AddStreamToStats(const VelocityStream& stream, const std::string& path,
 // one more CalibrationStats, not the log. The statistics are added only
 // when the whole input was read and its rate checked, so a failure leaves
 // `stats` as it was. An input with label or truth columns (whose labels
-// need the whole log) or with more distinct intervals than IntervalMedian
-// counts sets *whole and adds nothing: read it whole and call
-// AddStreamToStats.
+// need the whole log), one with IMU columns when `stats` has an IMU block
+// (the residual needs the whole log) or one with more distinct intervals
+// than IntervalMedian counts sets *whole and adds nothing: read it whole
+// and call AddStreamToStats.
 Status AddCsvToStats(const std::string& path, const LabelOptions& labels,
                      std::size_t chunk_rows, CalibrationStats* stats,
                      InputProvenance* provenance, double* flight_time_s,
