@@ -103,8 +103,9 @@ speed_model:             # optional, see above
 # velocity channel alone and say the channel is off.
 imu:                        # the IMU channel; optional, see above
   gravity_mps2: 9.80665     # g, m/s^2, world z up, [9, 10.5]; default 9.80665
-  bias_horizon_s: 10        # the IMU bias is the mean residual over up to this
-                            #   long before each window, s, [1, 600]; default 10
+  bias_horizon_s: 10        # the IMU bias is the median of the window-long block
+                            #   means over this long before each window (scored
+                            #   only with all of it), s, [1, 600]; default 10
   latency_s: 0              # IMU-to-estimator latency subtracted from the IMU's
                             #   stamps, s, [-1, 1]; default 0 (detect --imu-latency
                             #   overrides it)

@@ -580,7 +580,7 @@ std::string FormatDetectorConfig(const DetectorConfig& c) {
     Line(&out, 2, "gravity_mps2", Num(imu.residual.gravity_mps2),
          "g, m/s^2, world z up, [9, 10.5]");
     Line(&out, 2, "bias_horizon_s", Num(imu.residual.bias_horizon_s),
-         "IMU bias: mean residual over this long before, s, [1, 600]");
+         "IMU bias: median of the window-long block means over this long before, s, [1, 600]");
     Line(&out, 2, "latency_s", Num(imu.latency_s),
          "subtracted from the IMU's stamps, s, [-1, 1]");
     Line(&out, 2, "threshold", Num(imu.threshold),
