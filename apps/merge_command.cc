@@ -69,7 +69,8 @@ Status MergeImuBlock(const calib::CalibrationStats& merged, DetectorConfig* conf
   LOSTPLOT_RETURN_IF_ERROR(calib::ImuSpecFromStats(merged, *config, &config->imu, &summary));
   Info("merge: imu channel: " + std::to_string(summary.windows) +
        " healthy windows, threshold " + FormatNumber(config->imu.threshold) + ", joint " +
-       FormatNumber(config->imu.joint_threshold) + " (union of the channels' ratios; medians within " +
+       FormatNumber(config->imu.joint_threshold) +
+       " (union of the channels' ratios; medians within " +
        FormatNumber(summary.median_error_bound * 100.0) + " %, thresholds within " +
        FormatNumber(summary.threshold_error_bound * 100.0) + " % of an exact calibration's)");
   return Status::Ok();

@@ -230,8 +230,8 @@ Status ImuStats::Parse(const std::vector<std::pair<int, std::string>>& lines,
         sum += static_cast<std::int64_t>(count);
       }
       if (sum != n) {
-        return error("imu_bin counts (" + std::to_string(sum) + ") differ from the bin's windows (" +
-                     std::to_string(n) + ")");
+        return error("imu_bin counts (" + std::to_string(sum) +
+                     ") differ from the bin's windows (" + std::to_string(n) + ")");
       }
       s->bin_windows_[b] = n;
       bins_total += n;
@@ -341,19 +341,23 @@ Status ImuSpecFromStats(const CalibrationStats& stats, const DetectorConfig& vel
   }
   for (int b = 0; b <= top; ++b) {
     if (!made.bin_extrapolated[b]) continue;
-    made.bin_median_m2_s4[b] = b < lowest ? made.bin_median_m2_s4[lowest] : made.bin_median_m2_s4[b - 1];
+    made.bin_median_m2_s4[b] =
+        b < lowest ? made.bin_median_m2_s4[lowest] : made.bin_median_m2_s4[b - 1];
   }
   // The IMU threshold: the exceedance order statistic of s / m_b.
   std::vector<Weighted> normalised;
   for (int b = 0; b <= top; ++b) {
     const std::uint32_t* cell = imu->Counts(b);
     for (int q = 0; q < buckets; ++q) {
-      if (cell[q] > 0) normalised.push_back({imu->BucketValue(q) / made.bin_median_m2_s4[b], cell[q]});
+      if (cell[q] == 0) continue;
+      normalised.push_back({imu->BucketValue(q) / made.bin_median_m2_s4[b], cell[q]});
     }
   }
   const std::int64_t n_imu = imu->windows();
   made.threshold = LargestAfter(normalised, n_imu - 1 - ExceedanceIndex(n_imu, fp_rate));
-  if (!(made.threshold > 0.0)) return Status::Input("IMU calibration: the healthy scores are all zero");
+  if (!(made.threshold > 0.0)) {
+    return Status::Input("IMU calibration: the healthy scores are all zero");
+  }
   made.healthy_windows = n_imu;
   // The union joint threshold over the velocity windows' ratios and the
   // scored windows' IMU ratios.

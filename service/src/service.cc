@@ -886,9 +886,12 @@ Status Service::Reload(int estimator, const std::string& path) {
     }
     // IMU scores of another residual or latency cannot continue either.
     const calib::ImuStats* imu = m.stats ? m.stats->imu() : nullptr;
-    if (imu != nullptr && (imu->geometry().residual.gravity_mps2 != m.imu_residual.gravity_mps2 ||
-                           imu->geometry().residual.bias_horizon_s != m.imu_residual.bias_horizon_s ||
-                           imu->geometry().latency_s != m.imu_latency_s)) {
+    const bool imu_changed =
+        imu != nullptr &&
+        (imu->geometry().residual.gravity_mps2 != m.imu_residual.gravity_mps2 ||
+         imu->geometry().residual.bias_horizon_s != m.imu_residual.bias_horizon_s ||
+         imu->geometry().latency_s != m.imu_latency_s);
+    if (imu_changed) {
       calib::ImuStatsGeometry g = imu->geometry();
       g.residual = m.imu_residual;
       g.latency_s = m.imu_latency_s;
