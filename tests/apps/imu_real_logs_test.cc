@@ -5,7 +5,7 @@
 // alone (11.3, 11.3 and 27.1 s after the first window), and the held-out
 // healthy flight's flagged share is pinned near what detector/
 // IMU_CONSISTENCY.md reports (7.0 %; the IMU channel alone before the
-// full-baseline rule: 26.6 %).
+// full-baseline rule: 19.6 %).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -73,7 +73,7 @@ TEST_F(ImuRealLogs, SpoofedFlightsFlaggedNoLaterAndHeldOutRatePinned) {
   for (const auto& row : t.rows) count += row[flagged] == 1.0;
   const double share = count / static_cast<double>(t.rows.size());
   EXPECT_GT(share, 0.03);  // still above the 1.5 % promise (IMU_CONSISTENCY.md)
-  EXPECT_LT(share, 0.10);  // main (aa800ee) flagged 26.6 %
+  EXPECT_LT(share, 0.10);  // main (aa800ee) flagged 19.6 %
 }
 
 }  // namespace
