@@ -296,7 +296,13 @@ TEST_F(ImuCliTest, EvaluateBaselinesUsesTheConfigsImuBlock) {
                       "defaults (the config has no imu block)"),
             std::string::npos)
       << none;
-  EXPECT_NEAR(RowNumber(none_json, "imu", "false_positive_rate"), 0.015, 0.002);
+  // calibrate wrote its block at the same defaults, so the rows agree; the
+  // IMU channel alone is calibrated per speed bin, each bin's quantile
+  // flagging at most 1.5 % of its few windows (it scores from 11 s on), so
+  // only the joint row is held near the 1.5 %.
+  EXPECT_EQ(RowNumber(none_json, "imu", "false_positive_rate"),
+            RowNumber(own_json, "imu", "false_positive_rate"));
+  EXPECT_LE(RowNumber(none_json, "imu", "false_positive_rate"), 0.015 + 1e-12);
   EXPECT_NEAR(RowNumber(none_json, "spectral_imu", "false_positive_rate"), 0.015, 0.002);
 }
 
