@@ -42,6 +42,23 @@ peak_mb() {
   awk -F: '/Maximum resident set size/ { printf "%.0f", $2 / 1024 }' "$log"
 }
 
+# One table row: NAME HOURS INPUT_MB COMMAND...; the command's output file
+# is appended. Peak memory of the baseline (if any) and this build, and
+# whether their outputs are the same bytes.
+row() {
+  local name=$1 h=$2 mb=$3 base=- same=- this
+  shift 3
+  if [[ -n $baseline ]]; then
+    base=$(peak_mb "$baseline" "$@" "$work/base.out")
+  fi
+  this=$(peak_mb "$candidate" "$@" "$work/this.out")
+  if [[ -n $baseline ]]; then
+    cmp -s "$work/base.out" "$work/this.out" && same=yes || same=NO
+  fi
+  printf '%-24s %6s %8s %10s %10s %s\n' "$name" "$h" "$mb" "$base" "$this" "$same"
+  rm -f "$work/base.out" "$work/this.out"
+}
+
 if [[ -n ${ULOG:-} ]]; then
   "$root/scripts/long-ulog" "$ULOG" "$work/cal.ulg" 0.25 2>/dev/null
   "$candidate" calibrate -q "$work/cal.ulg" -o "$work/config.yaml"
@@ -55,16 +72,7 @@ if [[ -n ${ULOG:-} ]]; then
         detect) args=(detect -q "$log" --config "$work/config.yaml" -o) ;;
         stats) args=(calibrate -q "$log" --stats-out) ;;
       esac
-      base=- same=-
-      if [[ -n $baseline ]]; then
-        base=$(peak_mb "$baseline" "${args[@]}" "$work/base.out")
-      fi
-      this=$(peak_mb "$candidate" "${args[@]}" "$work/this.out")
-      if [[ -n $baseline ]]; then
-        cmp -s "$work/base.out" "$work/this.out" && same=yes || same=NO
-      fi
-      printf '%-24s %6s %8s %10s %10s %s\n' "$name" "$h" "$mb" "$base" "$this" "$same"
-      rm -f "$work/base.out" "$work/this.out"
+      row "$name" "$h" "$mb" "${args[@]}"
     done
     rm -f "$log"
   done
@@ -85,16 +93,7 @@ for h in "${hours[@]}"; do
       stats) args=(calibrate -q "$csv" --stats-out) ;;
       psd-sliding) args=(psd --sliding -q "$csv" -o) ;;
     esac
-    base=- same=-
-    if [[ -n $baseline ]]; then
-      base=$(peak_mb "$baseline" "${args[@]}" "$work/base.out")
-    fi
-    this=$(peak_mb "$candidate" "${args[@]}" "$work/this.out")
-    if [[ -n $baseline ]]; then
-      cmp -s "$work/base.out" "$work/this.out" && same=yes || same=NO
-    fi
-    printf '%-24s %6s %8s %10s %10s %s\n' "$name" "$h" "$mb" "$base" "$this" "$same"
-    rm -f "$work/base.out" "$work/this.out"
+    row "$name" "$h" "$mb" "${args[@]}"
   done
   rm -f "$csv"
 done
