@@ -89,9 +89,10 @@ void WriteFlight(const std::string& path, double duration_s, double rate_hz,
 
 // Headless Chromium with a fresh profile and no network: every host name
 // resolves to nothing, so not even the browser's own background requests
-// leave the machine.
+// leave the machine. Its shared memory goes to /tmp, not /dev/shm, which a
+// container's or chroot's minimal /dev may lack (Chromium aborts there).
 std::string Chromium(const std::string& profile) {
-  return "chromium --headless --no-sandbox --disable-gpu "
+  return "chromium --headless --no-sandbox --disable-gpu --disable-dev-shm-usage "
          "--disable-background-networking --disable-quic --no-first-run "
          "--disable-component-update --disable-sync --disable-extensions "
          "--host-resolver-rules='MAP * ~NOTFOUND' --user-data-dir=" +
