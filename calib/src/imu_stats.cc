@@ -17,10 +17,13 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kImuStatsVersion = 1;
 constexpr double kMaxCount = 1e15;
 
-int RegularBuckets(const ImuStatsGeometry& g) {
-  return static_cast<int>(std::ceil(
-      std::log10(g.histogram_max_m2_s4 / g.histogram_min_m2_s4) * g.bins_per_decade - 1e-9));
+// The score's histogram is the velocity statistics' log grid over
+// (m/s^2)^2 instead of (m/s)^2.
+LogGridSpec GridSpec(const ImuStatsGeometry& g) {
+  return {g.histogram_min_m2_s4, g.histogram_max_m2_s4, g.bins_per_decade};
 }
+
+int RegularBuckets(const ImuStatsGeometry& g) { return LogGrid(GridSpec(g)).buckets() - 2; }
 
 // One value of the order-statistic walks: a ratio and how many windows.
 struct Weighted {
@@ -85,9 +88,8 @@ bool ImuStatsGeometry::operator==(const ImuStatsGeometry& o) const {
 
 ImuStats::ImuStats(const ImuStatsGeometry& geometry)
     : geometry_(geometry),
-      buckets_(geometry.Buckets()),
-      log10_min_(std::log10(geometry.histogram_min_m2_s4)),
-      counts_(static_cast<std::size_t>(geometry.speed_bins) * buckets_, 0u),
+      grid_(GridSpec(geometry)),
+      counts_(static_cast<std::size_t>(geometry.speed_bins) * grid_.buckets(), 0u),
       bin_windows_(geometry.speed_bins, 0) {}
 
 Status ImuStats::Create(const ImuStatsGeometry& geometry, std::unique_ptr<ImuStats>* stats) {
@@ -96,19 +98,9 @@ Status ImuStats::Create(const ImuStatsGeometry& geometry, std::unique_ptr<ImuSta
   return Status::Ok();
 }
 
-int ImuStats::BucketOf(double value) const noexcept {
-  if (!(value >= geometry_.histogram_min_m2_s4)) return 0;
-  const double position = (std::log10(value) - log10_min_) * geometry_.bins_per_decade;
-  if (!(position < buckets_ - 2)) return buckets_ - 1;
-  return 1 + static_cast<int>(position);
-}
+int ImuStats::BucketOf(double value) const noexcept { return grid_.BucketOf(value); }
 
-double ImuStats::BucketValue(int bucket) const {
-  const double bpd = geometry_.bins_per_decade;
-  if (bucket <= 0) return geometry_.histogram_min_m2_s4;
-  if (bucket >= buckets_ - 1) return std::pow(10.0, log10_min_ + (buckets_ - 2) / bpd);
-  return std::pow(10.0, log10_min_ + (bucket - 0.5) / bpd);
-}
+double ImuStats::BucketValue(int bucket) const { return grid_.BucketValue(bucket); }
 
 void ImuStats::AddWindow(double speed_mps, double score_m2_s4) noexcept {
   if (!std::isfinite(score_m2_s4) || !std::isfinite(speed_mps)) {
@@ -121,7 +113,7 @@ void ImuStats::AddWindow(double speed_mps, double score_m2_s4) noexcept {
     return;
   }
   const int bin = static_cast<int>(position);
-  ++counts_[static_cast<std::size_t>(bin) * buckets_ + BucketOf(score_m2_s4)];
+  ++counts_[static_cast<std::size_t>(bin) * grid_.buckets() + BucketOf(score_m2_s4)];
   ++bin_windows_[bin];
   ++windows_;
 }
@@ -178,7 +170,7 @@ void ImuStats::Format(std::string* out) const {
     *out += ' ';
     AppendInt(bin_windows_[b], out);
     const std::uint32_t* cell = Counts(b);
-    for (int q = 0; q < buckets_; ++q) {
+    for (int q = 0; q < grid_.buckets(); ++q) {
       if (cell[q] == 0) continue;
       *out += ' ';
       AppendInt(q, out);
@@ -214,7 +206,7 @@ Status ImuStats::Parse(const std::vector<std::pair<int, std::string>>& lines,
       if (!(fields >> b) || b < 0 || b >= g.speed_bins) return error("imu_bin: bad speed bin");
       if (!(fields >> n) || n < 0 || n > kMaxCount) return error("imu_bin: bad window count");
       if (s->bin_windows_[b] != 0) return error("imu_bin " + std::to_string(b) + " twice");
-      std::uint32_t* cell = s->counts_.data() + static_cast<std::size_t>(b) * s->buckets_;
+      std::uint32_t* cell = s->counts_.data() + static_cast<std::size_t>(b) * s->grid_.buckets();
       std::int64_t sum = 0;
       std::string pair;
       while (fields >> pair) {
@@ -222,7 +214,7 @@ Status ImuStats::Parse(const std::vector<std::pair<int, std::string>>& lines,
         double q = -1, count = -1;
         if (colon == std::string::npos || !ParseNumber(pair.substr(0, colon), &q) ||
             !ParseNumber(pair.substr(colon + 1), &count) || q != std::floor(q) || q < 0 ||
-            q >= s->buckets_ || count != std::floor(count) || count < 0 ||
+            q >= s->grid_.buckets() || count != std::floor(count) || count < 0 ||
             count > 4294967295.0) {
           return error("imu_bin: bad bucket:count '" + EscapeBytes(pair) + "'");
         }

@@ -44,6 +44,7 @@
 #include <vector>
 
 #include "lostplot/base/status.h"
+#include "lostplot/calib/calibrator.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/detector/imu_consistency.h"
 
@@ -112,7 +113,7 @@ class ImuStats {
   std::int64_t inputs() const { return inputs_; }
   // The counts of bin `bin` (Buckets() of them).
   const std::uint32_t* Counts(int bin) const {
-    return counts_.data() + static_cast<std::size_t>(bin) * buckets_;
+    return counts_.data() + static_cast<std::size_t>(bin) * grid_.buckets();
   }
   // The bucket of a score and the geometric middle of a bucket (the range
   // ends for the under- and overflow buckets).
@@ -123,8 +124,8 @@ class ImuStats {
   explicit ImuStats(const ImuStatsGeometry& geometry);
 
   ImuStatsGeometry geometry_;
-  int buckets_ = 0;
-  double log10_min_ = 0.0;
+  // The velocity statistics' log grid over the score's range.
+  LogGrid grid_;
   std::vector<std::uint32_t> counts_;
   std::vector<std::int64_t> bin_windows_;
   std::int64_t windows_ = 0;
