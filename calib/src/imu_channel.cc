@@ -154,6 +154,32 @@ double JointThreshold(const std::vector<double>& combined,
   return ExceedanceThreshold(healthy, fp_rate);
 }
 
+void CalibrateBlackBoxTails(const std::vector<double>& velocity_ratio,
+                            const std::vector<double>& imu_ratio,
+                            const std::vector<int8_t>& labels, double fp_rate,
+                            ImuChannelSpec* spec) {
+  std::vector<std::pair<double, std::uint64_t>> v, m;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (labels[i] == kLabelFaulty) continue;
+    if (std::isfinite(velocity_ratio[i])) v.push_back({velocity_ratio[i], 1});
+    if (std::isfinite(imu_ratio[i])) m.push_back({imu_ratio[i], 1});
+  }
+  spec->velocity_tail = TailTable::FromWeighted(std::move(v));
+  spec->imu_tail = TailTable::FromWeighted(std::move(m));
+  spec->joint_threshold = JointThreshold(
+      BlackBoxCombinedScores(*spec, velocity_ratio, imu_ratio), labels, fp_rate);
+}
+
+std::vector<double> BlackBoxCombinedScores(const ImuChannelSpec& spec,
+                                           const std::vector<double>& velocity_ratio,
+                                           const std::vector<double>& imu_ratio) {
+  std::vector<double> combined(velocity_ratio.size());
+  for (std::size_t i = 0; i < combined.size(); ++i) {
+    combined[i] = spec.Combined(velocity_ratio[i], imu_ratio[i]);
+  }
+  return combined;
+}
+
 Status CalibrateImuSpec(const std::vector<const VelocityStream*>& healthy,
                         const DetectorConfig& config,
                         const ImuResidualOptions& options, ImuChannelSpec* spec) {
@@ -190,9 +216,7 @@ Status CalibrateImuSpec(const std::vector<const VelocityStream*>& healthy,
   made.bin_extrapolated = imu.extrapolated;
   made.healthy_windows = imu.healthy_windows;
   made.threshold = imu.threshold;
-  made.joint_threshold = JointThreshold(
-      CombinedScores({velocity_ratio, imu_ratio}, CombineRule::kMax),
-      windows.label, config.fp_rate);
+  CalibrateBlackBoxTails(velocity_ratio, imu_ratio, windows.label, config.fp_rate, &made);
   LOSTPLOT_RETURN_IF_ERROR(made.Validate());
   *spec = std::move(made);
   return Status::Ok();

@@ -351,13 +351,18 @@ Status ImuSpecFromStats(const CalibrationStats& stats, const DetectorConfig& vel
     return Status::Input("IMU calibration: the healthy scores are all zero");
   }
   made.healthy_windows = n_imu;
-  // The union joint threshold over the velocity windows' ratios and the
-  // scored windows' IMU ratios.
+  // The two channels' tail tables from their histograms (each bucket at
+  // its value, as the thresholds above). The joint threshold needs each
+  // window's two ratios together, which the statistics keep apart, so it
+  // is the union bound: a window is flagged when p = 1 - (1 - min p)^k is
+  // at most c = fp_rate - fp_rate^2 / 4, i.e. a two-channel window when
+  // min p <= fp_rate / 2; each channel's p is calibrated, so at most
+  // fp_rate / 2 + fp_rate / 2 of the healthy windows with both, and c <
+  // fp_rate of those with one, are flagged.
   const StatsGeometry& vg = stats.geometry();
   const int table_bins = std::min(static_cast<int>(velocity.bins.size()), vg.speed_bins);
-  std::vector<Weighted> ratios;
-  for (Weighted& w : normalised) ratios.push_back({w.value / made.threshold, w.count});
-  std::int64_t n_velocity = 0;
+  std::vector<std::pair<double, std::uint64_t>> imu_ratios, velocity_ratios;
+  for (const Weighted& w : normalised) imu_ratios.push_back({w.value / made.threshold, w.count});
   for (int b = 0; b < table_bins; ++b) {
     if (stats.bin_windows(b) == 0) continue;
     const int k = FirstBinAtOrAbove(velocity.bins[b].cutoff_hz, vg.psd_bin_width_hz, vg.psd_bins);
@@ -366,14 +371,13 @@ Status ImuSpecFromStats(const CalibrationStats& stats, const DetectorConfig& vel
     for (int q = 0; q < stats.geometry().Buckets(); ++q) {
       if (cell[q] == 0) continue;
       const double value = q == 0 ? 0.0 : stats.BucketValue(q);
-      ratios.push_back({threshold > 0.0 ? value / threshold : (value > 0.0 ? INFINITY : 0.0),
-                        cell[q]});
-      n_velocity += cell[q];
+      velocity_ratios.push_back(
+          {threshold > 0.0 ? value / threshold : (value > 0.0 ? INFINITY : 0.0), cell[q]});
     }
   }
-  // Every velocity window has a combined score; m of them may exceed.
-  const std::int64_t n = std::max<std::int64_t>(n_velocity, 1);
-  made.joint_threshold = LargestAfter(ratios, n - 1 - ExceedanceIndex(n, fp_rate));
+  made.velocity_tail = TailTable::FromWeighted(std::move(velocity_ratios));
+  made.imu_tail = TailTable::FromWeighted(std::move(imu_ratios));
+  made.joint_threshold = -std::log10(fp_rate - 0.25 * fp_rate * fp_rate);
   LOSTPLOT_RETURN_IF_ERROR(made.Validate());
   *spec = std::move(made);
   if (summary) *summary = s;

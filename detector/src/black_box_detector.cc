@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <string>
 
@@ -12,7 +13,99 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+// Decades of the tail table's end used for its slope past the end.
+constexpr double kTailSlopeDecades = 1.0;
+
 }  // namespace
+
+double TailTable::Log10Exceedance(double ratio) const noexcept {
+  if (std::isnan(ratio) || log10_ratio.empty()) return kNaN;
+  const double x = ratio > 0.0 ? std::log10(ratio) : -INFINITY;
+  const std::vector<double>& t = log10_ratio;
+  if (!(x > t[0])) return 0.0;
+  // The largest k with t[k] <= x.
+  const std::size_t k =
+      static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), x) - t.begin()) - 1;
+  const std::size_t last = t.size() - 1;
+  if (k < last) {
+    return -step_decades * (k + (x - t[k]) / (t[k + 1] - t[k]));
+  }
+  // Past the end: the slope of the table's last decade (or what it has).
+  const std::size_t m = std::min<std::size_t>(
+      last, static_cast<std::size_t>(std::lround(kTailSlopeDecades / step_decades)));
+  const double rise = m > 0 ? t[last] - t[last - m] : 0.0;
+  const double slope = rise > 0.0 ? m * step_decades / rise : 1.0;
+  if (std::isinf(x)) return -INFINITY;
+  return -step_decades * last - (x - t[last]) * slope;
+}
+
+TailTable TailTable::FromWeighted(std::vector<std::pair<double, std::uint64_t>> ratios,
+                                  double step_decades) {
+  TailTable table;
+  table.step_decades = step_decades;
+  std::vector<std::pair<double, std::uint64_t>> kept;
+  kept.reserve(ratios.size());
+  std::uint64_t n = 0;
+  for (const auto& r : ratios) {
+    if (!std::isfinite(r.first) || r.second == 0) continue;
+    kept.push_back(r);
+    n += r.second;
+  }
+  if (n == 0) return table;
+  // Largest first: entry k is the ceil(f_k n)-th largest ratio.
+  std::sort(kept.begin(), kept.end(),
+            [](const auto& a, const auto& b) { return a.first > b.first; });
+  const int entries = 1 + static_cast<int>(std::floor(
+                              std::log10(static_cast<double>(n)) / step_decades + 1e-9));
+  table.log10_ratio.assign(entries, 0.0);
+  std::size_t at = 0;
+  std::uint64_t reached = kept[0].second;  // windows at or above kept[at]
+  for (int k = entries - 1; k >= 0; --k) {
+    const double fraction = std::pow(10.0, -k * step_decades);
+    const std::uint64_t rank = std::max<std::uint64_t>(
+        1, static_cast<std::uint64_t>(std::ceil(fraction * n - 1e-9 * n)));
+    while (reached < rank) reached += kept[++at].second;
+    const double value = kept[at].first;
+    table.log10_ratio[k] = value > 0.0 ? std::log10(value) : -300.0;
+  }
+  return table;
+}
+
+Status TailTable::Validate(const std::string& name) const {
+  if (!(step_decades > 0.0 && step_decades <= 1.0)) {
+    return Status::Config(name + ": tail step must be in (0, 1] decades, got " +
+                          FormatNumber(step_decades));
+  }
+  if (log10_ratio.empty()) return Status::Config(name + ": no entries");
+  for (std::size_t k = 0; k < log10_ratio.size(); ++k) {
+    if (!std::isfinite(log10_ratio[k]) || (k > 0 && log10_ratio[k] < log10_ratio[k - 1])) {
+      return Status::Config(name + "[" + std::to_string(k) +
+                            "] must be finite and >= the entry before, got " +
+                            FormatNumber(log10_ratio[k]));
+    }
+  }
+  return Status::Ok();
+}
+
+double BlackBoxCombined(const TailTable& velocity_tail, const TailTable& imu_tail,
+                        double velocity_ratio, double imu_ratio) noexcept {
+  const double lv = velocity_tail.Log10Exceedance(velocity_ratio);
+  const double li = imu_tail.Log10Exceedance(imu_ratio);
+  const bool has_v = !std::isnan(lv), has_i = !std::isnan(li);
+  if (!has_v && !has_i) return kNaN;
+  if (!has_v || !has_i) return -(has_v ? lv : li);
+  static const bool fisher = std::getenv("LOSTPLOT_EXPERIMENT_FISHER") != nullptr;
+  if (fisher) {
+    // Fisher with 4 degrees of freedom: p = P (1 - ln P), P = p_v p_i.
+    const double ln_p = (lv + li) * std::log(10.0);
+    return -(ln_p + std::log1p(-ln_p)) / std::log(10.0);
+  }
+  // Sidak: p = 1 - (1 - p_min)^2, in logs for tiny p_min.
+  const double ln_min = std::min(lv, li) * std::log(10.0);
+  const double p_min = std::exp(ln_min);
+  if (p_min < 1e-8) return -(ln_min + std::log(2.0 - p_min)) / std::log(10.0);
+  return -std::log10(-std::expm1(2.0 * std::log1p(-p_min)));
+}
 
 Status ImuChannelSpec::Validate() const {
   LOSTPLOT_RETURN_IF_ERROR(residual.Validate());
@@ -48,6 +141,11 @@ Status ImuChannelSpec::Validate() const {
   if (!(threshold > 0.0) || !std::isfinite(threshold)) {
     return Status::Config("imu threshold must be positive, got " +
                           FormatNumber(threshold));
+  }
+  LOSTPLOT_RETURN_IF_ERROR(velocity_tail.Validate("imu velocity_tail_log10"));
+  LOSTPLOT_RETURN_IF_ERROR(imu_tail.Validate("imu imu_tail_log10"));
+  if (velocity_tail.step_decades != imu_tail.step_decades) {
+    return Status::Config("imu: the two tail tables have different steps");
   }
   if (!(joint_threshold > 0.0) || !std::isfinite(joint_threshold)) {
     return Status::Config("imu joint_threshold must be positive, got " +
@@ -119,12 +217,8 @@ void CombineBlackBox(const Decision& d, double imu_score_m2_s4,
   out->imu_score_m2_s4 = imu_score_m2_s4;
   out->imu_ratio = imu.Ratio(imu_score_m2_s4, d.speed_mps);
   out->velocity_ratio = d.score_m2_s2 / d.threshold_m2_s2;
-  double combined = kNaN;
-  for (double ratio : {out->velocity_ratio, out->imu_ratio}) {
-    if (std::isfinite(ratio) && !(ratio <= combined)) combined = ratio;
-  }
-  out->combined = combined;
-  out->flagged = combined > imu.joint_threshold;
+  out->combined = imu.Combined(out->velocity_ratio, out->imu_ratio);
+  out->flagged = out->combined > imu.joint_threshold;
 }
 
 BlackBoxDetector::BlackBoxDetector(const ImuChannelSpec& imu,

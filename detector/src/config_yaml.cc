@@ -84,7 +84,8 @@ Status ParseImu(const YamlReader& r, const YAML::Node& node,
   LOSTPLOT_RETURN_IF_ERROR(
       r.Map(node, "imu", {"gravity_mps2", "bias_horizon_s", "latency_s",
                           "threshold", "joint_threshold", "healthy_windows",
-                          "bins"}));
+                          "tail_step_decades", "velocity_tail_log10",
+                          "imu_tail_log10", "bins"}));
   LOSTPLOT_RETURN_IF_ERROR(r.Number(node, "imu", "gravity_mps2", false, 9,
                                     10.5, &spec.residual.gravity_mps2));
   LOSTPLOT_RETURN_IF_ERROR(r.Number(node, "imu", "bias_horizon_s", false, 1,
@@ -97,6 +98,30 @@ Status ParseImu(const YamlReader& r, const YAML::Node& node,
                                     1e-300, kBig, &spec.joint_threshold));
   LOSTPLOT_RETURN_IF_ERROR(r.Integer(node, "imu", "healthy_windows", false, 0,
                                      1e15, &spec.healthy_windows));
+  double step = spec.imu_tail.step_decades;
+  LOSTPLOT_RETURN_IF_ERROR(
+      r.Number(node, "imu", "tail_step_decades", false, 1e-3, 1, &step));
+  spec.velocity_tail.step_decades = spec.imu_tail.step_decades = step;
+  for (auto [key, table] : {std::pair{"velocity_tail_log10", &spec.velocity_tail},
+                            std::pair{"imu_tail_log10", &spec.imu_tail}}) {
+    if (!node[key].IsDefined()) {
+      return r.Error(node, std::string("imu.") + key,
+                     "missing (required; a config from before the tail tables: "
+                     "calibrate again)");
+    }
+    LOSTPLOT_RETURN_IF_ERROR(r.NumberList(node, "imu", key, &table->log10_ratio));
+    if (table->log10_ratio.empty()) {
+      return r.Error(node[key], std::string("imu.") + key, "expected a non-empty list");
+    }
+    for (std::size_t k = 1; k < table->log10_ratio.size(); ++k) {
+      if (table->log10_ratio[k] < table->log10_ratio[k - 1]) {
+        return r.Error(node[key], std::string("imu.") + key,
+                       "entry " + std::to_string(k) + " (" +
+                           FormatNumber(table->log10_ratio[k]) +
+                           ") is below the entry before: must be non-decreasing");
+      }
+    }
+  }
   const YAML::Node bins = node["bins"];
   if (!bins.IsDefined()) return r.Error(node, "imu.bins", "missing (required)");
   if (!bins.IsSequence() || bins.size() == 0) {
@@ -586,9 +611,15 @@ std::string FormatDetectorConfig(const DetectorConfig& c) {
     Line(&out, 2, "threshold", Num(imu.threshold),
          "IMU alone flags when score / bin median > this, > 0");
     Line(&out, 2, "joint_threshold", Num(imu.joint_threshold),
-         "black box flags when the larger ratio > this, > 0");
+         "black box flags when -log10 of the joint tail probability > this, > 0");
     Line(&out, 2, "healthy_windows", Int(imu.healthy_windows),
          "healthy windows the IMU channel scored");
+    Line(&out, 2, "tail_step_decades", Num(imu.imu_tail.step_decades),
+         "entry k of the tails: fraction 10^(-k step) of healthy windows, (0, 1]");
+    Line(&out, 2, "velocity_tail_log10", NumberList(imu.velocity_tail.log10_ratio),
+         "log10 velocity score / its threshold reached by that fraction");
+    Line(&out, 2, "imu_tail_log10", NumberList(imu.imu_tail.log10_ratio),
+         "log10 IMU score / median / threshold reached by that fraction");
     out += "  # Per bin of speed_bins.bin_width_mps: the median healthy IMU score,\n";
     out += "  # (m/s^2)^2, > 0; extrapolated: taken from another bin.\n";
     out += "  bins:\n";

@@ -245,26 +245,26 @@ Status EvaluateBaselines(const EvaluationRequest& request,
     };
     const std::vector<double> imu_learn = ratios(learn), imu_eval = ratios(eval);
     detectors.push_back(Thresholded("imu", 1.0, imu_eval));
-    // The black box: either channel (the larger ratio); with NIS: the
-    // evidence of both (the geometric mean of the ratios). Each at the joint
-    // threshold that fp_rate of the healthy windows exceed.
-    // The black box's joint threshold is the config's when it has the imu
-    // block (detect's); NIS has no block, so nis_imu's is always learned.
-    auto joint = [&](const std::string& name, calib::CombineRule rule,
-                     const std::vector<double>& other_learn,
-                     const std::vector<double>& other_eval, double threshold) {
-      if (!(threshold > 0.0)) {
-        threshold = calib::JointThreshold(
-            calib::CombinedScores({other_learn, imu_learn}, rule), learn.windows.label,
-            config.fp_rate);
-      }
-      detectors.push_back(
-          Thresholded(name, threshold, calib::CombinedScores({other_eval, imu_eval}, rule)));
-    };
-    joint("spectral_imu", calib::CombineRule::kMax, SpectralRatios(learn.windows),
-          SpectralRatios(w), own ? config.imu.joint_threshold : 0.0);
+    // The black box: each channel's calibrated healthy tail probability,
+    // the config's tables and joint threshold when it has the block.
+    ImuChannelSpec black_box = config.imu;
+    if (!own) {
+      calib::CalibrateBlackBoxTails(SpectralRatios(learn.windows), imu_learn,
+                                    learn.windows.label, config.fp_rate, &black_box);
+    }
+    detectors.push_back(
+        Thresholded("spectral_imu", black_box.joint_threshold,
+                    calib::BlackBoxCombinedScores(black_box, SpectralRatios(w), imu_eval)));
+    // With NIS: the evidence of both (the geometric mean of the ratios), at
+    // the joint threshold that fp_rate of the healthy runs' windows exceed
+    // (NIS has no block, so it is always learned).
     if (!nis_flagged.empty()) {
-      joint("nis_imu", calib::CombineRule::kGeometricMean, learn_nis_ratio, nis_ratio, 0.0);
+      const auto rule = calib::CombineRule::kGeometricMean;
+      const double threshold = calib::JointThreshold(
+          calib::CombinedScores({learn_nis_ratio, imu_learn}, rule), learn.windows.label,
+          config.fp_rate);
+      detectors.push_back(Thresholded("nis_imu", threshold,
+                                      calib::CombinedScores({nis_ratio, imu_eval}, rule)));
     }
     result->imu_calibration =
         own ? "the config's imu block (threshold " + FormatNumber(config.imu.threshold) +

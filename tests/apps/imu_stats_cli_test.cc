@@ -80,36 +80,30 @@ class ImuStatsCliTest : public ::testing::Test {
   }
   static void TearDownTestSuite() { delete dir_; }
 
-  // The union threshold of the exact ratios: the value that round(0.015 n)
-  // of the windows' velocity ratios and IMU ratios together exceed, n the
-  // windows with a velocity ratio (detect outputs of `config` on `inputs`);
-  // also the windows' max(velocity, imu) ratios.
-  static double UnionThreshold(const std::string& config, const std::vector<std::string>& inputs,
-                               std::vector<double>* combined) {
-    std::vector<double> ratios;
-    std::int64_t n = 0;
+  // The fraction of the windows of `inputs` that the black box of
+  // `config` flags (detect's combined > joint_threshold), of the windows
+  // with a velocity ratio.
+  static double JointFlaggedFraction(const std::string& config,
+                                     const std::vector<std::string>& inputs) {
+    std::int64_t n = 0, flagged = 0;
     for (const std::string& input : inputs) {
       const auto detect = RunLostplot("detect -q " + Q(dir_->File(input)) + " --config " +
                                       Q(dir_->File(config)));
       EXPECT_EQ(detect.exit_code, 0) << detect.err;
       const testing::CsvTable t = testing::ParseCsvTable(detect.out);
-      const int vel = t.Column("velocity_ratio"), imu = t.Column("imu_ratio");
+      const int vel = t.Column("velocity_ratio"), combined = t.Column("combined"),
+                joint = t.Column("joint_threshold");
       for (const auto& row : t.rows) {
         if (!std::isfinite(row[vel])) continue;
         ++n;
-        ratios.push_back(row[vel]);
-        if (std::isfinite(row[imu])) ratios.push_back(row[imu]);
-        combined->push_back(std::isfinite(row[imu]) ? std::max(row[vel], row[imu]) : row[vel]);
+        flagged += row[combined] > row[joint];
       }
     }
-    std::sort(ratios.rbegin(), ratios.rend());
-    const std::int64_t m = std::llround(0.015 * static_cast<double>(n));
-    return ratios[m];
+    return static_cast<double>(flagged) / std::max<std::int64_t>(n, 1);
   }
 
   // Checks a config's imu block made from statistics against the exact one.
-  static void ExpectWithinBounds(const ImuChannelSpec& got, const ImuChannelSpec& exact,
-                                 double union_threshold) {
+  static void ExpectWithinBounds(const ImuChannelSpec& got, const ImuChannelSpec& exact) {
     ASSERT_EQ(got.bin_median_m2_s4.size(), exact.bin_median_m2_s4.size());
     for (std::size_t b = 0; b < got.bin_median_m2_s4.size(); ++b) {
       EXPECT_EQ(got.bin_extrapolated[b], exact.bin_extrapolated[b]) << b;
@@ -119,9 +113,20 @@ class ImuStatsCliTest : public ::testing::Test {
     EXPECT_EQ(got.healthy_windows, exact.healthy_windows);
     EXPECT_TRUE(Within(got.threshold, exact.threshold, kRho))
         << got.threshold << " vs " << exact.threshold;
-    EXPECT_TRUE(Within(got.joint_threshold, union_threshold, kRho * kRho))
-        << got.joint_threshold << " vs the exact ratios' union threshold " << union_threshold;
-    EXPECT_GE(got.joint_threshold * kRho * kRho, exact.joint_threshold);
+    // The tails: the same entries, each within the buckets' error (a
+    // bucket and the threshold's for the velocity ratio, a bucket, the
+    // median's and the threshold's for the IMU ratio: 2 and 2.5 x 0.01
+    // decades).
+    const double decade = std::log10(kRho);
+    for (auto [g, e, bound] : {std::tuple{&got.velocity_tail, &exact.velocity_tail, 2 * decade},
+                               std::tuple{&got.imu_tail, &exact.imu_tail, 2.5 * decade}}) {
+      ASSERT_EQ(g->log10_ratio.size(), e->log10_ratio.size());
+      for (std::size_t k = 0; k < g->log10_ratio.size(); ++k) {
+        EXPECT_NEAR(g->log10_ratio[k], e->log10_ratio[k], bound + 1e-12) << k;
+      }
+    }
+    // The union bound's joint threshold: min p <= 0.015 / 2 on two channels.
+    EXPECT_DOUBLE_EQ(got.joint_threshold, -std::log10(0.015 - 0.25 * 0.015 * 0.015));
     EXPECT_EQ(got.residual.gravity_mps2, exact.residual.gravity_mps2);
     EXPECT_EQ(got.residual.bias_horizon_s, exact.residual.bias_horizon_s);
     EXPECT_EQ(got.latency_s, exact.latency_s);
@@ -160,16 +165,13 @@ TEST_F(ImuStatsCliTest, MergeEqualsCalibrateWithinTheBounds) {
   ASSERT_TRUE(exact.has_imu());
   ASSERT_TRUE(from_stats.has_imu());
   EXPECT_GT(exact.imu.healthy_windows, 500);  // 2 x 29 s of windows every 0.1 s
-  std::vector<double> combined;
-  const double union_threshold = UnionThreshold("exact.yaml", {"h1.csv", "h2.csv"}, &combined);
-  ExpectWithinBounds(from_stats.imu, exact.imu, union_threshold);
-  // The joint false-positive rate of the merged config's threshold on the
-  // calibration windows: at most 1.5 % (one window of rounding and the
-  // bucket error aside).
-  const double j = from_stats.imu.joint_threshold;
-  const double over = static_cast<double>(std::count_if(
-      combined.begin(), combined.end(), [j](double c) { return c > j * kRho * kRho; }));
-  EXPECT_LE(over / combined.size(), 0.015 + 1.0 / combined.size());
+  ExpectWithinBounds(from_stats.imu, exact.imu);
+  // The joint false-positive rate on the calibration windows: calibrate's
+  // is the promise (one window of rounding aside), the merged config's at
+  // most it (the union bound; 1 % of the windows of slack for the buckets).
+  const std::vector<std::string> inputs = {"h1.csv", "h2.csv"};
+  EXPECT_NEAR(JointFlaggedFraction("exact.yaml", inputs), 0.015, 0.002);
+  EXPECT_LE(JointFlaggedFraction("merged.yaml", inputs), 0.015 + 0.01);
 }
 
 // GIVEN streams without IMU columns (or only some inputs with them)
@@ -278,9 +280,7 @@ TEST_F(ImuStatsCliTest, ServiceCommitLearnsTheImuBlock) {
   ASSERT_TRUE(LoadDetectorConfig(dir_->File("learned.yaml"), &learned).ok());
   ASSERT_TRUE(LoadDetectorConfig(dir_->File("exact1.yaml"), &exact).ok());
   ASSERT_TRUE(learned.has_imu());
-  std::vector<double> combined;
-  const double union_threshold = UnionThreshold("exact1.yaml", {"h1.csv"}, &combined);
-  ExpectWithinBounds(learned.imu, exact.imu, union_threshold);
+  ExpectWithinBounds(learned.imu, exact.imu);
 }
 
 }  // namespace

@@ -254,6 +254,8 @@ DetectorConfig MakeImuConfig() {
   c.imu.threshold = 3.0 + 1.0 / 7.0;
   c.imu.joint_threshold = 1.0 + 1.0 / 9.0;
   c.imu.healthy_windows = 1234;
+  c.imu.velocity_tail.log10_ratio = {-2.5, -1.0 / 3.0, -1.0 / 3.0, 0.125};
+  c.imu.imu_tail.log10_ratio = {-1.75, -0.5, 0.0};
   return c;
 }
 
@@ -275,12 +277,16 @@ TEST(DetectorConfigTest, ImuBlockRoundTripsExactly) {
   EXPECT_EQ(out.imu.threshold, in.imu.threshold);
   EXPECT_EQ(out.imu.joint_threshold, in.imu.joint_threshold);
   EXPECT_EQ(out.imu.healthy_windows, 1234);
+  EXPECT_EQ(out.imu.velocity_tail.log10_ratio, in.imu.velocity_tail.log10_ratio);
+  EXPECT_EQ(out.imu.imu_tail.log10_ratio, in.imu.imu_tail.log10_ratio);
+  EXPECT_EQ(out.imu.imu_tail.step_decades, 0.125);
   EXPECT_EQ(FormatDetectorConfig(out), text);
   // Every key line of the block carries a comment.
   const std::string block = text.substr(text.find("\nimu:"),
                                         text.find("\nprovenance:") - text.find("\nimu:"));
   for (const char* key : {"gravity_mps2:", "bias_horizon_s:", "latency_s:",
-                          "threshold:", "joint_threshold:", "healthy_windows:"}) {
+                          "threshold:", "joint_threshold:", "healthy_windows:",
+                          "tail_step_decades:", "velocity_tail_log10:", "imu_tail_log10:"}) {
     const auto at = block.find(std::string("  ") + key);
     ASSERT_NE(at, std::string::npos) << key;
     const std::string line = block.substr(at, block.find('\n', at) - at);
@@ -322,6 +328,9 @@ TEST(DetectorConfigTest, ImuBlockErrorsNameTheKey) {
                 "key 'imu.gravity_mps2'"},
            Case{"  bias_horizon_s: ", "  bias_horizon_s: 0 #", "key 'imu.bias_horizon_s'"},
            Case{"  joint_threshold: ", "  joint_thresh: ", "key 'imu.joint_thresh'"},
+           Case{"  imu_tail_log10: [-1.75, -0.5, 0]", "  imu_tail_log10: [-1.75, -2, 0]",
+                "key 'imu.imu_tail_log10'"},
+           Case{"  velocity_tail_log10: ", "  velocity_tail: ", "key 'imu.velocity_tail'"},
            Case{"median_score_m2_s4: 0.0021", "median_score_m2_s4: -1",
                 "key 'imu.bins[0].median_score_m2_s4'"},
            Case{"median_score_m2_s4: 0.0021", "median_score_m2_s4: 0.0021, x: 1",

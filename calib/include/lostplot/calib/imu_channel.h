@@ -63,8 +63,9 @@ Status CalibrateImuChannel(const std::vector<double>& scores_m2_s4,
 // How CombinedScores joins the channels' ratios (each > 1 when that
 // channel alone flags at fp_rate).
 enum class CombineRule {
-  // The largest ratio: flags what either channel flags (the black box
-  // spectral_imu; the spectral channel is weak where the IMU one is strong).
+  // The largest ratio: flags what either channel flags (the service's
+  // learning of NIS-free OR rules; the black box combines on tail
+  // probabilities instead, BlackBoxCombinedScores).
   kMax,
   // The geometric mean of the ratios: the evidence of both adds (nis_imu;
   // NIS and the IMU residual both see the estimator's corrections).
@@ -83,12 +84,26 @@ std::vector<double> CombinedScores(const std::vector<std::vector<double>>& ratio
 double JointThreshold(const std::vector<double>& combined,
                       const std::vector<int8_t>& labels, double fp_rate);
 
+// The black box's tail tables and joint threshold (IMU_CONSISTENCY.md,
+// "Combining channels"): spec->velocity_tail and spec->imu_tail from the
+// finite ratios of the windows labelled not faulty, then the joint
+// threshold that fp_rate of those windows' BlackBoxCombined scores exceed.
+// The vectors are parallel.
+void CalibrateBlackBoxTails(const std::vector<double>& velocity_ratio,
+                            const std::vector<double>& imu_ratio,
+                            const std::vector<int8_t>& labels, double fp_rate,
+                            ImuChannelSpec* spec);
+
+// spec.Combined of each window's two ratios (parallel vectors).
+std::vector<double> BlackBoxCombinedScores(const ImuChannelSpec& spec,
+                                           const std::vector<double>& velocity_ratio,
+                                           const std::vector<double>& imu_ratio);
+
 // The online black-box detector's IMU calibration from healthy streams
 // (every one with the IMU columns): the velocity detector of `config` and
 // the IMU channel score the same windows; CalibrateImuChannel with the
-// config's bin width, min_bin_windows and fp_rate; the joint threshold of
-// kMax over the velocity ratio (score / its bin's threshold) and the IMU
-// ratio. Windows labelled faulty (label column, else the truth rule) are
+// config's bin width, min_bin_windows and fp_rate; CalibrateBlackBoxTails
+// over the velocity ratio (score / its bin's threshold) and the IMU ratio. Windows labelled faulty (label column, else the truth rule) are
 // left out. Fails naming the stream when one has no or broken IMU columns.
 Status CalibrateImuSpec(const std::vector<const VelocityStream*>& healthy,
                         const DetectorConfig& config,

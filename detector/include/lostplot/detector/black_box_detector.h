@@ -7,11 +7,12 @@
 // estimator's attitude and the IMU's mean over the interval since the
 // previous sample. Every decision of the velocity detector also gets the
 // IMU score of the same window, its ratio to the IMU threshold, the
-// velocity's ratio score / threshold, and the combined score (the larger
-// finite ratio); a scored window is flagged when the combined score
-// exceeds the joint threshold. While the IMU channel cannot score (its
-// first seconds, after a gap or an IMU sample with a non-finite value) the
-// velocity ratio alone is compared with the joint threshold.
+// velocity's ratio score / threshold, and the combined score (each ratio's
+// calibrated healthy tail probability, joined by BlackBoxCombined); a
+// scored window is flagged when the combined score exceeds the joint
+// threshold. While the IMU channel cannot score (its first seconds, after
+// a gap or an IMU sample with a non-finite value) the velocity ratio's
+// probability alone is.
 //
 // Real-time contract: Create allocates everything; Push allocates nothing,
 // takes no lock, throws nothing and does no I/O. Not thread-safe.
@@ -39,7 +40,7 @@ struct BlackBoxDecision {
   double imu_score_m2_s4 = 0.0;  // NaN when the IMU channel cannot score.
   double imu_ratio = 0.0;        // imu score / median / threshold, or NaN.
   double velocity_ratio = 0.0;   // velocity score / its threshold, or NaN.
-  double combined = 0.0;         // The larger finite ratio, or NaN.
+  double combined = 0.0;         // BlackBoxCombined, decades, or NaN.
   bool flagged = false;          // combined > joint threshold.
 };
 
@@ -69,8 +70,8 @@ class ImuChannelTracker {
 };
 
 // Fills `out` from the velocity decision `d` and the IMU score of the same
-// window: the ratios, the combined score (the larger finite ratio) and the
-// joint flag. An unscored decision gets NaN and no flag. Allocates nothing.
+// window: the ratios, the combined score (ImuChannelSpec::Combined) and
+// the joint flag. An unscored decision gets NaN and no flag. Allocates nothing.
 void CombineBlackBox(const Decision& d, double imu_score_m2_s4,
                      const ImuChannelSpec& imu, BlackBoxDecision* out) noexcept;
 

@@ -18,6 +18,7 @@
 #include <limits>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "lostplot/base/status.h"
@@ -174,6 +175,39 @@ struct Provenance {
   double calibration_flagged_fraction = 0.0;
 };
 
+// One channel's healthy tail (detector/IMU_CONSISTENCY.md, "Combining
+// channels"): entry k is log10 of the ratio (score over that channel's own
+// calibrated threshold) that a fraction 10^(-k step_decades) of the healthy
+// calibration windows reach or exceed, k = 0 .. K with 10^(-K step) n >= 1
+// (n healthy windows); entry 0 is the smallest healthy ratio. Entries are
+// non-decreasing.
+struct TailTable {
+  double step_decades = 0.125;
+  std::vector<double> log10_ratio;
+
+  // log10 of the calibrated healthy exceedance probability of `ratio`
+  // (<= 0): the exponent interpolated linearly in log10 ratio between the
+  // entries; 0 at or below entry 0; past entry K the last decade of the
+  // table's slope continues (a power-law tail; 1 decade per decade when
+  // that decade is flat). NaN for a NaN ratio or an empty table.
+  double Log10Exceedance(double ratio) const noexcept;
+  // The table of the ratios with the given counts (values need not be
+  // sorted; non-finite ones and zero counts are left out). Allocates.
+  static TailTable FromWeighted(std::vector<std::pair<double, std::uint64_t>> ratios,
+                                double step_decades = 0.125);
+  // Returns an error naming `name` and the first bad entry.
+  Status Validate(const std::string& name) const;
+};
+
+// The black box's combined score of one window from the two channels'
+// tail tables: with p_v, p_i the calibrated healthy exceedance
+// probabilities of the velocity and IMU ratios (NaN ratios left out), the
+// joint probability p = 1 - (1 - min p)^k over the k finite channels
+// (Sidak: the smaller probability on one scale for k = 1 and 2); returns
+// -log10 p (decades, >= 0; NaN when no channel scores). Allocates nothing.
+double BlackBoxCombined(const TailTable& velocity_tail, const TailTable& imu_tail,
+                        double velocity_ratio, double imu_ratio) noexcept;
+
 // The IMU channel's calibration (calib/imu_channel.h makes it).
 //
 // In the config it is the optional `imu:` block (configs/detector/
@@ -197,13 +231,23 @@ struct ImuChannelSpec {
   std::int64_t healthy_windows = 0;
   // The IMU channel alone flags when score / median > threshold (> 0).
   double threshold = 1.0;
-  // The joint threshold on the combined score (> 0).
+  // The healthy tails of the velocity ratio (velocity score / its bin's
+  // threshold) and of the IMU ratio (Ratio below), pooled over the speed
+  // bins: each ratio is already relative to its own bin.
+  TailTable velocity_tail;
+  TailTable imu_tail;
+  // The black box flags when BlackBoxCombined > this (decades of joint
+  // healthy exceedance probability, > 0).
   double joint_threshold = 1.0;
 
   // Returns an error naming the first invalid field.
   Status Validate() const;
   // score / median of the speed's bin / threshold; NaN for a NaN score.
   double Ratio(double score_m2_s4, double speed_mps) const;
+  // BlackBoxCombined with this spec's tables.
+  double Combined(double velocity_ratio, double imu_ratio) const noexcept {
+    return BlackBoxCombined(velocity_tail, imu_tail, velocity_ratio, imu_ratio);
+  }
 };
 
 // score / medians[bin of speed] / threshold with bins of bin_width_mps
