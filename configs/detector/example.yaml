@@ -122,13 +122,13 @@ imu:                        # the IMU channel; optional, see above
   tail_step_decades: 0.125  # entry k of the two tails below is for the tail
                             #   fraction 10^(-k step) of the healthy windows,
                             #   (0, 1]; default 0.125
-  velocity_tail_log10: [-3.1, -2.4, -2.1, -1.9, -1.7, -1.55, -1.4, -1.25, -1.1, -0.95, -0.8, -0.65, -0.5, -0.35, -0.18, 0.02, 0.1, 0.17, 0.24, 0.3, 0.36, 0.42, 0.48, 0.54, 0.6, 0.66]
-                            # (required) log10 of the velocity ratio (score /
+  velocity_tail_log10: [-3.1, -2.4, -2.1, -1.9, -1.7, -1.55, -1.4, -1.25, -1.1, -0.95, -0.8, -0.65, -0.5, -0.35, -0.18, 0.02, 0.1, 0.17, 0.24, 0.3, 0.36, 0.42, 0.48, 0.54, 0.6, 0.66]  # (required)
+                            # log10 of the velocity ratio (score /
                             #   its bin's threshold) that fraction 10^(-k step)
                             #   of the healthy windows reach or exceed, k = 0,
                             #   1, ... while one window is left; non-decreasing
-  imu_tail_log10: [-3.5, -1.6, -1.3, -1.12, -0.98, -0.86, -0.76, -0.66, -0.57, -0.48, -0.4, -0.31, -0.22, -0.14, -0.06, 0.01, 0.08, 0.14, 0.2, 0.26, 0.31, 0.36, 0.41, 0.46, 0.51, 0.56]
-                            # (required) the same for the IMU ratio (score /
+  imu_tail_log10: [-3.5, -1.6, -1.3, -1.12, -0.98, -0.86, -0.76, -0.66, -0.57, -0.48, -0.4, -0.31, -0.22, -0.14, -0.06, 0.01, 0.08, 0.14, 0.2, 0.26, 0.31, 0.36, 0.41, 0.46, 0.51, 0.56]  # (required)
+                            # the same for the IMU ratio (score /
                             #   bin median / threshold); past the last entry
                             #   both tails continue with their last decade's
                             #   slope
