@@ -360,8 +360,12 @@ TEST_F(ImuCliTest, DetectScoresTheBlackBox) {
                              Q(dir_->File("f1.csv")));
   ASSERT_EQ(live.exit_code, 0) << live.err;
   EXPECT_EQ(live.out, text);
-  // The rows: flagged = combined > joint threshold, combined the larger
-  // ratio; faulty windows are caught better than healthy ones.
+  // The rows: flagged = combined > joint threshold, combined the joint
+  // tail probability of the two ratios in decades (BlackBoxCombined with
+  // the config's tails); faulty windows are caught better than healthy
+  // ones.
+  DetectorConfig loaded;
+  ASSERT_TRUE(LoadDetectorConfig(dir_->File("config.yaml"), &loaded).ok());
   const testing::CsvTable table = testing::ParseCsvTable(text);
   const int flagged = table.Column("flagged"), combined = table.Column("combined");
   const int imu = table.Column("imu_ratio"), vel = table.Column("velocity_ratio");
@@ -374,8 +378,8 @@ TEST_F(ImuCliTest, DetectScoresTheBlackBox) {
   for (const auto& row : table.rows) {
     if (std::isnan(row[combined])) continue;
     EXPECT_EQ(row[flagged], row[combined] > row[joint] ? 1.0 : 0.0);
-    const double larger = std::isnan(row[imu]) ? row[vel] : std::max(row[imu], row[vel]);
-    EXPECT_DOUBLE_EQ(row[combined], larger);
+    EXPECT_NEAR(row[combined], loaded.imu.Combined(row[vel], row[imu]),
+                1e-9 * std::max(1.0, row[combined]));
     if (row[label] != 1 && row[0] >= 15.0 && row[0] <= 31.5) continue;
     (row[label] == 1 ? faulty : healthy) += 1;
     (row[label] == 1 ? faulty_flagged : healthy_flagged) += row[flagged] == 1.0;

@@ -4,8 +4,9 @@
 // flights stay flagged by the black box no later than the velocity channel
 // alone (11.3, 11.3 and 27.1 s after the first window), and the held-out
 // healthy flight's flagged share is pinned near what detector/
-// IMU_CONSISTENCY.md reports (7.0 %; the IMU channel alone before the
-// full-baseline rule: 19.6 %).
+// IMU_CONSISTENCY.md reports (6.4 % since the black box combines on tail
+// probabilities, 7.0 % with the larger ratio; the IMU channel alone before
+// the full-baseline rule: 19.6 %).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -72,8 +73,8 @@ TEST_F(ImuRealLogs, SpoofedFlightsFlaggedNoLaterAndHeldOutRatePinned) {
   double count = 0;
   for (const auto& row : t.rows) count += row[flagged] == 1.0;
   const double share = count / static_cast<double>(t.rows.size());
-  EXPECT_GT(share, 0.03);  // still above the 1.5 % promise (IMU_CONSISTENCY.md)
-  EXPECT_LT(share, 0.10);  // main (aa800ee) flagged 19.6 %
+  // 34 of 531 windows; still above the 1.5 % promise (IMU_CONSISTENCY.md).
+  EXPECT_NEAR(share, 34.0 / 531.0, 1.5 / 531.0);
 }
 
 }  // namespace
