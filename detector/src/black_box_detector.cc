@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
 #include <string>
 
@@ -94,12 +93,6 @@ double BlackBoxCombined(const TailTable& velocity_tail, const TailTable& imu_tai
   const bool has_v = !std::isnan(lv), has_i = !std::isnan(li);
   if (!has_v && !has_i) return kNaN;
   if (!has_v || !has_i) return -(has_v ? lv : li);
-  static const bool fisher = std::getenv("LOSTPLOT_EXPERIMENT_FISHER") != nullptr;
-  if (fisher) {
-    // Fisher with 4 degrees of freedom: p = P (1 - ln P), P = p_v p_i.
-    const double ln_p = (lv + li) * std::log(10.0);
-    return -(ln_p + std::log1p(-ln_p)) / std::log(10.0);
-  }
   // Sidak: p = 1 - (1 - p_min)^2, in logs for tiny p_min.
   const double ln_min = std::min(lv, li) * std::log(10.0);
   const double p_min = std::exp(ln_min);
