@@ -50,7 +50,7 @@ class Tally {
   void Add(const Decision& d) { Add(d, d.flagged, d.score_m2_s2); }
 
   // A decision whose flag and event peak value are given (the black box's
-  // combined decision and ratio).
+  // combined decision and score).
   void Add(const Decision& d, bool flagged, double peak) {
     ++decisions_;
     if (d.status == DecisionStatus::kWarmUp) ++warm_up_;
@@ -670,10 +670,11 @@ void AddDetectCommand(CLI::App* app, Runner* runner) {
       "an imu block and the input the columns qw,qx,qy,qz,ax,ay,az,wx,wy,wz:\n"
       "flagged is then the black box's decision (combined > joint_threshold)\n"
       "and after status come imu_score ((m/s^2)^2), imu_ratio, velocity_ratio\n"
-      "(each channel's score over its own threshold), combined (the larger),\n"
+      "(each channel's score over its own threshold), combined (-log10 of the\n"
+      "joint healthy tail probability of the two ratios, decades),\n"
       "joint_threshold and velocity_flagged (the velocity channel alone); the\n"
       "JSON adds channel, imu_scored_windows, imu_flagged, velocity_flagged and\n"
-      "its events' peak_score is the combined ratio. Otherwise the output is\n"
+      "its events' peak_score is the combined score. Otherwise the output is\n"
       "the velocity channel's alone and a line says the channel is off.\n"
       "An IMU latency (--imu-latency, else imu.latency_s) shifts the IMU's\n"
       "stamps; with IN '-' each decision then waits for the row that much later\n"
