@@ -205,16 +205,15 @@ TEST_F(DistributedTest, CalibrationStatisticsMergeIntoOnePass) {
   ASSERT_TRUE(
       ParseDetectorConfig(ReadText(File("merged.yaml")), "merged", &merged)
           .ok());
-  // (the same cut-offs; the threshold within 1.16 %, or 2.33 % where the
-  // flights-pooling factor may set it: calib/DETECTABLE.md)
+  // (the same cut-offs; the threshold within 1.16 %, the flights-pooling
+  // factor's included: calib/DETECTABLE.md)
   ASSERT_EQ(merged.bins.size(), exact.bins.size());
   for (std::size_t b = 0; b < merged.bins.size(); ++b) {
     EXPECT_EQ(merged.bins[b].cutoff_hz, exact.bins[b].cutoff_hz) << "bin " << b;
   }
   EXPECT_EQ(merged.threshold_pooling, exact.threshold_pooling);
   EXPECT_LE(std::fabs(merged.threshold_m2_s2 / exact.threshold_m2_s2 - 1.0),
-            std::pow(10.0, merged.threshold_pooling == ThresholdPooling::kWindows ? 0.005 : 0.01) -
-                1.0);
+            std::pow(10.0, 0.005) - 1.0);
   std::printf("[ merge ] cut-off %g Hz (calibrate %g Hz), threshold %.6g vs %.6g (%s)\n",
               merged.bins[0].cutoff_hz, exact.bins[0].cutoff_hz, merged.threshold_m2_s2,
               exact.threshold_m2_s2, ThresholdPoolingName(merged.threshold_pooling));
@@ -351,7 +350,7 @@ TEST(RealFlightsMergeTest, PerFlightStatisticsMergeToCalibratesCutoff) {
   EXPECT_EQ(merged.threshold_pooling, ThresholdPooling::kNextFlight);
   EXPECT_EQ(merged.pooling_flights, 3);
   const double diff = merged.threshold_m2_s2 / exact.threshold_m2_s2 - 1.0;
-  EXPECT_LE(std::fabs(diff), std::pow(10.0, 0.01) - 1.0);
+  EXPECT_LE(std::fabs(diff), std::pow(10.0, 0.005) - 1.0);
   std::printf("[ merge ] EuRoC V1_02 + V2_01 + MH_04: cut-off %g Hz (calibrate %g Hz), threshold "
               "%.6g vs %.6g (%+.3g)\n",
               merged.bins[0].cutoff_hz, exact.bins[0].cutoff_hz, merged.threshold_m2_s2,

@@ -293,6 +293,7 @@ TEST(ServeCliTest, SelfCalibrationMatchesCalibrateAndSwitchesWithoutLoss) {
   ASSERT_EQ(commits.size(), 1u) << r.out.substr(0, 3000);
   EXPECT_NEAR(std::stod(JsonField(commits[0], "relative_error_bound")), 0.0116, 1e-4);
   const double bound = std::stod(JsonField(commits[0], "threshold_error_bound"));
+  EXPECT_NEAR(bound, 0.0116, 1e-4);  // The pooling factor's threshold included.
   EXPECT_EQ(JsonField(commits[0], "out_of_range_quantiles"), "0");
   EXPECT_EQ(JsonField(commits[0], "marginal_cutoff_bins"), "0");
   EXPECT_EQ(JsonField(commits[0], "threshold_pooling"), "next_flight");

@@ -245,6 +245,9 @@ void ExpectStatsMatchCalibrate(const std::vector<VelocityStream>& streams,
   ASSERT_EQ(learned.bins.size(), exact.bins.size());
   const double bound = summary.relative_error_bound;
   EXPECT_NEAR(bound, std::pow(10.0, 0.005) - 1.0, 1e-12);
+  // One bound for every threshold, the pooling factor's included: calibrate
+  // computes F from the same grid-spread values as the statistics.
+  EXPECT_EQ(summary.threshold_error_bound, bound);
   double worst = 0.0;
   for (std::size_t b = 0; b < learned.bins.size(); ++b) {
     EXPECT_EQ(learned.bins[b].healthy_windows, exact.bins[b].healthy_windows) << b;
@@ -586,6 +589,7 @@ TEST(ServiceTest, CommitAfterThreeFlightsGivesCalibratesConfig) {
     ASSERT_EQ(learned.bins.size(), exact.bins.size());
     EXPECT_EQ(recorder.summary.marginal_cutoff_bins, 0);
     const double bound = recorder.summary.threshold_error_bound;
+    EXPECT_EQ(bound, recorder.summary.relative_error_bound);
     for (std::size_t b = 0; b < learned.bins.size(); ++b) {
       EXPECT_EQ(learned.bins[b].cutoff_hz, exact.bins[b].cutoff_hz) << "bin " << b;
       EXPECT_EQ(learned.bins[b].healthy_windows, exact.bins[b].healthy_windows) << "bin " << b;
