@@ -131,14 +131,6 @@ int CalibrationStats::BucketOf(double value) const noexcept { return grid_.Bucke
 
 double CalibrationStats::BucketValue(int bucket) const { return grid_.BucketValue(bucket); }
 
-double CalibrationStats::SpreadValue(int bucket, std::int64_t i, std::int64_t count) const {
-  if (bucket == 0) return 0.0;
-  if (bucket == buckets_ - 1) return BucketValue(bucket);
-  return std::pow(10.0, std::log10(geometry_.histogram_min_m2_s2) +
-                            (bucket - 1 + (i + 0.5) / static_cast<double>(count)) /
-                                geometry_.bins_per_decade);
-}
-
 void CalibrationStats::AddWindow(double speed_mps, const double* psd,
                                  int bins) noexcept {
   if (bins != geometry_.psd_bins || psd == nullptr || !std::isfinite(speed_mps)) {
@@ -503,9 +495,9 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
   }
   if (threshold_bucket == 0 || threshold_bucket == buckets_ - 1) ++s.out_of_range_quantiles;
   c.threshold_m2_s2 = threshold_bucket == 0 ? 0.0 : BucketValue(threshold_bucket);
-  // The next-flight threshold: the calibrator's NextFlightFactor on every
-  // flight's windows (one shared cut-off), each bucket's windows spread
-  // evenly in log over it for the pooling factor (SpreadValue).
+  // The next-flight threshold: the calibrator's rule on every flight's
+  // windows (one shared cut-off), each bucket's windows spread evenly in log
+  // over it for the pooling factor (AppendSpreadRatios, as calibrate does).
   c.threshold_pooling = ThresholdPooling::kWindows;
   if (options.threshold_pooling != ThresholdPooling::kWindows) {
     int shared_k = -1;
@@ -527,19 +519,13 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
       std::vector<std::int64_t> cell(buckets_);
       for (int j : flights_used) {
         FlightCell(j, shared_k, cell.data());
-        for (int q = 0; q < buckets_; ++q) {
-          for (std::int64_t n = 0; n < cell[q]; ++n) {
-            const double value = SpreadValue(q, n, cell[q]);
-            ratio.push_back(c.threshold_m2_s2 > 0.0 ? value / c.threshold_m2_s2
-                                                    : (value > 0.0 ? INFINITY : 0.0));
-            flight.push_back(j);
-          }
-        }
+        AppendSpreadRatios(grid_, cell.data(), c.threshold_m2_s2, j, &ratio, &flight);
       }
-      // NextFlightFactor is the larger of the pooling factor and the
-      // flights' own quantiles: the pooling factor from the spread values,
-      // each flight's quantile from its histogram (the bucket's middle,
-      // within the bound of the exact quantile).
+      // The larger of the pooling factor and the flights' own quantiles: the
+      // pooling factor from the spread values (on calibrate's cutoff_grid
+      // the very values calibrate takes, so the pooled threshold times F is
+      // calibrate's), each flight's quantile from its histogram (the
+      // bucket's middle, within the bound of the exact quantile).
       double factor = 1.0, spread = 0.0;
       std::int64_t used = 0;
       const bool pooled_ok = FlightPoolingFactor(ratio, flight, options.fp_rate,
@@ -565,7 +551,10 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
         c.flight_factor = factor;
         c.threshold_m2_s2 = std::min(c.threshold_m2_s2 * factor, 1e12);
         s.flights = static_cast<int>(used);
-        if (factor == pooling_factor && factor != 1.0) {
+        // On another grid than calibrate's the spread values differ, and
+        // where F sets the threshold the bound is the one measured before
+        // calibrate took F on the grid (DETECTABLE.md), not proven.
+        if (!(g.Grid() == options.cutoff_grid) && factor == pooling_factor && factor != 1.0) {
           s.threshold_error_bound = std::pow(10.0, 1.0 / g.bins_per_decade) - 1.0;
         }
       }

@@ -64,6 +64,24 @@ double LogGrid::Read(double value) const noexcept {
   return bucket == 0 ? 0.0 : BucketValue(bucket);
 }
 
+double LogGrid::Spread(int bucket, std::int64_t i, std::int64_t count) const noexcept {
+  if (bucket <= 0) return 0.0;
+  if (bucket >= buckets_ - 1) return BucketValue(bucket);
+  return std::pow(10.0, log10_min_ + (bucket - 1 + (i + 0.5) / static_cast<double>(count)) /
+                                         spec_.bins_per_decade);
+}
+
+void AppendSpreadRatios(const LogGrid& grid, const std::int64_t* counts, double unit, int flight,
+                        std::vector<double>* ratios, std::vector<int>* flights) {
+  for (int q = 0; q < grid.buckets(); ++q) {
+    for (std::int64_t n = 0; n < counts[q]; ++n) {
+      const double value = grid.Spread(q, n, counts[q]);
+      ratios->push_back(unit > 0.0 ? value / unit : (value > 0.0 ? INFINITY : 0.0));
+      flights->push_back(flight);
+    }
+  }
+}
+
 std::int64_t ExceedanceIndex(std::int64_t n, double fp_rate) {
   std::int64_t m = std::llround(fp_rate * static_cast<double>(n));
   if (m >= n) m = n - 1;
@@ -624,16 +642,37 @@ Status LearnThresholds(const WindowTable& table,
       ratio[h] = ScoreRatio(scores[h], c.BinThreshold(bin_of[h]));
       flight[h] = table.input[healthy[h]];
     }
+    // The pooling factor from every flight's windows on cutoff_grid, spread
+    // over their buckets, as the statistics take them: the scores over the
+    // pooled threshold (so the pooled threshold times F is the statistics'
+    // exactly), or with per-bin thresholds the ratios themselves.
+    const LogGrid grid(options.cutoff_grid);
+    const int inputs = table.input.empty()
+                           ? 0
+                           : *std::max_element(table.input.begin(), table.input.end()) + 1;
+    std::vector<std::vector<std::int64_t>> counts(inputs);
+    for (std::size_t h = 0; h < healthy.size(); ++h) {
+      std::vector<std::int64_t>& cell = counts[flight[h]];
+      if (cell.empty()) cell.assign(grid.buckets(), 0);
+      ++cell[grid.BucketOf(options.per_bin_threshold ? ratio[h] : scores[h])];
+    }
+    std::vector<double> spread_ratio;
+    std::vector<int> spread_flight;
+    for (int j = 0; j < inputs; ++j) {
+      if (counts[j].empty()) continue;
+      AppendSpreadRatios(grid, counts[j].data(),
+                         options.per_bin_threshold ? 1.0 : c.threshold_m2_s2, j,
+                         &spread_ratio, &spread_flight);
+    }
     double factor = 1.0, spread = 0.0;
     std::int64_t flights = 0;
-    const bool pooled =
-        options.threshold_pooling == ThresholdPooling::kFlights
-            ? FlightPoolingFactor(ratio, flight, options.fp_rate,
-                                  options.min_flight_windows, &factor,
-                                  &flights, &spread)
-            : NextFlightFactor(ratio, flight, options.fp_rate,
-                               options.min_flight_windows, &factor, &flights,
-                               &spread);
+    const bool pooled = FlightPoolingFactor(spread_ratio, spread_flight, options.fp_rate,
+                                            options.min_flight_windows, &factor, &flights,
+                                            &spread);
+    if (pooled && options.threshold_pooling == ThresholdPooling::kNextFlight) {
+      factor = std::max(factor, FlightEnvelope(ratio, flight, options.fp_rate,
+                                               options.min_flight_windows));
+    }
     if (pooled) {
       c.threshold_pooling = options.threshold_pooling;
       c.pooling_flights = flights;
@@ -827,7 +866,14 @@ bool NextFlightFactor(const std::vector<double>& ratios,
                            &pooled, &used, &spread)) {
     return false;
   }
-  // The largest of the flights' own quantiles (the same flights as above).
+  *factor = std::max(pooled, FlightEnvelope(ratios, flight, fp_rate, min_flight_windows));
+  *flights = used;
+  *spread_log = spread;
+  return true;
+}
+
+double FlightEnvelope(const std::vector<double>& ratios, const std::vector<int>& flight,
+                      double fp_rate, std::int64_t min_flight_windows) {
   std::vector<std::pair<int, double>> by_flight(ratios.size());
   for (std::size_t i = 0; i < ratios.size(); ++i) by_flight[i] = {flight[i], ratios[i]};
   std::sort(by_flight.begin(), by_flight.end(),
@@ -846,10 +892,7 @@ bool NextFlightFactor(const std::vector<double>& ratios,
     }
     i = j;
   }
-  *factor = std::max(pooled, envelope);
-  *flights = used;
-  *spread_log = spread;
-  return true;
+  return envelope;
 }
 
 Status Calibrate(const std::vector<CalibrationInput>& inputs,

@@ -115,11 +115,11 @@ struct StatsConfigSummary {
   int out_of_range_quantiles = 0;
   // The relative error bound of every quantile and median.
   double relative_error_bound = 0.0;
-  // The threshold's: relative_error_bound, except when the flights-pooling
-  // factor sets the next-flight (or flights) threshold: then 10^(1 /
-  // bins_per_decade) - 1 (2.33 % at 100), what the tests hold it to (the
-  // factor rests on quantile slopes and the windows spread within their
-  // buckets: measured, not proven).
+  // The threshold's: relative_error_bound (calibrate computes the
+  // flights-pooling factor from the same spread values, so where it sets the
+  // threshold both agree to rounding). Only on a histogram grid other than
+  // the options' cutoff_grid, where the pooling factor sets the threshold:
+  // 10^(1 / bins_per_decade) - 1 (2.33 % at 100), measured, not proven.
   double threshold_error_bound = 0.0;
   // The detectable cut-off's choice, and the flights its threshold proxy
   // and the next-flight threshold used (0: the quantile of all windows).
@@ -176,8 +176,10 @@ class CalibrationStats {
   // envelope of the flights' quantiles are read from the flights'
   // histograms within the error bound; the flights-pooling factor is
   // computed on the histograms' windows spread over their buckets
-  // (SpreadValue; within summary->threshold_error_bound in the tests, not
-  // proven: it rests on quantile slopes).
+  // (AppendSpreadRatios), the values `calibrate` takes for it on its
+  // cutoff_grid: so with that grid every threshold is within
+  // summary->relative_error_bound of calibrate's (summary->
+  // threshold_error_bound says the bound that holds).
   Status ToConfig(const CalibratorOptions& options, DetectorConfig* config,
                   StatsConfigSummary* summary) const;
 
@@ -223,12 +225,6 @@ class CalibrationStats {
   // The geometric middle of a bucket (the lower range end for the underflow
   // and the upper end for the overflow bucket).
   double BucketValue(int bucket) const;
-  // The i-th (0-based) of `count` values of a bucket spread evenly in log
-  // over it (its geometric middle for one; 0 in the underflow and the upper
-  // range end in the overflow bucket): where the windows of a bucket are
-  // taken for the flights-pooling factor, whose quantile slopes a single
-  // value per bucket would make steps of.
-  double SpreadValue(int bucket, std::int64_t i, std::int64_t count) const;
 
  private:
   explicit CalibrationStats(const StatsGeometry& geometry);

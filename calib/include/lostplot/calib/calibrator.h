@@ -193,6 +193,12 @@ class LogGrid {
   // range; monotone, so an order statistic of read values is the read
   // order statistic.
   double Read(double value_m2_s2) const noexcept;
+  // The i-th (0-based) of `count` values of a bucket spread evenly in log
+  // over it (its geometric middle for one; 0 in the underflow and the upper
+  // range end in the overflow bucket): a histogram's windows as the
+  // flights-pooling factor takes them, in `calibrate` and the statistics
+  // alike (AppendSpreadRatios).
+  double Spread(int bucket, std::int64_t i, std::int64_t count) const noexcept;
 
  private:
   LogGridSpec spec_;
@@ -371,6 +377,22 @@ bool FlightPoolingFactor(const std::vector<double>& ratios,
                          const std::vector<int>& flight, double fp_rate,
                          std::int64_t min_flight_windows, double* factor,
                          std::int64_t* flights, double* spread_log);
+
+// Appends the windows of one flight's histogram on `grid` (counts[q]
+// windows in bucket q, grid.buckets() counts) to `ratios` as their spread
+// values (LogGrid::Spread) over `unit` (> 0; for unit 0 a positive value
+// gives +inf, 0 gives 0), each with id `flight` in `flights`. The
+// flights-pooling factor of `calibrate` and of the statistics is
+// FlightPoolingFactor on these ratios, so both compute it from the same
+// values (calib/DETECTABLE.md).
+void AppendSpreadRatios(const LogGrid& grid, const std::int64_t* counts, double unit, int flight,
+                        std::vector<double>* ratios, std::vector<int>* flights);
+
+// The largest of the flights' own (1 - fp_rate) quantiles of `ratios`
+// grouped by `flight`, over the flights with min_flight_windows ratios (0
+// when none): the envelope of the next-flight threshold.
+double FlightEnvelope(const std::vector<double>& ratios, const std::vector<int>& flight,
+                      double fp_rate, std::int64_t min_flight_windows);
 
 // The next-flight factor (kNextFlight, see the file comment) for `ratios`
 // grouped by `flight`: the larger of FlightPoolingFactor's and of the
