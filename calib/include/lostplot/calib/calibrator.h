@@ -47,6 +47,9 @@
 // flights the threshold rises, and the calibration data is flagged less than
 // fp_rate: the promise moves from the calibration data to the next flight.
 // Fewer than two such inputs: windows pooling, said in the summary.
+// Calibrate takes r from every input's scores counted on cutoff_grid and
+// spread over their buckets (AppendSpreadRatios), as the mergeable
+// statistics do, so both give the same pooled threshold times the factor.
 //
 // Next-flight pooling (kNextFlight, the default): the threshold factor is
 // the larger of the flights pooling factor above and the largest of the
