@@ -258,6 +258,47 @@ TEST(NextFlightThresholdTest, FactorIsTheLargerOfEnvelopeAndPooling) {
   EXPECT_FALSE(NextFlightFactor(ratio, flight, 0.015, 5000, &factor, &flights, &spread));
 }
 
+// The pooling factor from a histogram's windows (calibrate and the
+// statistics alike): the spread values stay in their buckets and rise, and
+// the threshold unit x F does not depend on the unit, so two sides with
+// different windows' quantiles but the same histograms set the same
+// threshold where F sets it.
+TEST(NextFlightThresholdTest, PoolingFactorOnTheGridDoesNotDependOnTheUnit) {
+  const LogGrid grid(LogGridSpec{});
+  std::mt19937 rng(21);
+  std::lognormal_distribution<double> floor_a(std::log(1e-5), 0.5), floor_b(std::log(3e-5), 0.6);
+  std::vector<std::vector<std::int64_t>> counts(3, std::vector<std::int64_t>(grid.buckets(), 0));
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 900; ++i) ++counts[j][grid.BucketOf(j == 1 ? floor_b(rng) : floor_a(rng))];
+  }
+  for (int q = 1; q < grid.buckets() - 1; ++q) {
+    for (std::int64_t n = 0; n < 3; ++n) {
+      const double v = grid.Spread(q, n, 3);
+      EXPECT_EQ(grid.BucketOf(v), q) << q;
+      if (n > 0) EXPECT_GT(v, grid.Spread(q, n - 1, 3));
+    }
+    EXPECT_NEAR(grid.Spread(q, 0, 1) / grid.BucketValue(q), 1.0, 1e-12);
+  }
+  EXPECT_EQ(grid.Spread(0, 0, 5), 0.0);
+  double threshold[2] = {0.0, 0.0};
+  const double unit[2] = {2.1e-5, 2.1e-5 * 1.0116};  // T0 exact and at a bucket's middle.
+  for (int side = 0; side < 2; ++side) {
+    std::vector<double> ratio;
+    std::vector<int> flight;
+    for (int j = 0; j < 3; ++j) {
+      AppendSpreadRatios(grid, counts[j].data(), unit[side], j, &ratio, &flight);
+    }
+    ASSERT_EQ(ratio.size(), 2700u);
+    double factor = 0.0, spread = 0.0;
+    std::int64_t flights = 0;
+    ASSERT_TRUE(FlightPoolingFactor(ratio, flight, 0.015, 200, &factor, &flights, &spread));
+    EXPECT_EQ(flights, 3);
+    EXPECT_GT(spread, 0.0);  // Flight 1 is louder: a between-flight spread.
+    threshold[side] = unit[side] * factor;
+  }
+  EXPECT_NEAR(threshold[1] / threshold[0], 1.0, 1e-9);
+}
+
 TEST(BeyondCalibratedSpeedsTest, ThresholdGrowsWithSpeedSquared) {
   DetectorConfig c;
   c.threshold_m2_s2 = 1e-3;
