@@ -275,7 +275,9 @@ TEST(NextFlightThresholdTest, PoolingFactorOnTheGridDoesNotDependOnTheUnit) {
     for (std::int64_t n = 0; n < 3; ++n) {
       const double v = grid.Spread(q, n, 3);
       EXPECT_EQ(grid.BucketOf(v), q) << q;
-      if (n > 0) EXPECT_GT(v, grid.Spread(q, n - 1, 3));
+      if (n > 0) {
+        EXPECT_GT(v, grid.Spread(q, n - 1, 3));
+      }
     }
     EXPECT_NEAR(grid.Spread(q, 0, 1) / grid.BucketValue(q), 1.0, 1e-12);
   }
