@@ -2,7 +2,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <deque>
 #include <iostream>
 #include <limits>
 #include <memory>
@@ -17,6 +16,7 @@
 #include "lostplot/detector/labels.h"
 #include "lostplot/detector/detector.h"
 #include "lostplot/detector/imu_consistency.h"
+#include "lostplot/base/fixed_ring.h"
 #include "lostplot/detector/imu_delay_line.h"
 #include "lostplot/detector/detector_config.h"
 #include "lostplot/base/number_format.h"
@@ -434,14 +434,18 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
   // The IMU latency, as file mode applies it (ShiftImuColumns): rows wait
   // in `delayed` until the shifted IMU covers them (ImuDelayLine), so each
   // decision comes that much stream time later.
-  ImuDelayLine delay(ImuLatencyS(args, config));
+  // The delay line and `delayed` are rings sized for the config's rate
+  // (ImuDelayLine::CapacityFor); rows beyond that are kept (the ring grows)
+  // and said in a warning.
+  ImuDelayLine delay(ImuLatencyS(args, config), config.signal.sample_rate_hz);
   struct LiveRow {
     StreamRow row;
     std::size_t line_number = 0;
     double imu[10] = {};  // kAttitudeColumns, then kImuColumns.
     bool in_line = false;  // Its IMU passes the delay line.
   };
-  std::deque<LiveRow> delayed;
+  FixedRing<LiveRow> delayed(delay.capacity());
+  int delay_grown = 0;
   double delayed_t_s = -std::numeric_limits<double>::infinity();
   // One data row: labels, the detector, the rate check, the decision.
   auto process = [&](const LiveRow& live) {
@@ -620,6 +624,16 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
       delay.Push(row.t_s, live.imu + 4);
     }
     delayed.push_back(live);
+    if (delay.grown() + delayed.grown() > delay_grown) {
+      delay_grown = delay.grown() + delayed.grown();
+      Warning("<stdin>:" + std::to_string(line_number) + ": more rows wait for the IMU latency " +
+              FormatNumber(delay.latency_s()) + " s than the " +
+              std::to_string(ImuDelayLine::CapacityFor(delay.latency_s(),
+                                                       config.signal.sample_rate_hz)) +
+              " sized for the config's " + FormatNumber(config.signal.sample_rate_hz) +
+              " Hz: the rows come faster than that; they are all kept (the queue grows to " +
+              std::to_string(std::min(delay.capacity(), delayed.capacity())) + " rows)");
+    }
     drain();
   }
   // The end of the input: the rows still waiting hold the last covered

@@ -241,6 +241,12 @@ int main(int argc, char** argv) {
 
   // The IMU channel's order of IMU and odometry, per estimator with one.
   std::vector<std::unique_ptr<lostplot::service::ImuSync>> sync(imu_topic.size());
+  // Gives the service what `q` has ready; warns when its rings had to grow.
+  auto release = [s](lostplot::service::ImuSync* q, double now_s, bool finish) {
+    const int grown = q->grown();
+    q->Release(s, now_s, finish);
+    if (q->grown() > grown) ROS_WARN("lostplot: %s", q->GrownMessage().c_str());
+  };
   std::vector<ros::Subscriber> subscribers;
   for (std::size_t e = 0; e < imu_topic.size(); ++e) {
     if (imu_topic[e].empty()) continue;
@@ -252,16 +258,17 @@ int main(int argc, char** argv) {
     }
     ROS_INFO("lostplot: %s: IMU channel on (%s, attitude from the odometry)", name.c_str(),
              imu_topic[e].c_str());
-    sync[e] = std::make_unique<lostplot::service::ImuSync>(static_cast<int>(e));
+    sync[e] = std::make_unique<lostplot::service::ImuSync>(
+        static_cast<int>(e), s->detector_config(static_cast<int>(e)));
     lostplot::service::ImuSync* q = sync[e].get();
     subscribers.push_back(nh.subscribe<sensor_msgs::Imu>(
-        imu_topic[e], 10000, [s, q](const sensor_msgs::Imu::ConstPtr& m) {
+        imu_topic[e], 10000, [q, &release](const sensor_msgs::Imu::ConstPtr& m) {
           const double f[3] = {m->linear_acceleration.x, m->linear_acceleration.y,
                                m->linear_acceleration.z};
           const double w[3] = {m->angular_velocity.x, m->angular_velocity.y,
                                m->angular_velocity.z};
           q->AddImu(StampSeconds(m->header.stamp), f, w);
-          q->Release(s, lostplot::service::MonotonicSeconds(), false);
+          release(q, lostplot::service::MonotonicSeconds(), false);
         }));
   }
 
@@ -271,7 +278,7 @@ int main(int argc, char** argv) {
     if (input.type == "odometry") {
       lostplot::service::ImuSync* q = sync[e].get();
       subscribers.push_back(nh.subscribe<nav_msgs::Odometry>(
-          input.topic, 10000, [s, e, q](const nav_msgs::Odometry::ConstPtr& m) {
+          input.topic, 10000, [s, e, q, &release](const nav_msgs::Odometry::ConstPtr& m) {
             const double v[3] = {m->twist.twist.linear.x, m->twist.twist.linear.y,
                                  m->twist.twist.linear.z};
             const double now_s = lostplot::service::MonotonicSeconds();
@@ -279,7 +286,7 @@ int main(int argc, char** argv) {
               const auto& o = m->pose.pose.orientation;
               const double world_q_body[4] = {o.w, o.x, o.y, o.z};
               q->AddSample(StampSeconds(m->header.stamp), v, world_q_body, now_s);
-              q->Release(s, now_s, false);
+              release(q, now_s, false);
               return;
             }
             s->PushSample(e, StampSeconds(m->header.stamp), v, now_s);
@@ -318,10 +325,11 @@ int main(int argc, char** argv) {
   }
   // Staleness, on the same (single) callback thread as the samples.
   // Odometry that waited too long for its IMU goes on here, too.
-  ros::Timer tick = nh.createTimer(ros::Duration(0.1), [s, &sync](const ros::TimerEvent&) {
+  ros::Timer tick = nh.createTimer(ros::Duration(0.1), [s, &sync,
+                                                        &release](const ros::TimerEvent&) {
     const double now_s = lostplot::service::MonotonicSeconds();
     for (auto& q : sync) {
-      if (q) q->Release(s, now_s, false);
+      if (q) release(q.get(), now_s, false);
     }
     s->Tick(now_s);
   });

@@ -203,6 +203,7 @@ struct Estimator {
   dds_entity_t imu_reader = 0;
   std::int64_t imu_samples = 0;
   std::unique_ptr<service::ImuSync> sync;
+  int sync_grown = 0;  // sync->grown() when last said.
   std::int64_t wrong_frame = 0;
   double last_frame_report_s = -1e9;
   // The DiagnosticStatus strings this node owns.
@@ -518,10 +519,15 @@ struct Ros2Node::Impl : public service::ServiceListener {
   // Gives the service the samples of estimator `e` that are ready
   // (service::ImuSync); `finish` gives every one.
   void Release(int e, double now_s, bool finish) {
-    const int rejected = estimators[e].sync->Release(service.get(), now_s, finish);
+    service::ImuSync& sync = *estimators[e].sync;
+    const int rejected = sync.Release(service.get(), now_s, finish);
     if (rejected > 0) {
       rejected_[e] += rejected;
       dropped_changed = true;
+    }
+    if (sync.grown() > estimators[e].sync_grown) {
+      estimators[e].sync_grown = sync.grown();
+      log("lostplot_ros2: " + estimators[e].input.estimator + ": " + sync.GrownMessage());
     }
   }
 
@@ -768,7 +774,6 @@ Status Ros2Node::Create(const service::ServiceConfig& config, const Ros2NodeOpti
                              "from the odometry's orientation; its --input must be odometry");
     }
     impl->estimators[e].imu_topic = imu.topic;
-    impl->estimators[e].sync = std::make_unique<service::ImuSync>(e, kMaxImuWait_s);
   }
   // Estimators without an IMU topic keep the velocity channel alone.
   service::ServiceOptions service_options = options.service;
@@ -784,6 +789,13 @@ Status Ros2Node::Create(const service::ServiceConfig& config, const Ros2NodeOpti
   Status status = service::Service::Create(config, service_options, impl.get(),
                                            service::MonotonicSeconds(), &impl->service);
   if (!status.ok()) return Status::Config(status.message());
+  // The IMU order, its rings sized for the estimator's config.
+  for (std::size_t e = 0; e < impl->estimators.size(); ++e) {
+    if (impl->estimators[e].imu_topic.empty()) continue;
+    const int i = static_cast<int>(e);
+    impl->estimators[e].sync =
+        std::make_unique<service::ImuSync>(i, impl->service->detector_config(i), kMaxImuWait_s);
+  }
   LOSTPLOT_RETURN_IF_ERROR(impl->CreateEntities());
   impl->service->Start();
   impl->InitDiagnostics();

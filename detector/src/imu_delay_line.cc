@@ -6,6 +6,23 @@
 
 namespace lostplot {
 
+std::size_t ImuDelayLine::CapacityFor(double latency_s, double sample_rate_hz) {
+  double rows = std::ceil(2.0 * std::fabs(latency_s) * sample_rate_hz);
+  // Bounded for a nonsense rate; the rings grow past it if ever needed.
+  if (!(rows >= 0.0)) rows = 0.0;
+  return static_cast<std::size_t>(std::min(rows, 1e7)) + 8;
+}
+
+ImuDelayLine::ImuDelayLine(double latency_s, double sample_rate_hz)
+    : latency_s_(latency_s),
+      imu_(CapacityFor(latency_s, sample_rate_hz)),
+      pending_(CapacityFor(latency_s, sample_rate_hz)),
+      ready_(CapacityFor(latency_s, sample_rate_hz)) {}
+
+std::size_t ImuDelayLine::capacity() const {
+  return std::min({imu_.capacity(), pending_.capacity(), ready_.capacity()});
+}
+
 void ImuDelayLine::Ready(const double x[6], std::size_t count) {
   Out o;
   std::copy(x, x + 6, o.x);

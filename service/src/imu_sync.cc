@@ -1,10 +1,41 @@
 #include "lostplot/service/imu_sync.h"
 
 #include <algorithm>
+#include <cmath>
 
+#include "lostplot/base/number_format.h"
+#include "lostplot/detector/detector_config.h"
 #include "lostplot/service/service.h"
 
 namespace lostplot::service {
+
+std::size_t ImuSync::SampleCapacityFor(double sample_rate_hz, double max_wait_s) {
+  double n = std::ceil(2.0 * sample_rate_hz * max_wait_s);
+  // Bounded for a nonsense rate; the ring grows past it if ever needed.
+  if (!(n >= 0.0)) n = 0.0;
+  return static_cast<std::size_t>(std::min(n, 1e7)) + 64;
+}
+
+ImuSync::ImuSync(int estimator, const DetectorConfig& config, double max_wait_s,
+                 std::size_t max_imu_pending)
+    : ImuSync(estimator, config.signal.sample_rate_hz, max_wait_s, max_imu_pending) {}
+
+ImuSync::ImuSync(int estimator, double sample_rate_hz, double max_wait_s,
+                 std::size_t max_imu_pending)
+    : estimator_(estimator),
+      max_wait_s_(max_wait_s),
+      max_imu_pending_(max_imu_pending),
+      imu_(max_imu_pending + 512),
+      held_(SampleCapacityFor(sample_rate_hz, max_wait_s)) {}
+
+std::string ImuSync::GrownMessage() const {
+  return "more odometry or IMU samples waited for each other than the IMU order was sized for "
+         "(the config's rate, a " + FormatNumber(max_wait_s_) + " s hold, " +
+         std::to_string(max_imu_pending_) + " IMU samples): they are all kept, the queues now "
+         "hold " + std::to_string(held_.capacity()) + " odometry and " +
+         std::to_string(imu_.capacity()) + " IMU samples (the input comes faster than the "
+         "config's rate, or in larger bursts)";
+}
 
 void ImuSync::AddImu(double t_s, const double f_body_mps2[3], const double w_body_rps[3]) {
   Imu m;

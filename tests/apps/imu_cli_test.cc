@@ -877,6 +877,66 @@ TEST_F(ImuCliTest, ImuSyncGivesTheDecisionsOfLinesInTimeOrder) {
   for (std::size_t i = 0; i < lines.size(); ++i) EXPECT_EQ(synced[i], lines[i]) << i;
 }
 
+// GIVEN service::ImuSync sized for the estimator's config, warmed up on a
+// quarter of f1
+// WHEN the rest passes through it into the service, each odometry sample
+// before the IMU that covers it (as a node may get them)
+// THEN AddSample, AddImu and Release allocate nothing; and odometry beyond
+// its ring (added without a Release) is kept, counted in grown() and said
+// in GrownMessage(), then released after the wait.
+TEST_F(ImuCliTest, ImuSyncAllocatesNothingAfterWarmUp) {
+  VelocityStream f1;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &f1).ok());
+  std::size_t bytes = 0;
+  service::JsonLinesListener listener([&bytes](std::string_view line) { bytes += line.size(); });
+  std::unique_ptr<service::Service> svc;
+  ASSERT_TRUE(service::Service::Create(F1ServiceConfig(), {}, &listener, 0.0, &svc).ok());
+  listener.set_service(svc.get());
+  const double rate_hz = svc->detector_config(0).signal.sample_rate_hz;
+  service::ImuSync sync(0, svc->detector_config(0));
+  EXPECT_EQ(sync.sample_capacity(), service::ImuSync::SampleCapacityFor(rate_hz, 0.25));
+  EXPECT_EQ(service::ImuSync::SampleCapacityFor(100.0, 0.25), 50u + 64u);
+  EXPECT_EQ(sync.imu_capacity(), 4096u + 512u);
+  std::vector<ImuSampleInput> in(f1.size());
+  for (std::size_t i = 0; i < f1.size(); ++i) in[i] = ImuAt(f1, i);
+  int rejected = 0;
+  auto push = [&](std::size_t i) {
+    const double v[3] = {f1.vx_mps[i], f1.vy_mps[i], f1.vz_mps[i]};
+    sync.AddSample(f1.t_s[i], v, in[i].world_q_body, 0.0);
+    rejected += sync.Release(svc.get(), 0.0, false);
+    sync.AddImu(f1.t_s[i], in[i].f_body_mps2, in[i].w_body_rps);
+    rejected += sync.Release(svc.get(), 0.0, false);
+  };
+  const std::size_t warm_up = f1.size() / 4;
+  ASSERT_GT(warm_up, 500u);
+  for (std::size_t i = 0; i < warm_up; ++i) push(i);
+  const long before = testing::AllocationCount();
+  for (std::size_t i = warm_up; i < f1.size(); ++i) push(i);
+  EXPECT_EQ(testing::AllocationCount() - before, 0);
+  EXPECT_EQ(rejected, 0);
+  EXPECT_EQ(sync.grown(), 0);
+  EXPECT_GT(bytes, 0u);
+  EXPECT_EQ(svc->GetStatus(0.0).estimators[0].samples, static_cast<std::int64_t>(f1.size()));
+
+  // Past the odometry ring: every sample kept, the growth counted and said.
+  const std::size_t capacity = sync.sample_capacity(), n = capacity + 10;
+  const double v[3] = {0.0, 0.0, 0.0};
+  const double q[4] = {1.0, 0.0, 0.0, 0.0};
+  for (std::size_t i = 0; i < n; ++i) sync.AddSample(f1.t_s.back() + 0.01 * (i + 1), v, q, 10.0);
+  EXPECT_EQ(sync.waiting_samples(), n);
+  EXPECT_EQ(sync.grown(), 1);
+  EXPECT_EQ(sync.sample_capacity(), 2 * capacity);
+  EXPECT_NE(sync.GrownMessage().find("they are all kept, the queues now hold " +
+                                     std::to_string(2 * capacity) + " odometry"),
+            std::string::npos)
+      << sync.GrownMessage();
+  // Their IMU never comes: after the wait they go on, in order.
+  EXPECT_EQ(sync.Release(svc.get(), 10.3, false), 0);
+  EXPECT_EQ(sync.waiting_samples(), 0u);
+  EXPECT_EQ(svc->GetStatus(10.3).estimators[0].samples,
+            static_cast<std::int64_t>(f1.size() + n));
+}
+
 // GIVEN a service whose config has the imu block
 // WHEN attitude, IMU and velocity lines come after a warm-up
 // THEN the sample path allocates nothing, and the IMU lines parse with

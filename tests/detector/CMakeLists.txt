@@ -19,4 +19,4 @@ lostplot_add_test(signal_options_test SOURCES signal_options_test.cc
 lostplot_add_test(label_rule_test SOURCES label_rule_test.cc
   LIBS lostplot::detector LABELS detector)
 lostplot_add_test(imu_delay_line_test SOURCES imu_delay_line_test.cc
-  LIBS lostplot::detector LABELS detector)
+  LIBS lostplot::detector lostplot_alloc_counter LABELS detector)

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "alloc_counter.h"
+
 #include <cmath>
 #include <random>
 #include <vector>
@@ -41,8 +43,9 @@ VelocityStream RandomStream(int n, double rate_hz, unsigned seed) {
 
 // The stream's IMU columns after the delay line, row by row.
 std::vector<std::vector<double>> Delayed(const VelocityStream& s, double latency_s,
-                                         std::size_t* most_waiting) {
-  ImuDelayLine line(latency_s);
+                                         std::size_t* most_waiting, double rate_hz = 100.0,
+                                         int* grown = nullptr) {
+  ImuDelayLine line(latency_s, rate_hz);
   std::vector<std::vector<double>> out(6);
   *most_waiting = 0;
   auto drain = [&] {
@@ -61,6 +64,7 @@ std::vector<std::vector<double>> Delayed(const VelocityStream& s, double latency
   }
   line.Finish();
   drain();
+  if (grown != nullptr) *grown = line.grown();
   return out;
 }
 
@@ -73,7 +77,10 @@ TEST(ImuDelayLine, EqualsShiftImuColumnsRowByRow) {
       VelocityStream shifted = s;
       ASSERT_TRUE(ShiftImuColumns(latency_s, &shifted).ok());
       std::size_t most_waiting = 0;
-      const auto out = Delayed(s, latency_s, &most_waiting);
+      int grown = -1;
+      const auto out = Delayed(s, latency_s, &most_waiting, rate_hz, &grown);
+      // Sized for the rate: the rings never had to grow.
+      EXPECT_EQ(grown, 0);
       for (int k = 0; k < 6; ++k) {
         ASSERT_EQ(out[k].size(), s.size());
         for (std::size_t i = 0; i < s.size(); ++i) {
@@ -112,6 +119,71 @@ TEST(ImuDelayLine, APositiveLatencyHoldsRowsBackByIt) {
   EXPECT_LE(popped, 15);
   line.Finish();
   EXPECT_EQ(line.ready(), static_cast<std::size_t>(20 - popped));
+}
+
+// GIVEN a line sized for the stream's rate, warmed up
+// WHEN 20000 more rows pass (jittered stamps, either sign of latency)
+// THEN Push, Pop and Finish allocate nothing.
+TEST(ImuDelayLine, AllocatesNothingAfterCreation) {
+  for (double latency_s : {0.0, 0.05, 0.37, -0.05, -0.6, 1.0}) {
+    SCOPED_TRACE("latency " + std::to_string(latency_s) + " s");
+    const VelocityStream s = RandomStream(21000, 100.0, 11);
+    std::vector<double> columns(6 * s.size());
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      for (int k = 0; k < 6; ++k) columns[6 * i + k] = s.extra_columns[4 + k][i];
+    }
+    ImuDelayLine line(latency_s, 100.0);
+    double sum = 0.0;
+    std::size_t popped = 0;
+    auto push = [&](std::size_t i) {
+      line.Push(s.t_s[i], &columns[6 * i]);
+      double x[6];
+      while (line.ready() > 0) {
+        line.Pop(x);
+        sum += x[0];
+        ++popped;
+      }
+    };
+    for (std::size_t i = 0; i < 1000; ++i) push(i);
+    const long before = testing::AllocationCount();
+    for (std::size_t i = 1000; i < s.size(); ++i) push(i);
+    line.Finish();
+    double x[6];
+    while (line.ready() > 0) {
+      line.Pop(x);
+      ++popped;
+    }
+    EXPECT_EQ(testing::AllocationCount() - before, 0);
+    EXPECT_EQ(popped, s.size());
+    EXPECT_EQ(line.grown(), 0);
+    EXPECT_TRUE(std::isfinite(sum));
+  }
+}
+
+// GIVEN a line sized for 10 Hz
+// WHEN the rows come at 100 Hz with a 0.37 s latency (about 37 rows wait,
+// past its 16)
+// THEN it grows (grown() says so) and still gives ShiftImuColumns' values
+// for every row: nothing is lost.
+TEST(ImuDelayLine, RowsBeyondItsCapacityAreKeptAndCounted) {
+  const double latency_s = 0.37;
+  EXPECT_EQ(ImuDelayLine::CapacityFor(latency_s, 10.0), 16u);
+  EXPECT_EQ(ImuDelayLine::CapacityFor(-latency_s, 100.0), 82u);
+  EXPECT_EQ(ImuDelayLine::CapacityFor(0.0, 100.0), 8u);
+  const VelocityStream s = RandomStream(400, 100.0, 5);
+  VelocityStream shifted = s;
+  ASSERT_TRUE(ShiftImuColumns(latency_s, &shifted).ok());
+  std::size_t most_waiting = 0;
+  int grown = 0;
+  const auto out = Delayed(s, latency_s, &most_waiting, 10.0, &grown);
+  EXPECT_GE(grown, 1);
+  EXPECT_GT(most_waiting, 16u);
+  for (int k = 0; k < 6; ++k) {
+    ASSERT_EQ(out[k].size(), s.size());
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      ASSERT_EQ(out[k][i], shifted.extra_columns[4 + k][i]) << "column " << k << " row " << i;
+    }
+  }
 }
 
 }  // namespace

@@ -14,20 +14,35 @@
 //
 // The line keeps the IMU values only; the caller keeps each row's other
 // fields in a queue of its own, in the same order (rows leave in the order
-// they came). Allocates as rows wait (std::deque); not for the detector's
-// hot path. Not thread-safe.
+// they came). Not thread-safe.
+//
+// Allocation: the line's three queues (IMU samples still needed, rows not
+// yet computed, rows ready) are rings allocated at creation with
+// CapacityFor(latency_s, sample_rate_hz) entries each: a row waits about
+// |L| of stream time, so at most |L| * rate rows (1.25 times that with the
+// 20 % interval jitter the rate check lets by) wait at once; the capacity
+// doubles that and adds 8. After creation Push, Pop and Finish allocate
+// nothing while the rows come at most at twice the config's rate and the
+// caller pops the ready rows as they come. Rows beyond the capacity are not
+// lost: the ring doubles (one allocation) and grown() counts it, for the
+// caller to say (`detect -` writes a warning line).
 #pragma once
 
 #include <cstddef>
-#include <deque>
+
+#include "lostplot/base/fixed_ring.h"
 
 namespace lostplot {
 
 class ImuDelayLine {
  public:
   // `latency_s` in [-1, 1] (the caller validates); 0 passes rows through
-  // unchanged.
-  explicit ImuDelayLine(double latency_s) : latency_s_(latency_s) {}
+  // unchanged. `sample_rate_hz` (> 0, the config's signal.sample_rate_hz)
+  // sizes the rings.
+  explicit ImuDelayLine(double latency_s, double sample_rate_hz = 100.0);
+
+  // Entries of each ring for a latency and a row rate: ceil(2 |L| rate) + 8.
+  static std::size_t CapacityFor(double latency_s, double sample_rate_hz);
 
   // Takes the next row: its time (strictly after the previous row's; the
   // caller passes other rows by) and its six IMU values ax, ay, az, wx, wy,
@@ -43,6 +58,11 @@ class ImuDelayLine {
   // Rows pushed but not yet popped.
   std::size_t waiting() const { return pending_.size() + leading_ + ready_.size(); }
   double latency_s() const { return latency_s_; }
+  // Rows each ring holds without growing (the smallest of the three).
+  std::size_t capacity() const;
+  // Overflows so far (rings that had to grow past CapacityFor; 0 when the
+  // rows came at the rate the line was sized for).
+  int grown() const { return imu_.grown() + pending_.grown() + ready_.grown(); }
 
  private:
   struct Sample {
@@ -67,16 +87,16 @@ class ImuDelayLine {
   // the one whose period precedes the next row's interval); the first
   // shifted stamp and the start of the first held period (which needs the
   // second stamp); the rows pushed.
-  std::deque<Sample> imu_;
+  FixedRing<Sample> imu_;
   double first_u_s_ = 0.0, covered_from_s_ = 0.0;
   std::size_t rows_ = 0;
   // Rows not yet computed: their times (the time of the row before the
   // first of them in prev_t_s_).
-  std::deque<double> pending_;
+  FixedRing<double> pending_;
   double prev_t_s_ = 0.0;
   bool has_prev_ = false;
   // Rows computed, waiting to be popped.
-  std::deque<Out> ready_;
+  FixedRing<Out> ready_;
   // Leading rows the shifted IMU does not cover, before the first covered
   // one: they take its value.
   std::size_t leading_ = 0;

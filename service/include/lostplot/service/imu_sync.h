@@ -10,13 +10,30 @@
 // and says why). IMU samples wait for the odometry that needs them (the
 // service keeps only its last 256); more than max_imu_pending go on.
 //
-// Used by the ROS 1 and the ROS 2 node. Not thread-safe; allocates as
-// samples wait (std::deque).
+// Used by the ROS 1 and the ROS 2 node. Not thread-safe.
+//
+// Allocation: both queues are rings allocated at creation. The odometry
+// ring holds SampleCapacityFor(rate, max_wait_s) = ceil(2 rate max_wait_s)
+// + 64 samples: a sample waits at most max_wait_s of wall time, so at the
+// config's rate about rate * max_wait_s wait at once; twice that for
+// bursts, and 64 more for a batch added between two Release calls (the ROS
+// 2 node's odometry history is 50). The IMU ring holds max_imu_pending +
+// 512 (Release gives the oldest on beyond max_imu_pending; 512 >= the ROS 2
+// node's IMU history of 400 added in one pass). After creation AddImu,
+// AddSample and Release allocate nothing. A sample beyond a ring's
+// capacity is not lost: the ring doubles (one allocation) and grown()
+// counts it, for the node to say (a warning naming the capacities).
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
-#include <deque>
+#include <string>
+
+#include "lostplot/base/fixed_ring.h"
+
+namespace lostplot {
+struct DetectorConfig;
+}  // namespace lostplot
 
 namespace lostplot::service {
 
@@ -24,8 +41,15 @@ class Service;
 
 class ImuSync {
  public:
-  ImuSync(int estimator, double max_wait_s = 0.25, std::size_t max_imu_pending = 4096)
-      : estimator_(estimator), max_wait_s_(max_wait_s), max_imu_pending_(max_imu_pending) {}
+  // Sized for the estimator's `config` (its signal.sample_rate_hz).
+  ImuSync(int estimator, const DetectorConfig& config, double max_wait_s = 0.25,
+          std::size_t max_imu_pending = 4096);
+  // Sized for odometry at 100 Hz.
+  explicit ImuSync(int estimator, double max_wait_s = 0.25, std::size_t max_imu_pending = 4096)
+      : ImuSync(estimator, 100.0, max_wait_s, max_imu_pending) {}
+
+  // The odometry ring's capacity for a rate (Hz) and a hold (s).
+  static std::size_t SampleCapacityFor(double sample_rate_hz, double max_wait_s);
 
   // One IMU sample: stamp (s, the estimator's clock), specific force
   // (m/s^2) and angular rate (rad/s), body frame.
@@ -40,6 +64,14 @@ class ImuSync {
   // Samples waiting.
   std::size_t waiting_samples() const { return held_.size(); }
   std::size_t waiting_imu() const { return imu_.size(); }
+  // What the rings hold without growing, and how often one had to grow
+  // (0 while the input comes as the rings were sized for).
+  std::size_t sample_capacity() const { return held_.capacity(); }
+  std::size_t imu_capacity() const { return imu_.capacity(); }
+  int grown() const { return held_.grown() + imu_.grown(); }
+  // The warning a node writes when grown() has gone up: the capacities now
+  // and what they were sized for.
+  std::string GrownMessage() const;
 
  private:
   struct Imu {
@@ -50,11 +82,14 @@ class ImuSync {
     double t_s, arrived_s;
     double v[3], q[4];
   };
+  ImuSync(int estimator, double sample_rate_hz, double max_wait_s,
+          std::size_t max_imu_pending);
+
   int estimator_;
   double max_wait_s_;
   std::size_t max_imu_pending_;
-  std::deque<Imu> imu_;
-  std::deque<Sample> held_;
+  FixedRing<Imu> imu_;
+  FixedRing<Sample> held_;
   // The newest IMU stamp given to the service, minus the latency.
   double given_s_ = -1e300;
 };
