@@ -29,7 +29,7 @@ message(STATUS "lostplot: Python module for ${Python3_EXECUTABLE} "
 # The static libraries go into a shared object, so they are compiled as
 # position-independent code.
 foreach(library lostplot_base lostplot_detector lostplot_readers lostplot_calib lostplot_sim
-        lostplot_evaluation)
+        lostplot_evaluation lostplot_service)
   if(TARGET ${library})
     set_target_properties(${library} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   endif()
@@ -44,7 +44,8 @@ target_include_directories(lostplot_python PRIVATE ${PROJECT_SOURCE_DIR}/apps)
 target_compile_definitions(lostplot_python PRIVATE
   LOSTPLOT_VERSION="${LOSTPLOT_VERSION}")
 target_link_libraries(lostplot_python PRIVATE lostplot::detector
-  lostplot::readers lostplot::calib lostplot::evaluation CLI11::CLI11 Python3::NumPy
+  lostplot::readers lostplot::calib lostplot::evaluation lostplot::service CLI11::CLI11
+  Python3::NumPy
   lostplot_warnings)
 if(TARGET lostplot_sim)
   target_link_libraries(lostplot_python PRIVATE lostplot::sim)

@@ -14,6 +14,7 @@ Functions (each mirrors a CLI command)::
     d = lostplot.detect(s, cfg)                  # lostplot detect
     m = lostplot.evaluate([s1, s2], cfg)         # lostplot evaluate --json
     det = lostplot.Detector(cfg)                 # online: det.push(t, vx, vy, vz)
+                                                 # (and push_imu, push_attitude)
     s = lostplot.simulate("configs/sim/figure8.yaml", seed=3)  # lostplot simulate
 
 Units: time in s, velocity in m/s (body frame), PSD in (m/s)^2/Hz, powers
@@ -124,7 +125,8 @@ def _stream(item, topic=None, frame=None, instance=None, from_poses=False):
                 from_poses=from_poses)
 
 
-def read(path, topic=None, frame=None, instance=None, from_poses=False):
+def read(path, topic=None, frame=None, instance=None, from_poses=False,
+         imu_topic=None):
     """Reads a velocity log of any format the CLI reads, chosen by content.
 
     PX4 ULog, ArduPilot DataFlash, ROS 1 bags, ROS 2 MCAP / .db3 / bag
@@ -132,12 +134,16 @@ def read(path, topic=None, frame=None, instance=None, from_poses=False):
     topic, instance: which series (as --topic / --instance; see
     `lostplot inspect`); frame: None (body frame: world-frame velocity is
     rotated with the logged attitude, refused without it) or "world" (accept
-    world-frame velocity, a note says so); from_poses: differentiate poses.
-    Returns a Stream (times in s on the log's clock, velocity in m/s).
+    world-frame velocity, a note says so); from_poses: differentiate poses;
+    imu_topic: the IMU for the IMU channel, as --imu-topic (None: the
+    format's default choice; "none": no IMU columns).
+    Returns a Stream (times in s on the log's clock, velocity in m/s; with
+    the log's IMU and attitude, the columns qw,qx,qy,qz,ax,ay,az,wx,wy,wz).
     Raises InputError naming the file and offset or line.
     """
     return _core.read(str(path), topic or "", -1 if instance is None else
-                      int(instance), bool(from_poses), frame or "")
+                      int(instance), bool(from_poses), frame or "",
+                      imu_topic or "")
 
 
 def psd(stream, rate=None, nperseg=None, window_s=1.0):
@@ -249,9 +255,24 @@ class Detector:
     strictly increasing, velocity in m/s, body frame) and returns None or a
     Decision (t_end, speed_mps, bin, cutoff_hz, score, threshold,
     window_flagged, flagged, status, scored), the same as detect() gives at
-    that sample. A non-finite value or a time not after the previous one
+    that sample. A non-finite time or a time not after the previous one
     raises InputError and leaves the detector unchanged. det.reset() forgets
     every sample. Not thread-safe: one per stream.
+
+    With the config's imu block (det.imu_on) the IMU channel is on and the
+    detector takes the samples as ``lostplot serve`` takes its lines:
+    det.push_imu(t, ax, ay, az, wx, wy, wz) (t in s on the estimator's
+    clock, before the config's imu.latency_s is subtracted; specific force
+    m/s^2 and angular rate rad/s, body frame; the line name,imu,...) and
+    det.push_attitude(t, qw, qx, qy, qz) (world from body; name,att,...),
+    each before the velocity sample they cover, in time order. A Decision's
+    flagged is then the black box's joint decision, as serve's; score and
+    threshold stay the velocity channel's. What serve reports on the way
+    (an IMU gap, a missing attitude: the IMU channel restarts, velocity goes
+    on) is in det.messages. An IMU or attitude sample that serve drops (not
+    after the previous one, not finite, a quaternion far from unit norm)
+    raises InputError; push_imu / push_attitude without the imu block raise
+    ConfigError.
     """
 
     def __init__(self, config):
@@ -261,9 +282,27 @@ class Detector:
         """Takes one sample; returns a Decision when a hop completes."""
         return self._d.push(t, vx, vy, vz)
 
+    def push_imu(self, t, ax, ay, az, wx, wy, wz):
+        """Takes one IMU sample (s, m/s^2, rad/s; body frame)."""
+        self._d.push_imu(t, ax, ay, az, wx, wy, wz)
+
+    def push_attitude(self, t, qw, qx, qy, qz):
+        """Takes one attitude sample (s; quaternion world from body)."""
+        self._d.push_attitude(t, qw, qx, qy, qz)
+
     def reset(self):
         """Forgets all samples and the debounce history."""
         self._d.reset()
+
+    @property
+    def imu_on(self):
+        """Whether the IMU channel is on (the config has the imu block)."""
+        return self._d.imu_on
+
+    @property
+    def messages(self):
+        """What the IMU channel reported so far (list of str)."""
+        return self._d.messages
 
     @property
     def config(self):

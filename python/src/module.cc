@@ -12,8 +12,12 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <initializer_list>
 #include <memory>
 #include <string>
@@ -37,6 +41,7 @@
 #include "lostplot/evaluation/evaluation.h"
 #include "lostplot/evaluation/evaluation_json.h"
 #include "lostplot/readers/log_reader.h"
+#include "lostplot/service/service.h"
 #ifdef LOSTPLOT_HAVE_SIM
 #include "lostplot/sim/config.h"
 #include "lostplot/sim/simulation.h"
@@ -219,7 +224,7 @@ Stream StreamFromArrays(py::array_t<double, py::array::c_style | py::array::forc
 
 // Reads a log of any format the CLI reads (as its LoadStream does).
 Stream Read(const std::string& path, const std::string& topic, int instance,
-            bool from_poses, const std::string& frame) {
+            bool from_poses, const std::string& frame, const std::string& imu_topic) {
   if (!frame.empty() && frame != "body" && frame != "world") {
     Raise(Status::Invalid("frame must be None, 'body' or 'world', got '" +
                           frame + "'"));
@@ -229,6 +234,7 @@ Stream Read(const std::string& path, const std::string& topic, int instance,
   options.instance = instance;
   options.from_poses = from_poses;
   options.accept_world_frame = frame == "world";
+  options.imu_topic = imu_topic;
   auto stream = std::make_shared<VelocityStream>();
   Stream result;
   Status status;
@@ -584,14 +590,61 @@ py::dict BinsDict(const DetectorConfig& config) {
   return d;
 }
 
-// The online detector for Python: one sample at a time.
-class PyDetector {
+// Keeps a one-estimator service's last decision and its reports, for the
+// online detector with the IMU channel.
+class LastDecision : public service::ServiceListener {
  public:
-  explicit PyDetector(const Config& c) : config_(c) {
-    Check(Detector::Create(config_.config, &detector_));
+  void OnDecision(int, const Decision& decision, service::Health) override {
+    decision_ = decision;
+    has_decision_ = true;
+  }
+  void OnHealthChange(int, double, service::Health, service::Health) override {}
+  void OnError(const service::ServiceError& error) override { messages_.push_back(error.message); }
+  void OnConfig(int, const std::string&, const std::string&, double) override {}
+  void OnLearning(int, bool, std::int64_t) override {}
+  void OnCommit(int, const std::string&, const std::string&, const calib::StatsConfigSummary&,
+                const DetectorConfig&) override {}
+  void OnStatus(const service::ServiceStatus&) override {}
+
+  // Forgets the last decision (before each sample).
+  void Clear() { has_decision_ = false; }
+  bool has_decision() const { return has_decision_; }
+  const Decision& decision() const { return decision_; }
+  const std::vector<std::string>& messages() const { return messages_; }
+  // The newest report, or `otherwise`.
+  std::string Last(const std::string& otherwise) const {
+    return messages_.empty() ? otherwise : messages_.back();
   }
 
+ private:
+  Decision decision_;
+  bool has_decision_ = false;
+  std::vector<std::string> messages_;
+};
+
+// The online detector for Python: one sample at a time. With the config's
+// imu block the samples go through a one-estimator service::Service, as
+// `serve` takes its lines (velocity, imu and att), so that the decisions
+// are serve's; without it, through the velocity Detector.
+class PyDetector {
+ public:
+  explicit PyDetector(const Config& c) : config_(c) { Reset(); }
+
   py::object Push(double t_s, double vx_mps, double vy_mps, double vz_mps) {
+    if (service_) {
+      listener_.Clear();
+      const double v[3] = {vx_mps, vy_mps, vz_mps};
+      const std::size_t reported = listener_.messages().size();
+      if (!service_->PushSample(0, t_s, v, 0.0)) {
+        Raise(Status::Input("sample rejected at t = " + FormatNumber(t_s) + " s: " +
+                            (listener_.messages().size() > reported
+                                 ? listener_.messages().back()
+                                 : std::string("dropped")) +
+                            " (the detector is unchanged)"));
+      }
+      if (!listener_.has_decision()) return py::none();
+      return py::cast(listener_.decision());
+    }
     const Detector::PushResult r = detector_->Push(t_s, vx_mps, vy_mps, vz_mps);
     if (r == Detector::PushResult::kRejected) {
       Raise(Status::Input(
@@ -603,12 +656,76 @@ class PyDetector {
     return py::cast(detector_->decision());
   }
 
-  void Reset() { detector_->Reset(); }
+  void PushImu(double t_s, double ax, double ay, double az, double wx, double wy, double wz) {
+    const double f[3] = {ax, ay, az}, w[3] = {wx, wy, wz};
+    for (double x : {t_s, ax, ay, az, wx, wy, wz}) {
+      if (!std::isfinite(x)) {
+        Raise(Status::Input("imu sample at t = " + FormatNumber(t_s) +
+                            " s: a value is not finite; dropped"));
+      }
+    }
+    if (!ImuService()->PushImu(0, t_s, f, w)) Raise(Status::Input(listener_.Last("dropped")));
+  }
+
+  void PushAttitude(double t_s, double qw, double qx, double qy, double qz) {
+    const double q[4] = {qw, qx, qy, qz};
+    for (double x : {t_s, qw, qx, qy, qz}) {
+      if (!std::isfinite(x)) {
+        Raise(Status::Input("att sample at t = " + FormatNumber(t_s) +
+                            " s: a value is not finite; dropped"));
+      }
+    }
+    if (!ImuService()->PushAttitude(0, t_s, q)) Raise(Status::Input(listener_.Last("dropped")));
+  }
+
+  // Forgets every sample: a new detector (or service) from the config.
+  void Reset() {
+    detector_.reset();
+    service_.reset();
+    listener_ = LastDecision();
+    if (!config_.config.has_imu()) {
+      Check(Detector::Create(config_.config, &detector_));
+      return;
+    }
+    // The service reads its detector config from a file: a private
+    // temporary copy, removed once it is read.
+    const char* tmp = std::getenv("TMPDIR");
+    std::string path = std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") +
+                       "/lostplot_detector_XXXXXX";
+    const int fd = mkstemp(path.data());
+    if (fd < 0) Raise(Status::Output("cannot create a temporary file like " + path));
+    close(fd);
+    Status status = SaveDetectorConfig(path, config_.config);
+    if (status.ok()) {
+      service::ServiceConfig config;
+      service::EstimatorSpec spec;
+      spec.name = "python";
+      spec.config_path = path;
+      spec.stale_timeout_s = 86400.0;
+      config.estimators.push_back(spec);
+      status = service::Service::Create(config, {}, &listener_, 0.0, &service_);
+    }
+    std::remove(path.c_str());
+    Check(status);
+  }
+
   const Config& config() const { return config_; }
+  bool imu_on() const { return service_ != nullptr; }
+  std::vector<std::string> messages() const { return listener_.messages(); }
 
  private:
+  service::Service* ImuService() {
+    if (!service_) {
+      Raise(Status::Config("the config has no imu block: the online detector is velocity "
+                           "only (calibrate on logs with IMU and attitude for the channel)"));
+    }
+    return service_.get();
+  }
+
   Config config_;
   std::unique_ptr<Detector> detector_;
+  LastDecision listener_;
+  std::unique_ptr<service::Service> service_;
 };
 
 // lostplot evaluate: the JSON text that --json writes. `healthy` (None or a
@@ -886,12 +1003,18 @@ PYBIND11_MODULE(_lostplot, m) {
       .def(py::init<const Config&>(), py::arg("config"))
       .def("push", &PyDetector::Push, py::arg("t"), py::arg("vx"), py::arg("vy"),
            py::arg("vz"))
+      .def("push_imu", &PyDetector::PushImu, py::arg("t"), py::arg("ax"), py::arg("ay"),
+           py::arg("az"), py::arg("wx"), py::arg("wy"), py::arg("wz"))
+      .def("push_attitude", &PyDetector::PushAttitude, py::arg("t"), py::arg("qw"),
+           py::arg("qx"), py::arg("qy"), py::arg("qz"))
       .def("reset", &PyDetector::Reset)
+      .def_property_readonly("imu_on", &PyDetector::imu_on)
+      .def_property_readonly("messages", &PyDetector::messages)
       .def_property_readonly("config", &PyDetector::config);
 
   m.def("read", &Read, py::arg("path"), py::arg("topic") = "",
         py::arg("instance") = -1, py::arg("from_poses") = false,
-        py::arg("frame") = "");
+        py::arg("frame") = "", py::arg("imu_topic") = "");
   m.def("psd", &Psd, py::arg("stream"), py::arg("rate") = py::none(),
         py::arg("nperseg") = 0, py::arg("window_s") = 1.0);
   m.def("windows", &Windows, py::arg("stream"), py::arg("bands"),

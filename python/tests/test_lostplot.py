@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import lostplot
-from conftest import (ROOT, assert_same_numbers, cli_error, data, numbers,
+from conftest import (CLI, ROOT, assert_same_numbers, cli_error, data, numbers,
                       read_csv, run_cli)
 
 # Real logs of every binary format and a text one, each with the reader's
@@ -257,6 +257,91 @@ def test_online_detector_sample_by_sample_equals_detect(sim_dir, sim_config):
     # A rejected sample raises and leaves the detector as it was.
     with pytest.raises(lostplot.InputError, match="rejected"):
         det.push(s.t[-1], 0.0, 0.0, 0.0)
+
+
+def test_online_detector_with_imu_equals_serve_and_detect(tmp_path):
+    # A simulated flight with the IMU columns and a config with the imu
+    # block: each row as serve's lines (att, imu, velocity) into the online
+    # Detector gives serve's decisions and detect's black-box flags.
+    for name, seed, fault in (("h", 1, None), ("f", 3, "noise_inflation")):
+        args = ["simulate", "-q", "--scenario", "configs/sim/figure8.yaml", "--seed", str(seed),
+                "--duration", "30", "--rate", "100", "--imu-columns", "-o", tmp_path / (name + ".csv")]
+        if fault:
+            args += ["--fault", "configs/faults/%s.yaml" % fault]
+        run_cli(*args)
+    run_cli("calibrate", "-q", tmp_path / "h.csv", "-o", tmp_path / "c.yaml")
+    header, cols = detect_cli(tmp_path, tmp_path / "f.csv", tmp_path / "c.yaml")
+    assert "combined" in header
+    s = lostplot.read(tmp_path / "f.csv")
+    c = s.columns
+    det = lostplot.Detector(tmp_path / "c.yaml")
+    assert det.imu_on
+    lines, decisions = [], []
+    for i in range(len(s)):
+        t = s.t[i]
+        q = [c[k][i] for k in ("qw", "qx", "qy", "qz")]
+        imu = [c[k][i] for k in ("ax", "ay", "az", "wx", "wy", "wz")]
+        det.push_attitude(t, *q)
+        det.push_imu(t, *imu)
+        d = det.push(t, s.vx[i], s.vy[i], s.vz[i])
+        if d is not None:
+            decisions.append(d)
+        lines.append("f,att," + ",".join(repr(float(x)) for x in [t] + q))
+        lines.append("f,imu," + ",".join(repr(float(x)) for x in [t] + imu))
+        lines.append("f," + ",".join(repr(float(x)) for x in (t, s.vx[i], s.vy[i], s.vz[i])))
+    assert det.messages == []
+    (tmp_path / "service.yaml").write_text(
+        "schema_version: 1\ninput:\n  source: stdin\n  on_full: block\n"
+        "status_interval_s: 0\nestimators:\n  - name: f\n    config: %s\n"
+        "    stale_timeout_s: 30\n" % (tmp_path / "c.yaml"))
+    served = subprocess.run([CLI, "serve", "--config", str(tmp_path / "service.yaml")],
+                            input="\n".join(lines) + "\n", capture_output=True, text=True,
+                            cwd=ROOT, check=True)
+    events = [json.loads(l) for l in served.stdout.splitlines() if l.startswith("{")]
+    served_decisions = [e for e in events if e.get("type") == "decision"]
+    assert not [e for e in events if e.get("type") == "error"]
+    assert len(decisions) == len(served_decisions) == len(cols["t_end"])
+    assert [d.flagged for d in decisions] == [e["flagged"] for e in served_decisions]
+    np.testing.assert_array_equal([d.flagged for d in decisions], numbers(cols["flagged"]) == 1)
+    assert sum(d.flagged for d in decisions) > 5
+    assert [d.status for d in decisions] == cols["status"]
+    assert_same_numbers(np.array([d.t_end for d in decisions]), cols["t_end"], "t_end")
+    assert_same_numbers(np.array([d.score for d in decisions]), cols["score"], "score")
+    # Out of order and non-finite IMU samples raise; the detector goes on.
+    with pytest.raises(lostplot.InputError, match="not after the previous IMU sample"):
+        det.push_imu(s.t[-1], 0, 0, 9.8, 0, 0, 0)
+    with pytest.raises(lostplot.InputError, match="not finite"):
+        det.push_attitude(s.t[-1] + 1, float("nan"), 0, 0, 0)
+    # A gap in the IMU: reported in messages, the IMU channel restarts.
+    t0 = s.t[-1] + 1.0
+    det.push_attitude(t0, 1, 0, 0, 0)
+    det.push_imu(t0, 0, 0, 9.8, 0, 0, 0)
+    det.push(t0, 0.0, 0.0, 0.0)
+    assert any("imu gap" in m for m in det.messages), det.messages
+    # Without the imu block: velocity only, and IMU samples are refused.
+    velocity_only = lostplot.Detector(lostplot.calibrate([lostplot.read(tmp_path / "h.csv",
+                                                                        imu_topic="none")]))
+    assert not velocity_only.imu_on
+    with pytest.raises(lostplot.ConfigError, match="no imu block"):
+        velocity_only.push_imu(0.0, 0, 0, 9.8, 0, 0, 0)
+
+
+def test_read_takes_the_imu_topic_as_the_cli(tmp_path):
+    path = data("px4_ulog_pyulog/sample_logging_tagged_and_default_params.ulg")
+    default = lostplot.read(path)
+    named = lostplot.read(path, imu_topic="sensor_combined")
+    assert "ax" in default.columns and "ax" in named.columns
+    np.testing.assert_array_equal(named.columns["ax"], default.columns["ax"])
+    assert any("--imu-topic sensor_combined" in n for n in named.notes), named.notes
+    off = lostplot.read(path, imu_topic="none")
+    assert "ax" not in off.columns and "qw" not in off.columns
+    np.testing.assert_array_equal(off.vx, default.vx)
+    # A topic that is no IMU: the CLI's command-line error (exit code 2).
+    code, message = cli_error("psd", "--imu-topic", "vehicle_attitude", path)
+    with pytest.raises(lostplot.UsageError) as error:
+        lostplot.read(path, imu_topic="vehicle_attitude")
+    assert error.value.exit_code == code == 2
+    assert "'vehicle_attitude'" in str(error.value) and "'vehicle_attitude'" in message
 
 
 def test_simulate_writes_the_cli_stream_byte_for_byte(tmp_path, sim_dir):
