@@ -23,7 +23,11 @@
 //                    orientation is the attitude; default: none, off)
 // Stream time is the message header stamp (the receive time if it is zero);
 // Odometry velocity is taken in its child (body) frame, TwistStamped as given.
-// The IMU is taken in the odometry's child frame (no TF is read); each
+// The IMU is taken in the odometry's child frame (no TF is read): an Imu
+// whose header.frame_id is not the odometry's child_frame_id (both
+// non-empty) is still used, and the node warns once per estimator, naming
+// both frames (a mounting rotation it cannot see would show as an IMU
+// inconsistency). Each
 // odometry sample waits for the IMU that covers it (service::ImuSync, at
 // most 0.25 s), as `serve` takes its lines in time order.
 #include <diagnostic_msgs/DiagnosticArray.h>
@@ -241,6 +245,13 @@ int main(int argc, char** argv) {
 
   // The IMU channel's order of IMU and odometry, per estimator with one.
   std::vector<std::unique_ptr<lostplot::service::ImuSync>> sync(imu_topic.size());
+  // Per estimator: the odometry's child frame (the body frame the IMU must
+  // be in), and whether an IMU in another frame was said.
+  struct Frames {
+    std::string body;
+    bool imu_warned = false;
+  };
+  std::vector<Frames> frames(imu_topic.size());
   // Gives the service what `q` has ready; warns when its rings had to grow.
   auto release = [s](lostplot::service::ImuSync* q, double now_s, bool finish) {
     const int grown = q->grown();
@@ -262,7 +273,20 @@ int main(int argc, char** argv) {
         static_cast<int>(e), s->detector_config(static_cast<int>(e)));
     lostplot::service::ImuSync* q = sync[e].get();
     subscribers.push_back(nh.subscribe<sensor_msgs::Imu>(
-        imu_topic[e], 10000, [q, &release](const sensor_msgs::Imu::ConstPtr& m) {
+        imu_topic[e], 10000,
+        [q, &release, &frames, e, name,
+         topic = imu_topic[e]](const sensor_msgs::Imu::ConstPtr& m) {
+          Frames& fr = frames[e];
+          if (!fr.imu_warned && !fr.body.empty() && !m->header.frame_id.empty() &&
+              m->header.frame_id != fr.body) {
+            fr.imu_warned = true;
+            ROS_WARN("lostplot: %s: IMU %s is in frame '%s', the odometry's body frame "
+                     "(child_frame_id) is '%s': the IMU channel takes the IMU as given in the "
+                     "body frame (no TF is read); publish it in '%s', or a mounting rotation "
+                     "shows as an IMU inconsistency (said once)",
+                     name.c_str(), topic.c_str(), m->header.frame_id.c_str(), fr.body.c_str(),
+                     fr.body.c_str());
+          }
           const double f[3] = {m->linear_acceleration.x, m->linear_acceleration.y,
                                m->linear_acceleration.z};
           const double w[3] = {m->angular_velocity.x, m->angular_velocity.y,
@@ -278,11 +302,13 @@ int main(int argc, char** argv) {
     if (input.type == "odometry") {
       lostplot::service::ImuSync* q = sync[e].get();
       subscribers.push_back(nh.subscribe<nav_msgs::Odometry>(
-          input.topic, 10000, [s, e, q, &release](const nav_msgs::Odometry::ConstPtr& m) {
+          input.topic, 10000,
+          [s, e, q, &release, &frames](const nav_msgs::Odometry::ConstPtr& m) {
             const double v[3] = {m->twist.twist.linear.x, m->twist.twist.linear.y,
                                  m->twist.twist.linear.z};
             const double now_s = lostplot::service::MonotonicSeconds();
             if (q != nullptr && s->imu_on(e)) {
+              if (frames[e].body != m->child_frame_id) frames[e].body = m->child_frame_id;
               const auto& o = m->pose.pose.orientation;
               const double world_q_body[4] = {o.w, o.x, o.y, o.z};
               q->AddSample(StampSeconds(m->header.stamp), v, world_q_body, now_s);

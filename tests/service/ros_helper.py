@@ -4,14 +4,15 @@
   ros_helper.py write-bag STREAM.csv OUT.bag TOPIC
       writes nav_msgs/Odometry messages (header stamp = t, twist in the
       child frame = vx,vy,vz) from a velocity-stream CSV.
-  ros_helper.py write-bag-imu STREAM.csv OUT.bag ODOM_TOPIC IMU_TOPIC LINES.txt NAME OFFSET_S
+  ros_helper.py write-bag-imu STREAM.csv OUT.bag ODOM_TOPIC IMU_TOPIC LINES.txt NAME OFFSET_S [IMU_FRAME]
       from a stream with the IMU channel's columns (qw..qz, ax..wz), stamps
       moved by OFFSET_S: nav_msgs/Odometry with the attitude as its
       orientation, and sensor_msgs/Imu at twice its rate (each row's interval
       mean at the interval's middle and its end); and the same samples as
       `lostplot serve` lines for estimator NAME, in time order (each
       velocity after the IMU up to its stamp and its attitude), at the
-      stamps the node reads (sec + 1e-9 nsec, as ros::Time::toSec).
+      stamps the node reads (sec + 1e-9 nsec, as ros::Time::toSec). The
+      Imu's frame_id is IMU_FRAME (default base_link, the odometry's child).
   ros_helper.py listen OUT.csv SECONDS
       records every /diagnostics status as stamp_s,name,level,message until
       SECONDS of wall time have passed.
@@ -40,7 +41,8 @@ def write_bag(stream_path, bag_path, topic):
             bag.write(topic, msg, msg.header.stamp)
 
 
-def write_bag_imu(stream_path, bag_path, odom_topic, imu_topic, lines_path, name, offset):
+def write_bag_imu(stream_path, bag_path, odom_topic, imu_topic, lines_path, name, offset,
+                  imu_frame='base_link'):
     import rosbag
     import rospy
     from nav_msgs.msg import Odometry
@@ -62,7 +64,7 @@ def write_bag_imu(stream_path, bag_path, odom_topic, imu_topic, lines_path, name
             for s, s_s in stamps:
                 msg = Imu()
                 msg.header.stamp = s
-                msg.header.frame_id = 'base_link'
+                msg.header.frame_id = imu_frame
                 msg.orientation.w = 1.0
                 (msg.linear_acceleration.x, msg.linear_acceleration.y,
                  msg.linear_acceleration.z) = map(float, imu[:3])
@@ -109,7 +111,7 @@ if __name__ == '__main__':
         write_bag(sys.argv[2], sys.argv[3], sys.argv[4])
     elif sys.argv[1] == 'write-bag-imu':
         write_bag_imu(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5], sys.argv[6],
-                      sys.argv[7], float(sys.argv[8]))
+                      sys.argv[7], float(sys.argv[8]), *sys.argv[9:10])
     elif sys.argv[1] == 'listen':
         listen(sys.argv[2], sys.argv[3])
     else:

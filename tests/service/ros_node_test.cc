@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "lostplot/detector/detector_config.h"
@@ -462,6 +463,109 @@ TEST(RosNodeTest, ImuInputGivesServesBlackBoxDecisions) {
   }
   std::printf("[ ros ] IMU channel: %zu decisions, %d flagged by serve, %d the same in the "
               "node\n", got.size(), reference_flagged, same);
+}
+
+// ~imu_inputs that cannot work: GIVEN a service config with estimator
+// "est", WHEN the node starts (on one master) with an entry that is not
+// NAME:TOPIC, one naming an estimator the config does not have, and one
+// for an estimator whose input is TwistStamped (no orientation, so no
+// attitude), THEN each time it exits with 2 (command line) and a fatal line
+// naming the entry and what is wrong.
+TEST(RosNodeTest, ImuInputsErrorsExitWithTwoNamingTheEntry) {
+  const std::string skip = RosSkipReason();
+  if (!skip.empty()) GTEST_SKIP() << skip;
+  TempDir dir;
+  const ProcessSweep sweep(dir.path());
+  const std::string source = LOSTPLOT_SOURCE_DIR;
+  CommandResult r = RunLostplot("simulate -q --scenario '" + source +
+                                "/configs/sim/figure8.yaml' --seed 1 --duration 20 --rate 100 "
+                                "--imu-columns -o '" + dir.File("h.csv") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunLostplot("calibrate -q '" + dir.File("h.csv") + "' --name est -o '" +
+                  dir.File("est.yaml") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  WriteText(dir.File("service.yaml"),
+            "schema_version: 1\nestimators:\n  - name: est\n    config: " + dir.File("est.yaml") +
+                "\n");
+  const int port = FreeLoopbackPort();
+  const std::string env = RosEnv(dir, port);
+  Background roscore(env + "roscore -p " + std::to_string(port) + " > '" +
+                     dir.File("roscore.txt") + "' 2>&1");
+  ASSERT_TRUE(WaitForMaster(port)) << ReadText(dir.File("roscore.txt"));
+  for (const auto& [inputs, imu_inputs, message] :
+       std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"[est:/est/odometry:odometry]", "[est]",
+            "~imu_inputs entry 'est' is not NAME:TOPIC"},
+           {"[est:/est/odometry:odometry]", "[nobody:/nobody/imu]",
+            "~imu_inputs names 'nobody', which the service config does not"},
+           {"[est:/est/twist:twist_stamped]", "[est:/est/imu]",
+            "~imu_inputs 'est:/est/imu': the IMU channel takes the attitude from the "
+            "odometry's orientation; give the estimator an odometry input"}}) {
+    SCOPED_TRACE(imu_inputs + " with " + inputs);
+    const CommandResult node =
+        RunCommand(env + "timeout 30 '" + LOSTPLOT_ROS_NODE + "' _service_config:='" +
+                   dir.File("service.yaml") + "' _inputs:='" + inputs + "' _imu_inputs:='" +
+                   imu_inputs + "' 2>&1");
+    EXPECT_EQ(node.exit_code, 2) << node.out << node.err;
+    EXPECT_NE((node.out + node.err).find(message), std::string::npos) << node.out << node.err;
+  }
+  roscore.Signal(SIGINT);
+  roscore.Wait(10.0);
+}
+
+// An Imu in another frame than the odometry's child frame: GIVEN a healthy
+// flight's bag whose Imu messages say frame_id imu_link while the odometry's
+// child_frame_id is base_link, WHEN the node takes both, THEN it warns once
+// naming both frames and still runs the IMU channel on every decision
+// (same count as serve on the same lines).
+TEST(RosNodeTest, ImuInAnotherFrameWarnsOnceAndIsUsed) {
+  const std::string skip = RosSkipReason();
+  if (!skip.empty()) GTEST_SKIP() << skip;
+  TempDir dir;
+  const ProcessSweep sweep(dir.path());
+  const std::string source = LOSTPLOT_SOURCE_DIR;
+  CommandResult r = RunLostplot("simulate -q --scenario '" + source +
+                                "/configs/sim/figure8.yaml' --seed 1 --duration 20 --rate 100 "
+                                "--imu-columns -o '" + dir.File("h.csv") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunLostplot("calibrate -q '" + dir.File("h.csv") + "' --name est -o '" +
+                  dir.File("est.yaml") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  WriteText(dir.File("service.yaml"),
+            "schema_version: 1\ninput: {on_full: block}\nestimators:\n"
+            "  - name: est\n    config: est.yaml\n    stale_timeout_s: 60\n");
+  r = RunCommand("/usr/bin/python3 '" + source + "/tests/service/ros_helper.py' write-bag-imu '" +
+                 dir.File("h.csv") + "' '" + dir.File("h.bag") + "' /est/odometry /est/imu '" +
+                 dir.File("lines.txt") + "' est 1000 imu_link");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const CommandResult serve = RunCommand(std::string("'") + LOSTPLOT_EXE + "' serve --config '" +
+                                         dir.File("service.yaml") + "' < '" +
+                                         dir.File("lines.txt") + "'");
+  ASSERT_EQ(serve.exit_code, 0) << serve.err;
+  std::size_t reference = 0;
+  for (const std::string& line : Lines(serve.out)) {
+    reference += line.find("\"type\":\"decision\"") != std::string::npos;
+  }
+  ASSERT_GT(reference, 100u);
+  RosRun ros(dir, "inputs:='[est:/est/odometry:odometry]' imu_inputs:='[est:/est/imu]'");
+  ASSERT_TRUE(ros.why().empty()) << ros.why();
+  r = RunCommand(ros.env() + "timeout 120 rosbag play -q -r 20 -d 0.5 --queue=100000 "
+                 "--wait-for-subscribers '" + dir.File("h.bag") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err << ReadText(dir.File("node.txt"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ros.Stop();
+  const std::string node_log = ReadText(dir.File("node.txt"));
+  const std::string warning =
+      "est: IMU /est/imu is in frame 'imu_link', the odometry's body frame (child_frame_id) "
+      "is 'base_link'";
+  const auto first = node_log.find(warning);
+  ASSERT_NE(first, std::string::npos) << node_log;
+  EXPECT_EQ(node_log.find(warning, first + 1), std::string::npos) << "said twice:\n" << node_log;
+  std::size_t got = 0;
+  for (const std::string& line : Lines(ReadText(dir.File("diag.csv")))) {
+    got += line.find(",lostplot: est,") != std::string::npos;
+  }
+  EXPECT_EQ(got, reference) << node_log;
 }
 
 }  // namespace
