@@ -701,7 +701,7 @@ class PyDetector {
       service::EstimatorSpec spec;
       spec.name = "python";
       spec.config_path = path;
-      spec.stale_timeout_s = 86400.0;
+      spec.stale_timeout_s = 3600.0;  // Never checked: Tick is not called.
       config.estimators.push_back(spec);
       status = service::Service::Create(config, {}, &listener_, 0.0, &service_);
     }

@@ -319,8 +319,9 @@ def test_online_detector_with_imu_equals_serve_and_detect(tmp_path):
     det.push(t0, 0.0, 0.0, 0.0)
     assert any("imu gap" in m for m in det.messages), det.messages
     # Without the imu block: velocity only, and IMU samples are refused.
-    velocity_only = lostplot.Detector(lostplot.calibrate([lostplot.read(tmp_path / "h.csv",
-                                                                        imu_topic="none")]))
+    h = lostplot.read(tmp_path / "h.csv")
+    h = lostplot.Stream(h.t, np.stack([h.vx, h.vy, h.vz], axis=1), source="h.csv")
+    velocity_only = lostplot.Detector(lostplot.calibrate([h]))
     assert not velocity_only.imu_on
     with pytest.raises(lostplot.ConfigError, match="no imu block"):
         velocity_only.push_imu(0.0, 0, 0, 9.8, 0, 0, 0)
