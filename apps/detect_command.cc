@@ -632,7 +632,7 @@ Status RunLive(const DetectArgs& args, const DetectorConfig& config) {
                                                        config.signal.sample_rate_hz)) +
               " sized for the config's " + FormatNumber(config.signal.sample_rate_hz) +
               " Hz: the rows come faster than that; they are all kept (the queue grows to " +
-              std::to_string(std::min(delay.capacity(), delayed.capacity())) + " rows)");
+              std::to_string(std::max(delay.max_capacity(), delayed.capacity())) + " rows)");
     }
     drain();
   }

@@ -23,6 +23,10 @@ std::size_t ImuDelayLine::capacity() const {
   return std::min({imu_.capacity(), pending_.capacity(), ready_.capacity()});
 }
 
+std::size_t ImuDelayLine::max_capacity() const {
+  return std::max({imu_.capacity(), pending_.capacity(), ready_.capacity()});
+}
+
 void ImuDelayLine::Ready(const double x[6], std::size_t count) {
   Out o;
   std::copy(x, x + 6, o.x);

@@ -555,6 +555,47 @@ TEST_F(ImuCliTest, DetectLatencyRealignsALateImu) {
   }
 }
 
+// GIVEN live `detect -` with an IMU latency of 0.35 s, its delay line sized
+// for the config's rate (ceil(2 * 0.35 * fs) + 8 rows)
+// WHEN the rows come at four times that rate (f1 with its times divided by
+// 4: about 1.4 fs rows wait)
+// THEN the line keeps every row (one decision line per hop, as many as the
+// same rows at the config's rate give), warns that it grew, naming the
+// latency, the capacity and the rate; every decision is 'wrong_rate', so
+// the run ends with 4 (config) as any stream at the wrong rate does.
+TEST_F(ImuCliTest, LiveDelayLineBeyondItsCapacityKeepsEveryRowAndSaysSo) {
+  VelocityStream f1;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &f1).ok());
+  for (double& t : f1.t_s) t /= 4.0;
+  ASSERT_TRUE(WriteStreamCsv(dir_->File("fast.csv"), f1).ok());
+  const std::string config = " --config " + Q(dir_->File("config.yaml"));
+  const auto fast = RunStdin("detect - " + config + " --imu-latency 0.35 < " +
+                             Q(dir_->File("fast.csv")));
+  const auto normal = RunStdin("detect - " + config + " --imu-latency 0.35 < " +
+                               Q(dir_->File("f1.csv")));
+  ASSERT_EQ(fast.exit_code, 4) << fast.err.substr(0, 2000);
+  EXPECT_NE(fast.err.find("decisions were 'wrong_rate'"), std::string::npos);
+  ASSERT_EQ(normal.exit_code, 0) << normal.err.substr(0, 2000);
+  DetectorConfig detector_config;
+  ASSERT_TRUE(LoadDetectorConfig(dir_->File("config.yaml"), &detector_config).ok());
+  const double rate_hz = detector_config.signal.sample_rate_hz;
+  const std::string capacity =
+      std::to_string(static_cast<int>(std::ceil(2.0 * 0.35 * rate_hz)) + 8);
+  EXPECT_NE(fast.err.find("more rows wait for the IMU latency 0.35 s than the " + capacity +
+                          " sized for the config's " + FormatNumber(rate_hz) +
+                          " Hz: the rows come faster than that; they are all kept (the queue "
+                          "grows to " + std::to_string(2 * std::stoi(capacity)) + " rows)"),
+            std::string::npos)
+      << fast.err.substr(0, 3000);
+  EXPECT_EQ(normal.err.find("more rows wait"), std::string::npos) << normal.err.substr(0, 3000);
+  // Every row decided: as many decision lines as at the config's rate.
+  auto lines = [](const std::string& text) {
+    return std::count(text.begin(), text.end(), '\n');
+  };
+  EXPECT_GT(lines(normal.out), 250);
+  EXPECT_EQ(lines(fast.out), lines(normal.out));
+}
+
 // GIVEN the config with the imu block
 // THEN report puts the IMU residual on the timeline of an input with the
 // columns (the ratio of each window, above 1 somewhere in the fault), and

@@ -58,8 +58,10 @@ class ImuDelayLine {
   // Rows pushed but not yet popped.
   std::size_t waiting() const { return pending_.size() + leading_ + ready_.size(); }
   double latency_s() const { return latency_s_; }
-  // Rows each ring holds without growing (the smallest of the three).
+  // Rows each ring holds without growing (the smallest of the three), and
+  // the largest ring's (past CapacityFor once one grew).
   std::size_t capacity() const;
+  std::size_t max_capacity() const;
   // Overflows so far (rings that had to grow past CapacityFor; 0 when the
   // rows came at the rate the line was sized for).
   int grown() const { return imu_.grown() + pending_.grown() + ready_.grown(); }
