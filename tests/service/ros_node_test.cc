@@ -470,7 +470,7 @@ TEST(RosNodeTest, ImuInputGivesServesBlackBoxDecisions) {
 // NAME:TOPIC, one naming an estimator the config does not have, and one
 // for an estimator whose input is TwistStamped (no orientation, so no
 // attitude), THEN each time it exits with 2 (command line) and a fatal line
-// naming the entry and what is wrong.
+// naming the entry and what is wrong (roslaunch reports the exit code).
 TEST(RosNodeTest, ImuInputsErrorsExitWithTwoNamingTheEntry) {
   const std::string skip = RosSkipReason();
   if (!skip.empty()) GTEST_SKIP() << skip;
@@ -478,7 +478,7 @@ TEST(RosNodeTest, ImuInputsErrorsExitWithTwoNamingTheEntry) {
   const ProcessSweep sweep(dir.path());
   const std::string source = LOSTPLOT_SOURCE_DIR;
   CommandResult r = RunLostplot("simulate -q --scenario '" + source +
-                                "/configs/sim/figure8.yaml' --seed 1 --duration 20 --rate 100 "
+                                "/configs/sim/figure8.yaml' --seed 1 --duration 30 --rate 100 "
                                 "--imu-columns -o '" + dir.File("h.csv") + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = RunLostplot("calibrate -q '" + dir.File("h.csv") + "' --name est -o '" +
@@ -502,12 +502,16 @@ TEST(RosNodeTest, ImuInputsErrorsExitWithTwoNamingTheEntry) {
             "~imu_inputs 'est:/est/imu': the IMU channel takes the attitude from the "
             "odometry's orientation; give the estimator an odometry input"}}) {
     SCOPED_TRACE(imu_inputs + " with " + inputs);
+    // By the launch file, on the running master: the node is required, so
+    // roslaunch ends with it and says its exit code.
     const CommandResult node =
-        RunCommand(env + "timeout 30 '" + LOSTPLOT_ROS_NODE + "' _service_config:='" +
-                   dir.File("service.yaml") + "' _inputs:='" + inputs + "' _imu_inputs:='" +
+        RunCommand(env + "timeout 60 roslaunch lostplot lostplot.launch service_config:='" +
+                   dir.File("service.yaml") + "' inputs:='" + inputs + "' imu_inputs:='" +
                    imu_inputs + "' 2>&1");
-    EXPECT_EQ(node.exit_code, 2) << node.out << node.err;
-    EXPECT_NE((node.out + node.err).find(message), std::string::npos) << node.out << node.err;
+    const std::string said = node.out + node.err;
+    EXPECT_NE(node.exit_code, 124) << "the node did not exit: " << said;
+    EXPECT_NE(said.find("exit code 2"), std::string::npos) << said;
+    EXPECT_NE(said.find(message), std::string::npos) << said;
   }
   roscore.Signal(SIGINT);
   roscore.Wait(10.0);
@@ -525,7 +529,7 @@ TEST(RosNodeTest, ImuInAnotherFrameWarnsOnceAndIsUsed) {
   const ProcessSweep sweep(dir.path());
   const std::string source = LOSTPLOT_SOURCE_DIR;
   CommandResult r = RunLostplot("simulate -q --scenario '" + source +
-                                "/configs/sim/figure8.yaml' --seed 1 --duration 20 --rate 100 "
+                                "/configs/sim/figure8.yaml' --seed 1 --duration 30 --rate 100 "
                                 "--imu-columns -o '" + dir.File("h.csv") + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = RunLostplot("calibrate -q '" + dir.File("h.csv") + "' --name est -o '" +
