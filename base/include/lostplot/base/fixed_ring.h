@@ -38,10 +38,12 @@ class FixedRing {
   // The i-th oldest value (0: the oldest). Requires i < size().
   T& operator[](std::size_t i) { return data_[Index(i)]; }
   const T& operator[](std::size_t i) const { return data_[Index(i)]; }
+  // The oldest and the newest value. Require !empty().
   T& front() { return data_[head_]; }
   const T& front() const { return data_[head_]; }
   T& back() { return data_[Index(size_ - 1)]; }
   const T& back() const { return data_[Index(size_ - 1)]; }
+  // Removes every value (the storage stays).
   void clear() {
     head_ = 0;
     size_ = 0;
