@@ -559,6 +559,47 @@ TEST_F(ImuCliTest, DetectLatencyRealignsALateImu) {
   }
 }
 
+// GIVEN live `detect -` with an IMU latency of 0.35 s, its delay line sized
+// for the config's rate (ceil(2 * 0.35 * fs) + 8 rows)
+// WHEN the rows come at four times that rate (f1 with its times divided by
+// 4: about 1.4 fs rows wait)
+// THEN the line keeps every row (one decision line per hop, as many as the
+// same rows at the config's rate give), warns that it grew, naming the
+// latency, the capacity and the rate; every decision is 'wrong_rate', so
+// the run ends with 4 (config) as any stream at the wrong rate does.
+TEST_F(ImuCliTest, LiveDelayLineBeyondItsCapacityKeepsEveryRowAndSaysSo) {
+  VelocityStream f1;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &f1).ok());
+  for (double& t : f1.t_s) t /= 4.0;
+  ASSERT_TRUE(WriteStreamCsv(dir_->File("fast.csv"), f1).ok());
+  const std::string config = " --config " + Q(dir_->File("config.yaml"));
+  const auto fast = RunStdin("detect - " + config + " --imu-latency 0.35 < " +
+                             Q(dir_->File("fast.csv")));
+  const auto normal = RunStdin("detect - " + config + " --imu-latency 0.35 < " +
+                               Q(dir_->File("f1.csv")));
+  ASSERT_EQ(fast.exit_code, 4) << fast.err.substr(0, 2000);
+  EXPECT_NE(fast.err.find("decisions were 'wrong_rate'"), std::string::npos);
+  ASSERT_EQ(normal.exit_code, 0) << normal.err.substr(0, 2000);
+  DetectorConfig detector_config;
+  ASSERT_TRUE(LoadDetectorConfig(dir_->File("config.yaml"), &detector_config).ok());
+  const double rate_hz = detector_config.signal.sample_rate_hz;
+  const std::string capacity =
+      std::to_string(static_cast<int>(std::ceil(2.0 * 0.35 * rate_hz)) + 8);
+  EXPECT_NE(fast.err.find("more rows wait for the IMU latency 0.35 s than the " + capacity +
+                          " sized for the config's " + FormatNumber(rate_hz) +
+                          " Hz: the rows come faster than that; they are all kept (the queue "
+                          "grows to " + std::to_string(2 * std::stoi(capacity)) + " rows)"),
+            std::string::npos)
+      << fast.err.substr(0, 3000);
+  EXPECT_EQ(normal.err.find("more rows wait"), std::string::npos) << normal.err.substr(0, 3000);
+  // Every row decided: as many decision lines as at the config's rate.
+  auto lines = [](const std::string& text) {
+    return std::count(text.begin(), text.end(), '\n');
+  };
+  EXPECT_GT(lines(normal.out), 250);
+  EXPECT_EQ(lines(fast.out), lines(normal.out));
+}
+
 // GIVEN the config with the imu block
 // THEN report puts the IMU residual on the timeline of an input with the
 // columns (the ratio of each window, above 1 somewhere in the fault), and
@@ -879,6 +920,66 @@ TEST_F(ImuCliTest, ImuSyncGivesTheDecisionsOfLinesInTimeOrder) {
   ASSERT_GT(lines.size(), 250u);
   ASSERT_GE(synced.size(), lines.size());
   for (std::size_t i = 0; i < lines.size(); ++i) EXPECT_EQ(synced[i], lines[i]) << i;
+}
+
+// GIVEN service::ImuSync sized for the estimator's config, warmed up on a
+// quarter of f1
+// WHEN the rest passes through it into the service, each odometry sample
+// before the IMU that covers it (as a node may get them)
+// THEN AddSample, AddImu and Release allocate nothing; and odometry beyond
+// its ring (added without a Release) is kept, counted in grown() and said
+// in GrownMessage(), then released after the wait.
+TEST_F(ImuCliTest, ImuSyncAllocatesNothingAfterWarmUp) {
+  VelocityStream f1;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &f1).ok());
+  std::size_t bytes = 0;
+  service::JsonLinesListener listener([&bytes](std::string_view line) { bytes += line.size(); });
+  std::unique_ptr<service::Service> svc;
+  ASSERT_TRUE(service::Service::Create(F1ServiceConfig(), {}, &listener, 0.0, &svc).ok());
+  listener.set_service(svc.get());
+  const double rate_hz = svc->detector_config(0).signal.sample_rate_hz;
+  service::ImuSync sync(0, svc->detector_config(0));
+  EXPECT_EQ(sync.sample_capacity(), service::ImuSync::SampleCapacityFor(rate_hz, 0.25));
+  EXPECT_EQ(service::ImuSync::SampleCapacityFor(100.0, 0.25), 50u + 64u);
+  EXPECT_EQ(sync.imu_capacity(), 4096u + 512u);
+  std::vector<ImuSampleInput> in(f1.size());
+  for (std::size_t i = 0; i < f1.size(); ++i) in[i] = ImuAt(f1, i);
+  int rejected = 0;
+  auto push = [&](std::size_t i) {
+    const double v[3] = {f1.vx_mps[i], f1.vy_mps[i], f1.vz_mps[i]};
+    sync.AddSample(f1.t_s[i], v, in[i].world_q_body, 0.0);
+    rejected += sync.Release(svc.get(), 0.0, false);
+    sync.AddImu(f1.t_s[i], in[i].f_body_mps2, in[i].w_body_rps);
+    rejected += sync.Release(svc.get(), 0.0, false);
+  };
+  const std::size_t warm_up = f1.size() / 4;
+  ASSERT_GT(warm_up, 500u);
+  for (std::size_t i = 0; i < warm_up; ++i) push(i);
+  const long before = testing::AllocationCount();
+  for (std::size_t i = warm_up; i < f1.size(); ++i) push(i);
+  EXPECT_EQ(testing::AllocationCount() - before, 0);
+  EXPECT_EQ(rejected, 0);
+  EXPECT_EQ(sync.grown(), 0);
+  EXPECT_GT(bytes, 0u);
+  EXPECT_EQ(svc->GetStatus(0.0).estimators[0].samples, static_cast<std::int64_t>(f1.size()));
+
+  // Past the odometry ring: every sample kept, the growth counted and said.
+  const std::size_t capacity = sync.sample_capacity(), n = capacity + 10;
+  const double v[3] = {0.0, 0.0, 0.0};
+  const double q[4] = {1.0, 0.0, 0.0, 0.0};
+  for (std::size_t i = 0; i < n; ++i) sync.AddSample(f1.t_s.back() + 0.01 * (i + 1), v, q, 10.0);
+  EXPECT_EQ(sync.waiting_samples(), n);
+  EXPECT_EQ(sync.grown(), 1);
+  EXPECT_EQ(sync.sample_capacity(), 2 * capacity);
+  EXPECT_NE(sync.GrownMessage().find("they are all kept, the queues now hold " +
+                                     std::to_string(2 * capacity) + " odometry"),
+            std::string::npos)
+      << sync.GrownMessage();
+  // Their IMU never comes: after the wait they go on, in order.
+  EXPECT_EQ(sync.Release(svc.get(), 10.3, false), 0);
+  EXPECT_EQ(sync.waiting_samples(), 0u);
+  EXPECT_EQ(svc->GetStatus(10.3).estimators[0].samples,
+            static_cast<std::int64_t>(f1.size() + n));
 }
 
 // GIVEN a service whose config has the imu block
