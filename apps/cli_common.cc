@@ -87,10 +87,9 @@ void AddMaxSpeedOption(CLI::App* command, double* max_speed_mps) {
       ->check(CLI::Range(1e-3, 1e7));
 }
 
-Status LoadStream(const std::string& path, const InputOptions& options,
-                  VelocityStream* stream) {
-  // Every format by content (the stream CSV as it is); the readers say what
-  // they did (rotations, skipped records) and the first note is a summary.
+namespace {
+
+readers::ReadOptions ReadOptionsOf(const InputOptions& options) {
   readers::ReadOptions read_options;
   read_options.topic = options.topic;
   read_options.instance = options.instance;
@@ -100,9 +99,12 @@ Status LoadStream(const std::string& path, const InputOptions& options,
   read_options.imu_instance = options.imu_instance;
   read_options.attitude_topic = options.attitude_topic;
   read_options.limits = options.limits();
-  std::vector<std::string> notes;
-  const Status status = readers::ReadVelocity(path, read_options, stream, &notes);
-  if (!status.ok()) return status;
+  return read_options;
+}
+
+// Says the readers' notes: warnings for what changed the data, the first
+// (the summary) as information, the rest as details.
+void SayReadNotes(const std::vector<std::string>& notes) {
   for (std::size_t i = 0; i < notes.size(); ++i) {
     const std::string& note = notes[i];
     if (note.find("WORLD-FRAME") != std::string::npos ||
@@ -119,6 +121,47 @@ Status LoadStream(const std::string& path, const InputOptions& options,
       Detail("read: " + note);
     }
   }
+}
+
+}  // namespace
+
+Status LoadStream(const std::string& path, const InputOptions& options,
+                  VelocityStream* stream) {
+  // Every format by content (the stream CSV as it is); the readers say what
+  // they did (rotations, skipped records) and the first note is a summary.
+  std::vector<std::string> notes;
+  const Status status = readers::ReadVelocity(path, ReadOptionsOf(options), stream, &notes);
+  if (!status.ok()) return status;
+  SayReadNotes(notes);
+  return Status::Ok();
+}
+
+bool BinaryStreamsInChunks(const std::string& path, const InputOptions& options) {
+  if (ChunkRows() == 0 || options.from_poses) return false;
+  struct stat info;
+  if (::stat(path.c_str(), &info) != 0 || !S_ISREG(info.st_mode)) return false;
+  readers::LogFormat format;
+  if (!readers::DetectFormat(path, &format).ok()) return false;
+  return format == readers::LogFormat::kULog || format == readers::LogFormat::kDataFlash ||
+         format == readers::LogFormat::kRos1Bag || format == readers::LogFormat::kMcap;
+}
+
+Status StreamBinary(const std::string& path, const InputOptions& options,
+                    const readers::VelocityChunkSink& sink, bool* whole) {
+  *whole = true;
+  readers::LogInput input;
+  if (!readers::OpenLogInput(path, &input).ok()) return Status::Ok();
+  std::vector<std::string> notes;
+  std::string whole_reason;
+  const Status status = readers::StreamVelocity(input, ReadOptionsOf(options), ChunkRows(),
+                                                sink, &notes, &whole_reason);
+  if (!whole_reason.empty()) {
+    Detail("read: " + path + ": read whole, not in chunks (" + whole_reason + ")");
+    return Status::Ok();
+  }
+  *whole = false;
+  if (!status.ok()) return status;
+  SayReadNotes(notes);
   return Status::Ok();
 }
 

@@ -14,6 +14,7 @@
 #include "lostplot/detector/black_box_detector.h"
 #include "lostplot/detector/imu_consistency.h"
 #include "lostplot/detector/stream.h"
+#include "lostplot/readers/log_reader.h"
 
 namespace lostplot::cli {
 
@@ -92,6 +93,16 @@ double ResolveRate(const VelocityStream& stream, double requested_hz);
 // chunk boundary.
 std::size_t ChunkRows();
 bool StreamsInChunks(const std::string& path, const InputOptions& options);
+
+// The same for the binary logs (readers::StreamVelocity): a regular ULog,
+// DataFlash, ROS 1 bag or MCAP file without --from-poses may stream. For
+// such a `path`, StreamBinary hands its velocity to `sink` in chunks of
+// ChunkRows() samples and then says the readers' notes (as LoadStream
+// does), or sets *whole (saying why with -v) when the selection needs the
+// whole series: the caller then drops what `sink` got and reads it whole.
+bool BinaryStreamsInChunks(const std::string& path, const InputOptions& options);
+Status StreamBinary(const std::string& path, const InputOptions& options,
+                    const readers::VelocityChunkSink& sink, bool* whole);
 
 // One pass of an analysis over a chunked input: `begin` once with the
 // sample rate, `add` for every chunk in order (an error, such as a full

@@ -318,6 +318,74 @@ Status RunFile(const DetectArgs& args, const DetectorConfig& config) {
 // set *whole and are left to RunFile. The sample rate is checked against
 // the median rate of the whole input at its end, before anything is
 // replaced.
+// The velocity detector of RunFileChunked and RunBinaryChunked over the
+// chunks of one input, its rows written as they come.
+class ChunkedDetection {
+ public:
+  ChunkedDetection(const DetectArgs& args, const DetectorConfig& config)
+      : args_(args), config_(config), tally_(config.signal.hop_s) {}
+
+  Status Open() {
+    LOSTPLOT_RETURN_IF_ERROR(Detector::Create(config_, &detector_));
+    LOSTPLOT_RETURN_IF_ERROR(
+        StreamedOutput::Open(args_.output.empty() ? "-" : args_.output, &output_));
+    out_ = Header(false);
+    return Status::Ok();
+  }
+
+  Status Add(const VelocityStream& chunk) {
+    for (std::size_t i = 0; i < chunk.size(); ++i) {
+      median_.Add(chunk.t_s[i]);
+      const Detector::PushResult r = detector_->Push(
+          chunk.t_s[i], chunk.vx_mps[i], chunk.vy_mps[i], chunk.vz_mps[i]);
+      if (r == Detector::PushResult::kRejected) ++rejected_;
+      if (r != Detector::PushResult::kDecision) continue;
+      const Decision& d = detector_->decision();
+      tally_.Add(d);
+      AppendRow(d, false, 0, &out_);
+    }
+    if (out_.size() >= (1 << 20)) {
+      LOSTPLOT_RETURN_IF_ERROR(output_->Write(out_));
+      out_.clear();
+    }
+    return Status::Ok();
+  }
+
+  // After the last chunk: the sample rate checked against the whole
+  // input's median rate, then the outputs. Sets *whole (writing nothing)
+  // when the intervals could not be counted.
+  Status Finish(bool* whole) {
+    if (median_.overflowed()) {
+      *whole = true;
+      return Status::Ok();
+    }
+    LOSTPLOT_RETURN_IF_ERROR(
+        CheckSampleRate(config_, NominalRateHz(median_.RateHz()), args_.input));
+    Status status = output_->Write(out_);
+    if (status.ok()) status = output_->Flush();
+    if (!status.ok()) return status;
+    // The rows are on disk; the JSON, then the rows' rename (a failure
+    // before it leaves both files as they were).
+    if (!args_.json.empty()) {
+      LOSTPLOT_RETURN_IF_ERROR(WriteOutput(
+          args_.json, tally_.Json(args_.input, args_.config_path, rejected_, 0)));
+    }
+    LOSTPLOT_RETURN_IF_ERROR(output_->Commit());
+    Info(tally_.Line(args_.input));
+    return Status::Ok();
+  }
+
+ private:
+  const DetectArgs& args_;
+  const DetectorConfig& config_;
+  std::unique_ptr<Detector> detector_;
+  std::unique_ptr<StreamedOutput> output_;
+  std::string out_;
+  Tally tally_;
+  IntervalMedian median_;
+  long long rejected_ = 0;
+};
+
 Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
                       bool* whole) {
   *whole = false;
@@ -334,57 +402,30 @@ Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
     return Status::Ok();
   }
   SayImuOff(ImuOffReason(args.input, args.config_path, config));
-  std::unique_ptr<Detector> detector;
-  status = Detector::Create(config, &detector);
-  if (!status.ok()) return status;
-  std::unique_ptr<StreamedOutput> output;
-  status = StreamedOutput::Open(args.output.empty() ? "-" : args.output,
-                                &output);
-  if (!status.ok()) return status;
-  std::string out = Header(false);
-  Tally tally(config.signal.hop_s);
-  IntervalMedian median;
-  long long rejected = 0;
+  ChunkedDetection detection(args, config);
+  LOSTPLOT_RETURN_IF_ERROR(detection.Open());
   while (chunk.size() > 0) {
-    for (std::size_t i = 0; i < chunk.size(); ++i) {
-      median.Add(chunk.t_s[i]);
-      const Detector::PushResult r = detector->Push(
-          chunk.t_s[i], chunk.vx_mps[i], chunk.vy_mps[i], chunk.vz_mps[i]);
-      if (r == Detector::PushResult::kRejected) ++rejected;
-      if (r != Detector::PushResult::kDecision) continue;
-      const Decision& d = detector->decision();
-      tally.Add(d);
-      AppendRow(d, false, 0, &out);
-    }
-    if (out.size() >= (1 << 20)) {
-      status = output->Write(out);
-      if (!status.ok()) return status;
-      out.clear();
-    }
+    LOSTPLOT_RETURN_IF_ERROR(detection.Add(chunk));
     status = reader->Read(ChunkRows(), &chunk);
     if (!status.ok()) return status;
   }
-  if (median.overflowed()) {
-    *whole = true;
-    return Status::Ok();
-  }
-  status = CheckSampleRate(config, NominalRateHz(median.RateHz()),
-                           args.input);
-  if (!status.ok()) return status;
-  status = output->Write(out);
-  if (status.ok()) status = output->Flush();
-  if (!status.ok()) return status;
-  // The rows are on disk; the JSON, then the rows' rename (a failure before
-  // it leaves both files as they were).
-  if (!args.json.empty()) {
-    status = WriteOutput(args.json,
-                         tally.Json(args.input, args.config_path, rejected, 0));
-    if (!status.ok()) return status;
-  }
-  status = output->Commit();
-  if (!status.ok()) return status;
-  Info(tally.Line(args.input));
-  return Status::Ok();
+  return detection.Finish(whole);
+}
+
+// RunFile on a binary log whose selection streams (StreamBinary: its
+// velocity in chunks, the IMU channel off), in the memory of the chunks and
+// the detector; the notes and the IMU line come after the reading, in the
+// order RunFile says them. Sets *whole when the log is to be read whole.
+Status RunBinaryChunked(const DetectArgs& args, const DetectorConfig& config,
+                        bool* whole) {
+  ChunkedDetection detection(args, config);
+  LOSTPLOT_RETURN_IF_ERROR(detection.Open());
+  LOSTPLOT_RETURN_IF_ERROR(StreamBinary(
+      args.input, args.input_options,
+      [&](const VelocityStream& chunk) { return detection.Add(chunk); }, whole));
+  if (*whole) return Status::Ok();
+  SayImuOff(ImuOffReason(args.input, args.config_path, config));
+  return detection.Finish(whole);
 }
 
 // An error that a live stream reports and goes on after.
@@ -705,6 +746,10 @@ void AddDetectCommand(CLI::App* app, Runner* runner) {
       if (StreamsInChunks(args->input, args->input_options)) {
         bool whole = true;
         status = RunFileChunked(*args, config, &whole);
+        if (!status.ok() || !whole) return status;
+      } else if (BinaryStreamsInChunks(args->input, args->input_options)) {
+        bool whole = true;
+        status = RunBinaryChunked(*args, config, &whole);
         if (!status.ok() || !whole) return status;
       }
       return RunFile(*args, config);

@@ -333,6 +333,25 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
                               ": cannot tell the sample rate (fewer than "
                               "two samples); pass --rate");
       }
+    } else if (!(rate_hz > 0.0) && BinaryStreamsInChunks(inputs.front(), input_options)) {
+      // A binary log whose selection streams: its rate in chunks too.
+      IntervalMedian median;
+      ready = StreamBinary(
+          inputs.front(), input_options,
+          [&](const VelocityStream& chunk) {
+            for (double t : chunk.t_s) median.Add(t);
+            return Status::Ok();
+          },
+          &whole);
+      whole = whole || median.overflowed();
+      if (ready.ok() && !whole) {
+        rate_hz = NominalRateHz(median.RateHz());
+        if (!(rate_hz > 0.0)) {
+          ready = Status::Input(inputs.front() +
+                                ": cannot tell the sample rate (fewer than "
+                                "two samples); pass --rate");
+        }
+      }
     }
     if (!(rate_hz > 0.0) && ready.ok() && whole) {
       VelocityStream first;
@@ -388,6 +407,18 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
         if (StreamsInChunks(inputs[i], input_options)) {
           s = calib::AddCsvToStats(inputs[i], build.labels, ChunkRows(),
                                    local.get(), &p, &flight, &whole);
+          if (!s.ok()) return s;
+        } else if (BinaryStreamsInChunks(inputs[i], input_options)) {
+          // A binary log whose selection streams (no labels, the IMU
+          // channel off).
+          std::unique_ptr<calib::ChunkedStatsInput> chunked;
+          s = calib::ChunkedStatsInput::Create(inputs[i], local.get(), &chunked);
+          if (!s.ok()) return s;
+          s = StreamBinary(
+              inputs[i], input_options,
+              [&](const VelocityStream& chunk) { return chunked->Add(chunk); }, &whole);
+          if (!s.ok()) return s;
+          if (!whole) s = chunked->Finish(&p, &flight, &whole);
           if (!s.ok()) return s;
         }
         if (whole) {

@@ -10,7 +10,9 @@
 # sample_log_small.ulg) it measures `detect` and `calibrate --stats-out` on
 # ULogs of the same hours made from that one by scripts/long-ulog (about
 # 125 MB per hour) instead of the CSVs; the detector config is calibrated
-# on a quarter-hour ULog made the same way.
+# on a quarter-hour ULog made the same way. READ_ARGS (for example
+# "--imu-topic none": the IMU channel off, so that the selection streams,
+# readers/STREAMING.md) is added to every command reading a ULog.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${1:-$root/build}
@@ -60,8 +62,9 @@ row() {
 }
 
 if [[ -n ${ULOG:-} ]]; then
+  read -r -a read_args <<< "${READ_ARGS:-}"
   "$root/scripts/long-ulog" "$ULOG" "$work/cal.ulg" 0.25 2>/dev/null
-  "$candidate" calibrate -q "$work/cal.ulg" -o "$work/config.yaml"
+  "$candidate" calibrate -q "$work/cal.ulg" "${read_args[@]}" -o "$work/config.yaml"
   printf '%-24s %6s %8s %10s %10s %s\n' command hours "ULog MB" "base MB" "this MB" same
   for h in "${hours[@]}"; do
     log=$work/flight_${h}h.ulg
@@ -69,8 +72,8 @@ if [[ -n ${ULOG:-} ]]; then
     mb=$(( $(stat -c %s "$log") / 1000000 ))
     for name in detect stats; do
       case $name in
-        detect) args=(detect -q "$log" --config "$work/config.yaml" -o) ;;
-        stats) args=(calibrate -q "$log" --stats-out) ;;
+        detect) args=(detect -q "$log" "${read_args[@]}" --config "$work/config.yaml" -o) ;;
+        stats) args=(calibrate -q "$log" "${read_args[@]}" --stats-out) ;;
       esac
       row "$name" "$h" "$mb" "${args[@]}"
     done

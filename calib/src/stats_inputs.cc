@@ -178,49 +178,65 @@ Status AddCsvToStats(const std::string& path, const LabelOptions& labels,
     *whole = true;
     return Status::Ok();
   }
-  const StatsGeometry& g = stats->geometry();
-  std::unique_ptr<WindowAnalyzer> analyzer;
-  status = WindowAnalyzer::Create(AnalyzerOf(g), &analyzer);
-  if (!status.ok()) return Status::Input(path + ": " + status.message());
-  std::unique_ptr<CalibrationStats> part;
-  status = CalibrationStats::Create(g, &part);
-  if (!status.ok()) return status;
-  // As AddStreamToStats (every input is one flight); without labels no
-  // window is faulty.
-  part->BeginFlight();
-  InputProvenance p;
-  p.path = path;
-  IntervalMedian median;
-  const double first_t_s = chunk.t_s.front();
-  double last_t_s = first_t_s;
+  std::unique_ptr<ChunkedStatsInput> input;
+  LOSTPLOT_RETURN_IF_ERROR(ChunkedStatsInput::Create(path, stats, &input));
   while (chunk.size() > 0) {
-    for (std::size_t i = 0; i < chunk.size(); ++i) {
-      median.Add(chunk.t_s[i]);
-      if (analyzer->Push(chunk.t_s[i], chunk.vx_mps[i], chunk.vy_mps[i],
-                         chunk.vz_mps[i]) != PushEvent::kWindow) {
-        continue;
-      }
-      const WindowResult& window = analyzer->result();
-      ++p.windows;
-      ++p.healthy_windows;
-      part->AddWindow(window.speed_mps, window.psd, window.bins);
-    }
-    p.samples += static_cast<std::int64_t>(chunk.size());
-    last_t_s = chunk.t_s.back();
+    LOSTPLOT_RETURN_IF_ERROR(input->Add(chunk));
     status = reader->Read(chunk_rows, &chunk);
     if (!status.ok()) return status;
   }
-  if (median.overflowed()) {
+  return input->Finish(provenance, flight_time_s, whole);
+}
+
+Status ChunkedStatsInput::Create(const std::string& path, CalibrationStats* stats,
+                                 std::unique_ptr<ChunkedStatsInput>* input) {
+  std::unique_ptr<ChunkedStatsInput> in(new ChunkedStatsInput());
+  in->path_ = path;
+  in->stats_ = stats;
+  const StatsGeometry& g = stats->geometry();
+  Status status = WindowAnalyzer::Create(AnalyzerOf(g), &in->analyzer_);
+  if (!status.ok()) return Status::Input(path + ": " + status.message());
+  LOSTPLOT_RETURN_IF_ERROR(CalibrationStats::Create(g, &in->part_));
+  // As AddStreamToStats (every input is one flight); without labels no
+  // window is faulty.
+  in->part_->BeginFlight();
+  in->p_.path = path;
+  *input = std::move(in);
+  return Status::Ok();
+}
+
+Status ChunkedStatsInput::Add(const VelocityStream& chunk) {
+  if (chunk.size() == 0) return Status::Ok();
+  if (p_.samples == 0) first_t_s_ = chunk.t_s.front();
+  for (std::size_t i = 0; i < chunk.size(); ++i) {
+    median_.Add(chunk.t_s[i]);
+    if (analyzer_->Push(chunk.t_s[i], chunk.vx_mps[i], chunk.vy_mps[i],
+                        chunk.vz_mps[i]) != PushEvent::kWindow) {
+      continue;
+    }
+    const WindowResult& window = analyzer_->result();
+    ++p_.windows;
+    ++p_.healthy_windows;
+    part_->AddWindow(window.speed_mps, window.psd, window.bins);
+  }
+  p_.samples += static_cast<std::int64_t>(chunk.size());
+  last_t_s_ = chunk.t_s.back();
+  return Status::Ok();
+}
+
+Status ChunkedStatsInput::Finish(InputProvenance* provenance, double* flight_time_s,
+                                 bool* whole) {
+  *whole = false;
+  if (median_.overflowed()) {
     *whole = true;
     return Status::Ok();
   }
-  const double rate_hz = NominalRateHz(median.RateHz());
-  LOSTPLOT_RETURN_IF_ERROR(CheckStatsRate(path, rate_hz, g));
-  status = stats->Merge(*part);
-  if (!status.ok()) return status;
-  *provenance = p;
+  const double rate_hz = NominalRateHz(median_.RateHz());
+  LOSTPLOT_RETURN_IF_ERROR(CheckStatsRate(path_, rate_hz, stats_->geometry()));
+  LOSTPLOT_RETURN_IF_ERROR(stats_->Merge(*part_));
+  *provenance = p_;
   *flight_time_s =
-      p.samples >= 2 ? QuantizedFlightTimeS(last_t_s - first_t_s) : 0.0;
+      p_.samples >= 2 ? QuantizedFlightTimeS(last_t_s_ - first_t_s_) : 0.0;
   return Status::Ok();
 }
 

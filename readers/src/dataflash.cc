@@ -272,6 +272,7 @@ void DataFlashParser::OnMessage(MessageFormat& f, const char* p) {
   if (f.kind == SeriesKind::kVelocityWorld) {
     s.v_mps.push_back({Value(f, f.v[0], p), Value(f, f.v[1], p), Value(f, f.v[2], p)});
   }
+  if (keep_all_[index]) filter_.Drain(&s);
 }
 
 Status DataFlashParser::Parse() {

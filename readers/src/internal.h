@@ -5,8 +5,10 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <map>
+#include <memory>
 #include <set>
 #include <string>
 #include <string_view>
@@ -100,6 +102,15 @@ struct SampleFilter {
   // Messages of each (topic, instance) counted by the first pass, so that
   // the second reserves what it keeps once (no growth by doubling).
   std::map<std::pair<std::string, int>, std::uint64_t> counts;
+  // Streaming (issue 17): when set, a series kept whole is handed to
+  // `drain` whenever it holds `drain_samples` samples, and `drain` empties
+  // its columns (so pass 2 holds at most that many per series); what is
+  // left at the end stays in the series.
+  std::function<void(Series*)> drain;
+  std::size_t drain_samples = 0;
+  void Drain(Series* s) const {
+    if (drain && s->t_s.size() >= drain_samples) drain(s);
+  }
   bool KeepsAll(const std::string& topic, int instance) const {
     return !first_only || keep_all.count({topic, instance}) > 0;
   }
@@ -132,6 +143,18 @@ class ByteSource;
 // them.
 Status ReadLogForSelection(const LogInput& input, const ReadOptions& options,
                            LogContents* contents);
+
+// Whether ReadLogForSelection reads `input` in blocks in two passes (a
+// regular ULog, DataFlash, ROS 1 bag or MCAP file, not a pipe).
+bool ReadsForSelectionInBlocks(const LogInput& input);
+// Its pass 1: opens the file into `*source` and parses it keeping one
+// sample per series (SampleFilter::first_only) into `first`.
+Status ParseFirstPass(const LogInput& input, const ReadOptions& options,
+                      std::unique_ptr<ByteSource>* source, LogContents* first);
+// Its pass 2 over the same source, keeping what `filter` asks for.
+Status ParseSecondPass(const LogInput& input, const ReadOptions& options,
+                       const SampleFilter& filter, ByteSource* source,
+                       LogContents* contents);
 
 // Per-format parsers of a whole file in memory.
 Status ParseULog(std::string_view data, const std::string& name,

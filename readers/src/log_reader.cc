@@ -46,21 +46,34 @@ Status ParseSource(LogFormat format, internal::ByteSource* source, const std::st
 
 namespace internal {
 
-Status ReadLogForSelection(const LogInput& input, const ReadOptions& options,
-                           LogContents* contents) {
-  if (input.buffered || !ReadsInBlocks(input.format)) {
-    return ReadLog(input, options, contents);
-  }
-  const std::string& path = input.path;
-  std::unique_ptr<ByteSource> source;
-  LOSTPLOT_RETURN_IF_ERROR(ByteSource::Open(path, BlockBytes(options), &source));
-  // Pass 1: every count, time and note, and one sample per series.
+bool ReadsForSelectionInBlocks(const LogInput& input) {
+  return !input.buffered && ReadsInBlocks(input.format);
+}
+
+Status ParseFirstPass(const LogInput& input, const ReadOptions& options,
+                      std::unique_ptr<ByteSource>* source, LogContents* first) {
+  LOSTPLOT_RETURN_IF_ERROR(ByteSource::Open(input.path, BlockBytes(options), source));
   SampleFilter filter;
   filter.first_only = true;
+  first->path = input.path;
+  return ParseSource(input.format, source->get(), input.path, options, filter, first);
+}
+
+Status ParseSecondPass(const LogInput& input, const ReadOptions& options,
+                       const SampleFilter& filter, ByteSource* source,
+                       LogContents* contents) {
+  return ParseSource(input.format, source, input.path, options, filter, contents);
+}
+
+Status ReadLogForSelection(const LogInput& input, const ReadOptions& options,
+                           LogContents* contents) {
+  if (!ReadsForSelectionInBlocks(input)) return ReadLog(input, options, contents);
+  std::unique_ptr<ByteSource> source;
+  // Pass 1: every count, time and note, and one sample per series.
   LogContents first;
-  first.path = path;
-  LOSTPLOT_RETURN_IF_ERROR(
-      ParseSource(input.format, source.get(), path, options, filter, &first));
+  LOSTPLOT_RETURN_IF_ERROR(ParseFirstPass(input, options, &source, &first));
+  SampleFilter filter;
+  filter.first_only = true;
   // What SelectVelocity will use: the chosen series, every instance of its
   // attitude topic, and the IMU channel's IMU and attitude. A choice that
   // fails here fails the same way in SelectVelocity, after pass 2.
@@ -86,7 +99,7 @@ Status ReadLogForSelection(const LogInput& input, const ReadOptions& options,
     }
   }
   // Pass 2: the same parse, keeping every sample of those series only.
-  return ParseSource(input.format, source.get(), path, options, filter, contents);
+  return ParseSecondPass(input, options, filter, source.get(), contents);
 }
 
 void MoveSeries(std::vector<SeriesBuilder>* builders, LogContents* contents) {

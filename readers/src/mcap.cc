@@ -177,6 +177,7 @@ Status McapParser::OnRecord(std::uint8_t op, std::string_view body,
       // A first pass keeps only a series' first sample (SampleFilter).
       if (!keep_all_[channel.builder] && !b.series.t_s.empty()) break;
       AddRosSample(sample, channel.type, record_s, &b);
+      if (keep_all_[channel.builder]) filter_.Drain(&b.series);
       break;
     }
     case kChunk: {

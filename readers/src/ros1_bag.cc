@@ -155,6 +155,7 @@ void BagParser::OnMessage(std::uint32_t conn, std::uint64_t time,
   // A first pass keeps only a series' first sample (SampleFilter).
   if (!keep_all_[it->second.builder] && !b.series.t_s.empty()) return;
   AddRosSample(sample, it->second.type, record_s, &b);
+  if (keep_all_[it->second.builder]) filter_.Drain(&b.series);
 }
 
 template <typename Cursor>

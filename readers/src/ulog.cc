@@ -423,6 +423,7 @@ void ULogParser::OnData(std::string_view body, std::uint64_t offset) {
     case Subscription::Decode::kNone:
       break;
   }
+  if (keep_all_[sub.builder]) filter_.Drain(&s);
 }
 
 Status ULogParser::Parse() {

@@ -6,8 +6,11 @@
 // physical range.
 #include <algorithm>
 #include <cmath>
+#include <deque>
+#include <memory>
 #include <numeric>
 
+#include "byte_source.h"
 #include "internal.h"
 #include "lostplot/base/number_format.h"
 #include "lostplot/detector/rotation.h"
@@ -255,6 +258,11 @@ const Series* AttitudeFor(const LogContents& c, const Series& s) {
   return attitude;
 }
 
+void DescribeBodyVelocity(const ReadOptions& o, const Series& s, bool own_q,
+                          const Series* attitude, double max_offset_s,
+                          std::size_t no_attitude, const std::string& what,
+                          std::string* how, std::vector<std::string>* notes);
+
 // The velocity samples of `s` (in time `order`) in the body frame: body
 // velocity as it is, world velocity rotated with the attitude of the same
 // message or of `attitude` at the nearest time (samples without one within
@@ -308,6 +316,19 @@ Status BodyVelocity(const ReadOptions& o, const Series& s, const Series* attitud
     t->push_back(s.t_s[i]);
     v->push_back(vi);
   }
+  DescribeBodyVelocity(o, s, s.q.size() == n, attitude, max_offset_s, no_attitude, what, how,
+                       notes);
+  return Status::Ok();
+}
+
+// The notes and description (`how`) of BodyVelocity: `own_q` when every
+// sample of `s` carries its orientation, `attitude` the series that rotated
+// it (samples at most `max_offset_s` from their attitude, `no_attitude`
+// dropped).
+void DescribeBodyVelocity(const ReadOptions& o, const Series& s, bool own_q,
+                          const Series* attitude, double max_offset_s,
+                          std::size_t no_attitude, const std::string& what,
+                          std::string* how, std::vector<std::string>* notes) {
   if (no_attitude > 0) {
     notes->push_back(what + ": " + std::to_string(no_attitude) +
                      " samples dropped: no attitude within " +
@@ -321,7 +342,7 @@ Status BodyVelocity(const ReadOptions& o, const Series& s, const Series* attitud
       *how += "; the twist is taken as expressed in its header.frame_id, "
               "assumed to be the body";
     }
-  } else if (s.q.size() == n) {
+  } else if (own_q) {
     *how = s.frame + " velocity rotated into the body frame with the attitude of "
            "the same message";
   } else if (attitude != nullptr) {
@@ -334,13 +355,38 @@ Status BodyVelocity(const ReadOptions& o, const Series& s, const Series* attitud
     notes->push_back(what + ": " + *how + "; the detector is calibrated for "
                      "body-frame velocity");
   }
-  if (o.accept_world_frame && (s.kind == SeriesKind::kVelocityBody || s.q.size() == n ||
+  if (o.accept_world_frame && (s.kind == SeriesKind::kVelocityBody || own_q ||
                                attitude != nullptr)) {
     notes->push_back(what + ": --frame world ignored: the log has the attitude "
                      "to give body-frame velocity");
   }
+}
+
+// The physical range (ReadOptions::limits) of the finite sample `i` (time
+// `t`, velocity `v`): a diverged estimator's absurd numbers are an input
+// error, as in the stream CSV.
+Status CheckRange(double t, const Vector3& v, std::size_t i, const InputLimits& limits,
+                  const std::string& what) {
+  if (!(std::fabs(t) <= limits.max_time_s)) {
+    return Status::Input(what + ": sample " + std::to_string(i) + ": time " +
+                         ShortNumber(t) + " s is outside the physical range [-" +
+                         ShortNumber(limits.max_time_s) + ", " +
+                         ShortNumber(limits.max_time_s) + "] s");
+  }
+  for (int a = 0; a < 3; ++a) {
+    if (!(std::fabs(v[a]) <= limits.max_speed_mps)) {
+      return Status::Input(what + ": sample " + std::to_string(i) + " (t = " +
+                           ShortNumber(t) + " s): v" + "xyz"[a] + " = " +
+                           ShortNumber(v[a]) + " m/s is outside the physical "
+                           "range [-" + ShortNumber(limits.max_speed_mps) + ", " +
+                           ShortNumber(limits.max_speed_mps) + "] m/s (--max-speed)");
+    }
+  }
   return Status::Ok();
 }
+
+void NoteDroppedSamples(const std::string& what, std::size_t repeated,
+                        std::size_t non_finite, std::vector<std::string>* notes);
 
 // Fills `stream` with the samples of `t`, `v` that are finite and strictly
 // later than the one before; a sample outside `limits` is an error naming it.
@@ -360,29 +406,20 @@ Status KeepValidSamples(const std::vector<double>& t, const std::vector<Vector3>
       ++non_finite;
       continue;
     }
-    // The physical range (ReadOptions::limits): a diverged estimator's
-    // absurd numbers are an input error, as in the stream CSV.
-    if (!(std::fabs(t[i]) <= limits.max_time_s)) {
-      return Status::Input(what + ": sample " + std::to_string(i) + ": time " +
-                           ShortNumber(t[i]) + " s is outside the physical range [-" +
-                           ShortNumber(limits.max_time_s) + ", " +
-                           ShortNumber(limits.max_time_s) + "] s");
-    }
-    for (int a = 0; a < 3; ++a) {
-      if (!(std::fabs(v[i][a]) <= limits.max_speed_mps)) {
-        return Status::Input(what + ": sample " + std::to_string(i) + " (t = " +
-                             ShortNumber(t[i]) + " s): v" + "xyz"[a] + " = " +
-                             ShortNumber(v[i][a]) + " m/s is outside the physical "
-                             "range [-" + ShortNumber(limits.max_speed_mps) + ", " +
-                             ShortNumber(limits.max_speed_mps) + "] m/s (--max-speed)");
-      }
-    }
+    LOSTPLOT_RETURN_IF_ERROR(CheckRange(t[i], v[i], i, limits, what));
     if (!stream->t_s.empty() && !(t[i] > stream->t_s.back())) {
       ++repeated;
       continue;
     }
     stream->Append(t[i], v[i][0], v[i][1], v[i][2]);
   }
+  NoteDroppedSamples(what, repeated, non_finite, notes);
+  return Status::Ok();
+}
+
+// The notes of KeepValidSamples: how many samples were dropped.
+void NoteDroppedSamples(const std::string& what, std::size_t repeated,
+                        std::size_t non_finite, std::vector<std::string>* notes) {
   if (repeated > 0) {
     notes->push_back(what + ": " + std::to_string(repeated) +
                      " samples with a repeated timestamp dropped");
@@ -391,7 +428,13 @@ Status KeepValidSamples(const std::vector<double>& t, const std::vector<Vector3>
     notes->push_back(what + ": " + std::to_string(non_finite) +
                      " samples with non-finite time or velocity dropped");
   }
-  return Status::Ok();
+}
+
+// The first note of the selection: what was read, how many samples, how.
+std::string SummaryNote(const std::string& what, std::size_t samples, const std::string& how,
+                        const std::string& why) {
+  return what + ": " + std::to_string(samples) + " samples; " + how +
+         (why.empty() ? "" : " [" + why + "]");
 }
 
 }  // namespace
@@ -447,9 +490,289 @@ Status SelectVelocity(const LogContents& c, const ReadOptions& o,
   stream->comments.push_back(" " + how);
   status = internal::AttachImuChannel(c, o, s, stream, notes);
   if (!status.ok()) return status;
-  notes->insert(notes->begin(), what + ": " + std::to_string(stream->size()) +
-                " samples; " + how + (why.empty() ? "" : " [" + why + "]"));
+  notes->insert(notes->begin(), SummaryNote(what, stream->size(), how, why));
   return Status::Ok();
+}
+
+namespace {
+
+// SelectVelocity of one chosen series as its samples come in chunks from
+// pass 2 (StreamVelocity): the time order checked (not sorted), the nearest
+// attitude found by a merge of the two series in time order, the samples
+// checked and handed on in chunks. What it cannot do as SelectVelocity
+// does sets `whole_reason` and stops it.
+class VelocityStreamer {
+ public:
+  VelocityStreamer(const ReadOptions& o, const Series& s, const Series* attitude,
+                   std::string what, std::size_t chunk_samples, const VelocityChunkSink& sink)
+      : o_(o), s_(s), attitude_(attitude), own_q_(s.kind == SeriesKind::kVelocityWorld &&
+                                                  s.q.size() == s.t_s.size()),
+        what_(std::move(what)), chunk_samples_(std::max<std::size_t>(1, chunk_samples)),
+        sink_(sink) {
+    chunk_.source = what_;
+  }
+
+  // Takes the samples of `series` (the velocity or its attitude) and empties it.
+  void Take(Series* series) {
+    if (whole_reason_.empty()) {
+      if (series->topic == s_.topic && series->instance == s_.instance) {
+        TakeVelocity(*series);
+      } else {
+        TakeAttitude(*series);
+      }
+      Resolve(false);
+    }
+    series->t_s.clear();
+    series->v_mps.clear();
+    series->q.clear();
+    series->p_m.clear();
+    series->f_mps2.clear();
+    series->w_rps.clear();
+  }
+
+  // After the last sample: resolves what is pending and hands on the last
+  // chunk.
+  void Finish() {
+    if (!whole_reason_.empty()) return;
+    attitude_done_ = true;
+    Resolve(true);
+    if (chunk_.size() > 0) Deliver();
+    if (kept_ == 0 && whole_reason_.empty()) whole_reason_ = "no finite samples";
+  }
+
+  const std::string& whole_reason() const { return whole_reason_; }
+  const Status& sink_status() const { return sink_status_; }
+
+  // The notes and description of the selection (as SelectVelocity's).
+  void Describe(std::string* how, std::vector<std::string>* notes) const {
+    DescribeBodyVelocity(o_, s_, own_q_, attitude_, max_offset_s_, no_attitude_, what_, how,
+                         notes);
+    NoteDroppedSamples(what_, repeated_, non_finite_, notes);
+  }
+  std::size_t kept() const { return kept_; }
+
+ private:
+  struct Pending {
+    double t;
+    Vector3 v;
+  };
+
+  void Stop(const std::string& reason) {
+    if (whole_reason_.empty()) whole_reason_ = reason;
+  }
+
+  void TakeVelocity(const Series& series) {
+    const std::size_t n = series.t_s.size();
+    if (series.v_mps.size() != n) return Stop("velocity columns of unequal length");
+    const bool q_here = series.q.size() == n;
+    if (s_.kind == SeriesKind::kVelocityWorld && q_here != own_q_ && !series.q.empty()) {
+      return Stop("orientation on some velocity messages only");
+    }
+    if (s_.kind == SeriesKind::kVelocityWorld && own_q_ && !q_here) {
+      return Stop("orientation on some velocity messages only");
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const double t = series.t_s[i];
+      // The whole path sorts by time (stably): in order, that is no change.
+      if (std::isnan(t) || (any_velocity_ && t < last_velocity_t_)) {
+        return Stop("velocity stamps out of time order");
+      }
+      any_velocity_ = true;
+      last_velocity_t_ = t;
+      Vector3 v = series.v_mps[i];
+      if (own_q_) v = RotateWorldToBody(series.q[i], v);
+      pending_.push_back({t, v});
+    }
+  }
+
+  void TakeAttitude(const Series& series) {
+    const std::size_t n = series.t_s.size();
+    if (series.q.size() != n) return Stop("attitude columns of unequal length");
+    for (std::size_t i = 0; i < n; ++i) {
+      const double t = series.t_s[i];
+      if (std::isnan(t) || (!att_t_.empty() && t < att_t_.back())) {
+        return Stop("attitude stamps out of time order");
+      }
+      att_t_.push_back(t);
+      att_q_.push_back(series.q[i]);
+    }
+  }
+
+  // Handles the pending velocity samples whose nearest attitude is known
+  // (an attitude sample at or after them, or the attitude's end).
+  void Resolve(bool end) {
+    const bool rotate = s_.kind == SeriesKind::kVelocityWorld && !own_q_ && attitude_ != nullptr;
+    while (!pending_.empty() && whole_reason_.empty()) {
+      const Pending p = pending_.front();
+      Vector3 v = p.v;
+      if (rotate) {
+        // The first attitude at or after p.t (lower_bound), keeping the
+        // one before it.
+        while (att_t_.size() >= 2 && att_t_[1] < p.t) {
+          att_t_.pop_front();
+          att_q_.pop_front();
+        }
+        const bool found_after = !att_t_.empty() && (att_t_.front() >= p.t ||
+                                                     (att_t_.size() >= 2 && att_t_[1] >= p.t));
+        if (!found_after && !(end || attitude_done_)) return;
+        if (att_t_.empty()) return Stop("no attitude sample");
+        std::size_t j;
+        if (att_t_.front() >= p.t) {
+          j = 0;  // The attitude's first sample (lower_bound at its begin).
+        } else if (att_t_.size() >= 2) {
+          j = (att_t_[1] - p.t) < (p.t - att_t_[0]) ? 1 : 0;
+        } else {
+          j = 0;  // Past the attitude's last sample: its last.
+        }
+        const double offset_s = std::fabs(att_t_[j] - p.t);
+        pending_.pop_front();
+        if (offset_s > kMaxAttitudeOffsetS) {
+          ++no_attitude_;
+          continue;
+        }
+        max_offset_s_ = std::max(max_offset_s_, offset_s);
+        v = RotateWorldToBody(att_q_[j], v);
+      } else {
+        pending_.pop_front();
+        if (s_.kind == SeriesKind::kVelocityWorld && !own_q_ && !o_.accept_world_frame) {
+          return Stop("world-frame velocity without attitude");
+        }
+      }
+      Keep(p.t, v);
+    }
+  }
+
+  // KeepValidSamples for one sample (index `index_` in the time-ordered,
+  // rotated samples).
+  void Keep(double t, const Vector3& v) {
+    const std::size_t i = index_++;
+    if (!std::isfinite(t) || !std::isfinite(v[0]) || !std::isfinite(v[1]) ||
+        !std::isfinite(v[2])) {
+      ++non_finite_;
+      return;
+    }
+    if (!CheckRange(t, v, i, o_.limits, what_).ok()) return Stop("a sample out of range");
+    if (kept_ > 0 && !(t > last_kept_t_)) {
+      ++repeated_;
+      return;
+    }
+    ++kept_;
+    last_kept_t_ = t;
+    chunk_.Append(t, v[0], v[1], v[2]);
+    // The first chunk holds at least two samples (for its median rate).
+    if (chunk_.size() >= (delivered_ == 0 ? std::max<std::size_t>(2, chunk_samples_)
+                                          : chunk_samples_)) {
+      Deliver();
+    }
+  }
+
+  void Deliver() {
+    if (sink_status_.ok()) sink_status_ = sink_(chunk_);
+    ++delivered_;
+    chunk_.t_s.clear();
+    chunk_.vx_mps.clear();
+    chunk_.vy_mps.clear();
+    chunk_.vz_mps.clear();
+  }
+
+  const ReadOptions& o_;
+  const Series& s_;
+  const Series* attitude_;
+  const bool own_q_;
+  const std::string what_;
+  const std::size_t chunk_samples_;
+  const VelocityChunkSink& sink_;
+  std::deque<Pending> pending_;
+  std::deque<double> att_t_;
+  std::deque<Quaternion> att_q_;
+  bool any_velocity_ = false, attitude_done_ = false;
+  double last_velocity_t_ = 0.0, last_kept_t_ = 0.0, max_offset_s_ = 0.0;
+  std::size_t index_ = 0, kept_ = 0, delivered_ = 0;
+  std::size_t no_attitude_ = 0, repeated_ = 0, non_finite_ = 0;
+  VelocityStream chunk_;
+  Status sink_status_;
+  std::string whole_reason_;
+};
+
+}  // namespace
+
+Status StreamVelocity(const LogInput& input, const ReadOptions& options,
+                      std::size_t chunk_samples, const VelocityChunkSink& sink,
+                      std::vector<std::string>* notes, std::string* whole_reason) {
+  whole_reason->clear();
+  if (!internal::ReadsForSelectionInBlocks(input)) {
+    *whole_reason = "not a ULog, DataFlash, ROS 1 bag or MCAP regular file";
+    return Status::Ok();
+  }
+  if (options.from_poses) {
+    *whole_reason = "--from-poses";
+    return Status::Ok();
+  }
+  // Pass 1 decides everything that needs the whole log: the series, its
+  // attitude, whether the IMU channel is off.
+  std::unique_ptr<internal::ByteSource> source;
+  LogContents first;
+  Status status = internal::ParseFirstPass(input, options, &source, &first);
+  const Series* chosen = nullptr;
+  std::string why;
+  if (status.ok()) status = internal::ChooseSeries(first, options, &chosen, &why);
+  if (!status.ok()) {
+    *whole_reason = "the selection fails";
+    return Status::Ok();
+  }
+  ImuChoice choice;
+  if (!SelectImu(first, options, *chosen, &choice).ok() || choice.off_reason.empty() ||
+      choice.explicit_choice) {
+    *whole_reason = choice.off_reason.empty() ? "the IMU channel is on" : "the IMU choice fails";
+    return Status::Ok();
+  }
+  if (chosen->t_s.empty()) {
+    *whole_reason = "no decoded velocity";
+    return Status::Ok();
+  }
+  const Series* attitude = AttitudeFor(first, *chosen);
+  const std::string what = first.path + " " + SelectionFlags(*chosen);
+  VelocityStreamer streamer(options, *chosen, attitude, what, chunk_samples, sink);
+  // Pass 2: the velocity and its attitude only, handed on in chunks.
+  internal::SampleFilter filter;
+  filter.first_only = true;
+  filter.keep_all.insert({chosen->topic, chosen->instance});
+  if (attitude != nullptr) filter.keep_all.insert({attitude->topic, attitude->instance});
+  filter.drain_samples = std::max<std::size_t>(1, chunk_samples);
+  filter.drain = [&](Series* s) { streamer.Take(s); };
+  LogContents contents;
+  status = internal::ParseSecondPass(input, options, filter, source.get(), &contents);
+  if (!status.ok()) {
+    *whole_reason = "the second pass fails";
+    return Status::Ok();
+  }
+  // What is left in the series: the attitude first, then the velocity.
+  for (bool velocity : {false, true}) {
+    for (Series& s : contents.series) {
+      const bool is_velocity = s.topic == chosen->topic && s.instance == chosen->instance;
+      if (filter.keep_all.count({s.topic, s.instance}) && is_velocity == velocity) {
+        streamer.Take(&s);
+      }
+    }
+  }
+  streamer.Finish();
+  if (!streamer.whole_reason().empty()) {
+    *whole_reason = streamer.whole_reason();
+    return Status::Ok();
+  }
+  std::vector<std::string> selection;
+  std::string how;
+  streamer.Describe(&how, &selection);
+  VelocityStream unused;
+  status = internal::AttachImuChannel(first, options, *chosen, &unused, &selection);
+  if (!status.ok()) {
+    *whole_reason = "the IMU choice fails";
+    return Status::Ok();
+  }
+  notes->push_back(SummaryNote(what, streamer.kept(), how, why));
+  notes->insert(notes->end(), contents.notes.begin(), contents.notes.end());
+  notes->insert(notes->end(), selection.begin(), selection.end());
+  return streamer.sink_status();
 }
 
 Status ReadVelocity(const std::string& path, const ReadOptions& options,

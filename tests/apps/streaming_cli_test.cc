@@ -238,5 +238,70 @@ TEST(StreamingCliTest, EverySharedRealLogStreamsLikeItsWholeRead) {
   if (used == 0) GTEST_SKIP() << "no shared real log found";
 }
 
+// A binary log whose selection streams (issue 17, the IMU channel off):
+// `detect` and `calibrate --stats-out` write the same files and say the same
+// on standard error, byte for byte, in chunks as whole; with the IMU
+// channel on (the default where the log has one) they read it whole.
+TEST(StreamingCliTest, BinaryLogsStreamAsTheyReadWhole) {
+  const std::vector<std::string> logs = {
+      "px4_ulog_pyulog/sample_log_small.ulg",
+      "ardupilot_sitl_gps_spoof/00000001.BIN",
+      "evo_testdata/nav2_turtlebot.mcap",
+      "robot_localization_bags/test2.bag",
+  };
+  testing::TempDir dir;
+  int used = 0;
+  for (const std::string& name : logs) {
+    const std::string path = testing::SharedDataPath(name);
+    if (!testing::FileExists(path)) {
+      std::printf("skipping %s: ../shared/data is absent\n", name.c_str());
+      continue;
+    }
+    SCOPED_TRACE(name);
+    const std::string config = dir.File("config.yaml");
+    const auto calibrated = RunLostplot("calibrate -q '" + path +
+                                        "' --imu-topic none -o '" + config + "'");
+    ASSERT_EQ(calibrated.exit_code, 0) << calibrated.err;
+    for (const std::string imu : {" --imu-topic none", ""}) {
+      for (const std::string command :
+           {"detect '" + path + "'" + imu + " --config '" + config + "' -o OUT",
+            "calibrate '" + path + "'" + imu + " --stats-out OUT"}) {
+        for (const std::string verbosity : {"", " -v"}) {
+          const std::string out_whole = dir.File("whole.out");
+          std::string args = command + verbosity;
+          args.replace(args.find("OUT"), 3, "'" + out_whole + "'");
+          const auto whole = RunChunked(args, 0);
+          ASSERT_EQ(whole.exit_code, 0) << args << "\n" << whole.err;
+          for (int rows : {7, 4096, 65536}) {
+            const std::string out = dir.File("chunked.out");
+            std::string chunked_args = command + verbosity;
+            chunked_args.replace(chunked_args.find("OUT"), 3, "'" + out + "'");
+            const auto chunked = RunChunked(chunked_args, rows);
+            EXPECT_EQ(chunked.exit_code, 0) << chunked_args << "\n" << chunked.err;
+            EXPECT_EQ(testing::ReadText(out), testing::ReadText(out_whole))
+                << chunked_args << " in chunks of " << rows;
+            // -v says why a log is read whole; otherwise standard error is
+            // the same.
+            std::string err = chunked.err;
+            const std::size_t note = err.find(": read whole, not in chunks (");
+            if (note != std::string::npos) {
+              EXPECT_TRUE(imu.empty()) << err;
+              const std::size_t begin = err.rfind('\n', note) + 1;
+              err.erase(begin, err.find('\n', note) + 1 - begin);
+            } else {
+              EXPECT_FALSE(imu.empty() && verbosity == " -v" &&
+                           name.find(".ulg") != std::string::npos)
+                  << "a ULog with its IMU streamed: " << err;
+            }
+            EXPECT_EQ(err, whole.err) << chunked_args << " in chunks of " << rows;
+          }
+        }
+      }
+    }
+    ++used;
+  }
+  if (used == 0) GTEST_SKIP() << "no shared real log found";
+}
+
 }  // namespace
 }  // namespace lostplot

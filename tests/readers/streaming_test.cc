@@ -86,8 +86,69 @@ Status WholeFile(const std::string& data, LogFormat format, const std::string& n
   return readers::SelectVelocity(*contents, options, stream, notes);
 }
 
+// How many StreamVelocity runs streamed (the rest fell back to the whole
+// path), so that tests can tell that both happened.
+std::size_t streamed_runs = 0, whole_runs = 0;
+
+// StreamVelocity of `path` (holding `data`) at chunks of 1, 3 and 4096
+// samples: when it streams, its chunks joined and its notes are exactly
+// the whole-file selection's (which must succeed); else it says why.
+void ExpectStreamedSelectionEqualsWhole(const std::string& path, const std::string& data,
+                                        LogFormat format, const ReadOptions& options,
+                                        const std::vector<std::size_t>& chunks_of = {1, 3,
+                                                                                     4096}) {
+  LogContents whole;
+  VelocityStream whole_stream;
+  std::vector<std::string> whole_notes;
+  const Status whole_status =
+      WholeFile(data, format, path, options, &whole, &whole_stream, &whole_notes);
+  for (std::size_t chunk : chunks_of) {
+    const std::string what = path + " streamed in chunks of " + std::to_string(chunk);
+    readers::LogInput input;
+    ASSERT_TRUE(readers::OpenLogInput(path, &input).ok()) << what;
+    VelocityStream joined;
+    joined.source = whole_stream.source;
+    std::size_t chunks = 0;
+    bool sizes_ok = true;
+    std::vector<std::string> notes;
+    std::string whole_reason;
+    const Status status = readers::StreamVelocity(
+        input, options, chunk,
+        [&](const VelocityStream& c) {
+          // Every chunk but the last is full; the first holds two at least.
+          if (c.size() == 0 || c.size() > std::max<std::size_t>(2, chunk)) sizes_ok = false;
+          if (c.source != whole_stream.source) sizes_ok = false;
+          for (std::size_t i = 0; i < c.size(); ++i) {
+            joined.Append(c.t_s[i], c.vx_mps[i], c.vy_mps[i], c.vz_mps[i]);
+          }
+          ++chunks;
+          return Status::Ok();
+        },
+        &notes, &whole_reason);
+    ASSERT_TRUE(status.ok()) << what << ": " << status.message();
+    if (!whole_reason.empty()) {
+      ++whole_runs;
+      EXPECT_TRUE(notes.empty()) << what;
+      continue;
+    }
+    ++streamed_runs;
+    ASSERT_TRUE(whole_status.ok()) << what << " streamed where the whole path fails: "
+                                   << whole_status.message();
+    EXPECT_TRUE(whole_stream.extra_columns.empty()) << what << ": streamed with the IMU channel";
+    EXPECT_TRUE(sizes_ok) << what;
+    const std::size_t n = whole_stream.size();
+    EXPECT_EQ(chunks, chunk >= 2 ? (n + chunk - 1) / chunk : (n >= 2 ? n - 1 : n)) << what;
+    EXPECT_TRUE(SameArrays(joined.t_s, whole_stream.t_s)) << what;
+    EXPECT_TRUE(SameArrays(joined.vx_mps, whole_stream.vx_mps)) << what;
+    EXPECT_TRUE(SameArrays(joined.vy_mps, whole_stream.vy_mps)) << what;
+    EXPECT_TRUE(SameArrays(joined.vz_mps, whole_stream.vz_mps)) << what;
+    EXPECT_EQ(notes, whole_notes) << what;
+  }
+}
+
 // Reads `path` (holding `data`) both ways with `options` at each block
-// size and expects the same contents, stream, notes and errors.
+// size and expects the same contents, stream, notes and errors; and the
+// streamed selection (with the IMU channel as asked, and off) the same.
 void ExpectStreamingEqualsWholeFile(const std::string& path, const std::string& data,
                                     LogFormat format, ReadOptions options,
                                     const std::vector<std::size_t>& blocks) {
@@ -114,6 +175,12 @@ void ExpectStreamingEqualsWholeFile(const std::string& path, const std::string& 
     EXPECT_EQ(status.message(), whole_status.message()) << what;
     EXPECT_EQ(notes, whole_notes) << what;
     if (status.ok()) ExpectSameStreams(stream, whole_stream, what);
+  }
+  options.block_bytes = blocks.empty() ? 0 : blocks.back();
+  ExpectStreamedSelectionEqualsWhole(path, data, format, options);
+  if (options.imu_topic.empty()) {
+    options.imu_topic = "none";
+    ExpectStreamedSelectionEqualsWhole(path, data, format, options);
   }
 }
 
@@ -281,6 +348,125 @@ TEST(DataFlashStreaming, AFileCutAtEveryByteReadsAsItsBytesParseInMemory) {
     }
   }
   EXPECT_GT(ok, log.size() / 2);
+}
+
+// StreamVelocity's reason for the whole path on `path` (empty: streamed).
+std::string WholeReason(const std::string& path, const ReadOptions& options) {
+  readers::LogInput input;
+  EXPECT_TRUE(readers::OpenLogInput(path, &input).ok()) << path;
+  std::vector<std::string> notes;
+  std::string reason;
+  EXPECT_TRUE(readers::StreamVelocity(input, options, 16,
+                                      [](const VelocityStream&) { return Status::Ok(); },
+                                      &notes, &reason)
+                  .ok());
+  return reason;
+}
+
+// World-frame velocity (vehicle_local_position) and the attitude beside it
+// at other times and rates, so that the nearest attitude changes from one
+// sample to the next, some too far away (dropped), a repeated stamp and a
+// NaN velocity; `backwards` puts one velocity stamp before the one before.
+std::string MergeLog(bool backwards) {
+  ULogWriter w(false, 0);
+  w.Format(ULogWriter::kLocalPosition);
+  w.Format(ULogWriter::kAttitude);
+  w.Subscribe(0, 1, "vehicle_local_position");
+  w.Subscribe(0, 2, "vehicle_attitude");
+  for (int i = 0; i < 60; ++i) {
+    const std::uint64_t t_us = 1000000 + 20000 * i;
+    const float yaw = 0.05f * i;
+    if (i < 15 || i > 45) {  // An attitude gap: velocity in it is dropped.
+      w.Data(2, ULogWriter::Attitude(t_us + 1500, {std::cos(yaw), 0, 0, std::sin(yaw)}));
+    }
+    if (i % 3 != 2) {
+      std::uint64_t tv_us = 1000000 + 25000 * (i - i / 3) + 333;
+      if (i == 19) tv_us -= 25000;  // The stamp of the sample before: repeated.
+      if (backwards && i == 40) tv_us -= 75000;
+      const float vz = i == 25 ? std::nanf("") : 0.1f * i;
+      w.Data(1, ULogWriter::LocalPosition(tv_us, 1.f, -0.5f * (i % 4), vz));
+    }
+  }
+  return w.data();
+}
+
+TEST(SelectionStreaming, TheAttitudeMergeStreamsAsTheWholeSeriesAtEveryChunkSize) {
+  TempDir dir;
+  const std::string log = MergeLog(false);
+  const std::string path = WriteBytes(dir.path() + "/merge.ulg", log);
+  ASSERT_EQ(WholeReason(path, {}), "");
+  std::vector<std::size_t> every;
+  for (std::size_t c = 1; c <= 45; ++c) every.push_back(c);
+  const std::size_t before = streamed_runs;
+  ExpectStreamedSelectionEqualsWhole(path, log, LogFormat::kULog, {}, every);
+  EXPECT_EQ(streamed_runs - before, every.size());
+  // The whole path dropped, rotated and noted what the streamed one did.
+  VelocityStream stream;
+  std::vector<std::string> notes;
+  ASSERT_TRUE(readers::ReadVelocity(path, {}, &stream, &notes).ok());
+  EXPECT_TRUE(AnyContains(notes, "no attitude within")) << ::testing::PrintToString(notes);
+  EXPECT_TRUE(AnyContains(notes, "repeated timestamp")) << ::testing::PrintToString(notes);
+  EXPECT_TRUE(AnyContains(notes, "non-finite")) << ::testing::PrintToString(notes);
+  EXPECT_TRUE(AnyContains(notes, "at the nearest time")) << ::testing::PrintToString(notes);
+}
+
+TEST(SelectionStreaming, StampsOutOfOrderTheIMUChannelAndPosesTakeTheWholePath) {
+  TempDir dir;
+  const std::string back = MergeLog(true);
+  const std::string path = WriteBytes(dir.path() + "/back.ulg", back);
+  EXPECT_EQ(WholeReason(path, {}), "velocity stamps out of time order");
+  ExpectStreamedSelectionEqualsWhole(path, back, LogFormat::kULog, {});
+  // The IMU channel on (MixedLog has sensor_combined and an attitude).
+  const std::string mixed = MixedLog();
+  const std::string imu_path = WriteBytes(dir.path() + "/mixed.ulg", mixed);
+  ReadOptions imu;
+  imu.imu_topic = "sensor_combined";
+  EXPECT_EQ(WholeReason(imu_path, imu), "the IMU channel is on");
+  EXPECT_EQ(WholeReason(imu_path, {}), "the IMU channel is on");
+  ReadOptions none;
+  none.imu_topic = "none";
+  EXPECT_EQ(WholeReason(imu_path, none), "");
+  ReadOptions poses;
+  poses.from_poses = true;
+  EXPECT_EQ(WholeReason(imu_path, poses), "--from-poses");
+  ReadOptions no_topic;
+  no_topic.topic = "no_such_topic";
+  EXPECT_EQ(WholeReason(imu_path, no_topic), "the selection fails");
+}
+
+TEST(SelectionStreaming, SharedLogsStreamWithTheIMUChannelOff) {
+  if (!std::filesystem::exists(LOSTPLOT_SHARED_DATA_DIR)) {
+    GTEST_SKIP() << "shared data folder " << LOSTPLOT_SHARED_DATA_DIR
+                 << " is absent: real-log selection streaming test skipped";
+  }
+  ReadOptions none;
+  none.imu_topic = "none";
+  for (const char* file : {"px4_ulog_pyulog/sample_log_small.ulg",
+                           "ardupilot_sitl_gps_spoof/00000001.BIN",
+                           "evo_testdata/nav2_turtlebot.mcap"}) {
+    const std::string path = std::string(LOSTPLOT_SHARED_DATA_DIR) + "/" + file;
+    EXPECT_EQ(WholeReason(path, none), "") << file;
+  }
+}
+
+TEST(SelectionStreaming, AnErrorOfTheSinkIsReturned) {
+  TempDir dir;
+  const std::string path = WriteBytes(dir.path() + "/merge.ulg", MergeLog(false));
+  readers::LogInput input;
+  ASSERT_TRUE(readers::OpenLogInput(path, &input).ok());
+  std::vector<std::string> notes;
+  std::string reason;
+  int calls = 0;
+  const Status s = readers::StreamVelocity(
+      input, {}, 4,
+      [&](const VelocityStream&) {
+        ++calls;
+        return Status::Output("disk full");
+      },
+      &notes, &reason);
+  EXPECT_EQ(reason, "");
+  EXPECT_EQ(s.code(), StatusCode::kOutputError);
+  EXPECT_EQ(calls, 1);
 }
 
 TEST(RosStreaming, SharedBagsAndMcapEqualTheWholeFileParse) {

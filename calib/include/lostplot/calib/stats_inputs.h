@@ -22,6 +22,7 @@
 #include "lostplot/detector/labels.h"
 #include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
+#include "lostplot/detector/window_analyzer.h"
 
 namespace lostplot::calib {
 
@@ -73,6 +74,29 @@ Status AddCsvToStats(const std::string& path, const LabelOptions& labels,
                      std::size_t chunk_rows, CalibrationStats* stats,
                      InputProvenance* provenance, double* flight_time_s,
                      bool* whole);
+
+// The body of AddCsvToStats for chunks from any source (issue 17: the
+// binary logs' StreamVelocity too): `Add` every chunk of the input `path`
+// in order (no label, truth or IMU columns), then `Finish`, which checks
+// the rate and merges into `stats`; a failure, or *whole set when the
+// intervals could not be counted, leaves `stats` as it was.
+class ChunkedStatsInput {
+ public:
+  static Status Create(const std::string& path, CalibrationStats* stats,
+                       std::unique_ptr<ChunkedStatsInput>* input);
+  Status Add(const VelocityStream& chunk);
+  Status Finish(InputProvenance* provenance, double* flight_time_s, bool* whole);
+
+ private:
+  ChunkedStatsInput() = default;
+  std::string path_;
+  CalibrationStats* stats_ = nullptr;
+  std::unique_ptr<WindowAnalyzer> analyzer_;
+  std::unique_ptr<CalibrationStats> part_;
+  InputProvenance p_;
+  IntervalMedian median_;
+  double first_t_s_ = 0.0, last_t_s_ = 0.0;
+};
 
 // The median rate of the stream CSV file `path` as StreamRateHz gives it
 // for the whole stream, read in chunks; 0 with fewer than two samples. Sets

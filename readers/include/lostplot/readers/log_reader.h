@@ -28,6 +28,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -256,6 +257,27 @@ Status ReadVelocity(const std::string& path, const ReadOptions& options,
 // The same for an input opened with OpenLogInput.
 Status ReadVelocity(const LogInput& input, const ReadOptions& options,
                     VelocityStream* stream, std::vector<std::string>* notes);
+
+// Receives StreamVelocity's samples, chunk by chunk; an error stops the
+// delivery.
+using VelocityChunkSink = std::function<Status(const VelocityStream& chunk)>;
+
+// ReadVelocity in bounded memory (issue 17, readers/STREAMING.md): for a
+// regular ULog, DataFlash, ROS 1 bag or MCAP file whose selection needs no
+// whole series, the samples ReadVelocity gives go to `sink` in order, in
+// chunks of `chunk_samples` (the first at least 2, the last shorter; only
+// t_s, v*_mps and source set), and ReadVelocity's notes are appended to
+// `notes`. The file is read twice (pass 1 picks the series and decides
+// the IMU channel; pass 2 hands on the velocity and its attitude, merged in
+// time order); memory is the chunks and the attitude around them.
+// Otherwise `*whole_reason` says why (other formats, pipes, --from-poses,
+// the IMU channel on, stamps out of time order, any input the selection
+// fails on): then whatever `sink` got is void and ReadVelocity gives the
+// result or the error. An error of `sink` is returned after the file is
+// read.
+Status StreamVelocity(const LogInput& input, const ReadOptions& options,
+                      std::size_t chunk_samples, const VelocityChunkSink& sink,
+                      std::vector<std::string>* notes, std::string* whole_reason);
 
 // The flags that select `series` on the command line ("--topic X
 // --instance N").
