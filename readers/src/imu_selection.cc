@@ -238,6 +238,11 @@ Status AttachImuChannel(const LogContents& c, const ReadOptions& o, const Series
   if (imu_series.f_mps2.size() != m || imu_series.w_rps.size() != m) {
     return Status::Input(imu_what + ": internal: IMU columns of unequal length");
   }
+  // Reserved once (a long log's columns would otherwise grow by doubling).
+  for (auto* column : {&imu.t_s, &imu.ax_mps2, &imu.ay_mps2, &imu.az_mps2, &imu.wx_rps,
+                       &imu.wy_rps, &imu.wz_rps}) {
+    column->reserve(m);
+  }
   for (std::size_t j = 0; j < m; ++j) {
     imu.t_s.push_back(imu_series.t_s[j]);
     imu.ax_mps2.push_back(imu_series.f_mps2[j][0]);
@@ -303,6 +308,8 @@ Status AttachImuChannel(const LogContents& c, const ReadOptions& o, const Series
                    [&](std::size_t a, std::size_t b) { return att.t_s[a] < att.t_s[b]; });
   std::vector<double> ta;
   std::vector<Quaternion> qa;
+  ta.reserve(order.size());
+  qa.reserve(order.size());
   for (std::size_t k : order) {
     const Quaternion& q = att.q[k];
     const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
@@ -367,6 +374,7 @@ Status AttachImuChannel(const LogContents& c, const ReadOptions& o, const Series
   VelocityStream out;
   out.source = stream->source;
   out.comments = stream->comments;
+  for (auto* column : {&out.t_s, &out.vx_mps, &out.vy_mps, &out.vz_mps}) column->reserve(n);
   for (std::size_t i = first; i < last; ++i) {
     out.Append(stream->t_s[i], stream->vx_mps[i], stream->vy_mps[i], stream->vz_mps[i]);
   }

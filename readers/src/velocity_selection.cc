@@ -399,6 +399,10 @@ Status KeepValidSamples(const std::vector<double>& t, const std::vector<Vector3>
   stream->vx_mps.clear();
   stream->vy_mps.clear();
   stream->vz_mps.clear();
+  // Reserved once (a long log's columns would otherwise grow by doubling).
+  for (auto* column : {&stream->t_s, &stream->vx_mps, &stream->vy_mps, &stream->vz_mps}) {
+    column->reserve(t.size());
+  }
   std::size_t repeated = 0, non_finite = 0;
   for (std::size_t i = 0; i < t.size(); ++i) {
     if (!std::isfinite(t[i]) || !std::isfinite(v[i][0]) || !std::isfinite(v[i][1]) ||
@@ -464,6 +468,8 @@ Status SelectVelocity(const LogContents& c, const ReadOptions& o,
   // The samples in the body frame, in time order.
   std::vector<double> t;
   std::vector<Vector3> v;
+  t.reserve(n);
+  v.reserve(n);
   std::string how;
   const std::vector<std::size_t> order = TimeOrder(s.t_s);
   if (o.from_poses) {

@@ -263,9 +263,10 @@ TEST(StreamingCliTest, BinaryLogsStreamAsTheyReadWhole) {
                                         "' --imu-topic none -o '" + config + "'");
     ASSERT_EQ(calibrated.exit_code, 0) << calibrated.err;
     for (const std::string imu : {" --imu-topic none", ""}) {
-      for (const std::string command :
-           {"detect '" + path + "'" + imu + " --config '" + config + "' -o OUT",
-            "calibrate '" + path + "'" + imu + " --stats-out OUT"}) {
+      const std::vector<std::string> commands = {
+          "detect '" + path + "'" + imu + " --config '" + config + "' -o OUT",
+          "calibrate '" + path + "'" + imu + " --stats-out OUT"};
+      for (const std::string& command : commands) {
         for (const std::string verbosity : {"", " -v"}) {
           const std::string out_whole = dir.File("whole.out");
           std::string args = command + verbosity;
