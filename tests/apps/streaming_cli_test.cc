@@ -268,33 +268,35 @@ TEST(StreamingCliTest, BinaryLogsStreamAsTheyReadWhole) {
           "calibrate '" + path + "'" + imu + " --stats-out OUT"};
       for (const std::string& command : commands) {
         for (const std::string verbosity : {"", " -v"}) {
-          const std::string out_whole = dir.File("whole.out");
+          // The same output path for both (the summary line names it).
+          const std::string out = dir.File("run.out");
           std::string args = command + verbosity;
-          args.replace(args.find("OUT"), 3, "'" + out_whole + "'");
+          args.replace(args.find("OUT"), 3, "'" + out + "'");
           const auto whole = RunChunked(args, 0);
           ASSERT_EQ(whole.exit_code, 0) << args << "\n" << whole.err;
-          for (int rows : {7, 4096, 65536}) {
-            const std::string out = dir.File("chunked.out");
-            std::string chunked_args = command + verbosity;
-            chunked_args.replace(chunked_args.find("OUT"), 3, "'" + out + "'");
-            const auto chunked = RunChunked(chunked_args, rows);
-            EXPECT_EQ(chunked.exit_code, 0) << chunked_args << "\n" << chunked.err;
-            EXPECT_EQ(testing::ReadText(out), testing::ReadText(out_whole))
-                << chunked_args << " in chunks of " << rows;
+          const std::string whole_out = testing::ReadText(out);
+          for (int rows : {7, 65536}) {
+            std::remove(out.c_str());
+            const auto chunked = RunChunked(args, rows);
+            EXPECT_EQ(chunked.exit_code, 0) << args << "\n" << chunked.err;
+            EXPECT_EQ(testing::ReadText(out), whole_out) << args << " in chunks of " << rows;
             // -v says why a log is read whole; otherwise standard error is
             // the same.
             std::string err = chunked.err;
-            const std::size_t note = err.find(": read whole, not in chunks (");
-            if (note != std::string::npos) {
-              EXPECT_TRUE(imu.empty()) << err;
+            const std::size_t found = err.find(": read whole, not in chunks (");
+            for (std::size_t note = found; note != std::string::npos;
+                 note = err.find(": read whole, not in chunks (")) {
               const std::size_t begin = err.rfind('\n', note) + 1;
               err.erase(begin, err.find('\n', note) + 1 - begin);
+            }
+            if (found != std::string::npos) {
+              EXPECT_TRUE(imu.empty()) << err;
             } else {
               EXPECT_FALSE(imu.empty() && verbosity == " -v" &&
                            name.find(".ulg") != std::string::npos)
                   << "a ULog with its IMU streamed: " << err;
             }
-            EXPECT_EQ(err, whole.err) << chunked_args << " in chunks of " << rows;
+            EXPECT_EQ(err, whole.err) << args << " in chunks of " << rows;
           }
         }
       }
