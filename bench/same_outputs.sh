@@ -5,7 +5,8 @@
 # change a single output): inspect, psd, psd --sliding, calibrate -o and
 # --stats-out, and detect with the config calibrated on the same log, each
 # compared on its output file (but for calibrate's created_utc) and on its
-# standard output and error.
+# standard output and error; and detect and --stats-out with the IMU
+# channel off (--imu-topic none), where the selection streams.
 # Usage: bench/same_outputs.sh BASELINE_LOSTPLOT [BUILD_DIR] [DATA_DIR]
 #   (DATA_DIR defaults to ../shared/data beside the repository.)
 set -uo pipefail
@@ -31,6 +32,7 @@ compare() {
   [[ -e $work/this.out ]] && sed -i '/created_utc:/d' "$work/this.out"
   sed -i "s#$work/base.out#OUT#g" "$work/base.log"
   sed -i "s#$work/this.out#OUT#g" "$work/this.log"
+  sed -i '/: read whole, not in chunks (/d' "$work/this.log"
   if [[ $rb == "$rc" ]] && cmp -s "$work/base.log" "$work/this.log" &&
      { [[ ! -e $work/base.out ]] || cmp -s "$work/base.out" "$work/this.out"; }; then
     same=$((same + 1))
@@ -50,6 +52,17 @@ while IFS= read -r log; do
   compare "calibrate -o $name" calibrate "$log" -o OUT
   if "$candidate" calibrate -q "$log" -o "$work/config.yaml" >/dev/null 2>&1; then
     compare "detect $name" detect "$log" --config "$work/config.yaml" -o OUT
+  fi
+  # The IMU channel off: the selection streams (readers/STREAMING.md); -v
+  # also shows the readers' notes (the candidate's "read whole" line, with
+  # its reason, is the one line allowed to differ there).
+  compare "calibrate --stats-out --imu-topic none $name" calibrate "$log" --imu-topic none \
+    --stats-out OUT
+  if "$candidate" calibrate -q "$log" --imu-topic none -o "$work/config.yaml" >/dev/null 2>&1; then
+    compare "detect --imu-topic none $name" detect "$log" --imu-topic none \
+      --config "$work/config.yaml" -o OUT
+    compare "detect -v --imu-topic none $name" detect -v "$log" --imu-topic none \
+      --config "$work/config.yaml" -o OUT
   fi
 done < <(find "$data" -type f \( -name '*.ulg' -o -name '*.BIN' -o -name '*.bin' -o -name '*.bag' -o -name '*.mcap' \) | sort)
 echo "same: $same, different: $differ"
