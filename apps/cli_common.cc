@@ -102,8 +102,8 @@ readers::ReadOptions ReadOptionsOf(const InputOptions& options) {
   return read_options;
 }
 
-// Says the readers' notes: warnings for what changed the data, the first
-// (the summary) as information, the rest as details.
+}  // namespace
+
 void SayReadNotes(const std::vector<std::string>& notes) {
   for (std::size_t i = 0; i < notes.size(); ++i) {
     const std::string& note = notes[i];
@@ -122,8 +122,6 @@ void SayReadNotes(const std::vector<std::string>& notes) {
     }
   }
 }
-
-}  // namespace
 
 Status LoadStream(const std::string& path, const InputOptions& options,
                   VelocityStream* stream) {
@@ -147,22 +145,21 @@ bool BinaryStreamsInChunks(const std::string& path, const InputOptions& options)
 }
 
 Status StreamBinary(const std::string& path, const InputOptions& options,
-                    const readers::VelocityChunkSink& sink, bool* whole) {
+                    const readers::VelocityChunkSink& sink, std::vector<std::string>* notes,
+                    bool* whole) {
   *whole = true;
   readers::LogInput input;
   if (!readers::OpenLogInput(path, &input).ok()) return Status::Ok();
-  std::vector<std::string> notes;
   std::string whole_reason;
   const Status status = readers::StreamVelocity(input, ReadOptionsOf(options), ChunkRows(),
-                                                sink, &notes, &whole_reason);
+                                                sink, notes, &whole_reason);
   if (!whole_reason.empty()) {
     Detail("read: " + path + ": read whole, not in chunks (" + whole_reason + ")");
+    notes->clear();
     return Status::Ok();
   }
   *whole = false;
-  if (!status.ok()) return status;
-  SayReadNotes(notes);
-  return Status::Ok();
+  return status;
 }
 
 double ResolveRate(const VelocityStream& stream, double requested_hz) {

@@ -97,12 +97,18 @@ bool StreamsInChunks(const std::string& path, const InputOptions& options);
 // The same for the binary logs (readers::StreamVelocity): a regular ULog,
 // DataFlash, ROS 1 bag or MCAP file without --from-poses may stream. For
 // such a `path`, StreamBinary hands its velocity to `sink` in chunks of
-// ChunkRows() samples and then says the readers' notes (as LoadStream
-// does), or sets *whole (saying why with -v) when the selection needs the
-// whole series: the caller then drops what `sink` got and reads it whole.
+// ChunkRows() samples and gives the readers' notes, for SayReadNotes once
+// the caller knows it keeps the result; or sets *whole (saying why with
+// -v) when the selection needs the whole series: the caller then drops
+// what `sink` got and reads it whole.
 bool BinaryStreamsInChunks(const std::string& path, const InputOptions& options);
 Status StreamBinary(const std::string& path, const InputOptions& options,
-                    const readers::VelocityChunkSink& sink, bool* whole);
+                    const readers::VelocityChunkSink& sink, std::vector<std::string>* notes,
+                    bool* whole);
+
+// Says the readers' notes as LoadStream does: warnings for what changed the
+// data, the first (the summary) as information, the rest as details (-v).
+void SayReadNotes(const std::vector<std::string>& notes);
 
 // One pass of an analysis over a chunked input: `begin` once with the
 // sample rate, `add` for every chunk in order (an error, such as a full

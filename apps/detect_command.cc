@@ -351,6 +351,9 @@ class ChunkedDetection {
     return Status::Ok();
   }
 
+  // Whether the intervals could not be counted (Finish then sets *whole).
+  bool overflowed() const { return median_.overflowed(); }
+
   // After the last chunk: the sample rate checked against the whole
   // input's median rate, then the outputs. Sets *whole (writing nothing)
   // when the intervals could not be counted.
@@ -420,10 +423,14 @@ Status RunBinaryChunked(const DetectArgs& args, const DetectorConfig& config,
                         bool* whole) {
   ChunkedDetection detection(args, config);
   LOSTPLOT_RETURN_IF_ERROR(detection.Open());
-  LOSTPLOT_RETURN_IF_ERROR(StreamBinary(
+  std::vector<std::string> notes;
+  const Status status = StreamBinary(
       args.input, args.input_options,
-      [&](const VelocityStream& chunk) { return detection.Add(chunk); }, whole));
+      [&](const VelocityStream& chunk) { return detection.Add(chunk); }, &notes, whole);
+  *whole = *whole || (status.ok() && detection.overflowed());
   if (*whole) return Status::Ok();
+  SayReadNotes(notes);  // As RunFile says them, before an output error.
+  LOSTPLOT_RETURN_IF_ERROR(status);
   SayImuOff(ImuOffReason(args.input, args.config_path, config));
   return detection.Finish(whole);
 }

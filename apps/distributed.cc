@@ -336,15 +336,17 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
     } else if (!(rate_hz > 0.0) && BinaryStreamsInChunks(inputs.front(), input_options)) {
       // A binary log whose selection streams: its rate in chunks too.
       IntervalMedian median;
+      std::vector<std::string> notes;
       ready = StreamBinary(
           inputs.front(), input_options,
           [&](const VelocityStream& chunk) {
             for (double t : chunk.t_s) median.Add(t);
             return Status::Ok();
           },
-          &whole);
+          &notes, &whole);
       whole = whole || median.overflowed();
       if (ready.ok() && !whole) {
+        SayReadNotes(notes);
         rate_hz = NominalRateHz(median.RateHz());
         if (!(rate_hz > 0.0)) {
           ready = Status::Input(inputs.front() +
@@ -414,12 +416,18 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
           std::unique_ptr<calib::ChunkedStatsInput> chunked;
           s = calib::ChunkedStatsInput::Create(inputs[i], local.get(), &chunked);
           if (!s.ok()) return s;
+          std::vector<std::string> notes;
           s = StreamBinary(
               inputs[i], input_options,
-              [&](const VelocityStream& chunk) { return chunked->Add(chunk); }, &whole);
+              [&](const VelocityStream& chunk) { return chunked->Add(chunk); }, &notes,
+              &whole);
           if (!s.ok()) return s;
-          if (!whole) s = chunked->Finish(&p, &flight, &whole);
-          if (!s.ok()) return s;
+          whole = whole || chunked->overflowed();
+          if (!whole) {
+            SayReadNotes(notes);
+            s = chunked->Finish(&p, &flight, &whole);
+            if (!s.ok()) return s;
+          }
         }
         if (whole) {
           VelocityStream stream;

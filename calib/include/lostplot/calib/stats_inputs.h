@@ -85,6 +85,8 @@ class ChunkedStatsInput {
   static Status Create(const std::string& path, CalibrationStats* stats,
                        std::unique_ptr<ChunkedStatsInput>* input);
   Status Add(const VelocityStream& chunk);
+  // Whether the intervals could not be counted (Finish then sets *whole).
+  bool overflowed() const { return median_.overflowed(); }
   Status Finish(InputProvenance* provenance, double* flight_time_s, bool* whole);
 
  private:
