@@ -177,10 +177,16 @@ void ExpectStreamingEqualsWholeFile(const std::string& path, const std::string& 
     if (status.ok()) ExpectSameStreams(stream, whole_stream, what);
   }
   options.block_bytes = blocks.empty() ? 0 : blocks.back();
-  ExpectStreamedSelectionEqualsWhole(path, data, format, options);
+  // A real log at chunks of 1, 3 and 4096 samples; a synthetic one (cut at
+  // every byte, so called once per cut) at one chunk size of 1 to 4 that
+  // changes from cut to cut.
+  const std::vector<std::size_t> chunks =
+      data.size() > 65536 ? std::vector<std::size_t>{1, 3, 4096}
+                          : std::vector<std::size_t>{1 + data.size() % 4};
+  ExpectStreamedSelectionEqualsWhole(path, data, format, options, chunks);
   if (options.imu_topic.empty()) {
     options.imu_topic = "none";
-    ExpectStreamedSelectionEqualsWhole(path, data, format, options);
+    ExpectStreamedSelectionEqualsWhole(path, data, format, options, chunks);
   }
 }
 
