@@ -267,37 +267,35 @@ TEST(StreamingCliTest, BinaryLogsStreamAsTheyReadWhole) {
           "detect '" + path + "'" + imu + " --config '" + config + "' -o OUT",
           "calibrate '" + path + "'" + imu + " --stats-out OUT"};
       for (const std::string& command : commands) {
-        for (const std::string verbosity : {"", " -v"}) {
-          // The same output path for both (the summary line names it).
-          const std::string out = dir.File("run.out");
-          std::string args = command + verbosity;
-          args.replace(args.find("OUT"), 3, "'" + out + "'");
-          const auto whole = RunChunked(args, 0);
-          ASSERT_EQ(whole.exit_code, 0) << args << "\n" << whole.err;
-          const std::string whole_out = testing::ReadText(out);
-          for (int rows : {7, 65536}) {
-            std::remove(out.c_str());
-            const auto chunked = RunChunked(args, rows);
-            EXPECT_EQ(chunked.exit_code, 0) << args << "\n" << chunked.err;
-            EXPECT_EQ(testing::ReadText(out), whole_out) << args << " in chunks of " << rows;
-            // -v says why a log is read whole; otherwise standard error is
-            // the same.
-            std::string err = chunked.err;
-            const std::size_t found = err.find(": read whole, not in chunks (");
-            for (std::size_t note = found; note != std::string::npos;
-                 note = err.find(": read whole, not in chunks (")) {
-              const std::size_t begin = err.rfind('\n', note) + 1;
-              err.erase(begin, err.find('\n', note) + 1 - begin);
-            }
-            if (found != std::string::npos) {
-              EXPECT_TRUE(imu.empty()) << err;
-            } else {
-              EXPECT_FALSE(imu.empty() && verbosity == " -v" &&
-                           name.find(".ulg") != std::string::npos)
-                  << "a ULog with its IMU streamed: " << err;
-            }
-            EXPECT_EQ(err, whole.err) << args << " in chunks of " << rows;
+        // With -v: the details too (all that is said without it, in its
+        // order). The same output path for both (the summary names it).
+        const std::string out = dir.File("run.out");
+        std::string args = command + " -v";
+        args.replace(args.find("OUT"), 3, "'" + out + "'");
+        const auto whole = RunChunked(args, 0);
+        ASSERT_EQ(whole.exit_code, 0) << args << "\n" << whole.err;
+        const std::string whole_out = testing::ReadText(out);
+        for (int rows : {7, 65536}) {
+          std::remove(out.c_str());
+          const auto chunked = RunChunked(args, rows);
+          EXPECT_EQ(chunked.exit_code, 0) << args << "\n" << chunked.err;
+          EXPECT_EQ(testing::ReadText(out), whole_out) << args << " in chunks of " << rows;
+          // -v says why a log is read whole; otherwise standard error is
+          // the same.
+          std::string err = chunked.err;
+          const std::size_t found = err.find(": read whole, not in chunks (");
+          for (std::size_t note = found; note != std::string::npos;
+               note = err.find(": read whole, not in chunks (")) {
+            const std::size_t begin = err.rfind('\n', note) + 1;
+            err.erase(begin, err.find('\n', note) + 1 - begin);
           }
+          if (found != std::string::npos) {
+            EXPECT_TRUE(imu.empty()) << err;
+          } else {
+            EXPECT_FALSE(imu.empty() && name.find(".ulg") != std::string::npos)
+                << "a ULog with its IMU streamed: " << err;
+          }
+          EXPECT_EQ(err, whole.err) << args << " in chunks of " << rows;
         }
       }
     }
