@@ -333,6 +333,27 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
                               ": cannot tell the sample rate (fewer than "
                               "two samples); pass --rate");
       }
+    } else if (!(rate_hz > 0.0) && BinaryStreamsInChunks(inputs.front(), input_options)) {
+      // A binary log whose selection streams: its rate in chunks too.
+      IntervalMedian median;
+      std::vector<std::string> notes;
+      ready = StreamBinary(
+          inputs.front(), input_options,
+          [&](const VelocityStream& chunk) {
+            for (double t : chunk.t_s) median.Add(t);
+            return Status::Ok();
+          },
+          &notes, &whole);
+      whole = whole || median.overflowed();
+      if (ready.ok() && !whole) {
+        SayReadNotes(notes);
+        rate_hz = NominalRateHz(median.RateHz());
+        if (!(rate_hz > 0.0)) {
+          ready = Status::Input(inputs.front() +
+                                ": cannot tell the sample rate (fewer than "
+                                "two samples); pass --rate");
+        }
+      }
     }
     if (!(rate_hz > 0.0) && ready.ok() && whole) {
       VelocityStream first;
@@ -389,6 +410,24 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
           s = calib::AddCsvToStats(inputs[i], build.labels, ChunkRows(),
                                    local.get(), &p, &flight, &whole);
           if (!s.ok()) return s;
+        } else if (BinaryStreamsInChunks(inputs[i], input_options)) {
+          // A binary log whose selection streams (no labels, the IMU
+          // channel off).
+          std::unique_ptr<calib::ChunkedStatsInput> chunked;
+          s = calib::ChunkedStatsInput::Create(inputs[i], local.get(), &chunked);
+          if (!s.ok()) return s;
+          std::vector<std::string> notes;
+          s = StreamBinary(
+              inputs[i], input_options,
+              [&](const VelocityStream& chunk) { return chunked->Add(chunk); }, &notes,
+              &whole);
+          if (!s.ok()) return s;
+          whole = whole || chunked->overflowed();
+          if (!whole) {
+            SayReadNotes(notes);
+            s = chunked->Finish(&p, &flight, &whole);
+            if (!s.ok()) return s;
+          }
         }
         if (whole) {
           VelocityStream stream;
