@@ -11,8 +11,14 @@
 //   BM_CsvReadStream     ReadStreamCsv: the file into the stream's columns.
 //   BM_CsvIntoAnalysis   StreamCsvReader in chunks of 65,536 rows into the
 //                        window analyzer (1 s windows every 0.1 s, the
-//                        PSD of every window): reading into the analysis.
-// bytes_per_second is file bytes per second throughout.
+//                        PSD of every window): reading into the analysis,
+//                        the reader's thread parsing ahead (the default).
+//   BM_CsvIntoAnalysisNoReadAhead  the same with read-ahead off: parsing
+//                        and analysis take turns on one thread.
+// bytes_per_second is file bytes per second throughout. The two
+// IntoAnalysis benchmarks run on two threads when read-ahead is on, so they
+// are timed by the wall clock (UseRealTime) and their CPU column is the
+// whole process's: on a shared machine the wall clock is the noisy one.
 #include <benchmark/benchmark.h>
 #include <fcntl.h>
 #include <unistd.h>
@@ -116,7 +122,7 @@ void BM_CsvReadStream(benchmark::State& state) {
 }
 BENCHMARK(BM_CsvReadStream)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
-void BM_CsvIntoAnalysis(benchmark::State& state) {
+void CsvIntoAnalysis(benchmark::State& state, std::size_t ahead_rows) {
   const HourCsv& f = HourFile();
   AnalyzerOptions options;
   options.signal.sample_rate_hz = 200.0;
@@ -127,6 +133,7 @@ void BM_CsvIntoAnalysis(benchmark::State& state) {
     analyzer->Reset();
     std::unique_ptr<StreamCsvReader> reader;
     StreamCsvReader::Open(f.path, &reader);
+    reader->set_read_ahead_rows(ahead_rows);
     VelocityStream chunk;
     double power = 0.0;
     while (reader->Read(65536, &chunk).ok() && chunk.size() > 0) {
@@ -143,7 +150,24 @@ void BM_CsvIntoAnalysis(benchmark::State& state) {
   state.SetBytesProcessed(state.iterations() * f.bytes);
   state.counters["windows"] = static_cast<double>(windows) / state.iterations();
 }
-BENCHMARK(BM_CsvIntoAnalysis)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
+void BM_CsvIntoAnalysis(benchmark::State& state) {
+  CsvIntoAnalysis(state, StreamCsvReader::kReadAheadRows);
+}
+BENCHMARK(BM_CsvIntoAnalysis)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(1.0)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
+
+void BM_CsvIntoAnalysisNoReadAhead(benchmark::State& state) {
+  CsvIntoAnalysis(state, 0);
+}
+BENCHMARK(BM_CsvIntoAnalysisNoReadAhead)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(1.0)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace lostplot

@@ -17,7 +17,7 @@ lostplot_add_library(detector
     src/welch.cc
     src/window_analyzer.cc
   PUBLIC lostplot::base Eigen3::Eigen
-  PRIVATE PkgConfig::FFTW3 yaml-cpp
+  PRIVATE PkgConfig::FFTW3 yaml-cpp Threads::Threads
 )
 # fast_float (Debian's header-only libfast-float-dev) parses the stream
 # CSV's numbers in its fast path; without it std::from_chars does (the same

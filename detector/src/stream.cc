@@ -8,9 +8,13 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <condition_variable>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <limits>
+#include <mutex>
+#include <thread>
 
 #ifdef LOSTPLOT_HAVE_FAST_FLOAT
 #include <fast_float/fast_float.h>
@@ -566,6 +570,8 @@ Status ReadStreamCsv(const std::string& path, VelocityStream* stream,
   Status status =
       StreamCsvReader::Open(path, &reader, StreamCsvReader::kBlockBytes, limits);
   if (!status.ok()) return status;
+  // One chunk of the whole file: nothing to overlap with.
+  reader->set_read_ahead_rows(0);
   VelocityStream out;
   status = reader->Read(std::numeric_limits<std::size_t>::max(), &out);
   if (!status.ok()) return status;
@@ -595,6 +601,22 @@ Status StreamCsvReader::Open(const std::string& path,
   return Status::Ok();
 }
 
+// The read-ahead: buffer b is the thread's to fill while !full[b], the
+// caller's to take rows from while full[b]; the thread fills 0, 1, 0, ...
+// and stops after an empty buffer (the end) or an error.
+struct StreamCsvReader::Ahead {
+  std::mutex mutex;
+  std::condition_variable changed;
+  VelocityStream buffer[2];
+  Status status[2];
+  std::exception_ptr thrown[2];
+  bool full[2] = {false, false};
+  bool stop = false;
+  int next = 0;            // The buffer the caller takes rows from.
+  std::size_t taken = 0;   // Rows of buffer[next] already handed over.
+  std::thread thread;
+};
+
 StreamCsvReader::StreamCsvReader(std::string path, int fd,
                                  std::size_t file_bytes,
                                  std::size_t block_bytes,
@@ -603,9 +625,21 @@ StreamCsvReader::StreamCsvReader(std::string path, int fd,
       fd_(fd),
       file_bytes_(file_bytes),
       parser_(path_, limits),
-      buffer_(block_bytes) {}
+      buffer_(block_bytes),
+      // Not on a pipe: the caller gets rows as they come, not a buffer's.
+      ahead_rows_(file_bytes > 0 && std::thread::hardware_concurrency() > 1
+                      ? kReadAheadRows
+                      : 0) {}
 
 StreamCsvReader::~StreamCsvReader() {
+  if (ahead_ != nullptr) {
+    {
+      std::lock_guard<std::mutex> lock(ahead_->mutex);
+      ahead_->stop = true;
+    }
+    ahead_->changed.notify_all();
+    ahead_->thread.join();
+  }
   if (fd_ >= 0) ::close(fd_);
 }
 
@@ -635,7 +669,119 @@ Status StreamCsvReader::Fill(bool* more) {
   }
 }
 
+namespace {
+
+// Appends rows [begin, begin + count) of every column `from` has to `to`
+// (whose extra columns are already laid out as `from`'s).
+void AppendRows(const VelocityStream& from, std::size_t begin,
+                std::size_t count, VelocityStream* to) {
+  if (count == 0) return;
+  auto append = [&](const auto& source, auto* target) {
+    if (source.size() < begin + count) return;  // a column the file lacks
+    target->insert(target->end(), source.begin() + begin,
+                   source.begin() + begin + count);
+  };
+  append(from.t_s, &to->t_s);
+  append(from.vx_mps, &to->vx_mps);
+  append(from.vy_mps, &to->vy_mps);
+  append(from.vz_mps, &to->vz_mps);
+  append(from.label, &to->label);
+  append(from.vx_true_mps, &to->vx_true_mps);
+  append(from.vy_true_mps, &to->vy_true_mps);
+  append(from.vz_true_mps, &to->vz_true_mps);
+  append(from.fault, &to->fault);
+  for (std::size_t e = 0; e < from.extra_columns.size(); ++e) {
+    append(from.extra_columns[e], &to->extra_columns[e]);
+  }
+}
+
+}  // namespace
+
 Status StreamCsvReader::Read(std::size_t max_rows, VelocityStream* chunk) {
+  if (ahead_ == nullptr && (ahead_rows_ == 0 || read_without_ahead_)) {
+    read_without_ahead_ = true;
+    const Status status = ReadNow(max_rows, chunk);
+    delivered_ = rows_;
+    return status;
+  }
+  return ReadAhead(max_rows, chunk);
+}
+
+Status StreamCsvReader::ReadAhead(std::size_t max_rows, VelocityStream* chunk) {
+  if (ahead_ == nullptr) {
+    ahead_.reset(new Ahead);
+    ahead_->thread = std::thread([this] {
+      Ahead& a = *ahead_;
+      for (int b = 0;; b ^= 1) {
+        {
+          std::unique_lock<std::mutex> lock(a.mutex);
+          a.changed.wait(lock, [&] { return a.stop || !a.full[b]; });
+          if (a.stop) return;
+        }
+        Status status;
+        std::exception_ptr thrown;
+        try {
+          status = ReadNow(ahead_rows_, &a.buffer[b]);
+        } catch (...) {
+          thrown = std::current_exception();
+        }
+        const bool last = thrown || !status.ok() || a.buffer[b].size() == 0;
+        {
+          std::lock_guard<std::mutex> lock(a.mutex);
+          a.status[b] = std::move(status);
+          a.thrown[b] = thrown;
+          a.full[b] = true;
+        }
+        a.changed.notify_all();
+        if (last) return;
+      }
+    });
+  }
+  Ahead& a = *ahead_;
+  chunk->source = path_;
+  ClearRows(chunk);
+  std::size_t got = 0;
+  while (true) {
+    const int b = a.next;
+    {
+      std::unique_lock<std::mutex> lock(a.mutex);
+      a.changed.wait(lock, [&] { return a.full[b]; });
+    }
+    const VelocityStream& from = a.buffer[b];
+    // The layout and the comments as the reader without read-ahead gives
+    // them (copied only when they change).
+    if (chunk->extra_names != from.extra_names) {
+      chunk->extra_names = from.extra_names;
+    }
+    chunk->extra_columns.resize(from.extra_names.size());
+    if (chunk->comments.size() != from.comments.size()) {
+      chunk->comments = from.comments;
+    }
+    const std::size_t take = std::min(max_rows - got, from.size() - a.taken);
+    AppendRows(from, a.taken, take, chunk);
+    a.taken += take;
+    got += take;
+    // A full chunk ends before the next row, even where that row is an
+    // error (the next Read gives it, as without read-ahead).
+    if (got == max_rows) break;
+    // Buffer b is used up: its error, or the end, or hand it back. The end
+    // and errors stay, so that every later Read gives them again.
+    if (a.thrown[b]) std::rethrow_exception(a.thrown[b]);
+    if (!a.status[b].ok()) return a.status[b];
+    if (from.size() == 0) break;
+    {
+      std::lock_guard<std::mutex> lock(a.mutex);
+      a.full[b] = false;
+    }
+    a.changed.notify_all();
+    a.next = b ^ 1;
+    a.taken = 0;
+  }
+  delivered_ += got;
+  return Status::Ok();
+}
+
+Status StreamCsvReader::ReadNow(std::size_t max_rows, VelocityStream* chunk) {
   chunk->source = path_;
   ClearRows(chunk);
   if (parser_.has_header()) PrepareColumns(parser_, chunk);

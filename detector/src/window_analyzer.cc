@@ -41,6 +41,39 @@ double Sum(const double* x, int n) {
   return (s0 + s1) + (s2 + s3);
 }
 
+// Sum of x, y and z (n values each) in one loop: each exactly as Sum adds
+// it (the same four chains in the same order), three times the chains in
+// flight.
+void Sum3(const double* x, const double* y, const double* z, int n,
+          double sums[3]) {
+  double x0 = 0.0, x1 = 0.0, x2 = 0.0, x3 = 0.0;
+  double y0 = 0.0, y1 = 0.0, y2 = 0.0, y3 = 0.0;
+  double z0 = 0.0, z1 = 0.0, z2 = 0.0, z3 = 0.0;
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    x0 += x[i];
+    x1 += x[i + 1];
+    x2 += x[i + 2];
+    x3 += x[i + 3];
+    y0 += y[i];
+    y1 += y[i + 1];
+    y2 += y[i + 2];
+    y3 += y[i + 3];
+    z0 += z[i];
+    z1 += z[i + 1];
+    z2 += z[i + 2];
+    z3 += z[i + 3];
+  }
+  for (; i < n; ++i) {
+    x0 += x[i];
+    y0 += y[i];
+    z0 += z[i];
+  }
+  sums[0] = (x0 + x1) + (x2 + x3);
+  sums[1] = (y0 + y1) + (y2 + y3);
+  sums[2] = (z0 + z1) + (z2 + z3);
+}
+
 }  // namespace
 
 Status AnalyzerOptions::Validate() const {
@@ -96,13 +129,15 @@ WindowAnalyzer::WindowAnalyzer(const AnalyzerOptions& options)
   until_window_ = window_samples_;
 
   const std::size_t ring = 2 * static_cast<std::size_t>(window_samples_);
-  for (auto* r : {&ring_t_, &ring_x_, &ring_y_, &ring_z_, &ring_speed_}) {
+  for (auto* r : {&ring_x_, &ring_y_, &ring_z_, &ring_speed_}) {
     r->assign(ring, 0.0);
   }
+  ring_t_.assign(window_samples_, 0.0);  // read only at a window's start
   slot_tag_.assign(slots_, -1);
   segment_slot_.assign(segments_, 0);
   slot_psd_.assign(static_cast<std::size_t>(slots_) * geometry_.bins, 0.0);
   missing_.assign(segments_, 0);
+  means_.assign(3 * static_cast<std::size_t>(segments_), 0.0);
   power_.assign(static_cast<std::size_t>(length) + 1, 0.0);
   reversed_.assign(2 * static_cast<std::size_t>(geometry_.bins), 0.0);
   psd_.assign(geometry_.bins, 0.0);
@@ -166,12 +201,13 @@ PushEvent WindowAnalyzer::Push(double t_s, double vx_mps, double vy_mps,
   }
   has_last_ = true;
   last_t_s_ = t_s;
-  // Store the sample twice so that any N consecutive samples are contiguous.
+  // Store the sample twice so that any N consecutive samples are contiguous
+  // (the time once: only a window's first is read).
   const std::size_t n = static_cast<std::size_t>(window_samples_);
   const std::size_t at = static_cast<std::size_t>(ring_at_);
   const double speed = std::sqrt(vx_mps * vx_mps + vy_mps * vy_mps +
                                  vz_mps * vz_mps);
-  ring_t_[at] = ring_t_[at + n] = t_s;
+  ring_t_[at] = t_s;
   ring_x_[at] = ring_x_[at + n] = vx_mps;
   ring_y_[at] = ring_y_[at + n] = vy_mps;
   ring_z_[at] = ring_z_[at + n] = vz_mps;
@@ -217,17 +253,27 @@ LOSTPLOT_VECTOR_CLONES void WindowAnalyzer::ComputeWindow() noexcept {
   window_slot_ += hop_slots_;
   if (window_slot_ >= slots_) window_slot_ -= slots_;
   auto slot_of = [&](int j) { return segment_slot_[j]; };
-  auto segment_mean = [&](const double* x) { return Sum(x, length) / length; };
+  auto segment_offset = [&](int m) {
+    return base + static_cast<std::size_t>(missing_[m]) * geometry_.step;
+  };
+  // The means of the missing segments' x, y and z (as Sum(x, L) / L).
+  double* __restrict means = means_.data();
+  for (int m = 0; m < missing; ++m) {
+    const std::size_t offset = segment_offset(m);
+    double sums[3];
+    Sum3(ring_x_.data() + offset, ring_y_.data() + offset,
+         ring_z_.data() + offset, length, sums);
+    for (int a = 0; a < 3; ++a) means[3 * m + a] = sums[a] / length;
+  }
   // x and y of each missing segment in one complex FFT:
   // |X_k|^2 + |Y_k|^2 = (|Z_k|^2 + |Z_{L-k}|^2) / 2 for Z = FFT(x + i y).
   // Every loop below runs over contiguous arrays (the reversed index L - k
   // only on a real array), so that it vectorizes.
   for (int m = 0; m < missing; ++m) {
-    const std::size_t offset = base + static_cast<std::size_t>(missing_[m]) *
-                                          geometry_.step;
+    const std::size_t offset = segment_offset(m);
     const double* __restrict x = ring_x_.data() + offset;
     const double* __restrict y = ring_y_.data() + offset;
-    const double mean_x = segment_mean(x), mean_y = segment_mean(y);
+    const double mean_x = means[3 * m], mean_y = means[3 * m + 1];
     double* __restrict in_flat = &in[0][0];
     for (int i = 0; i < length; ++i) {
       in_flat[2 * i] = (x[i] - mean_x) * window[i];
@@ -248,16 +294,12 @@ LOSTPLOT_VECTOR_CLONES void WindowAnalyzer::ComputeWindow() noexcept {
   // A_k = (Z_k + conj Z_{L-k}) / 2, B_k = (Z_k - conj Z_{L-k}) / 2i.
   for (int m = 0; m < missing; m += 2) {
     const bool pair = m + 1 < missing;
-    const double* __restrict a =
-        ring_z_.data() + base +
-        static_cast<std::size_t>(missing_[m]) * geometry_.step;
-    const double mean_a = segment_mean(a);
+    const double* __restrict a = ring_z_.data() + segment_offset(m);
+    const double mean_a = means[3 * m + 2];
     double* __restrict in_flat = &in[0][0];
     if (pair) {
-      const double* __restrict b =
-          ring_z_.data() + base +
-          static_cast<std::size_t>(missing_[m + 1]) * geometry_.step;
-      const double mean_b = segment_mean(b);
+      const double* __restrict b = ring_z_.data() + segment_offset(m + 1);
+      const double mean_b = means[3 * (m + 1) + 2];
       for (int i = 0; i < length; ++i) {
         in_flat[2 * i] = (a[i] - mean_a) * window[i];
         in_flat[2 * i + 1] = (b[i] - mean_b) * window[i];
@@ -302,16 +344,39 @@ LOSTPLOT_VECTOR_CLONES void WindowAnalyzer::ComputeWindow() noexcept {
       slot_tag_[slot_of(missing_[m])] = position;
     }
   }
-  // Welch average over the window's segments.
+  // Welch average over the window's segments (slot 0 + slot 1 + ..., in
+  // that order, then scaled), and its Sum, in fewer passes.
   double* __restrict psd = psd_.data();
-  std::memcpy(psd, SlotPsd(slot_of(0)), sizeof(double) * bins);
-  for (int j = 1; j < segments_; ++j) {
+  const double* __restrict first = SlotPsd(slot_of(0));
+  if (segments_ == 1) {
+    std::memcpy(psd, first, sizeof(double) * bins);
+  } else {
+    const double* __restrict second = SlotPsd(slot_of(1));
+    for (int k = 0; k < bins; ++k) psd[k] = first[k] + second[k];
+  }
+  for (int j = 2; j < segments_; ++j) {
     const double* __restrict slot = SlotPsd(slot_of(j));
     for (int k = 0; k < bins; ++k) psd[k] += slot[k];
   }
   const double inverse_segments = 1.0 / segments_;
-  for (int k = 0; k < bins; ++k) psd[k] *= inverse_segments;
-  const double total = Sum(psd, bins);
+  // Scaled, and summed as Sum(psd, bins) sums.
+  double t0 = 0.0, t1 = 0.0, t2 = 0.0, t3 = 0.0;
+  int k = 0;
+  for (; k + 4 <= bins; k += 4) {
+    psd[k] *= inverse_segments;
+    psd[k + 1] *= inverse_segments;
+    psd[k + 2] *= inverse_segments;
+    psd[k + 3] *= inverse_segments;
+    t0 += psd[k];
+    t1 += psd[k + 1];
+    t2 += psd[k + 2];
+    t3 += psd[k + 3];
+  }
+  for (; k < bins; ++k) {
+    psd[k] *= inverse_segments;
+    t0 += psd[k];
+  }
+  const double total = (t0 + t1) + (t2 + t3);
   // Mean speed, summed afresh so that no rounding accumulates over a flight.
   const double speed_sum = Sum(ring_speed_.data() + base, window_samples_);
 

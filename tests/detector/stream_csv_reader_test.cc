@@ -123,13 +123,15 @@ std::string WriteText(const testing::TempDir& dir, const std::string& name,
   return path;
 }
 
-// Reads `path` in chunks of `chunk_rows` with blocks of `block_bytes`,
-// appending every chunk.
+// Reads `path` in chunks of `chunk_rows` with blocks of `block_bytes` and
+// read-ahead buffers of `ahead_rows` (0: none), appending every chunk.
 Status ReadChunked(const std::string& path, std::size_t block_bytes,
-                   std::size_t chunk_rows, VelocityStream* all) {
+                   std::size_t chunk_rows, VelocityStream* all,
+                   std::size_t ahead_rows = StreamCsvReader::kReadAheadRows) {
   std::unique_ptr<StreamCsvReader> reader;
   Status status = StreamCsvReader::Open(path, &reader, block_bytes);
   if (!status.ok()) return status;
+  reader->set_read_ahead_rows(ahead_rows);
   VelocityStream chunk;
   bool first = true;
   while (true) {
@@ -187,10 +189,13 @@ TEST(StreamCsvReaderTest, ChunksAndBlocksCutAnywhereGiveTheWholeFile) {
   // Every block size up to a few lines cuts every line at every place.
   for (std::size_t block : {1, 2, 3, 5, 8, 13, 21, 34, 55, 89, 144, 233, 4096}) {
     for (std::size_t rows : {1, 7, 64, 1000}) {
-      VelocityStream chunked;
-      const Status status = ReadChunked(path, block, rows, &chunked);
-      ASSERT_TRUE(status.ok()) << status.message();
-      ExpectSameStream(chunked, whole);
+      // Read-ahead buffers smaller and larger than a chunk, and none.
+      for (std::size_t ahead : {0, 3, 64, 16384}) {
+        VelocityStream chunked;
+        const Status status = ReadChunked(path, block, rows, &chunked, ahead);
+        ASSERT_TRUE(status.ok()) << status.message();
+        ExpectSameStream(chunked, whole);
+      }
     }
   }
 }
@@ -242,10 +247,12 @@ TEST(StreamCsvReaderTest, PlainFilesEqualLineByLineWhereverCut) {
   ExpectSameStream(in_memory, slow);
   for (std::size_t block : {1, 2, 3, 5, 8, 13, 21, 34, 55, 89, 144, 4096, 1 << 20}) {
     for (std::size_t rows : {1, 7, 64, 1000}) {
-      VelocityStream chunked;
-      const Status status = ReadChunked(path, block, rows, &chunked);
-      ASSERT_TRUE(status.ok()) << status.message();
-      ExpectSameStream(chunked, slow);
+      for (std::size_t ahead : {0, 3, 64, 16384}) {
+        VelocityStream chunked;
+        const Status status = ReadChunked(path, block, rows, &chunked, ahead);
+        ASSERT_TRUE(status.ok()) << status.message();
+        ExpectSameStream(chunked, slow);
+      }
     }
   }
   // A time going back, a value beyond the speed limit, one beyond a
@@ -266,8 +273,11 @@ TEST(StreamCsvReaderTest, PlainFilesEqualLineByLineWhereverCut) {
     EXPECT_EQ(ParseStreamCsv(broken, bad_path, &unused).message(),
               expected.message());
     for (std::size_t block : {1, 7, 64, 4096}) {
-      const Status status = ReadChunked(bad_path, block, 50, &unused);
-      EXPECT_EQ(status.message(), expected.message()) << bad << " block " << block;
+      for (std::size_t ahead : {0, 1, 50, 64, 16384}) {
+        const Status status = ReadChunked(bad_path, block, 50, &unused, ahead);
+        EXPECT_EQ(status.message(), expected.message())
+            << bad << " block " << block << " ahead " << ahead;
+      }
     }
   }
 }
@@ -287,10 +297,72 @@ TEST(StreamCsvReaderTest, ErrorsAtABlockBoundaryNameTheRightLine) {
             std::string::npos)
       << expected.message();
   for (std::size_t block = 1; block <= 40; ++block) {
-    VelocityStream chunked;
-    const Status status = ReadChunked(path, block, 5, &chunked);
-    EXPECT_EQ(status.code(), StatusCode::kInputError);
-    EXPECT_EQ(status.message(), expected.message()) << "block " << block;
+    for (std::size_t ahead : {0, 2, 5, 41, 42, 16384}) {
+      VelocityStream chunked;
+      const Status status = ReadChunked(path, block, 5, &chunked, ahead);
+      EXPECT_EQ(status.code(), StatusCode::kInputError);
+      EXPECT_EQ(status.message(), expected.message())
+          << "block " << block << " ahead " << ahead;
+    }
+  }
+}
+
+// The read-ahead thread parses a later buffer than the one the caller
+// reads: an error there reaches the caller after exactly the rows before
+// it, in the chunk where the reader without read-ahead gives it, and the
+// chunks before are the same.
+TEST(StreamCsvReaderTest, ReadAheadGivesTheSameChunksAndLaterErrors) {
+  testing::TempDir dir;
+  const int rows = 3 * static_cast<int>(StreamCsvReader::kReadAheadRows) + 11;
+  const int bad_row = 2 * static_cast<int>(StreamCsvReader::kReadAheadRows) + 7;
+  std::string good = "t,vx,vy,vz\n", bad = good;
+  for (int i = 0; i < rows; ++i) {
+    const std::string row = FormatNumber(0.005 * i) + ",0.125," +
+                            FormatNumber(0.001 * (i % 97)) + ",-0.5\n";
+    good += row;
+    bad += i == bad_row ? FormatNumber(0.005 * i) + ",0.125,1e5,-0.5\n" : row;
+  }
+  const std::string good_path = WriteText(dir, "good.csv", good);
+  const std::string bad_path = WriteText(dir, "late.csv", bad);
+  VelocityStream whole;
+  const Status expected = ParseStreamCsv(bad, bad_path, &whole);
+  ASSERT_FALSE(expected.ok());
+  EXPECT_NE(expected.message().find(bad_path + ":" +
+                                    std::to_string(bad_row + 2) +
+                                    ": column 'vy' (field 3): value 100000 m/s"),
+            std::string::npos)
+      << expected.message();
+  for (std::size_t chunk_rows : {1000, 16384, 32775, 65536}) {
+    for (const std::string& path : {good_path, bad_path}) {
+      std::unique_ptr<StreamCsvReader> ahead, plain;
+      ASSERT_TRUE(StreamCsvReader::Open(path, &ahead).ok());
+      ASSERT_TRUE(StreamCsvReader::Open(path, &plain).ok());
+      ahead->set_read_ahead_rows(StreamCsvReader::kReadAheadRows);
+      plain->set_read_ahead_rows(0);
+      VelocityStream a, p;
+      std::size_t delivered = 0;
+      while (true) {
+        const Status sa = ahead->Read(chunk_rows, &a);
+        const Status sp = plain->Read(chunk_rows, &p);
+        ASSERT_EQ(sa.ok(), sp.ok()) << path << " after " << delivered;
+        if (!sp.ok()) {
+          EXPECT_EQ(path, bad_path);
+          EXPECT_EQ(sa.message(), expected.message());
+          EXPECT_EQ(sp.message(), expected.message());
+          // The rows before the error, in the chunk that reached it.
+          ASSERT_EQ(a.size(), p.size());
+          EXPECT_EQ(delivered + a.size(), static_cast<std::size_t>(bad_row));
+          break;
+        }
+        ExpectSameStream(a, p);
+        if (a.size() == 0) break;
+        delivered += a.size();
+        EXPECT_EQ(ahead->rows(), delivered);
+      }
+      if (path == good_path) {
+        EXPECT_EQ(delivered, static_cast<std::size_t>(rows));
+      }
+    }
   }
 }
 

@@ -210,10 +210,26 @@ class StreamCsvReader {
   // chunk. Errors are ReadStreamCsv's, naming the file, line, column and
   // value; a file without a header or without data rows is an error at its
   // end.
+  //
+  // Read-ahead (on by default for a regular file, not empty, where the
+  // machine has two or more cores; off on a pipe, whose rows the caller
+  // should get as they come): a second thread owned by the reader parses
+  // the next kReadAheadRows rows while the caller works on the chunk it
+  // has (two buffers, filled in turn). Read then hands the same rows, the
+  // same errors at the same row and the same end as the reader without
+  // read-ahead, whatever max_rows the caller asks for.
   Status Read(std::size_t max_rows, VelocityStream* chunk);
 
-  // Data rows read so far.
-  std::size_t rows() const { return rows_; }
+  // Rows a read-ahead buffer holds: large enough that handing a buffer
+  // over costs little beside parsing it, small enough to stay in cache.
+  static constexpr std::size_t kReadAheadRows = 16384;
+  // Sets the read-ahead buffer's rows (0: no second thread, every row is
+  // parsed inside Read). Only before the first Read; tests make it small.
+  void set_read_ahead_rows(std::size_t rows) { ahead_rows_ = rows; }
+  std::size_t read_ahead_rows() const { return ahead_rows_; }
+
+  // Data rows handed to the caller so far.
+  std::size_t rows() const { return delivered_; }
   // Size of the file in bytes when it is a regular file, else 0.
   std::size_t file_bytes() const { return file_bytes_; }
 
@@ -222,6 +238,10 @@ class StreamCsvReader {
                   std::size_t block_bytes, const InputLimits& limits);
   // Reads more bytes after the unparsed tail; false at the end of the file.
   Status Fill(bool* more);
+  // Read without read-ahead (on the caller's thread or the read-ahead's).
+  Status ReadNow(std::size_t max_rows, VelocityStream* chunk);
+  // Read from the read-ahead buffers.
+  Status ReadAhead(std::size_t max_rows, VelocityStream* chunk);
 
   std::string path_;
   int fd_ = -1;
@@ -234,6 +254,11 @@ class StreamCsvReader {
   std::size_t line_number_ = 0;
   std::size_t rows_ = 0;
   std::size_t bytes_read_ = 0;
+  struct Ahead;  // the read-ahead thread and its two buffers
+  std::unique_ptr<Ahead> ahead_;
+  std::size_t ahead_rows_ = 0;
+  bool read_without_ahead_ = false;  // a Read ran without it: stay so
+  std::size_t delivered_ = 0;
 };
 
 // Formats `stream` as CSV text with all its columns.

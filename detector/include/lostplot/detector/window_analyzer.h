@@ -142,7 +142,8 @@ class WindowAnalyzer {
   int new_segments_ = 0;    // segments transformed per full window
   double band_high_hz_ = 0.0;
 
-  // Mirrored rings (2 N values each): sample c sits at c % N and c % N + N.
+  // Mirrored rings (2 N values each): sample c sits at c % N and c % N + N;
+  // times only at c % N (N values).
   std::vector<double> ring_t_, ring_x_, ring_y_, ring_z_, ring_speed_;
   std::int64_t count_ = 0;        // Samples since reset.
   int ring_at_ = 0;               // count_ % N, kept without division.
@@ -157,6 +158,7 @@ class WindowAnalyzer {
   std::vector<std::int64_t> slot_tag_;
   std::vector<double> slot_psd_;
   std::vector<int> missing_;
+  std::vector<double> means_;      // x, y, z mean of each missing segment
   std::vector<int> segment_slot_;  // slot of each segment of this window
   int window_slot_ = 0;   // Slot of the next window's first segment.
   int hop_slots_ = 0;     // H / g
