@@ -23,8 +23,10 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <cstdlib>
 #include <memory>
 #include <random>
@@ -43,6 +45,13 @@ struct HourCsv {
   std::string path;
   std::size_t bytes = 0;
 };
+
+// CPU seconds of `clock` (a thread's or the process's).
+double CpuSeconds(clockid_t clock) {
+  timespec now;
+  clock_gettime(clock, &now);
+  return now.tv_sec + 1e-9 * now.tv_nsec;
+}
 
 const HourCsv& HourFile() {
   static const HourCsv file = [] {
@@ -129,7 +138,10 @@ void CsvIntoAnalysis(benchmark::State& state, std::size_t ahead_rows) {
   std::unique_ptr<WindowAnalyzer> analyzer;
   WindowAnalyzer::Create(options, &analyzer);
   long windows = 0;
+  double caller_cpu_s = 0.0, process_cpu_s = 0.0;
   for (auto _ : state) {
+    const double caller_start = CpuSeconds(CLOCK_THREAD_CPUTIME_ID);
+    const double process_start = CpuSeconds(CLOCK_PROCESS_CPUTIME_ID);
     analyzer->Reset();
     std::unique_ptr<StreamCsvReader> reader;
     StreamCsvReader::Open(f.path, &reader);
@@ -146,9 +158,21 @@ void CsvIntoAnalysis(benchmark::State& state, std::size_t ahead_rows) {
       }
     }
     benchmark::DoNotOptimize(power);
+    reader.reset();  // joins the read-ahead thread
+    caller_cpu_s += CpuSeconds(CLOCK_THREAD_CPUTIME_ID) - caller_start;
+    process_cpu_s += CpuSeconds(CLOCK_PROCESS_CPUTIME_ID) - process_start;
   }
   state.SetBytesProcessed(state.iterations() * f.bytes);
   state.counters["windows"] = static_cast<double>(windows) / state.iterations();
+  // CPU seconds of the caller's thread (analysis, taking rows) and of the
+  // rest of the process (the read-ahead's parsing), per pass; on two free
+  // cores a pass takes about the larger, so bytes over it is the rate the
+  // wall clock shows on an idle machine (on a loaded one it shows less).
+  const double caller = caller_cpu_s / state.iterations();
+  const double other = process_cpu_s / state.iterations() - caller;
+  state.counters["caller_cpu_ms"] = 1e3 * caller;
+  state.counters["other_cpu_ms"] = 1e3 * other;
+  state.counters["two_core_MBps"] = f.bytes / std::max(caller, other) / 1e6;
 }
 
 void BM_CsvIntoAnalysis(benchmark::State& state) {
