@@ -43,8 +43,11 @@ double Sum(const double* x, int n) {
 
 // Sum of x, y and z (n values each) in one loop: each exactly as Sum adds
 // it (the same four chains in the same order), three times the chains in
-// flight.
-void Sum3(const double* x, const double* y, const double* z, int n,
+// flight. Inlined into ComputeWindow, so that it is built for AVX2 with it.
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+inline void Sum3(const double* x, const double* y, const double* z, int n,
           double sums[3]) {
   double x0 = 0.0, x1 = 0.0, x2 = 0.0, x3 = 0.0;
   double y0 = 0.0, y1 = 0.0, y2 = 0.0, y3 = 0.0;
