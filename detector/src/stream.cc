@@ -14,6 +14,7 @@
 #include <exception>
 #include <limits>
 #include <mutex>
+#include <system_error>
 #include <thread>
 
 #ifdef LOSTPLOT_HAVE_FAST_FLOAT
@@ -707,35 +708,46 @@ Status StreamCsvReader::Read(std::size_t max_rows, VelocityStream* chunk) {
   return ReadAhead(max_rows, chunk);
 }
 
+void StreamCsvReader::StartReadAhead() {
+  ahead_->thread = std::thread([this] {
+    Ahead& a = *ahead_;
+    for (int b = 0;; b ^= 1) {
+      {
+        std::unique_lock<std::mutex> lock(a.mutex);
+        a.changed.wait(lock, [&] { return a.stop || !a.full[b]; });
+        if (a.stop) return;
+      }
+      Status status;
+      std::exception_ptr thrown;
+      try {
+        status = ReadNow(ahead_rows_, &a.buffer[b]);
+      } catch (...) {
+        thrown = std::current_exception();
+      }
+      const bool last = thrown || !status.ok() || a.buffer[b].size() == 0;
+      {
+        std::lock_guard<std::mutex> lock(a.mutex);
+        a.status[b] = std::move(status);
+        a.thrown[b] = thrown;
+        a.full[b] = true;
+      }
+      a.changed.notify_all();
+      if (last) return;
+    }
+  });
+}
+
 Status StreamCsvReader::ReadAhead(std::size_t max_rows, VelocityStream* chunk) {
   if (ahead_ == nullptr) {
     ahead_.reset(new Ahead);
-    ahead_->thread = std::thread([this] {
-      Ahead& a = *ahead_;
-      for (int b = 0;; b ^= 1) {
-        {
-          std::unique_lock<std::mutex> lock(a.mutex);
-          a.changed.wait(lock, [&] { return a.stop || !a.full[b]; });
-          if (a.stop) return;
-        }
-        Status status;
-        std::exception_ptr thrown;
-        try {
-          status = ReadNow(ahead_rows_, &a.buffer[b]);
-        } catch (...) {
-          thrown = std::current_exception();
-        }
-        const bool last = thrown || !status.ok() || a.buffer[b].size() == 0;
-        {
-          std::lock_guard<std::mutex> lock(a.mutex);
-          a.status[b] = std::move(status);
-          a.thrown[b] = thrown;
-          a.full[b] = true;
-        }
-        a.changed.notify_all();
-        if (last) return;
-      }
-    });
+    try {
+      StartReadAhead();
+    } catch (const std::system_error&) {
+      // No thread to be had (a process or memory limit): read without.
+      ahead_.reset();
+      read_without_ahead_ = true;
+      return Read(max_rows, chunk);
+    }
   }
   Ahead& a = *ahead_;
   chunk->source = path_;

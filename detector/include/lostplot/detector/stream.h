@@ -242,6 +242,8 @@ class StreamCsvReader {
   Status ReadNow(std::size_t max_rows, VelocityStream* chunk);
   // Read from the read-ahead buffers.
   Status ReadAhead(std::size_t max_rows, VelocityStream* chunk);
+  // Starts the read-ahead thread; throws std::system_error without one.
+  void StartReadAhead();
 
   std::string path_;
   int fd_ = -1;
