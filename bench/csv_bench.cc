@@ -11,14 +11,22 @@
 //   BM_CsvReadStream     ReadStreamCsv: the file into the stream's columns.
 //   BM_CsvIntoAnalysis   StreamCsvReader in chunks of 65,536 rows into the
 //                        window analyzer (1 s windows every 0.1 s, the
-//                        PSD of every window): reading into the analysis.
-// bytes_per_second is file bytes per second throughout.
+//                        PSD of every window): reading into the analysis,
+//                        the reader's thread parsing ahead (the default).
+//   BM_CsvIntoAnalysisNoReadAhead  the same with read-ahead off: parsing
+//                        and analysis take turns on one thread.
+// bytes_per_second is file bytes per second throughout. The two
+// IntoAnalysis benchmarks run on two threads when read-ahead is on, so they
+// are timed by the wall clock (UseRealTime) and their CPU column is the
+// whole process's: on a shared machine the wall clock is the noisy one.
 #include <benchmark/benchmark.h>
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <cstdlib>
 #include <memory>
 #include <random>
@@ -37,6 +45,13 @@ struct HourCsv {
   std::string path;
   std::size_t bytes = 0;
 };
+
+// CPU seconds of `clock` (a thread's or the process's).
+double CpuSeconds(clockid_t clock) {
+  timespec now;
+  clock_gettime(clock, &now);
+  return now.tv_sec + 1e-9 * now.tv_nsec;
+}
 
 const HourCsv& HourFile() {
   static const HourCsv file = [] {
@@ -116,17 +131,21 @@ void BM_CsvReadStream(benchmark::State& state) {
 }
 BENCHMARK(BM_CsvReadStream)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
-void BM_CsvIntoAnalysis(benchmark::State& state) {
+void CsvIntoAnalysis(benchmark::State& state, std::size_t ahead_rows) {
   const HourCsv& f = HourFile();
   AnalyzerOptions options;
   options.signal.sample_rate_hz = 200.0;
   std::unique_ptr<WindowAnalyzer> analyzer;
   WindowAnalyzer::Create(options, &analyzer);
   long windows = 0;
+  double caller_cpu_s = 0.0, process_cpu_s = 0.0;
   for (auto _ : state) {
+    const double caller_start = CpuSeconds(CLOCK_THREAD_CPUTIME_ID);
+    const double process_start = CpuSeconds(CLOCK_PROCESS_CPUTIME_ID);
     analyzer->Reset();
     std::unique_ptr<StreamCsvReader> reader;
     StreamCsvReader::Open(f.path, &reader);
+    reader->set_read_ahead_rows(ahead_rows);
     VelocityStream chunk;
     double power = 0.0;
     while (reader->Read(65536, &chunk).ok() && chunk.size() > 0) {
@@ -139,11 +158,40 @@ void BM_CsvIntoAnalysis(benchmark::State& state) {
       }
     }
     benchmark::DoNotOptimize(power);
+    reader.reset();  // joins the read-ahead thread
+    caller_cpu_s += CpuSeconds(CLOCK_THREAD_CPUTIME_ID) - caller_start;
+    process_cpu_s += CpuSeconds(CLOCK_PROCESS_CPUTIME_ID) - process_start;
   }
   state.SetBytesProcessed(state.iterations() * f.bytes);
   state.counters["windows"] = static_cast<double>(windows) / state.iterations();
+  // CPU seconds of the caller's thread (analysis, taking rows) and of the
+  // rest of the process (the read-ahead's parsing), per pass; on two free
+  // cores a pass takes about the larger, so bytes over it is the rate the
+  // wall clock shows on an idle machine (on a loaded one it shows less).
+  const double caller = caller_cpu_s / state.iterations();
+  const double other = process_cpu_s / state.iterations() - caller;
+  state.counters["caller_cpu_ms"] = 1e3 * caller;
+  state.counters["other_cpu_ms"] = 1e3 * other;
+  state.counters["two_core_MBps"] = f.bytes / std::max(caller, other) / 1e6;
 }
-BENCHMARK(BM_CsvIntoAnalysis)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
+void BM_CsvIntoAnalysis(benchmark::State& state) {
+  CsvIntoAnalysis(state, StreamCsvReader::kReadAheadRows);
+}
+BENCHMARK(BM_CsvIntoAnalysis)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(1.0)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
+
+void BM_CsvIntoAnalysisNoReadAhead(benchmark::State& state) {
+  CsvIntoAnalysis(state, 0);
+}
+BENCHMARK(BM_CsvIntoAnalysisNoReadAhead)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(1.0)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace lostplot
