@@ -120,7 +120,16 @@ std::string SummaryTable(const DetectorConfig& c,
            " Hz: the median window crosses the threshold with added white velocity noise of " +
            Sci(s.detectable.level[0]) + " (m/s)^2/Hz (" + Sci(sigma) +
            " m/s per axis) or jumps of level " + Sci(s.detectable.level[1]) +
-           "; regret " + Fixed(s.detectable.regret, 3) + " (next candidate " +
+           "; chosen by " +
+           (s.detectable.per_flight
+                ? "the per-flight minimax regret over " + std::to_string(s.detectable.flights) +
+                      " flights" +
+                      (s.detectable.degenerate_flights > 0
+                           ? " (" + std::to_string(s.detectable.degenerate_flights) +
+                                 " left out: zero level)"
+                           : std::string())
+                : std::string("the envelope rule")) +
+           ", regret " + Fixed(s.detectable.regret, 3) + " (next candidate " +
            Fixed(s.detectable.runner_up_regret, 3) + "), threshold proxy from " +
            (s.detectable_flights > 0 ? std::to_string(s.detectable_flights) + " flights"
                                      : std::string("all windows")) + "\n";
@@ -315,8 +324,9 @@ void AddCalibrateCommand(CLI::App* app, Runner* runner) {
       "-o,--output", args->output, "Config YAML to write (default: standard output)");
   command->add_option("--name", args->name, "Estimator name to record");
   command->add_option("--cutoff", args->cutoff,
-                      "detectable (one cut-off, the most detectable disturbance) | "
-                      "relative[:FRACTION] | absolute[:POWER] | fixed:HZ")
+                      "detectable (one cut-off, the most detectable disturbance; "
+                      "per-flight minimax regret) | detectable-envelope (the previous "
+                      "default) | relative[:FRACTION] | absolute[:POWER] | fixed:HZ")
       ->capture_default_str();
   command->add_option("--fp-rate", args->fp_rate,
                       "Healthy fraction the threshold lets through, (0, 0.5]")

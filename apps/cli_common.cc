@@ -265,11 +265,12 @@ Status ParseCutoffSpec(const std::string& text, CutoffSpec* spec) {
     return Status::Invalid("--cutoff '" + text + "': '" +
                            text.substr(colon + 1) + "' is not a number");
   }
-  if (rule == "detectable") {
+  if (rule == "detectable" || rule == "detectable-envelope") {
     if (has_value) {
-      return Status::Invalid("--cutoff detectable takes no value, got '" + text + "'");
+      return Status::Invalid("--cutoff " + rule + " takes no value, got '" + text + "'");
     }
     spec->rule = CutoffRule::kDetectable;
+    spec->detectable_envelope = rule == "detectable-envelope";
   } else if (rule == "relative") {
     spec->rule = CutoffRule::kRelative;
     if (has_value) spec->fraction = value;
@@ -296,7 +297,7 @@ Status ParseCutoffSpec(const std::string& text, CutoffSpec* spec) {
     }
   } else {
     return Status::Invalid("--cutoff '" + text +
-                           "': expected detectable, relative[:FRACTION], "
+                           "': expected detectable, detectable-envelope, relative[:FRACTION], "
                            "absolute[:POWER] or fixed:HZ");
   }
   return Status::Ok();

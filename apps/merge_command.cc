@@ -171,7 +171,7 @@ void AddMergeCommand(CLI::App* app, Runner* runner) {
   command->add_option("--name", args->name, "Estimator name to record");
   command
       ->add_option("--cutoff", args->cutoff,
-                   "detectable | relative[:FRACTION] | absolute[:POWER] | fixed:HZ")
+                   "detectable | detectable-envelope | relative[:FRACTION] | absolute[:POWER] | fixed:HZ")
       ->capture_default_str();
   command
       ->add_option("--threshold-pooling", args->threshold_pooling,

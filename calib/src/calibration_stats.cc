@@ -379,6 +379,11 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
   if (flights_used.size() < 2) flights_used.clear();
   if (options.cutoff.rule == CutoffRule::kDetectable) {
     std::vector<double> threshold(g.psd_bins, 0.0), median(g.psd_bins, 0.0);
+    // Per used flight: its own quantile and median (the per-flight rule).
+    const bool per_flight = !options.cutoff.detectable_envelope && !flights_used.empty();
+    std::vector<std::vector<double>> flight_quantile(
+        per_flight ? flights_used.size() : 0, std::vector<double>(g.psd_bins, 0.0));
+    std::vector<std::vector<double>> flight_median = flight_quantile;
     std::vector<std::int64_t> all(buckets_);
     for (int k = 0; k < g.psd_bins; ++k) {
       std::fill(all.begin(), all.end(), 0);
@@ -397,15 +402,26 @@ Status CalibrationStats::ToConfig(const CalibratorOptions& options,
         threshold[k] = HistogramOrderStatistic(all.data(), ExceedanceIndex(n, options.fp_rate), &outside);
       } else {
         std::vector<std::int64_t> own(buckets_);
-        for (int j : flights_used) {
+        for (std::size_t u = 0; u < flights_used.size(); ++u) {
+          const int j = flights_used[u];
           FlightCell(j, k, own.data());
-          threshold[k] = std::max(threshold[k], HistogramOrderStatistic(
-              own.data(), ExceedanceIndex(flight_windows_[j], options.fp_rate), &outside));
+          const double quantile = HistogramOrderStatistic(
+              own.data(), ExceedanceIndex(flight_windows_[j], options.fp_rate), &outside);
+          threshold[k] = std::max(threshold[k], quantile);
+          if (!per_flight) continue;
+          const std::int64_t nj = flight_windows_[j];
+          double own_median = HistogramOrderStatistic(own.data(), nj / 2, &outside);
+          if (nj % 2 == 0) {
+            own_median = 0.5 * (own_median + HistogramOrderStatistic(own.data(), nj / 2 - 1, &outside));
+          }
+          flight_quantile[u][k] = quantile;
+          flight_median[u][k] = own_median;
         }
       }
     }
     s.detectable = ChooseDetectableCutoff(threshold, median, df, nyquist_hz,
-                                          {Disturbance::kWhite}, s.relative_error_bound);
+                                          {Disturbance::kWhite}, s.relative_error_bound,
+                                          flight_quantile, flight_median);
     s.flights = static_cast<int>(flights_used.size());
     if (s.detectable.bin < 0) {
       return Status::Input("no healthy power above any candidate cut-off (0 < f < fs/2) in " +

@@ -284,11 +284,104 @@ double DisturbanceTailPower(Disturbance disturbance, int k, double df_hz,
   return sum * df_hz;
 }
 
+namespace {
+
+// The per-flight minimax regret of ChooseDetectableCutoff over its
+// candidates (level: the envelope's levels per disturbance and candidate).
+// False (leaving *out) with fewer than two flights whose least level is
+// above 0.
+bool ChooseFlightRegret(const std::vector<int>& candidates,
+                        const std::vector<std::vector<double>>& quantile,
+                        const std::vector<std::vector<double>>& median,
+                        const std::vector<double> (&level)[kDisturbances], double df_hz,
+                        int n, double nyquist_hz, double relative_error,
+                        DetectableCutoff* out) {
+  const std::size_t flights = std::min(quantile.size(), median.size());
+  if (flights < 2) return false;
+  const std::size_t m = candidates.size();
+  std::vector<double> white_g(m);
+  for (std::size_t c = 0; c < m; ++c) {
+    white_g[c] = DisturbanceTailPower(Disturbance::kWhite, candidates[c], df_hz, n, nyquist_hz);
+  }
+  // Flight j's level at candidate c from its Q and m scaled by (q, md).
+  auto flight_level = [&](std::size_t j, std::size_t c, double q, double md) {
+    const std::size_t k = static_cast<std::size_t>(candidates[c]);
+    if (k >= quantile[j].size() || k >= median[j].size()) return 0.0;
+    const double v = std::max(0.0, quantile[j][k] * q - median[j][k] * md) / white_g[c];
+    return std::isfinite(v) ? v : 0.0;
+  };
+  std::vector<std::size_t> used;
+  std::vector<double> best;
+  int degenerate = 0;
+  for (std::size_t j = 0; j < flights; ++j) {
+    double b = INFINITY;
+    for (std::size_t c = 0; c < m; ++c) b = std::min(b, flight_level(j, c, 1.0, 1.0));
+    if (b > 0.0 && std::isfinite(b)) {
+      used.push_back(j);
+      best.push_back(b);
+    } else {
+      ++degenerate;
+    }
+  }
+  if (used.size() < 2) return false;
+  std::vector<double> regret(m, 0.0);
+  for (std::size_t c = 0; c < m; ++c) {
+    for (std::size_t u = 0; u < used.size(); ++u) {
+      regret[c] = std::max(regret[c], flight_level(used[u], c, 1.0, 1.0) / best[u]);
+    }
+  }
+  std::size_t chosen = 0;
+  for (std::size_t c = 1; c < m; ++c) {
+    if (regret[c] < regret[chosen]) chosen = c;
+  }
+  out->bin = candidates[chosen];
+  out->regret = regret[chosen];
+  out->runner_up_regret = INFINITY;
+  for (std::size_t c = 0; c < m; ++c) {
+    if (c != chosen) out->runner_up_regret = std::min(out->runner_up_regret, regret[c]);
+  }
+  for (int d = 0; d < kDisturbances; ++d) out->level[d] = level[d][chosen];
+  out->per_flight = true;
+  out->flights = static_cast<int>(used.size());
+  out->degenerate_flights = degenerate;
+  // Marginal: the regret intervals when every Q_j and m_j may be off by
+  // (1 + e), as for the envelope rule.
+  if (relative_error > 0.0) {
+    const double e = 1.0 + relative_error;
+    std::vector<double> best_lo(used.size(), INFINITY), best_hi(used.size(), INFINITY);
+    for (std::size_t u = 0; u < used.size(); ++u) {
+      for (std::size_t c = 0; c < m; ++c) {
+        best_lo[u] = std::min(best_lo[u], flight_level(used[u], c, 1.0 / e, e));
+        best_hi[u] = std::min(best_hi[u], flight_level(used[u], c, e, 1.0 / e));
+      }
+    }
+    auto regret_bound = [&](std::size_t c, bool upper) {
+      double r = 0.0;
+      for (std::size_t u = 0; u < used.size(); ++u) {
+        const double v = upper ? flight_level(used[u], c, e, 1.0 / e)
+                               : flight_level(used[u], c, 1.0 / e, e);
+        const double den = upper ? best_lo[u] : best_hi[u];
+        r = std::max(r, den > 0.0 ? v / den : INFINITY);
+      }
+      return r;
+    };
+    const double chosen_upper = regret_bound(chosen, true);
+    for (std::size_t c = 0; c < m && !out->marginal; ++c) {
+      if (c != chosen && regret_bound(c, false) <= chosen_upper) out->marginal = true;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
 DetectableCutoff ChooseDetectableCutoff(const std::vector<double>& threshold,
                                         const std::vector<double>& median,
                                         double df_hz, double nyquist_hz,
                                         const std::vector<Disturbance>& chosen_for,
-                                        double relative_error) {
+                                        double relative_error,
+                                        const std::vector<std::vector<double>>& flight_quantile,
+                                        const std::vector<std::vector<double>>& flight_median) {
   DetectableCutoff out;
   const int n = static_cast<int>(std::min(threshold.size(), median.size()));
   // Per candidate and disturbance: the level d = (T - m) / G that lifts the
@@ -311,6 +404,10 @@ DetectableCutoff ChooseDetectableCutoff(const std::vector<double>& threshold,
     }
   }
   if (candidates.empty()) return out;
+  if (ChooseFlightRegret(candidates, flight_quantile, flight_median, level, df_hz, n,
+                         nyquist_hz, relative_error, &out)) {
+    return out;
+  }
   // Regret: the worst, over disturbances, of a candidate's level relative to
   // the best level for that disturbance at any candidate.
   std::vector<double> regret(candidates.size(), 0.0);
@@ -377,7 +474,9 @@ void TailStatistics(const WindowTable& table,
                     std::int64_t min_flight_windows,
                     std::vector<double>* threshold_m2_s2,
                     std::vector<double>* median_m2_s2, int* flights,
-                    const LogGrid* grid) {
+                    const LogGrid* grid,
+                    std::vector<std::vector<double>>* flight_quantile_m2_s2,
+                    std::vector<std::vector<double>>* flight_median_m2_s2) {
   const int bins = table.bins;
   const double df = table.bin_width_hz;
   // Rows grouped by flight (input), each group contiguous.
@@ -412,6 +511,13 @@ void TailStatistics(const WindowTable& table,
   }
   threshold_m2_s2->assign(bins, 0.0);
   median_m2_s2->assign(bins, 0.0);
+  const bool per_flight = by_flight && flight_quantile_m2_s2 && flight_median_m2_s2;
+  if (flight_quantile_m2_s2) {
+    flight_quantile_m2_s2->assign(per_flight ? used.size() : 0, std::vector<double>(bins, 0.0));
+  }
+  if (flight_median_m2_s2) {
+    flight_median_m2_s2->assign(per_flight ? used.size() : 0, std::vector<double>(bins, 0.0));
+  }
   if (n == 0) return;
   std::vector<double> column(n);
   for (int k = 0; k < bins; ++k) {
@@ -423,12 +529,16 @@ void TailStatistics(const WindowTable& table,
       continue;
     }
     double envelope = 0.0;
-    for (std::size_t g : used) {
-      envelope = std::max(
-          envelope, ExceedanceThreshold(
-                        std::vector<double>(first + static_cast<std::ptrdiff_t>(group_start[g]),
-                                            first + static_cast<std::ptrdiff_t>(group_start[g + 1])),
-                        fp_rate));
+    for (std::size_t u = 0; u < used.size(); ++u) {
+      const std::size_t g = used[u];
+      std::vector<double> own(first + static_cast<std::ptrdiff_t>(group_start[g]),
+                              first + static_cast<std::ptrdiff_t>(group_start[g + 1]));
+      const double quantile = ExceedanceThreshold(own, fp_rate);
+      envelope = std::max(envelope, quantile);
+      if (per_flight) {
+        (*flight_quantile_m2_s2)[u][k] = quantile;
+        (*flight_median_m2_s2)[u][k] = Median(&own);
+      }
     }
     (*threshold_m2_s2)[k] = envelope;
   }
@@ -481,9 +591,14 @@ Status LearnCutoffs(const WindowTable& table,
     std::vector<double> threshold, median;
     int flights = 0;
     const LogGrid grid(options.cutoff_grid);
+    std::vector<std::vector<double>> flight_quantile, flight_median;
+    const bool envelope = options.cutoff.detectable_envelope;
     TailStatistics(table, healthy, options.fp_rate, options.min_flight_windows,
-                   &threshold, &median, &flights, &grid);
-    summary->detectable = ChooseDetectableCutoff(threshold, median, df, nyquist_hz);
+                   &threshold, &median, &flights, &grid,
+                   envelope ? nullptr : &flight_quantile, envelope ? nullptr : &flight_median);
+    summary->detectable = ChooseDetectableCutoff(threshold, median, df, nyquist_hz,
+                                                 {Disturbance::kWhite}, 0.0,
+                                                 flight_quantile, flight_median);
     summary->detectable_flights = flights;
     if (summary->detectable.bin < 0) {
       return Status::Input(

@@ -226,6 +226,17 @@ struct DetectableCutoff {
   // another candidate's regret could be below the chosen one's once every
   // T and m may be off by a factor (1 + e) either way.
   bool marginal = false;
+  // Which rule chose: true for the per-flight minimax regret (the default
+  // with two or more flights), false for the envelope rule (the previous
+  // default: one member, the envelope of the flights' quantiles against the
+  // pooled median). With per_flight, regret and runner_up_regret are the
+  // worst flight's regret, and `flights` the flights that took part.
+  bool per_flight = false;
+  int flights = 0;
+  // Flights left out of the per-flight minimax because their least level
+  // is 0 (their own quantile equals their median at some candidate: a
+  // constant or quantised tail there, where no regret is defined).
+  int degenerate_flights = 0;
 };
 
 // The detectable cut-off from, per PSD bin k = 0 .. n - 1 (n >= 3), the
@@ -238,11 +249,24 @@ struct DetectableCutoff {
 // motion band and lost PR-AUC (calib/DETECTABLE.md). Deterministic (ties:
 // the lowest k). Works for any score that is a tail power of a PSD (a
 // second signal calibrates with it too).
+//
+// With flight_quantile and flight_median (one vector of n per calibration
+// flight: the flight's own (1 - fp_rate) quantile Q_j(f_k) and median
+// m_j(f_k) of its tail powers) and at least two flights whose least level
+// is above 0: the per-flight minimax regret instead (the default, see
+// calib/DETECTABLE.md), over the same candidates: d_j(k) = max(0, Q_j - m_j)
+// / G(k) for white noise, regret_j(k) = d_j(k) / min_k' d_j(k'), and the k
+// minimising max_j regret_j(k) (ties: the lowest k). A flight whose least
+// level is 0 is left out (counted in degenerate_flights); with fewer than
+// two flights left, the envelope rule above. The levels reported are the
+// envelope's (T against m) at the chosen bin either way.
 DetectableCutoff ChooseDetectableCutoff(
     const std::vector<double>& threshold, const std::vector<double>& median,
     double df_hz, double nyquist_hz,
     const std::vector<Disturbance>& chosen_for = {Disturbance::kWhite},
-    double relative_error = 0.0);
+    double relative_error = 0.0,
+    const std::vector<std::vector<double>>& flight_quantile = {},
+    const std::vector<std::vector<double>>& flight_median = {});
 
 // Per PSD bin k of `table`, over the windows `rows`: the median tail power
 // m(f_k) and the threshold proxy of the next-flight rule, the largest of the
@@ -251,13 +275,18 @@ DetectableCutoff ChooseDetectableCutoff(
 // the quantile of all rows. Sets *flights to the flights used (0 when the
 // quantile of all rows was taken). With `grid`, every window's tail power
 // is read at the grid's resolution first (LogGrid::Read), as the
-// statistics' histograms hold it.
+// statistics' histograms hold it. With flight_quantile_m2_s2 and
+// flight_median_m2_s2, also every used flight's own quantile and median per
+// bin (empty when the quantile of all rows was taken), for the per-flight
+// rule of ChooseDetectableCutoff.
 void TailStatistics(const WindowTable& table,
                     const std::vector<std::size_t>& rows, double fp_rate,
                     std::int64_t min_flight_windows,
                     std::vector<double>* threshold_m2_s2,
                     std::vector<double>* median_m2_s2, int* flights,
-                    const LogGrid* grid = nullptr);
+                    const LogGrid* grid = nullptr,
+                    std::vector<std::vector<double>>* flight_quantile_m2_s2 = nullptr,
+                    std::vector<std::vector<double>>* flight_median_m2_s2 = nullptr);
 
 struct CalibratorOptions {
   // The estimator's name, recorded in the config.

@@ -91,6 +91,10 @@ struct CutoffSpec {
   double power_m2_s2 = 1e-5;
   // Fixed rule: the cut-off, Hz. Range [0, fs / 2].
   double fixed_hz = 0.0;
+  // Detectable rule: choose with the envelope rule (the previous default,
+  // `--cutoff detectable-envelope`) instead of the per-flight minimax
+  // regret. Calibration only: not written to the config (its cut-off is).
+  bool detectable_envelope = false;
 };
 
 // One speed bin b, covering window speeds [speed_min_mps, speed_max_mps).
