@@ -157,6 +157,59 @@ TEST(DetectableCutoffTest, ChoosesTheMinimaxRegretCandidate) {
             -1);
 }
 
+TEST(DetectableCutoffTest, PerFlightMinimaxRegretAgainstTheEnvelope) {
+  // Two flights of median 1 whose white-noise levels d_j(k) are least at
+  // k = 2 (flight A) and k = 6 (flight B, ten times louder): the envelope of
+  // their quantiles against the pooled median follows B and takes 6; the
+  // per-flight minimax regret, 1 + 0.1 (k - 2)^2 against 1 + 0.1 (k - 6)^2,
+  // takes the middle, 4 (regret 1.4, runner-up 1.9 at 3 and 5).
+  const int n = 21;
+  const double df = 1.0, nyquist = 20.0;
+  auto g = [&](int k) { return DisturbanceTailPower(Disturbance::kWhite, k, df, n, nyquist); };
+  std::vector<std::vector<double>> q(2, std::vector<double>(n, 0.0)), m(2, std::vector<double>(n, 1.0));
+  std::vector<double> threshold(n, 0.0), median(n, 1.0);
+  for (int k = 1; k < n; ++k) {
+    if (!(g(k) > 0.0)) continue;
+    q[0][k] = 1.0 + (1.0 + 0.1 * (k - 2) * (k - 2)) * g(k);
+    q[1][k] = 1.0 + 10.0 * (1.0 + 0.1 * (k - 6) * (k - 6)) * g(k);
+    threshold[k] = std::max(q[0][k], q[1][k]);
+  }
+  const DetectableCutoff envelope = ChooseDetectableCutoff(threshold, median, df, nyquist);
+  EXPECT_EQ(envelope.bin, 6);
+  EXPECT_FALSE(envelope.per_flight);
+  const DetectableCutoff c =
+      ChooseDetectableCutoff(threshold, median, df, nyquist, {Disturbance::kWhite}, 0.0, q, m);
+  EXPECT_EQ(c.bin, 4);
+  EXPECT_TRUE(c.per_flight);
+  EXPECT_EQ(c.flights, 2);
+  EXPECT_EQ(c.degenerate_flights, 0);
+  EXPECT_NEAR(c.regret, 1.4, 1e-12);
+  EXPECT_NEAR(c.runner_up_regret, 1.9, 1e-12);
+  // The levels reported are the envelope's at the chosen bin.
+  EXPECT_NEAR(c.level[0], (threshold[4] - 1.0) / g(4), 1e-12);
+  // A third flight whose quantile equals its median at one candidate has no
+  // regret there (0 / 0): it is left out, and the choice stands.
+  std::vector<std::vector<double>> q3 = q, m3 = m;
+  q3.push_back(q[0]);
+  m3.push_back(m[0]);
+  q3[2][9] = m3[2][9];
+  const DetectableCutoff left_out =
+      ChooseDetectableCutoff(threshold, median, df, nyquist, {Disturbance::kWhite}, 0.0, q3, m3);
+  EXPECT_EQ(left_out.bin, 4);
+  EXPECT_EQ(left_out.flights, 2);
+  EXPECT_EQ(left_out.degenerate_flights, 1);
+  // With fewer than two flights left: the envelope rule.
+  q3[1][9] = m3[1][9];
+  const DetectableCutoff fallback =
+      ChooseDetectableCutoff(threshold, median, df, nyquist, {Disturbance::kWhite}, 0.0, q3, m3);
+  EXPECT_EQ(fallback.bin, envelope.bin);
+  EXPECT_FALSE(fallback.per_flight);
+  const DetectableCutoff one = ChooseDetectableCutoff(
+      threshold, median, df, nyquist, {Disturbance::kWhite}, 0.0, {q[0]}, {m[0]});
+  EXPECT_EQ(one.bin, envelope.bin);
+  EXPECT_FALSE(one.per_flight);
+}
+
 TEST(DetectableCutoffTest, PicksACutoffAboveTheMotionBand) {
   const VelocityStream a = HealthyFlight(120, 1, 0.003);
   const VelocityStream b = HealthyFlight(120, 2, 0.003);
