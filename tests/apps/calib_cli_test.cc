@@ -96,6 +96,31 @@ TEST_F(CalibCliTest, CalibrateWritesAConfigWithProvenanceAndPrintsTheTable) {
   EXPECT_LE(std::fabs(p.provenance.calibration_flagged_fraction * n - 0.015 * n), 1.0);
 }
 
+TEST_F(CalibCliTest, DetectableCutoffSaysWhichRuleChose) {
+  // The default: the per-flight minimax regret over the two flights.
+  EXPECT_NE(calibrate_out_.find("chosen by the per-flight minimax regret over 2 flights"),
+            std::string::npos)
+      << calibrate_out_;
+  // The previous default stays selectable; the config's rule is detectable.
+  const auto r = RunLostplot("calibrate " + Q(File("a.csv")) + " " + Q(File("b.csv")) +
+                             " --no-held-out-check --cutoff detectable-envelope -o " +
+                             Q(File("e.yaml")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("chosen by the envelope rule"), std::string::npos) << r.out;
+  DetectorConfig c;
+  ASSERT_TRUE(LoadDetectorConfig(File("e.yaml"), &c).ok());
+  EXPECT_EQ(c.cutoff.rule, CutoffRule::kDetectable);
+  // One flight: the envelope rule (the quantile of all windows), whatever asked.
+  const auto one = RunLostplot("calibrate " + Q(File("a.csv")) + " -o " + Q(File("o.yaml")));
+  ASSERT_EQ(one.exit_code, 0) << one.err;
+  EXPECT_NE(one.out.find("chosen by the envelope rule"), std::string::npos) << one.out;
+  const auto bad = RunLostplot("calibrate " + Q(File("a.csv")) +
+                               " --cutoff detectable-envelope:3 -o " + Q(File("x.yaml")));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--cutoff detectable-envelope takes no value"), std::string::npos)
+      << bad.err;
+}
+
 TEST_F(CalibCliTest, CalibrateOptionsReachTheConfig) {
   auto r = RunLostplot("calibrate -q " + Q(File("a.csv")) +
                        " --cutoff fixed:25 --fp-rate 0.05 --bin-width 0.2 "
