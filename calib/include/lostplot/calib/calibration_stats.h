@@ -38,7 +38,7 @@
 // buffer reused); a finished one keeps only its populated bucket range per
 // f_k (about 5 kB per flight at 100 Hz, 1 s windows). They carry what the
 // next-flight threshold and the detectable cut-off need (the flights' own
-// quantiles); flights merge by concatenation and are written in a canonical
+// quantiles and medians); flights merge by concatenation and are written in a canonical
 // order, so the text does not depend on the order of merging.
 //
 // Real-time contract: Create and BeginFlight allocate everything; AddWindow

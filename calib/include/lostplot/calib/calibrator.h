@@ -59,9 +59,9 @@
 // windows pooling, said in the summary (NextFlightFactor).
 //
 // The detectable cut-off (CutoffRule::kDetectable, the default): one f_co
-// for every bin, the f_k at which an added disturbance is most detectable
-// under the threshold meant for the next flight; see calib/DETECTABLE.md and
-// ChooseDetectableCutoff.
+// for every bin, the f_k where added noise is most detectable under the next-flight
+// threshold (least worst regret over the flights, else the envelope rule: see
+// calib/DETECTABLE.md and ChooseDetectableCutoff).
 //
 // The held-out check (held_out_check, two or more inputs): for each input j,
 // the calibration (cut-offs and threshold, same options) on the other inputs
