@@ -223,6 +223,9 @@ TEST(DetectableCutoffTest, PicksACutoffAboveTheMotionBand) {
   // One cut-off for every bin, measured or extrapolated.
   for (const SpeedBin& bin : l.config.bins) EXPECT_EQ(bin.cutoff_hz, cutoff_hz);
   EXPECT_EQ(l.summary.detectable_flights, 3);
+  // Chosen by the default, the per-flight minimax regret over the three.
+  EXPECT_TRUE(l.summary.detectable.per_flight);
+  EXPECT_EQ(l.summary.detectable.flights, 3);
 }
 
 TEST(DetectableCutoffTest, WhiteNoiseOfTheReportedLevelIsFlagged) {
