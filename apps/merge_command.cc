@@ -128,6 +128,14 @@ Status MergeStats(const MergeArgs& args) {
        " marginal cut-off bins, " +
        std::to_string(summary.out_of_range_quantiles) +
        " quantiles outside the histogram");
+  if (config.cutoff.rule == CutoffRule::kDetectable && summary.detectable.bin >= 0) {
+    Info("merge: detectable cut-off " + FormatNumber(config.bins.front().cutoff_hz) +
+         " Hz chosen by " +
+         (summary.detectable.per_flight
+              ? "the per-flight minimax regret over " +
+                    std::to_string(summary.detectable.flights) + " flights"
+              : std::string("the envelope rule")));
+  }
   return Status::Ok();
 }
 

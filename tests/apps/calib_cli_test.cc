@@ -119,6 +119,22 @@ TEST_F(CalibCliTest, DetectableCutoffSaysWhichRuleChose) {
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("--cutoff detectable-envelope takes no value"), std::string::npos)
       << bad.err;
+  // merge of the two flights' statistics chooses calibrate's cut-off, by the same rule.
+  for (const char* f : {"a", "b"}) {
+    const auto st = RunLostplot("calibrate -q " + Q(File(std::string(f) + ".csv")) +
+                                " --stats-out " + Q(File(std::string(f) + ".stats")));
+    ASSERT_EQ(st.exit_code, 0) << st.err;
+  }
+  const auto merged = RunLostplot("merge " + Q(File("a.stats")) + " " + Q(File("b.stats")) +
+                                  " -o " + Q(File("m.yaml")));
+  ASSERT_EQ(merged.exit_code, 0) << merged.err;
+  DetectorConfig exact, from_stats;
+  ASSERT_TRUE(LoadDetectorConfig(File("c.yaml"), &exact).ok());
+  ASSERT_TRUE(LoadDetectorConfig(File("m.yaml"), &from_stats).ok());
+  EXPECT_EQ(from_stats.bins.front().cutoff_hz, exact.bins.front().cutoff_hz);
+  EXPECT_NE(merged.err.find("Hz chosen by the per-flight minimax regret over 2 flights"),
+            std::string::npos)
+      << merged.err;
 }
 
 TEST_F(CalibCliTest, CalibrateOptionsReachTheConfig) {
