@@ -128,6 +128,14 @@ Status MergeStats(const MergeArgs& args) {
        " marginal cut-off bins, " +
        std::to_string(summary.out_of_range_quantiles) +
        " quantiles outside the histogram");
+  if (config.cutoff.rule == CutoffRule::kDetectable && summary.detectable.bin >= 0) {
+    Info("merge: detectable cut-off " + FormatNumber(config.bins.front().cutoff_hz) +
+         " Hz chosen by " +
+         (summary.detectable.per_flight
+              ? "the per-flight minimax regret over " +
+                    std::to_string(summary.detectable.flights) + " flights"
+              : std::string("the envelope rule")));
+  }
   return Status::Ok();
 }
 
@@ -171,7 +179,7 @@ void AddMergeCommand(CLI::App* app, Runner* runner) {
   command->add_option("--name", args->name, "Estimator name to record");
   command
       ->add_option("--cutoff", args->cutoff,
-                   "detectable | relative[:FRACTION] | absolute[:POWER] | fixed:HZ")
+                   "detectable | detectable-envelope | relative[:FRACTION] | absolute[:POWER] | fixed:HZ")
       ->capture_default_str();
   command
       ->add_option("--threshold-pooling", args->threshold_pooling,

@@ -96,6 +96,47 @@ TEST_F(CalibCliTest, CalibrateWritesAConfigWithProvenanceAndPrintsTheTable) {
   EXPECT_LE(std::fabs(p.provenance.calibration_flagged_fraction * n - 0.015 * n), 1.0);
 }
 
+TEST_F(CalibCliTest, DetectableCutoffSaysWhichRuleChose) {
+  // The default: the per-flight minimax regret over the two flights.
+  EXPECT_NE(calibrate_out_.find("chosen by the per-flight minimax regret over 2 flights"),
+            std::string::npos)
+      << calibrate_out_;
+  // The previous default stays selectable; the config's rule is detectable.
+  const auto r = RunLostplot("calibrate " + Q(File("a.csv")) + " " + Q(File("b.csv")) +
+                             " --no-held-out-check --cutoff detectable-envelope -o " +
+                             Q(File("e.yaml")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("chosen by the envelope rule"), std::string::npos) << r.out;
+  DetectorConfig c;
+  ASSERT_TRUE(LoadDetectorConfig(File("e.yaml"), &c).ok());
+  EXPECT_EQ(c.cutoff.rule, CutoffRule::kDetectable);
+  // One flight: the envelope rule (the quantile of all windows), whatever asked.
+  const auto one = RunLostplot("calibrate " + Q(File("a.csv")) + " -o " + Q(File("o.yaml")));
+  ASSERT_EQ(one.exit_code, 0) << one.err;
+  EXPECT_NE(one.out.find("chosen by the envelope rule"), std::string::npos) << one.out;
+  const auto bad = RunLostplot("calibrate " + Q(File("a.csv")) +
+                               " --cutoff detectable-envelope:3 -o " + Q(File("x.yaml")));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--cutoff detectable-envelope takes no value"), std::string::npos)
+      << bad.err;
+  // merge of the two flights' statistics chooses calibrate's cut-off, by the same rule.
+  for (const char* f : {"a", "b"}) {
+    const auto st = RunLostplot("calibrate -q " + Q(File(std::string(f) + ".csv")) +
+                                " --stats-out " + Q(File(std::string(f) + ".stats")));
+    ASSERT_EQ(st.exit_code, 0) << st.err;
+  }
+  const auto merged = RunLostplot("merge " + Q(File("a.stats")) + " " + Q(File("b.stats")) +
+                                  " -o " + Q(File("m.yaml")));
+  ASSERT_EQ(merged.exit_code, 0) << merged.err;
+  DetectorConfig exact, from_stats;
+  ASSERT_TRUE(LoadDetectorConfig(File("c.yaml"), &exact).ok());
+  ASSERT_TRUE(LoadDetectorConfig(File("m.yaml"), &from_stats).ok());
+  EXPECT_EQ(from_stats.bins.front().cutoff_hz, exact.bins.front().cutoff_hz);
+  EXPECT_NE(merged.err.find("Hz chosen by the per-flight minimax regret over 2 flights"),
+            std::string::npos)
+      << merged.err;
+}
+
 TEST_F(CalibCliTest, CalibrateOptionsReachTheConfig) {
   auto r = RunLostplot("calibrate -q " + Q(File("a.csv")) +
                        " --cutoff fixed:25 --fp-rate 0.05 --bin-width 0.2 "
