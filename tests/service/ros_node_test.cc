@@ -150,6 +150,21 @@ std::string RosEnv(const TempDir& dir, int port) {
          "' ";
 }
 
+// The IMU tests' healthy flight and its config: simulates dir/h.csv
+// (figure8, seed 1, 30 s at 100 Hz with the IMU columns) and calibrates
+// dir/est.yaml (estimator "est") on it.
+::testing::AssertionResult HealthyImuFlightAndConfig(const TempDir& dir) {
+  const std::string source = LOSTPLOT_SOURCE_DIR;
+  CommandResult r = RunLostplot("simulate -q --scenario '" + source +
+                                "/configs/sim/figure8.yaml' --seed 1 --duration 30 --rate 100 "
+                                "--imu-columns -o '" + dir.File("h.csv") + "'");
+  if (r.exit_code != 0) return ::testing::AssertionFailure() << "simulate: " << r.err;
+  r = RunLostplot("calibrate -q '" + dir.File("h.csv") + "' --name est -o '" +
+                  dir.File("est.yaml") + "'");
+  if (r.exit_code != 0) return ::testing::AssertionFailure() << "calibrate: " << r.err;
+  return ::testing::AssertionSuccess();
+}
+
 // Waits up to 15 s for the master on `port`.
 bool WaitForMaster(int port) {
   for (int i = 0; i < 150; ++i) {
@@ -400,17 +415,11 @@ TEST(RosNodeTest, ImuInputGivesServesBlackBoxDecisions) {
   TempDir dir;
   const ProcessSweep sweep(dir.path());
   const std::string source = LOSTPLOT_SOURCE_DIR;
-  for (const char* run : {"h", "f"}) {
-    const bool faulty = run[0] == 'f';
-    const CommandResult r = RunLostplot(
-        "simulate -q --scenario '" + source + "/configs/sim/figure8.yaml' --seed " +
-        (faulty ? "3" : "1") + " --duration 30 --rate 100 --imu-columns " +
-        (faulty ? "--fault '" + source + "/configs/faults/noise_inflation.yaml' " : "") + "-o '" +
-        dir.File(std::string(run) + ".csv") + "'");
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-  }
-  CommandResult r = RunLostplot("calibrate -q '" + dir.File("h.csv") + "' --name est -o '" +
-                                dir.File("est.yaml") + "'");
+  ASSERT_TRUE(HealthyImuFlightAndConfig(dir));
+  CommandResult r = RunLostplot(
+      "simulate -q --scenario '" + source + "/configs/sim/figure8.yaml' --seed 3 --duration 30 "
+      "--rate 100 --imu-columns --fault '" + source + "/configs/faults/noise_inflation.yaml' -o '" +
+      dir.File("f.csv") + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // Never degraded: each decision's level is its flag (WARN flagged).
   WriteText(dir.File("service.yaml"),
@@ -476,14 +485,7 @@ TEST(RosNodeTest, ImuInputsErrorsExitWithTwoNamingTheEntry) {
   if (!skip.empty()) GTEST_SKIP() << skip;
   TempDir dir;
   const ProcessSweep sweep(dir.path());
-  const std::string source = LOSTPLOT_SOURCE_DIR;
-  CommandResult r = RunLostplot("simulate -q --scenario '" + source +
-                                "/configs/sim/figure8.yaml' --seed 1 --duration 30 --rate 100 "
-                                "--imu-columns -o '" + dir.File("h.csv") + "'");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = RunLostplot("calibrate -q '" + dir.File("h.csv") + "' --name est -o '" +
-                  dir.File("est.yaml") + "'");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_TRUE(HealthyImuFlightAndConfig(dir));
   WriteText(dir.File("service.yaml"),
             "schema_version: 1\nestimators:\n  - name: est\n    config: " + dir.File("est.yaml") +
                 "\n");
@@ -528,13 +530,8 @@ TEST(RosNodeTest, ImuInAnotherFrameWarnsOnceAndIsUsed) {
   TempDir dir;
   const ProcessSweep sweep(dir.path());
   const std::string source = LOSTPLOT_SOURCE_DIR;
-  CommandResult r = RunLostplot("simulate -q --scenario '" + source +
-                                "/configs/sim/figure8.yaml' --seed 1 --duration 30 --rate 100 "
-                                "--imu-columns -o '" + dir.File("h.csv") + "'");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = RunLostplot("calibrate -q '" + dir.File("h.csv") + "' --name est -o '" +
-                  dir.File("est.yaml") + "'");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_TRUE(HealthyImuFlightAndConfig(dir));
+  CommandResult r;
   WriteText(dir.File("service.yaml"),
             "schema_version: 1\ninput: {on_full: block}\nestimators:\n"
             "  - name: est\n    config: est.yaml\n    stale_timeout_s: 60\n");
