@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "lostplot/calib/speed_model.h"
 #include "lostplot/detector/band_metrics.h"
@@ -533,12 +534,12 @@ void TailStatistics(const WindowTable& table,
       const std::size_t g = used[u];
       std::vector<double> own(first + static_cast<std::ptrdiff_t>(group_start[g]),
                               first + static_cast<std::ptrdiff_t>(group_start[g + 1]));
-      const double quantile = ExceedanceThreshold(own, fp_rate);
+      // Both are order statistics of `own`, so the median's reordering
+      // leaves the quantile as it is, and the quantile takes `own` uncopied.
+      if (per_flight) (*flight_median_m2_s2)[u][k] = Median(&own);
+      const double quantile = ExceedanceThreshold(std::move(own), fp_rate);
       envelope = std::max(envelope, quantile);
-      if (per_flight) {
-        (*flight_quantile_m2_s2)[u][k] = quantile;
-        (*flight_median_m2_s2)[u][k] = Median(&own);
-      }
+      if (per_flight) (*flight_quantile_m2_s2)[u][k] = quantile;
     }
     (*threshold_m2_s2)[k] = envelope;
   }
