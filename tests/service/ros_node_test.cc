@@ -531,13 +531,13 @@ TEST(RosNodeTest, ImuInAnotherFrameWarnsOnceAndIsUsed) {
   const ProcessSweep sweep(dir.path());
   const std::string source = LOSTPLOT_SOURCE_DIR;
   ASSERT_TRUE(HealthyImuFlightAndConfig(dir));
-  CommandResult r;
   WriteText(dir.File("service.yaml"),
             "schema_version: 1\ninput: {on_full: block}\nestimators:\n"
             "  - name: est\n    config: est.yaml\n    stale_timeout_s: 60\n");
-  r = RunCommand("/usr/bin/python3 '" + source + "/tests/service/ros_helper.py' write-bag-imu '" +
-                 dir.File("h.csv") + "' '" + dir.File("h.bag") + "' /est/odometry /est/imu '" +
-                 dir.File("lines.txt") + "' est 1000 imu_link");
+  CommandResult r = RunCommand(
+      "/usr/bin/python3 '" + source + "/tests/service/ros_helper.py' write-bag-imu '" +
+      dir.File("h.csv") + "' '" + dir.File("h.bag") + "' /est/odometry /est/imu '" +
+      dir.File("lines.txt") + "' est 1000 imu_link");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const CommandResult serve = RunCommand(std::string("'") + LOSTPLOT_EXE + "' serve --config '" +
                                          dir.File("service.yaml") + "' < '" +
