@@ -117,7 +117,7 @@ TEST(RegressionTest, SmokeCampaignCalibrateEvaluateMatchExpected) {
   // fixed cut-off at least as good (its sweep holds the label-free cut-off)
   {
     const lostplot::testing::CommandResult table = lostplot::testing::RunCommand(
-        "LOSTPLOT='" + std::string(LOSTPLOT_EXE) + "' '" + source + "/scripts/selfcal-table' '" +
+        "LOSTPLOT='" + std::string(LOSTPLOT_EXE) + "' '" + source + "/scripts/selfcal-table' -f '" +
         dir + "/campaign' 2>&1");
     ASSERT_EQ(table.exit_code, 0) << table.out;
     const std::size_t row = table.out.find("| campaign, 100 Hz (2 healthy, 8 faulty) | ");
@@ -142,6 +142,23 @@ TEST(RegressionTest, SmokeCampaignCalibrateEvaluateMatchExpected) {
     EXPECT_GE(best_auc, label_free_auc);
     EXPECT_LE(std::strtod(cells[3].c_str(), nullptr), 1.0);
     EXPECT_NE(cells[6].find("% ("), std::string::npos) << cells[6];  // The held-out check.
+    // AND its -f table splits exactly evaluate's false flags into the
+    // classes, beside evaluate's true flags and precision.
+    const std::size_t flags = table.out.find("| campaign, 100 Hz (2 healthy, 8 faulty) | ", row + 1);
+    ASSERT_NE(flags, std::string::npos) << table.out;
+    std::vector<std::string> f;
+    std::stringstream classes(table.out.substr(flags + 2, table.out.find('\n', flags) - flags - 2));
+    for (std::string cell; std::getline(classes, cell, '|');) f.push_back(cell);
+    ASSERT_GE(f.size(), 11u) << table.out;
+    EXPECT_EQ(std::strtod(f[1].c_str(), nullptr), JsonNumber(json, "true_positives"));
+    const double false_flags = std::strtod(f[2].c_str(), nullptr);
+    EXPECT_EQ(false_flags, JsonNumber(json, "false_positives"));
+    double sum = 0.0;
+    for (int c = 3; c <= 6; ++c) sum += std::strtod(f[c].c_str(), nullptr);
+    EXPECT_EQ(sum, false_flags) << table.out;
+    EXPECT_LE(std::strtod(f[7].c_str(), nullptr), false_flags);
+    EXPECT_NEAR(std::strtod(f[8].c_str(), nullptr), JsonNumber(json, "precision"), 5e-4);
+    EXPECT_GE(std::strtod(f[10].c_str(), nullptr), std::strtod(f[8].c_str(), nullptr));
   }
   // THEN everything matches the checked-in expectation
   const std::string expected_path =
