@@ -327,6 +327,101 @@ def test_online_detector_with_imu_equals_serve_and_detect(tmp_path):
         velocity_only.push_imu(0.0, 0, 0, 9.8, 0, 0, 0)
 
 
+@pytest.fixture(scope="module")
+def imu_flights(tmp_path_factory):
+    """A healthy and a faulty simulated flight with the IMU columns, and a
+    config with the imu block calibrated on the healthy one."""
+    d = tmp_path_factory.mktemp("imu")
+    for name, seed, fault in (("h", 1, None), ("f", 3, "noise_inflation")):
+        args = ["simulate", "-q", "--scenario", "configs/sim/figure8.yaml", "--seed", str(seed),
+                "--duration", "30", "--rate", "100", "--imu-columns", "-o", d / (name + ".csv")]
+        if fault:
+            args += ["--fault", "configs/faults/%s.yaml" % fault]
+        run_cli(*args)
+    run_cli("calibrate", "-q", d / "h.csv", "-o", d / "c.yaml")
+    return d / "h.csv", d / "f.csv", d / "c.yaml"
+
+
+def push_rows(det, s, rows):
+    """Gives `det` the rows of `s` as serve's lines (att, imu, velocity);
+    returns the decisions."""
+    c = s.columns
+    decisions = []
+    for i in rows:
+        det.push_attitude(s.t[i], *[c[k][i] for k in ("qw", "qx", "qy", "qz")])
+        det.push_imu(s.t[i], *[c[k][i] for k in ("ax", "ay", "az", "wx", "wy", "wz")])
+        d = det.push(s.t[i], s.vx[i], s.vy[i], s.vz[i])
+        if d is not None:
+            decisions.append(d)
+    return decisions
+
+
+def test_online_decision_carries_each_channel_as_detect(tmp_path, imu_flights):
+    # GIVEN a faulty flight with the IMU columns and a config with the imu
+    # block, WHEN its rows go into the online Detector, THEN each Decision
+    # holds what detect's CSV has for its window: both channels' ratios,
+    # the IMU score, the combined score and its threshold, the velocity
+    # channel's own flag and the joint one.
+    _, faulty, config = imu_flights
+    header, cols = detect_cli(tmp_path, faulty, config)
+    s = lostplot.read(faulty)
+    det = lostplot.Detector(config)
+    decisions = push_rows(det, s, range(len(s)))
+    assert len(decisions) == len(cols["t_end"])
+    for name in ("imu_score", "imu_ratio", "velocity_ratio", "combined", "joint_threshold"):
+        assert_same_numbers(np.array([getattr(d, name) for d in decisions]), cols[name], name)
+    velocity_flagged = np.array([d.velocity_flagged for d in decisions])
+    flagged = np.array([d.flagged for d in decisions])
+    np.testing.assert_array_equal(velocity_flagged, numbers(cols["velocity_flagged"]) == 1)
+    np.testing.assert_array_equal(flagged, numbers(cols["flagged"]) == 1)
+    imu_ratio = numbers(cols["imu_ratio"])
+    np.testing.assert_array_equal([d.imu_flagged for d in decisions], imu_ratio > 1)
+    # The channels disagree somewhere, so the fields are not copies.
+    assert (velocity_flagged != flagged).any()
+    assert any(d.imu_flagged for d in decisions)
+    assert "imu_ratio=" in repr(next(d for d in decisions if d.scored))
+    # Velocity only: the IMU channel's fields are None, velocity_flagged
+    # is the flag.
+    h = lostplot.read(faulty)
+    plain = lostplot.Stream(h.t, np.stack([h.vx, h.vy, h.vz], axis=1), source="f.csv")
+    velocity_only = lostplot.Detector(lostplot.calibrate([plain]))
+    d = next(x for x in (velocity_only.push(t, vx, vy, vz) for t, vx, vy, vz in
+                         zip(h.t, h.vx, h.vy, h.vz)) if x is not None and x.scored)
+    assert d.imu_score is None and d.imu_ratio is None and d.combined is None
+    assert d.joint_threshold is None and d.imu_flagged is None
+    assert d.velocity_flagged == d.flagged
+
+
+def test_online_detector_keeps_the_last_messages(imu_flights):
+    # GIVEN an online Detector keeping its last 5 messages, WHEN 12 IMU
+    # samples out of order are refused, THEN each raises its own message,
+    # the last 5 are kept and 7 counted as dropped; take_messages() drains.
+    _, faulty, config = imu_flights
+    s = lostplot.read(faulty)
+    det = lostplot.Detector(config, max_messages=5)
+    push_rows(det, s, range(300))
+    assert det.messages == [] and det.messages_dropped == 0
+    old = [float(s.t[10] + 0.001 * k) for k in range(12)]
+    for t in old:
+        with pytest.raises(lostplot.InputError, match=re.escape("imu sample at t = %r s" % t)):
+            det.push_imu(t, 0, 0, 9.8, 0, 0, 0)
+    assert len(det.messages) == 5 and det.messages_dropped == 7
+    assert ["t = %r s" % t in m for m, t in zip(det.messages, old[7:])] == [True] * 5
+    taken = det.take_messages()
+    assert len(taken) == 5 and det.messages == [] and det.messages_dropped == 7
+    # More than the service's 100 reports a second (Python has no wall
+    # clock): every refusal still says its own sample.
+    for k in range(150):
+        t = float(s.t[20] + 1e-4 * k)
+        with pytest.raises(lostplot.InputError, match=re.escape("imu sample at t = %r s" % t)):
+            det.push_imu(t, 0, 0, 9.8, 0, 0, 0)
+    assert len(det.messages) == 5 and det.messages_dropped == 152
+    # The detector goes on deciding as before.
+    assert push_rows(det, s, range(300, 400))
+    with pytest.raises(lostplot.UsageError, match="max_messages"):
+        lostplot.Detector(config, max_messages=0)
+
+
 def test_read_takes_the_imu_topic_as_the_cli(tmp_path):
     path = data("px4_ulog_pyulog/sample_logging_tagged_and_default_params.ulg")
     default = lostplot.read(path)

@@ -450,6 +450,47 @@ TEST_F(ImuCliTest, DetectWithoutTheChannelIsUnchanged) {
   EXPECT_NE(live.err.find("<stdin> has no IMU columns"), std::string::npos) << live.err;
 }
 
+// A stream CSV read in chunks whose sample intervals cannot be counted
+// (more than IntervalMedian::kMaxDistinct distinct ones) is read again
+// whole: detect says that the IMU channel is off once, as for any other
+// input, and writes what the whole read writes.
+TEST_F(ImuCliTest, DetectSaysTheChannelIsOffOnceWhenTheChunkedReadStartsOver) {
+  VelocityStream f1;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("f1.csv"), &f1).ok());
+  DetectorConfig config;
+  ASSERT_TRUE(LoadDetectorConfig(dir_->File("config.yaml"), &config).ok());
+  // The flight over and over at the config's rate, each interval a little
+  // different from every other (jitter of at most 1 % of the period).
+  VelocityStream jittered;
+  const std::size_t rows = IntervalMedian::kMaxDistinct + 5000;
+  const double period_s = 1.0 / config.signal.sample_rate_hz;
+  double t_s = 10.0;
+  for (std::size_t i = 0; i < rows; ++i) {
+    const std::size_t r = i % f1.size();
+    jittered.Append(t_s, f1.vx_mps[r], f1.vy_mps[r], f1.vz_mps[r]);
+    t_s += period_s * (1.0 + 0.01 * static_cast<double>(i % 9973) / 9973.0 +
+                       1e-9 * static_cast<double>(i));
+  }
+  const std::string input = dir_->File("jittered.csv");
+  ASSERT_TRUE(WriteStreamCsv(input, jittered).ok());
+  const std::string args = "detect " + Q(input) + " --config " + Q(dir_->File("config.yaml"));
+  const auto chunked = RunLostplot(args);
+  ASSERT_EQ(chunked.exit_code, 0) << chunked.err.substr(0, 2000);
+  const std::string off = "the IMU channel is off (" + input + " has no IMU columns";
+  std::size_t said = 0;
+  for (std::size_t at = chunked.err.find(off); at != std::string::npos;
+       at = chunked.err.find(off, at + 1)) {
+    ++said;
+  }
+  EXPECT_EQ(said, 1u) << chunked.err;
+  ::setenv("LOSTPLOT_CHUNK_ROWS", "0", 1);
+  const auto whole = RunLostplot(args);
+  ::unsetenv("LOSTPLOT_CHUNK_ROWS");
+  ASSERT_EQ(whole.exit_code, 0) << whole.err.substr(0, 2000);
+  EXPECT_EQ(chunked.out, whole.out);
+  EXPECT_EQ(chunked.err, whole.err);
+}
+
 // Broken IMU input to detect: a missing attitude column, a non-finite
 // value, a latency out of range (file and live mode).
 TEST_F(ImuCliTest, DetectImuErrorsNameFileRowAndColumn) {

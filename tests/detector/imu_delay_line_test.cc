@@ -124,6 +124,31 @@ TEST(ImuDelayLine, APositiveLatencyHoldsRowsBackByIt) {
 // GIVEN a line sized for the stream's rate, warmed up
 // WHEN 20000 more rows pass (jittered stamps, either sign of latency)
 // THEN Push, Pop and Finish allocate nothing.
+// A stream the shifted IMU covers nowhere (a latency longer than the
+// stream, either way): at Finish every row leaves, in order, with NaN (on
+// which ShiftImuColumns fails), the leading ones (L < 0) as the others.
+TEST(ImuDelayLine, NoRowCoveredLeavesEveryRowNaN) {
+  const VelocityStream s = RandomStream(30, 100.0, 7);
+  for (double latency_s : {0.9, -0.9}) {
+    ImuDelayLine line(latency_s, 100.0);
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      double x[6];
+      for (int k = 0; k < 6; ++k) x[k] = s.extra_columns[4 + k][i];
+      line.Push(s.t_s[i], x);
+    }
+    EXPECT_EQ(line.ready(), 0u) << latency_s;
+    EXPECT_EQ(line.waiting(), s.size()) << latency_s;
+    line.Finish();
+    ASSERT_EQ(line.ready(), s.size()) << latency_s;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      double x[6];
+      line.Pop(x);
+      for (int k = 0; k < 6; ++k) EXPECT_TRUE(std::isnan(x[k])) << latency_s << " row " << i;
+    }
+    EXPECT_EQ(line.waiting(), 0u);
+  }
+}
+
 TEST(ImuDelayLine, AllocatesNothingAfterCreation) {
   for (double latency_s : {0.0, 0.05, 0.37, -0.05, -0.6, 1.0}) {
     SCOPED_TRACE("latency " + std::to_string(latency_s) + " s");

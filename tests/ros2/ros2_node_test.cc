@@ -164,12 +164,7 @@ class Peer {
     dds_delete_qos(qos);
     EXPECT_TRUE(WaitMatched(writer)) << name;
     // Wait until the node's reply writer has matched our reply reader.
-    for (int i = 0; i < 500; ++i) {
-      dds_subscription_matched_status_t st;
-      dds_get_subscription_matched_status(reader, &st);
-      if (st.current_count > 0) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
+    EXPECT_TRUE(WaitReaderMatched(reader)) << name;
     const std::uint64_t guid = 0xabcdef0012345678ull;
     const std::int64_t sequence = ++sequence_;
     if (set_bool) {
@@ -204,14 +199,61 @@ class Peer {
     return success;
   }
 
-  bool WaitDiagnosticsMatched() {
-    for (int i = 0; i < 2000; ++i) {
+  // Waits (up to 20 s) until a writer is matched with `reader`.
+  static bool WaitReaderMatched(dds_entity_t reader) {
+    const auto end = Clock::now() + std::chrono::seconds(20);
+    while (Clock::now() < end) {
       dds_subscription_matched_status_t st;
-      dds_get_subscription_matched_status(diagnostics_, &st);
+      dds_get_subscription_matched_status(reader, &st);
       if (st.current_count > 0) return true;
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     return false;
+  }
+  bool WaitDiagnosticsMatched() { return WaitReaderMatched(diagnostics_); }
+
+  // One endpoint as DDS discovery shows it.
+  struct Endpoint {
+    std::string type;
+    dds_reliability_kind_t reliability = DDS_RELIABILITY_BEST_EFFORT;
+    int depth = -1;  // Keep-last depth, -1 for keep-all.
+  };
+  // The endpoints discovery has shown, by "sub TOPIC" or "pub TOPIC", once
+  // every one of `wanted` is among them (or, after 30 s, as they are).
+  std::map<std::string, Endpoint> DiscoveredEndpoints(const std::vector<std::string>& wanted) {
+    const dds_entity_t readers[2] = {
+        dds_create_reader(participant_, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, nullptr, nullptr),
+        dds_create_reader(participant_, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr)};
+    std::map<std::string, Endpoint> endpoints;
+    const auto end = Clock::now() + std::chrono::seconds(30);
+    while (true) {
+      for (int r = 0; r < 2; ++r) {
+        void* samples[256] = {nullptr};
+        dds_sample_info_t infos[256];
+        const int n = dds_read(readers[r], samples, infos, 256, 256);
+        for (int i = 0; i < n; ++i) {
+          const auto* e = static_cast<const dds_builtintopic_endpoint_t*>(samples[i]);
+          if (!infos[i].valid_data) continue;
+          Endpoint endpoint;
+          endpoint.type = e->type_name;
+          dds_duration_t blocking;
+          dds_qget_reliability(e->qos, &endpoint.reliability, &blocking);
+          dds_history_kind_t history;
+          int32_t depth = 0;
+          dds_qget_history(e->qos, &history, &depth);
+          endpoint.depth = history == DDS_HISTORY_KEEP_LAST ? depth : -1;
+          endpoints[(r == 0 ? "sub " : "pub ") + std::string(e->topic_name)] = endpoint;
+        }
+        if (n > 0) dds_return_loan(readers[r], samples, n);
+      }
+      const bool all = std::all_of(wanted.begin(), wanted.end(), [&](const std::string& w) {
+        return endpoints.count(w) > 0;
+      });
+      if (all || Clock::now() >= end) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    for (dds_entity_t reader : readers) dds_delete(reader);
+    return endpoints;
   }
 
   std::vector<Snapshot> snapshots() {
@@ -228,6 +270,29 @@ class Peer {
         if (!snapshots_.empty() && pred(snapshots_.back())) return true;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return false;
+  }
+  // Waits (up to 20 s) until `value` of the snapshots has stayed the same
+  // over `quiet_s` of them (the node publishes at least once a second), so
+  // that nothing written before is still on its way to the node's counts.
+  template <typename Value>
+  bool WaitQuiet(Value value, double quiet_s) {
+    const auto end = Clock::now() + std::chrono::seconds(20);
+    while (Clock::now() < end) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (!snapshots_.empty()) {
+          const auto newest = value(snapshots_.back());
+          std::size_t since = snapshots_.size() - 1;
+          while (since > 0 && value(snapshots_[since - 1]) == newest) --since;
+          if (std::chrono::duration<double>(received_.back() - received_[since]).count() >=
+              quiet_s) {
+            return true;
+          }
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     return false;
   }
@@ -259,6 +324,7 @@ class Peer {
           snapshot[st.hardware_id] = copy;
         }
         snapshots_.push_back(std::move(snapshot));
+        received_.push_back(Clock::now());
       }
       dds_return_loan(diagnostics_, samples, n);
     }
@@ -269,6 +335,7 @@ class Peer {
   std::atomic<bool> stop_{false};
   std::mutex mutex_;
   std::vector<Snapshot> snapshots_;
+  std::vector<Clock::time_point> received_;  // When each snapshot came.
   std::thread reader_thread_;
 };
 
@@ -488,7 +555,9 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
   };
   ASSERT_TRUE(prime(turtle_writer, "turtlebot"));
   ASSERT_TRUE(prime(drone_writer, "drone"));
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ASSERT_TRUE(peer.WaitQuiet([](const Snapshot& s) {
+    return s.count("drone") ? s.at("drone").Value("wrong_frame_samples") : NAN;
+  }, 1.2));
   const double wrong_frame_base = peer.snapshots().back().at("drone").Value("wrong_frame_samples");
   {
     // Merge both by their own clocks, from their first samples.
@@ -794,6 +863,127 @@ TEST_F(Ros2NodeTest, ImuTopicGivesServesBlackBoxDecisions) {
   }, 20.0));
 }
 
+// The IMU path's warnings, as the ROS 1 node's. GIVEN a config with the imu
+// block, WHEN the IMU comes in frame imu_link while the odometry's child
+// frame is base_link, THEN the node warns once, naming both frames, and
+// still uses the IMU (the service never says the IMU is missing). WHEN
+// then 400 odometry samples come in a burst with no IMU to cover them
+// (each waits up to 0.25 s for it), more than the IMU order was sized for
+// (ImuSync::SampleCapacityFor(100 Hz, 0.25 s) = 114), THEN the node says
+// that its queues grew, and every sample is kept.
+TEST_F(Ros2NodeTest, ImuInAnotherFrameIsSaidOnceAndUsedAndAGrownQueueIsSaid) {
+  const std::string src = LOSTPLOT_SOURCE_DIR;
+  ASSERT_EQ(lt::RunLostplot("simulate -q --scenario " + src + "/configs/sim/figure8.yaml "
+                            "--seed 1 --duration 20 --rate 100 --imu-columns -o " +
+                            dir_.File("h.csv")).exit_code, 0);
+  ASSERT_EQ(lt::RunLostplot("calibrate -q " + dir_.File("h.csv") + " --name drone -o " +
+                            dir_.File("imu.yaml")).exit_code, 0);
+  lt::WriteText(dir_.File("service.yaml"),
+                "schema_version: 1\ninput: {on_full: block}\nestimators:\n"
+                "  - name: drone\n    config: imu.yaml\n");
+  VelocityStream h;
+  ASSERT_TRUE(ReadStreamCsv(dir_.File("h.csv"), &h).ok());
+  const std::vector<double>* c[10];
+  const char* names[10] = {"qw", "qx", "qy", "qz", "ax", "ay", "az", "wx", "wy", "wz"};
+  for (int k = 0; k < 10; ++k) {
+    c[k] = h.FindExtra(names[k]);
+    ASSERT_NE(c[k], nullptr) << names[k];
+  }
+  Peer peer(domain_);
+  NodeProcess node({"--config", dir_.File("service.yaml"), "--input",
+                    "drone:/drone/odom:odometry:base_link", "--imu", "drone:/drone/imu",
+                    "--odometry-depth", "1000", "--imu-depth", "2000"},
+                   dir_.File("node.log"));
+  const dds_entity_t odom_writer = peer.OdometryWriter("rt/drone/odom");
+  const dds_entity_t imu_writer = peer.OdometryWriter("rt/drone/imu", sensor_msgs_msg_dds__Imu__desc);
+  ASSERT_TRUE(peer.WaitDiagnosticsMatched());
+  // Row i's IMU, and its odometry `later_s` later, in `frame`.
+  auto write_imu = [&](std::size_t i) {
+    sensor_msgs_msg_dds__Imu_ m;
+    std::memset(&m, 0, sizeof(m));
+    m.header.stamp = StampOf(h.t_s[i] + 1000.0);
+    char frame[] = "imu_link";
+    m.header.frame_id = frame;
+    m.orientation.w = 1.0;
+    m.linear_acceleration = {(*c[4])[i], (*c[5])[i], (*c[6])[i]};
+    m.angular_velocity = {(*c[7])[i], (*c[8])[i], (*c[9])[i]};
+    dds_write(imu_writer, &m);
+  };
+  auto write_odom = [&](std::size_t i, const char* frame, double later_s) {
+    nav_msgs_msg_dds__Odometry_ m;
+    std::memset(&m, 0, sizeof(m));
+    m.header.stamp = StampOf(h.t_s[i] + 1000.0 + later_s);
+    char odom[] = "odom";
+    m.header.frame_id = odom;
+    m.child_frame_id = const_cast<char*>(frame);
+    m.pose.pose.orientation = {(*c[1])[i], (*c[2])[i], (*c[3])[i], (*c[0])[i]};
+    m.twist.twist.linear = {h.vx_mps[i], h.vy_mps[i], h.vz_mps[i]};
+    dds_write(odom_writer, &m);
+  };
+  // Discovery: odometry in a wrong frame (dropped) and the first IMU sample
+  // (its copies out of order, dropped) until the node has seen each.
+  bool primed = false;
+  for (int n = 0; n < 100 && !primed; ++n) {
+    write_odom(0, "priming", 0.0);
+    write_imu(0);
+    primed = peer.WaitFor([](const Snapshot& s) {
+      return s.count("drone") && s.at("drone").Value("wrong_frame_samples") >= 1.0 &&
+             s.at("drone").Value("imu_samples") >= 1.0;
+    }, 0.5);
+  }
+  ASSERT_TRUE(primed);
+  // WHEN 12 s of the flight come at 4x real time, each odometry after its IMU.
+  std::size_t rows = 0;
+  while (rows < h.size() && h.t_s[rows] < h.t_s[0] + 12.0) ++rows;
+  {
+    const auto start = Clock::now();
+    for (std::size_t i = 0; i < rows; ++i) {
+      std::this_thread::sleep_until(start + std::chrono::microseconds(static_cast<long long>(
+                                                (h.t_s[i] - h.t_s[0]) / 4.0 * 1e6)));
+      if (i > 0) write_imu(i);
+      write_odom(i, "base_link", 0.0);
+    }
+  }
+  const double last_s = Stamped(h.t_s[rows - 1] + 1000.0);
+  ASSERT_TRUE(peer.WaitFor([last_s](const Snapshot& s) {
+    return s.count("drone") && s.at("drone").Value("t_end_s") >= last_s - 0.2;
+  }, 20.0)) << lt::ReadText(dir_.File("node.log"));
+  // THEN one warning naming both frames, and the IMU covered every sample.
+  std::string log = lt::ReadText(dir_.File("node.log"));
+  const std::string warning =
+      "drone: IMU /drone/imu is in frame 'imu_link', the odometry's body frame "
+      "(child_frame_id) is 'base_link'";
+  const std::size_t first = log.find(warning);
+  ASSERT_NE(first, std::string::npos) << log;
+  EXPECT_EQ(log.find(warning, first + 1), std::string::npos) << "said twice:\n" << log;
+  EXPECT_EQ(log.find("the IMU channel restarts"), std::string::npos) << log;
+  EXPECT_EQ(log.find("queues now hold"), std::string::npos) << log;
+  EXPECT_EQ(peer.snapshots().back().at("drone").values.at("imu_channel"), "on");
+  const double before = peer.snapshots().back().at("drone").Value("samples");
+
+  // WHEN 400 odometry samples come within 0.2 s, 100 s later, with no IMU.
+  const int burst = 400;
+  for (int k = 0; k < burst; ++k) {
+    write_odom(static_cast<std::size_t>(k), "base_link", 100.0 + h.t_s[rows] - h.t_s[0]);
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+  // THEN the node says its queues grew, and keeps (counts, never rejects) each.
+  const bool all = peer.WaitFor([before, burst](const Snapshot& s) {
+    return s.count("drone") && s.at("drone").Value("samples") == before + burst &&
+           s.at("drone").Value("rejected_samples") == 0.0;
+  }, 20.0);
+  log = lt::ReadText(dir_.File("node.log"));
+  EXPECT_TRUE(all) << log;
+  const std::string grown =
+      "drone: more odometry or IMU samples waited for each other than the IMU order was sized "
+      "for (the config's rate, a 0.25 s hold, 4096 IMU samples): they are all kept, the queues "
+      "now hold ";
+  const std::size_t at = log.find(grown);
+  ASSERT_NE(at, std::string::npos) << log;
+  EXPECT_GT(std::stoi(log.substr(at + grown.size())), 114) << log.substr(at);
+  EXPECT_EQ(node.Stop(), 0) << log;
+}
+
 // Three estimators at 200 Hz in real time with the default sensor-data QoS
 // (best effort, keep last 50): nothing is lost; the node's endpoints carry ROS 2's names,
 // types and QoS.
@@ -820,56 +1010,35 @@ TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
       WriteTwist(writers[w], s, "base_link");
     }
   };
-  // The node's endpoints as DDS discovery shows them.
-  std::map<std::string, std::pair<std::string, dds_reliability_kind_t>> endpoints;
-  std::map<std::string, int> depth;
-  for (const dds_entity_t builtin : {DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, DDS_BUILTIN_TOPIC_DCPSPUBLICATION}) {
-    const dds_entity_t reader = dds_create_reader(peer.participant(), builtin, nullptr, nullptr);
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
-    void* samples[256] = {nullptr};
-    dds_sample_info_t infos[256];
-    const int n = dds_read(reader, samples, infos, 256, 256);
-    for (int i = 0; i < n; ++i) {
-      const auto* e = static_cast<const dds_builtintopic_endpoint_t*>(samples[i]);
-      if (!infos[i].valid_data) continue;
-      dds_reliability_kind_t kind = DDS_RELIABILITY_BEST_EFFORT;
-      dds_duration_t blocking;
-      dds_qget_reliability(e->qos, &kind, &blocking);
-      dds_history_kind_t history;
-      int32_t d = 0;
-      dds_qget_history(e->qos, &history, &d);
-      const std::string key = (builtin == DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION ? "sub " : "pub ") +
-                              std::string(e->topic_name);
-      // Keep the node's endpoints: the peer has no subscription to odom and
-      // publishes no diagnostics.
-      endpoints[key] = {e->type_name, kind};
-      depth[key] = history == DDS_HISTORY_KEEP_LAST ? d : -1;
-    }
-    dds_return_loan(reader, samples, n);
-    dds_delete(reader);
-  }
+  // The node's endpoints as DDS discovery shows them, once all are there
+  // (the peer has no subscription to odom and publishes no diagnostics).
+  std::map<std::string, Peer::Endpoint> endpoints = peer.DiscoveredEndpoints(
+      {"sub rt/robot/a/odom", "sub rt/robot/c/twist", "pub rt/diagnostics",
+       "sub rq/robot/lostplot/learn_healthyRequest", "sub rq/robot/lostplot/b/commitRequest",
+       "sub rq/robot/lostplot/c/reloadRequest", "pub rr/robot/lostplot/commitReply"});
   ASSERT_TRUE(endpoints.count("sub rt/robot/a/odom"));
-  EXPECT_EQ(endpoints["sub rt/robot/a/odom"].first, "nav_msgs::msg::dds_::Odometry_");
-  EXPECT_EQ(endpoints["sub rt/robot/a/odom"].second, DDS_RELIABILITY_BEST_EFFORT);
-  EXPECT_EQ(depth["sub rt/robot/a/odom"], 50);
+  EXPECT_EQ(endpoints["sub rt/robot/a/odom"].type, "nav_msgs::msg::dds_::Odometry_");
+  EXPECT_EQ(endpoints["sub rt/robot/a/odom"].reliability, DDS_RELIABILITY_BEST_EFFORT);
+  EXPECT_EQ(endpoints["sub rt/robot/a/odom"].depth, 50);
   ASSERT_TRUE(endpoints.count("sub rt/robot/c/twist"));
-  EXPECT_EQ(endpoints["sub rt/robot/c/twist"].first, "geometry_msgs::msg::dds_::TwistStamped_");
+  EXPECT_EQ(endpoints["sub rt/robot/c/twist"].type, "geometry_msgs::msg::dds_::TwistStamped_");
   ASSERT_TRUE(endpoints.count("pub rt/diagnostics"));
-  EXPECT_EQ(endpoints["pub rt/diagnostics"].first, "diagnostic_msgs::msg::dds_::DiagnosticArray_");
-  EXPECT_EQ(endpoints["pub rt/diagnostics"].second, DDS_RELIABILITY_RELIABLE);
+  EXPECT_EQ(endpoints["pub rt/diagnostics"].type, "diagnostic_msgs::msg::dds_::DiagnosticArray_");
+  EXPECT_EQ(endpoints["pub rt/diagnostics"].reliability, DDS_RELIABILITY_RELIABLE);
   for (const char* rq : {"sub rq/robot/lostplot/learn_healthyRequest",
                          "sub rq/robot/lostplot/b/commitRequest", "sub rq/robot/lostplot/c/reloadRequest"}) {
     ASSERT_TRUE(endpoints.count(rq)) << rq;
-    EXPECT_EQ(endpoints[rq].second, DDS_RELIABILITY_RELIABLE) << rq;
+    EXPECT_EQ(endpoints[rq].reliability, DDS_RELIABILITY_RELIABLE) << rq;
   }
-  EXPECT_EQ(endpoints["sub rq/robot/lostplot/learn_healthyRequest"].first,
+  EXPECT_EQ(endpoints["sub rq/robot/lostplot/learn_healthyRequest"].type,
             "std_srvs::srv::dds_::SetBool_Request_");
-  EXPECT_EQ(endpoints["pub rr/robot/lostplot/commitReply"].first,
+  ASSERT_TRUE(endpoints.count("pub rr/robot/lostplot/commitReply"));
+  EXPECT_EQ(endpoints["pub rr/robot/lostplot/commitReply"].type,
             "std_srvs::srv::dds_::Trigger_Response_");
 
   // Discovery is over when the node has taken a sample from every writer
   // (DDS drops what a reader gets before it knows the writer): prime with
-  // samples before the flight, then read the counts a heartbeat later.
+  // samples before the flight, then read the counts once they stay still.
   const std::vector<Sample> healthy = ReadStream(dir_.File("healthy.csv"), 0.0);
   auto seen_all = [](const Snapshot& s) {
     for (const char* e : {"a", "b", "c"}) {
@@ -885,7 +1054,13 @@ TEST_F(Ros2NodeTest, NothingLostAt200HzForThreeEstimatorsAndRos2Qos) {
     primed = peer.WaitFor(seen_all, 0.5);
   }
   ASSERT_TRUE(primed);
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ASSERT_TRUE(peer.WaitQuiet([](const Snapshot& s) {
+    std::vector<double> samples;
+    for (const char* e : {"a", "b", "c"}) {
+      samples.push_back(s.count(e) ? s.at(e).Value("samples") : -1.0);
+    }
+    return samples;
+  }, 1.2));
   std::map<std::string, double> base;
   for (const char* e : {"a", "b", "c"}) base[e] = peer.snapshots().back().at(e).Value("samples");
 
