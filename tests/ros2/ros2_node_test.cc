@@ -874,7 +874,7 @@ TEST_F(Ros2NodeTest, ImuTopicGivesServesBlackBoxDecisions) {
 TEST_F(Ros2NodeTest, ImuInAnotherFrameIsSaidOnceAndUsedAndAGrownQueueIsSaid) {
   const std::string src = LOSTPLOT_SOURCE_DIR;
   ASSERT_EQ(lt::RunLostplot("simulate -q --scenario " + src + "/configs/sim/figure8.yaml "
-                            "--seed 1 --duration 20 --rate 100 --imu-columns -o " +
+                            "--seed 1 --duration 30 --rate 100 --imu-columns -o " +
                             dir_.File("h.csv")).exit_code, 0);
   ASSERT_EQ(lt::RunLostplot("calibrate -q " + dir_.File("h.csv") + " --name drone -o " +
                             dir_.File("imu.yaml")).exit_code, 0);
