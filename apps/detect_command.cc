@@ -404,7 +404,6 @@ Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
     *whole = true;
     return Status::Ok();
   }
-  SayImuOff(ImuOffReason(args.input, args.config_path, config));
   ChunkedDetection detection(args, config);
   LOSTPLOT_RETURN_IF_ERROR(detection.Open());
   while (chunk.size() > 0) {
@@ -412,6 +411,13 @@ Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
     status = reader->Read(ChunkRows(), &chunk);
     if (!status.ok()) return status;
   }
+  // Intervals that cannot be counted: RunFile reads it again and says the
+  // IMU line itself.
+  if (detection.overflowed()) {
+    *whole = true;
+    return Status::Ok();
+  }
+  SayImuOff(ImuOffReason(args.input, args.config_path, config));
   return detection.Finish(whole);
 }
 

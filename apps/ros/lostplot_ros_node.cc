@@ -280,12 +280,9 @@ int main(int argc, char** argv) {
           if (!fr.imu_warned && !fr.body.empty() && !m->header.frame_id.empty() &&
               m->header.frame_id != fr.body) {
             fr.imu_warned = true;
-            ROS_WARN("lostplot: %s: IMU %s is in frame '%s', the odometry's body frame "
-                     "(child_frame_id) is '%s': the IMU channel takes the IMU as given in the "
-                     "body frame (no TF is read); publish it in '%s', or a mounting rotation "
-                     "shows as an IMU inconsistency (said once)",
-                     name.c_str(), topic.c_str(), m->header.frame_id.c_str(), fr.body.c_str(),
-                     fr.body.c_str());
+            ROS_WARN("lostplot: %s: %s", name.c_str(),
+                     lostplot::service::ImuFrameMessage(topic, m->header.frame_id, fr.body)
+                         .c_str());
           }
           const double f[3] = {m->linear_acceleration.x, m->linear_acceleration.y,
                                m->linear_acceleration.z};

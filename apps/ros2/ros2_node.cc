@@ -204,6 +204,10 @@ struct Estimator {
   std::int64_t imu_samples = 0;
   std::unique_ptr<service::ImuSync> sync;
   int sync_grown = 0;  // sync->grown() when last said.
+  // The odometry's child frame (the body frame the IMU is taken in), and
+  // whether an IMU in another frame was said.
+  std::string body_frame;
+  bool imu_frame_said = false;
   std::int64_t wrong_frame = 0;
   double last_frame_report_s = -1e9;
   // The DiagnosticStatus strings this node owns.
@@ -552,7 +556,9 @@ struct Ros2Node::Impl : public service::ServiceListener {
     const double t_s = StampSeconds(header);
     const double v_body_mps[3] = {v.x, v.y, v.z};
     if (est.sync && service->imu_on(e) && q != nullptr) {
-      // Held until its IMU has come (Release).
+      // Held until its IMU has come (Release). (The frame is copied only
+      // when it changes.)
+      if (frame != nullptr && est.body_frame != frame) est.body_frame = frame;
       const double world_q_body[4] = {q->w, q->x, q->y, q->z};
       est.sync->AddSample(t_s, v_body_mps, world_q_body, now_s);
       return;
@@ -620,6 +626,13 @@ struct Ros2Node::Impl : public service::ServiceListener {
         const auto* m = static_cast<const sensor_msgs_msg_dds__Imu_*>(samples[i]);
         ++est.imu_samples;
         if (!service->imu_on(e)) continue;
+        const char* frame = m->header.frame_id != nullptr ? m->header.frame_id : "";
+        if (!est.imu_frame_said && !est.body_frame.empty() && frame[0] != 0 &&
+            est.body_frame != frame) {
+          est.imu_frame_said = true;
+          log("lostplot_ros2: " + est.input.estimator + ": " +
+              service::ImuFrameMessage(Name(est.imu_topic), frame, est.body_frame));
+        }
         const double f[3] = {m->linear_acceleration.x, m->linear_acceleration.y,
                              m->linear_acceleration.z};
         const double w[3] = {m->angular_velocity.x, m->angular_velocity.y,

@@ -35,8 +35,10 @@
 // waits for the first IMU sample stamped at or after it (minus the
 // config's imu.latency_s), up to 0.25 s of wall time (service::ImuSync),
 // so that the service has the IMU over the sample's whole interval, as
-// `serve` has with its lines in time order. The DiagnosticStatus says
-// imu_channel on or off and counts imu_samples. Not thread-safe: Run() drives everything on the calling
+// `serve` has with its lines in time order; when more wait than its queues
+// were sized for, they grow (all kept) and the node says so once per
+// growth. The DiagnosticStatus says imu_channel on or off and counts
+// imu_samples. Not thread-safe: Run() drives everything on the calling
 // thread.
 #pragma once
 
@@ -75,7 +77,10 @@ Status ParseInputTopic(const std::string& text, InputTopic* input);
 
 // One estimator's IMU topic (sensor_msgs/msg/Imu: angular_velocity rad/s,
 // linear_acceleration m/s^2, taken in the odometry's child frame; no TF is
-// read), for the IMU channel (detector/IMU_CONSISTENCY.md). The attitude is
+// read), for the IMU channel (detector/IMU_CONSISTENCY.md). An Imu whose
+// header.frame_id is not the odometry's child_frame_id (both non-empty) is
+// still used, and the node warns once per estimator, naming both frames,
+// as the ROS 1 node does. The attitude is
 // the odometry's pose orientation (world from child frame), as the log
 // readers take it from a bag.
 struct ImuTopic {

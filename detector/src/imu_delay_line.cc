@@ -125,14 +125,19 @@ void ImuDelayLine::Finish() {
     return;
   }
   Advance();
-  // The rows the shifted IMU does not reach (the last L seconds' for L >
-  // 0) hold the last covered row's value; with none covered, NaN.
-  double nan[6];
-  std::fill(nan, nan + 6, std::numeric_limits<double>::quiet_NaN());
-  const double* fill = any_covered_ ? last_covered_.x : nan;
-  Ready(nan, any_covered_ ? 0 : leading_);
+  if (any_covered_) {
+    // The rows the shifted IMU does not reach (the last L seconds' for
+    // L > 0) hold the last covered row's value. (No row is leading once
+    // one was covered: Emit gave the leading ones its value.)
+    Ready(last_covered_.x, pending_.size());
+  } else {
+    // No row covered: every row, the leading ones first, leaves with NaN
+    // (ShiftImuColumns fails on such a stream).
+    double nan[6];
+    std::fill(nan, nan + 6, std::numeric_limits<double>::quiet_NaN());
+    Ready(nan, leading_ + pending_.size());
+  }
   leading_ = 0;
-  Ready(fill, pending_.size());
   pending_.clear();
   imu_.clear();
 }

@@ -254,10 +254,11 @@ class Detector:
     det = Detector(config); det.push(t, vx, vy, vz) takes one sample (t in s
     strictly increasing, velocity in m/s, body frame) and returns None or a
     Decision (t_end, speed_mps, bin, cutoff_hz, score, threshold,
-    window_flagged, flagged, status, scored), the same as detect() gives at
-    that sample. A non-finite time or a time not after the previous one
-    raises InputError and leaves the detector unchanged. det.reset() forgets
-    every sample. Not thread-safe: one per stream.
+    window_flagged, flagged, status, scored, velocity_flagged), the same as
+    detect() gives at that sample. A non-finite time or a time not after
+    the previous one raises InputError and leaves the detector unchanged.
+    det.reset() forgets every sample and message. Not thread-safe: one per
+    stream.
 
     With the config's imu block (det.imu_on) the IMU channel is on and the
     detector takes the samples as ``lostplot serve`` takes its lines:
@@ -267,16 +268,27 @@ class Detector:
     det.push_attitude(t, qw, qx, qy, qz) (world from body; name,att,...),
     each before the velocity sample they cover, in time order. A Decision's
     flagged is then the black box's joint decision, as serve's; score and
-    threshold stay the velocity channel's. What serve reports on the way
-    (an IMU gap, a missing attitude: the IMU channel restarts, velocity goes
-    on) is in det.messages. An IMU or attitude sample that serve drops (not
-    after the previous one, not finite, a quaternion far from unit norm)
-    raises InputError; push_imu / push_attitude without the imu block raise
-    ConfigError.
+    threshold stay the velocity channel's, and it has what detect()'s IMU
+    columns have for the window: imu_score ((m/s^2)^2), imu_ratio and
+    velocity_ratio (each channel's score over its own threshold), combined
+    and joint_threshold (decades; flagged is combined > joint_threshold),
+    velocity_flagged (the velocity channel alone) and imu_flagged
+    (imu_ratio > 1); NaN where detect's CSV is empty. With the channel off
+    those are None, but velocity_flagged, which is flagged.
+
+    What serve reports on the way (an IMU gap, a missing attitude: the IMU
+    channel restarts, velocity goes on; a refused sample) is in
+    det.messages: the last `max_messages` (>= 1; default 1000) reports,
+    oldest first, so that a long run's memory stays bounded; older ones are
+    counted in det.messages_dropped. det.take_messages() returns the kept
+    reports and forgets them (the dropped count stays). An IMU or attitude
+    sample that serve drops (not after the previous one, not finite, a
+    quaternion far from unit norm) raises InputError with its report;
+    push_imu / push_attitude without the imu block raise ConfigError.
     """
 
-    def __init__(self, config):
-        self._d = _core.Detector(_config(config))
+    def __init__(self, config, max_messages=1000):
+        self._d = _core.Detector(_config(config), int(max_messages))
 
     def push(self, t, vx, vy, vz):
         """Takes one sample; returns a Decision when a hop completes."""
@@ -301,8 +313,18 @@ class Detector:
 
     @property
     def messages(self):
-        """What the IMU channel reported so far (list of str)."""
+        """The last max_messages reports of the IMU path, oldest first
+        (list of str)."""
         return self._d.messages
+
+    @property
+    def messages_dropped(self):
+        """How many reports were forgotten to keep max_messages (int)."""
+        return self._d.messages_dropped
+
+    def take_messages(self):
+        """Returns the kept reports (list of str) and forgets them."""
+        return self._d.take_messages()
 
     @property
     def config(self):

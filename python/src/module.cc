@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
 #include <initializer_list>
 #include <memory>
 #include <string>
@@ -590,16 +591,43 @@ py::dict BinsDict(const DetectorConfig& config) {
   return d;
 }
 
-// Keeps a one-estimator service's last decision and its reports, for the
-// online detector with the IMU channel.
+// One decision of the online detector as Python sees it: the velocity
+// channel's decision and, with the IMU channel on, the black box's of the
+// same window (what detect's CSV has in its IMU columns).
+struct OnlineDecision {
+  // flagged: the joint flag with the IMU channel on, else the velocity's.
+  Decision decision;
+  bool imu_on = false;
+  // With imu_on: the scores, ratios and joint flag; joint.velocity.flagged
+  // is the velocity channel's own (debounced) flag.
+  BlackBoxDecision joint;
+  double joint_threshold = 0.0;
+};
+
+// Keeps a one-estimator service's last decision (with the black box's) and
+// its last `max_messages` reports, for the online detector with the IMU
+// channel; older reports are counted, not kept.
 class LastDecision : public service::ServiceListener {
  public:
+  explicit LastDecision(std::size_t max_messages = 1000) : max_messages_(max_messages) {}
+
+  void OnBlackBoxDecision(int, const BlackBoxDecision& joint) override {
+    decision_.imu_on = true;
+    decision_.joint = joint;
+  }
   void OnDecision(int, const Decision& decision, service::Health) override {
-    decision_ = decision;
+    decision_.decision = decision;
     has_decision_ = true;
   }
   void OnHealthChange(int, double, service::Health, service::Health) override {}
-  void OnError(const service::ServiceError& error) override { messages_.push_back(error.message); }
+  void OnError(const service::ServiceError& error) override {
+    ++reports_;
+    if (messages_.size() == max_messages_) {
+      messages_.pop_front();
+      ++dropped_;
+    }
+    messages_.push_back(error.message);
+  }
   void OnConfig(int, const std::string&, const std::string&, double) override {}
   void OnLearning(int, bool, std::int64_t) override {}
   void OnCommit(int, const std::string&, const std::string&, const calib::StatsConfigSummary&,
@@ -607,19 +635,34 @@ class LastDecision : public service::ServiceListener {
   void OnStatus(const service::ServiceStatus&) override {}
 
   // Forgets the last decision (before each sample).
-  void Clear() { has_decision_ = false; }
+  void Clear() {
+    has_decision_ = false;
+    decision_.imu_on = false;
+  }
   bool has_decision() const { return has_decision_; }
-  const Decision& decision() const { return decision_; }
-  const std::vector<std::string>& messages() const { return messages_; }
-  // The newest report, or `otherwise`.
-  std::string Last(const std::string& otherwise) const {
-    return messages_.empty() ? otherwise : messages_.back();
+  const OnlineDecision& decision() const { return decision_; }
+  const std::deque<std::string>& messages() const { return messages_; }
+  // Reports so far (kept or dropped), and those dropped.
+  std::int64_t reports() const { return reports_; }
+  std::int64_t dropped() const { return dropped_; }
+  // The newest report when one came after the first `reports` ones, or
+  // `otherwise`.
+  std::string LastSince(std::int64_t reports, const std::string& otherwise) const {
+    return reports_ > reports && !messages_.empty() ? messages_.back() : otherwise;
+  }
+  // The reports kept, which are then forgotten.
+  std::vector<std::string> Take() {
+    std::vector<std::string> out(messages_.begin(), messages_.end());
+    messages_.clear();
+    return out;
   }
 
  private:
-  Decision decision_;
+  std::size_t max_messages_;
+  OnlineDecision decision_;
   bool has_decision_ = false;
-  std::vector<std::string> messages_;
+  std::deque<std::string> messages_;
+  std::int64_t reports_ = 0, dropped_ = 0;
 };
 
 // The online detector for Python: one sample at a time. With the config's
@@ -628,22 +671,28 @@ class LastDecision : public service::ServiceListener {
 // are serve's; without it, through the velocity Detector.
 class PyDetector {
  public:
-  explicit PyDetector(const Config& c) : config_(c) { Reset(); }
+  PyDetector(const Config& c, std::int64_t max_messages) : config_(c) {
+    if (max_messages < 1) {
+      Raise(Status::Invalid("max_messages must be >= 1, got " + std::to_string(max_messages)));
+    }
+    max_messages_ = static_cast<std::size_t>(max_messages);
+    Reset();
+  }
 
   py::object Push(double t_s, double vx_mps, double vy_mps, double vz_mps) {
     if (service_) {
       listener_.Clear();
       const double v[3] = {vx_mps, vy_mps, vz_mps};
-      const std::size_t reported = listener_.messages().size();
+      const std::int64_t reported = listener_.reports();
       if (!service_->PushSample(0, t_s, v, 0.0)) {
         Raise(Status::Input("sample rejected at t = " + FormatNumber(t_s) + " s: " +
-                            (listener_.messages().size() > reported
-                                 ? listener_.messages().back()
-                                 : std::string("dropped")) +
+                            listener_.LastSince(reported, "dropped") +
                             " (the detector is unchanged)"));
       }
       if (!listener_.has_decision()) return py::none();
-      return py::cast(listener_.decision());
+      OnlineDecision d = listener_.decision();
+      d.joint_threshold = config_.config.imu.joint_threshold;
+      return py::cast(d);
     }
     const Detector::PushResult r = detector_->Push(t_s, vx_mps, vy_mps, vz_mps);
     if (r == Detector::PushResult::kRejected) {
@@ -653,7 +702,9 @@ class PyDetector {
           "(the detector is unchanged)"));
     }
     if (r != Detector::PushResult::kDecision) return py::none();
-    return py::cast(detector_->decision());
+    OnlineDecision d;
+    d.decision = detector_->decision();
+    return py::cast(d);
   }
 
   void PushImu(double t_s, double ax, double ay, double az, double wx, double wy, double wz) {
@@ -664,7 +715,10 @@ class PyDetector {
                             " s: a value is not finite; dropped"));
       }
     }
-    if (!ImuService()->PushImu(0, t_s, f, w)) Raise(Status::Input(listener_.Last("dropped")));
+    const std::int64_t reported = listener_.reports();
+    if (!ImuService()->PushImu(0, t_s, f, w)) {
+      Raise(Status::Input(listener_.LastSince(reported, "dropped")));
+    }
   }
 
   void PushAttitude(double t_s, double qw, double qx, double qy, double qz) {
@@ -675,14 +729,17 @@ class PyDetector {
                             " s: a value is not finite; dropped"));
       }
     }
-    if (!ImuService()->PushAttitude(0, t_s, q)) Raise(Status::Input(listener_.Last("dropped")));
+    const std::int64_t reported = listener_.reports();
+    if (!ImuService()->PushAttitude(0, t_s, q)) {
+      Raise(Status::Input(listener_.LastSince(reported, "dropped")));
+    }
   }
 
   // Forgets every sample: a new detector (or service) from the config.
   void Reset() {
     detector_.reset();
     service_.reset();
-    listener_ = LastDecision();
+    listener_ = LastDecision(max_messages_);
     if (!config_.config.has_imu()) {
       Check(Detector::Create(config_.config, &detector_));
       return;
@@ -703,6 +760,10 @@ class PyDetector {
       spec.config_path = path;
       spec.stale_timeout_s = 3600.0;  // Never checked: Tick is not called.
       config.estimators.push_back(spec);
+      // Tick, which resets the per-second limit on reports, is not called
+      // either: the most the config allows, so that each refused sample
+      // says why (the listener keeps only the last max_messages).
+      config.max_errors_per_s = 1000000;
       status = service::Service::Create(config, {}, &listener_, 0.0, &service_);
     }
     std::remove(path.c_str());
@@ -711,7 +772,11 @@ class PyDetector {
 
   const Config& config() const { return config_; }
   bool imu_on() const { return service_ != nullptr; }
-  std::vector<std::string> messages() const { return listener_.messages(); }
+  std::vector<std::string> messages() const {
+    return {listener_.messages().begin(), listener_.messages().end()};
+  }
+  std::int64_t messages_dropped() const { return listener_.dropped(); }
+  std::vector<std::string> TakeMessages() { return listener_.Take(); }
 
  private:
   service::Service* ImuService() {
@@ -723,6 +788,7 @@ class PyDetector {
   }
 
   Config config_;
+  std::size_t max_messages_ = 1000;
   std::unique_ptr<Detector> detector_;
   LastDecision listener_;
   std::unique_ptr<service::Service> service_;
@@ -971,36 +1037,78 @@ PYBIND11_MODULE(_lostplot, m) {
       })
       .def_readonly("summary", &Config::summary);
 
-  py::class_<Decision>(m, "Decision",
+  // The IMU channel's fields of a decision: None with the channel off.
+  auto imu_field = [](double BlackBoxDecision::*field) {
+    return [field](const OnlineDecision& d) -> py::object {
+      if (!d.imu_on) return py::none();
+      return py::float_(d.joint.*field);
+    };
+  };
+  py::class_<OnlineDecision>(m, "Decision",
                        "One decision of the online detector: t_end (s, the "
                        "newest sample), speed_mps (mean |v| of the window, "
                        "m/s), bin, cutoff_hz (Hz), score and threshold "
-                       "((m/s)^2), window_flagged (score > threshold), flagged "
-                       "(after k-of-n debouncing), status ('ok', 'warm-up', "
-                       "'dropout', 'extrapolated') and scored. Unscored "
-                       "decisions have NaN numbers and bin -1.")
-      .def_readonly("t_end", &Decision::t_end_s)
-      .def_readonly("speed_mps", &Decision::speed_mps)
-      .def_readonly("bin", &Decision::bin)
-      .def_readonly("cutoff_hz", &Decision::cutoff_hz)
-      .def_readonly("score", &Decision::score_m2_s2)
-      .def_readonly("threshold", &Decision::threshold_m2_s2)
-      .def_readonly("window_flagged", &Decision::window_flagged)
-      .def_readonly("flagged", &Decision::flagged)
-      .def_property_readonly("scored", &Decision::scored)
-      .def_property_readonly("status", [](const Decision& d) {
-        return std::string(DecisionStatusName(d.status));
+                       "((m/s)^2, the velocity channel's), window_flagged "
+                       "(score > threshold), flagged (the velocity channel "
+                       "after k-of-n debouncing; with the IMU channel on, the "
+                       "black box's joint decision), status ('ok', 'warm-up', "
+                       "'dropout', 'extrapolated') and scored. With the IMU "
+                       "channel on, as detect's CSV columns of the window: "
+                       "imu_score ((m/s^2)^2), imu_ratio and velocity_ratio "
+                       "(each channel's score over its threshold), combined "
+                       "(-log10 of the joint healthy tail probability of the "
+                       "two ratios, decades), joint_threshold (decades; "
+                       "flagged is combined > joint_threshold), "
+                       "velocity_flagged (the velocity channel alone) and "
+                       "imu_flagged (imu_ratio > 1); with it off they are "
+                       "None but velocity_flagged, which is flagged. "
+                       "Unscored decisions have NaN numbers and bin -1.")
+      .def_property_readonly("t_end", [](const OnlineDecision& d) { return d.decision.t_end_s; })
+      .def_property_readonly("speed_mps", [](const OnlineDecision& d) { return d.decision.speed_mps; })
+      .def_property_readonly("bin", [](const OnlineDecision& d) { return d.decision.bin; })
+      .def_property_readonly("cutoff_hz", [](const OnlineDecision& d) { return d.decision.cutoff_hz; })
+      .def_property_readonly("score", [](const OnlineDecision& d) { return d.decision.score_m2_s2; })
+      .def_property_readonly("threshold",
+                             [](const OnlineDecision& d) { return d.decision.threshold_m2_s2; })
+      .def_property_readonly("window_flagged",
+                             [](const OnlineDecision& d) { return d.decision.window_flagged; })
+      .def_property_readonly("flagged", [](const OnlineDecision& d) { return d.decision.flagged; })
+      .def_property_readonly("scored", [](const OnlineDecision& d) { return d.decision.scored(); })
+      .def_property_readonly("status", [](const OnlineDecision& d) {
+        return std::string(DecisionStatusName(d.decision.status));
       })
-      .def("__repr__", [](const Decision& d) {
-        return "Decision(t_end=" + FormatNumber(d.t_end_s) + ", status='" +
-               DecisionStatusName(d.status) + "', score=" +
-               FormatNumber(d.score_m2_s2) + ", threshold=" +
-               FormatNumber(d.threshold_m2_s2) +
-               ", flagged=" + (d.flagged ? "True" : "False") + ")";
+      .def_property_readonly("imu_score", imu_field(&BlackBoxDecision::imu_score_m2_s4))
+      .def_property_readonly("imu_ratio", imu_field(&BlackBoxDecision::imu_ratio))
+      .def_property_readonly("velocity_ratio", imu_field(&BlackBoxDecision::velocity_ratio))
+      .def_property_readonly("combined", imu_field(&BlackBoxDecision::combined))
+      .def_property_readonly("joint_threshold", [](const OnlineDecision& d) -> py::object {
+        if (!d.imu_on) return py::none();
+        return py::float_(d.joint_threshold);
+      })
+      .def_property_readonly("velocity_flagged", [](const OnlineDecision& d) {
+        return d.imu_on ? d.joint.velocity.flagged : d.decision.flagged;
+      })
+      .def_property_readonly("imu_flagged", [](const OnlineDecision& d) -> py::object {
+        if (!d.imu_on) return py::none();
+        return py::bool_(d.joint.imu_ratio > 1.0);
+      })
+      .def("__repr__", [](const OnlineDecision& o) {
+        const Decision& d = o.decision;
+        std::string text = "Decision(t_end=" + FormatNumber(d.t_end_s) + ", status='" +
+                           DecisionStatusName(d.status) + "', score=" +
+                           FormatNumber(d.score_m2_s2) + ", threshold=" +
+                           FormatNumber(d.threshold_m2_s2);
+        if (o.imu_on) {
+          text += ", imu_ratio=" + FormatNumber(o.joint.imu_ratio) +
+                  ", velocity_ratio=" + FormatNumber(o.joint.velocity_ratio) +
+                  ", combined=" + FormatNumber(o.joint.combined);
+        }
+        return text + ", flagged=" + (d.flagged ? "True" : "False") + ")";
       });
 
   py::class_<PyDetector>(m, "Detector")
-      .def(py::init<const Config&>(), py::arg("config"))
+      .def(py::init<const Config&, std::int64_t>(), py::arg("config"),
+           py::arg("max_messages") = 1000)
       .def("push", &PyDetector::Push, py::arg("t"), py::arg("vx"), py::arg("vy"),
            py::arg("vz"))
       .def("push_imu", &PyDetector::PushImu, py::arg("t"), py::arg("ax"), py::arg("ay"),
@@ -1010,6 +1118,8 @@ PYBIND11_MODULE(_lostplot, m) {
       .def("reset", &PyDetector::Reset)
       .def_property_readonly("imu_on", &PyDetector::imu_on)
       .def_property_readonly("messages", &PyDetector::messages)
+      .def_property_readonly("messages_dropped", &PyDetector::messages_dropped)
+      .def("take_messages", &PyDetector::TakeMessages)
       .def_property_readonly("config", &PyDetector::config);
 
   m.def("read", &Read, py::arg("path"), py::arg("topic") = "",

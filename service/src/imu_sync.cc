@@ -9,6 +9,15 @@
 
 namespace lostplot::service {
 
+std::string ImuFrameMessage(const std::string& imu_topic, const std::string& imu_frame,
+                            const std::string& body_frame) {
+  return "IMU " + imu_topic + " is in frame '" + imu_frame +
+         "', the odometry's body frame (child_frame_id) is '" + body_frame +
+         "': the IMU channel takes the IMU as given in the body frame (no TF is read); "
+         "publish it in '" + body_frame +
+         "', or a mounting rotation shows as an IMU inconsistency (said once)";
+}
+
 std::size_t ImuSync::SampleCapacityFor(double sample_rate_hz, double max_wait_s) {
   double n = std::ceil(2.0 * sample_rate_hz * max_wait_s);
   // Bounded for a nonsense rate; the ring grows past it if ever needed.

@@ -450,9 +450,10 @@ bool Service::PushSample(int estimator, double t_s, const double v[3], double no
     MarkUnscored(DecisionStatus::kWrongRate, &d);
     ++m.wrong_rate;
   }
-  if (m.imu && m.config.has_imu()) {
+  const bool black_box = m.imu && m.config.has_imu();
+  BlackBoxDecision joint;
+  if (black_box) {
     // The black box's joint decision drives the flag and the health.
-    BlackBoxDecision joint;
     CombineBlackBox(d, d.scored() ? m.imu->Score() : kNan, m.config.imu, &joint);
     d.flagged = joint.flagged;
   }
@@ -473,7 +474,10 @@ bool Service::PushSample(int estimator, double t_s, const double v[3], double no
   }
   const Health before = m.tracker.health();
   const bool changed = m.tracker.OnDecision(d.scored(), d.flagged);
-  if (config_.emit_decisions) listener_->OnDecision(estimator, d, m.tracker.health());
+  if (config_.emit_decisions) {
+    if (black_box) listener_->OnBlackBoxDecision(estimator, joint);
+    listener_->OnDecision(estimator, d, m.tracker.health());
+  }
   if (changed) listener_->OnHealthChange(estimator, t_s, before, m.tracker.health());
   return true;
 }

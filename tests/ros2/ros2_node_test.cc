@@ -959,7 +959,11 @@ TEST_F(Ros2NodeTest, ImuInAnotherFrameIsSaidOnceAndUsedAndAGrownQueueIsSaid) {
   EXPECT_EQ(log.find("the IMU channel restarts"), std::string::npos) << log;
   EXPECT_EQ(log.find("queues now hold"), std::string::npos) << log;
   EXPECT_EQ(peer.snapshots().back().at("drone").values.at("imu_channel"), "on");
-  const double before = peer.snapshots().back().at("drone").Value("samples");
+  auto samples = [](const Snapshot& s) {
+    return s.count("drone") ? s.at("drone").Value("samples") : -1.0;
+  };
+  ASSERT_TRUE(peer.WaitQuiet(samples, 1.2));
+  const double before = samples(peer.snapshots().back());
 
   // WHEN 400 odometry samples come within 0.2 s, 100 s later, with no IMU.
   const int burst = 400;
@@ -973,7 +977,10 @@ TEST_F(Ros2NodeTest, ImuInAnotherFrameIsSaidOnceAndUsedAndAGrownQueueIsSaid) {
            s.at("drone").Value("rejected_samples") == 0.0;
   }, 20.0);
   log = lt::ReadText(dir_.File("node.log"));
-  EXPECT_TRUE(all) << log;
+  EXPECT_TRUE(all) << "samples " << peer.snapshots().back().at("drone").Value("samples")
+                   << " of " << before << " + " << burst << ", rejected "
+                   << peer.snapshots().back().at("drone").Value("rejected_samples") << "\n"
+                   << log;
   const std::string grown =
       "drone: more odometry or IMU samples waited for each other than the IMU order was sized "
       "for (the config's rate, a 0.25 s hold, 4096 IMU samples): they are all kept, the queues "

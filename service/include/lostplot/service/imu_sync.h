@@ -39,6 +39,13 @@ namespace lostplot::service {
 
 class Service;
 
+// The warning a ROS node writes, once per estimator, when an IMU message's
+// frame_id is not the odometry's child_frame_id (both non-empty): the IMU
+// is still used, taken as given in the body frame (no TF is read), so a
+// mounting rotation would show as an IMU inconsistency.
+std::string ImuFrameMessage(const std::string& imu_topic, const std::string& imu_frame,
+                            const std::string& body_frame);
+
 class ImuSync {
  public:
   // Sized for the estimator's `config` (its signal.sample_rate_hz).

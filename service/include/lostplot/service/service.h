@@ -44,6 +44,10 @@
 #include "lostplot/service/input_line.h"
 #include "lostplot/service/service_config.h"
 
+namespace lostplot {
+struct BlackBoxDecision;
+}  // namespace lostplot
+
 namespace lostplot::service {
 
 // kWrongRate: the estimator's median sample rate does not match its config's
@@ -163,6 +167,12 @@ class ServiceListener {
   // A decision of estimator `estimator` and its health after it.
   virtual void OnDecision(int estimator, const Decision& decision,
                           Health health) = 0;
+  // With the estimator's IMU channel on, called just before each
+  // OnDecision: the black box's decision of the same window (both
+  // channels' scores and ratios, the combined score, the joint flag that
+  // OnDecision's decision carries, and in `joint.velocity` the velocity
+  // channel's own decision and flag). Ignored unless overridden.
+  virtual void OnBlackBoxDecision(int /*estimator*/, const BlackBoxDecision& /*joint*/) {}
   // A health change; t_s is the estimator's last sample time (NaN if none).
   virtual void OnHealthChange(int estimator, double t_s, Health from,
                               Health to) = 0;
