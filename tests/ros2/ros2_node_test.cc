@@ -659,7 +659,12 @@ TEST_F(Ros2NodeTest, ReplaysGiveServesHealthAndTheServicesLearnLikeCalibrate) {
       Write(drone_writer, healthy[i], "base_link");
     }
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // Every sample taken and learned before learning stops.
+  ASSERT_TRUE(peer.WaitQuiet([](const Snapshot& s) {
+    return s.count("drone") ? std::make_pair(s.at("drone").Value("samples"),
+                                             s.at("drone").Value("learned_windows"))
+                            : std::make_pair(-1.0, -1.0);
+  }, 1.2));
   EXPECT_TRUE(peer.Call("/lostplot/learn_healthy", true, false, &message)) << message;
   EXPECT_TRUE(peer.Call("/lostplot/drone/commit", false, false, &message)) << message;
   EXPECT_NE(message.find("drone.learned.yaml"), std::string::npos) << message;
@@ -1193,7 +1198,9 @@ TEST_F(Ros2NodeTest, WrongRateIsAnErrorNamingBothRates) {
   // WHEN the flight goes on at 200 Hz, THEN OK (or a flagged WARN) again.
   const std::size_t before = peer.snapshots().size();
   play(8.0, 20.0, 1);
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ASSERT_TRUE(peer.WaitQuiet([](const Snapshot& s) {
+    return s.count("drone") ? s.at("drone").Value("samples") : -1.0;
+  }, 1.2));
   const std::vector<Snapshot> after = peer.snapshots();
   int scored_ok = 0;
   for (std::size_t k = before; k < after.size(); ++k) {
