@@ -902,7 +902,7 @@ TEST_F(Ros2NodeTest, ImuInAnotherFrameIsSaidOnceAndUsedAndAGrownQueueIsSaid) {
   const dds_entity_t odom_writer = peer.OdometryWriter("rt/drone/odom");
   const dds_entity_t imu_writer = peer.OdometryWriter("rt/drone/imu", sensor_msgs_msg_dds__Imu__desc);
   ASSERT_TRUE(peer.WaitDiagnosticsMatched());
-  // Row i's IMU, and its odometry `later_s` later, in `frame`.
+  // Row i's IMU (in imu_link), and its odometry `later_s` later in `frame`.
   auto write_imu = [&](std::size_t i) {
     sensor_msgs_msg_dds__Imu_ m;
     std::memset(&m, 0, sizeof(m));
