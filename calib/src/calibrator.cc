@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <utility>
 
 #include "lostplot/calib/speed_model.h"
@@ -545,6 +546,193 @@ void TailStatistics(const WindowTable& table,
   }
 }
 
+namespace {
+
+// Every flight's tail powers T(f_k) counted on cutoff_grid (the values
+// TailStatistics reads), with the flight's own (1 - fp_rate) quantile and
+// median per k: what the detectable cut-off needs of a flight, none of which
+// depends on the other flights. Counted once per calibration; the
+// calibration and every fold of the held-out check take the flights they
+// keep (Statistics) instead of reading and sorting every window again. The
+// pooled median and the quantile of all windows are order statistics of the
+// kept flights' summed histograms, and a window's read value is its
+// bucket's value: so every figure is exactly TailStatistics'.
+class FlightTails {
+ public:
+  FlightTails(const WindowTable& table, const std::vector<std::size_t>& healthy,
+              const CalibratorOptions& options)
+      : bins_(table.bins), fp_rate_(options.fp_rate),
+        min_flight_windows_(options.min_flight_windows) {
+    const LogGrid grid(options.cutoff_grid);
+    value_.resize(grid.buckets());
+    for (int q = 0; q < grid.buckets(); ++q) value_[q] = q == 0 ? 0.0 : grid.BucketValue(q);
+    // The healthy rows of every input.
+    int inputs = 0;
+    for (std::size_t i : healthy) inputs = std::max(inputs, table.input[i] + 1);
+    std::vector<std::vector<std::size_t>> rows(inputs);
+    for (std::size_t i : healthy) rows[table.input[i]].push_back(i);
+    flights_.resize(inputs);
+    const double df = table.bin_width_hz;
+    std::vector<int> bucket;
+    for (int j = 0; j < inputs; ++j) {
+      Flight& flight = flights_[j];
+      const std::size_t n = rows[j].size();
+      flight.windows = static_cast<std::int64_t>(n);
+      if (n == 0) continue;
+      // Buckets of T(f_k), summed from the top as TailStatistics does.
+      bucket.resize(static_cast<std::size_t>(bins_) * n);
+      for (std::size_t r = 0; r < n; ++r) {
+        const double* psd = table.Psd(rows[j][r]);
+        double tail = 0.0;
+        for (int k = bins_ - 1; k >= 0; --k) {
+          tail += psd[k] * df;
+          bucket[static_cast<std::size_t>(k) * n + r] = grid.BucketOf(tail);
+        }
+      }
+      // Per k the populated bucket range and its counts.
+      flight.range.resize(bins_);
+      const bool own = flight.windows >= min_flight_windows_;
+      if (own) {
+        flight.quantile.resize(bins_);
+        flight.median.resize(bins_);
+      }
+      for (int k = 0; k < bins_; ++k) {
+        const auto first = bucket.begin() + static_cast<std::ptrdiff_t>(k * n);
+        const auto [lo, hi] = std::minmax_element(first, first + static_cast<std::ptrdiff_t>(n));
+        Range& range = flight.range[k];
+        range.first = *lo;
+        range.size = *hi - *lo + 1;
+        range.offset = counts_.size();
+        counts_.resize(counts_.size() + range.size, 0);
+        for (std::size_t r = 0; r < n; ++r) ++counts_[range.offset + first[r] - range.first];
+        if (own) {
+          const std::int64_t* c = counts_.data() + range.offset;
+          flight.median[k] = Median(c, range.first, range.size, flight.windows);
+          flight.quantile[k] = OrderStatistic(c, range.first, range.size,
+                                              ExceedanceIndex(flight.windows, fp_rate_));
+        }
+      }
+    }
+  }
+
+  // What TailStatistics(table, rows, fp_rate, min_flight_windows, ...,
+  // &grid, flight_quantile, flight_median) sets, when `rows` holds all the
+  // healthy rows of every input it holds any of (a fold keeps whole
+  // flights). False, and nothing set, when it does not.
+  bool Statistics(const WindowTable& table, const std::vector<std::size_t>& rows,
+                  std::vector<double>* threshold_m2_s2, std::vector<double>* median_m2_s2,
+                  int* flights, std::vector<std::vector<double>>* flight_quantile_m2_s2,
+                  std::vector<std::vector<double>>* flight_median_m2_s2) const {
+    std::vector<std::int64_t> taken(flights_.size(), 0);
+    for (std::size_t i : rows) {
+      const int j = table.input[i];
+      if (j < 0 || j >= static_cast<int>(flights_.size())) return false;
+      ++taken[j];
+    }
+    // The kept flights in input order (TailStatistics' groups), and those
+    // with enough windows for their own quantile.
+    std::vector<int> kept, used;
+    std::int64_t n = 0;
+    for (int j = 0; j < static_cast<int>(flights_.size()); ++j) {
+      if (taken[j] == 0) continue;
+      if (taken[j] != flights_[j].windows) return false;
+      kept.push_back(j);
+      n += taken[j];
+      if (flights_[j].windows >= min_flight_windows_) used.push_back(j);
+    }
+    const bool by_flight = used.size() >= 2;
+    *flights = by_flight ? static_cast<int>(used.size()) : 0;
+    threshold_m2_s2->assign(bins_, 0.0);
+    median_m2_s2->assign(bins_, 0.0);
+    const bool per_flight = by_flight && flight_quantile_m2_s2 && flight_median_m2_s2;
+    if (flight_quantile_m2_s2) {
+      flight_quantile_m2_s2->assign(per_flight ? used.size() : 0,
+                                    std::vector<double>(bins_, 0.0));
+    }
+    if (flight_median_m2_s2) {
+      flight_median_m2_s2->assign(per_flight ? used.size() : 0,
+                                  std::vector<double>(bins_, 0.0));
+    }
+    if (n == 0) return true;
+    // Per k the kept flights' histograms summed over their joint range.
+    std::vector<std::int64_t> sum(value_.size(), 0);
+    for (int k = 0; k < bins_; ++k) {
+      int lo = static_cast<int>(value_.size()), hi = 0;
+      for (int j : kept) {
+        const Range& range = flights_[j].range[k];
+        lo = std::min(lo, range.first);
+        hi = std::max(hi, range.first + range.size);
+      }
+      std::fill(sum.begin() + lo, sum.begin() + hi, 0);
+      for (int j : kept) {
+        const Range& range = flights_[j].range[k];
+        const std::int64_t* c = counts_.data() + range.offset;
+        for (int q = 0; q < range.size; ++q) sum[range.first + q] += c[q];
+      }
+      const std::int64_t* pooled = sum.data() + lo;
+      (*median_m2_s2)[k] = Median(pooled, lo, hi - lo, n);
+      if (!by_flight) {
+        (*threshold_m2_s2)[k] =
+            OrderStatistic(pooled, lo, hi - lo, ExceedanceIndex(n, fp_rate_));
+        continue;
+      }
+      double envelope = 0.0;
+      for (std::size_t u = 0; u < used.size(); ++u) {
+        const Flight& flight = flights_[used[u]];
+        envelope = std::max(envelope, flight.quantile[k]);
+        if (per_flight) {
+          (*flight_quantile_m2_s2)[u][k] = flight.quantile[k];
+          (*flight_median_m2_s2)[u][k] = flight.median[k];
+        }
+      }
+      (*threshold_m2_s2)[k] = envelope;
+    }
+    return true;
+  }
+
+ private:
+  // A flight's counts at one k: counts_[offset + q] windows in bucket first + q.
+  struct Range {
+    int first = 0;
+    int size = 0;
+    std::size_t offset = 0;
+  };
+  struct Flight {
+    std::int64_t windows = 0;
+    std::vector<Range> range;              // Per k.
+    std::vector<double> quantile, median;  // Per k, with min_flight_windows windows.
+  };
+
+  // The 0-based index-th smallest of the windows counted in buckets first ..
+  // first + size - 1 (counts[q] in bucket first + q), as its read value.
+  double OrderStatistic(const std::int64_t* counts, int first, int size,
+                        std::int64_t index) const {
+    std::int64_t below = 0;
+    for (int q = 0; q < size; ++q) {
+      below += counts[q];
+      if (below > index) return value_[first + q];
+    }
+    return value_[first + size - 1];
+  }
+  // Median() of the n windows counted there: the mean of the two middle
+  // values for an even count.
+  double Median(const std::int64_t* counts, int first, int size, std::int64_t n) const {
+    const std::int64_t mid = n / 2;
+    const double upper = OrderStatistic(counts, first, size, mid);
+    if (n % 2 == 1) return upper;
+    return 0.5 * (OrderStatistic(counts, first, size, mid - 1) + upper);
+  }
+
+  int bins_ = 0;
+  double fp_rate_ = 0.0;
+  std::int64_t min_flight_windows_ = 0;
+  std::vector<double> value_;  // Per bucket: 0 for the underflow, else its value.
+  std::vector<Flight> flights_;  // By input.
+  std::vector<std::int64_t> counts_;
+};
+
+}  // namespace
+
 double WindowScore(const WindowTable& table, std::size_t i,
                    const DetectorConfig& config, int* bin) {
   *bin = config.BinIndex(table.speed_mps[i]);
@@ -564,10 +752,14 @@ void ScoreWindows(const WindowTable& table, const DetectorConfig& config,
   }
 }
 
-Status LearnCutoffs(const WindowTable& table,
-                    const std::vector<std::size_t>& healthy,
-                    const CalibratorOptions& options, DetectorConfig* config,
-                    CalibrationSummary* summary) {
+namespace {
+
+// LearnCutoffs, with the flights' tail statistics taken from `tails` when
+// given (and when `healthy` keeps whole flights), else computed.
+Status LearnCutoffsFrom(const WindowTable& table,
+                        const std::vector<std::size_t>& healthy,
+                        const CalibratorOptions& options, const FlightTails* tails,
+                        DetectorConfig* config, CalibrationSummary* summary) {
   const double bw = options.bin_width_mps;
   const double df = table.bin_width_hz;
   const double nyquist_hz = table.sample_rate_hz / 2.0;
@@ -594,9 +786,14 @@ Status LearnCutoffs(const WindowTable& table,
     const LogGrid grid(options.cutoff_grid);
     std::vector<std::vector<double>> flight_quantile, flight_median;
     const bool envelope = options.cutoff.detectable_envelope;
-    TailStatistics(table, healthy, options.fp_rate, options.min_flight_windows,
-                   &threshold, &median, &flights, &grid,
-                   envelope ? nullptr : &flight_quantile, envelope ? nullptr : &flight_median);
+    if (tails == nullptr ||
+        !tails->Statistics(table, healthy, &threshold, &median, &flights,
+                           envelope ? nullptr : &flight_quantile,
+                           envelope ? nullptr : &flight_median)) {
+      TailStatistics(table, healthy, options.fp_rate, options.min_flight_windows,
+                     &threshold, &median, &flights, &grid,
+                     envelope ? nullptr : &flight_quantile, envelope ? nullptr : &flight_median);
+    }
     summary->detectable = ChooseDetectableCutoff(threshold, median, df, nyquist_hz,
                                                  {Disturbance::kWhite}, 0.0,
                                                  flight_quantile, flight_median);
@@ -663,6 +860,15 @@ Status LearnCutoffs(const WindowTable& table,
   summary->populated_bins = populated;
   summary->highest_healthy_bin = highest;
   return Status::Ok();
+}
+
+}  // namespace
+
+Status LearnCutoffs(const WindowTable& table,
+                    const std::vector<std::size_t>& healthy,
+                    const CalibratorOptions& options, DetectorConfig* config,
+                    CalibrationSummary* summary) {
+  return LearnCutoffsFrom(table, healthy, options, nullptr, config, summary);
 }
 
 Status LearnThresholds(const WindowTable& table,
@@ -826,7 +1032,7 @@ namespace {
 // held_out_flagged_fraction in `provenance` and the summary's mean.
 Status HeldOutCheck(const WindowTable& table,
                     const std::vector<std::size_t>& healthy,
-                    const CalibratorOptions& options,
+                    const CalibratorOptions& options, const FlightTails* tails,
                     const DetectorConfig& config, Provenance* provenance,
                     CalibrationSummary* summary) {
   const int inputs = static_cast<int>(provenance->inputs.size());
@@ -842,7 +1048,7 @@ Status HeldOutCheck(const WindowTable& table,
     DetectorConfig held = config;
     held.provenance = Provenance{};
     CalibrationSummary unused;
-    Status status = LearnCutoffs(table, rest, options, &held, &unused);
+    Status status = LearnCutoffsFrom(table, rest, options, tails, &held, &unused);
     if (!status.ok()) continue;  // The rest cannot be calibrated alone.
     status = LearnThresholds(table, rest, options, &held, &unused);
     if (!status.ok()) return status;
@@ -1100,14 +1306,20 @@ Status Calibrate(const std::vector<CalibrationInput>& inputs,
                          " windows, all labelled faulty or too short a log)");
   }
 
+  // Every flight's tail statistics once, for the calibration and the folds.
+  std::unique_ptr<FlightTails> tails;
+  if (options.reuse_flight_statistics && options.cutoff.rule == CutoffRule::kDetectable) {
+    tails = std::make_unique<FlightTails>(table, healthy, options);
+  }
+
   // Cut-offs per bin, with the fallback.
-  status = LearnCutoffs(table, healthy, options, &c, &s);
+  status = LearnCutoffsFrom(table, healthy, options, tails.get(), &c, &s);
   if (!status.ok()) return status;
 
   status = LearnThresholds(table, healthy, options, &c, &s);
   if (!status.ok()) return status;
   if (options.held_out_check && inputs.size() >= 2) {
-    status = HeldOutCheck(table, healthy, options, c, &p, &s);
+    status = HeldOutCheck(table, healthy, options, tails.get(), c, &p, &s);
     if (!status.ok()) return status;
   }
   p.windows = s.windows;

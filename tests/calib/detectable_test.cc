@@ -12,6 +12,7 @@
 #include "lostplot/calib/calibrator.h"
 #include "lostplot/detector/band_metrics.h"
 #include "lostplot/detector/detector.h"
+#include "lostplot/detector/detector_config.h"
 
 namespace lostplot::calib {
 namespace {
@@ -410,6 +411,106 @@ TEST(DetectableCutoffTest, NoPowerAboveAnyCutoffIsAnInputError) {
   EXPECT_NE(l.status.message().find("no healthy power above any candidate cut-off"),
             std::string::npos)
       << l.status.message();
+}
+
+// Two doubles equal to the bit (NaN equal to NaN).
+void ExpectSameDouble(double a, double b, const std::string& what) {
+  if (std::isnan(a) && std::isnan(b)) return;
+  EXPECT_EQ(a, b) << what;
+}
+
+// The held-out check reuses every flight's statistics across its folds
+// (CalibratorOptions::reuse_flight_statistics): the same configs, summaries
+// and held-out figures as recomputing them per fold, on random flight sets
+// (count, length, noise, speed and motion drawn from a seeded generator)
+// under every rule the folds take.
+TEST(HeldOutCheckTest, ReusedFlightStatisticsGiveTheSameCalibration) {
+  std::mt19937 rng(2121);
+  auto uniform = [&](double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng);
+  };
+  constexpr int kVariants = 8;
+  for (int trial = 0; trial < 24; ++trial) {
+    // GIVEN 2-12 healthy flights, some shorter than min_flight_windows
+    const int count = std::uniform_int_distribution<int>(2, 12)(rng);
+    std::vector<VelocityStream> flights;
+    for (int i = 0; i < count; ++i) {
+      flights.push_back(HealthyFlight(uniform(15.0, 70.0), static_cast<unsigned>(rng() % 100000),
+                                      uniform(0.001, 0.008), 0.0, uniform(0.2, 1.5),
+                                      uniform(0.02, 0.1)));
+    }
+    std::vector<const VelocityStream*> pointers;
+    for (const VelocityStream& f : flights) pointers.push_back(&f);
+    // AND one of the rules and options the folds take
+    CalibratorOptions o = Defaults();
+    const int variant = trial % kVariants;
+    switch (variant) {
+      case 1: o.cutoff.detectable_envelope = true; break;
+      case 2:  // The paper's rules.
+        o.cutoff = CutoffSpec{};
+        o.threshold_pooling = ThresholdPooling::kWindows;
+        o.scale_beyond_calibrated_speeds = false;
+        break;
+      case 3: o.threshold_pooling = ThresholdPooling::kFlights; break;
+      case 4: o.per_bin_threshold = true; break;
+      case 5:
+        o.cutoff.rule = CutoffRule::kFixed;
+        o.cutoff.fixed_hz = 30.0;
+        break;
+      case 6: o.min_flight_windows = 500; break;  // Folds with fewer than two flights.
+      case 7: o.fp_rate = 0.05; break;
+      default: break;
+    }
+    SCOPED_TRACE("trial " + std::to_string(trial) + ": " + std::to_string(count) +
+                 " flights, variant " + std::to_string(variant));
+    // WHEN calibrated with the statistics reused and recomputed per fold
+    o.reuse_flight_statistics = true;
+    const Learned reused = Learn(pointers, o);
+    o.reuse_flight_statistics = false;
+    const Learned recomputed = Learn(pointers, o);
+    // THEN both are the same, to the bit
+    ASSERT_EQ(reused.status.code(), recomputed.status.code());
+    EXPECT_EQ(reused.status.message(), recomputed.status.message());
+    if (!reused.status.ok()) continue;
+    EXPECT_EQ(FormatDetectorConfig(reused.config), FormatDetectorConfig(recomputed.config));
+    ExpectSameDouble(reused.config.threshold_m2_s2, recomputed.config.threshold_m2_s2,
+                     "threshold");
+    ExpectSameDouble(reused.config.flight_factor, recomputed.config.flight_factor, "factor");
+    ASSERT_EQ(reused.config.bins.size(), recomputed.config.bins.size());
+    for (std::size_t b = 0; b < reused.config.bins.size(); ++b) {
+      ExpectSameDouble(reused.config.bins[b].cutoff_hz, recomputed.config.bins[b].cutoff_hz,
+                       "cut-off of bin " + std::to_string(b));
+      ExpectSameDouble(reused.config.bins[b].threshold_m2_s2,
+                       recomputed.config.bins[b].threshold_m2_s2,
+                       "threshold of bin " + std::to_string(b));
+    }
+    for (int i = 0; i < count; ++i) {
+      ExpectSameDouble(reused.config.provenance.inputs[i].held_out_flagged_fraction,
+                       recomputed.config.provenance.inputs[i].held_out_flagged_fraction,
+                       "held-out fraction of input " + std::to_string(i));
+    }
+    const CalibrationSummary& a = reused.summary;
+    const CalibrationSummary& b = recomputed.summary;
+    EXPECT_EQ(a.held_out_inputs, count);
+    EXPECT_EQ(a.held_out_inputs, b.held_out_inputs);
+    EXPECT_EQ(a.held_out_folds, b.held_out_folds);
+    ExpectSameDouble(a.held_out_mean_fraction, b.held_out_mean_fraction, "held-out mean");
+    ExpectSameDouble(a.held_out_sd_fraction, b.held_out_sd_fraction, "held-out sd");
+    ExpectSameDouble(a.held_out_max_fraction, b.held_out_max_fraction, "held-out max");
+    EXPECT_EQ(a.flagged_healthy_windows, b.flagged_healthy_windows);
+    EXPECT_EQ(a.flights_pooled, b.flights_pooled);
+    EXPECT_EQ(a.flights_note, b.flights_note);
+    EXPECT_EQ(a.detectable_flights, b.detectable_flights);
+    EXPECT_EQ(a.detectable.bin, b.detectable.bin);
+    EXPECT_EQ(a.detectable.per_flight, b.detectable.per_flight);
+    EXPECT_EQ(a.detectable.flights, b.detectable.flights);
+    EXPECT_EQ(a.detectable.degenerate_flights, b.detectable.degenerate_flights);
+    ExpectSameDouble(a.detectable.regret, b.detectable.regret, "regret");
+    ExpectSameDouble(a.detectable.runner_up_regret, b.detectable.runner_up_regret, "runner-up");
+    for (int d = 0; d < kDisturbances; ++d) {
+      ExpectSameDouble(a.detectable.level[d], b.detectable.level[d], "level");
+    }
+  }
 }
 
 }  // namespace

@@ -313,6 +313,12 @@ struct CalibratorOptions {
   std::int64_t min_flight_windows = 200;
   // Leave each input out once and measure what the rest flags of it.
   bool held_out_check = true;
+  // Compute every flight's statistics of the detectable cut-off (its tail
+  // histograms on cutoff_grid, its own Q_j and m_j) once and let the
+  // calibration and each held-out fold take the flights they keep, instead
+  // of recomputing them per fold. The results are the same to the bit
+  // either way (a test compares them); false is the reference.
+  bool reuse_flight_statistics = true;
   // Fewest healthy windows for a bin to set its own cut-off. Range [1, 1e9].
   std::int64_t min_bin_windows = 20;
   // Fewest healthy windows for a bin's own threshold (per-bin). [1, 1e9].
