@@ -197,7 +197,7 @@ Status CalibratorOptions::Validate() const {
 Status AppendWindows(const VelocityStream& stream,
                      const AnalyzerOptions& analyzer_options,
                      const LabelOptions& label_options, int input_index,
-                     WindowTable* table) {
+                     WindowTable* table, std::size_t reserve_windows) {
   StreamAnalysis analysis;
   Status status = AnalyzeStream(stream, analyzer_options, true, &analysis);
   if (!status.ok()) return Status::Input(stream.source + ": " + status.message());
@@ -205,6 +205,14 @@ Status AppendWindows(const VelocityStream& stream,
     table->sample_rate_hz = analyzer_options.signal.sample_rate_hz;
     table->bins = analysis.bins;
     table->bin_width_hz = analysis.bin_width_hz;
+    if (reserve_windows > table->size()) {
+      table->t_end_s.reserve(reserve_windows);
+      table->speed_mps.reserve(reserve_windows);
+      table->total_power_m2_s2.reserve(reserve_windows);
+      table->label.reserve(reserve_windows);
+      table->input.reserve(reserve_windows);
+      table->psd.reserve(reserve_windows * static_cast<std::size_t>(analysis.bins));
+    }
   } else if (table->bins != analysis.bins ||
              table->bin_width_hz != analysis.bin_width_hz) {
     return Status::Invalid(stream.source +
@@ -1257,11 +1265,16 @@ Status Calibrate(const std::vector<CalibrationInput>& inputs,
                            " Hz");
   }
 
-  // All windows of all inputs, labelled.
+  // All windows of all inputs, labelled, in a table reserved for as many
+  // windows as AnalyzeStream can give (it reserves the same per stream).
   WindowTable table;
+  std::size_t expected_windows = 0;
+  for (const CalibrationInput& in : inputs) {
+    expected_windows += in.stream->size() / analyzer.HopSamples() + 1;
+  }
   for (std::size_t i = 0; i < inputs.size(); ++i) {
     status = AppendWindows(*inputs[i].stream, analyzer, options.labels,
-                           static_cast<int>(i), &table);
+                           static_cast<int>(i), &table, expected_windows);
     if (!status.ok()) return status;
   }
   DetectorConfig c;

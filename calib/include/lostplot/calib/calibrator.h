@@ -103,11 +103,15 @@ struct WindowTable {
 
 // Analyzes `stream` and appends its windows to `table`, labelled with
 // `label_options` (see WindowLabeler). The first call sets the table's
-// geometry; later calls must use the same analyzer options.
+// geometry; later calls must use the same analyzer options. The first call
+// also reserves room for `reserve_windows` windows (0: none), so that a
+// caller who knows how many windows all its streams give at most (a
+// stream's size / hop samples + 1 each) has the table copied as it grows
+// never (in Calibrate, 48 MB for ten 10-minute 200 Hz flights).
 Status AppendWindows(const VelocityStream& stream,
                      const AnalyzerOptions& analyzer_options,
                      const LabelOptions& label_options, int input_index,
-                     WindowTable* table);
+                     WindowTable* table, std::size_t reserve_windows = 0);
 
 // The cut-off of one bin from the windows `rows` of `table` by `spec`
 // (relative or absolute; fixed returns spec.fixed_hz): the lowest f_k whose
