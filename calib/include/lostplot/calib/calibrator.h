@@ -69,7 +69,9 @@
 // provenance. It is what a new flight like j would see, measured. Up to
 // kHeldOutFolds inputs each is left out alone; with more, input j is left
 // out with the others of its fold (j mod kHeldOutFolds), so the check costs
-// at most kHeldOutFolds calibrations of the table.
+// at most kHeldOutFolds calibrations of the table; each flight's statistics
+// of the detectable cut-off are computed once for all of them
+// (reuse_flight_statistics).
 #pragma once
 
 #include <cstdint>
