@@ -69,7 +69,9 @@
 // provenance. It is what a new flight like j would see, measured. Up to
 // kHeldOutFolds inputs each is left out alone; with more, input j is left
 // out with the others of its fold (j mod kHeldOutFolds), so the check costs
-// at most kHeldOutFolds calibrations of the table.
+// at most kHeldOutFolds calibrations of the table; each flight's statistics
+// of the detectable cut-off are computed once for all of them
+// (reuse_flight_statistics).
 #pragma once
 
 #include <cstdint>
@@ -103,11 +105,15 @@ struct WindowTable {
 
 // Analyzes `stream` and appends its windows to `table`, labelled with
 // `label_options` (see WindowLabeler). The first call sets the table's
-// geometry; later calls must use the same analyzer options.
+// geometry; later calls must use the same analyzer options. The first call
+// also reserves room for `reserve_windows` windows (0: none), so that a
+// caller who knows how many windows all its streams give at most (a
+// stream's size / hop samples + 1 each) has the table copied as it grows
+// never (in Calibrate, 48 MB for ten 10-minute 200 Hz flights).
 Status AppendWindows(const VelocityStream& stream,
                      const AnalyzerOptions& analyzer_options,
                      const LabelOptions& label_options, int input_index,
-                     WindowTable* table);
+                     WindowTable* table, std::size_t reserve_windows = 0);
 
 // The cut-off of one bin from the windows `rows` of `table` by `spec`
 // (relative or absolute; fixed returns spec.fixed_hz): the lowest f_k whose
@@ -313,6 +319,12 @@ struct CalibratorOptions {
   std::int64_t min_flight_windows = 200;
   // Leave each input out once and measure what the rest flags of it.
   bool held_out_check = true;
+  // Compute every flight's statistics of the detectable cut-off (its tail
+  // histograms on cutoff_grid, its own Q_j and m_j) once and let the
+  // calibration and each held-out fold take the flights they keep, instead
+  // of recomputing them per fold. The results are the same to the bit
+  // either way (a test compares them); false is the reference.
+  bool reuse_flight_statistics = true;
   // Fewest healthy windows for a bin to set its own cut-off. Range [1, 1e9].
   std::int64_t min_bin_windows = 20;
   // Fewest healthy windows for a bin's own threshold (per-bin). [1, 1e9].
