@@ -11,6 +11,13 @@
 //   BM_FftOnlyNaive          only the FFTs the naive way does (9 real FFTs).
 //   BM_StreamingPush         per-sample cost of Push in the online path,
 //                            mean and worst case over a run.
+//   BM_StreamingPushWorst    the worst push without the scheduler: every
+//                            push of the first 2 s after a reset timed in
+//                            each of 25 runs, the fastest of the runs kept
+//                            per push (a preempted push is slow in one run
+//                            only), then the slowest push (the first
+//                            window, which transforms all M segments) and
+//                            the slowest of the later windows.
 // items_per_second is input samples per second throughout.
 #include <benchmark/benchmark.h>
 #include <fftw3.h>
@@ -212,6 +219,48 @@ void BM_StreamingPush(benchmark::State& state) {
   state.counters["core_pct_at_200hz"] = total_ns / pushes * 200.0 * 1e-9 * 100;
 }
 BENCHMARK(BM_StreamingPush)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+void BM_StreamingPushWorst(benchmark::State& state) {
+  const Flight& f = HourFlight();
+  std::unique_ptr<WindowAnalyzer> analyzer;
+  WindowAnalyzer::Create(HourOptions(), &analyzer);
+  const int samples = 400;  // the first window at 200, then every 20
+  const int runs = 25;
+  std::vector<double> fastest_ns(samples, 1e300);
+  std::vector<bool> window(samples, false);
+  for (auto _ : state) {
+    for (int run = 0; run < runs; ++run) {
+      analyzer->Reset();
+      for (int i = 0; i < samples; ++i) {
+        const auto start = std::chrono::steady_clock::now();
+        const PushEvent event = analyzer->Push(f.t[i], f.x[i], f.y[i], f.z[i]);
+        const double ns = std::chrono::duration<double, std::nano>(
+                              std::chrono::steady_clock::now() - start)
+                              .count();
+        benchmark::DoNotOptimize(event);
+        fastest_ns[i] = std::min(fastest_ns[i], ns);
+        window[i] = event == PushEvent::kWindow;
+      }
+    }
+  }
+  double worst_ns = 0.0, worst_later_window_ns = 0.0, other_ns = 0.0;
+  int first_window = -1;
+  for (int i = 0; i < samples; ++i) {
+    worst_ns = std::max(worst_ns, fastest_ns[i]);
+    if (window[i] && first_window < 0) {
+      first_window = i;
+    } else if (window[i]) {
+      worst_later_window_ns = std::max(worst_later_window_ns, fastest_ns[i]);
+    } else {
+      other_ns = std::max(other_ns, fastest_ns[i]);
+    }
+  }
+  state.counters["worst_push_ns"] = worst_ns;
+  state.counters["first_window_ns"] = fastest_ns[first_window];
+  state.counters["later_window_worst_ns"] = worst_later_window_ns;
+  state.counters["no_window_worst_ns"] = other_ns;
+}
+BENCHMARK(BM_StreamingPushWorst)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 }  // namespace lostplot

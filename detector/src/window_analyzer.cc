@@ -13,8 +13,10 @@
 
 // The hot kernels are built twice, for the x86-64 baseline and for AVX2,
 // and the loader picks the one the processor runs (GCC function
-// multiversioning). Floating-point contraction stays off (ISO C++ mode), so
-// both clones give the same numbers.
+// multiversioning). Neither target has FMA ("avx2" does not imply it), so
+// no a * b + c is contracted and both clones give the same bits (GCC
+// contracts wherever FMA is enabled, in ISO C++ mode too: an AVX-512 clone,
+// which implies FMA, moved the last bits of the PSDs).
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && \
     !defined(LOSTPLOT_NO_CLONES)
 #define LOSTPLOT_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
@@ -25,56 +27,102 @@
 namespace lostplot {
 namespace {
 
-// Sum with four independent accumulators: not bound by the latency of one
-// chain of additions (the order of additions is fixed, so results are
-// reproducible).
-double Sum(const double* x, int n) {
-  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-  int i = 0;
-  for (; i + 4 <= n; i += 4) {
-    s0 += x[i];
-    s1 += x[i + 1];
-    s2 += x[i + 2];
-    s3 += x[i + 3];
-  }
-  for (; i < n; ++i) s0 += x[i];
-  return (s0 + s1) + (s2 + s3);
+// Four doubles in one vector register (GCC's and Clang's vector extension;
+// the default clone builds it from SSE2 pairs), read from any double array
+// whatever its alignment.
+typedef double V4 __attribute__((vector_size(32)));
+typedef double V4Unaligned
+    __attribute__((vector_size(32), aligned(8), may_alias));
+#if defined(__GNUC__)
+#define LOSTPLOT_INLINE __attribute__((always_inline)) inline
+#else
+#define LOSTPLOT_INLINE inline
+#endif
+#define LOSTPLOT_LOAD4(p) (*reinterpret_cast<const V4Unaligned*>(p))
+#define LOSTPLOT_STORE4(p, v) (*reinterpret_cast<V4Unaligned*>(p) = (v))
+#if defined(__clang__)
+#define LOSTPLOT_SHUFFLE(a, b, i0, i1, i2, i3) \
+  __builtin_shufflevector(a, b, i0, i1, i2, i3)
+#else
+typedef long long V4Index __attribute__((vector_size(32)));
+#define LOSTPLOT_SHUFFLE(a, b, i0, i1, i2, i3) \
+  __builtin_shuffle(a, b, V4Index{i0, i1, i2, i3})
+#endif
+
+// Real and imaginary parts of Z_k .. Z_{k+3} (interleaved complex values
+// from z = &Z_0), and of Z_{L-k} .. Z_{L-k-3} (so 1 <= k and k + 3 <= L - 1).
+LOSTPLOT_INLINE void LoadFourBins(const double* z, int length, int k, V4* re,
+                                  V4* im, V4* re_reversed,
+                                  V4* im_reversed) {
+  const V4 a = LOSTPLOT_LOAD4(z + 2 * k);      // Z_k, Z_k+1
+  const V4 b = LOSTPLOT_LOAD4(z + 2 * k + 4);  // Z_k+2, Z_k+3
+  *re = LOSTPLOT_SHUFFLE(a, b, 0, 2, 4, 6);
+  *im = LOSTPLOT_SHUFFLE(a, b, 1, 3, 5, 7);
+  const V4 c = LOSTPLOT_LOAD4(z + 2 * (length - k - 1));  // Z_L-k-1, Z_L-k
+  const V4 d = LOSTPLOT_LOAD4(z + 2 * (length - k - 3));  // Z_L-k-3, Z_L-k-2
+  *re_reversed = LOSTPLOT_SHUFFLE(c, d, 2, 0, 6, 4);
+  *im_reversed = LOSTPLOT_SHUFFLE(c, d, 3, 1, 7, 5);
 }
 
-// Sum of x, y and z (n values each) in one loop: each exactly as Sum adds
-// it (the same four chains in the same order), three times the chains in
-// flight. Inlined into ComputeWindow, so that it is built for AVX2 with it.
-#if defined(__GNUC__)
-__attribute__((always_inline))
-#endif
-inline void Sum3(const double* x, const double* y, const double* z, int n,
-          double sums[3]) {
-  double x0 = 0.0, x1 = 0.0, x2 = 0.0, x3 = 0.0;
-  double y0 = 0.0, y1 = 0.0, y2 = 0.0, y3 = 0.0;
-  double z0 = 0.0, z1 = 0.0, z2 = 0.0, z3 = 0.0;
+// in[2 i] = (a[i] - mean_a) w[i], in[2 i + 1] = (b[i] - mean_b) w[i] for
+// i < n (b = nullptr: imaginary parts 0).
+LOSTPLOT_INLINE void WindowedPair(const double* __restrict a, double mean_a,
+                                  const double* __restrict b, double mean_b,
+                                  const double* __restrict w, int n,
+                                  double* __restrict in) {
+  const V4 ma = {mean_a, mean_a, mean_a, mean_a};
+  const V4 mb = {mean_b, mean_b, mean_b, mean_b};
+  const V4 zero = {0.0, 0.0, 0.0, 0.0};
   int i = 0;
   for (; i + 4 <= n; i += 4) {
-    x0 += x[i];
-    x1 += x[i + 1];
-    x2 += x[i + 2];
-    x3 += x[i + 3];
-    y0 += y[i];
-    y1 += y[i + 1];
-    y2 += y[i + 2];
-    y3 += y[i + 3];
-    z0 += z[i];
-    z1 += z[i + 1];
-    z2 += z[i + 2];
-    z3 += z[i + 3];
+    const V4 wi = LOSTPLOT_LOAD4(w + i);
+    const V4 re = (LOSTPLOT_LOAD4(a + i) - ma) * wi;
+    const V4 im = b ? (LOSTPLOT_LOAD4(b + i) - mb) * wi : zero;
+    LOSTPLOT_STORE4(in + 2 * i, LOSTPLOT_SHUFFLE(re, im, 0, 4, 1, 5));
+    LOSTPLOT_STORE4(in + 2 * i + 4, LOSTPLOT_SHUFFLE(re, im, 2, 6, 3, 7));
   }
   for (; i < n; ++i) {
-    x0 += x[i];
-    y0 += y[i];
-    z0 += z[i];
+    in[2 * i] = (a[i] - mean_a) * w[i];
+    in[2 * i + 1] = b ? (b[i] - mean_b) * w[i] : 0.0;
   }
-  sums[0] = (x0 + x1) + (x2 + x3);
-  sums[1] = (y0 + y1) + (y2 + y3);
-  sums[2] = (z0 + z1) + (z2 + z3);
+}
+
+// Sum with four independent accumulators (element i in chain i % 4, the
+// tail in chain 0, then (s0 + s1) + (s2 + s3)): not bound by the latency of
+// one chain of additions, and the order of additions is fixed, so results
+// are reproducible. The four chains are the four lanes of one vector.
+// Inlined, so that it is built for AVX2 with ComputeWindow.
+LOSTPLOT_INLINE double Sum(const double* x, int n) {
+  V4 s = {0.0, 0.0, 0.0, 0.0};
+  int i = 0;
+  for (; i + 4 <= n; i += 4) s += LOSTPLOT_LOAD4(x + i);
+  double s0 = s[0];
+  for (; i < n; ++i) s0 += x[i];
+  return (s0 + s[1]) + (s[2] + s[3]);
+}
+
+// Sums of `count` arrays (count <= 6) of n values each, in one loop: each
+// exactly as Sum adds it (the same four chains in the same order), up to
+// six times the chains in flight.
+LOSTPLOT_INLINE void SumMany(const double* const* x, int count, int n,
+                             double* sums) {
+  V4 s[6];
+  for (int a = 0; a < 6; ++a) s[a] = V4{0.0, 0.0, 0.0, 0.0};
+  int i = 0;
+  if (count == 6) {
+    for (; i + 4 <= n; i += 4) {
+      for (int a = 0; a < 6; ++a) s[a] += LOSTPLOT_LOAD4(x[a] + i);
+    }
+  } else {
+    for (; i + 4 <= n; i += 4) {
+      for (int a = 0; a < 3; ++a) s[a] += LOSTPLOT_LOAD4(x[a] + i);
+    }
+  }
+  for (int a = 0; a < count; ++a) {
+    double s0 = s[a][0];
+    for (int j = i; j < n; ++j) s0 += x[a][j];
+    sums[a] = (s0 + s[a][1]) + (s[a][2] + s[a][3]);
+  }
 }
 
 }  // namespace
@@ -141,8 +189,6 @@ WindowAnalyzer::WindowAnalyzer(const AnalyzerOptions& options)
   slot_psd_.assign(static_cast<std::size_t>(slots_) * geometry_.bins, 0.0);
   missing_.assign(segments_, 0);
   means_.assign(3 * static_cast<std::size_t>(segments_), 0.0);
-  power_.assign(static_cast<std::size_t>(length) + 1, 0.0);
-  reversed_.assign(2 * static_cast<std::size_t>(geometry_.bins), 0.0);
   psd_.assign(geometry_.bins, 0.0);
 
   // Window and density scaling (METHOD.md: c_k / (fs U)).
@@ -192,16 +238,30 @@ PushEvent WindowAnalyzer::Push(double t_s, double vx_mps, double vy_mps,
       (has_last_ && !(t_s > last_t_s_))) {
     return PushEvent::kRejected;
   }
-  PushEvent event = PushEvent::kNone;
   // A gap resets the window (METHOD.md: a dropout, not a failure).
   if (has_last_ && t_s - last_t_s_ > max_gap_s_) {
-    count_ = 0;
-    ring_at_ = 0;
-    until_window_ = window_samples_;
-    window_slot_ = 0;
-    std::fill(slot_tag_.begin(), slot_tag_.end(), -1);
-    event = PushEvent::kDropout;
+    return PushAfterGap(t_s, vx_mps, vy_mps, vz_mps);
   }
+  return Store(t_s, vx_mps, vy_mps, vz_mps);
+}
+
+// Out of line, so that the common path keeps no registers across a call.
+#if defined(__GNUC__)
+__attribute__((noinline, cold))
+#endif
+PushEvent WindowAnalyzer::PushAfterGap(double t_s, double vx_mps,
+                                       double vy_mps, double vz_mps) noexcept {
+  count_ = 0;
+  ring_at_ = 0;
+  until_window_ = window_samples_;
+  window_slot_ = 0;
+  std::fill(slot_tag_.begin(), slot_tag_.end(), -1);
+  const PushEvent event = Store(t_s, vx_mps, vy_mps, vz_mps);
+  return event == PushEvent::kWindow ? event : PushEvent::kDropout;
+}
+
+inline PushEvent WindowAnalyzer::Store(double t_s, double vx_mps,
+                                       double vy_mps, double vz_mps) noexcept {
   has_last_ = true;
   last_t_s_ = t_s;
   // Store the sample twice so that any N consecutive samples are contiguous
@@ -224,7 +284,7 @@ PushEvent WindowAnalyzer::Push(double t_s, double vx_mps, double vy_mps,
     ComputeWindow();
     return PushEvent::kWindow;
   }
-  return event;
+  return PushEvent::kNone;
 }
 
 LOSTPLOT_VECTOR_CLONES void WindowAnalyzer::ComputeWindow() noexcept {
@@ -239,8 +299,10 @@ LOSTPLOT_VECTOR_CLONES void WindowAnalyzer::ComputeWindow() noexcept {
   const fftw_plan plan = static_cast<fftw_plan>(plan_);
   const double* __restrict window = window_.data();
   const double* __restrict scale = scale_.data();
-  double* __restrict power = power_.data();
-  double* __restrict reversed = reversed_.data();
+
+  // Mean speed, summed afresh so that no rounding accumulates over a flight
+  // (first: its chain of additions overlaps the work below).
+  const double speed_sum = Sum(ring_speed_.data() + base, window_samples_);
 
   // Slots of this window's segments (slot = (position / g) % slots, kept
   // incrementally), and the segments whose periodograms are not cached.
@@ -259,38 +321,49 @@ LOSTPLOT_VECTOR_CLONES void WindowAnalyzer::ComputeWindow() noexcept {
   auto segment_offset = [&](int m) {
     return base + static_cast<std::size_t>(missing_[m]) * geometry_.step;
   };
-  // The means of the missing segments' x, y and z (as Sum(x, L) / L).
+  // The means of the missing segments' x, y and z (as Sum(x, L) / L), two
+  // segments at a time.
   double* __restrict means = means_.data();
-  for (int m = 0; m < missing; ++m) {
-    const std::size_t offset = segment_offset(m);
-    double sums[3];
-    Sum3(ring_x_.data() + offset, ring_y_.data() + offset,
-         ring_z_.data() + offset, length, sums);
-    for (int a = 0; a < 3; ++a) means[3 * m + a] = sums[a] / length;
+  for (int m = 0; m < missing; m += 2) {
+    const int count = m + 1 < missing ? 6 : 3;
+    const double* arrays[6];
+    for (int a = 0; a < count; ++a) {
+      const std::size_t offset = segment_offset(m + a / 3);
+      const std::vector<double>& ring =
+          a % 3 == 0 ? ring_x_ : a % 3 == 1 ? ring_y_ : ring_z_;
+      arrays[a] = ring.data() + offset;
+    }
+    double sums[6];
+    SumMany(arrays, count, length, sums);
+    for (int a = 0; a < count; ++a) means[3 * m + a] = sums[a] / length;
   }
   // x and y of each missing segment in one complex FFT:
   // |X_k|^2 + |Y_k|^2 = (|Z_k|^2 + |Z_{L-k}|^2) / 2 for Z = FFT(x + i y).
-  // Every loop below runs over contiguous arrays (the reversed index L - k
-  // only on a real array), so that it vectorizes.
+  // The loops below take four values or bins at a time (V4), each with the
+  // arithmetic of the scalar expression in its tail, so the same bits.
   for (int m = 0; m < missing; ++m) {
     const std::size_t offset = segment_offset(m);
     const double* __restrict x = ring_x_.data() + offset;
     const double* __restrict y = ring_y_.data() + offset;
     const double mean_x = means[3 * m], mean_y = means[3 * m + 1];
-    double* __restrict in_flat = &in[0][0];
-    for (int i = 0; i < length; ++i) {
-      in_flat[2 * i] = (x[i] - mean_x) * window[i];
-      in_flat[2 * i + 1] = (y[i] - mean_y) * window[i];
-    }
+    WindowedPair(x, mean_x, y, mean_y, window, length, &in[0][0]);
     fftw_execute_dft(plan, in, out);
-    for (int k = 0; k < length; ++k) {
-      power[k] = out_flat[2 * k] * out_flat[2 * k] +
-                 out_flat[2 * k + 1] * out_flat[2 * k + 1];
-    }
-    power[length] = power[0];
+    // slot[k] = (|Z_k|^2 + |Z_{L-k}|^2) / 2 (Z_L = Z_0), four bins at a
+    // time.
     double* __restrict slot = SlotPsd(slot_of(missing_[m]));
-    for (int k = 0; k < bins; ++k) {
-      slot[k] = 0.5 * (power[k] + power[length - k]);
+    const double power_0 = out_flat[0] * out_flat[0] + out_flat[1] * out_flat[1];
+    slot[0] = 0.5 * (power_0 + power_0);
+    int k = 1;
+    for (; k + 4 <= bins; k += 4) {
+      V4 re, im, re_r, im_r;
+      LoadFourBins(out_flat, length, k, &re, &im, &re_r, &im_r);
+      LOSTPLOT_STORE4(slot + k, 0.5 * ((re * re + im * im) +
+                                       (re_r * re_r + im_r * im_r)));
+    }
+    for (; k < bins; ++k) {
+      const double* z = out_flat + 2 * k;
+      const double* r = out_flat + 2 * (length - k);
+      slot[k] = 0.5 * ((z[0] * z[0] + z[1] * z[1]) + (r[0] * r[0] + r[1] * r[1]));
     }
   }
   // z of two missing segments a and b in one complex FFT:
@@ -299,46 +372,44 @@ LOSTPLOT_VECTOR_CLONES void WindowAnalyzer::ComputeWindow() noexcept {
     const bool pair = m + 1 < missing;
     const double* __restrict a = ring_z_.data() + segment_offset(m);
     const double mean_a = means[3 * m + 2];
-    double* __restrict in_flat = &in[0][0];
+    const double* b = nullptr;
+    double mean_b = 0.0;
     if (pair) {
-      const double* __restrict b = ring_z_.data() + segment_offset(m + 1);
-      const double mean_b = means[3 * (m + 1) + 2];
-      for (int i = 0; i < length; ++i) {
-        in_flat[2 * i] = (a[i] - mean_a) * window[i];
-        in_flat[2 * i + 1] = (b[i] - mean_b) * window[i];
-      }
-    } else {
-      for (int i = 0; i < length; ++i) {
-        in_flat[2 * i] = (a[i] - mean_a) * window[i];
-        in_flat[2 * i + 1] = 0.0;
-      }
+      b = ring_z_.data() + segment_offset(m + 1);
+      mean_b = means[3 * (m + 1) + 2];
     }
+    WindowedPair(a, mean_a, b, mean_b, window, length, &in[0][0]);
     fftw_execute_dft(plan, in, out);
-    // reversed[k] = Z_{(L - k) mod L}, so that the loop below is contiguous.
-    reversed[0] = out_flat[0];
-    reversed[1] = out_flat[1];
-    for (int k = 1; k < bins; ++k) {
-      reversed[2 * k] = out_flat[2 * (length - k)];
-      reversed[2 * k + 1] = out_flat[2 * (length - k) + 1];
-    }
+    // With Z_{L-k} (Z_L = Z_0): |A_k|^2 = ((Re Z_k + Re Z_{L-k})^2 +
+    // (Im Z_k - Im Z_{L-k})^2) / 4, |B_k|^2 the same with the parts swapped.
     double* __restrict slot_a = SlotPsd(slot_of(missing_[m]));
-    if (pair) {
-      double* __restrict slot_b = SlotPsd(slot_of(missing_[m + 1]));
-      for (int k = 0; k < bins; ++k) {
-        const double re = out_flat[2 * k], im = out_flat[2 * k + 1];
-        const double re_r = reversed[2 * k], im_r = reversed[2 * k + 1];
-        const double sr = re + re_r, di = im - im_r;
-        const double si = im + im_r, dr = re - re_r;
-        slot_a[k] = scale[k] * (slot_a[k] + 0.25 * (sr * sr + di * di));
+    double* __restrict slot_b = pair ? SlotPsd(slot_of(missing_[m + 1])) : nullptr;
+    auto scalar_bin = [&](int k) {
+      const double* z = out_flat + 2 * k;
+      const double* r = out_flat + 2 * (k == 0 ? 0 : length - k);
+      const double sr = z[0] + r[0], di = z[1] - r[1];
+      slot_a[k] = scale[k] * (slot_a[k] + 0.25 * (sr * sr + di * di));
+      if (pair) {
+        const double si = z[1] + r[1], dr = z[0] - r[0];
         slot_b[k] = scale[k] * (slot_b[k] + 0.25 * (si * si + dr * dr));
       }
-    } else {
-      for (int k = 0; k < bins; ++k) {
-        const double sr = out_flat[2 * k] + reversed[2 * k];
-        const double di = out_flat[2 * k + 1] - reversed[2 * k + 1];
-        slot_a[k] = scale[k] * (slot_a[k] + 0.25 * (sr * sr + di * di));
+    };
+    scalar_bin(0);
+    int k = 1;
+    for (; k + 4 <= bins; k += 4) {
+      V4 re, im, re_r, im_r;
+      LoadFourBins(out_flat, length, k, &re, &im, &re_r, &im_r);
+      const V4 scale_k = LOSTPLOT_LOAD4(scale + k);
+      const V4 sr = re + re_r, di = im - im_r;
+      LOSTPLOT_STORE4(slot_a + k, scale_k * (LOSTPLOT_LOAD4(slot_a + k) +
+                                             0.25 * (sr * sr + di * di)));
+      if (pair) {
+        const V4 si = im + im_r, dr = re - re_r;
+        LOSTPLOT_STORE4(slot_b + k, scale_k * (LOSTPLOT_LOAD4(slot_b + k) +
+                                               0.25 * (si * si + dr * dr)));
       }
     }
+    for (; k < bins; ++k) scalar_bin(k);
   }
   if (reuse_) {
     for (int m = 0; m < missing; ++m) {
@@ -380,8 +451,6 @@ LOSTPLOT_VECTOR_CLONES void WindowAnalyzer::ComputeWindow() noexcept {
     t0 += psd[k];
   }
   const double total = (t0 + t1) + (t2 + t3);
-  // Mean speed, summed afresh so that no rounding accumulates over a flight.
-  const double speed_sum = Sum(ring_speed_.data() + base, window_samples_);
 
   result_.t_start_s = ring_t_[base];
   result_.t_end_s = last_t_s_;

@@ -5,7 +5,7 @@ lostplot_add_test(welch_test SOURCES welch_test.cc
 lostplot_add_test(band_metrics_test SOURCES band_metrics_test.cc
   LIBS lostplot::detector LABELS detector)
 lostplot_add_test(window_analyzer_test SOURCES window_analyzer_test.cc
-  LIBS lostplot::detector lostplot_alloc_counter LABELS detector)
+  LIBS lostplot::detector lostplot_alloc_counter PkgConfig::FFTW3 LABELS detector)
 lostplot_add_test(detector_config_test SOURCES detector_config_test.cc
   LIBS lostplot::detector LABELS detector)
 lostplot_add_test(online_detector_test SOURCES online_detector_test.cc

@@ -1,12 +1,16 @@
 #include "lostplot/detector/window_analyzer.h"
 
+#include <fftw3.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <random>
 
 #include "alloc_counter.h"
+#include "lostplot/base/sha256.h"
 #include "test_util.h"
 
 namespace lostplot {
@@ -226,6 +230,96 @@ TEST_P(AnalyzerGoldenTest, ReuseKernelEqualsNaiveToTheLastDigits) {
   int windows = 0;
   EXPECT_LE(MaxRelativeToNaive(options, stream, &windows), 1e-12);
   EXPECT_GT(windows, 0);
+}
+
+// Change indication (as PX4's replay of a recorded input): the analyzer's
+// output bits on the golden inputs, five geometries each (the file's own,
+// the defaults, 2 s windows every 0.05 s, a hop of 0.105 s that shares no
+// segment, 0.5 s windows every 0.25 s), hashed. Recorded from main's kernel
+// at 03fc14a and kept by every rewrite since: the printed outputs (psd,
+// psd --sliding, detect, calibrate) are shortest round-trip numbers, so a
+// kernel change that moves one bit moves an output. The bits depend on
+// FFTW's plan (its build and the processor's SIMD): each case runs where
+// FFTW's estimate plan for its length is the recorded one, and says so
+// where it is not. LOSTPLOT_PRINT_BITS=1 prints the table.
+struct RecordedBits {
+  const char* input;  // golden/psd_<input>_input.csv
+  double window_s, hop_s;
+  int segment_length;  // 0: the default N/2
+  int windows;
+  const char* plan_sha;  // first 16 hex digits of fftw_sprint_plan's text
+  const char* bits_sha;  // first 16 hex digits over every window's bits
+};
+
+std::string Sha16(const std::string& bytes) { return Sha256Hex(bytes).substr(0, 16); }
+
+// The text of FFTW's estimate plan of the analyzer's complex FFT of L.
+std::string PlanSha(int length) {
+  fftw_complex* in = fftw_alloc_complex(length);
+  fftw_complex* out = fftw_alloc_complex(length);
+  const fftw_plan plan =
+      fftw_plan_dft_1d(length, in, out, FFTW_FORWARD, FFTW_ESTIMATE);
+  char* text = fftw_sprint_plan(plan);
+  const std::string sha = Sha16(text);
+  std::free(text);
+  fftw_destroy_plan(plan);
+  fftw_free(in);
+  fftw_free(out);
+  return sha;
+}
+
+TEST(WindowAnalyzerTest, OutputBitsAreTheRecordedOnes) {
+  const RecordedBits recorded[] = {
+#include "window_analyzer_bits.inc"
+  };
+  const bool print = std::getenv("LOSTPLOT_PRINT_BITS") != nullptr;
+  int checked = 0;
+  for (const RecordedBits& r : recorded) {
+    VelocityStream stream;
+    const std::string name = r.input;
+    ASSERT_TRUE(ReadStreamCsv(
+        testing::TestDataPath("golden/psd_" + name + "_input.csv"), &stream).ok());
+    AnalyzerOptions options;
+    options.signal.sample_rate_hz = std::stod(name.substr(name.find('_') + 1));
+    options.signal.window_s = r.window_s;
+    options.signal.hop_s = r.hop_s;
+    options.signal.segment_length = r.segment_length;
+    auto analyzer = MakeAnalyzer(options);
+    std::string bits;
+    int windows = 0;
+    for (std::size_t i = 0; i < stream.size(); ++i) {
+      if (analyzer->Push(stream.t_s[i], stream.vx_mps[i], stream.vy_mps[i],
+                         stream.vz_mps[i]) != PushEvent::kWindow) {
+        continue;
+      }
+      ++windows;
+      const WindowResult& w = analyzer->result();
+      const double values[] = {w.t_start_s, w.t_end_s, w.speed_mps,
+                               w.total_power, w.band.power, w.band.centroid_hz,
+                               w.band.bandwidth_hz, w.band.entropy_bits};
+      bits.append(reinterpret_cast<const char*>(values), sizeof(values));
+      bits.append(reinterpret_cast<const char*>(w.psd), sizeof(double) * w.bins);
+    }
+    const std::string plan = PlanSha(options.SegmentLength());
+    if (print) {
+      std::printf("    {\"%s\", %g, %g, %d, %d, \"%s\", \"%s\"},\n", r.input,
+                  r.window_s, r.hop_s, r.segment_length, windows, plan.c_str(),
+                  Sha16(bits).c_str());
+    }
+    if (plan != r.plan_sha) {
+      std::printf("[ SKIPPED  ] %s L %d: FFTW's plan here is not the recorded "
+                  "one; its bits are not comparable\n",
+                  r.input, options.SegmentLength());
+      continue;
+    }
+    ++checked;
+    EXPECT_EQ(windows, r.windows) << name << " " << r.window_s << " " << r.hop_s;
+    EXPECT_EQ(Sha16(bits), r.bits_sha)
+        << name << " window " << r.window_s << " s, hop " << r.hop_s
+        << " s, L " << options.SegmentLength() << ": the output bits moved";
+  }
+  std::printf("%d of %zu recorded cases checked bit for bit\n", checked,
+              sizeof(recorded) / sizeof(recorded[0]));
 }
 
 // At the defaults window k's third segment is window k+5's first: the

@@ -128,6 +128,12 @@ class WindowAnalyzer {
 
  private:
   explicit WindowAnalyzer(const AnalyzerOptions& options);
+  // Push's parts: after a gap (the reset, then Store), and the store of an
+  // accepted sample (with the window it completes).
+  PushEvent PushAfterGap(double t_s, double vx_mps, double vy_mps,
+                         double vz_mps) noexcept;
+  PushEvent Store(double t_s, double vx_mps, double vy_mps,
+                  double vz_mps) noexcept;
   void ComputeWindow() noexcept;
   double* SlotPsd(int slot) { return slot_psd_.data() + slot * geometry_.bins; }
 
@@ -166,8 +172,6 @@ class WindowAnalyzer {
 
   std::vector<double> window_;  // periodic Hann
   std::vector<double> scale_;   // c_k / (fs U) per bin
-  std::vector<double> power_;     // |Z_k|^2, k = 0..L (Z_L = Z_0)
-  std::vector<double> reversed_;  // Z_{(L-k) mod L}, k < bins, interleaved
   void* fft_in_ = nullptr;      // fftw_complex[L]
   void* fft_out_ = nullptr;     // fftw_complex[L]
   void* plan_ = nullptr;        // fftw_plan, complex forward
