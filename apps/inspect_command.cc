@@ -19,6 +19,46 @@ struct InspectArgs {
   std::string output;
 };
 
+// What inspect says of a stream CSV.
+struct CsvSummary {
+  std::size_t samples = 0;
+  double first_s = 0.0, last_s = 0.0;  // times of the first and last sample
+  double median_rate_hz = 0.0;         // MedianSampleRateHz of every time
+  bool label = false, truth = false, fault = false;  // optional columns
+};
+
+// The summary of the stream CSV `path` read in chunks of ChunkRows() rows
+// (memory bounded by a chunk and the distinct sample intervals), with the
+// errors of reading it whole. Sets *whole (the caller reads it whole) when
+// its intervals are too many to count.
+Status SummarizeCsvInChunks(const std::string& path, CsvSummary* summary,
+                            bool* whole) {
+  *whole = false;
+  std::unique_ptr<StreamCsvReader> reader;
+  Status status = StreamCsvReader::Open(path, &reader);
+  if (!status.ok()) return status;
+  IntervalMedian median;
+  VelocityStream chunk;
+  while (true) {
+    status = reader->Read(ChunkRows(), &chunk);
+    if (!status.ok()) return status;
+    if (chunk.size() == 0) break;
+    if (summary->samples == 0) summary->first_s = chunk.t_s.front();
+    summary->samples += chunk.size();
+    summary->last_s = chunk.t_s.back();
+    summary->label = chunk.has_label();
+    summary->truth = chunk.has_truth();
+    summary->fault = chunk.has_fault();
+    for (double t : chunk.t_s) median.Add(t);
+  }
+  if (median.overflowed()) {
+    *whole = true;
+    return Status::Ok();
+  }
+  summary->median_rate_hz = median.RateHz();
+  return Status::Ok();
+}
+
 Status RunInspect(const InspectArgs& args) {
   Status status =
       CheckOutputPaths({{"input", args.input}}, {{"-o", args.output}});
@@ -41,22 +81,37 @@ Status RunInspect(const InspectArgs& args) {
   status = readers::OpenLogInput(args.input, &input);
   if (!status.ok()) return status;
   if (input.format == readers::LogFormat::kStreamCsv) {
-    VelocityStream stream;
-    std::vector<std::string> notes;
-    readers::ReadOptions csv_options;
-    csv_options.limits = args.input_options.limits();
-    status = readers::ReadVelocity(input, csv_options, &stream, &notes);
-    if (!status.ok()) return status;
-    std::string out = "file: " + args.input + "\nformat: stream-csv\nsamples: " +
-                      std::to_string(stream.size()) + "\n";
-    if (stream.size() > 0) {
-      out += "time: " + FormatNumber(stream.t_s.front()) + " .. " +
-             FormatNumber(stream.t_s.back()) + " s\nmedian rate: " +
-             FormatNumber(MedianSampleRateHz(stream.t_s)) + " Hz\n";
+    CsvSummary summary;
+    bool whole = true;
+    if (StreamsInChunks(args.input, args.input_options)) {
+      status = SummarizeCsvInChunks(args.input, &summary, &whole);
+      if (!status.ok()) return status;
     }
-    out += std::string("columns: t,vx,vy,vz") + (stream.has_label() ? ",label" : "") +
-           (stream.has_truth() ? ",vx_true,vy_true,vz_true" : "") +
-           (stream.has_fault() ? ",fault" : "") + "\nvelocity source: the file itself\n";
+    if (whole) {
+      VelocityStream stream;
+      std::vector<std::string> notes;
+      readers::ReadOptions csv_options;
+      csv_options.limits = args.input_options.limits();
+      status = readers::ReadVelocity(input, csv_options, &stream, &notes);
+      if (!status.ok()) return status;
+      summary = CsvSummary{stream.size(), 0.0, 0.0, 0.0, stream.has_label(),
+                           stream.has_truth(), stream.has_fault()};
+      if (stream.size() > 0) {
+        summary.first_s = stream.t_s.front();
+        summary.last_s = stream.t_s.back();
+        summary.median_rate_hz = MedianSampleRateHz(stream.t_s);
+      }
+    }
+    std::string out = "file: " + args.input + "\nformat: stream-csv\nsamples: " +
+                      std::to_string(summary.samples) + "\n";
+    if (summary.samples > 0) {
+      out += "time: " + FormatNumber(summary.first_s) + " .. " +
+             FormatNumber(summary.last_s) + " s\nmedian rate: " +
+             FormatNumber(summary.median_rate_hz) + " Hz\n";
+    }
+    out += std::string("columns: t,vx,vy,vz") + (summary.label ? ",label" : "") +
+           (summary.truth ? ",vx_true,vy_true,vz_true" : "") +
+           (summary.fault ? ",fault" : "") + "\nvelocity source: the file itself\n";
     return WriteOutput(args.output, out);
   }
   readers::ReadOptions options;

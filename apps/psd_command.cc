@@ -224,6 +224,61 @@ Status RunWhole(const PsdArgs& args, const ChunkedPass& pass) {
   return pass.finish();
 }
 
+// A binary log whose selection streams (StreamBinary; readers/STREAMING.md):
+// its velocity in chunks into a pass begun at --rate or the first chunk's
+// rate, run again at the whole log's median rate where that differs (as
+// RunChunked does for a stream CSV); the readers' notes are said before the
+// pass finishes, where reading whole says them. Sets *whole (and leaves no
+// output) when the log is to be read whole.
+Status RunBinaryChunked(const PsdArgs& args,
+                        const std::function<ChunkedPass()>& make, bool* whole) {
+  double rate_hz = args.rate_hz;
+  for (int attempt = 0;; ++attempt) {
+    ChunkedPass pass;
+    bool begun = false;
+    IntervalMedian median;
+    std::vector<std::string> notes;
+    const Status status = StreamBinary(
+        args.input, args.input_options,
+        [&](const VelocityStream& chunk) -> Status {
+          for (double t : chunk.t_s) median.Add(t);
+          if (!begun) {
+            if (!(rate_hz > 0.0)) rate_hz = StreamRateHz(chunk);
+            pass = make();
+            if (rate_hz > 0.0) LOSTPLOT_RETURN_IF_ERROR(pass.begin(rate_hz));
+            begun = true;
+          }
+          return rate_hz > 0.0 ? pass.add(chunk) : Status::Ok();
+        },
+        &notes, whole);
+    if (*whole) return Status::Ok();
+    // The second pass runs at the whole log's rate: nothing to verify.
+    if (status.ok() && !(args.rate_hz > 0.0) && attempt == 0 && begun) {
+      if (median.overflowed()) {
+        *whole = true;
+        return Status::Ok();
+      }
+      const double exact_hz = NominalRateHz(median.RateHz());
+      if (exact_hz != rate_hz) {
+        Detail("read: " + args.input + ": the median rate of the whole log (" +
+               FormatNumber(exact_hz) + " Hz) differs from its first " +
+               std::to_string(ChunkRows()) + " samples' (" +
+               FormatNumber(rate_hz) + " Hz); reading it again");
+        rate_hz = exact_hz;
+        continue;
+      }
+    }
+    SayReadNotes(notes);
+    if (!status.ok()) return status;
+    if (!(rate_hz > 0.0)) {
+      return Status::Input(args.input +
+                           ": cannot tell the sample rate (fewer than two "
+                           "samples); pass --rate");
+    }
+    return pass.finish();
+  }
+}
+
 }  // namespace
 
 void AddPsdCommand(CLI::App* app, Runner* runner) {
@@ -272,14 +327,18 @@ void AddPsdCommand(CLI::App* app, Runner* runner) {
       Status status = CheckOutputPaths({{"input", args->input}},
                                        {{"-o", args->output}});
       if (!status.ok()) return status;
-      // A stream CSV file streams in chunks (bounded memory); every other
-      // input, or one whose intervals cannot be counted, is read whole.
+      // A stream CSV file, or a binary log whose selection streams, is read
+      // in chunks (bounded memory); every other input, or one whose
+      // intervals cannot be counted, is read whole.
       auto make = [args] {
         return args->sliding ? SlidingPass(*args) : WholeLogPass(*args);
       };
       bool whole = true;
       if (StreamsInChunks(args->input, args->input_options)) {
         status = RunChunked(args->input, args->rate_hz, make, &whole);
+        if (!status.ok() || !whole) return status;
+      } else if (BinaryStreamsInChunks(args->input, args->input_options)) {
+        status = RunBinaryChunked(*args, make, &whole);
         if (!status.ok() || !whole) return status;
       }
       return RunWhole(*args, make());

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Peak resident memory (VmHWM, /usr/bin/time -v's "Maximum resident set
-# size") of `detect`, `calibrate --stats-out` and `psd --sliding` on 200 Hz
-# stream CSVs of 1, 10 (and, with HOURS, more) hours, for a baseline
+# size") of `detect`, `calibrate --stats-out`, `psd`, `psd --sliding` and
+# `inspect` on 200 Hz stream CSVs of 1, 10 (and, with HOURS, more) hours,
+# for a baseline
 # executable beside this build's, in the same run; outputs go to files.
 # Also checks that both write the same bytes.
 # Usage: bench/memory.sh [BUILD_DIR] [BASELINE_LOSTPLOT] [HOURS...]
@@ -9,7 +10,8 @@
 # With ULOG=SHORT.ulg (for example ../shared/data/px4_ulog_pyulog/
 # sample_log_small.ulg) it measures `detect` and `calibrate --stats-out` on
 # ULogs of the same hours made from that one by scripts/long-ulog (about
-# 125 MB per hour) instead of the CSVs; the detector config is calibrated
+# 125 MB per hour) instead of the CSVs, and `psd` and `psd --sliding` there
+# too; the detector config is calibrated
 # on a quarter-hour ULog made the same way. READ_ARGS (for example
 # "--imu-topic none": the IMU channel off, so that the selection streams,
 # readers/STREAMING.md) is added to every command reading a ULog.
@@ -70,10 +72,12 @@ if [[ -n ${ULOG:-} ]]; then
     log=$work/flight_${h}h.ulg
     "$root/scripts/long-ulog" "$ULOG" "$log" "$h" 2>/dev/null
     mb=$(( $(stat -c %s "$log") / 1000000 ))
-    for name in detect stats; do
+    for name in detect stats psd psd-sliding; do
       case $name in
         detect) args=(detect -q "$log" "${read_args[@]}" --config "$work/config.yaml" -o) ;;
         stats) args=(calibrate -q "$log" "${read_args[@]}" --stats-out) ;;
+        psd) args=(psd -q "$log" "${read_args[@]}" -o) ;;
+        psd-sliding) args=(psd --sliding -q "$log" "${read_args[@]}" -o) ;;
       esac
       row "$name" "$h" "$mb" "${args[@]}"
     done
@@ -90,11 +94,13 @@ for h in "${hours[@]}"; do
   csv=$work/flight_${h}h.csv
   make_csv "$csv" "$h"
   mb=$(( $(stat -c %s "$csv") / 1000000 ))
-  for name in detect stats psd-sliding; do
+  for name in detect stats psd psd-sliding inspect; do
     case $name in
       detect) args=(detect -q "$csv" --config "$work/config.yaml" -o) ;;
       stats) args=(calibrate -q "$csv" --stats-out) ;;
+      psd) args=(psd -q "$csv" -o) ;;
       psd-sliding) args=(psd --sliding -q "$csv" -o) ;;
+      inspect) args=(inspect "$csv" -o) ;;
     esac
     row "$name" "$h" "$mb" "${args[@]}"
   done

@@ -5,8 +5,8 @@
 # change a single output): inspect, psd, psd --sliding, calibrate -o and
 # --stats-out, and detect with the config calibrated on the same log, each
 # compared on its output file (but for calibrate's created_utc) and on its
-# standard output and error; and detect and --stats-out with the IMU
-# channel off (--imu-topic none), where the selection streams.
+# standard output and error; and detect, --stats-out, psd and psd --sliding
+# with the IMU channel off (--imu-topic none), where the selection streams.
 # Usage: bench/same_outputs.sh BASELINE_LOSTPLOT [BUILD_DIR] [DATA_DIR]
 #   (DATA_DIR defaults to ../shared/data beside the repository.)
 set -uo pipefail
@@ -58,6 +58,8 @@ while IFS= read -r log; do
   # its reason, is the one line allowed to differ there).
   compare "calibrate --stats-out --imu-topic none $name" calibrate "$log" --imu-topic none \
     --stats-out OUT
+  compare "psd --imu-topic none $name" psd "$log" --imu-topic none -o OUT
+  compare "psd --sliding --imu-topic none $name" psd --sliding "$log" --imu-topic none -o OUT
   if "$candidate" calibrate -q "$log" --imu-topic none -o "$work/config.yaml" >/dev/null 2>&1; then
     compare "detect --imu-topic none $name" detect "$log" --imu-topic none \
       --config "$work/config.yaml" -o OUT

@@ -1,8 +1,9 @@
-// Streaming input (issue 17): `psd`, `psd --sliding`, `detect` and
-// `calibrate --stats-out` read a stream CSV in chunks and write, byte for
-// byte, what reading it whole writes (LOSTPLOT_CHUNK_ROWS=0), wherever the
-// chunks cut the file, on simulated flights and on every shared real log
-// (turned into stream CSVs).
+// Streaming input (issue 17): `psd`, `psd --sliding`, `detect`,
+// `calibrate --stats-out` and `inspect` read a stream CSV in chunks and
+// write, byte for byte, what reading it whole writes (LOSTPLOT_CHUNK_ROWS=0),
+// wherever the chunks cut the file, on simulated flights and on every shared
+// real log (turned into stream CSVs); so do `psd`, `detect` and
+// `calibrate --stats-out` on the binary logs whose selection streams.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -68,7 +69,8 @@ void ExpectStreamingEqualsWhole(const testing::TempDir& dir,
   std::vector<std::string> commands = {
       "psd -q '" + input + "' -o OUT",
       "psd --sliding -q --band 5:20 --tail-hz 2,10 '" + input + "' -o OUT",
-      "calibrate -q '" + input + "' --stats-out OUT"};
+      "calibrate -q '" + input + "' --stats-out OUT",
+      "inspect '" + input + "' -o OUT"};
   if (!config.empty()) {
     commands.push_back("detect -q '" + input + "' --config '" + config +
                        "' -o OUT");
@@ -124,16 +126,18 @@ TEST(StreamingCliTest, AnErrorInALaterChunkNamesTheLine) {
   }
   const std::string input = dir.File("bad.csv");
   testing::WriteText(input, text);
-  for (int rows : {0, 1, 500, 2501}) {
-    const std::string out = dir.File("o.csv");
-    const auto result =
-        RunChunked("psd --sliding '" + input + "' -o '" + out + "'", rows);
-    EXPECT_EQ(result.exit_code, 3) << rows;
-    EXPECT_NE(result.err.find(input + ":2502: column 'vy' (field 3): "
-                                      "non-numeric value '1e'"),
-              std::string::npos)
-        << result.err;
-    EXPECT_FALSE(testing::FileExists(out));
+  for (const std::string command : {"psd --sliding", "inspect"}) {
+    for (int rows : {0, 1, 500, 2501}) {
+      const std::string out = dir.File("o.csv");
+      const auto result =
+          RunChunked(command + " '" + input + "' -o '" + out + "'", rows);
+      EXPECT_EQ(result.exit_code, 3) << command << " " << rows;
+      EXPECT_NE(result.err.find(input + ":2502: column 'vy' (field 3): "
+                                        "non-numeric value '1e'"),
+                std::string::npos)
+          << result.err;
+      EXPECT_FALSE(testing::FileExists(out));
+    }
   }
 }
 
@@ -239,9 +243,10 @@ TEST(StreamingCliTest, EverySharedRealLogStreamsLikeItsWholeRead) {
 }
 
 // A binary log whose selection streams (issue 17, the IMU channel off):
-// `detect` and `calibrate --stats-out` write the same files and say the same
-// on standard error, byte for byte, in chunks as whole; with the IMU
-// channel on (the default where the log has one) they read it whole.
+// `detect`, `calibrate --stats-out`, `psd` and `psd --sliding` write the
+// same files and say the same on standard error, byte for byte, in chunks
+// as whole; with the IMU channel on (the default where the log has one)
+// they read it whole.
 TEST(StreamingCliTest, BinaryLogsStreamAsTheyReadWhole) {
   const std::vector<std::string> logs = {
       "px4_ulog_pyulog/sample_log_small.ulg",
@@ -265,7 +270,9 @@ TEST(StreamingCliTest, BinaryLogsStreamAsTheyReadWhole) {
     for (const std::string imu : {" --imu-topic none", ""}) {
       const std::vector<std::string> commands = {
           "detect '" + path + "'" + imu + " --config '" + config + "' -o OUT",
-          "calibrate '" + path + "'" + imu + " --stats-out OUT"};
+          "calibrate '" + path + "'" + imu + " --stats-out OUT",
+          "psd '" + path + "'" + imu + " -o OUT",
+          "psd --sliding '" + path + "'" + imu + " --band 5:20 -o OUT"};
       for (const std::string& command : commands) {
         // With -v: the details too (all that is said without it, in its
         // order). The same output path for both (the summary names it).
@@ -280,14 +287,17 @@ TEST(StreamingCliTest, BinaryLogsStreamAsTheyReadWhole) {
           const auto chunked = RunChunked(args, rows);
           EXPECT_EQ(chunked.exit_code, 0) << args << "\n" << chunked.err;
           EXPECT_EQ(testing::ReadText(out), whole_out) << args << " in chunks of " << rows;
-          // -v says why a log is read whole; otherwise standard error is
-          // the same.
+          // -v says why a log is read whole, and (psd) that the first
+          // chunk's rate was not the log's; otherwise standard error is the
+          // same.
           std::string err = chunked.err;
           const std::size_t found = err.find(": read whole, not in chunks (");
-          for (std::size_t note = found; note != std::string::npos;
-               note = err.find(": read whole, not in chunks (")) {
-            const std::size_t begin = err.rfind('\n', note) + 1;
-            err.erase(begin, err.find('\n', note) + 1 - begin);
+          for (const char* detail : {": read whole, not in chunks (", "); reading it again"}) {
+            for (std::size_t note = err.find(detail); note != std::string::npos;
+                 note = err.find(detail)) {
+              const std::size_t begin = err.rfind('\n', note) + 1;
+              err.erase(begin, err.find('\n', note) + 1 - begin);
+            }
           }
           if (found != std::string::npos) {
             EXPECT_TRUE(imu.empty()) << err;
