@@ -11,16 +11,20 @@ For each case it writes
   imu_<case>_stream.csv    t,vx,vy,vz,qw,qx,qy,qz: the estimator (body-frame
                            velocity, world-from-body attitude),
   imu_<case>_imu.csv       t,ax,ay,az,wx,wy,wz: the IMU at its own rate,
-  imu_<case>_expected.csv  t,ax,ay,az,wx,wy,wz,rx,ry,rz: per estimator
-                           sample the IMU's interval mean over (t_{i-1}, t_i]
-                           and the residual (detector/IMU_CONSISTENCY.md);
-                           row 0 has no residual (empty),
-  imu_<case>_scores.csv    end_index,score: the window score, every H
-                           samples where it is defined: |mean of r over the
-                           N - 1 intervals of the N samples ending at
-                           end_index - per-axis median of the means of the
-                           floor(round(3 fs) / (N - 1)) blocks of N - 1
-                           intervals before them|^2.
+  imu_<case>_expected.csv  t,ax,ay,az,wx,wy,wz,rx,ry,rz,n: per estimator
+                           sample the IMU's interval mean over (t_{i-1}, t_i],
+                           the residual (detector/IMU_CONSISTENCY.md) and
+                           the sampling power n_i = (|second difference of
+                           f|^2 + |second difference of w x v_mid|^2) / 6;
+                           row 0 has no residual, rows 0-2 no power (empty),
+  imu_<case>_scores.csv    end_index,score,raw,floor: the window score, every
+                           H samples where it is defined: raw = |mean of r
+                           over the N - 1 intervals of the N samples ending
+                           at end_index - per-axis median of the means of
+                           the K = floor(round(3 fs) / (N - 1)) blocks of
+                           N - 1 intervals before them|^2, floor = (1 + pi /
+                           (2 K)) (mean of n over the window) / (N - 1),
+                           score = max(0, raw - floor).
 """
 import os
 import numpy as np
@@ -114,8 +118,20 @@ def residual(t, v_body, quat_wxyz, f, w):
     return r
 
 
+def sampling_power(means, v_body):
+    """n_i for i >= 3 (rows 0-2 NaN): the second differences of the IMU's
+    interval means, the rate's through the cross product with v_mid."""
+    n = len(means)
+    power = np.full(n, np.nan)
+    for i in range(3, n):
+        d2 = means[i] - 2.0 * means[i - 1] + means[i - 2]
+        v_mid = 0.5 * (v_body[i] + v_body[i - 1])
+        power[i] = ((d2[:3] ** 2).sum() + (np.cross(d2[3:], v_mid) ** 2).sum()) / 6.0
+    return power
+
+
 def case(name, fs, imu_hz, duration, imu_phase, rng, bias, noise_v=0.0,
-         jitter=0.0, step_at=None):
+         jitter=0.0, step_at=None, vibration=0.0):
     n = int(round(duration * fs))
     t = 0.5 + np.arange(n) / fs
     m = int(round((duration + 0.1) * imu_hz))
@@ -138,6 +154,14 @@ def case(name, fs, imu_hz, duration, imu_phase, rng, bias, noise_v=0.0,
     f_imu, w_imu = imu_truth(t_imu)
     f_imu = f_imu + np.array(bias[:3])
     w_imu = w_imu + np.array(bias[3:])
+    if vibration > 0:
+        # Airframe vibration the IMU's samples catch but do not represent:
+        # a tone above the IMU's Nyquist frequency (aliased) and white noise.
+        tone = np.sin(2 * np.pi * 0.93 * imu_hz * t_imu)[:, None]
+        f_imu = f_imu + vibration * (tone * np.array([0.6, 1.0, 1.4]) +
+                                     rng.standard_normal(f_imu.shape))
+        w_imu = w_imu + 0.3 * vibration * (tone * np.array([1.0, 0.5, 0.2]) +
+                                           rng.standard_normal(w_imu.shape))
     x_imu = np.hstack([f_imu, w_imu])
     # Interval means: row 0 takes the first IMU sample at or after t_0.
     means = np.zeros((n, 6))
@@ -146,6 +170,7 @@ def case(name, fs, imu_hz, duration, imu_phase, rng, bias, noise_v=0.0,
     for i in range(1, n):
         means[i] = interval_means(t_imu, x_imu, t[i - 1], t[i])
     r = residual(t, v_body, q, means[:, :3], means[:, 3:])
+    power = sampling_power(means, v_body)
     # Window scores: N = round(fs), H = round(0.1 fs); the window's mean
     # residual against the per-axis median of the means of the K =
     # floor(B / (N - 1)) blocks of N - 1 intervals before it, B =
@@ -163,15 +188,18 @@ def case(name, fs, imu_hz, duration, imu_phase, rng, bias, noise_v=0.0,
         blocks = r[first:end + 1].reshape(1 + K, N - 1, 3).mean(axis=1)
         m_window = blocks[-1]
         m_base = np.median(blocks[:-1], axis=0)
-        scores.append((end, float(((m_window - m_base) ** 2).sum())))
+        raw = float(((m_window - m_base) ** 2).sum())
+        floor = (1.0 + np.pi / (2 * K)) * power[end - N + 2:end + 1].mean() / (N - 1)
+        scores.append((end, max(0.0, raw - floor), raw, float(floor)))
     write(os.path.join(OUT, f"imu_{name}_stream.csv"), "t,vx,vy,vz,qw,qx,qy,qz",
           [(t[i], *v_body[i], *q[i]) for i in range(n)])
     write(os.path.join(OUT, f"imu_{name}_imu.csv"), "t,ax,ay,az,wx,wy,wz",
           [(t_imu[j], *x_imu[j]) for j in range(m)])
     write(os.path.join(OUT, f"imu_{name}_expected.csv"),
-          "t,ax,ay,az,wx,wy,wz,rx,ry,rz",
-          [(t[i], *means[i], *r[i]) for i in range(n)])
-    write(os.path.join(OUT, f"imu_{name}_scores.csv"), "end_index,score", scores)
+          "t,ax,ay,az,wx,wy,wz,rx,ry,rz,n",
+          [(t[i], *means[i], *r[i], power[i]) for i in range(n)])
+    write(os.path.join(OUT, f"imu_{name}_scores.csv"), "end_index,score,raw,floor",
+          scores)
 
 
 def main():
@@ -188,6 +216,10 @@ def main():
     # not fall below the estimator's) with jittered IMU stamps.
     case("r200_i200", 200.0, 200.2, 5.0, 0.0021, rng,
          bias=(0.05, 0.05, -0.05, 0.0, 0.0, 0.0), jitter=0.2)
+    # A 25 Hz IMU log of a vibrating airframe beside a 10 Hz estimator (the
+    # ArduPilot logs' rates): the sampling floor is most of the raw score.
+    case("r10_i25_vibration", 10.0, 25.0, 12.0, 0.004, rng,
+         bias=(0.1, -0.05, 0.2, 0.0, 0.01, 0.0), noise_v=0.003, vibration=0.15)
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -43,8 +44,8 @@ TEST_P(ImuGoldenTest, EqualsNumpyOnEverySample) {
   status = ResampleImuToStamps(imu, 2.5, &stream);
   ASSERT_TRUE(status.ok()) << status.message();
   ASSERT_TRUE(HasImuColumns(stream, nullptr));
-  std::vector<double> r[3];
-  status = ComputeImuResidual(stream, ImuResidualOptions(), 2.5, r);
+  std::vector<double> r[3], power;
+  status = ComputeImuResidual(stream, ImuResidualOptions(), 2.5, r, &power);
   ASSERT_TRUE(status.ok()) << status.message();
 
   const testing::CsvTable expected = testing::ReadCsvTable(base + "_expected.csv");
@@ -64,6 +65,14 @@ TEST_P(ImuGoldenTest, EqualsNumpyOnEverySample) {
       EXPECT_NEAR(r[k][i], want, 1e-9 * (1 + std::fabs(want)))
           << name << " row " << i << " r" << k;
     }
+    // The sampling power from the rows i - 2 .. i (none before row 3).
+    const double want_power = expected.rows[i][10];
+    if (i < 3) {
+      EXPECT_TRUE(std::isnan(power[i])) << name << " row " << i;
+    } else {
+      EXPECT_NEAR(power[i], want_power, 1e-9 * (1e-6 + want_power))
+          << name << " row " << i << " power";
+    }
   }
   const testing::CsvTable scores = testing::ReadCsvTable(base + "_scores.csv");
   ASSERT_FALSE(scores.rows.empty());
@@ -72,20 +81,31 @@ TEST_P(ImuGoldenTest, EqualsNumpyOnEverySample) {
   // The generator's bias horizon is 3 s (K = 3 blocks).
   const int baseline = static_cast<int>(std::lround(3.0 * fs));
   ASSERT_EQ(ImuBaselineBlocks(n, baseline), 3);
+  // Columns: end_index, score (the excess over the floor), the raw
+  // power, the floor F.
+  const double scale = 1e-9 * (1e-12 + scores.rows.back()[2]);
   for (const auto& row : scores.rows) {
-    const double got =
-        ImuWindowScore(r, static_cast<std::int64_t>(row[0]), n, baseline);
-    EXPECT_NEAR(got, row[1], 1e-9 * std::fabs(row[1])) << name << " end " << row[0];
+    ImuWindowParts parts;
+    const double got = ImuWindowScore(r, power, static_cast<std::int64_t>(row[0]), n,
+                                      baseline, &parts);
+    EXPECT_NEAR(got, row[1], 1e-9 * std::fabs(row[2]) + scale)
+        << name << " end " << row[0];
+    EXPECT_NEAR(parts.raw_m2_s4, row[2], 1e-9 * std::fabs(row[2]) + scale)
+        << name << " end " << row[0];
+    EXPECT_NEAR(parts.floor_m2_s4, row[3], 1e-9 * std::fabs(row[3]) + scale)
+        << name << " end " << row[0];
   }
-  // The streaming scorer gives the same scores.
+  // The streaming scorer gives the same scores and floors.
   ImuWindowScorer scorer(n, baseline);
   std::size_t next = 0;
   for (std::size_t i = 0; i < stream.size() && next < scores.rows.size(); ++i) {
     const double ri[3] = {r[0][i], r[1][i], r[2][i]};
-    scorer.Push(ri);
+    scorer.Push(ri, power[i]);
     if (static_cast<double>(i) == scores.rows[next][0]) {
       EXPECT_NEAR(scorer.Score(), scores.rows[next][1],
-                  1e-9 * std::fabs(scores.rows[next][1]));
+                  1e-9 * std::fabs(scores.rows[next][2]) + scale);
+      EXPECT_NEAR(scorer.Floor(), scores.rows[next][3],
+                  1e-9 * std::fabs(scores.rows[next][3]) + scale);
       ++next;
     }
   }
@@ -93,7 +113,8 @@ TEST_P(ImuGoldenTest, EqualsNumpyOnEverySample) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, ImuGoldenTest,
-                         ::testing::Values("r100_i400", "r30_i200", "r200_i200"));
+                         ::testing::Values("r100_i400", "r30_i200", "r200_i200",
+                                           "r10_i25_vibration"));
 
 // A flight sampled from closed forms: hover-like circle with a constant yaw
 // rate and a tilt, consistent IMU at the same stamps (interval means computed
@@ -136,8 +157,8 @@ VelocityStream ConsistentCircle(double fs, double duration_s, double step_mps,
 TEST(ImuResidualTest, ZeroForConsistentFlightAndGrowsWithInconsistency) {
   const double fs = 100.0;
   VelocityStream good = ConsistentCircle(fs, 20.0, 0.0, 0.25);
-  std::vector<double> r[3];
-  Status status = ComputeImuResidual(good, ImuResidualOptions(), 2.5, r);
+  std::vector<double> r[3], power;
+  Status status = ComputeImuResidual(good, ImuResidualOptions(), 2.5, r, &power);
   ASSERT_TRUE(status.ok()) << status.message();
   for (std::size_t i = 1; i < good.size(); ++i) {
     // w x v with v = (0, 2.4, 0), w = (0, 0, 0.8) gives -1.92 along x, which
@@ -148,7 +169,7 @@ TEST(ImuResidualTest, ZeroForConsistentFlightAndGrowsWithInconsistency) {
   }
   const int n = 100;
   for (std::int64_t end = n - 1; end < static_cast<std::int64_t>(good.size()); end += 10) {
-    const double score = ImuWindowScore(r, end, n, 10 * n);
+    const double score = ImuWindowScore(r, power, end, n, 10 * n);
     // The window and its K = 10 baseline blocks of n - 1 intervals.
     if (end < 11 * (n - 1)) {
       EXPECT_TRUE(std::isnan(score)) << end;  // the baseline is not full
@@ -162,8 +183,11 @@ TEST(ImuResidualTest, ZeroForConsistentFlightAndGrowsWithInconsistency) {
   double previous = 0.0;
   for (double step : {0.01, 0.03, 0.1}) {
     VelocityStream bad = ConsistentCircle(fs, 20.0, step, 0.25);
-    ASSERT_TRUE(ComputeImuResidual(bad, ImuResidualOptions(), 2.5, r).ok());
-    const double score = ImuWindowScore(r, 12 * 100 + 50, n, 10 * n);
+    ASSERT_TRUE(ComputeImuResidual(bad, ImuResidualOptions(), 2.5, r, &power).ok());
+    // A constant IMU: no sampling floor.
+    ImuWindowParts parts;
+    const double score = ImuWindowScore(r, power, 12 * 100 + 50, n, 10 * n, &parts);
+    EXPECT_EQ(parts.floor_m2_s4, 0.0);
     const double mean_x = step * fs / (n - 1);
     const double mean_y = 0.8 * step * 50.5 / (n - 1);
     const double want = mean_x * mean_x + mean_y * mean_y;
@@ -171,6 +195,109 @@ TEST(ImuResidualTest, ZeroForConsistentFlightAndGrowsWithInconsistency) {
     EXPECT_GT(score, previous);
     previous = score;
   }
+}
+
+// A 10 Hz estimator flying a circle (constant body-frame velocity, yaw
+// rate and specific force) whose velocity carries its own healthy
+// corrections (an Ornstein-Uhlenbeck error, 0.02 m/s, 1 s), beside a 25 Hz
+// IMU log of it with white vibration of `vibration_mps2` on the specific
+// force (a third of it in rad/s on the rate) that the estimator did not
+// see, and a velocity step of step_mps along body x from t = 150 s.
+VelocityStream VibratingCircle(double vibration_mps2, double step_mps) {
+  const double fs = 10.0, imu_hz = 25.0, duration_s = 300.0;
+  const double radius = 3.0, omega = 0.8;
+  VelocityStream s;
+  s.source = "vibrating circle";
+  s.extra_names = {"qw", "qx", "qy", "qz"};
+  s.extra_columns.assign(4, {});
+  std::mt19937 rng(20261225);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const double a = std::exp(-1.0 / fs), sigma = 0.02;
+  double e[3] = {0.0, 0.0, 0.0};
+  const int n = static_cast<int>(duration_s * fs);
+  for (int i = 0; i < n; ++i) {
+    const double t = i / fs;
+    for (double& x : e) x = a * x + std::sqrt(1.0 - a * a) * sigma * normal(rng);
+    const double step = t >= 150.0 ? step_mps : 0.0;
+    s.Append(t, e[0] + step, radius * omega + e[1], e[2]);
+    const double yaw = omega * t;
+    const double q[4] = {std::cos(yaw / 2), 0.0, 0.0, std::sin(yaw / 2)};
+    for (int k = 0; k < 4; ++k) s.extra_columns[k].push_back(q[k]);
+  }
+  // The IMU: its own rate, starting before the estimator; the vibration
+  // has its own generator so that every flight gets the same velocity.
+  std::mt19937 shake(7);
+  ImuSeries imu;
+  imu.source = "vibrating imu";
+  for (int j = 0; j < static_cast<int>((duration_s + 0.2) * imu_hz); ++j) {
+    imu.t_s.push_back(-0.1 + 0.004 + j / imu_hz);
+    const double f[3] = {-radius * omega * omega, 0.0, kG};
+    const double w[3] = {0.0, 0.0, omega};
+    std::vector<double>* fc[3] = {&imu.ax_mps2, &imu.ay_mps2, &imu.az_mps2};
+    std::vector<double>* wc[3] = {&imu.wx_rps, &imu.wy_rps, &imu.wz_rps};
+    for (int k = 0; k < 3; ++k) {
+      fc[k]->push_back(f[k] + vibration_mps2 * normal(shake));
+      wc[k]->push_back(w[k] + vibration_mps2 / 3.0 * normal(shake));
+    }
+  }
+  EXPECT_TRUE(ResampleImuToStamps(imu, 2.5, &s).ok());
+  return s;
+}
+
+// The window scores (every sample) and their floors and raw powers.
+struct FlightScores {
+  std::vector<double> score, floor, raw;
+  double Mean(const std::vector<double>& x) const {
+    double sum = 0.0;
+    for (double v : x) sum += v;
+    return sum / x.size();
+  }
+};
+
+FlightScores ScoreFlight(const VelocityStream& s) {
+  std::vector<double> r[3], power;
+  EXPECT_TRUE(ComputeImuResidual(s, ImuResidualOptions(), 2.5, r, &power).ok());
+  FlightScores out;
+  for (std::int64_t end = 9; end < static_cast<std::int64_t>(s.size()); ++end) {
+    ImuWindowParts parts;
+    const double score = ImuWindowScore(r, power, end, 10, 100, &parts);
+    if (!std::isfinite(score)) continue;
+    out.score.push_back(score);
+    out.floor.push_back(parts.floor_m2_s4);
+    out.raw.push_back(parts.raw_m2_s4);
+  }
+  return out;
+}
+
+// GIVEN a consistent flight and the same flight whose logged IMU vibrates
+// (samples that do not represent the motion between them)
+// WHEN both are scored
+// THEN the vibration raises the raw power by more than 60 %, the floor
+// takes most of it off: the mean score stays within 30 % of the flight
+// without it (the floor is an expectation: it removes the vibration's mean,
+// not its spread); a 0.3 m/s velocity step still scores over three times
+// the clean flight's healthy 98.5 % quantile.
+TEST(ImuSamplingFloorTest, VibrationIsTheFloorAnInconsistencyIsNot) {
+  const FlightScores clean = ScoreFlight(VibratingCircle(0.0, 0.0));
+  const FlightScores shaken = ScoreFlight(VibratingCircle(0.1, 0.0));
+  ASSERT_GT(clean.score.size(), 2500u);
+  ASSERT_EQ(clean.score.size(), shaken.score.size());
+  // The clean IMU is constant: no floor.
+  EXPECT_LT(clean.Mean(clean.floor), 1e-20);
+  // Measured: raw x1.87, score x1.25, the floor 79 % of the added power.
+  EXPECT_GT(shaken.Mean(shaken.raw), 1.6 * clean.Mean(clean.raw));
+  EXPECT_NEAR(shaken.Mean(shaken.score) / clean.Mean(clean.score), 1.0, 0.3);
+  // The floor is the raw power the vibration added, within 30 % (the held
+  // IMU samples straddle the intervals, so neighbouring intervals' errors
+  // correlate and the white model counts a little less than is there).
+  const double added = shaken.Mean(shaken.raw) - clean.Mean(clean.raw);
+  EXPECT_NEAR(shaken.Mean(shaken.floor), added, 0.3 * added);
+  std::vector<double> sorted = clean.score;
+  std::sort(sorted.begin(), sorted.end());
+  const double healthy_q985 = sorted[static_cast<std::size_t>(0.985 * sorted.size())];
+  const FlightScores stepped = ScoreFlight(VibratingCircle(0.1, 0.3));
+  const double peak = *std::max_element(stepped.score.begin(), stepped.score.end());
+  EXPECT_GT(peak, 3.0 * healthy_q985);
 }
 
 // A tilted, rotated hover: the gravity term goes through the attitude.
@@ -290,32 +417,33 @@ TEST(ImuResidualTest, BaselineIsTheMedianOfBlockMeans) {
   const int end = 10 * (1 + blocks);            // intervals 1..50
   std::vector<double> r[3];
   for (int k = 0; k < 3; ++k) r[k].assign(end + 1, 0.2 * (k + 1));
+  const std::vector<double> power(end + 1, 0.0);
   for (int k = 0; k < 3; ++k) r[k][0] = std::nan("");
   // Block means of axis 0 (oldest first): bias + {3, 0, 0, 1} m/s^2; the
   // window (the last 10 intervals) is the bias.
   for (int i = 1; i <= 10; ++i) r[0][i] += 3.0;
   for (int i = 31; i <= 40; ++i) r[0][i] += 1.0;
   // Median of {3, 0, 0, 1} + bias = 0.5 + bias: the score is 0.5^2.
-  EXPECT_NEAR(ImuWindowScore(r, end, n, 40), 0.25, 1e-12);
+  EXPECT_NEAR(ImuWindowScore(r, power, end, n, 40), 0.25, 1e-12);
   ImuWindowScorer scorer(n, 40);
   for (int i = 0; i <= end; ++i) {
     const double ri[3] = {r[0][i], r[1][i], r[2][i]};
-    scorer.Push(ri);
+    scorer.Push(ri, power[i]);
     if (i < end) {
       EXPECT_TRUE(std::isnan(scorer.Score())) << i;
     }
   }
   EXPECT_NEAR(scorer.Score(), 0.25, 1e-12);
   // An odd K = 3 (B = 30) over the last three blocks {0, 0, 1}: median 0.
-  EXPECT_NEAR(ImuWindowScore(r, end, n, 30), 0.0, 1e-12);
+  EXPECT_NEAR(ImuWindowScore(r, power, end, n, 30), 0.0, 1e-12);
   // A mean baseline would have given (4 / 4)^2 = 1 and (1 / 3)^2.
 }
 
 // The online parts allocate nothing per sample.
 TEST(ImuResidualTest, StreamingScorerAllocatesNothing) {
   VelocityStream s = ConsistentCircle(200.0, 15.0, 0.05, 0.1);
-  std::vector<double> r[3];
-  ASSERT_TRUE(ComputeImuResidual(s, ImuResidualOptions(), 2.5, r).ok());
+  std::vector<double> r[3], power;
+  ASSERT_TRUE(ComputeImuResidual(s, ImuResidualOptions(), 2.5, r, &power).ok());
   ImuWindowScorer scorer(200, 2000);
   double sum = 0.0;
   int scored = 0;
@@ -331,7 +459,7 @@ TEST(ImuResidualTest, StreamingScorerAllocatesNothing) {
       sum += rr[0];
     }
     const double ri[3] = {r[0][i], r[1][i], r[2][i]};
-    scorer.Push(ri);
+    scorer.Push(ri, power[i]);
     const double score = scorer.Score();
     if (std::isfinite(score)) sum += score, ++scored;
   }

@@ -13,7 +13,10 @@
 // its stamp, as the estimator integrates it). A window's score is the
 // squared distance of its mean residual from the IMU bias, the per-axis
 // median of the window-length block means over the preceding
-// bias_horizon_s (scored only with all of it), (m/s^2)^2.
+// bias_horizon_s (scored only with all of it), less the sampling floor: the
+// part of that power a consistent estimator shows because the logged IMU
+// samples do not represent the motion between them, estimated from the
+// window's own IMU (second differences), (m/s^2)^2.
 //
 // Streams carry the channel in optional columns: qw,qx,qy,qz (world from
 // body, unit quaternion) and ax,ay,az (m/s^2), wx,wy,wz (rad/s), body frame,
@@ -81,15 +84,30 @@ void ImuResidual(const ImuResidualInput& in, double gravity_mps2,
 // none of them is there `missing` is empty and the channel is off.
 bool HasImuColumns(const VelocityStream& stream, std::string* missing);
 
+// The sampling power of interval i (detector/IMU_CONSISTENCY.md, "The
+// sampling floor"), (m/s^2)^2: the expected squared sampling error of r_i
+// from the second differences of the IMU's interval means,
+//   n_i = (|f_i - 2 f_{i-1} + f_{i-2}|^2
+//          + |(w_i - 2 w_{i-1} + w_{i-2}) x v_mid_i|^2) / 6,
+// row 0 of f and w being interval i - 2, row 2 interval i; v_mid_i =
+// (v_{i-1} + v_i) / 2, body frame. Allocates nothing.
+double ImuSamplingPower(const double f_body_mps2[3][3],
+                        const double w_body_rps[3][3],
+                        const double v_mid_body_mps[3]) noexcept;
+
 // The residual of every sample of `stream` (row 0 and the first sample
 // after a gap longer than max_gap_periods / fs have NaN: no interval), as
 // three columns. Fails, naming the file, the row (0-based, with its t) and
 // the column, when a column is missing (only some of the ten present), or a
 // value is not finite, or a quaternion's norm is not within [0.5, 2].
+// When `sampling_power_m2_s4` is not null it gets each sample's
+// ImuSamplingPower, NaN unless the sample and the two before it have an
+// interval each.
 Status ComputeImuResidual(const VelocityStream& stream,
                           const ImuResidualOptions& options,
                           double max_gap_periods,
-                          std::vector<double> residual_body_mps2[3]);
+                          std::vector<double> residual_body_mps2[3],
+                          std::vector<double>* sampling_power_m2_s4 = nullptr);
 
 // Checks `imu` (strictly increasing stamps, finite values, no gap longer
 // than max_gap_periods IMU periods inside the estimator's span, a median
@@ -114,13 +132,16 @@ Status ResampleImuToStamps(const ImuSeries& imu, double max_gap_periods,
 Status ShiftImuColumns(double latency_s, VelocityStream* stream);
 
 // The window score (detector/IMU_CONSISTENCY.md): the window's mean
-// residual against the IMU bias of the time before it,
-//   score = |mean of r over the window's N - 1 intervals - b|^2,
+// residual against the IMU bias of the time before it, less its sampling
+// floor,
+//   score = max(0, |mean of r over the window's N - 1 intervals - b|^2 - F),
+//   F = (1 + pi / (2 K)) (mean of n_i over the window) / (N - 1),
 // (m/s^2)^2, with N = window_samples; b is the per-axis median of the means
 // of the K = max(1, floor(B / (N - 1))) blocks of N - 1 intervals before the
 // window (B = baseline_samples): a fault or transient in less than half of
-// them does not move it. The window and all K blocks must lie since the
-// last restart (NaN residual), else the window is not scored (NaN).
+// them does not move it; n_i is ImuSamplingPower. The window and all K
+// blocks must lie since the last restart (NaN residual), else the window is
+// not scored (NaN).
 
 // K, the baseline's blocks, for window_samples and baseline_samples.
 int ImuBaselineBlocks(int window_samples, int baseline_samples);
@@ -133,31 +154,46 @@ class ImuWindowScorer {
   // window_samples >= 3, baseline_samples >= window_samples - 1.
   ImuWindowScorer(int window_samples, int baseline_samples);
   // Takes the residual of the newest sample (NaN: no interval, which
-  // restarts the window and the baseline).
-  void Push(const double r_body_mps2[3]) noexcept;
+  // restarts the window and the baseline) and its sampling power
+  // (ImuSamplingPower, (m/s^2)^2; NaN when the two intervals before it are
+  // not there, which only the first two after a restart may be).
+  void Push(const double r_body_mps2[3], double sampling_power_m2_s4) noexcept;
+  // The sampling floor F of the window ending at the newest sample,
+  // (m/s^2)^2, or NaN when Score is.
+  double Floor() const noexcept;
   // The score of the window ending at the newest sample, (m/s^2)^2, or NaN.
   double Score() const noexcept;
   void Reset() noexcept;
 
  private:
-  // Sum of the `count` intervals ending `back` intervals before the newest.
-  void Sum(int back, int count, double sum[3]) const noexcept;
+  // Sums of the `count` intervals ending `back` intervals before the
+  // newest: r's three components and the sampling power.
+  void Sum(int back, int count, double sum[4]) const noexcept;
 
   int intervals_;   // N - 1
   int blocks_;      // K
   int capacity_;    // (N - 1) (1 + K)
-  std::vector<double> ring_;  // 3 per interval
+  std::vector<double> ring_;  // 4 per interval: r, then the sampling power
   // Scratch of Score: K block means per axis.
   mutable std::vector<double> block_means_;
   int next_ = 0;
   int filled_ = 0;
 };
 
+// The two parts of a window's score, (m/s^2)^2: score = max(0, raw -
+// floor).
+struct ImuWindowParts {
+  double raw_m2_s4 = 0.0;    // |window mean of r - b|^2
+  double floor_m2_s4 = 0.0;  // F
+};
+
 // The same score of the window of samples (end - window_samples, end] from
-// residual columns (ComputeImuResidual).
+// the residual and sampling power columns (ComputeImuResidual). When
+// `parts` is not null it gets the raw power and F (NaN when not scored).
 double ImuWindowScore(const std::vector<double> residual_body_mps2[3],
+                      const std::vector<double>& sampling_power_m2_s4,
                       std::int64_t end_index, int window_samples,
-                      int baseline_samples);
+                      int baseline_samples, ImuWindowParts* parts = nullptr);
 
 // B for a stream at sample_rate_hz: round(options.bias_horizon_s fs), at
 // least window_samples - 1.
