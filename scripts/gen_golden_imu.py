@@ -17,14 +17,14 @@ For each case it writes
                            the sampling power n_i = (|second difference of
                            f|^2 + |second difference of w x v_mid|^2) / 6;
                            row 0 has no residual, rows 0-2 no power (empty),
-  imu_<case>_scores.csv    end_index,score,raw,floor: the window score, every
-                           H samples where it is defined: raw = |mean of r
-                           over the N - 1 intervals of the N samples ending
-                           at end_index - per-axis median of the means of
-                           the K = floor(round(3 fs) / (N - 1)) blocks of
-                           N - 1 intervals before them|^2, floor = (1 + pi /
-                           (2 K)) (mean of n over the window) / (N - 1),
-                           score = max(0, raw - floor).
+  imu_<case>_scores.csv    end_index,score,floor: the window score, every H
+                           samples where it is defined: |mean of r over the
+                           N - 1 intervals of the N samples ending at
+                           end_index - per-axis median of the means of the
+                           K = floor(round(3 fs) / (N - 1)) blocks of N - 1
+                           intervals before them|^2, and its sampling floor
+                           (1 + pi / (2 K)) (mean of n over the window) /
+                           (N - 1).
 """
 import os
 import numpy as np
@@ -188,9 +188,9 @@ def case(name, fs, imu_hz, duration, imu_phase, rng, bias, noise_v=0.0,
         blocks = r[first:end + 1].reshape(1 + K, N - 1, 3).mean(axis=1)
         m_window = blocks[-1]
         m_base = np.median(blocks[:-1], axis=0)
-        raw = float(((m_window - m_base) ** 2).sum())
+        score = float(((m_window - m_base) ** 2).sum())
         floor = (1.0 + np.pi / (2 * K)) * power[end - N + 2:end + 1].mean() / (N - 1)
-        scores.append((end, max(0.0, raw - floor), raw, float(floor)))
+        scores.append((end, score, float(floor)))
     write(os.path.join(OUT, f"imu_{name}_stream.csv"), "t,vx,vy,vz,qw,qx,qy,qz",
           [(t[i], *v_body[i], *q[i]) for i in range(n)])
     write(os.path.join(OUT, f"imu_{name}_imu.csv"), "t,ax,ay,az,wx,wy,wz",
@@ -198,8 +198,7 @@ def case(name, fs, imu_hz, duration, imu_phase, rng, bias, noise_v=0.0,
     write(os.path.join(OUT, f"imu_{name}_expected.csv"),
           "t,ax,ay,az,wx,wy,wz,rx,ry,rz,n",
           [(t[i], *means[i], *r[i], power[i]) for i in range(n)])
-    write(os.path.join(OUT, f"imu_{name}_scores.csv"), "end_index,score,raw,floor",
-          scores)
+    write(os.path.join(OUT, f"imu_{name}_scores.csv"), "end_index,score,floor", scores)
 
 
 def main():
@@ -217,7 +216,7 @@ def main():
     case("r200_i200", 200.0, 200.2, 5.0, 0.0021, rng,
          bias=(0.05, 0.05, -0.05, 0.0, 0.0, 0.0), jitter=0.2)
     # A 25 Hz IMU log of a vibrating airframe beside a 10 Hz estimator (the
-    # ArduPilot logs' rates): the sampling floor is most of the raw score.
+    # ArduPilot logs' rates): the sampling floor is a third of the score.
     case("r10_i25_vibration", 10.0, 25.0, 12.0, 0.004, rng,
          bias=(0.1, -0.05, 0.2, 0.0, 0.01, 0.0), noise_v=0.003, vibration=0.15)
 

@@ -30,9 +30,9 @@ Status ImuWindowScores(const VelocityStream& stream,
                        double max_gap_periods, int window_samples,
                        const std::vector<double>& t_end_s,
                        std::vector<double>* scores) {
-  std::vector<double> residual[3], sampling_power;
-  LOSTPLOT_RETURN_IF_ERROR(ComputeImuResidual(stream, options, max_gap_periods,
-                                              residual, &sampling_power));
+  std::vector<double> residual[3];
+  LOSTPLOT_RETURN_IF_ERROR(
+      ComputeImuResidual(stream, options, max_gap_periods, residual));
   scores->assign(t_end_s.size(), kNaN);
   const int baseline_samples = ImuBaselineSamples(
       options, MedianSampleRateHz(stream.t_s), window_samples);
@@ -44,7 +44,7 @@ Status ImuWindowScores(const VelocityStream& stream,
                              FormatNumber(t_end_s[w]) +
                              " s is not a sample time");
     }
-    (*scores)[w] = ImuWindowScore(residual, sampling_power, at - stream.t_s.begin(),
+    (*scores)[w] = ImuWindowScore(residual, at - stream.t_s.begin(),
                                   window_samples, baseline_samples);
   }
   return Status::Ok();

@@ -36,11 +36,11 @@ Status CheckStatsRate(const std::string& path, double rate_hz,
 // The IMU scores of a stream's windows, by the index of their last sample.
 struct ImuWindowSource {
   bool on = false;
-  std::vector<double> residual[3], sampling_power;
+  std::vector<double> residual[3];
   int window_samples = 0, baseline_samples = 0;
   double Score(std::size_t end) const {
-    return ImuWindowScore(residual, sampling_power, static_cast<std::int64_t>(end),
-                          window_samples, baseline_samples);
+    return ImuWindowScore(residual, static_cast<std::int64_t>(end), window_samples,
+                          baseline_samples);
   }
 };
 
@@ -67,8 +67,7 @@ Status PrepareImuScores(const VelocityStream& stream, const std::string& path,
     source = &shifted;
   }
   Status status = ComputeImuResidual(*source, g.residual,
-                                     stats.geometry().signal.max_gap_periods, imu->residual,
-                                     &imu->sampling_power);
+                                     stats.geometry().signal.max_gap_periods, imu->residual);
   if (!status.ok()) return Status::Input(status.message());
   AnalyzerOptions analyzer = AnalyzerOf(stats.geometry());
   imu->window_samples = analyzer.WindowSamples();

@@ -169,7 +169,6 @@ ImuChannelTracker::ImuChannelTracker(double gravity_mps2, int window_samples,
 void ImuChannelTracker::Reset() noexcept {
   scorer_.Reset();
   has_previous_ = false;
-  intervals_in_row_ = 0;
 }
 
 void ImuChannelTracker::Push(double t_s, const double v_body_mps[3],
@@ -191,35 +190,7 @@ void ImuChannelTracker::Push(double t_s, const double v_body_mps[3],
     for (int k = 0; k < 4; ++k) interval_.q1[k] = imu.world_q_body[k];
     ImuResidual(interval_, gravity_mps2_, r);
   }
-  // The sampling power of this interval, from it and the two before.
-  double power = kNaN;
-  if (std::isnan(r[0])) {
-    intervals_in_row_ = 0;
-  } else {
-    if (intervals_in_row_ >= 2) {
-      const double f[3][3] = {
-          {f_history_[0][0], f_history_[0][1], f_history_[0][2]},
-          {f_history_[1][0], f_history_[1][1], f_history_[1][2]},
-          {imu.f_body_mps2[0], imu.f_body_mps2[1], imu.f_body_mps2[2]}};
-      const double w[3][3] = {
-          {w_history_[0][0], w_history_[0][1], w_history_[0][2]},
-          {w_history_[1][0], w_history_[1][1], w_history_[1][2]},
-          {imu.w_body_rps[0], imu.w_body_rps[1], imu.w_body_rps[2]}};
-      double v_mid[3];
-      for (int k = 0; k < 3; ++k) {
-        v_mid[k] = 0.5 * (interval_.v0_body_mps[k] + v_body_mps[k]);
-      }
-      power = ImuSamplingPower(f, w, v_mid);
-    }
-    for (int k = 0; k < 3; ++k) {
-      f_history_[0][k] = f_history_[1][k];
-      w_history_[0][k] = w_history_[1][k];
-      f_history_[1][k] = imu.f_body_mps2[k];
-      w_history_[1][k] = imu.w_body_rps[k];
-    }
-    ++intervals_in_row_;
-  }
-  scorer_.Push(r, power);
+  scorer_.Push(r);
   // This sample starts the next interval.
   has_previous_ = finite;
   interval_.t0_s = t_s;

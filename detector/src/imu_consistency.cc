@@ -418,15 +418,6 @@ double RobustScore(const double window_mean[3], double* block_means,
   return score;
 }
 
-// The sampling floor F of a window of `intervals` intervals whose mean
-// sampling power is mean_power, against a median of `blocks` block means
-// (the median of K normal means has about pi / (2 K) times one mean's
-// variance).
-double WindowFloor(double mean_power_m2_s4, int intervals, int blocks) noexcept {
-  constexpr double kPi = 3.14159265358979323846;
-  return (1.0 + kPi / (2.0 * blocks)) * mean_power_m2_s4 / intervals;
-}
-
 }  // namespace
 
 int ImuBaselineBlocks(int window_samples, int baseline_samples) {
@@ -438,29 +429,27 @@ ImuWindowScorer::ImuWindowScorer(int window_samples, int baseline_samples)
     : intervals_(std::max(2, window_samples - 1)),
       blocks_(ImuBaselineBlocks(window_samples, baseline_samples)),
       capacity_(intervals_ * (1 + blocks_)),
-      ring_(4 * static_cast<std::size_t>(capacity_), 0.0),
+      ring_(3 * static_cast<std::size_t>(capacity_), 0.0),
       block_means_(3 * static_cast<std::size_t>(blocks_), 0.0) {}
 
-void ImuWindowScorer::Push(const double r_body_mps2[3],
-                           double sampling_power_m2_s4) noexcept {
+void ImuWindowScorer::Push(const double r_body_mps2[3]) noexcept {
   if (!(std::isfinite(r_body_mps2[0]) && std::isfinite(r_body_mps2[1]) &&
         std::isfinite(r_body_mps2[2]))) {
     Reset();
     return;
   }
-  for (int k = 0; k < 3; ++k) ring_[4 * next_ + k] = r_body_mps2[k];
-  ring_[4 * next_ + 3] = sampling_power_m2_s4;
+  for (int k = 0; k < 3; ++k) ring_[3 * next_ + k] = r_body_mps2[k];
   next_ = next_ + 1 == capacity_ ? 0 : next_ + 1;
   if (filled_ < capacity_) ++filled_;
 }
 
-void ImuWindowScorer::Sum(int back, int count, double sum[4]) const noexcept {
-  sum[0] = sum[1] = sum[2] = sum[3] = 0.0;
+void ImuWindowScorer::Sum(int back, int count, double sum[3]) const noexcept {
+  sum[0] = sum[1] = sum[2] = 0.0;
   // The newest interval sits at next_ - 1.
   int at = next_ - 1 - back;
   if (at < 0) at += capacity_;
   for (int j = 0; j < count; ++j) {
-    for (int k = 0; k < 4; ++k) sum[k] += ring_[4 * at + k];
+    for (int k = 0; k < 3; ++k) sum[k] += ring_[3 * at + k];
     at = at == 0 ? capacity_ - 1 : at - 1;
   }
 }
@@ -469,22 +458,14 @@ double ImuWindowScorer::Score() const noexcept {
   // The whole baseline must be there: a shorter one is a noisier bias
   // estimate (and, at a start, the estimator's own convergence).
   if (filled_ < capacity_) return kNaN;
-  double window[4], block[4];
+  double window[3], block[3];
   Sum(0, intervals_, window);
   for (int k = 0; k < 3; ++k) window[k] /= intervals_;
   for (int b = 0; b < blocks_; ++b) {
     Sum(intervals_ * (1 + b), intervals_, block);
     for (int k = 0; k < 3; ++k) block_means_[k * blocks_ + b] = block[k] / intervals_;
   }
-  const double floor = WindowFloor(window[3] / intervals_, intervals_, blocks_);
-  return std::max(0.0, RobustScore(window, block_means_.data(), blocks_) - floor);
-}
-
-double ImuWindowScorer::Floor() const noexcept {
-  if (filled_ < capacity_) return kNaN;
-  double window[4];
-  Sum(0, intervals_, window);
-  return WindowFloor(window[3] / intervals_, intervals_, blocks_);
+  return RobustScore(window, block_means_.data(), blocks_);
 }
 
 void ImuWindowScorer::Reset() noexcept {
@@ -493,20 +474,15 @@ void ImuWindowScorer::Reset() noexcept {
 }
 
 double ImuWindowScore(const std::vector<double> residual_body_mps2[3],
-                      const std::vector<double>& sampling_power_m2_s4,
                       std::int64_t end_index, int window_samples,
-                      int baseline_samples, ImuWindowParts* parts) {
-  if (parts != nullptr) parts->raw_m2_s4 = parts->floor_m2_s4 = kNaN;
+                      int baseline_samples) {
   const std::int64_t n = static_cast<std::int64_t>(residual_body_mps2[0].size());
   const int intervals = window_samples - 1;
   const int blocks = ImuBaselineBlocks(window_samples, baseline_samples);
   // The window and its blocks, all finite: back to interval `first`.
   const std::int64_t first =
       end_index - static_cast<std::int64_t>(intervals) * (1 + blocks) + 1;
-  if (intervals < 2 || first < 1 || end_index >= n ||
-      static_cast<std::int64_t>(sampling_power_m2_s4.size()) != n) {
-    return kNaN;
-  }
+  if (intervals < 2 || first < 1 || end_index >= n) return kNaN;
   for (std::int64_t i = first; i <= end_index; ++i) {
     for (int k = 0; k < 3; ++k) {
       if (!std::isfinite(residual_body_mps2[k][i])) return kNaN;
@@ -527,16 +503,27 @@ double ImuWindowScore(const std::vector<double> residual_body_mps2[3],
     window[k] = block_mean(0, k);
     for (int b = 0; b < blocks; ++b) block_means[k * blocks + b] = block_mean(1 + b, k);
   }
-  // The sampling floor of the window's own IMU.
+  return RobustScore(window, block_means.data(), blocks);
+}
+
+// The floor's pi / (2 K): the median of K normal means has about pi / (2 K)
+// times one mean's variance.
+double ImuWindowFloor(const std::vector<double>& sampling_power_m2_s4,
+                      std::int64_t end_index, int window_samples,
+                      int baseline_samples) {
+  constexpr double kPi = 3.14159265358979323846;
+  const std::int64_t n = static_cast<std::int64_t>(sampling_power_m2_s4.size());
+  const int intervals = window_samples - 1;
+  const int blocks = ImuBaselineBlocks(window_samples, baseline_samples);
+  const std::int64_t first =
+      end_index - static_cast<std::int64_t>(intervals) * (1 + blocks) + 1;
+  if (intervals < 2 || first < 1 || end_index >= n) return kNaN;
   double power = 0.0;
   for (std::int64_t i = end_index - intervals + 1; i <= end_index; ++i) {
     power += sampling_power_m2_s4[i];
   }
-  const double floor = WindowFloor(power / intervals, intervals, blocks);
-  if (!std::isfinite(floor)) return kNaN;
-  const double raw = RobustScore(window, block_means.data(), blocks);
-  if (parts != nullptr) *parts = {raw, floor};
-  return std::max(0.0, raw - floor);
+  const double floor = (1.0 + kPi / (2.0 * blocks)) * power / intervals / intervals;
+  return std::isfinite(floor) ? floor : kNaN;
 }
 
 int ImuBaselineSamples(const ImuResidualOptions& options,

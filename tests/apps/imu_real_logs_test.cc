@@ -75,6 +75,16 @@ TEST_F(ImuRealLogs, SpoofedFlightsFlaggedNoLaterAndHeldOutRatePinned) {
   const double share = count / static_cast<double>(t.rows.size());
   // 34 of 531 windows; still above the 1.5 % promise (IMU_CONSISTENCY.md).
   EXPECT_NEAR(share, 34.0 / 531.0, 1.5 / 531.0);
+  // The reverse calibrates (the sampling floor keeps every bin's median
+  // positive: with max(0, raw - F) it did not) and flags none of 00000001.
+  const std::string two = dir_->File("ap2.yaml");
+  const auto c2 = RunLostplot("calibrate -q " + Q(Spoof("00000002")) + " -o " + Q(two));
+  ASSERT_EQ(c2.exit_code, 0) << c2.err;
+  const auto d1 = RunLostplot("detect -q " + Q(Spoof("00000001")) + " --config " + Q(two));
+  ASSERT_EQ(d1.exit_code, 0) << d1.err;
+  const testing::CsvTable t1 = testing::ParseCsvTable(d1.out);
+  const int flagged1 = t1.Column("flagged");
+  for (const auto& row : t1.rows) EXPECT_EQ(row[flagged1], 0.0) << row[0];
 }
 
 }  // namespace

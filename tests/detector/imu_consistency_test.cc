@@ -81,31 +81,24 @@ TEST_P(ImuGoldenTest, EqualsNumpyOnEverySample) {
   // The generator's bias horizon is 3 s (K = 3 blocks).
   const int baseline = static_cast<int>(std::lround(3.0 * fs));
   ASSERT_EQ(ImuBaselineBlocks(n, baseline), 3);
-  // Columns: end_index, score (the excess over the floor), the raw
-  // power, the floor F.
-  const double scale = 1e-9 * (1e-12 + scores.rows.back()[2]);
+  // Columns: end_index, score, its sampling floor F.
   for (const auto& row : scores.rows) {
-    ImuWindowParts parts;
-    const double got = ImuWindowScore(r, power, static_cast<std::int64_t>(row[0]), n,
-                                      baseline, &parts);
-    EXPECT_NEAR(got, row[1], 1e-9 * std::fabs(row[2]) + scale)
-        << name << " end " << row[0];
-    EXPECT_NEAR(parts.raw_m2_s4, row[2], 1e-9 * std::fabs(row[2]) + scale)
-        << name << " end " << row[0];
-    EXPECT_NEAR(parts.floor_m2_s4, row[3], 1e-9 * std::fabs(row[3]) + scale)
+    const auto end = static_cast<std::int64_t>(row[0]);
+    const double got = ImuWindowScore(r, end, n, baseline);
+    EXPECT_NEAR(got, row[1], 1e-9 * std::fabs(row[1])) << name << " end " << row[0];
+    EXPECT_NEAR(ImuWindowFloor(power, end, n, baseline), row[2],
+                1e-9 * std::fabs(row[2]) + 1e-24)
         << name << " end " << row[0];
   }
-  // The streaming scorer gives the same scores and floors.
+  // The streaming scorer gives the same scores.
   ImuWindowScorer scorer(n, baseline);
   std::size_t next = 0;
   for (std::size_t i = 0; i < stream.size() && next < scores.rows.size(); ++i) {
     const double ri[3] = {r[0][i], r[1][i], r[2][i]};
-    scorer.Push(ri, power[i]);
+    scorer.Push(ri);
     if (static_cast<double>(i) == scores.rows[next][0]) {
       EXPECT_NEAR(scorer.Score(), scores.rows[next][1],
-                  1e-9 * std::fabs(scores.rows[next][2]) + scale);
-      EXPECT_NEAR(scorer.Floor(), scores.rows[next][3],
-                  1e-9 * std::fabs(scores.rows[next][3]) + scale);
+                  1e-9 * std::fabs(scores.rows[next][1]));
       ++next;
     }
   }
@@ -169,7 +162,7 @@ TEST(ImuResidualTest, ZeroForConsistentFlightAndGrowsWithInconsistency) {
   }
   const int n = 100;
   for (std::int64_t end = n - 1; end < static_cast<std::int64_t>(good.size()); end += 10) {
-    const double score = ImuWindowScore(r, power, end, n, 10 * n);
+    const double score = ImuWindowScore(r, end, n, 10 * n);
     // The window and its K = 10 baseline blocks of n - 1 intervals.
     if (end < 11 * (n - 1)) {
       EXPECT_TRUE(std::isnan(score)) << end;  // the baseline is not full
@@ -185,9 +178,8 @@ TEST(ImuResidualTest, ZeroForConsistentFlightAndGrowsWithInconsistency) {
     VelocityStream bad = ConsistentCircle(fs, 20.0, step, 0.25);
     ASSERT_TRUE(ComputeImuResidual(bad, ImuResidualOptions(), 2.5, r, &power).ok());
     // A constant IMU: no sampling floor.
-    ImuWindowParts parts;
-    const double score = ImuWindowScore(r, power, 12 * 100 + 50, n, 10 * n, &parts);
-    EXPECT_EQ(parts.floor_m2_s4, 0.0);
+    EXPECT_EQ(ImuWindowFloor(power, 12 * 100 + 50, n, 10 * n), 0.0);
+    const double score = ImuWindowScore(r, 12 * 100 + 50, n, 10 * n);
     const double mean_x = step * fs / (n - 1);
     const double mean_y = 0.8 * step * 50.5 / (n - 1);
     const double want = mean_x * mean_x + mean_y * mean_y;
@@ -244,9 +236,9 @@ VelocityStream VibratingCircle(double vibration_mps2, double step_mps) {
   return s;
 }
 
-// The window scores (every sample) and their floors and raw powers.
+// The window scores (every sample) and their sampling floors.
 struct FlightScores {
-  std::vector<double> score, floor, raw;
+  std::vector<double> score, floor;
   double Mean(const std::vector<double>& x) const {
     double sum = 0.0;
     for (double v : x) sum += v;
@@ -259,12 +251,10 @@ FlightScores ScoreFlight(const VelocityStream& s) {
   EXPECT_TRUE(ComputeImuResidual(s, ImuResidualOptions(), 2.5, r, &power).ok());
   FlightScores out;
   for (std::int64_t end = 9; end < static_cast<std::int64_t>(s.size()); ++end) {
-    ImuWindowParts parts;
-    const double score = ImuWindowScore(r, power, end, 10, 100, &parts);
+    const double score = ImuWindowScore(r, end, 10, 100);
     if (!std::isfinite(score)) continue;
     out.score.push_back(score);
-    out.floor.push_back(parts.floor_m2_s4);
-    out.raw.push_back(parts.raw_m2_s4);
+    out.floor.push_back(ImuWindowFloor(power, end, 10, 100));
   }
   return out;
 }
@@ -272,32 +262,26 @@ FlightScores ScoreFlight(const VelocityStream& s) {
 // GIVEN a consistent flight and the same flight whose logged IMU vibrates
 // (samples that do not represent the motion between them)
 // WHEN both are scored
-// THEN the vibration raises the raw power by more than 60 %, the floor
-// takes most of it off: the mean score stays within 30 % of the flight
-// without it (the floor is an expectation: it removes the vibration's mean,
-// not its spread); a 0.3 m/s velocity step still scores over three times
-// the clean flight's healthy 98.5 % quantile.
-TEST(ImuSamplingFloorTest, VibrationIsTheFloorAnInconsistencyIsNot) {
+// THEN the vibration raises the mean score by more than 60 % and the floor
+// is that added power within 30 % (measured: x1.87, the floor 79 % of it:
+// the held IMU samples straddle the intervals, so neighbouring intervals'
+// errors correlate and the white model counts less than is there); the
+// clean IMU has no floor; a 0.3 m/s velocity step moves the score, not the
+// floor.
+TEST(ImuSamplingFloorTest, FloorIsWhatVibrationAddsNotAnInconsistency) {
   const FlightScores clean = ScoreFlight(VibratingCircle(0.0, 0.0));
   const FlightScores shaken = ScoreFlight(VibratingCircle(0.1, 0.0));
   ASSERT_GT(clean.score.size(), 2500u);
   ASSERT_EQ(clean.score.size(), shaken.score.size());
-  // The clean IMU is constant: no floor.
   EXPECT_LT(clean.Mean(clean.floor), 1e-20);
-  // Measured: raw x1.87, score x1.25, the floor 79 % of the added power.
-  EXPECT_GT(shaken.Mean(shaken.raw), 1.6 * clean.Mean(clean.raw));
-  EXPECT_NEAR(shaken.Mean(shaken.score) / clean.Mean(clean.score), 1.0, 0.3);
-  // The floor is the raw power the vibration added, within 30 % (the held
-  // IMU samples straddle the intervals, so neighbouring intervals' errors
-  // correlate and the white model counts a little less than is there).
-  const double added = shaken.Mean(shaken.raw) - clean.Mean(clean.raw);
+  EXPECT_GT(shaken.Mean(shaken.score), 1.6 * clean.Mean(clean.score));
+  const double added = shaken.Mean(shaken.score) - clean.Mean(clean.score);
   EXPECT_NEAR(shaken.Mean(shaken.floor), added, 0.3 * added);
-  std::vector<double> sorted = clean.score;
-  std::sort(sorted.begin(), sorted.end());
-  const double healthy_q985 = sorted[static_cast<std::size_t>(0.985 * sorted.size())];
   const FlightScores stepped = ScoreFlight(VibratingCircle(0.1, 0.3));
   const double peak = *std::max_element(stepped.score.begin(), stepped.score.end());
-  EXPECT_GT(peak, 3.0 * healthy_q985);
+  EXPECT_GT(peak, 30.0 * shaken.Mean(shaken.floor));
+  EXPECT_NEAR(stepped.Mean(stepped.floor), shaken.Mean(shaken.floor),
+              0.01 * shaken.Mean(shaken.floor));
 }
 
 // A tilted, rotated hover: the gravity term goes through the attitude.
@@ -417,33 +401,32 @@ TEST(ImuResidualTest, BaselineIsTheMedianOfBlockMeans) {
   const int end = 10 * (1 + blocks);            // intervals 1..50
   std::vector<double> r[3];
   for (int k = 0; k < 3; ++k) r[k].assign(end + 1, 0.2 * (k + 1));
-  const std::vector<double> power(end + 1, 0.0);
   for (int k = 0; k < 3; ++k) r[k][0] = std::nan("");
   // Block means of axis 0 (oldest first): bias + {3, 0, 0, 1} m/s^2; the
   // window (the last 10 intervals) is the bias.
   for (int i = 1; i <= 10; ++i) r[0][i] += 3.0;
   for (int i = 31; i <= 40; ++i) r[0][i] += 1.0;
   // Median of {3, 0, 0, 1} + bias = 0.5 + bias: the score is 0.5^2.
-  EXPECT_NEAR(ImuWindowScore(r, power, end, n, 40), 0.25, 1e-12);
+  EXPECT_NEAR(ImuWindowScore(r, end, n, 40), 0.25, 1e-12);
   ImuWindowScorer scorer(n, 40);
   for (int i = 0; i <= end; ++i) {
     const double ri[3] = {r[0][i], r[1][i], r[2][i]};
-    scorer.Push(ri, power[i]);
+    scorer.Push(ri);
     if (i < end) {
       EXPECT_TRUE(std::isnan(scorer.Score())) << i;
     }
   }
   EXPECT_NEAR(scorer.Score(), 0.25, 1e-12);
   // An odd K = 3 (B = 30) over the last three blocks {0, 0, 1}: median 0.
-  EXPECT_NEAR(ImuWindowScore(r, power, end, n, 30), 0.0, 1e-12);
+  EXPECT_NEAR(ImuWindowScore(r, end, n, 30), 0.0, 1e-12);
   // A mean baseline would have given (4 / 4)^2 = 1 and (1 / 3)^2.
 }
 
 // The online parts allocate nothing per sample.
 TEST(ImuResidualTest, StreamingScorerAllocatesNothing) {
   VelocityStream s = ConsistentCircle(200.0, 15.0, 0.05, 0.1);
-  std::vector<double> r[3], power;
-  ASSERT_TRUE(ComputeImuResidual(s, ImuResidualOptions(), 2.5, r, &power).ok());
+  std::vector<double> r[3];
+  ASSERT_TRUE(ComputeImuResidual(s, ImuResidualOptions(), 2.5, r).ok());
   ImuWindowScorer scorer(200, 2000);
   double sum = 0.0;
   int scored = 0;
@@ -459,7 +442,7 @@ TEST(ImuResidualTest, StreamingScorerAllocatesNothing) {
       sum += rr[0];
     }
     const double ri[3] = {r[0][i], r[1][i], r[2][i]};
-    scorer.Push(ri, power[i]);
+    scorer.Push(ri);
     const double score = scorer.Score();
     if (std::isfinite(score)) sum += score, ++scored;
   }

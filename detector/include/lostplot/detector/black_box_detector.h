@@ -67,11 +67,6 @@ class ImuChannelTracker {
   ImuWindowScorer scorer_;
   bool has_previous_ = false;
   ImuResidualInput interval_{};
-  // The IMU means of the last two intervals (row 1 the newer) and how many
-  // intervals in a row there have been, for the sampling power.
-  double f_history_[2][3] = {};
-  double w_history_[2][3] = {};
-  int intervals_in_row_ = 0;
 };
 
 // Fills `out` from the velocity decision `d` and the IMU score of the same

@@ -13,10 +13,11 @@
 // its stamp, as the estimator integrates it). A window's score is the
 // squared distance of its mean residual from the IMU bias, the per-axis
 // median of the window-length block means over the preceding
-// bias_horizon_s (scored only with all of it), less the sampling floor: the
-// part of that power a consistent estimator shows because the logged IMU
-// samples do not represent the motion between them, estimated from the
-// window's own IMU (second differences), (m/s^2)^2.
+// bias_horizon_s (scored only with all of it), (m/s^2)^2. ImuWindowFloor
+// estimates, from the window's own IMU (second differences), the part of
+// that power a consistent estimator shows because logged IMU samples do
+// not represent the motion between them; measured, not applied (see
+// IMU_CONSISTENCY.md, "The sampling floor").
 //
 // Streams carry the channel in optional columns: qw,qx,qy,qz (world from
 // body, unit quaternion) and ax,ay,az (m/s^2), wx,wy,wz (rad/s), body frame,
@@ -132,16 +133,13 @@ Status ResampleImuToStamps(const ImuSeries& imu, double max_gap_periods,
 Status ShiftImuColumns(double latency_s, VelocityStream* stream);
 
 // The window score (detector/IMU_CONSISTENCY.md): the window's mean
-// residual against the IMU bias of the time before it, less its sampling
-// floor,
-//   score = max(0, |mean of r over the window's N - 1 intervals - b|^2 - F),
-//   F = (1 + pi / (2 K)) (mean of n_i over the window) / (N - 1),
+// residual against the IMU bias of the time before it,
+//   score = |mean of r over the window's N - 1 intervals - b|^2,
 // (m/s^2)^2, with N = window_samples; b is the per-axis median of the means
 // of the K = max(1, floor(B / (N - 1))) blocks of N - 1 intervals before the
 // window (B = baseline_samples): a fault or transient in less than half of
-// them does not move it; n_i is ImuSamplingPower. The window and all K
-// blocks must lie since the last restart (NaN residual), else the window is
-// not scored (NaN).
+// them does not move it. The window and all K blocks must lie since the
+// last restart (NaN residual), else the window is not scored (NaN).
 
 // K, the baseline's blocks, for window_samples and baseline_samples.
 int ImuBaselineBlocks(int window_samples, int baseline_samples);
@@ -154,46 +152,42 @@ class ImuWindowScorer {
   // window_samples >= 3, baseline_samples >= window_samples - 1.
   ImuWindowScorer(int window_samples, int baseline_samples);
   // Takes the residual of the newest sample (NaN: no interval, which
-  // restarts the window and the baseline) and its sampling power
-  // (ImuSamplingPower, (m/s^2)^2; NaN when the two intervals before it are
-  // not there, which only the first two after a restart may be).
-  void Push(const double r_body_mps2[3], double sampling_power_m2_s4) noexcept;
-  // The sampling floor F of the window ending at the newest sample,
-  // (m/s^2)^2, or NaN when Score is.
-  double Floor() const noexcept;
+  // restarts the window and the baseline).
+  void Push(const double r_body_mps2[3]) noexcept;
   // The score of the window ending at the newest sample, (m/s^2)^2, or NaN.
   double Score() const noexcept;
   void Reset() noexcept;
 
  private:
-  // Sums of the `count` intervals ending `back` intervals before the
-  // newest: r's three components and the sampling power.
-  void Sum(int back, int count, double sum[4]) const noexcept;
+  // Sum of the `count` intervals ending `back` intervals before the newest.
+  void Sum(int back, int count, double sum[3]) const noexcept;
 
   int intervals_;   // N - 1
   int blocks_;      // K
   int capacity_;    // (N - 1) (1 + K)
-  std::vector<double> ring_;  // 4 per interval: r, then the sampling power
+  std::vector<double> ring_;  // 3 per interval
   // Scratch of Score: K block means per axis.
   mutable std::vector<double> block_means_;
   int next_ = 0;
   int filled_ = 0;
 };
 
-// The two parts of a window's score, (m/s^2)^2: score = max(0, raw -
-// floor).
-struct ImuWindowParts {
-  double raw_m2_s4 = 0.0;    // |window mean of r - b|^2
-  double floor_m2_s4 = 0.0;  // F
-};
-
 // The same score of the window of samples (end - window_samples, end] from
-// the residual and sampling power columns (ComputeImuResidual). When
-// `parts` is not null it gets the raw power and F (NaN when not scored).
+// residual columns (ComputeImuResidual).
 double ImuWindowScore(const std::vector<double> residual_body_mps2[3],
-                      const std::vector<double>& sampling_power_m2_s4,
                       std::int64_t end_index, int window_samples,
-                      int baseline_samples, ImuWindowParts* parts = nullptr);
+                      int baseline_samples);
+
+// The sampling floor of the same window (IMU_CONSISTENCY.md), (m/s^2)^2:
+//   F = (1 + pi / (2 K)) (mean of n_i over the window's N - 1 intervals) / (N - 1),
+// the expected score of a consistent estimator whose logged IMU interval
+// means carry white sampling errors of the power n_i (ImuSamplingPower,
+// the sampling_power_m2_s4 column of ComputeImuResidual). NaN when the
+// window and its K blocks do not fit after row 0, or a window interval has
+// no n_i.
+double ImuWindowFloor(const std::vector<double>& sampling_power_m2_s4,
+                      std::int64_t end_index, int window_samples,
+                      int baseline_samples);
 
 // B for a stream at sample_rate_hz: round(options.bias_horizon_s fs), at
 // least window_samples - 1.
