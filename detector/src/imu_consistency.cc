@@ -83,10 +83,31 @@ bool HasImuColumns(const VelocityStream& stream, std::string* missing) {
   return present == 10;
 }
 
+double ImuSamplingPower(const double f_body_mps2[3][3],
+                        const double w_body_rps[3][3],
+                        const double v_mid_body_mps[3]) noexcept {
+  // Second differences: white sampling errors of variance s^2 give 6 s^2,
+  // smooth motion cancels to second order in the interval.
+  double d2f[3], d2w[3];
+  for (int k = 0; k < 3; ++k) {
+    d2f[k] = f_body_mps2[2][k] - 2.0 * f_body_mps2[1][k] + f_body_mps2[0][k];
+    d2w[k] = w_body_rps[2][k] - 2.0 * w_body_rps[1][k] + w_body_rps[0][k];
+  }
+  // The rate enters r through w x v_mid.
+  const double* v = v_mid_body_mps;
+  const double wxv[3] = {d2w[1] * v[2] - d2w[2] * v[1],
+                         d2w[2] * v[0] - d2w[0] * v[2],
+                         d2w[0] * v[1] - d2w[1] * v[0]};
+  double power = 0.0;
+  for (int k = 0; k < 3; ++k) power += d2f[k] * d2f[k] + wxv[k] * wxv[k];
+  return power / 6.0;
+}
+
 Status ComputeImuResidual(const VelocityStream& stream,
                           const ImuResidualOptions& options,
                           double max_gap_periods,
-                          std::vector<double> residual_body_mps2[3]) {
+                          std::vector<double> residual_body_mps2[3],
+                          std::vector<double>* sampling_power_m2_s4) {
   LOSTPLOT_RETURN_IF_ERROR(options.Validate());
   std::string missing;
   if (!HasImuColumns(stream, &missing)) {
@@ -134,6 +155,7 @@ Status ComputeImuResidual(const VelocityStream& stream,
     }
   }
   for (int k = 0; k < 3; ++k) residual_body_mps2[k].assign(n, kNaN);
+  if (sampling_power_m2_s4 != nullptr) sampling_power_m2_s4->assign(n, kNaN);
   const double fs = MedianSampleRateHz(stream.t_s);
   const double max_gap_s = fs > 0.0 ? max_gap_periods / fs : 0.0;
   for (std::size_t i = 1; i < n; ++i) {
@@ -156,6 +178,23 @@ Status ComputeImuResidual(const VelocityStream& stream,
     double r[3];
     ImuResidual(in, options.gravity_mps2, r);
     for (int k = 0; k < 3; ++k) residual_body_mps2[k][i] = r[k];
+    // The sampling power needs this interval and the two before it.
+    if (sampling_power_m2_s4 == nullptr || i < 3 ||
+        std::isnan(residual_body_mps2[0][i - 1]) ||
+        std::isnan(residual_body_mps2[0][i - 2])) {
+      continue;
+    }
+    double f[3][3], w[3][3], v_mid[3];
+    for (int row = 0; row < 3; ++row) {
+      for (int k = 0; k < 3; ++k) {
+        f[row][k] = (*imu[k])[i - 2 + row];
+        w[row][k] = (*imu[3 + k])[i - 2 + row];
+      }
+    }
+    for (int k = 0; k < 3; ++k) {
+      v_mid[k] = 0.5 * (in.v0_body_mps[k] + in.v1_body_mps[k]);
+    }
+    (*sampling_power_m2_s4)[i] = ImuSamplingPower(f, w, v_mid);
   }
   return Status::Ok();
 }
@@ -465,6 +504,26 @@ double ImuWindowScore(const std::vector<double> residual_body_mps2[3],
     for (int b = 0; b < blocks; ++b) block_means[k * blocks + b] = block_mean(1 + b, k);
   }
   return RobustScore(window, block_means.data(), blocks);
+}
+
+// The floor's pi / (2 K): the median of K normal means has about pi / (2 K)
+// times one mean's variance.
+double ImuWindowFloor(const std::vector<double>& sampling_power_m2_s4,
+                      std::int64_t end_index, int window_samples,
+                      int baseline_samples) {
+  constexpr double kPi = 3.14159265358979323846;
+  const std::int64_t n = static_cast<std::int64_t>(sampling_power_m2_s4.size());
+  const int intervals = window_samples - 1;
+  const int blocks = ImuBaselineBlocks(window_samples, baseline_samples);
+  const std::int64_t first =
+      end_index - static_cast<std::int64_t>(intervals) * (1 + blocks) + 1;
+  if (intervals < 2 || first < 1 || end_index >= n) return kNaN;
+  double power = 0.0;
+  for (std::int64_t i = end_index - intervals + 1; i <= end_index; ++i) {
+    power += sampling_power_m2_s4[i];
+  }
+  const double floor = (1.0 + kPi / (2.0 * blocks)) * power / intervals / intervals;
+  return std::isfinite(floor) ? floor : kNaN;
 }
 
 int ImuBaselineSamples(const ImuResidualOptions& options,

@@ -13,7 +13,11 @@
 // its stamp, as the estimator integrates it). A window's score is the
 // squared distance of its mean residual from the IMU bias, the per-axis
 // median of the window-length block means over the preceding
-// bias_horizon_s (scored only with all of it), (m/s^2)^2.
+// bias_horizon_s (scored only with all of it), (m/s^2)^2. ImuWindowFloor
+// estimates, from the window's own IMU (second differences), the part of
+// that power a consistent estimator shows because logged IMU samples do
+// not represent the motion between them; measured, not applied (see
+// IMU_CONSISTENCY.md, "The sampling floor").
 //
 // Streams carry the channel in optional columns: qw,qx,qy,qz (world from
 // body, unit quaternion) and ax,ay,az (m/s^2), wx,wy,wz (rad/s), body frame,
@@ -81,15 +85,30 @@ void ImuResidual(const ImuResidualInput& in, double gravity_mps2,
 // none of them is there `missing` is empty and the channel is off.
 bool HasImuColumns(const VelocityStream& stream, std::string* missing);
 
+// The sampling power of interval i (detector/IMU_CONSISTENCY.md, "The
+// sampling floor"), (m/s^2)^2: the expected squared sampling error of r_i
+// from the second differences of the IMU's interval means,
+//   n_i = (|f_i - 2 f_{i-1} + f_{i-2}|^2
+//          + |(w_i - 2 w_{i-1} + w_{i-2}) x v_mid_i|^2) / 6,
+// row 0 of f and w being interval i - 2, row 2 interval i; v_mid_i =
+// (v_{i-1} + v_i) / 2, body frame. Allocates nothing.
+double ImuSamplingPower(const double f_body_mps2[3][3],
+                        const double w_body_rps[3][3],
+                        const double v_mid_body_mps[3]) noexcept;
+
 // The residual of every sample of `stream` (row 0 and the first sample
 // after a gap longer than max_gap_periods / fs have NaN: no interval), as
 // three columns. Fails, naming the file, the row (0-based, with its t) and
 // the column, when a column is missing (only some of the ten present), or a
 // value is not finite, or a quaternion's norm is not within [0.5, 2].
+// When `sampling_power_m2_s4` is not null it gets each sample's
+// ImuSamplingPower, NaN unless the sample and the two before it have an
+// interval each.
 Status ComputeImuResidual(const VelocityStream& stream,
                           const ImuResidualOptions& options,
                           double max_gap_periods,
-                          std::vector<double> residual_body_mps2[3]);
+                          std::vector<double> residual_body_mps2[3],
+                          std::vector<double>* sampling_power_m2_s4 = nullptr);
 
 // Checks `imu` (strictly increasing stamps, finite values, no gap longer
 // than max_gap_periods IMU periods inside the estimator's span, a median
@@ -156,6 +175,17 @@ class ImuWindowScorer {
 // The same score of the window of samples (end - window_samples, end] from
 // residual columns (ComputeImuResidual).
 double ImuWindowScore(const std::vector<double> residual_body_mps2[3],
+                      std::int64_t end_index, int window_samples,
+                      int baseline_samples);
+
+// The sampling floor of the same window (IMU_CONSISTENCY.md), (m/s^2)^2:
+//   F = (1 + pi / (2 K)) (mean of n_i over the window's N - 1 intervals) / (N - 1),
+// the expected score of a consistent estimator whose logged IMU interval
+// means carry white sampling errors of the power n_i (ImuSamplingPower,
+// the sampling_power_m2_s4 column of ComputeImuResidual). NaN when the
+// window and its K blocks do not fit after row 0, or a window interval has
+// no n_i.
+double ImuWindowFloor(const std::vector<double>& sampling_power_m2_s4,
                       std::int64_t end_index, int window_samples,
                       int baseline_samples);
 
