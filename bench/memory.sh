@@ -5,7 +5,8 @@
 # executable beside this build's, in the same run; outputs go to files.
 # Also checks that both write the same bytes.
 # Usage: bench/memory.sh [BUILD_DIR] [BASELINE_LOSTPLOT] [HOURS...]
-#   (default hours: 1 10). Needs /usr/bin/time.
+#   (default hours: 1 10). Needs /usr/bin/time. CSV_IMU=1: CSVs with the
+#   IMU channel's columns (qw..wz), the config calibrated on one of them.
 # With ULOG=SHORT.ulg (for example ../shared/data/px4_ulog_pyulog/
 # sample_log_small.ulg) it measures `detect` and `calibrate --stats-out` on
 # ULogs of the same hours made from that one by scripts/long-ulog (about
@@ -24,15 +25,26 @@ candidate=$build/apps/lostplot
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-# A 200 Hz flight of `hours` hours (awk: about 1 s of CPU per hour).
+# A 200 Hz flight of `hours` hours (awk: about 1 s of CPU per hour). With
+# CSV_IMU=1 it also has the IMU channel's columns (as the simulator writes
+# them: a level attitude and the specific force and rate that agree with
+# the velocity, plus noise).
 make_csv() {
-  awk -v n="$(awk -v h="$2" 'BEGIN { printf "%d", h * 3600 * 200 }')" 'BEGIN {
+  awk -v n="$(awk -v h="$2" 'BEGIN { printf "%d", h * 3600 * 200 }')" \
+      -v imu="${CSV_IMU:-0}" 'BEGIN {
     srand(1)
-    print "t,vx,vy,vz"
+    print imu ? "t,vx,vy,vz,qw,qx,qy,qz,ax,ay,az,wx,wy,wz" : "t,vx,vy,vz"
     for (i = 0; i < n; i++) {
       t = i / 200
-      printf "%.17g,%.17g,%.17g,%.17g\n", t, 1.5 * sin(0.2 * t) + 0.03 * (rand() - 0.5),
+      printf "%.17g,%.17g,%.17g,%.17g", t, 1.5 * sin(0.2 * t) + 0.03 * (rand() - 0.5),
         cos(0.13 * t) + 0.03 * (rand() - 0.5), 0.2 * sin(0.5 * t) + 0.03 * (rand() - 0.5)
+      if (imu) {
+        printf ",1,0,0,0,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", 0.3 * cos(0.2 * t) + 0.02 * (rand() - 0.5),
+          -0.13 * sin(0.13 * t) + 0.02 * (rand() - 0.5),
+          9.80665 + 0.1 * cos(0.5 * t) + 0.02 * (rand() - 0.5),
+          0.001 * (rand() - 0.5), 0.001 * (rand() - 0.5), 0.001 * (rand() - 0.5)
+      }
+      printf "\n"
     }
   }' > "$1"
 }

@@ -5,7 +5,8 @@
 # change a single output): inspect, psd, psd --sliding, calibrate -o and
 # --stats-out, and detect with the config calibrated on the same log, each
 # compared on its output file (but for calibrate's created_utc) and on its
-# standard output and error; and detect and --stats-out with the IMU
+# standard output and error (detect and --stats-out at the defaults also
+# with -v, the readers' notes); and detect and --stats-out with the IMU
 # channel off (--imu-topic none), where the selection streams.
 # Usage: bench/same_outputs.sh BASELINE_LOSTPLOT [BUILD_DIR] [DATA_DIR]
 #   (DATA_DIR defaults to ../shared/data beside the repository.)
@@ -52,7 +53,11 @@ while IFS= read -r log; do
   compare "calibrate -o $name" calibrate "$log" -o OUT
   if "$candidate" calibrate -q "$log" -o "$work/config.yaml" >/dev/null 2>&1; then
     compare "detect $name" detect "$log" --config "$work/config.yaml" -o OUT
+    compare "detect -v $name" detect -v "$log" --config "$work/config.yaml" -o OUT
   fi
+  # At the defaults with -v (the IMU channel's notes; where it goes off the
+  # selection streams, readers/STREAMING.md).
+  compare "calibrate -v --stats-out $name" calibrate -v "$log" --stats-out OUT
   # The IMU channel off: the selection streams (readers/STREAMING.md); -v
   # also shows the readers' notes (the candidate's "read whole" line, with
   # its reason, is the one line allowed to differ there).

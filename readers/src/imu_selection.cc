@@ -15,6 +15,9 @@
 //     taken as expressed in that same body frame (no TF is read).
 #include <algorithm>
 #include <cmath>
+#include <deque>
+#include <limits>
+#include <map>
 
 #include <Eigen/Geometry>
 
@@ -403,6 +406,256 @@ Status AttachImuChannel(const LogContents& c, const ReadOptions& o, const Series
                      "(the IMU channel needs both on every interval)");
   }
   return Status::Ok();
+}
+
+namespace {
+
+// More distinct IMU intervals than this, or more IMU samples within kEdgeS
+// of an end, and ImuChannelSummary leaves the log to the whole path.
+constexpr std::size_t kMaxDistinctIntervals = std::size_t{1} << 16;
+constexpr std::size_t kMaxEdgeSamples = std::size_t{1} << 20;
+
+// One IMU sample and its index in the log's IMU series.
+struct IndexedImuSample {
+  std::size_t j;
+  double t_s;
+};
+
+// MedianSampleRateHz of a series whose `n` intervals are counted in
+// `counts`, exactly (the same middle elements, the same arithmetic).
+double MedianRateHz(const std::map<double, std::uint64_t>& counts, std::uint64_t n) {
+  if (n == 0) return 0.0;
+  auto order = [&](std::uint64_t k) {
+    for (const auto& [interval, count] : counts) {
+      if (k < count) return interval;
+      k -= count;
+    }
+    return counts.rbegin()->first;
+  };
+  const std::uint64_t mid = n / 2;
+  double median = order(mid);
+  if (n % 2 == 0) median = 0.5 * (median + order(mid - 1));
+  return median > 0.0 ? 1.0 / median : 0.0;
+}
+
+}  // namespace
+
+struct ImuChannelSummary::State {
+  State(const LogContents& c, const Series& v, const ImuChoice& ch)
+      : contents(c), velocity(v), choice(ch),
+        attitude(ch.attitude_own ? v : *ch.attitude_series) {}
+  const LogContents& contents;
+  const Series& velocity;
+  const ImuChoice& choice;
+  const Series& attitude;
+  // Why the whole path is needed; empty while the summary holds.
+  std::string stop;
+  // The IMU: its count, first and last stamps, interval counts, the
+  // samples from its start to one past the last interval starting within
+  // kEdgeS of it, and from one before the first stamp within kEdgeS of its
+  // end.
+  std::size_t m = 0;
+  double t0_s = 0.0, last_t_s = 0.0;
+  std::map<double, std::uint64_t> counts;
+  std::uint64_t intervals = 0;
+  std::vector<IndexedImuSample> head;
+  std::deque<IndexedImuSample> tail;
+  // The attitude: its first and last usable stamps (AttachImuChannel's
+  // `ta` front and back).
+  bool any_attitude = false, any_usable = false;
+  double last_attitude_t_s = 0.0, ta_front_s = 0.0, ta_back_s = 0.0;
+  // The decision: the IMU's span as AttachImuChannel holds it, the span
+  // both cover, the notes.
+  double imu_front_s = 0.0, imu_back_s = 0.0, lo_s = 0.0, hi_s = 0.0;
+  std::string edge_note, off_message;
+
+  void Stop(const std::string& why) {
+    if (stop.empty()) stop = why;
+  }
+};
+
+ImuChannelSummary::ImuChannelSummary(const LogContents& contents, const Series& velocity,
+                                     const ImuChoice& choice)
+    : state_(std::make_unique<State>(contents, velocity, choice)) {}
+
+ImuChannelSummary::~ImuChannelSummary() = default;
+
+bool ImuChannelSummary::IsImu(const Series& s) const {
+  return s.topic == state_->choice.imu->topic && s.instance == state_->choice.imu->instance;
+}
+
+bool ImuChannelSummary::IsAttitude(const Series& s) const {
+  return s.topic == state_->attitude.topic && s.instance == state_->attitude.instance;
+}
+
+void ImuChannelSummary::TakeImu(const Series& s) {
+  State& st = *state_;
+  const std::size_t n = s.t_s.size();
+  if (s.f_mps2.size() != n || s.w_rps.size() != n) st.Stop("IMU columns of unequal length");
+  for (std::size_t i = 0; i < n && st.stop.empty(); ++i) {
+    const double t = s.t_s[i];
+    // The whole path keeps the IMU in log order; in time order, the gaps
+    // at its ends lie within kEdgeS of its first and last stamps.
+    if (!std::isfinite(t) || (st.m > 0 && !(t > st.last_t_s))) {
+      return st.Stop("IMU stamps out of time order");
+    }
+    if (st.m == 0) st.t0_s = t;
+    if (st.m > 0) {
+      ++st.counts[t - st.last_t_s];
+      ++st.intervals;
+      if (st.counts.size() > kMaxDistinctIntervals) return st.Stop("too many distinct IMU intervals");
+    }
+    const IndexedImuSample sample{st.m, t};
+    if (st.head.size() == st.m && (st.m <= 1 || st.head[st.m - 2].t_s <= st.t0_s + kEdgeS)) {
+      st.head.push_back(sample);
+    }
+    st.tail.push_back(sample);
+    while (st.tail.size() >= 2 && st.tail[1].t_s < t - kEdgeS) st.tail.pop_front();
+    if (st.head.size() > kMaxEdgeSamples || st.tail.size() > kMaxEdgeSamples) {
+      return st.Stop("too many IMU samples near its ends");
+    }
+    ++st.m;
+    st.last_t_s = t;
+  }
+}
+
+void ImuChannelSummary::TakeAttitude(const Series& s) {
+  State& st = *state_;
+  const std::size_t n = s.t_s.size();
+  if (s.q.size() != n) st.Stop("attitude columns of unequal length");
+  for (std::size_t i = 0; i < n && st.stop.empty(); ++i) {
+    const double t = s.t_s[i];
+    // The whole path sorts the attitude stably: in time order, no change.
+    if (!std::isfinite(t) || (st.any_attitude && t < st.last_attitude_t_s)) {
+      return st.Stop("attitude stamps out of time order");
+    }
+    st.any_attitude = true;
+    st.last_attitude_t_s = t;
+    const Quaternion& q = s.q[i];
+    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (!(norm > 0.5 && norm < 2.0)) continue;
+    if (st.any_usable && !(t > st.ta_back_s)) continue;
+    if (!st.any_usable) st.ta_front_s = t;
+    st.any_usable = true;
+    st.ta_back_s = t;
+  }
+}
+
+std::string ImuChannelSummary::Decide(double first_kept_s, double last_kept_s,
+                                      std::size_t kept) {
+  State& st = *state_;
+  if (!st.stop.empty()) return st.stop;
+  const std::string imu_what = st.contents.path + " " + ImuSelectionFlags(*st.choice.imu);
+  const std::string att_what = st.contents.path + " " + SelectionFlags(st.attitude);
+  if (st.m < 2) {
+    st.off_message = imu_what + ": fewer than two IMU samples";
+    return "";
+  }
+  // The gaps at the ends (AttachImuChannel's loop, over the samples kept
+  // near the ends: the only places its conditions can hold).
+  const double rate_hz = MedianRateHz(st.counts, st.intervals);
+  const double max_gap_s = rate_hz > 0 ? kMaxImuGapPeriods / rate_hz : 0.0;
+  std::size_t begin = 0, end = st.m;
+  for (std::size_t k = 1; k < st.head.size() && rate_hz > 0; ++k) {
+    if (st.head[k].t_s - st.head[k - 1].t_s > max_gap_s && st.head[k - 1].t_s <= st.t0_s + kEdgeS) {
+      begin = st.head[k].j;
+    }
+  }
+  for (std::size_t k = 1; k < st.tail.size() && rate_hz > 0; ++k) {
+    if (st.tail[k].t_s - st.tail[k - 1].t_s > max_gap_s &&
+        st.tail[k].t_s >= st.last_t_s - kEdgeS && end == st.m) {
+      end = st.tail[k].j;
+    }
+  }
+  std::uint64_t intervals = st.intervals;
+  if (begin > 0 || end < st.m) {
+    if (end < begin + 2) {
+      st.off_message = imu_what + ": no stretch of the IMU without gaps";
+      return "";
+    }
+    st.edge_note = imu_what + ": " + std::to_string(begin + (st.m - end)) +
+                   " IMU samples before a gap at its start or after one at its end "
+                   "left out of the IMU channel";
+    // The intervals cut off: those ending at or before `begin` (all in
+    // the head) and those ending at or after `end` (all in the tail).
+    auto remove = [&](double interval) {
+      const auto it = st.counts.find(interval);
+      if (--it->second == 0) st.counts.erase(it);
+      --intervals;
+    };
+    for (std::size_t k = 1; k < st.head.size(); ++k) {
+      if (st.head[k].j <= begin) remove(st.head[k].t_s - st.head[k - 1].t_s);
+    }
+    for (std::size_t k = 1; k < st.tail.size(); ++k) {
+      if (st.tail[k].j >= end) remove(st.tail[k].t_s - st.tail[k - 1].t_s);
+    }
+  }
+  auto stamp = [&](std::size_t j) {
+    for (const IndexedImuSample& s : st.head) {
+      if (s.j == j) return s.t_s;
+    }
+    for (const IndexedImuSample& s : st.tail) {
+      if (s.j == j) return s.t_s;
+    }
+    return std::numeric_limits<double>::quiet_NaN();
+  };
+  // The IMU held to the velocity's ends (its end samples repeated).
+  const double period_s = 1.0 / std::max(MedianRateHz(st.counts, intervals), 1e-9);
+  const double reach_s = kMaxImuGapPeriods * period_s;
+  double imu_t0 = stamp(begin), imu_t1 = stamp(begin + 1), imu_back = stamp(end - 1);
+  if (!std::isfinite(imu_t0) || !std::isfinite(imu_t1) || !std::isfinite(imu_back)) {
+    return "IMU samples near its ends not kept";  // Not expected: the head and tail hold them.
+  }
+  if (first_kept_s < imu_t0 - period_s && first_kept_s >= imu_t0 - reach_s) {
+    imu_t1 = imu_t0;
+    imu_t0 = first_kept_s;
+  }
+  if (last_kept_s > imu_back && last_kept_s <= imu_back + reach_s) imu_back = last_kept_s;
+  st.imu_front_s = imu_t0;
+  st.imu_back_s = imu_back;
+  if (!st.any_usable) {
+    st.off_message = att_what + ": attitude for the IMU channel: no sample with a "
+                     "finite time and a quaternion q of norm in (0.5, 2)";
+    return "";
+  }
+  // The span both cover.
+  st.lo_s = std::max(imu_t0 - (imu_t1 - imu_t0), st.ta_front_s - kMaxAttitudeGapS);
+  st.hi_s = std::min(imu_back, st.ta_back_s + kMaxAttitudeGapS);
+  if (first_kept_s >= st.lo_s && last_kept_s <= st.hi_s && kept >= 3) {
+    return "the IMU channel is on";
+  }
+  return "";
+}
+
+double ImuChannelSummary::lo_s() const { return state_->lo_s; }
+double ImuChannelSummary::hi_s() const { return state_->hi_s; }
+
+void ImuChannelSummary::Notes(std::size_t kept, std::size_t below_lo, std::size_t above_hi,
+                              std::vector<std::string>* notes) const {
+  const State& st = *state_;
+  const std::string what = st.contents.path + " " + SelectionFlags(st.velocity);
+  const std::string imu_what = st.contents.path + " " + ImuSelectionFlags(*st.choice.imu);
+  if (!st.edge_note.empty()) notes->push_back(st.edge_note);
+  std::string message = st.off_message;
+  if (message.empty()) {
+    // AttachImuChannel's `first` and `last` over the time-ordered stamps.
+    const std::size_t first = std::min(below_lo, kept);
+    const std::size_t last = std::max(first, kept - std::min(above_hi, kept));
+    const std::string spans = FormatNumber(st.imu_front_s) + " .. " +
+                              FormatNumber(st.imu_back_s) + " s) and the attitude (" +
+                              FormatNumber(st.ta_front_s) + " .. " +
+                              FormatNumber(st.ta_back_s) + " s)";
+    if (last - first < 3) {
+      message = what + ": the IMU (" + imu_what + ", " + spans +
+                " cover fewer than 3 of the velocity samples";
+    } else {
+      message = "the IMU (" + imu_what + ", " + spans + " leave " +
+                std::to_string(kept - (last - first)) +
+                " velocity samples uncovered; name the IMU (--imu-topic) to analyse the "
+                "covered span only";
+    }
+  }
+  notes->push_back(what + ": IMU channel off: " + message);
 }
 
 }  // namespace internal

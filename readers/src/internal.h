@@ -237,6 +237,48 @@ Status AttachImuChannel(const LogContents& contents, const ReadOptions& options,
                         const Series& velocity, VelocityStream* stream,
                         std::vector<std::string>* notes);
 
+// AttachImuChannel's decision for a log streamed (issue 17,
+// readers/STREAMING.md), made in bounded memory from the IMU's and the
+// attitude's samples seen once in log order and the first and last kept
+// velocity stamps: the IMU's interval counts (its median rate before and
+// after the gaps at its ends are cut), its samples within kEdgeS of either
+// end, its count, and the first and last usable attitude stamps. It tells
+// exactly when the default channel goes off before its attitude at each
+// stamp is needed (too few IMU samples, no stretch without gaps, no usable
+// attitude, velocity samples outside the span of both) and gives that
+// path's notes; a channel that would go on (or off later, on a check that
+// reads every interval) is left to the whole path, as are an IMU or an
+// attitude out of time order and a clock of too many distinct intervals.
+class ImuChannelSummary {
+ public:
+  // `velocity`, `choice` (SelectImu of it, the default choice, not off) and
+  // `contents` (pass 1's) must outlive the summary.
+  ImuChannelSummary(const LogContents& contents, const Series& velocity,
+                    const ImuChoice& choice);
+  ~ImuChannelSummary();
+  // Whether `s` (of a later pass) is the IMU or the channel's attitude.
+  bool IsImu(const Series& s) const;
+  bool IsAttitude(const Series& s) const;
+  // Take the next samples of the IMU or the attitude, in log order.
+  void TakeImu(const Series& s);
+  void TakeAttitude(const Series& s);
+  // After the last sample, with the first and last kept velocity stamps
+  // and their count: empty when the channel goes off (then lo_s() and
+  // hi_s() bound the span it covers), else why the whole path is needed.
+  std::string Decide(double first_kept_s, double last_kept_s, std::size_t kept);
+  double lo_s() const;
+  double hi_s() const;
+  // The notes AttachImuChannel gives, after Decide gave empty: `kept`
+  // velocity samples, `below_lo` of them before lo_s(), `above_hi` after
+  // hi_s().
+  void Notes(std::size_t kept, std::size_t below_lo, std::size_t above_hi,
+             std::vector<std::string>* notes) const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
 // Text of an offset for messages ("offset 1234").
 inline std::string At(std::uint64_t offset) {
   return "offset " + std::to_string(offset);

@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <functional>
 #include <memory>
+#include <set>
 #include <numeric>
 
 #include "byte_source.h"
@@ -518,22 +520,23 @@ class VelocityStreamer {
     chunk_.source = what_;
   }
 
-  // Takes the samples of `series` (the velocity or its attitude) and empties it.
-  void Take(Series* series) {
-    if (whole_reason_.empty()) {
-      if (series->topic == s_.topic && series->instance == s_.instance) {
-        TakeVelocity(*series);
-      } else {
-        TakeAttitude(*series);
-      }
-      Resolve(false);
+  // Whether `series` (of pass 2) is the velocity or the attitude that
+  // rotates it.
+  bool Wants(const Series& series) const {
+    return IsVelocity(series) ||
+           (attitude_ != nullptr && series.topic == attitude_->topic &&
+            series.instance == attitude_->instance);
+  }
+
+  // Takes the samples of `series` (the velocity or its attitude).
+  void Take(const Series& series) {
+    if (!whole_reason_.empty()) return;
+    if (IsVelocity(series)) {
+      TakeVelocity(series);
+    } else {
+      TakeAttitude(series);
     }
-    series->t_s.clear();
-    series->v_mps.clear();
-    series->q.clear();
-    series->p_m.clear();
-    series->f_mps2.clear();
-    series->w_rps.clear();
+    Resolve(false);
   }
 
   // After the last sample: resolves what is pending and hands on the last
@@ -565,6 +568,10 @@ class VelocityStreamer {
 
   void Stop(const std::string& reason) {
     if (whole_reason_.empty()) whole_reason_ = reason;
+  }
+
+  bool IsVelocity(const Series& series) const {
+    return series.topic == s_.topic && series.instance == s_.instance;
   }
 
   void TakeVelocity(const Series& series) {
@@ -702,6 +709,50 @@ class VelocityStreamer {
 
 }  // namespace
 
+namespace {
+
+// Empties the sample columns of `s` (a series of a later pass, handed on).
+void ClearSamples(Series* s) {
+  s->t_s.clear();
+  s->v_mps.clear();
+  s->q.clear();
+  s->p_m.clear();
+  s->f_mps2.clear();
+  s->w_rps.clear();
+}
+
+// A later pass over `input` (after ParseFirstPass opened `source`) keeping
+// every sample of the series in `keep` only, handed to `take` in chunks of
+// `drain_samples` while the file is read and then what is left at its end,
+// the series `velocity` last; the columns are emptied as they are handed
+// on. `contents` gets the pass's notes.
+Status HandOnPass(const LogInput& input, const ReadOptions& options, internal::ByteSource* source,
+                  const std::set<std::pair<std::string, int>>& keep, const Series& velocity,
+                  std::size_t drain_samples, const std::function<void(const Series&)>& take,
+                  LogContents* contents) {
+  internal::SampleFilter filter;
+  filter.first_only = true;
+  filter.keep_all = keep;
+  filter.drain_samples = std::max<std::size_t>(1, drain_samples);
+  filter.drain = [&](Series* s) {
+    take(*s);
+    ClearSamples(s);
+  };
+  LOSTPLOT_RETURN_IF_ERROR(internal::ParseSecondPass(input, options, filter, source, contents));
+  for (bool last : {false, true}) {
+    for (Series& s : contents->series) {
+      const bool is_velocity = s.topic == velocity.topic && s.instance == velocity.instance;
+      if (keep.count({s.topic, s.instance}) && is_velocity == last) {
+        take(s);
+        ClearSamples(&s);
+      }
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
 Status StreamVelocity(const LogInput& input, const ReadOptions& options,
                       std::size_t chunk_samples, const VelocityChunkSink& sink,
                       std::vector<std::string>* notes, std::string* whole_reason) {
@@ -727,8 +778,7 @@ Status StreamVelocity(const LogInput& input, const ReadOptions& options,
     return Status::Ok();
   }
   ImuChoice choice;
-  if (!SelectImu(first, options, *chosen, &choice).ok() || choice.off_reason.empty() ||
-      choice.explicit_choice) {
+  if (!SelectImu(first, options, *chosen, &choice).ok() || choice.explicit_choice) {
     *whole_reason = choice.off_reason.empty() ? "the IMU channel is on" : "the IMU choice fails";
     return Status::Ok();
   }
@@ -738,28 +788,72 @@ Status StreamVelocity(const LogInput& input, const ReadOptions& options,
   }
   const Series* attitude = AttitudeFor(first, *chosen);
   const std::string what = first.path + " " + SelectionFlags(*chosen);
-  VelocityStreamer streamer(options, *chosen, attitude, what, chunk_samples, sink);
-  // Pass 2: the velocity and its attitude only, handed on in chunks.
-  internal::SampleFilter filter;
-  filter.first_only = true;
-  filter.keep_all.insert({chosen->topic, chosen->instance});
-  if (attitude != nullptr) filter.keep_all.insert({attitude->topic, attitude->instance});
-  filter.drain_samples = std::max<std::size_t>(1, chunk_samples);
-  filter.drain = [&](Series* s) { streamer.Take(s); };
+  std::set<std::pair<std::string, int>> keep = {{chosen->topic, chosen->instance}};
+  if (attitude != nullptr) keep.insert({attitude->topic, attitude->instance});
+  // With an IMU and an attitude beside the velocity (the default channel
+  // may be on), pass 2 summarises the IMU's and the attitude's stamps and
+  // finds the kept velocity's ends (the selection run, its samples not
+  // kept): enough to tell whether the channel goes off before it needs
+  // the attitude at each stamp, and why (ImuChannelSummary). A channel
+  // that may be on takes the whole path.
+  std::unique_ptr<internal::ImuChannelSummary> imu;
+  if (choice.off_reason.empty()) {
+    imu = std::make_unique<internal::ImuChannelSummary>(first, *chosen, choice);
+    double first_kept_s = 0.0, last_kept_s = 0.0;
+    bool any_kept = false;
+    const VelocityChunkSink ends = [&](const VelocityStream& chunk) {
+      if (!any_kept) first_kept_s = chunk.t_s.front();
+      any_kept = true;
+      last_kept_s = chunk.t_s.back();
+      return Status::Ok();
+    };
+    VelocityStreamer ends_streamer(options, *chosen, attitude, what, chunk_samples, ends);
+    std::set<std::pair<std::string, int>> summary_keep = keep;
+    summary_keep.insert({choice.imu->topic, choice.imu->instance});
+    if (choice.attitude_series != nullptr) {
+      summary_keep.insert({choice.attitude_series->topic, choice.attitude_series->instance});
+    }
+    LogContents summary_contents;
+    status = HandOnPass(
+        input, options, source.get(), summary_keep, *chosen, chunk_samples,
+        [&](const Series& s) {
+          if (ends_streamer.Wants(s)) ends_streamer.Take(s);
+          if (imu->IsImu(s)) imu->TakeImu(s);
+          if (imu->IsAttitude(s)) imu->TakeAttitude(s);
+        },
+        &summary_contents);
+    if (!status.ok()) {
+      *whole_reason = "the second pass fails";
+      return Status::Ok();
+    }
+    ends_streamer.Finish();
+    if (!ends_streamer.whole_reason().empty()) {
+      *whole_reason = ends_streamer.whole_reason();
+      return Status::Ok();
+    }
+    const std::string reason = imu->Decide(first_kept_s, last_kept_s, ends_streamer.kept());
+    if (!reason.empty()) {
+      *whole_reason = reason;
+      return Status::Ok();
+    }
+  }
+  // The last pass: the velocity and its attitude only, handed on in
+  // chunks (counted against the span the IMU channel covers).
+  std::size_t below_lo = 0, above_hi = 0;
+  const VelocityChunkSink counted = [&](const VelocityStream& chunk) {
+    for (std::size_t i = 0; imu != nullptr && i < chunk.size(); ++i) {
+      below_lo += chunk.t_s[i] < imu->lo_s();
+      above_hi += chunk.t_s[i] > imu->hi_s();
+    }
+    return sink(chunk);
+  };
+  VelocityStreamer streamer(options, *chosen, attitude, what, chunk_samples, counted);
   LogContents contents;
-  status = internal::ParseSecondPass(input, options, filter, source.get(), &contents);
+  status = HandOnPass(input, options, source.get(), keep, *chosen, chunk_samples,
+                      [&](const Series& s) { streamer.Take(s); }, &contents);
   if (!status.ok()) {
     *whole_reason = "the second pass fails";
     return Status::Ok();
-  }
-  // What is left in the series: the attitude first, then the velocity.
-  for (bool velocity : {false, true}) {
-    for (Series& s : contents.series) {
-      const bool is_velocity = s.topic == chosen->topic && s.instance == chosen->instance;
-      if (filter.keep_all.count({s.topic, s.instance}) && is_velocity == velocity) {
-        streamer.Take(&s);
-      }
-    }
   }
   streamer.Finish();
   if (!streamer.whole_reason().empty()) {
@@ -769,11 +863,15 @@ Status StreamVelocity(const LogInput& input, const ReadOptions& options,
   std::vector<std::string> selection;
   std::string how;
   streamer.Describe(&how, &selection);
-  VelocityStream unused;
-  status = internal::AttachImuChannel(first, options, *chosen, &unused, &selection);
-  if (!status.ok()) {
-    *whole_reason = "the IMU choice fails";
-    return Status::Ok();
+  if (imu != nullptr) {
+    imu->Notes(streamer.kept(), below_lo, above_hi, &selection);
+  } else {
+    VelocityStream unused;
+    status = internal::AttachImuChannel(first, options, *chosen, &unused, &selection);
+    if (!status.ok()) {
+      *whole_reason = "the IMU choice fails";
+      return Status::Ok();
+    }
   }
   notes->push_back(SummaryNote(what, streamer.kept(), how, why));
   notes->insert(notes->end(), contents.notes.begin(), contents.notes.end());

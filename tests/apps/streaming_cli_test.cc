@@ -241,7 +241,9 @@ TEST(StreamingCliTest, EverySharedRealLogStreamsLikeItsWholeRead) {
 // A binary log whose selection streams (issue 17, the IMU channel off):
 // `detect` and `calibrate --stats-out` write the same files and say the same
 // on standard error, byte for byte, in chunks as whole; with the IMU
-// channel on (the default where the log has one) they read it whole.
+// channel on (the default where the log has one) they read it whole, unless
+// the channel goes off before it needs each stamp's attitude (the IMU does
+// not cover every velocity sample), which is decided in pass 2.
 TEST(StreamingCliTest, BinaryLogsStreamAsTheyReadWhole) {
   const std::vector<std::string> logs = {
       "px4_ulog_pyulog/sample_log_small.ulg",
@@ -289,11 +291,13 @@ TEST(StreamingCliTest, BinaryLogsStreamAsTheyReadWhole) {
             const std::size_t begin = err.rfind('\n', note) + 1;
             err.erase(begin, err.find('\n', note) + 1 - begin);
           }
+          // At the defaults a log streams only where its IMU channel goes
+          // off, which -v says.
           if (found != std::string::npos) {
             EXPECT_TRUE(imu.empty()) << err;
-          } else {
-            EXPECT_FALSE(imu.empty() && name.find(".ulg") != std::string::npos)
-                << "a ULog with its IMU streamed: " << err;
+          } else if (imu.empty() && name.find(".ulg") != std::string::npos) {
+            EXPECT_NE(err.find("IMU channel off"), std::string::npos)
+                << "a ULog with its IMU channel on streamed: " << err;
           }
           EXPECT_EQ(err, whole.err) << args << " in chunks of " << rows;
         }

@@ -440,6 +440,84 @@ TEST(SelectionStreaming, StampsOutOfOrderTheIMUChannelAndPosesTakeTheWholePath) 
   EXPECT_EQ(WholeReason(imu_path, no_topic), "the selection fails");
 }
 
+// A world-frame velocity (50 Hz, 1 s .. `end_s`) with its attitude (100 Hz
+// over the same span) and an IMU (200 Hz) whose span is `imu_from_s` ..
+// `imu_to_s`, with `gap_s` of silence after its second sample (a gap
+// within 2 s of its start: cut off) and `imu_samples` at most.
+std::string ImuSpanLog(double imu_from_s, double imu_to_s, double gap_s = 0.0,
+                       int imu_samples = 1 << 20, double end_s = 2.0) {
+  ULogWriter w(false, 0);
+  w.Format(ULogWriter::kLocalPosition);
+  w.Format(ULogWriter::kAttitude);
+  w.Format("sensor_combined:uint64_t timestamp;float[3] gyro_rad;"
+           "float[3] accelerometer_m_s2;");
+  w.Subscribe(0, 1, "vehicle_local_position");
+  w.Subscribe(0, 2, "vehicle_attitude");
+  w.Subscribe(0, 3, "sensor_combined");
+  int written = 0;
+  const auto end_us = static_cast<std::uint64_t>(std::llround(end_s * 1e6));
+  for (std::uint64_t t_us = 1000000; t_us <= end_us; t_us += 5000) {
+    const double t_s = 1e-6 * static_cast<double>(t_us);
+    const double imu_t_s = t_s + (written >= 2 ? gap_s : 0.0);
+    if (imu_t_s >= imu_from_s - 1e-9 && imu_t_s <= imu_to_s + 1e-9 && written < imu_samples) {
+      std::string p;
+      Put(&p, static_cast<std::uint64_t>(std::llround(imu_t_s * 1e6)));
+      for (float v : {0.f, 0.f, 0.01f, 0.f, 0.f, -9.8f}) Put(&p, v);
+      w.Data(3, p);
+      ++written;
+    }
+    if (t_us % 10000 == 0) {
+      w.Data(2, ULogWriter::Attitude(t_us, {kSqrtHalf, 0, 0, kSqrtHalf}));
+    }
+    if (t_us % 20000 == 0) {
+      w.Data(1, ULogWriter::LocalPosition(t_us + 700, 1.f, 0.5f, 0.001f * (t_us / 20000)));
+    }
+  }
+  return w.data();
+}
+
+TEST(SelectionStreaming, ADefaultIMUChannelThatGoesOffStreamsWithTheWholePathsNotes) {
+  TempDir dir;
+  struct Case {
+    const char* name;
+    std::string log;
+    const char* note;  // In the whole path's notes.
+  };
+  const Case cases[] = {
+      {"ends early", ImuSpanLog(1.0, 1.5), "velocity samples uncovered"},
+      {"starts late", ImuSpanLog(1.3, 2.1), "velocity samples uncovered"},
+      {"a gap at its start", ImuSpanLog(0.9, 4.5, 0.2, 1 << 20, 5.0),
+       "left out of the IMU channel"},
+      {"a gap at its start and its end", ImuSpanLog(0.9, 1.6, 0.2), "no stretch of the IMU"},
+      {"one sample", ImuSpanLog(1.0, 2.1, 0.0, 1), "fewer than two IMU samples"},
+      {"two samples covering two", ImuSpanLog(1.0, 1.03), "cover fewer than 3"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::string path = WriteBytes(dir.path() + "/span.ulg", c.log);
+    // The whole path turns the channel off, and says why.
+    VelocityStream stream;
+    std::vector<std::string> notes;
+    ASSERT_TRUE(readers::ReadVelocity(path, {}, &stream, &notes).ok());
+    EXPECT_TRUE(stream.extra_columns.empty());
+    EXPECT_TRUE(AnyContains(notes, "IMU channel off")) << ::testing::PrintToString(notes);
+    EXPECT_TRUE(AnyContains(notes, c.note)) << ::testing::PrintToString(notes);
+    // The streamed selection does the same, in chunks, at every size.
+    EXPECT_EQ(WholeReason(path, {}), "");
+    const std::size_t before = streamed_runs;
+    ExpectStreamedSelectionEqualsWhole(path, c.log, LogFormat::kULog, {}, {1, 2, 3, 7, 4096});
+    EXPECT_EQ(streamed_runs - before, 5u);
+  }
+  // An IMU over the whole span: the channel is on, read whole.
+  const std::string on = ImuSpanLog(0.9, 2.1);
+  const std::string path = WriteBytes(dir.path() + "/on.ulg", on);
+  EXPECT_EQ(WholeReason(path, {}), "the IMU channel is on");
+  VelocityStream stream;
+  std::vector<std::string> notes;
+  ASSERT_TRUE(readers::ReadVelocity(path, {}, &stream, &notes).ok());
+  EXPECT_FALSE(stream.extra_columns.empty()) << ::testing::PrintToString(notes);
+}
+
 TEST(SelectionStreaming, SharedLogsStreamWithTheIMUChannelOff) {
   if (!std::filesystem::exists(LOSTPLOT_SHARED_DATA_DIR)) {
     GTEST_SKIP() << "shared data folder " << LOSTPLOT_SHARED_DATA_DIR
