@@ -311,39 +311,44 @@ Status RunFile(const DetectArgs& args, const DetectorConfig& config) {
   return WriteFileOutputs(args, tally, out, rejected, "");
 }
 
-// RunFile on a stream CSV read in chunks (issue 17: memory bounded by the
-// chunk and the detector; the rows go to the output as they come, a file
-// through its temporary file). Inputs with label or truth columns, whose
-// labels need the whole log, and inputs whose intervals cannot be counted
-// set *whole and are left to RunFile. The sample rate is checked against
-// the median rate of the whole input at its end, before anything is
-// replaced.
 // The velocity detector of RunFileChunked and RunBinaryChunked over the
-// chunks of one input, its rows written as they come.
+// chunks of one input, its rows written as they come; with `imu_on` the
+// black box (both channels) on chunks with the IMU channel's columns, as
+// RunFileBlackBox runs it (the IMU latency 0: ShiftImuColumns then changes
+// nothing).
 class ChunkedDetection {
  public:
-  ChunkedDetection(const DetectArgs& args, const DetectorConfig& config)
-      : args_(args), config_(config), tally_(config.signal.hop_s) {}
+  ChunkedDetection(const DetectArgs& args, const DetectorConfig& config, bool imu_on = false)
+      : args_(args), config_(config), imu_on_(imu_on), tally_(config.signal.hop_s) {}
 
   Status Open() {
-    LOSTPLOT_RETURN_IF_ERROR(Detector::Create(config_, &detector_));
+    if (imu_on_) {
+      LOSTPLOT_RETURN_IF_ERROR(BlackBoxDetector::Create(config_, config_.imu, &black_box_));
+    } else {
+      LOSTPLOT_RETURN_IF_ERROR(Detector::Create(config_, &detector_));
+    }
     LOSTPLOT_RETURN_IF_ERROR(
         StreamedOutput::Open(args_.output.empty() ? "-" : args_.output, &output_));
-    out_ = Header(false);
+    out_ = Header(false, imu_on_);
     return Status::Ok();
   }
 
   Status Add(const VelocityStream& chunk) {
-    for (std::size_t i = 0; i < chunk.size(); ++i) {
-      median_.Add(chunk.t_s[i]);
-      const Detector::PushResult r = detector_->Push(
-          chunk.t_s[i], chunk.vx_mps[i], chunk.vy_mps[i], chunk.vz_mps[i]);
-      if (r == Detector::PushResult::kRejected) ++rejected_;
-      if (r != Detector::PushResult::kDecision) continue;
-      const Decision& d = detector_->decision();
-      tally_.Add(d);
-      AppendRow(d, false, 0, &out_);
+    if (imu_on_) {
+      AddBlackBox(chunk);
+    } else {
+      for (std::size_t i = 0; i < chunk.size(); ++i) {
+        median_.Add(chunk.t_s[i]);
+        const Detector::PushResult r = detector_->Push(
+            chunk.t_s[i], chunk.vx_mps[i], chunk.vy_mps[i], chunk.vz_mps[i]);
+        if (r == Detector::PushResult::kRejected) ++rejected_;
+        if (r != Detector::PushResult::kDecision) continue;
+        const Decision& d = detector_->decision();
+        tally_.Add(d);
+        AppendRow(d, false, 0, &out_);
+      }
     }
+    rows_ += chunk.size();
     if (out_.size() >= (1 << 20)) {
       LOSTPLOT_RETURN_IF_ERROR(output_->Write(out_));
       out_.clear();
@@ -354,14 +359,16 @@ class ChunkedDetection {
   // Whether the intervals could not be counted (Finish then sets *whole).
   bool overflowed() const { return median_.overflowed(); }
 
-  // After the last chunk: the sample rate checked against the whole
-  // input's median rate, then the outputs. Sets *whole (writing nothing)
-  // when the intervals could not be counted.
+  // After the last chunk: the IMU columns' first error (RunFile finds it
+  // after the whole input is read, before the rate), the sample rate
+  // checked against the whole input's median rate, then the outputs. Sets
+  // *whole (writing nothing) when the intervals could not be counted.
   Status Finish(bool* whole) {
     if (median_.overflowed()) {
       *whole = true;
       return Status::Ok();
     }
+    LOSTPLOT_RETURN_IF_ERROR(imu_error_);
     LOSTPLOT_RETURN_IF_ERROR(
         CheckSampleRate(config_, NominalRateHz(median_.RateHz()), args_.input));
     Status status = output_->Write(out_);
@@ -374,21 +381,55 @@ class ChunkedDetection {
           args_.json, tally_.Json(args_.input, args_.config_path, rejected_, 0)));
     }
     LOSTPLOT_RETURN_IF_ERROR(output_->Commit());
-    Info(tally_.Line(args_.input));
+    Info(tally_.Line(args_.input) + (imu_on_ ? ", IMU channel on" : ""));
     return Status::Ok();
   }
 
  private:
+  // The black box over `chunk` (PrepareImuChannel's checks of its rows
+  // first; after an error only the rate is still counted).
+  void AddBlackBox(const VelocityStream& chunk) {
+    if (imu_error_.ok()) imu_error_ = CheckImuRows(chunk, rows_);
+    if (!imu_error_.ok()) {
+      for (std::size_t i = 0; i < chunk.size(); ++i) median_.Add(chunk.t_s[i]);
+      return;
+    }
+    const ImuColumnValues imu(chunk);
+    for (std::size_t i = 0; i < chunk.size(); ++i) {
+      median_.Add(chunk.t_s[i]);
+      const double v[3] = {chunk.vx_mps[i], chunk.vy_mps[i], chunk.vz_mps[i]};
+      const Detector::PushResult r = black_box_->Push(chunk.t_s[i], v, imu.At(i));
+      if (r == Detector::PushResult::kRejected) ++rejected_;
+      if (r != Detector::PushResult::kDecision) continue;
+      const BlackBoxDecision& b = black_box_->decision();
+      tally_.Add(b.velocity, b.flagged, b.combined);
+      tally_.AddImu(b);
+      AppendRow(b.velocity, false, 0, &out_, &b, config_.imu.joint_threshold);
+    }
+  }
+
   const DetectArgs& args_;
   const DetectorConfig& config_;
+  const bool imu_on_;
   std::unique_ptr<Detector> detector_;
+  std::unique_ptr<BlackBoxDetector> black_box_;
   std::unique_ptr<StreamedOutput> output_;
   std::string out_;
   Tally tally_;
   IntervalMedian median_;
   long long rejected_ = 0;
+  std::size_t rows_ = 0;
+  Status imu_error_;
 };
 
+// RunFile on a stream CSV read in chunks (issue 17: memory bounded by the
+// chunk and the detector; the rows go to the output as they come, a file
+// through its temporary file), the IMU channel too (its columns and the
+// config's imu block, at latency 0). Inputs with label or truth columns,
+// whose labels need the whole log, an IMU latency, and inputs whose
+// intervals cannot be counted set *whole and are left to RunFile. The
+// sample rate is checked against the median rate of the whole input at its
+// end, before anything is replaced.
 Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
                       bool* whole) {
   *whole = false;
@@ -398,14 +439,19 @@ Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
   VelocityStream chunk;
   status = reader->Read(ChunkRows(), &chunk);
   if (!status.ok()) return status;
+  // The IMU channel streams with its columns and the config's imu block at
+  // latency 0 (a latency shifts each row's IMU by a whole-stream step,
+  // ShiftImuColumns: read whole); some columns only are RunFile's error.
   std::string imu_missing;
-  if (chunk.has_label() || chunk.has_truth() ||
-      HasImuColumns(chunk, &imu_missing) || !imu_missing.empty()) {
+  const bool imu_columns = HasImuColumns(chunk, &imu_missing);
+  const bool imu_on = imu_columns && config.has_imu();
+  if (chunk.has_label() || chunk.has_truth() || !imu_missing.empty() ||
+      (imu_on && ImuLatencyS(args, config) != 0.0)) {
     *whole = true;
     return Status::Ok();
   }
-  SayImuOff(ImuOffReason(args.input, args.config_path, config));
-  ChunkedDetection detection(args, config);
+  if (!imu_on) SayImuOff(ImuOffReason(args.input, args.config_path, config));
+  ChunkedDetection detection(args, config, imu_on);
   LOSTPLOT_RETURN_IF_ERROR(detection.Open());
   while (chunk.size() > 0) {
     LOSTPLOT_RETURN_IF_ERROR(detection.Add(chunk));

@@ -33,7 +33,8 @@ compare() {
   [[ -e $work/this.out ]] && sed -i '/created_utc:/d' "$work/this.out"
   sed -i "s#$work/base.out#OUT#g" "$work/base.log"
   sed -i "s#$work/this.out#OUT#g" "$work/this.log"
-  sed -i '/: read whole, not in chunks (/d' "$work/this.log"
+  # Why a log is read whole (-v) may differ: the baseline streams less.
+  sed -i '/: read whole, not in chunks (/d' "$work/base.log" "$work/this.log"
   if [[ $rb == "$rc" ]] && cmp -s "$work/base.log" "$work/this.log" &&
      { [[ ! -e $work/base.out ]] || cmp -s "$work/base.out" "$work/this.out"; }; then
     same=$((same + 1))

@@ -12,8 +12,9 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::string RowText(const VelocityStream& stream, std::size_t i) {
-  return "row " + std::to_string(i) + " (t = " + FormatNumber(stream.t_s[i]) +
+// Row `row` of the stream, its sample `i` of `stream`.
+std::string RowText(const VelocityStream& stream, std::size_t i, std::size_t row) {
+  return "row " + std::to_string(row) + " (t = " + FormatNumber(stream.t_s[i]) +
          " s)";
 }
 
@@ -83,6 +84,48 @@ bool HasImuColumns(const VelocityStream& stream, std::string* missing) {
   return present == 10;
 }
 
+Status CheckImuRows(const VelocityStream& stream, std::size_t first_row) {
+  const std::vector<double>* q[4];
+  const std::vector<double>* imu[6];
+  for (int k = 0; k < 4; ++k) q[k] = stream.FindExtra(kAttitudeColumns[k]);
+  for (int k = 0; k < 6; ++k) imu[k] = stream.FindExtra(kImuColumns[k]);
+  if (!HasImuColumns(stream, nullptr)) {
+    return Status::Input(stream.source + ": no IMU columns (qw,qx,qy,qz,ax,ay,az,wx,wy,wz)");
+  }
+  for (std::size_t i = 0; i < stream.size(); ++i) {
+    const std::size_t row = first_row + i;
+    double norm2 = 0.0;
+    for (int k = 0; k < 4; ++k) {
+      const double value = (*q[k])[i];
+      if (!std::isfinite(value)) {
+        return Status::Input(stream.source + ": " + RowText(stream, i, row) +
+                             ", column " + kAttitudeColumns[k] +
+                             ": missing or non-finite attitude '" +
+                             FormatNumber(value) + "'");
+      }
+      norm2 += value * value;
+    }
+    if (!(norm2 >= 0.25 && norm2 <= 4.0)) {
+      return Status::Input(stream.source + ": " + RowText(stream, i, row) +
+                           ", columns qw,qx,qy,qz: quaternion norm " +
+                           FormatNumber(std::sqrt(norm2)) +
+                           " is not a unit quaternion");
+    }
+    // Row 0's IMU values are unused (no interval).
+    if (row == 0) continue;
+    for (int k = 0; k < 6; ++k) {
+      const double value = (*imu[k])[i];
+      if (!std::isfinite(value)) {
+        return Status::Input(stream.source + ": " + RowText(stream, i, row) +
+                             ", column " + kImuColumns[k] +
+                             ": missing or non-finite IMU value '" +
+                             FormatNumber(value) + "'");
+      }
+    }
+  }
+  return Status::Ok();
+}
+
 Status ComputeImuResidual(const VelocityStream& stream,
                           const ImuResidualOptions& options,
                           double max_gap_periods,
@@ -103,36 +146,7 @@ Status ComputeImuResidual(const VelocityStream& stream,
   for (int k = 0; k < 6; ++k) imu[k] = stream.FindExtra(kImuColumns[k]);
   const std::size_t n = stream.size();
   // Values: finite, quaternions of plausible norm.
-  for (std::size_t i = 0; i < n; ++i) {
-    double norm2 = 0.0;
-    for (int k = 0; k < 4; ++k) {
-      const double value = (*q[k])[i];
-      if (!std::isfinite(value)) {
-        return Status::Input(stream.source + ": " + RowText(stream, i) +
-                             ", column " + kAttitudeColumns[k] +
-                             ": missing or non-finite attitude '" +
-                             FormatNumber(value) + "'");
-      }
-      norm2 += value * value;
-    }
-    if (!(norm2 >= 0.25 && norm2 <= 4.0)) {
-      return Status::Input(stream.source + ": " + RowText(stream, i) +
-                           ", columns qw,qx,qy,qz: quaternion norm " +
-                           FormatNumber(std::sqrt(norm2)) +
-                           " is not a unit quaternion");
-    }
-    // Row 0's IMU values are unused (no interval).
-    if (i == 0) continue;
-    for (int k = 0; k < 6; ++k) {
-      const double value = (*imu[k])[i];
-      if (!std::isfinite(value)) {
-        return Status::Input(stream.source + ": " + RowText(stream, i) +
-                             ", column " + kImuColumns[k] +
-                             ": missing or non-finite IMU value '" +
-                             FormatNumber(value) + "'");
-      }
-    }
-  }
+  LOSTPLOT_RETURN_IF_ERROR(CheckImuRows(stream, 0));
   for (int k = 0; k < 3; ++k) residual_body_mps2[k].assign(n, kNaN);
   const double fs = MedianSampleRateHz(stream.t_s);
   const double max_gap_s = fs > 0.0 ? max_gap_periods / fs : 0.0;

@@ -94,6 +94,90 @@ TEST(StreamingCliTest, ChunkedEqualsWholeAtEveryChunkSize) {
   ExpectStreamingEqualsWhole(dir, input, config, {1, 2, 7, 19, 20, 1000, 65536});
 }
 
+// A flight with the IMU channel's columns (a level attitude, the specific
+// force and rate that agree with the velocity, plus noise), a dropout and
+// a velocity fault in its middle third.
+VelocityStream ImuFlight(int n, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  VelocityStream s;
+  s.extra_names = {"qw", "qx", "qy", "qz", "ax", "ay", "az", "wx", "wy", "wz"};
+  s.extra_columns.resize(10);
+  double t = 5.0;
+  for (int i = 0; i < n; ++i) {
+    t += i == n / 2 ? 0.5 : 0.005;
+    const double fault = i > n / 3 && i < n / 3 + 400 ? 0.3 * std::sin(40.0 * t) : 0.0;
+    s.Append(t, 1.5 * std::sin(0.2 * t) + noise(rng) + fault, std::cos(0.13 * t) + noise(rng),
+             0.2 * std::sin(0.5 * t) + noise(rng));
+    const double row[10] = {1.0, 0.0, 0.0, 0.0, 0.3 * std::cos(0.2 * t) + noise(rng),
+                            -0.13 * std::sin(0.13 * t) + noise(rng),
+                            9.80665 + 0.1 * std::cos(0.5 * t) + noise(rng), 1e-3 * noise(rng),
+                            1e-3 * noise(rng), 1e-3 * noise(rng)};
+    for (int k = 0; k < 10; ++k) s.extra_columns[k].push_back(row[k]);
+  }
+  return s;
+}
+
+// With the IMU channel's columns and a config with its imu block, `detect`
+// runs the black box on the chunks: the same rows, JSON and standard error
+// as the whole read at every chunk size; an IMU value that the residual
+// refuses in a later chunk names the row the whole read names, after the
+// whole file (an error of the CSV further on comes first, as whole); an
+// IMU latency reads the file whole (and writes what it wrote before).
+TEST(StreamingCliTest, TheIMUChannelRunsOnTheChunksAsOnTheWholeRead) {
+  testing::TempDir dir;
+  const std::string calibration = dir.File("cal.csv");
+  ASSERT_TRUE(WriteStreamCsv(calibration, ImuFlight(24000, 3)).ok());
+  const std::string config = dir.File("config.yaml");
+  const auto calibrated = RunLostplot("calibrate -q '" + calibration + "' -o '" + config + "'");
+  ASSERT_EQ(calibrated.exit_code, 0) << calibrated.err;
+  ASSERT_NE(testing::ReadText(config).find("\nimu:"), std::string::npos);
+  VelocityStream flight = ImuFlight(12000, 4);
+  const std::string input = dir.File("flight.csv");
+  ASSERT_TRUE(WriteStreamCsv(input, flight).ok());
+  const std::string out = dir.File("out.csv"), json = dir.File("out.json");
+  for (const std::string latency : {"", " --imu-latency 0.02"}) {
+    const std::string args = "detect -v '" + input + "' --config '" + config + "' -o '" + out +
+                             "' --json '" + json + "'" + latency;
+    const auto whole = RunChunked(args, 0);
+    ASSERT_EQ(whole.exit_code, 0) << whole.err;
+    EXPECT_NE(whole.err.find("IMU channel on"), std::string::npos) << whole.err;
+    const std::string rows = testing::ReadText(out), summary = testing::ReadText(json);
+    EXPECT_NE(rows.find(",imu_score,"), std::string::npos);
+    for (int chunk : {1, 7, 4096, 65536}) {
+      std::remove(out.c_str());
+      const auto chunked = RunChunked(args, chunk);
+      EXPECT_EQ(chunked.exit_code, 0) << chunked.err;
+      EXPECT_EQ(testing::ReadText(out), rows) << chunk << latency;
+      EXPECT_EQ(testing::ReadText(json), summary) << chunk << latency;
+      EXPECT_EQ(chunked.err, whole.err) << chunk << latency;
+    }
+  }
+  // A NaN attitude in row 9000: the same error whole and in chunks, and
+  // nothing written.
+  flight.extra_columns[0][9000] = std::nan("");
+  ASSERT_TRUE(WriteStreamCsv(input, flight).ok());
+  std::string bad_csv = testing::ReadText(input);
+  const std::string args = "detect '" + input + "' --config '" + config + "' -o '" + out + "'";
+  std::remove(out.c_str());
+  const auto whole = RunChunked(args, 0);
+  EXPECT_EQ(whole.exit_code, 3) << whole.err;
+  EXPECT_NE(whole.err.find("row 9000 (t = "), std::string::npos) << whole.err;
+  for (int chunk : {1, 4096, 9000, 9001}) {
+    const auto chunked = RunChunked(args, chunk);
+    EXPECT_EQ(chunked.exit_code, 3) << chunk;
+    EXPECT_EQ(chunked.err, whole.err) << chunk;
+    EXPECT_FALSE(testing::FileExists(out)) << chunk;
+  }
+  // A malformed line after it: the CSV's error, whole and in chunks.
+  bad_csv.replace(bad_csv.rfind("\n", bad_csv.size() - 2) + 1, 1, "x");
+  testing::WriteText(input, bad_csv);
+  const auto whole_line = RunChunked(args, 0);
+  EXPECT_EQ(whole_line.exit_code, 3);
+  EXPECT_EQ(whole_line.err.find("row 9000"), std::string::npos) << whole_line.err;
+  for (int chunk : {1, 4096}) EXPECT_EQ(RunChunked(args, chunk).err, whole_line.err) << chunk;
+}
+
 // The first chunk's median rate (100 Hz) is not the log's (200 Hz): a second
 // pass at the right rate gives what the whole read gives.
 TEST(StreamingCliTest, AFirstChunkAtAnotherRateIsReadAgain) {

@@ -91,6 +91,14 @@ Status ComputeImuResidual(const VelocityStream& stream,
                           double max_gap_periods,
                           std::vector<double> residual_body_mps2[3]);
 
+// ComputeImuResidual's checks of the values of every row of `stream` (all
+// ten columns there): finite, quaternions of norm in [0.5, 2], the IMU
+// values of every row but the stream's first. For a chunk of a stream read
+// in chunks (issue 17), `first_row` is the index in the whole stream of
+// the chunk's first row, so that errors name the row ComputeImuResidual
+// names.
+Status CheckImuRows(const VelocityStream& stream, std::size_t first_row);
+
 // Checks `imu` (strictly increasing stamps, finite values, no gap longer
 // than max_gap_periods IMU periods inside the estimator's span, a median
 // rate at least that of `t_s`) and writes into `stream`'s ax..wz extra
