@@ -269,11 +269,13 @@ using VelocityChunkSink = std::function<Status(const VelocityStream& chunk)>;
 // t_s, v*_mps and source set), and ReadVelocity's notes are appended to
 // `notes`. The file is read twice (pass 1 picks the series and decides
 // the IMU channel; pass 2 hands on the velocity and its attitude, merged in
-// time order); memory is the chunks and the attitude around them.
-// Otherwise `*whole_reason` says why (other formats, pipes, --from-poses,
-// the IMU channel on, stamps out of time order, any input the selection
-// fails on): then whatever `sink` got is void and ReadVelocity gives the
-// result or the error. An error of `sink` is returned after the file is
+// time order), three times where pass 1 finds an IMU and an attitude for
+// the default channel (a pass between them summarises their stamps and
+// tells whether the channel goes off); memory is the chunks and the
+// attitude around them. Otherwise `*whole_reason` says why (other formats,
+// pipes, --from-poses, the IMU channel on or named, stamps out of time
+// order, any input the selection fails on): then whatever `sink` got is
+// void and ReadVelocity gives the result or the error. An error of `sink` is returned after the file is
 // read.
 Status StreamVelocity(const LogInput& input, const ReadOptions& options,
                       std::size_t chunk_samples, const VelocityChunkSink& sink,
