@@ -407,9 +407,13 @@ Status RunCalibrationDistributed(const std::vector<std::string>& inputs,
         bool whole = true;
         Status s;
         if (StreamsInChunks(inputs[i], input_options)) {
+          std::string reason;
           s = calib::AddCsvToStats(inputs[i], build.labels, ChunkRows(),
-                                   local.get(), &p, &flight, &whole);
+                                   local.get(), &p, &flight, &whole, &reason);
           if (!s.ok()) return s;
+          if (!reason.empty()) {
+            Detail("read: " + inputs[i] + ": read whole, not in chunks (" + reason + ")");
+          }
         } else if (BinaryStreamsInChunks(inputs[i], input_options)) {
           // A binary log whose selection streams (no labels, the IMU
           // channel off).

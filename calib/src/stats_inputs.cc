@@ -1,6 +1,8 @@
 #include "lostplot/calib/stats_inputs.h"
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <memory>
 
 #include "lostplot/calib/calibrator.h"
@@ -77,6 +79,21 @@ Status PrepareImuScores(const VelocityStream& stream, const std::string& path,
   return Status::Ok();
 }
 
+// The intervals of the stream CSV file `path`, read in chunks.
+Status CsvIntervalMedian(const std::string& path, std::size_t chunk_rows,
+                         IntervalMedian* median) {
+  std::unique_ptr<StreamCsvReader> reader;
+  Status status = StreamCsvReader::Open(path, &reader);
+  if (!status.ok()) return status;
+  VelocityStream chunk;
+  do {
+    status = reader->Read(chunk_rows, &chunk);
+    if (!status.ok()) return status;
+    for (double t : chunk.t_s) median->Add(t);
+  } while (chunk.size() > 0);
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status StatsGeometryForRate(const StatsBuildOptions& options, double rate_hz,
@@ -145,16 +162,8 @@ Status CsvStreamRateHz(const std::string& path, std::size_t chunk_rows,
                        double* rate_hz, bool* whole) {
   *rate_hz = 0.0;
   *whole = false;
-  std::unique_ptr<StreamCsvReader> reader;
-  Status status = StreamCsvReader::Open(path, &reader);
-  if (!status.ok()) return status;
   IntervalMedian median;
-  VelocityStream chunk;
-  do {
-    status = reader->Read(chunk_rows, &chunk);
-    if (!status.ok()) return status;
-    for (double t : chunk.t_s) median.Add(t);
-  } while (chunk.size() > 0);
+  LOSTPLOT_RETURN_IF_ERROR(CsvIntervalMedian(path, chunk_rows, &median));
   *whole = median.overflowed();
   *rate_hz = NominalRateHz(median.RateHz());
   return Status::Ok();
@@ -163,23 +172,46 @@ Status CsvStreamRateHz(const std::string& path, std::size_t chunk_rows,
 Status AddCsvToStats(const std::string& path, const LabelOptions& labels,
                      std::size_t chunk_rows, CalibrationStats* stats,
                      InputProvenance* provenance, double* flight_time_s,
-                     bool* whole) {
+                     bool* whole, std::string* whole_reason) {
   (void)labels;  // Labelled inputs are read whole (see the header).
   *whole = false;
+  if (whole_reason != nullptr) whole_reason->clear();
   std::unique_ptr<StreamCsvReader> reader;
   Status status = StreamCsvReader::Open(path, &reader);
   if (!status.ok()) return status;
   VelocityStream chunk;
   status = reader->Read(chunk_rows, &chunk);
   if (!status.ok()) return status;
-  // So is one with IMU columns for an IMU block (the residual needs it).
+  std::string imu_missing;
+  const bool imu_on = stats->imu() != nullptr && HasImuColumns(chunk, &imu_missing);
+  // Some IMU columns only are AddStreamToStats's error.
   if (chunk.has_label() || chunk.has_truth() ||
-      (stats->imu() != nullptr && HasImuColumns(chunk, nullptr))) {
+      (stats->imu() != nullptr && !imu_missing.empty())) {
     *whole = true;
+    return Status::Ok();
+  }
+  if (imu_on && stats->imu()->geometry().latency_s != 0.0) {
+    *whole = true;
+    if (whole_reason != nullptr) {
+      *whole_reason = "an IMU latency: each row's IMU moves by a step of the whole stream";
+    }
     return Status::Ok();
   }
   std::unique_ptr<ChunkedStatsInput> input;
   LOSTPLOT_RETURN_IF_ERROR(ChunkedStatsInput::Create(path, stats, &input));
+  if (imu_on) {
+    // The first pass: the whole input's median rate, its rate checked
+    // before the IMU rows as AddStreamToStats does.
+    IntervalMedian median;
+    LOSTPLOT_RETURN_IF_ERROR(CsvIntervalMedian(path, chunk_rows, &median));
+    if (median.overflowed()) {
+      *whole = true;
+      return Status::Ok();
+    }
+    LOSTPLOT_RETURN_IF_ERROR(
+        CheckStatsRate(path, NominalRateHz(median.RateHz()), stats->geometry()));
+    LOSTPLOT_RETURN_IF_ERROR(input->EnableImu(median.RateHz()));
+  }
   while (chunk.size() > 0) {
     LOSTPLOT_RETURN_IF_ERROR(input->Add(chunk));
     status = reader->Read(chunk_rows, &chunk);
@@ -205,11 +237,46 @@ Status ChunkedStatsInput::Create(const std::string& path, CalibrationStats* stat
   return Status::Ok();
 }
 
+Status ChunkedStatsInput::EnableImu(double median_rate_hz) {
+  const ImuStats* block = stats_->imu();
+  if (block == nullptr) return Status::Invalid(path_ + ": no IMU block to score into");
+  const ImuStatsGeometry& g = block->geometry();
+  LOSTPLOT_RETURN_IF_ERROR(g.residual.Validate());
+  std::unique_ptr<ImuStats> part;
+  LOSTPLOT_RETURN_IF_ERROR(ImuStats::Create(g, &part));
+  part_->set_imu(std::move(part));
+  imu_.reset(new ImuResidualChunks(g.residual, stats_->geometry().signal.max_gap_periods,
+                                   median_rate_hz));
+  // PrepareImuScores's window and baseline.
+  imu_window_samples_ = AnalyzerOf(stats_->geometry()).WindowSamples();
+  imu_baseline_samples_ = ImuBaselineSamples(g.residual, median_rate_hz, imu_window_samples_);
+  // ImuWindowScore reads the window, its blocks and the row before them.
+  const int intervals = imu_window_samples_ - 1;
+  residual_keep_ = static_cast<std::size_t>(intervals) *
+                       (1 + ImuBaselineBlocks(imu_window_samples_, imu_baseline_samples_)) +
+                   1;
+  return Status::Ok();
+}
+
 Status ChunkedStatsInput::Add(const VelocityStream& chunk) {
   if (chunk.size() == 0) return Status::Ok();
+  if (imu_) {
+    const Status rows = CheckImuRows(chunk, static_cast<std::size_t>(p_.samples));
+    if (!rows.ok()) return Status::Input(rows.message());
+    imu_->Add(chunk, chunk_residual_);
+  }
   if (p_.samples == 0) first_t_s_ = chunk.t_s.front();
   for (std::size_t i = 0; i < chunk.size(); ++i) {
     median_.Add(chunk.t_s[i]);
+    if (imu_) {
+      // Keep the last residual_keep_ rows (trimmed at twice that).
+      if (residual_[0].size() >= 2 * residual_keep_) {
+        const std::size_t drop = residual_[0].size() - residual_keep_ + 1;
+        for (auto& column : residual_) column.erase(column.begin(), column.begin() + drop);
+        residual_first_ += static_cast<std::int64_t>(drop);
+      }
+      for (int k = 0; k < 3; ++k) residual_[k].push_back(chunk_residual_[k][i]);
+    }
     if (analyzer_->Push(chunk.t_s[i], chunk.vx_mps[i], chunk.vy_mps[i],
                         chunk.vz_mps[i]) != PushEvent::kWindow) {
       continue;
@@ -218,6 +285,19 @@ Status ChunkedStatsInput::Add(const VelocityStream& chunk) {
     ++p_.windows;
     ++p_.healthy_windows;
     part_->AddWindow(window.speed_mps, window.psd, window.bins);
+    if (imu_) {
+      // AddStreamToStats's score of the window ending at input row `row`:
+      // rows before the input's row 1 are none (ImuWindowScore's NaN), and
+      // those kept start at least one row before the ones it reads.
+      const std::int64_t row = p_.samples + static_cast<std::int64_t>(i);
+      const std::int64_t reach = static_cast<std::int64_t>(residual_keep_) - 1;
+      const double score =
+          row - reach + 1 < 1
+              ? std::numeric_limits<double>::quiet_NaN()
+              : ImuWindowScore(residual_, row - residual_first_, imu_window_samples_,
+                               imu_baseline_samples_);
+      part_->mutable_imu()->AddWindow(window.speed_mps, score);
+    }
   }
   p_.samples += static_cast<std::int64_t>(chunk.size());
   last_t_s_ = chunk.t_s.back();
@@ -233,6 +313,7 @@ Status ChunkedStatsInput::Finish(InputProvenance* provenance, double* flight_tim
   }
   const double rate_hz = NominalRateHz(median_.RateHz());
   LOSTPLOT_RETURN_IF_ERROR(CheckStatsRate(path_, rate_hz, stats_->geometry()));
+  if (imu_) part_->mutable_imu()->AddInput();
   LOSTPLOT_RETURN_IF_ERROR(stats_->Merge(*part_));
   *provenance = p_;
   *flight_time_s =

@@ -146,6 +146,51 @@ Status CheckImuRows(const VelocityStream& stream, std::size_t first_row) {
   return Status::Ok();
 }
 
+namespace {
+
+// ComputeImuResidual's longest interval, s, at the stream's median rate fs.
+double MaxGapS(double max_gap_periods, double fs) {
+  return fs > 0.0 ? max_gap_periods / fs : 0.0;
+}
+
+// The rows of a stream with the ten channel columns (HasImuColumns), as
+// ImuResidualInput takes them.
+class ImuRows {
+ public:
+  explicit ImuRows(const VelocityStream& stream) : stream_(stream) {
+    for (int k = 0; k < 4; ++k) q_[k] = stream.FindExtra(kAttitudeColumns[k]);
+    for (int k = 0; k < 6; ++k) imu_[k] = stream.FindExtra(kImuColumns[k]);
+  }
+  // Row i as the start of an interval: its time, velocity and attitude.
+  void End(std::size_t i, double* t_s, double v[3], double q[4]) const {
+    *t_s = stream_.t_s[i];
+    v[0] = stream_.vx_mps[i];
+    v[1] = stream_.vy_mps[i];
+    v[2] = stream_.vz_mps[i];
+    for (int k = 0; k < 4; ++k) q[k] = (*q_[k])[i];
+  }
+  // Completes `in` (its start already there) with row i as its end and the
+  // IMU of row i; false when there is no interval (time not increasing, or
+  // a gap longer than max_gap_s).
+  bool Interval(std::size_t i, double max_gap_s, ImuResidualInput* in) const {
+    in->t1_s = stream_.t_s[i];
+    if (!(in->t1_s > in->t0_s) || in->t1_s - in->t0_s > max_gap_s) return false;
+    End(i, &in->t1_s, in->v1_body_mps, in->q1);
+    for (int k = 0; k < 3; ++k) {
+      in->f_body_mps2[k] = (*imu_[k])[i];
+      in->w_body_rps[k] = (*imu_[3 + k])[i];
+    }
+    return true;
+  }
+
+ private:
+  const VelocityStream& stream_;
+  const std::vector<double>* q_[4];
+  const std::vector<double>* imu_[6];
+};
+
+}  // namespace
+
 Status ComputeImuResidual(const VelocityStream& stream,
                           const ImuResidualOptions& options,
                           double max_gap_periods,
@@ -161,34 +206,20 @@ Status ComputeImuResidual(const VelocityStream& stream,
     return Status::Input(stream.source + ": the IMU channel needs the column(s) " +
                          missing + " beside the ones present");
   }
-  const std::vector<double>* q[4];
+  // The IMU of the sampling power's rows.
   const std::vector<double>* imu[6];
-  for (int k = 0; k < 4; ++k) q[k] = stream.FindExtra(kAttitudeColumns[k]);
   for (int k = 0; k < 6; ++k) imu[k] = stream.FindExtra(kImuColumns[k]);
   const std::size_t n = stream.size();
   // Values: finite, quaternions of plausible norm.
   LOSTPLOT_RETURN_IF_ERROR(CheckImuRows(stream, 0));
   for (int k = 0; k < 3; ++k) residual_body_mps2[k].assign(n, kNaN);
   if (sampling_power_m2_s4 != nullptr) sampling_power_m2_s4->assign(n, kNaN);
-  const double fs = MedianSampleRateHz(stream.t_s);
-  const double max_gap_s = fs > 0.0 ? max_gap_periods / fs : 0.0;
+  const double max_gap_s = MaxGapS(max_gap_periods, MedianSampleRateHz(stream.t_s));
+  const ImuRows rows(stream);
   for (std::size_t i = 1; i < n; ++i) {
     ImuResidualInput in;
-    in.t0_s = stream.t_s[i - 1];
-    in.t1_s = stream.t_s[i];
-    if (!(in.t1_s > in.t0_s) || in.t1_s - in.t0_s > max_gap_s) continue;
-    const std::vector<double>* v[3] = {&stream.vx_mps, &stream.vy_mps,
-                                       &stream.vz_mps};
-    for (int k = 0; k < 3; ++k) {
-      in.v0_body_mps[k] = (*v[k])[i - 1];
-      in.v1_body_mps[k] = (*v[k])[i];
-      in.f_body_mps2[k] = (*imu[k])[i];
-      in.w_body_rps[k] = (*imu[3 + k])[i];
-    }
-    for (int k = 0; k < 4; ++k) {
-      in.q0[k] = (*q[k])[i - 1];
-      in.q1[k] = (*q[k])[i];
-    }
+    rows.End(i - 1, &in.t0_s, in.v0_body_mps, in.q0);
+    if (!rows.Interval(i, max_gap_s, &in)) continue;
     double r[3];
     ImuResidual(in, options.gravity_mps2, r);
     for (int k = 0; k < 3; ++k) residual_body_mps2[k][i] = r[k];
@@ -211,6 +242,28 @@ Status ComputeImuResidual(const VelocityStream& stream,
     (*sampling_power_m2_s4)[i] = ImuSamplingPower(f, w, v_mid);
   }
   return Status::Ok();
+}
+
+ImuResidualChunks::ImuResidualChunks(const ImuResidualOptions& options,
+                                     double max_gap_periods, double sample_rate_hz)
+    : gravity_mps2_(options.gravity_mps2),
+      max_gap_s_(MaxGapS(max_gap_periods, sample_rate_hz)) {}
+
+void ImuResidualChunks::Add(const VelocityStream& chunk,
+                            std::vector<double> residual_body_mps2[3]) {
+  for (int k = 0; k < 3; ++k) residual_body_mps2[k].assign(chunk.size(), kNaN);
+  if (chunk.size() == 0) return;
+  const ImuRows rows(chunk);
+  for (std::size_t i = 0; i < chunk.size(); ++i) {
+    if (i > 0) rows.End(i - 1, &last_.t0_s, last_.v0_body_mps, last_.q0);
+    if ((i > 0 || has_last_) && rows.Interval(i, max_gap_s_, &last_)) {
+      double r[3];
+      ImuResidual(last_, gravity_mps2_, r);
+      for (int k = 0; k < 3; ++k) residual_body_mps2[k][i] = r[k];
+    }
+  }
+  rows.End(chunk.size() - 1, &last_.t0_s, last_.v0_body_mps, last_.q0);
+  has_last_ = true;
 }
 
 namespace {

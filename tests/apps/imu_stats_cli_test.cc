@@ -283,5 +283,76 @@ TEST_F(ImuStatsCliTest, ServiceCommitLearnsTheImuBlock) {
   ExpectWithinBounds(learned.imu, exact.imu);
 }
 
+// Runs lostplot with LOSTPLOT_CHUNK_ROWS=`rows` (0 reads whole).
+testing::CommandResult RunChunked(const std::string& args, const std::string& rows) {
+  ::setenv("LOSTPLOT_CHUNK_ROWS", rows.c_str(), 1);
+  auto result = RunLostplot(args);
+  ::unsetenv("LOSTPLOT_CHUNK_ROWS");
+  return result;
+}
+
+// GIVEN flights with the IMU columns and no labels
+// WHEN calibrate --stats-out reads them in chunks of 1, 7, 4096 and 65536
+// rows (issue 17) and whole
+// THEN the statistics (with their IMU block) and standard error (-v) are
+// the same bytes; a NaN IMU value in a late row is the whole read's error
+// (exit 3, the whole stream's row) and nothing is written; with an IMU
+// latency the file is read whole, and -v says so.
+TEST_F(ImuStatsCliTest, StatsOutInChunksEqualsTheWholeRead) {
+  const std::string out = dir_->File("chunks.stats");
+  const std::string inputs = Q(dir_->File("h1.csv")) + " " + Q(dir_->File("h2.csv"));
+  const std::string args = "calibrate -v " + inputs + " --stats-out " + Q(out);
+  const auto whole = RunChunked(args, "0");
+  ASSERT_EQ(whole.exit_code, 0) << whole.err;
+  const std::string whole_stats = testing::ReadText(out);
+  ASSERT_NE(whole_stats.find("\nimu_"), std::string::npos) << whole_stats.substr(0, 400);
+  for (const char* rows : {"1", "7", "4096", "65536"}) {
+    std::remove(out.c_str());
+    const auto chunked = RunChunked(args, rows);
+    EXPECT_EQ(chunked.exit_code, 0) << rows << "\n" << chunked.err;
+    EXPECT_EQ(testing::ReadText(out), whole_stats) << "in chunks of " << rows;
+    EXPECT_EQ(chunked.err, whole.err) << "in chunks of " << rows;
+  }
+  // A NaN in the specific force of a late row of the second input (after
+  // hundreds of chunks of 1 and 7 rows).
+  VelocityStream late;
+  ASSERT_TRUE(ReadStreamCsv(dir_->File("h2.csv"), &late).ok());
+  const std::size_t bad_row = late.size() - 5;
+  for (std::size_t e = 0; e < late.extra_names.size(); ++e) {
+    if (late.extra_names[e] == "az") late.extra_columns[e][bad_row] = std::nan("");
+  }
+  const std::string late_csv = dir_->File("late_nan.csv");
+  ASSERT_TRUE(WriteStreamCsv(late_csv, late).ok());
+  const std::string bad_args = "calibrate " + Q(dir_->File("h1.csv")) + " " + Q(late_csv) +
+                               " --stats-out " + Q(out);
+  std::remove(out.c_str());
+  const auto bad_whole = RunChunked(bad_args, "0");
+  EXPECT_EQ(bad_whole.exit_code, 3) << bad_whole.err;
+  EXPECT_NE(bad_whole.err.find("late_nan.csv: row " + std::to_string(bad_row)),
+            std::string::npos)
+      << bad_whole.err;
+  EXPECT_NE(bad_whole.err.find("column az"), std::string::npos) << bad_whole.err;
+  EXPECT_FALSE(testing::FileExists(out));
+  for (const char* rows : {"1", "7", "4096", "65536"}) {
+    const auto bad = RunChunked(bad_args, rows);
+    EXPECT_EQ(bad.exit_code, 3) << rows;
+    EXPECT_EQ(bad.err, bad_whole.err) << "in chunks of " << rows;
+    EXPECT_FALSE(testing::FileExists(out)) << "in chunks of " << rows;
+  }
+  // An IMU latency: read whole, the same statistics.
+  const std::string late_args =
+      "calibrate -v --imu-latency 0.01 " + inputs + " --stats-out " + Q(out);
+  const auto latency_whole = RunChunked(late_args, "0");
+  ASSERT_EQ(latency_whole.exit_code, 0) << latency_whole.err;
+  const std::string latency_stats = testing::ReadText(out);
+  std::remove(out.c_str());
+  const auto latency = RunChunked(late_args, "7");
+  ASSERT_EQ(latency.exit_code, 0) << latency.err;
+  EXPECT_EQ(testing::ReadText(out), latency_stats);
+  EXPECT_NE(latency.err.find("h1.csv: read whole, not in chunks (an IMU latency"),
+            std::string::npos)
+      << latency.err;
+}
+
 }  // namespace
 }  // namespace lostplot

@@ -14,11 +14,13 @@
 // statistics' fixed counts.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "lostplot/calib/calibration_stats.h"
+#include "lostplot/detector/imu_consistency.h"
 #include "lostplot/detector/labels.h"
 #include "lostplot/base/status.h"
 #include "lostplot/detector/stream.h"
@@ -65,15 +67,22 @@ Status AddStreamToStats(const VelocityStream& stream, const std::string& path,
 // of `chunk_rows` samples (issue 17): memory is one chunk, the analyzer and
 // one more CalibrationStats, not the log. The statistics are added only
 // when the whole input was read and its rate checked, so a failure leaves
-// `stats` as it was. An input with label or truth columns (whose labels
-// need the whole log), one with IMU columns when `stats` has an IMU block
-// (the residual needs the whole log) or one with more distinct intervals
-// than IntervalMedian counts sets *whole and adds nothing: read it whole
-// and call AddStreamToStats.
+// `stats` as it was. With the IMU columns and an IMU block in `stats` at
+// latency 0, the file is read twice: once for its median rate (the
+// residual's gap limit and the bias baseline need the whole stream's),
+// then through the same residual and window score as AddStreamToStats,
+// its rows checked as ComputeImuResidual checks them, naming the whole
+// stream's row. An input with label or truth columns (whose labels need
+// the whole log), one with some of the IMU columns only, one with the IMU
+// columns for an IMU block of a latency other than 0 (ShiftImuColumns
+// moves each row's IMU by a step of the whole stream) or one with more
+// distinct intervals than IntervalMedian counts sets *whole and adds
+// nothing: read it whole and call AddStreamToStats. `whole_reason`, when
+// not null, gets why for the IMU latency (empty otherwise).
 Status AddCsvToStats(const std::string& path, const LabelOptions& labels,
                      std::size_t chunk_rows, CalibrationStats* stats,
                      InputProvenance* provenance, double* flight_time_s,
-                     bool* whole);
+                     bool* whole, std::string* whole_reason = nullptr);
 
 // The body of AddCsvToStats for chunks from any source (issue 17: the
 // binary logs' StreamVelocity too): `Add` every chunk of the input `path`
@@ -84,6 +93,11 @@ class ChunkedStatsInput {
  public:
   static Status Create(const std::string& path, CalibrationStats* stats,
                        std::unique_ptr<ChunkedStatsInput>* input);
+  // Scores every window's IMU residual into the statistics' IMU block too
+  // (AddStreamToStats's, at latency 0), the chunks having the ten columns;
+  // `median_rate_hz` is the whole input's MedianSampleRateHz. Add then
+  // checks each chunk's rows (CheckImuRows, the whole input's row).
+  Status EnableImu(double median_rate_hz);
   Status Add(const VelocityStream& chunk);
   // Whether the intervals could not be counted (Finish then sets *whole).
   bool overflowed() const { return median_.overflowed(); }
@@ -98,6 +112,13 @@ class ChunkedStatsInput {
   InputProvenance p_;
   IntervalMedian median_;
   double first_t_s_ = 0.0, last_t_s_ = 0.0;
+  // The IMU channel (EnableImu): the residual, and its last rows, from
+  // input row residual_first_ on, as many as a window's score reads.
+  std::unique_ptr<ImuResidualChunks> imu_;
+  std::vector<double> chunk_residual_[3], residual_[3];
+  std::int64_t residual_first_ = 0;
+  int imu_window_samples_ = 0, imu_baseline_samples_ = 0;
+  std::size_t residual_keep_ = 0;
 };
 
 // The median rate of the stream CSV file `path` as StreamRateHz gives it

@@ -110,6 +110,27 @@ Status ComputeImuResidual(const VelocityStream& stream,
                           std::vector<double> residual_body_mps2[3],
                           std::vector<double>* sampling_power_m2_s4 = nullptr);
 
+// ComputeImuResidual's residual of a stream read in chunks (issue 17), the
+// same values: each chunk's rows in turn, the first row's interval from the
+// previous chunk's last row. max_gap_periods and sample_rate_hz are
+// ComputeImuResidual's max_gap_periods and the whole stream's
+// MedianSampleRateHz (so a pass over the stream comes first). The rows must
+// have passed CheckImuRows. Memory: one row.
+class ImuResidualChunks {
+ public:
+  ImuResidualChunks(const ImuResidualOptions& options, double max_gap_periods,
+                    double sample_rate_hz);
+  // Sets residual_body_mps2[k] to the residual of each row of `chunk` (all
+  // ten columns there), NaN where there is no interval.
+  void Add(const VelocityStream& chunk, std::vector<double> residual_body_mps2[3]);
+
+ private:
+  double gravity_mps2_, max_gap_s_;
+  bool has_last_ = false;
+  // The previous row as the start of the next interval.
+  ImuResidualInput last_{};
+};
+
 // ComputeImuResidual's checks of the values of every row of `stream` (all
 // ten columns there): finite, quaternions of norm in [0.5, 2], the IMU
 // values of every row but the stream's first. For a chunk of a stream read
