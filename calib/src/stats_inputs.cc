@@ -201,7 +201,9 @@ Status AddCsvToStats(const std::string& path, const LabelOptions& labels,
   LOSTPLOT_RETURN_IF_ERROR(ChunkedStatsInput::Create(path, stats, &input));
   if (imu_on) {
     // The first pass: the whole input's median rate, its rate checked
-    // before the IMU rows as AddStreamToStats does.
+    // before the IMU rows as AddStreamToStats does (one reader at a time).
+    reader.reset();
+    chunk = VelocityStream();
     IntervalMedian median;
     LOSTPLOT_RETURN_IF_ERROR(CsvIntervalMedian(path, chunk_rows, &median));
     if (median.overflowed()) {
@@ -211,6 +213,9 @@ Status AddCsvToStats(const std::string& path, const LabelOptions& labels,
     LOSTPLOT_RETURN_IF_ERROR(
         CheckStatsRate(path, NominalRateHz(median.RateHz()), stats->geometry()));
     LOSTPLOT_RETURN_IF_ERROR(input->EnableImu(median.RateHz()));
+    status = StreamCsvReader::Open(path, &reader);
+    if (status.ok()) status = reader->Read(chunk_rows, &chunk);
+    if (!status.ok()) return status;
   }
   while (chunk.size() > 0) {
     LOSTPLOT_RETURN_IF_ERROR(input->Add(chunk));
