@@ -161,7 +161,7 @@ class ImuRows {
     for (int k = 0; k < 4; ++k) q_[k] = stream.FindExtra(kAttitudeColumns[k]);
     for (int k = 0; k < 6; ++k) imu_[k] = stream.FindExtra(kImuColumns[k]);
   }
-  // Row i as the start of an interval: its time, velocity and attitude.
+  // Row i as either end of an interval: its time, velocity and attitude.
   void End(std::size_t i, double* t_s, double v[3], double q[4]) const {
     *t_s = stream_.t_s[i];
     v[0] = stream_.vx_mps[i];
