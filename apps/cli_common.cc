@@ -147,12 +147,18 @@ bool BinaryStreamsInChunks(const std::string& path, const InputOptions& options)
 Status StreamBinary(const std::string& path, const InputOptions& options,
                     const readers::VelocityChunkSink& sink, std::vector<std::string>* notes,
                     bool* whole) {
+  return StreamBinary(path, options, true, sink, notes, whole);
+}
+
+Status StreamBinary(const std::string& path, const InputOptions& options,
+                    bool imu_columns_used, const readers::VelocityChunkSink& sink,
+                    std::vector<std::string>* notes, bool* whole) {
   *whole = true;
   readers::LogInput input;
   if (!readers::OpenLogInput(path, &input).ok()) return Status::Ok();
   std::string whole_reason;
   const Status status = readers::StreamVelocity(input, ReadOptionsOf(options), ChunkRows(),
-                                                sink, notes, &whole_reason);
+                                                imu_columns_used, sink, notes, &whole_reason);
   if (!whole_reason.empty()) {
     Detail("read: " + path + ": read whole, not in chunks (" + whole_reason + ")");
     notes->clear();

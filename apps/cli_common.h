@@ -105,6 +105,12 @@ bool BinaryStreamsInChunks(const std::string& path, const InputOptions& options)
 Status StreamBinary(const std::string& path, const InputOptions& options,
                     const readers::VelocityChunkSink& sink, std::vector<std::string>* notes,
                     bool* whole);
+// The same for a caller that uses the IMU channel's columns or not
+// (`imu_columns_used`; above: used): one that does not also streams a log
+// whose default IMU channel stays on (readers::StreamVelocity).
+Status StreamBinary(const std::string& path, const InputOptions& options,
+                    bool imu_columns_used, const readers::VelocityChunkSink& sink,
+                    std::vector<std::string>* notes, bool* whole);
 
 // Says the readers' notes as LoadStream does: warnings for what changed the
 // data, the first (the summary) as information, the rest as details (-v).

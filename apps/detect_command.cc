@@ -468,7 +468,8 @@ Status RunFileChunked(const DetectArgs& args, const DetectorConfig& config,
 }
 
 // RunFile on a binary log whose selection streams (StreamBinary: its
-// velocity in chunks, the IMU channel off), in the memory of the chunks and
+// velocity in chunks, the IMU channel off or, without the config's imu
+// block, unused), in the memory of the chunks and
 // the detector; the notes and the IMU line come after the reading, in the
 // order RunFile says them. Sets *whole when the log is to be read whole.
 Status RunBinaryChunked(const DetectArgs& args, const DetectorConfig& config,
@@ -476,8 +477,10 @@ Status RunBinaryChunked(const DetectArgs& args, const DetectorConfig& config,
   ChunkedDetection detection(args, config);
   LOSTPLOT_RETURN_IF_ERROR(detection.Open());
   std::vector<std::string> notes;
+  // Without the config's imu block the IMU columns are not used (the
+  // velocity detector): a log whose IMU channel stays on streams too.
   const Status status = StreamBinary(
-      args.input, args.input_options,
+      args.input, args.input_options, config.has_imu(),
       [&](const VelocityStream& chunk) { return detection.Add(chunk); }, &notes, whole);
   *whole = *whole || (status.ok() && detection.overflowed());
   if (*whole) return Status::Ok();

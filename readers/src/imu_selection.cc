@@ -411,7 +411,8 @@ Status AttachImuChannel(const LogContents& c, const ReadOptions& o, const Series
 namespace {
 
 // More distinct IMU intervals than this, or more IMU samples within kEdgeS
-// of an end, and ImuChannelSummary leaves the log to the whole path.
+// of an end (or attitude or velocity stamps waiting for the other in the
+// checks), and ImuChannelSummary leaves the log to the whole path.
 constexpr std::size_t kMaxDistinctIntervals = std::size_t{1} << 16;
 constexpr std::size_t kMaxEdgeSamples = std::size_t{1} << 20;
 
@@ -468,9 +469,38 @@ struct ImuChannelSummary::State {
   // both cover, the notes.
   double imu_front_s = 0.0, imu_back_s = 0.0, lo_s = 0.0, hi_s = 0.0;
   std::string edge_note, off_message;
+  // Where the channel is on: the IMU samples kept ([begin, end) of the log
+  // series), its ends held to the velocity's, the held series' rate.
+  std::size_t begin = 0, end = 0;
+  bool front_held = false, back_held = false, on = false;
+  double first_kept_s = 0.0, last_kept_s = 0.0, held_rate_hz = 0.0;
+  // The checks of every interval (CheckImu, CheckAttitude, CheckKept): the
+  // first failure of each, in the whole path's order of checks.
+  std::size_t check_j = 0;
+  double check_prev_t_s = 0.0;
+  std::string attitude_gap, non_finite, imu_gap;
+  std::deque<double> usable_t_s, pending_t_s;
+  bool any_checked_usable = false;
+  double last_checked_usable_s = 0.0, last_kept_check_s = 0.0;
+  std::map<double, std::uint64_t> kept_counts;
+  std::uint64_t kept_intervals = 0;
+  bool any_kept_check = false;
 
   void Stop(const std::string& why) {
     if (stop.empty()) stop = why;
+  }
+
+  // ResampleImuToStamps' check of the gap before held sample `jh` at
+  // `t_s`, the one before at `prev_s`; the first failure is kept.
+  void CheckGap(std::size_t jh, double t_s, double prev_s) {
+    const double max_gap_s = kMaxImuGapPeriods / held_rate_hz;
+    if (imu_gap.empty() && t_s - prev_s > max_gap_s && t_s > first_kept_s &&
+        prev_s < last_kept_s) {
+      imu_gap = contents.path + " " + ImuSelectionFlags(*choice.imu) + ": IMU gap of " +
+                FormatNumber(t_s - prev_s) + " s before sample " + std::to_string(jh) +
+                " (t = " + FormatNumber(t_s) + " s), over " + FormatNumber(kMaxImuGapPeriods) +
+                " IMU periods";
+    }
   }
 };
 
@@ -611,6 +641,26 @@ std::string ImuChannelSummary::Decide(double first_kept_s, double last_kept_s,
     imu_t0 = first_kept_s;
   }
   if (last_kept_s > imu_back && last_kept_s <= imu_back + reach_s) imu_back = last_kept_s;
+  st.begin = begin;
+  st.end = end;
+  st.first_kept_s = first_kept_s;
+  st.last_kept_s = last_kept_s;
+  st.front_held = imu_t0 != stamp(begin);
+  st.back_held = imu_back != stamp(end - 1);
+  {
+    // The held series' rate (ResampleImuToStamps' and the note's).
+    std::map<double, std::uint64_t> held = st.counts;
+    std::uint64_t held_intervals = intervals;
+    if (st.front_held) {
+      ++held[stamp(begin) - imu_t0];
+      ++held_intervals;
+    }
+    if (st.back_held) {
+      ++held[imu_back - stamp(end - 1)];
+      ++held_intervals;
+    }
+    st.held_rate_hz = MedianRateHz(held, held_intervals);
+  }
   st.imu_front_s = imu_t0;
   st.imu_back_s = imu_back;
   if (!st.any_usable) {
@@ -636,6 +686,23 @@ void ImuChannelSummary::Notes(std::size_t kept, std::size_t below_lo, std::size_
   const std::string what = st.contents.path + " " + SelectionFlags(st.velocity);
   const std::string imu_what = st.contents.path + " " + ImuSelectionFlags(*st.choice.imu);
   if (!st.edge_note.empty()) notes->push_back(st.edge_note);
+  if (st.on) {
+    // AttachImuChannel's note of a channel on.
+    const Series& imu = *st.choice.imu;
+    const bool ned = st.contents.format == LogFormat::kULog ||
+                     st.contents.format == LogFormat::kDataFlash;
+    const std::string imu_how = ImuSelectionFlags(imu) + " (" + imu.type + ", " +
+                                FormatNumber(std::round(st.held_rate_hz * 10) / 10) +
+                                " Hz, body frame " + imu.frame + ")";
+    const std::string att_how =
+        (st.choice.attitude_own ? std::string("the velocity's own orientation")
+                                : SelectionFlags(st.attitude).substr(8)) +
+        (ned ? ", NED rotated to ENU (world z up)" : ", world z up (REP 103)");
+    notes->push_back(what + ": IMU channel on: " + imu_how +
+                     (st.choice.imu_why.empty() ? "" : " [" + st.choice.imu_why + "]") +
+                     "; attitude " + att_how);
+    return;
+  }
   std::string message = st.off_message;
   if (message.empty()) {
     // AttachImuChannel's `first` and `last` over the time-ordered stamps.
@@ -656,6 +723,125 @@ void ImuChannelSummary::Notes(std::size_t kept, std::size_t below_lo, std::size_
     }
   }
   notes->push_back(what + ": IMU channel off: " + message);
+}
+
+void ImuChannelSummary::CheckImu(const Series& s) {
+  State& st = *state_;
+  const std::string imu_what = st.contents.path + " " + ImuSelectionFlags(*st.choice.imu);
+  const std::size_t n = std::min({s.t_s.size(), s.f_mps2.size(), s.w_rps.size()});
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t j = st.check_j++;
+    if (j < st.begin || j >= st.end) continue;
+    const double t = s.t_s[i];
+    const std::size_t jh = j - st.begin + (st.front_held ? 1 : 0);
+    // The first non-finite value (the front's held copy comes first).
+    for (int k = 0; k < 6 && st.non_finite.empty(); ++k) {
+      const double value = k < 3 ? s.f_mps2[i][k] : s.w_rps[i][k - 3];
+      if (std::isfinite(value)) continue;
+      const bool copy = j == st.begin && st.front_held;
+      st.non_finite = imu_what + ": IMU sample " + std::to_string(copy ? 0 : jh) + " (t = " +
+                      FormatNumber(copy ? st.first_kept_s : t) + " s), " + kImuColumns[k] +
+                      ": non-finite value '" + FormatNumber(value) + "'";
+    }
+    if (j > st.begin) {
+      st.CheckGap(jh, t, st.check_prev_t_s);
+    } else if (st.front_held) {
+      st.CheckGap(jh, t, st.first_kept_s);
+    }
+    st.check_prev_t_s = t;
+  }
+}
+
+void ImuChannelSummary::CheckAttitude(const Series& s) {
+  State& st = *state_;
+  const std::size_t n = std::min(s.t_s.size(), s.q.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    // AttachImuChannel's `ta`: finite, of norm in (0.5, 2), after the one
+    // before.
+    const double t = s.t_s[i];
+    const Quaternion& q = s.q[i];
+    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (!std::isfinite(t) || !(norm > 0.5 && norm < 2.0)) continue;
+    if (st.any_checked_usable && !(t > st.last_checked_usable_s)) continue;
+    st.any_checked_usable = true;
+    st.last_checked_usable_s = t;
+    st.usable_t_s.push_back(t);
+    if (st.usable_t_s.size() > kMaxEdgeSamples) return st.Stop("too many attitude samples waiting");
+  }
+}
+
+namespace {
+
+// The attitude gap around each pending kept stamp whose attitude samples
+// around it are known (AttachImuChannel's lower_bound over `ta`); all of
+// them when `done`.
+void ResolveAttitudeGaps(bool done, const std::string& att_what, std::deque<double>* ta,
+                         std::deque<double>* pending, std::string* failure) {
+  while (!pending->empty()) {
+    const double t = pending->front();
+    while (ta->size() >= 2 && (*ta)[1] < t) ta->pop_front();
+    if (ta->empty() || (ta->size() == 1 && ta->front() < t)) {
+      if (!done) return;
+    } else if (ta->front() < t && (*ta)[1] != t && failure->empty()) {
+      const double gap = (*ta)[1] - (*ta)[0];
+      if (gap > 2 * kMaxAttitudeGapS) {
+        *failure = att_what + ": attitude gap of " + FormatNumber(gap) + " s (" +
+                   FormatNumber((*ta)[0]) + " .. " + FormatNumber((*ta)[1]) +
+                   " s) around the velocity sample at " + FormatNumber(t) +
+                   " s; the IMU channel needs the attitude within " +
+                   FormatNumber(kMaxAttitudeGapS) + " s";
+      }
+    }
+    pending->pop_front();
+  }
+}
+
+}  // namespace
+
+void ImuChannelSummary::CheckKept(const VelocityStream& chunk) {
+  State& st = *state_;
+  for (std::size_t i = 0; i < chunk.size(); ++i) {
+    const double t = chunk.t_s[i];
+    if (st.any_kept_check) {
+      ++st.kept_counts[t - st.last_kept_check_s];
+      ++st.kept_intervals;
+      if (st.kept_counts.size() > kMaxDistinctIntervals) st.Stop("too many distinct velocity intervals");
+    }
+    st.any_kept_check = true;
+    st.last_kept_check_s = t;
+    st.pending_t_s.push_back(t);
+  }
+  if (st.pending_t_s.size() > kMaxEdgeSamples) st.Stop("too many velocity samples waiting");
+  ResolveAttitudeGaps(false, st.contents.path + " " + SelectionFlags(st.attitude),
+                      &st.usable_t_s, &st.pending_t_s, &st.attitude_gap);
+}
+
+std::string ImuChannelSummary::FinishCheck() {
+  State& st = *state_;
+  if (!st.stop.empty()) return st.stop;
+  const std::string imu_what = st.contents.path + " " + ImuSelectionFlags(*st.choice.imu);
+  ResolveAttitudeGaps(true, st.contents.path + " " + SelectionFlags(st.attitude),
+                      &st.usable_t_s, &st.pending_t_s, &st.attitude_gap);
+  if (st.back_held) {
+    // The interval to the back's held copy.
+    st.CheckGap(st.end - st.begin + (st.front_held ? 1 : 0), st.last_kept_s, st.check_prev_t_s);
+  }
+  // ResampleImuToStamps' rate check, with the kept velocity's median rate.
+  const double velocity_rate_hz = MedianRateHz(st.kept_counts, st.kept_intervals);
+  std::string rate;
+  if (st.held_rate_hz < velocity_rate_hz * (1.0 - 1e-6)) {
+    rate = imu_what + ": IMU at " + FormatNumber(st.held_rate_hz) +
+           " Hz is slower than the velocity at " + FormatNumber(velocity_rate_hz) +
+           " Hz; the residual needs at least one IMU sample per velocity interval";
+  }
+  for (const std::string* failure : {&st.attitude_gap, &st.non_finite, &rate, &st.imu_gap}) {
+    if (!failure->empty()) {
+      st.off_message = *failure;
+      return "";
+    }
+  }
+  st.on = true;
+  return "";
 }
 
 }  // namespace internal

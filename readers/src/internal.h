@@ -273,6 +273,19 @@ class ImuChannelSummary {
   // hi_s().
   void Notes(std::size_t kept, std::size_t below_lo, std::size_t above_hi,
              std::vector<std::string>* notes) const;
+  // Where Decide found the channel on: a further pass gives the IMU, the
+  // attitude and the kept velocity stamps again (CheckImu, CheckAttitude,
+  // CheckKept, in log order), which check, one interval at a time, what
+  // AttachImuChannel and ResampleImuToStamps check over whole series (the
+  // attitude gap around each stamp; the IMU's values, rate and gaps).
+  // FinishCheck after the last: empty when Notes can give the whole
+  // path's notes (the channel on, or off on the first failed check), else
+  // why the whole path is needed. The IMU columns are not made: for a
+  // reader that does not use them.
+  void CheckImu(const Series& s);
+  void CheckAttitude(const Series& s);
+  void CheckKept(const VelocityStream& chunk);
+  std::string FinishCheck();
 
  private:
   struct State;

@@ -756,6 +756,13 @@ Status HandOnPass(const LogInput& input, const ReadOptions& options, internal::B
 Status StreamVelocity(const LogInput& input, const ReadOptions& options,
                       std::size_t chunk_samples, const VelocityChunkSink& sink,
                       std::vector<std::string>* notes, std::string* whole_reason) {
+  return StreamVelocity(input, options, chunk_samples, true, sink, notes, whole_reason);
+}
+
+Status StreamVelocity(const LogInput& input, const ReadOptions& options,
+                      std::size_t chunk_samples, bool imu_columns_used,
+                      const VelocityChunkSink& sink, std::vector<std::string>* notes,
+                      std::string* whole_reason) {
   whole_reason->clear();
   if (!internal::ReadsForSelectionInBlocks(input)) {
     *whole_reason = "not a ULog, DataFlash, ROS 1 bag or MCAP regular file";
@@ -797,6 +804,7 @@ Status StreamVelocity(const LogInput& input, const ReadOptions& options,
   // the attitude at each stamp, and why (ImuChannelSummary). A channel
   // that may be on takes the whole path.
   std::unique_ptr<internal::ImuChannelSummary> imu;
+  bool checked = false;
   if (choice.off_reason.empty()) {
     imu = std::make_unique<internal::ImuChannelSummary>(first, *chosen, choice);
     double first_kept_s = 0.0, last_kept_s = 0.0;
@@ -832,10 +840,14 @@ Status StreamVelocity(const LogInput& input, const ReadOptions& options,
       return Status::Ok();
     }
     const std::string reason = imu->Decide(first_kept_s, last_kept_s, ends_streamer.kept());
-    if (!reason.empty()) {
+    // A channel on, for a reader that does not use its columns: the last
+    // pass checks every interval too (ImuChannelSummary::CheckImu...).
+    checked = reason == "the IMU channel is on" && !imu_columns_used;
+    if (!reason.empty() && !checked) {
       *whole_reason = reason;
       return Status::Ok();
     }
+    if (checked) keep = summary_keep;
   }
   // The last pass: the velocity and its attitude only, handed on in
   // chunks (counted against the span the IMU channel covers).
@@ -845,12 +857,18 @@ Status StreamVelocity(const LogInput& input, const ReadOptions& options,
       below_lo += chunk.t_s[i] < imu->lo_s();
       above_hi += chunk.t_s[i] > imu->hi_s();
     }
+    if (checked) imu->CheckKept(chunk);
     return sink(chunk);
   };
   VelocityStreamer streamer(options, *chosen, attitude, what, chunk_samples, counted);
   LogContents contents;
   status = HandOnPass(input, options, source.get(), keep, *chosen, chunk_samples,
-                      [&](const Series& s) { streamer.Take(s); }, &contents);
+                      [&](const Series& s) {
+                        if (streamer.Wants(s)) streamer.Take(s);
+                        if (checked && imu->IsImu(s)) imu->CheckImu(s);
+                        if (checked && imu->IsAttitude(s)) imu->CheckAttitude(s);
+                      },
+                      &contents);
   if (!status.ok()) {
     *whole_reason = "the second pass fails";
     return Status::Ok();
@@ -859,6 +877,13 @@ Status StreamVelocity(const LogInput& input, const ReadOptions& options,
   if (!streamer.whole_reason().empty()) {
     *whole_reason = streamer.whole_reason();
     return Status::Ok();
+  }
+  if (checked) {
+    const std::string reason = imu->FinishCheck();
+    if (!reason.empty()) {
+      *whole_reason = reason;
+      return Status::Ok();
+    }
   }
   std::vector<std::string> selection;
   std::string how;

@@ -402,5 +402,65 @@ TEST(StreamingCliTest, BinaryLogsStreamAsTheyReadWhole) {
   if (used == 0) GTEST_SKIP() << "no shared real log found";
 }
 
+// A log whose default IMU channel stays on: `detect` with a config without
+// an imu block (the velocity detector, the IMU columns unused) streams it
+// (its last pass checks every IMU and attitude interval for the whole
+// path's notes) and writes what the whole read writes; with an imu block
+// it is still read whole (-v says so), the same outputs.
+TEST(StreamingCliTest, BinaryLogsWithTheImuChannelOnStreamForDetect) {
+  const std::vector<std::string> logs = {
+      "px4_ulog_pyulog/sample_logging_tagged_and_default_params.ulg",
+      "px4_ulog_pyulog/sample_px4_events.ulg",
+      "px4_ulog_roboto/test.ulg",
+      "ardupilot_sitl_gps_spoof/00000001.BIN",
+      "ardupilot_sitl_gps_spoof/00000002.BIN",
+      "ardupilot_sitl_gps_spoof/00000231.BIN",
+      "ardupilot_sitl_gps_spoof/00000235.BIN",
+      "ardupilot_sitl_gps_spoof/00000393.BIN",
+      "robot_localization_bags/test2.bag",
+  };
+  testing::TempDir dir;
+  int used = 0, streamed = 0;
+  for (const std::string& name : logs) {
+    const std::string path = testing::SharedDataPath(name);
+    if (!testing::FileExists(path)) {
+      std::printf("skipping %s: ../shared/data is absent\n", name.c_str());
+      continue;
+    }
+    SCOPED_TRACE(name);
+    const std::string config = dir.File("config.yaml");
+    const auto calibrated =
+        RunLostplot("calibrate -q '" + path + "' --imu-topic none -o '" + config + "'");
+    ASSERT_EQ(calibrated.exit_code, 0) << calibrated.err;
+    const std::string out = dir.File("run.out");
+    const std::string args = "detect '" + path + "' --config '" + config + "' -o '" + out +
+                             "' -v";
+    const auto whole = RunChunked(args, 0);
+    ASSERT_EQ(whole.exit_code, 0) << whole.err;
+    const std::string whole_out = testing::ReadText(out);
+    for (int rows : {7, 65536}) {
+      std::remove(out.c_str());
+      const auto chunked = RunChunked(args, rows);
+      EXPECT_EQ(chunked.exit_code, 0) << chunked.err;
+      EXPECT_EQ(testing::ReadText(out), whole_out) << "in chunks of " << rows;
+      std::string err = chunked.err;
+      const std::size_t note = err.find(": read whole, not in chunks (");
+      if (note != std::string::npos) {
+        const std::size_t begin = err.rfind('\n', note) + 1;
+        std::printf("%s read whole: %s\n", name.c_str(),
+                    err.substr(begin, err.find('\n', note) - begin).c_str());
+        err.erase(begin, err.find('\n', note) + 1 - begin);
+      } else if (rows == 7) {
+        ++streamed;
+      }
+      EXPECT_EQ(err, whole.err) << "in chunks of " << rows;
+    }
+    ++used;
+  }
+  if (used == 0) GTEST_SKIP() << "no shared real log found";
+  // Every one of them streams.
+  EXPECT_EQ(streamed, used);
+}
+
 }  // namespace
 }  // namespace lostplot

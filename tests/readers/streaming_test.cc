@@ -4,10 +4,12 @@
 // give exactly what the whole-file parse of the same bytes gives, on the
 // shared real logs at several block sizes and on a synthetic log cut at
 // every byte; errors name the same offsets.
+#include <array>
 #include <cstdio>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 
 #include "log_writers.h"
 #include "reader_test_util.h"
@@ -89,10 +91,15 @@ Status WholeFile(const std::string& data, LogFormat format, const std::string& n
 // How many StreamVelocity runs streamed (the rest fell back to the whole
 // path), so that tests can tell that both happened.
 std::size_t streamed_runs = 0, whole_runs = 0;
+// Of the streamed runs, those where the whole path has the IMU channel on
+// (the IMU columns unused).
+std::size_t streamed_on_runs = 0;
 
 // StreamVelocity of `path` (holding `data`) at chunks of 1, 3 and 4096
-// samples: when it streams, its chunks joined and its notes are exactly
-// the whole-file selection's (which must succeed); else it says why.
+// samples, for a reader that uses the IMU columns and for one that does
+// not: when it streams, its chunks joined and its notes are exactly the
+// whole-file selection's (which must succeed; with the columns used, with
+// the IMU channel off); else it says why.
 void ExpectStreamedSelectionEqualsWhole(const std::string& path, const std::string& data,
                                         LogFormat format, const ReadOptions& options,
                                         const std::vector<std::size_t>& chunks_of = {1, 3,
@@ -102,8 +109,10 @@ void ExpectStreamedSelectionEqualsWhole(const std::string& path, const std::stri
   std::vector<std::string> whole_notes;
   const Status whole_status =
       WholeFile(data, format, path, options, &whole, &whole_stream, &whole_notes);
+  for (const bool imu_columns_used : {true, false})
   for (std::size_t chunk : chunks_of) {
-    const std::string what = path + " streamed in chunks of " + std::to_string(chunk);
+    const std::string what = path + " streamed in chunks of " + std::to_string(chunk) +
+                             (imu_columns_used ? "" : ", the IMU columns unused");
     readers::LogInput input;
     ASSERT_TRUE(readers::OpenLogInput(path, &input).ok()) << what;
     VelocityStream joined;
@@ -113,7 +122,7 @@ void ExpectStreamedSelectionEqualsWhole(const std::string& path, const std::stri
     std::vector<std::string> notes;
     std::string whole_reason;
     const Status status = readers::StreamVelocity(
-        input, options, chunk,
+        input, options, chunk, imu_columns_used,
         [&](const VelocityStream& c) {
           // Every chunk but the last is full; the first holds two at least.
           if (c.size() == 0 || c.size() > std::max<std::size_t>(2, chunk)) sizes_ok = false;
@@ -134,7 +143,11 @@ void ExpectStreamedSelectionEqualsWhole(const std::string& path, const std::stri
     ++streamed_runs;
     ASSERT_TRUE(whole_status.ok()) << what << " streamed where the whole path fails: "
                                    << whole_status.message();
-    EXPECT_TRUE(whole_stream.extra_columns.empty()) << what << ": streamed with the IMU channel";
+    if (imu_columns_used) {
+      EXPECT_TRUE(whole_stream.extra_columns.empty()) << what << ": streamed with the IMU channel";
+    } else if (!whole_stream.extra_columns.empty()) {
+      ++streamed_on_runs;
+    }
     EXPECT_TRUE(sizes_ok) << what;
     const std::size_t n = whole_stream.size();
     EXPECT_EQ(chunks, chunk >= 2 ? (n + chunk - 1) / chunk : (n >= 2 ? n - 1 : n)) << what;
@@ -405,7 +418,7 @@ TEST(SelectionStreaming, TheAttitudeMergeStreamsAsTheWholeSeriesAtEveryChunkSize
   for (std::size_t c = 1; c <= 45; ++c) every.push_back(c);
   const std::size_t before = streamed_runs;
   ExpectStreamedSelectionEqualsWhole(path, log, LogFormat::kULog, {}, every);
-  EXPECT_EQ(streamed_runs - before, every.size());
+  EXPECT_EQ(streamed_runs - before, 2 * every.size());  // The IMU columns used and not.
   // The whole path dropped, rotated and noted what the streamed one did.
   VelocityStream stream;
   std::vector<std::string> notes;
@@ -506,7 +519,7 @@ TEST(SelectionStreaming, ADefaultIMUChannelThatGoesOffStreamsWithTheWholePathsNo
     EXPECT_EQ(WholeReason(path, {}), "");
     const std::size_t before = streamed_runs;
     ExpectStreamedSelectionEqualsWhole(path, c.log, LogFormat::kULog, {}, {1, 2, 3, 7, 4096});
-    EXPECT_EQ(streamed_runs - before, 5u);
+    EXPECT_EQ(streamed_runs - before, 10u);  // The IMU columns used and not.
   }
   // An IMU over the whole span: the channel is on, read whole.
   const std::string on = ImuSpanLog(0.9, 2.1);
@@ -516,6 +529,87 @@ TEST(SelectionStreaming, ADefaultIMUChannelThatGoesOffStreamsWithTheWholePathsNo
   std::vector<std::string> notes;
   ASSERT_TRUE(readers::ReadVelocity(path, {}, &stream, &notes).ok());
   EXPECT_FALSE(stream.extra_columns.empty()) << ::testing::PrintToString(notes);
+}
+
+// ImuSpanLog's log over 1 .. 6 s with a fault: the IMU's sample `nan_j` non-finite (its
+// accelerometer's y), the IMU silent over `imu_gap_s`, the IMU at every `imu_every`-th tick of
+// 200 Hz, the attitude silent over `attitude_gap_s`.
+struct ImuFaults {
+  int nan_j = -1;
+  std::array<double, 2> imu_gap_s = {0, 0};
+  int imu_every = 1;
+  std::array<double, 2> attitude_gap_s = {0, 0};
+};
+
+std::string ImuFaultLog(double imu_from_s, double imu_to_s, const ImuFaults& f) {
+  ULogWriter w(false, 0);
+  w.Format(ULogWriter::kLocalPosition);
+  w.Format(ULogWriter::kAttitude);
+  w.Format("sensor_combined:uint64_t timestamp;float[3] gyro_rad;"
+           "float[3] accelerometer_m_s2;");
+  w.Subscribe(0, 1, "vehicle_local_position");
+  w.Subscribe(0, 2, "vehicle_attitude");
+  w.Subscribe(0, 3, "sensor_combined");
+  int written = 0, tick = 0;
+  for (std::uint64_t t_us = 1000000; t_us <= 6000000; t_us += 5000, ++tick) {
+    const double t_s = 1e-6 * static_cast<double>(t_us);
+    const bool in_imu_gap = t_s > f.imu_gap_s[0] && t_s < f.imu_gap_s[1];
+    if (t_s >= imu_from_s - 1e-9 && t_s <= imu_to_s + 1e-9 && !in_imu_gap &&
+        tick % f.imu_every == 0) {
+      std::string p;
+      Put(&p, t_us);
+      const float nan = std::numeric_limits<float>::quiet_NaN();
+      for (float v : {0.f, 0.f, 0.01f, 0.f, written == f.nan_j ? nan : 0.f, -9.8f}) Put(&p, v);
+      w.Data(3, p);
+      ++written;
+    }
+    if (t_us % 10000 == 0 && !(t_s > f.attitude_gap_s[0] && t_s < f.attitude_gap_s[1])) {
+      w.Data(2, ULogWriter::Attitude(t_us, {kSqrtHalf, 0, 0, kSqrtHalf}));
+    }
+    if (t_us % 20000 == 0) {
+      w.Data(1, ULogWriter::LocalPosition(t_us + 700, 1.f, 0.5f, 0.001f * (t_us / 20000)));
+    }
+  }
+  return w.data();
+}
+
+TEST(SelectionStreaming, AChannelOnStreamsWithTheWholePathsNotesWhereItsColumnsAreUnused) {
+  TempDir dir;
+  struct Case {
+    const char* name;
+    std::string log;
+    const char* note;  // In the whole path's notes.
+  };
+  ImuFaults nan_first, nan_later, imu_gap, slow, attitude_gap;
+  nan_first.nan_j = 0;
+  nan_later.nan_j = 40;
+  imu_gap.imu_gap_s = {3.4, 3.45};
+  slow.imu_every = 5;
+  attitude_gap.attitude_gap_s = {3.3, 3.8};
+  const Case cases[] = {
+      {"on", ImuFaultLog(0.9, 6.1, {}), "IMU channel on"},
+      {"on, both ends held", ImuFaultLog(1.01, 5.996, {}), "IMU channel on"},
+      {"a non-finite value, the held front", ImuFaultLog(1.01, 6.1, nan_first),
+       "IMU sample 0 (t = 1.0007 s), ay: non-finite value"},
+      {"a non-finite value", ImuFaultLog(1.01, 6.1, nan_later), "IMU sample 41 "},
+      {"an IMU gap", ImuFaultLog(0.9, 6.1, imu_gap), "IMU gap of"},
+      {"an IMU slower than the velocity", ImuFaultLog(0.9, 6.1, slow), "is slower than"},
+      {"an attitude gap", ImuFaultLog(0.9, 6.1, attitude_gap), "attitude gap of"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::string path = WriteBytes(dir.path() + "/on.ulg", c.log);
+    VelocityStream stream;
+    std::vector<std::string> notes;
+    ASSERT_TRUE(readers::ReadVelocity(path, {}, &stream, &notes).ok());
+    EXPECT_TRUE(AnyContains(notes, c.note)) << ::testing::PrintToString(notes);
+    // Read whole where the columns are used; streamed, with the same notes
+    // and samples, where they are not.
+    EXPECT_EQ(WholeReason(path, {}), "the IMU channel is on");
+    const std::size_t before = streamed_runs;
+    ExpectStreamedSelectionEqualsWhole(path, c.log, LogFormat::kULog, {}, {1, 2, 3, 7, 4096});
+    EXPECT_EQ(streamed_runs - before, 5u);
+  }
 }
 
 TEST(SelectionStreaming, SharedLogsStreamWithTheIMUChannelOff) {

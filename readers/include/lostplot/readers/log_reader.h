@@ -281,6 +281,17 @@ Status StreamVelocity(const LogInput& input, const ReadOptions& options,
                       std::size_t chunk_samples, const VelocityChunkSink& sink,
                       std::vector<std::string>* notes, std::string* whole_reason);
 
+// StreamVelocity for a reader that uses the IMU channel's columns or not
+// (`imu_columns_used`; the form above: used). A reader that does not (the
+// chunks never carry them) may stream a log whose default IMU channel stays
+// on: its last pass then checks every IMU and attitude interval as the
+// whole path does, in bounded memory, to give that path's notes (the
+// channel on, or off on the first failed check).
+Status StreamVelocity(const LogInput& input, const ReadOptions& options,
+                      std::size_t chunk_samples, bool imu_columns_used,
+                      const VelocityChunkSink& sink, std::vector<std::string>* notes,
+                      std::string* whole_reason);
+
 // The flags that select `series` on the command line ("--topic X
 // --instance N").
 std::string SelectionFlags(const Series& series);
