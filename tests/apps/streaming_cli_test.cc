@@ -420,7 +420,7 @@ TEST(StreamingCliTest, BinaryLogsWithTheImuChannelOnStreamForDetect) {
       "robot_localization_bags/test2.bag",
   };
   testing::TempDir dir;
-  int used = 0, streamed = 0;
+  int used = 0, streamed = 0, with_imu_block = 0;
   for (const std::string& name : logs) {
     const std::string path = testing::SharedDataPath(name);
     if (!testing::FileExists(path)) {
@@ -456,10 +456,36 @@ TEST(StreamingCliTest, BinaryLogsWithTheImuChannelOnStreamForDetect) {
       EXPECT_EQ(err, whole.err) << "in chunks of " << rows;
     }
     ++used;
+    // A config with an imu block (calibrated at the defaults, where the
+    // log has enough IMU windows): the black box needs the columns, so the
+    // log is read whole, the same outputs.
+    const std::string imu_config = dir.File("imu_config.yaml");
+    const auto imu_calibrated =
+        RunLostplot("calibrate -q '" + path + "' -o '" + imu_config + "'");
+    if (imu_calibrated.exit_code != 0) {
+      std::printf("%s: no imu block calibrated (exit %d), its read-whole case not run\n",
+                  name.c_str(), imu_calibrated.exit_code);
+      continue;
+    }
+    ++with_imu_block;
+    ASSERT_NE(testing::ReadText(imu_config).find("\nimu:"), std::string::npos);
+    const std::string imu_args = "detect '" + path + "' --config '" + imu_config + "' -o '" +
+                                 out + "' -v";
+    const auto imu_whole = RunChunked(imu_args, 0);
+    ASSERT_EQ(imu_whole.exit_code, 0) << imu_whole.err;
+    const std::string imu_whole_out = testing::ReadText(out);
+    std::remove(out.c_str());
+    const auto imu_chunked = RunChunked(imu_args, 7);
+    EXPECT_EQ(imu_chunked.exit_code, 0) << imu_chunked.err;
+    EXPECT_EQ(testing::ReadText(out), imu_whole_out);
+    EXPECT_NE(imu_chunked.err.find("read whole, not in chunks (the IMU channel is on)"),
+              std::string::npos)
+        << imu_chunked.err;
   }
   if (used == 0) GTEST_SKIP() << "no shared real log found";
-  // Every one of them streams.
+  // Every one of them streams without an imu block; some calibrate one.
   EXPECT_EQ(streamed, used);
+  EXPECT_GT(with_imu_block, 0);
 }
 
 }  // namespace
