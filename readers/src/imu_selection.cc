@@ -766,7 +766,9 @@ void ImuChannelSummary::CheckAttitude(const Series& s) {
     st.any_checked_usable = true;
     st.last_checked_usable_s = t;
     st.usable_t_s.push_back(t);
-    if (st.usable_t_s.size() > kMaxEdgeSamples) return st.Stop("too many attitude samples waiting");
+    if (st.usable_t_s.size() > kMaxEdgeSamples) {
+      return st.Stop("too many attitude samples waiting");
+    }
   }
 }
 
@@ -805,7 +807,9 @@ void ImuChannelSummary::CheckKept(const VelocityStream& chunk) {
     if (st.any_kept_check) {
       ++st.kept_counts[t - st.last_kept_check_s];
       ++st.kept_intervals;
-      if (st.kept_counts.size() > kMaxDistinctIntervals) st.Stop("too many distinct velocity intervals");
+      if (st.kept_counts.size() > kMaxDistinctIntervals) {
+        st.Stop("too many distinct velocity intervals");
+      }
     }
     st.any_kept_check = true;
     st.last_kept_check_s = t;

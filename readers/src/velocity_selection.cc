@@ -802,7 +802,8 @@ Status StreamVelocity(const LogInput& input, const ReadOptions& options,
   // finds the kept velocity's ends (the selection run, its samples not
   // kept): enough to tell whether the channel goes off before it needs
   // the attitude at each stamp, and why (ImuChannelSummary). A channel
-  // that may be on takes the whole path.
+  // that may be on takes the whole path, but for a reader that does not
+  // use its columns (the last pass then checks every interval).
   std::unique_ptr<internal::ImuChannelSummary> imu;
   bool checked = false;
   if (choice.off_reason.empty()) {
