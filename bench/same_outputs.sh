@@ -8,7 +8,7 @@
 # standard output and error (detect and --stats-out at the defaults also
 # with -v, the readers' notes); and detect, --stats-out, psd and psd
 # --sliding with the IMU channel off (--imu-topic none), where the selection
-# streams.
+# streams; and detect at the defaults with a config without an imu block.
 # Usage: bench/same_outputs.sh BASELINE_LOSTPLOT [BUILD_DIR] [DATA_DIR]
 #   (DATA_DIR defaults to ../shared/data beside the repository.)
 set -uo pipefail
@@ -71,6 +71,10 @@ while IFS= read -r log; do
     compare "detect --imu-topic none $name" detect "$log" --imu-topic none \
       --config "$work/config.yaml" -o OUT
     compare "detect -v --imu-topic none $name" detect -v "$log" --imu-topic none \
+      --config "$work/config.yaml" -o OUT
+    # At the defaults with that config (no imu block): a log whose IMU
+    # channel stays on streams too, its last pass checking every interval.
+    compare "detect -v, config without imu block, $name" detect -v "$log" \
       --config "$work/config.yaml" -o OUT
   fi
 done < <(find "$data" -type f \( -name '*.ulg' -o -name '*.BIN' -o -name '*.bin' -o -name '*.bag' -o -name '*.mcap' \) | sort)
