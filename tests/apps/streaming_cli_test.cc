@@ -402,5 +402,91 @@ TEST(StreamingCliTest, BinaryLogsStreamAsTheyReadWhole) {
   if (used == 0) GTEST_SKIP() << "no shared real log found";
 }
 
+// A log whose default IMU channel stays on: `detect` with a config without
+// an imu block (the velocity detector, the IMU columns unused) streams it
+// (its last pass checks every IMU and attitude interval for the whole
+// path's notes) and writes what the whole read writes; with an imu block
+// it is still read whole (-v says so), the same outputs.
+TEST(StreamingCliTest, BinaryLogsWithTheImuChannelOnStreamForDetect) {
+  const std::vector<std::string> logs = {
+      "px4_ulog_pyulog/sample_logging_tagged_and_default_params.ulg",
+      "px4_ulog_pyulog/sample_px4_events.ulg",
+      "px4_ulog_roboto/test.ulg",
+      "ardupilot_sitl_gps_spoof/00000001.BIN",
+      "ardupilot_sitl_gps_spoof/00000002.BIN",
+      "ardupilot_sitl_gps_spoof/00000231.BIN",
+      "ardupilot_sitl_gps_spoof/00000235.BIN",
+      "ardupilot_sitl_gps_spoof/00000393.BIN",
+      "robot_localization_bags/test2.bag",
+  };
+  testing::TempDir dir;
+  int used = 0, streamed = 0, with_imu_block = 0;
+  for (const std::string& name : logs) {
+    const std::string path = testing::SharedDataPath(name);
+    if (!testing::FileExists(path)) {
+      std::printf("skipping %s: ../shared/data is absent\n", name.c_str());
+      continue;
+    }
+    SCOPED_TRACE(name);
+    const std::string config = dir.File("config.yaml");
+    const auto calibrated =
+        RunLostplot("calibrate -q '" + path + "' --imu-topic none -o '" + config + "'");
+    ASSERT_EQ(calibrated.exit_code, 0) << calibrated.err;
+    const std::string out = dir.File("run.out");
+    const std::string args = "detect '" + path + "' --config '" + config + "' -o '" + out +
+                             "' -v";
+    const auto whole = RunChunked(args, 0);
+    ASSERT_EQ(whole.exit_code, 0) << whole.err;
+    const std::string whole_out = testing::ReadText(out);
+    for (int rows : {7, 65536}) {
+      std::remove(out.c_str());
+      const auto chunked = RunChunked(args, rows);
+      EXPECT_EQ(chunked.exit_code, 0) << chunked.err;
+      EXPECT_EQ(testing::ReadText(out), whole_out) << "in chunks of " << rows;
+      std::string err = chunked.err;
+      const std::size_t note = err.find(": read whole, not in chunks (");
+      if (note != std::string::npos) {
+        const std::size_t begin = err.rfind('\n', note) + 1;
+        std::printf("%s read whole: %s\n", name.c_str(),
+                    err.substr(begin, err.find('\n', note) - begin).c_str());
+        err.erase(begin, err.find('\n', note) + 1 - begin);
+      } else if (rows == 7) {
+        ++streamed;
+      }
+      EXPECT_EQ(err, whole.err) << "in chunks of " << rows;
+    }
+    ++used;
+    // A config with an imu block (calibrated at the defaults, where the
+    // log has enough IMU windows): the black box needs the columns, so the
+    // log is read whole, the same outputs.
+    const std::string imu_config = dir.File("imu_config.yaml");
+    const auto imu_calibrated =
+        RunLostplot("calibrate -q '" + path + "' -o '" + imu_config + "'");
+    if (imu_calibrated.exit_code != 0) {
+      std::printf("%s: no imu block calibrated (exit %d), its read-whole case not run\n",
+                  name.c_str(), imu_calibrated.exit_code);
+      continue;
+    }
+    ++with_imu_block;
+    ASSERT_NE(testing::ReadText(imu_config).find("\nimu:"), std::string::npos);
+    const std::string imu_args = "detect '" + path + "' --config '" + imu_config + "' -o '" +
+                                 out + "' -v";
+    const auto imu_whole = RunChunked(imu_args, 0);
+    ASSERT_EQ(imu_whole.exit_code, 0) << imu_whole.err;
+    const std::string imu_whole_out = testing::ReadText(out);
+    std::remove(out.c_str());
+    const auto imu_chunked = RunChunked(imu_args, 7);
+    EXPECT_EQ(imu_chunked.exit_code, 0) << imu_chunked.err;
+    EXPECT_EQ(testing::ReadText(out), imu_whole_out);
+    EXPECT_NE(imu_chunked.err.find("read whole, not in chunks (the IMU channel is on)"),
+              std::string::npos)
+        << imu_chunked.err;
+  }
+  if (used == 0) GTEST_SKIP() << "no shared real log found";
+  // Every one of them streams without an imu block; some calibrate one.
+  EXPECT_EQ(streamed, used);
+  EXPECT_GT(with_imu_block, 0);
+}
+
 }  // namespace
 }  // namespace lostplot
