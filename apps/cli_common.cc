@@ -244,16 +244,20 @@ Status RunChunked(const std::string& path, double requested_hz,
       }
       const double exact_hz = NominalRateHz(median.RateHz());
       if (exact_hz != rate_hz) {
-        Detail("read: " + path + ": the median rate of the whole log (" +
-               FormatNumber(exact_hz) + " Hz) differs from its first " +
-               std::to_string(ChunkRows()) + " samples' (" +
-               FormatNumber(rate_hz) + " Hz); reading it again");
+        SayReadAgainAtRate(path, exact_hz, rate_hz);
         rate_hz = exact_hz;
         continue;
       }
     }
     return pass.finish();
   }
+}
+
+void SayReadAgainAtRate(const std::string& path, double exact_hz, double first_hz) {
+  Detail("read: " + path + ": the median rate of the whole log (" +
+         FormatNumber(exact_hz) + " Hz) differs from its first " +
+         std::to_string(ChunkRows()) + " samples' (" + FormatNumber(first_hz) +
+         " Hz); reading it again");
 }
 
 bool ParseNumberList(const std::string& text, std::vector<double>* values) {

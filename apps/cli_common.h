@@ -137,6 +137,11 @@ struct ChunkedPass {
 Status RunChunked(const std::string& path, double requested_hz,
                   const std::function<ChunkedPass()>& make, bool* whole);
 
+// Says (-v) that the whole input's median rate, `exact_hz`, differs from its
+// first ChunkRows() samples' `first_hz`, so the input is read again at it
+// (RunChunked; psd's chunked pass over a binary log).
+void SayReadAgainAtRate(const std::string& path, double exact_hz, double first_hz);
+
 // Parses a comma-separated list of numbers ("4,10,25"). Returns false when
 // a field is empty or not a number. (A plain string option, parsed here, so
 // that CLI11 does not take the positional arguments after it as more

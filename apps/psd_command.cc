@@ -260,10 +260,7 @@ Status RunBinaryChunked(const PsdArgs& args,
       }
       const double exact_hz = NominalRateHz(median.RateHz());
       if (exact_hz != rate_hz) {
-        Detail("read: " + args.input + ": the median rate of the whole log (" +
-               FormatNumber(exact_hz) + " Hz) differs from its first " +
-               std::to_string(ChunkRows()) + " samples' (" +
-               FormatNumber(rate_hz) + " Hz); reading it again");
+        SayReadAgainAtRate(args.input, exact_hz, rate_hz);
         rate_hz = exact_hz;
         continue;
       }
